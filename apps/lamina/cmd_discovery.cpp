@@ -1,0 +1,244 @@
+// `lamina topics` and `lamina echo TOPIC`: look at a running system from outside, knowing
+// only what discovery announces (topic and type names) and the IDL type table.
+#include <chrono>
+#include <condition_variable>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/builtin/data/ReaderProxyData.h>
+#include <fastdds/rtps/builtin/data/WriterProxyData.h>
+
+#include "commands.hpp"
+#include "lamina/core/errors.hpp"
+#include "lamina/core/host.hpp"
+#include "lamina/types/type_table.hpp"
+
+namespace fdds = eprosima::fastdds::dds;
+namespace rtps = eprosima::fastrtps::rtps;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+namespace lamina::app {
+
+namespace {
+
+std::string guid_string(const rtps::GUID_t& g) {
+  std::ostringstream os;
+  os << g;
+  return os.str();
+}
+
+// Collects every remote endpoint announced on the domain.
+class DiscoveryListener : public fdds::DomainParticipantListener {
+ public:
+  struct TopicInfo {
+    std::string type_name;
+    std::set<std::string> writers;
+    std::set<std::string> readers;
+    fdds::ReliabilityQosPolicyKind reliability = fdds::BEST_EFFORT_RELIABILITY_QOS;
+    fdds::DurabilityQosPolicyKind durability = fdds::VOLATILE_DURABILITY_QOS;
+    fdds::OwnershipQosPolicyKind ownership = fdds::SHARED_OWNERSHIP_QOS;
+  };
+
+  void on_publisher_discovery(fdds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto& t = topics_[info.info.topicName().to_string()];
+    t.type_name = info.info.typeName().to_string();
+    const auto id = guid_string(info.info.guid());
+    if (info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER) {
+      t.writers.erase(id);
+    } else {
+      t.writers.insert(id);
+      t.reliability = info.info.m_qos.m_reliability.kind;
+      t.durability = info.info.m_qos.m_durability.kind;
+      t.ownership = info.info.m_qos.m_ownership.kind;
+    }
+    changed_.notify_all();
+  }
+
+  void on_subscriber_discovery(fdds::DomainParticipant*, rtps::ReaderDiscoveryInfo&& info) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto& t = topics_[info.info.topicName().to_string()];
+    if (t.type_name.empty()) t.type_name = info.info.typeName().to_string();
+    const auto id = guid_string(info.info.guid());
+    if (info.status == rtps::ReaderDiscoveryInfo::REMOVED_READER) {
+      t.readers.erase(id);
+    } else {
+      t.readers.insert(id);
+    }
+    changed_.notify_all();
+  }
+
+  std::map<std::string, TopicInfo> snapshot() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return topics_;
+  }
+
+  // Waits until a writer on `topic` is known; returns its info.
+  std::optional<TopicInfo> wait_for_writer(const std::string& topic, std::chrono::nanoseconds timeout) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    const bool found = changed_.wait_for(lock, timeout, [&] {
+      auto it = topics_.find(topic);
+      return it != topics_.end() && !it->second.writers.empty();
+    });
+    if (!found) return std::nullopt;
+    return topics_.at(topic);
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::map<std::string, TopicInfo> topics_;
+};
+
+core::HostOptions tool_options(int domain, const std::string& profile, fdds::DomainParticipantListener* listener,
+                               const std::string& name) {
+  core::HostOptions o;
+  o.domain_id = resolve_domain(domain);
+  o.participant_profile = profile;
+  o.participant_listener = listener;
+  o.participant_name = name;
+  o.heartbeats = false;
+  return o;
+}
+
+const char* durability_name(fdds::DurabilityQosPolicyKind k) {
+  switch (k) {
+    case fdds::VOLATILE_DURABILITY_QOS: return "volatile";
+    case fdds::TRANSIENT_LOCAL_DURABILITY_QOS: return "transient_local";
+    default: return "durable";
+  }
+}
+
+struct TopicsOptions {
+  int domain = -1;
+  double wait_s = 2.0;
+  bool json = false;
+  std::string profile = "loopback";
+};
+
+int topics(const TopicsOptions& o) {
+  DiscoveryListener listener;
+  core::Host host(tool_options(o.domain, o.profile, &listener, "lamina:topics"));
+  std::this_thread::sleep_for(std::chrono::duration<double>(o.wait_s));  // discovery time is the point
+  const auto all = listener.snapshot();
+  if (o.json) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& [name, t] : all) {
+      out.push_back({{"topic", name}, {"type", t.type_name}, {"writers", t.writers.size()},
+                     {"readers", t.readers.size()},
+                     {"reliable", t.reliability == fdds::RELIABLE_RELIABILITY_QOS},
+                     {"durability", durability_name(t.durability)}});
+    }
+    std::cout << out.dump(2) << "\n";
+    return 0;
+  }
+  std::printf("%-40s %-28s %7s %7s\n", "TOPIC", "TYPE", "WRITERS", "READERS");
+  for (const auto& [name, t] : all) {
+    std::printf("%-40s %-28s %7zu %7zu\n", name.c_str(), t.type_name.c_str(), t.writers.size(), t.readers.size());
+  }
+  if (all.empty()) std::cerr << "no topics seen on domain " << resolve_domain(o.domain) << " within " << o.wait_s << " s\n";
+  return 0;
+}
+
+struct EchoOptions {
+  std::string topic;
+  int domain = -1;
+  long count = 0;
+  double timeout_s = 10.0;
+  bool meta = false;
+  std::string profile = "loopback";
+};
+
+int echo(const EchoOptions& o) {
+  DiscoveryListener listener;
+  core::Host host(tool_options(o.domain, o.profile, &listener, "lamina:echo"));
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.timeout_s);
+  auto info = listener.wait_for_writer(o.topic, std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                    std::chrono::duration<double>(o.timeout_s)));
+  if (!info) {
+    std::cerr << "error: no writer on topic '" << o.topic << "' seen on domain " << resolve_domain(o.domain)
+              << " within " << o.timeout_s << " s\n";
+    return 1;
+  }
+  const auto* entry = types::find_type(info->type_name);
+  if (!entry) {
+    std::cerr << "error: topic '" << o.topic << "' has type '" << info->type_name << "', which is not a Lamina type\n";
+    return 2;
+  }
+  fdds::DomainParticipant* participant = host.participant();
+  fdds::TypeSupport type(entry->make_type_support());
+  type.register_type(participant);
+  fdds::Topic* topic = participant->create_topic(o.topic, info->type_name, fdds::TOPIC_QOS_DEFAULT);
+  fdds::Subscriber* subscriber = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (!topic || !subscriber) throw core::DdsError("cannot create topic/subscriber for '" + o.topic + "'");
+  // Match whatever the writer offers, so latched data arrives and exclusive owners are heard.
+  fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
+  qos.reliability().kind = info->reliability;
+  qos.durability().kind = info->durability;
+  qos.ownership().kind = info->ownership;
+  qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  qos.history().depth = 100;
+  fdds::DataReader* reader = subscriber->create_datareader(topic, qos);
+  if (!reader) throw core::DdsError("cannot create a reader on '" + o.topic + "'");
+
+  void* sample = entry->new_sample();
+  long printed = 0;
+  while ((o.count == 0 || printed < o.count) && std::chrono::steady_clock::now() < deadline) {
+    if (!reader->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 100000000))) continue;
+    fdds::SampleInfo si;
+    while ((o.count == 0 || printed < o.count) && reader->take_next_sample(sample, &si) == ReturnCode_t::RETCODE_OK) {
+      if (!si.valid_data) continue;
+      nlohmann::json data = entry->to_json(sample);
+      if (o.meta) {
+        const int64_t stamp = static_cast<int64_t>(si.source_timestamp.seconds()) * 1000000000 + si.source_timestamp.nanosec();
+        data = {{"topic", o.topic}, {"type", info->type_name}, {"source_timestamp_ns", stamp}, {"data", data}};
+      }
+      std::cout << data.dump() << "\n" << std::flush;
+      ++printed;
+    }
+  }
+  entry->delete_sample(sample);
+  participant->delete_contained_entities();
+  if (o.count > 0 && printed < o.count) {
+    std::cerr << "error: " << printed << " of " << o.count << " samples within " << o.timeout_s << " s\n";
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+void add_topics_command(CLI::App& app, Action& action) {
+  auto o = std::make_shared<TopicsOptions>();
+  auto* cmd = app.add_subcommand("topics", "List the topics seen on the domain (name, type, writers, readers)");
+  cmd->add_option("--domain", o->domain, "DDS domain id (default $LAMINA_DOMAIN, else 0)")->check(CLI::Range(0, 232));
+  cmd->add_option("--wait", o->wait_s, "seconds to listen for discovery")->check(CLI::Range(0.1, 600.0));
+  cmd->add_flag("--json", o->json, "print JSON");
+  cmd->add_option("--profile", o->profile, "participant profile");
+  cmd->callback([&action, o] { action = [o] { return topics(*o); }; });
+}
+
+void add_echo_command(CLI::App& app, Action& action) {
+  auto o = std::make_shared<EchoOptions>();
+  auto* cmd = app.add_subcommand("echo", "Print samples of a Lamina topic as JSON lines");
+  cmd->add_option("topic", o->topic, "topic name, e.g. lamina/robot/state")->required();
+  cmd->add_option("--domain", o->domain, "DDS domain id (default $LAMINA_DOMAIN, else 0)")->check(CLI::Range(0, 232));
+  cmd->add_option("--count", o->count, "stop after this many samples (0: until the timeout)")->check(CLI::NonNegativeNumber);
+  cmd->add_option("--timeout", o->timeout_s, "seconds to wait in all")->check(CLI::Range(0.1, 86400.0));
+  cmd->add_flag("--meta", o->meta, "wrap each sample with topic, type and source timestamp");
+  cmd->add_option("--profile", o->profile, "participant profile");
+  cmd->callback([&action, o] { action = [o] { return echo(*o); }; });
+}
+
+}  // namespace lamina::app

@@ -1,0 +1,107 @@
+// `lamina run FILE.yaml`: host the components a composition lists, all of them (lab bench) or
+// a subset with --only (one process per component, or spread over PCs).
+#include <pthread.h>
+#include <signal.h>
+
+#include <chrono>
+#include <iostream>
+#include <thread>
+
+#include "commands.hpp"
+#include "lamina/core/errors.hpp"
+#include "lamina/core/host.hpp"
+#include "lamina/core/logging.hpp"
+
+namespace lamina::app {
+
+namespace {
+struct RunOptions {
+  std::string file;
+  std::vector<std::string> only;
+  std::vector<std::string> overrides;
+  int domain = -1;
+  double duration_s = 0;
+  std::string profile;
+  std::string log_level = "info";
+};
+
+int run(const RunOptions& o, const core::ComponentRegistry& registry) {
+  core::set_log_level(o.log_level);
+  auto spec = core::load_composition(o.file);
+  core::select_components(spec, o.only);
+  core::apply_overrides(spec, o.overrides);
+  if (o.domain >= 0) {
+    spec.domain_id = o.domain;
+  } else if (std::getenv("LAMINA_DOMAIN")) {
+    spec.domain_id = resolve_domain(-1);
+  }
+  if (!o.profile.empty()) spec.participant_profile = o.profile;
+
+  // SIGINT/SIGTERM are taken by a dedicated thread (sigwait), never by an async handler, so
+  // shutdown runs the normal, orderly path. Block them before any DDS thread exists.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  core::HostOptions host_options;
+  host_options.domain_id = spec.domain_id;
+  host_options.participant_profile = spec.participant_profile;
+  host_options.data_sharing = spec.data_sharing;
+  host_options.participant_name = "lamina:" + (o.only.empty() ? std::string("all") : o.only.front());
+  core::Host host(host_options);
+  host.add_all(registry, spec);
+  host.configure_all();
+
+  std::thread signal_thread([&host, signals] {
+    int sig = 0;
+    if (sigwait(&signals, &sig) == 0) host.request_shutdown(0);
+  });
+  signal_thread.detach();
+
+  std::cerr << "lamina run: " << spec.components.size() << " component(s) from " << spec.source << " on domain "
+            << spec.domain_id << " (profile " << spec.participant_profile << ")\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  host.start_all();
+  std::optional<std::chrono::nanoseconds> limit;
+  if (o.duration_s > 0) limit = std::chrono::nanoseconds(static_cast<int64_t>(o.duration_s * 1e9));
+  const int code = host.wait_for_shutdown(limit);
+  host.stop_all();
+  int faulted = 0;
+  for (const auto& c : host.components()) {
+    if (!c->fault_reason().empty()) {
+      std::cerr << "lamina run: component '" << c->name() << "' failed: " << c->fault_reason() << "\n";
+      ++faulted;
+    }
+  }
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::cerr << "lamina run: stopped after " << secs << " s, exit code " << (faulted ? 1 : code) << "\n";
+  return faulted ? 1 : code;
+}
+}  // namespace
+
+void add_run_command(CLI::App& app, Action& action, const core::ComponentRegistry& registry) {
+  auto o = std::make_shared<RunOptions>();
+  auto* cmd = app.add_subcommand("run", "Host the components of a composition file");
+  cmd->add_option("file", o->file, "composition file (apps/compositions/*.yaml)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--only", o->only, "host only these components (by name)");
+  cmd->add_option("--set", o->overrides, "override a parameter: component.param=value");
+  cmd->add_option("--domain", o->domain, "DDS domain id (default: file, then $LAMINA_DOMAIN)")->check(CLI::Range(0, 232));
+  cmd->add_option("--duration", o->duration_s, "stop after this many seconds (0: until SIGINT/SIGTERM)");
+  cmd->add_option("--profile", o->profile, "participant profile (loopback, lan)");
+  cmd->add_option("--log-level", o->log_level, "trace, debug, info, warn, error");
+  cmd->callback([&action, o, &registry] { action = [o, &registry] { return run(*o, registry); }; });
+}
+
+void add_components_command(CLI::App& app, Action& action, const core::ComponentRegistry& registry) {
+  auto* cmd = app.add_subcommand("components", "List the component types this executable can host");
+  cmd->callback([&action, &registry] {
+    action = [&registry] {
+      for (const auto& n : registry.names()) std::cout << n << "\t" << registry.description(n) << "\n";
+      return 0;
+    };
+  });
+}
+
+}  // namespace lamina::app

@@ -1,0 +1,27 @@
+// Subcommands of the `lamina` executable. Each adds itself to the CLI11 app and returns the
+// process exit code when run: 0 success, 1 runtime failure, 2 bad input or usage.
+#pragma once
+
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+#include "lamina/core/registry.hpp"
+
+namespace lamina::app {
+
+// The action to run after parsing; set by the subcommand that was chosen.
+using Action = std::function<int()>;
+
+void add_run_command(CLI::App& app, Action& action, const core::ComponentRegistry& registry);
+void add_components_command(CLI::App& app, Action& action, const core::ComponentRegistry& registry);
+void add_topics_command(CLI::App& app, Action& action);
+void add_echo_command(CLI::App& app, Action& action);
+
+// Every component type this executable can host.
+void register_all_components(core::ComponentRegistry& registry);
+
+// Domain from --domain, else $LAMINA_DOMAIN, else 0.
+int resolve_domain(int cli_value);
+
+}  // namespace lamina::app

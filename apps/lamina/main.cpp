@@ -1,0 +1,34 @@
+// `lamina`: one executable for hosting components (`run`) and for the tools around them.
+#include <iostream>
+
+#include "commands.hpp"
+#include "lamina/core/errors.hpp"
+
+int main(int argc, char** argv) {
+  lamina::core::ComponentRegistry registry;
+  lamina::app::register_all_components(registry);
+
+  CLI::App app{"Lamina: robotics middleware for robot-assisted decompressive laminectomy"};
+  app.require_subcommand(1);
+  lamina::app::Action action;
+  lamina::app::add_run_command(app, action, registry);
+  lamina::app::add_components_command(app, action, registry);
+  lamina::app::add_topics_command(app, action);
+  lamina::app::add_echo_command(app, action);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+  try {
+    return action ? action() : 2;
+  } catch (const lamina::core::Error& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+}

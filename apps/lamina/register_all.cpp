@@ -1,0 +1,19 @@
+#include "commands.hpp"
+
+#include <cstdlib>
+
+#include "probe.hpp"
+
+namespace lamina::app {
+
+void register_all_components(core::ComponentRegistry& registry) {
+  probe::register_components(registry);
+}
+
+int resolve_domain(int cli_value) {
+  if (cli_value >= 0) return cli_value;
+  if (const char* env = std::getenv("LAMINA_DOMAIN"); env && *env) return std::atoi(env);
+  return 0;
+}
+
+}  // namespace lamina::app

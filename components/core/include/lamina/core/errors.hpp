@@ -1,0 +1,57 @@
+// Error types and the two checking macros of Lamina (after drake): LAMINA_REQUIRE throws on a
+// caller's mistake with the offending values in the message; LAMINA_ASSERT aborts on a broken
+// internal invariant, because continuing would be worse than stopping.
+#pragma once
+
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace lamina::core {
+
+// A caller's mistake: bad arguments, bad input files, bad configuration.
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// A component parameter that is missing, of the wrong type, or out of range. The message
+// always names the component and the parameter.
+class ParameterError : public Error {
+ public:
+  using Error::Error;
+};
+
+// A composition file that cannot be used (syntax, unknown component type, duplicate names).
+class CompositionError : public Error {
+ public:
+  using Error::Error;
+};
+
+// A DDS entity that could not be created (bad profile name, incompatible QoS, no transport).
+class DdsError : public Error {
+ public:
+  using Error::Error;
+};
+
+}  // namespace lamina::core
+
+#define LAMINA_REQUIRE(cond, msg_stream)                                   \
+  do {                                                                     \
+    if (!(cond)) {                                                         \
+      std::ostringstream lamina_require_os;                                \
+      lamina_require_os << msg_stream;                                     \
+      throw ::lamina::core::Error(lamina_require_os.str());                \
+    }                                                                      \
+  } while (false)
+
+#define LAMINA_ASSERT(cond)                                                             \
+  do {                                                                                  \
+    if (!(cond)) {                                                                      \
+      std::fprintf(stderr, "lamina: internal invariant broken: %s (%s:%d)\n", #cond,    \
+                   __FILE__, __LINE__);                                                 \
+      std::abort();                                                                     \
+    }                                                                                   \
+  } while (false)

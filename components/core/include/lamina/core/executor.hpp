@@ -1,0 +1,62 @@
+// A component's own thread: posted tasks and periodic timers run here, one at a time, so a
+// component never sees two of its callbacks at once and never runs on a DDS listener thread.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace lamina::core {
+
+class Executor {
+ public:
+  using Clock = std::chrono::steady_clock;
+  using Task = std::function<void()>;
+  // Called with the exception text when a task throws; the task is dropped, the loop goes on.
+  using ErrorHandler = std::function<void(const std::string&)>;
+
+  explicit Executor(std::string name);
+  ~Executor();
+  Executor(const Executor&) = delete;
+  Executor& operator=(const Executor&) = delete;
+
+  void set_error_handler(ErrorHandler handler);
+  // Tasks posted before start() are kept and run once the thread starts.
+  void post(Task task);
+  // Runs `task` every `period` on a fixed grid, first at start() + period. Missed ticks are
+  // not caught up: a tick late by a whole period runs once and the grid restarts from then,
+  // as a control loop expects.
+  void add_timer(std::chrono::nanoseconds period, Task task);
+  void start();
+  // Idempotent; waits for the running task to finish. Pending tasks are dropped.
+  void stop() noexcept;
+  bool running() const;
+  bool in_executor_thread() const;
+  const std::string& name() const { return name_; }
+
+ private:
+  struct Timer {
+    std::chrono::nanoseconds period;
+    Clock::time_point next;
+    Task task;
+  };
+  void loop();
+  void run_guarded(const Task& task);
+
+  std::string name_;
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<Task> tasks_;
+  std::vector<Timer> timers_;
+  ErrorHandler on_error_;
+  bool started_ = false;
+  bool stopping_ = false;
+  std::thread thread_;
+};
+
+}  // namespace lamina::core

@@ -1,0 +1,116 @@
+#include "lamina/core/executor.hpp"
+
+#include <algorithm>
+#include <exception>
+
+namespace lamina::core {
+
+Executor::Executor(std::string name) : name_(std::move(name)) {}
+
+Executor::~Executor() { stop(); }
+
+void Executor::set_error_handler(ErrorHandler handler) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  on_error_ = std::move(handler);
+}
+
+void Executor::post(Task task) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (stopping_) return;
+    tasks_.push_back(std::move(task));
+  }
+  wake_.notify_one();
+}
+
+void Executor::add_timer(std::chrono::nanoseconds period, Task task) {
+  if (period <= std::chrono::nanoseconds::zero()) period = std::chrono::milliseconds(1);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    timers_.push_back(Timer{period, Clock::now() + period, std::move(task)});
+  }
+  wake_.notify_one();
+}
+
+void Executor::start() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (started_ || stopping_) return;
+  started_ = true;
+  const auto now = Clock::now();
+  for (auto& t : timers_) t.next = now + t.period;
+  thread_ = std::thread([this] { loop(); });
+}
+
+void Executor::stop() noexcept {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+    tasks_.clear();
+  }
+  wake_.notify_all();
+  if (thread_.joinable() && std::this_thread::get_id() != thread_.get_id()) thread_.join();
+}
+
+bool Executor::running() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return started_ && !stopping_;
+}
+
+bool Executor::in_executor_thread() const { return std::this_thread::get_id() == thread_.get_id(); }
+
+void Executor::run_guarded(const Task& task) {
+  try {
+    task();
+  } catch (const std::exception& e) {
+    ErrorHandler handler;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      handler = on_error_;
+    }
+    if (handler) handler(e.what());
+  } catch (...) {
+    ErrorHandler handler;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      handler = on_error_;
+    }
+    if (handler) handler("unknown exception");
+  }
+}
+
+void Executor::loop() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  while (!stopping_) {
+    if (!tasks_.empty()) {
+      Task task = std::move(tasks_.front());
+      tasks_.pop_front();
+      lock.unlock();
+      run_guarded(task);
+      lock.lock();
+      continue;
+    }
+    const auto now = Clock::now();
+    Timer* due = nullptr;
+    for (auto& t : timers_) {
+      if (t.next <= now && (!due || t.next < due->next)) due = &t;
+    }
+    if (due) {
+      Task task = due->task;  // copy: the timer list may grow while the task runs
+      due->next += due->period;
+      if (due->next <= now) due->next = now + due->period;  // late by a whole period: restart the grid
+      lock.unlock();
+      run_guarded(task);
+      lock.lock();
+      continue;
+    }
+    if (timers_.empty()) {
+      wake_.wait(lock);
+    } else {
+      auto next = timers_.front().next;
+      for (const auto& t : timers_) next = std::min(next, t.next);
+      wake_.wait_until(lock, next);
+    }
+  }
+}
+
+}  // namespace lamina::core

@@ -1,0 +1,66 @@
+#include "lamina/core/executor.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <future>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+using namespace std::chrono_literals;
+using lamina::core::Executor;
+
+TEST(Executor, RunsPostedTasksInOrderOnItsOwnThread) {
+  Executor ex("t");
+  std::vector<int> order;
+  std::promise<std::thread::id> done;
+  ex.post([&] { order.push_back(1); });
+  ex.post([&] { order.push_back(2); });
+  ex.post([&] { done.set_value(std::this_thread::get_id()); });
+  ex.start();
+  auto fut = done.get_future();
+  ASSERT_EQ(fut.wait_for(5s), std::future_status::ready);
+  EXPECT_NE(fut.get(), std::this_thread::get_id());
+  ex.stop();
+  EXPECT_EQ(order, (std::vector<int>{1, 2}));
+}
+
+TEST(Executor, TimerTicksRepeatedly) {
+  Executor ex("t");
+  std::atomic<int> ticks{0};
+  std::promise<void> enough;
+  ex.add_timer(2ms, [&] {
+    if (++ticks == 5) enough.set_value();
+  });
+  ex.start();
+  ASSERT_EQ(enough.get_future().wait_for(5s), std::future_status::ready);
+  ex.stop();
+  const int after_stop = ticks.load();
+  std::this_thread::sleep_for(20ms);  // proving absence: nothing may tick after stop
+  EXPECT_EQ(ticks.load(), after_stop);
+}
+
+TEST(Executor, ThrowingTaskIsReportedAndLoopContinues) {
+  Executor ex("t");
+  std::promise<std::string> error;
+  std::promise<void> next;
+  ex.set_error_handler([&](const std::string& what) { error.set_value(what); });
+  ex.post([] { throw std::runtime_error("boom"); });
+  ex.post([&] { next.set_value(); });
+  ex.start();
+  auto e = error.get_future();
+  ASSERT_EQ(e.wait_for(5s), std::future_status::ready);
+  EXPECT_EQ(e.get(), "boom");
+  EXPECT_EQ(next.get_future().wait_for(5s), std::future_status::ready);
+}
+
+TEST(Executor, StopIsIdempotentAndPostAfterStopIsDropped) {
+  Executor ex("t");
+  ex.start();
+  ex.stop();
+  ex.stop();
+  bool ran = false;
+  ex.post([&] { ran = true; });
+  EXPECT_FALSE(ran);
+  EXPECT_FALSE(ex.running());
+}
