@@ -1,1 +1,18 @@
+# Cross-component tests: real Fast DDS on loopback, real processes, each isolated by domain id
+# and topic names so that `ctest -j2` can run them side by side.
+add_library(lamina_test_support STATIC support/process.cpp)
+target_include_directories(lamina_test_support PUBLIC support)
+target_link_libraries(lamina_test_support PRIVATE lamina::warnings)
 
+add_executable(lamina_dds_tests
+  dds/qos_profiles_test.cpp
+  dds/deployment_test.cpp
+  dds/tools_test.cpp
+  dds/main.cpp)
+target_link_libraries(lamina_dds_tests PRIVATE lamina::core_dds lamina::probe lamina_test_support
+                      GTest::gtest lamina::warnings)
+target_compile_definitions(lamina_dds_tests PRIVATE
+  LAMINA_EXE="$<TARGET_FILE:lamina>"
+  LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
+add_dependencies(lamina_dds_tests lamina)
+gtest_discover_tests(lamina_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS dds)
