@@ -17,12 +17,14 @@
         <sendBufferSize>4194304</sendBufferSize>
         <receiveBufferSize>4194304</receiveBufferSize>
         <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
+        <maxInitialPeersRange>32</maxInitialPeersRange>
       </transport_descriptor>
       <!-- A segment several times the largest chunk (2 MiB): the 512 KiB default loses fragments. -->
       <transport_descriptor>
         <transport_id>shm_large</transport_id>
         <type>SHM</type>
         <segment_size>33554432</segment_size>
+        <maxInitialPeersRange>32</maxInitialPeersRange>
       </transport_descriptor>
       <transport_descriptor>
         <transport_id>udp_lan</transport_id>

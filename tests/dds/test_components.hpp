@@ -70,13 +70,14 @@ class Source : public core::Component {
                                     params().template require<std::string>("profile"));
     count_ = static_cast<uint64_t>(params().get_int("count", 1, 1, 1000000));
     rate_hz_ = params().get_double("rate_hz", 100, 0.1, 10000);
+    min_readers_ = static_cast<int32_t>(params().get_int("wait_for_readers", 0, 0, 16));
   }
   std::atomic<uint64_t> sent{0};
 
  protected:
   void on_start() override {
     add_timer(std::chrono::nanoseconds(static_cast<int64_t>(1e9 / rate_hz_)), [this] {
-      if (sent >= count_) return;
+      if (sent >= count_ || out_->matched_readers() < min_readers_) return;
       T s = make_(sent + 1);
       if (out_->publish(s)) ++sent;
     });
@@ -87,6 +88,7 @@ class Source : public core::Component {
   core::Output<T>* out_ = nullptr;
   uint64_t count_ = 1;
   double rate_hz_ = 100;
+  int32_t min_readers_ = 0;
 };
 
 }  // namespace lamina::testing

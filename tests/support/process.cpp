@@ -41,9 +41,13 @@ ChildProcess::ChildProcess(ChildProcess&& other) noexcept
 
 ChildProcess::~ChildProcess() {
   if (pid_ > 0 && !status_) {
-    ::kill(pid_, SIGKILL);
-    int st = 0;
-    ::waitpid(pid_, &st, 0);
+    // Orderly first (a SIGKILLed participant leaves its shared-memory segments behind).
+    ::kill(pid_, SIGTERM);
+    if (!wait(std::chrono::milliseconds(3000))) {
+      ::kill(pid_, SIGKILL);
+      int st = 0;
+      ::waitpid(pid_, &st, 0);
+    }
   }
 }
 

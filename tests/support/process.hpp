@@ -15,7 +15,7 @@ class ChildProcess {
  public:
   // Starts argv[0] with the given arguments; stdout/stderr go to `log_path` when not empty.
   ChildProcess(const std::vector<std::string>& argv, const std::string& log_path = "");
-  ~ChildProcess();  // SIGKILLs a child still running
+  ~ChildProcess();  // a child still running gets SIGTERM, then SIGKILL after 3 s
   ChildProcess(ChildProcess&& other) noexcept;
   ChildProcess(const ChildProcess&) = delete;
   ChildProcess& operator=(const ChildProcess&) = delete;
