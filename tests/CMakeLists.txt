@@ -2,7 +2,7 @@
 # and topic names so that `ctest -j2` can run them side by side.
 add_library(lamina_test_support STATIC support/process.cpp)
 target_include_directories(lamina_test_support PUBLIC support)
-target_link_libraries(lamina_test_support PRIVATE lamina::warnings)
+target_link_libraries(lamina_test_support PUBLIC lamina::core PRIVATE lamina::warnings)
 
 add_executable(lamina_dds_tests
   dds/qos_profiles_test.cpp

@@ -1,6 +1,7 @@
 # Core: the component base, lifecycle, executor, registry, parameters and composition files
 # (lamina_core, no DDS), and the DDS host that binds ports to Fast DDS (lamina_core_dds).
 add_library(lamina_core STATIC
+  src/child_process.cpp
   src/component.cpp
   src/composition.cpp
   src/executor.cpp
