@@ -120,10 +120,11 @@
       </qos>
     </data_reader>
 
-    <!-- command: MotionProgram, BoundingBox edits, operator commands. Nothing may be lost;
-         deep history, acknowledged by the writer where it matters. -->
+    <!-- command: MotionProgram, BoundingBox edits, operator commands. Nothing accepted may be
+         lost: keep all on both sides (a keep-last reader drops unread commands when its
+         component is briefly slow), writes block up to 1 s when the reader cannot keep up. -->
     <data_writer profile_name="command_writer">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind><max_blocking_time><sec>1</sec></max_blocking_time></reliability>
         <durability><kind>VOLATILE</kind></durability>
@@ -131,7 +132,7 @@
       <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
     </data_writer>
     <data_reader profile_name="command_reader">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>

@@ -1,5 +1,6 @@
 #include "probe.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -84,6 +85,8 @@ uint64_t expected_digest(uint64_t count) {
 
 namespace {
 
+constexpr uint64_t kMaxDepth = 5000;  // Fast DDS's default max_samples per instance
+
 bool same_content(const lamina::RobotState& a, const lamina::RobotState& b) {
   return fold_digest(kFnvOffset, a) == fold_digest(kFnvOffset, b);
 }
@@ -93,11 +96,12 @@ class ProbeSource : public core::Component {
   explicit ProbeSource(core::ComponentContext ctx) : Component(std::move(ctx)) {
     prefix_ = params().get<std::string>("topic_prefix", "lamina/probe");
     count_ = static_cast<uint64_t>(params().get_int("count", 200, 0, 10000000));
-    core::QosOverrides keep_everything;
-    // Reliable delivery only helps if the writer still holds a sample when a slow reader asks
-    // for it again: keep the whole finite stream.
-    if (count_ > 0) keep_everything.history_depth = static_cast<int32_t>(std::min<uint64_t>(count_, 100000));
-    samples_ = &declare_output<lamina::RobotStatePubSubType>(prefix_ + "/samples", "command", keep_everything);
+    // The stream is durable (latched profile, deep history): a sink that matches the source a
+    // moment after the source matched it (discovery is one-sided for a while) still gets the
+    // first samples, so the probe checks the data path and not the discovery race.
+    core::QosOverrides durable;
+    durable.history_depth = static_cast<int32_t>(std::clamp<uint64_t>(count_, 1, kMaxDepth));
+    samples_ = &declare_output<lamina::RobotStatePubSubType>(prefix_ + "/samples", "latched", durable);
     latched_ = &declare_output<lamina::RegistrationPubSubType>(prefix_ + "/latched", "latched");
   }
 
@@ -144,9 +148,12 @@ class ProbeSink : public core::Component {
  public:
   explicit ProbeSink(core::ComponentContext ctx) : Component(std::move(ctx)) {
     prefix_ = params().get<std::string>("topic_prefix", "lamina/probe");
+    expect_ = static_cast<uint64_t>(params().get_int("expect", 200, 1, 10000000));
+    core::QosOverrides durable;
+    durable.history_depth = static_cast<int32_t>(std::min<uint64_t>(expect_, kMaxDepth));
     declare_input<lamina::RobotStatePubSubType>(
-        prefix_ + "/samples", "command",
-        [this](const lamina::RobotState& s, const core::SampleMeta&) { on_sample(s); });
+        prefix_ + "/samples", "latched",
+        [this](const lamina::RobotState& s, const core::SampleMeta&) { on_sample(s); }, durable);
     declare_input<lamina::RegistrationPubSubType>(
         prefix_ + "/latched", "latched",
         [this](const lamina::Registration& r, const core::SampleMeta&) {
@@ -160,7 +167,6 @@ class ProbeSink : public core::Component {
 
  protected:
   void on_configure() override {
-    expect_ = static_cast<uint64_t>(params().get_int("expect", 200, 1, 10000000));
     summary_path_ = params().get<std::string>("summary", "");
     timeout_s_ = params().get_double("timeout_s", 60.0, 0.1, 86400.0);
     exit_when_done_ = params().get<bool>("exit_when_done", true);
