@@ -1,2 +1,4 @@
 # Ground floor first (core, imaging), then the components side by side.
 add_subdirectory(core)
+add_subdirectory(imaging)
+add_subdirectory(volume)

@@ -1,0 +1,23 @@
+# lamina_imaging: the in-memory volume, window and bounding box shared by every imaging
+# component. Eigen and nlohmann-json only: no ITK, no DDS (ARCHITECTURE.md, ground floor).
+add_library(lamina_imaging STATIC
+  src/volume.cpp
+  src/window.cpp
+  src/bounding_box.cpp)
+add_library(lamina::imaging ALIAS lamina_imaging)
+target_include_directories(lamina_imaging PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(lamina_imaging
+  PUBLIC Eigen3::Eigen
+  PRIVATE nlohmann_json::nlohmann_json lamina::warnings)
+target_compile_features(lamina_imaging PUBLIC cxx_std_17)
+set_target_properties(lamina_imaging PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+if(LAMINA_BUILD_TESTS)
+  add_executable(lamina_imaging_tests
+    tests/volume_test.cpp
+    tests/window_test.cpp
+    tests/bounding_box_test.cpp)
+  target_link_libraries(lamina_imaging_tests PRIVATE lamina::imaging GTest::gtest_main
+                        lamina::warnings)
+  gtest_discover_tests(lamina_imaging_tests)
+endif()
