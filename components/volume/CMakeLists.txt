@@ -1,0 +1,35 @@
+# lamina_volume: loading/saving CT volumes (ITK, confined to src/itk_io.cpp), the analytic
+# lumbar phantom with its ground truth, and the `info` / `phantom` commands. No DDS: the
+# VolumeInfo/VolumeChunk ports are added by the glue layer.
+# Debian's ITKConfig loads every enabled ITK module, including ITKHDF5, whose FindHDF5 probes
+# with a C compiler; the project itself is C++ only.
+enable_language(C)
+find_package(ITK 5.2 REQUIRED COMPONENTS
+  ITKCommon ITKIOImageBase ITKIONRRD ITKIONIFTI ITKIOMeta ITKIOGDCM ITKGDCM)
+# zlib: checking .nii.gz files for truncation, which ITK's NIfTI reader does not notice.
+find_package(ZLIB REQUIRED)
+
+add_library(lamina_volume STATIC
+  src/itk_io.cpp
+  src/volume_io.cpp)
+add_library(lamina::volume ALIAS lamina_volume)
+target_include_directories(lamina_volume PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# ITK stays private: no public header includes it, so dependants do not pay its compile time.
+target_include_directories(lamina_volume SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
+target_link_libraries(lamina_volume
+  PUBLIC lamina::imaging
+  PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB nlohmann_json::nlohmann_json Threads::Threads lamina::warnings)
+target_compile_features(lamina_volume PUBLIC cxx_std_17)
+set_target_properties(lamina_volume PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+if(LAMINA_BUILD_TESTS)
+  add_executable(lamina_volume_tests
+    tests/volume_io_test.cpp)
+  target_link_libraries(lamina_volume_tests PRIVATE lamina::volume GTest::gtest_main
+                        nlohmann_json::nlohmann_json lamina::warnings)
+  target_compile_definitions(lamina_volume_tests PRIVATE
+    LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
+  # Generous timeout: the DICOM and real-CT cases do real file I/O on a shared machine.
+  gtest_discover_tests(lamina_volume_tests PROPERTIES TIMEOUT 300 DISCOVERY_TIMEOUT 60)
+endif()
+

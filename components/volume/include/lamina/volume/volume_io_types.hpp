@@ -1,0 +1,54 @@
+// Plain types of the volume I/O API (no Eigen, no ITK): errors, progress and warning callbacks,
+// formats, load options and the load report. Split from volume_io.hpp so that the one ITK
+// translation unit can use them without pulling in the system Eigen next to ITK's own copy.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace lamina::volume {
+
+class VolumeError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// fraction in [0, 1], non-decreasing within one load; stage is a short human label.
+using ProgressFn = std::function<void(double fraction, const std::string& stage)>;
+// Non-fatal conversions the caller should know about (e.g. float voxels rounded to int16).
+using WarningFn = std::function<void(const std::string& message)>;
+
+enum class VolumeFormat { kNrrd, kNifti, kNiftiGz, kMetaImage, kDicomSeries };
+
+std::string to_string(VolumeFormat format);
+
+struct LoadOptions {
+  // For a DICOM folder holding several series: which one to load (SeriesInstanceUID, or the
+  // identifier listed in the error message). Empty means "the only series there is".
+  std::string dicom_series_uid;
+  ProgressFn progress;
+  WarningFn warning;
+};
+
+// What load_volume found out about the source, beyond the voxels.
+struct LoadReport {
+  VolumeFormat format = VolumeFormat::kNrrd;
+  std::string source_pixel_type;  // as stored on disk, e.g. "short", "float", "unsigned char"
+  std::string dicom_series_uid;   // DICOM only
+  std::size_t file_count = 1;     // DICOM: number of slices read
+  std::vector<std::string> warnings;
+};
+
+struct DicomSeriesWriteOptions {
+  std::string series_instance_uid;  // empty: a fresh "2.25.<n>" UID
+  std::string study_instance_uid;   // empty: a fresh "2.25.<n>" UID
+  std::string file_prefix = "slice";
+  int series_number = 1;
+  std::string modality = "CT";
+  std::string series_description = "lamina";
+};
+
+}  // namespace lamina::volume
