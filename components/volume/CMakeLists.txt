@@ -11,7 +11,9 @@ find_package(ZLIB REQUIRED)
 
 add_library(lamina_volume STATIC
   src/itk_io.cpp
-  src/volume_io.cpp)
+  src/volume_io.cpp
+  src/phantom.cpp
+  src/commands.cpp)
 add_library(lamina::volume ALIAS lamina_volume)
 target_include_directories(lamina_volume PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # ITK stays private: no public header includes it, so dependants do not pay its compile time.
@@ -24,7 +26,10 @@ set_target_properties(lamina_volume PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 if(LAMINA_BUILD_TESTS)
   add_executable(lamina_volume_tests
-    tests/volume_io_test.cpp)
+    tests/volume_io_test.cpp
+    tests/phantom_test.cpp
+    tests/commands_test.cpp
+    tests/real_ct_test.cpp)
   target_link_libraries(lamina_volume_tests PRIVATE lamina::volume GTest::gtest_main
                         nlohmann_json::nlohmann_json lamina::warnings)
   target_compile_definitions(lamina_volume_tests PRIVATE
