@@ -38,3 +38,8 @@ if(LAMINA_BUILD_TESTS)
   gtest_discover_tests(lamina_volume_tests PROPERTIES TIMEOUT 300 DISCOVERY_TIMEOUT 60)
 endif()
 
+if(LAMINA_BUILD_BENCHMARKS)
+  add_executable(lamina_volume_bench bench/volume_io_bench.cpp)
+  target_link_libraries(lamina_volume_bench PRIVATE lamina::volume benchmark::benchmark
+                        lamina::warnings)
+endif()
