@@ -4,10 +4,19 @@ add_library(lamina::probe ALIAS lamina_probe)
 target_include_directories(lamina_probe PUBLIC tools/probe)
 target_link_libraries(lamina_probe PUBLIC lamina::core lamina::idl PRIVATE lamina::warnings)
 
+add_library(lamina_volume_sink STATIC tools/volume_sink/volume_sink.cpp)
+target_include_directories(lamina_volume_sink PUBLIC tools/volume_sink)
+target_link_libraries(lamina_volume_sink PUBLIC lamina::core PRIVATE lamina::imaging_dds lamina::volume
+                      nlohmann_json::nlohmann_json lamina::warnings)
+
 add_executable(lamina
   lamina/main.cpp
   lamina/cmd_run.cpp
   lamina/cmd_discovery.cpp
+  lamina/cmd_volume.cpp
+  lamina/cmd_bench.cpp
   lamina/register_all.cpp)
-target_link_libraries(lamina PRIVATE lamina::core_dds lamina::probe CLI11::CLI11 lamina::warnings)
+target_link_libraries(lamina PRIVATE lamina::core_dds lamina::probe lamina_volume_sink lamina::volume_component
+                      lamina::volume CLI11::CLI11 lamina::warnings)
+target_compile_definitions(lamina PRIVATE LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 set_target_properties(lamina PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -17,6 +17,8 @@ void add_run_command(CLI::App& app, Action& action, const core::ComponentRegistr
 void add_components_command(CLI::App& app, Action& action, const core::ComponentRegistry& registry);
 void add_topics_command(CLI::App& app, Action& action);
 void add_echo_command(CLI::App& app, Action& action);
+void add_volume_commands(CLI::App& app, Action& action);
+void add_bench_command(CLI::App& app, Action& action);
 
 // Every component type this executable can host.
 void register_all_components(core::ComponentRegistry& registry);

@@ -2,12 +2,16 @@
 
 #include <cstdlib>
 
+#include "lamina/volume/volume_component.hpp"
 #include "probe.hpp"
+#include "volume_sink.hpp"
 
 namespace lamina::app {
 
 void register_all_components(core::ComponentRegistry& registry) {
   probe::register_components(registry);
+  volume::register_components(registry);
+  tools::register_volume_sink(registry);
 }
 
 int resolve_domain(int cli_value) {

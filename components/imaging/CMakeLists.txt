@@ -6,9 +6,13 @@ add_library(lamina_imaging STATIC
   src/bounding_box.cpp)
 add_library(lamina::imaging ALIAS lamina_imaging)
 target_include_directories(lamina_imaging PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# xxHash (Debian libxxhash-dev) for the volume checksum.
+find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
+find_library(XXHASH_LIBRARY xxhash REQUIRED)
+target_include_directories(lamina_imaging SYSTEM PRIVATE ${XXHASH_INCLUDE_DIR})
 target_link_libraries(lamina_imaging
   PUBLIC Eigen3::Eigen
-  PRIVATE nlohmann_json::nlohmann_json lamina::warnings)
+  PRIVATE nlohmann_json::nlohmann_json ${XXHASH_LIBRARY} lamina::warnings)
 target_compile_features(lamina_imaging PUBLIC cxx_std_17)
 set_target_properties(lamina_imaging PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
@@ -21,3 +25,6 @@ if(LAMINA_BUILD_TESTS)
                         lamina::warnings)
   gtest_discover_tests(lamina_imaging_tests)
 endif()
+
+# Glue: volumes to and from VolumeInfo/VolumeChunk (knows the IDL types; not the algorithms).
+add_subdirectory(dds)

@@ -24,6 +24,13 @@ target_link_libraries(lamina_volume
 target_compile_features(lamina_volume PUBLIC cxx_std_17)
 set_target_properties(lamina_volume PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# Glue: the `volume` component (ports lamina/volume/info and lamina/volume/chunks).
+add_library(lamina_volume_component STATIC src/volume_component.cpp)
+add_library(lamina::volume_component ALIAS lamina_volume_component)
+target_link_libraries(lamina_volume_component
+  PUBLIC lamina::core
+  PRIVATE lamina::volume lamina::imaging_dds nlohmann_json::nlohmann_json lamina::warnings)
+
 if(LAMINA_BUILD_TESTS)
   add_executable(lamina_volume_tests
     tests/volume_io_test.cpp

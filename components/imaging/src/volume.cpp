@@ -1,5 +1,9 @@
 #include "lamina/imaging/volume.hpp"
 
+#include <sys/mman.h>
+
+#include <xxhash.h>
+
 #include <Eigen/Dense>
 
 #include <algorithm>
@@ -58,7 +62,7 @@ void validate_geometry(const Dims& dims, const Eigen::Vector3d& spacing_mm,
 
 Volume::Volume(const Dims& dims, const Eigen::Vector3d& spacing_mm,
                const Eigen::Vector3d& origin_mm, const Eigen::Matrix3d& direction,
-               std::vector<std::int16_t> voxels)
+               VoxelBuffer voxels)
     : dims_(dims), spacing_mm_(spacing_mm), origin_mm_(origin_mm), direction_(direction) {
   validate_geometry(dims, spacing_mm, origin_mm, direction);
   const std::size_t expected = static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
@@ -184,30 +188,30 @@ PhysicalBounds Volume::physical_bounds_of_voxel_edges() const {
 }
 
 std::string Volume::checksum() const {
-  // Feed each voxel as (low byte, high byte) explicitly: the result does not depend on the
-  // host's byte order.
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  constexpr std::uint64_t kPrime = 0x100000001b3ULL;
-  for (const std::int16_t v : voxels_) {
-    const auto u = static_cast<std::uint16_t>(v);
-    h = (h ^ (u & 0xffu)) * kPrime;
-    h = (h ^ (u >> 8)) * kPrime;
-  }
-  return format_checksum(h);
+  static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the checksum is defined over little-endian voxel bytes");
+  return format_checksum(xxh3_64(voxels_.data(), voxels_.size() * sizeof(std::int16_t)));
 }
 
-std::uint64_t fnv1a64(const void* data, std::size_t size_bytes, std::uint64_t state) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (std::size_t n = 0; n < size_bytes; ++n) {
-    state = (state ^ p[n]) * 0x100000001b3ULL;
-  }
-  return state;
-}
+std::uint64_t xxh3_64(const void* data, std::size_t size_bytes) { return XXH3_64bits(data, size_bytes); }
 
-std::string format_checksum(std::uint64_t fnv1a64_value) {
+std::string format_checksum(std::uint64_t xxh3_64_value) {
   char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(fnv1a64_value));
-  return std::string("fnv1a64:") + buf;
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(xxh3_64_value));
+  return std::string("xxh3_64:") + buf;
+}
+
+VoxelBuffer allocate_voxels(std::size_t count) {
+  VoxelBuffer v;
+  v.reserve(count);
+  // Ask for transparent huge pages before the first touch: on this VM faulting in 128 MiB of
+  // 4 KiB pages takes ~330 ms, of 2 MiB pages ~20 ms. Advice only; harmless where unsupported.
+  constexpr std::uintptr_t kHuge = std::uintptr_t{1} << 21;
+  const auto begin = reinterpret_cast<std::uintptr_t>(v.data());
+  const auto end = begin + count * sizeof(std::int16_t);
+  const auto aligned = (begin + kHuge - 1) & ~(kHuge - 1);
+  if (end > aligned + kHuge) ::madvise(reinterpret_cast<void*>(aligned), (end - aligned) & ~(kHuge - 1), MADV_HUGEPAGE);
+  v.resize(count);  // no touch: pages fault in as the caller fills them
+  return v;
 }
 
 }  // namespace lamina::imaging

@@ -89,7 +89,7 @@ TEST(Volume, RejectsBadGeometry) {
   sheared(0, 1) = 0.1;
   EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, sheared), std::invalid_argument);
   EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, 2.0 * I), std::invalid_argument);
-  EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, I, std::vector<std::int16_t>(7)),
+  EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, I, VoxelBuffer(7)),
                std::invalid_argument);
   try {
     Volume({2, 2, 2}, {1, 0, 1}, {0, 0, 0}, I);
@@ -124,17 +124,16 @@ TEST(Volume, PhysicalBoundsIsHullOfCorners) {
   EXPECT_TRUE(e.max_mm.isApprox(Eigen::Vector3d(10.125, 25.25, 35), 1e-12));
 }
 
-TEST(Volume, ChecksumIsFnv1aOverLittleEndianBytes) {
-  // Reference vectors from the FNV specification.
-  EXPECT_EQ(fnv1a64("", 0), 0xcbf29ce484222325ULL);
-  EXPECT_EQ(fnv1a64("a", 1), 0xaf63dc4c8601ec8cULL);
-  EXPECT_EQ(fnv1a64("foobar", 6), 0x85944171f73967e8ULL);
+TEST(Volume, ChecksumIsXxh3OverLittleEndianBytes) {
+  // Reference value of XXH3-64 (seed 0) for the empty input, from the xxHash sanity tests.
+  EXPECT_EQ(xxh3_64("", 0), 0x2D06800538D394C2ULL);
+  EXPECT_NE(xxh3_64("a", 1), xxh3_64("b", 1));
   Volume v({2, 1, 1}, {1, 1, 1}, {0, 0, 0}, Eigen::Matrix3d::Identity());
   v(0, 0, 0) = 0x6261;  // bytes 'a','b'
   v(1, 0, 0) = -2;      // bytes 0xfe, 0xff
   const unsigned char bytes[] = {'a', 'b', 0xfe, 0xff};
-  EXPECT_EQ(v.checksum(), format_checksum(fnv1a64(bytes, 4)));
-  EXPECT_EQ(v.checksum().rfind("fnv1a64:", 0), 0u);
+  EXPECT_EQ(v.checksum(), format_checksum(xxh3_64(bytes, 4)));
+  EXPECT_EQ(v.checksum().rfind("xxh3_64:", 0), 0u);
   EXPECT_EQ(v.checksum().size(), 8u + 16u);
   const std::string before = v.checksum();
   v(1, 0, 0) = -3;

@@ -77,7 +77,7 @@ int main(int argc, char** argv) {
     lamina::imaging::Volume part(
         {volume.dims()[0], volume.dims()[1], slices}, volume.spacing_mm(), volume.origin_mm(),
         volume.direction(),
-        std::vector<std::int16_t>(volume.data(),
+        lamina::imaging::VoxelBuffer(volume.data(),
                                   volume.data() + std::size_t(volume.dims()[0]) *
                                                       volume.dims()[1] * slices));
     t0 = std::chrono::steady_clock::now();

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "lamina/imaging/voxel_buffer.hpp"
+
 namespace lamina::volume::detail {
 
 struct RawGeometry {
@@ -21,7 +23,7 @@ struct RawGeometry {
 
 struct RawVolume {
   RawGeometry geometry;
-  std::vector<std::int16_t> voxels;
+  imaging::VoxelBuffer voxels;
 };
 
 // All throw VolumeError with one line naming the path.

@@ -521,7 +521,7 @@ RawVolume load_file(const std::string& path, VolumeFormat format, const LoadOpti
   check_geometry(path, g);
 
   const std::string source_type = itk::ImageIOBase::GetComponentTypeAsString(ctype);
-  std::vector<std::int16_t>& voxels = out.voxels;
+  imaging::VoxelBuffer& voxels = out.voxels;
   voxels.resize(n);
   report_progress(options.progress, 0.05, "reading voxels");
   try {

@@ -307,7 +307,7 @@ TEST_F(VolumeIoTest, FloatVoxelsAreRoundedAndClampedWithAWarning) {
   LoadReport report;
   const Volume v = load_volume(path("f.mha"), options, &report);
   EXPECT_EQ(report.source_pixel_type, "float");
-  const std::vector<std::int16_t> expected = {1, -3, 32767, -32768, 2, 0, 100, -1000};
+  const lamina::imaging::VoxelBuffer expected = {1, -3, 32767, -32768, 2, 0, 100, -1000};
   EXPECT_EQ(v.voxels(), expected);  // 2.5 rounds to even
   ASSERT_EQ(warnings.size(), 2u);
   EXPECT_NE(warnings[0].find("rounded"), std::string::npos) << warnings[0];

@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "lamina/imaging/voxel_buffer.hpp"
+
 namespace lamina::imaging {
 
 using Dims = std::array<std::uint32_t, 3>;
@@ -38,7 +40,7 @@ class Volume {
   // (tolerance kDirectionTolerance, loose enough for NIfTI's float32 matrices), or a voxel
   // vector whose size does not match dims.
   Volume(const Dims& dims, const Eigen::Vector3d& spacing_mm, const Eigen::Vector3d& origin_mm,
-         const Eigen::Matrix3d& direction, std::vector<std::int16_t> voxels);
+         const Eigen::Matrix3d& direction, VoxelBuffer voxels);
   // Same, with every voxel set to fill_value.
   Volume(const Dims& dims, const Eigen::Vector3d& spacing_mm, const Eigen::Vector3d& origin_mm,
          const Eigen::Matrix3d& direction, std::int16_t fill_value = 0);
@@ -73,7 +75,7 @@ class Volume {
   std::int16_t at(std::uint32_t i, std::uint32_t j, std::uint32_t k) const;
   std::int16_t& at(std::uint32_t i, std::uint32_t j, std::uint32_t k);
 
-  const std::vector<std::int16_t>& voxels() const { return voxels_; }
+  const VoxelBuffer& voxels() const { return voxels_; }
   // Mutable access to the voxel values; the size is fixed by dims, so no vector is exposed.
   std::int16_t* data() { return voxels_.data(); }
   const std::int16_t* data() const { return voxels_.data(); }
@@ -91,7 +93,8 @@ class Volume {
   PhysicalBounds physical_bounds() const;
   PhysicalBounds physical_bounds_of_voxel_edges() const;
 
-  // 64-bit FNV-1a over the voxel bytes in little-endian order, as "fnv1a64:<16 hex digits>".
+  // XXH3-64 (libxxhash) over the voxel bytes in little-endian order, as "xxh3_64:<16 hex
+  // digits>": ~10 GB/s, so every receiver of a 128 MiB volume can afford to verify it.
   // Stable across runs and platforms; the same string travels in VolumeInfo.checksum.
   std::string checksum() const;
 
@@ -104,12 +107,12 @@ class Volume {
   Eigen::Matrix3d direction_;
   Eigen::Matrix3d index_to_physical_;  // direction * diag(spacing)
   Eigen::Matrix3d physical_to_index_;  // its inverse
-  std::vector<std::int16_t> voxels_;
+  VoxelBuffer voxels_;
 };
 
-// FNV-1a 64 over raw bytes; exposed so that chunked receivers can verify a reassembled volume.
-std::uint64_t fnv1a64(const void* data, std::size_t size_bytes,
-                      std::uint64_t state = 0xcbf29ce484222325ULL);
-std::string format_checksum(std::uint64_t fnv1a64_value);
+// XXH3-64 over raw bytes, and its text form as Volume::checksum() writes it.
+std::uint64_t xxh3_64(const void* data, std::size_t size_bytes);
+std::string format_checksum(std::uint64_t xxh3_64_value);
+
 
 }  // namespace lamina::imaging
