@@ -3,7 +3,7 @@
 
 #include "commands.hpp"
 #include "lamina/volume/commands.hpp"
-#include "lamina/volume/phantom.hpp"
+#include "lamina/volume/phantom_files.hpp"
 
 namespace lamina::app {
 

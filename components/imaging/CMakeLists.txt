@@ -3,7 +3,8 @@
 add_library(lamina_imaging STATIC
   src/volume.cpp
   src/window.cpp
-  src/bounding_box.cpp)
+  src/bounding_box.cpp
+  src/phantom.cpp)
 add_library(lamina::imaging ALIAS lamina_imaging)
 target_include_directories(lamina_imaging PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # xxHash (Debian libxxhash-dev) for the volume checksum.
@@ -12,7 +13,7 @@ find_library(XXHASH_LIBRARY xxhash REQUIRED)
 target_include_directories(lamina_imaging SYSTEM PRIVATE ${XXHASH_INCLUDE_DIR})
 target_link_libraries(lamina_imaging
   PUBLIC Eigen3::Eigen
-  PRIVATE nlohmann_json::nlohmann_json ${XXHASH_LIBRARY} lamina::warnings)
+  PRIVATE nlohmann_json::nlohmann_json ${XXHASH_LIBRARY} Threads::Threads lamina::warnings)
 target_compile_features(lamina_imaging PUBLIC cxx_std_17)
 set_target_properties(lamina_imaging PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

@@ -12,7 +12,7 @@ find_package(ZLIB REQUIRED)
 add_library(lamina_volume STATIC
   src/itk_io.cpp
   src/volume_io.cpp
-  src/phantom.cpp
+  src/phantom_files.cpp
   src/commands.cpp)
 add_library(lamina::volume ALIAS lamina_volume)
 target_include_directories(lamina_volume PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

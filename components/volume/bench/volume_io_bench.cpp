@@ -2,7 +2,7 @@
 // large, noisy field of view, so that compression behaves like real CT rather than zeros).
 // The files are written once to a temporary folder before the benchmarks run; write times are
 // printed too. Environment: LAMINA_BENCH_DICOM_SLICES overrides the DICOM slice count.
-#include "lamina/volume/phantom.hpp"
+#include "lamina/volume/phantom_files.hpp"
 #include "lamina/volume/volume_io.hpp"
 
 #include <benchmark/benchmark.h>

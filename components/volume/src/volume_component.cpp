@@ -11,7 +11,7 @@
 #include <spdlog/spdlog.h>
 
 #include "lamina/imaging_dds/volume_transport.hpp"
-#include "lamina/volume/phantom.hpp"
+#include "lamina/volume/phantom_files.hpp"
 #include "lamina/volume/volume_io.hpp"
 #include "volumePubSubTypes.h"
 

@@ -1,4 +1,4 @@
-#include "lamina/volume/phantom.hpp"
+#include "lamina/volume/phantom_files.hpp"
 #include "lamina/volume/volume_io.hpp"
 
 #include <gtest/gtest.h>

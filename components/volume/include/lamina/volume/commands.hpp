@@ -6,7 +6,7 @@
 // Progress of long loads goes to err only when err is std::cerr and stderr is a terminal.
 #pragma once
 
-#include "lamina/volume/phantom.hpp"
+#include "lamina/volume/phantom_files.hpp"
 
 #include <ostream>
 #include <string>

@@ -12,6 +12,8 @@
 // The model is defined analytically in physical space; voxels are obtained by evaluating it at
 // the voxel centres' physical positions (supersampled at tissue boundaries for partial volume),
 // so any spacing (anisotropic) and any direction (oblique) give the same anatomy in frame I.
+// It lives on the ground floor (imaging) so that every component's tests can use it; writing
+// it to files (ITK) is the volume component's job (lamina/volume/phantom_files.hpp).
 #pragma once
 
 #include "lamina/imaging/bounding_box.hpp"
@@ -23,7 +25,7 @@
 #include <cstdint>
 #include <string>
 
-namespace lamina::volume {
+namespace lamina::imaging {
 
 struct PhantomOptions {
   Eigen::Vector3d spacing_mm = Eigen::Vector3d::Constant(0.3);
@@ -108,14 +110,14 @@ class PhantomModel {
   static Eigen::Vector3d block_size_mm() { return Eigen::Vector3d(13.0, 20.0, 11.0); }
 
   // --- Voxel grid.
-  const imaging::Dims& dims() const { return dims_; }
+  const Dims& dims() const { return dims_; }
   const Eigen::Vector3d& origin_mm() const { return origin_mm_; }
   Eigen::Matrix4d T_image_voxel() const;
 
   // Box over the central part of the left hemilamina (clear of the spinous process and the
   // pedicles, so every light inside its footprint hits the lamina and nothing else), +z_box =
   // +z_A, with 3 mm margin above the highest upper and below the lowest lower surface point.
-  imaging::BoundingBox default_box() const;
+  BoundingBox default_box() const;
 
   // Everything needed to re-evaluate the ground truth (see README, "ground_truth.json").
   std::string ground_truth_json() const;
@@ -132,24 +134,12 @@ class PhantomModel {
   Eigen::Matrix4d T_image_markerR_;
   std::array<Eigen::Vector3d, 6> balls_marker_;
   std::array<Eigen::Vector3d, 6> balls_anat_;
-  imaging::Dims dims_{};
+  Dims dims_{};
   Eigen::Vector3d origin_mm_;
 };
 
 // Voxelises the model (deterministic for a given options.seed, whatever the thread count).
-imaging::Volume generate_phantom(const PhantomOptions& options);
-imaging::Volume generate_phantom(const PhantomModel& model);
+Volume generate_phantom(const PhantomOptions& options);
+Volume generate_phantom(const PhantomModel& model);
 
-enum class PhantomFormat { kNrrd, kNiftiGz };
-
-struct PhantomFiles {
-  std::string volume_path;        // phantom.nrrd or phantom.nii.gz
-  std::string ground_truth_path;  // ground_truth.json
-  std::string box_path;           // box.json (docs/BOX_FORMAT.md)
-};
-
-// Creates out_dir if needed and writes the three files. Throws VolumeError / invalid_argument.
-PhantomFiles write_phantom(const PhantomOptions& options, const std::string& out_dir,
-                           PhantomFormat format = PhantomFormat::kNrrd);
-
-}  // namespace lamina::volume
+}  // namespace lamina::imaging

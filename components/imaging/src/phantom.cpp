@@ -1,6 +1,5 @@
-#include "lamina/volume/phantom.hpp"
+#include "lamina/imaging/phantom.hpp"
 
-#include "lamina/volume/volume_io.hpp"
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
@@ -17,7 +16,7 @@
 #include <thread>
 #include <vector>
 
-namespace lamina::volume {
+namespace lamina::imaging {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -384,7 +383,7 @@ double PhantomModel::hu_at_anat(const Eigen::Vector3d& p) const {
   return PhantomIntensities::kAir;
 }
 
-imaging::BoundingBox PhantomModel::default_box() const {
+BoundingBox PhantomModel::default_box() const {
   const double xs = 3.5, xe = 10.0, ys = -6.0, ye = 6.0;
   double zmin = std::numeric_limits<double>::infinity();
   double zmax = -zmin;
@@ -394,7 +393,7 @@ imaging::BoundingBox PhantomModel::default_box() const {
       zmax = std::max(zmax, upper_surface_z(x, y));
     }
   }
-  imaging::BoundingBox box;
+  BoundingBox box;
   box.box_id = "lamina";
   // Rounded outward to 0.1 mm so the file reads well; margins stay >= 3 mm.
   box.bounds_mm = {xs, xe, ys, ye, std::floor((zmin - 3.0) * 10.0) / 10.0,
@@ -459,8 +458,8 @@ std::string PhantomModel::ground_truth_json() const {
                              {"block_size_mm", vec_json(block_size_mm())},
                              {"ball_diameter_mm", ball_diameter_mm()},
                              {"balls", balls}};
-  const imaging::BoundingBox box = default_box();
-  j["default_box"] = json::parse(imaging::box_to_json(box));
+  const BoundingBox box = default_box();
+  j["default_box"] = json::parse(box_to_json(box));
   j["up_direction_image"] = vec_json(up_direction_image());
   return j.dump(2) + "\n";
 }
@@ -470,7 +469,7 @@ std::string PhantomModel::ground_truth_json() const {
 
 namespace {
 
-void blur_axis(std::vector<float>& data, const imaging::Dims& dims, int axis, double sigma_vox) {
+void blur_axis(std::vector<float>& data, const Dims& dims, int axis, double sigma_vox) {
   if (sigma_vox < 0.05) return;
   const int radius = static_cast<int>(std::ceil(3.0 * sigma_vox));
   std::vector<float> kernel(2 * radius + 1);
@@ -511,13 +510,13 @@ void blur_axis(std::vector<float>& data, const imaging::Dims& dims, int axis, do
 
 }  // namespace
 
-imaging::Volume generate_phantom(const PhantomOptions& options) {
+Volume generate_phantom(const PhantomOptions& options) {
   return generate_phantom(PhantomModel(options));
 }
 
-imaging::Volume generate_phantom(const PhantomModel& model) {
+Volume generate_phantom(const PhantomModel& model) {
   const PhantomOptions& o = model.options();
-  const imaging::Dims dims = model.dims();
+  const Dims dims = model.dims();
   const std::size_t nx = dims[0], ny = dims[1], nz = dims[2];
   const std::size_t n = nx * ny * nz;
   // Voxel index -> frame A, as one affine map.
@@ -621,7 +620,7 @@ imaging::Volume generate_phantom(const PhantomModel& model) {
   }
   // Noise (own Box-Muller on mt19937_64, one generator per slice seeded from the seed and the
   // slice index): identical output whatever the thread count.
-  imaging::Volume vol(dims, o.spacing_mm, model.origin_mm(), o.direction);
+  Volume vol(dims, o.spacing_mm, model.origin_mm(), o.direction);
   std::int16_t* out = vol.data();
   parallel_for(static_cast<std::uint32_t>(nz), [&](std::uint32_t k) {
     std::mt19937_64 rng(splitmix64(o.seed * 0x9e3779b97f4a7c15ULL + k + 1));
@@ -652,31 +651,4 @@ imaging::Volume generate_phantom(const PhantomModel& model) {
   return vol;
 }
 
-PhantomFiles write_phantom(const PhantomOptions& options, const std::string& out_dir,
-                           PhantomFormat format) {
-  namespace fs = std::filesystem;
-  const PhantomModel model(options);
-  std::error_code ec;
-  fs::create_directories(out_dir, ec);
-  if (ec) throw VolumeError("'" + out_dir + "': cannot create folder (" + ec.message() + ")");
-  PhantomFiles files;
-  const fs::path dir(out_dir);
-  files.volume_path =
-      (dir / (format == PhantomFormat::kNrrd ? "phantom.nrrd" : "phantom.nii.gz")).string();
-  files.ground_truth_path = (dir / "ground_truth.json").string();
-  files.box_path = (dir / "box.json").string();
-  save_volume(generate_phantom(model), files.volume_path);
-  {
-    std::ofstream gt(files.ground_truth_path, std::ios::binary | std::ios::trunc);
-    gt << model.ground_truth_json();
-    if (!gt) throw VolumeError("'" + files.ground_truth_path + "': cannot write");
-  }
-  try {
-    imaging::save_box_json(model.default_box(), files.box_path);
-  } catch (const std::exception& e) {
-    throw VolumeError(e.what());
-  }
-  return files;
-}
-
-}  // namespace lamina::volume
+}  // namespace lamina::imaging
