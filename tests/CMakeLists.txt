@@ -17,3 +17,16 @@ target_compile_definitions(lamina_dds_tests PRIVATE
   LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 add_dependencies(lamina_dds_tests lamina)
 gtest_discover_tests(lamina_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS dds)
+
+# Several "PCs" on this machine: network namespaces joined by veth links (root; skipped otherwise).
+add_executable(lamina_multihost_tests
+  multihost/netns.cpp
+  multihost/volume_across_hosts_test.cpp)
+target_include_directories(lamina_multihost_tests PRIVATE multihost)
+target_link_libraries(lamina_multihost_tests PRIVATE lamina::imaging lamina_test_support GTest::gtest_main
+                      nlohmann_json::nlohmann_json lamina::warnings)
+target_compile_definitions(lamina_multihost_tests PRIVATE
+  LAMINA_EXE="$<TARGET_FILE:lamina>"
+  LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
+add_dependencies(lamina_multihost_tests lamina)
+gtest_discover_tests(lamina_multihost_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180 LABELS multihost)

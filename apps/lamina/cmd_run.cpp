@@ -36,6 +36,9 @@ int run(const RunOptions& o, const core::ComponentRegistry& registry) {
     spec.domain_id = resolve_domain(-1);
   }
   if (!o.profile.empty()) spec.participant_profile = o.profile;
+  // Data-sharing needs one shared-memory domain; across PCs it cannot work, and between
+  // network namespaces on one machine it would silently bypass the network.
+  if (spec.participant_profile != "loopback") spec.data_sharing = false;
 
   // SIGINT/SIGTERM are taken by a dedicated thread (sigwait), never by an async handler, so
   // shutdown runs the normal, orderly path. Block them before any DDS thread exists.

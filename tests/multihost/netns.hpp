@@ -1,0 +1,38 @@
+// Test hosts on one machine: network namespaces joined by veth links, made and removed by the
+// test itself (addresses exist only inside these namespaces). Needs root and iproute2; tests
+// skip cleanly without them.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace lamina::testing {
+
+class NetnsLab {
+ public:
+  // `hosts` namespaces on one bridge-less star: host 0 is joined to every other by a veth
+  // pair on 10.231.<k>.0/24 (a private range used only inside these namespaces).
+  explicit NetnsLab(const std::string& tag, int hosts);
+  ~NetnsLab();
+  NetnsLab(const NetnsLab&) = delete;
+  NetnsLab& operator=(const NetnsLab&) = delete;
+
+  static bool available(std::string* why);
+  const std::string& ns(int host) const { return names_.at(static_cast<size_t>(host)); }
+  // argv prefix that runs a command inside host's namespace.
+  std::vector<std::string> exec_in(int host) const;
+  // Cuts (or restores) the link between host 0 and `host`.
+  void set_link(int host, bool up);
+  // Bytes received so far on `host`'s end of its link to host 0 (host >= 1).
+  long long rx_bytes(int host) const;
+  bool ok() const { return ok_; }
+  const std::string& error() const { return error_; }
+
+ private:
+  bool run(const std::string& cmd);
+  std::vector<std::string> names_;
+  bool ok_ = true;
+  std::string error_;
+};
+
+}  // namespace lamina::testing
