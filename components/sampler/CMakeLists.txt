@@ -2,10 +2,14 @@
 add_library(lamina_sampler STATIC
   src/light_grid.cpp
   src/ray_cast.cpp
-  src/sampler.cpp)
+  src/sampler.cpp
+  src/picture.cpp)
+# OpenCV draws the picture; only src/picture.cpp includes it.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 add_library(lamina::sampler ALIAS lamina_sampler)
 target_include_directories(lamina_sampler PUBLIC include)
-target_link_libraries(lamina_sampler PUBLIC lamina::imaging PRIVATE nlohmann_json::nlohmann_json Threads::Threads lamina::warnings)
+target_link_libraries(lamina_sampler PUBLIC lamina::imaging PRIVATE ${OpenCV_LIBS} nlohmann_json::nlohmann_json Threads::Threads lamina::warnings)
+target_include_directories(lamina_sampler SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 if(LAMINA_BUILD_TESTS)
   add_executable(lamina_sampler_tests
@@ -14,4 +18,9 @@ if(LAMINA_BUILD_TESTS)
     tests/phantom_accuracy_test.cpp)
   target_link_libraries(lamina_sampler_tests PRIVATE lamina::sampler GTest::gtest_main lamina::warnings)
   gtest_discover_tests(lamina_sampler_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
+endif()
+
+if(LAMINA_BUILD_BENCHMARKS)
+  add_executable(lamina_sampler_bench bench/sampler_bench.cpp)
+  target_link_libraries(lamina_sampler_bench PRIVATE lamina::sampler benchmark::benchmark lamina::warnings)
 endif()

@@ -47,11 +47,12 @@ RayHit first_crossing(const imaging::Volume& volume, const Eigen::Vector3d& p0, 
   const double step_mm = o.step_voxels * volume.spacing_mm().minCoeff();
   auto field = [&](double t) { return trilinear_at_index(volume, i0 + di * t); };
 
-  auto f_prev = field(0.0);
-  if (!f_prev) {
+  auto f_start = field(0.0);
+  if (!f_start) {
     hit.outcome = RayOutcome::LeavesVolume;
     return hit;
   }
+  std::optional<double> f_prev = f_start;
   if (*f_prev >= iso) {
     hit.outcome = RayOutcome::StartsInside;
     return hit;
@@ -66,26 +67,37 @@ RayHit first_crossing(const imaging::Volume& volume, const Eigen::Vector3d& p0, 
       return hit;
     }
     if (*f >= iso) {
-      // Bracket [t_prev, t] holds the first rise through iso; bisect on the same field.
+      // Bracket [t_prev, t] holds the first rise through iso. Refine on the same field with the
+      // Illinois variant of regula falsi: it keeps the bracket (robust like bisection) and
+      // converges superlinearly on this smooth field (3-5 evaluations to a micrometre).
       double lo = t_prev, hi = t;
-      while (hi - lo > o.tolerance_mm) {
-        const double mid = 0.5 * (lo + hi);
+      double glo = *f_prev - iso, ghi = *f - iso;  // glo < 0 <= ghi
+      int side = 0;
+      for (int iter = 0; iter < 40 && hi - lo > o.tolerance_mm; ++iter) {
+        const double mid = ghi > glo ? lo + (-glo) / (ghi - glo) * (hi - lo) : 0.5 * (lo + hi);
         const auto fm = field(mid);
-        if (fm && *fm >= iso) {
+        const double gm = fm ? *fm - iso : 1.0;
+        if (gm >= 0.0) {
           hi = mid;
+          ghi = gm;
+          if (side == +1) glo *= 0.5;
+          side = +1;
         } else {
           lo = mid;
+          glo = gm;
+          if (side == -1) ghi *= 0.5;
+          side = -1;
         }
+        if (gm == 0.0) break;
       }
-      // Final step: linear interpolation inside the tiny bracket.
-      const double flo = *field(lo), fhi = *field(hi);
-      const double t_hit = fhi > flo ? lo + (iso - flo) / (fhi - flo) * (hi - lo) : hi;
+      const double t_hit = (ghi == 0.0) ? hi : (ghi > glo ? lo + (-glo) / (ghi - glo) * (hi - lo) : hi);
       hit.outcome = RayOutcome::Hit;
       hit.distance_mm = t_hit;
       hit.p_image_mm = p0 + dir * t_hit;
       return hit;
     }
     t_prev = t;
+    f_prev = f;
   }
   hit.outcome = RayOutcome::NoCrossing;
   return hit;

@@ -13,7 +13,7 @@ namespace lamina::sampler {
 
 struct RayCastOptions {
   double step_voxels = 0.5;         // march step in voxels (of the smallest spacing)
-  double tolerance_mm = 1e-4;       // bisection stops below this bracket length
+  double tolerance_mm = 1e-4;       // refinement stops below this bracket length
 };
 
 enum class RayOutcome { Hit, NoCrossing, StartsInside, LeavesVolume };
