@@ -19,6 +19,7 @@ void add_topics_command(CLI::App& app, Action& action);
 void add_echo_command(CLI::App& app, Action& action);
 void add_volume_commands(CLI::App& app, Action& action);
 void add_bench_command(CLI::App& app, Action& action);
+void add_register_command(CLI::App& app, Action& action);
 
 // Every component type this executable can host.
 void register_all_components(core::ComponentRegistry& registry);
