@@ -19,6 +19,6 @@ add_executable(lamina
   lamina/cmd_register.cpp
   lamina/register_all.cpp)
 target_link_libraries(lamina PRIVATE lamina::core_dds lamina::probe lamina_volume_sink lamina::volume_component
-                      lamina::volume lamina::sampler lamina::sampler_component lamina::registration CLI11::CLI11 lamina::warnings)
+                      lamina::volume lamina::sampler lamina::sampler_component lamina::registration lamina::registration_component CLI11::CLI11 lamina::warnings)
 target_compile_definitions(lamina PRIVATE LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 set_target_properties(lamina PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -2,6 +2,7 @@
 
 #include <cstdlib>
 
+#include "lamina/registration/registration_component.hpp"
 #include "lamina/sampler/sampler_component.hpp"
 #include "lamina/volume/volume_component.hpp"
 #include "probe.hpp"
@@ -14,6 +15,7 @@ void register_all_components(core::ComponentRegistry& registry) {
   volume::register_components(registry);
   tools::register_volume_sink(registry);
   sampler::register_components(registry);
+  registration::register_components(registry);
 }
 
 int resolve_domain(int cli_value) {

@@ -29,7 +29,18 @@ target_link_libraries(lamina_registration PRIVATE ${LAMINA_PCL_LIBRARIES})
 target_compile_features(lamina_registration PUBLIC cxx_std_17)
 set_target_properties(lamina_registration PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# Glue: the `registration` component (volume + tracker poses in, FiducialSet + Registration out).
+add_library(lamina_registration_component STATIC src/registration_component.cpp)
+add_library(lamina::registration_component ALIAS lamina_registration_component)
+target_include_directories(lamina_registration_component PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(lamina_registration_component PUBLIC lamina::core
+                      PRIVATE lamina::registration lamina::imaging_dds lamina::warnings)
+
 if(LAMINA_BUILD_TESTS)
+  add_executable(lamina_registration_component_tests tests/registration_component_test.cpp)
+  target_link_libraries(lamina_registration_component_tests PRIVATE lamina::registration_component
+                        lamina::imaging_dds lamina::core_dds GTest::gtest_main lamina::warnings)
+  gtest_discover_tests(lamina_registration_component_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS dds)
   add_executable(lamina_registration_tests
     tests/rigid_test.cpp
     tests/pivot_test.cpp

@@ -1,0 +1,219 @@
+// Glue: volume and tracker samples in, FiducialSet and Registration out. The work is
+// locate_block_fiducials(), register_paired_points(), predict_tre() and chain_robot_image().
+#include "lamina/registration/registration_component.hpp"
+
+#include <optional>
+
+#include <spdlog/spdlog.h>
+
+#include "lamina/imaging/phantom.hpp"
+#include "lamina/imaging_dds/volume_transport.hpp"
+#include "lamina/registration/chain.hpp"
+#include "lamina/registration/errors.hpp"
+#include "lamina/registration/fiducials.hpp"
+#include "lamina/registration/quality.hpp"
+#include "lamina/registration/rigid.hpp"
+#include "registrationPubSubTypes.h"
+#include "trackerPubSubTypes.h"
+#include "volumePubSubTypes.h"
+
+namespace lamina::registration {
+
+namespace {
+
+lamina::Vector3 to_idl(const Eigen::Vector3d& v) {
+  lamina::Vector3 o;
+  o.x(v.x());
+  o.y(v.y());
+  o.z(v.z());
+  return o;
+}
+
+void to_idl(const Eigen::Isometry3d& T, lamina::Transform4& out) {
+  const Eigen::Matrix4d M = T.matrix();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) out.m()[static_cast<size_t>(4 * r + c)] = M(r, c);
+}
+
+Eigen::Isometry3d pose_of(const lamina::Pose& p) {
+  const auto& q = p.orientation();
+  return isometry_from_pose(Eigen::Vector3d(p.position_mm().x(), p.position_mm().y(), p.position_mm().z()),
+                            {q.w(), q.x(), q.y(), q.z()}, "pose");
+}
+
+class RegistrationComponent : public core::Component {
+ public:
+  explicit RegistrationComponent(core::ComponentContext ctx) : Component(std::move(ctx)) {
+    const auto volume_prefix = params().get<std::string>("volume_prefix", "lamina/volume");
+    fiducials_out_ = &declare_output<lamina::FiducialSetPubSubType>(
+        params().get<std::string>("fiducials_topic", "lamina/registration/fiducials"), "latched");
+    result_out_ = &declare_output<lamina::RegistrationPubSubType>(
+        params().get<std::string>("result_topic", "lamina/registration/result"), "latched");
+    declare_input<lamina::VolumeInfoPubSubType>(volume_prefix + "/info", "latched",
+                                                [this](const lamina::VolumeInfo& i, const core::SampleMeta&) {
+                                                  if (!assembler_.on_info(i)) log().error("{}", assembler_.error());
+                                                  take_volume();
+                                                });
+    declare_input<lamina::VolumeChunkPubSubType>(volume_prefix + "/chunks", "bulk",
+                                                 [this](const lamina::VolumeChunk& c, const core::SampleMeta&) {
+                                                   if (!assembler_.on_chunk(c)) log().error("{}", assembler_.error());
+                                                   take_volume();
+                                                 });
+    core::QosOverrides tracker_rate;
+    tracker_rate.deadline = std::chrono::milliseconds(150);  // 3 periods at 20 Hz (Vicra)
+    declare_input<lamina::ToolPosePubSubType>(
+        params().get<std::string>("tool_pose_topic", "lamina/tracker/tool_pose"), "telemetry",
+        [this](const lamina::ToolPose& p, const core::SampleMeta&) { on_tool_pose(p); }, tracker_rate);
+  }
+
+ protected:
+  void on_configure() override {
+    base_tool_ = params().get<std::string>("base_tool", "M_B");
+    block_tool_ = params().get<std::string>("block_tool", "M_R");
+    average_frames_ = static_cast<std::size_t>(params().get_int("average_frames", 20, 1, 10000));
+    fle_mm_ = params().get_double("fle_mm", 0.25, 0.0, 10.0);
+    max_marker_rms_mm_ = params().get_double("max_marker_rms_mm", 0.5, 0.0, 100.0);
+    if (params().has("target_image_mm")) {
+      const auto t = params().get<std::vector<double>>("target_image_mm", {});
+      if (t.size() != 3) params().fail("target_image_mm", "must be three numbers [x, y, z] in mm");
+      target_image_mm_ = Eigen::Vector3d(t[0], t[1], t[2]);
+    }
+    if (params().has("T_robot_tracker")) {
+      const auto rows = params().get<std::vector<std::vector<double>>>("T_robot_tracker", {});
+      Eigen::Matrix4d M;
+      if (rows.size() != 4) params().fail("T_robot_tracker", "must be 4 rows of 4 numbers");
+      for (int r = 0; r < 4; ++r) {
+        if (rows[static_cast<size_t>(r)].size() != 4) params().fail("T_robot_tracker", "must be 4 rows of 4 numbers");
+        for (int c = 0; c < 4; ++c) M(r, c) = rows[static_cast<size_t>(r)][static_cast<size_t>(c)];
+      }
+      try {
+        T_robot_tracker_ = checked_rigid(M, "T_robot_tracker");
+      } catch (const std::exception& e) {
+        params().fail("T_robot_tracker", e.what());
+      }
+    }
+    fre_tracker_robot_mm_ = params().get_double("fre_tracker_robot_mm", 0.0, 0.0, 100.0);
+    const auto balls = imaging::PhantomModel().ball_centres_marker_mm();
+    block_model_mm_.assign(balls.begin(), balls.end());
+  }
+
+ private:
+  void take_volume() {
+    if (assembler_.state() != imaging::VolumeAssembler::State::Complete) return;
+    volume_id_ = assembler_.info()->volume_id().to_string();
+    const auto volume = assembler_.take_volume();
+    image_fiducials_.clear();
+    ball_sums_.assign(block_model_mm_.size(), Eigen::Vector3d::Zero());
+    frames_used_ = 0;
+    registered_ = false;
+    if (!target_image_mm_) {
+      const auto b = volume->physical_bounds();
+      volume_centre_ = 0.5 * (b.min_mm + b.max_mm);
+    }
+    try {
+      const auto located = locate_block_fiducials(*volume, block_model_mm_);
+      image_fiducials_ = located.match.image_mm;
+      lamina::FiducialSet set;
+      set.header().frame_id("I");
+      set.set_id(volume_id_ + "/block");
+      for (std::size_t k = 0; k < image_fiducials_.size(); ++k) {
+        lamina::Fiducial f;
+        f.id(static_cast<std::uint32_t>(k));
+        f.position_mm(to_idl(image_fiducials_[k]));
+        f.residual_mm(located.match.fit.residuals_mm[k]);
+        set.fiducials().push_back(f);
+      }
+      fiducials_out_->publish(set);
+      log().info("volume '{}': {} block fiducials found, model fit {:.3f} mm RMS", volume_id_, image_fiducials_.size(),
+                 located.match.fit.fre_mm);
+    } catch (const std::exception& e) {
+      log().error("volume '{}': registration block not found: {}", volume_id_, e.what());
+    }
+  }
+
+  void on_tool_pose(const lamina::ToolPose& p) {
+    const std::string id = p.tool_id().to_string();
+    if (id != base_tool_ && id != block_tool_) return;
+    if (p.status() != lamina::TOOL_VALID || p.rms_error_mm() > max_marker_rms_mm_) {
+      (id == base_tool_ ? base_ : block_).reset();  // a missing marker is missing, never stale
+      return;
+    }
+    try {
+      (id == base_tool_ ? base_ : block_) = std::make_pair(p.frame_number(), pose_of(p.pose_camera()));
+    } catch (const std::exception& e) {
+      log().warn("tool '{}' frame {}: unusable pose ({}), ignored", id, p.frame_number(), e.what());
+      (id == base_tool_ ? base_ : block_).reset();
+      return;
+    }
+    // Use a frame only when both markers come from the same tracker frame.
+    if (!base_ || !block_ || base_->first != block_->first || base_->first == last_frame_) return;
+    last_frame_ = base_->first;
+    if (image_fiducials_.empty() || registered_) return;
+    const Eigen::Isometry3d T_N_MR = pose_relative_to_base(base_->second, block_->second);
+    for (std::size_t k = 0; k < block_model_mm_.size(); ++k) ball_sums_[k] += T_N_MR * block_model_mm_[k];
+    if (++frames_used_ >= average_frames_) register_now();
+  }
+
+  void register_now() {
+    Points balls_N;
+    for (const auto& s : ball_sums_) balls_N.push_back(s / static_cast<double>(frames_used_));
+    lamina::Registration out;
+    out.header().frame_id("R");
+    out.registration_id(volume_id_ + "/r" + std::to_string(++count_));
+    try {
+      const auto fit = register_paired_points(image_fiducials_, balls_N, {}, "image fiducials", "tracker fiducials");
+      const Eigen::Vector3d target = target_image_mm_ ? *target_image_mm_ : volume_centre_;
+      const auto tre = predict_tre(image_fiducials_, target, fle_mm_);
+      to_idl(fit.T_target_source, out.T_tracker_image());
+      out.fre_image_tracker_mm(fit.fre_mm);
+      out.predicted_tre_mm(tre.tre_rms_mm);
+      out.fle_mm(fle_mm_);
+      out.target_image_mm(to_idl(target));
+      std::string inputs = "volume=" + volume_id_ + ";tracker_frames=" + std::to_string(frames_used_);
+      if (T_robot_tracker_) {
+        to_idl(*T_robot_tracker_, out.T_robot_tracker());
+        to_idl(chain_robot_image(*T_robot_tracker_, fit.T_target_source), out.T_robot_image());
+        out.fre_tracker_robot_mm(fre_tracker_robot_mm_);
+        out.valid(true);
+        inputs += ";T_robot_tracker=parameter";
+      } else {
+        out.valid(false);  // T_RN unknown: the chain to the robot is not closed
+      }
+      out.inputs(inputs);
+      result_out_->publish(out);
+      registered_ = true;
+      log().info("registration '{}': FRE {:.3f} mm, predicted TRE {:.3f} mm at the target (FLE {:.2f} mm){}",
+                 out.registration_id().to_string(), fit.fre_mm, tre.tre_rms_mm, fle_mm_,
+                 T_robot_tracker_ ? "" : "; no T_robot_tracker, not valid for the robot");
+    } catch (const std::exception& e) {
+      log().error("registration refused: {}", e.what());
+      frames_used_ = 0;
+      ball_sums_.assign(block_model_mm_.size(), Eigen::Vector3d::Zero());
+    }
+  }
+
+  core::Output<lamina::FiducialSet>* fiducials_out_ = nullptr;
+  core::Output<lamina::Registration>* result_out_ = nullptr;
+  imaging::VolumeAssembler assembler_;
+  std::string volume_id_;
+  std::string base_tool_, block_tool_;
+  std::size_t average_frames_ = 20;
+  double fle_mm_ = 0.25, max_marker_rms_mm_ = 0.5, fre_tracker_robot_mm_ = 0.0;
+  std::optional<Eigen::Vector3d> target_image_mm_;
+  Eigen::Vector3d volume_centre_ = Eigen::Vector3d::Zero();
+  std::optional<Eigen::Isometry3d> T_robot_tracker_;
+  Points block_model_mm_, image_fiducials_, ball_sums_;
+  std::optional<std::pair<std::uint32_t, Eigen::Isometry3d>> base_, block_;
+  std::uint32_t last_frame_ = 0xffffffffu;
+  std::size_t frames_used_ = 0;
+  std::size_t count_ = 0;
+  bool registered_ = false;
+};
+
+}  // namespace
+
+void register_components(core::ComponentRegistry& registry) {
+  registry.add<RegistrationComponent>("registration", "finds the block's balls and registers image, tracker and robot");
+}
+
+}  // namespace lamina::registration

@@ -1,0 +1,142 @@
+// The registration component over real Fast DDS: the phantom's volume and simulated tracker
+// poses of M_B and M_R in, FiducialSet and Registration out, with the known T_NI recovered.
+#include <unistd.h>
+
+#include <condition_variable>
+#include <mutex>
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
+#include "lamina/core/host.hpp"
+#include "lamina/imaging/phantom.hpp"
+#include "lamina/imaging_dds/volume_transport.hpp"
+#include "lamina/registration/registration_component.hpp"
+#include "registrationPubSubTypes.h"
+#include "trackerPubSubTypes.h"
+#include "volumePubSubTypes.h"
+
+using namespace std::chrono_literals;
+using namespace lamina;
+
+namespace {
+
+class Bench : public core::Component {
+ public:
+  explicit Bench(core::ComponentContext ctx) : Component(std::move(ctx)) {
+    const auto p = params().require<std::string>("prefix");
+    info = &declare_output<lamina::VolumeInfoPubSubType>(p + "/volume/info", "latched");
+    chunks = &declare_output<lamina::VolumeChunkPubSubType>(p + "/volume/chunks", "bulk");
+    core::QosOverrides rate;
+    rate.deadline = std::chrono::milliseconds(150);
+    poses = &declare_output<lamina::ToolPosePubSubType>(p + "/tool_pose", "telemetry", rate);
+    declare_input<lamina::RegistrationPubSubType>(p + "/result", "latched",
+                                                  [this](const lamina::Registration& r, const core::SampleMeta&) {
+                                                    std::lock_guard<std::mutex> lock(m);
+                                                    results.push_back(r);
+                                                    cv.notify_all();
+                                                  });
+    declare_input<lamina::FiducialSetPubSubType>(p + "/fiducials", "latched",
+                                                 [this](const lamina::FiducialSet& f, const core::SampleMeta&) {
+                                                   std::lock_guard<std::mutex> lock(m);
+                                                   fiducials.push_back(f);
+                                                   cv.notify_all();
+                                                 });
+  }
+  core::Output<lamina::VolumeInfo>* info = nullptr;
+  core::Output<lamina::VolumeChunk>* chunks = nullptr;
+  core::Output<lamina::ToolPose>* poses = nullptr;
+  std::mutex m;
+  std::condition_variable cv;
+  std::vector<lamina::Registration> results;
+  std::vector<lamina::FiducialSet> fiducials;
+};
+
+lamina::ToolPose tool_pose(const std::string& id, std::uint32_t frame, const Eigen::Isometry3d& T_camera_tool) {
+  lamina::ToolPose p;
+  p.tool_id(id);
+  p.status(lamina::TOOL_VALID);
+  p.frame_number(frame);
+  p.rms_error_mm(0.1);
+  const Eigen::Quaterniond q(T_camera_tool.rotation());
+  p.pose_camera().orientation().w(q.w());
+  p.pose_camera().orientation().x(q.x());
+  p.pose_camera().orientation().y(q.y());
+  p.pose_camera().orientation().z(q.z());
+  p.pose_camera().position_mm().x(T_camera_tool.translation().x());
+  p.pose_camera().position_mm().y(T_camera_tool.translation().y());
+  p.pose_camera().position_mm().z(T_camera_tool.translation().z());
+  return p;
+}
+
+Eigen::Isometry3d rigid(double angle, const Eigen::Vector3d& axis, const Eigen::Vector3d& t) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();
+  T.translation() = t;
+  return T;
+}
+
+}  // namespace
+
+TEST(RegistrationComponent, RecoversTheImageToTrackerTransform) {
+  const int domain = 1 + static_cast<int>((::getpid() * 13 + 5) % 200);
+  const std::string prefix = "lamina/test/reg_" + std::to_string(domain);
+  core::ComponentRegistry registry;
+  registration::register_components(registry);
+  registry.add<Bench>("bench", "");
+  core::HostOptions ho;
+  ho.domain_id = domain;
+  ho.heartbeats = false;
+  core::Host host(ho);
+  host.add(registry, {"registration", "registration",
+                      YAML::Load("{volume_prefix: " + prefix + "/volume, tool_pose_topic: " + prefix +
+                                 "/tool_pose, fiducials_topic: " + prefix + "/fiducials, result_topic: " + prefix +
+                                 "/result, average_frames: 5, T_robot_tracker: [[1,0,0,100],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}")});
+  auto& bench = dynamic_cast<Bench&>(host.add(registry, {"bench", "bench", YAML::Load("{prefix: " + prefix + "}")}));
+  host.configure_all();
+  host.start_all();
+
+  const imaging::PhantomModel model{imaging::PhantomOptions{}};
+  const auto volume = imaging::generate_phantom(model);
+  imaging::VolumeDescription d;
+  d.volume_id = "phantom";
+  const auto info = imaging::make_volume_info(volume, d);
+  bench.info->publish(const_cast<lamina::VolumeInfo&>(info));
+  lamina::VolumeChunk chunk;
+  for (std::uint32_t i = 0; i < info.chunk_count(); ++i) {
+    imaging::fill_volume_chunk(volume, info, i, chunk);
+    bench.chunks->publish(chunk);
+  }
+  {
+    std::unique_lock<std::mutex> lock(bench.m);
+    ASSERT_TRUE(bench.cv.wait_for(lock, 30s, [&] { return !bench.fiducials.empty(); })) << "no FiducialSet";
+    EXPECT_EQ(bench.fiducials.front().fiducials().size(), 6u);
+  }
+
+  // Ground truth: where the image sits in the tracker's base-marker frame N.
+  const Eigen::Isometry3d T_N_I = rigid(0.7, {0.3, -1, 0.4}, {120, -40, 900});
+  const Eigen::Isometry3d T_camera_MB = rigid(-0.4, {1, 0.2, 0}, {-50, 30, 1500});
+  const Eigen::Isometry3d T_image_MR(model.T_image_markerR());
+  const Eigen::Isometry3d T_camera_MR = T_camera_MB * T_N_I * T_image_MR;
+  for (std::uint32_t frame = 1; frame <= 200; ++frame) {
+    auto b = tool_pose("M_B", frame, T_camera_MB);
+    auto r = tool_pose("M_R", frame, T_camera_MR);
+    bench.poses->publish(b);
+    bench.poses->publish(r);
+    std::unique_lock<std::mutex> lock(bench.m);
+    if (bench.cv.wait_for(lock, 20ms, [&] { return !bench.results.empty(); })) break;
+  }
+  std::unique_lock<std::mutex> lock(bench.m);
+  ASSERT_TRUE(bench.cv.wait_for(lock, 10s, [&] { return !bench.results.empty(); })) << "no Registration";
+  const auto& reg = bench.results.front();
+  Eigen::Matrix4d T;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) T(r, c) = reg.T_tracker_image().m()[static_cast<size_t>(4 * r + c)];
+  // The image fiducials are found to ~0.02 mm; over a ~20 mm block that bounds the transform.
+  const Eigen::Vector3d probe = volume.index_to_physical(Eigen::Vector3d(100, 100, 80));
+  EXPECT_LT((T.topLeftCorner<3, 3>() * probe + T.topRightCorner<3, 1>() - T_N_I * probe).norm(), 0.2);
+  EXPECT_LT(reg.fre_image_tracker_mm(), 0.05);
+  EXPECT_GT(reg.predicted_tre_mm(), 0.0);
+  EXPECT_TRUE(reg.valid());
+  EXPECT_DOUBLE_EQ(reg.T_robot_image().m()[3], T(0, 3) + 100.0);  // chained with T_RN (a pure shift)
+}
