@@ -19,6 +19,13 @@ target_link_libraries(lamina_roi
 target_compile_features(lamina_roi PUBLIC cxx_std_17)
 set_target_properties(lamina_roi PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# Glue: the `roi` component (ports in include/lamina/roi/roi_component.hpp).
+add_library(lamina_roi_component STATIC src/roi_component.cpp src/sample_conversions.cpp)
+add_library(lamina::roi_component ALIAS lamina_roi_component)
+target_link_libraries(lamina_roi_component
+  PUBLIC lamina::core
+  PRIVATE lamina::roi lamina::imaging_dds lamina::warnings)
+
 if(LAMINA_BUILD_TESTS OR LAMINA_BUILD_BENCHMARKS)
   # Debian's ITKConfig loads every enabled module, including ITKHDF5, whose FindHDF5 probes
   # with a C compiler.
@@ -42,5 +49,9 @@ if(LAMINA_BUILD_TESTS)
   target_include_directories(lamina_roi_tests PRIVATE src)  # the generated network, for its own test
   gtest_discover_tests(lamina_roi_tests PROPERTIES TIMEOUT 300 DISCOVERY_TIMEOUT 60)
 
+  add_executable(lamina_roi_component_tests tests/roi_component_test.cpp)
+  target_link_libraries(lamina_roi_component_tests PRIVATE lamina::roi_component lamina::roi lamina::core_dds
+                        lamina::imaging_dds lamina_test_support GTest::gtest_main lamina::warnings)
+  gtest_discover_tests(lamina_roi_component_tests PROPERTIES TIMEOUT 120 LABELS dds DISCOVERY_TIMEOUT 30)
 endif()
 
