@@ -14,9 +14,10 @@ add_executable(lamina
   lamina/cmd_run.cpp
   lamina/cmd_discovery.cpp
   lamina/cmd_volume.cpp
+  lamina/cmd_roi.cpp
   lamina/cmd_bench.cpp
   lamina/register_all.cpp)
 target_link_libraries(lamina PRIVATE lamina::core_dds lamina::probe lamina_volume_sink lamina::volume_component
-                      lamina::volume CLI11::CLI11 lamina::warnings)
+                      lamina::volume lamina::roi_component lamina::roi CLI11::CLI11 lamina::warnings)
 target_compile_definitions(lamina PRIVATE LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 set_target_properties(lamina PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -18,6 +18,7 @@ void add_components_command(CLI::App& app, Action& action, const core::Component
 void add_topics_command(CLI::App& app, Action& action);
 void add_echo_command(CLI::App& app, Action& action);
 void add_volume_commands(CLI::App& app, Action& action);
+void add_roi_command(CLI::App& app, Action& action);
 void add_bench_command(CLI::App& app, Action& action);
 
 // Every component type this executable can host.

@@ -2,6 +2,7 @@
 
 #include <cstdlib>
 
+#include "lamina/roi/roi_component.hpp"
 #include "lamina/volume/volume_component.hpp"
 #include "probe.hpp"
 #include "volume_sink.hpp"
@@ -11,6 +12,7 @@ namespace lamina::app {
 void register_all_components(core::ComponentRegistry& registry) {
   probe::register_components(registry);
   volume::register_components(registry);
+  roi::register_components(registry);
   tools::register_volume_sink(registry);
 }
 
