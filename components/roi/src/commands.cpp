@@ -14,7 +14,11 @@ namespace {
 
 nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
-double round_to(double v, double step) { return std::round(v / step) * step; }
+// Rounded to `decimals` places as the nearest double, so the JSON reads 18.397, not 18.397000000000002.
+double round_to(double v, int decimals) {
+  const double scale = std::pow(10.0, decimals);
+  return std::round(v * scale) / scale;
+}
 
 bool known_mesh_extension(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
@@ -59,17 +63,17 @@ int run_roi_command(const std::string& volume_path, const std::string& box_path,
   j["box_id"] = box.box_id;
   j["triangles"] = result.mesh.triangle_count();
   j["vertices"] = result.mesh.vertex_count();
-  j["area_mm2"] = round_to(result.mesh.area_mm2(), 0.01);
+  j["area_mm2"] = round_to(result.mesh.area_mm2(), 2);
   j["isovalue"] = result.isovalue;
   j["fill_value"] = result.fill_value;
   j["in_box_voxels"] = result.in_box_voxels;
   j["roi_dims"] = {d[0], d[1], d[2]};
   j["roi_offset_voxels"] = result.offset_voxels;
   j["median_isa"] = to_string(result.median_isa);
-  j["timings_ms"] = {{"crop_fill", round_to(result.timings.crop_fill_ms, 0.001)},
-                     {"median", round_to(result.timings.median_ms, 0.001)},
-                     {"isosurface", round_to(result.timings.isosurface_ms, 0.001)},
-                     {"total", round_to(result.timings.total_ms, 0.001)}};
+  j["timings_ms"] = {{"crop_fill", round_to(result.timings.crop_fill_ms, 3)},
+                     {"median", round_to(result.timings.median_ms, 3)},
+                     {"isosurface", round_to(result.timings.isosurface_ms, 3)},
+                     {"total", round_to(result.timings.total_ms, 3)}};
   j["bounds_mm"] = {{"min", vec(bounds.min_mm)}, {"max", vec(bounds.max_mm)}, {"frame", "I (LPS)"}};
   out << j.dump(2) << "\n";
   return 0;

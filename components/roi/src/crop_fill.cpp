@@ -77,12 +77,11 @@ CroppedRoi crop_and_fill(const imaging::Volume& volume, const imaging::BoundingB
   const auto inside = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
     return membership.contains(volume.index_to_physical(Eigen::Vector3d(double(i), double(j), double(k))));
   };
-  const std::int64_t ny_loose = hi[1] - lo[1] + 1, nz_loose = hi[2] - lo[2] + 1;  // rows of the loose hull
-  std::vector<RowSpan> spans(static_cast<std::size_t>(ny_loose * nz_loose));
+  const std::int64_t ny_loose = hi[1] - lo[1] + 1;  // rows of the loose hull: ny_loose per slice
+  std::vector<RowSpan> spans(static_cast<std::size_t>(ny_loose * (hi[2] - lo[2] + 1)));
   std::int64_t tight_lo[3] = {hi[0] + 1, hi[1] + 1, hi[2] + 1};
   std::int64_t tight_hi[3] = {lo[0] - 1, lo[1] - 1, lo[2] - 1};
   std::size_t in_box = 0;
-  int in_box_min = std::numeric_limits<std::int16_t>::max();
   for (std::int64_t k = lo[2]; k <= hi[2]; ++k) {
     for (std::int64_t j = lo[1]; j <= hi[1]; ++j) {
       const Eigen::Vector3d q0 = A.col(1) * double(j) + A.col(2) * double(k) + t;
@@ -115,12 +114,6 @@ CroppedRoi crop_and_fill(const imaging::Volume& volume, const imaging::BoundingB
       tight_hi[1] = std::max(tight_hi[1], j);
       tight_lo[2] = std::min(tight_lo[2], k);
       tight_hi[2] = std::max(tight_hi[2], k);
-      if (options.fill_mode == FillMode::kInBoxMinimum) {
-        const std::int16_t* row = volume.data() + volume.linear_index(static_cast<std::uint32_t>(span.begin),
-                                                                      static_cast<std::uint32_t>(j),
-                                                                      static_cast<std::uint32_t>(k));
-        in_box_min = std::min<int>(in_box_min, *std::min_element(row, row + (span.end - span.begin)));
-      }
     }
   }
   if (in_box == 0) throw no_voxel();
@@ -133,32 +126,46 @@ CroppedRoi crop_and_fill(const imaging::Volume& volume, const imaging::BoundingB
     const std::int64_t c1 = std::min<std::int64_t>(dims[a] - 1, tight_hi[a] + 1);
     crop_dims[a] = static_cast<std::uint32_t>(c1 - c0[a] + 1);
   }
-  const std::int16_t fill =
-      options.fill_mode == FillMode::kInBoxMinimum ? static_cast<std::int16_t>(in_box_min) : options.fill_value;
   const Eigen::Vector3d origin = volume.index_to_physical(Eigen::Vector3d(double(c0[0]), double(c0[1]), double(c0[2])));
   imaging::Volume crop(crop_dims, volume.spacing_mm(), origin, volume.direction(),
                        imaging::allocate_voxels(std::size_t{crop_dims[0]} * crop_dims[1] * crop_dims[2]));
-  std::int16_t* dst = crop.data();
+  const auto span_of_crop_row = [&](std::uint32_t jc, std::uint32_t kc) {
+    const std::int64_t j = c0[1] + jc, k = c0[2] + kc;
+    if (j < lo[1] || j > hi[1] || k < lo[2] || k > hi[2]) return RowSpan{};
+    return spans[static_cast<std::size_t>((k - lo[2]) * ny_loose + (j - lo[1]))];
+  };
+  // Pass 1: copy the in-box voxels (the only read of the source volume) and take their minimum
+  // while they are in L1. Spans lie within the tight hull, hence within the crop's x range.
+  std::int16_t in_box_min = std::numeric_limits<std::int16_t>::max();
   for (std::uint32_t kc = 0; kc < crop_dims[2]; ++kc) {
-    for (std::uint32_t jc = 0; jc < crop_dims[1]; ++jc, dst += crop_dims[0]) {
-      const std::int64_t j = c0[1] + jc, k = c0[2] + kc;
-      RowSpan span;
-      if (j >= lo[1] && j <= hi[1] && k >= lo[2] && k <= hi[2]) {
-        span = spans[static_cast<std::size_t>((k - lo[2]) * ny_loose + (j - lo[1]))];
-      }
+    for (std::uint32_t jc = 0; jc < crop_dims[1]; ++jc) {
+      const RowSpan span = span_of_crop_row(jc, kc);
+      if (span.begin >= span.end) continue;
+      std::int16_t* dst = crop.data() + crop.linear_index(static_cast<std::uint32_t>(span.begin - c0[0]), jc, kc);
+      const std::int64_t n = span.end - span.begin;
+      std::memcpy(dst,
+                  volume.data() + volume.linear_index(static_cast<std::uint32_t>(span.begin),
+                                                      static_cast<std::uint32_t>(c0[1] + jc),
+                                                      static_cast<std::uint32_t>(c0[2] + kc)),
+                  static_cast<std::size_t>(n) * sizeof(std::int16_t));
+      // A plain reduction (std::min_element tracks a position and does not vectorise).
+      for (std::int64_t i = 0; i < n; ++i) in_box_min = std::min(in_box_min, dst[i]);
+    }
+  }
+  const std::int16_t fill = options.fill_mode == FillMode::kInBoxMinimum ? in_box_min : options.fill_value;
+  // Pass 2: everything else gets the fill value.
+  for (std::uint32_t kc = 0; kc < crop_dims[2]; ++kc) {
+    for (std::uint32_t jc = 0; jc < crop_dims[1]; ++jc) {
+      std::int16_t* row = crop.data() + crop.linear_index(0, jc, kc);
+      const RowSpan span = span_of_crop_row(jc, kc);
       if (span.begin >= span.end) {
-        std::fill_n(dst, crop_dims[0], fill);
+        std::fill_n(row, crop_dims[0], fill);
         continue;
       }
-      // span lies within the tight hull, hence within the crop's x range.
       const std::size_t left = static_cast<std::size_t>(span.begin - c0[0]);
-      const std::size_t kept = static_cast<std::size_t>(span.end - span.begin);
-      std::fill_n(dst, left, fill);
-      std::memcpy(dst + left,
-                  volume.data() + volume.linear_index(static_cast<std::uint32_t>(span.begin),
-                                                      static_cast<std::uint32_t>(j), static_cast<std::uint32_t>(k)),
-                  kept * sizeof(std::int16_t));
-      std::fill_n(dst + left + kept, crop_dims[0] - left - kept, fill);
+      const std::size_t right = static_cast<std::size_t>(span.end - c0[0]);
+      std::fill_n(row, left, fill);
+      std::fill_n(row + right, crop_dims[0] - right, fill);
     }
   }
   CroppedRoi out{std::move(crop), {}, in_box, fill};
