@@ -55,3 +55,8 @@ if(LAMINA_BUILD_TESTS)
   gtest_discover_tests(lamina_roi_component_tests PROPERTIES TIMEOUT 120 LABELS dds DISCOVERY_TIMEOUT 30)
 endif()
 
+if(LAMINA_BUILD_BENCHMARKS)
+  add_executable(lamina_roi_bench bench/roi_bench.cpp)
+  target_link_libraries(lamina_roi_bench PRIVATE lamina::roi lamina_roi_itk_reference benchmark::benchmark
+                        lamina::warnings)
+endif()
