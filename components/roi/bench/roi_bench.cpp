@@ -98,6 +98,24 @@ void BM_RoiCropFill(benchmark::State& state) {
   state.counters["voxels"] = double(f.filled->volume.voxel_count());
 }
 
+// As an edit after other work sees it: the source volume is not in cache (a 64 MiB sweep,
+// outside the timed region, evicts it first).
+void BM_RoiCropFillCold(benchmark::State& state) {
+  auto& f = fixture();
+  Timer timer(state, "roi crop+fill (cold cache)");
+  std::vector<char> sweep(64 << 20, 1);
+  for (auto _ : state) {
+    state.PauseTiming();
+    for (std::size_t i = 0; i < sweep.size(); i += 64) sweep[i] = static_cast<char>(sweep[i] + 1);
+    benchmark::ClobberMemory();
+    state.ResumeTiming();
+    const auto t0 = std::chrono::steady_clock::now();
+    auto crop = lamina::roi::crop_and_fill(*f.full, f.roi_box);
+    benchmark::DoNotOptimize(crop.volume.data());
+    timer.add(elapsed_ms(t0));
+  }
+}
+
 void BM_RoiMedian(benchmark::State& state) {
   auto& f = fixture();
   lamina::roi::MedianOptions o;
@@ -192,6 +210,7 @@ void BM_WholeVolumeItkMedian(benchmark::State& state) {
 void register_all() {
   using benchmark::kMillisecond;
   benchmark::RegisterBenchmark("roi/crop_fill", BM_RoiCropFill)->Unit(kMillisecond)->MinTime(1.0);
+  benchmark::RegisterBenchmark("roi/crop_fill_cold", BM_RoiCropFillCold)->Unit(kMillisecond)->Iterations(50);
   auto* median = benchmark::RegisterBenchmark("roi/median", BM_RoiMedian)->Unit(kMillisecond)->MinTime(1.0);
   median->ArgNames({"isa", "threads"});
   median->Args({-1, 2})->Args({-1, 1});
