@@ -197,3 +197,49 @@ TEST(RoiComponent, BoxBeforeVolumeThenBadBoxThenNewRevision) {
   EXPECT_LT(op.meshes[1].triangles().size(), op.meshes[0].triangles().size());
   EXPECT_NE(roi_host.components().front()->state(), lamina::core::Lifecycle::Fault);
 }
+
+TEST(RoiComponent, MeshOfAFortyMillimetreRoiArrivesWhole) {
+  // The benchmark's ROI size: ~2.4 M voxels and ~10^5 triangles, a sample of a few MB on the
+  // latched (synchronous, fragmented) mesh writer and several filtered-ROI chunks.
+  const int domain = lamina::testing::test_domain("roi-large");
+  const std::string prefix = "lamina/test/roi_large_" + std::to_string(domain);
+  lamina::core::ComponentRegistry registry;
+  lamina::roi::register_components(registry);
+  registry.add<Operator>("operator", "test side");
+  lamina::core::Host roi_host(host_options(domain, "roi"));
+  roi_host.add(registry, {"roi", "roi",
+                          YAML::Load("{topic_prefix: " + prefix + "/roi, volume_topic_prefix: " + prefix +
+                                     "/volume, fill: -1000}")});
+  lamina::core::Host op_host(host_options(domain, "operator"));
+  auto& op = dynamic_cast<Operator&>(op_host.add(registry, {"op", "operator", YAML::Load("{prefix: " + prefix + "}")}));
+  roi_host.configure_all();
+  op_host.configure_all();
+  roi_host.start_all();
+  op_host.start_all();
+
+  lamina::imaging::PhantomOptions o;
+  o.fov_mm = Eigen::Vector3d(44, 44, 44);
+  const lamina::imaging::PhantomModel model(o);
+  const auto volume = lamina::imaging::generate_phantom(model);
+  auto box = model.default_box();
+  box.box_id = "cube40";
+  box.bounds_mm = {-20, 20, -20, 20, -20, 17};
+  lamina::roi::RoiOptions ro;
+  ro.fill_mode = lamina::roi::FillMode::kValue;
+  ro.fill_value = -1000;
+  const auto expected = lamina::roi::extract_roi(volume, box, ro);
+  ASSERT_GT(expected.mesh.triangle_count(), 50000u);
+
+  op.send_volume(volume, "phantom-large");
+  const auto until = std::chrono::steady_clock::now() + 10s;
+  while (op.box_readers() < 1 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(5ms);
+  ASSERT_TRUE(op.send_box(box_sample(box, 7)));
+  ASSERT_TRUE(op.wait_until([&] { return !op.meshes.empty(); }, 60s)) << "no mesh";
+  ASSERT_TRUE(op.wait_until(
+      [&] { return op.filtered.state() == lamina::imaging::VolumeAssembler::State::Complete; }, 60s))
+      << "filtered ROI incomplete: " << op.filtered.error();
+  std::lock_guard<std::mutex> lock(op.mutex());
+  EXPECT_EQ(op.meshes.front().triangles(), expected.mesh.triangles);
+  EXPECT_EQ(op.meshes.front().vertices_mm(), expected.mesh.vertices_mm);
+  EXPECT_EQ(op.filtered.take_volume()->checksum(), expected.filtered.checksum());
+}
