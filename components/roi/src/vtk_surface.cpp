@@ -150,11 +150,21 @@ Mesh isosurface(const imaging::Volume& volume, double isovalue) {
   const Eigen::Matrix3d M = T.block<3, 3>(0, 0);
   const Eigen::Vector3d o = T.block<3, 1>(0, 3);
   vtkPoints* points = surface->GetPoints();
-  for (vtkIdType p = 0; p < n_points; ++p) {
-    double idx[3];
-    points->GetPoint(p, idx);
-    const Eigen::Vector3d q = M * Eigen::Vector3d(idx[0], idx[1], idx[2]) + o;
+  const auto put = [&](vtkIdType p, double i, double j, double k) {
+    const Eigen::Vector3d q = M * Eigen::Vector3d(i, j, k) + o;
     for (int a = 0; a < 3; ++a) mesh.vertices_mm[3 * static_cast<std::size_t>(p) + a] = static_cast<float>(q[a]);
+  };
+  // Flying edges writes float points for integer input; read them directly (no virtual call
+  // per point), and fall back to the generic accessor for any other precision.
+  if (auto* xyz = vtkFloatArray::SafeDownCast(points->GetData())) {
+    const float* f = xyz->GetPointer(0);
+    for (vtkIdType p = 0; p < n_points; ++p) put(p, f[3 * p], f[3 * p + 1], f[3 * p + 2]);
+  } else {
+    for (vtkIdType p = 0; p < n_points; ++p) {
+      double idx[3];
+      points->GetPoint(p, idx);
+      put(p, idx[0], idx[1], idx[2]);
+    }
   }
   copy_triangles(surface->GetPolys(), mesh.triangles, "isosurface");
   return mesh;
