@@ -151,7 +151,11 @@ class RoiComponent : public core::Component {
 
   void publish_filtered(const RoiResult& result, const PendingBox& b) {
     imaging::VolumeDescription d;
-    d.volume_id = ("roi/" + b.box.box_id + "/" + std::to_string(b.revision)).substr(0, 64);
+    // "<box_id>@<revision>": the convention the sampler reads to tell which box edit a filtered
+    // volume belongs to (imaging::derived_volume_id on main). The box id is cut, never the
+    // revision, to fit string<64>.
+    const std::string at_revision = "@" + std::to_string(b.revision);
+    d.volume_id = b.box.box_id.substr(0, 64 - at_revision.size()) + at_revision;
     d.source_uri = volume_id_;
     d.modality = "roi";
     d.chunk_bytes = chunk_bytes_;

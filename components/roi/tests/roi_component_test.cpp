@@ -165,7 +165,7 @@ TEST(RoiComponent, BoxBeforeVolumeThenBadBoxThenNewRevision) {
       << "filtered ROI incomplete: " << op.filtered.error();
   {
     std::lock_guard<std::mutex> lock(op.mutex());
-    EXPECT_EQ(op.filtered.info()->volume_id().to_string(), "roi/lamina/1");
+    EXPECT_EQ(op.filtered.info()->volume_id().to_string(), "lamina@1");
     const auto f = op.filtered.take_volume();
     ASSERT_TRUE(f.has_value());
     EXPECT_EQ(f->checksum(), expected.filtered.checksum());

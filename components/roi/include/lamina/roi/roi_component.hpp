@@ -12,8 +12,8 @@
 //   out  p/filtered/info   lamina::VolumeInfo    latched  per box edit (the median-filtered ROI)
 //   out  p/filtered/chunks lamina::VolumeChunk   bulk     per box edit; writer history keeps the last
 //                                                         `filtered_history_chunks` chunks
-// The filtered ROI's volume_id is "roi/<box_id>/<revision>" (cut to 64 characters), its
-// source_uri the source volume's id, modality "roi".
+// The filtered ROI's volume_id is "<box_id>@<revision>" (the box id cut to fit 64 characters;
+// the sampler matches it to the box edit), its source_uri the source volume's id, modality "roi".
 //
 // Parameters:
 //   topic_prefix, volume_topic_prefix   see above
