@@ -2,5 +2,6 @@
 add_subdirectory(core)
 add_subdirectory(imaging)
 add_subdirectory(volume)
+add_subdirectory(roi)
 add_subdirectory(sampler)
 add_subdirectory(registration)

@@ -4,6 +4,7 @@
 
 #include "lamina/registration/registration_component.hpp"
 #include "lamina/sampler/sampler_component.hpp"
+#include "lamina/roi/roi_component.hpp"
 #include "lamina/volume/volume_component.hpp"
 #include "probe.hpp"
 #include "volume_sink.hpp"
@@ -13,6 +14,7 @@ namespace lamina::app {
 void register_all_components(core::ComponentRegistry& registry) {
   probe::register_components(registry);
   volume::register_components(registry);
+  roi::register_components(registry);
   tools::register_volume_sink(registry);
   sampler::register_components(registry);
   registration::register_components(registry);
