@@ -2,3 +2,4 @@
 add_subdirectory(core)
 add_subdirectory(imaging)
 add_subdirectory(volume)
+add_subdirectory(ur5_adapter)

@@ -1,0 +1,105 @@
+// The controller connection of the adapter, without DDS: a thread that keeps the real-time
+// stream (30003) connected (non-blocking reconnect with exponential backoff), frames and
+// decodes every packet and hands it to a callback; script sending on the script port (30003,
+// the same socket, or 30002); and a dashboard worker thread so that slow dashboard replies never
+// delay the stream or a stop. A stream that stays silent for `stall_timeout` is treated as
+// dropped. Garbage is counted and resynchronised; persistent garbage forces a reconnect.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "lamina/ur5/comm/tcp.hpp"
+#include "lamina/ur5/dashboard/dashboard_client.hpp"
+#include "lamina/ur5/rt/rt_packet.hpp"
+
+namespace lamina::ur5::control {
+
+struct DriverOptions {
+  std::string host = "127.0.0.1";
+  std::uint16_t rt_port = 30003;
+  std::uint16_t script_port = 30003;  // 30003: scripts share the stream socket; 30002: own socket
+  std::uint16_t dashboard_port = 29999;
+  std::chrono::milliseconds connect_timeout{500};
+  std::chrono::milliseconds stall_timeout{200};
+  std::chrono::milliseconds backoff_initial{50};
+  std::chrono::milliseconds backoff_max{2000};
+  std::chrono::milliseconds dashboard_timeout{1000};
+  std::chrono::milliseconds script_send_timeout{100};
+  // Consecutive undecodable packets after which the stream is reconnected.
+  int max_consecutive_bad_packets = 20;
+};
+
+struct DriverCounters {
+  std::atomic<std::uint64_t> packets{0};
+  std::atomic<std::uint64_t> bad_packets{0};
+  std::atomic<std::uint64_t> skipped_bytes{0};
+  std::atomic<std::uint64_t> connects{0};
+  std::atomic<std::uint64_t> disconnects{0};
+  std::atomic<std::uint64_t> stalls{0};
+};
+
+class UrDriver {
+ public:
+  // Runs on the stream thread for every decoded packet; receive_ns = CLOCK_MONOTONIC when the
+  // bytes that completed it were read.
+  using StateFn = std::function<void(const rt::RtState& state, std::int64_t receive_ns)>;
+  // Runs on the stream thread when the stream connects (true) or is lost (false, with why).
+  using ConnectionFn = std::function<void(bool connected, const std::string& why)>;
+  using DashboardTask = std::function<void(dashboard::DashboardClient&)>;
+
+  UrDriver(DriverOptions options, StateFn on_state, ConnectionFn on_connection);
+  ~UrDriver();
+  UrDriver(const UrDriver&) = delete;
+  UrDriver& operator=(const UrDriver&) = delete;
+
+  void start();
+  void stop() noexcept;  // idempotent
+
+  bool stream_connected() const { return stream_connected_.load(); }
+  // Sends URScript text (a newline is appended if missing). False when the script socket is
+  // not connected and cannot be connected within connect_timeout, or the send fails.
+  bool send_script(const std::string& text);
+  // Queues a dashboard call on the dashboard thread (in order).
+  void post_dashboard(DashboardTask task);
+  // Blocks until the dashboard queue is empty (tests, shutdown).
+  bool wait_dashboard_idle(std::chrono::milliseconds timeout);
+
+  const DriverCounters& counters() const { return counters_; }
+  const DriverOptions& options() const { return options_; }
+
+ private:
+  void stream_loop();
+  void dashboard_loop();
+  void drop_stream(const std::string& why);
+  bool send_locked(int fd, const std::string& text);
+
+  DriverOptions options_;
+  StateFn on_state_;
+  ConnectionFn on_connection_;
+  DriverCounters counters_;
+  std::atomic<bool> running_{false};
+  std::atomic<bool> stream_connected_{false};
+  std::thread stream_thread_;
+  std::thread dashboard_thread_;
+
+  std::mutex conn_mutex_;  // guards the sockets' lifetime against sends from other threads
+  comm::TcpConnection stream_;
+  comm::TcpConnection script_;  // only when script_port != rt_port
+
+  std::mutex dash_mutex_;
+  std::condition_variable dash_cv_;
+  std::deque<DashboardTask> dash_queue_;
+  bool dash_busy_ = false;
+  std::mutex wake_mutex_;
+  std::condition_variable wake_cv_;
+};
+
+}  // namespace lamina::ur5::control

@@ -1,0 +1,231 @@
+#include "lamina/ur5/control/ur_driver.hpp"
+
+#include <poll.h>
+#include <sys/socket.h>
+#include <time.h>
+
+#include <cerrno>
+
+#include "lamina/ur5/comm/stream_framer.hpp"
+
+namespace lamina::ur5::control {
+
+namespace {
+std::int64_t monotonic_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+}
+}  // namespace
+
+UrDriver::UrDriver(DriverOptions options, StateFn on_state, ConnectionFn on_connection)
+    : options_(std::move(options)), on_state_(std::move(on_state)), on_connection_(std::move(on_connection)) {}
+
+UrDriver::~UrDriver() { stop(); }
+
+void UrDriver::start() {
+  if (running_.exchange(true)) return;
+  stream_thread_ = std::thread([this] { stream_loop(); });
+  dashboard_thread_ = std::thread([this] { dashboard_loop(); });
+}
+
+void UrDriver::stop() noexcept {
+  if (!running_.exchange(false)) return;
+  {
+    std::lock_guard<std::mutex> lock(conn_mutex_);
+    stream_.shutdown();
+  }
+  wake_cv_.notify_all();
+  dash_cv_.notify_all();
+  if (stream_thread_.joinable()) stream_thread_.join();
+  if (dashboard_thread_.joinable()) dashboard_thread_.join();
+  std::lock_guard<std::mutex> lock(conn_mutex_);
+  stream_.close();
+  script_.close();
+}
+
+void UrDriver::drop_stream(const std::string& why) {
+  {
+    std::lock_guard<std::mutex> lock(conn_mutex_);
+    stream_.close();
+  }
+  if (stream_connected_.exchange(false)) {
+    ++counters_.disconnects;
+    if (on_connection_) on_connection_(false, why);
+  }
+}
+
+void UrDriver::stream_loop() {
+  comm::StreamFramer framer(rt::kMinCb3Size, rt::kMaxPlausibleSize);
+  comm::Backoff backoff(options_.backoff_initial, options_.backoff_max);
+  std::vector<std::uint8_t> buf(16384);
+  rt::RtState state;
+  std::string last_failure;
+  while (running_) {
+    if (!stream_connected_) {
+      try {
+        comm::TcpConnection c = comm::TcpConnection::connect(options_.host, options_.rt_port, options_.connect_timeout);
+        std::lock_guard<std::mutex> lock(conn_mutex_);
+        stream_ = std::move(c);
+      } catch (const comm::TcpError& e) {
+        if (last_failure != e.what() && on_connection_) on_connection_(false, e.what());
+        last_failure = e.what();
+        std::unique_lock<std::mutex> lock(wake_mutex_);
+        wake_cv_.wait_for(lock, backoff.next(), [this] { return !running_.load(); });
+        continue;
+      }
+      last_failure.clear();
+      framer.reset();
+      stream_connected_ = true;
+      ++counters_.connects;
+      if (on_connection_) on_connection_(true, "stream connected to " + options_.host + ":" + std::to_string(options_.rt_port));
+    }
+    auto last_packet = std::chrono::steady_clock::now();
+    int consecutive_bad = 0;
+    while (running_ && stream_connected_) {
+      // Drain the separate script socket (30002 streams state too; an unread socket fills up).
+      if (options_.script_port != options_.rt_port) {
+        std::lock_guard<std::mutex> lock(conn_mutex_);
+        if (script_.is_open()) {
+          char sink[4096];
+          const ssize_t n = ::recv(script_.fd(), sink, sizeof sink, MSG_DONTWAIT);
+          if (n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)) script_.close();
+        }
+      }
+      const long n = stream_.receive_some(buf.data(), buf.size(), std::chrono::milliseconds(20));
+      const auto now = std::chrono::steady_clock::now();
+      if (n < 0) {
+        drop_stream("real-time stream closed by the controller");
+        break;
+      }
+      if (n == 0) {
+        if (now - last_packet > options_.stall_timeout) {
+          ++counters_.stalls;
+          drop_stream("real-time stream stalled: no packet for " +
+                      std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(now - last_packet).count()) + " ms");
+          break;
+        }
+        continue;
+      }
+      const std::int64_t receive_ns = monotonic_ns();
+      framer.feed(buf.data(), static_cast<std::size_t>(n));
+      const std::uint8_t* msg = nullptr;
+      std::size_t size = 0;
+      while (framer.next(msg, size)) {
+        const rt::DecodeError err = rt::decode(msg, size, state);
+        if (err != rt::DecodeError::kNone) {
+          framer.reject_last();
+          ++counters_.bad_packets;
+          ++consecutive_bad;
+          continue;
+        }
+        framer.accept_last();
+        consecutive_bad = 0;
+        ++counters_.packets;
+        last_packet = now;
+        backoff.reset();
+        if (on_state_) on_state_(state, receive_ns);
+      }
+      counters_.skipped_bytes = framer.skipped_bytes();
+      if (consecutive_bad > options_.max_consecutive_bad_packets ||
+          framer.buffered() > 4 * rt::kMaxPlausibleSize) {
+        drop_stream("real-time stream is garbage: " + std::to_string(consecutive_bad) + " undecodable packets, " +
+                    std::to_string(framer.skipped_bytes()) + " bytes skipped");
+        break;
+      }
+      if (now - last_packet > options_.stall_timeout) {  // bytes arrive but no valid packet
+        ++counters_.stalls;
+        drop_stream("real-time stream delivers no valid packet");
+        break;
+      }
+    }
+    if (running_ && !stream_connected_) {
+      std::unique_lock<std::mutex> lock(wake_mutex_);
+      wake_cv_.wait_for(lock, backoff.next(), [this] { return !running_.load(); });
+    }
+  }
+}
+
+bool UrDriver::send_locked(int fd, const std::string& text) {
+  const auto deadline = std::chrono::steady_clock::now() + options_.script_send_timeout;
+  std::size_t sent = 0;
+  while (sent < text.size()) {
+    const ssize_t n = ::send(fd, text.data() + sent, text.size() - sent, MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (n > 0) {
+      sent += static_cast<std::size_t>(n);
+      continue;
+    }
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      pollfd pfd{fd, POLLOUT, 0};
+      if (left.count() <= 0 || ::poll(&pfd, 1, static_cast<int>(left.count())) <= 0) return false;
+      continue;
+    }
+    return false;
+  }
+  return true;
+}
+
+bool UrDriver::send_script(const std::string& text) {
+  std::string line = text;
+  if (line.empty() || line.back() != '\n') line += '\n';
+  std::lock_guard<std::mutex> lock(conn_mutex_);
+  if (options_.script_port == options_.rt_port) {
+    if (!stream_.is_open() || !stream_connected_) return false;
+    return send_locked(stream_.fd(), line);
+  }
+  if (!script_.is_open()) {
+    try {
+      script_ = comm::TcpConnection::connect(options_.host, options_.script_port, options_.connect_timeout);
+    } catch (const comm::TcpError&) {
+      return false;
+    }
+  }
+  if (!send_locked(script_.fd(), line)) {
+    script_.close();
+    return false;
+  }
+  return true;
+}
+
+void UrDriver::post_dashboard(DashboardTask task) {
+  {
+    std::lock_guard<std::mutex> lock(dash_mutex_);
+    dash_queue_.push_back(std::move(task));
+  }
+  dash_cv_.notify_all();
+}
+
+bool UrDriver::wait_dashboard_idle(std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(dash_mutex_);
+  return dash_cv_.wait_for(lock, timeout, [this] { return dash_queue_.empty() && !dash_busy_; });
+}
+
+void UrDriver::dashboard_loop() {
+  dashboard::DashboardClient client(options_.host, options_.dashboard_port, options_.dashboard_timeout);
+  for (;;) {
+    DashboardTask task;
+    {
+      std::unique_lock<std::mutex> lock(dash_mutex_);
+      dash_cv_.wait(lock, [this] { return !dash_queue_.empty() || !running_.load(); });
+      if (!running_ && dash_queue_.empty()) break;
+      task = std::move(dash_queue_.front());
+      dash_queue_.pop_front();
+      dash_busy_ = true;
+    }
+    try {
+      task(client);
+    } catch (...) {
+      // A task must not take the dashboard thread down; the task reports its own outcome.
+    }
+    {
+      std::lock_guard<std::mutex> lock(dash_mutex_);
+      dash_busy_ = false;
+    }
+    dash_cv_.notify_all();
+  }
+  client.disconnect();
+}
+
+}  // namespace lamina::ur5::control

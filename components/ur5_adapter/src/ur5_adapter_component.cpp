@@ -1,0 +1,421 @@
+// Glue: maps the controller connection (UrDriver, no DDS) onto the Lamina topics. Every DDS
+// callback and every driver event runs on the component's own executor thread; the driver's
+// threads only post into it.
+#include "lamina/ur5/ur5_adapter_component.hpp"
+
+#include <arpa/inet.h>
+#include <time.h>
+
+#include <algorithm>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <set>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "lamina/ur5/control/progress_tracker.hpp"
+#include "lamina/ur5/control/ur_driver.hpp"
+#include "lamina/ur5/script/urscript.hpp"
+#include "planningPubSubTypes.h"
+#include "robotPubSubTypes.h"
+#include "safetyPubSubTypes.h"
+
+namespace lamina::ur5 {
+
+namespace {
+
+std::int64_t monotonic_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+}
+
+const char* state_name(lamina::MotionState s) {
+  switch (s) {
+    case lamina::MOTION_IDLE: return "IDLE";
+    case lamina::MOTION_RUNNING: return "RUNNING";
+    case lamina::MOTION_COMPLETED: return "COMPLETED";
+    case lamina::MOTION_STOPPED: return "STOPPED";
+    case lamina::MOTION_FAULT: return "FAULT";
+  }
+  return "?";
+}
+
+struct StoredProgram {
+  lamina::MotionProgram sample;
+  std::vector<script::MoveL> targets;
+};
+
+class Ur5AdapterComponent : public core::Component {
+ public:
+  explicit Ur5AdapterComponent(core::ComponentContext ctx) : Component(std::move(ctx)) {
+    const auto prefix = params().get<std::string>("topic_prefix", "lamina");
+    const auto version_text = params().get<std::string>("version", "5.11");
+    try {
+      version_ = rt::parse_version(version_text);
+    } catch (const std::invalid_argument& e) {
+      params().fail("version", e.what());
+    }
+    core::QosOverrides telemetry;
+    telemetry.deadline = std::chrono::nanoseconds(static_cast<std::int64_t>(3 * version_.period_s() * 1e9));
+    state_out_ = &declare_output<lamina::RobotStatePubSubType>(prefix + "/robot/state", "telemetry", telemetry);
+    status_out_ = &declare_output<lamina::MotionStatusPubSubType>(prefix + "/robot/motion_status", "latched");
+    declare_input<lamina::MotionProgramPubSubType>(
+        prefix + "/robot/program", "command",
+        [this](const lamina::MotionProgram& p, const core::SampleMeta&) { on_program(p); });
+    declare_input<lamina::OperatorCommandPubSubType>(
+        prefix + "/operator/command", "command",
+        [this](const lamina::OperatorCommand& c, const core::SampleMeta&) { on_operator(c); });
+    declare_input<lamina::StopCommandPubSubType>(
+        prefix + "/safety/stop", "safety",
+        [this](const lamina::StopCommand& s, const core::SampleMeta&) { on_stop(s); });
+  }
+
+ protected:
+  void on_configure() override {
+    control::DriverOptions o;
+    o.host = params().get<std::string>("host", "127.0.0.1");
+    in_addr probe{};
+    if (inet_pton(AF_INET, o.host.c_str(), &probe) != 1) params().fail("host", "must be an IPv4 address, got '" + o.host + "'");
+    o.rt_port = static_cast<std::uint16_t>(params().get_int("rt_port", 30003, 1, 65535));
+    o.script_port = static_cast<std::uint16_t>(params().get_int("script_port", o.rt_port, 1, 65535));
+    o.dashboard_port = static_cast<std::uint16_t>(params().get_int("dashboard_port", 29999, 1, 65535));
+    o.stall_timeout = std::chrono::milliseconds(params().get_int("stall_timeout_ms", 200, 10, 60000));
+    o.backoff_initial = std::chrono::milliseconds(params().get_int("backoff_initial_ms", 50, 1, 60000));
+    o.backoff_max = std::chrono::milliseconds(params().get_int("backoff_max_ms", 2000, 1, 600000));
+    o.connect_timeout = std::chrono::milliseconds(params().get_int("connect_timeout_ms", 500, 10, 60000));
+    o.dashboard_timeout = std::chrono::milliseconds(params().get_int("dashboard_timeout_ms", 1000, 10, 60000));
+    if (o.backoff_max < o.backoff_initial) params().fail("backoff_max_ms", "must be >= backoff_initial_ms");
+    driver_options_ = o;
+    stop_decel_m_s2_ = params().get_double("stop_deceleration_m_s2", 3.0, 0.1, 20.0);
+    tolerance_m_ = params().get_double("waypoint_tolerance_mm", 0.2, 0.001, 10.0) / 1000.0;
+    start_timeout_ns_ = params().get_int("program_start_timeout_ms", 1500, 10, 60000) * 1000000;
+    timing_out_ = params().get<std::string>("timing_out", "");
+    latencies_ns_.reserve(1 << 16);
+  }
+
+  void on_start() override {
+    driver_ = std::make_unique<control::UrDriver>(
+        driver_options_,
+        [this](const rt::RtState& s, std::int64_t receive_ns) { post([this, s, receive_ns] { on_state(s, receive_ns); }); },
+        [this](bool connected, const std::string& why) { post([this, connected, why] { on_connection(connected, why); }); });
+    driver_->start();
+    publish_status(lamina::MOTION_IDLE, "adapter started; waiting for a program and an operator EXECUTE");
+    add_timer(std::chrono::milliseconds(100), [this] { watchdog(); });
+  }
+
+  void on_stop() noexcept override {
+    if (driver_) driver_->stop();
+    if (!timing_out_.empty()) write_timing();
+  }
+
+ private:
+  // ---------------------------------------------------------------------------- state stream
+  void on_state(const rt::RtState& s, std::int64_t receive_ns) {
+    last_ = s;
+    lamina::RobotState out;
+    fill_state(s, true, out);
+    state_out_->publish(out);
+    if (latencies_ns_.size() < (1u << 22)) latencies_ns_.push_back(monotonic_ns() - receive_ns);
+    follow_motion(s);
+  }
+
+  void fill_state(const rt::RtState& s, bool connected, lamina::RobotState& out) const {
+    out.header().frame_id("R");
+    out.controller_time_s(s.time_s);
+    for (std::size_t k = 0; k < 3; ++k) {
+      out.tcp_position_m()[k] = s.tcp_pose_actual[k];
+      out.tcp_rotvec_rad()[k] = s.tcp_pose_actual[k + 3];
+      out.tcp_force_n()[k] = s.tcp_force[k];
+      out.tcp_torque_nm()[k] = s.tcp_force[k + 3];
+    }
+    for (std::size_t k = 0; k < 6; ++k) {
+      out.tcp_speed_m_s()[k] = s.tcp_speed_actual[k];
+      out.joint_positions_rad()[k] = s.q_actual_rad[k];
+      out.joint_speeds_rad_s()[k] = s.qd_actual_rad_s[k];
+    }
+    out.robot_mode(s.robot_mode);
+    out.safety_mode(s.safety_mode);
+    out.program_running(s.has_program_state ? s.program_state == rt::program_state::kPlaying
+                                            : state_ == lamina::MOTION_RUNNING);
+    out.current_waypoint(static_cast<std::uint32_t>(tracker_.current_waypoint()));
+    out.connected(connected);
+  }
+
+  void follow_motion(const rt::RtState& s) {
+    if (state_ != lamina::MOTION_RUNNING) return;
+    if (s.safety_mode != rt::safety_mode::kNormal) {
+      needs_operator_ = true;
+      publish_status(lamina::MOTION_STOPPED, std::string("controller safety mode ") + rt::safety_mode_name(s.safety_mode) +
+                                                 ": motion halted; unlock and a new operator EXECUTE are needed");
+      return;
+    }
+    if (s.robot_mode != rt::robot_mode::kRunning) {
+      needs_operator_ = true;
+      publish_status(lamina::MOTION_FAULT, std::string("robot mode ") + rt::robot_mode_name(s.robot_mode) +
+                                               " during motion; a new operator EXECUTE is needed");
+      return;
+    }
+    const Eigen::Vector3d p(s.tcp_pose_actual[0], s.tcp_pose_actual[1], s.tcp_pose_actual[2]);
+    const double speed = Eigen::Vector3d(s.tcp_speed_actual[0], s.tcp_speed_actual[1], s.tcp_speed_actual[2]).norm();
+    const bool playing = s.has_program_state && s.program_state == rt::program_state::kPlaying;
+    if (playing) seen_playing_ = true;
+    const bool moved = tracker_.update(p, speed);
+    if (tracker_.completed() && (!s.has_program_state || !playing)) {
+      publish_status(lamina::MOTION_COMPLETED, "program completed");
+      return;
+    }
+    if (s.has_program_state && seen_playing_ && !playing && !tracker_.completed()) {
+      needs_operator_ = true;
+      publish_status(lamina::MOTION_FAULT, "the controller stopped the program before its last waypoint");
+      return;
+    }
+    if (moved) publish_status(lamina::MOTION_RUNNING, "running");
+  }
+
+  void on_connection(bool connected, const std::string& why) {
+    if (!connected) {
+      const bool was = connected_;
+      connected_ = false;
+      if (state_ == lamina::MOTION_RUNNING) interrupted_in_motion_ = true;
+      needs_operator_ = true;
+      log().error("controller connection: {}", why);
+      if (was || state_ != lamina::MOTION_FAULT) {
+        publish_status(lamina::MOTION_FAULT, "connection lost: " + why);
+      }
+      publish_disconnected();
+      return;
+    }
+    connected_ = true;
+    log().info("{}", why);
+    if (interrupted_in_motion_) {
+      // The controller kept running the program while nobody watched: halt it now.
+      interrupted_in_motion_ = false;
+      send_stop("reconnect after a connection loss during motion", false);
+    }
+    if (state_ == lamina::MOTION_FAULT) {
+      publish_status(lamina::MOTION_FAULT, "reconnected; the arm stays halted until a new operator EXECUTE");
+    }
+  }
+
+  void publish_disconnected() {
+    lamina::RobotState out;
+    fill_state(last_, false, out);
+    state_out_->publish(out);
+  }
+
+  void watchdog() {
+    if (!connected_) publish_disconnected();
+    if (state_ == lamina::MOTION_RUNNING && !seen_playing_ && last_.has_program_state &&
+        monotonic_ns() - started_ns_ > start_timeout_ns_) {
+      needs_operator_ = true;
+      publish_status(lamina::MOTION_FAULT, "the controller did not start the program (rejected or not ready)");
+    }
+  }
+
+  // ---------------------------------------------------------------------------- commands
+  void on_program(const lamina::MotionProgram& p) {
+    const std::string id = p.program_id().to_string();
+    if (p.plan_hash().to_string().empty()) {
+      log().error("program '{}' refused: no plan_hash", id);
+      return;
+    }
+    StoredProgram sp;
+    sp.sample = p;
+    try {
+      const auto prog = script::parse_program(p.script());
+      if (!prog.is_def) throw script::ScriptError("a motion program must be a def ... end program");
+      sp.targets = script::movel_targets(prog);
+      if (sp.targets.empty()) throw script::ScriptError("no movel in the program");
+      if (p.waypoint_count() != 0 && p.waypoint_count() != sp.targets.size()) {
+        throw script::ScriptError("waypoint_count " + std::to_string(p.waypoint_count()) + " but " +
+                                  std::to_string(sp.targets.size()) + " movel lines");
+      }
+    } catch (const script::ScriptError& e) {
+      log().error("program '{}' refused: {}", id, e.what());
+      return;
+    }
+    programs_[p.plan_hash().to_string()] = std::move(sp);
+    log().info("program '{}' for plan {} received ({} waypoints); waiting for an operator EXECUTE", id,
+               p.plan_hash().to_string(), p.waypoint_count());
+    if (state_ != lamina::MOTION_RUNNING) {
+      status_program_id_ = id;
+      status_plan_hash_ = p.plan_hash().to_string();
+      status_count_ = static_cast<std::uint32_t>(programs_[status_plan_hash_].targets.size());
+      publish_status(state_ == lamina::MOTION_FAULT ? lamina::MOTION_FAULT : lamina::MOTION_IDLE,
+                     "program received; waiting for an operator EXECUTE");
+    }
+  }
+
+  void on_operator(const lamina::OperatorCommand& c) {
+    const std::string cid = c.command_id().to_string();
+    if (!cid.empty() && !seen_commands_.insert(cid).second) return;  // the same command twice
+    switch (c.action()) {
+      case lamina::OPERATOR_EXECUTE: execute(c); break;
+      case lamina::OPERATOR_POWER_ON:
+        driver_->post_dashboard([this](dashboard::DashboardClient& d) {
+          report_dashboard("power on", d.power_on());
+          report_dashboard("brake release", d.brake_release());
+        });
+        break;
+      case lamina::OPERATOR_POWER_OFF:
+        driver_->post_dashboard([this](dashboard::DashboardClient& d) { report_dashboard("power off", d.power_off()); });
+        break;
+      case lamina::OPERATOR_UNLOCK_PROTECTIVE_STOP:
+        driver_->post_dashboard([this](dashboard::DashboardClient& d) {
+          report_dashboard("unlock protective stop", d.unlock_protective_stop());
+        });
+        break;
+      case lamina::OPERATOR_REARM: break;  // the safety monitor's command
+    }
+  }
+
+  void execute(const lamina::OperatorCommand& c) {
+    const std::string hash = c.plan_hash().to_string();
+    const auto it = programs_.find(hash);
+    auto refuse = [&](const std::string& why) {
+      log().warn("EXECUTE of plan {} by '{}' refused: {}", hash, c.operator_id().to_string(), why);
+      publish_status(state_ == lamina::MOTION_RUNNING ? lamina::MOTION_RUNNING : state_, "EXECUTE refused: " + why);
+    };
+    if (it == programs_.end()) return refuse("no program received for this plan");
+    if (!connected_) return refuse("controller not connected");
+    if (last_.robot_mode != rt::robot_mode::kRunning) return refuse(std::string("robot mode ") + rt::robot_mode_name(last_.robot_mode));
+    if (last_.safety_mode != rt::safety_mode::kNormal) return refuse(std::string("safety mode ") + rt::safety_mode_name(last_.safety_mode));
+    if (!driver_->send_script(it->second.sample.script())) return refuse("the script could not be sent");
+    status_program_id_ = it->second.sample.program_id().to_string();
+    status_plan_hash_ = hash;
+    status_count_ = static_cast<std::uint32_t>(it->second.targets.size());
+    tracker_ = control::ProgressTracker(it->second.targets, tolerance_m_, 1e-3);
+    seen_playing_ = false;
+    needs_operator_ = false;
+    started_ns_ = monotonic_ns();
+    log().info("executing program '{}' (plan {}) for operator '{}'", status_program_id_, hash, c.operator_id().to_string());
+    publish_status(lamina::MOTION_RUNNING, "running (operator " + c.operator_id().to_string() + ")");
+  }
+
+  void on_stop(const lamina::StopCommand& s) {
+    const bool power_off = s.kind() == lamina::STOP_AND_POWER_OFF;
+    const std::string who = s.channel().to_string() + " (" + s.rule().to_string() + "): " + s.reason().to_string();
+    send_stop(who, power_off);
+    needs_operator_ = true;
+    publish_status(state_ == lamina::MOTION_RUNNING || state_ == lamina::MOTION_STOPPED ? lamina::MOTION_STOPPED : state_,
+                   std::string(power_off ? "stop and power off by " : "stop by ") + who);
+  }
+
+  void send_stop(const std::string& why, bool power_off) {
+    char line[64];
+    std::snprintf(line, sizeof line, "stopl(%.3f)\n", stop_decel_m_s2_);
+    const bool sent = driver_->send_script(line);
+    if (!sent) log().error("stopl could not be sent ({}); relying on the dashboard stop", why);
+    driver_->post_dashboard([this](dashboard::DashboardClient& d) { report_dashboard("stop", d.stop()); });
+    if (power_off) {
+      driver_->post_dashboard([this](dashboard::DashboardClient& d) { report_dashboard("power off", d.power_off()); });
+    }
+    log().warn("stop sent ({}): stopl {}, dashboard stop{}", why, sent ? "sent" : "NOT sent", power_off ? ", power off" : "");
+  }
+
+  // Runs on the dashboard thread: only logs (spdlog is thread-safe).
+  void report_dashboard(const char* what, const dashboard::Result& r) {
+    if (r.ok) {
+      log().info("dashboard '{}': {}", what, r.reply);
+    } else {
+      log().error("dashboard '{}' failed: {}", what, r.reply);
+    }
+  }
+
+  void publish_status(lamina::MotionState state, const std::string& message) {
+    const bool changed = state != state_ || message != status_message_ ||
+                         tracker_.current_waypoint() != status_waypoint_;
+    state_ = state;
+    status_message_ = message;
+    status_waypoint_ = tracker_.current_waypoint();
+    if (!changed && status_published_) return;
+    status_published_ = true;
+    lamina::MotionStatus st;
+    st.program_id(status_program_id_);
+    st.plan_hash(status_plan_hash_);
+    st.state(state);
+    st.current_waypoint(static_cast<std::uint32_t>(tracker_.current_waypoint()));
+    st.waypoint_count(status_count_);
+    st.message(message.substr(0, 255));
+    status_out_->publish(st);
+    log().debug("motion status {} wp {}/{}: {}", state_name(state), tracker_.current_waypoint(), status_count_, message);
+  }
+
+  void write_timing() noexcept {
+    try {
+      std::vector<std::int64_t> v = latencies_ns_;
+      std::sort(v.begin(), v.end());
+      auto pct = [&](double p) { return v.empty() ? 0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * (v.size() - 1)))]; };
+      std::ofstream(timing_out_) << nlohmann::json{{"count", v.size()}, {"p50_ns", pct(0.5)}, {"p99_ns", pct(0.99)},
+                                                   {"p999_ns", pct(0.999)}, {"max_ns", v.empty() ? 0 : v.back()},
+                                                   {"bad_packets", driver_ ? driver_->counters().bad_packets.load() : 0}}
+                                        .dump()
+                                 << "\n";
+    } catch (...) {
+    }
+  }
+
+  rt::ControllerVersion version_;
+  control::DriverOptions driver_options_;
+  std::unique_ptr<control::UrDriver> driver_;
+  core::Output<lamina::RobotState>* state_out_ = nullptr;
+  core::Output<lamina::MotionStatus>* status_out_ = nullptr;
+  double stop_decel_m_s2_ = 3.0;
+  double tolerance_m_ = 2e-4;
+  std::int64_t start_timeout_ns_ = 1500000000;
+  std::string timing_out_;
+  std::vector<std::int64_t> latencies_ns_;
+
+  rt::RtState last_;
+  bool connected_ = false;
+  bool interrupted_in_motion_ = false;
+  bool needs_operator_ = false;
+  bool seen_playing_ = false;
+  std::int64_t started_ns_ = 0;
+  std::map<std::string, StoredProgram> programs_;
+  std::set<std::string> seen_commands_;
+  control::ProgressTracker tracker_;
+  lamina::MotionState state_ = lamina::MOTION_IDLE;
+  std::string status_message_;
+  std::size_t status_waypoint_ = 0;
+  bool status_published_ = false;
+  std::string status_program_id_, status_plan_hash_;
+  std::uint32_t status_count_ = 0;
+};
+
+}  // namespace
+
+lamina::MotionProgram make_motion_program(const lamina::GrindingPath& path, const std::string& program_id,
+                                          double tx_mm, double ty_mm, double tz_mm, double acceleration_m_s2) {
+  if (!path.verified()) throw script::ScriptError("plan " + path.plan_hash().to_string() + " is not verified");
+  std::vector<script::ScriptWaypoint> wps;
+  wps.reserve(path.waypoints().size());
+  for (const auto& w : path.waypoints()) {
+    script::ScriptWaypoint s;
+    s.tip_robot_mm = Eigen::Vector3d(w.tip_robot_mm().x(), w.tip_robot_mm().y(), w.tip_robot_mm().z());
+    s.speed_mm_s = w.speed_mm_s();
+    s.blend_radius_mm = w.blend_radius_mm();
+    wps.push_back(s);
+  }
+  script::ProgramOptions o;
+  o.tcp_offset_mm = Eigen::Vector3d(tx_mm, ty_mm, tz_mm);
+  const auto& up = path.up_direction_robot();
+  o.tool_rotvec_rad = script::tool_rotvec_pointing_down(Eigen::Vector3d(up.x(), up.y(), up.z()));
+  o.acceleration_m_s2 = acceleration_m_s2;
+  lamina::MotionProgram p;
+  p.program_id(program_id);
+  p.plan_hash(path.plan_hash());
+  p.waypoint_count(static_cast<std::uint32_t>(wps.size()));
+  p.script(script::generate_program(wps, o));
+  p.header().frame_id("R");
+  return p;
+}
+
+void register_components(core::ComponentRegistry& registry) {
+  registry.add<Ur5AdapterComponent>("ur5_adapter", "UR5 controller (real-time 30003, script, dashboard 29999) on DDS");
+}
+
+}  // namespace lamina::ur5
