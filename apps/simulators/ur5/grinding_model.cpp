@@ -1,0 +1,88 @@
+#include "grinding_model.hpp"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace lamina::sim::ur5 {
+
+GrindingModel::GrindingModel(std::shared_ptr<imaging::Volume> volume, const Eigen::Matrix4d& T, GrindingParams params)
+    : volume_(std::move(volume)), params_(params) {
+  if (!volume_) throw std::invalid_argument("grinding model needs a volume");
+  if (!(params_.burr_radius_mm > 0) || !(params_.force_time_constant_s > 0) || params_.force_gain_n_per_mg_s < 0) {
+    throw std::invalid_argument("grinding model: burr radius and time constant must be > 0, gain >= 0");
+  }
+  R_robot_image_ = T.topLeftCorner<3, 3>();
+  t_robot_image_mm_ = T.topRightCorner<3, 1>();
+  if ((R_robot_image_.transpose() * R_robot_image_ - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
+      std::abs(T(3, 0)) + std::abs(T(3, 1)) + std::abs(T(3, 2)) > 1e-12 || std::abs(T(3, 3) - 1.0) > 1e-12) {
+    throw std::invalid_argument("T_robot_image must be a rigid transform");
+  }
+  const auto& s = volume_->spacing_mm();
+  voxel_volume_mm3_ = s.x() * s.y() * s.z();
+}
+
+void GrindingModel::remove_ball(const Eigen::Vector3d& centre_image_mm, double& mass_mg, Eigen::Vector3d& sum_mm) {
+  imaging::Volume& v = *volume_;
+  const Eigen::Vector3d c = v.physical_to_index(centre_image_mm);
+  const Eigen::Vector3d& s = v.spacing_mm();
+  const double r = params_.burr_radius_mm;
+  const double r2 = r * r;
+  std::int64_t lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = std::max<std::int64_t>(0, static_cast<std::int64_t>(std::ceil(c[a] - r / s[a])));
+    hi[a] = std::min<std::int64_t>(static_cast<std::int64_t>(v.dims()[static_cast<std::size_t>(a)]) - 1,
+                                   static_cast<std::int64_t>(std::floor(c[a] + r / s[a])));
+    if (lo[a] > hi[a]) return;
+  }
+  const double threshold = params_.bone_threshold_hu;
+  for (std::int64_t k = lo[2]; k <= hi[2]; ++k) {
+    const double dz = (static_cast<double>(k) - c.z()) * s.z();
+    for (std::int64_t j = lo[1]; j <= hi[1]; ++j) {
+      const double dy = (static_cast<double>(j) - c.y()) * s.y();
+      const double dyz2 = dy * dy + dz * dz;
+      if (dyz2 > r2) continue;
+      for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
+        const double dx = (static_cast<double>(i) - c.x()) * s.x();
+        // The direction is orthonormal, so distances in index space scaled by the spacing are
+        // physical distances.
+        if (dx * dx + dyz2 > r2) continue;
+        std::int16_t& hu = v(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j), static_cast<std::uint32_t>(k));
+        if (hu <= threshold) continue;
+        const double rho = std::clamp(1.0 + hu / 1000.0, 0.0, 3.0);
+        const double m = rho * voxel_volume_mm3_;
+        mass_mg += m;
+        sum_mm += m * v.index_to_physical(Eigen::Vector3d(static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)));
+        hu = params_.removed_value_hu;
+        ++removed_voxels_;
+      }
+    }
+  }
+}
+
+void GrindingModel::step(const Eigen::Vector3d& prev_m, const Eigen::Vector3d& now_m, double dt) {
+  if (!(dt > 0)) return;
+  const Eigen::Matrix3d R_image_robot = R_robot_image_.transpose();
+  auto to_image = [&](const Eigen::Vector3d& p_m) { return Eigen::Vector3d(R_image_robot * (p_m * 1000.0 - t_robot_image_mm_)); };
+  const Eigen::Vector3d a = to_image(prev_m), b = to_image(now_m);
+  // Sweep: balls along the segment no further apart than a quarter radius.
+  const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / (0.25 * params_.burr_radius_mm))));
+  double mass_mg = 0;
+  Eigen::Vector3d sum_mm = Eigen::Vector3d::Zero();
+  for (int n = 1; n <= steps; ++n) remove_ball(a + (b - a) * (static_cast<double>(n) / steps), mass_mg, sum_mm);
+  removed_mass_mg_ += mass_mg;
+  last_rate_mg_s_ = mass_mg / dt;
+  if (mass_mg > 0) {
+    const Eigen::Vector3d centroid_image = sum_mm / mass_mg;
+    const Eigen::Vector3d away_image = b - centroid_image;
+    if (away_image.norm() > 1e-9) direction_robot_ = (R_robot_image_ * away_image).normalized();
+  }
+  const double target = params_.force_gain_n_per_mg_s * last_rate_mg_s_;
+  const double alpha = 1.0 - std::exp(-dt / params_.force_time_constant_s);
+  force_magnitude_n_ += alpha * (target - force_magnitude_n_);
+  force_robot_n_ = force_magnitude_n_ * direction_robot_;
+}
+
+}  // namespace lamina::sim::ur5

@@ -1,0 +1,60 @@
+// The simulator's bone-removal and force model (README "Grinding model"): the burr is a ball of
+// radius r_b centred on the TCP. Every control cycle the ball swept from the previous to the
+// current TCP position removes the bone voxels (HU > bone_threshold_hu) whose centres it
+// covers, setting them to removed_value_hu. The removed mass rate
+//     Q_m = sum_removed rho(HU_v) * V_voxel / dt,   rho(HU) = clamp(1 + HU/1000, 0, 3) mg/mm^3
+// drives the force magnitude through a first-order lag (the burr's cutting is not instantaneous)
+//     tau dF/dt = k_f * Q_m - F,
+// directed from the centroid of the removed voxels towards the burr centre (the bone pushes the
+// tool back), expressed in the robot base frame R. No removal: the target force is zero.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <memory>
+
+#include "lamina/imaging/volume.hpp"
+
+namespace lamina::sim::ur5 {
+
+struct GrindingParams {
+  double burr_radius_mm = 1.5;
+  double bone_threshold_hu = 150.0;
+  std::int16_t removed_value_hu = -1000;
+  double force_gain_n_per_mg_s = 1.0;  // k_f
+  double force_time_constant_s = 0.02;  // tau
+};
+
+class GrindingModel {
+ public:
+  // T_robot_image maps image mm into robot-base mm (a rigid 4x4).
+  GrindingModel(std::shared_ptr<imaging::Volume> volume, const Eigen::Matrix4d& T_robot_image_mm, GrindingParams params);
+
+  // Advances one cycle of dt seconds with the burr centre moving from prev to now (metres, R).
+  void step(const Eigen::Vector3d& prev_tcp_m, const Eigen::Vector3d& tcp_m, double dt);
+
+  const Eigen::Vector3d& force_robot_n() const { return force_robot_n_; }
+  double last_removal_rate_mg_s() const { return last_rate_mg_s_; }
+  std::uint64_t removed_voxels() const { return removed_voxels_; }
+  double removed_mass_mg() const { return removed_mass_mg_; }
+  const imaging::Volume& volume() const { return *volume_; }
+  const GrindingParams& params() const { return params_; }
+
+ private:
+  void remove_ball(const Eigen::Vector3d& centre_image_mm, double& mass_mg, Eigen::Vector3d& weighted_sum_image_mm);
+
+  std::shared_ptr<imaging::Volume> volume_;
+  Eigen::Matrix3d R_robot_image_;
+  Eigen::Vector3d t_robot_image_mm_;
+  GrindingParams params_;
+  double voxel_volume_mm3_ = 0;
+  Eigen::Vector3d force_robot_n_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d direction_robot_ = Eigen::Vector3d::UnitZ();
+  double force_magnitude_n_ = 0;
+  double last_rate_mg_s_ = 0;
+  std::uint64_t removed_voxels_ = 0;
+  double removed_mass_mg_ = 0;
+};
+
+}  // namespace lamina::sim::ur5

@@ -1,0 +1,648 @@
+#include "ur5_simulator.hpp"
+
+#include <poll.h>
+#include <sys/socket.h>
+#include <time.h>
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <iostream>
+#include <stdexcept>
+
+#include "lamina/ur5/comm/tcp.hpp"
+#include "lamina/ur5/dashboard/dashboard_client.hpp"
+
+namespace lamina::sim::ur5 {
+
+namespace rt = lamina::ur5::rt;
+namespace scr = lamina::ur5::script;
+namespace comm = lamina::ur5::comm;
+namespace reply = lamina::ur5::dashboard::reply;
+
+namespace {
+constexpr std::size_t kMaxSentHistory = 4000;
+constexpr std::size_t kMaxClientBacklog = 256 * 1024;  // a reader this far behind is dropped
+constexpr double kDashboardStopDecel = 2.0;
+constexpr double kMaxAngularSpeed = 1.0;  // rad/s, orientation changes within a movel
+
+std::int64_t monotonic_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+}
+
+std::string trim(const std::string& s) {
+  std::size_t b = 0, e = s.size();
+  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
+  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
+  return s.substr(b, e - b);
+}
+
+Eigen::Isometry3d pose_to_iso(const scr::Pose& p) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = rotvec_to_rotation(p.rotvec_rad);
+  T.translation() = p.position_m;
+  return T;
+}
+}  // namespace
+
+Eigen::Matrix4d default_T_robot_image_mm() {
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T(0, 3) = 400.0;
+  return T;
+}
+
+enum class ClientKind { kRealtime, kSecondary, kDashboard };
+
+struct Ur5Simulator::Client {
+  ClientKind kind;
+  comm::TcpConnection conn;
+  std::string in;
+  std::vector<std::uint8_t> out;
+  bool collecting_def = false;
+  std::string def_text;
+  struct Pending {
+    std::chrono::steady_clock::time_point due;
+    std::string text;
+    bool close_after;
+  };
+  std::deque<Pending> replies;
+  bool close_me = false;
+};
+
+struct Ur5Simulator::RunningProgram {
+  scr::Program program;
+  std::size_t pc = 0;
+  double sleep_left_s = -1;
+};
+
+struct Ur5Simulator::Listeners {
+  std::unique_ptr<comm::TcpListener> rt, secondary, dashboard;
+};
+
+Ur5Simulator::Ur5Simulator(SimOptions options) : options_(std::move(options)) {
+  version_ = rt::parse_version(options_.version);
+  packet_size_ = rt::packet_size_for(version_);
+  if (options_.volume) grinding_ = std::make_unique<GrindingModel>(options_.volume, options_.T_robot_image_mm, options_.grinding);
+  listeners_ = std::make_unique<Listeners>();
+  listeners_->rt = std::make_unique<comm::TcpListener>(options_.host, options_.rt_port);
+  listeners_->secondary = std::make_unique<comm::TcpListener>(options_.host, options_.secondary_port);
+  listeners_->dashboard = std::make_unique<comm::TcpListener>(options_.host, options_.dashboard_port);
+  rt_port_ = listeners_->rt->port();
+  secondary_port_ = listeners_->secondary->port();
+  dashboard_port_ = listeners_->dashboard->port();
+  q_ = q_prev_ = options_.home_q_rad;
+  const Eigen::Isometry3d T = forward_kinematics(q_);
+  p_m_ = target_p_m_ = T.translation();
+  R_ = T.linear();
+  if (options_.start_running) robot_mode_ = rt::robot_mode::kRunning;
+}
+
+Ur5Simulator::~Ur5Simulator() { stop(); }
+
+void Ur5Simulator::start() {
+  if (running_.exchange(true)) return;
+  io_thread_ = std::thread([this] { io_loop(); });
+  tick_thread_ = std::thread([this] { tick_loop(); });
+}
+
+void Ur5Simulator::stop() noexcept {
+  if (!running_.exchange(false)) return;
+  if (tick_thread_.joinable()) tick_thread_.join();
+  if (io_thread_.joinable()) io_thread_.join();
+  std::lock_guard<std::mutex> lock(m_);
+  clients_.clear();
+}
+
+void Ur5Simulator::log(const std::string& line) const {
+  if (options_.verbose) std::cerr << "[sim ur5 t=" << time_s_ << "] " << line << "\n";
+}
+
+// ------------------------------------------------------------------------------ motion
+void Ur5Simulator::abort_program_locked(const std::string& why) {
+  if (program_) log("program '" + program_->program.name + "' aborted: " + why);
+  program_.reset();
+}
+
+void Ur5Simulator::decelerate_locked(double a, double dt) {
+  const double speed = v_m_s_.norm();
+  const double next = std::max(0.0, speed - a * dt);
+  v_m_s_ = speed > 0 ? Eigen::Vector3d(v_m_s_ * (next / speed)) : Eigen::Vector3d::Zero();
+  p_m_ += v_m_s_ * dt;
+  if (next == 0.0) stopping_ = false;
+}
+
+void Ur5Simulator::step_program_locked(double dt) {
+  auto& prog = *program_;
+  const auto& st = prog.program.statements;
+  while (prog.pc < st.size()) {
+    const scr::Statement& s = st[prog.pc];
+    if (const auto* tcp = std::get_if<scr::SetTcp>(&s)) {
+      Eigen::Isometry3d T_tcp = Eigen::Isometry3d::Identity();
+      T_tcp.linear() = R_;
+      T_tcp.translation() = p_m_;
+      const Eigen::Isometry3d flange = T_tcp * T_flange_tcp_.inverse();
+      T_flange_tcp_ = pose_to_iso(tcp->tcp);
+      const Eigen::Isometry3d now = flange * T_flange_tcp_;
+      p_m_ = target_p_m_ = now.translation();
+      R_ = now.linear();
+      ++prog.pc;
+      continue;
+    }
+    if (const auto* msg = std::get_if<scr::TextMsg>(&s)) {
+      counters_.textmsgs.push_back(msg->text);
+      if (counters_.textmsgs.size() > 10000) counters_.textmsgs.erase(counters_.textmsgs.begin());
+      log("textmsg: " + msg->text);
+      ++prog.pc;
+      continue;
+    }
+    if (const auto* sl = std::get_if<scr::Sleep>(&s)) {
+      if (prog.sleep_left_s < 0) prog.sleep_left_s = sl->seconds;
+      v_m_s_.setZero();
+      prog.sleep_left_s -= dt;
+      if (prog.sleep_left_s > 1e-12) return;
+      prog.sleep_left_s = -1;
+      ++prog.pc;
+      return;
+    }
+    if (const auto* stop = std::get_if<scr::StopL>(&s)) {
+      stopping_ = true;
+      stop_decel_m_s2_ = stop->a_m_s2;
+      abort_program_locked("stopl in program");
+      decelerate_locked(stop_decel_m_s2_, dt);
+      return;
+    }
+    const auto& m = std::get<scr::MoveL>(s);
+    // The blend chain: following movels (textmsg is transparent) while the previous has r > 0.
+    double chain_m = 0;
+    bool blend_next = false;
+    {
+      const scr::MoveL* prev = &m;
+      for (std::size_t k = prog.pc + 1; k < st.size() && prev->r_m > 0; ++k) {
+        if (std::holds_alternative<scr::TextMsg>(st[k])) continue;
+        const auto* next = std::get_if<scr::MoveL>(&st[k]);
+        if (!next) break;
+        if (prev == &m) blend_next = true;
+        chain_m += (next->target.position_m - prev->target.position_m).norm();
+        prev = next;
+      }
+    }
+    target_p_m_ = m.target.position_m;
+    const Eigen::Vector3d to_target = m.target.position_m - p_m_;
+    const double d = to_target.norm();
+    const double v_cap = std::min(m.v_m_s, std::sqrt(2.0 * m.a_m_s2 * (d + chain_m)));
+    const Eigen::Matrix3d R_target = rotvec_to_rotation(m.target.rotvec_rad);
+    const Eigen::Vector3d rot_err = rotation_to_rotvec(R_target * R_.transpose());
+    const double max_rot = kMaxAngularSpeed * dt;
+    const bool orientation_done = rot_err.norm() <= max_rot;
+    R_ = (orientation_done ? R_target : Eigen::Matrix3d(rotvec_to_rotation(rot_err * (max_rot / rot_err.norm())) * R_));
+    if (!blend_next && d <= std::max(v_cap * dt, 1e-7)) {
+      p_m_ = m.target.position_m;
+      v_m_s_.setZero();
+      if (orientation_done) {
+        ++prog.pc;
+        ++counters_.program_moves_done;
+      }
+      return;
+    }
+    const Eigen::Vector3d v_des = d > 1e-12 ? Eigen::Vector3d(to_target * (v_cap / d)) : Eigen::Vector3d::Zero();
+    Eigen::Vector3d dv = v_des - v_m_s_;
+    const double dv_max = m.a_m_s2 * dt;
+    if (dv.norm() > dv_max) dv *= dv_max / dv.norm();
+    v_m_s_ += dv;
+    p_m_ += v_m_s_ * dt;
+    if (blend_next && (m.target.position_m - p_m_).norm() <= m.r_m) {
+      ++prog.pc;
+      ++counters_.program_moves_done;
+    }
+    return;
+  }
+  log("program '" + prog.program.name + "' finished");
+  program_.reset();
+}
+
+void Ur5Simulator::step_locked(double dt) {
+  time_s_ += dt;
+  if (mode_transition_at_s_ >= 0 && time_s_ + 1e-12 >= mode_transition_at_s_) {
+    robot_mode_ = mode_after_transition_;
+    mode_transition_at_s_ = -1;
+  }
+  const Eigen::Vector3d prev = p_m_;
+  if (robot_mode_ != rt::robot_mode::kRunning) {
+    v_m_s_.setZero();  // brakes
+    if (program_) abort_program_locked("robot not running");
+  } else if (stopping_) {
+    decelerate_locked(stop_decel_m_s2_, dt);
+  } else if (program_) {
+    step_program_locked(dt);
+  }
+  if (grinding_) {
+    grinding_->step(prev, p_m_, dt);
+    const double f = grinding_->force_robot_n().norm();
+    if (options_.protective_stop_force_n > 0 && f > options_.protective_stop_force_n &&
+        safety_mode_ == rt::safety_mode::kNormal) {
+      safety_mode_ = rt::safety_mode::kProtectiveStop;
+      pstop_time_s_ = time_s_;
+      abort_program_locked("protective stop: grinding force " + std::to_string(f) + " N");
+      stopping_ = true;
+      stop_decel_m_s2_ = options_.protective_stop_decel_m_s2;
+    }
+  }
+  Eigen::Isometry3d T_tcp = Eigen::Isometry3d::Identity();
+  T_tcp.linear() = R_;
+  T_tcp.translation() = p_m_;
+  q_prev_ = q_;
+  track_inverse_kinematics(T_tcp * T_flange_tcp_.inverse(), q_, 3);
+}
+
+void Ur5Simulator::fill_state_locked(rt::RtState& s) const {
+  s.message_size = packet_size_;
+  s.time_s = time_s_;
+  const double dt = version_.period_s();
+  const bool powered = robot_mode_ == rt::robot_mode::kRunning || robot_mode_ == rt::robot_mode::kIdle ||
+                       robot_mode_ == rt::robot_mode::kPowerOn;
+  for (std::size_t j = 0; j < 6; ++j) {
+    s.q_actual_rad[j] = s.q_target_rad[j] = q_[j];
+    s.qd_actual_rad_s[j] = s.qd_target_rad_s[j] = (q_[j] - q_prev_[j]) / dt;
+    s.i_actual_a[j] = powered ? 0.2 + 0.05 * static_cast<double>(j) : 0.0;
+    s.motor_temperatures_c[j] = powered ? 33.0 : 25.0;
+    s.joint_modes[j] = robot_mode_ == rt::robot_mode::kRunning ? 253 : (powered ? 255 : 239);
+    s.v_actual[j] = powered ? 47.5 : 0.0;
+  }
+  const Eigen::Vector3d rv = rotation_to_rotvec(R_);
+  for (int k = 0; k < 3; ++k) {
+    s.tcp_pose_actual[static_cast<std::size_t>(k)] = p_m_[k];
+    s.tcp_pose_actual[static_cast<std::size_t>(k + 3)] = rv[k];
+    s.tcp_pose_target[static_cast<std::size_t>(k)] = target_p_m_[k];
+    s.tcp_pose_target[static_cast<std::size_t>(k + 3)] = rv[k];
+    s.tcp_speed_actual[static_cast<std::size_t>(k)] = s.tcp_speed_target[static_cast<std::size_t>(k)] = v_m_s_[k];
+    s.tcp_speed_actual[static_cast<std::size_t>(k + 3)] = s.tcp_speed_target[static_cast<std::size_t>(k + 3)] = 0.0;
+    s.tcp_force[static_cast<std::size_t>(k)] = grinding_ ? grinding_->force_robot_n()[k] : 0.0;
+    s.tcp_force[static_cast<std::size_t>(k + 3)] = 0.0;
+  }
+  s.robot_mode = robot_mode_;
+  s.safety_mode = safety_mode_;
+  s.safety_status = safety_mode_;
+  s.speed_scaling = 1.0;
+  s.program_state = program_ ? rt::program_state::kPlaying : rt::program_state::kStopped;
+  s.controller_timer_s = 0.0003;
+  s.v_main = 48.0;
+  s.v_robot = powered ? 48.0 : 0.0;
+  s.i_robot = powered ? 1.2 : 0.0;
+  s.linear_momentum_norm = v_m_s_.norm() * 18.4;  // UR5 mass ~18.4 kg
+  s.tool_accelerometer = {0.0, 0.0, 9.81};
+  s.payload_mass_kg = 1.0;
+  s.payload_cog_m = {0.0, 0.0, 0.05};
+}
+
+void Ur5Simulator::send_rt_locked() {
+  if (std::chrono::steady_clock::now() < stall_until_) return;
+  rt::RtState s;
+  fill_state_locked(s);
+  std::vector<std::uint8_t> packet;
+  rt::encode(s, packet_size_, packet);
+  const bool corrupt = corrupt_count_ > 0;
+  if (corrupt) {
+    --corrupt_count_;
+    std::fill(packet.begin() + 4, packet.end(), std::uint8_t{0xFF});  // all-ones doubles are NaN
+  } else {
+    sent_.push_back(s);
+    if (sent_.size() > kMaxSentHistory) sent_.pop_front();
+  }
+  ++counters_.packets_sent;
+  for (auto& c : clients_) {
+    if (c->kind != ClientKind::kRealtime || c->close_me) continue;
+    c->out.insert(c->out.end(), inject_.begin(), inject_.end());
+    c->out.insert(c->out.end(), packet.begin(), packet.end());
+    while (!c->out.empty()) {
+      const ssize_t n = ::send(c->conn.fd(), c->out.data(), c->out.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+      if (n > 0) {
+        c->out.erase(c->out.begin(), c->out.begin() + n);
+        continue;
+      }
+      if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) break;
+      c->close_me = true;
+      break;
+    }
+    if (c->out.size() > kMaxClientBacklog) c->close_me = true;
+  }
+  inject_.clear();
+}
+
+void Ur5Simulator::tick_loop() {
+  const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(version_.period_s() * 1e9));
+  timespec next{};
+  clock_gettime(CLOCK_MONOTONIC, &next);
+  std::int64_t last_wake = 0;
+  while (running_) {
+    next.tv_nsec += period_ns;
+    while (next.tv_nsec >= 1000000000) {
+      next.tv_nsec -= 1000000000;
+      ++next.tv_sec;
+    }
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr) == EINTR) {
+    }
+    const std::int64_t wake = monotonic_ns();
+    std::lock_guard<std::mutex> lock(m_);
+    if (options_.record_periods && last_wake != 0) periods_ns_.push_back(wake - last_wake);
+    last_wake = wake;
+    step_locked(version_.period_s());
+    send_rt_locked();
+    // A VM stall longer than a few periods: restart the grid rather than burst to catch up
+    // (a real controller does not send a backlog either).
+    const std::int64_t now = monotonic_ns();
+    const std::int64_t next_ns = static_cast<std::int64_t>(next.tv_sec) * 1000000000 + next.tv_nsec;
+    if (now - next_ns > 4 * period_ns) {
+      next.tv_sec = static_cast<time_t>(now / 1000000000);
+      next.tv_nsec = static_cast<long>(now % 1000000000);
+    }
+  }
+}
+
+// ------------------------------------------------------------------------------ scripts
+void Ur5Simulator::handle_script_locked(const std::string& text) {
+  scr::Program prog;
+  try {
+    prog = scr::parse_program(text);
+  } catch (const scr::ScriptError& e) {
+    ++counters_.programs_rejected;
+    counters_.last_script_error = e.what();
+    log(std::string("script rejected: ") + e.what());
+    return;
+  }
+  if (!prog.is_def && prog.statements.size() == 1 && std::holds_alternative<scr::StopL>(prog.statements[0])) {
+    ++counters_.stopl_received;
+    abort_program_locked("stopl");
+    stopping_ = true;
+    stop_decel_m_s2_ = std::get<scr::StopL>(prog.statements[0]).a_m_s2;
+    log("stopl(" + std::to_string(stop_decel_m_s2_) + ")");
+    return;
+  }
+  if (robot_mode_ != rt::robot_mode::kRunning || safety_mode_ != rt::safety_mode::kNormal) {
+    ++counters_.programs_rejected;
+    counters_.last_script_error = std::string("robot not ready: robot mode ") + rt::robot_mode_name(robot_mode_) +
+                                  ", safety mode " + rt::safety_mode_name(safety_mode_);
+    log(counters_.last_script_error);
+    return;
+  }
+  ++counters_.programs_received;
+  abort_program_locked("replaced by a new program");
+  stopping_ = false;
+  program_ = std::make_unique<RunningProgram>();
+  program_->program = std::move(prog);
+  counters_.program_name = program_->program.name;
+  counters_.program_moves_done = 0;
+  log("program '" + program_->program.name + "' started (" + std::to_string(program_->program.statements.size()) +
+      " statements)");
+}
+
+void Ur5Simulator::handle_script_bytes_locked(Client& c) {
+  std::size_t nl;
+  while ((nl = c.in.find('\n')) != std::string::npos) {
+    std::string line = c.in.substr(0, nl);
+    c.in.erase(0, nl + 1);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (c.collecting_def) {
+      c.def_text += line + "\n";
+      if (line.rfind("end", 0) == 0 && trim(line) == "end") {
+        c.collecting_def = false;
+        handle_script_locked(c.def_text);
+        c.def_text.clear();
+      }
+      continue;
+    }
+    if (line.rfind("def ", 0) == 0) {
+      c.collecting_def = true;
+      c.def_text = line + "\n";
+      continue;
+    }
+    if (trim(line).empty()) continue;
+    handle_script_locked(line + "\n");
+  }
+  if (c.in.size() > (1u << 20)) c.close_me = true;  // a megabyte without a newline: garbage
+}
+
+std::string Ur5Simulator::dashboard_reply_locked(const std::string& raw, bool& close_after) {
+  ++counters_.dashboard_commands;
+  const std::string cmd = trim(raw);
+  close_after = false;
+  namespace rm = rt::robot_mode;
+  if (cmd == "power on") {
+    if (robot_mode_ == rm::kPowerOff) {
+      robot_mode_ = rm::kPowerOn;
+      mode_after_transition_ = rm::kIdle;
+      mode_transition_at_s_ = time_s_ + options_.power_transition_s;
+    }
+    return reply::kPoweringOn;
+  }
+  if (cmd == "power off" || cmd == "shutdown") {
+    abort_program_locked("power off");
+    stopping_ = false;
+    v_m_s_.setZero();
+    robot_mode_ = rm::kPowerOff;
+    mode_transition_at_s_ = -1;
+    return cmd == "power off" ? reply::kPoweringOff : "Shutting down";
+  }
+  if (cmd == "brake release") {
+    if (robot_mode_ != rm::kRunning) {
+      if (robot_mode_ == rm::kPowerOff) robot_mode_ = rm::kPowerOn;
+      mode_after_transition_ = rm::kRunning;
+      mode_transition_at_s_ = time_s_ + options_.power_transition_s;
+    }
+    return reply::kBrakeReleasing;
+  }
+  if (cmd == "stop") {
+    if (program_) {
+      abort_program_locked("dashboard stop");
+      stopping_ = true;
+      stop_decel_m_s2_ = std::max(stop_decel_m_s2_, kDashboardStopDecel);
+    }
+    return reply::kStopped;
+  }
+  if (cmd == "unlock protective stop") {
+    if (safety_mode_ == rt::safety_mode::kProtectiveStop) {
+      if (time_s_ - pstop_time_s_ < 5.0) return reply::kUnlockTooEarly;
+      safety_mode_ = rt::safety_mode::kNormal;
+    }
+    return reply::kProtectiveStopReleasing;
+  }
+  if (cmd == "close safety popup") return reply::kClosingSafetyPopup;
+  if (cmd == "robotmode") return std::string(reply::kRobotmodePrefix) + rt::robot_mode_name(robot_mode_);
+  if (cmd == "safetymode") return std::string(reply::kSafetymodePrefix) + rt::safety_mode_name(safety_mode_);
+  if (cmd == "safetystatus" && version_.e_series()) return std::string("Safetystatus: ") + rt::safety_mode_name(safety_mode_);
+  if (cmd == "running") return program_ ? reply::kProgramRunningTrue : reply::kProgramRunningFalse;
+  if (cmd == "programState") {
+    const std::string name = counters_.program_name.empty() ? "<unnamed>" : counters_.program_name;
+    return (program_ ? "PLAYING " : "STOPPED ") + name;
+  }
+  if (cmd == "PolyscopeVersion") return "URSoftware " + version_.to_string() + ".0.0 (lamina simulator)";
+  if (cmd == "version" && version_.e_series()) return version_.to_string() + ".0.0";
+  if (cmd == "get robot model") return "UR5";
+  if (cmd == "quit") {
+    close_after = true;
+    return reply::kDisconnected;
+  }
+  return "could not understand: '" + cmd + "'";
+}
+
+// ------------------------------------------------------------------------------ I/O
+void Ur5Simulator::io_loop() {
+  std::vector<pollfd> fds;
+  char buf[8192];
+  while (running_) {
+    fds.clear();
+    fds.push_back({listeners_->rt->fd(), POLLIN, 0});
+    fds.push_back({listeners_->secondary->fd(), POLLIN, 0});
+    fds.push_back({listeners_->dashboard->fd(), POLLIN, 0});
+    std::vector<Client*> order;
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      for (auto& c : clients_) {
+        fds.push_back({c->conn.fd(), POLLIN, 0});
+        order.push_back(c.get());
+      }
+    }
+    ::poll(fds.data(), fds.size(), 2);
+    std::lock_guard<std::mutex> lock(m_);
+    const auto now = std::chrono::steady_clock::now();
+    const ClientKind kinds[3] = {ClientKind::kRealtime, ClientKind::kSecondary, ClientKind::kDashboard};
+    comm::TcpListener* listeners[3] = {listeners_->rt.get(), listeners_->secondary.get(), listeners_->dashboard.get()};
+    for (int l = 0; l < 3; ++l) {
+      if (!(fds[static_cast<std::size_t>(l)].revents & POLLIN)) continue;
+      for (;;) {
+        comm::TcpConnection conn = listeners[l]->accept_pending();
+        if (!conn.is_open()) break;
+        if (kinds[l] != ClientKind::kDashboard && now < refuse_until_) continue;  // closed at once
+        auto c = std::make_unique<Client>();
+        c->kind = kinds[l];
+        c->conn = std::move(conn);
+        if (c->kind == ClientKind::kRealtime) ++counters_.rt_connections_accepted;
+        if (c->kind == ClientKind::kDashboard) {
+          const std::string welcome = std::string(lamina::ur5::dashboard::kWelcome) + "\n";
+          ::send(c->conn.fd(), welcome.data(), welcome.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+        }
+        clients_.push_back(std::move(c));
+      }
+    }
+    for (std::size_t i = 0; i < order.size(); ++i) {
+      Client& c = *order[i];
+      if (!(fds[i + 3].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+      const ssize_t n = ::recv(c.conn.fd(), buf, sizeof buf, MSG_DONTWAIT);
+      if (n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)) {
+        c.close_me = true;
+        continue;
+      }
+      if (n < 0) continue;
+      c.in.append(buf, static_cast<std::size_t>(n));
+      if (c.kind == ClientKind::kDashboard) {
+        std::size_t nl;
+        while ((nl = c.in.find('\n')) != std::string::npos) {
+          const std::string line = c.in.substr(0, nl);
+          c.in.erase(0, nl + 1);
+          bool close_after = false;
+          const std::string r = dashboard_reply_locked(line, close_after);
+          c.replies.push_back({now + reply_delay_, r + "\n", close_after});
+        }
+        if (c.in.size() > 65536) c.close_me = true;
+      } else {
+        handle_script_bytes_locked(c);
+      }
+    }
+    for (auto& c : clients_) {
+      while (!c->replies.empty() && c->replies.front().due <= now && !c->close_me) {
+        const auto& r = c->replies.front();
+        ::send(c->conn.fd(), r.text.data(), r.text.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+        if (r.close_after) c->close_me = true;
+        c->replies.pop_front();
+      }
+    }
+    clients_.erase(std::remove_if(clients_.begin(), clients_.end(), [](const auto& c) { return c->close_me; }),
+                   clients_.end());
+    counters_.rt_clients = static_cast<std::uint64_t>(std::count_if(
+        clients_.begin(), clients_.end(), [](const auto& c) { return c->kind == ClientKind::kRealtime; }));
+  }
+}
+
+// ------------------------------------------------------------------------------ API
+SimSnapshot Ur5Simulator::snapshot() const {
+  std::lock_guard<std::mutex> lock(m_);
+  SimSnapshot s = counters_;
+  s.controller_time_s = time_s_;
+  s.tcp_position_m = p_m_;
+  s.tcp_rotvec_rad = rotation_to_rotvec(R_);
+  s.tcp_velocity_m_s = v_m_s_;
+  s.tcp_force_n = grinding_ ? grinding_->force_robot_n() : Eigen::Vector3d::Zero();
+  s.robot_mode = robot_mode_;
+  s.safety_mode = safety_mode_;
+  s.program_running = program_ != nullptr;
+  if (grinding_) {
+    s.removed_voxels = grinding_->removed_voxels();
+    s.removed_mass_mg = grinding_->removed_mass_mg();
+  }
+  return s;
+}
+
+std::optional<rt::RtState> Ur5Simulator::sent_state(double time_s) const {
+  std::lock_guard<std::mutex> lock(m_);
+  for (auto it = sent_.rbegin(); it != sent_.rend(); ++it) {
+    if (it->time_s == time_s) return *it;
+  }
+  return std::nullopt;
+}
+
+std::vector<std::int64_t> Ur5Simulator::periods_ns() const {
+  std::lock_guard<std::mutex> lock(m_);
+  return periods_ns_;
+}
+
+void Ur5Simulator::drop_connections(std::chrono::milliseconds refuse_for) {
+  std::lock_guard<std::mutex> lock(m_);
+  refuse_until_ = std::chrono::steady_clock::now() + refuse_for;
+  for (auto& c : clients_) {
+    if (c->kind == ClientKind::kDashboard) continue;
+    c->close_me = true;
+    c->conn.shutdown();  // the peer sees it at once; the I/O thread frees the client
+  }
+}
+
+void Ur5Simulator::stall_stream(std::chrono::milliseconds duration) {
+  std::lock_guard<std::mutex> lock(m_);
+  stall_until_ = std::chrono::steady_clock::now() + duration;
+}
+
+void Ur5Simulator::corrupt_next_packets(int count) {
+  std::lock_guard<std::mutex> lock(m_);
+  corrupt_count_ += count;
+}
+
+void Ur5Simulator::inject_stream_bytes(const std::vector<std::uint8_t>& bytes) {
+  std::lock_guard<std::mutex> lock(m_);
+  inject_.insert(inject_.end(), bytes.begin(), bytes.end());
+}
+
+void Ur5Simulator::set_dashboard_reply_delay(std::chrono::milliseconds delay) {
+  std::lock_guard<std::mutex> lock(m_);
+  reply_delay_ = delay;
+}
+
+void Ur5Simulator::trigger_protective_stop(const std::string& why) {
+  std::lock_guard<std::mutex> lock(m_);
+  if (safety_mode_ == rt::safety_mode::kProtectiveStop) return;
+  safety_mode_ = rt::safety_mode::kProtectiveStop;
+  pstop_time_s_ = time_s_;
+  abort_program_locked("protective stop: " + why);
+  stopping_ = true;
+  stop_decel_m_s2_ = options_.protective_stop_decel_m_s2;
+}
+
+std::optional<imaging::Volume> Ur5Simulator::remaining_volume() const {
+  std::lock_guard<std::mutex> lock(m_);
+  if (!grinding_) return std::nullopt;
+  return grinding_->volume();
+}
+
+}  // namespace lamina::sim::ur5

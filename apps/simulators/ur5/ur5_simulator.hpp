@@ -1,0 +1,182 @@
+// A protocol-faithful UR5 controller for tests and the demo (`lamina sim ur5`):
+//   real-time interface  (30003): length-prefixed big-endian packets every 8 ms (CB3) or 2 ms
+//                                 (e-Series), size and layout chosen by the controller version,
+//                                 and URScript received on the same socket;
+//   secondary interface  (30002): URScript in (its 10 Hz state messages are not modelled);
+//   dashboard server     (29999): the real welcome line and reply strings.
+// It runs the TCP along the received program (movel with a/v/r blends, stopl, set_tcp, textmsg,
+// sleep) with acceleration limits; a new program replaces the running one; stopl decelerates;
+// power off and protective stops are modelled. Given a volume it grinds it (grinding_model.hpp)
+// and reports the grinding force in the TCP force field. Fault knobs drop, stall or corrupt the
+// stream and delay dashboard replies. Binds 127.0.0.1 only by default; ports 0 are ephemeral.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "grinding_model.hpp"
+#include "lamina/ur5/rt/rt_packet.hpp"
+#include "lamina/ur5/script/urscript.hpp"
+#include "ur5_kinematics.hpp"
+
+namespace lamina::sim::ur5 {
+
+// Default placement of the image in the robot base: no rotation, image origin 400 mm along +x_R
+// (so the phantom's anatomy, centred near (12.5, -20, 35) mm in I, lies in the UR5's workspace
+// in front of the base). Real runs pass the registration's T_robot_image.
+Eigen::Matrix4d default_T_robot_image_mm();
+
+struct SimOptions {
+  std::string version = "5.11";
+  std::string host = "127.0.0.1";
+  std::uint16_t rt_port = 30003;
+  std::uint16_t secondary_port = 30002;
+  std::uint16_t dashboard_port = 29999;
+  bool start_running = false;  // powered, brakes released (else POWER_OFF, as after boot)
+  Joints home_q_rad = {0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0};
+  // Grinding (optional): the volume, T_robot_image (mm) and the model parameters.
+  std::shared_ptr<imaging::Volume> volume;
+  Eigen::Matrix4d T_robot_image_mm = default_T_robot_image_mm();
+  GrindingParams grinding;
+  // Force magnitude above which the controller raises a protective stop (0: never).
+  double protective_stop_force_n = 150.0;
+  double protective_stop_decel_m_s2 = 5.0;
+  // Time the dashboard's power on / brake release take to reach IDLE / RUNNING.
+  double power_transition_s = 0.1;
+  bool record_periods = false;  // keep every tick's period (benchmark)
+  bool verbose = false;         // textmsg and events to stderr
+};
+
+struct SimSnapshot {
+  double controller_time_s = 0;
+  Eigen::Vector3d tcp_position_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d tcp_rotvec_rad = Eigen::Vector3d::Zero();
+  Eigen::Vector3d tcp_velocity_m_s = Eigen::Vector3d::Zero();
+  Eigen::Vector3d tcp_force_n = Eigen::Vector3d::Zero();
+  int robot_mode = 0;
+  int safety_mode = 0;
+  bool program_running = false;
+  std::string program_name;
+  std::size_t program_moves_done = 0;
+  std::uint64_t programs_received = 0;
+  std::uint64_t programs_rejected = 0;
+  std::uint64_t stopl_received = 0;
+  std::uint64_t packets_sent = 0;
+  std::uint64_t rt_clients = 0;
+  std::uint64_t rt_connections_accepted = 0;
+  std::uint64_t dashboard_commands = 0;
+  std::uint64_t removed_voxels = 0;
+  double removed_mass_mg = 0;
+  std::vector<std::string> textmsgs;
+  std::string last_script_error;
+};
+
+class Ur5Simulator {
+ public:
+  // Throws std::invalid_argument for bad options, comm::TcpError when a port cannot be bound.
+  explicit Ur5Simulator(SimOptions options);
+  ~Ur5Simulator();
+  Ur5Simulator(const Ur5Simulator&) = delete;
+  Ur5Simulator& operator=(const Ur5Simulator&) = delete;
+
+  void start();
+  void stop() noexcept;
+
+  std::uint16_t rt_port() const { return rt_port_; }
+  std::uint16_t secondary_port() const { return secondary_port_; }
+  std::uint16_t dashboard_port() const { return dashboard_port_; }
+  const lamina::ur5::rt::ControllerVersion& version() const { return version_; }
+  std::size_t packet_size() const { return packet_size_; }
+  double period_s() const { return version_.period_s(); }
+
+  SimSnapshot snapshot() const;
+  // The state sent in the packet whose Time field is time_s (the last few seconds are kept).
+  std::optional<lamina::ur5::rt::RtState> sent_state(double time_s) const;
+  // Tick-to-tick periods (ns) since start, when record_periods is set.
+  std::vector<std::int64_t> periods_ns() const;
+
+  // --- Fault knobs (thread-safe).
+  // Closes every real-time and script connection; new ones are refused (accepted and closed
+  // at once) for `refuse_for`.
+  void drop_connections(std::chrono::milliseconds refuse_for = std::chrono::milliseconds(0));
+  // Sends no real-time packet for `duration` (connections stay open).
+  void stall_stream(std::chrono::milliseconds duration);
+  // The next `count` packets keep their size field but carry garbage (NaN modes) instead of
+  // their doubles.
+  void corrupt_next_packets(int count);
+  // Raw bytes written on every real-time connection between two packets.
+  void inject_stream_bytes(const std::vector<std::uint8_t>& bytes);
+  void set_dashboard_reply_delay(std::chrono::milliseconds delay);
+  void trigger_protective_stop(const std::string& why);
+
+  // The volume as ground so far (a copy, taken under the lock); nullopt without a volume.
+  std::optional<imaging::Volume> remaining_volume() const;
+
+ private:
+  struct Client;
+  struct RunningProgram;
+  void tick_loop();
+  void io_loop();
+  void step_locked(double dt);
+  void step_program_locked(double dt);
+  void decelerate_locked(double a, double dt);
+  void apply_motion_locked(double dt);
+  void abort_program_locked(const std::string& why);
+  void handle_script_locked(const std::string& text);
+  void handle_script_bytes_locked(Client& c);
+  std::string dashboard_reply_locked(const std::string& command, bool& close_after);
+  void fill_state_locked(lamina::ur5::rt::RtState& s) const;
+  void send_rt_locked();
+  void log(const std::string& line) const;
+
+  SimOptions options_;
+  lamina::ur5::rt::ControllerVersion version_;
+  std::size_t packet_size_ = 0;
+  std::uint16_t rt_port_ = 0, secondary_port_ = 0, dashboard_port_ = 0;
+  struct Listeners;
+  std::unique_ptr<Listeners> listeners_;
+
+  mutable std::mutex m_;
+  std::vector<std::unique_ptr<Client>> clients_;
+  std::atomic<bool> running_{false};
+  std::thread tick_thread_, io_thread_;
+
+  // Arm state (under m_).
+  double time_s_ = 0;
+  Eigen::Vector3d p_m_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d R_ = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d v_m_s_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d target_p_m_ = Eigen::Vector3d::Zero();
+  Eigen::Isometry3d T_flange_tcp_ = Eigen::Isometry3d::Identity();
+  Joints q_{}, q_prev_{};
+  int robot_mode_ = lamina::ur5::rt::robot_mode::kPowerOff;
+  int safety_mode_ = lamina::ur5::rt::safety_mode::kNormal;
+  double pstop_time_s_ = -1;
+  double mode_transition_at_s_ = -1;
+  int mode_after_transition_ = 0;
+  std::unique_ptr<RunningProgram> program_;
+  bool stopping_ = false;
+  double stop_decel_m_s2_ = 0;
+  std::unique_ptr<GrindingModel> grinding_;
+  SimSnapshot counters_;
+  std::deque<lamina::ur5::rt::RtState> sent_;
+  std::vector<std::int64_t> periods_ns_;
+  // Fault state.
+  std::chrono::steady_clock::time_point refuse_until_{};
+  std::chrono::steady_clock::time_point stall_until_{};
+  int corrupt_count_ = 0;
+  std::vector<std::uint8_t> inject_;
+  std::chrono::milliseconds reply_delay_{0};
+};
+
+}  // namespace lamina::sim::ur5

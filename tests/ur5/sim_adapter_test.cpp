@@ -1,0 +1,329 @@
+// The adapter's protocol layers against the simulator on ephemeral loopback ports, for CB3 and
+// e-Series layouts: decoded fields equal what was sent, programs run, stops halt, faults are
+// survived, and the dashboard answers with the real strings.
+#include <gtest/gtest.h>
+
+#include <condition_variable>
+#include <mutex>
+#include <random>
+#include <thread>
+
+#include "lamina/ur5/control/progress_tracker.hpp"
+#include "lamina/ur5/control/ur_driver.hpp"
+#include "lamina/ur5/dashboard/dashboard_client.hpp"
+#include "lamina/ur5/script/urscript.hpp"
+#include "ur5_simulator.hpp"
+
+using namespace std::chrono_literals;
+namespace rt = lamina::ur5::rt;
+namespace scr = lamina::ur5::script;
+namespace dash = lamina::ur5::dashboard;
+using lamina::sim::ur5::SimOptions;
+using lamina::sim::ur5::Ur5Simulator;
+using lamina::ur5::control::DriverOptions;
+using lamina::ur5::control::UrDriver;
+
+namespace {
+
+SimOptions sim_options(const std::string& version, bool running = true) {
+  SimOptions o;
+  o.version = version;
+  o.rt_port = o.secondary_port = o.dashboard_port = 0;
+  o.start_running = running;
+  return o;
+}
+
+// Collects decoded states and connection events from a driver.
+struct Recorder {
+  std::mutex m;
+  std::condition_variable cv;
+  std::vector<rt::RtState> states;
+  int connects = 0, disconnects = 0;
+  std::string last_why;
+  bool wait(const std::function<bool()>& pred, std::chrono::milliseconds timeout) {
+    std::unique_lock<std::mutex> lock(m);
+    return cv.wait_for(lock, timeout, pred);
+  }
+  rt::RtState last() {
+    std::lock_guard<std::mutex> lock(m);
+    return states.back();
+  }
+};
+
+std::unique_ptr<UrDriver> make_driver(const Ur5Simulator& sim, Recorder& rec, std::uint16_t script_port = 0) {
+  DriverOptions o;
+  o.rt_port = sim.rt_port();
+  o.script_port = script_port ? script_port : sim.rt_port();
+  o.dashboard_port = sim.dashboard_port();
+  o.stall_timeout = 150ms;
+  o.backoff_initial = 20ms;
+  o.backoff_max = 200ms;
+  auto d = std::make_unique<UrDriver>(
+      o,
+      [&rec](const rt::RtState& s, std::int64_t) {
+        std::lock_guard<std::mutex> lock(rec.m);
+        if (rec.states.size() < 200000) rec.states.push_back(s);
+        rec.cv.notify_all();
+      },
+      [&rec](bool up, const std::string& why) {
+        std::lock_guard<std::mutex> lock(rec.m);
+        (up ? rec.connects : rec.disconnects)++;
+        rec.last_why = why;
+        rec.cv.notify_all();
+      });
+  d->start();
+  return d;
+}
+
+Eigen::Vector3d position(const rt::RtState& s) { return {s.tcp_pose_actual[0], s.tcp_pose_actual[1], s.tcp_pose_actual[2]}; }
+
+std::string program_from(const Eigen::Vector3d& start_m, const std::vector<Eigen::Vector3d>& offsets_mm, double speed_mm_s,
+                         double blend_mm, const Eigen::Vector3d& rotvec) {
+  std::vector<scr::ScriptWaypoint> w;
+  for (const auto& d : offsets_mm) {
+    scr::ScriptWaypoint p;
+    p.tip_robot_mm = start_m * 1000.0 + d;
+    p.speed_mm_s = speed_mm_s;
+    p.blend_radius_mm = blend_mm;
+    w.push_back(p);
+  }
+  scr::ProgramOptions o;
+  o.tool_rotvec_rad = rotvec;
+  o.acceleration_m_s2 = 0.5;
+  return scr::generate_program(w, o);
+}
+
+}  // namespace
+
+class SimAdapter : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(SimAdapter, DecodedFieldsEqualWhatTheSimulatorSent) {
+  Ur5Simulator sim(sim_options(GetParam()));
+  sim.start();
+  Recorder rec;
+  auto driver = make_driver(sim, rec);
+  ASSERT_TRUE(rec.wait([&] { return rec.states.size() >= 100; }, 5s));
+  driver->stop();
+  std::lock_guard<std::mutex> lock(rec.m);
+  std::size_t compared = 0;
+  for (std::size_t i = 0; i < rec.states.size(); ++i) {
+    const auto& got = rec.states[i];
+    EXPECT_EQ(got.message_size, sim.packet_size());
+    if (i > 0) EXPECT_NEAR(got.time_s - rec.states[i - 1].time_s, sim.period_s(), 1e-9) << "one packet per cycle, none lost";
+    const auto sent = sim.sent_state(got.time_s);
+    if (!sent) continue;  // older than the simulator's history
+    ++compared;
+    EXPECT_EQ(got.tcp_pose_actual, sent->tcp_pose_actual);
+    EXPECT_EQ(got.q_actual_rad, sent->q_actual_rad);
+    EXPECT_EQ(got.qd_actual_rad_s, sent->qd_actual_rad_s);
+    EXPECT_EQ(got.tcp_force, sent->tcp_force);
+    EXPECT_EQ(got.tcp_speed_actual, sent->tcp_speed_actual);
+    EXPECT_EQ(got.robot_mode, sent->robot_mode);
+    EXPECT_EQ(got.safety_mode, sent->safety_mode);
+    EXPECT_EQ(got.joint_modes, sent->joint_modes);
+    EXPECT_EQ(got.program_state, sent->program_state);
+    EXPECT_EQ(got.has_safety_status, sim.packet_size() >= 1116);
+    EXPECT_EQ(got.has_payload, sim.packet_size() >= 1220);
+    if (got.has_payload) EXPECT_EQ(got.payload_mass_kg, sent->payload_mass_kg);
+  }
+  EXPECT_GE(compared, 100u);
+  EXPECT_EQ(driver->counters().bad_packets.load(), 0u);
+  EXPECT_EQ(rec.states.front().robot_mode, rt::robot_mode::kRunning);
+  EXPECT_EQ(rec.states.front().safety_mode, rt::safety_mode::kNormal);
+}
+
+TEST_P(SimAdapter, ProgramRunsToCompletionThroughBlends) {
+  Ur5Simulator sim(sim_options(GetParam()));
+  sim.start();
+  Recorder rec;
+  auto driver = make_driver(sim, rec);
+  ASSERT_TRUE(rec.wait([&] { return !rec.states.empty(); }, 5s));
+  const auto s0 = rec.last();
+  const Eigen::Vector3d start = position(s0);
+  const Eigen::Vector3d rv(s0.tcp_pose_actual[3], s0.tcp_pose_actual[4], s0.tcp_pose_actual[5]);
+  const std::string text = program_from(start, {{0, 0, -2}, {5, 0, -2}, {5, 5, -2}, {0, 5, -2}}, 10.0, 0.5, rv);
+  lamina::ur5::control::ProgressTracker tracker(scr::movel_targets(scr::parse_program(text)), 2e-4, 1e-3);
+  ASSERT_TRUE(driver->send_script(text));
+  std::size_t seen = 0;
+  std::vector<std::size_t> waypoints;
+  const auto until = std::chrono::steady_clock::now() + 15s;
+  while (!tracker.completed() && std::chrono::steady_clock::now() < until) {
+    std::vector<rt::RtState> batch;
+    {
+      std::unique_lock<std::mutex> lock(rec.m);
+      rec.cv.wait_for(lock, 50ms);
+      batch.assign(rec.states.begin() + static_cast<std::ptrdiff_t>(seen), rec.states.end());
+      seen = rec.states.size();
+    }
+    for (const auto& s : batch) {
+      const double speed = Eigen::Vector3d(s.tcp_speed_actual[0], s.tcp_speed_actual[1], s.tcp_speed_actual[2]).norm();
+      EXPECT_LE(speed, 0.010 + 1e-9) << "never faster than v";
+      if (tracker.update(position(s), speed)) waypoints.push_back(tracker.current_waypoint());
+    }
+  }
+  ASSERT_TRUE(tracker.completed());
+  EXPECT_EQ(waypoints, (std::vector<std::size_t>{1, 2, 3}));
+  // The tracker says "there" within tolerance; the controller ends the program a cycle later.
+  ASSERT_TRUE(rec.wait([&] { return rec.states.back().program_state == rt::program_state::kStopped; }, 2s));
+  const auto snap = sim.snapshot();
+  EXPECT_LT((snap.tcp_position_m - (start + Eigen::Vector3d(0, 5e-3, -2e-3))).norm(), 1e-6);
+  EXPECT_EQ(snap.programs_received, 1u);
+  ASSERT_FALSE(snap.textmsgs.empty());
+  EXPECT_EQ(snap.textmsgs.back(), "lamina:done");
+}
+
+TEST_P(SimAdapter, StoplDuringMotionHaltsTheArmShortOfTheTarget) {
+  Ur5Simulator sim(sim_options(GetParam()));
+  sim.start();
+  Recorder rec;
+  auto driver = make_driver(sim, rec);
+  ASSERT_TRUE(rec.wait([&] { return !rec.states.empty(); }, 5s));
+  const auto s0 = rec.last();
+  const Eigen::Vector3d start = position(s0);
+  const Eigen::Vector3d rv(s0.tcp_pose_actual[3], s0.tcp_pose_actual[4], s0.tcp_pose_actual[5]);
+  ASSERT_TRUE(driver->send_script(program_from(start, {{30, 0, 0}}, 20.0, 0.0, rv)));
+  ASSERT_TRUE(rec.wait([&] { return rec.states.back().tcp_speed_actual[0] > 0.015; }, 3s)) << "arm never reached speed";
+  ASSERT_TRUE(driver->send_script("stopl(2.0)"));
+  // 20 mm/s at 2 m/s^2 stops in 10 ms; allow the transport and one cycle.
+  ASSERT_TRUE(rec.wait([&] { return std::abs(rec.states.back().tcp_speed_actual[0]) < 1e-9; }, 1s));
+  const Eigen::Vector3d halted = position(rec.last());
+  std::this_thread::sleep_for(200ms);
+  EXPECT_LT((position(rec.last()) - halted).norm(), 1e-9) << "the arm moved after the stop";
+  EXPECT_LT((halted - start).x(), 0.029);
+  EXPECT_FALSE(sim.snapshot().program_running);
+  EXPECT_EQ(sim.snapshot().stopl_received, 1u);
+}
+
+TEST_P(SimAdapter, DropIsReportedAndReconnectedWithBackoffWithoutResendingAnything) {
+  Ur5Simulator sim(sim_options(GetParam()));
+  sim.start();
+  Recorder rec;
+  auto driver = make_driver(sim, rec);
+  ASSERT_TRUE(rec.wait([&] { return rec.connects == 1 && !rec.states.empty(); }, 5s));
+  sim.drop_connections(300ms);
+  ASSERT_TRUE(rec.wait([&] { return rec.disconnects >= 1; }, 2s));
+  EXPECT_FALSE(driver->send_script("stopl(1.0)")) << "no stream, no script socket";
+  const auto dropped = std::chrono::steady_clock::now();
+  ASSERT_TRUE(rec.wait([&] { return rec.connects >= 2 && rec.disconnects >= 1; }, 5s));
+  const std::size_t n = rec.states.size();
+  ASSERT_TRUE(rec.wait([&] { return rec.states.size() > n + 10; }, 2s)) << "stream did not resume after reconnect";
+  EXPECT_GE(std::chrono::steady_clock::now() - dropped, 250ms) << "reconnected while the controller refused";
+  EXPECT_EQ(sim.snapshot().programs_received, 0u);
+  EXPECT_GE(driver->counters().connects.load(), 2u);
+}
+
+TEST_P(SimAdapter, StalledStreamCountsAsDropped) {
+  Ur5Simulator sim(sim_options(GetParam()));
+  sim.start();
+  Recorder rec;
+  auto driver = make_driver(sim, rec);
+  ASSERT_TRUE(rec.wait([&] { return !rec.states.empty(); }, 5s));
+  sim.stall_stream(600ms);
+  ASSERT_TRUE(rec.wait([&] { return rec.disconnects >= 1; }, 2s));
+  {
+    std::lock_guard<std::mutex> lock(rec.m);
+    EXPECT_NE(rec.last_why.find("stalled"), std::string::npos) << rec.last_why;
+  }
+  EXPECT_GE(driver->counters().stalls.load(), 1u);
+  const std::size_t n = rec.states.size();
+  ASSERT_TRUE(rec.wait([&] { return rec.states.size() > n + 10; }, 5s));
+}
+
+TEST_P(SimAdapter, CorruptPacketsAndGarbageAreSkippedNotFatal) {
+  Ur5Simulator sim(sim_options(GetParam()));
+  sim.start();
+  Recorder rec;
+  auto driver = make_driver(sim, rec);
+  ASSERT_TRUE(rec.wait([&] { return rec.states.size() > 5; }, 5s));
+  std::mt19937 rng(42);
+  std::vector<std::uint8_t> garbage(777);
+  for (auto& b : garbage) b = static_cast<std::uint8_t>(rng());
+  sim.corrupt_next_packets(3);
+  sim.inject_stream_bytes(garbage);
+  const std::size_t n = rec.states.size();
+  ASSERT_TRUE(rec.wait([&] { return rec.states.size() > n + 50; }, 5s));
+  EXPECT_GE(driver->counters().bad_packets.load() + driver->counters().skipped_bytes.load() / 1000, 3u);
+  EXPECT_GE(driver->counters().skipped_bytes.load(), 777u);
+  EXPECT_EQ(rec.disconnects, 0) << rec.last_why;
+  std::lock_guard<std::mutex> lock(rec.m);
+  for (std::size_t i = n + 1; i < rec.states.size(); ++i) {
+    EXPECT_GT(rec.states[i].time_s, rec.states[i - 1].time_s);
+    EXPECT_TRUE(std::isfinite(rec.states[i].tcp_pose_actual[0]));
+  }
+}
+
+TEST_P(SimAdapter, ScriptsOnTheSecondaryPortRunToo) {
+  Ur5Simulator sim(sim_options(GetParam()));
+  sim.start();
+  Recorder rec;
+  auto driver = make_driver(sim, rec, sim.secondary_port());
+  ASSERT_TRUE(rec.wait([&] { return !rec.states.empty(); }, 5s));
+  const auto s0 = rec.last();
+  const Eigen::Vector3d rv(s0.tcp_pose_actual[3], s0.tcp_pose_actual[4], s0.tcp_pose_actual[5]);
+  ASSERT_TRUE(driver->send_script(program_from(position(s0), {{0, 0, 1}}, 10.0, 0.0, rv)));
+  ASSERT_TRUE(rec.wait([&] { return position(rec.states.back()).z() > position(s0).z() + 0.0009; }, 5s));
+}
+
+INSTANTIATE_TEST_SUITE_P(Layouts, SimAdapter, ::testing::Values("3.15", "5.11", "3.5"));
+
+TEST(Dashboard, RepliesWithTheRealStringsAndModelsPowerAndProtectiveStop) {
+  Ur5Simulator sim(sim_options("5.11", false));
+  sim.start();
+  dash::DashboardClient d("127.0.0.1", sim.dashboard_port(), 1000ms);
+  ASSERT_NO_THROW(d.connect());  // checks the welcome line
+  EXPECT_EQ(d.robot_mode(), rt::robot_mode::kPowerOff);
+  std::string reply;
+  d.robot_mode(&reply);
+  EXPECT_EQ(reply, "Robotmode: POWER_OFF");
+  auto r = d.power_on();
+  EXPECT_TRUE(r.ok);
+  EXPECT_EQ(r.reply, "Powering on");
+  const auto until = std::chrono::steady_clock::now() + 3s;
+  while (d.robot_mode() != rt::robot_mode::kIdle && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(10ms);
+  EXPECT_EQ(d.robot_mode(), rt::robot_mode::kIdle);
+  EXPECT_EQ(d.brake_release().reply, "Brake releasing");
+  while (d.robot_mode() != rt::robot_mode::kRunning && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(10ms);
+  EXPECT_EQ(d.robot_mode(), rt::robot_mode::kRunning);
+  EXPECT_EQ(d.safety_mode(&reply), rt::safety_mode::kNormal);
+  EXPECT_EQ(reply, "Safetymode: NORMAL");
+  EXPECT_EQ(d.program_running(&reply), false);
+  EXPECT_EQ(reply, "Program running: false");
+  EXPECT_EQ(d.stop().reply, "Stopped");
+  sim.trigger_protective_stop("test");
+  EXPECT_EQ(d.safety_mode(&reply), rt::safety_mode::kProtectiveStop);
+  EXPECT_EQ(reply, "Safetymode: PROTECTIVE_STOP");
+  r = d.unlock_protective_stop();
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.reply, dash::reply::kUnlockTooEarly);
+  EXPECT_EQ(d.raw("make coffee").reply, "could not understand: 'make coffee'");
+  EXPECT_EQ(d.power_off().reply, "Powering off");
+  EXPECT_EQ(d.robot_mode(), rt::robot_mode::kPowerOff);
+  EXPECT_EQ(d.raw("quit").reply, "Disconnected");
+}
+
+TEST(Dashboard, ADelayedReplyIsATimeoutAndTheNextCommandReconnects) {
+  Ur5Simulator sim(sim_options("3.15"));
+  sim.start();
+  dash::DashboardClient d("127.0.0.1", sim.dashboard_port(), 150ms);
+  d.connect();
+  sim.set_dashboard_reply_delay(400ms);
+  const auto r = d.raw("robotmode");
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.reply.find("no reply"), std::string::npos) << r.reply;
+  EXPECT_FALSE(d.connected()) << "a late reply must not answer the next command";
+  sim.set_dashboard_reply_delay(0ms);
+  EXPECT_EQ(d.robot_mode(), rt::robot_mode::kRunning);
+}
+
+TEST(Dashboard, ProtectiveStopUnlocksAfterFiveSeconds) {
+  Ur5Simulator sim(sim_options("5.11"));
+  sim.start();
+  dash::DashboardClient d("127.0.0.1", sim.dashboard_port(), 1000ms);
+  sim.trigger_protective_stop("test");
+  EXPECT_FALSE(d.unlock_protective_stop().ok);
+  const double t0 = sim.snapshot().controller_time_s;
+  while (sim.snapshot().controller_time_s < t0 + 5.05) std::this_thread::sleep_for(50ms);
+  const auto r = d.unlock_protective_stop();
+  EXPECT_TRUE(r.ok) << r.reply;
+  EXPECT_EQ(d.safety_mode(), rt::safety_mode::kNormal);
+}
