@@ -1,4 +1,5 @@
 # Applications: the `lamina` executable (all compositions and tools) and its tool components.
+add_subdirectory(simulators/ur5)
 add_library(lamina_probe STATIC tools/probe/probe.cpp)
 add_library(lamina::probe ALIAS lamina_probe)
 target_include_directories(lamina_probe PUBLIC tools/probe)
@@ -15,8 +16,12 @@ add_executable(lamina
   lamina/cmd_discovery.cpp
   lamina/cmd_volume.cpp
   lamina/cmd_bench.cpp
+  lamina/cmd_sim.cpp
+  lamina/cmd_bench_ur5.cpp
   lamina/register_all.cpp)
 target_link_libraries(lamina PRIVATE lamina::core_dds lamina::probe lamina_volume_sink lamina::volume_component
                       lamina::volume CLI11::CLI11 lamina::warnings)
+target_link_libraries(lamina PRIVATE lamina::ur5_adapter_component lamina::ur5_sim lamina::ur5_adapter
+                      nlohmann_json::nlohmann_json)
 target_compile_definitions(lamina PRIVATE LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 set_target_properties(lamina PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -30,3 +30,18 @@ target_compile_definitions(lamina_multihost_tests PRIVATE
   LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 add_dependencies(lamina_multihost_tests lamina)
 gtest_discover_tests(lamina_multihost_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180 LABELS multihost)
+
+# UR5 adapter against the UR5 simulator on ephemeral loopback ports (protocol layers, no DDS),
+# and the ur5_adapter component over DDS with the simulator.
+add_executable(lamina_ur5_sim_tests
+  ur5/sim_adapter_test.cpp
+  ur5/grinding_test.cpp)
+target_link_libraries(lamina_ur5_sim_tests PRIVATE lamina::ur5_adapter lamina::ur5_sim GTest::gtest_main
+                      lamina::warnings)
+gtest_discover_tests(lamina_ur5_sim_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS ur5)
+
+add_executable(lamina_ur5_dds_tests ur5/adapter_dds_test.cpp)
+target_include_directories(lamina_ur5_dds_tests PRIVATE dds)
+target_link_libraries(lamina_ur5_dds_tests PRIVATE lamina::core_dds lamina::ur5_adapter_component lamina::ur5_sim
+                      lamina_test_support GTest::gtest_main lamina::warnings)
+gtest_discover_tests(lamina_ur5_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS "dds;ur5")

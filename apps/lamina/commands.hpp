@@ -19,6 +19,9 @@ void add_topics_command(CLI::App& app, Action& action);
 void add_echo_command(CLI::App& app, Action& action);
 void add_volume_commands(CLI::App& app, Action& action);
 void add_bench_command(CLI::App& app, Action& action);
+void add_sim_command(CLI::App& app, Action& action);
+// Adds `bench ur5` to the `bench` subcommand made by add_bench_command.
+void add_bench_ur5_command(CLI::App& app, Action& action);
 
 // Every component type this executable can host.
 void register_all_components(core::ComponentRegistry& registry);

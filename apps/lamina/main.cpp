@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
   lamina::app::add_echo_command(app, action);
   lamina::app::add_volume_commands(app, action);
   lamina::app::add_bench_command(app, action);
+  lamina::app::add_sim_command(app, action);
+  lamina::app::add_bench_ur5_command(app, action);
 
   try {
     app.parse(argc, argv);

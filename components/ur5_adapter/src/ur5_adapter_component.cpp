@@ -191,9 +191,9 @@ class Ur5AdapterComponent : public core::Component {
     connected_ = true;
     log().info("{}", why);
     if (interrupted_in_motion_) {
-      // The controller kept running the program while nobody watched: halt it now.
-      interrupted_in_motion_ = false;
-      send_stop("reconnect after a connection loss during motion", false);
+      // The controller kept running the program while nobody watched: halt it now (and again
+      // on the next reconnect if this stopl could not be sent).
+      interrupted_in_motion_ = !send_stop("reconnect after a connection loss during motion", false);
     }
     if (state_ == lamina::MOTION_FAULT) {
       publish_status(lamina::MOTION_FAULT, "reconnected; the arm stays halted until a new operator EXECUTE");
@@ -304,7 +304,7 @@ class Ur5AdapterComponent : public core::Component {
                    std::string(power_off ? "stop and power off by " : "stop by ") + who);
   }
 
-  void send_stop(const std::string& why, bool power_off) {
+  bool send_stop(const std::string& why, bool power_off) {
     char line[64];
     std::snprintf(line, sizeof line, "stopl(%.3f)\n", stop_decel_m_s2_);
     const bool sent = driver_->send_script(line);
@@ -314,6 +314,7 @@ class Ur5AdapterComponent : public core::Component {
       driver_->post_dashboard([this](dashboard::DashboardClient& d) { report_dashboard("power off", d.power_off()); });
     }
     log().warn("stop sent ({}): stopl {}, dashboard stop{}", why, sent ? "sent" : "NOT sent", power_off ? ", power off" : "");
+    return sent;
   }
 
   // Runs on the dashboard thread: only logs (spdlog is thread-safe).

@@ -61,6 +61,7 @@ void UrDriver::stream_loop() {
   std::vector<std::uint8_t> buf(16384);
   rt::RtState state;
   std::string last_failure;
+  bool announced = false;
   while (running_) {
     if (!stream_connected_) {
       try {
@@ -76,9 +77,10 @@ void UrDriver::stream_loop() {
       }
       last_failure.clear();
       framer.reset();
+      // Connected for sends and receives; announced as connected only with its first valid
+      // packet (a controller that accepts and closes at once is not "connected").
       stream_connected_ = true;
-      ++counters_.connects;
-      if (on_connection_) on_connection_(true, "stream connected to " + options_.host + ":" + std::to_string(options_.rt_port));
+      announced = false;
     }
     auto last_packet = std::chrono::steady_clock::now();
     int consecutive_bad = 0;
@@ -124,6 +126,11 @@ void UrDriver::stream_loop() {
         ++counters_.packets;
         last_packet = now;
         backoff.reset();
+        if (!announced) {
+          announced = true;
+          ++counters_.connects;
+          if (on_connection_) on_connection_(true, "stream connected to " + options_.host + ":" + std::to_string(options_.rt_port));
+        }
         if (on_state_) on_state_(state, receive_ns);
       }
       counters_.skipped_bytes = framer.skipped_bytes();

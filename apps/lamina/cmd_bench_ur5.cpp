@@ -1,0 +1,202 @@
+// `lamina bench ur5`: (1) an idle sleep loop at the e-Series period as the machine's baseline,
+// (2) the UR5 simulator streaming at 500 Hz (or 125 Hz for --version 3.x) to the ur5_adapter
+// component hosted on DDS with a RobotState reader, in the same run. Prints the simulator's
+// period jitter (p50/p99/p99.9/max, with the VM stalls over 5 ms counted separately) next to the
+// idle loop's, and the adapter's receive -> decode -> publish latency percentiles.
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "lamina/core/host.hpp"
+#include "lamina/ur5/ur5_adapter_component.hpp"
+#include "robotPubSubTypes.h"
+#include "ur5_simulator.hpp"
+
+namespace lamina::app {
+
+namespace {
+
+struct BenchUr5Options {
+  double duration_s = 10.0;
+  std::string version = "5.11";
+  int domain = -1;
+};
+
+struct JitterStats {
+  std::size_t count = 0;
+  std::size_t stalls_over_5ms = 0;
+  double p50_us = 0, p99_us = 0, p999_us = 0, max_us = 0;  // |period - nominal|
+  double p99_us_without_stalls = 0;
+  double mean_period_us = 0;
+};
+
+JitterStats jitter(const std::vector<std::int64_t>& periods_ns, double nominal_s) {
+  JitterStats s;
+  s.count = periods_ns.size();
+  if (periods_ns.empty()) return s;
+  std::vector<double> dev, dev_no_stall;
+  double sum = 0;
+  for (std::int64_t p : periods_ns) {
+    const double d = std::abs(static_cast<double>(p) * 1e-3 - nominal_s * 1e6);
+    dev.push_back(d);
+    sum += static_cast<double>(p) * 1e-3;
+    if (p > 5000000) {
+      ++s.stalls_over_5ms;
+    } else {
+      dev_no_stall.push_back(d);
+    }
+  }
+  auto pct = [](std::vector<double> v, double q) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size() - 1)))];
+  };
+  s.p50_us = pct(dev, 0.5);
+  s.p99_us = pct(dev, 0.99);
+  s.p999_us = pct(dev, 0.999);
+  s.max_us = pct(dev, 1.0);
+  s.p99_us_without_stalls = pct(dev_no_stall, 0.99);
+  s.mean_period_us = sum / static_cast<double>(periods_ns.size());
+  return s;
+}
+
+std::vector<std::int64_t> idle_sleep_loop(double period_s, double duration_s) {
+  const auto period_ns = static_cast<std::int64_t>(std::llround(period_s * 1e9));
+  std::vector<std::int64_t> out;
+  timespec next{};
+  clock_gettime(CLOCK_MONOTONIC, &next);
+  std::int64_t last = 0;
+  const auto n = static_cast<std::size_t>(duration_s / period_s);
+  while (out.size() < n) {
+    next.tv_nsec += period_ns;
+    while (next.tv_nsec >= 1000000000) {
+      next.tv_nsec -= 1000000000;
+      ++next.tv_sec;
+    }
+    clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
+    timespec now{};
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    const std::int64_t t = static_cast<std::int64_t>(now.tv_sec) * 1000000000 + now.tv_nsec;
+    if (last != 0) out.push_back(t - last);
+    last = t;
+    // Same grid restart as the simulator after a long stall.
+    const std::int64_t next_ns = static_cast<std::int64_t>(next.tv_sec) * 1000000000 + next.tv_nsec;
+    if (t - next_ns > 4 * period_ns) next = now;
+  }
+  return out;
+}
+
+// Reads RobotState like a safety monitor would, counting samples.
+class StateCounter : public core::Component {
+ public:
+  explicit StateCounter(core::ComponentContext ctx) : Component(std::move(ctx)) {
+    declare_input<lamina::RobotStatePubSubType>(params().require<std::string>("topic"), "telemetry",
+                                                [this](const lamina::RobotState& s, const core::SampleMeta&) {
+                                                  if (s.connected()) ++count;
+                                                });
+  }
+  std::atomic<std::uint64_t> count{0};
+};
+
+void print_stats(const char* name, const JitterStats& s) {
+  std::printf("  %-22s n=%zu mean period %.1f us | |period-nominal| p50 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us"
+              " | stalls >5 ms: %zu | p99 without stalls %.1f us\n",
+              name, s.count, s.mean_period_us, s.p50_us, s.p99_us, s.p999_us, s.max_us, s.stalls_over_5ms,
+              s.p99_us_without_stalls);
+}
+
+int run_bench(const BenchUr5Options& o) {
+  sim::ur5::SimOptions so;
+  so.version = o.version;
+  so.rt_port = so.secondary_port = so.dashboard_port = 0;
+  so.start_running = true;
+  so.record_periods = true;
+  const double period = ur5::rt::parse_version(o.version).period_s();
+
+  std::printf("lamina bench ur5: %.1f s per phase, controller %s (%.0f Hz), %u CPUs\n", o.duration_s, o.version.c_str(),
+              1.0 / period, std::thread::hardware_concurrency());
+  std::printf("phase 1: idle clock_nanosleep loop at %.1f ms (baseline)\n", period * 1e3);
+  const auto idle = jitter(idle_sleep_loop(period, o.duration_s), period);
+
+  std::printf("phase 2: simulator -> ur5_adapter -> DDS RobotState reader\n");
+  sim::ur5::Ur5Simulator simulator(so);
+  simulator.start();
+  const int domain = resolve_domain(o.domain) > 0 ? resolve_domain(o.domain) : 1 + static_cast<int>(getpid() % 200);
+  const std::string timing = (std::filesystem::temp_directory_path() / ("lamina_bench_ur5_" + std::to_string(getpid()) + ".json")).string();
+  const std::string prefix = "lamina/bench/ur5_" + std::to_string(getpid());
+  core::ComponentRegistry registry;
+  ur5::register_components(registry);
+  registry.add<StateCounter>("state_counter", "");
+  core::HostOptions ho;
+  ho.domain_id = domain;
+  ho.participant_name = "bench_ur5";
+  ho.heartbeats = false;
+  std::uint64_t received = 0;
+  {
+    core::Host host(ho);
+    host.add(registry, core::ComponentSpec{"robot", "ur5_adapter",
+                                           YAML::Load("{topic_prefix: " + prefix + ", rt_port: " + std::to_string(simulator.rt_port()) +
+                                                      ", dashboard_port: " + std::to_string(simulator.dashboard_port()) +
+                                                      ", version: '" + o.version + "', timing_out: " + timing + "}")});
+    auto& counter = dynamic_cast<StateCounter&>(
+        host.add(registry, core::ComponentSpec{"reader", "state_counter", YAML::Load("{topic: " + prefix + "/robot/state}")}));
+    host.configure_all();
+    host.start_all();
+    std::this_thread::sleep_for(std::chrono::duration<double>(o.duration_s));
+    host.stop_all();
+    received = counter.count.load();
+  }
+  const auto snap = simulator.snapshot();
+  const auto sim_stats = jitter(simulator.periods_ns(), period);
+  simulator.stop();
+  nlohmann::json lat;
+  std::ifstream(timing) >> lat;
+  std::filesystem::remove(timing);
+
+  std::printf("results:\n");
+  print_stats("idle sleep loop", idle);
+  print_stats("simulator ticks", sim_stats);
+  std::printf("  ratios sim/idle: p99 %.2f, p99 without stalls %.2f, stalls %zu vs %zu\n",
+              idle.p99_us > 0 ? sim_stats.p99_us / idle.p99_us : 0.0,
+              idle.p99_us_without_stalls > 0 ? sim_stats.p99_us_without_stalls / idle.p99_us_without_stalls : 0.0,
+              sim_stats.stalls_over_5ms, idle.stalls_over_5ms);
+  const double lat_p50 = lat.value("p50_ns", 0) / 1e3, lat_p99 = lat.value("p99_ns", 0) / 1e3,
+               lat_p999 = lat.value("p999_ns", 0) / 1e3, lat_max = lat.value("max_ns", 0) / 1e3;
+  std::printf("  adapter receive->decode->publish: n=%llu p50 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us"
+              " (packets sent %llu, states read by the DDS reader %llu, bad packets %llu)\n",
+              static_cast<unsigned long long>(lat.value("count", 0)), lat_p50, lat_p99, lat_p999, lat_max,
+              static_cast<unsigned long long>(snap.packets_sent), static_cast<unsigned long long>(received),
+              static_cast<unsigned long long>(lat.value("bad_packets", 0)));
+  const bool jitter_ok = sim_stats.p99_us_without_stalls < 500.0;
+  const bool latency_ok = lat_p99 < 100.0;
+  std::printf("targets: simulator p99 jitter (stalls counted separately) < 500 us: %s; adapter p99 < 100 us: %s\n",
+              jitter_ok ? "met" : "MISSED", latency_ok ? "met" : "MISSED");
+  return 0;
+}
+
+}  // namespace
+
+void add_bench_ur5_command(CLI::App& app, Action& action) {
+  auto* bench = app.get_subcommand("bench");
+  auto o = std::make_shared<BenchUr5Options>();
+  auto* ur5 = bench->add_subcommand("ur5", "UR5 simulator period jitter vs an idle loop; adapter decode+publish latency");
+  ur5->add_option("--duration-s", o->duration_s, "seconds per phase")->check(CLI::Range(1.0, 600.0));
+  ur5->add_option("--version", o->version, "controller version (5.x: 500 Hz, 3.x: 125 Hz)");
+  ur5->add_option("--domain", o->domain, "DDS domain id")->check(CLI::Range(0, 232));
+  ur5->callback([&action, o] {
+    action = [o] { return run_bench(*o); };
+  });
+}
+
+}  // namespace lamina::app
