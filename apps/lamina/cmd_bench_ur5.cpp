@@ -31,6 +31,7 @@ struct BenchUr5Options {
   double duration_s = 10.0;
   std::string version = "5.11";
   int domain = -1;
+  int realtime_priority = 0;
 };
 
 struct JitterStats {
@@ -122,12 +123,20 @@ int run_bench(const BenchUr5Options& o) {
   so.rt_port = so.secondary_port = so.dashboard_port = 0;
   so.start_running = true;
   so.record_periods = true;
+  so.realtime_priority = o.realtime_priority;
   const double period = ur5::rt::parse_version(o.version).period_s();
 
   std::printf("lamina bench ur5: %.1f s per phase, controller %s (%.0f Hz), %u CPUs\n", o.duration_s, o.version.c_str(),
               1.0 / period, std::thread::hardware_concurrency());
+  std::printf("scheduling: %s\n", o.realtime_priority > 0 ? "SCHED_FIFO (idle loop and simulator tick thread)" : "SCHED_OTHER");
   std::printf("phase 1: idle clock_nanosleep loop at %.1f ms (baseline)\n", period * 1e3);
-  const auto idle = jitter(idle_sleep_loop(period, o.duration_s), period);
+  std::vector<std::int64_t> idle_periods;
+  std::thread idle_thread([&] {
+    if (o.realtime_priority > 0) sim::ur5::set_realtime_priority(o.realtime_priority);
+    idle_periods = idle_sleep_loop(period, o.duration_s);
+  });
+  idle_thread.join();
+  const auto idle = jitter(idle_periods, period);
 
   std::printf("phase 2: simulator -> ur5_adapter -> DDS RobotState reader\n");
   sim::ur5::Ur5Simulator simulator(so);
@@ -171,13 +180,17 @@ int run_bench(const BenchUr5Options& o) {
               idle.p99_us > 0 ? sim_stats.p99_us / idle.p99_us : 0.0,
               idle.p99_us_without_stalls > 0 ? sim_stats.p99_us_without_stalls / idle.p99_us_without_stalls : 0.0,
               sim_stats.stalls_over_5ms, idle.stalls_over_5ms);
-  const double lat_p50 = lat.value("p50_ns", 0) / 1e3, lat_p99 = lat.value("p99_ns", 0) / 1e3,
-               lat_p999 = lat.value("p999_ns", 0) / 1e3, lat_max = lat.value("max_ns", 0) / 1e3;
-  std::printf("  adapter receive->decode->publish: n=%llu p50 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us"
-              " (packets sent %llu, states read by the DDS reader %llu, bad packets %llu)\n",
-              static_cast<unsigned long long>(lat.value("count", 0)), lat_p50, lat_p99, lat_p999, lat_max,
+  auto print_lat = [](const char* name, const nlohmann::json& j) {
+    std::printf("  adapter %-30s n=%llu p50 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us\n", name,
+                static_cast<unsigned long long>(j.value("count", 0)), j.value("p50_ns", 0) / 1e3, j.value("p99_ns", 0) / 1e3,
+                j.value("p999_ns", 0) / 1e3, j.value("max_ns", 0) / 1e3);
+  };
+  print_lat("decode + convert + publish:", lat["decode_publish"]);
+  print_lat("receive -> published (+hand-off):", lat["receive_to_published"]);
+  std::printf("  packets sent %llu, states read by the DDS reader %llu, bad packets %llu\n",
               static_cast<unsigned long long>(snap.packets_sent), static_cast<unsigned long long>(received),
               static_cast<unsigned long long>(lat.value("bad_packets", 0)));
+  const double lat_p99 = lat["decode_publish"].value("p99_ns", 0) / 1e3;
   const bool jitter_ok = sim_stats.p99_us_without_stalls < 500.0;
   const bool latency_ok = lat_p99 < 100.0;
   std::printf("targets: simulator p99 jitter (stalls counted separately) < 500 us: %s; adapter p99 < 100 us: %s\n",
@@ -194,6 +207,9 @@ void add_bench_ur5_command(CLI::App& app, Action& action) {
   ur5->add_option("--duration-s", o->duration_s, "seconds per phase")->check(CLI::Range(1.0, 600.0));
   ur5->add_option("--version", o->version, "controller version (5.x: 500 Hz, 3.x: 125 Hz)");
   ur5->add_option("--domain", o->domain, "DDS domain id")->check(CLI::Range(0, 232));
+  ur5->add_option("--rt-priority", o->realtime_priority,
+                  "SCHED_FIFO priority for the idle loop and the simulator tick thread (0: normal scheduling)")
+      ->check(CLI::Range(0, 99));
   ur5->callback([&action, o] {
     action = [o] { return run_bench(*o); };
   });

@@ -1,6 +1,8 @@
 #include "ur5_simulator.hpp"
 
 #include <poll.h>
+#include <pthread.h>
+#include <sched.h>
 #include <sys/socket.h>
 #include <time.h>
 
@@ -54,6 +56,12 @@ Eigen::Matrix4d default_T_robot_image_mm() {
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
   T(0, 3) = 400.0;
   return T;
+}
+
+bool set_realtime_priority(int priority) {
+  sched_param sp{};
+  sp.sched_priority = priority;
+  return pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
 }
 
 enum class ClientKind { kRealtime, kSecondary, kDashboard };
@@ -226,7 +234,7 @@ void Ur5Simulator::step_program_locked(double dt) {
 }
 
 void Ur5Simulator::step_locked(double dt) {
-  time_s_ += dt;
+  time_s_ = static_cast<double>(++ticks_) * dt;  // no drift: exactly n periods
   if (mode_transition_at_s_ >= 0 && time_s_ + 1e-12 >= mode_transition_at_s_) {
     robot_mode_ = mode_after_transition_;
     mode_transition_at_s_ = -1;
@@ -334,6 +342,9 @@ void Ur5Simulator::send_rt_locked() {
 }
 
 void Ur5Simulator::tick_loop() {
+  if (options_.realtime_priority > 0 && !set_realtime_priority(options_.realtime_priority)) {
+    std::cerr << "sim ur5: SCHED_FIFO " << options_.realtime_priority << " not permitted; normal scheduling\n";
+  }
   const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(version_.period_s() * 1e9));
   timespec next{};
   clock_gettime(CLOCK_MONOTONIC, &next);

@@ -36,6 +36,9 @@ namespace lamina::sim::ur5 {
 // in front of the base). Real runs pass the registration's T_robot_image.
 Eigen::Matrix4d default_T_robot_image_mm();
 
+// SCHED_FIFO for the calling thread; false (and nothing changed) when not permitted.
+bool set_realtime_priority(int priority);
+
 struct SimOptions {
   std::string version = "5.11";
   std::string host = "127.0.0.1";
@@ -54,6 +57,7 @@ struct SimOptions {
   // Time the dashboard's power on / brake release take to reach IDLE / RUNNING.
   double power_transition_s = 0.1;
   bool record_periods = false;  // keep every tick's period (benchmark)
+  int realtime_priority = 0;    // SCHED_FIFO priority of the tick thread (0: normal scheduling)
   bool verbose = false;         // textmsg and events to stderr
 };
 
@@ -153,6 +157,7 @@ class Ur5Simulator {
 
   // Arm state (under m_).
   double time_s_ = 0;
+  std::uint64_t ticks_ = 0;
   Eigen::Vector3d p_m_ = Eigen::Vector3d::Zero();
   Eigen::Matrix3d R_ = Eigen::Matrix3d::Identity();
   Eigen::Vector3d v_m_s_ = Eigen::Vector3d::Zero();

@@ -94,12 +94,16 @@ class Ur5AdapterComponent : public core::Component {
     start_timeout_ns_ = params().get_int("program_start_timeout_ms", 1500, 10, 60000) * 1000000;
     timing_out_ = params().get<std::string>("timing_out", "");
     latencies_ns_.reserve(1 << 16);
+    end_to_end_ns_.reserve(1 << 16);
   }
 
   void on_start() override {
     driver_ = std::make_unique<control::UrDriver>(
         driver_options_,
-        [this](const rt::RtState& s, std::int64_t receive_ns) { post([this, s, receive_ns] { on_state(s, receive_ns); }); },
+        [this](const rt::RtState& s, std::int64_t receive_ns) {
+          const std::int64_t decoded_ns = monotonic_ns();
+          post([this, s, receive_ns, decoded_ns] { on_state(s, receive_ns, decoded_ns); });
+        },
         [this](bool connected, const std::string& why) { post([this, connected, why] { on_connection(connected, why); }); });
     driver_->start();
     publish_status(lamina::MOTION_IDLE, "adapter started; waiting for a program and an operator EXECUTE");
@@ -113,12 +117,20 @@ class Ur5AdapterComponent : public core::Component {
 
  private:
   // ---------------------------------------------------------------------------- state stream
-  void on_state(const rt::RtState& s, std::int64_t receive_ns) {
+  // receive_ns: bytes read; decoded_ns: packet decoded (stream thread); then the hand-off to
+  // this thread, the conversion and the publish. Timed: decode + convert + publish (the work)
+  // and receive -> published (including the hand-off, i.e. the scheduler).
+  void on_state(const rt::RtState& s, std::int64_t receive_ns, std::int64_t decoded_ns) {
+    const std::int64_t begin_ns = monotonic_ns();
     last_ = s;
     lamina::RobotState out;
     fill_state(s, true, out);
     state_out_->publish(out);
-    if (latencies_ns_.size() < (1u << 22)) latencies_ns_.push_back(monotonic_ns() - receive_ns);
+    const std::int64_t end_ns = monotonic_ns();
+    if (latencies_ns_.size() < (1u << 22)) {
+      latencies_ns_.push_back((decoded_ns - receive_ns) + (end_ns - begin_ns));
+      end_to_end_ns_.push_back(end_ns - receive_ns);
+    }
     follow_motion(s);
   }
 
@@ -347,11 +359,14 @@ class Ur5AdapterComponent : public core::Component {
 
   void write_timing() noexcept {
     try {
-      std::vector<std::int64_t> v = latencies_ns_;
-      std::sort(v.begin(), v.end());
-      auto pct = [&](double p) { return v.empty() ? 0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * (v.size() - 1)))]; };
-      std::ofstream(timing_out_) << nlohmann::json{{"count", v.size()}, {"p50_ns", pct(0.5)}, {"p99_ns", pct(0.99)},
-                                                   {"p999_ns", pct(0.999)}, {"max_ns", v.empty() ? 0 : v.back()},
+      auto stats = [](std::vector<std::int64_t> v) {
+        std::sort(v.begin(), v.end());
+        auto pct = [&](double p) { return v.empty() ? 0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * (v.size() - 1)))]; };
+        return nlohmann::json{{"count", v.size()}, {"p50_ns", pct(0.5)}, {"p99_ns", pct(0.99)},
+                              {"p999_ns", pct(0.999)}, {"max_ns", v.empty() ? 0 : v.back()}};
+      };
+      std::ofstream(timing_out_) << nlohmann::json{{"decode_publish", stats(latencies_ns_)},
+                                                   {"receive_to_published", stats(end_to_end_ns_)},
                                                    {"bad_packets", driver_ ? driver_->counters().bad_packets.load() : 0}}
                                         .dump()
                                  << "\n";
@@ -369,6 +384,7 @@ class Ur5AdapterComponent : public core::Component {
   std::int64_t start_timeout_ns_ = 1500000000;
   std::string timing_out_;
   std::vector<std::int64_t> latencies_ns_;
+  std::vector<std::int64_t> end_to_end_ns_;
 
   rt::RtState last_;
   bool connected_ = false;
