@@ -20,6 +20,8 @@ int main(int argc, char** argv) {
   lamina::app::add_roi_command(app, action);
   lamina::app::add_bench_command(app, action);
   lamina::app::add_register_command(app, action);
+  lamina::app::add_sim_command(app, action);
+  lamina::app::add_bench_ur5_command(app, action);
 
   try {
     app.parse(argc, argv);

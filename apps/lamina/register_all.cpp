@@ -5,6 +5,7 @@
 #include "lamina/registration/registration_component.hpp"
 #include "lamina/sampler/sampler_component.hpp"
 #include "lamina/roi/roi_component.hpp"
+#include "lamina/ur5/ur5_adapter_component.hpp"
 #include "lamina/volume/volume_component.hpp"
 #include "probe.hpp"
 #include "volume_sink.hpp"
@@ -18,6 +19,7 @@ void register_all_components(core::ComponentRegistry& registry) {
   tools::register_volume_sink(registry);
   sampler::register_components(registry);
   registration::register_components(registry);
+  ur5::register_components(registry);
 }
 
 int resolve_domain(int cli_value) {
