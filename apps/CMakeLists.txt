@@ -9,6 +9,13 @@ target_include_directories(lamina_volume_sink PUBLIC tools/volume_sink)
 target_link_libraries(lamina_volume_sink PUBLIC lamina::core PRIVATE lamina::imaging_dds lamina::volume
                       nlohmann_json::nlohmann_json lamina::warnings)
 
+# The NDI tracker simulator (`lamina sim ndi`), also linked by the NDI integration tests.
+add_library(lamina_ndi_sim STATIC simulators/ndi/ndi_sim.cpp)
+add_library(lamina::ndi_sim ALIAS lamina_ndi_sim)
+target_include_directories(lamina_ndi_sim PUBLIC simulators/ndi)
+target_link_libraries(lamina_ndi_sim PUBLIC Eigen3::Eigen Threads::Threads
+                      PRIVATE lamina::ndi_adapter nlohmann_json::nlohmann_json lamina::warnings)
+
 add_executable(lamina
   lamina/main.cpp
   lamina/cmd_run.cpp
@@ -17,8 +24,11 @@ add_executable(lamina
   lamina/cmd_bench.cpp
   lamina/cmd_sample.cpp
   lamina/cmd_register.cpp
-  lamina/register_all.cpp)
+  lamina/register_all.cpp
+  lamina/cmd_sim_ndi.cpp
+  lamina/cmd_bench_ndi.cpp)
 target_link_libraries(lamina PRIVATE lamina::core_dds lamina::probe lamina_volume_sink lamina::volume_component
-                      lamina::volume lamina::sampler lamina::registration CLI11::CLI11 lamina::warnings)
+                      lamina::volume lamina::sampler lamina::registration CLI11::CLI11 lamina::warnings
+                      lamina::ndi_adapter_component lamina::ndi_sim)
 target_compile_definitions(lamina PRIVATE LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 set_target_properties(lamina PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -21,6 +21,9 @@ void add_volume_commands(CLI::App& app, Action& action);
 void add_bench_command(CLI::App& app, Action& action);
 void add_sample_command(CLI::App& app, Action& action);
 void add_register_command(CLI::App& app, Action& action);
+void add_sim_ndi_command(CLI::App& app, Action& action);
+// Adds `ndi` under the existing `bench` subcommand (call after add_bench_command).
+void add_bench_ndi_command(CLI::App& app, Action& action);
 
 // Every component type this executable can host.
 void register_all_components(core::ComponentRegistry& registry);

@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   lamina::app::add_sample_command(app, action);
   lamina::app::add_bench_command(app, action);
   lamina::app::add_register_command(app, action);
+  lamina::app::add_sim_ndi_command(app, action);
+  lamina::app::add_bench_ndi_command(app, action);
 
   try {
     app.parse(argc, argv);

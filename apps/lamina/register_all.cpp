@@ -2,6 +2,7 @@
 
 #include <cstdlib>
 
+#include "lamina/ndi_adapter/ndi_component.hpp"
 #include "lamina/volume/volume_component.hpp"
 #include "probe.hpp"
 #include "volume_sink.hpp"
@@ -12,6 +13,7 @@ void register_all_components(core::ComponentRegistry& registry) {
   probe::register_components(registry);
   volume::register_components(registry);
   tools::register_volume_sink(registry);
+  ndi::register_components(registry);
 }
 
 int resolve_domain(int cli_value) {

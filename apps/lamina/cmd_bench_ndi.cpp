@@ -1,0 +1,195 @@
+// `lamina bench ndi`: latency from the last byte of a BX reply (written by the simulator in
+// this process, CLOCK_MONOTONIC) to the ToolPose sample of that frame delivered to a
+// subscriber component in this process, while the ndi_adapter runs in another process
+// (`lamina run`) reading the simulator over a pseudo-terminal (or TCP). Prints p50/p99.
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "commands.hpp"
+#include "lamina/core/child_process.hpp"
+#include "lamina/core/errors.hpp"
+#include "lamina/core/host.hpp"
+#include "ndi_sim.hpp"
+#include "trackerPubSubTypes.h"
+
+namespace lamina::app {
+
+namespace {
+
+int64_t mono_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+}
+
+struct BenchNdiOptions {
+  double duration_s = 20;
+  double rate_hz = 60;
+  bool tcp = false;
+  std::string mode = "bx";
+  int domain = -1;
+};
+
+struct Deliveries {
+  std::mutex m;
+  std::map<uint32_t, int64_t> first_delivery_ns;  // frame number -> first ToolPose delivery
+};
+
+class ToolPoseProbe : public core::Component {
+ public:
+  ToolPoseProbe(core::ComponentContext ctx, Deliveries& d) : Component(std::move(ctx)), d_(d) {
+    core::QosOverrides qos;  // at least the writer's deadline (3 tracker periods), or no match
+    qos.deadline = std::chrono::seconds(1);
+    declare_input<lamina::ToolPosePubSubType>(
+        params().require<std::string>("topic"), "telemetry", [this](const lamina::ToolPose& p, const core::SampleMeta&) {
+          const int64_t now = mono_ns();
+          if (p.status() != lamina::TOOL_VALID) return;
+          std::lock_guard<std::mutex> lock(d_.m);
+          d_.first_delivery_ns.emplace(p.frame_number(), now);
+        },
+        qos);
+  }
+
+ private:
+  Deliveries& d_;
+};
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t i = std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5));
+  return v[i];
+}
+
+int run_bench_ndi(const BenchNdiOptions& o) {
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+  const int domain = o.domain >= 0 ? o.domain : 100 + static_cast<int>(getpid() % 100);
+  const std::string dir = "/tmp/lamina_bench_ndi_" + std::to_string(getpid());
+  std::filesystem::create_directories(dir);
+  const std::string prefix = "lamina/bench_ndi_" + std::to_string(getpid());
+
+  auto scene = sim::ndi::default_scene();
+  scene.rate_hz = o.rate_hz;
+  scene.model = o.rate_hz > 20 ? "spectra" : "vicra";
+  scene.frame_increment = static_cast<uint32_t>(std::max(1.0, 60.0 / o.rate_hz));
+  for (auto& t : scene.tools) t.hidden.clear();
+  sim::ndi::Device device(scene);
+  sim::ndi::ServerOptions so;
+  so.tcp = o.tcp;
+  so.port = 0;
+  std::mutex sent_m;
+  std::map<uint32_t, int64_t> first_sent_ns;
+  sim::ndi::Server server(device, so);
+  server.on_tracking_reply = [&](uint32_t frame, int64_t t) {
+    std::lock_guard<std::mutex> lock(sent_m);
+    first_sent_ns.emplace(frame, t);
+  };
+  server.start();
+
+  const std::string comp = dir + "/adapter.yaml";
+  {
+    std::ofstream f(comp);
+    f << "domain: " << domain << "\ncomponents:\n  - name: tracker\n    type: ndi_adapter\n    params:\n";
+    if (o.tcp) {
+      f << "      transport: tcp\n      host: 127.0.0.1\n      port: " << server.port() << "\n";
+    } else {
+      f << "      transport: serial\n      device: " << server.pty_path() << "\n      baud: 921600\n";
+    }
+    f << "      mode: " << o.mode << "\n      rate_hz: " << o.rate_hz << "\n      topic_prefix: " << prefix
+      << "\n      tools:\n        - {tool_id: M_B, rom: 'builtin:M_B'}\n        - {tool_id: M_R, rom: 'builtin:M_R'}\n"
+      << "        - {tool_id: M_P, rom: 'builtin:M_P'}\n";
+  }
+
+  Deliveries deliveries;
+  core::ComponentRegistry registry;
+  registry.add("tool_pose_probe", "", [&deliveries](core::ComponentContext ctx) {
+    return std::make_unique<ToolPoseProbe>(std::move(ctx), deliveries);
+  });
+  core::HostOptions ho;
+  ho.domain_id = domain;
+  ho.participant_name = "bench_ndi_subscriber";
+  ho.heartbeats = false;
+  core::Host host(ho);
+  host.add(registry, core::ComponentSpec{"probe", "tool_pose_probe", YAML::Load("{topic: " + prefix + "/tool_pose}")});
+  host.configure_all();
+  host.start_all();
+
+  core::ChildProcess adapter({self, "run", comp, "--domain", std::to_string(domain), "--duration",
+                              std::to_string(o.duration_s + 5)},
+                             dir + "/adapter.log");
+  // Warm-up: discovery and the adapter's start-up sequence, then measure.
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  for (;;) {
+    {
+      std::lock_guard<std::mutex> lock(deliveries.m);
+      if (deliveries.first_delivery_ns.size() > 10) break;
+    }
+    if (std::chrono::steady_clock::now() > until) {
+      std::cerr << "bench ndi: no ToolPose arrived within 20 s; adapter log:\n" << adapter.log();
+      host.stop_all();
+      server.stop();
+      return 1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  uint32_t first_measured = 0;
+  {
+    std::lock_guard<std::mutex> lock(deliveries.m);
+    first_measured = deliveries.first_delivery_ns.rbegin()->first + 1;
+  }
+  std::this_thread::sleep_for(std::chrono::duration<double>(o.duration_s));
+  adapter.terminate();
+  adapter.wait(std::chrono::milliseconds(5000));
+  host.stop_all();
+  server.stop();
+
+  std::vector<double> latency_us;
+  std::size_t frames_sent = 0;
+  {
+    std::lock_guard<std::mutex> a(sent_m);
+    std::lock_guard<std::mutex> b(deliveries.m);
+    for (const auto& [frame, sent] : first_sent_ns) {
+      if (frame < first_measured) continue;
+      ++frames_sent;
+      const auto it = deliveries.first_delivery_ns.find(frame);
+      if (it != deliveries.first_delivery_ns.end()) latency_us.push_back((it->second - sent) / 1e3);
+    }
+  }
+  if (latency_us.size() < 10) {
+    std::cerr << "bench ndi: only " << latency_us.size() << " frames measured; adapter log:\n" << adapter.log();
+    return 1;
+  }
+  std::cout << "bench ndi: BX reply last byte (simulator, " << (o.tcp ? "TCP" : "pty at 921600 baud") << ") -> ToolPose delivered"
+            << " to a subscriber in another process than the adapter\n"
+            << "  mode " << o.mode << ", " << o.rate_hz << " Hz, 3 tools, " << o.duration_s << " s: " << latency_us.size()
+            << " of " << frames_sent << " frames matched\n";
+  std::printf("  latency us: p50 %.1f  p90 %.1f  p99 %.1f  max %.1f  min %.1f\n", percentile(latency_us, 0.5),
+              percentile(latency_us, 0.9), percentile(latency_us, 0.99), percentile(latency_us, 1.0),
+              percentile(latency_us, 0.0));
+  std::filesystem::remove_all(dir);
+  return 0;
+}
+
+}  // namespace
+
+void add_bench_ndi_command(CLI::App& app, Action& action) {
+  CLI::App* bench = app.get_subcommand("bench");
+  auto o = std::make_shared<BenchNdiOptions>();
+  auto* cmd = bench->add_subcommand("ndi", "NDI: BX reply last byte -> ToolPose at a subscriber in another process");
+  cmd->add_option("--duration", o->duration_s, "measured seconds")->check(CLI::Range(1.0, 600.0));
+  cmd->add_option("--rate", o->rate_hz, "tracker rate in Hz (default 60, Spectra)")->check(CLI::Range(1.0, 400.0));
+  cmd->add_flag("--tcp", o->tcp, "TCP (Vega) instead of a pseudo-terminal");
+  cmd->add_option("--mode", o->mode, "bx | tx")->check(CLI::IsMember({"bx", "tx"}));
+  cmd->add_option("--domain", o->domain, "DDS domain id")->check(CLI::Range(0, 232));
+  cmd->callback([&action, o] { action = [o] { return run_bench_ndi(*o); }; });
+}
+
+}  // namespace lamina::app

@@ -1,0 +1,188 @@
+// A protocol-faithful NDI tracker simulator (`lamina sim ndi`): the Combined API subset an
+// optical tracking host uses (INIT, COMM, VER, APIREV, BEEP, IRATE, PHSR, PHF, PHRQ, PVWR,
+// PINIT, PENA, PDIS, PHINF, TSTART, TSTOP, TX, BX), with CRC-checked commands and CRC'd
+// replies, over a pseudo-terminal (serial Polaris Vicra/Spectra) or TCP on 127.0.0.1 (Vega).
+// Tools come from the ROM images the host loads with PVWR (matched to scene tools by the
+// ROM's part number); poses from a JSON scene with noise, rate, occlusions and out-of-volume
+// windows; fault knobs corrupt tracking replies (CRC errors, truncation, silence, garbage).
+// Behaviour choices the reference leaves open are marked "(inferred)" in README.md.
+#pragma once
+
+#include <Eigen/Geometry>
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace lamina::sim::ndi {
+
+struct TimeWindow {
+  double start_s = 0;
+  double end_s = 0;
+  bool contains(double t) const { return t >= start_s && t < end_s; }
+};
+
+struct SceneTool {
+  enum class Motion { Static, Pivot, Circle };
+  std::string tool_id;
+  Motion motion = Motion::Static;
+  Eigen::Vector3d position_mm = Eigen::Vector3d(0, 0, -1500);  // static pose / circle centre
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  // static / mean orientation
+  // pivot: the tip (tip_in_tool_mm, in the tool frame) stays on pivot_mm while the tool sweeps
+  // a cone of half-angle cone_deg about its mean orientation once per period_s, twisting by
+  // up to twist_deg about its own axis.
+  Eigen::Vector3d pivot_mm = Eigen::Vector3d(0, 0, -1400);
+  Eigen::Vector3d tip_in_tool_mm = Eigen::Vector3d(0, 0, -150);
+  double cone_deg = 25;
+  double twist_deg = 20;
+  double period_s = 6;
+  double radius_mm = 30;  // circle
+  double rms_error_mm = 0.12;  // the fit error the device reports for this tool
+  std::vector<TimeWindow> hidden;                 // occluded (MISSING)
+  double dropout_probability = 0;                 // per frame, random occlusion
+  std::vector<TimeWindow> out_of_volume;          // whole tool outside the characterised volume
+  std::vector<TimeWindow> partially_out_of_volume;
+};
+
+struct Scene {
+  std::string model = "vicra";  // vicra 20 Hz | spectra 60 Hz | vega 60 Hz
+  double rate_hz = 20;
+  double noise_mm_rms = 0.25;   // 3D RMS of the position noise (Vicra acceptance: 0.25 mm)
+  double rotation_noise_deg = 0.03;
+  uint32_t frame_increment = 3;  // frame counter runs at 60 Hz: 60 / rate per frame (inferred)
+  uint64_t seed = 1;
+  bool has_volume = false;       // characterised volume as a box in the camera frame
+  Eigen::Vector3d volume_min_mm = Eigen::Vector3d::Zero();
+  Eigen::Vector3d volume_max_mm = Eigen::Vector3d::Zero();
+  double volume_margin_mm = 20;  // within this of a face: partially out of volume
+  std::vector<SceneTool> tools;
+};
+
+// Parses the JSON scene format documented in README.md; throws std::runtime_error naming the field.
+Scene parse_scene(const std::string& json_text);
+Scene load_scene(const std::string& path);
+// M_B static, M_R static, M_P pivoting: the laminectomy set-up of METHOD §4.
+Scene default_scene();
+
+// Noise-free pose of a tool at time t.
+Eigen::Isometry3d true_pose(const SceneTool& tool, double t_s);
+
+struct Faults {
+  // Probabilities per tracking (TX/BX) reply; setup replies are left intact unless
+  // also_setup is set.
+  double crc_error = 0;
+  double truncate = 0;
+  double silence = 0;
+  double garbage = 0;
+  bool also_setup = false;
+};
+
+struct Reply {
+  std::string bytes;          // empty: no reply (silence)
+  bool tracking = false;      // TX/BX
+  uint32_t frame_number = 0;  // tracking replies
+  int switch_baud_to = 0;     // COMM: switch after this reply went out at the old rate
+};
+
+// The device: commands in, replies out. Thread-compatible (the server calls it from one thread).
+class Device {
+ public:
+  Device(Scene scene, Faults faults = {});
+  // One command line without its CR.
+  Reply handle(const std::string& line);
+  // A serial break: back to 9600 and the reset state; the reply is RESET.
+  Reply on_break();
+  int baud() const { return baud_; }
+  void set_baud(int baud) { baud_ = baud; }
+  const Scene& scene() const { return scene_; }
+  uint8_t first_handle = 0x0A;
+  // Seconds since the device booted (steady clock); replaceable for tests.
+  std::function<double()> clock;
+
+ private:
+  struct Handle {
+    std::vector<uint8_t> rom = std::vector<uint8_t>(1024, 0);
+    bool rom_loaded = false;
+    bool initialized = false;
+    bool enabled = false;
+    bool disabled_after_enable = false;
+    int scene_tool = -1;  // index into scene_.tools, -1 when the ROM names no scene tool
+    std::string part_number;
+    uint8_t main_type = 0;
+  };
+  struct ToolState {
+    bool valid = false;
+    Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+    Eigen::Vector3d p_mm = Eigen::Vector3d::Zero();
+    double rms_error_mm = 0;
+    uint32_t port_status = 0x31;
+  };
+
+  Reply dispatch(const std::string& name, const std::string& params);
+  Reply tracking_reply(bool binary, uint16_t option);
+  ToolState tool_state(const Handle& h, int64_t frame_index, std::size_t tool_index, bool report_out_of_volume) const;
+  void apply_faults(Reply& r);
+  int64_t frame_index() const;
+  uint32_t frame_number(int64_t index) const;
+
+  Scene scene_;
+  Faults faults_;
+  std::mt19937_64 fault_rng_;
+  int baud_ = 9600;
+  bool initialized_ = false;
+  bool tracking_ = false;
+  int64_t frame_origin_index_ = 0;  // TSTART:80 resets the frame counter here
+  std::map<uint8_t, Handle> handles_;
+};
+
+struct ServerOptions {
+  bool tcp = false;
+  int port = 0;                 // tcp: 0 = ephemeral
+  std::string link_path;        // pty: a symlink to the slave, stable across restarts
+  bool model_wire_time = true;  // pty: delay each reply by bytes * 10 / baud
+  bool detect_break = true;     // pty: a flush of both queues (TIOCPKT) is taken as the break
+  bool check_baud = true;       // pty: a client at the wrong baud gets garbage, not replies
+};
+
+// Serves one Device over a pseudo-terminal or TCP from its own thread.
+class Server {
+ public:
+  Server(Device& device, ServerOptions options);
+  ~Server();
+  void start();
+  void stop() noexcept;
+  // Serial device path (the pty slave, or the link) or "127.0.0.1:<port>".
+  std::string endpoint() const;
+  std::string pty_path() const { return pty_path_; }
+  int port() const { return port_; }
+  // Called after a tracking reply's last byte was written (CLOCK_MONOTONIC).
+  std::function<void(uint32_t frame_number, int64_t last_byte_mono_ns)> on_tracking_reply;
+  uint64_t commands() const { return commands_.load(); }
+
+ private:
+  void run();
+  void process(const std::string& line, int fd);
+  void write_reply(int fd, const Reply& r);
+
+  Device& device_;
+  ServerOptions options_;
+  int master_fd_ = -1;
+  int slave_fd_ = -1;
+  int listen_fd_ = -1;
+  int client_fd_ = -1;
+  std::string pty_path_;
+  int port_ = 0;
+  std::thread thread_;
+  std::atomic<bool> stop_{false};
+  std::atomic<uint64_t> commands_{0};
+  std::string line_;
+  std::mt19937_64 rng_{7};
+};
+
+}  // namespace lamina::sim::ndi
