@@ -30,3 +30,15 @@ target_compile_definitions(lamina_multihost_tests PRIVATE
   LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 add_dependencies(lamina_multihost_tests lamina)
 gtest_discover_tests(lamina_multihost_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180 LABELS multihost)
+
+# NDI adapter against the NDI simulator (in process and as `lamina sim ndi` child processes),
+# and the ndi_adapter component over DDS.
+add_executable(lamina_ndi_integration_tests
+  ndi/ndi_tracking_test.cpp
+  ndi/ndi_component_test.cpp)
+target_link_libraries(lamina_ndi_integration_tests PRIVATE lamina::ndi_adapter lamina::ndi_adapter_component
+                      lamina::ndi_sim lamina::registration lamina::core_dds lamina_test_support
+                      GTest::gtest_main lamina::warnings)
+target_compile_definitions(lamina_ndi_integration_tests PRIVATE LAMINA_EXE="$<TARGET_FILE:lamina>")
+add_dependencies(lamina_ndi_integration_tests lamina)
+gtest_discover_tests(lamina_ndi_integration_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS ndi)
