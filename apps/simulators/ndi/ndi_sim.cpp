@@ -687,7 +687,9 @@ void Server::write_reply(int fd, const Reply& r) {
     std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
   }
   std::size_t done = 0;
+  int64_t last_write_ns = 0;  // stamped before the write that hands over the last byte
   while (done < r.bytes.size() && !stop_) {
+    last_write_ns = monotonic_ns();
     const ssize_t n = ::write(fd, r.bytes.data() + done, r.bytes.size() - done);
     if (n > 0) {
       done += static_cast<std::size_t>(n);
@@ -698,7 +700,7 @@ void Server::write_reply(int fd, const Reply& r) {
       return;
     }
   }
-  if (r.tracking && on_tracking_reply) on_tracking_reply(r.frame_number, monotonic_ns());
+  if (r.tracking && on_tracking_reply && done == r.bytes.size()) on_tracking_reply(r.frame_number, last_write_ns);
 }
 
 void Server::process(const std::string& line, int fd) {

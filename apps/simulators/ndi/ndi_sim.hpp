@@ -161,7 +161,9 @@ class Server {
   std::string endpoint() const;
   std::string pty_path() const { return pty_path_; }
   int port() const { return port_; }
-  // Called after a tracking reply's last byte was written (CLOCK_MONOTONIC).
+  // Called after a tracking reply went out, with the CLOCK_MONOTONIC time just before the
+  // write() that handed its last byte to the kernel (stamping after it can be later than
+  // the reader's delivery when this thread is preempted).
   std::function<void(uint32_t frame_number, int64_t last_byte_mono_ns)> on_tracking_reply;
   uint64_t commands() const { return commands_.load(); }
 
