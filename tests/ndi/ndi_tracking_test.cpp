@@ -297,6 +297,32 @@ TEST(NdiTracking, BreakResetsADeviceLeftAtHighBaud) {
   EXPECT_EQ(device.baud(), 9600) << "stop() returns the device to 9600";
 }
 
+TEST(NdiTracking, InitWithoutAResetReplyStillConnects) {
+  // A partial line left in the device ("PHS", no CR) spoils the first INIT (ERROR04); the
+  // break then gets no RESET (break detection off, as on a plain pty); INIT again succeeds.
+  sim::Device device(sim::default_scene());
+  sim::ServerOptions so;
+  so.detect_break = false;
+  sim::Server server(device, so);
+  server.start();
+  {
+    auto t = ndi::open_serial(server.pty_path(), 9600);
+    t->write_all("PHS");
+  }
+  std::this_thread::sleep_for(100ms);  // let the simulator take the partial line in
+  auto o = session_options("serial", server.pty_path(), 0, ndi::TrackingMode::BX);
+  std::vector<std::string> log;
+  ndi::ClientSession client(ndi::open_transport(o.client), o.client, [&](const std::string& l) { log.push_back(l); });
+  client.start();
+  EXPECT_EQ(client.poll().handles.size(), 3u);
+  client.stop();
+  server.stop();
+  std::string all;
+  for (const auto& l : log) all += l + "\n";
+  EXPECT_NE(all.find("bad CRC in command"), std::string::npos) << all;
+  EXPECT_NE(all.find("no RESET after the break"), std::string::npos) << all;
+}
+
 TEST(NdiTracking, DeviceErrorsAreReadable) {
   sim::Device device(sim::default_scene());
   sim::Server server(device, {});
