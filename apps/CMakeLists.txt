@@ -10,6 +10,13 @@ target_include_directories(lamina_volume_sink PUBLIC tools/volume_sink)
 target_link_libraries(lamina_volume_sink PUBLIC lamina::core PRIVATE lamina::imaging_dds lamina::volume
                       nlohmann_json::nlohmann_json lamina::warnings)
 
+# The NDI tracker simulator (`lamina sim ndi`), also linked by the NDI integration tests.
+add_library(lamina_ndi_sim STATIC simulators/ndi/ndi_sim.cpp)
+add_library(lamina::ndi_sim ALIAS lamina_ndi_sim)
+target_include_directories(lamina_ndi_sim PUBLIC simulators/ndi)
+target_link_libraries(lamina_ndi_sim PUBLIC Eigen3::Eigen Threads::Threads
+                      PRIVATE lamina::ndi_adapter nlohmann_json::nlohmann_json lamina::warnings)
+
 add_executable(lamina
   lamina/main.cpp
   lamina/cmd_run.cpp
@@ -21,11 +28,14 @@ add_executable(lamina
   lamina/cmd_register.cpp
   lamina/cmd_sim.cpp
   lamina/cmd_bench_ur5.cpp
+  lamina/cmd_sim_ndi.cpp
+  lamina/cmd_bench_ndi.cpp
   lamina/register_all.cpp)
 target_link_libraries(lamina PRIVATE lamina::core_dds lamina::probe lamina_volume_sink lamina::volume_component
                       lamina::volume lamina::sampler lamina::sampler_component lamina::registration lamina::registration_component
                       lamina::roi_component lamina::roi CLI11::CLI11 lamina::warnings)
 target_link_libraries(lamina PRIVATE lamina::ur5_adapter_component lamina::ur5_sim lamina::ur5_adapter
                       nlohmann_json::nlohmann_json)
+target_link_libraries(lamina PRIVATE lamina::ndi_adapter_component lamina::ndi_sim)
 target_compile_definitions(lamina PRIVATE LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 set_target_properties(lamina PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
