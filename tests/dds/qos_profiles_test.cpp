@@ -246,6 +246,10 @@ TEST(QosProfiles, CommandBurstArrivesCompleteAndInOrder) {
       spec("src", "command_burst",
            "{topic: " + topic + ", profile: command, count: 60, rate_hz: 5000, wait_for_readers: 1}"));
   writer_host.configure_all();
+  // Discovery is one-sided for a moment: the writer may know the reader before the reader knows
+  // the writer, and a volatile reader drops what arrives in that gap. Start the burst only when
+  // both sides have matched; what is tested is that nothing is lost after that.
+  ASSERT_TRUE(reader.wait_until([&] { return reader.matched_writers >= 1; }, 15s)) << "reader never matched";
   writer_host.start_all();
   ASSERT_TRUE(reader.wait_until([&] { return reader.samples.size() >= 60; }, 15s))
       << "only " << reader.samples.size() << " of 60 commands arrived";

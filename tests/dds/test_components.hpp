@@ -24,6 +24,11 @@ class Collector : public core::Component {
       deadline_missed_total = total;
       cv_.notify_all();
     };
+    events.on_matched = [this](int32_t matched) {
+      std::lock_guard<std::mutex> lock(m_);
+      matched_writers = matched;
+      cv_.notify_all();
+    };
     events.on_liveliness_changed = [this](int32_t alive, int32_t not_alive) {
       std::lock_guard<std::mutex> lock(m_);
       alive_writers = alive;
@@ -50,6 +55,7 @@ class Collector : public core::Component {
 
   std::vector<T> samples;
   uint32_t deadline_missed_total = 0;
+  int32_t matched_writers = 0;
   int32_t alive_writers = 0;
   int32_t not_alive_writers = 0;
   std::chrono::steady_clock::time_point lost_at{};

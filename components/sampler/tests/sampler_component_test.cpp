@@ -82,14 +82,20 @@ TEST(SamplerComponent, PublishesTheAlgorithmsResultForTheMatchingBoxRevision) {
   for (int i = 0; i < 500 && bench.box->matched_readers() == 0; ++i) std::this_thread::sleep_for(10ms);
   ASSERT_EQ(bench.box->matched_readers(), 1);
 
-  // An older edit of the box: its volume is not this one, so nothing may come back.
-  auto old_box = imaging::box_to_idl(box, 2);
-  bench.box->publish(old_box);
-  auto current = imaging::box_to_idl(box, 3);
-  bench.box->publish(current);
-
+  // An older edit of the box: its volume is not this one, so nothing may come back. The edits
+  // are re-sent until an answer comes: discovery is one-sided for a moment, and a command sent
+  // before the sampler's reader knows this writer is not delivered (volatile, by design).
   std::unique_lock<std::mutex> lock(bench.m);
-  ASSERT_TRUE(bench.cv.wait_for(lock, 30s, [&] { return !bench.received.empty(); })) << "no SurfacePairs arrived";
+  for (int attempt = 0; attempt < 30 && bench.received.empty(); ++attempt) {
+    lock.unlock();
+    auto old_box = imaging::box_to_idl(box, 2);
+    bench.box->publish(old_box);
+    auto current = imaging::box_to_idl(box, 3);
+    bench.box->publish(current);
+    lock.lock();
+    bench.cv.wait_for(lock, 1s, [&] { return !bench.received.empty(); });
+  }
+  ASSERT_FALSE(bench.received.empty()) << "no SurfacePairs arrived";
   const auto& got = bench.received.front();
   EXPECT_EQ(got.box_revision(), 3u) << "pairs from the older box edit were published";
   const auto want = sampler::sample_surfaces(volume, box);
