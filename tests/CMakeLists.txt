@@ -10,6 +10,7 @@ add_executable(lamina_dds_tests
   dds/tools_test.cpp
   dds/volume_transfer_test.cpp
   dds/roi_cli_test.cpp
+  dds/sample_cli_test.cpp
   dds/main.cpp)
 target_link_libraries(lamina_dds_tests PRIVATE lamina::core_dds lamina::probe lamina::volume lamina::roi lamina_test_support
                       GTest::gtest lamina::warnings)

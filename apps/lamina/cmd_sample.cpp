@@ -1,12 +1,14 @@
-// `lamina sample VOLUME --box BOX.json --out pairs.json`: the light grid and its rays on a
-// volume, with a picture of what the rays found. Composes the volume loader and the sampler
-// (apps may use several components; components never use each other).
+// `lamina sample VOLUME --box BOX.json --out pairs.json`: the light grid and its rays on the
+// filtered ROI (Algorithm 1's crop, fill and median, as the roi component makes it), with a
+// picture of what the rays found. Composes the volume loader, roi and the sampler (apps may
+// use several components; components never use each other).
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 
 #include "commands.hpp"
 #include "lamina/imaging/bounding_box.hpp"
+#include "lamina/roi/roi.hpp"
 #include "lamina/sampler/picture.hpp"
 #include "lamina/sampler/sampler.hpp"
 #include "lamina/volume/volume_io.hpp"
@@ -22,6 +24,7 @@ struct SampleCli {
   std::uint32_t max_points = 48;
   std::vector<double> window;  // level width
   double isoline_gray = imaging::window_presets::kReconstructionIsolineGray;
+  bool no_filter = false;
 };
 
 int sample(const SampleCli& o) {
@@ -45,6 +48,12 @@ int sample(const SampleCli& o) {
   options.isoline_gray = o.isoline_gray;
   sampler::SurfaceSamples samples;
   try {
+    if (!o.no_filter) {
+      roi::RoiOptions ro;
+      ro.window = options.window;
+      ro.isoline_gray = options.isoline_gray;
+      volume.emplace(roi::extract_roi(*volume, box, ro).filtered);
+    }
     samples = sampler::sample_surfaces(*volume, box, options);
   } catch (const std::invalid_argument& e) {
     std::cerr << "error: " << o.box << ": " << e.what() << "\n";
@@ -60,7 +69,7 @@ int sample(const SampleCli& o) {
   sampler::save_samples_picture(*volume, box, samples, options.window, picture);
   std::cout << "{\"lights\": " << samples.cells.size() << ", \"grid\": [" << samples.rows << ", " << samples.cols
             << "], \"hits_upper\": " << samples.hits_upper() << ", \"hits_lower\": " << samples.hits_lower()
-            << ", \"isovalue\": " << samples.isovalue << ", \"compute_ms\": " << samples.compute_ms
+            << ", \"filtered\": " << (o.no_filter ? "false" : "true") << ", \"isovalue\": " << samples.isovalue << ", \"compute_ms\": " << samples.compute_ms
             << ", \"pairs\": \"" << o.out << "\", \"picture\": \"" << picture << "\"}\n";
   return 0;
 }
@@ -76,6 +85,7 @@ void add_sample_command(CLI::App& app, Action& action) {
   cmd->add_option("--max-points", o->max_points, "the surgeon's maximum point count N (Eq. 2)");
   cmd->add_option("--window", o->window, "window level and width for the isoline")->expected(2);
   cmd->add_option("--isoline", o->isoline_gray, "isoline as a gray level in (0, 1)");
+  cmd->add_flag("--no-filter", o->no_filter, "sample the volume as loaded, without the ROI's fill and median");
   cmd->callback([&action, o] { action = [o] { return sample(*o); }; });
 }
 

@@ -1,5 +1,6 @@
 #include "lamina/sampler/light_grid.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -45,7 +46,7 @@ Eigen::Vector2d face_edges_mm(const imaging::BoundingBox& box) {
   return {(A * Eigen::Vector3d(b[1] - b[0], 0, 0)).norm(), (A * Eigen::Vector3d(0, b[3] - b[2], 0)).norm()};
 }
 
-LightGrid make_light_grid(const imaging::BoundingBox& box, std::uint32_t max_points) {
+LightGrid make_light_grid(const imaging::BoundingBox& box, std::uint32_t max_points, double inset_mm) {
   box.validate();
   const Eigen::Vector2d edges = face_edges_mm(box);
   const GridSize g = grid_size(std::max(edges.x(), edges.y()), std::min(edges.x(), edges.y()), max_points);
@@ -54,14 +55,19 @@ LightGrid make_light_grid(const imaging::BoundingBox& box, std::uint32_t max_poi
   grid.cols = x_is_length ? g.along_length : g.across_width;
   grid.rows = x_is_length ? g.across_width : g.along_length;
   const auto& b = box.bounds_mm;
+  // The rim in box units along x and y (the box may scale each axis differently); never more
+  // than a quarter of the face, so a tiny box still gets a grid.
+  const double ix = std::min(inset_mm * (b[1] - b[0]) / edges.x(), 0.25 * (b[1] - b[0]));
+  const double iy = std::min(inset_mm * (b[3] - b[2]) / edges.y(), 0.25 * (b[3] - b[2]));
+  const double x0 = b[0] + ix, x1 = b[1] - ix, y0 = b[2] + iy, y1 = b[3] - iy;
   grid.lights.reserve(static_cast<size_t>(grid.rows) * grid.cols);
   for (std::uint32_t r = 0; r < grid.rows; ++r) {
     for (std::uint32_t c = 0; c < grid.cols; ++c) {
       Light l;
       l.row = r;
       l.col = c;
-      l.x_box = b[0] + (b[1] - b[0]) * c / (grid.cols - 1);
-      l.y_box = b[2] + (b[3] - b[2]) * r / (grid.rows - 1);
+      l.x_box = x0 + (x1 - x0) * c / (grid.cols - 1);
+      l.y_box = y0 + (y1 - y0) * r / (grid.rows - 1);
       grid.lights.push_back(l);
     }
   }

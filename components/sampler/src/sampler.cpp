@@ -41,7 +41,8 @@ SurfaceSamples sample_surfaces(const imaging::Volume& volume, const imaging::Bou
     throw std::invalid_argument("isoline must be a gray level strictly between 0 and 1");
   }
   if (!overlaps(volume, box)) throw std::invalid_argument("box '" + box.box_id + "' lies outside the volume");
-  const LightGrid grid = make_light_grid(box, options.max_points);
+  const double inset_mm = options.edge_inset_mm >= 0.0 ? options.edge_inset_mm : 2.0 * volume.spacing_mm().maxCoeff();
+  const LightGrid grid = make_light_grid(box, options.max_points, inset_mm);
 
   SurfaceSamples out;
   out.box_id = box.box_id;

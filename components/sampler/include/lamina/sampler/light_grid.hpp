@@ -40,8 +40,10 @@ struct LightGrid {
   std::vector<Light> lights;  // row-major: cell index = row * cols + col
 };
 
-// The grid for a box: the longer physical edge of the z faces gets along_length lights.
-LightGrid make_light_grid(const imaging::BoundingBox& box, std::uint32_t max_points);
+// The grid for a box: the longer physical edge of the z faces gets along_length lights. With
+// inset_mm > 0 the lights span the face less a rim of that physical width, so the outermost
+// rays run just inside the box walls rather than on them (see SamplerOptions::edge_inset_mm).
+LightGrid make_light_grid(const imaging::BoundingBox& box, std::uint32_t max_points, double inset_mm = 0.0);
 
 // Physical lengths (mm) of the box's x and y edges.
 Eigen::Vector2d face_edges_mm(const imaging::BoundingBox& box);

@@ -23,6 +23,11 @@ struct SamplerOptions {
   imaging::Window window = imaging::window_presets::kReconstruction;
   double isoline_gray = imaging::window_presets::kReconstructionIsolineGray;
   RayCastOptions ray;
+  // The filtered ROI holds the fill value outside the box, and the 3x3x3 median erodes the
+  // first voxel inside the wall, so a ray running along a box wall misses bone that is there.
+  // Lights are kept this far inside the walls; negative: two of the volume's largest voxel
+  // spacings (the wall may fall anywhere between voxel centres, and the eroded voxel is one).
+  double edge_inset_mm = -1.0;
   unsigned threads = 0;  // 0: hardware concurrency; rays are independent
 };
 
