@@ -14,7 +14,7 @@ target_link_libraries(lamina_volume_sink PUBLIC lamina::core PRIVATE lamina::ima
 add_library(lamina_ndi_sim STATIC simulators/ndi/ndi_sim.cpp)
 add_library(lamina::ndi_sim ALIAS lamina_ndi_sim)
 target_include_directories(lamina_ndi_sim PUBLIC simulators/ndi)
-target_link_libraries(lamina_ndi_sim PUBLIC Eigen3::Eigen Threads::Threads
+target_link_libraries(lamina_ndi_sim PUBLIC lamina::core Eigen3::Eigen Threads::Threads
                       PRIVATE lamina::ndi_adapter nlohmann_json::nlohmann_json lamina::warnings)
 
 add_executable(lamina

@@ -33,6 +33,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "lamina/core/clock.hpp"
 #include "lamina/core/errors.hpp"
 #include "lamina/core/host.hpp"
 #include "lamina/core/child_process.hpp"
@@ -45,11 +46,7 @@ namespace lamina::app {
 
 namespace {
 
-int64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
+using core::monotonic_ns;
 
 struct BenchOptions {
   std::string role = "orchestrate";

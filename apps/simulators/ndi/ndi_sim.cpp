@@ -1,4 +1,5 @@
 #include "ndi_sim.hpp"
+#include "lamina/core/clock.hpp"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -34,11 +35,7 @@ using nlohmann::json;
 
 namespace {
 
-int64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
+using lamina::core::monotonic_ns;
 
 std::string hex2(unsigned v) { return proto::hex4(static_cast<uint16_t>(v)).substr(2); }
 std::string hex8(uint32_t v) { return proto::hex4(static_cast<uint16_t>(v >> 16)) + proto::hex4(static_cast<uint16_t>(v)); }

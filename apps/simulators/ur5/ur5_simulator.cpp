@@ -1,4 +1,5 @@
 #include "ur5_simulator.hpp"
+#include "lamina/core/clock.hpp"
 
 #include <poll.h>
 #include <pthread.h>
@@ -31,11 +32,7 @@ constexpr std::size_t kMaxClientBacklog = 256 * 1024;  // a reader this far behi
 constexpr double kDashboardStopDecel = 2.0;
 constexpr double kMaxAngularSpeed = 1.0;  // rad/s, orientation changes within a movel
 
-std::int64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
+using lamina::core::monotonic_ns;
 
 std::string trim(const std::string& s) {
   std::size_t b = 0, e = s.size();

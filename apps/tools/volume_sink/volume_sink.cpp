@@ -1,4 +1,5 @@
 #include "volume_sink.hpp"
+#include "lamina/core/clock.hpp"
 
 #include <time.h>
 
@@ -15,11 +16,7 @@ namespace lamina::tools {
 
 namespace {
 
-int64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
+using core::monotonic_ns;
 
 class VolumeSink : public core::Component {
  public:

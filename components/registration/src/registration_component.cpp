@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include "lamina/imaging/phantom.hpp"
+#include "lamina/imaging_dds/geometry.hpp"
 #include "lamina/imaging_dds/volume_transport.hpp"
 #include "lamina/registration/chain.hpp"
 #include "lamina/registration/errors.hpp"
@@ -20,20 +21,6 @@
 namespace lamina::registration {
 
 namespace {
-
-lamina::Vector3 to_idl(const Eigen::Vector3d& v) {
-  lamina::Vector3 o;
-  o.x(v.x());
-  o.y(v.y());
-  o.z(v.z());
-  return o;
-}
-
-void to_idl(const Eigen::Isometry3d& T, lamina::Transform4& out) {
-  const Eigen::Matrix4d M = T.matrix();
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) out.m()[static_cast<size_t>(4 * r + c)] = M(r, c);
-}
 
 Eigen::Isometry3d pose_of(const lamina::Pose& p) {
   const auto& q = p.orientation();
@@ -119,7 +106,7 @@ class RegistrationComponent : public core::Component {
       for (std::size_t k = 0; k < image_fiducials_.size(); ++k) {
         lamina::Fiducial f;
         f.id(static_cast<std::uint32_t>(k));
-        f.position_mm(to_idl(image_fiducials_[k]));
+        f.position_mm(imaging::vector_to_idl(image_fiducials_[k]));
         f.residual_mm(located.match.fit.residuals_mm[k]);
         set.fiducials().push_back(f);
       }
@@ -164,15 +151,15 @@ class RegistrationComponent : public core::Component {
       const auto fit = register_paired_points(image_fiducials_, balls_N, {}, "image fiducials", "tracker fiducials");
       const Eigen::Vector3d target = target_image_mm_ ? *target_image_mm_ : volume_centre_;
       const auto tre = predict_tre(image_fiducials_, target, fle_mm_);
-      to_idl(fit.T_target_source, out.T_tracker_image());
+      imaging::transform_to_idl(fit.T_target_source.matrix(), out.T_tracker_image());
       out.fre_image_tracker_mm(fit.fre_mm);
       out.predicted_tre_mm(tre.tre_rms_mm);
       out.fle_mm(fle_mm_);
-      out.target_image_mm(to_idl(target));
+      out.target_image_mm(imaging::vector_to_idl(target));
       std::string inputs = "volume=" + volume_id_ + ";tracker_frames=" + std::to_string(frames_used_);
       if (T_robot_tracker_) {
-        to_idl(*T_robot_tracker_, out.T_robot_tracker());
-        to_idl(chain_robot_image(*T_robot_tracker_, fit.T_target_source), out.T_robot_image());
+        imaging::transform_to_idl(T_robot_tracker_->matrix(), out.T_robot_tracker());
+        imaging::transform_to_idl(chain_robot_image(*T_robot_tracker_, fit.T_target_source).matrix(), out.T_robot_image());
         out.fre_tracker_robot_mm(fre_tracker_robot_mm_);
         out.valid(true);
         inputs += ";T_robot_tracker=parameter";

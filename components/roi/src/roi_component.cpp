@@ -13,6 +13,7 @@
 #include "lamina/core/component.hpp"
 #include "lamina/imaging_dds/volume_transport.hpp"
 #include "lamina/roi/roi.hpp"
+#include "lamina/imaging_dds/box_transport.hpp"
 #include "sample_conversions.hpp"
 #include "volumePubSubTypes.h"
 
@@ -94,7 +95,7 @@ class RoiComponent : public core::Component {
   }
 
   void on_box(const lamina::BoundingBox& sample) {
-    PendingBox pending{box_from_sample(sample), sample.revision(), sample.volume_id().to_string()};
+    PendingBox pending{imaging::box_from_idl(sample), sample.revision(), sample.volume_id().to_string()};
     try {
       pending.box.validate();
     } catch (const std::invalid_argument& e) {
@@ -151,11 +152,8 @@ class RoiComponent : public core::Component {
 
   void publish_filtered(const RoiResult& result, const PendingBox& b) {
     imaging::VolumeDescription d;
-    // "<box_id>@<revision>": the convention the sampler reads to tell which box edit a filtered
-    // volume belongs to (imaging::derived_volume_id on main). The box id is cut, never the
-    // revision, to fit string<64>.
-    const std::string at_revision = "@" + std::to_string(b.revision);
-    d.volume_id = b.box.box_id.substr(0, 64 - at_revision.size()) + at_revision;
+    // "<box_id>@<revision>": how the sampler tells which box edit a filtered volume belongs to.
+    d.volume_id = imaging::derived_volume_id(b.box.box_id, b.revision);
     d.source_uri = volume_id_;
     d.modality = "roi";
     d.chunk_bytes = chunk_bytes_;

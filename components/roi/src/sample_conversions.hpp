@@ -1,4 +1,4 @@
-// Between the IDL samples (lamina::BoundingBox, lamina::SurfaceMesh) and the algorithm's types.
+// Between the IDL SurfaceMesh sample and the algorithm's Mesh.
 // Glue only: this is one of the two files of the roi component that know the IDL types.
 #pragma once
 
@@ -10,9 +10,7 @@
 
 namespace lamina::roi {
 
-// T_image_box travels row-major (m[4 * row + col]). Not validated here: the caller validates.
-imaging::BoundingBox box_from_sample(const lamina::BoundingBox& sample);
-lamina::BoundingBox box_to_sample(const imaging::BoundingBox& box, std::uint32_t revision, const std::string& volume_id);
+// Boxes: imaging::box_from_idl / box_to_idl (components/imaging/dds), shared with the sampler.
 
 // Copies the mesh into the sample (frame_id "I"); the header's seq/source/stamp are the port's.
 void fill_mesh_sample(const Mesh& mesh, lamina::SurfaceMesh& sample);

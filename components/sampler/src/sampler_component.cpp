@@ -7,6 +7,7 @@
 
 #include "imagingPubSubTypes.h"
 #include "lamina/imaging_dds/box_transport.hpp"
+#include "lamina/imaging_dds/geometry.hpp"
 #include "lamina/imaging_dds/volume_transport.hpp"
 #include "lamina/sampler/sampler.hpp"
 #include "volumePubSubTypes.h"
@@ -14,14 +15,6 @@
 namespace lamina::sampler {
 
 namespace {
-
-lamina::Vector3 to_idl(const Eigen::Vector3d& v) {
-  lamina::Vector3 o;
-  o.x(v.x());
-  o.y(v.y());
-  o.z(v.z());
-  return o;
-}
 
 class SamplerComponent : public core::Component {
  public:
@@ -66,7 +59,7 @@ class SamplerComponent : public core::Component {
   void try_sample() {
     if (!box_ || !volume_) return;
     const long long wanted = imaging::revision_of_derived_volume(volume_id_);
-    if (wanted >= 0 && (wanted != box_->revision() || volume_id_.rfind(box_->box_id().to_string() + "@", 0) != 0)) {
+    if (wanted >= 0 && volume_id_ != imaging::derived_volume_id(box_->box_id().to_string(), box_->revision())) {
       return;  // the filtered volume of this box edit has not arrived yet
     }
     const auto box = imaging::box_from_idl(*box_);
@@ -84,7 +77,7 @@ class SamplerComponent : public core::Component {
     out.box_revision(box_->revision());
     out.rows(s.rows);
     out.cols(s.cols);
-    out.up_direction(to_idl(s.up_direction));
+    out.up_direction(imaging::vector_to_idl(s.up_direction));
     out.pairs().reserve(s.cells.size());
     for (const auto& c : s.cells) {
       lamina::SurfacePair p;
@@ -92,8 +85,8 @@ class SamplerComponent : public core::Component {
       p.col(c.col);
       p.upper_hit(c.upper.hit());
       p.lower_hit(c.lower.hit());
-      p.upper_mm(to_idl(c.upper.p_image_mm));
-      p.lower_mm(to_idl(c.lower.p_image_mm));
+      p.upper_mm(imaging::vector_to_idl(c.upper.p_image_mm));
+      p.lower_mm(imaging::vector_to_idl(c.lower.p_image_mm));
       out.pairs().push_back(p);
     }
     pairs_out_->publish(out);

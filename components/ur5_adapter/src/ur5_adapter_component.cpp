@@ -2,6 +2,7 @@
 // callback and every driver event runs on the component's own executor thread; the driver's
 // threads only post into it.
 #include "lamina/ur5/ur5_adapter_component.hpp"
+#include "lamina/core/clock.hpp"
 
 #include <arpa/inet.h>
 #include <time.h>
@@ -26,11 +27,7 @@ namespace lamina::ur5 {
 
 namespace {
 
-std::int64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
+using core::monotonic_ns;
 
 const char* state_name(lamina::MotionState s) {
   switch (s) {

@@ -1,6 +1,7 @@
 // Glue: maps a loaded Volume to VolumeInfo + VolumeChunk samples. Loading and the phantom live
 // in the algorithm library (no DDS); the wire format in imaging_dds.
 #include "lamina/volume/volume_component.hpp"
+#include "lamina/core/clock.hpp"
 
 #include <time.h>
 
@@ -19,11 +20,7 @@ namespace lamina::volume {
 
 namespace {
 
-int64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
+using core::monotonic_ns;
 
 // A deterministic pattern of the requested size: benchmarks need big volumes fast.
 imaging::Volume synthetic_volume(const imaging::Volume::Dims& dims) {

@@ -2,15 +2,15 @@
 
 #include <cstdlib>
 
+#include "lamina/imaging_dds/geometry.hpp"
+
 namespace lamina::imaging {
 
 BoundingBox box_from_idl(const lamina::BoundingBox& s) {
   BoundingBox b;
   b.box_id = s.box_id().to_string();
   for (int i = 0; i < 6; ++i) b.bounds_mm[static_cast<size_t>(i)] = s.bounds_mm()[static_cast<size_t>(i)];
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) b.T_image_box(r, c) = s.T_image_box().m()[static_cast<size_t>(4 * r + c)];
-  }
+  b.T_image_box = transform_from_idl(s.T_image_box());
   return b;
 }
 
@@ -20,15 +20,15 @@ lamina::BoundingBox box_to_idl(const BoundingBox& b, std::uint32_t revision, con
   s.revision(revision);
   s.volume_id(volume_id);
   for (int i = 0; i < 6; ++i) s.bounds_mm()[static_cast<size_t>(i)] = b.bounds_mm[static_cast<size_t>(i)];
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) s.T_image_box().m()[static_cast<size_t>(4 * r + c)] = b.T_image_box(r, c);
-  }
+  transform_to_idl(b.T_image_box, s.T_image_box());
   s.header().frame_id("I");
   return s;
 }
 
 std::string derived_volume_id(const std::string& box_id, std::uint32_t revision) {
-  return box_id + "@" + std::to_string(revision);
+  // VolumeInfo.volume_id is string<64>: the box id is cut, never the revision.
+  const std::string at_revision = "@" + std::to_string(revision);
+  return box_id.substr(0, 64 - at_revision.size()) + at_revision;
 }
 
 long long revision_of_derived_volume(const std::string& volume_id) {
