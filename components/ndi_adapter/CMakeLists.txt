@@ -8,7 +8,7 @@ add_library(lamina_ndi_adapter STATIC
   src/client.cpp)
 add_library(lamina::ndi_adapter ALIAS lamina_ndi_adapter)
 target_include_directories(lamina_ndi_adapter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(lamina_ndi_adapter PUBLIC Threads::Threads PRIVATE lamina::warnings)
+target_link_libraries(lamina_ndi_adapter PUBLIC lamina::core Threads::Threads PRIVATE lamina::warnings)
 target_compile_features(lamina_ndi_adapter PUBLIC cxx_std_17)
 
 add_library(lamina_ndi_adapter_component STATIC src/ndi_component.cpp)

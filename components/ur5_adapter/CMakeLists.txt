@@ -11,7 +11,7 @@ add_library(lamina_ur5_adapter STATIC
   src/control/progress_tracker.cpp)
 add_library(lamina::ur5_adapter ALIAS lamina_ur5_adapter)
 target_include_directories(lamina_ur5_adapter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(lamina_ur5_adapter PUBLIC Eigen3::Eigen Threads::Threads PRIVATE lamina::warnings)
+target_link_libraries(lamina_ur5_adapter PUBLIC Eigen3::Eigen Threads::Threads PRIVATE lamina::core lamina::warnings)
 target_compile_features(lamina_ur5_adapter PUBLIC cxx_std_17)
 
 # Glue: the `ur5_adapter` component.

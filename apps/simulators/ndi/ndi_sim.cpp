@@ -1,5 +1,6 @@
 #include "ndi_sim.hpp"
 #include "lamina/core/clock.hpp"
+#include "lamina/ndi_adapter/transport.hpp"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -596,18 +597,7 @@ Reply Device::tracking_reply(bool binary, uint16_t option) {
 // Server
 
 namespace {
-speed_t to_speed(int baud) {
-  switch (baud) {
-    case 9600: return B9600;
-    case 19200: return B19200;
-    case 38400: return B38400;
-    case 57600: return B57600;
-    case 115200: return B115200;
-    case 230400: return B230400;
-    case 921600: return B921600;
-    default: return B0;
-  }
-}
+speed_t to_speed(int baud) { return static_cast<speed_t>(::lamina::ndi::termios_speed_or_zero(baud)); }
 }  // namespace
 
 Server::Server(Device& device, ServerOptions options) : device_(device), options_(std::move(options)) {}

@@ -16,17 +16,7 @@
 
 namespace lamina::ndi {
 
-int64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
-
-namespace {
-
-std::string errno_text() { return std::strerror(errno); }
-
-speed_t termios_speed(int baud) {
+unsigned int termios_speed_or_zero(int baud) {
   switch (baud) {
     case 9600: return B9600;
     case 19200: return B19200;
@@ -35,8 +25,22 @@ speed_t termios_speed(int baud) {
     case 115200: return B115200;
     case 230400: return B230400;
     case 921600: return B921600;
-    default: throw NdiError("baud " + std::to_string(baud) + " is not supported by this serial driver (9600, 19200, 38400, 57600, 115200, 230400, 921600)");
+    default: return B0;
   }
+}
+
+
+namespace {
+
+std::string errno_text() { return std::strerror(errno); }
+
+speed_t termios_speed(int baud) {
+  const speed_t s = static_cast<speed_t>(termios_speed_or_zero(baud));
+  if (s == B0) {
+    throw NdiError("baud " + std::to_string(baud) +
+                   " is not supported by this serial driver (9600, 19200, 38400, 57600, 115200, 230400, 921600)");
+  }
+  return s;
 }
 
 // Shared by both transports: poll() + read/write on a non-blocking descriptor.

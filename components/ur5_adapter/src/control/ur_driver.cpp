@@ -1,5 +1,7 @@
 #include "lamina/ur5/control/ur_driver.hpp"
 
+#include "lamina/core/clock.hpp"
+
 #include <poll.h>
 #include <sys/socket.h>
 #include <time.h>
@@ -10,13 +12,7 @@
 
 namespace lamina::ur5::control {
 
-namespace {
-std::int64_t monotonic_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
-}  // namespace
+using core::monotonic_ns;
 
 UrDriver::UrDriver(DriverOptions options, StateFn on_state, ConnectionFn on_connection)
     : options_(std::move(options)), on_state_(std::move(on_state)), on_connection_(std::move(on_connection)) {}

@@ -9,6 +9,7 @@
 #include <string>
 #include <string_view>
 
+#include "lamina/core/clock.hpp"
 #include "lamina/ndi_adapter/protocol.hpp"
 
 namespace lamina::ndi {
@@ -19,7 +20,12 @@ class LinkError : public NdiError {
   using NdiError::NdiError;
 };
 
-int64_t monotonic_ns();
+// CLOCK_MONOTONIC, shared by all processes of a host (latency stamps).
+using core::monotonic_ns;
+
+// The termios speed constant (speed_t) for a baud rate the tracker's serial link supports, or
+// 0 (B0) for any other. Shared by the adapter's serial transport and the simulator.
+unsigned int termios_speed_or_zero(int baud);
 
 class Transport {
  public:
