@@ -1,6 +1,7 @@
 # Ground floor first (core, imaging), then the components side by side.
 add_subdirectory(core)
 add_subdirectory(imaging)
+add_subdirectory(urscript)
 add_subdirectory(volume)
 add_subdirectory(roi)
 add_subdirectory(sampler)

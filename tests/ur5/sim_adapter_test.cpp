@@ -11,12 +11,12 @@
 #include "lamina/ur5/control/progress_tracker.hpp"
 #include "lamina/ur5/control/ur_driver.hpp"
 #include "lamina/ur5/dashboard/dashboard_client.hpp"
-#include "lamina/ur5/script/urscript.hpp"
+#include "lamina/urscript/urscript.hpp"
 #include "ur5_simulator.hpp"
 
 using namespace std::chrono_literals;
 namespace rt = lamina::ur5::rt;
-namespace scr = lamina::ur5::script;
+namespace scr = lamina::urscript;
 namespace dash = lamina::ur5::dashboard;
 using lamina::sim::ur5::SimOptions;
 using lamina::sim::ur5::Ur5Simulator;

@@ -22,7 +22,7 @@
 namespace lamina::sim::ur5 {
 
 namespace rt = lamina::ur5::rt;
-namespace scr = lamina::ur5::script;
+namespace scr = lamina::urscript;
 namespace comm = lamina::ur5::comm;
 namespace reply = lamina::ur5::dashboard::reply;
 

@@ -26,7 +26,7 @@
 
 #include "grinding_model.hpp"
 #include "lamina/ur5/rt/rt_packet.hpp"
-#include "lamina/ur5/script/urscript.hpp"
+#include "lamina/urscript/urscript.hpp"
 #include "ur5_kinematics.hpp"
 
 namespace lamina::sim::ur5 {

@@ -18,7 +18,7 @@
 
 #include "lamina/ur5/control/progress_tracker.hpp"
 #include "lamina/ur5/control/ur_driver.hpp"
-#include "lamina/ur5/script/urscript.hpp"
+#include "lamina/urscript/urscript.hpp"
 #include "planningPubSubTypes.h"
 #include "robotPubSubTypes.h"
 #include "safetyPubSubTypes.h"
@@ -42,7 +42,7 @@ const char* state_name(lamina::MotionState s) {
 
 struct StoredProgram {
   lamina::MotionProgram sample;
-  std::vector<script::MoveL> targets;
+  std::vector<urscript::MoveL> targets;
 };
 
 class Ur5AdapterComponent : public core::Component {
@@ -234,15 +234,15 @@ class Ur5AdapterComponent : public core::Component {
     StoredProgram sp;
     sp.sample = p;
     try {
-      const auto prog = script::parse_program(p.script());
-      if (!prog.is_def) throw script::ScriptError("a motion program must be a def ... end program");
-      sp.targets = script::movel_targets(prog);
-      if (sp.targets.empty()) throw script::ScriptError("no movel in the program");
+      const auto prog = urscript::parse_program(p.script());
+      if (!prog.is_def) throw urscript::ScriptError("a motion program must be a def ... end program");
+      sp.targets = urscript::movel_targets(prog);
+      if (sp.targets.empty()) throw urscript::ScriptError("no movel in the program");
       if (p.waypoint_count() != 0 && p.waypoint_count() != sp.targets.size()) {
-        throw script::ScriptError("waypoint_count " + std::to_string(p.waypoint_count()) + " but " +
+        throw urscript::ScriptError("waypoint_count " + std::to_string(p.waypoint_count()) + " but " +
                                   std::to_string(sp.targets.size()) + " movel lines");
       }
-    } catch (const script::ScriptError& e) {
+    } catch (const urscript::ScriptError& e) {
       log().error("program '{}' refused: {}", id, e.what());
       return;
     }
@@ -404,26 +404,26 @@ class Ur5AdapterComponent : public core::Component {
 
 lamina::MotionProgram make_motion_program(const lamina::GrindingPath& path, const std::string& program_id,
                                           double tx_mm, double ty_mm, double tz_mm, double acceleration_m_s2) {
-  if (!path.verified()) throw script::ScriptError("plan " + path.plan_hash().to_string() + " is not verified");
-  std::vector<script::ScriptWaypoint> wps;
+  if (!path.verified()) throw urscript::ScriptError("plan " + path.plan_hash().to_string() + " is not verified");
+  std::vector<urscript::ScriptWaypoint> wps;
   wps.reserve(path.waypoints().size());
   for (const auto& w : path.waypoints()) {
-    script::ScriptWaypoint s;
+    urscript::ScriptWaypoint s;
     s.tip_robot_mm = Eigen::Vector3d(w.tip_robot_mm().x(), w.tip_robot_mm().y(), w.tip_robot_mm().z());
     s.speed_mm_s = w.speed_mm_s();
     s.blend_radius_mm = w.blend_radius_mm();
     wps.push_back(s);
   }
-  script::ProgramOptions o;
+  urscript::ProgramOptions o;
   o.tcp_offset_mm = Eigen::Vector3d(tx_mm, ty_mm, tz_mm);
   const auto& up = path.up_direction_robot();
-  o.tool_rotvec_rad = script::tool_rotvec_pointing_down(Eigen::Vector3d(up.x(), up.y(), up.z()));
+  o.tool_rotvec_rad = urscript::tool_rotvec_pointing_down(Eigen::Vector3d(up.x(), up.y(), up.z()));
   o.acceleration_m_s2 = acceleration_m_s2;
   lamina::MotionProgram p;
   p.program_id(program_id);
   p.plan_hash(path.plan_hash());
   p.waypoint_count(static_cast<std::uint32_t>(wps.size()));
-  p.script(script::generate_program(wps, o));
+  p.script(urscript::generate_program(wps, o));
   p.header().frame_id("R");
   return p;
 }

@@ -3,7 +3,7 @@
 #include "lamina/ur5/control/progress_tracker.hpp"
 
 using lamina::ur5::control::ProgressTracker;
-namespace s = lamina::ur5::script;
+namespace s = lamina::urscript;
 
 TEST(ProgressTracker, AdvancesInOrderAndCompletesAtRest) {
   std::vector<s::MoveL> t(3);

@@ -4,7 +4,7 @@
 
 namespace lamina::ur5::control {
 
-ProgressTracker::ProgressTracker(std::vector<script::MoveL> targets, double tolerance_m, double rest_speed_m_s)
+ProgressTracker::ProgressTracker(std::vector<urscript::MoveL> targets, double tolerance_m, double rest_speed_m_s)
     : targets_(std::move(targets)), tolerance_m_(tolerance_m), rest_speed_m_s_(rest_speed_m_s) {}
 
 bool ProgressTracker::update(const Eigen::Vector3d& p, double speed) {

@@ -10,14 +10,14 @@
 #include <cstddef>
 #include <vector>
 
-#include "lamina/ur5/script/urscript.hpp"
+#include "lamina/urscript/urscript.hpp"
 
 namespace lamina::ur5::control {
 
 class ProgressTracker {
  public:
   ProgressTracker() = default;
-  ProgressTracker(std::vector<script::MoveL> targets, double tolerance_m, double rest_speed_m_s);
+  ProgressTracker(std::vector<urscript::MoveL> targets, double tolerance_m, double rest_speed_m_s);
 
   // Returns true when the current waypoint changed.
   bool update(const Eigen::Vector3d& tcp_position_m, double tcp_speed_m_s);
@@ -26,7 +26,7 @@ class ProgressTracker {
   bool completed() const { return completed_; }
 
  private:
-  std::vector<script::MoveL> targets_;
+  std::vector<urscript::MoveL> targets_;
   double tolerance_m_ = 2e-4;
   double rest_speed_m_s_ = 1e-3;
   std::size_t current_ = 0;

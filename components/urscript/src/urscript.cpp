@@ -1,4 +1,4 @@
-#include "lamina/ur5/script/urscript.hpp"
+#include "lamina/urscript/urscript.hpp"
 
 #include <Eigen/Geometry>
 
@@ -9,7 +9,7 @@
 #include <cstdlib>
 #include <sstream>
 
-namespace lamina::ur5::script {
+namespace lamina::urscript {
 
 namespace {
 
@@ -302,4 +302,4 @@ std::vector<MoveL> movel_targets(const Program& program) {
   return out;
 }
 
-}  // namespace lamina::ur5::script
+}  // namespace lamina::urscript

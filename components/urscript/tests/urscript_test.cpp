@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
 
-#include "lamina/ur5/script/urscript.hpp"
+#include "lamina/urscript/urscript.hpp"
 
-namespace s = lamina::ur5::script;
+namespace s = lamina::urscript;
 
 namespace {
 std::vector<s::ScriptWaypoint> path() {

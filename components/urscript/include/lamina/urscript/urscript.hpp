@@ -12,7 +12,7 @@
 #include <variant>
 #include <vector>
 
-namespace lamina::ur5::script {
+namespace lamina::urscript {
 
 class ScriptError : public std::runtime_error {
  public:
@@ -85,4 +85,4 @@ Program parse_program(const std::string& text);
 // The movel targets of a program, in order (progress tracking).
 std::vector<MoveL> movel_targets(const Program& program);
 
-}  // namespace lamina::ur5::script
+}  // namespace lamina::urscript
