@@ -1,0 +1,29 @@
+// The plan on disk: plan.json (summary, options, timings, every waypoint), plan.csv (one row per
+// waypoint), program.script (the URScript of a verified plan), and the registration JSON that
+// `lamina plan --registration` reads.
+#pragma once
+
+#include <string>
+
+#include "lamina/planner/plan.hpp"
+
+namespace lamina::planner {
+
+std::string plan_to_json(const Plan& plan);
+std::string plan_to_csv(const Plan& plan);
+
+// Writes plan.json, plan.csv and (verified plans only) program.script into dir, creating it.
+// Throws std::runtime_error naming the file that could not be written.
+void write_plan_files(const Plan& plan, const std::string& dir);
+
+// Registration JSON: {"T_robot_image": 4 rows of 4 numbers, "registration_id": "...",
+// "valid": true, "stamp_unix_s": 1.7e9, "fre_image_tracker_mm", "fre_tracker_robot_mm",
+// "predicted_tre_mm"}; only T_robot_image is required (the output of `lamina register chain`
+// has it). Without stamp_unix_s the file's modification time is the registration's time;
+// without "valid" it counts as valid. Throws std::invalid_argument "<path>: <field>: <why>".
+RegistrationInput load_registration_json(const std::string& path);
+// Tool calibration JSON with "t_tool_tip_mm": [x, y, z] (the output of `lamina register pivot`
+// has it under "least_squares" too); returns the TCP offset in the flange frame.
+Eigen::Vector3d load_tcp_offset_json(const std::string& path);
+
+}  // namespace lamina::planner

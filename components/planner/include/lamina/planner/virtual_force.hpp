@@ -1,0 +1,48 @@
+// Virtual force F_v (METHOD §6, Eq. 11-13): how much dense bone surrounds a point, from three
+// orthogonal discs of radius R (sagittal, coronal and transverse planes of frame I) sampled on
+// the velocity window's gray values. The discs are sampled at physical positions with trilinear
+// interpolation, so the same physical scene gives the same F_v whatever the volume's voxel axes.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "lamina/imaging/volume.hpp"
+#include "lamina/imaging/window.hpp"
+
+namespace lamina::planner {
+
+enum class WeightProfile { Linear, Uniform, Gaussian };
+// "linear" (1 - r/R, the paper's), "uniform" (1), "gaussian" (exp(-r^2 / (2 (R/2)^2))).
+WeightProfile parse_weight_profile(const std::string& name);
+const char* to_string(WeightProfile profile);
+
+struct VirtualForceOptions {
+  double radius_mm = 2.5;                                       // R (paper: 2.5 mm)
+  double threshold = 0.5;                                       // t: gray above t counts as 1
+  WeightProfile profile = WeightProfile::Linear;
+  imaging::Window window = imaging::window_presets::kVelocity;  // Fig. 9
+  double sample_step_mm = 0;  // disc sampling step; <= 0: the volume's smallest spacing
+  // Throws std::invalid_argument naming the field.
+  void validate() const;
+};
+
+class VirtualForce {
+ public:
+  VirtualForce(const imaging::Volume& volume, const VirtualForceOptions& options);
+  // F_v = S / S_max in [0, 1]; outside the volume the gray is 0 (air).
+  double at(const Eigen::Vector3d& p_image_mm) const;
+  // For every point, on `threads` threads (0: hardware concurrency).
+  std::vector<double> at(const std::vector<Eigen::Vector3d>& points_image_mm, unsigned threads = 0) const;
+  std::size_t samples_per_point() const { return offsets_index_.size(); }
+
+ private:
+  const imaging::Volume& volume_;
+  VirtualForceOptions options_;
+  std::vector<Eigen::Vector3d> offsets_index_;  // disc sample offsets in continuous voxel index
+  std::vector<double> weights_;
+  double weight_sum_ = 0;  // S_max
+};
+
+}  // namespace lamina::planner

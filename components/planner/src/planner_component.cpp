@@ -1,0 +1,228 @@
+// Glue: SurfacePairs + Registration + ToolCalibration + volume in, GrindingPath + MotionProgram
+// out. The work is make_plan().
+#include "lamina/planner/planner_component.hpp"
+
+#include <optional>
+#include <sstream>
+
+#include <spdlog/spdlog.h>
+
+#include "imagingPubSubTypes.h"
+#include "lamina/core/clock.hpp"
+#include "lamina/imaging_dds/box_transport.hpp"
+#include "lamina/imaging_dds/geometry.hpp"
+#include "lamina/imaging_dds/volume_transport.hpp"
+#include "lamina/planner/plan.hpp"
+#include "planningPubSubTypes.h"
+#include "registrationPubSubTypes.h"
+#include "volumePubSubTypes.h"
+
+namespace lamina::planner {
+
+namespace {
+
+SurfaceGrid grid_from_idl(const lamina::SurfacePairs& s) {
+  SurfaceGrid g;
+  g.volume_id = s.volume_id().to_string();
+  g.box_id = s.box_id().to_string();
+  g.box_revision = s.box_revision();
+  g.rows = s.rows();
+  g.cols = s.cols();
+  g.up_image = imaging::vector_from_idl(s.up_direction());
+  for (const auto& p : s.pairs()) {
+    SurfaceCell c;
+    c.row = p.row();
+    c.col = p.col();
+    c.upper_hit = p.upper_hit();
+    c.lower_hit = p.lower_hit();
+    c.upper_image_mm = imaging::vector_from_idl(p.upper_mm());
+    c.lower_image_mm = imaging::vector_from_idl(p.lower_mm());
+    g.cells.push_back(c);
+  }
+  return g;
+}
+
+Eigen::Vector3d parse_vector(const std::string& text) {
+  std::istringstream is(text);
+  Eigen::Vector3d v;
+  char comma1 = 0, comma2 = 0;
+  if (!(is >> v.x() >> comma1 >> v.y() >> comma2 >> v.z()) || comma1 != ',' || comma2 != ',' || !v.allFinite()) {
+    throw core::ParameterError("tcp_offset_mm: expected \"x,y,z\" in mm, got '" + text + "'");
+  }
+  return v;
+}
+
+class PlannerComponent : public core::Component {
+ public:
+  explicit PlannerComponent(core::ComponentContext ctx) : Component(std::move(ctx)) {
+    const auto volume_prefix = params().get<std::string>("volume_prefix", "lamina/volume");
+    path_out_ = &declare_output<lamina::GrindingPathPubSubType>(params().get<std::string>("path_topic", "lamina/planner/path"), "latched");
+    program_out_ = &declare_output<lamina::MotionProgramPubSubType>(params().get<std::string>("program_topic", "lamina/robot/program"), "command");
+    declare_input<lamina::SurfacePairsPubSubType>(params().get<std::string>("pairs_topic", "lamina/sampler/pairs"), "latched",
+                                                  [this](const lamina::SurfacePairs& s, const core::SampleMeta&) {
+                                                    pairs_ = s;
+                                                    try_plan();
+                                                  });
+    declare_input<lamina::RegistrationPubSubType>(params().get<std::string>("registration_topic", "lamina/registration/result"), "latched",
+                                                  [this](const lamina::Registration& r, const core::SampleMeta&) {
+                                                    registration_ = r;
+                                                    try_plan();
+                                                  });
+    declare_input<lamina::ToolCalibrationPubSubType>(
+        params().get<std::string>("calibration_topic", "lamina/registration/tool_calibration"), "latched",
+        [this](const lamina::ToolCalibration& c, const core::SampleMeta&) {
+          if (c.tool_id().to_string() != tool_id_) return;
+          const Eigen::Vector3d t = imaging::vector_from_idl(c.t_tool_tip_mm());
+          if (!t.allFinite() || !c.converged()) {
+            log().error("tool calibration of '{}' is not usable (converged {}, finite {})", tool_id_, c.converged(), t.allFinite());
+            return;
+          }
+          tcp_offset_mm_ = t;
+          try_plan();
+        });
+    declare_input<lamina::VolumeInfoPubSubType>(volume_prefix + "/info", "latched",
+                                                [this](const lamina::VolumeInfo& info, const core::SampleMeta&) {
+                                                  if (!assembler_.on_info(info)) log().error("{}", assembler_.error());
+                                                  take_volume();
+                                                });
+    declare_input<lamina::VolumeChunkPubSubType>(volume_prefix + "/chunks", "bulk",
+                                                 [this](const lamina::VolumeChunk& c, const core::SampleMeta&) {
+                                                   if (!assembler_.on_chunk(c)) log().error("{}", assembler_.error());
+                                                   take_volume();
+                                                 });
+  }
+
+ protected:
+  void on_configure() override {
+    auto& o = options_;
+    o.layers.margin_mm = params().get_double("margin_mm", o.layers.margin_mm, 0, 10);
+    o.layers.layer_thickness_mm = params().get_double("layer_mm", o.layers.layer_thickness_mm, 0.01, 10);
+    o.layers.burr_radius_mm = params().get_double("burr_radius_mm", o.layers.burr_radius_mm, 0.1, 10);
+    o.layers.blend_max_mm = params().get_double("blend_max_mm", o.layers.blend_max_mm, 0, 10);
+    o.layers.retract_clearance_mm = params().get_double("retract_mm", o.layers.retract_clearance_mm, 0, 50);
+    o.velocity.c_m = params().get_double("c_m", o.velocity.c_m, 1e-6, 100);
+    o.velocity.v_min_mm_s = params().get_double("v_min_mm_s", o.velocity.v_min_mm_s, 0.01, 500);
+    o.velocity.v_max_mm_s = params().get_double("v_max_mm_s", o.velocity.v_max_mm_s, 0.01, 500);
+    o.velocity.mode = params().get_choice("velocity", "image", {"image", "constant"}) == "constant" ? VelocityMode::Constant
+                                                                                                    : VelocityMode::ImageDriven;
+    o.velocity.constant_speed_mm_s = params().get_double("constant_speed_mm_s", o.velocity.constant_speed_mm_s, 0.01, 500);
+    o.force.radius_mm = params().get_double("force_radius_mm", o.force.radius_mm, 0.1, 20);
+    o.force.threshold = params().get_double("force_threshold", o.force.threshold, 0, 1);
+    o.force.profile = parse_weight_profile(params().get_choice("force_profile", "linear", {"linear", "uniform", "gaussian"}));
+    o.scallop_tolerance_mm = params().get_double("scallop_mm", o.scallop_tolerance_mm, 0, 5);
+    o.max_registration_age_s = params().get_double("max_registration_age_s", o.max_registration_age_s, 1, 1e7);
+    o.acceleration_m_s2 = params().get_double("acceleration_m_s2", o.acceleration_m_s2, 0.01, 10);
+    tool_id_ = params().get<std::string>("tool_id", "bit");
+    const auto tcp = params().get<std::string>("tcp_offset_mm", "");
+    if (!tcp.empty()) tcp_offset_mm_ = parse_vector(tcp);
+    try {
+      o.validate();
+    } catch (const std::invalid_argument& e) {
+      throw core::ParameterError(e.what());
+    }
+  }
+
+ private:
+  void take_volume() {
+    if (assembler_.state() != imaging::VolumeAssembler::State::Complete) return;
+    volume_id_ = assembler_.info()->volume_id().to_string();
+    volume_ = assembler_.take_volume();
+    try_plan();
+  }
+
+  void try_plan() {
+    if (!pairs_ || !volume_ || !registration_ || !tcp_offset_mm_) return;
+    // Pairs sampled on the filtered ROI name "<box>@<rev>"; any other id must be this volume's.
+    const std::string pairs_volume = pairs_->volume_id().to_string();
+    if (imaging::revision_of_derived_volume(pairs_volume) < 0 && pairs_volume != volume_id_) {
+      log().warn("pairs of volume '{}' but the loaded volume is '{}': waiting", pairs_volume, volume_id_);
+      return;
+    }
+    RegistrationInput reg;
+    reg.registration_id = registration_->registration_id().to_string();
+    reg.T_robot_image = imaging::transform_from_idl(registration_->T_robot_image());
+    reg.valid = registration_->valid();
+    reg.stamp_ns = registration_->header().stamp_ns();
+    reg.fre_image_tracker_mm = registration_->fre_image_tracker_mm();
+    reg.fre_tracker_robot_mm = registration_->fre_tracker_robot_mm();
+    reg.predicted_tre_mm = registration_->predicted_tre_mm();
+    PlanOptions o = options_;
+    o.tcp_offset_mm = *tcp_offset_mm_;
+    Plan plan;
+    try {
+      plan = make_plan(grid_from_idl(*pairs_), *volume_, reg, o, core::realtime_ns());
+    } catch (const std::exception& e) {
+      log().error("box '{}' r{}: no plan: {}", pairs_->box_id().to_string(), pairs_->box_revision(), e.what());
+      return;
+    }
+    publish(plan);
+  }
+
+  void publish(const Plan& plan) {
+    lamina::GrindingPath path;
+    path.header().frame_id("R");
+    path.plan_hash(plan.plan_hash);
+    path.registration_id(plan.registration_id.substr(0, 64));
+    path.box_id(plan.box_id.substr(0, 64));
+    path.up_direction_robot(imaging::vector_to_idl(plan.up_robot));
+    const auto& o = plan.options;
+    path.margin_mm(o.layers.margin_mm);
+    path.layer_thickness_mm(o.layers.layer_thickness_mm);
+    path.burr_radius_mm(o.layers.burr_radius_mm);
+    path.v_min_mm_s(o.velocity.v_min_mm_s);
+    path.v_max_mm_s(o.velocity.v_max_mm_s);
+    path.c_m(o.velocity.c_m);
+    path.layer_count(plan.path.layer_count);
+    path.verified(plan.verified());
+    path.waypoints().reserve(plan.waypoints().size());
+    for (const auto& w : plan.waypoints()) {
+      lamina::Waypoint out;
+      out.tip_robot_mm(imaging::vector_to_idl(w.tip_robot_mm));
+      out.tip_image_mm(imaging::vector_to_idl(w.tip_image_mm));
+      out.speed_mm_s(w.speed_mm_s);
+      out.blend_radius_mm(w.blend_radius_mm);
+      out.layer(w.layer);
+      out.cell(w.cell);
+      out.virtual_force(w.virtual_force);
+      out.floor_clearance_mm(w.floor_clearance_mm);
+      path.waypoints().push_back(out);
+    }
+    path_out_->publish(path);
+    if (!plan.verified()) {
+      const auto& v = plan.violations.front();
+      log().error("box '{}' r{}: plan refused ({} violations), first: [{}] {}", plan.box_id, plan.box_revision, plan.violations.size(),
+                  v.check, v.message);
+      return;
+    }
+    lamina::MotionProgram program;
+    program.header().frame_id("R");
+    program.program_id("plan-" + std::to_string(++programs_));
+    program.plan_hash(plan.plan_hash);
+    program.waypoint_count(static_cast<std::uint32_t>(plan.waypoints().size()));
+    program.script(plan.urscript);
+    program_out_->publish(program);
+    log().info("plan {}: box '{}' r{}, {} waypoints in {} layers, {:.1f} ms (virtual force {:.1f} ms), registration '{}'",
+               plan.plan_hash, plan.box_id, plan.box_revision, plan.waypoints().size(), plan.path.layer_count, plan.timings.total_ms,
+               plan.timings.virtual_force_ms, plan.registration_id);
+  }
+
+  PlanOptions options_;
+  std::string tool_id_;
+  std::optional<Eigen::Vector3d> tcp_offset_mm_;
+  core::Output<lamina::GrindingPath>* path_out_ = nullptr;
+  core::Output<lamina::MotionProgram>* program_out_ = nullptr;
+  imaging::VolumeAssembler assembler_;
+  std::optional<imaging::Volume> volume_;
+  std::string volume_id_;
+  std::optional<lamina::SurfacePairs> pairs_;
+  std::optional<lamina::Registration> registration_;
+  std::uint64_t programs_ = 0;
+};
+
+}  // namespace
+
+void register_components(core::ComponentRegistry& registry) {
+  registry.add<PlannerComponent>("planner", "layered grinding path, virtual force, image-driven speed, verified URScript");
+}
+
+}  // namespace lamina::planner

@@ -1,0 +1,136 @@
+// The planner on the phantom, with surface pairs from the phantom's analytic surfaces (the
+// sampler is tested against the same surfaces; here the planner is under test): no waypoint
+// below the analytic floor, Eq. 10's layer count, slower in the cortical shell than in the core.
+#include <chrono>
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "lamina/imaging/phantom.hpp"
+#include "lamina/planner/plan.hpp"
+
+using namespace lamina;
+using namespace lamina::planner;
+
+namespace {
+
+std::int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+struct Scene {
+  imaging::PhantomModel model;
+  imaging::Volume volume;
+  SurfaceGrid grid;
+  explicit Scene(const imaging::PhantomOptions& o) : model(o), volume(imaging::generate_phantom(model)) {
+    // A 6 x 8 light grid over the default box's footprint, pairs on the analytic surfaces.
+    const auto box = model.default_box();
+    grid.volume_id = "phantom";
+    grid.box_id = box.box_id;
+    grid.rows = 6;
+    grid.cols = 8;
+    grid.up_image = model.up_direction_image();
+    const auto& b = box.bounds_mm;
+    for (std::uint32_t r = 0; r < grid.rows; ++r) {
+      for (std::uint32_t c = 0; c < grid.cols; ++c) {
+        const double xb = b[0] + 0.5 + (b[1] - b[0] - 1.0) * c / (grid.cols - 1);
+        const double yb = b[2] + 0.5 + (b[3] - b[2] - 1.0) * r / (grid.rows - 1);
+        const Eigen::Vector3d top_image = (box.T_image_box * Eigen::Vector4d(xb, yb, b[5], 1)).head<3>();
+        const Eigen::Vector3d a = model.image_to_anat(top_image);
+        SurfaceCell cell;
+        cell.row = r;
+        cell.col = c;
+        cell.upper_hit = cell.lower_hit = model.lamina_exists_at(a.x(), a.y());
+        cell.upper_image_mm = model.anat_to_image({a.x(), a.y(), model.upper_surface_z(a.x(), a.y())});
+        cell.lower_image_mm = model.anat_to_image({a.x(), a.y(), model.lower_surface_z(a.x(), a.y())});
+        grid.cells.push_back(cell);
+      }
+    }
+  }
+};
+
+RegistrationInput registration() {
+  RegistrationInput r;
+  r.registration_id = "phantom";
+  r.valid = true;
+  r.stamp_ns = now_ns();
+  r.T_robot_image.topRightCorner<3, 1>() = Eigen::Vector3d(450, 0, 120);
+  return r;
+}
+
+const Scene& scene() {
+  static const Scene s = [] {
+    imaging::PhantomOptions o;
+    o.noise_sigma_hu = 0;
+    return Scene(o);
+  }();
+  return s;
+}
+
+}  // namespace
+
+TEST(PhantomPlan, NoWaypointBelowTheAnalyticFloor) {
+  const auto& s = scene();
+  PlanOptions o;
+  const Plan p = make_plan(s.grid, s.volume, registration(), o, now_ns());
+  ASSERT_TRUE(p.verified()) << p.violations.front().message;
+  ASSERT_GT(p.waypoints().size(), 100u);
+  double lowest = 1e9;
+  for (const auto& w : p.waypoints()) {
+    const Eigen::Vector3d a = s.model.image_to_anat(w.tip_image_mm);
+    if (!s.model.lamina_exists_at(a.x(), a.y())) continue;
+    // Between grid cells the plan follows the bilinear interpolation of the sampled floor; the
+    // true surface bends away from it by at most a few micrometres over one grid cell here.
+    const double above = a.z() - (s.model.lower_surface_z(a.x(), a.y()) + o.layers.margin_mm);
+    lowest = std::min(lowest, above);
+  }
+  EXPECT_GE(lowest, -0.01) << "a waypoint lies " << -lowest << " mm below LS + M";
+}
+
+TEST(PhantomPlan, LayerCountMatchesEq10) {
+  const auto& s = scene();
+  PlanOptions o;
+  o.layers.layer_thickness_mm = 0.4;
+  const Plan p = make_plan(s.grid, s.volume, registration(), o, now_ns());
+  double D = 0;
+  for (const auto& c : s.grid.cells)
+    if (c.usable()) D = std::max(D, (c.upper_image_mm - c.lower_image_mm).norm());
+  EXPECT_EQ(p.path.layer_count, static_cast<std::uint32_t>(std::ceil((D - 1.0) / 0.4)) + 1);
+  std::uint32_t max_layer = 0;
+  for (const auto& w : p.waypoints()) max_layer = std::max(max_layer, w.layer);
+  EXPECT_EQ(max_layer + 1, p.path.layer_count);
+}
+
+TEST(PhantomPlan, SlowerInTheCorticalShellThanInTheCancellousCore) {
+  const auto& s = scene();
+  const Plan p = make_plan(s.grid, s.volume, registration(), PlanOptions{}, now_ns());
+  double cortical = 0, cancellous = 0;
+  int nc = 0, nk = 0;
+  for (const auto& w : p.waypoints()) {
+    if (w.kind != WaypointKind::Cut) continue;
+    const auto region = s.model.region_at_image(w.tip_image_mm);
+    if (region == imaging::Region::kCortical) {
+      cortical += w.speed_mm_s;
+      ++nc;
+    } else if (region == imaging::Region::kCancellous) {
+      cancellous += w.speed_mm_s;
+      ++nk;
+    }
+  }
+  ASSERT_GT(nc, 10);
+  ASSERT_GT(nk, 10);
+  EXPECT_LT(cortical / nc, cancellous / nk) << "mean speed cortical " << cortical / nc << ", cancellous " << cancellous / nk;
+}
+
+TEST(PhantomPlan, ConstantVelocityIsTheBaseline) {
+  const auto& s = scene();
+  PlanOptions o;
+  o.velocity.mode = VelocityMode::Constant;
+  const Plan p = make_plan(s.grid, s.volume, registration(), o, now_ns());
+  ASSERT_TRUE(p.verified());
+  for (const auto& w : p.waypoints()) {
+    if (w.kind != WaypointKind::Retract) {
+      EXPECT_DOUBLE_EQ(w.speed_mm_s, o.velocity.constant_speed_mm_s);
+    }
+  }
+}
