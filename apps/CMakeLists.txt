@@ -25,6 +25,7 @@ add_executable(lamina
   lamina/cmd_roi.cpp
   lamina/cmd_bench.cpp
   lamina/cmd_sample.cpp
+  lamina/cmd_plan.cpp
   lamina/cmd_register.cpp
   lamina/cmd_sim.cpp
   lamina/cmd_bench_ur5.cpp
@@ -33,7 +34,7 @@ add_executable(lamina
   lamina/register_all.cpp)
 target_link_libraries(lamina PRIVATE lamina::core_dds lamina::probe lamina_volume_sink lamina::volume_component
                       lamina::volume lamina::sampler lamina::sampler_component lamina::registration lamina::registration_component
-                      lamina::roi_component lamina::roi CLI11::CLI11 lamina::warnings)
+                      lamina::roi_component lamina::roi lamina::planner lamina::planner_component CLI11::CLI11 lamina::warnings)
 target_link_libraries(lamina PRIVATE lamina::ur5_adapter_component lamina::ur5_sim lamina::ur5_adapter
                       nlohmann_json::nlohmann_json)
 target_link_libraries(lamina PRIVATE lamina::ndi_adapter_component lamina::ndi_sim)

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   lamina::app::add_echo_command(app, action);
   lamina::app::add_volume_commands(app, action);
   lamina::app::add_sample_command(app, action);
+  lamina::app::add_plan_command(app, action);
   lamina::app::add_roi_command(app, action);
   lamina::app::add_bench_command(app, action);
   lamina::app::add_register_command(app, action);

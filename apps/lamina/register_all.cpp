@@ -2,6 +2,7 @@
 
 #include <cstdlib>
 
+#include "lamina/planner/planner_component.hpp"
 #include "lamina/registration/registration_component.hpp"
 #include "lamina/sampler/sampler_component.hpp"
 #include "lamina/roi/roi_component.hpp"
@@ -20,6 +21,7 @@ void register_all_components(core::ComponentRegistry& registry) {
   tools::register_volume_sink(registry);
   sampler::register_components(registry);
   registration::register_components(registry);
+  planner::register_components(registry);
   ur5::register_components(registry);
   ndi::register_components(registry);
 }

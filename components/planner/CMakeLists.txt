@@ -44,3 +44,6 @@ if(LAMINA_BUILD_BENCHMARKS)
   add_executable(lamina_planner_bench bench/planner_bench.cpp)
   target_link_libraries(lamina_planner_bench PRIVATE lamina::planner benchmark::benchmark lamina::warnings)
 endif()
+
+# The virtual force's shift-and-add field is a plain float loop the compiler vectorises at -O3.
+set_source_files_properties(src/virtual_force.cpp PROPERTIES COMPILE_OPTIONS "-O3")

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -12,7 +13,8 @@ namespace lamina::planner {
 
 namespace {
 
-const cv::Scalar kText(230, 230, 230), kUpper(60, 220, 60), kLower(230, 120, 40), kFloor(40, 40, 230), kAxis(120, 120, 120);
+// BGR.
+const cv::Scalar kText(230, 230, 230), kUpper(60, 220, 60), kLower(40, 150, 255), kFloor(40, 40, 230), kAxis(120, 120, 120);
 
 cv::Scalar layer_colour(std::uint32_t layer, std::uint32_t count) {
   // Yellow (contact layer) to magenta (the floor), in BGR.
@@ -92,7 +94,7 @@ void save_profile_picture(const Plan& plan, const std::string& path) {
 }
 
 void save_layers_picture(const imaging::Volume& volume, const Plan& plan, const imaging::Window& window, const std::string& path) {
-  const SurfaceGrid& g = plan.grid;
+  const SurfaceGrid& g = plan.planning_grid;
   const Eigen::Vector3d up = plan.up_image.normalized();
   auto lateral = [&](const Eigen::Vector3d& v) { return Eigen::Vector3d(v - v.dot(up) * up); };
   // Grid directions from the sampled upper points.
@@ -153,7 +155,7 @@ void save_layers_picture(const imaging::Volume& volume, const Plan& plan, const 
     u1 += 3.0;
     const int W = static_cast<int>(std::ceil((u1 - u0) / mm_per_px)) + 1, H = static_cast<int>(std::ceil((h1 - h0) / mm_per_px)) + 1;
     const int top = 30, left = 10;
-    cv::Mat img(H + top + 40, W + 2 * left, CV_8UC3, cv::Scalar(25, 25, 25));
+    cv::Mat img(H + top + 40, std::max(W + 2 * left, 400), CV_8UC3, cv::Scalar(25, 25, 25));
     const double o_h = s.origin.dot(up);
     auto point_at = [&](double u, double h) { return Eigen::Vector3d(s.origin + (u - (0.0)) * s.u + (h - o_h) * up); };
     for (int r = 0; r < H; ++r) {
@@ -178,9 +180,9 @@ void save_layers_picture(const imaging::Volume& volume, const Plan& plan, const 
     cv::polylines(img, us, false, kUpper, 1, cv::LINE_AA);
     cv::polylines(img, ls, false, kLower, 1, cv::LINE_AA);
     cv::polylines(img, nls, false, kFloor, 2, cv::LINE_AA);
-    // Waypoints of the planning row mid_row * factor, or of column mid_col, by layer.
+    // Waypoints of that planning-grid row or column, by layer.
     const auto& w = plan.waypoints();
-    const std::uint32_t plan_row = mid_row * plan.densify_factor;
+    const std::uint32_t plan_row = mid_row;
     for (std::size_t i = 0; i < w.size(); ++i) {
       if (w[i].cell == kNoCell) continue;
       const std::uint32_t row = w[i].cell / g.cols, col = w[i].cell % g.cols;
@@ -193,13 +195,15 @@ void save_layers_picture(const imaging::Volume& volume, const Plan& plan, const 
     text(img, "5 mm", bar + cv::Point(static_cast<int>(5.0 / mm_per_px) + 8, 5));
     panels.push_back(img);
   }
-  const int H = std::max(panels[0].rows, panels[1].rows) + 50;
-  cv::Mat out(H, panels[0].cols + panels[1].cols + 10, CV_8UC3, cv::Scalar(25, 25, 25));
+  const int H = std::max(panels[0].rows, panels[1].rows) + 60;
+  cv::Mat out(H, std::max(panels[0].cols + panels[1].cols + 10, 1000), CV_8UC3, cv::Scalar(25, 25, 25));
   panels[0].copyTo(out(cv::Rect(0, 0, panels[0].cols, panels[0].rows)));
   panels[1].copyTo(out(cv::Rect(panels[0].cols + 10, 0, panels[1].cols, panels[1].rows)));
-  text(out, "green US (upper surface), orange LS (lower), red NLS = LS + M (floor, M " + num(plan.options.layers.margin_mm, 2) +
-                " mm); dots: waypoints by layer (yellow contact .. magenta floor), " + std::to_string(plan.path.layer_count) + " layers",
-       cv::Point(10, H - 18), 0.45);
+  text(out, "green US (upper surface), orange LS (lower), red NLS = LS + M (the floor, M " + num(plan.options.layers.margin_mm, 2) + " mm)",
+       cv::Point(10, H - 36), 0.45);
+  text(out, "dots: waypoints by layer (yellow contact .. magenta floor), " + std::to_string(plan.path.layer_count) + " layers, stepover " +
+                num(plan.plan_stepover_mm, 2) + " mm, scallop " + num(plan.plan_scallop_mm, 3) + " mm",
+       cv::Point(10, H - 14), 0.45);
   save(out, path);
 }
 

@@ -1,6 +1,7 @@
 #include "lamina/planner/plan.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -22,12 +23,21 @@ double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std
 
 Eigen::Vector3d apply(const Eigen::Matrix4d& T, const Eigen::Vector3d& p) { return T.topLeftCorner<3, 3>() * p + T.topRightCorner<3, 1>(); }
 
-std::string fixed(double v, int digits) {
+void append_fixed(std::string& out, double v, int digits) {
   char buf[64];
-  if (v == 0.0) v = 0.0;
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  std::string s = buf;
-  if (s[0] == '-' && std::strtod(s.c_str(), nullptr) == 0.0) s.erase(0, 1);  // no "-0.0000"
+  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, digits);
+  if (ec != std::errc()) {
+    out += "nan";
+    return;
+  }
+  const char* begin = buf;
+  if (buf[0] == '-' && std::all_of(buf + 1, end, [](char c) { return c == '0' || c == '.'; })) ++begin;  // no "-0.0000"
+  out.append(begin, static_cast<std::size_t>(end - begin));
+}
+
+std::string fixed(double v, int digits) {
+  std::string s;
+  append_fixed(s, v, digits);
   return s;
 }
 
@@ -70,13 +80,17 @@ Plan make_plan(const SurfaceGrid& grid, const imaging::Volume& volume, const std
   plan.registration = registration;
   const double r_b = options.layers.burr_radius_mm;
 
-  // Stepover densification.
+  // Passes along the longer edge of the grid (physical lengths), then stepover densification.
   auto t = Clock::now();
-  const FloorModel grid_floor(grid, options.layers.margin_mm);
+  const FloorModel sampled_floor(grid, options.layers.margin_mm);
+  const double row_length = sampled_floor.col_spacing_mm() * (grid.cols - 1), col_length = sampled_floor.row_spacing_mm() * (grid.rows - 1);
+  plan.transposed = col_length > row_length * (1 + 1e-9);
+  const SurfaceGrid oriented = plan.transposed ? transposed(grid) : grid;
+  const FloorModel grid_floor(oriented, options.layers.margin_mm);
   plan.grid_stepover_mm = grid_floor.row_spacing_mm();
   plan.grid_scallop_mm = scallop_height_mm(r_b, plan.grid_stepover_mm);
   std::uint32_t factor = 1;
-  if (options.scallop_tolerance_mm > 0 && grid.rows > 1) {
+  if (options.scallop_tolerance_mm > 0 && oriented.rows > 1) {
     const double allowed = stepover_for_scallop_mm(r_b, options.scallop_tolerance_mm);
     factor = static_cast<std::uint32_t>(std::max(1.0, std::ceil(plan.grid_stepover_mm / allowed - 1e-9)));
     if (factor > 64) {
@@ -84,9 +98,11 @@ Plan make_plan(const SurfaceGrid& grid, const imaging::Volume& volume, const std
                                   " passes per grid row (at most 64): sample with more points or accept a larger tolerance");
     }
   }
-  const SurfaceGrid planning_grid = densify_rows(grid, factor);
+  plan.planning_grid = densify_rows(oriented, factor);
+  const SurfaceGrid& planning_grid = plan.planning_grid;
   plan.densify_factor = factor;
   plan.plan_rows = planning_grid.rows;
+  plan.plan_cols = planning_grid.cols;
   plan.plan_stepover_mm = plan.grid_stepover_mm / factor;
   plan.plan_scallop_mm = scallop_height_mm(r_b, plan.plan_stepover_mm);
   const FloorModel floor(planning_grid, options.layers.margin_mm);
@@ -319,12 +335,21 @@ std::string canonical_text(const Plan& plan) {
   os << "tcp " << fixed(o.tcp_offset_mm.x(), 6) << " " << fixed(o.tcp_offset_mm.y(), 6) << " " << fixed(o.tcp_offset_mm.z(), 6) << " a "
      << fixed(o.acceleration_m_s2, 6) << "\n";
   os << "up " << fixed(plan.up_robot.x(), 9) << " " << fixed(plan.up_robot.y(), 9) << " " << fixed(plan.up_robot.z(), 9) << "\n";
+  std::string text = os.str();
+  text.reserve(text.size() + plan.waypoints().size() * 64);
   for (const auto& w : plan.waypoints()) {
-    os << to_string(w.kind) << " " << w.layer << " " << (w.cell == kNoCell ? std::string("-") : std::to_string(w.cell)) << " "
-       << fixed(w.tip_robot_mm.x(), 4) << " " << fixed(w.tip_robot_mm.y(), 4) << " " << fixed(w.tip_robot_mm.z(), 4) << " "
-       << fixed(w.speed_mm_s, 4) << " " << fixed(w.blend_radius_mm, 4) << "\n";
+    text += to_string(w.kind);
+    text += ' ';
+    text += std::to_string(w.layer);
+    text += ' ';
+    text += w.cell == kNoCell ? std::string("-") : std::to_string(w.cell);
+    for (double v : {w.tip_robot_mm.x(), w.tip_robot_mm.y(), w.tip_robot_mm.z(), w.speed_mm_s, w.blend_radius_mm}) {
+      text += ' ';
+      append_fixed(text, v, 4);
+    }
+    text += '\n';
   }
-  return os.str();
+  return text;
 }
 
 std::string plan_hash(const Plan& plan) {

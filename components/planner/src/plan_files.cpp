@@ -80,7 +80,7 @@ std::string plan_to_json(const Plan& plan) {
                   {"velocity_window", {o.force.window.level, o.force.window.width}},
                   {"scallop_tolerance_mm", o.scallop_tolerance_mm},
                   {"tcp_offset_mm", vec(o.tcp_offset_mm)}};
-  j["grid"] = {{"rows", plan.grid_rows}, {"cols", plan.grid_cols}, {"plan_rows", plan.plan_rows}, {"densify_factor", plan.densify_factor},
+  j["grid"] = {{"rows", plan.grid_rows}, {"cols", plan.grid_cols}, {"plan_rows", plan.plan_rows}, {"plan_cols", plan.plan_cols}, {"passes_along_sampled_columns", plan.transposed}, {"densify_factor", plan.densify_factor},
                {"stepover_mm", plan.grid_stepover_mm}, {"scallop_mm", plan.grid_scallop_mm},
                {"plan_stepover_mm", plan.plan_stepover_mm}, {"plan_scallop_mm", plan.plan_scallop_mm}};
   j["layers"] = {{"count", plan.path.layer_count}, {"max_pair_distance_mm", plan.path.max_pair_distance_mm},

@@ -53,6 +53,21 @@ double stepover_for_scallop_mm(double r_b, double tol) {
   return 2.0 * std::sqrt(r_b * r_b - (r_b - tol) * (r_b - tol));
 }
 
+SurfaceGrid transposed(const SurfaceGrid& g) {
+  SurfaceGrid out = g;
+  out.rows = g.cols;
+  out.cols = g.rows;
+  for (std::uint32_t r = 0; r < out.rows; ++r) {
+    for (std::uint32_t c = 0; c < out.cols; ++c) {
+      SurfaceCell cell = g.at(c, r);
+      cell.row = r;
+      cell.col = c;
+      out.cells[static_cast<std::size_t>(r) * out.cols + c] = cell;
+    }
+  }
+  return out;
+}
+
 SurfaceGrid densify_rows(const SurfaceGrid& g, std::uint32_t factor) {
   if (factor == 0 || factor > 64) throw std::invalid_argument("densification factor must be in 1..64, got " + std::to_string(factor));
   if (factor == 1 || g.rows < 2) return g;

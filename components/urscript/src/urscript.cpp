@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -13,18 +14,40 @@ namespace lamina::urscript {
 
 namespace {
 
-std::string fmt(double v, int digits) {
+// Fixed-point text without "-0.000000" (same path, same bytes). std::to_chars: a 100,000-line
+// program is made in milliseconds, where printf through streams took a quarter of a second.
+void append_fixed(std::string& out, double v, int digits) {
   char buf[64];
-  if (v == 0.0) v = 0.0;  // no "-0.000000"
-  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  std::string s = buf;
-  if (s[0] == '-' && std::strtod(s.c_str(), nullptr) == 0.0) s.erase(0, 1);
+  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, digits);
+  if (ec != std::errc()) {
+    out += "0";
+    return;
+  }
+  const char* begin = buf;
+  if (buf[0] == '-' && std::all_of(buf + 1, end, [](char c) { return c == '0' || c == '.'; })) ++begin;
+  out.append(begin, static_cast<std::size_t>(end - begin));
+}
+
+std::string fmt(double v, int digits) {
+  std::string s;
+  append_fixed(s, v, digits);
   return s;
 }
 
+void append_pose(std::string& out, const Eigen::Vector3d& p_m, const Eigen::Vector3d& rv) {
+  out += "p[";
+  const double values[6] = {p_m.x(), p_m.y(), p_m.z(), rv.x(), rv.y(), rv.z()};
+  for (int i = 0; i < 6; ++i) {
+    if (i) out += ',';
+    append_fixed(out, values[i], 6);
+  }
+  out += ']';
+}
+
 std::string pose_text(const Eigen::Vector3d& p_m, const Eigen::Vector3d& rv) {
-  return "p[" + fmt(p_m.x(), 6) + "," + fmt(p_m.y(), 6) + "," + fmt(p_m.z(), 6) + "," + fmt(rv.x(), 6) + "," +
-         fmt(rv.y(), 6) + "," + fmt(rv.z(), 6) + "]";
+  std::string s;
+  append_pose(s, p_m, rv);
+  return s;
 }
 
 bool valid_name(const std::string& n) {
@@ -55,10 +78,11 @@ std::string generate_program(const std::vector<ScriptWaypoint>& waypoints, const
     if (w.speed_mm_s <= 0) throw ScriptError("waypoint " + std::to_string(i) + ": speed_mm_s must be > 0, got " + std::to_string(w.speed_mm_s));
     if (w.blend_radius_mm < 0) throw ScriptError("waypoint " + std::to_string(i) + ": negative blend radius");
   }
-  std::ostringstream os;
-  os << "def " << o.name << "():\n";
-  os << "  set_tcp(" << pose_text(o.tcp_offset_mm / 1000.0, Eigen::Vector3d::Zero()) << ")\n";
-  if (o.progress_markers) os << "  textmsg(\"lamina:start:" << waypoints.size() << "\")\n";
+  std::string os;
+  os.reserve(64 + waypoints.size() * (o.progress_markers ? 120 : 90));
+  os += "def " + o.name + "():\n";
+  os += "  set_tcp(" + pose_text(o.tcp_offset_mm / 1000.0, Eigen::Vector3d::Zero()) + ")\n";
+  if (o.progress_markers) os += "  textmsg(\"lamina:start:" + std::to_string(waypoints.size()) + "\")\n";
   const std::string a = fmt(o.acceleration_m_s2, 4);
   for (std::size_t i = 0; i < waypoints.size(); ++i) {
     const auto& w = waypoints[i];
@@ -70,13 +94,24 @@ std::string generate_program(const std::vector<ScriptWaypoint>& waypoints, const
       const double prev_len = i > 0 ? (w.tip_robot_mm - waypoints[i - 1].tip_robot_mm).norm() : next_len;
       r_mm = std::min(r_mm, 0.49 * std::min(next_len, prev_len));
     }
-    if (o.progress_markers) os << "  textmsg(\"lamina:wp:" << i << "\")\n";
-    os << "  movel(" << pose_text(w.tip_robot_mm / 1000.0, o.tool_rotvec_rad) << ", a=" << a
-       << ", v=" << fmt(w.speed_mm_s / 1000.0, 6) << ", r=" << fmt(r_mm / 1000.0, 6) << ")\n";
+    if (o.progress_markers) {
+      os += "  textmsg(\"lamina:wp:";
+      os += std::to_string(i);
+      os += "\")\n";
+    }
+    os += "  movel(";
+    append_pose(os, w.tip_robot_mm / 1000.0, o.tool_rotvec_rad);
+    os += ", a=";
+    os += a;
+    os += ", v=";
+    append_fixed(os, w.speed_mm_s / 1000.0, 6);
+    os += ", r=";
+    append_fixed(os, r_mm / 1000.0, 6);
+    os += ")\n";
   }
-  if (o.progress_markers) os << "  textmsg(\"lamina:done\")\n";
-  os << "end\n";
-  return os.str();
+  if (o.progress_markers) os += "  textmsg(\"lamina:done\")\n";
+  os += "end\n";
+  return os;
 }
 
 // ---------------------------------------------------------------------------------------------

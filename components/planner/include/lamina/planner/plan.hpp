@@ -63,14 +63,17 @@ struct Plan {
   std::uint32_t box_revision = 0;
   PlanOptions options;
   std::uint32_t grid_rows = 0, grid_cols = 0;      // as sampled
-  std::uint32_t plan_rows = 0;                     // after densification
+  std::uint32_t plan_rows = 0, plan_cols = 0;      // after transposition and densification
+  bool transposed = false;                         // passes run along the sampled grid's columns
   std::uint32_t densify_factor = 1;
   double grid_stepover_mm = 0, plan_stepover_mm = 0;
   double grid_scallop_mm = 0, plan_scallop_mm = 0;  // ridge height between passes
   Eigen::Vector3d up_image = Eigen::Vector3d::UnitZ();
   Eigen::Vector3d up_robot = Eigen::Vector3d::UnitZ();
   std::optional<RegistrationInput> registration;
-  SurfaceGrid grid;  // as sampled: verification rebuilds the floor from it, independently
+  SurfaceGrid grid;           // as sampled: verification rebuilds the floor from it, independently
+  SurfaceGrid planning_grid;  // passes along its rows (the longer grid edge), rows densified;
+                              // waypoint cell indices refer to it
   LayeredPath path;
   std::vector<Violation> violations;  // empty: verified
   std::string plan_hash;              // "xxh3_128:<32 hex>" over the canonical content

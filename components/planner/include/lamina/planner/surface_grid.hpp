@@ -47,6 +47,10 @@ double scallop_height_mm(double burr_radius_mm, double stepover_mm);
 // The largest stepover whose scallop stays at or under tolerance_mm (0 < tolerance < r_b).
 double stepover_for_scallop_mm(double burr_radius_mm, double tolerance_mm);
 
+// The grid with rows and columns exchanged (cell (r, c) becomes (c, r)): passes run along
+// rows, and the planner turns the grid so that they run along its longer edge (fewer turns).
+SurfaceGrid transposed(const SurfaceGrid& grid);
+
 // The surfaces between grid rows, interpolated bilinearly (METHOD §5, "beyond the paper"):
 // factor - 1 new rows between every two rows, so the stepover becomes 1/factor of the grid's.
 // A new cell is usable only when every original cell it is interpolated from is. factor 1 gives
