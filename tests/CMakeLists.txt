@@ -11,8 +11,9 @@ add_executable(lamina_dds_tests
   dds/volume_transfer_test.cpp
   dds/roi_cli_test.cpp
   dds/sample_cli_test.cpp
+  dds/plan_cli_test.cpp
   dds/main.cpp)
-target_link_libraries(lamina_dds_tests PRIVATE lamina::core_dds lamina::probe lamina::volume lamina::roi lamina_test_support
+target_link_libraries(lamina_dds_tests PRIVATE lamina::core_dds lamina::probe lamina::volume lamina::roi lamina::urscript nlohmann_json::nlohmann_json lamina_test_support
                       GTest::gtest lamina::warnings)
 target_compile_definitions(lamina_dds_tests PRIVATE
   LAMINA_EXE="$<TARGET_FILE:lamina>"
