@@ -37,5 +37,6 @@ target_link_libraries(lamina PRIVATE lamina::core_dds lamina::probe lamina_volum
 target_link_libraries(lamina PRIVATE lamina::ur5_adapter_component lamina::ur5_sim lamina::ur5_adapter
                       nlohmann_json::nlohmann_json)
 target_link_libraries(lamina PRIVATE lamina::ndi_adapter_component lamina::ndi_sim)
+target_link_libraries(lamina PRIVATE lamina::safety_monitor_component)
 target_compile_definitions(lamina PRIVATE LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 set_target_properties(lamina PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -5,6 +5,7 @@
 #include "lamina/registration/registration_component.hpp"
 #include "lamina/sampler/sampler_component.hpp"
 #include "lamina/roi/roi_component.hpp"
+#include "lamina/safety_monitor/safety_monitor_component.hpp"
 #include "lamina/ur5/ur5_adapter_component.hpp"
 #include "lamina/ndi_adapter/ndi_component.hpp"
 #include "lamina/volume/volume_component.hpp"
@@ -22,6 +23,7 @@ void register_all_components(core::ComponentRegistry& registry) {
   registration::register_components(registry);
   ur5::register_components(registry);
   ndi::register_components(registry);
+  safety_monitor::register_components(registry);
 }
 
 int resolve_domain(int cli_value) {

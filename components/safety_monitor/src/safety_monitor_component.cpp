@@ -1,0 +1,294 @@
+// Glue: DDS samples -> plain structs -> SafetyRules; Violations -> StopCommand + SafetyEvent.
+// Every callback runs on the component's executor thread (the host posts DDS deliveries
+// there), so the rule engine needs no lock and the checks run on one, prioritised, thread.
+#include "lamina/safety_monitor/safety_monitor_component.hpp"
+
+#include <pthread.h>
+#include <sched.h>
+
+#include <cerrno>
+#include <cstring>
+#include <memory>
+
+#include <spdlog/spdlog.h>
+
+#include "commonPubSubTypes.h"
+#include "lamina/core/clock.hpp"
+#include "lamina/safety_monitor/rules.hpp"
+#include "planningPubSubTypes.h"
+#include "registrationPubSubTypes.h"
+#include "robotPubSubTypes.h"
+#include "safetyPubSubTypes.h"
+#include "trackerPubSubTypes.h"
+
+namespace lamina::safety_monitor {
+
+namespace {
+
+using core::monotonic_ns;
+
+template <class Seq>
+void copy_to(std::array<double, 3>& out, const Seq& in) {
+  for (std::size_t k = 0; k < 3; ++k) out[k] = in[k];
+}
+template <class Seq>
+void copy_to(std::array<double, 6>& out, const Seq& in) {
+  for (std::size_t k = 0; k < 6; ++k) out[k] = in[k];
+}
+
+class SafetyMonitorComponent : public core::Component {
+ public:
+  explicit SafetyMonitorComponent(core::ComponentContext ctx) : Component(std::move(ctx)) {
+    const auto prefix = params().get<std::string>("topic_prefix", "lamina");
+    const double period_ms = params().get_double("robot_period_ms", 2.0, 0.5, 100.0);
+    core::QosOverrides state_qos;
+    // A reader's deadline must be >= the writer's offer (3 periods) or DDS does not match them;
+    // the tighter 2-period check is the monitor's own (tick()).
+    state_qos.deadline = std::chrono::nanoseconds(
+        static_cast<std::int64_t>(params().get_double("state_deadline_ms", 3 * period_ms, 3 * period_ms, 10000.0) * 1e6));
+    core::QosOverrides pose_qos;
+    pose_qos.deadline = std::chrono::milliseconds(params().get_int("tool_pose_deadline_ms", 150, 1, 10000));
+    core::QosOverrides out_qos;
+    out_qos.ownership_strength = static_cast<std::int32_t>(params().get_int("ownership_strength", 100, 0, 1000000));
+
+    stop_out_ = &declare_output<lamina::StopCommandPubSubType>(prefix + "/safety/stop", "safety", out_qos);
+    event_out_ = &declare_output<lamina::SafetyEventPubSubType>(prefix + "/safety/event", "safety", out_qos);
+
+    core::InputEvents state_events;
+    state_events.on_deadline_missed = [this](std::uint32_t) { handle(rules_->on_state_deadline_missed(monotonic_ns())); };
+    declare_input<lamina::RobotStatePubSubType>(
+        prefix + "/robot/state", "telemetry",
+        [this](const lamina::RobotState& s, const core::SampleMeta&) { on_state(s); }, state_qos, state_events);
+    declare_input<lamina::ToolPosePubSubType>(
+        prefix + "/tracker/tool_pose", "telemetry",
+        [this](const lamina::ToolPose& p, const core::SampleMeta&) { on_tool(p); }, pose_qos);
+    declare_input<lamina::GrindingPathPubSubType>(
+        prefix + "/planner/path", "latched", [this](const lamina::GrindingPath& p, const core::SampleMeta&) { on_path(p); });
+    declare_input<lamina::MotionProgramPubSubType>(
+        prefix + "/robot/program", "command", [this](const lamina::MotionProgram& p, const core::SampleMeta&) {
+          if (!rules_) return;
+          handle(rules_->on_program({p.program_id().to_string(), p.plan_hash().to_string()}, monotonic_ns()));
+        });
+    declare_input<lamina::RegistrationPubSubType>(
+        prefix + "/registration/result", "latched",
+        [this](const lamina::Registration& r, const core::SampleMeta&) { on_registration(r); });
+    declare_input<lamina::OperatorCommandPubSubType>(
+        prefix + "/operator/command", "command",
+        [this](const lamina::OperatorCommand& c, const core::SampleMeta&) { on_operator(c); });
+    declare_input<lamina::HeartbeatPubSubType>(
+        params().get<std::string>("heartbeat_topic", "lamina/system/heartbeat"), "heartbeat",
+        [this](const lamina::Heartbeat& h, const core::SampleMeta&) {
+          if (!rules_) return;
+          handle(rules_->on_heartbeat({monotonic_ns(), h.component_name().to_string(), h.state() == lamina::LIFECYCLE_FAULT}));
+        });
+  }
+
+ protected:
+  void on_configure() override {
+    Thresholds t;
+    auto& p = params();
+    t.robot_period_ms = p.get_double("robot_period_ms", t.robot_period_ms, 0.5, 100.0);
+    t.state_timeout_periods = p.get_double("state_timeout_periods", t.state_timeout_periods, 1.0, 1000.0);
+    t.heartbeat_timeout_ms = p.get_double("heartbeat_timeout_ms", t.heartbeat_timeout_ms, 10.0, 60000.0);
+    t.watched_components = p.get<std::vector<std::string>>("watched_components", {});
+    t.floor_tolerance_mm = p.get_double("floor_tolerance_mm", t.floor_tolerance_mm, 0.0, 10.0);
+    t.corridor_mm = p.get_double("corridor_mm", t.corridor_mm, 0.01, 100.0);
+    t.speed_tolerance_ratio = p.get_double("speed_tolerance_ratio", t.speed_tolerance_ratio, 0.0, 1.0);
+    t.speed_tolerance_mm_s = p.get_double("speed_tolerance_mm_s", t.speed_tolerance_mm_s, 0.0, 100.0);
+    t.v_max_without_plan_mm_s = p.get_double("v_max_without_plan_mm_s", t.v_max_without_plan_mm_s, 0.1, 1000.0);
+    t.force_limit_n = p.get_double("force_limit_n", t.force_limit_n, 0.1, 1000.0);
+    t.force_rate_limit_n_s = p.get_double("force_rate_limit_n_s", t.force_rate_limit_n_s, 1.0, 1e6);
+    t.force_rate_window_ms = p.get_double("force_rate_window_ms", t.force_rate_window_ms, 1.0, 1000.0);
+    t.tracked_tools = p.get<std::vector<std::string>>("tracked_tools", {});
+    t.base_tool = p.get<std::string>("base_tool", t.base_tool);
+    t.registration_tool = p.get<std::string>("registration_tool", t.registration_tool);
+    t.marker_timeout_ms = p.get_double("marker_timeout_ms", t.marker_timeout_ms, 1.0, 10000.0);
+    t.marker_shift_mm = p.get_double("marker_shift_mm", t.marker_shift_mm, 0.01, 100.0);
+    t.marker_rotation_deg = p.get_double("marker_rotation_deg", t.marker_rotation_deg, 0.01, 90.0);
+    t.workspace_radius_m = p.get_double("workspace_radius_m", t.workspace_radius_m, 0.1, 10.0);
+    t.max_tcp_speed_m_s = p.get_double("max_tcp_speed_m_s", t.max_tcp_speed_m_s, 0.01, 100.0);
+    t.max_force_n = p.get_double("max_force_n", t.max_force_n, 1.0, 1e5);
+    t.require_registration = p.get<bool>("require_registration", t.require_registration);
+    t.motion_speed_mm_s = p.get_double("motion_speed_mm_s", t.motion_speed_mm_s, 0.0, 100.0);
+    t.stop_repeat_ms = p.get_double("stop_repeat_ms", t.stop_repeat_ms, 1.0, 10000.0);
+    t.stop_grace_ms = p.get_double("stop_grace_ms", t.stop_grace_ms, 0.0, 10000.0);
+    channel_ = p.get<std::string>("channel", "monitor");
+    if (channel_.empty() || channel_.size() > 32) p.fail("channel", "must have 1 to 32 characters");
+    realtime_priority_ = static_cast<int>(p.get_int("realtime_priority", 60, 0, 99));
+    check_period_ns_ = p.get_int("check_period_ms", 1, 1, 1000) * 1000000;
+    repeat_count_ = static_cast<int>(p.get_int("stop_repeat_count", 5, 0, 1000));
+    try {
+      rules_ = std::make_unique<SafetyRules>(t);
+    } catch (const std::invalid_argument& e) {
+      p.fail("thresholds", e.what());
+    }
+  }
+
+  void on_start() override {
+    // The priority belongs to the executor thread, so it is set from a task running there.
+    post([this] {
+      if (realtime_priority_ <= 0) {
+        log().info("checks on the monitor thread at normal priority (realtime_priority 0)");
+        return;
+      }
+      sched_param sp{};
+      sp.sched_priority = realtime_priority_;
+      const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+      if (rc == 0) {
+        log().info("checks on the monitor thread at SCHED_FIFO {}", realtime_priority_);
+      } else {
+        log().warn("SCHED_FIFO {} not permitted ({}): checks run at normal priority", realtime_priority_, std::strerror(rc));
+      }
+    });
+    add_timer(std::chrono::nanoseconds(check_period_ns_), [this] {
+      const std::int64_t now = monotonic_ns();
+      handle(rules_->tick(now));
+      repeat_stop(now);
+    });
+    log().info("safety monitor '{}' started NOT ARMED (channel {}): an operator re-arm is needed", name(), channel_);
+  }
+
+ private:
+  void on_state(const lamina::RobotState& s) {
+    if (!rules_) return;
+    RobotSample r;
+    r.t_ns = monotonic_ns();
+    r.controller_time_s = s.controller_time_s();
+    copy_to(r.tcp_position_m, s.tcp_position_m());
+    copy_to(r.tcp_rotvec_rad, s.tcp_rotvec_rad());
+    copy_to(r.tcp_speed_m_s, s.tcp_speed_m_s());
+    copy_to(r.tcp_force_n, s.tcp_force_n());
+    copy_to(r.tcp_torque_nm, s.tcp_torque_nm());
+    copy_to(r.joint_positions_rad, s.joint_positions_rad());
+    copy_to(r.joint_speeds_rad_s, s.joint_speeds_rad_s());
+    r.robot_mode = s.robot_mode();
+    r.safety_mode = s.safety_mode();
+    r.program_running = s.program_running();
+    r.connected = s.connected();
+    handle(rules_->on_robot_state(r));
+  }
+
+  void on_tool(const lamina::ToolPose& p) {
+    if (!rules_) return;
+    ToolSample t;
+    t.t_ns = monotonic_ns();
+    t.tool_id = p.tool_id().to_string();
+    t.visible = p.status() == lamina::TOOL_VALID;
+    t.relative_valid = p.relative_valid();
+    const auto& pb = p.pose_base();
+    t.p_tool_in_base_mm = {pb.position_mm().x(), pb.position_mm().y(), pb.position_mm().z()};
+    t.q_base_tool_wxyz = {pb.orientation().w(), pb.orientation().x(), pb.orientation().y(), pb.orientation().z()};
+    t.rms_error_mm = p.rms_error_mm();
+    handle(rules_->on_tool_pose(t));
+  }
+
+  void on_path(const lamina::GrindingPath& g) {
+    if (!rules_) return;
+    Plan p;
+    p.plan_hash = g.plan_hash().to_string();
+    p.registration_id = g.registration_id().to_string();
+    p.verified = g.verified();
+    p.up_direction_robot = Eigen::Vector3d(g.up_direction_robot().x(), g.up_direction_robot().y(), g.up_direction_robot().z());
+    p.v_max_mm_s = g.v_max_mm_s();
+    p.points.reserve(g.waypoints().size());
+    for (const auto& w : g.waypoints()) {
+      PlanPoint pt;
+      pt.tip_robot_mm = Eigen::Vector3d(w.tip_robot_mm().x(), w.tip_robot_mm().y(), w.tip_robot_mm().z());
+      pt.floor_clearance_mm = w.floor_clearance_mm();
+      p.points.push_back(pt);
+    }
+    handle(rules_->on_plan(p, monotonic_ns()));
+    log().info("plan {} ({} waypoints, v_max {} mm/s) {}", p.plan_hash, p.points.size(), p.v_max_mm_s,
+               rules_->plan_active() ? "active" : "NOT active");
+  }
+
+  void on_registration(const lamina::Registration& g) {
+    if (!rules_) return;
+    RegistrationSample r;
+    r.registration_id = g.registration_id().to_string();
+    r.valid = g.valid();
+    for (double v : g.T_robot_image().m()) r.numbers.push_back(v);
+    for (double v : g.T_robot_tracker().m()) r.numbers.push_back(v);
+    for (double v : g.T_tracker_image().m()) r.numbers.push_back(v);
+    handle(rules_->on_registration(r, monotonic_ns()));
+  }
+
+  void on_operator(const lamina::OperatorCommand& c) {
+    if (!rules_ || c.action() != lamina::OPERATOR_REARM) return;
+    const std::int64_t now = monotonic_ns();
+    const auto r = rules_->rearm(now);
+    lamina::SafetyEvent e;
+    e.channel(channel_);
+    e.armed(rules_->armed());
+    e.rule("operator_rearm");
+    if (r.armed) {
+      repeats_left_ = 0;
+      e.severity(lamina::SAFETY_INFO);
+      e.message(("armed by operator " + c.operator_id().to_string()).substr(0, 255));
+      log().info("ARMED by operator '{}'", c.operator_id().to_string());
+    } else {
+      e.severity(lamina::SAFETY_WARNING);
+      e.message(("re-arm refused: " + r.reason).substr(0, 255));
+      log().warn("re-arm by '{}' refused: {}", c.operator_id().to_string(), r.reason);
+    }
+    event_out_->publish(e);
+  }
+
+  void handle(const std::vector<Violation>& violations) {
+    for (const auto& v : violations) {
+      lamina::StopCommand s;
+      s.channel(channel_);
+      s.command_id(name().substr(0, 40) + "-" + std::to_string(++stops_));
+      s.kind(v.action == StopAction::StopAndPowerOff ? lamina::STOP_AND_POWER_OFF : lamina::STOP_MOTION);
+      s.rule(v.rule);
+      s.reason(v.message.substr(0, 255));
+      stop_out_->publish(s);  // first: nothing may delay the stop
+      last_stop_ = s;
+      repeats_left_ = repeat_count_;
+      next_repeat_ns_ = v.t_ns + static_cast<std::int64_t>(rules_->thresholds().stop_repeat_ms * 1e6);
+
+      lamina::SafetyEvent e;
+      e.channel(channel_);
+      e.header().stamp_ns(0);
+      e.rule(v.rule);
+      e.severity(lamina::SAFETY_STOP);
+      e.message(v.message.substr(0, 255));
+      for (std::size_t i = 0; i < v.values.size() && i < 8; ++i) e.values().push_back(v.values[i]);
+      e.armed(rules_->armed());
+      event_out_->publish(e);
+      log().error("STOP{} [{}] {}", v.action == StopAction::StopAndPowerOff ? " AND POWER OFF" : "", v.rule, v.message);
+    }
+  }
+
+  // A stop written while a stronger, dying monitor still owns the instance is discarded by
+  // the readers; repeating it past the 250 ms lease makes sure the survivor's stop lands.
+  void repeat_stop(std::int64_t now) {
+    if (repeats_left_ <= 0 || now < next_repeat_ns_) return;
+    --repeats_left_;
+    next_repeat_ns_ = now + static_cast<std::int64_t>(rules_->thresholds().stop_repeat_ms * 1e6);
+    lamina::StopCommand s = last_stop_;
+    s.header().stamp_ns(0);
+    stop_out_->publish(s);
+  }
+
+  core::Output<lamina::StopCommand>* stop_out_ = nullptr;
+  core::Output<lamina::SafetyEvent>* event_out_ = nullptr;
+  std::unique_ptr<SafetyRules> rules_;
+  std::string channel_ = "monitor";
+  int realtime_priority_ = 60;
+  std::int64_t check_period_ns_ = 1000000;
+  int repeat_count_ = 5;
+  int repeats_left_ = 0;
+  std::int64_t next_repeat_ns_ = 0;
+  std::uint64_t stops_ = 0;
+  lamina::StopCommand last_stop_;
+};
+
+}  // namespace
+
+void register_components(core::ComponentRegistry& registry) {
+  registry.add<SafetyMonitorComponent>("safety_monitor",
+                                       "independent safety monitor: rules on robot, tool, plan, tracker and registration -> StopCommand");
+}
+
+}  // namespace lamina::safety_monitor
