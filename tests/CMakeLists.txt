@@ -58,3 +58,11 @@ target_link_libraries(lamina_ndi_integration_tests PRIVATE lamina::ndi_adapter l
 target_compile_definitions(lamina_ndi_integration_tests PRIVATE LAMINA_EXE="$<TARGET_FILE:lamina>")
 add_dependencies(lamina_ndi_integration_tests lamina)
 gtest_discover_tests(lamina_ndi_integration_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS ndi)
+
+# The safety monitor over DDS: a bad RobotState -> StopCommand; failover between two monitors in
+# two processes (the test executable re-runs itself as the strong monitor).
+add_executable(lamina_safety_dds_tests safety/monitor_dds_test.cpp)
+target_include_directories(lamina_safety_dds_tests PRIVATE dds)
+target_link_libraries(lamina_safety_dds_tests PRIVATE lamina::core_dds lamina::safety_monitor_component lamina_test_support
+                      GTest::gtest lamina::warnings)
+gtest_discover_tests(lamina_safety_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS "dds;safety")

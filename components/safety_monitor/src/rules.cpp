@@ -205,6 +205,7 @@ std::vector<Violation> SafetyRules::on_robot_state(const RobotSample& s) {
       }
     }
   }
+  last_state_bad_ = !bad.empty();
   if (!bad.empty()) {
     report(out, {rule::kBadInput, StopAction::StopMotion, bad, bad_values, now});
     return out;
@@ -480,6 +481,8 @@ std::vector<std::string> SafetyRules::active_conditions(std::int64_t now) const 
   std::vector<std::string> c;
   if (!last_state_) {
     c.push_back("no RobotState received yet");
+  } else if (last_state_bad_) {
+    c.push_back("the latest RobotState is not valid");
   } else if (!state_connected_) {
     c.push_back("controller stream down");
   } else if (now - last_state_ns_ > state_timeout_ns()) {

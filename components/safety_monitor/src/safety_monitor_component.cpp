@@ -145,6 +145,11 @@ class SafetyMonitorComponent : public core::Component {
       handle(rules_->tick(now));
       repeat_stop(now);
     });
+    // A monitor starts not armed and says so with a stop. This also makes it a writer of the
+    // "monitor" instance at once: exclusive ownership picks among writers the readers have
+    // heard on the instance, so a strong monitor that never wrote would let a weaker one speak.
+    handle({Violation{"startup_not_armed", StopAction::StopMotion,
+                      "safety monitor " + name() + " started: not armed until an operator re-arm", {}, monotonic_ns()}});
     log().info("safety monitor '{}' started NOT ARMED (channel {}): an operator re-arm is needed", name(), channel_);
   }
 

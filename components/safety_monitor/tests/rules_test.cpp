@@ -351,6 +351,7 @@ TEST(SafetyRules, R5_NonFiniteOrOutOfRangeRobotState) {
   auto v = r.rules->on_robot_state(s);
   ASSERT_TRUE(has_rule(v, sm::rule::kBadInput));
   EXPECT_FALSE(r.rules->armed());
+  EXPECT_EQ(r.rules->rearm(r.now).reason, "the latest RobotState is not valid") << "older good samples are still fresh";
   // A NaN sample never counts as fresh state.
   r.now += 10 * kMs;
   EXPECT_TRUE(has_rule(r.rules->tick(r.now), sm::rule::kStateMissing));

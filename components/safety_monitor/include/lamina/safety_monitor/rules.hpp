@@ -245,6 +245,7 @@ class SafetyRules {
   std::optional<RobotSample> last_state_;      // last valid, connected sample
   std::int64_t last_state_ns_ = 0;
   bool state_connected_ = false;
+  bool last_state_bad_ = false;  // the latest RobotState failed R5: no re-arm on older good ones
   std::deque<std::pair<double, double>> force_history_;  // (controller time s, |F| N)
   bool corridor_entered_ = false;
 

@@ -1,0 +1,346 @@
+// The safety_monitor component on real Fast DDS (loopback, pid-derived domain, test-named
+// topics): a bad RobotState produces a StopCommand and a SafetyEvent; a re-arm is refused while
+// the condition lasts; with two monitors of different ownership strengths in two processes the
+// strong one speaks alone, and after a kill -9 of it the weak one's stop still arrives.
+// The strong monitor's process is this same executable started with --safety-monitor-child.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <thread>
+
+#include "lamina/core/clock.hpp"
+#include "lamina/core/host.hpp"
+#include "lamina/core/logging.hpp"
+#include "lamina/safety_monitor/safety_monitor_component.hpp"
+#include "planningPubSubTypes.h"
+#include "process.hpp"
+#include "registrationPubSubTypes.h"
+#include "robotPubSubTypes.h"
+#include "safetyPubSubTypes.h"
+#include "test_components.hpp"
+
+using namespace std::chrono_literals;
+using lamina::core::ComponentSpec;
+using lamina::core::Host;
+using lamina::testing::Collector;
+
+namespace {
+
+// What a UR5 adapter, a planner, the registration and an operator console would publish.
+class World : public lamina::core::Component {
+ public:
+  explicit World(lamina::core::ComponentContext ctx) : Component(std::move(ctx)) {
+    const auto prefix = params().require<std::string>("topic_prefix");
+    lamina::core::QosOverrides state_qos;
+    state_qos.deadline = 6ms;  // what the adapter offers at 500 Hz
+    state = &declare_output<lamina::RobotStatePubSubType>(prefix + "/robot/state", "telemetry", state_qos);
+    path = &declare_output<lamina::GrindingPathPubSubType>(prefix + "/planner/path", "latched");
+    registration = &declare_output<lamina::RegistrationPubSubType>(prefix + "/registration/result", "latched");
+    program = &declare_output<lamina::MotionProgramPubSubType>(prefix + "/robot/program", "command");
+    command = &declare_output<lamina::OperatorCommandPubSubType>(prefix + "/operator/command", "command");
+  }
+  lamina::core::Output<lamina::RobotState>* state = nullptr;
+  lamina::core::Output<lamina::GrindingPath>* path = nullptr;
+  lamina::core::Output<lamina::Registration>* registration = nullptr;
+  lamina::core::Output<lamina::MotionProgram>* program = nullptr;
+  lamina::core::Output<lamina::OperatorCommand>* command = nullptr;
+};
+
+std::string monitor_params(const std::string& prefix, int strength) {
+  return "{topic_prefix: " + prefix + ", ownership_strength: " + std::to_string(strength) +
+         ", state_timeout_periods: 25, state_deadline_ms: 50}";  // 50 ms: VM stalls of 5-20 ms must not trip these tests
+}
+
+lamina::core::HostOptions host_options(int domain, const std::string& name) {
+  lamina::core::HostOptions ho;
+  ho.domain_id = domain;
+  ho.participant_name = name;
+  ho.heartbeats = false;
+  return ho;
+}
+
+struct Fixture {
+  lamina::core::ComponentRegistry registry;
+  std::unique_ptr<Host> host;
+  World* world = nullptr;
+  Collector<lamina::StopCommandPubSubType>* stops = nullptr;
+  Collector<lamina::SafetyEventPubSubType>* events = nullptr;
+  std::string prefix;
+  int domain = 0;
+  std::atomic<bool> pumping{false};
+  std::atomic<bool> bad{false};
+  std::atomic<std::int64_t> bad_sent_ns{0};
+  std::thread pump;
+  int seq = 0;
+
+  // with_monitor: a monitor named "weak" (strength 50) in this process, or "monitor" (100).
+  explicit Fixture(const std::string& salt, const std::string& monitor_name, int strength) {
+    domain = lamina::testing::test_domain(salt);
+    prefix = "lamina/test/safety_" + salt + "_" + std::to_string(domain);
+    lamina::safety_monitor::register_components(registry);
+    registry.add<World>("world", "");
+    registry.add<Collector<lamina::StopCommandPubSubType>>("stop_collector", "");
+    registry.add<Collector<lamina::SafetyEventPubSubType>>("event_collector", "");
+    host = std::make_unique<Host>(host_options(domain, "safety_test"));
+    if (!monitor_name.empty()) {
+      host->add(registry, ComponentSpec{monitor_name, "safety_monitor", YAML::Load(monitor_params(prefix, strength))});
+    }
+    world = dynamic_cast<World*>(&host->add(registry, ComponentSpec{"world", "world", YAML::Load("{topic_prefix: " + prefix + "}")}));
+    stops = dynamic_cast<Collector<lamina::StopCommandPubSubType>*>(&host->add(
+        registry, ComponentSpec{"stops", "stop_collector", YAML::Load("{topic: " + prefix + "/safety/stop, profile: safety}")}));
+    events = dynamic_cast<Collector<lamina::SafetyEventPubSubType>*>(&host->add(
+        registry, ComponentSpec{"events", "event_collector", YAML::Load("{topic: " + prefix + "/safety/event, profile: safety}")}));
+    host->configure_all();
+    host->start_all();
+  }
+  ~Fixture() {
+    pumping = false;
+    if (pump.joinable()) pump.join();
+    host->stop_all();
+  }
+
+  // RobotState at 500 Hz on a 2 ms grid from its own thread; NaN in y while `bad`.
+  void start_pump() {
+    pumping = true;
+    pump = std::thread([this] {
+      auto next = std::chrono::steady_clock::now();
+      double t = 0;
+      while (pumping) {
+        next += 2ms;
+        std::this_thread::sleep_until(next);
+        lamina::RobotState s;
+        s.controller_time_s(t += 0.002);
+        s.tcp_position_m()[0] = 0.41;
+        s.tcp_position_m()[1] = 0.0;
+        s.tcp_position_m()[2] = 0.3;
+        s.robot_mode(7);
+        s.safety_mode(1);
+        s.connected(true);
+        const bool b = bad.load();
+        if (b) s.tcp_position_m()[1] = std::numeric_limits<double>::quiet_NaN();
+        if (b && bad_sent_ns == 0) bad_sent_ns = lamina::core::monotonic_ns();
+        world->state->publish(s);
+      }
+    });
+  }
+
+  void publish_plan_and_registration() {
+    lamina::Registration r;
+    r.registration_id("reg-1");
+    r.valid(true);
+    for (std::size_t i = 0; i < 16; i += 5) {
+      r.T_robot_image().m()[i] = 1.0;
+      r.T_robot_tracker().m()[i] = 1.0;
+      r.T_tracker_image().m()[i] = 1.0;
+    }
+    world->registration->publish(r);
+    lamina::GrindingPath p;
+    p.plan_hash("plan-1");
+    p.registration_id("reg-1");
+    p.verified(true);
+    p.up_direction_robot().z(1.0);
+    p.v_max_mm_s(10.0);
+    for (int i = 0; i <= 10; ++i) {
+      lamina::Waypoint w;
+      w.tip_robot_mm().x(400.0 + 2.0 * i);
+      w.tip_robot_mm().z(300.0);
+      w.floor_clearance_mm(1.0);
+      p.waypoints().push_back(w);
+    }
+    world->path->publish(p);
+  }
+
+  void rearm() {
+    lamina::OperatorCommand c;
+    c.command_id("rearm-" + std::to_string(++seq));
+    c.action(lamina::OPERATOR_REARM);
+    c.operator_id("surgeon");
+    world->command->publish(c);
+  }
+
+  // Re-arms until `count` monitors reported armed (each rearm is answered by every monitor).
+  bool arm(std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < until) {
+      std::size_t before = 0;
+      {
+        std::lock_guard<std::mutex> lock(events->mutex());
+        before = events->samples.size();
+      }
+      rearm();
+      std::set<std::string> armed_sources;
+      events->wait_until(
+          [&] {
+            armed_sources.clear();
+            for (std::size_t i = before; i < events->samples.size(); ++i) {
+              const auto& e = events->samples[i];
+              if (e.rule().to_string() == "operator_rearm" && e.armed()) armed_sources.insert(e.header().source().to_string());
+            }
+            return armed_sources.size() >= 1;
+          },
+          500ms);
+      // Exclusive ownership: the collector hears only the strongest monitor's events, so a
+      // second monitor's armed state cannot be seen here.
+      if (!armed_sources.empty()) return true;
+    }
+    return false;
+  }
+
+  bool wait_matched(std::size_t monitors) {
+    const auto until = std::chrono::steady_clock::now() + 10s;
+    while (std::chrono::steady_clock::now() < until) {
+      if (world->state->matched_readers() >= static_cast<int>(monitors) &&
+          world->command->matched_readers() >= static_cast<int>(monitors) &&
+          world->path->matched_readers() >= static_cast<int>(monitors) && stops->matched_writers >= static_cast<int>(monitors))
+        return true;
+      std::this_thread::sleep_for(10ms);
+    }
+    return false;
+  }
+
+  std::size_t stop_count() {
+    std::lock_guard<std::mutex> lock(stops->mutex());
+    return stops->samples.size();
+  }
+};
+
+}  // namespace
+
+TEST(SafetyMonitorDds, BadRobotStateProducesAStopCommandAndASafetyEvent) {
+  Fixture f("bad_state", "monitor", 100);
+  ASSERT_TRUE(f.wait_matched(1));
+  f.publish_plan_and_registration();
+  f.start_pump();
+  ASSERT_TRUE(f.arm(10s)) << "the monitor never armed";
+  std::this_thread::sleep_for(100ms);
+  {
+    std::lock_guard<std::mutex> lock(f.stops->mutex());
+    ASSERT_FALSE(f.stops->samples.empty()) << "a monitor starts not armed and says so with a stop";
+    for (const auto& s : f.stops->samples) {
+      ASSERT_EQ(s.rule().to_string(), "startup_not_armed") << "a stop while everything is fine";
+    }
+  }
+
+  const std::size_t before = f.stop_count();  // the startup stop
+  f.bad = true;
+  ASSERT_TRUE(f.stops->wait_until([&] { return f.stops->samples.size() > before; }, 3s)) << "no StopCommand after a NaN RobotState";
+  const auto arrived_ns = lamina::core::monotonic_ns();
+  {
+    std::lock_guard<std::mutex> lock(f.stops->mutex());
+    const auto& s = f.stops->samples[before];
+    EXPECT_EQ(s.channel().to_string(), "monitor");
+    EXPECT_EQ(s.rule().to_string(), "R5_bad_input");
+    EXPECT_EQ(s.kind(), lamina::STOP_MOTION);
+    EXPECT_NE(s.reason().to_string().find("non-finite"), std::string::npos) << s.reason().to_string();
+  }
+  std::printf("NaN RobotState written -> StopCommand received: %.3f ms\n", static_cast<double>(arrived_ns - f.bad_sent_ns) * 1e-6);
+  ASSERT_TRUE(f.events->wait_until(
+      [&] {
+        for (const auto& e : f.events->samples) {
+          if (e.rule().to_string() == "R5_bad_input" && e.severity() == lamina::SAFETY_STOP && !e.armed()) return true;
+        }
+        return false;
+      },
+      2s));
+
+  // While the NaN keeps coming the state is not usable: a re-arm is refused, and stays so.
+  f.rearm();
+  ASSERT_TRUE(f.events->wait_until(
+      [&] { return f.events->samples.back().rule().to_string() == "operator_rearm" && !f.events->samples.back().armed(); }, 2s));
+  EXPECT_NE(f.events->samples.back().message().to_string().find("refused"), std::string::npos);
+  // The condition gone, the operator re-arms.
+  f.bad = false;
+  EXPECT_TRUE(f.arm(5s));
+}
+
+TEST(SafetyMonitorDds, ForgedProgramHashIsStopped) {
+  Fixture f("forged", "monitor", 100);
+  ASSERT_TRUE(f.wait_matched(1));
+  f.publish_plan_and_registration();
+  f.start_pump();
+  ASSERT_TRUE(f.arm(10s));
+  lamina::MotionProgram p;
+  p.program_id("prog-forged");
+  p.plan_hash("not-the-plan");
+  p.script("def x():\nend\n");
+  f.world->program->publish(p);
+  ASSERT_TRUE(f.stops->wait_until(
+      [&] { return !f.stops->samples.empty() && f.stops->samples.back().rule().to_string() == "R6_program_not_verified_plan"; },
+      3s));
+}
+
+// The strong monitor (strength 100) runs in a child process; the weak one (50) here.
+TEST(SafetyMonitorDds, WeakMonitorsStopArrivesAfterTheStrongOneIsKilled) {
+  Fixture f("failover", "weak", 50);
+  const std::string exe = std::filesystem::read_symlink("/proc/self/exe").string();
+  const std::string log = lamina::testing::temp_dir("safety_failover") + "/strong.log";
+  lamina::testing::ChildProcess strong({exe, "--safety-monitor-child", std::to_string(f.domain), f.prefix}, log);
+  ASSERT_TRUE(f.wait_matched(2)) << lamina::testing::read_file(log);
+  f.publish_plan_and_registration();
+  f.start_pump();
+  ASSERT_TRUE(f.arm(10s)) << lamina::testing::read_file(log);
+  std::this_thread::sleep_for(300ms);
+  f.rearm();  // the weak one too, in case its first answer was shadowed
+  std::this_thread::sleep_for(300ms);
+
+  // Both alive: only the strong monitor's stop is delivered (exclusive ownership).
+  const std::size_t before_trip = f.stop_count();
+  f.bad = true;
+  ASSERT_TRUE(f.stops->wait_until([&] { return f.stops->samples.size() > before_trip; }, 3s));
+  std::this_thread::sleep_for(300ms);
+  {
+    std::lock_guard<std::mutex> lock(f.stops->mutex());
+    for (std::size_t i = before_trip; i < f.stops->samples.size(); ++i) {
+      const auto id = f.stops->samples[i].command_id().to_string();
+      EXPECT_EQ(id.rfind("monitor-", 0), 0u) << id << ": the weak monitor spoke while the strong one was alive";
+    }
+  }
+  f.bad = false;
+  f.bad_sent_ns = 0;
+  std::this_thread::sleep_for(200ms);
+  ASSERT_TRUE(f.arm(5s));
+  std::this_thread::sleep_for(200ms);
+  f.rearm();
+  std::this_thread::sleep_for(600ms);  // past the stop repeats of the first trip
+  const std::size_t before = f.stop_count();
+
+  // kill -9 the strong one and at once send the bad state: its liveliness has not lapsed yet,
+  // so the weak one's first stop is shadowed; a repeat after the 250 ms lease lands.
+  strong.kill_hard();
+  const auto killed_ns = lamina::core::monotonic_ns();
+  f.bad = true;
+  ASSERT_TRUE(f.stops->wait_until(
+      [&] {
+        for (std::size_t i = before; i < f.stops->samples.size(); ++i) {
+          if (f.stops->samples[i].command_id().to_string().rfind("weak-", 0) == 0) return true;
+        }
+        return false;
+      },
+      3s))
+      << "the weak monitor's stop never arrived after the strong one died";
+  std::printf("strong monitor killed -> weak monitor's StopCommand received: %.1f ms\n",
+              static_cast<double>(lamina::core::monotonic_ns() - killed_ns) * 1e-6);
+}
+
+// The child: one host with the strong monitor until killed.
+int run_strong_monitor(int domain, const std::string& prefix) {
+  lamina::core::ComponentRegistry registry;
+  lamina::safety_monitor::register_components(registry);
+  Host host(host_options(domain, "safety_test_strong"));
+  host.add(registry, ComponentSpec{"monitor", "safety_monitor", YAML::Load(monitor_params(prefix, 100))});
+  host.configure_all();
+  host.start_all();
+  host.wait_for_shutdown(60s);
+  host.stop_all();
+  return 0;
+}
+
+int main(int argc, char** argv) {
+  if (argc == 4 && std::string(argv[1]) == "--safety-monitor-child") return run_strong_monitor(std::atoi(argv[2]), argv[3]);
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}
