@@ -30,6 +30,7 @@ add_executable(lamina
   lamina/cmd_bench_ur5.cpp
   lamina/cmd_sim_ndi.cpp
   lamina/cmd_bench_ndi.cpp
+  lamina/cmd_bench_stop.cpp
   lamina/register_all.cpp)
 target_link_libraries(lamina PRIVATE lamina::core_dds lamina::probe lamina_volume_sink lamina::volume_component
                       lamina::volume lamina::sampler lamina::sampler_component lamina::registration lamina::registration_component

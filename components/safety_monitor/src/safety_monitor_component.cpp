@@ -57,7 +57,7 @@ class SafetyMonitorComponent : public core::Component {
     core::InputEvents state_events;
     state_events.on_deadline_missed = [this](std::uint32_t) { handle(rules_->on_state_deadline_missed(monotonic_ns())); };
     declare_input<lamina::RobotStatePubSubType>(
-        prefix + "/robot/state", "telemetry",
+        params().get<std::string>("state_topic", prefix + "/robot/state"), "telemetry",
         [this](const lamina::RobotState& s, const core::SampleMeta&) { on_state(s); }, state_qos, state_events);
     declare_input<lamina::ToolPosePubSubType>(
         prefix + "/tracker/tool_pose", "telemetry",

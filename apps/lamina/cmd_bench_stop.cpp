@@ -1,0 +1,527 @@
+// `lamina bench stop-latency`: how long the safety chain takes to stop the arm, next to a bare
+// Fast DDS round trip of the same sample size in the same run.
+//   this process:  a RobotState publisher at 500 Hz (frame R, the monitor's state topic), the
+//                  UR5 simulator (in process, ephemeral ports), the ur5_adapter component whose
+//                  script socket goes through a loopback TCP relay in front of the simulator's
+//                  30002 script port (the relay timestamps the bytes and forwards them), and the
+//                  ping side of the bare round trip (raw DataWriter/DataReader, listener thread);
+//   child process: the safety_monitor component and the raw pong (echo from the listener).
+// Per trial: one RobotState with a NaN leaves the publisher (t0, CLOCK_MONOTONIC, just before
+// write), the monitor stops (StopCommand), the adapter sends stopl, the relay sees "stopl(" (t1).
+// Between trials: bare round trips of a RobotState, the operator re-arm, a quiet gap.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <mutex>
+#include <thread>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include "commands.hpp"
+#include "lamina/core/child_process.hpp"
+#include "lamina/core/clock.hpp"
+#include "lamina/core/host.hpp"
+#include "lamina/core/logging.hpp"
+#include "lamina/safety_monitor/safety_monitor_component.hpp"
+#include "lamina/ur5/ur5_adapter_component.hpp"
+#include "planningPubSubTypes.h"
+#include "registrationPubSubTypes.h"
+#include "robotPubSubTypes.h"
+#include "safetyPubSubTypes.h"
+#include "ur5_simulator.hpp"
+
+namespace lamina::app {
+
+namespace {
+
+namespace fdds = eprosima::fastdds::dds;
+using core::monotonic_ns;
+
+struct StopBenchOptions {
+  int trials = 200;
+  double rate_hz = 500.0;
+  int pings_per_trial = 5;
+  int domain = -1;
+  std::string role = "main";
+  std::string prefix;
+};
+
+// ------------------------------------------------------------------ the bare DDS round trip
+// Raw entities on the host's participant, callbacks on the DDS listener thread (no executor).
+class RawEndpoint : public fdds::DataReaderListener {
+ public:
+  RawEndpoint(fdds::DomainParticipant* p, const std::string& out_topic, const std::string& in_topic, bool echo)
+      : participant_(p), echo_(echo) {
+    fdds::TypeSupport type(new lamina::RobotStatePubSubType());
+    type.register_type(participant_);
+    pub_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+    sub_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    out_ = participant_->create_topic(out_topic, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    in_ = participant_->create_topic(in_topic, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    if (!pub_ || !sub_ || !out_ || !in_) throw std::runtime_error("raw DDS entities could not be created");
+    // The telemetry profile's intent: best effort, keep last 1.
+    fdds::DataWriterQos wq = pub_->get_default_datawriter_qos();
+    wq.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
+    wq.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    wq.history().depth = 1;
+    writer_ = pub_->create_datawriter(out_, wq);
+    fdds::DataReaderQos rq = sub_->get_default_datareader_qos();
+    rq.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
+    rq.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+    rq.history().depth = 1;
+    reader_ = sub_->create_datareader(in_, rq, this);
+    if (!writer_ || !reader_) throw std::runtime_error("raw DDS writer/reader could not be created");
+  }
+  ~RawEndpoint() override {
+    sub_->delete_datareader(reader_);
+    pub_->delete_datawriter(writer_);
+    participant_->delete_subscriber(sub_);
+    participant_->delete_publisher(pub_);
+    participant_->delete_topic(out_);
+    participant_->delete_topic(in_);
+  }
+
+  void on_data_available(fdds::DataReader* r) override {
+    lamina::RobotState s;
+    fdds::SampleInfo info;
+    while (r->take_next_sample(&s, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      if (echo_) {
+        writer_->write(&s);
+      } else {
+        std::lock_guard<std::mutex> lock(m_);
+        last_seq_ = s.header().seq();
+        last_rx_ns_ = monotonic_ns();
+        cv_.notify_all();
+      }
+    }
+  }
+
+  // Ping: returns the round trip in ns, or -1 on a 1 s timeout.
+  std::int64_t ping(std::uint64_t seq) {
+    lamina::RobotState s;
+    s.header().seq(seq);
+    s.connected(true);
+    const std::int64_t t0 = monotonic_ns();
+    writer_->write(&s);
+    std::unique_lock<std::mutex> lock(m_);
+    if (!cv_.wait_for(lock, std::chrono::seconds(1), [&] { return last_seq_ == seq; })) return -1;
+    return last_rx_ns_ - t0;
+  }
+  bool matched() {
+    fdds::PublicationMatchedStatus ps;
+    fdds::SubscriptionMatchedStatus ss;
+    writer_->get_publication_matched_status(ps);
+    reader_->get_subscription_matched_status(ss);
+    return ps.current_count > 0 && ss.current_count > 0;
+  }
+
+ private:
+  fdds::DomainParticipant* participant_;
+  bool echo_;
+  fdds::Publisher* pub_ = nullptr;
+  fdds::Subscriber* sub_ = nullptr;
+  fdds::Topic* out_ = nullptr;
+  fdds::Topic* in_ = nullptr;
+  fdds::DataWriter* writer_ = nullptr;
+  fdds::DataReader* reader_ = nullptr;
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::uint64_t last_seq_ = 0;
+  std::int64_t last_rx_ns_ = 0;
+};
+
+// ------------------------------------------------------------------ the script relay
+// Forwards the adapter's script connection to the simulator's script port and records when
+// "stopl(" passes (the bytes' arrival at the simulator, one loopback hop earlier).
+class ScriptRelay {
+ public:
+  explicit ScriptRelay(std::uint16_t target_port) : target_port_(target_port) {
+    listen_fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    int one = 1;
+    ::setsockopt(listen_fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (::bind(listen_fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || ::listen(listen_fd_, 4) != 0) {
+      throw std::runtime_error("relay: cannot listen on 127.0.0.1");
+    }
+    socklen_t len = sizeof a;
+    ::getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&a), &len);
+    port_ = ntohs(a.sin_port);
+    thread_ = std::thread([this] { loop(); });
+  }
+  ~ScriptRelay() {
+    running_ = false;
+    if (thread_.joinable()) thread_.join();
+    ::close(listen_fd_);
+    if (client_fd_ >= 0) ::close(client_fd_);
+    if (sim_fd_ >= 0) ::close(sim_fd_);
+  }
+  std::uint16_t port() const { return port_; }
+  // The first stopl seen after `after_ns`, waiting up to `timeout`; -1 when none.
+  std::int64_t wait_stopl_after(std::int64_t after_ns, std::chrono::milliseconds timeout) {
+    std::unique_lock<std::mutex> lock(m_);
+    std::int64_t found = -1;
+    cv_.wait_for(lock, timeout, [&] {
+      for (std::int64_t t : stopl_ns_) {
+        if (t > after_ns) {
+          found = t;
+          return true;
+        }
+      }
+      return false;
+    });
+    return found;
+  }
+
+ private:
+  void loop() {
+    char buf[65536];
+    while (running_) {
+      std::vector<pollfd> fds{{listen_fd_, POLLIN, 0}};
+      if (client_fd_ >= 0) fds.push_back({client_fd_, POLLIN, 0});
+      if (sim_fd_ >= 0) fds.push_back({sim_fd_, POLLIN, 0});
+      if (::poll(fds.data(), fds.size(), 50) <= 0) continue;
+      if (fds[0].revents & POLLIN) accept_client();
+      for (std::size_t i = 1; i < fds.size(); ++i) {
+        if (!(fds[i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+        const bool from_client = fds[i].fd == client_fd_;
+        const ssize_t n = ::recv(fds[i].fd, buf, sizeof buf, 0);
+        const std::int64_t now = monotonic_ns();
+        if (n <= 0) {
+          close_pair();
+          break;
+        }
+        if (from_client) {
+          // A "stopl(" may straddle two reads; keep the tail of the previous one.
+          std::string text = tail_ + std::string(buf, static_cast<std::size_t>(n));
+          if (text.find("stopl(") != std::string::npos) {
+            std::lock_guard<std::mutex> lock(m_);
+            stopl_ns_.push_back(now);
+            if (stopl_ns_.size() > 64) stopl_ns_.erase(stopl_ns_.begin());
+            cv_.notify_all();
+          }
+          tail_ = text.size() > 6 ? text.substr(text.size() - 6) : text;
+          ::send(sim_fd_, buf, static_cast<std::size_t>(n), MSG_NOSIGNAL);
+        } else {
+          ::send(client_fd_, buf, static_cast<std::size_t>(n), MSG_NOSIGNAL);
+        }
+      }
+    }
+  }
+  void accept_client() {
+    const int fd = ::accept(listen_fd_, nullptr, nullptr);
+    if (fd < 0) return;
+    close_pair();
+    const int s = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    a.sin_port = htons(target_port_);
+    if (::connect(s, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+      ::close(s);
+      ::close(fd);
+      return;
+    }
+    int one = 1;
+    ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    ::setsockopt(s, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    client_fd_ = fd;
+    sim_fd_ = s;
+    tail_.clear();
+  }
+  void close_pair() {
+    if (client_fd_ >= 0) ::close(client_fd_);
+    if (sim_fd_ >= 0) ::close(sim_fd_);
+    client_fd_ = sim_fd_ = -1;
+  }
+
+  std::uint16_t target_port_;
+  std::uint16_t port_ = 0;
+  int listen_fd_ = -1, client_fd_ = -1, sim_fd_ = -1;
+  std::string tail_;
+  std::atomic<bool> running_{true};
+  std::thread thread_;
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::vector<std::int64_t> stopl_ns_;
+};
+
+// ------------------------------------------------------------------ the parent's components
+class World : public core::Component {
+ public:
+  explicit World(core::ComponentContext ctx) : Component(std::move(ctx)) {
+    const auto prefix = params().require<std::string>("topic_prefix");
+    core::QosOverrides state_qos;
+    state_qos.deadline = std::chrono::milliseconds(6);  // what the adapter offers at 500 Hz
+    state = &declare_output<lamina::RobotStatePubSubType>(prefix + "/bench/state", "telemetry", state_qos);
+    path = &declare_output<lamina::GrindingPathPubSubType>(prefix + "/planner/path", "latched");
+    registration = &declare_output<lamina::RegistrationPubSubType>(prefix + "/registration/result", "latched");
+    command = &declare_output<lamina::OperatorCommandPubSubType>(prefix + "/operator/command", "command");
+    declare_input<lamina::SafetyEventPubSubType>(prefix + "/safety/event", "safety",
+                                                 [this](const lamina::SafetyEvent& e, const core::SampleMeta&) {
+                                                   std::lock_guard<std::mutex> lock(m);
+                                                   armed = e.armed();
+                                                   cv.notify_all();
+                                                 });
+  }
+  core::Output<lamina::RobotState>* state = nullptr;
+  core::Output<lamina::GrindingPath>* path = nullptr;
+  core::Output<lamina::Registration>* registration = nullptr;
+  core::Output<lamina::OperatorCommand>* command = nullptr;
+  std::mutex m;
+  std::condition_variable cv;
+  bool armed = false;
+};
+
+struct Percentiles {
+  std::size_t n = 0, lost = 0, stalls_over_5ms = 0;
+  double p50_us = 0, p90_us = 0, p99_us = 0, max_us = 0;
+};
+
+Percentiles percentiles(std::vector<std::int64_t> v, std::size_t lost) {
+  Percentiles p;
+  p.n = v.size();
+  p.lost = lost;
+  if (v.empty()) return p;
+  std::sort(v.begin(), v.end());
+  auto at = [&](double q) {  // nearest rank
+    const auto k = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
+    return static_cast<double>(v[std::min(v.size() - 1, k == 0 ? 0 : k - 1)]) * 1e-3;
+  };
+  p.p50_us = at(0.50);
+  p.p90_us = at(0.90);
+  p.p99_us = at(0.99);
+  p.max_us = static_cast<double>(v.back()) * 1e-3;
+  p.stalls_over_5ms = static_cast<std::size_t>(std::count_if(v.begin(), v.end(), [](std::int64_t x) { return x > 5000000; }));
+  return p;
+}
+
+std::string monitor_yaml(const std::string& prefix) {
+  // NaN trips R5 at once; the staleness checks are widened so that the VM's own 5-100 ms
+  // stalls (baseline-dds.md) do not add stops of their own between trials; no stop repeats,
+  // so every stopl the relay sees belongs to one trial.
+  return "{topic_prefix: " + prefix + ", state_topic: " + prefix +
+         "/bench/state, state_timeout_periods: 100, state_deadline_ms: 200, stop_repeat_count: 0}";
+}
+
+int run_far(const StopBenchOptions& o) {
+  core::set_log_level("warn");
+  core::ComponentRegistry registry;
+  safety_monitor::register_components(registry);
+  core::HostOptions ho;
+  ho.domain_id = o.domain;
+  ho.participant_name = "bench_stop_far";
+  ho.heartbeats = false;
+  core::Host host(ho);
+  host.add(registry, core::ComponentSpec{"monitor", "safety_monitor", YAML::Load(monitor_yaml(o.prefix))});
+  host.configure_all();
+  RawEndpoint pong(host.participant(), o.prefix + "/bench/pong", o.prefix + "/bench/ping", true);
+  host.start_all();
+  host.wait_for_shutdown(std::chrono::minutes(30));  // the parent SIGTERMs (ChildProcess)
+  host.stop_all();
+  return 0;
+}
+
+void print_row(const char* name, const Percentiles& p) {
+  std::printf("  %-44s n=%5zu lost=%3zu  p50 %8.1f  p90 %8.1f  p99 %8.1f  max %9.1f us  >5 ms: %zu\n", name, p.n, p.lost,
+              p.p50_us, p.p90_us, p.p99_us, p.max_us, p.stalls_over_5ms);
+}
+
+int run_main(const StopBenchOptions& o) {
+  core::set_log_level("warn");
+  const int domain = resolve_domain(o.domain) > 0 ? resolve_domain(o.domain) : 1 + static_cast<int>(getpid() % 200);
+  const std::string prefix = "lamina/bench/stop_" + std::to_string(getpid());
+  sim::ur5::SimOptions so;
+  so.version = "5.11";
+  so.rt_port = so.secondary_port = so.dashboard_port = 0;
+  so.start_running = true;
+  sim::ur5::Ur5Simulator simulator(so);
+  simulator.start();
+  ScriptRelay relay(simulator.secondary_port());
+
+  const std::string exe = std::filesystem::read_symlink("/proc/self/exe").string();
+  const std::string far_log = (std::filesystem::temp_directory_path() / ("lamina_bench_stop_far_" + std::to_string(getpid()) + ".log")).string();
+  core::ChildProcess far({exe, "bench", "stop-latency", "--role", "far", "--domain", std::to_string(domain), "--prefix", prefix}, far_log);
+
+  core::ComponentRegistry registry;
+  ur5::register_components(registry);
+  registry.add<World>("world", "");
+  core::HostOptions ho;
+  ho.domain_id = domain;
+  ho.participant_name = "bench_stop_main";
+  ho.heartbeats = false;
+  core::Host host(ho);
+  host.add(registry, core::ComponentSpec{"robot", "ur5_adapter",
+                                         YAML::Load("{topic_prefix: " + prefix + ", rt_port: " + std::to_string(simulator.rt_port()) +
+                                                    ", script_port: " + std::to_string(relay.port()) + ", dashboard_port: " +
+                                                    std::to_string(simulator.dashboard_port()) + "}")});
+  auto& world = dynamic_cast<World&>(host.add(registry, core::ComponentSpec{"world", "world", YAML::Load("{topic_prefix: " + prefix + "}")}));
+  host.configure_all();
+  RawEndpoint ping(host.participant(), prefix + "/bench/ping", prefix + "/bench/pong", false);
+  host.start_all();
+
+  std::printf("lamina bench stop-latency: %d trials, RobotState at %.0f Hz, %u CPUs, domain %d\n", o.trials, o.rate_hz,
+              std::thread::hardware_concurrency(), domain);
+  std::printf("  stop chain: publisher -DDS-> safety_monitor (child process) -DDS-> ur5_adapter -TCP-> relay -> simulator 30002\n");
+  std::printf("  bare:       raw DataWriter -DDS-> raw echo (child process, listener thread) -DDS-> raw DataReader\n");
+
+  // The 500 Hz telemetry, all the time; `poison` makes the next sample the offending one.
+  std::atomic<bool> pumping{true};
+  std::atomic<bool> poison{false};
+  std::atomic<std::int64_t> poison_sent_ns{0};
+  std::thread pump([&] {
+    const auto period = std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / o.rate_hz));
+    auto next = std::chrono::steady_clock::now();
+    double t = 0;
+    while (pumping) {
+      next += period;
+      std::this_thread::sleep_until(next);
+      if (std::chrono::steady_clock::now() - next > 4 * period) next = std::chrono::steady_clock::now();
+      lamina::RobotState s;
+      s.header().frame_id("R");
+      s.controller_time_s(t += 1.0 / o.rate_hz);
+      s.tcp_position_m()[0] = 0.41;
+      s.tcp_position_m()[2] = 0.3;
+      s.robot_mode(7);
+      s.safety_mode(1);
+      s.connected(true);
+      const bool bad = poison.exchange(false);
+      if (bad) s.tcp_position_m()[1] = std::numeric_limits<double>::quiet_NaN();
+      const std::int64_t t0 = monotonic_ns();
+      world.state->publish(s);
+      if (bad) poison_sent_ns = t0;
+    }
+  });
+
+  auto wait_for = [](const std::function<bool()>& pred, std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < until) {
+      if (pred()) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return false;
+  };
+  int rc = 0;
+  if (!wait_for([&] { return ping.matched() && world.command->matched_readers() > 0 && world.state->matched_readers() > 0 &&
+                             simulator.snapshot().rt_clients > 0; },
+                std::chrono::seconds(20))) {
+    std::fprintf(stderr, "bench stop-latency: discovery or controller connection timed out; far log: %s\n", far_log.c_str());
+    rc = 1;
+  }
+  lamina::Registration reg;
+  reg.registration_id("bench");
+  reg.valid(true);
+  world.registration->publish(reg);
+
+  std::uint64_t cmd = 0;
+  auto rearm = [&]() {
+    for (int attempt = 0; attempt < 20; ++attempt) {
+      {
+        std::lock_guard<std::mutex> lock(world.m);
+        world.armed = false;
+      }
+      lamina::OperatorCommand c;
+      c.command_id("rearm-" + std::to_string(++cmd));
+      c.action(lamina::OPERATOR_REARM);
+      c.operator_id("bench");
+      world.command->publish(c);
+      std::unique_lock<std::mutex> lock(world.m);
+      if (world.cv.wait_for(lock, std::chrono::milliseconds(200), [&] { return world.armed; })) return true;
+    }
+    return false;
+  };
+
+  std::vector<std::int64_t> stop_ns, rtt_ns;
+  std::size_t stop_lost = 0, rtt_lost = 0;
+  std::uint64_t ping_seq = 0;
+  for (int trial = 0; trial < o.trials && rc == 0; ++trial) {
+    if (!rearm()) {
+      std::fprintf(stderr, "bench stop-latency: the monitor refused to re-arm (trial %d); far log: %s\n", trial, far_log.c_str());
+      rc = 1;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    for (int k = 0; k < o.pings_per_trial; ++k) {
+      const std::int64_t r = ping.ping(++ping_seq);
+      if (r < 0) {
+        ++rtt_lost;
+      } else {
+        rtt_ns.push_back(r);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    const std::int64_t before = monotonic_ns();
+    poison_sent_ns = 0;
+    poison = true;
+    const std::int64_t t1 = relay.wait_stopl_after(before, std::chrono::milliseconds(1000));
+    const std::int64_t t0 = poison_sent_ns.load();
+    if (t1 < 0 || t0 == 0) {
+      ++stop_lost;
+    } else {
+      stop_ns.push_back(t1 - t0);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));  // dashboard stop and the event settle
+  }
+  pumping = false;
+  pump.join();
+  const auto snap = simulator.snapshot();
+  host.stop_all();
+  far.terminate();
+  far.wait(std::chrono::milliseconds(5000));
+  simulator.stop();
+
+  const auto stop_p = percentiles(stop_ns, stop_lost);
+  const auto rtt_p = percentiles(rtt_ns, rtt_lost);
+  std::printf("results (latency in us; nearest-rank percentiles):\n");
+  print_row("NaN RobotState written -> stopl at simulator", stop_p);
+  print_row("bare Fast DDS round trip (RobotState)", rtt_p);
+  std::printf("  ratio stop/bare: p50 %.2f, p90 %.2f, p99 %.2f; simulator counted %llu stopl\n",
+              rtt_p.p50_us > 0 ? stop_p.p50_us / rtt_p.p50_us : 0.0, rtt_p.p90_us > 0 ? stop_p.p90_us / rtt_p.p90_us : 0.0,
+              rtt_p.p99_us > 0 ? stop_p.p99_us / rtt_p.p99_us : 0.0, static_cast<unsigned long long>(snap.stopl_received));
+  std::printf("target: stop p99 < 2000 us: %s\n", stop_p.n > 0 && stop_p.p99_us < 2000.0 ? "met" : "MISSED");
+  if (rc == 0 && stop_p.n == 0) rc = 1;
+  return rc;
+}
+
+}  // namespace
+
+void add_bench_stop_command(CLI::App& app, Action& action) {
+  auto* bench = app.get_subcommand("bench");
+  auto o = std::make_shared<StopBenchOptions>();
+  auto* cmd = bench->add_subcommand("stop-latency",
+                                    "offending RobotState -> safety_monitor -> ur5_adapter -> stopl at the simulator, vs a bare DDS round trip");
+  cmd->add_option("--trials", o->trials, "stop trials")->check(CLI::Range(1, 100000));
+  cmd->add_option("--rate-hz", o->rate_hz, "RobotState rate")->check(CLI::Range(10.0, 2000.0));
+  cmd->add_option("--pings-per-trial", o->pings_per_trial, "bare round trips between two stop trials")->check(CLI::Range(1, 100));
+  cmd->add_option("--domain", o->domain, "DDS domain id")->check(CLI::Range(0, 232));
+  cmd->add_option("--role", o->role, "main (default) or far (the child process: monitor + echo)");
+  cmd->add_option("--prefix", o->prefix, "topic prefix (far role)");
+  cmd->callback([&action, o] {
+    action = [o] { return o->role == "far" ? run_far(*o) : run_main(*o); };
+  });
+}
+
+}  // namespace lamina::app
