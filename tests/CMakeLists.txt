@@ -61,8 +61,9 @@ gtest_discover_tests(lamina_ndi_integration_tests DISCOVERY_TIMEOUT 30 PROPERTIE
 
 # The safety monitor over DDS: a bad RobotState -> StopCommand; failover between two monitors in
 # two processes (the test executable re-runs itself as the strong monitor).
-add_executable(lamina_safety_dds_tests safety/monitor_dds_test.cpp)
+# arm_stop_test: the simulator + ur5_adapter here, the monitor in a child process, the arm moving.
+add_executable(lamina_safety_dds_tests safety/monitor_dds_test.cpp safety/arm_stop_test.cpp)
 target_include_directories(lamina_safety_dds_tests PRIVATE dds)
-target_link_libraries(lamina_safety_dds_tests PRIVATE lamina::core_dds lamina::safety_monitor_component lamina_test_support
-                      GTest::gtest lamina::warnings)
+target_link_libraries(lamina_safety_dds_tests PRIVATE lamina::core_dds lamina::safety_monitor_component
+                      lamina::ur5_adapter_component lamina::ur5_sim lamina_test_support GTest::gtest lamina::warnings)
 gtest_discover_tests(lamina_safety_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS "dds;safety")

@@ -13,6 +13,8 @@
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
+#include <pthread.h>
+#include <signal.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -338,9 +340,21 @@ int run_far(const StopBenchOptions& o) {
   core::Host host(ho);
   host.add(registry, core::ComponentSpec{"monitor", "safety_monitor", YAML::Load(monitor_yaml(o.prefix))});
   host.configure_all();
-  RawEndpoint pong(host.participant(), o.prefix + "/bench/pong", o.prefix + "/bench/ping", true);
+  // Signals: the parent ends this process with SIGTERM; take it on a thread (sigwait) so that
+  // the host shuts down in order.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  std::thread([&host, signals] {
+    int sig = 0;
+    if (sigwait(&signals, &sig) == 0) host.request_shutdown(0);
+  }).detach();
+  auto pong = std::make_unique<RawEndpoint>(host.participant(), o.prefix + "/bench/pong", o.prefix + "/bench/ping", true);
   host.start_all();
-  host.wait_for_shutdown(std::chrono::minutes(30));  // the parent SIGTERMs (ChildProcess)
+  host.wait_for_shutdown(std::chrono::minutes(30));
+  pong.reset();  // its entities go before the host deletes the participant
   host.stop_all();
   return 0;
 }
@@ -380,7 +394,8 @@ int run_main(const StopBenchOptions& o) {
                                                     std::to_string(simulator.dashboard_port()) + "}")});
   auto& world = dynamic_cast<World&>(host.add(registry, core::ComponentSpec{"world", "world", YAML::Load("{topic_prefix: " + prefix + "}")}));
   host.configure_all();
-  RawEndpoint ping(host.participant(), prefix + "/bench/ping", prefix + "/bench/pong", false);
+  auto ping_owner = std::make_unique<RawEndpoint>(host.participant(), prefix + "/bench/ping", prefix + "/bench/pong", false);
+  RawEndpoint& ping = *ping_owner;
   host.start_all();
 
   std::printf("lamina bench stop-latency: %d trials, RobotState at %.0f Hz, %u CPUs, domain %d\n", o.trials, o.rate_hz,
@@ -488,6 +503,7 @@ int run_main(const StopBenchOptions& o) {
   pumping = false;
   pump.join();
   const auto snap = simulator.snapshot();
+  ping_owner.reset();
   host.stop_all();
   far.terminate();
   far.wait(std::chrono::milliseconds(5000));

@@ -327,11 +327,11 @@ TEST(SafetyMonitorDds, WeakMonitorsStopArrivesAfterTheStrongOneIsKilled) {
 }
 
 // The child: one host with the strong monitor until killed.
-int run_strong_monitor(int domain, const std::string& prefix) {
+int run_strong_monitor(int domain, const std::string& prefix, const std::string& params_yaml) {
   lamina::core::ComponentRegistry registry;
   lamina::safety_monitor::register_components(registry);
   Host host(host_options(domain, "safety_test_strong"));
-  host.add(registry, ComponentSpec{"monitor", "safety_monitor", YAML::Load(monitor_params(prefix, 100))});
+  host.add(registry, ComponentSpec{"monitor", "safety_monitor", YAML::Load(params_yaml.empty() ? monitor_params(prefix, 100) : params_yaml)});
   host.configure_all();
   host.start_all();
   host.wait_for_shutdown(60s);
@@ -340,7 +340,9 @@ int run_strong_monitor(int domain, const std::string& prefix) {
 }
 
 int main(int argc, char** argv) {
-  if (argc == 4 && std::string(argv[1]) == "--safety-monitor-child") return run_strong_monitor(std::atoi(argv[2]), argv[3]);
+  if (argc >= 4 && std::string(argv[1]) == "--safety-monitor-child") {
+    return run_strong_monitor(std::atoi(argv[2]), argv[3], argc >= 5 ? argv[4] : "");
+  }
   ::testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();
 }
