@@ -98,7 +98,7 @@ void run(benchmark::State& state, std::uint32_t rows, std::uint32_t cols, double
 
 void BM_Plan_N48(benchmark::State& s) { run(s, 6, 8, 0.0, VelocityMode::ImageDriven); }
 void BM_Plan_N48_Constant(benchmark::State& s) { run(s, 6, 8, 0.0, VelocityMode::Constant); }
-void BM_Plan_N48_Densified(benchmark::State& s) { run(s, 6, 8, 0.1, VelocityMode::ImageDriven); }
+void BM_Plan_N48_Densified(benchmark::State& s) { run(s, 6, 8, 0.02, VelocityMode::ImageDriven); }
 void BM_Plan_N10000(benchmark::State& s) { run(s, 80, 125, 0.0, VelocityMode::ImageDriven); }
 void BM_Plan_N10000_Constant(benchmark::State& s) { run(s, 80, 125, 0.0, VelocityMode::Constant); }
 
