@@ -56,7 +56,7 @@ TEST(PlanCli, PhantomToAVerifiedPlanWithItsProgramAndPictures) {
   EXPECT_EQ(program.name, "lamina_" + hash.substr(9, 16));
   const auto* tcp = std::get_if<lamina::urscript::SetTcp>(&program.statements.front());
   ASSERT_NE(tcp, nullptr);
-  EXPECT_NEAR(tcp->tcp.position_m.z(), 0.1825, 1e-9);
+  EXPECT_NEAR(tcp->tcp.position_m.z(), 0.1825 + 0.0015, 1e-9);  // the ball's centre + r_b: its tip
   const auto& wps = j.at("waypoints");
   EXPECT_EQ(lamina::urscript::movel_targets(program).size(), wps.size());
   // Nothing below the analytic floor LS + M (the sampled surfaces are within a few hundredths

@@ -160,7 +160,7 @@ Plan make_plan(const SurfaceGrid& grid, const imaging::Volume& volume, const std
     urscript::ProgramOptions po;
     // The controller's log shows the program name: it names the plan it came from.
     po.name = "lamina_" + plan.plan_hash.substr(plan.plan_hash.find(':') + 1, 16);
-    po.tcp_offset_mm = options.tcp_offset_mm;
+    po.tcp_offset_mm = options.tcp_offset_mm + r_b * Eigen::Vector3d::UnitZ();
     po.tool_rotvec_rad = urscript::tool_rotvec_pointing_down(plan.up_robot);
     po.acceleration_m_s2 = options.acceleration_m_s2;
     plan.urscript = urscript::generate_program(sw, po);

@@ -204,7 +204,7 @@ TEST(PlannerComponent, PublishesAVerifiedPathAndItsProgram) {
   ASSERT_FALSE(parsed.statements.empty());
   const auto* tcp = std::get_if<urscript::SetTcp>(&parsed.statements.front());
   ASSERT_NE(tcp, nullptr);
-  EXPECT_NEAR(tcp->tcp.position_m.z(), 0.1825, 1e-9);
+  EXPECT_NEAR(tcp->tcp.position_m.z(), 0.1825 + 0.0015, 1e-9);  // the ball's centre + r_b: its tip
   // Up in the robot frame is the registration's rotation applied to N_d.
   const Eigen::Vector3d up = T_robot_image().topLeftCorner<3, 3>() * scene().model.up_direction_image();
   EXPECT_NEAR(path.up_direction_robot().x(), up.x(), 1e-9);

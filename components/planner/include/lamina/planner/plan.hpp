@@ -39,7 +39,9 @@ struct PlanOptions {
   // Verification: a registration older than this is refused (s); the monitor watches the
   // markers for motion after that (safety rule 4).
   double max_registration_age_s = 1800;
-  // The bit's TCP in the flange frame E (tool calibration), for set_tcp.
+  // The bit's ball centre in the flange frame E (the tool calibration: pivoting the ball in a
+  // divot keeps its centre fixed). The program's TCP is the ball's tip, r_b further along the
+  // bit axis (flange +z), because waypoints are tip positions G: set_tcp(centre + r_b z_E).
   Eigen::Vector3d tcp_offset_mm = Eigen::Vector3d::Zero();
   double acceleration_m_s2 = 0.5;
   unsigned threads = 0;
