@@ -155,7 +155,24 @@ LayeredPath interpolate_layers(const SurfaceGrid& grid, const FloorModel& floor,
     dedup.push_back(w);
   }
   out.waypoints = std::move(dedup);
-  for (auto& w : out.waypoints) w.floor_clearance_mm = floor.clearance_mm(w.tip_image_mm);
+  // Approach from straight above the first point and leave straight up from the last, at the
+  // safe height: the robot comes from wherever it stands, and that move must be through air.
+  {
+    PlannedWaypoint approach, departure;
+    approach.kind = departure.kind = WaypointKind::Retract;
+    approach.layer = 0;
+    departure.layer = nc - 1;
+    approach.tip_image_mm = lifted(out.waypoints.front().tip_image_mm);
+    departure.tip_image_mm = lifted(out.waypoints.back().tip_image_mm);
+    out.waypoints.insert(out.waypoints.begin(), approach);
+    out.waypoints.push_back(departure);
+  }
+  for (auto& w : out.waypoints) {
+    const double c = floor.clearance_mm(w.tip_image_mm);
+    // A point on NLS computes to +-1e-12; it is on the floor, not below it (a real violation
+    // stays negative for verification to find).
+    w.floor_clearance_mm = (c < 0 && c >= -kFloorTolerance_mm) ? 0.0 : c;
+  }
   return out;
 }
 

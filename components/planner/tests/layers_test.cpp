@@ -29,12 +29,17 @@ TEST(Layers, FlatGridByHand) {
   EXPECT_EQ(p.layer_count, 4u);
   EXPECT_DOUBLE_EQ(p.max_pair_distance_mm, 4.0);
   EXPECT_EQ(p.cut_pairs, 6u);
-  ASSERT_EQ(p.waypoints.size(), 24u);
+  // 4 layers x 6 cells, plus the approach from above and the departure upwards.
+  ASSERT_EQ(p.waypoints.size(), 26u);
+  EXPECT_EQ(p.waypoints.front().kind, WaypointKind::Retract);
+  EXPECT_EQ(p.waypoints.back().kind, WaypointKind::Retract);
+  EXPECT_NEAR(p.waypoints.front().tip_image_mm.z(), 5.0 + o.retract_clearance_mm, 1e-12);
+  EXPECT_NEAR((p.waypoints.front().tip_image_mm - p.waypoints[1].tip_image_mm).head<2>().norm(), 0.0, 1e-12);
   // Layer 0 serpentine: row 0 over columns 0, 1, 2, then row 1 back over 2, 1, 0.
   const std::uint32_t even[6] = {0, 1, 2, 5, 4, 3};
   for (int k = 0; k < 4; ++k) {
     for (int n = 0; n < 6; ++n) {
-      const auto& w = p.waypoints[static_cast<std::size_t>(k * 6 + n)];
+      const auto& w = p.waypoints[static_cast<std::size_t>(1 + k * 6 + n)];
       const std::uint32_t expected_cell = (k % 2 == 0) ? even[n] : even[5 - n];
       EXPECT_EQ(w.cell, expected_cell) << "layer " << k << " step " << n;
       EXPECT_EQ(w.layer, static_cast<std::uint32_t>(k));
@@ -44,8 +49,8 @@ TEST(Layers, FlatGridByHand) {
     }
   }
   // Layer k ends where layer k + 1 starts (same cell): the switch is a step straight down.
-  EXPECT_EQ(p.waypoints[5].cell, p.waypoints[6].cell);
-  EXPECT_NEAR((p.waypoints[6].tip_image_mm - p.waypoints[5].tip_image_mm).norm(), 1.0, 1e-12);
+  EXPECT_EQ(p.waypoints[6].cell, p.waypoints[7].cell);
+  EXPECT_NEAR((p.waypoints[7].tip_image_mm - p.waypoints[6].tip_image_mm).norm(), 1.0, 1e-12);
 }
 
 TEST(Layers, PerPairStepFollowsItsOwnThickness) {
@@ -63,7 +68,7 @@ TEST(Layers, PerPairStepFollowsItsOwnThickness) {
   EXPECT_NEAR(p.layer_step_mm[2], 1.0, 1e-12);
   // The last layer lies on NLS at every pair.
   for (const auto& w : p.waypoints) {
-    if (w.layer == 4) {
+    if (w.layer == 4 && w.kind == WaypointKind::Cut) {
       EXPECT_NEAR(w.floor_clearance_mm, 0.0, 1e-9);
     }
     EXPECT_GE(w.floor_clearance_mm, -1e-9);
@@ -97,8 +102,9 @@ TEST(Layers, ThinPairsAreLeftUncutAndMissesAreRetractedAround) {
       EXPECT_NEAR(w.tip_image_mm.z(), 5.0 + 3.0, 1e-12);  // highest US + retract clearance
     }
   }
-  // Row 1 runs 7 -> (6 missing) -> 5: one lift and one descent per layer.
-  EXPECT_EQ(retracts, static_cast<int>(2 * p.layer_count));
+  // Row 1 runs 7 -> (6 missing) -> 5: one lift and one descent per layer; plus the approach
+  // and the departure.
+  EXPECT_EQ(retracts, static_cast<int>(2 * p.layer_count + 2));
 }
 
 TEST(Layers, NothingToCutIsRefused) {

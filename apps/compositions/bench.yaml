@@ -1,0 +1,74 @@
+# The lab bench: every component in one process, against the UR5 and NDI simulators (or the
+# real devices: change the addresses, ports and the tracker's device only).
+#   lamina sim ur5 --volume phantom.nrrd --T-robot-image ... --start-running   (prints its ports)
+#   lamina sim ndi --scene ndi_scene.json --link /tmp/lamina_ndi0
+#   lamina run apps/compositions/bench.yaml --set ur5.rt_port=... --set ur5.dashboard_port=... \
+#       --set registration.T_robot_tracker=[[...]]
+#   lamina operator box box.json ; lamina operator rearm ; lamina operator execute
+# The same file split one component per process: `lamina run bench.yaml --only planner`, etc.
+# scripts/demo runs exactly this, with the geometry from scripts/lib/bench_scene.py.
+participant_profile: loopback
+components:
+  - name: volume
+    type: volume
+    params:
+      source: file
+      path: out/demo/phantom/phantom.nrrd
+  - name: roi
+    type: roi
+  - name: sampler
+    type: sampler
+  - name: registration
+    type: registration
+    params:
+      # T_RN from the hand-eye calibration (set per bench); without it the registration is
+      # published with valid = false and the planner refuses every plan.
+      average_frames: 20
+  - name: planner
+    type: planner
+    params:
+      # The bit's ball centre in the flange frame (the pivot calibration); the program's TCP is
+      # the ball's tip, r_b further along the bit.
+      tcp_offset_mm: "0,0,180"
+      margin_mm: 1.0
+      layer_mm: 0.5
+      burr_radius_mm: 1.5
+      c_m: 0.5
+  - name: ur5
+    type: ur5_adapter
+    params:
+      host: 127.0.0.1
+      rt_port: 30003
+      dashboard_port: 29999
+      version: "5.11"
+  - name: tracker
+    type: ndi_adapter
+    params:
+      transport: serial
+      device: /tmp/lamina_ndi0
+      baud: 115200
+      mode: bx
+      rate_hz: 20
+      tools:
+        - {tool_id: M_B, rom: "builtin:M_B"}
+        - {tool_id: M_R, rom: "builtin:M_R"}
+  - name: monitor
+    type: safety_monitor
+    params:
+      ownership_strength: 100
+      # This VM stalls 5-130 ms several times a minute (docs/reference/baseline-dds.md): two
+      # 2 ms periods would stop the arm on every stall. 50 ms here; 2 periods on a real-time PC.
+      state_timeout_periods: 25
+      state_deadline_ms: 60
+      watched_components: [volume, roi, sampler, registration, planner, ur5, tracker]
+      tracked_tools: [M_B, M_R]
+      force_limit_n: 80
+  - name: monitor_backup
+    type: safety_monitor
+    params:
+      ownership_strength: 50
+      state_timeout_periods: 25
+      state_deadline_ms: 60
+      watched_components: [volume, roi, sampler, registration, planner, ur5, tracker]
+      tracked_tools: [M_B, M_R]
+      force_limit_n: 80

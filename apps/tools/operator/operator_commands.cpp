@@ -1,0 +1,229 @@
+#include "operator_commands.hpp"
+
+#include <chrono>
+#include <condition_variable>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "imagingPubSubTypes.h"
+#include "lamina/core/clock.hpp"
+#include "lamina/core/host.hpp"
+#include "lamina/imaging/bounding_box.hpp"
+#include "lamina/imaging_dds/box_transport.hpp"
+#include "planningPubSubTypes.h"
+#include "safetyPubSubTypes.h"
+
+using namespace std::chrono_literals;
+
+namespace lamina::tools {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// One component with every port a console needs; the command functions drive it.
+class Console : public core::Component {
+ public:
+  explicit Console(core::ComponentContext ctx) : Component(std::move(ctx)) {
+    box_out = &declare_output<lamina::BoundingBoxPubSubType>("lamina/roi/box", "command");
+    command_out = &declare_output<lamina::OperatorCommandPubSubType>("lamina/operator/command", "command");
+    stop_out = &declare_output<lamina::StopCommandPubSubType>("lamina/safety/stop", "safety");
+    declare_input<lamina::GrindingPathPubSubType>("lamina/planner/path", "latched", [this](const lamina::GrindingPath& p, const core::SampleMeta&) {
+      std::lock_guard<std::mutex> lock(m);
+      path = p;
+      cv.notify_all();
+    });
+    declare_input<lamina::MotionStatusPubSubType>("lamina/robot/motion_status", "latched",
+                                                  [this](const lamina::MotionStatus& s, const core::SampleMeta&) {
+                                                    std::lock_guard<std::mutex> lock(m);
+                                                    status = s;
+                                                    ++status_count;
+                                                    cv.notify_all();
+                                                  });
+    declare_input<lamina::SafetyEventPubSubType>("lamina/safety/event", "safety", [this](const lamina::SafetyEvent& e, const core::SampleMeta&) {
+      std::lock_guard<std::mutex> lock(m);
+      events.push_back(e);
+      cv.notify_all();
+    });
+  }
+  core::Output<lamina::BoundingBox>* box_out = nullptr;
+  core::Output<lamina::OperatorCommand>* command_out = nullptr;
+  core::Output<lamina::StopCommand>* stop_out = nullptr;
+  std::mutex m;
+  std::condition_variable cv;
+  std::optional<lamina::GrindingPath> path;
+  std::optional<lamina::MotionStatus> status;
+  std::uint64_t status_count = 0;
+  std::vector<lamina::SafetyEvent> events;
+};
+
+struct Session {
+  core::ComponentRegistry registry;
+  std::unique_ptr<core::Host> host;
+  Console* console = nullptr;
+  explicit Session(const OperatorOptions& o) {
+    registry.add<Console>("console", "operator commands from a terminal");
+    core::HostOptions ho;
+    ho.domain_id = o.domain;
+    ho.participant_name = "lamina_operator";
+    host = std::make_unique<core::Host>(ho);
+    console = &dynamic_cast<Console&>(host->add(registry, {o.operator_id, "console", YAML::Node(YAML::NodeType::Map)}));
+    host->configure_all();
+    host->start_all();
+  }
+  ~Session() { host->stop_all(); }
+};
+
+template <class T>
+bool wait_matched(core::Output<T>& out, int readers, double timeout_s) {
+  const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
+  while (out.matched_readers() < readers) {
+    if (Clock::now() > deadline) return false;
+    std::this_thread::sleep_for(10ms);
+  }
+  // Discovery is one-sided for a moment: the reader may not know this writer yet.
+  std::this_thread::sleep_for(200ms);
+  return true;
+}
+
+std::string command_id(const std::string& what) { return what + "-" + std::to_string(core::realtime_ns()); }
+
+const char* state_name(lamina::MotionState s) {
+  switch (s) {
+    case lamina::MOTION_IDLE: return "idle";
+    case lamina::MOTION_RUNNING: return "running";
+    case lamina::MOTION_COMPLETED: return "completed";
+    case lamina::MOTION_STOPPED: return "stopped";
+    case lamina::MOTION_FAULT: return "fault";
+  }
+  return "?";
+}
+
+}  // namespace
+
+int operator_send_box(const OperatorOptions& o, const std::string& path, unsigned revision) {
+  imaging::BoundingBox box;
+  try {
+    box = imaging::load_box_json(path);
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  }
+  Session s(o);
+  // roi and sampler both read the box.
+  if (!wait_matched(*s.console->box_out, 2, o.timeout_s)) {
+    std::cerr << "error: no roi and sampler on domain " << o.domain << " within " << o.timeout_s << " s ("
+              << s.console->box_out->matched_readers() << " box readers)\n";
+    return 1;
+  }
+  auto sample = imaging::box_to_idl(box, revision);
+  s.console->box_out->publish(sample);
+  if (!o.quiet) std::cerr << "operator: box '" << box.box_id << "' revision " << revision << " sent\n";
+  return 0;
+}
+
+int operator_execute(const OperatorOptions& o, const std::string& plan_hash, const std::string& status_out, bool follow) {
+  Session s(o);
+  auto& c = *s.console;
+  std::unique_lock<std::mutex> lock(c.m);
+  const auto deadline = Clock::now() + std::chrono::duration<double>(o.timeout_s);
+  const bool got = c.cv.wait_until(lock, deadline, [&] {
+    return c.path && c.path->verified() && (plan_hash.empty() || c.path->plan_hash().to_string() == plan_hash);
+  });
+  if (!got) {
+    std::cerr << "error: no verified plan" << (plan_hash.empty() ? "" : " " + plan_hash) << " within " << o.timeout_s << " s"
+              << (c.path ? " (the latest plan is " + std::string(c.path->verified() ? "verified" : "refused") + ")" : "") << "\n";
+    return 1;
+  }
+  const std::string hash = c.path->plan_hash().to_string();
+  const std::size_t waypoints = c.path->waypoints().size();
+  lock.unlock();
+  if (!wait_matched(*c.command_out, 1, o.timeout_s)) {
+    std::cerr << "error: no ur5_adapter reads lamina/operator/command\n";
+    return 1;
+  }
+  lamina::OperatorCommand cmd;
+  cmd.header().stamp_ns(core::realtime_ns());
+  cmd.command_id(command_id("execute"));
+  cmd.action(lamina::OPERATOR_EXECUTE);
+  cmd.plan_hash(hash);
+  cmd.operator_id(o.operator_id);
+  c.command_out->publish(cmd);
+  if (!o.quiet) std::cerr << "operator: EXECUTE " << hash << " (" << waypoints << " waypoints)\n";
+  if (!follow) return 0;
+  lock.lock();
+  std::string last_line;
+  int rc = 1;
+  auto last_print = Clock::now() - 10s;
+  for (;;) {
+    c.cv.wait_for(lock, 200ms);
+    if (c.status && c.status->plan_hash().to_string() == hash) {
+      const auto st = c.status->state();
+      if (!o.quiet && (Clock::now() - last_print > 1s || st != lamina::MOTION_RUNNING)) {
+        std::cerr << "operator: " << state_name(st) << " waypoint " << c.status->current_waypoint() << "/" << c.status->waypoint_count()
+                  << (c.status->message().to_string().empty() ? "" : " (" + c.status->message().to_string() + ")") << "\n";
+        last_print = Clock::now();
+      }
+      if (st == lamina::MOTION_COMPLETED) rc = 0;
+      if (st == lamina::MOTION_COMPLETED || st == lamina::MOTION_STOPPED || st == lamina::MOTION_FAULT) break;
+    }
+    for (const auto& e : c.events) {
+      if (e.severity() == lamina::SAFETY_STOP && !o.quiet) std::cerr << "operator: safety stop [" << e.rule() << "] " << e.message() << "\n";
+    }
+    c.events.clear();
+  }
+  if (!status_out.empty()) {
+    nlohmann::json j = {{"plan_hash", hash},
+                        {"state", state_name(c.status->state())},
+                        {"current_waypoint", c.status->current_waypoint()},
+                        {"waypoint_count", c.status->waypoint_count()},
+                        {"message", c.status->message().to_string()}};
+    std::ofstream(status_out) << j.dump(1) << "\n";
+  }
+  return rc;
+}
+
+int operator_simple(const OperatorOptions& o, const std::string& action) {
+  Session s(o);
+  auto& c = *s.console;
+  if (action == "stop") {
+    if (!wait_matched(*c.stop_out, 1, o.timeout_s)) {
+      std::cerr << "error: nobody reads lamina/safety/stop\n";
+      return 1;
+    }
+    lamina::StopCommand stop;
+    stop.channel("operator");
+    stop.header().stamp_ns(core::realtime_ns());
+    stop.command_id(command_id("stop"));
+    stop.kind(lamina::STOP_MOTION);
+    stop.rule("operator");
+    stop.reason("operator stop from the terminal");
+    c.stop_out->publish(stop);
+    return 0;
+  }
+  lamina::OperatorCommand cmd;
+  if (action == "rearm") cmd.action(lamina::OPERATOR_REARM);
+  else if (action == "power-on") cmd.action(lamina::OPERATOR_POWER_ON);
+  else if (action == "power-off") cmd.action(lamina::OPERATOR_POWER_OFF);
+  else if (action == "unlock") cmd.action(lamina::OPERATOR_UNLOCK_PROTECTIVE_STOP);
+  else {
+    std::cerr << "error: unknown operator action '" << action << "'\n";
+    return 2;
+  }
+  if (!wait_matched(*c.command_out, 1, o.timeout_s)) {
+    std::cerr << "error: nobody reads lamina/operator/command\n";
+    return 1;
+  }
+  cmd.header().stamp_ns(core::realtime_ns());
+  cmd.command_id(command_id(action));
+  cmd.operator_id(o.operator_id);
+  c.command_out->publish(cmd);
+  return 0;
+}
+
+}  // namespace lamina::tools

@@ -1,0 +1,118 @@
+#!/usr/bin/env python3
+"""The lab bench's geometry for the demo and the end-to-end tests, from the phantom's ground truth.
+
+Frames (METHOD.md): I image, N navigation (the base marker M_B's frame), R robot base, C camera.
+The tracker sees M_B and the registration block's marker M_R at fixed camera poses; the block
+sits on the patient, so T_NI = T_N_MR T_image_markerR^-1 (true). The robot stands so that the
+lamina's outward normal N_d points up (+z_R) and the box centre lies at `--box-centre-robot-mm`.
+T_RN (robot base in navigation) is what a hand-eye calibration gives; the registration component
+gets it as a parameter and estimates T_NI itself from the tracked block, so the plan carries the
+registration's error and the simulator grinds with the true T_RI.
+
+Writes: ndi_scene.json (for `lamina sim ndi --scene`) and bench.json with T_robot_tracker (4x4),
+T_robot_image_true (4x4) and its 16 numbers row-major (for `lamina sim ur5 --T-robot-image`).
+"""
+import argparse
+import json
+import math
+
+
+# Plain 4x4 / 3x3 lists: the demo needs no numpy.
+def matmul(A, B):
+    return [[sum(A[i][k] * B[k][j] for k in range(len(B))) for j in range(len(B[0]))] for i in range(len(A))]
+
+
+def rigid_inverse(T):
+    R = [[T[j][i] for j in range(3)] for i in range(3)]
+    t = [-sum(R[i][k] * T[k][3] for k in range(3)) for i in range(3)]
+    return [R[0] + [t[0]], R[1] + [t[1]], R[2] + [t[2]], [0.0, 0.0, 0.0, 1.0]]
+
+
+def eye(n):
+    return [[1.0 if i == j else 0.0 for j in range(n)] for i in range(n)]
+
+
+def quat_to_matrix(w, x, y, z):
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
+    return [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+
+
+def pose(position, quaternion):
+    R = quat_to_matrix(*quaternion)
+    return [R[0] + [position[0]], R[1] + [position[1]], R[2] + [position[2]], [0.0, 0.0, 0.0, 1.0]]
+
+
+def rotation_onto(a, b):
+    """Smallest rotation taking vector a onto vector b (Rodrigues)."""
+    na, nb = math.sqrt(sum(x * x for x in a)), math.sqrt(sum(x * x for x in b))
+    a = [x / na for x in a]
+    b = [x / nb for x in b]
+    v = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    c = sum(a[i] * b[i] for i in range(3))
+    s2 = sum(x * x for x in v)
+    if s2 < 1e-24:
+        if c > 0:
+            return eye(3)
+        raise SystemExit("up direction opposite to +z: choose another robot placement")
+    vx = [[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]]
+    vx2 = matmul(vx, vx)
+    k = (1 - c) / s2
+    return [[eye(3)[i][j] + vx[i][j] + vx2[i][j] * k for j in range(3)] for i in range(3)]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("ground_truth")
+    ap.add_argument("box")
+    ap.add_argument("--out-dir", required=True)
+    ap.add_argument("--box-centre-robot-mm", type=float, nargs=3, default=[420.0, -60.0, 180.0])
+    ap.add_argument("--noise-mm", type=float, default=0.25, help="tracker 3-D RMS position noise")
+    ap.add_argument("--seed", type=int, default=7)
+    a = ap.parse_args()
+    gt = json.load(open(a.ground_truth))
+    box = json.load(open(a.box))
+    T_image_markerR = gt["registration_block"]["T_image_markerR"]
+    up_image = [float(x) for x in gt["up_direction_image"]]
+
+    cam_MB = ([-80.0, 40.0, -1450.0], [0.9659258, 0.0, 0.2588190, 0.0])
+    cam_MR = ([60.0, -30.0, -1380.0], [0.9238795, 0.3826834, 0.0, 0.0])
+    T_C_MB = pose(*cam_MB)
+    T_C_MR = pose(*cam_MR)
+    T_N_MR = matmul(rigid_inverse(T_C_MB), T_C_MR)
+    T_NI = matmul(T_N_MR, rigid_inverse(T_image_markerR))
+
+    b = box["bounds_mm"]
+    centre_box = [[(b[0] + b[1]) / 2], [(b[2] + b[3]) / 2], [(b[4] + b[5]) / 2], [1.0]]
+    centre_image = [row[0] for row in matmul(box["T_image_box"], centre_box)[:3]]
+    R = rotation_onto(up_image, [0.0, 0.0, 1.0])
+    t = [a.box_centre_robot_mm[i] - sum(R[i][k] * centre_image[k] for k in range(3)) for i in range(3)]
+    T_RI = [R[0] + [t[0]], R[1] + [t[1]], R[2] + [t[2]], [0.0, 0.0, 0.0, 1.0]]
+    T_RN = matmul(T_RI, rigid_inverse(T_NI))
+
+    scene = {
+        "model": "vicra",
+        "noise_mm_rms": a.noise_mm,
+        "rotation_noise_deg": 0.03,
+        "seed": a.seed,
+        "tools": [
+            {"tool_id": "M_B", "position_mm": cam_MB[0], "quaternion": cam_MB[1]},
+            {"tool_id": "M_R", "position_mm": cam_MR[0], "quaternion": cam_MR[1]},
+        ],
+    }
+    json.dump(scene, open(f"{a.out_dir}/ndi_scene.json", "w"), indent=1)
+    bench = {
+        "T_robot_tracker": T_RN,
+        "T_robot_image_true": T_RI,
+        "T_tracker_image_true": T_NI,
+        "T_robot_image_true_row_major": [float(v) for row in T_RI for v in row],
+        "box_centre_image_mm": centre_image,
+        "box_centre_robot_mm": a.box_centre_robot_mm,
+    }
+    json.dump(bench, open(f"{a.out_dir}/bench.json", "w"), indent=1)
+
+
+if __name__ == "__main__":
+    main()
