@@ -9,6 +9,12 @@ add_library(lamina_operator_tool STATIC tools/operator/operator_commands.cpp)
 target_include_directories(lamina_operator_tool PUBLIC tools/operator)
 target_link_libraries(lamina_operator_tool PUBLIC lamina::core PRIVATE lamina::core_dds lamina::imaging_dds nlohmann_json::nlohmann_json lamina::warnings)
 
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+add_library(lamina_report_tool STATIC tools/report/report.cpp tools/report/margin.cpp)
+target_include_directories(lamina_report_tool PUBLIC tools/report)
+target_include_directories(lamina_report_tool SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(lamina_report_tool PUBLIC lamina::imaging PRIVATE lamina::volume ${OpenCV_LIBS} nlohmann_json::nlohmann_json lamina::warnings)
+
 add_library(lamina_volume_sink STATIC tools/volume_sink/volume_sink.cpp)
 target_include_directories(lamina_volume_sink PUBLIC tools/volume_sink)
 target_link_libraries(lamina_volume_sink PUBLIC lamina::core PRIVATE lamina::imaging_dds lamina::volume
@@ -31,6 +37,7 @@ add_executable(lamina
   lamina/cmd_sample.cpp
   lamina/cmd_plan.cpp
   lamina/cmd_operator.cpp
+  lamina/cmd_report.cpp
   lamina/cmd_register.cpp
   lamina/cmd_sim.cpp
   lamina/cmd_bench_ur5.cpp
@@ -38,7 +45,7 @@ add_executable(lamina
   lamina/cmd_bench_ndi.cpp
   lamina/cmd_bench_stop.cpp
   lamina/register_all.cpp)
-target_link_libraries(lamina PRIVATE lamina::core_dds lamina::probe lamina_operator_tool lamina_volume_sink lamina::volume_component
+target_link_libraries(lamina PRIVATE lamina::core_dds lamina::probe lamina_operator_tool lamina_report_tool lamina_volume_sink lamina::volume_component
                       lamina::volume lamina::sampler lamina::sampler_component lamina::registration lamina::registration_component
                       lamina::roi_component lamina::roi lamina::planner lamina::planner_component CLI11::CLI11 lamina::warnings)
 target_link_libraries(lamina PRIVATE lamina::ur5_adapter_component lamina::ur5_sim lamina::ur5_adapter

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   lamina::app::add_sample_command(app, action);
   lamina::app::add_plan_command(app, action);
   lamina::app::add_operator_command(app, action);
+  lamina::app::add_report_command(app, action);
   lamina::app::add_roi_command(app, action);
   lamina::app::add_bench_command(app, action);
   lamina::app::add_register_command(app, action);

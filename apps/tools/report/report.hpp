@@ -1,0 +1,20 @@
+// The demo's report (issue 11): Markdown + PNG in one folder, from the artefacts of a run:
+// the plan (plan.json of `lamina plan`), the volume before and after grinding, the recorded
+// RobotState stream, the Registration, the stage timings and (optionally) the C_m sweep.
+#pragma once
+
+#include <string>
+
+namespace lamina::tools {
+
+struct ReportInputs {
+  std::string original, ground, box, plan_json, states_jsonl, registration_json, timings_json, sweep_json, status_json;
+  bool phantom_truth = false;  // the volume is the embedded phantom: also compare with its analytic surfaces
+  std::string out;
+  double margin_step_mm = 0.25;
+};
+
+// 0 written; 2 bad input (named on stderr).
+int write_report(const ReportInputs& in);
+
+}  // namespace lamina::tools
