@@ -45,7 +45,7 @@ add_executable(lamina
   lamina/cmd_bench_ndi.cpp
   lamina/cmd_bench_stop.cpp
   lamina/register_all.cpp)
-target_link_libraries(lamina PRIVATE lamina::core_dds lamina::probe lamina_operator_tool lamina_report_tool lamina_volume_sink lamina::volume_component
+target_link_libraries(lamina PRIVATE lamina::core_dds lamina::imaging_dds lamina::probe lamina_operator_tool lamina_report_tool lamina_volume_sink lamina::volume_component
                       lamina::volume lamina::sampler lamina::sampler_component lamina::registration lamina::registration_component
                       lamina::roi_component lamina::roi lamina::planner lamina::planner_component CLI11::CLI11 lamina::warnings)
 target_link_libraries(lamina PRIVATE lamina::ur5_adapter_component lamina::ur5_sim lamina::ur5_adapter

@@ -13,6 +13,7 @@
 #include "commands.hpp"
 #include "lamina/core/clock.hpp"
 #include "lamina/imaging/bounding_box.hpp"
+#include "lamina/imaging_dds/box_transport.hpp"
 #include "lamina/planner/picture.hpp"
 #include "lamina/planner/plan.hpp"
 #include "lamina/planner/plan_files.hpp"
@@ -30,6 +31,7 @@ struct PlanCli {
   double c_m = 0.5, v_min = 10, v_max = 25, margin = 1, layer = 0.5, burr_radius = 1.5, scallop = 0.1;
   double force_radius = 2.5, force_threshold = 0.5, constant_speed = 17.5, max_registration_age_s = 1800;
   std::string velocity = "image", force_profile = "linear";
+  std::uint32_t box_revision = 1;
   bool quiet = false;
 };
 
@@ -122,7 +124,10 @@ int plan(const PlanCli& o) {
     samples = sampler::sample_surfaces(filtered, box, so);
     sample_ms = ms_since(t);
     progress(std::to_string(samples.hits_upper()) + " upper and " + std::to_string(samples.hits_lower()) + " lower hits; planning");
-    plan.emplace(planner::make_plan(grid_from_samples(samples, volume->checksum(), 0), *volume, registration, po, core::realtime_ns()));
+    // The same ids as the composed system gives (the roi names its filtered volume "<box>@<rev>"),
+    // so that the same inputs give the same plan hash from files and over DDS.
+    plan.emplace(planner::make_plan(grid_from_samples(samples, imaging::derived_volume_id(box.box_id, o.box_revision), o.box_revision), *volume,
+                                    registration, po, core::realtime_ns()));
   } catch (const std::invalid_argument& e) {
     std::cerr << "error: " << o.box << ": " << e.what() << "\n";
     return 2;
@@ -185,6 +190,7 @@ void add_plan_command(CLI::App& app, Action& action) {
   cmd->add_option("--force-threshold", o->force_threshold, "virtual force threshold t in [0, 1]");
   cmd->add_option("--force-profile", o->force_profile, "weight profile: linear, uniform, gaussian");
   cmd->add_option("--max-registration-age", o->max_registration_age_s, "oldest registration accepted, s");
+  cmd->add_option("--box-revision", o->box_revision, "the box edit this plan is for (as `lamina operator box --revision`)");
   cmd->add_flag("--quiet", o->quiet, "no progress lines on stderr");
   cmd->callback([&action, o] { action = [o] { return plan(*o); }; });
 }

@@ -43,6 +43,24 @@ double closest_t(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen
   return std::clamp((p - a).dot(ab) / len2, 0.0, 1.0);
 }
 
+// Mean of nearby rigid poses: mean translation, quaternions averaged on one hemisphere and
+// normalised (exact enough for the sub-degree spreads of one marker's noise).
+Eigen::Isometry3d mean_pose(const std::vector<Eigen::Isometry3d>& poses) {
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  Eigen::Vector4d q_sum = Eigen::Vector4d::Zero();
+  const Eigen::Quaterniond first(poses.front().linear());
+  for (const auto& p : poses) {
+    t += p.translation();
+    Eigen::Quaterniond q(p.linear());
+    if (q.dot(first) < 0) q.coeffs() = -q.coeffs();
+    q_sum += q.coeffs();
+  }
+  Eigen::Isometry3d m = Eigen::Isometry3d::Identity();
+  m.translation() = t / static_cast<double>(poses.size());
+  m.linear() = Eigen::Quaterniond(q_sum.normalized()).toRotationMatrix();
+  return m;
+}
+
 }  // namespace
 
 // ------------------------------------------------------------------------------ geometry
@@ -337,11 +355,22 @@ std::vector<Violation> SafetyRules::on_tool_pose(const ToolSample& s) {
                      .normalized()
                      .toRotationMatrix();
     T.translation() = vec(s.p_tool_in_base_mm);
+    const std::size_t frames = static_cast<std::size_t>(std::max(1, t_.marker_shift_frames));
     if (reference_pending_ || !T_base_regtool_at_registration_) {
-      T_base_regtool_at_registration_ = T;
-      reference_pending_ = false;
+      reference_frames_.push_back(T);
+      if (reference_frames_.size() >= frames) {
+        T_base_regtool_at_registration_ = mean_pose(reference_frames_);
+        reference_frames_.clear();
+        recent_frames_.clear();
+        reference_pending_ = false;
+      }
     } else {
-      const Eigen::Isometry3d d = T_base_regtool_at_registration_->inverse() * T;
+      recent_frames_.push_back(T);
+      while (recent_frames_.size() > frames) recent_frames_.pop_front();
+    }
+    if (T_base_regtool_at_registration_ && recent_frames_.size() >= frames) {
+      const Eigen::Isometry3d d =
+          T_base_regtool_at_registration_->inverse() * mean_pose(std::vector<Eigen::Isometry3d>(recent_frames_.begin(), recent_frames_.end()));
       const double shift_mm = d.translation().norm();
       const double rot_deg = Eigen::AngleAxisd(d.linear()).angle() * 180.0 / kPi;
       if (shift_mm > t_.marker_shift_mm || rot_deg > t_.marker_rotation_deg) {
@@ -419,6 +448,8 @@ std::vector<Violation> SafetyRules::on_registration(const RegistrationSample& r,
   // The marker pose relative to the base is taken from the next sample (or the last one now).
   reference_pending_ = true;
   T_base_regtool_at_registration_.reset();
+  reference_frames_.clear();
+  recent_frames_.clear();
   if (r.valid) {
     const auto it = tools_.find(t_.registration_tool);
     if (it != tools_.end() && it->second.visible && it->second.relative_valid &&

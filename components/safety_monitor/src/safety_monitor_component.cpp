@@ -105,6 +105,7 @@ class SafetyMonitorComponent : public core::Component {
     t.marker_timeout_ms = p.get_double("marker_timeout_ms", t.marker_timeout_ms, 1.0, 10000.0);
     t.marker_shift_mm = p.get_double("marker_shift_mm", t.marker_shift_mm, 0.01, 100.0);
     t.marker_rotation_deg = p.get_double("marker_rotation_deg", t.marker_rotation_deg, 0.01, 90.0);
+    t.marker_shift_frames = static_cast<int>(p.get_int("marker_shift_frames", t.marker_shift_frames, 1, 1000));
     t.workspace_radius_m = p.get_double("workspace_radius_m", t.workspace_radius_m, 0.1, 10.0);
     t.max_tcp_speed_m_s = p.get_double("max_tcp_speed_m_s", t.max_tcp_speed_m_s, 0.01, 100.0);
     t.max_force_n = p.get_double("max_force_n", t.max_force_n, 1.0, 1e5);

@@ -321,7 +321,9 @@ TEST(SafetyRules, R4_TrackedMarkerInvisibleOrStaleDuringMotion) {
 }
 
 TEST(SafetyRules, R4_RegistrationMarkerMovedRelativeToTheBaseInvalidatesTheRegistration) {
-  Rig r;
+  sm::Thresholds single;
+  single.marker_shift_frames = 1;  // the thresholds frame by frame; averaging is tested below
+  Rig r(single);
   r.rules->on_tool_pose(tool(r.now, "M_R", true, {50, 20, 0}));
   r.armed_with_plan();  // registration taken with M_R at (50, 20, 0) in N
   EXPECT_TRUE(r.rules->on_tool_pose(tool(r.now, "M_R", true, {50.9, 20, 0})).empty()) << "0.9 mm: within 1 mm";
@@ -335,11 +337,33 @@ TEST(SafetyRules, R4_RegistrationMarkerMovedRelativeToTheBaseInvalidatesTheRegis
   r.registration("reg-1");
   EXPECT_TRUE(r.rules->rearm(r.now).armed);
 
-  Rig q;
+  Rig q(single);
   q.rules->on_tool_pose(tool(q.now, "M_R", true));
   q.armed_with_plan();
   EXPECT_TRUE(has_rule(q.rules->on_tool_pose(tool(q.now, "M_R", true, {50, 20, 0}, Eigen::Quaterniond(Eigen::AngleAxisd(1.5 * M_PI / 180, Eigen::Vector3d::UnitY())))),
                        sm::rule::kMarkerShift));
+}
+
+TEST(SafetyRules, R4_TrackerNoiseDoesNotLookLikeAShiftButTwoMillimetresDo) {
+  // Vicra-like noise: 0.25 mm RMS per marker, so ~0.2 mm per axis on the relative position.
+  Rig r;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n(0.0, 0.2);
+  auto noisy = [&](double x) { return Eigen::Vector3d(x + n(rng), 20 + n(rng), n(rng)); };
+  r.rules->on_tool_pose(tool(r.now, "M_R", true, noisy(50)));
+  r.armed_with_plan();
+  for (int i = 0; i < 400; ++i) {
+    const auto v = r.rules->on_tool_pose(tool(r.now, "M_R", true, noisy(50)));
+    ASSERT_FALSE(has_rule(v, sm::rule::kMarkerShift)) << "frame " << i << ": noise alone crossed the limit";
+  }
+  int frames = 0;
+  bool fired = false;
+  while (!fired && frames < 20) {
+    ++frames;
+    fired = has_rule(r.rules->on_tool_pose(tool(r.now, "M_R", true, noisy(52))), sm::rule::kMarkerShift);
+  }
+  EXPECT_TRUE(fired);
+  EXPECT_LE(frames, 10) << "a 2 mm shift took " << frames << " frames";
 }
 
 // ------------------------------------------------------------------------------ R5

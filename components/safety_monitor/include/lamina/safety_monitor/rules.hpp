@@ -101,6 +101,11 @@ struct Thresholds {
   double marker_timeout_ms = 150.0;  // 3 periods at 20 Hz
   double marker_shift_mm = 1.0;
   double marker_rotation_deg = 1.0;
+  // Both the reference and the current relative pose are means over this many tracker frames:
+  // one Vicra frame has 0.25 mm RMS noise per marker (0.35 mm on the difference), so single
+  // frames would cross a 1 mm limit by noise alone; 10 frames bring it to 0.11 mm and a real
+  // 2 mm shift still shows within half a second at 20 Hz.
+  int marker_shift_frames = 10;
   // R5 ranges
   double workspace_radius_m = 1.0;   // UR5 reach 0.85 m
   double max_tcp_speed_m_s = 3.0;    // beyond any UR5 TCP speed: a corrupt value, not a fast arm
@@ -261,6 +266,8 @@ class SafetyRules {
   bool registration_invalidated_ = false;  // by a marker shift
   bool reference_pending_ = false;
   std::optional<Eigen::Isometry3d> T_base_regtool_at_registration_;
+  std::vector<Eigen::Isometry3d> reference_frames_;  // the first marker_shift_frames after the registration
+  std::deque<Eigen::Isometry3d> recent_frames_;      // the last marker_shift_frames
 };
 
 // Finite and within [lo, hi].
