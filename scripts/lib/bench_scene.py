@@ -68,7 +68,9 @@ def main():
     ap.add_argument("ground_truth")
     ap.add_argument("box")
     ap.add_argument("--out-dir", required=True)
-    ap.add_argument("--box-centre-robot-mm", type=float, nargs=3, default=[420.0, -60.0, 180.0])
+    # 130 mm below the UR5 simulator's home TCP (-487, -109, 432) mm, tool pointing down there too:
+    # a short approach, well inside the reach.
+    ap.add_argument("--box-centre-robot-mm", type=float, nargs=3, default=[-487.0, -109.0, 300.0])
     ap.add_argument("--noise-mm", type=float, default=0.25, help="tracker 3-D RMS position noise")
     ap.add_argument("--seed", type=int, default=7)
     a = ap.parse_args()
