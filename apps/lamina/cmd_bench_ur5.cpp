@@ -19,6 +19,9 @@
 
 #include "commands.hpp"
 #include "lamina/core/host.hpp"
+#include "lamina/imaging/phantom.hpp"
+#include "lamina/ur5/comm/tcp.hpp"
+#include "lamina/urscript/urscript.hpp"
 #include "lamina/ur5/ur5_adapter_component.hpp"
 #include "robotPubSubTypes.h"
 #include "ur5_simulator.hpp"
@@ -32,6 +35,7 @@ struct BenchUr5Options {
   std::string version = "5.11";
   int domain = -1;
   int realtime_priority = 0;
+  bool grind = false;  // the simulator grinds the phantom during phase 2 (grinding model in the loop)
 };
 
 struct JitterStats {
@@ -110,6 +114,39 @@ class StateCounter : public core::Component {
   std::atomic<std::uint64_t> count{0};
 };
 
+// A program that keeps the burr in the phantom's left hemilamina for about `grind_s`: a fast
+// approach from home, then passes along the lamina at 5 mm/s, each 0.5 mm deeper than the last
+// (so every pass cuts fresh bone), alternating direction. T_robot_image is the simulator's default.
+std::string grinding_program(const imaging::PhantomModel& phantom, double grind_s) {
+  const Eigen::Vector3d origin_in_robot_mm = sim::ur5::default_T_robot_image_mm().topRightCorner<3, 1>();
+  auto robot_mm = [&](double x_anat, double y_anat, double height_mm) {
+    const double z = phantom.upper_surface_z(x_anat, y_anat) + height_mm;
+    return Eigen::Vector3d(phantom.anat_to_image(Eigen::Vector3d(x_anat, y_anat, z)) + origin_in_robot_mm);
+  };
+  std::vector<urscript::ScriptWaypoint> w;
+  auto add = [&](const Eigen::Vector3d& p, double speed) {
+    urscript::ScriptWaypoint s;
+    s.tip_robot_mm = p;
+    s.speed_mm_s = speed;
+    w.push_back(s);
+  };
+  const double x = 8.0, y_lo = -6.0, y_hi = 6.0, speed = 5.0;
+  add(robot_mm(x, y_lo, 40.0), 250.0);
+  add(robot_mm(x, y_lo, 2.0), 30.0);
+  const int passes = 1 + static_cast<int>(std::ceil(grind_s * speed / (y_hi - y_lo)));
+  for (int n = 0; n < passes; ++n) {
+    const double depth = std::min(3.0, 0.5 * (n + 1));
+    const double y_from = n % 2 == 0 ? y_lo : y_hi, y_to = n % 2 == 0 ? y_hi : y_lo;
+    add(robot_mm(x, y_from, -depth), speed);
+    add(robot_mm(x, y_to, -depth), speed);
+  }
+  urscript::ProgramOptions o;
+  o.name = "bench_grind";
+  o.tool_rotvec_rad = urscript::tool_rotvec_pointing_down(phantom.up_direction_image());
+  o.acceleration_m_s2 = 1.0;
+  return urscript::generate_program(w, o);
+}
+
 void print_stats(const char* name, const JitterStats& s) {
   std::printf("  %-22s n=%zu mean period %.1f us | |period-nominal| p50 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us"
               " | stalls >5 ms: %zu | p99 without stalls %.1f us\n",
@@ -124,6 +161,14 @@ int run_bench(const BenchUr5Options& o) {
   so.start_running = true;
   so.record_periods = true;
   so.realtime_priority = o.realtime_priority;
+  std::unique_ptr<imaging::PhantomModel> phantom;
+  if (o.grind) {
+    imaging::PhantomOptions po;
+    po.spacing_mm = Eigen::Vector3d::Constant(0.5);  // as `lamina sim ur5 --phantom`
+    phantom = std::make_unique<imaging::PhantomModel>(po);
+    so.volume = std::make_shared<imaging::Volume>(imaging::generate_phantom(*phantom));
+    so.protective_stop_force_n = 0;  // keep grinding for the whole phase, whatever the force
+  }
   const double period = ur5::rt::parse_version(o.version).period_s();
 
   std::printf("lamina bench ur5: %.1f s per phase, controller %s (%.0f Hz), %u CPUs\n", o.duration_s, o.version.c_str(),
@@ -138,7 +183,8 @@ int run_bench(const BenchUr5Options& o) {
   idle_thread.join();
   const auto idle = jitter(idle_periods, period);
 
-  std::printf("phase 2: simulator -> ur5_adapter -> DDS RobotState reader\n");
+  std::printf("phase 2: simulator -> ur5_adapter -> DDS RobotState reader%s\n",
+              o.grind ? ", the simulator grinding the phantom (program on 30002)" : "");
   sim::ur5::Ur5Simulator simulator(so);
   simulator.start();
   const int domain = resolve_domain(o.domain) > 0 ? resolve_domain(o.domain) : 1 + static_cast<int>(getpid() % 200);
@@ -162,6 +208,13 @@ int run_bench(const BenchUr5Options& o) {
         host.add(registry, core::ComponentSpec{"reader", "state_counter", YAML::Load("{topic: " + prefix + "/robot/state}")}));
     host.configure_all();
     host.start_all();
+    if (phantom) {
+      auto script = ur5::comm::TcpConnection::connect("127.0.0.1", simulator.secondary_port(), std::chrono::milliseconds(1000));
+      if (!script.send_all(grinding_program(*phantom, o.duration_s) + "\n", std::chrono::milliseconds(1000))) {
+        std::fprintf(stderr, "error: could not send the grinding program\n");
+        return 1;
+      }
+    }
     std::this_thread::sleep_for(std::chrono::duration<double>(o.duration_s));
     host.stop_all();
     received = counter.count.load();
@@ -187,6 +240,11 @@ int run_bench(const BenchUr5Options& o) {
   };
   print_lat("decode + convert + publish:", lat["decode_publish"]);
   print_lat("receive -> published (+hand-off):", lat["receive_to_published"]);
+  if (o.grind) {
+    std::printf("  grinding: %llu voxels removed, %.1f mg, program %s at the end\n",
+                static_cast<unsigned long long>(snap.removed_voxels), snap.removed_mass_mg,
+                snap.program_running ? "still running" : "ended");
+  }
   std::printf("  packets sent %llu, states read by the DDS reader %llu, bad packets %llu\n",
               static_cast<unsigned long long>(snap.packets_sent), static_cast<unsigned long long>(received),
               static_cast<unsigned long long>(lat.value("bad_packets", 0)));
@@ -210,6 +268,7 @@ void add_bench_ur5_command(CLI::App& app, Action& action) {
   ur5->add_option("--rt-priority", o->realtime_priority,
                   "SCHED_FIFO priority for the idle loop and the simulator tick thread (0: normal scheduling)")
       ->check(CLI::Range(0, 99));
+  ur5->add_flag("--grind", o->grind, "the simulator grinds the phantom during phase 2 (grinding model in the loop)");
   ur5->callback([&action, o] {
     action = [o] { return run_bench(*o); };
   });
