@@ -24,31 +24,33 @@ GrindingModel::GrindingModel(std::shared_ptr<imaging::Volume> volume, const Eige
   voxel_volume_mm3_ = s.x() * s.y() * s.z();
 }
 
-void GrindingModel::remove_ball(const Eigen::Vector3d& centre_image_mm, double& mass_mg, Eigen::Vector3d& sum_mm) {
+void GrindingModel::remove_capsule(const Eigen::Vector3d& a_image_mm, const Eigen::Vector3d& b_image_mm, double& mass_mg,
+                                   Eigen::Vector3d& sum_mm) {
   imaging::Volume& v = *volume_;
-  const Eigen::Vector3d c = v.physical_to_index(centre_image_mm);
   const Eigen::Vector3d& s = v.spacing_mm();
+  // Index space scaled by the spacing: the direction matrix is orthonormal, so distances there
+  // are physical distances, and the voxel centres lie on a plain grid.
+  const Eigen::Vector3d a = v.physical_to_index(a_image_mm).cwiseProduct(s);
+  const Eigen::Vector3d b = v.physical_to_index(b_image_mm).cwiseProduct(s);
+  const Eigen::Vector3d ab = b - a;
+  const double len2 = ab.squaredNorm();
   const double r = params_.burr_radius_mm;
   const double r2 = r * r;
   std::int64_t lo[3], hi[3];
-  for (int a = 0; a < 3; ++a) {
-    lo[a] = std::max<std::int64_t>(0, static_cast<std::int64_t>(std::ceil(c[a] - r / s[a])));
-    hi[a] = std::min<std::int64_t>(static_cast<std::int64_t>(v.dims()[static_cast<std::size_t>(a)]) - 1,
-                                   static_cast<std::int64_t>(std::floor(c[a] + r / s[a])));
-    if (lo[a] > hi[a]) return;
+  for (int ax = 0; ax < 3; ++ax) {
+    lo[ax] = std::max<std::int64_t>(0, static_cast<std::int64_t>(std::ceil((std::min(a[ax], b[ax]) - r) / s[ax])));
+    hi[ax] = std::min<std::int64_t>(static_cast<std::int64_t>(v.dims()[static_cast<std::size_t>(ax)]) - 1,
+                                    static_cast<std::int64_t>(std::floor((std::max(a[ax], b[ax]) + r) / s[ax])));
+    if (lo[ax] > hi[ax]) return;
   }
   const double threshold = params_.bone_threshold_hu;
   for (std::int64_t k = lo[2]; k <= hi[2]; ++k) {
-    const double dz = (static_cast<double>(k) - c.z()) * s.z();
     for (std::int64_t j = lo[1]; j <= hi[1]; ++j) {
-      const double dy = (static_cast<double>(j) - c.y()) * s.y();
-      const double dyz2 = dy * dy + dz * dz;
-      if (dyz2 > r2) continue;
       for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
-        const double dx = (static_cast<double>(i) - c.x()) * s.x();
-        // The direction is orthonormal, so distances in index space scaled by the spacing are
-        // physical distances.
-        if (dx * dx + dyz2 > r2) continue;
+        const Eigen::Vector3d p(static_cast<double>(i) * s.x(), static_cast<double>(j) * s.y(), static_cast<double>(k) * s.z());
+        // Closest point of the segment: the swept ball is the capsule around it.
+        const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+        if ((p - a - t * ab).squaredNorm() > r2) continue;
         std::int16_t& hu = v(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j), static_cast<std::uint32_t>(k));
         if (hu <= threshold) continue;
         const double rho = std::clamp(1.0 + hu / 1000.0, 0.0, 3.0);
@@ -67,11 +69,11 @@ void GrindingModel::step(const Eigen::Vector3d& prev_m, const Eigen::Vector3d& n
   const Eigen::Matrix3d R_image_robot = R_robot_image_.transpose();
   auto to_image = [&](const Eigen::Vector3d& p_m) { return Eigen::Vector3d(R_image_robot * (p_m * 1000.0 - t_robot_image_mm_)); };
   const Eigen::Vector3d a = to_image(prev_m), b = to_image(now_m);
-  // Sweep: balls along the segment no further apart than a quarter radius.
-  const int steps = std::max(1, static_cast<int>(std::ceil((b - a).norm() / (0.25 * params_.burr_radius_mm))));
+  // The ball swept from a to b is the capsule around the segment: one pass over its bounding
+  // box, however far the burr moved this cycle.
   double mass_mg = 0;
   Eigen::Vector3d sum_mm = Eigen::Vector3d::Zero();
-  for (int n = 1; n <= steps; ++n) remove_ball(a + (b - a) * (static_cast<double>(n) / steps), mass_mg, sum_mm);
+  remove_capsule(a, b, mass_mg, sum_mm);
   removed_mass_mg_ += mass_mg;
   last_rate_mg_s_ = mass_mg / dt;
   if (mass_mg > 0) {

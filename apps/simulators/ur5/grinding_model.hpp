@@ -1,7 +1,7 @@
 // The simulator's bone-removal and force model (README "Grinding model"): the burr is a ball of
 // radius r_b centred on the TCP. Every control cycle the ball swept from the previous to the
-// current TCP position removes the bone voxels (HU > bone_threshold_hu) whose centres it
-// covers, setting them to removed_value_hu. The removed mass rate
+// current TCP position (the capsule of radius r_b around that segment) removes the bone voxels
+// (HU > bone_threshold_hu) whose centres it covers, setting them to removed_value_hu. The removed mass rate
 //     Q_m = sum_removed rho(HU_v) * V_voxel / dt,   rho(HU) = clamp(1 + HU/1000, 0, 3) mg/mm^3
 // drives the force magnitude through a first-order lag (the burr's cutting is not instantaneous)
 //     tau dF/dt = k_f * Q_m - F,
@@ -42,7 +42,8 @@ class GrindingModel {
   const GrindingParams& params() const { return params_; }
 
  private:
-  void remove_ball(const Eigen::Vector3d& centre_image_mm, double& mass_mg, Eigen::Vector3d& weighted_sum_image_mm);
+  void remove_capsule(const Eigen::Vector3d& a_image_mm, const Eigen::Vector3d& b_image_mm, double& mass_mg,
+                      Eigen::Vector3d& weighted_sum_image_mm);
 
   std::shared_ptr<imaging::Volume> volume_;
   Eigen::Matrix3d R_robot_image_;
