@@ -2,14 +2,15 @@
 #include "lamina/core/clock.hpp"
 
 #include <poll.h>
-#include <pthread.h>
-#include <sched.h>
+#include <semaphore.h>
+#include <sys/eventfd.h>
 #include <sys/socket.h>
-#include <time.h>
+#include <unistd.h>
 
 #include <Eigen/Geometry>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -28,6 +29,8 @@ namespace reply = lamina::ur5::dashboard::reply;
 
 namespace {
 constexpr std::size_t kMaxSentHistory = 4000;
+constexpr std::size_t kGrindQueue = 4096;  // cycles of grinding the worker may lag (8 s at 500 Hz)
+constexpr std::size_t kTickStackPrefault = 128 * 1024;
 constexpr std::size_t kMaxClientBacklog = 256 * 1024;  // a reader this far behind is dropped
 constexpr double kDashboardStopDecel = 2.0;
 constexpr double kMaxAngularSpeed = 1.0;  // rad/s, orientation changes within a movel
@@ -55,11 +58,103 @@ Eigen::Matrix4d default_T_robot_image_mm() {
   return T;
 }
 
-bool set_realtime_priority(int priority) {
-  sched_param sp{};
-  sp.sched_priority = priority;
-  return pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
-}
+// ------------------------------------------------------------------------------ grinding thread
+// Runs GrindingModel::step for the segments the tick thread posts, in order, off the tick
+// thread: its cost grows with the burr radius over the voxel size and must not stretch a cycle.
+// Single producer (tick) / single consumer (worker) ring, so posting never blocks or allocates;
+// a full ring is reported to the caller, who merges the cycle into the next post.
+class Ur5Simulator::GrindingWorker {
+ public:
+  struct Output {
+    Eigen::Vector3d force_robot_n = Eigen::Vector3d::Zero();
+    std::uint64_t removed_voxels = 0;
+    double removed_mass_mg = 0;
+  };
+
+  explicit GrindingWorker(std::unique_ptr<GrindingModel> model) : model_(std::move(model)) {
+    if (sem_init(&sem_, 0, 0) != 0) throw std::runtime_error("grinding worker: sem_init failed");
+    thread_ = std::thread([this] { run(); });
+  }
+  ~GrindingWorker() {
+    finish();
+    sem_destroy(&sem_);
+  }
+  // Tick thread only. False when the ring is full (nothing queued).
+  bool try_post(const Eigen::Vector3d& from_m, const Eigen::Vector3d& to_m, double dt) {
+    const std::size_t head = head_.load(std::memory_order_relaxed);
+    if (head - tail_.load(std::memory_order_acquire) >= kGrindQueue) return false;
+    ring_[head % kGrindQueue] = {from_m, to_m, dt};
+    head_.store(head + 1, std::memory_order_release);
+    sem_post(&sem_);  // never blocks
+    return true;
+  }
+  Output output() const {
+    std::lock_guard<PiMutex> lock(out_m_);
+    return out_;
+  }
+  // Waits (bounded) until everything posted so far is ground.
+  bool wait_idle(std::chrono::milliseconds timeout) const {
+    const std::size_t target = head_.load(std::memory_order_acquire);
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (tail_.load(std::memory_order_acquire) < target) {
+      if (std::chrono::steady_clock::now() > until) return false;
+      std::this_thread::sleep_for(std::chrono::microseconds(500));
+    }
+    return true;
+  }
+  imaging::Volume copy_volume() const {
+    std::lock_guard<std::mutex> lock(model_m_);
+    return model_->volume();
+  }
+  // Grinds what is queued, then ends the thread. Idempotent.
+  void finish() noexcept {
+    if (!thread_.joinable()) return;
+    stop_.store(true);
+    sem_post(&sem_);
+    thread_.join();
+  }
+
+ private:
+  struct Segment {
+    Eigen::Vector3d from_m, to_m;
+    double dt;
+  };
+  void run() {
+    for (;;) {
+      while (sem_wait(&sem_) != 0 && errno == EINTR) {
+      }
+      for (;;) {
+        const std::size_t tail = tail_.load(std::memory_order_relaxed);
+        if (tail == head_.load(std::memory_order_acquire)) break;
+        const Segment seg = ring_[tail % kGrindQueue];
+        Output o;
+        {
+          std::lock_guard<std::mutex> lock(model_m_);
+          model_->step(seg.from_m, seg.to_m, seg.dt);
+          o.force_robot_n = model_->force_robot_n();
+          o.removed_voxels = model_->removed_voxels();
+          o.removed_mass_mg = model_->removed_mass_mg();
+        }
+        {
+          std::lock_guard<PiMutex> lock(out_m_);
+          out_ = o;
+        }
+        tail_.store(tail + 1, std::memory_order_release);
+      }
+      if (stop_.load()) return;
+    }
+  }
+
+  std::unique_ptr<GrindingModel> model_;
+  std::array<Segment, kGrindQueue> ring_{};
+  std::atomic<std::size_t> head_{0}, tail_{0};
+  sem_t sem_{};
+  std::atomic<bool> stop_{false};
+  mutable std::mutex model_m_;  // the volume: worker while stepping, copy_volume()
+  mutable PiMutex out_m_;       // read by the tick thread every cycle
+  Output out_;
+  std::thread thread_;
+};
 
 enum class ClientKind { kRealtime, kSecondary, kDashboard };
 
@@ -92,7 +187,13 @@ struct Ur5Simulator::Listeners {
 Ur5Simulator::Ur5Simulator(SimOptions options) : options_(std::move(options)) {
   version_ = rt::parse_version(options_.version);
   packet_size_ = rt::packet_size_for(version_);
-  if (options_.volume) grinding_ = std::make_unique<GrindingModel>(options_.volume, options_.T_robot_image_mm, options_.grinding);
+  if (options_.spin_us < 0 || options_.spin_us * 1e-6 >= 0.5 * version_.period_s()) {
+    throw std::invalid_argument("spin_us must be in [0, half the period), got " + std::to_string(options_.spin_us));
+  }
+  if (options_.volume) {
+    grinding_ = std::make_unique<GrindingWorker>(
+        std::make_unique<GrindingModel>(options_.volume, options_.T_robot_image_mm, options_.grinding));
+  }
   listeners_ = std::make_unique<Listeners>();
   listeners_->rt = std::make_unique<comm::TcpListener>(options_.host, options_.rt_port);
   listeners_->secondary = std::make_unique<comm::TcpListener>(options_.host, options_.secondary_port);
@@ -102,25 +203,51 @@ Ur5Simulator::Ur5Simulator(SimOptions options) : options_(std::move(options)) {
   dashboard_port_ = listeners_->dashboard->port();
   q_ = q_prev_ = options_.home_q_rad;
   const Eigen::Isometry3d T = forward_kinematics(q_);
-  p_m_ = target_p_m_ = T.translation();
+  p_m_ = target_p_m_ = grind_from_m_ = T.translation();
   R_ = T.linear();
   if (options_.start_running) robot_mode_ = rt::robot_mode::kRunning;
+  textmsgs_.resize(kMaxTextmsgs);
+  for (auto& t : textmsgs_) t.reserve(64);
+  packet_.reserve(packet_size_);
+  sent_.resize(kMaxSentHistory);
+  if (options_.record_periods) {
+    timing_.periods_ns.reserve(options_.record_capacity);
+    timing_.late_ns.reserve(options_.record_capacity);
+    timing_.work_ns.reserve(options_.record_capacity);
+  }
+  wake_fd_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+  if (wake_fd_ < 0) throw std::runtime_error(std::string("eventfd: ") + std::strerror(errno));
 }
 
-Ur5Simulator::~Ur5Simulator() { stop(); }
+Ur5Simulator::~Ur5Simulator() {
+  stop();
+  if (wake_fd_ >= 0) ::close(wake_fd_);
+}
 
 void Ur5Simulator::start() {
   if (running_.exchange(true)) return;
+  realtime_.requested_fifo = options_.realtime_priority > 0;
+  realtime_.spin_us = options_.spin_us;
+  std::promise<bool> fifo;
+  auto fifo_set = fifo.get_future();
   io_thread_ = std::thread([this] { io_loop(); });
-  tick_thread_ = std::thread([this] { tick_loop(); });
+  tick_thread_ = std::thread([this, &fifo] { tick_loop(&fifo); });
+  realtime_.fifo = fifo_set.get();
 }
 
 void Ur5Simulator::stop() noexcept {
   if (!running_.exchange(false)) return;
   if (tick_thread_.joinable()) tick_thread_.join();
+  wake_io();
   if (io_thread_.joinable()) io_thread_.join();
-  std::lock_guard<std::mutex> lock(m_);
+  if (grinding_) grinding_->finish();
+  std::lock_guard<PiMutex> lock(m_);
   clients_.clear();
+}
+
+void Ur5Simulator::wake_io() noexcept {
+  const std::uint64_t one = 1;
+  [[maybe_unused]] const ssize_t n = ::write(wake_fd_, &one, sizeof one);
 }
 
 void Ur5Simulator::log(const std::string& line) const {
@@ -129,7 +256,7 @@ void Ur5Simulator::log(const std::string& line) const {
 
 // ------------------------------------------------------------------------------ motion
 void Ur5Simulator::abort_program_locked(const std::string& why) {
-  if (program_) log("program '" + program_->program.name + "' aborted: " + why);
+  if (program_ && options_.verbose) log("program '" + program_->program.name + "' aborted: " + why);
   program_.reset();
 }
 
@@ -153,15 +280,17 @@ void Ur5Simulator::step_program_locked(double dt) {
       const Eigen::Isometry3d flange = T_tcp * T_flange_tcp_.inverse();
       T_flange_tcp_ = pose_to_iso(tcp->tcp);
       const Eigen::Isometry3d now = flange * T_flange_tcp_;
-      p_m_ = target_p_m_ = now.translation();
+      // The tool did not move, only its definition did: the burr sweeps nothing in this jump.
+      p_m_ = target_p_m_ = grind_from_m_ = now.translation();
       R_ = now.linear();
       ++prog.pc;
       continue;
     }
     if (const auto* msg = std::get_if<scr::TextMsg>(&s)) {
-      counters_.textmsgs.push_back(msg->text);
-      if (counters_.textmsgs.size() > 10000) counters_.textmsgs.erase(counters_.textmsgs.begin());
-      log("textmsg: " + msg->text);
+      textmsgs_[textmsg_next_] = msg->text;  // reuses the slot's capacity: no allocation for short texts
+      textmsg_next_ = (textmsg_next_ + 1) % kMaxTextmsgs;
+      textmsg_count_ = std::min(textmsg_count_ + 1, kMaxTextmsgs);
+      if (options_.verbose) log("textmsg: " + msg->text);
       ++prog.pc;
       continue;
     }
@@ -226,7 +355,7 @@ void Ur5Simulator::step_program_locked(double dt) {
     }
     return;
   }
-  log("program '" + prog.program.name + "' finished");
+  if (options_.verbose) log("program '" + prog.program.name + "' finished");
   program_.reset();
 }
 
@@ -236,7 +365,7 @@ void Ur5Simulator::step_locked(double dt) {
     robot_mode_ = mode_after_transition_;
     mode_transition_at_s_ = -1;
   }
-  const Eigen::Vector3d prev = p_m_;
+  grind_from_m_ = p_m_;  // set_tcp in this cycle moves it with the TCP
   if (robot_mode_ != rt::robot_mode::kRunning) {
     v_m_s_.setZero();  // brakes
     if (program_) abort_program_locked("robot not running");
@@ -246,13 +375,25 @@ void Ur5Simulator::step_locked(double dt) {
     step_program_locked(dt);
   }
   if (grinding_) {
-    grinding_->step(prev, p_m_, dt);
-    const double f = grinding_->force_robot_n().norm();
+    // The segment goes to the grinding thread; the force is that of the latest cycle it has
+    // finished (normally the previous one: one period of latency, short against the model's
+    // 20 ms lag). A full queue merges this cycle into the next post: a chord of the path.
+    grind_dt_pending_ += dt;
+    if (grinding_->try_post(grind_pending_ ? grind_pending_from_m_ : grind_from_m_, p_m_, grind_dt_pending_)) {
+      grind_pending_ = false;
+      grind_dt_pending_ = 0;
+    } else {
+      if (!grind_pending_) grind_pending_from_m_ = grind_from_m_;
+      grind_pending_ = true;
+      ++counters_.grinding_overruns;
+    }
+    force_n_ = grinding_->output().force_robot_n;
+    const double f = force_n_.norm();
     if (options_.protective_stop_force_n > 0 && f > options_.protective_stop_force_n &&
         safety_mode_ == rt::safety_mode::kNormal) {
       safety_mode_ = rt::safety_mode::kProtectiveStop;
       pstop_time_s_ = time_s_;
-      abort_program_locked("protective stop: grinding force " + std::to_string(f) + " N");
+      abort_program_locked("protective stop: grinding force above the limit");
       stopping_ = true;
       stop_decel_m_s2_ = options_.protective_stop_decel_m_s2;
     }
@@ -286,7 +427,7 @@ void Ur5Simulator::fill_state_locked(rt::RtState& s) const {
     s.tcp_pose_target[static_cast<std::size_t>(k + 3)] = rv[k];
     s.tcp_speed_actual[static_cast<std::size_t>(k)] = s.tcp_speed_target[static_cast<std::size_t>(k)] = v_m_s_[k];
     s.tcp_speed_actual[static_cast<std::size_t>(k + 3)] = s.tcp_speed_target[static_cast<std::size_t>(k + 3)] = 0.0;
-    s.tcp_force[static_cast<std::size_t>(k)] = grinding_ ? grinding_->force_robot_n()[k] : 0.0;
+    s.tcp_force[static_cast<std::size_t>(k)] = force_n_[k];
     s.tcp_force[static_cast<std::size_t>(k + 3)] = 0.0;
   }
   s.robot_mode = robot_mode_;
@@ -306,95 +447,107 @@ void Ur5Simulator::fill_state_locked(rt::RtState& s) const {
 
 void Ur5Simulator::send_rt_locked() {
   if (std::chrono::steady_clock::now() < stall_until_) return;
-  rt::RtState s;
-  fill_state_locked(s);
-  std::vector<std::uint8_t> packet;
-  rt::encode(s, packet_size_, packet);
+  fill_state_locked(state_);
+  rt::encode(state_, packet_size_, packet_);  // same size every cycle: reuses packet_'s capacity
   const bool corrupt = corrupt_count_ > 0;
   if (corrupt) {
     --corrupt_count_;
-    std::fill(packet.begin() + 4, packet.end(), std::uint8_t{0xFF});  // all-ones doubles are NaN
+    std::fill(packet_.begin() + 4, packet_.end(), std::uint8_t{0xFF});  // all-ones doubles are NaN
   } else {
-    sent_.push_back(s);
-    if (sent_.size() > kMaxSentHistory) sent_.pop_front();
+    sent_[sent_next_] = state_;
+    sent_next_ = (sent_next_ + 1) % kMaxSentHistory;
+    sent_count_ = std::min(sent_count_ + 1, kMaxSentHistory);
   }
   ++counters_.packets_sent;
   for (auto& c : clients_) {
     if (c->kind != ClientKind::kRealtime || c->close_me) continue;
-    c->out.insert(c->out.end(), inject_.begin(), inject_.end());
-    c->out.insert(c->out.end(), packet.begin(), packet.end());
-    while (!c->out.empty()) {
-      const ssize_t n = ::send(c->conn.fd(), c->out.data(), c->out.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (!inject_.empty()) c->out.insert(c->out.end(), inject_.begin(), inject_.end());
+    const std::uint8_t* data = packet_.data();
+    std::size_t size = packet_.size();
+    if (!c->out.empty()) {  // a backlog first, in order (capacity kept from earlier cycles)
+      c->out.insert(c->out.end(), packet_.begin(), packet_.end());
+      data = c->out.data();
+      size = c->out.size();
+    }
+    std::size_t sent = 0;
+    while (sent < size) {
+      const ssize_t n = ::send(c->conn.fd(), data + sent, size - sent, MSG_NOSIGNAL | MSG_DONTWAIT);
       if (n > 0) {
-        c->out.erase(c->out.begin(), c->out.begin() + n);
+        sent += static_cast<std::size_t>(n);
         continue;
       }
-      if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) break;
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) break;
       c->close_me = true;
       break;
+    }
+    if (data == packet_.data()) {
+      if (sent < size) c->out.assign(packet_.begin() + static_cast<std::ptrdiff_t>(sent), packet_.end());
+    } else {
+      c->out.erase(c->out.begin(), c->out.begin() + static_cast<std::ptrdiff_t>(sent));
     }
     if (c->out.size() > kMaxClientBacklog) c->close_me = true;
   }
   inject_.clear();
 }
 
-void Ur5Simulator::tick_loop() {
-  if (options_.realtime_priority > 0 && !set_realtime_priority(options_.realtime_priority)) {
-    std::cerr << "sim ur5: SCHED_FIFO " << options_.realtime_priority << " not permitted; normal scheduling\n";
-  }
-  const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(version_.period_s() * 1e9));
-  timespec next{};
-  clock_gettime(CLOCK_MONOTONIC, &next);
+void Ur5Simulator::tick_loop(std::promise<bool>* fifo_result) {
+  const bool fifo = options_.realtime_priority > 0 && set_realtime_priority(options_.realtime_priority);
+  // SCHED_OTHER sleeps get 50 us of timer slack by default; FIFO threads get none anyway.
+  if (!fifo) set_timer_slack_ns(1);
+  prefault_stack(kTickStackPrefault);
+  fifo_result->set_value(fifo);  // start() returns; the promise is gone after this line
+  const double dt = version_.period_s();
+  const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(dt * 1e9));
+  const std::int64_t spin_ns = static_cast<std::int64_t>(options_.spin_us) * 1000;
+  std::int64_t deadline = monotonic_ns();
   std::int64_t last_wake = 0;
-  while (running_) {
-    next.tv_nsec += period_ns;
-    while (next.tv_nsec >= 1000000000) {
-      next.tv_nsec -= 1000000000;
-      ++next.tv_sec;
-    }
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr) == EINTR) {
-    }
+  while (running_.load(std::memory_order_relaxed)) {
+    deadline += period_ns;
+    sleep_until_ns(deadline, spin_ns);
     const std::int64_t wake = monotonic_ns();
-    std::lock_guard<std::mutex> lock(m_);
-    if (options_.record_periods && last_wake != 0) periods_ns_.push_back(wake - last_wake);
+    {
+      std::lock_guard<PiMutex> lock(m_);
+      step_locked(dt);
+      send_rt_locked();
+      if (options_.record_periods && timing_.work_ns.size() < options_.record_capacity) {
+        if (last_wake != 0) timing_.periods_ns.push_back(wake - last_wake);
+        timing_.late_ns.push_back(wake - deadline);
+        timing_.work_ns.push_back(monotonic_ns() - wake);
+      }
+    }
     last_wake = wake;
-    step_locked(version_.period_s());
-    send_rt_locked();
     // A VM stall longer than a few periods: restart the grid rather than burst to catch up
     // (a real controller does not send a backlog either).
     const std::int64_t now = monotonic_ns();
-    const std::int64_t next_ns = static_cast<std::int64_t>(next.tv_sec) * 1000000000 + next.tv_nsec;
-    if (now - next_ns > 4 * period_ns) {
-      next.tv_sec = static_cast<time_t>(now / 1000000000);
-      next.tv_nsec = static_cast<long>(now % 1000000000);
-    }
+    if (now - deadline > 4 * period_ns) deadline = now;
   }
 }
 
 // ------------------------------------------------------------------------------ scripts
-void Ur5Simulator::handle_script_locked(const std::string& text) {
-  scr::Program prog;
-  try {
-    prog = scr::parse_program(text);
-  } catch (const scr::ScriptError& e) {
+// Parsing happens on the I/O thread outside the state lock (a long program takes a while);
+// this only applies the result.
+void Ur5Simulator::apply_script_locked(scr::Program* parsed, const std::string& parse_error) {
+  if (!parsed) {
     ++counters_.programs_rejected;
-    counters_.last_script_error = e.what();
-    log(std::string("script rejected: ") + e.what());
+    counters_.last_script_error = parse_error;
+    if (options_.verbose) log("script rejected: " + parse_error);
     return;
   }
+  scr::Program& prog = *parsed;
   if (!prog.is_def && prog.statements.size() == 1 && std::holds_alternative<scr::StopL>(prog.statements[0])) {
     ++counters_.stopl_received;
     abort_program_locked("stopl");
     stopping_ = true;
     stop_decel_m_s2_ = std::get<scr::StopL>(prog.statements[0]).a_m_s2;
-    log("stopl(" + std::to_string(stop_decel_m_s2_) + ")");
+    if (options_.verbose) log("stopl(" + std::to_string(stop_decel_m_s2_) + ")");
     return;
   }
   if (robot_mode_ != rt::robot_mode::kRunning || safety_mode_ != rt::safety_mode::kNormal) {
     ++counters_.programs_rejected;
     counters_.last_script_error = std::string("robot not ready: robot mode ") + rt::robot_mode_name(robot_mode_) +
                                   ", safety mode " + rt::safety_mode_name(safety_mode_);
-    log(counters_.last_script_error);
+    if (options_.verbose) log(counters_.last_script_error);
     return;
   }
   ++counters_.programs_received;
@@ -404,11 +557,14 @@ void Ur5Simulator::handle_script_locked(const std::string& text) {
   program_->program = std::move(prog);
   counters_.program_name = program_->program.name;
   counters_.program_moves_done = 0;
-  log("program '" + program_->program.name + "' started (" + std::to_string(program_->program.statements.size()) +
-      " statements)");
+  if (options_.verbose) {
+    log("program '" + program_->program.name + "' started (" + std::to_string(program_->program.statements.size()) +
+        " statements)");
+  }
 }
 
-void Ur5Simulator::handle_script_bytes_locked(Client& c) {
+// Splits a script connection's bytes into programs (`def` ... `end`) and bare lines.
+void Ur5Simulator::collect_scripts_locked(Client& c, std::vector<std::string>& out) {
   std::size_t nl;
   while ((nl = c.in.find('\n')) != std::string::npos) {
     std::string line = c.in.substr(0, nl);
@@ -418,7 +574,7 @@ void Ur5Simulator::handle_script_bytes_locked(Client& c) {
       c.def_text += line + "\n";
       if (line.rfind("end", 0) == 0 && trim(line) == "end") {
         c.collecting_def = false;
-        handle_script_locked(c.def_text);
+        out.push_back(std::move(c.def_text));
         c.def_text.clear();
       }
       continue;
@@ -429,9 +585,9 @@ void Ur5Simulator::handle_script_bytes_locked(Client& c) {
       continue;
     }
     if (trim(line).empty()) continue;
-    handle_script_locked(line + "\n");
+    out.push_back(line + "\n");
   }
-  if (c.in.size() > (1u << 20)) c.close_me = true;  // a megabyte without a newline: garbage
+  if (c.in.size() > (1u << 20) || c.def_text.size() > (16u << 20)) c.close_me = true;  // garbage, not a program
 }
 
 std::string Ur5Simulator::dashboard_reply_locked(const std::string& raw, bool& close_after) {
@@ -500,145 +656,196 @@ std::string Ur5Simulator::dashboard_reply_locked(const std::string& raw, bool& c
 // ------------------------------------------------------------------------------ I/O
 void Ur5Simulator::io_loop() {
   std::vector<pollfd> fds;
+  std::vector<Client*> order;
+  std::vector<std::string> scripts;
   char buf[8192];
-  while (running_) {
+  constexpr int kFixed = 4;  // wake eventfd + three listeners
+  while (running_.load()) {
     fds.clear();
+    order.clear();
+    fds.push_back({wake_fd_, POLLIN, 0});
     fds.push_back({listeners_->rt->fd(), POLLIN, 0});
     fds.push_back({listeners_->secondary->fd(), POLLIN, 0});
     fds.push_back({listeners_->dashboard->fd(), POLLIN, 0});
-    std::vector<Client*> order;
+    // Block until something happens; wake for the earliest delayed dashboard reply, and at
+    // least every 50 ms as a backstop (no periodic wake-ups next to the tick thread).
+    int timeout_ms = 50;
     {
-      std::lock_guard<std::mutex> lock(m_);
+      std::lock_guard<PiMutex> lock(m_);
+      const auto now = std::chrono::steady_clock::now();
       for (auto& c : clients_) {
         fds.push_back({c->conn.fd(), POLLIN, 0});
         order.push_back(c.get());
-      }
-    }
-    ::poll(fds.data(), fds.size(), 2);
-    std::lock_guard<std::mutex> lock(m_);
-    const auto now = std::chrono::steady_clock::now();
-    const ClientKind kinds[3] = {ClientKind::kRealtime, ClientKind::kSecondary, ClientKind::kDashboard};
-    comm::TcpListener* listeners[3] = {listeners_->rt.get(), listeners_->secondary.get(), listeners_->dashboard.get()};
-    for (int l = 0; l < 3; ++l) {
-      if (!(fds[static_cast<std::size_t>(l)].revents & POLLIN)) continue;
-      for (;;) {
-        comm::TcpConnection conn = listeners[l]->accept_pending();
-        if (!conn.is_open()) break;
-        if (kinds[l] != ClientKind::kDashboard && now < refuse_until_) continue;  // closed at once
-        auto c = std::make_unique<Client>();
-        c->kind = kinds[l];
-        c->conn = std::move(conn);
-        if (c->kind == ClientKind::kRealtime) ++counters_.rt_connections_accepted;
-        if (c->kind == ClientKind::kDashboard) {
-          const std::string welcome = std::string(lamina::ur5::dashboard::kWelcome) + "\n";
-          ::send(c->conn.fd(), welcome.data(), welcome.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+        if (!c->replies.empty()) {
+          const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(c->replies.front().due - now).count() + 1;
+          timeout_ms = std::max(0, std::min<int>(timeout_ms, static_cast<int>(wait)));
         }
-        clients_.push_back(std::move(c));
       }
     }
-    for (std::size_t i = 0; i < order.size(); ++i) {
-      Client& c = *order[i];
-      if (!(fds[i + 3].revents & (POLLIN | POLLHUP | POLLERR))) continue;
-      const ssize_t n = ::recv(c.conn.fd(), buf, sizeof buf, MSG_DONTWAIT);
-      if (n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)) {
-        c.close_me = true;
-        continue;
-      }
-      if (n < 0) continue;
-      c.in.append(buf, static_cast<std::size_t>(n));
-      if (c.kind == ClientKind::kDashboard) {
-        std::size_t nl;
-        while ((nl = c.in.find('\n')) != std::string::npos) {
-          const std::string line = c.in.substr(0, nl);
-          c.in.erase(0, nl + 1);
-          bool close_after = false;
-          const std::string r = dashboard_reply_locked(line, close_after);
-          c.replies.push_back({now + reply_delay_, r + "\n", close_after});
+    ::poll(fds.data(), fds.size(), timeout_ms);
+    if (fds[0].revents & POLLIN) {
+      std::uint64_t drained;
+      [[maybe_unused]] const ssize_t n = ::read(wake_fd_, &drained, sizeof drained);
+    }
+    scripts.clear();
+    {
+      std::lock_guard<PiMutex> lock(m_);
+      const auto now = std::chrono::steady_clock::now();
+      const ClientKind kinds[3] = {ClientKind::kRealtime, ClientKind::kSecondary, ClientKind::kDashboard};
+      comm::TcpListener* listeners[3] = {listeners_->rt.get(), listeners_->secondary.get(), listeners_->dashboard.get()};
+      for (int l = 0; l < 3; ++l) {
+        if (!(fds[static_cast<std::size_t>(l + 1)].revents & POLLIN)) continue;
+        for (;;) {
+          comm::TcpConnection conn = listeners[l]->accept_pending();
+          if (!conn.is_open()) break;
+          if (kinds[l] != ClientKind::kDashboard && now < refuse_until_) continue;  // closed at once
+          auto c = std::make_unique<Client>();
+          c->kind = kinds[l];
+          c->conn = std::move(conn);
+          if (c->kind == ClientKind::kRealtime) ++counters_.rt_connections_accepted;
+          if (c->kind == ClientKind::kDashboard) {
+            const std::string welcome = std::string(lamina::ur5::dashboard::kWelcome) + "\n";
+            ::send(c->conn.fd(), welcome.data(), welcome.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+          }
+          clients_.push_back(std::move(c));
         }
-        if (c.in.size() > 65536) c.close_me = true;
-      } else {
-        handle_script_bytes_locked(c);
+      }
+      for (std::size_t i = 0; i < order.size(); ++i) {
+        Client& c = *order[i];
+        if (!(fds[i + kFixed].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+        const ssize_t n = ::recv(c.conn.fd(), buf, sizeof buf, MSG_DONTWAIT);
+        if (n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)) {
+          c.close_me = true;
+          continue;
+        }
+        if (n < 0) continue;
+        c.in.append(buf, static_cast<std::size_t>(n));
+        if (c.kind == ClientKind::kDashboard) {
+          std::size_t nl;
+          while ((nl = c.in.find('\n')) != std::string::npos) {
+            const std::string line = c.in.substr(0, nl);
+            c.in.erase(0, nl + 1);
+            bool close_after = false;
+            const std::string r = dashboard_reply_locked(line, close_after);
+            c.replies.push_back({now + reply_delay_, r + "\n", close_after});
+          }
+          if (c.in.size() > 65536) c.close_me = true;
+        } else {
+          collect_scripts_locked(c, scripts);
+        }
       }
     }
-    for (auto& c : clients_) {
-      while (!c->replies.empty() && c->replies.front().due <= now && !c->close_me) {
-        const auto& r = c->replies.front();
-        ::send(c->conn.fd(), r.text.data(), r.text.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
-        if (r.close_after) c->close_me = true;
-        c->replies.pop_front();
+    // Parse outside the lock, then apply in arrival order (a stopl after a program stays after).
+    for (const auto& text : scripts) {
+      std::optional<scr::Program> parsed;
+      std::string error;
+      try {
+        parsed = scr::parse_program(text);
+      } catch (const scr::ScriptError& e) {
+        error = e.what();
       }
+      std::lock_guard<PiMutex> lock(m_);
+      apply_script_locked(parsed ? &*parsed : nullptr, error);
     }
-    clients_.erase(std::remove_if(clients_.begin(), clients_.end(), [](const auto& c) { return c->close_me; }),
-                   clients_.end());
-    counters_.rt_clients = static_cast<std::uint64_t>(std::count_if(
-        clients_.begin(), clients_.end(), [](const auto& c) { return c->kind == ClientKind::kRealtime; }));
+    std::vector<std::unique_ptr<Client>> closed;  // destroyed (closed) outside the lock
+    {
+      std::lock_guard<PiMutex> lock(m_);
+      const auto now = std::chrono::steady_clock::now();
+      for (auto& c : clients_) {
+        while (!c->replies.empty() && c->replies.front().due <= now && !c->close_me) {
+          const auto& r = c->replies.front();
+          ::send(c->conn.fd(), r.text.data(), r.text.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+          if (r.close_after) c->close_me = true;
+          c->replies.pop_front();
+        }
+      }
+      for (auto& c : clients_) {
+        if (c->close_me) closed.push_back(std::move(c));
+      }
+      clients_.erase(std::remove(clients_.begin(), clients_.end(), nullptr), clients_.end());
+      counters_.rt_clients = static_cast<std::uint64_t>(std::count_if(
+          clients_.begin(), clients_.end(), [](const auto& c) { return c->kind == ClientKind::kRealtime; }));
+    }
   }
 }
 
 // ------------------------------------------------------------------------------ API
 SimSnapshot Ur5Simulator::snapshot() const {
-  std::lock_guard<std::mutex> lock(m_);
+  std::lock_guard<PiMutex> lock(m_);
   SimSnapshot s = counters_;
+  s.textmsgs.reserve(textmsg_count_);
+  for (std::size_t n = 0; n < textmsg_count_; ++n) {
+    s.textmsgs.push_back(textmsgs_[(textmsg_next_ + kMaxTextmsgs - textmsg_count_ + n) % kMaxTextmsgs]);
+  }
   s.controller_time_s = time_s_;
   s.tcp_position_m = p_m_;
   s.tcp_rotvec_rad = rotation_to_rotvec(R_);
   s.tcp_velocity_m_s = v_m_s_;
-  s.tcp_force_n = grinding_ ? grinding_->force_robot_n() : Eigen::Vector3d::Zero();
+  s.tcp_force_n = force_n_;
   s.robot_mode = robot_mode_;
   s.safety_mode = safety_mode_;
   s.program_running = program_ != nullptr;
   if (grinding_) {
-    s.removed_voxels = grinding_->removed_voxels();
-    s.removed_mass_mg = grinding_->removed_mass_mg();
+    const auto g = grinding_->output();
+    s.removed_voxels = g.removed_voxels;
+    s.removed_mass_mg = g.removed_mass_mg;
   }
   return s;
 }
 
 std::optional<rt::RtState> Ur5Simulator::sent_state(double time_s) const {
-  std::lock_guard<std::mutex> lock(m_);
-  for (auto it = sent_.rbegin(); it != sent_.rend(); ++it) {
-    if (it->time_s == time_s) return *it;
+  std::lock_guard<PiMutex> lock(m_);
+  for (std::size_t n = 1; n <= sent_count_; ++n) {
+    const auto& s = sent_[(sent_next_ + kMaxSentHistory - n) % kMaxSentHistory];
+    if (s.time_s == time_s) return s;
   }
   return std::nullopt;
 }
 
 std::vector<std::int64_t> Ur5Simulator::periods_ns() const {
-  std::lock_guard<std::mutex> lock(m_);
-  return periods_ns_;
+  std::lock_guard<PiMutex> lock(m_);
+  return timing_.periods_ns;
+}
+
+TickTiming Ur5Simulator::tick_timing() const {
+  std::lock_guard<PiMutex> lock(m_);
+  return timing_;
 }
 
 void Ur5Simulator::drop_connections(std::chrono::milliseconds refuse_for) {
-  std::lock_guard<std::mutex> lock(m_);
+  std::lock_guard<PiMutex> lock(m_);
   refuse_until_ = std::chrono::steady_clock::now() + refuse_for;
   for (auto& c : clients_) {
     if (c->kind == ClientKind::kDashboard) continue;
     c->close_me = true;
     c->conn.shutdown();  // the peer sees it at once; the I/O thread frees the client
   }
+  wake_io();
 }
 
 void Ur5Simulator::stall_stream(std::chrono::milliseconds duration) {
-  std::lock_guard<std::mutex> lock(m_);
+  std::lock_guard<PiMutex> lock(m_);
   stall_until_ = std::chrono::steady_clock::now() + duration;
 }
 
 void Ur5Simulator::corrupt_next_packets(int count) {
-  std::lock_guard<std::mutex> lock(m_);
+  std::lock_guard<PiMutex> lock(m_);
   corrupt_count_ += count;
 }
 
 void Ur5Simulator::inject_stream_bytes(const std::vector<std::uint8_t>& bytes) {
-  std::lock_guard<std::mutex> lock(m_);
+  std::lock_guard<PiMutex> lock(m_);
   inject_.insert(inject_.end(), bytes.begin(), bytes.end());
 }
 
 void Ur5Simulator::set_dashboard_reply_delay(std::chrono::milliseconds delay) {
-  std::lock_guard<std::mutex> lock(m_);
+  std::lock_guard<PiMutex> lock(m_);
   reply_delay_ = delay;
+  wake_io();
 }
 
 void Ur5Simulator::trigger_protective_stop(const std::string& why) {
-  std::lock_guard<std::mutex> lock(m_);
+  std::lock_guard<PiMutex> lock(m_);
   if (safety_mode_ == rt::safety_mode::kProtectiveStop) return;
   safety_mode_ = rt::safety_mode::kProtectiveStop;
   pstop_time_s_ = time_s_;
@@ -648,9 +855,10 @@ void Ur5Simulator::trigger_protective_stop(const std::string& why) {
 }
 
 std::optional<imaging::Volume> Ur5Simulator::remaining_volume() const {
-  std::lock_guard<std::mutex> lock(m_);
   if (!grinding_) return std::nullopt;
-  return grinding_->volume();
+  // Not under m_: the copy takes a while and the tick must not wait for it.
+  if (!grinding_->wait_idle(std::chrono::seconds(10))) throw std::runtime_error("grinding thread did not catch up within 10 s");
+  return grinding_->copy_volume();
 }
 
 }  // namespace lamina::sim::ur5

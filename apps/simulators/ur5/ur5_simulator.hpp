@@ -9,6 +9,14 @@
 // power off and protective stops are modelled. Given a volume it grinds it (grinding_model.hpp)
 // and reports the grinding force in the TCP force field. Fault knobs drop, stall or corrupt the
 // stream and delay dashboard replies. Binds 127.0.0.1 only by default; ports 0 are ephemeral.
+//
+// Threads: the tick thread runs the controller cycle on absolute CLOCK_MONOTONIC deadlines
+// (optionally SCHED_FIFO, with a final spin), doing only bounded, allocation-free work: motion,
+// IK, packet encoding, non-blocking sends. The grinding model runs on its own thread, fed the
+// swept segments through a lock-free queue; a packet carries the force of the latest cycle it
+// has finished (normally the previous one). The I/O thread accepts, reads and parses scripts
+// (outside the state lock) and answers the dashboard. State shared with the tick is under a
+// priority-inheriting mutex held only briefly.
 #pragma once
 
 #include <Eigen/Core>
@@ -17,6 +25,7 @@
 #include <chrono>
 #include <cstdint>
 #include <deque>
+#include <future>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -25,6 +34,7 @@
 #include <vector>
 
 #include "grinding_model.hpp"
+#include "realtime.hpp"
 #include "lamina/ur5/rt/rt_packet.hpp"
 #include "lamina/urscript/urscript.hpp"
 #include "ur5_kinematics.hpp"
@@ -35,9 +45,6 @@ namespace lamina::sim::ur5 {
 // (so the phantom's anatomy, centred near (12.5, -20, 35) mm in I, lies in the UR5's workspace
 // in front of the base). Real runs pass the registration's T_robot_image.
 Eigen::Matrix4d default_T_robot_image_mm();
-
-// SCHED_FIFO for the calling thread; false (and nothing changed) when not permitted.
-bool set_realtime_priority(int priority);
 
 struct SimOptions {
   std::string version = "5.11";
@@ -56,8 +63,12 @@ struct SimOptions {
   double protective_stop_decel_m_s2 = 5.0;
   // Time the dashboard's power on / brake release take to reach IDLE / RUNNING.
   double power_transition_s = 0.1;
-  bool record_periods = false;  // keep every tick's period (benchmark)
+  bool record_periods = false;  // keep every tick's period, lateness and work time (benchmark)
+  std::size_t record_capacity = std::size_t{1} << 19;  // ticks kept (preallocated: 17 min at 500 Hz)
   int realtime_priority = 0;    // SCHED_FIFO priority of the tick thread (0: normal scheduling)
+  // Wake this long before each deadline and spin to it (0: sleep only). Costs that much CPU per
+  // cycle; absorbs the sleep's wake-up latency when it is shorter than this.
+  int spin_us = 0;
   bool verbose = false;         // textmsg and events to stderr
 };
 
@@ -81,20 +92,39 @@ struct SimSnapshot {
   std::uint64_t dashboard_commands = 0;
   std::uint64_t removed_voxels = 0;
   double removed_mass_mg = 0;
-  std::vector<std::string> textmsgs;
+  // Cycles whose swept segment found the grinding queue full and was merged into the next one.
+  std::uint64_t grinding_overruns = 0;
+  std::vector<std::string> textmsgs;  // the last kMaxTextmsgs, oldest first
   std::string last_script_error;
+};
+
+// Per-tick timing, when SimOptions::record_periods is set (CLOCK_MONOTONIC, ns).
+struct TickTiming {
+  std::vector<std::int64_t> periods_ns;  // wake-up to wake-up
+  std::vector<std::int64_t> late_ns;     // wake-up minus deadline
+  std::vector<std::int64_t> work_ns;     // wake-up to the packet sent (lock wait included)
+};
+
+struct RealtimeStatus {
+  bool requested_fifo = false;
+  bool fifo = false;  // the tick thread runs SCHED_FIFO
+  int spin_us = 0;
 };
 
 class Ur5Simulator {
  public:
+  static constexpr std::size_t kMaxTextmsgs = 1000;
+
   // Throws std::invalid_argument for bad options, comm::TcpError when a port cannot be bound.
   explicit Ur5Simulator(SimOptions options);
   ~Ur5Simulator();
   Ur5Simulator(const Ur5Simulator&) = delete;
   Ur5Simulator& operator=(const Ur5Simulator&) = delete;
 
+  // Starts the threads; returns once the tick thread has set its scheduling (see realtime()).
   void start();
-  void stop() noexcept;
+  void stop() noexcept;  // idempotent; finishes the grinding of every cycle already run
+  RealtimeStatus realtime() const { return realtime_; }
 
   std::uint16_t rt_port() const { return rt_port_; }
   std::uint16_t secondary_port() const { return secondary_port_; }
@@ -108,6 +138,7 @@ class Ur5Simulator {
   std::optional<lamina::ur5::rt::RtState> sent_state(double time_s) const;
   // Tick-to-tick periods (ns) since start, when record_periods is set.
   std::vector<std::int64_t> periods_ns() const;
+  TickTiming tick_timing() const;
 
   // --- Fault knobs (thread-safe).
   // Closes every real-time and script connection; new ones are refused (accepted and closed
@@ -123,21 +154,24 @@ class Ur5Simulator {
   void set_dashboard_reply_delay(std::chrono::milliseconds delay);
   void trigger_protective_stop(const std::string& why);
 
-  // The volume as ground so far (a copy, taken under the lock); nullopt without a volume.
+  // The volume as ground by every cycle run so far (waits for the grinding thread to catch up,
+  // then copies); nullopt without a volume.
   std::optional<imaging::Volume> remaining_volume() const;
 
  private:
   struct Client;
   struct RunningProgram;
-  void tick_loop();
+  class GrindingWorker;
+  void tick_loop(std::promise<bool>* fifo_result);
   void io_loop();
   void step_locked(double dt);
   void step_program_locked(double dt);
   void decelerate_locked(double a, double dt);
   void apply_motion_locked(double dt);
   void abort_program_locked(const std::string& why);
-  void handle_script_locked(const std::string& text);
-  void handle_script_bytes_locked(Client& c);
+  void apply_script_locked(lamina::urscript::Program* parsed, const std::string& parse_error);
+  void collect_scripts_locked(Client& c, std::vector<std::string>& out);
+  void wake_io() noexcept;
   std::string dashboard_reply_locked(const std::string& command, bool& close_after);
   void fill_state_locked(lamina::ur5::rt::RtState& s) const;
   void send_rt_locked();
@@ -150,10 +184,12 @@ class Ur5Simulator {
   struct Listeners;
   std::unique_ptr<Listeners> listeners_;
 
-  mutable std::mutex m_;
+  mutable PiMutex m_;
   std::vector<std::unique_ptr<Client>> clients_;
   std::atomic<bool> running_{false};
   std::thread tick_thread_, io_thread_;
+  int wake_fd_ = -1;  // eventfd: stop() and knobs wake the I/O thread's poll
+  RealtimeStatus realtime_;
 
   // Arm state (under m_).
   double time_s_ = 0;
@@ -172,10 +208,21 @@ class Ur5Simulator {
   std::unique_ptr<RunningProgram> program_;
   bool stopping_ = false;
   double stop_decel_m_s2_ = 0;
-  std::unique_ptr<GrindingModel> grinding_;
+  std::unique_ptr<GrindingWorker> grinding_;
+  Eigen::Vector3d grind_from_m_ = Eigen::Vector3d::Zero();  // burr centre at the start of this cycle
+  Eigen::Vector3d force_n_ = Eigen::Vector3d::Zero();       // the force the packets report
+  bool grind_pending_ = false;  // a cycle that found the grinding queue full
+  Eigen::Vector3d grind_pending_from_m_ = Eigen::Vector3d::Zero();
+  double grind_dt_pending_ = 0;
   SimSnapshot counters_;
-  std::deque<lamina::ur5::rt::RtState> sent_;
-  std::vector<std::int64_t> periods_ns_;
+  std::vector<std::string> textmsgs_;  // ring of kMaxTextmsgs
+  std::size_t textmsg_next_ = 0, textmsg_count_ = 0;
+  // Preallocated per-tick buffers: the tick allocates nothing.
+  lamina::ur5::rt::RtState state_;
+  std::vector<std::uint8_t> packet_;
+  std::vector<lamina::ur5::rt::RtState> sent_;  // ring of kMaxSentHistory states
+  std::size_t sent_next_ = 0, sent_count_ = 0;
+  TickTiming timing_;
   // Fault state.
   std::chrono::steady_clock::time_point refuse_until_{};
   std::chrono::steady_clock::time_point stall_until_{};
