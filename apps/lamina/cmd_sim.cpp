@@ -5,6 +5,7 @@
 #include <time.h>
 
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -42,6 +43,9 @@ struct SimCli {
   int stall_for_ms = 0;
   double corrupt_every_s = 0;
   int reply_delay_ms = 0;
+  int rt_priority = 80;  // the tick thread's SCHED_FIFO priority (0: normal scheduling)
+  int spin_us = 200;  // measured: removes most of this VM's wake-up latency (docs/BENCHMARKS.md)
+  bool no_mlock = false;
   bool verbose = false;
 };
 
@@ -82,6 +86,26 @@ int run_sim(const SimCli& c) {
     }
     for (int i = 0; i < 16; ++i) o.T_robot_image_mm(i / 4, i % 4) = c.T_robot_image[static_cast<std::size_t>(i)];
   }
+  // Checked before anything starts: a wrong path found at exit would lose the whole run.
+  if (!c.save_volume.empty()) {
+    if (c.volume_path.empty() && !c.phantom) {
+      std::cerr << "error: --save-volume needs --phantom or --volume\n";
+      return 2;
+    }
+    try {
+      volume::format_from_path(c.save_volume);
+    } catch (const std::exception& e) {
+      std::cerr << "error: --save-volume: " << e.what() << "\n";
+      return 2;
+    }
+    const auto parent = std::filesystem::absolute(c.save_volume).parent_path();
+    if (!std::filesystem::is_directory(parent)) {
+      std::cerr << "error: --save-volume: folder " << parent.string() << " does not exist\n";
+      return 2;
+    }
+  }
+  o.realtime_priority = c.rt_priority;
+  o.spin_us = c.spin_us;
   if (!c.volume_path.empty()) {
     o.volume = std::make_shared<imaging::Volume>(volume::load_volume(c.volume_path));
   } else if (c.phantom) {
@@ -96,13 +120,28 @@ int run_sim(const SimCli& c) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
   }
+  // Locked memory and SCHED_FIFO are what a controller loop wants; without the privileges the
+  // simulator still runs, and says so here rather than failing or staying silent.
+  bool memory_locked = false;
+  if (!c.no_mlock) {
+    std::string why;
+    memory_locked = sim::ur5::lock_process_memory(&why);
+    if (!memory_locked) std::cerr << "sim ur5: mlockall not permitted (" << why << "); memory may page-fault\n";
+  }
   sigset_t set;
   sigemptyset(&set);
   sigaddset(&set, SIGINT);
   sigaddset(&set, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &set, nullptr);  // before the simulator's threads exist
   simulator->start();
+  const auto rt_status = simulator->realtime();
+  if (rt_status.requested_fifo && !rt_status.fifo) {
+    std::cerr << "sim ur5: SCHED_FIFO " << c.rt_priority << " not permitted; the tick thread runs with normal scheduling\n";
+  }
   std::cout << nlohmann::json{{"rt_port", simulator->rt_port()},
+                              {"sched_fifo", rt_status.fifo},
+                              {"mlockall", memory_locked},
+                              {"spin_us", rt_status.spin_us},
                               {"secondary_port", simulator->secondary_port()},
                               {"dashboard_port", simulator->dashboard_port()},
                               {"version", simulator->version().to_string()},
@@ -133,15 +172,15 @@ int run_sim(const SimCli& c) {
       stalled = true;
     }
   }
+  simulator->stop();  // the grinding thread has finished every cycle run
   const auto snap = simulator->snapshot();
-  simulator->stop();
   int rc = 0;
   if (!c.save_volume.empty()) {
-    if (auto v = simulator->remaining_volume()) {
-      volume::save_volume(*v, c.save_volume);
-    } else {
-      std::cerr << "error: --save-volume needs --phantom or --volume\n";
-      rc = 2;
+    try {
+      if (auto v = simulator->remaining_volume()) volume::save_volume(*v, c.save_volume);
+    } catch (const std::exception& e) {
+      std::cerr << "error: --save-volume: " << e.what() << "\n";
+      rc = 1;
     }
   }
   std::cout << nlohmann::json{{"packets_sent", snap.packets_sent},
@@ -150,6 +189,7 @@ int run_sim(const SimCli& c) {
                               {"stopl_received", snap.stopl_received},
                               {"removed_voxels", snap.removed_voxels},
                               {"removed_mass_mg", snap.removed_mass_mg},
+                              {"grinding_overruns", snap.grinding_overruns},
                               {"controller_time_s", snap.controller_time_s}}
                    .dump()
             << std::endl;
@@ -187,6 +227,11 @@ void add_sim_command(CLI::App& app, Action& action) {
   ur5->add_option("--stall-for-ms", c->stall_for_ms, "... for this long");
   ur5->add_option("--corrupt-every-s", c->corrupt_every_s, "fault: corrupt one packet periodically");
   ur5->add_option("--reply-delay-ms", c->reply_delay_ms, "fault: delay every dashboard reply");
+  ur5->add_option("--rt-priority", c->rt_priority, "SCHED_FIFO priority of the 500/125 Hz tick thread (0: normal scheduling)")
+      ->check(CLI::Range(0, 99));
+  ur5->add_option("--spin-us", c->spin_us, "wake this long before each cycle's deadline and spin to it (0: sleep only)")
+      ->check(CLI::Range(0, 1000));
+  ur5->add_flag("--no-mlock", c->no_mlock, "do not lock the process memory (mlockall)");
   ur5->add_flag("--verbose", c->verbose, "log textmsg and events to stderr");
   ur5->callback([&action, c] {
     action = [c] { return run_sim(*c); };
