@@ -35,6 +35,7 @@ struct BenchUr5Options {
   std::string version = "5.11";
   int domain = -1;
   int realtime_priority = 0;
+  int spin_us = 0;
   bool grind = false;  // the simulator grinds the phantom during phase 2 (grinding model in the loop)
 };
 
@@ -147,6 +148,21 @@ std::string grinding_program(const imaging::PhantomModel& phantom, double grind_
   return urscript::generate_program(w, o);
 }
 
+// Percentiles of plain durations (us), for the tick's lateness and work.
+struct Percentiles {
+  double p50_us = 0, p99_us = 0, max_us = 0;
+};
+Percentiles percentiles(std::vector<std::int64_t> ns) {
+  Percentiles p;
+  if (ns.empty()) return p;
+  std::sort(ns.begin(), ns.end());
+  auto at = [&](double q) { return static_cast<double>(ns[std::min(ns.size() - 1, static_cast<std::size_t>(q * static_cast<double>(ns.size() - 1)))]) * 1e-3; };
+  p.p50_us = at(0.5);
+  p.p99_us = at(0.99);
+  p.max_us = at(1.0);
+  return p;
+}
+
 void print_stats(const char* name, const JitterStats& s) {
   std::printf("  %-22s n=%zu mean period %.1f us | |period-nominal| p50 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us"
               " | stalls >5 ms: %zu | p99 without stalls %.1f us\n",
@@ -161,6 +177,7 @@ int run_bench(const BenchUr5Options& o) {
   so.start_running = true;
   so.record_periods = true;
   so.realtime_priority = o.realtime_priority;
+  so.spin_us = o.spin_us;
   std::unique_ptr<imaging::PhantomModel> phantom;
   if (o.grind) {
     imaging::PhantomOptions po;
@@ -173,20 +190,30 @@ int run_bench(const BenchUr5Options& o) {
 
   std::printf("lamina bench ur5: %.1f s per phase, controller %s (%.0f Hz), %u CPUs\n", o.duration_s, o.version.c_str(),
               1.0 / period, std::thread::hardware_concurrency());
-  std::printf("scheduling: %s\n", o.realtime_priority > 0 ? "SCHED_FIFO (idle loop and simulator tick thread)" : "SCHED_OTHER");
+  bool memory_locked = false;
+  std::string mlock_why = "not requested";
+  if (o.realtime_priority > 0) memory_locked = sim::ur5::lock_process_memory(&mlock_why);
+  std::printf("scheduling: %s; mlockall: %s; simulator spin before deadline: %d us\n",
+              o.realtime_priority > 0 ? "SCHED_FIFO requested (idle loop and simulator tick thread)" : "SCHED_OTHER",
+              memory_locked ? "yes" : mlock_why.c_str(), o.spin_us);
   std::printf("phase 1: idle clock_nanosleep loop at %.1f ms (baseline)\n", period * 1e3);
   std::vector<std::int64_t> idle_periods;
+  bool idle_fifo = false;
   std::thread idle_thread([&] {
-    if (o.realtime_priority > 0) sim::ur5::set_realtime_priority(o.realtime_priority);
+    if (o.realtime_priority > 0) idle_fifo = sim::ur5::set_realtime_priority(o.realtime_priority);
     idle_periods = idle_sleep_loop(period, o.duration_s);
   });
   idle_thread.join();
   const auto idle = jitter(idle_periods, period);
+  if (o.realtime_priority > 0 && !idle_fifo) std::printf("  SCHED_FIFO not permitted for the idle loop: normal scheduling\n");
 
   std::printf("phase 2: simulator -> ur5_adapter -> DDS RobotState reader%s\n",
               o.grind ? ", the simulator grinding the phantom (program on 30002)" : "");
   sim::ur5::Ur5Simulator simulator(so);
   simulator.start();
+  if (o.realtime_priority > 0 && !simulator.realtime().fifo) {
+    std::printf("  SCHED_FIFO not permitted for the simulator's tick thread: normal scheduling\n");
+  }
   const int domain = resolve_domain(o.domain) > 0 ? resolve_domain(o.domain) : 1 + static_cast<int>(getpid() % 200);
   const std::string timing = (std::filesystem::temp_directory_path() / ("lamina_bench_ur5_" + std::to_string(getpid()) + ".json")).string();
   const std::string prefix = "lamina/bench/ur5_" + std::to_string(getpid());
@@ -220,7 +247,8 @@ int run_bench(const BenchUr5Options& o) {
     received = counter.count.load();
   }
   const auto snap = simulator.snapshot();
-  const auto sim_stats = jitter(simulator.periods_ns(), period);
+  const auto ticks = simulator.tick_timing();
+  const auto sim_stats = jitter(ticks.periods_ns, period);
   simulator.stop();
   nlohmann::json lat;
   std::ifstream(timing) >> lat;
@@ -229,6 +257,10 @@ int run_bench(const BenchUr5Options& o) {
   std::printf("results:\n");
   print_stats("idle sleep loop", idle);
   print_stats("simulator ticks", sim_stats);
+  const auto late = percentiles(ticks.late_ns), work = percentiles(ticks.work_ns);
+  std::printf("  simulator tick: wake-up after deadline p50 %.1f us, p99 %.1f us, max %.1f us | work per tick"
+              " (lock, step, encode, send) p50 %.1f us, p99 %.1f us, max %.1f us\n",
+              late.p50_us, late.p99_us, late.max_us, work.p50_us, work.p99_us, work.max_us);
   std::printf("  ratios sim/idle: p99 %.2f, p99 without stalls %.2f, stalls %zu vs %zu\n",
               idle.p99_us > 0 ? sim_stats.p99_us / idle.p99_us : 0.0,
               idle.p99_us_without_stalls > 0 ? sim_stats.p99_us_without_stalls / idle.p99_us_without_stalls : 0.0,
@@ -241,9 +273,9 @@ int run_bench(const BenchUr5Options& o) {
   print_lat("decode + convert + publish:", lat["decode_publish"]);
   print_lat("receive -> published (+hand-off):", lat["receive_to_published"]);
   if (o.grind) {
-    std::printf("  grinding: %llu voxels removed, %.1f mg, program %s at the end\n",
+    std::printf("  grinding: %llu voxels removed, %.1f mg, program %s at the end, %llu cycles merged (queue full)\n",
                 static_cast<unsigned long long>(snap.removed_voxels), snap.removed_mass_mg,
-                snap.program_running ? "still running" : "ended");
+                snap.program_running ? "still running" : "ended", static_cast<unsigned long long>(snap.grinding_overruns));
   }
   std::printf("  packets sent %llu, states read by the DDS reader %llu, bad packets %llu\n",
               static_cast<unsigned long long>(snap.packets_sent), static_cast<unsigned long long>(received),
@@ -268,6 +300,8 @@ void add_bench_ur5_command(CLI::App& app, Action& action) {
   ur5->add_option("--rt-priority", o->realtime_priority,
                   "SCHED_FIFO priority for the idle loop and the simulator tick thread (0: normal scheduling)")
       ->check(CLI::Range(0, 99));
+  ur5->add_option("--spin-us", o->spin_us, "simulator: wake this long before each deadline and spin (0: sleep only)")
+      ->check(CLI::Range(0, 900));
   ur5->add_flag("--grind", o->grind, "the simulator grinds the phantom during phase 2 (grinding model in the loop)");
   ur5->callback([&action, o] {
     action = [o] { return run_bench(*o); };
