@@ -111,6 +111,29 @@ TEST(Grinding, ForceGrowsWithRemovalRateAndDensityAndPushesBack) {
   EXPECT_LT(g.force_robot_n().norm(), 1e-3);
 }
 
+// A slow plunge into dense bone: voxel centres enter the ball in bursts (whole rings at once),
+// but the force follows the continuous removal rate pi r^2 v rho k_f instead of spiking (per-cycle
+// voxel counting gave peaks of several times the steady force here, above a 150 N protective stop).
+TEST(Grinding, SlowPlungeForceHasNoVoxelSpikes) {
+  GrindingParams p;
+  GrindingModel g(slab(1400), T_robot_image(), p);
+  const double dt = 0.002, speed_mm_s = 2.0;
+  Eigen::Vector3d prev = robot_m({10.1, 10.2, 13.0});  // 1.5 mm above the surface at z = 10 (less r_b)
+  double peak = 0, last = 0;
+  for (int n = 1; n * dt * speed_mm_s <= 8.0; ++n) {
+    const Eigen::Vector3d now = robot_m({10.1, 10.2, 13.0 - n * dt * speed_mm_s});
+    g.step(prev, now, dt);
+    prev = now;
+    peak = std::max(peak, g.force_robot_n().norm());
+    last = g.force_robot_n().norm();
+  }
+  const double continuous = M_PI * 1.5 * 1.5 * speed_mm_s * 2.4 * p.force_gain_n_per_mg_s;  // fully immersed
+  std::cout << "plunge at 2 mm/s into 1400 HU: peak " << peak << " N, end " << last << " N, continuous " << continuous << " N\n";
+  EXPECT_NEAR(last, continuous, 0.2 * continuous);
+  EXPECT_LT(peak, 1.3 * continuous);
+  EXPECT_GT(g.force_robot_n().z(), 0.0) << "pushes the burr back up";
+}
+
 TEST(Kinematics, InverseTracksForward) {
   lamina::sim::ur5::Joints q = {0.1, -1.4, 1.6, -1.8, -1.57, 0.2};
   const Eigen::Isometry3d want = lamina::sim::ur5::forward_kinematics(q);

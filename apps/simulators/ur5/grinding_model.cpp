@@ -75,7 +75,25 @@ void GrindingModel::step(const Eigen::Vector3d& prev_m, const Eigen::Vector3d& n
   Eigen::Vector3d sum_mm = Eigen::Vector3d::Zero();
   remove_capsule(a, b, mass_mg, sum_mm);
   removed_mass_mg_ += mass_mg;
-  last_rate_mg_s_ = mass_mg / dt;
+  // Removal rate = mass removed per mm of travel, averaged over the last voxel size of travel,
+  // times this cycle's feed. Mass per cycle comes in bursts (at 2 mm/s a burr crosses a 0.5 mm
+  // voxel in 0.25 s, and a whole ring of voxel centres enters it in one cycle), which through the
+  // 20 ms lag alone would give force spikes far above the steady value, enough to trip the
+  // protective stop. A burr that does not move removes nothing: rate 0 at once.
+  const double travel_mm = (b - a).norm();
+  const double window_travel_mm = volume_->spacing_mm().maxCoeff();
+  history_[history_next_] = {travel_mm, mass_mg, dt};
+  history_next_ = (history_next_ + 1) % history_.size();
+  history_count_ = std::min(history_count_ + 1, history_.size());
+  double travel = 0, mass = 0, time = 0;
+  for (std::size_t n = 1; n <= history_count_ && travel < window_travel_mm; ++n) {
+    const Cycle& c = history_[(history_next_ + history_.size() - n) % history_.size()];
+    if (n > 1 && time + c.dt > kMaxRateWindowS + 1e-12) break;
+    travel += c.travel_mm;
+    mass += c.mass_mg;
+    time += c.dt;
+  }
+  last_rate_mg_s_ = travel > 0 ? (mass / travel) * (travel_mm / dt) : 0.0;
   if (mass_mg > 0) {
     const Eigen::Vector3d centroid_image = sum_mm / mass_mg;
     const Eigen::Vector3d away_image = b - centroid_image;

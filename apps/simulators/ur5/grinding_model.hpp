@@ -1,16 +1,21 @@
 // The simulator's bone-removal and force model (README "Grinding model"): the burr is a ball of
 // radius r_b centred on the TCP. Every control cycle the ball swept from the previous to the
 // current TCP position (the capsule of radius r_b around that segment) removes the bone voxels
-// (HU > bone_threshold_hu) whose centres it covers, setting them to removed_value_hu. The removed mass rate
-//     Q_m = sum_removed rho(HU_v) * V_voxel / dt,   rho(HU) = clamp(1 + HU/1000, 0, 3) mg/mm^3
-// drives the force magnitude through a first-order lag (the burr's cutting is not instantaneous)
+// (HU > bone_threshold_hu) whose centres it covers, setting them to removed_value_hu. The removal
+// rate is the mass removed per mm of travel, averaged over the last voxel size of travel (at most
+// 1 s back), times this cycle's feed speed, so that voxel bursts do not turn into force spikes:
+//     Q_m = (M_w / L_w) * |dp| / dt,   M_w = sum_removed rho(HU_v) * V_voxel over the window,
+//     L_w = travel in the window (>= max spacing),   rho(HU) = clamp(1 + HU/1000, 0, 3) mg/mm^3;
+// Q_m drives the force magnitude through a first-order lag (the burr's cutting is not instantaneous)
 //     tau dF/dt = k_f * Q_m - F,
 // directed from the centroid of the removed voxels towards the burr centre (the bone pushes the
-// tool back), expressed in the robot base frame R. No removal: the target force is zero.
+// tool back), expressed in the robot base frame R. A burr that does not move, or has moved a voxel
+// size through nothing but soft tissue, has a target force of zero.
 #pragma once
 
 #include <Eigen/Core>
 
+#include <array>
 #include <cstdint>
 #include <memory>
 
@@ -45,6 +50,12 @@ class GrindingModel {
   void remove_capsule(const Eigen::Vector3d& a_image_mm, const Eigen::Vector3d& b_image_mm, double& mass_mg,
                       Eigen::Vector3d& weighted_sum_image_mm);
 
+  static constexpr double kMaxRateWindowS = 1.0;
+  struct Cycle {
+    double travel_mm = 0, mass_mg = 0, dt = 0;
+  };
+  std::array<Cycle, 2048> history_{};  // 1 s at up to 2 kHz
+  std::size_t history_next_ = 0, history_count_ = 0;
   std::shared_ptr<imaging::Volume> volume_;
   Eigen::Matrix3d R_robot_image_;
   Eigen::Vector3d t_robot_image_mm_;
