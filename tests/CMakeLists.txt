@@ -47,6 +47,15 @@ target_include_directories(lamina_ur5_dds_tests PRIVATE dds)
 target_link_libraries(lamina_ur5_dds_tests PRIVATE lamina::core_dds lamina::ur5_adapter_component lamina::ur5_sim
                       lamina_test_support GTest::gtest_main lamina::warnings)
 gtest_discover_tests(lamina_ur5_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS "dds;ur5")
+# The real `lamina sim ur5` binary as a child process (ephemeral ports, embedded phantom,
+# --save-volume): a grinding program over the real socket, then the saved volume and the
+# packets' force are checked; CLI fault knobs and bad command lines.
+add_executable(lamina_ur5_process_tests ur5/sim_process_test.cpp)
+target_link_libraries(lamina_ur5_process_tests PRIVATE lamina::ur5_adapter lamina::imaging lamina::volume
+                      lamina_test_support nlohmann_json::nlohmann_json GTest::gtest_main lamina::warnings)
+target_compile_definitions(lamina_ur5_process_tests PRIVATE LAMINA_EXE="$<TARGET_FILE:lamina>")
+add_dependencies(lamina_ur5_process_tests lamina)
+gtest_discover_tests(lamina_ur5_process_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180 LABELS ur5)
 # NDI adapter against the NDI simulator (in process and as `lamina sim ndi` child processes),
 # and the ndi_adapter component over DDS.
 add_executable(lamina_ndi_integration_tests
