@@ -146,6 +146,8 @@ TEST_P(SimAdapter, ProgramRunsToCompletionThroughBlends) {
   ASSERT_TRUE(driver->send_script(text));
   std::size_t seen = 0;
   std::vector<std::size_t> waypoints;
+  Eigen::Vector3d prev_v = Eigen::Vector3d::Zero();
+  bool have_prev = false;
   const auto until = std::chrono::steady_clock::now() + 15s;
   while (!tracker.completed() && std::chrono::steady_clock::now() < until) {
     std::vector<rt::RtState> batch;
@@ -156,8 +158,14 @@ TEST_P(SimAdapter, ProgramRunsToCompletionThroughBlends) {
       seen = rec.states.size();
     }
     for (const auto& s : batch) {
-      const double speed = Eigen::Vector3d(s.tcp_speed_actual[0], s.tcp_speed_actual[1], s.tcp_speed_actual[2]).norm();
+      const Eigen::Vector3d v(s.tcp_speed_actual[0], s.tcp_speed_actual[1], s.tcp_speed_actual[2]);
+      const double speed = v.norm();
       EXPECT_LE(speed, 0.010 + 1e-9) << "never faster than v";
+      // a = 0.5 m/s^2 in the program: the velocity vector changes by at most a * period per
+      // packet, through the blends' turns too.
+      if (have_prev) EXPECT_LE((v - prev_v).norm(), 0.5 * sim.period_s() + 1e-9) << "acceleration limit at t=" << s.time_s;
+      prev_v = v;
+      have_prev = true;
       if (tracker.update(position(s), speed)) waypoints.push_back(tracker.current_waypoint());
     }
   }
@@ -183,9 +191,23 @@ TEST_P(SimAdapter, StoplDuringMotionHaltsTheArmShortOfTheTarget) {
   const Eigen::Vector3d rv(s0.tcp_pose_actual[3], s0.tcp_pose_actual[4], s0.tcp_pose_actual[5]);
   ASSERT_TRUE(driver->send_script(program_from(start, {{30, 0, 0}}, 20.0, 0.0, rv)));
   ASSERT_TRUE(rec.wait([&] { return rec.states.back().tcp_speed_actual[0] > 0.015; }, 3s)) << "arm never reached speed";
+  const std::size_t before_stop = rec.states.size();
   ASSERT_TRUE(driver->send_script("stopl(2.0)"));
   // 20 mm/s at 2 m/s^2 stops in 10 ms; allow the transport and one cycle.
   ASSERT_TRUE(rec.wait([&] { return std::abs(rec.states.back().tcp_speed_actual[0]) < 1e-9; }, 1s));
+  {
+    // It decelerates at the stopl's 2 m/s^2, not at once: at most 2 * period less per packet.
+    std::lock_guard<std::mutex> lock(rec.m);
+    int decelerating = 0;
+    double v0 = 0;
+    for (std::size_t i = before_stop; i < rec.states.size(); ++i) {
+      const double drop = rec.states[i - 1].tcp_speed_actual[0] - rec.states[i].tcp_speed_actual[0];
+      EXPECT_LE(drop, 2.0 * sim.period_s() + 1e-9) << "faster than the stopl deceleration at t=" << rec.states[i].time_s;
+      if (drop > 1e-9 && decelerating++ == 0) v0 = rec.states[i - 1].tcp_speed_actual[0];
+    }
+    // Shedding v0 at 2 m/s^2 takes ceil(v0 / (2 * period)) cycles.
+    EXPECT_GE(decelerating, static_cast<int>(std::ceil(v0 / (2.0 * sim.period_s()) - 1e-9))) << "stopped too fast from " << v0;
+  }
   const Eigen::Vector3d halted = position(rec.last());
   std::this_thread::sleep_for(200ms);
   EXPECT_LT((position(rec.last()) - halted).norm(), 1e-9) << "the arm moved after the stop";
@@ -262,6 +284,70 @@ TEST_P(SimAdapter, ScriptsOnTheSecondaryPortRunToo) {
   const Eigen::Vector3d rv(s0.tcp_pose_actual[3], s0.tcp_pose_actual[4], s0.tcp_pose_actual[5]);
   ASSERT_TRUE(driver->send_script(program_from(position(s0), {{0, 0, 1}}, 10.0, 0.0, rv)));
   ASSERT_TRUE(rec.wait([&] { return position(rec.states.back()).z() > position(s0).z() + 0.0009; }, 5s));
+}
+
+TEST_P(SimAdapter, ANewProgramReplacesTheRunningOne) {
+  Ur5Simulator sim(sim_options(GetParam()));
+  sim.start();
+  Recorder rec;
+  auto driver = make_driver(sim, rec);
+  ASSERT_TRUE(rec.wait([&] { return !rec.states.empty(); }, 5s));
+  const auto s0 = rec.last();
+  const Eigen::Vector3d start = position(s0);
+  const Eigen::Vector3d rv(s0.tcp_pose_actual[3], s0.tcp_pose_actual[4], s0.tcp_pose_actual[5]);
+  ASSERT_TRUE(driver->send_script(program_from(start, {{30, 0, 0}}, 20.0, 0.0, rv)));
+  ASSERT_TRUE(rec.wait([&] { return position(rec.states.back()).x() > start.x() + 0.003; }, 5s)) << "first program never moved";
+  const std::size_t switched = rec.states.size();
+  ASSERT_TRUE(driver->send_script(program_from(start, {{0, 5, 0}}, 20.0, 0.0, rv)));
+  ASSERT_TRUE(rec.wait(
+      [&] {
+        return rec.states.size() > switched + 5 && rec.states.back().program_state == rt::program_state::kStopped &&
+               // 1e-6: the script carries metres with 6 decimals
+               (position(rec.states.back()) - (start + Eigen::Vector3d(0, 0.005, 0))).norm() < 1e-6;
+      },
+      10s))
+      << "the second program did not take over and finish: at " << (position(rec.last()) - start).transpose() * 1000.0
+      << " mm, speed " << rec.last().tcp_speed_actual[0] << " " << rec.last().tcp_speed_actual[1] << ", program state "
+      << rec.last().program_state << ", programs " << sim.snapshot().programs_received << " " << sim.snapshot().last_script_error;
+  std::lock_guard<std::mutex> lock(rec.m);
+  double max_x = -1e9;
+  for (std::size_t i = switched; i < rec.states.size(); ++i) {
+    max_x = std::max(max_x, rec.states[i].tcp_pose_actual[0]);
+    const Eigen::Vector3d v(rec.states[i].tcp_speed_actual[0], rec.states[i].tcp_speed_actual[1], rec.states[i].tcp_speed_actual[2]);
+    const Eigen::Vector3d v_prev(rec.states[i - 1].tcp_speed_actual[0], rec.states[i - 1].tcp_speed_actual[1],
+                                 rec.states[i - 1].tcp_speed_actual[2]);
+    EXPECT_LE((v - v_prev).norm(), 0.5 * sim.period_s() + 1e-9) << "the switch broke the acceleration limit";
+  }
+  EXPECT_LT(max_x, start.x() + 0.029) << "the first program's target was reached anyway";
+  EXPECT_EQ(sim.snapshot().programs_received, 2u);
+}
+
+TEST_P(SimAdapter, PacketsArriveAtTheControllerRateInWallClockTime) {
+  Ur5Simulator sim(sim_options(GetParam()));
+  sim.start();
+  std::mutex m;
+  std::condition_variable cv;
+  std::vector<std::int64_t> received_ns;
+  DriverOptions o;
+  o.rt_port = o.script_port = sim.rt_port();
+  o.dashboard_port = sim.dashboard_port();
+  UrDriver driver(
+      o,
+      [&](const rt::RtState&, std::int64_t receive_ns) {
+        std::lock_guard<std::mutex> lock(m);
+        received_ns.push_back(receive_ns);
+        cv.notify_all();
+      },
+      [](bool, const std::string&) {});
+  driver.start();
+  const std::size_t want = static_cast<std::size_t>(1.5 / sim.period_s());  // 1.5 s of packets
+  std::unique_lock<std::mutex> lock(m);
+  ASSERT_TRUE(cv.wait_for(lock, 10s, [&] { return received_ns.size() > want; }));
+  const double span_s = static_cast<double>(received_ns[want] - received_ns[0]) * 1e-9;
+  const double rate_hz = static_cast<double>(want) / span_s;
+  std::cout << GetParam() << ": " << rate_hz << " packets/s over " << span_s << " s\n";
+  // A VM stall restarts the grid instead of bursting, so stalls lower the rate a little; 10 %.
+  EXPECT_NEAR(rate_hz, 1.0 / sim.period_s(), 0.1 / sim.period_s());
 }
 
 INSTANTIATE_TEST_SUITE_P(Layouts, SimAdapter, ::testing::Values("3.15", "5.11", "3.5"));

@@ -44,6 +44,17 @@ std::string trim(const std::string& s) {
   return s.substr(b, e - b);
 }
 
+// The highest speed from which the arm still stops within `distance` when it loses a * dt of
+// speed per cycle and moves by the updated speed times dt: the discrete form of sqrt(2 a d).
+// (sqrt(2 a d) itself lets the speed run ahead of what a * dt per cycle can brake, so the last
+// cycle of a move dropped several times a * dt at once: 10 mm/s to 0 at 125 Hz.) Braking from
+// n * a * dt covers a dt^2 n (n + 1) / 2; solved for n.
+double braking_speed(double a, double dt, double distance) {
+  const double step = a * dt;
+  if (!(step > 0)) return 0.0;
+  return step * (std::sqrt(0.25 + 2.0 * distance / (step * dt)) - 0.5);
+}
+
 Eigen::Isometry3d pose_to_iso(const scr::Pose& p) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = rotvec_to_rotation(p.rotvec_rad);
@@ -328,13 +339,16 @@ void Ur5Simulator::step_program_locked(double dt) {
     target_p_m_ = m.target.position_m;
     const Eigen::Vector3d to_target = m.target.position_m - p_m_;
     const double d = to_target.norm();
-    const double v_cap = std::min(m.v_m_s, std::sqrt(2.0 * m.a_m_s2 * (d + chain_m)));
+    const double v_cap = std::min(m.v_m_s, braking_speed(m.a_m_s2, dt, d + chain_m));
     const Eigen::Matrix3d R_target = rotvec_to_rotation(m.target.rotvec_rad);
     const Eigen::Vector3d rot_err = rotation_to_rotvec(R_target * R_.transpose());
     const double max_rot = kMaxAngularSpeed * dt;
     const bool orientation_done = rot_err.norm() <= max_rot;
     R_ = (orientation_done ? R_target : Eigen::Matrix3d(rotvec_to_rotation(rot_err * (max_rot / rot_err.norm())) * R_));
-    if (!blend_next && d <= std::max(v_cap * dt, 1e-7)) {
+    // Settle on the last target only from a speed the arm can shed in one cycle; faster (the
+    // velocity's direction was still being corrected after a blend), it keeps braking and may
+    // pass the target by a few micrometres and come back, as an acceleration-limited arm would.
+    if (!blend_next && d <= std::max(v_cap * dt, 1e-7) && v_m_s_.norm() <= m.a_m_s2 * dt + 1e-12) {
       p_m_ = m.target.position_m;
       v_m_s_.setZero();
       if (orientation_done) {
