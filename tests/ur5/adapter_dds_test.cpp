@@ -63,15 +63,15 @@ struct Fixture {
   Console* console = nullptr;
   int seq = 0;
 
-  static lamina::sim::ur5::SimOptions sim_options() {
+  static lamina::sim::ur5::SimOptions sim_options(const std::string& version) {
     lamina::sim::ur5::SimOptions o;
-    o.version = "5.11";
+    o.version = version;
     o.rt_port = o.secondary_port = o.dashboard_port = 0;
     o.start_running = true;
     return o;
   }
 
-  explicit Fixture(const std::string& salt) : sim(sim_options()) {
+  explicit Fixture(const std::string& salt, const std::string& version = "5.11") : sim(sim_options(version)) {
     sim.start();
     lamina::ur5::register_components(registry);
     registry.add<Collector<lamina::RobotStatePubSubType>>("state_collector", "");
@@ -87,6 +87,7 @@ struct Fixture {
     host->add(registry, ComponentSpec{"robot", "ur5_adapter",
                                       YAML::Load("{topic_prefix: " + prefix + ", rt_port: " + std::to_string(sim.rt_port()) +
                                                  ", dashboard_port: " + std::to_string(sim.dashboard_port()) +
+                                                 ", version: '" + version + "'" +
                                                  ", stall_timeout_ms: 150, backoff_initial_ms: 20, backoff_max_ms: 200}")});
     states = dynamic_cast<Collector<lamina::RobotStatePubSubType>*>(&host->add(
         registry, ComponentSpec{"states", "state_collector", YAML::Load("{topic: " + prefix + "/robot/state, profile: telemetry}")}));
@@ -168,6 +169,30 @@ TEST(Ur5AdapterDds, RobotStateArrivesAtTheRobotRateWithTheSimulatorsPose) {
   const auto& v = f.states->samples;
   const double span = v.back().controller_time_s() - v[v.size() - 100].controller_time_s();
   EXPECT_NEAR(span, 99 * 0.002, 0.05);
+}
+
+// CB3 (3.15, 1140-byte packets) through the component: RobotState at 125 Hz, and a program
+// runs to completion with its waypoints reported (the other tests use the e-Series layout).
+TEST(Ur5AdapterDds, Cb3StateAt125HzAndAProgramCompletes) {
+  Fixture f("cb3", "3.15");
+  ASSERT_TRUE(f.wait_matched());
+  ASSERT_TRUE(f.states->wait_until([&] { return f.states->samples.size() >= 150; }, 10s));
+  {
+    std::lock_guard<std::mutex> lock(f.states->mutex());
+    const auto& v = f.states->samples;
+    EXPECT_TRUE(v.back().connected());
+    const double span = v.back().controller_time_s() - v[v.size() - 100].controller_time_s();
+    EXPECT_NEAR(span, 99 * 0.008, 0.1) << "125 Hz in controller time";
+  }
+  const Eigen::Vector3d start = f.sim.snapshot().tcp_position_m;
+  auto program = lamina::ur5::make_motion_program(make_path(start, 10.0, 10.0), "prog-cb3", 0, 0, 0);
+  f.console->program->publish(program);
+  ASSERT_TRUE(f.wait_status(lamina::MOTION_IDLE, 5s, "waiting for an operator EXECUTE")) << f.last_status();
+  f.command(lamina::OPERATOR_EXECUTE, "plan-abc123");
+  ASSERT_TRUE(f.wait_status(lamina::MOTION_COMPLETED, 15s)) << f.last_status();
+  EXPECT_LT((f.sim.snapshot().tcp_position_m - (start + Eigen::Vector3d(0.010, 0, 0))).norm(), 1e-6);
+  std::lock_guard<std::mutex> lock(f.status->mutex());
+  EXPECT_EQ(f.status->samples.back().current_waypoint(), 4u);
 }
 
 TEST(Ur5AdapterDds, ExecutesOnlyOnOperatorCommandStopsOnStopAndNeverResumesSilently) {

@@ -20,9 +20,11 @@
 
 #include "lamina/imaging/phantom.hpp"
 #include "lamina/ur5/control/ur_driver.hpp"
+#include "lamina/ur5/dashboard/dashboard_client.hpp"
 #include "lamina/ur5/rt/rt_packet.hpp"
 #include "lamina/urscript/urscript.hpp"
 #include "lamina/volume/volume_io.hpp"
+#include "lamina/core/clock.hpp"
 #include "process.hpp"
 
 using namespace std::chrono_literals;
@@ -362,6 +364,58 @@ TEST_P(SimProcess, GrindingProgramRemovesBoneAlongThePathAndReportsTheForce) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Layouts, SimProcess, ::testing::Values("5.11", "3.15"));
+
+// The fault knobs as the command line has them (the API's are tested in sim_adapter_test):
+// periodic drops with refused reconnects, one stall, periodic corrupt packets, delayed replies.
+TEST(SimProcessCli, FaultKnobsDropStallCorruptAndDelay) {
+  const auto dir = lamina::testing::temp_dir("ur5_sim_knobs");
+  ChildProcess sim({LAMINA_EXE, "sim", "ur5", "--version", "5.11", "--port-base", "0", "--start-running", "--duration-s", "30",
+                    "--drop-every-s", "1.0", "--drop-refuse-ms", "300", "--stall-at-s", "2.4", "--stall-for-ms", "500",
+                    "--corrupt-every-s", "0.2", "--reply-delay-ms", "400"},
+                   dir + "/sim.log");
+  const auto ready = wait_for_json(sim, "rt_port", 30s);
+  ASSERT_TRUE(ready) << sim.log();
+  std::mutex m;
+  std::vector<std::int64_t> up_ns, down_ns;
+  std::vector<std::string> why;
+  lamina::ur5::control::DriverOptions o;
+  o.rt_port = o.script_port = (*ready)["rt_port"].get<std::uint16_t>();
+  o.dashboard_port = (*ready)["dashboard_port"].get<std::uint16_t>();
+  o.stall_timeout = 150ms;
+  o.backoff_initial = 20ms;
+  o.backoff_max = 100ms;
+  lamina::ur5::control::UrDriver driver(
+      o, [](const rt::RtState&, std::int64_t) {},
+      [&](bool up, const std::string& reason) {
+        std::lock_guard<std::mutex> lock(m);
+        (up ? up_ns : down_ns).push_back(lamina::core::monotonic_ns());
+        if (!up) why.push_back(reason);
+      });
+  driver.start();
+  // Dashboard replies come 400 ms late: a 1 s client gets them, and measures the delay.
+  lamina::ur5::dashboard::DashboardClient dash("127.0.0.1", o.dashboard_port, 1000ms);
+  ASSERT_NO_THROW(dash.connect());
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string reply;
+  EXPECT_EQ(dash.robot_mode(&reply), rt::robot_mode::kRunning) << reply;
+  EXPECT_GE(std::chrono::steady_clock::now() - t0, 380ms) << "reply not delayed";
+  std::this_thread::sleep_for(3500ms);  // past two drops and the stall
+  driver.stop();
+  sim.terminate();
+  ASSERT_EQ(sim.wait(10s), std::optional<int>(0)) << sim.log();
+  std::lock_guard<std::mutex> lock(m);
+  EXPECT_GE(down_ns.size(), 3u) << "two drops and a stall";
+  bool stalled = false;
+  for (const auto& w : why) stalled = stalled || w.find("stalled") != std::string::npos;
+  EXPECT_TRUE(stalled) << "the stall was not seen as one";
+  // After a drop the simulator refuses reconnects for 300 ms.
+  for (std::size_t i = 0; i < down_ns.size() && i + 1 < up_ns.size(); ++i) {
+    const std::string& w = why[i];
+    if (w.find("stalled") != std::string::npos) continue;
+    EXPECT_GE(up_ns[i + 1] - down_ns[i], 250'000'000) << "reconnected while refused after: " << w;
+  }
+  EXPECT_GE(driver.counters().bad_packets.load(), 5u) << "corrupt packets every 0.2 s";
+}
 
 TEST(SimProcessCli, BadCommandLinesEndWithAClearErrorNotACrash) {
   const auto dir = lamina::testing::temp_dir("ur5_sim_cli");
