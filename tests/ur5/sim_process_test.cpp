@@ -150,8 +150,10 @@ GrindingPlan make_plan(const lamina::imaging::PhantomModel& phantom) {
   add(on_lamina_robot_mm(y0, 60.0), 250.0);
   add(on_lamina_robot_mm(y0, 3.0), 30.0);
   plan.groove_first = plan.waypoints.size();
-  add(on_lamina_robot_mm(y0, -depth_mm), 2.0);
-  add(on_lamina_robot_mm(y1, -depth_mm), 3.0);
+  // The TCP is the ball's tip (its lowest point, the bit pointing down): for the ball's centre
+  // to run depth_mm under the surface the tip runs r_b further down.
+  add(on_lamina_robot_mm(y0, -depth_mm - kBurrRadiusMm), 2.0);
+  add(on_lamina_robot_mm(y1, -depth_mm - kBurrRadiusMm), 3.0);
   plan.groove_last = plan.waypoints.size() - 1;
   add(on_lamina_robot_mm(y1, 12.0), 20.0);
   scr::ProgramOptions o;
@@ -215,6 +217,10 @@ TEST_P(SimProcess, GrindingProgramRemovesBoneAlongThePathAndReportsTheForce) {
 
   const lamina::imaging::PhantomModel phantom(sim_phantom_options());
   const GrindingPlan plan = make_plan(phantom);
+  // Where the ball's centre is for a TCP (its tip) in R, mapped into the image: r_b up the bit.
+  auto burr_centre_image_mm = [&](const Eigen::Vector3d& tcp_robot_mm) {
+    return robot_mm_to_image_mm(tcp_robot_mm + kBurrRadiusMm * plan.up_robot);
+  };
   ASSERT_TRUE(driver.send_script(plan.script));
   // Runs to completion: PLAYING, then no longer, resting on the last waypoint.
   ASSERT_TRUE(stream.wait([&] { return stream.packets.back().program_state == rt::program_state::kPlaying; }, 5s))
@@ -256,12 +262,12 @@ TEST_P(SimProcess, GrindingProgramRemovesBoneAlongThePathAndReportsTheForce) {
   std::vector<Eigen::Vector3d> path_image_mm;
   for (const auto& p : packets) {
     if (p.program_state == rt::program_state::kPlaying) {
-      path_image_mm.push_back(robot_mm_to_image_mm(p.tcp_m * 1000.0));
+      path_image_mm.push_back(burr_centre_image_mm(p.tcp_m * 1000.0));
       break;
     }
   }
   ASSERT_EQ(path_image_mm.size(), 1u);
-  for (const auto& w : plan.waypoints) path_image_mm.push_back(robot_mm_to_image_mm(w.tip_robot_mm));
+  for (const auto& w : plan.waypoints) path_image_mm.push_back(burr_centre_image_mm(w.tip_robot_mm));
 
   // (1) Only near the path: every changed voxel was bone, is now "removed", and lies within the
   // burr radius of the path.
@@ -301,8 +307,8 @@ TEST_P(SimProcess, GrindingProgramRemovesBoneAlongThePathAndReportsTheForce) {
   // radius of an original bone voxel is the first contact; before it the force is exactly zero.
   std::size_t first_contact = packets.size();
   for (std::size_t n = 1; n < packets.size() && first_contact == packets.size(); ++n) {
-    const Eigen::Vector3d a = robot_mm_to_image_mm(packets[n - 1].tcp_m * 1000.0);
-    const Eigen::Vector3d b = robot_mm_to_image_mm(packets[n].tcp_m * 1000.0);
+    const Eigen::Vector3d a = burr_centre_image_mm(packets[n - 1].tcp_m * 1000.0);
+    const Eigen::Vector3d b = burr_centre_image_mm(packets[n].tcp_m * 1000.0);
     bool touches = false;
     // A little more than the radius: a near miss counts as contact, so "air" is surely air.
     for_voxels_near_segment(before, a, b, kBurrRadiusMm + 0.05, [&](std::int64_t i, std::int64_t j, std::int64_t k, const Eigen::Vector3d&) {
@@ -347,7 +353,7 @@ TEST_P(SimProcess, GrindingProgramRemovesBoneAlongThePathAndReportsTheForce) {
   std::size_t last_contact = 0;
   for (std::size_t n = 1; n < packets.size(); ++n) {
     if (packets[n].tcp_m == packets[n - 1].tcp_m) continue;
-    const Eigen::Vector3d b = robot_mm_to_image_mm(packets[n].tcp_m * 1000.0);
+    const Eigen::Vector3d b = burr_centre_image_mm(packets[n].tcp_m * 1000.0);
     bool near_bone = false;
     for_voxels_near_segment(before, b, b, kBurrRadiusMm + 0.05, [&](std::int64_t i, std::int64_t j, std::int64_t k, const Eigen::Vector3d&) {
       near_bone = near_bone || before(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j), static_cast<std::uint32_t>(k)) > kBoneThresholdHu;

@@ -214,8 +214,9 @@ Ur5Simulator::Ur5Simulator(SimOptions options) : options_(std::move(options)) {
   dashboard_port_ = listeners_->dashboard->port();
   q_ = q_prev_ = options_.home_q_rad;
   const Eigen::Isometry3d T = forward_kinematics(q_);
-  p_m_ = target_p_m_ = grind_from_m_ = T.translation();
+  p_m_ = target_p_m_ = T.translation();
   R_ = T.linear();
+  grind_from_m_ = burr_centre_locked();
   if (options_.start_running) robot_mode_ = rt::robot_mode::kRunning;
   textmsgs_.resize(kMaxTextmsgs);
   for (auto& t : textmsgs_) t.reserve(64);
@@ -292,8 +293,9 @@ void Ur5Simulator::step_program_locked(double dt) {
       T_flange_tcp_ = pose_to_iso(tcp->tcp);
       const Eigen::Isometry3d now = flange * T_flange_tcp_;
       // The tool did not move, only its definition did: the burr sweeps nothing in this jump.
-      p_m_ = target_p_m_ = grind_from_m_ = now.translation();
+      p_m_ = target_p_m_ = now.translation();
       R_ = now.linear();
+      grind_from_m_ = burr_centre_locked();
       ++prog.pc;
       continue;
     }
@@ -373,13 +375,20 @@ void Ur5Simulator::step_program_locked(double dt) {
   program_.reset();
 }
 
+// The TCP is the tip of the ball-end bit (the planner's set_tcp: the calibrated ball centre plus
+// r_b along the bit), and the bit points along the TCP's +z, so the ball's centre is r_b behind
+// the TCP along that axis.
+Eigen::Vector3d Ur5Simulator::burr_centre_locked() const {
+  return p_m_ - (options_.grinding.burr_radius_mm / 1000.0) * R_.col(2);
+}
+
 void Ur5Simulator::step_locked(double dt) {
   time_s_ = static_cast<double>(++ticks_) * dt;  // no drift: exactly n periods
   if (mode_transition_at_s_ >= 0 && time_s_ + 1e-12 >= mode_transition_at_s_) {
     robot_mode_ = mode_after_transition_;
     mode_transition_at_s_ = -1;
   }
-  grind_from_m_ = p_m_;  // set_tcp in this cycle moves it with the TCP
+  grind_from_m_ = burr_centre_locked();  // set_tcp in this cycle moves it with the TCP
   if (robot_mode_ != rt::robot_mode::kRunning) {
     v_m_s_.setZero();  // brakes
     if (program_) abort_program_locked("robot not running");
@@ -393,7 +402,7 @@ void Ur5Simulator::step_locked(double dt) {
     // finished (normally the previous one: one period of latency, short against the model's
     // 20 ms lag). A full queue merges this cycle into the next post: a chord of the path.
     grind_dt_pending_ += dt;
-    if (grinding_->try_post(grind_pending_ ? grind_pending_from_m_ : grind_from_m_, p_m_, grind_dt_pending_)) {
+    if (grinding_->try_post(grind_pending_ ? grind_pending_from_m_ : grind_from_m_, burr_centre_locked(), grind_dt_pending_)) {
       grind_pending_ = false;
       grind_dt_pending_ = 0;
     } else {

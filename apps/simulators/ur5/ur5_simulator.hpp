@@ -165,6 +165,7 @@ class Ur5Simulator {
   void tick_loop(std::promise<bool>* fifo_result);
   void io_loop();
   void step_locked(double dt);
+  Eigen::Vector3d burr_centre_locked() const;
   void step_program_locked(double dt);
   void decelerate_locked(double a, double dt);
   void apply_motion_locked(double dt);
