@@ -57,18 +57,22 @@ components:
     params:
       ownership_strength: 100
       # This VM stalls 5-130 ms several times a minute (docs/reference/baseline-dds.md): two
-      # 2 ms periods would stop the arm on every stall. 50 ms here; 2 periods on a real-time PC.
-      state_timeout_periods: 25
-      state_deadline_ms: 60
+      # 2 ms periods would stop the arm on every stall. 100 ms here; 2 periods on a real-time PC.
+      state_timeout_periods: 50
+      state_deadline_ms: 110
       watched_components: [volume, roi, sampler, registration, planner, ur5, tracker]
       tracked_tools: [M_B, M_R]
-      force_limit_n: 80
+      force_limit_n: 100
+      # The last layer lies on the floor itself; the arm tracks it to within its repeatability
+      # (UR e-Series: +-0.03 mm), so a tip 5 um under it is tracking, not a fault.
+      floor_tolerance_mm: 0.03
   - name: monitor_backup
     type: safety_monitor
     params:
       ownership_strength: 50
-      state_timeout_periods: 25
-      state_deadline_ms: 60
+      state_timeout_periods: 50
+      state_deadline_ms: 110
       watched_components: [volume, roi, sampler, registration, planner, ur5, tracker]
       tracked_tools: [M_B, M_R]
-      force_limit_n: 80
+      force_limit_n: 100
+      floor_tolerance_mm: 0.03

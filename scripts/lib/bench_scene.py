@@ -68,9 +68,9 @@ def main():
     ap.add_argument("ground_truth")
     ap.add_argument("box")
     ap.add_argument("--out-dir", required=True)
-    # 130 mm below the UR5 simulator's home TCP (-487, -109, 432) mm, tool pointing down there too:
-    # a short approach, well inside the reach.
-    ap.add_argument("--box-centre-robot-mm", type=float, nargs=3, default=[-487.0, -109.0, 300.0])
+    # Under the UR5 simulator's home flange (-487, -109, 432) mm, tool pointing down there too:
+    # the bit's tip (181.5 mm out of the flange) is then ~60 mm above the lamina, a short approach.
+    ap.add_argument("--box-centre-robot-mm", type=float, nargs=3, default=[-487.0, -109.0, 190.0])
     ap.add_argument("--noise-mm", type=float, default=0.25, help="tracker 3-D RMS position noise")
     ap.add_argument("--seed", type=int, default=7)
     a = ap.parse_args()

@@ -134,6 +134,14 @@ Plan make_plan(const SurfaceGrid& grid, const imaging::Volume& volume, const std
     w.phi = phi_of_depth(w.cut_depth_mm, r_b);
     w.speed_mm_s = grinding_speed_mm_s(w.virtual_force, w.phi, options.velocity);
   }
+  // Stepping down into bone (a layer switch, a descent after a retract) is a plunge, not a
+  // feed: the whole ball face meets fresh bone at once (the paper's force peaks at layer
+  // switches). Plunges run at v_min; the constant baseline keeps its one speed everywhere.
+  for (std::size_t i = 1; i < wps.size() && options.velocity.mode == VelocityMode::ImageDriven; ++i) {
+    if (wps[i].kind == WaypointKind::Retract) continue;
+    const Eigen::Vector3d d = wps[i].tip_image_mm - wps[i - 1].tip_image_mm;
+    if (-d.dot(plan.up_image) > 0.7 * d.norm()) wps[i].speed_mm_s = options.velocity.v_min_mm_s;
+  }
   plan.timings.velocity_ms = ms_since(t);
 
   t = Clock::now();

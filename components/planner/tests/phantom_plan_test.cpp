@@ -134,3 +134,19 @@ TEST(PhantomPlan, ConstantVelocityIsTheBaseline) {
     }
   }
 }
+
+TEST(PhantomPlan, LayerSwitchesArePlungesAtVmin) {
+  const auto& s = scene();
+  PlanOptions o;
+  const Plan p = make_plan(s.grid, s.volume, registration(), o, now_ns());
+  int plunges = 0;
+  for (std::size_t i = 1; i < p.waypoints().size(); ++i) {
+    const auto& w = p.waypoints()[i];
+    if (w.kind == WaypointKind::Retract) continue;
+    if (w.layer != p.waypoints()[i - 1].layer && p.waypoints()[i - 1].kind != WaypointKind::Retract) {
+      EXPECT_DOUBLE_EQ(w.speed_mm_s, o.velocity.v_min_mm_s) << "layer switch at waypoint " << i;
+      ++plunges;
+    }
+  }
+  EXPECT_EQ(plunges, static_cast<int>(p.path.layer_count) - 1);
+}
