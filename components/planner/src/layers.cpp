@@ -35,6 +35,9 @@ void LayerOptions::validate() const {
   if (blend_max_mm < 0) throw std::invalid_argument("blend_max_mm must be >= 0");
   if (!(blend_fraction > 0 && blend_fraction < 0.5)) throw std::invalid_argument("blend_fraction must be in (0, 0.5)");
   if (retract_clearance_mm < 0) throw std::invalid_argument("retract_clearance_mm must be >= 0");
+  if (!(floor_allowance_mm >= 0) || floor_allowance_mm > layer_thickness_mm) {
+    throw std::invalid_argument("floor_allowance_mm must be in [0, layer_thickness_mm]");
+  }
 }
 
 std::uint32_t layer_count(double D, double M, double d) {
@@ -76,7 +79,8 @@ LayeredPath interpolate_layers(const SurfaceGrid& grid, const FloorModel& floor,
       ++out.missing_pairs;
       continue;
     }
-    nls[i] = c.lower_image_mm + o.margin_mm * up;
+    // The lowest the path goes: NLS plus the tracking allowance.
+    nls[i] = c.lower_image_mm + (o.margin_mm + o.floor_allowance_mm) * up;
     safe_height = std::max(safe_height, c.upper_image_mm.dot(up));
     const double h = (c.upper_image_mm - nls[i]).dot(up);
     if (h <= 1e-9) {

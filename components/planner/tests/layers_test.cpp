@@ -24,6 +24,7 @@ TEST(Layers, FlatGridByHand) {
   o.margin_mm = 1.0;
   o.layer_thickness_mm = 1.0;
   o.burr_radius_mm = 1.5;
+  o.floor_allowance_mm = 0.0;  // the paper's layers exactly on NLS
   const FloorModel floor(g, o.margin_mm);
   const auto p = interpolate_layers(g, floor, o);
   EXPECT_EQ(p.layer_count, 4u);
@@ -60,6 +61,7 @@ TEST(Layers, PerPairStepFollowsItsOwnThickness) {
   o.margin_mm = 1.0;
   o.layer_thickness_mm = 1.0;
   o.burr_radius_mm = 1.0;
+  o.floor_allowance_mm = 0.0;  // the paper's layers exactly on NLS
   const FloorModel floor(g, o.margin_mm);
   const auto p = interpolate_layers(g, floor, o);
   EXPECT_EQ(p.layer_count, 5u);
@@ -84,6 +86,7 @@ TEST(Layers, ThinPairsAreLeftUncutAndMissesAreRetractedAround) {
   o.layer_thickness_mm = 1.0;
   o.burr_radius_mm = 1.5;
   o.retract_clearance_mm = 3.0;
+  o.floor_allowance_mm = 0.0;  // the paper's layers exactly on NLS
   const FloorModel floor(g, o.margin_mm);
   const auto p = interpolate_layers(g, floor, o);
   EXPECT_EQ(p.thin_pairs, 1u);
@@ -198,4 +201,24 @@ TEST(Floor, UnknownNeighboursCountAsHigh) {
   const FloorModel f(g, 1.0);
   EXPECT_NEAR(f.floor_height_mm({0, 0, 0}), 2.0, 1e-9);  // a known corner
   EXPECT_NEAR(f.floor_height_mm({3.0, 1.0, 0}), 3.0, 1e-9);  // next to the unknown centre: the highest
+}
+
+TEST(Layers, TheLastLayerKeepsTheTrackingAllowanceAboveTheFloor) {
+  const auto g = flat_grid(2, 3, 2.0, 5.0, 1.0);
+  LayerOptions o;
+  o.margin_mm = 1.0;
+  o.layer_thickness_mm = 1.0;
+  o.burr_radius_mm = 1.5;
+  o.floor_allowance_mm = 0.05;
+  const FloorModel floor(g, o.margin_mm);
+  const auto p = interpolate_layers(g, floor, o);
+  EXPECT_EQ(p.layer_count, 4u);  // Eq. 10 on D and M, unchanged
+  for (const auto& w : p.waypoints) {
+    if (w.kind == WaypointKind::Cut && w.layer == 3) {
+      EXPECT_NEAR(w.floor_clearance_mm, 0.05, 1e-9);
+    }
+    EXPECT_GE(w.floor_clearance_mm, 0.05 - 1e-9);
+  }
+  o.floor_allowance_mm = 1.5;  // more than a layer
+  EXPECT_THROW(o.validate(), std::invalid_argument);
 }

@@ -45,6 +45,11 @@ struct LayerOptions {
   double blend_max_mm = 0.5;          // upper bound of any blend radius
   double blend_fraction = 0.45;       // of the shorter adjacent segment (UR skips overlapping blends)
   double retract_clearance_mm = 3.0;  // safe height above the highest upper surface point
+  // The path keeps this far above NLS (the last layer and transit points lie here, not on NLS):
+  // room for the arm's tracking error and for the safety monitor's own floor model (nearest
+  // segment, not bilinear), which differ from the plan by a few hundredths of a millimetre
+  // around blended corners on a curved floor. Verification still checks against NLS itself.
+  double floor_allowance_mm = 0.05;
   // Throws std::invalid_argument naming the field: M < 0, d <= 0, r_b <= 0, d > r_b (the
   // velocity law's phi = 1 - d / r_b would leave [0, 1]), a blend fraction outside (0, 0.5).
   void validate() const;
