@@ -39,7 +39,7 @@ struct Recorder {
   std::condition_variable cv;
   std::vector<rt::RtState> states;
   int connects = 0, disconnects = 0;
-  std::string last_why;
+  std::string last_why, last_drop_why;
   bool wait(const std::function<bool()>& pred, std::chrono::milliseconds timeout) {
     std::unique_lock<std::mutex> lock(m);
     return cv.wait_for(lock, timeout, pred);
@@ -50,12 +50,13 @@ struct Recorder {
   }
 };
 
-std::unique_ptr<UrDriver> make_driver(const Ur5Simulator& sim, Recorder& rec, std::uint16_t script_port = 0) {
+std::unique_ptr<UrDriver> make_driver(const Ur5Simulator& sim, Recorder& rec, std::uint16_t script_port = 0,
+                                      std::chrono::milliseconds stall_timeout = 150ms) {
   DriverOptions o;
   o.rt_port = sim.rt_port();
   o.script_port = script_port ? script_port : sim.rt_port();
   o.dashboard_port = sim.dashboard_port();
-  o.stall_timeout = 150ms;
+  o.stall_timeout = stall_timeout;
   o.backoff_initial = 20ms;
   o.backoff_max = 200ms;
   auto d = std::make_unique<UrDriver>(
@@ -69,6 +70,7 @@ std::unique_ptr<UrDriver> make_driver(const Ur5Simulator& sim, Recorder& rec, st
         std::lock_guard<std::mutex> lock(rec.m);
         (up ? rec.connects : rec.disconnects)++;
         rec.last_why = why;
+        if (!up) rec.last_drop_why = why;
         rec.cv.notify_all();
       });
   d->start();
@@ -255,7 +257,9 @@ TEST_P(SimAdapter, CorruptPacketsAndGarbageAreSkippedNotFatal) {
   Ur5Simulator sim(sim_options(GetParam()));
   sim.start();
   Recorder rec;
-  auto driver = make_driver(sim, rec);
+  // A generous stall timeout: what is tested is that garbage is not fatal; a 150 ms scheduling
+  // gap on a loaded two-core machine (seen under ctest -j2) is not garbage.
+  auto driver = make_driver(sim, rec, 0, 1000ms);
   ASSERT_TRUE(rec.wait([&] { return rec.states.size() > 5; }, 5s));
   std::mt19937 rng(42);
   std::vector<std::uint8_t> garbage(777);
@@ -266,7 +270,7 @@ TEST_P(SimAdapter, CorruptPacketsAndGarbageAreSkippedNotFatal) {
   ASSERT_TRUE(rec.wait([&] { return rec.states.size() > n + 50; }, 5s));
   EXPECT_GE(driver->counters().bad_packets.load() + driver->counters().skipped_bytes.load() / 1000, 3u);
   EXPECT_GE(driver->counters().skipped_bytes.load(), 777u);
-  EXPECT_EQ(rec.disconnects, 0) << rec.last_why;
+  EXPECT_EQ(rec.disconnects, 0) << rec.last_drop_why;
   std::lock_guard<std::mutex> lock(rec.m);
   for (std::size_t i = n + 1; i < rec.states.size(); ++i) {
     EXPECT_GT(rec.states[i].time_s, rec.states[i - 1].time_s);
