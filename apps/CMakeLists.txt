@@ -38,6 +38,8 @@ add_executable(lamina
   lamina/cmd_plan.cpp
   lamina/cmd_operator.cpp
   lamina/cmd_report.cpp
+  lamina/cmd_bench_sweep.cpp
+  lamina/pipeline.cpp
   lamina/cmd_register.cpp
   lamina/cmd_sim.cpp
   lamina/cmd_bench_ur5.cpp

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "pipeline.hpp"
 #include "lamina/core/clock.hpp"
 #include "lamina/imaging/bounding_box.hpp"
 #include "lamina/imaging_dds/box_transport.hpp"
@@ -37,28 +38,6 @@ struct PlanCli {
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-
-// The sampler's result as the planner's input (the app may use both; the components may not).
-planner::SurfaceGrid grid_from_samples(const sampler::SurfaceSamples& s, const std::string& volume_id, std::uint32_t box_revision) {
-  planner::SurfaceGrid g;
-  g.volume_id = volume_id;
-  g.box_id = s.box_id;
-  g.box_revision = box_revision;
-  g.rows = s.rows;
-  g.cols = s.cols;
-  g.up_image = s.up_direction;
-  for (const auto& c : s.cells) {
-    planner::SurfaceCell cell;
-    cell.row = c.row;
-    cell.col = c.col;
-    cell.upper_hit = c.upper.hit();
-    cell.lower_hit = c.lower.hit();
-    cell.upper_image_mm = c.upper.p_image_mm;
-    cell.lower_image_mm = c.lower.p_image_mm;
-    g.cells.push_back(cell);
-  }
-  return g;
 }
 
 int plan(const PlanCli& o) {
@@ -106,28 +85,17 @@ int plan(const PlanCli& o) {
   }
   const double load_ms = ms_since(t);
 
-  sampler::SamplerOptions so;
-  so.max_points = o.max_points;
-  sampler::SurfaceSamples samples;
-  double roi_ms = 0, sample_ms = 0;
+  SampledBox sampled;
   std::optional<planner::Plan> plan;
   try {
-    t = std::chrono::steady_clock::now();
-    progress("box '" + box.box_id + "': crop, fill and median (roi)");
-    roi::RoiOptions ro;
-    ro.window = so.window;
-    ro.isoline_gray = so.isoline_gray;
-    const auto filtered = roi::extract_roi(*volume, box, ro).filtered;
-    roi_ms = ms_since(t);
-    t = std::chrono::steady_clock::now();
-    progress("light grid of at most " + std::to_string(o.max_points) + " points, rays to the upper and lower surfaces");
-    samples = sampler::sample_surfaces(filtered, box, so);
-    sample_ms = ms_since(t);
-    progress(std::to_string(samples.hits_upper()) + " upper and " + std::to_string(samples.hits_lower()) + " lower hits; planning");
+    progress("box '" + box.box_id + "': crop, fill and median (roi), light grid of at most " + std::to_string(o.max_points) +
+             " points, rays to the upper and lower surfaces");
     // The same ids as the composed system gives (the roi names its filtered volume "<box>@<rev>"),
     // so that the same inputs give the same plan hash from files and over DDS.
-    plan.emplace(planner::make_plan(grid_from_samples(samples, imaging::derived_volume_id(box.box_id, o.box_revision), o.box_revision), *volume,
-                                    registration, po, core::realtime_ns()));
+    sampled = sample_box(*volume, box, o.max_points, o.box_revision);
+    progress(std::to_string(sampled.samples.hits_upper()) + " upper and " + std::to_string(sampled.samples.hits_lower()) +
+             " lower hits; planning");
+    plan.emplace(planner::make_plan(sampled.grid, *volume, registration, po, core::realtime_ns()));
   } catch (const std::invalid_argument& e) {
     std::cerr << "error: " << o.box << ": " << e.what() << "\n";
     return 2;
@@ -148,12 +116,12 @@ int plan(const PlanCli& o) {
       {"plan_hash", plan->plan_hash},
       {"waypoints", plan->waypoints().size()},
       {"layers", plan->path.layer_count},
-      {"grid", {samples.rows, samples.cols}},
+      {"grid", {sampled.samples.rows, sampled.samples.cols}},
       {"densify_factor", plan->densify_factor},
       {"scallop_mm", {{"light_grid", plan->grid_scallop_mm}, {"plan", plan->plan_scallop_mm}}},
       {"timings_ms",
-       {{"load", load_ms}, {"roi", roi_ms}, {"sample", sample_ms}, {"plan", tm.total_ms}, {"virtual_force", tm.virtual_force_ms},
-        {"verify", tm.verify_ms}, {"script", tm.script_ms}, {"packet", roi_ms + sample_ms + tm.total_ms}}},
+       {{"load", load_ms}, {"roi", sampled.roi_ms}, {"sample", sampled.sample_ms}, {"plan", tm.total_ms}, {"virtual_force", tm.virtual_force_ms},
+        {"verify", tm.verify_ms}, {"script", tm.script_ms}, {"packet", sampled.roi_ms + sampled.sample_ms + tm.total_ms}}},
       {"out", o.out}};
   if (!plan->verified()) {
     summary["first_violation"] = plan->violations.front().message;

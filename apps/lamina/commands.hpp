@@ -24,6 +24,8 @@ void add_sample_command(CLI::App& app, Action& action);
 void add_plan_command(CLI::App& app, Action& action);
 void add_operator_command(CLI::App& app, Action& action);
 void add_report_command(CLI::App& app, Action& action);
+// Adds `bench grinding-sweep` (call after add_bench_command).
+void add_bench_sweep_command(CLI::App& app, Action& action);
 void add_register_command(CLI::App& app, Action& action);
 void add_sim_command(CLI::App& app, Action& action);
 // Adds `bench ur5` to the `bench` subcommand made by add_bench_command.

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   lamina::app::add_bench_ur5_command(app, action);
   lamina::app::add_sim_ndi_command(app, action);
   lamina::app::add_bench_ndi_command(app, action);
+  lamina::app::add_bench_sweep_command(app, action);
   lamina::app::add_bench_stop_command(app, action);
 
   try {

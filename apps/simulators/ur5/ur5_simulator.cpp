@@ -103,13 +103,18 @@ class Ur5Simulator::GrindingWorker {
     std::lock_guard<PiMutex> lock(out_m_);
     return out_;
   }
-  // Waits (bounded) until everything posted so far is ground.
-  bool wait_idle(std::chrono::milliseconds timeout) const {
+  // Waits (bounded) until everything posted so far is ground; `spin` yields instead of
+  // sleeping (offline runs wait once per period).
+  bool wait_idle(std::chrono::milliseconds timeout, bool spin = false) const {
     const std::size_t target = head_.load(std::memory_order_acquire);
     const auto until = std::chrono::steady_clock::now() + timeout;
     while (tail_.load(std::memory_order_acquire) < target) {
       if (std::chrono::steady_clock::now() > until) return false;
-      std::this_thread::sleep_for(std::chrono::microseconds(500));
+      if (spin) {
+        std::this_thread::yield();
+      } else {
+        std::this_thread::sleep_for(std::chrono::microseconds(500));
+      }
     }
     return true;
   }
@@ -255,6 +260,39 @@ void Ur5Simulator::stop() noexcept {
   if (grinding_) grinding_->finish();
   std::lock_guard<PiMutex> lock(m_);
   clients_.clear();
+}
+
+Ur5Simulator::OfflineRun Ur5Simulator::run_offline(const std::string& program_text, double max_time_s) {
+  if (running_.load()) throw std::logic_error("run_offline on a running simulator");
+  scr::Program parsed = scr::parse_program(program_text);  // throws ScriptError with the line
+  std::lock_guard<PiMutex> lock(m_);
+  const auto received_before = counters_.programs_received;
+  apply_script_locked(&parsed, "");
+  OfflineRun run;
+  if (counters_.programs_received == received_before) {
+    run.end = "program rejected: " + counters_.last_script_error;
+    return run;
+  }
+  const double dt = version_.period_s();
+  const auto steps = static_cast<std::size_t>(std::ceil(max_time_s / dt));
+  run.samples.reserve(std::min<std::size_t>(steps, 1u << 22));
+  for (std::size_t n = 0; n < steps; ++n) {
+    step_locked(dt);
+    if (grinding_) {
+      grinding_->wait_idle(std::chrono::milliseconds(2000), true);
+      force_n_ = grinding_->output().force_robot_n;
+    }
+    run.samples.push_back({time_s_, p_m_, force_n_, program_ != nullptr});
+    if (!program_) {
+      run.completed = !stopping_ && safety_mode_ == rt::safety_mode::kNormal && robot_mode_ == rt::robot_mode::kRunning;
+      run.end = run.completed ? "completed" : "aborted";
+      break;
+    }
+  }
+  if (run.end.empty()) run.end = "still running after " + std::to_string(max_time_s) + " s";
+  run.duration_s = run.samples.empty() ? 0.0 : run.samples.back().time_s - run.samples.front().time_s;
+  if (grinding_) run.removed_voxels = grinding_->output().removed_voxels;
+  return run;
 }
 
 void Ur5Simulator::wake_io() noexcept {

@@ -134,6 +134,27 @@ class Ur5Simulator {
   double period_s() const { return version_.period_s(); }
 
   SimSnapshot snapshot() const;
+
+  // A program run without sockets or wall-clock time, as fast as the CPU allows, on a simulator
+  // that was never started: the same motion (the controller period's step) and the same
+  // grinding model, each period's segment ground before the next one (so the force is the
+  // current period's, not the previous one's). For sweeps of many plans (`lamina bench
+  // grinding-sweep`); the protocols are exercised by the real-time runs.
+  struct OfflineSample {
+    double time_s = 0;
+    Eigen::Vector3d tcp_m = Eigen::Vector3d::Zero();
+    Eigen::Vector3d force_n = Eigen::Vector3d::Zero();
+    bool program_running = false;
+  };
+  struct OfflineRun {
+    std::vector<OfflineSample> samples;  // one per controller period
+    bool completed = false;              // the program ran to its end (not aborted, not timed out)
+    std::string end;                     // why it ended
+    double duration_s = 0;
+    std::uint64_t removed_voxels = 0;
+  };
+  // Throws std::logic_error when the simulator runs, ur5::urscript::ScriptError for a bad program.
+  OfflineRun run_offline(const std::string& program_text, double max_time_s);
   // The state sent in the packet whose Time field is time_s (the last few seconds are kept).
   std::optional<lamina::ur5::rt::RtState> sent_state(double time_s) const;
   // Tick-to-tick periods (ns) since start, when record_periods is set.
