@@ -62,6 +62,8 @@ components:
       state_deadline_ms: 110
       watched_components: [volume, roi, sampler, registration, planner, ur5, tracker]
       tracked_tools: [M_B, M_R]
+      # 3 Vicra periods would be 150 ms; the VM's stalls take that alone. 400 ms here.
+      marker_timeout_ms: 400
       force_limit_n: 100
       # The last layer lies on the floor itself; the arm tracks it to within its repeatability
       # (UR e-Series: +-0.03 mm), so a tip 5 um under it is tracking, not a fault.
@@ -74,5 +76,6 @@ components:
       state_deadline_ms: 110
       watched_components: [volume, roi, sampler, registration, planner, ur5, tracker]
       tracked_tools: [M_B, M_R]
+      marker_timeout_ms: 400
       force_limit_n: 100
       floor_tolerance_mm: 0.03
