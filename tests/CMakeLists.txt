@@ -77,3 +77,13 @@ target_include_directories(lamina_safety_dds_tests PRIVATE dds)
 target_link_libraries(lamina_safety_dds_tests PRIVATE lamina::core_dds lamina::safety_monitor_component
                       lamina::ur5_adapter_component lamina::ur5_sim lamina_test_support GTest::gtest lamina::warnings)
 gtest_discover_tests(lamina_safety_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS "dds;safety")
+
+# The lab bench end to end: the whole composition against both simulators, composed and one
+# process per component (real processes, loopback DDS).
+add_executable(lamina_e2e_tests e2e/bench_e2e_test.cpp)
+target_link_libraries(lamina_e2e_tests PRIVATE lamina_test_support Eigen3::Eigen nlohmann_json::nlohmann_json GTest::gtest_main lamina::warnings)
+target_compile_definitions(lamina_e2e_tests PRIVATE
+  LAMINA_EXE="$<TARGET_FILE:lamina>"
+  LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
+add_dependencies(lamina_e2e_tests lamina)
+gtest_discover_tests(lamina_e2e_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 LABELS e2e RUN_SERIAL TRUE)

@@ -28,8 +28,10 @@ struct RunOptions {
 int run(const RunOptions& o, const core::ComponentRegistry& registry) {
   core::set_log_level(o.log_level);
   auto spec = core::load_composition(o.file);
-  core::select_components(spec, o.only);
+  // Overrides first, against every component of the file: one command line can then start each
+  // process of a split composition (`--only X` with the same --set list), and a typo still fails.
   core::apply_overrides(spec, o.overrides);
+  core::select_components(spec, o.only);
   if (o.domain >= 0) {
     spec.domain_id = o.domain;
   } else if (std::getenv("LAMINA_DOMAIN")) {

@@ -97,7 +97,7 @@ def main():
     scene = {
         "model": "vicra",
         "noise_mm_rms": a.noise_mm,
-        "rotation_noise_deg": 0.03,
+        "rotation_noise_deg": 0.03 if a.noise_mm > 0 else 0.0,  # --noise-mm 0: an exact tracker (tests)
         "seed": a.seed,
         "tools": [
             {"tool_id": "M_B", "position_mm": cam_MB[0], "quaternion": cam_MB[1]},

@@ -117,8 +117,8 @@ void apply_overrides(CompositionSpec& spec, const std::vector<std::string>& over
       }
       found = true;
     }
-    // An override for a component not hosted by this process (--only) is fine; a typo is not.
-    if (!found) throw CompositionError("override '" + o + "' names no hosted component '" + component + "'");
+    // Applied before --only selects the hosted ones (lamina run), so this is a typo.
+    if (!found) throw CompositionError("override '" + o + "' names no component '" + component + "' of the composition");
   }
 }
 
