@@ -2,7 +2,9 @@
 // out. The work is make_plan().
 #include "lamina/planner/planner_component.hpp"
 
+#include <chrono>
 #include <optional>
+#include <thread>
 #include <sstream>
 
 #include <spdlog/spdlog.h>
@@ -57,7 +59,21 @@ class PlannerComponent : public core::Component {
   explicit PlannerComponent(core::ComponentContext ctx) : Component(std::move(ctx)) {
     const auto volume_prefix = params().get<std::string>("volume_prefix", "lamina/volume");
     path_out_ = &declare_output<lamina::GrindingPathPubSubType>(params().get<std::string>("path_topic", "lamina/planner/path"), "latched");
-    program_out_ = &declare_output<lamina::MotionProgramPubSubType>(params().get<std::string>("program_topic", "lamina/robot/program"), "command");
+    // The command profile is volatile: an adapter that joins (or restarts) after the plan was
+    // made would never get its program. A newly matched reader gets the current one again
+    // (the adapter stores programs by plan hash and runs one only on an operator's EXECUTE).
+    core::OutputEvents program_events;
+    program_events.on_matched = [this](std::int32_t readers) {
+      if (readers > program_readers_ && last_program_) {
+        // Discovery is one-sided for a moment after the match; the reader may not know us yet.
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        program_out_->publish(*last_program_);
+        log().info("program for plan {} sent again to a new reader", last_program_->plan_hash().to_string());
+      }
+      program_readers_ = readers;
+    };
+    program_out_ = &declare_output<lamina::MotionProgramPubSubType>(params().get<std::string>("program_topic", "lamina/robot/program"),
+                                                                    "command", {}, program_events);
     declare_input<lamina::SurfacePairsPubSubType>(params().get<std::string>("pairs_topic", "lamina/sampler/pairs"), "latched",
                                                   [this](const lamina::SurfacePairs& s, const core::SampleMeta&) {
                                                     pairs_ = s;
@@ -189,6 +205,7 @@ class PlannerComponent : public core::Component {
     }
     path_out_->publish(path);
     if (!plan.verified()) {
+      last_program_.reset();  // a refused plan replaces the last one: nothing may be re-sent
       const auto& v = plan.violations.front();
       log().error("box '{}' r{}: plan refused ({} violations), first: [{}] {}", plan.box_id, plan.box_revision, plan.violations.size(),
                   v.check, v.message);
@@ -201,6 +218,7 @@ class PlannerComponent : public core::Component {
     program.waypoint_count(static_cast<std::uint32_t>(plan.waypoints().size()));
     program.script(plan.urscript);
     program_out_->publish(program);
+    last_program_ = program;
     log().info("plan {}: box '{}' r{}, {} waypoints in {} layers, {:.1f} ms (virtual force {:.1f} ms), registration '{}'",
                plan.plan_hash, plan.box_id, plan.box_revision, plan.waypoints().size(), plan.path.layer_count, plan.timings.total_ms,
                plan.timings.virtual_force_ms, plan.registration_id);
@@ -217,6 +235,8 @@ class PlannerComponent : public core::Component {
   std::optional<lamina::SurfacePairs> pairs_;
   std::optional<lamina::Registration> registration_;
   std::uint64_t programs_ = 0;
+  std::optional<lamina::MotionProgram> last_program_;
+  std::int32_t program_readers_ = 0;
 };
 
 }  // namespace

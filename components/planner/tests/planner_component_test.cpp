@@ -221,3 +221,46 @@ TEST(PlannerComponent, AnInvalidRegistrationGivesARefusedPathAndNoProgram) {
   rig.bench->cv.wait_for(lock, 1s, [&] { return !rig.bench->programs.empty(); });
   EXPECT_TRUE(rig.bench->programs.empty()) << "a refused plan was sent as a program";
 }
+
+namespace {
+// A UR5 adapter's program port, joining late.
+class LateReader : public core::Component {
+ public:
+  explicit LateReader(core::ComponentContext ctx) : Component(std::move(ctx)) {
+    declare_input<lamina::MotionProgramPubSubType>(params().require<std::string>("topic"), "command",
+                                                   [this](const lamina::MotionProgram& p, const core::SampleMeta&) {
+                                                     std::lock_guard<std::mutex> lock(m);
+                                                     programs.push_back(p);
+                                                     cv.notify_all();
+                                                   });
+  }
+  std::mutex m;
+  std::condition_variable cv;
+  std::vector<lamina::MotionProgram> programs;
+};
+}  // namespace
+
+TEST(PlannerComponent, AnAdapterThatJoinsLateStillGetsTheProgram) {
+  Rig rig;
+  rig.send_all(scene(), true);
+  std::string hash;
+  {
+    std::unique_lock<std::mutex> lock(rig.bench->m);
+    ASSERT_TRUE(rig.bench->cv.wait_for(lock, 30s, [&] { return !rig.bench->programs.empty(); }));
+    hash = rig.bench->programs.front().plan_hash().to_string();
+  }
+  core::ComponentRegistry registry;
+  registry.add<LateReader>("late", "");
+  core::HostOptions ho;
+  ho.domain_id = rig.domain;
+  ho.heartbeats = false;
+  core::Host late_host(ho);
+  auto& late = dynamic_cast<LateReader&>(late_host.add(registry, {"late", "late", YAML::Load("{topic: " + rig.prefix + "/program}")}));
+  late_host.configure_all();
+  late_host.start_all();
+  std::unique_lock<std::mutex> lock(late.m);
+  ASSERT_TRUE(late.cv.wait_for(lock, 10s, [&] { return !late.programs.empty(); })) << "the late reader never got the program";
+  EXPECT_EQ(late.programs.front().plan_hash().to_string(), hash);
+  lock.unlock();
+  late_host.stop_all();
+}
