@@ -18,6 +18,7 @@
 
 #include "lamina/ur5/control/progress_tracker.hpp"
 #include "lamina/ur5/control/ur_driver.hpp"
+#include "lamina/core/realtime.hpp"
 #include "lamina/urscript/urscript.hpp"
 #include "planningPubSubTypes.h"
 #include "robotPubSubTypes.h"
@@ -87,6 +88,8 @@ class Ur5AdapterComponent : public core::Component {
     if (o.backoff_max < o.backoff_initial) params().fail("backoff_max_ms", "must be >= backoff_initial_ms");
     driver_options_ = o;
     stop_decel_m_s2_ = params().get_double("stop_deceleration_m_s2", 3.0, 0.1, 20.0);
+    realtime_priority_ = static_cast<int>(params().get_int("realtime_priority", 70, 0, 99));
+    driver_options_.realtime_priority = realtime_priority_;
     tolerance_m_ = params().get_double("waypoint_tolerance_mm", 0.2, 0.001, 10.0) / 1000.0;
     start_timeout_ns_ = params().get_int("program_start_timeout_ms", 1500, 10, 60000) * 1000000;
     timing_out_ = params().get<std::string>("timing_out", "");
@@ -103,6 +106,15 @@ class Ur5AdapterComponent : public core::Component {
         },
         [this](bool connected, const std::string& why) { post([this, connected, why] { on_connection(connected, why); }); });
     driver_->start();
+    // The component thread publishes every RobotState and sends stopl: it gets SCHED_FIFO too.
+    post([this] {
+      const std::string why = core::try_realtime_priority(realtime_priority_);
+      if (why.empty()) {
+        log().info("stream and component threads at SCHED_FIFO {}", realtime_priority_);
+      } else {
+        log().warn("SCHED_FIFO {} for the component thread: {} (normal priority)", realtime_priority_, why);
+      }
+    });
     publish_status(lamina::MOTION_IDLE, "adapter started; waiting for a program and an operator EXECUTE");
     add_timer(std::chrono::milliseconds(100), [this] { watchdog(); });
   }
@@ -377,6 +389,7 @@ class Ur5AdapterComponent : public core::Component {
   core::Output<lamina::RobotState>* state_out_ = nullptr;
   core::Output<lamina::MotionStatus>* status_out_ = nullptr;
   double stop_decel_m_s2_ = 3.0;
+  int realtime_priority_ = 70;
   double tolerance_m_ = 2e-4;
   std::int64_t start_timeout_ns_ = 1500000000;
   std::string timing_out_;

@@ -1,5 +1,7 @@
 #include "lamina/ur5/control/ur_driver.hpp"
 
+#include "lamina/core/realtime.hpp"
+
 #include "lamina/core/clock.hpp"
 
 #include <poll.h>
@@ -51,7 +53,17 @@ void UrDriver::drop_stream(const std::string& why) {
   }
 }
 
+std::string UrDriver::realtime_status() const {
+  std::lock_guard<std::mutex> lock(realtime_mutex_);
+  return realtime_status_;
+}
+
 void UrDriver::stream_loop() {
+  {
+    const std::string why = core::try_realtime_priority(options_.realtime_priority);
+    std::lock_guard<std::mutex> lock(realtime_mutex_);
+    realtime_status_ = why;
+  }
   comm::StreamFramer framer(rt::kMinCb3Size, rt::kMaxPlausibleSize);
   comm::Backoff backoff(options_.backoff_initial, options_.backoff_max);
   std::vector<std::uint8_t> buf(16384);

@@ -35,6 +35,8 @@ struct DriverOptions {
   std::chrono::milliseconds script_send_timeout{100};
   // Consecutive undecodable packets after which the stream is reconnected.
   int max_consecutive_bad_packets = 20;
+  // SCHED_FIFO priority of the stream thread, which reads and decodes every packet (0: normal).
+  int realtime_priority = 0;
 };
 
 struct DriverCounters {
@@ -48,6 +50,9 @@ struct DriverCounters {
 
 class UrDriver {
  public:
+  // What the stream thread got when it asked for SCHED_FIFO: empty = granted (valid once the
+  // first packet has been seen or after a short while).
+  std::string realtime_status() const;
   // Runs on the stream thread for every decoded packet; receive_ns = CLOCK_MONOTONIC when the
   // bytes that completed it were read.
   using StateFn = std::function<void(const rt::RtState& state, std::int64_t receive_ns)>;
@@ -88,6 +93,8 @@ class UrDriver {
   std::atomic<bool> running_{false};
   std::atomic<bool> stream_connected_{false};
   std::thread stream_thread_;
+  mutable std::mutex realtime_mutex_;
+  std::string realtime_status_ = "stream thread not started";
   std::thread dashboard_thread_;
 
   std::mutex conn_mutex_;  // guards the sockets' lifetime against sends from other threads
