@@ -68,3 +68,16 @@ target_include_directories(lamina_safety_dds_tests PRIVATE dds)
 target_link_libraries(lamina_safety_dds_tests PRIVATE lamina::core_dds lamina::safety_monitor_component
                       lamina::ur5_adapter_component lamina::ur5_sim lamina_test_support GTest::gtest lamina::warnings)
 gtest_discover_tests(lamina_safety_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS "dds;safety")
+
+# The fault-injection suite (issue 10): whole simulated grinding runs, one component per
+# `lamina run --only` process, the UR5 and NDI simulators as processes; per fault the arm must
+# stand still, the time is printed (docs/BENCHMARKS.md). Each test owns its domain and folder.
+add_executable(lamina_fault_tests faults/bench_run.cpp faults/fault_injection_test.cpp)
+target_include_directories(lamina_fault_tests PRIVATE dds faults)
+target_link_libraries(lamina_fault_tests PRIVATE lamina::core_dds lamina::ur5_adapter nlohmann_json::nlohmann_json
+                      lamina_test_support GTest::gtest lamina::warnings)
+target_compile_definitions(lamina_fault_tests PRIVATE
+  LAMINA_EXE="$<TARGET_FILE:lamina>"
+  LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
+add_dependencies(lamina_fault_tests lamina)
+gtest_discover_tests(lamina_fault_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 90 LABELS faults)

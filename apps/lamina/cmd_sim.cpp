@@ -1,6 +1,7 @@
 // `lamina sim ur5`: the UR5 controller simulator (apps/simulators/ur5) as a process, for the demo
 // and for tests that start real binaries. Prints one JSON line with the bound ports when ready,
-// and a JSON summary when it ends (SIGINT/SIGTERM or --duration-s).
+// and a JSON summary when it ends (SIGINT/SIGTERM or --duration-s). SIGUSR1 applies the
+// --usr1-stall-ms / --usr1-corrupt faults at that moment (the fault-injection suite's trigger).
 #include <signal.h>
 #include <time.h>
 
@@ -42,6 +43,8 @@ struct SimCli {
   int stall_for_ms = 0;
   double corrupt_every_s = 0;
   int reply_delay_ms = 0;
+  int usr1_stall_ms = 0;
+  int usr1_corrupt = 0;
   bool verbose = false;
 };
 
@@ -100,6 +103,7 @@ int run_sim(const SimCli& c) {
   sigemptyset(&set);
   sigaddset(&set, SIGINT);
   sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGUSR1);
   pthread_sigmask(SIG_BLOCK, &set, nullptr);  // before the simulator's threads exist
   simulator->start();
   std::cout << nlohmann::json{{"rt_port", simulator->rt_port()},
@@ -117,7 +121,14 @@ int run_sim(const SimCli& c) {
   if (c.reply_delay_ms > 0) simulator->set_dashboard_reply_delay(std::chrono::milliseconds(c.reply_delay_ms));
   for (;;) {
     const timespec wait{0, 50000000};
-    if (sigtimedwait(&set, nullptr, &wait) > 0) break;
+    const int sig = sigtimedwait(&set, nullptr, &wait);
+    if (sig == SIGUSR1) {
+      if (c.usr1_stall_ms > 0) simulator->stall_stream(std::chrono::milliseconds(c.usr1_stall_ms));
+      if (c.usr1_corrupt > 0) simulator->corrupt_next_packets(c.usr1_corrupt);
+      std::cerr << "sim ur5: SIGUSR1 fault applied" << std::endl;
+    } else if (sig > 0) {
+      break;
+    }
     const double t = now_s();
     if (c.duration_s > 0 && t - t0 >= c.duration_s) break;
     if (next_drop > 0 && t >= next_drop) {
@@ -187,6 +198,8 @@ void add_sim_command(CLI::App& app, Action& action) {
   ur5->add_option("--stall-for-ms", c->stall_for_ms, "... for this long");
   ur5->add_option("--corrupt-every-s", c->corrupt_every_s, "fault: corrupt one packet periodically");
   ur5->add_option("--reply-delay-ms", c->reply_delay_ms, "fault: delay every dashboard reply");
+  ur5->add_option("--usr1-stall-ms", c->usr1_stall_ms, "fault: on SIGUSR1 send no real-time packet for this long");
+  ur5->add_option("--usr1-corrupt", c->usr1_corrupt, "fault: on SIGUSR1 corrupt this many real-time packets (NaN doubles)");
   ur5->add_flag("--verbose", c->verbose, "log textmsg and events to stderr");
   ur5->callback([&action, c] {
     action = [c] { return run_sim(*c); };

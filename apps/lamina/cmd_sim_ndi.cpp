@@ -1,5 +1,6 @@
 // `lamina sim ndi`: the NDI tracker simulator over a pseudo-terminal (prints the device path)
-// or TCP on 127.0.0.1. Runs until SIGINT/SIGTERM or --duration.
+// or TCP on 127.0.0.1. Runs until SIGINT/SIGTERM or --duration. SIGUSR1 applies the
+// --usr1-hide / --usr1-shift-mm faults at that moment (the fault-injection suite's trigger).
 #include <pthread.h>
 #include <signal.h>
 
@@ -30,6 +31,8 @@ struct SimNdiOptions {
   double crc_error = 0, truncate = 0, silence = 0, garbage = 0;
   bool no_break = false;
   bool no_wire_time = false;
+  std::string usr1_hide;               // tool id
+  std::vector<std::string> usr1_shift;  // tool id, dx, dy, dz (mm, camera frame)
 };
 
 int run_sim_ndi(const SimNdiOptions& o) {
@@ -37,7 +40,9 @@ int run_sim_ndi(const SimNdiOptions& o) {
   sigemptyset(&signals);
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGUSR1);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  if (!o.usr1_shift.empty() && o.usr1_shift.size() != 4) throw core::Error("--usr1-shift-mm takes TOOL DX DY DZ");
 
   sim::ndi::Scene scene;
   try {
@@ -81,9 +86,16 @@ int run_sim_ndi(const SimNdiOptions& o) {
   std::cout << "ndi sim: model " << scene.model << ", " << scene.rate_hz << " Hz, noise " << scene.noise_mm_rms
             << " mm RMS, " << scene.tools.size() << " scene tool(s)" << std::endl;
 
-  std::thread waiter([signals] {
+  std::thread waiter([signals, &device, &o] {
     int sig = 0;
-    sigwait(&signals, &sig);
+    while (sigwait(&signals, &sig) == 0 && sig == SIGUSR1) {
+      if (!o.usr1_hide.empty()) device.hide_tool(o.usr1_hide, true);
+      if (o.usr1_shift.size() == 4) {
+        device.shift_tool(o.usr1_shift[0], Eigen::Vector3d(std::stod(o.usr1_shift[1]), std::stod(o.usr1_shift[2]),
+                                                           std::stod(o.usr1_shift[3])));
+      }
+      std::cout << "ndi sim: SIGUSR1 fault applied" << std::endl;
+    }
   });
   if (o.duration_s > 0) {
     waiter.detach();
@@ -124,6 +136,9 @@ void add_sim_ndi_command(CLI::App& app, Action& action) {
   cmd->add_option("--garbage-rate", o->garbage, "probability of garbage bytes before a tracking reply")->check(CLI::Range(0.0, 1.0));
   cmd->add_flag("--no-break-detect", o->no_break, "pty: ignore the host's break (it then never sees RESET)");
   cmd->add_flag("--no-wire-time", o->no_wire_time, "pty: do not delay replies by their serial wire time");
+  cmd->add_option("--usr1-hide", o->usr1_hide, "fault: on SIGUSR1 this tool goes MISSING (occluded) for good");
+  cmd->add_option("--usr1-shift-mm", o->usr1_shift, "fault: on SIGUSR1 this tool moves: TOOL DX DY DZ (mm, camera frame)")
+      ->expected(4);
   cmd->callback([&action, o] { action = [o] { return run_sim_ndi(*o); }; });
 }
 

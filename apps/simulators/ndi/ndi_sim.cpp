@@ -222,6 +222,16 @@ Device::Device(Scene scene, Faults faults) : scene_(std::move(scene)), faults_(f
   clock = [boot] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - boot).count(); };
 }
 
+void Device::hide_tool(const std::string& tool_id, bool hidden) {
+  std::lock_guard<std::mutex> lock(overrides_m_);
+  overrides_[tool_id].hidden = hidden;
+}
+
+void Device::shift_tool(const std::string& tool_id, const Eigen::Vector3d& offset_mm) {
+  std::lock_guard<std::mutex> lock(overrides_m_);
+  overrides_[tool_id].offset_mm += offset_mm;
+}
+
 int64_t Device::frame_index() const { return static_cast<int64_t>(std::floor(clock() * scene_.rate_hz)); }
 
 uint32_t Device::frame_number(int64_t index) const {
@@ -492,8 +502,14 @@ Device::ToolState Device::tool_state(const Handle& h, int64_t index, std::size_t
                       (static_cast<uint64_t>(h.scene_tool + 1) * 0xC2B2AE3D27D4EB4Full) ^ handle_rank);
   std::uniform_real_distribution<double> u(0, 1);
   const bool dropped = u(rng) < tool.dropout_probability;
-  if (in_any(tool.hidden, t) || dropped) return s;
-  const Eigen::Isometry3d T = true_pose(tool, t);
+  Override over;
+  {
+    std::lock_guard<std::mutex> lock(overrides_m_);
+    if (const auto it = overrides_.find(tool.tool_id); it != overrides_.end()) over = it->second;
+  }
+  if (in_any(tool.hidden, t) || dropped || over.hidden) return s;
+  Eigen::Isometry3d T = true_pose(tool, t);
+  T.translation() += over.offset_mm;
   bool out = in_any(tool.out_of_volume, t);
   bool partial = in_any(tool.partially_out_of_volume, t);
   if (scene_.has_volume) {

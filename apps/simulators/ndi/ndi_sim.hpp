@@ -105,6 +105,12 @@ class Device {
   // Seconds since the device booted (steady clock); replaceable for tests.
   std::function<double()> clock;
 
+  // --- Fault knobs at run time (thread-safe; the scene's windows are fixed at boot):
+  // the tool stays MISSING from now on (occluded) until shown again,
+  void hide_tool(const std::string& tool_id, bool hidden);
+  // or its true position moves by `offset_mm` (camera frame) from now on (the marker bumped).
+  void shift_tool(const std::string& tool_id, const Eigen::Vector3d& offset_mm);
+
  private:
   struct Handle {
     std::vector<uint8_t> rom = std::vector<uint8_t>(1024, 0);
@@ -132,6 +138,12 @@ class Device {
   uint32_t frame_number(int64_t index) const;
 
   Scene scene_;
+  struct Override {
+    bool hidden = false;
+    Eigen::Vector3d offset_mm = Eigen::Vector3d::Zero();
+  };
+  mutable std::mutex overrides_m_;
+  std::map<std::string, Override> overrides_;  // by tool id
   Faults faults_;
   std::mt19937_64 fault_rng_;
   int baud_ = 9600;
