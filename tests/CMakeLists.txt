@@ -74,7 +74,7 @@ gtest_discover_tests(lamina_safety_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIM
 # stand still, the time is printed (docs/BENCHMARKS.md). Each test owns its domain and folder.
 add_executable(lamina_fault_tests faults/bench_run.cpp faults/fault_injection_test.cpp)
 target_include_directories(lamina_fault_tests PRIVATE dds faults)
-target_link_libraries(lamina_fault_tests PRIVATE lamina::core_dds lamina::ur5_adapter nlohmann_json::nlohmann_json
+target_link_libraries(lamina_fault_tests PRIVATE lamina::core_dds lamina::ur5_adapter lamina::urscript nlohmann_json::nlohmann_json
                       lamina_test_support GTest::gtest lamina::warnings)
 target_compile_definitions(lamina_fault_tests PRIVATE
   LAMINA_EXE="$<TARGET_FILE:lamina>"

@@ -15,6 +15,7 @@
 #include "lamina/ur5/comm/stream_framer.hpp"
 #include "lamina/ur5/comm/tcp.hpp"
 #include "lamina/ur5/rt/rt_packet.hpp"
+#include "lamina/urscript/urscript.hpp"
 #include "planningPubSubTypes.h"
 #include "safetyPubSubTypes.h"
 #include "test_components.hpp"
@@ -317,6 +318,22 @@ void BenchRun::start() {
   ASSERT_TRUE(wait_for([&] { return std::filesystem::exists(dir_ + "/ndi0"); }, 10s)) << testing::read_file(dir_ + "/sim_ndi.log");
   arm_.start(rt_port_);
 
+  // Jog the arm (as the surgeon does with the pendant, before the system is up) from the UR5's
+  // home to 40 mm above the box centre, tool down: the run then grinds within seconds instead
+  // of spending them on the transit from home at grinding speed.
+  {
+    const auto& c = bench["box_centre_robot_mm"];
+    const Eigen::Vector3d rv = urscript::tool_rotvec_pointing_down(Eigen::Vector3d::UnitZ());
+    char jog[512];
+    std::snprintf(jog, sizeof jog,
+                  "def jog():\n  set_tcp(p[0, 0, 0.1815, 0, 0, 0])\n  movel(p[%.6f, %.6f, %.6f, %.6f, %.6f, %.6f], a=1.0, v=0.25, r=0)\nend\n",
+                  c[0].get<double>() / 1000, c[1].get<double>() / 1000, (c[2].get<double>() + 40) / 1000, rv.x(), rv.y(), rv.z());
+    auto conn = ur5::comm::TcpConnection::connect("127.0.0.1", ports["secondary_port"].get<std::uint16_t>(), 2s);
+    ASSERT_TRUE(conn.send_all(std::string(jog), 2s));
+    ASSERT_TRUE(arm_.wait_moving(0.01, 5s)) << "the jog did not start" << logs_tail();
+    ASSERT_TRUE(arm_.wait_standstill(core::monotonic_ns(), 20s)) << "the jog did not end" << logs_tail();
+  }
+
   harness_ = std::make_unique<Harness>(domain_);
   for (const auto& n : component_names()) {
     processes_[n] = std::make_unique<core::ChildProcess>(component_argv(n), dir_ + "/" + n + ".log");
@@ -371,6 +388,8 @@ void BenchRun::arm_and_execute() {
   again.operator_id("fault-suite");
   harness_->console->command->publish(again);  // once more for the backup, in case its state was not clear at the first one
   std::this_thread::sleep_for(600ms);  // past the startup stops' repeats (5 x 100 ms)
+  harness_->stamp_events();             // the start-up stops are not the faults' stops
+  sim_log_mark_ = testing::read_file(dir_ + "/sim_ur5.log").size();
   execute(plan_hash);
   ASSERT_TRUE(arm_.wait_moving(0.002, 10s)) << "the arm never moved" << logs_tail();
 }
@@ -429,6 +448,11 @@ std::optional<std::pair<std::string, std::string>> BenchRun::first_stop_event_af
     return false;
   }, timeout);
   return r;
+}
+
+bool BenchRun::wait_waypoint(int index, std::chrono::milliseconds timeout) const {
+  const std::string needle = "textmsg: lamina:wp:" + std::to_string(index);
+  return wait_for([&] { return testing::read_file(dir_ + "/sim_ur5.log").find(needle, sim_log_mark_) != std::string::npos; }, timeout);
 }
 
 void BenchRun::stamp_events() { harness_->stamp_events(); }

@@ -110,6 +110,9 @@ class BenchRun {
   std::optional<std::pair<std::string, std::string>> first_stop_event_after(std::int64_t since_ns,
                                                                            std::chrono::milliseconds timeout) const;
   std::vector<std::string> event_lines() const;
+  // Waits until the simulator has started waypoint `index` of the program executed last (its
+  // textmsg log, from the last EXECUTE on).
+  bool wait_waypoint(int index, std::chrono::milliseconds timeout) const;
   // Stamps the SafetyEvents received so far (call right before a fault: later ones are after it).
   void stamp_events();
   // Controller times (s) of the stopl the simulator logged (it runs with --verbose).
@@ -128,6 +131,7 @@ class BenchRun {
   std::string dir_;
   int domain_ = 0;
   std::uint16_t rt_port_ = 0, dashboard_port_ = 0;
+  std::size_t sim_log_mark_ = 0;  // size of the simulator's log at the last EXECUTE
   std::string T_robot_tracker_;
   std::map<std::string, std::unique_ptr<core::ChildProcess>> processes_;
   std::unique_ptr<Harness> harness_;

@@ -27,6 +27,8 @@ namespace {
 
 // The ur5_adapter's stop_deceleration_m_s2 (default, bench.yaml does not set it).
 constexpr double kStopDecelerationM_s2 = 3.0;
+// Faults strike once the simulator runs this waypoint (0 is the approach from the safe height).
+constexpr int kFaultAtWaypoint = 4;
 
 double ms_since(std::int64_t t_ns, std::int64_t since_ns) { return static_cast<double>(t_ns - since_ns) * 1e-6; }
 
@@ -76,9 +78,21 @@ void run_fault(const std::string& name, const Fault& f) {
   BenchRun run(name, f.config);
   run.start();
   if (::testing::Test::HasFatalFailure()) return;
-  run.arm_and_execute();
-  if (::testing::Test::HasFatalFailure()) return;
-  std::this_thread::sleep_for(500ms);
+  // Under load (ctest -j2 runs two benches: ~25 processes on 2 cores) the monitors sometimes
+  // stop the arm before the fault: a heartbeat or the state stream starved past its limit
+  // (the safe side). Then re-arm and execute again, and say so in the row.
+  std::string retries;
+  for (int attempt = 0;; ++attempt) {
+    const auto t_exec = lamina::core::monotonic_ns();
+    run.arm_and_execute();
+    if (::testing::Test::HasFatalFailure()) return;
+    if (run.wait_waypoint(kFaultAtWaypoint, 20s)) {
+      if (const auto s = run.arm().latest(); s && s->playing) break;
+    }
+    const auto spurious = run.first_stop_event_after(t_exec, 100ms);
+    retries += (retries.empty() ? "" : ", ") + (spurious ? spurious->first : std::string("?"));
+    ASSERT_LT(attempt, 2) << "the run never reached waypoint " << kFaultAtWaypoint << " (stops: " << retries << ")" << run.logs_tail();
+  }
   if (f.before_fault) f.before_fault(run);
   if (::testing::Test::HasFatalFailure()) return;
   const auto pre = run.arm().latest();
@@ -104,7 +118,7 @@ void run_fault(const std::string& name, const Fault& f) {
   // simulator logged (its clock mapped onto ours) plus the deceleration v / a.
   const auto after = run.arm().samples_since(fault_ns);
   if (still && !after.empty() && after.front().controller_time_s - pre->controller_time_s > 0.1) {
-    const auto offset = run.arm().clock_offset_ns(fault_ns - 1'000'000'000, fault_ns);
+    const auto offset = run.arm().clock_offset_ns(fault_ns - 200'000'000, fault_ns);
     const double fault_ctrl_s = offset ? static_cast<double>(fault_ns - *offset) * 1e-9 : 0;
     for (const double t : run.sim_stopl_times_s()) {
       if (!offset || t < fault_ctrl_s) continue;
@@ -114,6 +128,7 @@ void run_fault(const std::string& name, const Fault& f) {
       break;
     }
   }
+  if (!retries.empty()) row.note += (row.note.empty() ? "" : "; ") + std::string("re-run after a stop before the fault: ") + retries;
   row.pass = still && event && f.rules.count(event->first) && event->second == f.source && stopl_count(summary) > 0;
   lamina::faults::record_row(row);
   ASSERT_TRUE(still) << "the arm did not stand still within " << f.budget.count() << " ms" << run.logs_tail();
@@ -214,7 +229,8 @@ TEST(FaultInjection, KillUr5AdapterArmRunsOnUntilAdapterRestarted) {
   if (HasFatalFailure()) return;
   run.arm_and_execute();
   if (HasFatalFailure()) return;
-  std::this_thread::sleep_for(500ms);
+  ASSERT_TRUE(run.wait_waypoint(kFaultAtWaypoint, 20s)) << "the run never reached the grinding" << run.logs_tail();
+  run.stamp_events();
   const std::int64_t fault_ns = lamina::core::monotonic_ns();
   run.kill_hard("ur5");
   const auto event = run.first_stop_event_after(fault_ns, 3s);
@@ -277,7 +293,22 @@ TEST(FaultInjection, WaypointBelowFloorUnderTheVerifiedHash) {
     }
     std::this_thread::sleep_for(20ms);
   }
-  ASSERT_TRUE(below) << "the tip never went below the floor" << run.logs_tail();
+  ASSERT_TRUE(below) << "the tip never went below the floor; events:\n" << [&] {
+    std::string e;
+    double best = 1e9, best_lat = 0, z0 = 0, z1 = 0;
+    for (const auto& s : run.arm().samples_since(start_ns)) {
+      const auto [floor_mm, lateral_mm] = run.floor_z_mm(s.tcp_m * 1000);
+      if (s.tcp_m.z() * 1000 - floor_mm < best) {
+        best = s.tcp_m.z() * 1000 - floor_mm;
+        best_lat = lateral_mm;
+        z0 = s.tcp_m.z() * 1000;
+        z1 = floor_mm;
+      }
+    }
+    e += "closest to the floor: " + std::to_string(best) + " mm above, lateral " + std::to_string(best_lat) + " z " + std::to_string(z0) + " floor " + std::to_string(z1) + "\n";
+    for (const auto& l : run.event_lines()) e += l + "\n";
+    return e;
+  }() << run.logs_tail();
   const auto still = run.arm().wait_standstill(below->received_ns, 3s);
   const auto event = run.first_stop_event_after(below->received_ns - 50'000'000, 2s);
   const auto summary = run.stop_ur5_sim_and_summary();
