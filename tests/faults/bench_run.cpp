@@ -457,13 +457,14 @@ bool BenchRun::wait_waypoint(int index, std::chrono::milliseconds timeout) const
 
 void BenchRun::stamp_events() { harness_->stamp_events(); }
 
-std::vector<double> BenchRun::sim_stopl_times_s() const {
+std::vector<double> BenchRun::sim_stop_times_s() const {
   std::ifstream in(dir_ + "/sim_ur5.log");
   std::string line;
   std::vector<double> out;
   const std::string tag = "[sim ur5 t=";
   while (std::getline(in, line)) {
-    if (line.rfind(tag, 0) != 0 || line.find("] stopl(") == std::string::npos) continue;
+    if (line.rfind(tag, 0) != 0) continue;
+    if (line.find("] stopl(") == std::string::npos && line.find("aborted: dashboard stop") == std::string::npos) continue;
     out.push_back(std::stod(line.substr(tag.size())));
   }
   return out;

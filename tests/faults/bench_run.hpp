@@ -115,8 +115,8 @@ class BenchRun {
   bool wait_waypoint(int index, std::chrono::milliseconds timeout) const;
   // Stamps the SafetyEvents received so far (call right before a fault: later ones are after it).
   void stamp_events();
-  // Controller times (s) of the stopl the simulator logged (it runs with --verbose).
-  std::vector<double> sim_stopl_times_s() const;
+  // Controller times (s) of the stopl and dashboard stops the simulator logged (--verbose).
+  std::vector<double> sim_stop_times_s() const;
   // The floor height under a tip position (mm, R): the nearest waypoint's floor point
   // (tip - clearance * up; up = +z_R on this bench), and its lateral distance.
   std::pair<double, double> floor_z_mm(const Eigen::Vector3d& tip_mm) const;

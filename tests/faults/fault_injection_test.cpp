@@ -114,17 +114,18 @@ void run_fault(const std::string& name, const Fault& f) {
   row.rule = event ? event->first + " (" + event->second + ")" : "none";
   row.standstill_ms = still ? ms_since(still->received_ns, fault_ns) : -1;
   // A stalled or corrupted stream blinds this watcher as much as the adapter: the first good
-  // packet after the fault already shows the arm still. Then the standstill is the stopl the
-  // simulator logged (its clock mapped onto ours) plus the deceleration v / a.
+  // packet after the fault already shows the arm still. Then the standstill is the first stopl
+  // or dashboard stop the simulator logged (its clock mapped onto ours through the least
+  // delayed packet of the 200 ms before the fault) plus the deceleration v / a (a >= 3 m/s^2).
   const auto after = run.arm().samples_since(fault_ns);
   if (still && !after.empty() && after.front().controller_time_s - pre->controller_time_s > 0.1) {
     const auto offset = run.arm().clock_offset_ns(fault_ns - 200'000'000, fault_ns);
     const double fault_ctrl_s = offset ? static_cast<double>(fault_ns - *offset) * 1e-9 : 0;
-    for (const double t : run.sim_stopl_times_s()) {
+    for (const double t : run.sim_stop_times_s()) {
       if (!offset || t < fault_ctrl_s) continue;
       const double decel_s = pre->speed_m_s / kStopDecelerationM_s2;
       row.standstill_ms = (t + decel_s - fault_ctrl_s) * 1e3;
-      row.note = "stream blind: from the sim's stopl log + v/a";
+      row.note = "stream blind: sim's log (first stopl / dashboard stop) + v/a";
       break;
     }
   }
