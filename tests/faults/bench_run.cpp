@@ -265,6 +265,10 @@ std::vector<std::string> BenchRun::component_argv(const std::string& name) const
     set(name + ".force_rate_limit_n_s=1000000");
     set(name + ".state_timeout_periods=50");
     set(name + ".state_deadline_ms=110");
+    // The tracker adapter starves past 150 ms under ctest -j2 (~25 processes on 2 cores) and
+    // R4_marker_missing then stops the arm a few hundred ms into other faults: 300 ms here.
+    set(name + ".marker_timeout_ms=300");
+    set(name + ".tool_pose_deadline_ms=300");
   }
   for (const auto& kv : config_.sets) {
     if (kv.rfind(name + ".", 0) == 0) set(kv);

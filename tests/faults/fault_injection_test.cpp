@@ -83,6 +83,7 @@ void run_fault(const std::string& name, const Fault& f) {
   // (the safe side). Then re-arm and execute again, and say so in the row.
   std::string retries;
   for (int attempt = 0;; ++attempt) {
+    run.stamp_events();
     const auto t_exec = lamina::core::monotonic_ns();
     run.arm_and_execute();
     if (::testing::Test::HasFatalFailure()) return;
