@@ -1,6 +1,7 @@
 // `lamina sim ur5`: the UR5 controller simulator (apps/simulators/ur5) as a process, for the demo
 // and for tests that start real binaries. Prints one JSON line with the bound ports when ready,
-// and a JSON summary when it ends (SIGINT/SIGTERM or --duration-s).
+// and a JSON summary when it ends (SIGINT/SIGTERM or --duration-s). SIGUSR1 applies the
+// --usr1-stall-ms / --usr1-corrupt faults at that moment (the fault-injection suite's trigger).
 #include <signal.h>
 #include <time.h>
 
@@ -46,6 +47,8 @@ struct SimCli {
   int rt_priority = 80;  // the tick thread's SCHED_FIFO priority (0: normal scheduling)
   int spin_us = 200;  // measured: removes most of this VM's wake-up latency (docs/BENCHMARKS.md)
   bool no_mlock = false;
+  int usr1_stall_ms = 0;
+  int usr1_corrupt = 0;
   bool verbose = false;
 };
 
@@ -132,6 +135,7 @@ int run_sim(const SimCli& c) {
   sigemptyset(&set);
   sigaddset(&set, SIGINT);
   sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGUSR1);
   pthread_sigmask(SIG_BLOCK, &set, nullptr);  // before the simulator's threads exist
   simulator->start();
   const auto rt_status = simulator->realtime();
@@ -156,7 +160,14 @@ int run_sim(const SimCli& c) {
   if (c.reply_delay_ms > 0) simulator->set_dashboard_reply_delay(std::chrono::milliseconds(c.reply_delay_ms));
   for (;;) {
     const timespec wait{0, 50000000};
-    if (sigtimedwait(&set, nullptr, &wait) > 0) break;
+    const int sig = sigtimedwait(&set, nullptr, &wait);
+    if (sig == SIGUSR1) {
+      if (c.usr1_stall_ms > 0) simulator->stall_stream(std::chrono::milliseconds(c.usr1_stall_ms));
+      if (c.usr1_corrupt > 0) simulator->corrupt_next_packets(c.usr1_corrupt);
+      std::cerr << "sim ur5: SIGUSR1 fault applied" << std::endl;
+    } else if (sig > 0) {
+      break;
+    }
     const double t = now_s();
     if (c.duration_s > 0 && t - t0 >= c.duration_s) break;
     if (next_drop > 0 && t >= next_drop) {
@@ -232,6 +243,8 @@ void add_sim_command(CLI::App& app, Action& action) {
   ur5->add_option("--spin-us", c->spin_us, "wake this long before each cycle's deadline and spin to it (0: sleep only)")
       ->check(CLI::Range(0, 1000));
   ur5->add_flag("--no-mlock", c->no_mlock, "do not lock the process memory (mlockall)");
+  ur5->add_option("--usr1-stall-ms", c->usr1_stall_ms, "fault: on SIGUSR1 send no real-time packet for this long");
+  ur5->add_option("--usr1-corrupt", c->usr1_corrupt, "fault: on SIGUSR1 corrupt this many real-time packets (NaN doubles)");
   ur5->add_flag("--verbose", c->verbose, "log textmsg and events to stderr");
   ur5->callback([&action, c] {
     action = [c] { return run_sim(*c); };
