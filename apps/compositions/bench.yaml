@@ -56,6 +56,10 @@ components:
     type: safety_monitor
     params:
       ownership_strength: 100
+      # The monitor's own path to the arm, beside the adapter's: UR's dashboard (several
+      # clients allowed). A dead adapter cannot stop the arm; this can.
+      dashboard_host: 127.0.0.1
+      dashboard_port: 29999
       # This VM stalls 5-130 ms several times a minute (docs/reference/baseline-dds.md): two
       # 2 ms periods would stop the arm on every stall. 100 ms here; 2 periods on a real-time PC.
       state_timeout_periods: 50
@@ -72,6 +76,8 @@ components:
     type: safety_monitor
     params:
       ownership_strength: 50
+      dashboard_host: 127.0.0.1
+      dashboard_port: 29999
       state_timeout_periods: 50
       state_deadline_ms: 110
       watched_components: [volume, roi, sampler, registration, planner, ur5, tracker]

@@ -6,7 +6,7 @@ target_link_libraries(lamina_safety_monitor PUBLIC Eigen3::Eigen PRIVATE lamina:
 target_compile_features(lamina_safety_monitor PUBLIC cxx_std_17)
 
 # Glue: the `safety_monitor` component (DDS samples -> rules -> StopCommand / SafetyEvent).
-add_library(lamina_safety_monitor_component STATIC src/safety_monitor_component.cpp)
+add_library(lamina_safety_monitor_component STATIC src/safety_monitor_component.cpp src/dashboard_stop.cpp)
 add_library(lamina::safety_monitor_component ALIAS lamina_safety_monitor_component)
 target_include_directories(lamina_safety_monitor_component PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(lamina_safety_monitor_component

@@ -91,6 +91,8 @@ Outcome run_bench(const Scene& sc, const std::string& tag, bool split) {
                                      "--set", "volume.path=" + sc.volume,
                                      "--set", "ur5.rt_port=" + std::to_string((*ports)["rt_port"].get<int>()),
                                      "--set", "ur5.dashboard_port=" + std::to_string((*ports)["dashboard_port"].get<int>()),
+                                     "--set", "monitor.dashboard_port=" + std::to_string((*ports)["dashboard_port"].get<int>()),
+                                     "--set", "monitor_backup.dashboard_port=" + std::to_string((*ports)["dashboard_port"].get<int>()),
                                      "--set", "tracker.device=" + d + "/ndi0",
                                      "--set", "registration.T_robot_tracker=" + sc.T_robot_tracker,
                                      "--set", "planner.layer_mm=1.0",

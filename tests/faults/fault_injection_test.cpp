@@ -221,11 +221,12 @@ TEST(FaultInjection, KillPrimaryMonitorThenStall) {
   run_fault("kill_monitor", f);
 }
 
-// The adapter is the only path to the robot: with it gone no stopl can reach the controller,
-// and the simulator (like a real UR running a program sent over 30003) keeps running the
-// program when its client disappears. The monitor detects it but cannot act; only a restarted
-// adapter (a supervisor's job) lets the monitor's motion_while_not_armed stop reach the arm.
-TEST(FaultInjection, KillUr5AdapterArmRunsOnUntilAdapterRestarted) {
+// kill -9 of the UR5 adapter: the simulator, like a real UR running a program sent over
+// 30002/30003, keeps running the program when its client disappears, and the adapter's stopl
+// path is gone with it. The monitors notice the adapter's death (heartbeat, R1_component_lost)
+// and stop the arm over their own dashboard connection (`stop` on 29999, which accepts several
+// clients). The dashboard stop is the only stop the controller can have received.
+TEST(FaultInjection, KillUr5AdapterTheMonitorsStopTheArmOverTheDashboard) {
   BenchRun run("kill_ur5", {});
   run.start();
   if (HasFatalFailure()) return;
@@ -236,34 +237,18 @@ TEST(FaultInjection, KillUr5AdapterArmRunsOnUntilAdapterRestarted) {
   const std::int64_t fault_ns = lamina::core::monotonic_ns();
   run.kill_hard("ur5");
   const auto event = run.first_stop_event_after(fault_ns, 3s);
-  std::this_thread::sleep_for(2s);
-  const auto still_at_2s = run.arm().standstill_after(fault_ns);
-  FaultRow gap;
-  gap.fault = "kill -9 ur5 (adapter), not restarted";
-  gap.rule = event ? event->first + " (" + event->second + ")" : "none";
-  gap.standstill_ms = still_at_2s ? ms_since(still_at_2s->received_ns, fault_ns) : -1;
-  gap.pass = still_at_2s.has_value();
-  gap.note = still_at_2s ? "stopped" : "arm still moving 2 s after the kill: the program runs on (no stop path)";
-  lamina::faults::record_row(gap);
-  ASSERT_TRUE(event) << "the monitor did not notice the adapter's death";
-  EXPECT_FALSE(still_at_2s) << "the arm stopped without an adapter: who stopped it? (update the docs if the simulator now "
-                               "halts programs on disconnect)";
-
-  const std::int64_t restart_ns = lamina::core::monotonic_ns();
-  run.restart("ur5");
-  const auto still = run.arm().wait_standstill(restart_ns, 10s);
+  const auto still = run.arm().wait_standstill(fault_ns, 5s);
   const auto summary = run.stop_ur5_sim_and_summary();
   FaultRow row;
-  row.fault = "kill -9 ur5 (adapter), restarted 2 s later";
-  row.rule = "motion_while_not_armed (expected)";
+  row.fault = "kill -9 ur5 (adapter)";
+  row.rule = event ? event->first + " (" + event->second + ")" : "none";
   row.standstill_ms = still ? ms_since(still->received_ns, fault_ns) : -1;
-  row.pass = still && stopl_count(summary) > 0;
-  char note[96];
-  std::snprintf(note, sizeof note, "restart -> standstill %.0f ms", still ? ms_since(still->received_ns, restart_ns) : -1.0);
-  row.note = note;
+  row.pass = event.has_value() && still.has_value();
+  row.note = "stopped by the monitors' dashboard stop (no adapter left to send stopl)";
   lamina::faults::record_row(row);
-  ASSERT_TRUE(still) << "the restarted adapter did not stop the arm" << run.logs_tail();
-  EXPECT_GT(stopl_count(summary), 0u) << summary;
+  ASSERT_TRUE(event) << "the monitor did not notice the adapter's death" << run.logs_tail();
+  ASSERT_TRUE(still) << "the arm was not stopped without its adapter" << run.logs_tail();
+  EXPECT_EQ(stopl_count(summary), 0u) << "a stopl arrived with the adapter dead: " << summary;
 }
 
 // A waypoint below the floor that R6 cannot see: the program carries the verified plan's hash

@@ -3,6 +3,8 @@
 // there), so the rule engine needs no lock and the checks run on one, prioritised, thread.
 #include "lamina/safety_monitor/safety_monitor_component.hpp"
 
+#include "dashboard_stop.hpp"
+
 #include <pthread.h>
 #include <sched.h>
 
@@ -118,6 +120,9 @@ class SafetyMonitorComponent : public core::Component {
     realtime_priority_ = static_cast<int>(p.get_int("realtime_priority", 60, 0, 99));
     check_period_ns_ = p.get_int("check_period_ms", 1, 1, 1000) * 1000000;
     repeat_count_ = static_cast<int>(p.get_int("stop_repeat_count", 5, 0, 1000));
+    dashboard_host_ = p.get<std::string>("dashboard_host", "");
+    dashboard_port_ = static_cast<int>(p.get_int("dashboard_port", 29999, 1, 65535));
+    dashboard_timeout_ms_ = static_cast<int>(p.get_int("dashboard_timeout_ms", 500, 10, 10000));
     try {
       rules_ = std::make_unique<SafetyRules>(t);
     } catch (const std::invalid_argument& e) {
@@ -126,6 +131,15 @@ class SafetyMonitorComponent : public core::Component {
   }
 
   void on_start() override {
+    if (!dashboard_host_.empty()) {
+      dashboard_ = std::make_unique<DashboardStop>(dashboard_host_, dashboard_port_, dashboard_timeout_ms_, [this](bool ok, const std::string& line) {
+        if (ok) {
+          log().info("{}", line);
+        } else {
+          log().error("{}", line);
+        }
+      });
+    }
     // The priority belongs to the executor thread, so it is set from a task running there.
     post([this] {
       if (realtime_priority_ <= 0) {
@@ -249,6 +263,7 @@ class SafetyMonitorComponent : public core::Component {
       s.rule(v.rule);
       s.reason(v.message.substr(0, 255));
       stop_out_->publish(s);  // first: nothing may delay the stop
+      if (dashboard_) dashboard_->request(v.action == StopAction::StopAndPowerOff, v.rule);
       last_stop_ = s;
       repeats_left_ = repeat_count_;
       next_repeat_ns_ = v.t_ns + static_cast<std::int64_t>(rules_->thresholds().stop_repeat_ms * 1e6);
@@ -277,6 +292,9 @@ class SafetyMonitorComponent : public core::Component {
     stop_out_->publish(s);
   }
 
+  std::string dashboard_host_;
+  int dashboard_port_ = 29999, dashboard_timeout_ms_ = 500;
+  std::unique_ptr<DashboardStop> dashboard_;
   core::Output<lamina::StopCommand>* stop_out_ = nullptr;
   core::Output<lamina::SafetyEvent>* event_out_ = nullptr;
   std::unique_ptr<SafetyRules> rules_;
