@@ -255,10 +255,9 @@ std::vector<std::string> BenchRun::component_argv(const std::string& name) const
   if (name == "ur5") {
     set("ur5.rt_port=" + std::to_string(rt_port_));
     set("ur5.dashboard_port=" + std::to_string(dashboard_port_));
-    // The monitors' own path to the arm (the dashboard accepts several clients).
-    set("monitor.dashboard_port=" + std::to_string(dashboard_port_));
-    set("monitor_backup.dashboard_port=" + std::to_string(dashboard_port_));
   }
+  // The monitors' own path to the arm (the dashboard accepts several clients).
+  if (name == "monitor" || name == "monitor_backup") set(name + ".dashboard_port=" + std::to_string(dashboard_port_));
   if (name == "tracker") set("tracker.device=" + dir_ + "/ndi0");
   if (name == "monitor" || name == "monitor_backup") {
     // Not the faults under test here: the grinding force (the simulator's model is being
