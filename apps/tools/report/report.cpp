@@ -182,11 +182,19 @@ int write_report(const ReportInputs& in) {
     }
 
     if (!in.timings_json.empty()) {
-      const json t = read_json(in.timings_json);
+      // In the order the run wrote them (json sorts keys; ordered_json keeps them).
+      std::ifstream tf(in.timings_json);
+      if (!tf) throw std::invalid_argument(in.timings_json + ": cannot open");
+      nlohmann::ordered_json t;
+      try {
+        t = nlohmann::ordered_json::parse(tf);
+      } catch (const nlohmann::ordered_json::parse_error& e) {
+        throw std::invalid_argument(in.timings_json + ": not valid JSON: " + e.what());
+      }
       md << "## Stage timings\n\n| stage | ms |\n|---|---:|\n";
       for (auto it = t.begin(); it != t.end(); ++it) md << "| " << it.key() << " | " << num(it.value().get<double>(), 1) << " |\n";
       md << "\nThe paper's packet (plan) time: ~870 ms constant, ~980 ms image-driven (Table 4).\n\n";
-      summary["timings_ms"] = t;
+      summary["timings_ms"] = json::parse(t.dump());
     }
 
     if (!in.registration_json.empty()) {
