@@ -111,7 +111,7 @@ MarginResult measure_margin(const imaging::Volume& before, const imaging::Volume
 
 void save_margin_picture(const MarginResult& r, double target, const std::string& path) {
   const int cell = 12, left = 20, top = 40, bar_w = 20;
-  const int W = std::max(r.nx * cell + 2 * left + 120, 420), H = r.ny * cell + top + 60;
+  const int W = std::max(r.nx * cell + 2 * left + 120, 760), H = r.ny * cell + top + 60;
   cv::Mat img(H, W, CV_8UC3, cv::Scalar(25, 25, 25));
   cv::Mat scale(1, 256, CV_8UC1);
   for (int k = 0; k < 256; ++k) scale.at<unsigned char>(0, k) = static_cast<unsigned char>(k);
