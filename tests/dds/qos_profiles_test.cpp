@@ -253,10 +253,13 @@ TEST(QosProfiles, CommandBurstArrivesCompleteAndInOrder) {
   writer_host.start_all();
   ASSERT_TRUE(reader.wait_until([&] { return reader.samples.size() >= 60; }, 15s))
       << "only " << reader.samples.size() << " of 60 commands arrived";
+  // The writer counts a command after its write returns, which can be after the reader has it.
+  const auto until = std::chrono::steady_clock::now() + 5s;
+  while (source.sent < 60u && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(1ms);
+  EXPECT_EQ(source.sent, 60u);
   std::lock_guard<std::mutex> lock(reader.mutex());
   ASSERT_EQ(reader.samples.size(), 60u);
   for (size_t i = 0; i < reader.samples.size(); ++i) EXPECT_EQ(reader.samples[i].header().seq(), i + 1);
-  EXPECT_EQ(source.sent, 60u);
 }
 
 TEST(QosProfiles, BulkChunksAllReachAReaderThatJoinsLate) {
