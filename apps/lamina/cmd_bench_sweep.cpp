@@ -108,20 +108,11 @@ int sweep(const SweepCli& o) {
     for (double v : f) sd += (v - mean) * (v - mean);
     sd = f.size() > 1 ? std::sqrt(sd / static_cast<double>(f.size() - 1)) : 0;
     tools::MarginOptions mo;
-    const Eigen::Matrix4d T_box_image = box.T_box_image();
-    double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
+    std::vector<Eigen::Vector3d> cut;
     for (const auto& w : plan.waypoints()) {
-      if (w.kind != planner::WaypointKind::Cut) continue;
-      const Eigen::Vector3d q = T_box_image.topLeftCorner<3, 3>() * w.tip_image_mm + T_box_image.topRightCorner<3, 1>();
-      x0 = std::min(x0, q.x());
-      x1 = std::max(x1, q.x());
-      y0 = std::min(y0, q.y());
-      y1 = std::max(y1, q.y());
+      if (w.kind == planner::WaypointKind::Cut) cut.push_back(w.tip_image_mm);
     }
-    mo.x0 = x0;
-    mo.x1 = x1;
-    mo.y0 = y0;
-    mo.y1 = y1;
+    tools::limit_to_points(mo, box, cut);
     const auto margin = tools::measure_margin(*volume, *after, box, mo, nullptr);
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::cerr << "sweep: " << m.name << (m.name == "constant" ? "" : " C_m " + std::to_string(m.c_m).substr(0, 3)) << ": " << run.end << ", "

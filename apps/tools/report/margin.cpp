@@ -48,6 +48,20 @@ void stats(const std::vector<double>& v, double& mean, double& sd) {
 
 }  // namespace
 
+void limit_to_points(MarginOptions& o, const imaging::BoundingBox& box, const std::vector<Eigen::Vector3d>& points) {
+  if (points.empty()) throw std::invalid_argument("margin: no cut waypoints to measure under");
+  const Eigen::Matrix4d T_box_image = box.T_box_image();
+  o.x0 = o.y0 = 1e9;
+  o.x1 = o.y1 = -1e9;
+  for (const auto& p : points) {
+    const Eigen::Vector3d q = apply(T_box_image, p);
+    o.x0 = std::min(o.x0, q.x());
+    o.x1 = std::max(o.x1, q.x());
+    o.y0 = std::min(o.y0, q.y());
+    o.y1 = std::max(o.y1, q.y());
+  }
+}
+
 MarginResult measure_margin(const imaging::Volume& before, const imaging::Volume& after, const imaging::BoundingBox& box,
                             const MarginOptions& o, const imaging::PhantomModel* truth) {
   box.validate();

@@ -36,6 +36,10 @@ struct MarginResult {
   double truth_mean = 0, truth_stddev = 0;  // against the analytic surface, phantom only
 };
 
+// Limits the measurement to the extent, in box coordinates, of these points (the plan's cut
+// waypoints, frame I). Throws std::invalid_argument when there are none.
+void limit_to_points(MarginOptions& options, const imaging::BoundingBox& box, const std::vector<Eigen::Vector3d>& points_image_mm);
+
 MarginResult measure_margin(const imaging::Volume& before, const imaging::Volume& after, const imaging::BoundingBox& box,
                             const MarginOptions& options, const imaging::PhantomModel* truth);
 

@@ -142,22 +142,14 @@ int write_report(const ReportInputs& in) {
     // Measure under the cut waypoints only (their extent in box coordinates).
     MarginOptions mo;
     mo.step_mm = in.margin_step_mm;
-    const Eigen::Matrix4d T_box_image = box.T_box_image();
-    double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
+    std::vector<Eigen::Vector3d> cut;
     for (const auto& w : plan.at("waypoints")) {
       if (w.at("kind") != "cut") continue;
       const auto p = w.at("tip_image_mm");
-      const Eigen::Vector3d q = T_box_image.topLeftCorner<3, 3>() * Eigen::Vector3d(p[0], p[1], p[2]) + T_box_image.topRightCorner<3, 1>();
-      x0 = std::min(x0, q.x());
-      x1 = std::max(x1, q.x());
-      y0 = std::min(y0, q.y());
-      y1 = std::max(y1, q.y());
+      cut.emplace_back(p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
     }
-    if (x0 > x1) throw std::invalid_argument(in.plan_json + ": no cut waypoints");
-    mo.x0 = x0;
-    mo.x1 = x1;
-    mo.y0 = y0;
-    mo.y1 = y1;
+    if (cut.empty()) throw std::invalid_argument(in.plan_json + ": no cut waypoints");
+    limit_to_points(mo, box, cut);
     std::optional<imaging::PhantomModel> truth;
     if (in.phantom_truth) truth.emplace(imaging::PhantomOptions{});
     std::cerr << "report: measuring the bone left above the lower surface" << std::endl;

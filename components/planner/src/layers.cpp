@@ -40,6 +40,16 @@ void LayerOptions::validate() const {
   }
 }
 
+double max_pair_distance_mm(const SurfaceGrid& grid) {
+  double D = 0;
+  for (const auto& c : grid.cells) {
+    if (!c.usable()) continue;
+    const double dist = (c.upper_image_mm - c.lower_image_mm).norm();
+    if (dist > 1e-9) D = std::max(D, dist);
+  }
+  return D;
+}
+
 std::uint32_t layer_count(double D, double M, double d) {
   if (!(d > 0)) throw std::invalid_argument("layer thickness must be > 0");
   if (!(D > M)) throw std::invalid_argument("nothing to cut: the thickest pair (" + std::to_string(D) + " mm) is not thicker than the margin (" + std::to_string(M) + " mm)");
@@ -54,13 +64,7 @@ LayeredPath interpolate_layers(const SurfaceGrid& grid, const FloorModel& floor,
   LayeredPath out;
   out.layer_step_mm.assign(grid.cells.size(), 0.0);
 
-  // D: the largest pair distance over pairs that are not identical points.
-  double D = 0;
-  for (const auto& c : grid.cells) {
-    if (!c.usable()) continue;
-    const double dist = (c.upper_image_mm - c.lower_image_mm).norm();
-    if (dist > 1e-9) D = std::max(D, dist);
-  }
+  const double D = max_pair_distance_mm(grid);
   out.max_pair_distance_mm = D;
   if (grid.usable_count() == 0) throw std::invalid_argument("nothing to cut: no light found both lamina surfaces");
   const std::uint32_t nc = layer_count(D, o.margin_mm, o.layer_thickness_mm);

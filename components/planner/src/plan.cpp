@@ -1,7 +1,6 @@
 #include "lamina/planner/plan.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -23,17 +22,7 @@ double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std
 
 Eigen::Vector3d apply(const Eigen::Matrix4d& T, const Eigen::Vector3d& p) { return T.topLeftCorner<3, 3>() * p + T.topRightCorner<3, 1>(); }
 
-void append_fixed(std::string& out, double v, int digits) {
-  char buf[64];
-  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, digits);
-  if (ec != std::errc()) {
-    out += "nan";
-    return;
-  }
-  const char* begin = buf;
-  if (buf[0] == '-' && std::all_of(buf + 1, end, [](char c) { return c == '0' || c == '.'; })) ++begin;  // no "-0.0000"
-  out.append(begin, static_cast<std::size_t>(end - begin));
-}
+using urscript::append_fixed;
 
 std::string fixed(double v, int digits) {
   std::string s;
@@ -239,12 +228,7 @@ std::vector<Violation> verify_plan(const Plan& plan, std::int64_t now_ns) {
   std::optional<FloorModel> floor;
   try {
     floor.emplace(plan.grid, o.layers.margin_mm);
-    double D = 0;
-    for (const auto& c : plan.grid.cells) {
-      if (!c.usable()) continue;
-      const double dist = (c.upper_image_mm - c.lower_image_mm).norm();
-      if (dist > 1e-9) D = std::max(D, dist);
-    }
+    const double D = max_pair_distance_mm(plan.grid);
     const std::uint32_t nc = layer_count(D, o.layers.margin_mm, o.layers.layer_thickness_mm);
     if (plan.path.layer_count != nc) {
       add("layers", -1, "layer count " + std::to_string(plan.path.layer_count) + " but Eq. 10 gives " + std::to_string(nc) + " (D = " + fixed(D, 3) + " mm)");

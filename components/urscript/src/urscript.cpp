@@ -12,10 +12,8 @@
 
 namespace lamina::urscript {
 
-namespace {
-
-// Fixed-point text without "-0.000000" (same path, same bytes). std::to_chars: a 100,000-line
-// program is made in milliseconds, where printf through streams took a quarter of a second.
+// std::to_chars: a 100,000-line program is made in milliseconds, where printf through streams
+// took a quarter of a second.
 void append_fixed(std::string& out, double v, int digits) {
   char buf[64];
   auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, digits);
@@ -27,6 +25,8 @@ void append_fixed(std::string& out, double v, int digits) {
   if (buf[0] == '-' && std::all_of(buf + 1, end, [](char c) { return c == '0' || c == '.'; })) ++begin;
   out.append(begin, static_cast<std::size_t>(end - begin));
 }
+
+namespace {
 
 std::string fmt(double v, int digits) {
   std::string s;

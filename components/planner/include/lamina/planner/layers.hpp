@@ -65,6 +65,9 @@ struct LayeredPath {
   std::vector<PlannedWaypoint> waypoints;
 };
 
+// D of Eq. 10: the largest |US - LS| over usable pairs that are not identical points.
+double max_pair_distance_mm(const SurfaceGrid& grid);
+
 // Eq. 10: n_c = ceil((D - M) / d) + 1.
 std::uint32_t layer_count(double max_pair_distance_mm, double margin_mm, double layer_thickness_mm);
 

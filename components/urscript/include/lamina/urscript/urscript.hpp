@@ -36,6 +36,10 @@ struct ProgramOptions {
   bool progress_markers = true;
 };
 
+// Fixed-point text of v with `digits` decimals, without "-0.000": the same value always gives
+// the same bytes (the program text, and the planner's hash text).
+void append_fixed(std::string& out, double v, int digits);
+
 // The tool orientation that points the tool's +z along -up (into the bone), as a rotation
 // vector: the shortest rotation taking +z_R onto -up_robot. Deterministic for a given up.
 Eigen::Vector3d tool_rotvec_pointing_down(const Eigen::Vector3d& up_robot);
