@@ -41,7 +41,16 @@ void add_operator_command(CLI::App& app, Action& action) {
       return tools::operator_execute(*o, *hash, *status_out, !*no_follow);
     };
   });
-  for (const char* name : {"rearm", "power-on", "power-off", "unlock", "stop"}) {
+  auto* rearm = cmd->add_subcommand("rearm", "re-arm the safety monitors and wait until every one says armed");
+  rearm->add_option("--monitors", o->monitors, "how many safety monitors must answer armed (the bench runs 2)")->check(CLI::Range(1, 16));
+  common(rearm);
+  rearm->callback([&action, o] {
+    action = [o] {
+      o->domain = resolve_domain(o->domain);
+      return tools::operator_rearm(*o);
+    };
+  });
+  for (const char* name : {"power-on", "power-off", "unlock", "stop"}) {
     auto* sub = cmd->add_subcommand(name, std::string("send ") + name);
     common(sub);
     const std::string what = name;

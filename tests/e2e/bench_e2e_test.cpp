@@ -128,7 +128,7 @@ Outcome run_bench(const Scene& sc, const std::string& tag, bool split) {
     out.plan_hash = (*p)["plan_hash"].get<std::string>();
     EXPECT_TRUE((*p)["verified"].get<bool>()) << "the plan was refused";
   }
-  ChildProcess rearm({LAMINA_EXE, "operator", "rearm", "--domain", dom, "--timeout", "30"}, d + "/rearm.log");
+  ChildProcess rearm({LAMINA_EXE, "operator", "rearm", "--monitors", "2", "--domain", dom, "--timeout", "30"}, d + "/rearm.log");
   EXPECT_EQ(rearm.wait(60s), 0) << rearm.log();
   std::this_thread::sleep_for(500ms);
   ChildProcess exec({LAMINA_EXE, "operator", "execute", "--domain", dom, "--plan-hash", out.plan_hash, "--timeout", "60", "--status-out",

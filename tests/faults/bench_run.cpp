@@ -388,16 +388,32 @@ void BenchRun::arm_and_execute() {
     for (const auto& l : event_lines()) s += l + "\n";
     return s;
   }() << logs_tail();
-  lamina::OperatorCommand again;
-  again.command_id("rearm-" + std::to_string(++harness_->seq));
-  again.action(lamina::OPERATOR_REARM);
-  again.operator_id("fault-suite");
-  harness_->console->command->publish(again);  // once more for the backup, in case its state was not clear at the first one
+  // The backup's SafetyEvents are hidden behind the primary's (exclusive ownership), so its own
+  // log is the witness: re-arm until it too says armed after its last stop. Discovery can be
+  // one-sided for a second on this VM, so the backup may not have heard the first re-arms.
+  ASSERT_TRUE(wait_for([&] {
+    if (monitor_armed_in_log("monitor_backup")) return true;
+    lamina::OperatorCommand again;
+    again.command_id("rearm-" + std::to_string(++harness_->seq));
+    again.action(lamina::OPERATOR_REARM);
+    again.operator_id("fault-suite");
+    harness_->console->command->publish(again);
+    std::this_thread::sleep_for(300ms);
+    return monitor_armed_in_log("monitor_backup");
+  }, 30s)) << "the backup monitor never armed" << logs_tail();
   std::this_thread::sleep_for(600ms);  // past the startup stops' repeats (5 x 100 ms)
   harness_->stamp_events();             // the start-up stops are not the faults' stops
   sim_log_mark_ = testing::read_file(dir_ + "/sim_ur5.log").size();
   execute(plan_hash);
   ASSERT_TRUE(arm_.wait_moving(0.002, 10s)) << "the arm never moved" << logs_tail();
+}
+
+bool BenchRun::monitor_armed_in_log(const std::string& name) const {
+  const auto log = testing::read_file(dir_ + "/" + name + ".log");
+  const auto armed = log.rfind("ARMED by operator");
+  if (armed == std::string::npos) return false;
+  const auto stop = log.rfind("STOP [");
+  return stop == std::string::npos || stop < armed;
 }
 
 void BenchRun::execute(const std::string& plan_hash) {

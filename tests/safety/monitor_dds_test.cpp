@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <optional>
 #include <thread>
 
 #include "lamina/core/clock.hpp"
@@ -69,6 +70,7 @@ struct Fixture {
   World* world = nullptr;
   Collector<lamina::StopCommandPubSubType>* stops = nullptr;
   Collector<lamina::SafetyEventPubSubType>* events = nullptr;
+  Collector<lamina::SafetyStatusPubSubType>* statuses = nullptr;
   std::string prefix;
   int domain = 0;
   std::atomic<bool> pumping{false};
@@ -85,6 +87,7 @@ struct Fixture {
     registry.add<World>("world", "");
     registry.add<Collector<lamina::StopCommandPubSubType>>("stop_collector", "");
     registry.add<Collector<lamina::SafetyEventPubSubType>>("event_collector", "");
+    registry.add<Collector<lamina::SafetyStatusPubSubType>>("status_collector", "");
     host = std::make_unique<Host>(host_options(domain, "safety_test"));
     if (!monitor_name.empty()) {
       host->add(registry, ComponentSpec{monitor_name, "safety_monitor", YAML::Load(monitor_params(prefix, strength))});
@@ -94,6 +97,8 @@ struct Fixture {
         registry, ComponentSpec{"stops", "stop_collector", YAML::Load("{topic: " + prefix + "/safety/stop, profile: safety}")}));
     events = dynamic_cast<Collector<lamina::SafetyEventPubSubType>*>(&host->add(
         registry, ComponentSpec{"events", "event_collector", YAML::Load("{topic: " + prefix + "/safety/event, profile: safety}")}));
+    statuses = dynamic_cast<Collector<lamina::SafetyStatusPubSubType>*>(&host->add(
+        registry, ComponentSpec{"statuses", "status_collector", YAML::Load("{topic: " + prefix + "/safety/status, profile: heartbeat}")}));
     host->configure_all();
     host->start_all();
   }
@@ -152,6 +157,23 @@ struct Fixture {
       p.waypoints().push_back(w);
     }
     world->path->publish(p);
+  }
+
+  // The latest SafetyStatus of `monitor` received after sample index `from`, if any.
+  std::optional<lamina::SafetyStatus> status_of(const std::string& monitor, std::size_t from = 0) {
+    std::lock_guard<std::mutex> lock(statuses->mutex());
+    return status_of_locked(monitor, from);
+  }
+  // The same, for wait_until predicates (which run with the collector's mutex held).
+  std::optional<lamina::SafetyStatus> status_of_locked(const std::string& monitor, std::size_t from) const {
+    for (std::size_t i = statuses->samples.size(); i-- > from;) {
+      if (statuses->samples[i].monitor_name().to_string() == monitor) return statuses->samples[i];
+    }
+    return std::nullopt;
+  }
+  std::size_t status_count() {
+    std::lock_guard<std::mutex> lock(statuses->mutex());
+    return statuses->samples.size();
   }
 
   void rearm() {
@@ -252,9 +274,26 @@ TEST(SafetyMonitorDds, BadRobotStateProducesAStopCommandAndASafetyEvent) {
   ASSERT_TRUE(f.events->wait_until(
       [&] { return f.events->samples.back().rule().to_string() == "operator_rearm" && !f.events->samples.back().armed(); }, 2s));
   EXPECT_NE(f.events->samples.back().message().to_string().find("refused"), std::string::npos);
+  // The monitor's own status says so too, with the reason, for a console to show.
+  const std::size_t status_mark = f.status_count();
+  ASSERT_TRUE(f.statuses->wait_until([&] { return f.statuses->samples.size() > status_mark; }, 2s)) << "no SafetyStatus at 5 Hz";
+  {
+    const auto st = f.status_of("monitor", status_mark);
+    ASSERT_TRUE(st.has_value());
+    EXPECT_FALSE(st->armed());
+    EXPECT_EQ(st->ownership_strength(), 100);
+    EXPECT_FALSE(st->reason().to_string().empty()) << "a status that is not armed says why";
+    EXPECT_FALSE(st->active_plan_hash().to_string().empty()) << "the verified plan is active";
+  }
   // The condition gone, the operator re-arms.
   f.bad = false;
   EXPECT_TRUE(f.arm(5s));
+  const std::size_t armed_mark = f.status_count();
+  ASSERT_TRUE(f.statuses->wait_until([&] { return f.statuses->samples.size() > armed_mark; }, 2s));
+  const auto st = f.status_of("monitor", armed_mark);
+  ASSERT_TRUE(st.has_value());
+  EXPECT_TRUE(st->armed());
+  EXPECT_TRUE(st->reason().to_string().empty());
 }
 
 TEST(SafetyMonitorDds, ForgedProgramHashIsStopped) {
@@ -286,6 +325,16 @@ TEST(SafetyMonitorDds, WeakMonitorsStopArrivesAfterTheStrongOneIsKilled) {
   std::this_thread::sleep_for(300ms);
   f.rearm();  // the weak one too, in case its first answer was shadowed
   std::this_thread::sleep_for(300ms);
+
+  // The weak monitor's events are shadowed by the strong one's; its status is not: each
+  // monitor reports under its own name (this is how `lamina operator rearm` sees them all).
+  {
+    const std::size_t mark = f.status_count();
+    ASSERT_TRUE(f.statuses->wait_until([&] { return f.status_of_locked("weak", mark) && f.status_of_locked("monitor", mark); }, 3s))
+        << "a monitor's SafetyStatus is missing";
+    EXPECT_EQ(f.status_of("weak", mark)->ownership_strength(), 50);
+    EXPECT_EQ(f.status_of("monitor", mark)->ownership_strength(), 100);
+  }
 
   // Both alive: only the strong monitor's stop is delivered (exclusive ownership).
   const std::size_t before_trip = f.stop_count();

@@ -4,6 +4,7 @@
 #include <condition_variable>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -45,6 +46,15 @@ class Console : public core::Component {
                                                     ++status_count;
                                                     cv.notify_all();
                                                   });
+    declare_input<lamina::SafetyStatusPubSubType>("lamina/safety/status", "heartbeat",
+                                                  [this](const lamina::SafetyStatus& st, const core::SampleMeta&) {
+                                                    std::lock_guard<std::mutex> lock(m);
+                                                    // Stamped on arrival, on this clock: monitors on other PCs may not agree on the time.
+                                                    auto& entry = monitors[st.monitor_name().to_string()];
+                                                    entry.status = st;
+                                                    entry.received_ns = core::monotonic_ns();
+                                                    cv.notify_all();
+                                                  });
     declare_input<lamina::SafetyEventPubSubType>("lamina/safety/event", "safety", [this](const lamina::SafetyEvent& e, const core::SampleMeta&) {
       std::lock_guard<std::mutex> lock(m);
       events.push_back(e);
@@ -60,6 +70,11 @@ class Console : public core::Component {
   std::optional<lamina::MotionStatus> status;
   std::uint64_t status_count = 0;
   std::vector<lamina::SafetyEvent> events;
+  struct MonitorSeen {
+    lamina::SafetyStatus status;
+    std::int64_t received_ns = 0;  // core::monotonic_ns()
+  };
+  std::map<std::string, MonitorSeen> monitors;  // by monitor name, latest status
 };
 
 struct Session {
@@ -207,8 +222,7 @@ int operator_simple(const OperatorOptions& o, const std::string& action) {
     return 0;
   }
   lamina::OperatorCommand cmd;
-  if (action == "rearm") cmd.action(lamina::OPERATOR_REARM);
-  else if (action == "power-on") cmd.action(lamina::OPERATOR_POWER_ON);
+  if (action == "power-on") cmd.action(lamina::OPERATOR_POWER_ON);
   else if (action == "power-off") cmd.action(lamina::OPERATOR_POWER_OFF);
   else if (action == "unlock") cmd.action(lamina::OPERATOR_UNLOCK_PROTECTIVE_STOP);
   else {
@@ -223,6 +237,62 @@ int operator_simple(const OperatorOptions& o, const std::string& action) {
   cmd.command_id(command_id(action));
   cmd.operator_id(o.operator_id);
   c.command_out->publish(cmd);
+  return 0;
+}
+
+int operator_rearm(const OperatorOptions& o) {
+  Session s(o);
+  auto& c = *s.console;
+  if (!wait_matched(*c.command_out, o.monitors, o.timeout_s)) {
+    std::cerr << "error: " << c.command_out->matched_readers() << " reader(s) of lamina/operator/command within " << o.timeout_s
+              << " s, " << o.monitors << " safety monitor(s) expected\n";
+    return 1;
+  }
+  const auto deadline = Clock::now() + std::chrono::duration<double>(o.timeout_s);
+  std::int64_t sent_ns = 0;
+  int sends = 0;
+  std::map<std::string, Console::MonitorSeen> seen;
+  // Armed means: a status received after our first re-arm says so (an older "armed" may have
+  // been latched off since).
+  auto armed_after_send = [&](const Console::MonitorSeen& m) { return m.status.armed() && m.received_ns >= sent_ns; };
+  while (true) {
+    lamina::OperatorCommand cmd;
+    cmd.action(lamina::OPERATOR_REARM);
+    cmd.header().stamp_ns(core::realtime_ns());
+    cmd.command_id(command_id("rearm"));
+    cmd.operator_id(o.operator_id);
+    if (sends == 0) sent_ns = core::monotonic_ns();
+    c.command_out->publish(cmd);
+    ++sends;
+    std::unique_lock<std::mutex> lock(c.m);
+    c.cv.wait_for(lock, 500ms, [&] {
+      int armed = 0;
+      for (const auto& [name, st] : c.monitors) armed += armed_after_send(st) ? 1 : 0;
+      return armed >= o.monitors && armed == static_cast<int>(c.monitors.size());
+    });
+    seen = c.monitors;
+    lock.unlock();
+    int armed = 0;
+    for (const auto& [name, st] : seen) armed += armed_after_send(st) ? 1 : 0;
+    if (armed >= o.monitors && armed == static_cast<int>(seen.size())) break;
+    if (Clock::now() > deadline) {
+      std::cerr << "error: " << armed << " of " << std::max<int>(o.monitors, static_cast<int>(seen.size()))
+                << " safety monitor(s) armed after " << sends << " re-arm(s) in " << o.timeout_s << " s\n";
+      for (const auto& [name, m] : seen) {
+        if (!armed_after_send(m))
+          std::cerr << "  " << name << ": NOT ARMED" << (m.status.reason().to_string().empty() ? "" : ": " + m.status.reason().to_string()) << "\n";
+      }
+      if (static_cast<int>(seen.size()) < o.monitors)
+        std::cerr << "  " << o.monitors - static_cast<int>(seen.size()) << " monitor(s) never reported on lamina/safety/status\n";
+      return 1;
+    }
+  }
+  if (!o.quiet) {
+    for (const auto& [name, m] : seen)
+      std::cout << name << ": ARMED (channel " << m.status.channel().to_string() << ", strength " << m.status.ownership_strength()
+                << (m.status.active_plan_hash().to_string().empty() ? std::string(", no plan") : ", plan " + m.status.active_plan_hash().to_string())
+                << ")\n";
+  }
   return 0;
 }
 

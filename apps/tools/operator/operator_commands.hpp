@@ -14,6 +14,7 @@ struct OperatorOptions {
   double timeout_s = 30;
   std::string operator_id = "console";
   bool quiet = false;
+  int monitors = 1;  // rearm: safety monitors that must report armed
 };
 
 // Exit codes: 0 done (EXECUTE: the motion completed), 1 the system answered "no" (refused,
@@ -23,6 +24,10 @@ int operator_send_box(const OperatorOptions& o, const std::string& box_json_path
 // and follows MotionStatus until COMPLETED (0), STOPPED or FAULT (1). `status_out`: the final
 // MotionStatus and the plan hash as JSON.
 int operator_execute(const OperatorOptions& o, const std::string& plan_hash, const std::string& status_out, bool follow);
-int operator_simple(const OperatorOptions& o, const std::string& action);  // rearm | power-on | power-off | unlock | stop
+// Sends OPERATOR_REARM until `o.monitors` safety monitors report armed on lamina/safety/status
+// (re-sent every 0.5 s: a monitor whose discovery of this console is still one-sided misses a
+// command), prints each monitor's state; 1 with the reasons of those still not armed at the timeout.
+int operator_rearm(const OperatorOptions& o);
+int operator_simple(const OperatorOptions& o, const std::string& action);  // power-on | power-off | unlock | stop
 
 }  // namespace lamina::tools

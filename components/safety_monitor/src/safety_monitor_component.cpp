@@ -55,6 +55,8 @@ class SafetyMonitorComponent : public core::Component {
 
     stop_out_ = &declare_output<lamina::StopCommandPubSubType>(prefix + "/safety/stop", "safety", out_qos);
     event_out_ = &declare_output<lamina::SafetyEventPubSubType>(prefix + "/safety/event", "safety", out_qos);
+    status_out_ = &declare_output<lamina::SafetyStatusPubSubType>(prefix + "/safety/status", "heartbeat");
+    ownership_strength_ = *out_qos.ownership_strength;
 
     core::InputEvents state_events;
     state_events.on_deadline_missed = [this](std::uint32_t) { handle(rules_->on_state_deadline_missed(monotonic_ns())); };
@@ -160,12 +162,14 @@ class SafetyMonitorComponent : public core::Component {
       handle(rules_->tick(now));
       repeat_stop(now);
     });
+    add_timer(std::chrono::milliseconds(200), [this] { publish_status(); });
     // A monitor starts not armed and says so with a stop. This also makes it a writer of the
     // "monitor" instance at once: exclusive ownership picks among writers the readers have
     // heard on the instance, so a strong monitor that never wrote would let a weaker one speak.
     handle({Violation{"startup_not_armed", StopAction::StopMotion,
                       "safety monitor " + name() + " started: not armed until an operator re-arm", {}, monotonic_ns()}});
     log().info("safety monitor '{}' started NOT ARMED (channel {}): an operator re-arm is needed", name(), channel_);
+    publish_status();
   }
 
  private:
@@ -218,6 +222,7 @@ class SafetyMonitorComponent : public core::Component {
       p.points.push_back(pt);
     }
     handle(rules_->on_plan(p, monotonic_ns()));
+    active_plan_hash_ = rules_->plan_active() ? p.plan_hash : std::string();
     log().info("plan {} ({} waypoints, v_max {} mm/s) {}", p.plan_hash, p.points.size(), p.v_max_mm_s,
                rules_->plan_active() ? "active" : "NOT active");
   }
@@ -243,6 +248,7 @@ class SafetyMonitorComponent : public core::Component {
     e.rule("operator_rearm");
     if (r.armed) {
       repeats_left_ = 0;
+      not_armed_reason_.clear();
       e.severity(lamina::SAFETY_INFO);
       e.message(("armed by operator " + c.operator_id().to_string()).substr(0, 255));
       log().info("ARMED by operator '{}'", c.operator_id().to_string());
@@ -250,8 +256,11 @@ class SafetyMonitorComponent : public core::Component {
       e.severity(lamina::SAFETY_WARNING);
       e.message(("re-arm refused: " + r.reason).substr(0, 255));
       log().warn("re-arm by '{}' refused: {}", c.operator_id().to_string(), r.reason);
+      last_rule_ = "operator_rearm";
+      not_armed_reason_ = "re-arm refused: " + r.reason;
     }
     event_out_->publish(e);
+    publish_status();
   }
 
   void handle(const std::vector<Violation>& violations) {
@@ -278,7 +287,24 @@ class SafetyMonitorComponent : public core::Component {
       e.armed(rules_->armed());
       event_out_->publish(e);
       log().error("STOP{} [{}] {}", v.action == StopAction::StopAndPowerOff ? " AND POWER OFF" : "", v.rule, v.message);
+      last_rule_ = v.rule;
+      not_armed_reason_ = v.message;
     }
+    if (!violations.empty()) publish_status();
+  }
+
+  void publish_status() {
+    if (!rules_) return;
+    lamina::SafetyStatus st;
+    st.monitor_name(name().substr(0, 64));
+    st.channel(channel_);
+    st.ownership_strength(ownership_strength_);
+    st.armed(rules_->armed());
+    st.last_rule(last_rule_.substr(0, 64));
+    st.reason(rules_->armed() ? std::string() : not_armed_reason_.substr(0, 255));
+    st.active_plan_hash(active_plan_hash_.substr(0, 64));
+    st.stops(stops_);
+    status_out_->publish(st);
   }
 
   // A stop written while a stronger, dying monitor still owns the instance is discarded by
@@ -297,6 +323,9 @@ class SafetyMonitorComponent : public core::Component {
   std::unique_ptr<DashboardStop> dashboard_;
   core::Output<lamina::StopCommand>* stop_out_ = nullptr;
   core::Output<lamina::SafetyEvent>* event_out_ = nullptr;
+  core::Output<lamina::SafetyStatus>* status_out_ = nullptr;
+  std::int32_t ownership_strength_ = 100;
+  std::string last_rule_, not_armed_reason_, active_plan_hash_;
   std::unique_ptr<SafetyRules> rules_;
   std::string channel_ = "monitor";
   int realtime_priority_ = 60;

@@ -20,6 +20,7 @@
 //   in  `heartbeat_topic` (lamina/system/heartbeat) lamina::Heartbeat heartbeat            5 Hz per component
 //   out <prefix>/safety/stop          lamina::StopCommand     safety, ownership_strength   on violation
 //   out <prefix>/safety/event         lamina::SafetyEvent     safety, ownership_strength   on violation, re-arm
+//   out <prefix>/safety/status        lamina::SafetyStatus    heartbeat (shared)           5 Hz and on change
 //
 // Parameters (thresholds are documented in rules.hpp and README.md): channel ("monitor"),
 // ownership_strength (100), realtime_priority (60; 0 = normal scheduling), check_period_ms (1),
