@@ -24,15 +24,17 @@ gtest_discover_tests(lamina_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 12
 # Several "PCs" on this machine: network namespaces joined by veth links (root; skipped otherwise).
 add_executable(lamina_multihost_tests
   multihost/netns.cpp
-  multihost/volume_across_hosts_test.cpp)
-target_include_directories(lamina_multihost_tests PRIVATE multihost)
-target_link_libraries(lamina_multihost_tests PRIVATE lamina::imaging lamina_test_support GTest::gtest_main
+  multihost/volume_across_hosts_test.cpp
+  multihost/bench_across_hosts_test.cpp
+  e2e/bench_deploy.cpp)
+target_include_directories(lamina_multihost_tests PRIVATE multihost e2e)
+target_link_libraries(lamina_multihost_tests PRIVATE lamina::imaging lamina_test_support GTest::gtest_main Eigen3::Eigen
                       nlohmann_json::nlohmann_json lamina::warnings)
 target_compile_definitions(lamina_multihost_tests PRIVATE
   LAMINA_EXE="$<TARGET_FILE:lamina>"
   LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 add_dependencies(lamina_multihost_tests lamina)
-gtest_discover_tests(lamina_multihost_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180 LABELS multihost)
+gtest_discover_tests(lamina_multihost_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 900 LABELS multihost RUN_SERIAL TRUE)
 
 # UR5 adapter against the UR5 simulator on ephemeral loopback ports (protocol layers, no DDS),
 # and the ur5_adapter component over DDS with the simulator.
@@ -80,7 +82,7 @@ gtest_discover_tests(lamina_safety_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIM
 
 # The lab bench end to end: the whole composition against both simulators, composed and one
 # process per component (real processes, loopback DDS).
-add_executable(lamina_e2e_tests e2e/bench_e2e_test.cpp e2e/demo_report_test.cpp)
+add_executable(lamina_e2e_tests e2e/bench_deploy.cpp e2e/bench_e2e_test.cpp e2e/demo_report_test.cpp)
 target_link_libraries(lamina_e2e_tests PRIVATE lamina_test_support Eigen3::Eigen nlohmann_json::nlohmann_json GTest::gtest_main lamina::warnings)
 target_compile_definitions(lamina_e2e_tests PRIVATE
   LAMINA_EXE="$<TARGET_FILE:lamina>"

@@ -106,6 +106,7 @@ core::HostOptions tool_options(int domain, const std::string& profile, fdds::Dom
   core::HostOptions o;
   o.domain_id = resolve_domain(domain);
   o.participant_profile = profile;
+  o.data_sharing = profile == "loopback";  // see `lamina run`: across namespaces it would bypass the network
   o.participant_listener = listener;
   o.participant_name = name;
   o.heartbeats = false;
@@ -158,17 +159,80 @@ struct EchoOptions {
   double timeout_s = 10.0;
   bool meta = false;
   std::string profile = "loopback";
+  std::string type;  // known type: no discovery of the writer first
+  std::string qos = "telemetry";  // with `type`: the reader's QoS intent (qos/lamina.xml)
 };
+
+// Prints samples from `reader` as JSON lines until `count` or the deadline.
+int print_samples(const EchoOptions& o, fdds::DataReader* reader, const types::TypeEntry& entry, const std::string& type_name,
+                  std::chrono::steady_clock::time_point deadline) {
+  void* sample = entry.new_sample();
+  long printed = 0;
+  while ((o.count == 0 || printed < o.count) && std::chrono::steady_clock::now() < deadline) {
+    if (!reader->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 100000000))) continue;
+    fdds::SampleInfo si;
+    while ((o.count == 0 || printed < o.count) && reader->take_next_sample(sample, &si) == ReturnCode_t::RETCODE_OK) {
+      if (!si.valid_data) continue;
+      nlohmann::json data = entry.to_json(sample);
+      if (o.meta) {
+        const int64_t stamp = static_cast<int64_t>(si.source_timestamp.seconds()) * 1000000000 + si.source_timestamp.nanosec();
+        data = {{"topic", o.topic}, {"type", type_name}, {"source_timestamp_ns", stamp}, {"data", data}};
+      }
+      std::cout << data.dump() << "\n" << std::flush;
+      ++printed;
+    }
+  }
+  entry.delete_sample(sample);
+  if (o.count > 0 && printed < o.count) {
+    std::cerr << "error: " << printed << " of " << o.count << " samples within " << o.timeout_s << " s\n";
+    return 1;
+  }
+  return 0;
+}
+
+// Creates the topic and a subscriber for `type_name` on the host's participant.
+std::pair<fdds::Topic*, fdds::Subscriber*> topic_and_subscriber(core::Host& host, const std::string& topic_name,
+                                                                const types::TypeEntry& entry, const std::string& type_name) {
+  fdds::DomainParticipant* participant = host.participant();
+  fdds::TypeSupport type(entry.make_type_support());
+  type.register_type(participant);
+  fdds::Topic* topic = participant->create_topic(topic_name, type_name, fdds::TOPIC_QOS_DEFAULT);
+  fdds::Subscriber* subscriber = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (!topic || !subscriber) throw core::DdsError("cannot create topic/subscriber for '" + topic_name + "'");
+  return {topic, subscriber};
+}
+
+// With the type given, the reader is made at once with the project's reader profile for the
+// intent: a discovery-server client only hears of writers on topics it has endpoints on, so it
+// cannot find the type from the writer first.
+int echo_known_type(const EchoOptions& o, core::Host& host, std::chrono::steady_clock::time_point deadline) {
+  const auto* entry = types::find_type(o.type);
+  if (!entry) {
+    std::cerr << "error: --type '" << o.type << "' is not a Lamina type (e.g. lamina::RobotState)\n";
+    return 2;
+  }
+  auto [topic, subscriber] = topic_and_subscriber(host, o.topic, *entry, o.type);
+  fdds::DataReader* reader = subscriber->create_datareader_with_profile(topic, o.qos + "_reader");
+  if (!reader) {
+    std::cerr << "error: --qos '" << o.qos << "' is not a reader profile of the QoS file (telemetry, latched, command, safety, bulk, heartbeat)\n";
+    return 2;
+  }
+  const int rc = print_samples(o, reader, *entry, o.type, deadline);
+  host.participant()->delete_contained_entities();
+  return rc;
+}
 
 int echo(const EchoOptions& o) {
   DiscoveryListener listener;
   core::Host host(tool_options(o.domain, o.profile, &listener, "lamina:echo"));
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.timeout_s);
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(o.timeout_s));
+  if (!o.type.empty()) return echo_known_type(o, host, deadline);
   auto info = listener.wait_for_writer(o.topic, std::chrono::duration_cast<std::chrono::nanoseconds>(
                                                     std::chrono::duration<double>(o.timeout_s)));
   if (!info) {
     std::cerr << "error: no writer on topic '" << o.topic << "' seen on domain " << resolve_domain(o.domain)
-              << " within " << o.timeout_s << " s\n";
+              << " within " << o.timeout_s << " s (with a discovery server, give --type)\n";
     return 1;
   }
   const auto* entry = types::find_type(info->type_name);
@@ -176,12 +240,7 @@ int echo(const EchoOptions& o) {
     std::cerr << "error: topic '" << o.topic << "' has type '" << info->type_name << "', which is not a Lamina type\n";
     return 2;
   }
-  fdds::DomainParticipant* participant = host.participant();
-  fdds::TypeSupport type(entry->make_type_support());
-  type.register_type(participant);
-  fdds::Topic* topic = participant->create_topic(o.topic, info->type_name, fdds::TOPIC_QOS_DEFAULT);
-  fdds::Subscriber* subscriber = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  if (!topic || !subscriber) throw core::DdsError("cannot create topic/subscriber for '" + o.topic + "'");
+  auto [topic, subscriber] = topic_and_subscriber(host, o.topic, *entry, info->type_name);
   // Match whatever the writer offers, so latched data arrives and exclusive owners are heard.
   fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
   qos.reliability().kind = info->reliability;
@@ -191,30 +250,9 @@ int echo(const EchoOptions& o) {
   qos.history().depth = 100;
   fdds::DataReader* reader = subscriber->create_datareader(topic, qos);
   if (!reader) throw core::DdsError("cannot create a reader on '" + o.topic + "'");
-
-  void* sample = entry->new_sample();
-  long printed = 0;
-  while ((o.count == 0 || printed < o.count) && std::chrono::steady_clock::now() < deadline) {
-    if (!reader->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 100000000))) continue;
-    fdds::SampleInfo si;
-    while ((o.count == 0 || printed < o.count) && reader->take_next_sample(sample, &si) == ReturnCode_t::RETCODE_OK) {
-      if (!si.valid_data) continue;
-      nlohmann::json data = entry->to_json(sample);
-      if (o.meta) {
-        const int64_t stamp = static_cast<int64_t>(si.source_timestamp.seconds()) * 1000000000 + si.source_timestamp.nanosec();
-        data = {{"topic", o.topic}, {"type", info->type_name}, {"source_timestamp_ns", stamp}, {"data", data}};
-      }
-      std::cout << data.dump() << "\n" << std::flush;
-      ++printed;
-    }
-  }
-  entry->delete_sample(sample);
-  participant->delete_contained_entities();
-  if (o.count > 0 && printed < o.count) {
-    std::cerr << "error: " << printed << " of " << o.count << " samples within " << o.timeout_s << " s\n";
-    return 1;
-  }
-  return 0;
+  const int rc = print_samples(o, reader, *entry, info->type_name, deadline);
+  host.participant()->delete_contained_entities();
+  return rc;
 }
 
 }  // namespace
@@ -237,6 +275,9 @@ void add_echo_command(CLI::App& app, Action& action) {
   cmd->add_option("--count", o->count, "stop after this many samples (0: until the timeout)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--timeout", o->timeout_s, "seconds to wait in all")->check(CLI::Range(0.1, 86400.0));
   cmd->add_flag("--meta", o->meta, "wrap each sample with topic, type and source timestamp");
+  cmd->add_option("--type", o->type, "the topic's type (e.g. lamina::RobotState): read at once, without discovering the writer "
+                                     "first (needed with a discovery server)");
+  cmd->add_option("--qos", o->qos, "with --type: the reader's QoS intent (telemetry, latched, command, safety, bulk, heartbeat)");
   cmd->add_option("--profile", o->profile, "participant profile");
   cmd->callback([&action, o] { action = [o] { return echo(*o); }; });
 }

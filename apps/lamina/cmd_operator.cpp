@@ -12,6 +12,7 @@ void add_operator_command(CLI::App& app, Action& action) {
   auto common = [o](CLI::App* c) {
     c->add_option("--domain", o->domain, "DDS domain (default: $LAMINA_DOMAIN, else 0)");
     c->add_option("--timeout", o->timeout_s, "seconds to wait for the system");
+    c->add_option("--profile", o->profile, "participant profile (loopback, lan)");
     c->add_option("--operator-id", o->operator_id, "who sends it (logged)");
     c->add_flag("--quiet", o->quiet, "no progress lines");
   };

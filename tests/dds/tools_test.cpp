@@ -69,6 +69,27 @@ TEST(Tools, EchoPrintsTheSamplesAsJsonWithTheirValues) {
   ASSERT_EQ(l.size(), 1u);
   EXPECT_EQ(l[0].at("type"), "lamina::Registration");
   EXPECT_EQ(l[0].at("data").at("registration_id"), "probe-latched");
+
+  // With the type given (as a discovery-server client must), the same latched sample arrives
+  // through the project's latched reader profile.
+  ChildProcess typed({LAMINA_EXE, "echo", prefix + "/latched", "--type", "lamina::Registration", "--qos", "latched", "--domain",
+                      std::to_string(domain), "--count", "1", "--timeout", "30"},
+                     dir + "/typed.out");
+  ASSERT_EQ(typed.wait(40s).value_or(-1), 0) << typed.log();
+  const auto t = json_lines(typed.log());
+  ASSERT_EQ(t.size(), 1u);
+  EXPECT_EQ(t[0].at("registration_id"), "probe-latched");
+}
+
+TEST(Tools, EchoWithAnUnknownTypeOrQosIsBadInput) {
+  const auto dir = lamina::testing::temp_dir("echo-bad-type");
+  ChildProcess type({LAMINA_EXE, "echo", "lamina/x", "--type", "lamina::NoSuchType", "--domain", "5", "--timeout", "1"}, dir + "/type");
+  EXPECT_EQ(type.wait(30s).value_or(-1), 2);
+  EXPECT_NE(type.log().find("--type 'lamina::NoSuchType' is not a Lamina type"), std::string::npos) << type.log();
+  ChildProcess qos({LAMINA_EXE, "echo", "lamina/x", "--type", "lamina::RobotState", "--qos", "fast", "--domain", "5", "--timeout", "1"},
+                   dir + "/qos");
+  EXPECT_EQ(qos.wait(30s).value_or(-1), 2);
+  EXPECT_NE(qos.log().find("--qos 'fast' is not a reader profile"), std::string::npos) << qos.log();
 }
 
 TEST(Tools, TopicsListsTopicsWithTheirTypes) {

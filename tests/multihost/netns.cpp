@@ -35,36 +35,45 @@ bool NetnsLab::run(const std::string& cmd) {
 }
 
 NetnsLab::NetnsLab(const std::string& tag, int hosts) {
-  const std::string base = "lam" + tag + std::to_string(::getpid() % 100000);
+  const std::string id = std::to_string(::getpid() % 100000);
+  const std::string base = "lam" + tag + id;
+  switch_ = base + "sw";
+  run("ip netns add " + switch_);
+  // Snooping off: without an IGMP querier on the segment the bridge could prune the SPDP
+  // multicast group; a plain switch floods it.
+  run("ip -n " + switch_ + " link add br0 type bridge mcast_snooping 0");
+  run("ip -n " + switch_ + " link set br0 up");
   for (int h = 0; h < hosts; ++h) {
     names_.push_back(base + "h" + std::to_string(h));
-    run("ip netns add " + names_.back());
-    run("ip -n " + names_.back() + " link set lo up");
-  }
-  for (int h = 1; h < hosts; ++h) {
-    const std::string a = "va" + std::to_string(::getpid() % 100000) + "x" + std::to_string(h);
-    const std::string b = "vb" + std::to_string(::getpid() % 100000) + "x" + std::to_string(h);
-    const std::string net = "10.231." + std::to_string(h) + ".";
-    run("ip link add " + a + " netns " + names_[0] + " type veth peer name " + b + " netns " + names_[h]);
-    run("ip -n " + names_[0] + " addr add " + net + "1/24 dev " + a);
-    run("ip -n " + names_[h] + " addr add " + net + "2/24 dev " + b);
-    run("ip -n " + names_[0] + " link set " + a + " up multicast on");
-    run("ip -n " + names_[h] + " link set " + b + " up multicast on");
+    const std::string& n = names_.back();
+    run("ip netns add " + n);
+    run("ip -n " + n + " link set lo up");
+    const std::string port = "sp" + id + "x" + std::to_string(h);
+    const std::string nic = "vb" + id + "x" + std::to_string(h);
+    run("ip link add " + port + " netns " + switch_ + " type veth peer name " + nic + " netns " + n);
+    run("ip -n " + switch_ + " link set " + port + " master br0");
+    run("ip -n " + switch_ + " link set " + port + " up");
+    run("ip -n " + n + " addr add " + address(h) + "/24 dev " + nic);
+    run("ip -n " + n + " link set " + nic + " up multicast on");
     // Multicast discovery (SIMPLE) needs a route for 239.255.0.1 on the link.
-    run("ip -n " + names_[h] + " route add 224.0.0.0/4 dev " + b);
-    if (h == 1) run("ip -n " + names_[0] + " route add 224.0.0.0/4 dev " + a);
+    run("ip -n " + n + " route add 224.0.0.0/4 dev " + nic);
   }
 }
 
 NetnsLab::~NetnsLab() {
   for (const auto& n : names_) std::system(("ip netns del " + n + " >/dev/null 2>&1").c_str());
+  if (!switch_.empty()) std::system(("ip netns del " + switch_ + " >/dev/null 2>&1").c_str());
 }
+
+std::string NetnsLab::address(int host) const { return "10.231.0." + std::to_string(host + 1); }
 
 std::vector<std::string> NetnsLab::exec_in(int host) const { return {"/usr/sbin/ip", "netns", "exec", ns(host)}; }
 
 void NetnsLab::set_link(int host, bool up) {
-  const std::string b = "vb" + std::to_string(::getpid() % 100000) + "x" + std::to_string(host);
-  run("ip -n " + ns(host) + " link set " + b + (up ? " up" : " down"));
+  // At the switch's end, as when a cable is pulled: the host keeps its address and routes
+  // (its NIC just loses carrier), so plugging back in restores the link as it was.
+  const std::string port = "sp" + std::to_string(::getpid() % 100000) + "x" + std::to_string(host);
+  run("ip -n " + switch_ + " link set " + port + (up ? " up" : " down"));
 }
 
 long long NetnsLab::rx_bytes(int host) const {

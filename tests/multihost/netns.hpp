@@ -10,8 +10,9 @@ namespace lamina::testing {
 
 class NetnsLab {
  public:
-  // `hosts` namespaces on one bridge-less star: host 0 is joined to every other by a veth
-  // pair on 10.231.<k>.0/24 (a private range used only inside these namespaces).
+  // `hosts` namespaces, each joined by a veth pair to one switch (a bridge in its own
+  // namespace), host h at 10.231.0.<h+1>/24: a private range that exists only inside these
+  // namespaces. Multicast floods the switch like a plain office LAN.
   explicit NetnsLab(const std::string& tag, int hosts);
   ~NetnsLab();
   NetnsLab(const NetnsLab&) = delete;
@@ -21,9 +22,10 @@ class NetnsLab {
   const std::string& ns(int host) const { return names_.at(static_cast<size_t>(host)); }
   // argv prefix that runs a command inside host's namespace.
   std::vector<std::string> exec_in(int host) const;
-  // Cuts (or restores) the link between host 0 and `host`.
+  std::string address(int host) const;
+  // Unplugs (or plugs back) `host`'s cable to the switch.
   void set_link(int host, bool up);
-  // Bytes received so far on `host`'s end of its link to host 0 (host >= 1).
+  // Bytes received so far on `host`'s end of its cable.
   long long rx_bytes(int host) const;
   bool ok() const { return ok_; }
   const std::string& error() const { return error_; }
@@ -31,6 +33,7 @@ class NetnsLab {
  private:
   bool run(const std::string& cmd);
   std::vector<std::string> names_;
+  std::string switch_;
   bool ok_ = true;
   std::string error_;
 };

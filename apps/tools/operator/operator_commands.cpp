@@ -86,6 +86,8 @@ struct Session {
     core::HostOptions ho;
     ho.domain_id = o.domain;
     ho.participant_name = "lamina_operator";
+    ho.participant_profile = o.profile;
+    ho.data_sharing = o.profile == "loopback";
     host = std::make_unique<core::Host>(ho);
     console = &dynamic_cast<Console&>(host->add(registry, {o.operator_id, "console", YAML::Node(YAML::NodeType::Map)}));
     host->configure_all();

@@ -11,6 +11,7 @@ namespace lamina::tools {
 
 struct OperatorOptions {
   int domain = -1;  // -1: $LAMINA_DOMAIN, else 0
+  std::string profile = "loopback";  // participant profile of qos/lamina.xml (lan: across PCs)
   double timeout_s = 30;
   std::string operator_id = "console";
   bool quiet = false;
