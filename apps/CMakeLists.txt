@@ -13,7 +13,12 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 add_library(lamina_report_tool STATIC tools/report/report.cpp tools/report/margin.cpp)
 target_include_directories(lamina_report_tool PUBLIC tools/report)
 target_include_directories(lamina_report_tool SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(lamina_report_tool PUBLIC lamina::imaging PRIVATE lamina::volume ${OpenCV_LIBS} nlohmann_json::nlohmann_json lamina::warnings)
+target_link_libraries(lamina_report_tool PUBLIC lamina::imaging nlohmann_json::nlohmann_json PRIVATE lamina::volume ${OpenCV_LIBS} lamina::warnings)
+
+# The report rebuilt from a flight recording (volume, plan, states from the recorded samples).
+add_library(lamina_report_from_recording STATIC tools/report/from_recording.cpp)
+target_link_libraries(lamina_report_from_recording PUBLIC lamina_report_tool
+                      PRIVATE lamina::recorder lamina::imaging_dds lamina::volume lamina::ur5_sim lamina::idl lamina::warnings)
 
 add_library(lamina_volume_sink STATIC tools/volume_sink/volume_sink.cpp)
 target_include_directories(lamina_volume_sink PUBLIC tools/volume_sink)
@@ -30,6 +35,8 @@ target_link_libraries(lamina_ndi_sim PUBLIC lamina::core Eigen3::Eigen Threads::
 add_executable(lamina
   lamina/main.cpp
   lamina/cmd_run.cpp
+  lamina/cmd_record.cpp
+  lamina/cmd_bench_recorder.cpp
   lamina/cmd_discovery.cpp
   lamina/cmd_volume.cpp
   lamina/cmd_roi.cpp
@@ -54,5 +61,6 @@ target_link_libraries(lamina PRIVATE lamina::ur5_adapter_component lamina::ur5_s
                       nlohmann_json::nlohmann_json)
 target_link_libraries(lamina PRIVATE lamina::ndi_adapter_component lamina::ndi_sim)
 target_link_libraries(lamina PRIVATE lamina::safety_monitor_component)
+target_link_libraries(lamina PRIVATE lamina::recorder lamina_report_from_recording)
 target_compile_definitions(lamina PRIVATE LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 set_target_properties(lamina PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

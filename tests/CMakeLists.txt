@@ -90,6 +90,16 @@ target_compile_definitions(lamina_e2e_tests PRIVATE
 add_dependencies(lamina_e2e_tests lamina)
 gtest_discover_tests(lamina_e2e_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 LABELS e2e RUN_SERIAL TRUE)
 
+# The flight recorder over a whole bench run: record, re-run planner and monitors offline twice.
+add_executable(lamina_recorder_tests e2e/bench_deploy.cpp recorder/replay_determinism_test.cpp recorder/record_replay_cli_test.cpp)
+target_include_directories(lamina_recorder_tests PRIVATE e2e)
+target_link_libraries(lamina_recorder_tests PRIVATE lamina::recorder lamina_test_support Eigen3::Eigen nlohmann_json::nlohmann_json GTest::gtest_main lamina::warnings)
+target_compile_definitions(lamina_recorder_tests PRIVATE
+  LAMINA_EXE="$<TARGET_FILE:lamina>"
+  LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
+add_dependencies(lamina_recorder_tests lamina)
+gtest_discover_tests(lamina_recorder_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 900 LABELS recorder RUN_SERIAL TRUE)
+
 # The fault-injection suite (issue 10): whole simulated grinding runs, one component per
 # `lamina run --only` process, the UR5 and NDI simulators as processes; per fault the arm must
 # stand still, the time is printed (docs/BENCHMARKS.md). Each test owns its domain and folder.

@@ -1,5 +1,6 @@
 // `lamina topics` and `lamina echo TOPIC`: look at a running system from outside, knowing
 // only what discovery announces (topic and type names) and the IDL type table.
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <iostream>
@@ -212,11 +213,15 @@ int echo_known_type(const EchoOptions& o, core::Host& host, std::chrono::steady_
     return 2;
   }
   auto [topic, subscriber] = topic_and_subscriber(host, o.topic, *entry, o.type);
-  fdds::DataReader* reader = subscriber->create_datareader_with_profile(topic, o.qos + "_reader");
-  if (!reader) {
+  fdds::DataReaderQos qos;
+  if (subscriber->get_datareader_qos_from_profile(o.qos + "_reader", qos) != ReturnCode_t::RETCODE_OK) {
     std::cerr << "error: --qos '" << o.qos << "' is not a reader profile of the QoS file (telemetry, latched, command, safety, bulk, heartbeat)\n";
     return 2;
   }
+  // The profile's matching rules, but a deeper history: a printer must not drop a burst.
+  if (qos.history().kind == fdds::KEEP_LAST_HISTORY_QOS) qos.history().depth = std::max(qos.history().depth, 1000);
+  fdds::DataReader* reader = subscriber->create_datareader(topic, qos);
+  if (!reader) throw core::DdsError("cannot create a reader on '" + o.topic + "'");
   const int rc = print_samples(o, reader, *entry, o.type, deadline);
   host.participant()->delete_contained_entities();
   return rc;

@@ -1,16 +1,22 @@
-// `lamina report`: the run's report (Markdown + PNG) from its artefacts (apps/tools/report).
+// `lamina report`: the run's report (Markdown + PNG) from its artefacts (apps/tools/report), or
+// from a flight recording alone (`lamina report RECORDING --out DIR`).
+#include <iostream>
+
 #include "commands.hpp"
+#include "from_recording.hpp"
 #include "report.hpp"
 
 namespace lamina::app {
 
 void add_report_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<tools::ReportInputs>();
-  auto* cmd = app.add_subcommand("report", "Write the run report: timings, registration, achieved margin, force (Markdown + PNG)");
-  cmd->add_option("--original", o->original, "the volume before grinding")->required();
-  cmd->add_option("--ground", o->ground, "the volume after grinding (lamina sim ur5 --save-volume)")->required();
-  cmd->add_option("--box", o->box, "the bounding box")->required();
-  cmd->add_option("--plan", o->plan_json, "plan.json of the executed plan (lamina plan)")->required();
+  auto recording = std::make_shared<std::string>();
+  auto* cmd = app.add_subcommand("report", "Write the run report: timings, registration, achieved margin, force, safety events (Markdown + PNG)");
+  cmd->add_option("recording", *recording, "a flight recording (lamina record / lamina run --record): everything else comes from it");
+  cmd->add_option("--original", o->original, "the volume before grinding");
+  cmd->add_option("--ground", o->ground, "the volume after grinding (lamina sim ur5 --save-volume, or a scan)");
+  cmd->add_option("--box", o->box, "the bounding box");
+  cmd->add_option("--plan", o->plan_json, "plan.json of the executed plan (lamina plan)");
   cmd->add_option("--states", o->states_jsonl, "RobotState recorded as JSON lines (lamina echo lamina/robot/state)");
   cmd->add_option("--registration", o->registration_json, "the Registration as JSON (lamina echo lamina/registration/result)");
   cmd->add_option("--timings", o->timings_json, "stage timings JSON {stage: ms}");
@@ -19,7 +25,27 @@ void add_report_command(CLI::App& app, Action& action) {
   cmd->add_option("--margin-step", o->margin_step_mm, "lateral spacing of the margin positions, mm");
   cmd->add_flag("--phantom", o->phantom_truth, "the volume is the embedded phantom: also compare with its analytic surfaces");
   cmd->add_option("--out", o->out, "output folder")->required();
-  cmd->callback([&action, o] { action = [o] { return tools::write_report(*o); }; });
+  cmd->callback([&action, o, recording] {
+    action = [o, recording] {
+      if (!recording->empty()) {
+        tools::RecordingReportOptions ro;
+        ro.recording = *recording;
+        ro.out = o->out;
+        ro.ground = o->ground;
+        ro.phantom_truth = o->phantom_truth;
+        ro.margin_step_mm = o->margin_step_mm;
+        return tools::write_report_from_recording(ro);
+      }
+      for (const auto& [name, value] : {std::pair<const char*, const std::string*>{"--original", &o->original},
+                                        {"--ground", &o->ground}, {"--box", &o->box}, {"--plan", &o->plan_json}}) {
+        if (value->empty()) {
+          std::cerr << "error: " << name << " is required (or give a recording)\n";
+          return 2;
+        }
+      }
+      return tools::write_report(*o);
+    };
+  });
 }
 
 }  // namespace lamina::app

@@ -11,6 +11,8 @@
 #include "lamina/core/errors.hpp"
 #include "lamina/core/host.hpp"
 #include "lamina/core/logging.hpp"
+#include "lamina/recorder/dds_recorder.hpp"
+#include "lamina/recorder/recording.hpp"
 
 namespace lamina::app {
 
@@ -23,6 +25,7 @@ struct RunOptions {
   double duration_s = 0;
   std::string profile;
   std::string log_level = "info";
+  std::string record;  // recording file, empty: none
 };
 
 int run(const RunOptions& o, const core::ComponentRegistry& registry) {
@@ -67,12 +70,34 @@ int run(const RunOptions& o, const core::ComponentRegistry& registry) {
 
   std::cerr << "lamina run: " << spec.components.size() << " component(s) from " << spec.source << " on domain "
             << spec.domain_id << " (profile " << spec.participant_profile << ")\n";
+  // The recorder (its own participant in this process) starts before the components, so it
+  // is listening when their first samples go out.
+  std::unique_ptr<recorder::DdsRecorder> flight_recorder;
+  if (!o.record.empty()) {
+    recorder::RecorderOptions ro;
+    ro.path = o.record;
+    ro.domain_id = spec.domain_id;
+    ro.participant_profile = spec.participant_profile;
+    ro.log = [](const std::string& line) { std::cerr << "lamina run: recorder: " << line << "\n"; };
+    try {
+      flight_recorder = std::make_unique<recorder::DdsRecorder>(ro);
+    } catch (const recorder::RecordingError& e) {
+      std::cerr << "error: --record: " << e.what() << "\n";
+      return 2;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // discovery of the recorder by the other participant
+  }
   const auto t0 = std::chrono::steady_clock::now();
   host.start_all();
   std::optional<std::chrono::nanoseconds> limit;
   if (o.duration_s > 0) limit = std::chrono::nanoseconds(static_cast<int64_t>(o.duration_s * 1e9));
   const int code = host.wait_for_shutdown(limit);
   host.stop_all();
+  if (flight_recorder) {
+    flight_recorder->stop();
+    const auto st = flight_recorder->stats();
+    std::cerr << "lamina run: recorded " << st.samples << " samples on " << st.topics << " topic(s) to " << o.record << "\n";
+  }
   int faulted = 0;
   for (const auto& c : host.components()) {
     if (!c->fault_reason().empty()) {
@@ -96,6 +121,7 @@ void add_run_command(CLI::App& app, Action& action, const core::ComponentRegistr
   cmd->add_option("--duration", o->duration_s, "stop after this many seconds (0: until SIGINT/SIGTERM)");
   cmd->add_option("--profile", o->profile, "participant profile (loopback, lan)");
   cmd->add_option("--log-level", o->log_level, "trace, debug, info, warn, error");
+  cmd->add_option("--record", o->record, "record every Lamina topic of the domain into this file (a new SQLite recording)");
   cmd->callback([&action, o, &registry] { action = [o, &registry] { return run(*o, registry); }; });
 }
 

@@ -17,6 +17,8 @@ void add_run_command(CLI::App& app, Action& action, const core::ComponentRegistr
 void add_components_command(CLI::App& app, Action& action, const core::ComponentRegistry& registry);
 void add_topics_command(CLI::App& app, Action& action);
 void add_echo_command(CLI::App& app, Action& action);
+// `record` and `replay` (components/recorder).
+void add_record_commands(CLI::App& app, Action& action, const core::ComponentRegistry& registry);
 void add_volume_commands(CLI::App& app, Action& action);
 void add_roi_command(CLI::App& app, Action& action);
 void add_bench_command(CLI::App& app, Action& action);
@@ -35,6 +37,8 @@ void add_sim_ndi_command(CLI::App& app, Action& action);
 void add_bench_ndi_command(CLI::App& app, Action& action);
 // Adds `stop-latency` under `bench`: offending RobotState -> safety_monitor -> stopl at the UR5 simulator.
 void add_bench_stop_command(CLI::App& app, Action& action);
+// Adds `recorder` under `bench`: the flight recorder's CPU, bytes and loss after kill -9.
+void add_bench_recorder_command(CLI::App& app, Action& action);
 
 // Every component type this executable can host.
 void register_all_components(core::ComponentRegistry& registry);

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   lamina::app::add_components_command(app, action, registry);
   lamina::app::add_topics_command(app, action);
   lamina::app::add_echo_command(app, action);
+  lamina::app::add_record_commands(app, action, registry);
   lamina::app::add_volume_commands(app, action);
   lamina::app::add_sample_command(app, action);
   lamina::app::add_plan_command(app, action);
@@ -29,6 +30,7 @@ int main(int argc, char** argv) {
   lamina::app::add_bench_ndi_command(app, action);
   lamina::app::add_bench_sweep_command(app, action);
   lamina::app::add_bench_stop_command(app, action);
+  lamina::app::add_bench_recorder_command(app, action);
 
   try {
     app.parse(argc, argv);

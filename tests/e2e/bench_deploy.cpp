@@ -94,6 +94,7 @@ BenchOutcome run_bench(const BenchScene& sc, const BenchDeployment& dep) {
   std::vector<std::string> ur5_args = {LAMINA_EXE, "sim", "ur5", "--volume", sc.volume, "--start-running", "--port-base", "0", "--verbose",
                                        "--T-robot-image"};
   for (std::string v; T >> v;) ur5_args.push_back(v);
+  if (!dep.save_volume_path.empty()) ur5_args.insert(ur5_args.end(), {"--save-volume", dep.save_volume_path});
   ChildProcess ur5(on("sim_ur5", ur5_args, false), d + "/sim_ur5.log");
   ChildProcess ndi(on("sim_ndi", {LAMINA_EXE, "sim", "ndi", "--scene", sc.dir + "/ndi_scene.json", "--link", d + "/ndi0"}, false),
                    d + "/sim_ndi.log");
@@ -127,6 +128,9 @@ BenchOutcome run_bench(const BenchScene& sc, const BenchDeployment& dep) {
     common.push_back("--set");
     common.push_back(s);
   }
+  for (std::size_t i = 0; i + 1 < common.size(); ++i) {
+    if (common[i] == "--set") out.overrides.push_back(common[i + 1]);
+  }
   std::vector<ChildProcess> system;
   const std::string yaml = std::string(LAMINA_SOURCE_DIR) + "/apps/compositions/bench.yaml";
   if (dep.split) {
@@ -138,6 +142,7 @@ BenchOutcome run_bench(const BenchScene& sc, const BenchDeployment& dep) {
   } else {
     std::vector<std::string> a = {LAMINA_EXE, "run", yaml};
     a.insert(a.end(), common.begin(), common.end());
+    if (!dep.record_path.empty()) a.insert(a.end(), {"--record", dep.record_path});
     system.emplace_back(on("bench", a, true), d + "/bench.log");
   }
   // The probes name their types: a discovery-server client never hears of a writer on a topic
@@ -185,6 +190,10 @@ BenchOutcome run_bench(const BenchScene& sc, const BenchDeployment& dep) {
   }
   for (auto& c : system) c.terminate();
   for (auto& c : system) c.wait(15s);
+  if (!dep.save_volume_path.empty()) {
+    ur5.terminate();  // writes the ground volume on the way out
+    EXPECT_TRUE(ur5.wait(60s).has_value()) << ur5.log();
+  }
   return out;
 }
 

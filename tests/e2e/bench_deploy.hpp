@@ -32,6 +32,10 @@ struct BenchDeployment {
   std::vector<std::string> env;
   // Extra `--set` overrides for the composition.
   std::vector<std::string> sets;
+  // Composed runs: record the whole domain from inside the bench process (`lamina run --record`).
+  std::string record_path;
+  // The UR5 simulator writes the bone left after grinding here when the run ends.
+  std::string save_volume_path;
   // Runs while the arm grinds (after the program's first waypoint), e.g. to pull a cable.
   std::function<void()> during_motion;
 };
@@ -44,6 +48,7 @@ struct BenchOutcome {
   Eigen::Vector3d final_tcp_m = Eigen::Vector3d::Constant(std::nan(""));
   double final_tcp_speed_m_s = std::nan("");
   double during_motion_to_end_s = std::nan("");  // from during_motion's return to the execute's end
+  std::vector<std::string> overrides;            // the `--set` values the composition ran with
 };
 
 BenchOutcome run_bench(const BenchScene& scene, const BenchDeployment& deployment);

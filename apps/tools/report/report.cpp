@@ -164,8 +164,9 @@ int write_report(const ReportInputs& in) {
        << plan.at("layers").at("count") << " layers, margin M = " << num(target, 2) << " mm, layer " << plan.at("options").at("layer_thickness_mm")
        << " mm, burr radius " << plan.at("options").at("burr_radius_mm") << " mm, velocity " << plan.at("options").at("velocity_mode").get<std::string>()
        << " (C_m " << plan.at("options").at("c_m") << ", " << plan.at("options").at("v_min_mm_s") << "-" << plan.at("options").at("v_max_mm_s")
-       << " mm/s). Pictures: `speed_force.png`, `layers.png` (the plan), `margin_map.png`, `force.png`"
+       << " mm/s). Pictures: " << (in.plan_pictures ? "`speed_force.png`, `layers.png` (the plan), " : "") << "`margin_map.png`, `force.png`"
        << (in.sweep_json.empty() ? "" : ", `force_sweep.png`") << ".\n\n";
+    if (!in.note.empty()) md << in.note << "\n\n";
     if (!in.status_json.empty()) {
       const json st = read_json(in.status_json);
       md << "Execution on the simulated UR5: **" << st.at("state").get<std::string>() << "** (waypoint " << st.at("current_waypoint") << " of "
@@ -218,6 +219,19 @@ int write_report(const ReportInputs& in) {
          << " s): mean **" << num(f.mean, 2) << " N**, max " << num(f.max, 2) << " N, sd **" << num(f.stddev, 2)
          << " N** (paper: 15-30 N, sd 2.788 N image-driven, 4.566 N constant). ![force](force.png)\n\n";
       summary["force_n"] = {{"samples", f.samples}, {"mean", f.mean}, {"max", f.max}, {"sd", f.stddev}, {"duration_s", f.duration_s}};
+    }
+    if (!in.safety_events.empty()) {
+      md << "## Safety events\n\n| # | rule | severity | armed after | message |\n|---:|---|---|---|---|\n";
+      json events = json::array();
+      int n = 0;
+      for (const auto& e : in.safety_events) {
+        const std::string severity = e.at("severity").is_string() ? e.at("severity").get<std::string>() : std::to_string(e.at("severity").get<int>());
+        md << "| " << ++n << " | " << e.at("rule").get<std::string>() << " | " << severity << " | " << (e.value("armed", false) ? "yes" : "no")
+           << " | " << e.at("message").get<std::string>() << " |\n";
+        events.push_back({{"rule", e.at("rule")}, {"severity", severity}, {"armed", e.value("armed", false)}, {"message", e.at("message")}});
+      }
+      md << "\n";
+      summary["safety_events"] = events;
     }
     if (!in.sweep_json.empty()) {
       const json sweep = read_json(in.sweep_json);

@@ -4,6 +4,9 @@
 #pragma once
 
 #include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 namespace lamina::tools {
 
@@ -12,6 +15,9 @@ struct ReportInputs {
   bool phantom_truth = false;  // the volume is the embedded phantom: also compare with its analytic surfaces
   std::string out;
   double margin_step_mm = 0.25;
+  std::vector<nlohmann::json> safety_events;  // SafetyEvent samples as JSON (a recording has them)
+  std::string note;                           // a first paragraph, e.g. where the inputs came from
+  bool plan_pictures = true;                  // speed_force.png and layers.png (from `lamina plan`) are beside it
 };
 
 // 0 written; 2 bad input (named on stderr).

@@ -2,15 +2,15 @@
 
 #include <chrono>
 
+#include "lamina/core/clock.hpp"
 #include "lamina/core/logging.hpp"
 
 namespace lamina::core {
 
 namespace detail {
-int64_t now_realtime_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
+std::atomic<const VirtualClock*> g_virtual_clock{nullptr};
+
+int64_t now_realtime_ns() { return realtime_ns(); }
 }  // namespace detail
 
 Component::Component(ComponentContext context)

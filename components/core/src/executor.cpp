@@ -28,6 +28,7 @@ void Executor::add_timer(std::chrono::nanoseconds period, Task task) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     timers_.push_back(Timer{period, Clock::now() + period, std::move(task)});
+    if (manual_ && grid_started_) timers_.back().next = last_manual_now_ + period;
   }
   wake_.notify_one();
 }
@@ -36,9 +37,53 @@ void Executor::start() {
   std::lock_guard<std::mutex> lock(mutex_);
   if (started_ || stopping_) return;
   started_ = true;
+  if (manual_) return;  // the timers' grid starts at the first run_until()
   const auto now = Clock::now();
   for (auto& t : timers_) t.next = now + t.period;
   thread_ = std::thread([this] { loop(); });
+}
+
+void Executor::set_manual(bool manual) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  manual_ = manual;
+}
+
+void Executor::run_until(Clock::time_point now) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (!manual_ || !started_) return;
+  if (!grid_started_) {
+    grid_started_ = true;
+    for (auto& t : timers_) t.next = now + t.period;
+  }
+  last_manual_now_ = now;
+  while (!stopping_) {
+    if (!tasks_.empty()) {
+      Task task = std::move(tasks_.front());
+      tasks_.pop_front();
+      lock.unlock();
+      run_guarded(task);
+      lock.lock();
+      continue;
+    }
+    Timer* due = nullptr;
+    for (auto& t : timers_) {
+      if (t.next <= now && (!due || t.next < due->next)) due = &t;
+    }
+    if (!due) return;
+    Task task = due->task;
+    due->next += due->period;
+    lock.unlock();
+    run_guarded(task);
+    lock.lock();
+  }
+}
+
+Executor::Clock::time_point Executor::next_deadline() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto next = Clock::time_point::max();
+  if (!grid_started_) return next;
+  for (const auto& t : timers_) next = std::min(next, t.next);
+  return next;
 }
 
 void Executor::stop() noexcept {

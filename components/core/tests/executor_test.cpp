@@ -1,5 +1,10 @@
 #include "lamina/core/executor.hpp"
 
+#include <string>
+#include <vector>
+
+#include "lamina/core/clock.hpp"
+
 #include <atomic>
 #include <chrono>
 #include <future>
@@ -63,4 +68,37 @@ TEST(Executor, StopIsIdempotentAndPostAfterStopIsDropped) {
   ex.post([&] { ran = true; });
   EXPECT_FALSE(ran);
   EXPECT_FALSE(ex.running());
+}
+
+// Manual mode (deterministic replay): no thread; run_until() runs posted tasks and the timers
+// due by the given time, in time order, on a grid that starts at the first run_until().
+TEST(Executor, ManualModeRunsTimersInTimeOrderOnTheGivenTime) {
+  using lamina::core::Executor;
+  Executor ex("manual");
+  std::vector<std::string> log;
+  ex.add_timer(std::chrono::milliseconds(10), [&] { log.push_back("a"); });
+  ex.add_timer(std::chrono::milliseconds(25), [&] { log.push_back("b"); });
+  ex.set_manual(true);
+  ex.start();
+  const Executor::Clock::time_point t0{std::chrono::seconds(100)};
+  ex.post([&] { log.push_back("task"); });
+  ex.run_until(t0);
+  EXPECT_EQ(log, std::vector<std::string>{"task"}) << "no timer is due at the grid's start";
+  EXPECT_EQ(ex.next_deadline(), t0 + std::chrono::milliseconds(10));
+  ex.run_until(t0 + std::chrono::milliseconds(50));
+  // a at 10, 20, b at 25, a at 30, 40; at 50 both are due and the timer added first goes first.
+  EXPECT_EQ(log, (std::vector<std::string>{"task", "a", "a", "b", "a", "a", "a", "b"}));
+}
+
+TEST(Clock, AnInstalledVirtualClockIsTheProcessTime) {
+  lamina::core::VirtualClock v;
+  v.monotonic_ns = 42;
+  v.realtime_ns = 1700000000000000000LL;
+  lamina::core::install_virtual_clock(&v);
+  EXPECT_EQ(lamina::core::monotonic_ns(), 42);
+  EXPECT_EQ(lamina::core::realtime_ns(), 1700000000000000000LL);
+  v.monotonic_ns = 43;
+  EXPECT_EQ(lamina::core::monotonic_ns(), 43);
+  lamina::core::install_virtual_clock(nullptr);
+  EXPECT_GT(lamina::core::monotonic_ns(), 1000);
 }

@@ -201,6 +201,11 @@ class PlannerComponent : public core::Component {
       out.cell(w.cell);
       out.virtual_force(w.virtual_force);
       out.floor_clearance_mm(w.floor_clearance_mm);
+      switch (w.kind) {
+        case WaypointKind::Cut: out.kind(lamina::WAYPOINT_CUT); break;
+        case WaypointKind::Transit: out.kind(lamina::WAYPOINT_TRANSIT); break;
+        case WaypointKind::Retract: out.kind(lamina::WAYPOINT_RETRACT); break;
+      }
       path.waypoints().push_back(out);
     }
     path_out_->publish(path);

@@ -33,6 +33,15 @@ class Executor {
   // as a control loop expects.
   void add_timer(std::chrono::nanoseconds period, Task task);
   void start();
+  // Manual mode, for a deterministic replay: start() runs no thread; the replay calls
+  // run_until() with the recording's time, which runs the posted tasks and every timer due by
+  // then, in time order. Call before start().
+  void set_manual(bool manual);
+  // Manual mode only: runs posted tasks and the timers due at or before `now`, one at a time,
+  // the timers on their grid (no catch-up skipping: virtual time never stalls).
+  void run_until(Clock::time_point now);
+  // Manual mode only: the earliest timer deadline, or time_point::max() without timers.
+  Clock::time_point next_deadline() const;
   // Idempotent; waits for the running task to finish. Pending tasks are dropped.
   void stop() noexcept;
   bool running() const;
@@ -55,6 +64,9 @@ class Executor {
   std::vector<Timer> timers_;
   ErrorHandler on_error_;
   bool started_ = false;
+  bool manual_ = false;
+  bool grid_started_ = false;         // manual mode: timers placed on the virtual grid
+  Clock::time_point last_manual_now_{};
   bool stopping_ = false;
   std::thread thread_;
 };
