@@ -188,8 +188,17 @@ int operator_execute(const OperatorOptions& o, const std::string& plan_hash, con
   std::string last_line;
   int rc = 1;
   auto last_print = Clock::now() - 10s;
+  auto last_sent = Clock::now();
   for (;;) {
     c.cv.wait_for(lock, 200ms);
+    // The command writer matched one reader, not necessarily the adapter's (the monitors read
+    // it too, and with DDS Security each pair matches after its own handshake): until the
+    // adapter answers, the same command again. It runs a command id once, so this is safe.
+    const bool answered = c.status && c.status->plan_hash().to_string() == hash && c.status->state() != lamina::MOTION_IDLE;
+    if (!answered && Clock::now() - last_sent > 500ms) {
+      c.command_out->publish(cmd);
+      last_sent = Clock::now();
+    }
     if (c.status && c.status->plan_hash().to_string() == hash) {
       const auto st = c.status->state();
       if (!o.quiet && (Clock::now() - last_print > 1s || st != lamina::MOTION_RUNNING)) {
