@@ -1,0 +1,22 @@
+<!-- Role 'safety_monitor': the safety monitor: writes stops and safety events; reads what it watches. Wrapped into a signed grant by scripts/security. -->
+<allow_rule>
+      <domains><id_range><min>0</min><max>232</max></id_range></domains>
+      <publish><topics>
+          <topic>lamina/safety/stop</topic>
+          <topic>lamina/safety/event</topic>
+          <topic>lamina/safety/status</topic>
+          <topic>lamina/system/heartbeat</topic>
+      </topics></publish>
+      <subscribe><topics>
+          <topic>lamina/robot/state</topic>
+          <topic>lamina/robot/motion_status</topic>
+          <topic>lamina/robot/program</topic>
+          <topic>lamina/tracker/tool_pose</topic>
+          <topic>lamina/tracker/frame</topic>
+          <topic>lamina/planner/path</topic>
+          <topic>lamina/registration/result</topic>
+          <topic>lamina/registration/tool_calibration</topic>
+          <topic>lamina/operator/command</topic>
+          <topic>lamina/system/heartbeat</topic>
+      </topics></subscribe>
+</allow_rule>
