@@ -29,6 +29,7 @@
 #include "commonPubSubTypes.h"
 #include "lamina/core/errors.hpp"
 #include "lamina/core/logging.hpp"
+#include "security_properties.hpp"
 
 #ifndef LAMINA_DEFAULT_QOS_FILE
 #define LAMINA_DEFAULT_QOS_FILE "qos/lamina.xml"
@@ -105,6 +106,12 @@ struct Host::Dds : public PortFactory {
   std::unique_ptr<ErasedReader> create_reader(const PortSpec& spec, TypeSupportFactory make_type, Executor& executor,
                                               DeliverFn deliver, InputEvents events) override;
   void wait_for_all_acknowledgments(std::chrono::nanoseconds timeout);
+  // With DDS Security the usual reason an endpoint is refused: the role's grant lacks the topic.
+  std::string permission_hint(const std::string& action, const std::string& topic) const {
+    if (!options.security) return "";
+    return ": security role '" + options.security->role + "' may not " + action + " '" + topic + "' (its grant: " +
+           options.security->dir + "/" + options.security->role + "/permissions.xml)";
+  }
 };
 
 class DdsWriter : public ErasedWriter, public fdds::DataWriterListener {
@@ -266,6 +273,13 @@ Host::Dds::Dds(const HostOptions& opts) : options(opts) {
   bulk->max_bytes_per_period = 0;
   bulk->period_ms = 100;
   pqos.flow_controllers().push_back(bulk);
+  std::string security_note;
+  if (opts.security) {
+    add_security_properties(pqos, resolve_security_files(*opts.security));
+    security_note = " as security role '" + opts.security->role + "' (" + opts.security->dir +
+                    "; a certificate, key, governance or permissions document not made by the same scripts/security run, "
+                    "or expired, is refused; $LAMINA_SECURITY_LOG=FILE says why)";
+  }
   if (opts.domain_id < 0 || opts.domain_id > 232) {
     throw DdsError("domain id must be in [0, 232], got " + std::to_string(opts.domain_id));
   }
@@ -273,7 +287,7 @@ Host::Dds::Dds(const HostOptions& opts) : options(opts) {
                                             opts.participant_listener, fdds::StatusMask::none());
   if (!participant) {
     throw DdsError("cannot create a DDS participant on domain " + std::to_string(opts.domain_id) +
-                   " with profile '" + opts.participant_profile + "'");
+                   " with profile '" + opts.participant_profile + "'" + security_note);
   }
   publisher = participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
@@ -335,7 +349,10 @@ std::unique_ptr<ErasedWriter> Host::Dds::create_writer(const PortSpec& spec, Typ
   if (qos.publish_mode().kind == fdds::ASYNCHRONOUS_PUBLISH_MODE) qos.publish_mode().flow_controller_name = kBulkFlowController;
   auto out = std::make_unique<DdsWriter>(*this, executor, std::move(events));
   fdds::DataWriter* writer = publisher->create_datawriter(topic, qos, out.get(), fdds::StatusMask::all());
-  if (!writer) throw DdsError("cannot create a writer on '" + spec.topic + "' with profile '" + spec.profile + "'");
+  if (!writer) {
+    throw DdsError("cannot create a writer on '" + spec.topic + "' with profile '" + spec.profile + "'" +
+                   permission_hint("publish", spec.topic));
+  }
   out->bind(writer);
   // MANUAL_BY_TOPIC liveliness is asserted from the component's own thread, so a component
   // whose thread hangs is seen as not alive even when nothing else is wrong.
@@ -362,7 +379,10 @@ std::unique_ptr<ErasedReader> Host::Dds::create_reader(const PortSpec& spec, Typ
   }
   auto in = std::make_unique<DdsReader>(*this, executor, std::move(deliver), std::move(events), type);
   fdds::DataReader* reader = subscriber->create_datareader(topic, qos, in.get(), fdds::StatusMask::all());
-  if (!reader) throw DdsError("cannot create a reader on '" + spec.topic + "' with profile '" + spec.profile + "'");
+  if (!reader) {
+    throw DdsError("cannot create a reader on '" + spec.topic + "' with profile '" + spec.profile + "'" +
+                   permission_hint("subscribe", spec.topic));
+  }
   in->bind(reader);
   return in;
 }

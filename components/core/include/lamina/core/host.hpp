@@ -15,6 +15,7 @@
 #include "lamina/core/component.hpp"
 #include "lamina/core/composition.hpp"
 #include "lamina/core/registry.hpp"
+#include "lamina/core/security.hpp"
 
 namespace lamina {
 class Heartbeat;
@@ -36,6 +37,9 @@ struct HostOptions {
   std::string participant_name = "lamina";
   bool data_sharing = true;    // false: every sample goes through the transports
   bool heartbeats = true;
+  // DDS Security (PKI-DH, Access-Permissions, AES-GCM-GMAC) with this role's identity and
+  // permissions; nullopt: plain DDS. See security.hpp and security/README.md.
+  std::optional<SecurityOptions> security;
   // Listener for discovery tools (`lamina topics`); must outlive the host.
   eprosima::fastdds::dds::DomainParticipantListener* participant_listener = nullptr;
 };
