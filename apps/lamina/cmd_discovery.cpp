@@ -111,6 +111,7 @@ core::HostOptions tool_options(int domain, const std::string& profile, fdds::Dom
   o.participant_listener = listener;
   o.participant_name = name;
   o.heartbeats = false;
+  o.security = core::security_from_environment("console");
   return o;
 }
 

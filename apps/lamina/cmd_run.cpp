@@ -11,6 +11,7 @@
 #include "lamina/core/errors.hpp"
 #include "lamina/core/host.hpp"
 #include "lamina/core/logging.hpp"
+#include "lamina/core/security.hpp"
 #include "lamina/recorder/dds_recorder.hpp"
 #include "lamina/recorder/recording.hpp"
 
@@ -58,6 +59,13 @@ int run(const RunOptions& o, const core::ComponentRegistry& registry) {
   host_options.participant_profile = spec.participant_profile;
   host_options.data_sharing = spec.data_sharing;
   host_options.participant_name = "lamina:" + (o.only.empty() ? std::string("all") : o.only.front());
+  // One identity per process: a split run takes its component's role, a composed run "bench".
+  host_options.security = core::security_from_environment("");
+  if (host_options.security && host_options.security->role.empty()) {
+    std::vector<std::string> types;
+    for (const auto& c : spec.components) types.push_back(c.type);
+    host_options.security->role = core::security_role_for(types);
+  }
   core::Host host(host_options);
   host.add_all(registry, spec);
   host.configure_all();
@@ -69,7 +77,9 @@ int run(const RunOptions& o, const core::ComponentRegistry& registry) {
   signal_thread.detach();
 
   std::cerr << "lamina run: " << spec.components.size() << " component(s) from " << spec.source << " on domain "
-            << spec.domain_id << " (profile " << spec.participant_profile << ")\n";
+            << spec.domain_id << " (profile " << spec.participant_profile
+            << (host_options.security ? ", DDS Security as role '" + host_options.security->role + "'" : std::string(", plain DDS"))
+            << ")\n";
   // The recorder (its own participant in this process) starts before the components, so it
   // is listening when their first samples go out.
   std::unique_ptr<recorder::DdsRecorder> flight_recorder;

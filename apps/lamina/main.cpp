@@ -1,4 +1,7 @@
 // `lamina`: one executable for hosting components (`run`) and for the tools around them.
+#include <stdlib.h>
+
+#include <filesystem>
 #include <iostream>
 
 #include "commands.hpp"
@@ -10,6 +13,15 @@ int main(int argc, char** argv) {
 
   CLI::App app{"Lamina: robotics middleware for robot-assisted decompressive laminectomy"};
   app.require_subcommand(1);
+  // DDS Security for every participant the command makes (docs: security/README.md). Set on
+  // the top command and passed down as the environment, so the tools, the components and the
+  // child processes a command starts all use it; options after the subcommand fall through here.
+  std::string security_dir, security_role;
+  app.add_option("--security", security_dir,
+                 "DDS Security: the folder made by scripts/security (same as $LAMINA_SECURITY_DIR); plain DDS without");
+  app.add_option("--security-role", security_role,
+                 "identity to use (default: the component's type for `run --only`, bench for a composed run, console for the tools)");
+  app.fallthrough();
   lamina::app::Action action;
   lamina::app::add_run_command(app, action, registry);
   lamina::app::add_components_command(app, action, registry);
@@ -38,6 +50,10 @@ int main(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
   }
+  if (!security_dir.empty()) {
+    ::setenv("LAMINA_SECURITY_DIR", std::filesystem::absolute(security_dir).lexically_normal().c_str(), 1);
+  }
+  if (!security_role.empty()) ::setenv("LAMINA_SECURITY_ROLE", security_role.c_str(), 1);
   try {
     return action ? action() : 2;
   } catch (const lamina::core::Error& e) {
