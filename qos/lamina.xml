@@ -2,7 +2,7 @@
 <!--
   Lamina QoS profiles for Fast DDS 2.9 (loaded explicitly by the host; in 2.9 the environment
   variable would be FASTRTPS_DEFAULT_PROFILES_FILE). Profiles are named by intent:
-    participants: loopback (default of every shipped composition and test), lan, lan_udp
+    participants: loopback (default of every shipped composition and test), loopback_udp, lan, lan_udp
     endpoints:    <intent>_writer / <intent>_reader for telemetry, latched, command, safety,
                   bulk and heartbeat.
   Facts behind the choices: ../shared/docs/reference/fastdds.md and baseline-dds.md.
@@ -48,6 +48,28 @@
           <transport_id>shm_large</transport_id>
           <transport_id>udp_loopback</transport_id>
         </userTransports>
+        <builtin>
+          <metatrafficUnicastLocatorList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </metatrafficUnicastLocatorList>
+          <initialPeersList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </initialPeersList>
+          <discovery_config>
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+            <initialAnnouncements><count>5</count><period><nanosec>100000000</nanosec></period></initialAnnouncements>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <!-- loopback without shared memory: every byte crosses a UDP socket on 127.0.0.1, where a
+         capture of lo sees it (tests/security checks that secure traffic carries no payload). -->
+    <participant profile_name="loopback_udp">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports><transport_id>udp_loopback</transport_id></userTransports>
         <builtin>
           <metatrafficUnicastLocatorList>
             <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
