@@ -113,3 +113,25 @@ target_compile_definitions(lamina_fault_tests PRIVATE
 add_dependencies(lamina_fault_tests lamina)
 # Serial: each test is a whole system on two cores, and parallel tests starve its monitors.
 gtest_discover_tests(lamina_fault_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS faults RUN_SERIAL TRUE)
+
+# DDS Security (issue 12): who may join and which role may write or read what, a capture of lo
+# that must not show a secure sample's bytes (raw socket: root, as in CI), the `--security`
+# switch and its errors, and the bench composed and split with security on (the e2e bench
+# runner). Each test process makes its own PKI with scripts/security.
+add_executable(lamina_security_tests
+  security/main.cpp
+  security/pki.cpp
+  security/loopback_capture.cpp
+  security/access_test.cpp
+  security/capture_test.cpp
+  security/cli_test.cpp
+  security/secure_bench_test.cpp
+  e2e/bench_deploy.cpp)
+target_include_directories(lamina_security_tests PRIVATE dds e2e security)
+target_link_libraries(lamina_security_tests PRIVATE lamina::core_dds Eigen3::Eigen nlohmann_json::nlohmann_json lamina_test_support
+                      GTest::gtest lamina::warnings)
+target_compile_definitions(lamina_security_tests PRIVATE
+  LAMINA_EXE="$<TARGET_FILE:lamina>"
+  LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
+add_dependencies(lamina_security_tests lamina)
+gtest_discover_tests(lamina_security_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 LABELS security RUN_SERIAL TRUE)
