@@ -8,7 +8,10 @@
   - Every Lamina topic is access-controlled for reading and writing (the grants in roles/).
   - Commands, stops, plans, volumes and everything derived from the patient's image are
     encrypted; high-rate telemetry (robot state, tracker poses) and heartbeats are signed
-    (an attacker can read them but not forge them) to keep their latency down.
+    (an attacker can read them but not forge them) to keep their latency down. Signed means
+    metadata_protection_kind SIGN: a GMAC over each whole DATA submessage, payload included.
+    The payload's own data_protection_kind stays NONE there: Fast DDS 2.9 cannot decode a
+    payload protected with SIGN ("Error decoding encoded payload", every sample lost).
   Topic expressions do not overlap: some Fast DDS versions keep the rules in a sorted map, so
   "first rule wins" cannot be relied on.
 -->
@@ -32,7 +35,7 @@
           <enable_read_access_control>true</enable_read_access_control>
           <enable_write_access_control>true</enable_write_access_control>
           <metadata_protection_kind>SIGN</metadata_protection_kind>
-          <data_protection_kind>SIGN</data_protection_kind>
+          <data_protection_kind>NONE</data_protection_kind>
         </topic_rule>
         <!-- ToolPose, TrackerFrame, 20-60 Hz -->
         <topic_rule>
@@ -42,7 +45,7 @@
           <enable_read_access_control>true</enable_read_access_control>
           <enable_write_access_control>true</enable_write_access_control>
           <metadata_protection_kind>SIGN</metadata_protection_kind>
-          <data_protection_kind>SIGN</data_protection_kind>
+          <data_protection_kind>NONE</data_protection_kind>
         </topic_rule>
         <!-- Heartbeat of every component, 5 Hz -->
         <topic_rule>
@@ -52,7 +55,7 @@
           <enable_read_access_control>true</enable_read_access_control>
           <enable_write_access_control>true</enable_write_access_control>
           <metadata_protection_kind>SIGN</metadata_protection_kind>
-          <data_protection_kind>SIGN</data_protection_kind>
+          <data_protection_kind>NONE</data_protection_kind>
         </topic_rule>
         <!-- encrypted: commands, stops, plans, volumes and everything derived from them -->
         <!-- MotionProgram: what the arm will do -->
