@@ -53,6 +53,7 @@ add_executable(lamina
   lamina/cmd_sim_ndi.cpp
   lamina/cmd_bench_ndi.cpp
   lamina/cmd_bench_stop.cpp
+  lamina/cmd_bench_security.cpp
   lamina/register_all.cpp)
 target_link_libraries(lamina PRIVATE lamina::core_dds lamina::imaging_dds lamina::probe lamina_operator_tool lamina_report_tool lamina_volume_sink lamina::volume_component
                       lamina::volume lamina::sampler lamina::sampler_component lamina::registration lamina::registration_component

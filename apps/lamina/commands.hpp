@@ -39,6 +39,8 @@ void add_bench_ndi_command(CLI::App& app, Action& action);
 void add_bench_stop_command(CLI::App& app, Action& action);
 // Adds `recorder` under `bench`: the flight recorder's CPU, bytes and loss after kill -9.
 void add_bench_recorder_command(CLI::App& app, Action& action);
+// Adds `security` under `bench`: RobotState latency and throughput, plain vs DDS Security.
+void add_bench_security_command(CLI::App& app, Action& action);
 
 // Every component type this executable can host.
 void register_all_components(core::ComponentRegistry& registry);
