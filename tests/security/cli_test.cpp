@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <regex>
 #include <string>
 #include <vector>
 
@@ -62,6 +63,19 @@ TEST(SecureCli, ASecureProbeSinkDoesNotHearAPlainSource) {
   const auto rc = sink.wait(30s);
   EXPECT_TRUE(rc && *rc != 0) << "the secure sink got the plain source's samples:\n" << sink.log();
   source.wait(30s);
+}
+
+TEST(SecureCli, TheFlightRecorderRecordsASecureRun) {
+  const auto dir = lamina::testing::temp_dir("secure-cli-record");
+  const std::string domain = std::to_string(lamina::testing::test_domain("secure-cli-record"));
+  // The recorder is its own participant in the run's process, with the "recorder" identity.
+  const auto r = run({"run", kProbe, "--domain", domain, "--security", lamina::testing::security_dir(), "--record", dir + "/run.db",
+                      "--set", "source.count=100", "--set", "sink.expect=100"},
+                     dir + "/run.log");
+  EXPECT_EQ(r.rc, 0) << r.log;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.log, m, std::regex("recorded ([0-9]+) samples"))) << r.log;
+  EXPECT_GE(std::stoi(m[1].str()), 100) << r.log;
 }
 
 TEST(SecureCli, BadSecurityInputIsAClearErrorWithExitCode2) {

@@ -25,8 +25,9 @@ std::string env_or_empty(const char* name) {
 }  // namespace
 
 const std::vector<std::string>& security_roles() {
-  static const std::vector<std::string> roles = {"volume",         "roi",         "sampler", "registration", "planner",
-                                                 "ur5_adapter",    "ndi_adapter", "safety_monitor", "console", "bench"};
+  static const std::vector<std::string> roles = {"volume",      "roi",         "sampler",        "registration", "planner",
+                                                 "ur5_adapter", "ndi_adapter", "safety_monitor", "console",      "recorder",
+                                                 "bench"};
   return roles;
 }
 

@@ -241,6 +241,7 @@ DdsRecorder::DdsRecorder(RecorderOptions options) : impl_(std::make_unique<Impl>
   ho.data_sharing = impl_->options.participant_profile == "loopback";
   ho.participant_name = "lamina:recorder";
   ho.heartbeats = false;
+  ho.security = core::security_from_environment("recorder");
   ho.participant_listener = impl_.get();
   impl_->host = std::make_unique<core::Host>(ho);
   impl_->subscriber = impl_->host->participant()->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);

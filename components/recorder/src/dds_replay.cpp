@@ -71,6 +71,8 @@ ReplayStats replay_on_dds(const ReplayOptions& o) {
   ho.data_sharing = o.participant_profile == "loopback";
   ho.participant_name = "lamina:replay";
   ho.heartbeats = false;
+  // A replay writes what every component wrote: with DDS Security, the bench's rights.
+  ho.security = core::security_from_environment("bench");
   core::Host host(ho);
   fdds::DomainParticipant* participant = host.participant();
   fdds::Publisher* publisher = participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);

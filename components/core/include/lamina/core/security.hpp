@@ -4,7 +4,7 @@
 //
 // Security is per participant, so one identity per process: a split run (`lamina run --only X`)
 // uses the role of X's component type, a composed run the "bench" role, the terminal tools the
-// "console" role. The folder is made by scripts/security (layout in security/README.md):
+// "console" role, the flight recorder "recorder", a replay onto DDS "bench". The folder is made by scripts/security (layout in security/README.md):
 //   DIR/ca/ca_cert.pem  DIR/governance.p7s  DIR/<role>/{cert.pem,key.pem,permissions.p7s}
 #pragma once
 
@@ -30,7 +30,7 @@ struct SecurityFiles {
 };
 
 // Every role scripts/security makes an identity for: the component types, "console" (the
-// operator's tools) and "bench" (every component in one process).
+// operator's tools), "recorder" (reads everything) and "bench" (every component in one process).
 const std::vector<std::string>& security_roles();
 
 // The role of a process hosting components of these types: the types' own role when they all
