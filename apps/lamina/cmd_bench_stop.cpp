@@ -342,11 +342,7 @@ int run_far(const StopBenchOptions& o) {
   host.configure_all();
   // Signals: the parent ends this process with SIGTERM; take it on a thread (sigwait) so that
   // the host shuts down in order.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  const sigset_t signals = block_stop_signals();
   std::thread([&host, signals] {
     int sig = 0;
     if (sigwait(&signals, &sig) == 0) host.request_shutdown(0);

@@ -107,7 +107,6 @@ core::HostOptions tool_options(int domain, const std::string& profile, fdds::Dom
   core::HostOptions o;
   o.domain_id = resolve_domain(domain);
   o.participant_profile = profile;
-  o.data_sharing = profile == "loopback";  // see `lamina run`: across namespaces it would bypass the network
   o.participant_listener = listener;
   o.participant_name = name;
   o.heartbeats = false;

@@ -31,11 +31,7 @@ struct RecordOptions {
 };
 
 int record(const RecordOptions& o) {
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  const sigset_t signals = block_stop_signals();
   recorder::RecorderOptions ro;
   ro.path = o.out;
   ro.domain_id = resolve_domain(o.domain);

@@ -42,17 +42,10 @@ int run(const RunOptions& o, const core::ComponentRegistry& registry) {
     spec.domain_id = resolve_domain(-1);
   }
   if (!o.profile.empty()) spec.participant_profile = o.profile;
-  // Data-sharing needs one shared-memory domain; across PCs it cannot work, and between
-  // network namespaces on one machine it would silently bypass the network.
-  if (spec.participant_profile != "loopback") spec.data_sharing = false;
 
   // SIGINT/SIGTERM are taken by a dedicated thread (sigwait), never by an async handler, so
   // shutdown runs the normal, orderly path. Block them before any DDS thread exists.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  const sigset_t signals = block_stop_signals();
 
   core::HostOptions host_options;
   host_options.domain_id = spec.domain_id;

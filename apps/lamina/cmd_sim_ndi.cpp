@@ -36,10 +36,7 @@ struct SimNdiOptions {
 };
 
 int run_sim_ndi(const SimNdiOptions& o) {
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGTERM);
+  sigset_t signals = block_stop_signals();
   sigaddset(&signals, SIGUSR1);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   if (!o.usr1_shift.empty() && o.usr1_shift.size() != 4) throw core::Error("--usr1-shift-mm takes TOOL DX DY DZ");

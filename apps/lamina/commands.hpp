@@ -2,6 +2,8 @@
 // process exit code when run: 0 success, 1 runtime failure, 2 bad input or usage.
 #pragma once
 
+#include <signal.h>
+
 #include <functional>
 
 #include <CLI/CLI.hpp>
@@ -47,5 +49,10 @@ void register_all_components(core::ComponentRegistry& registry);
 
 // Domain from --domain, else $LAMINA_DOMAIN, else 0.
 int resolve_domain(int cli_value);
+
+// Blocks SIGINT and SIGTERM in the calling thread and every thread it starts later (call it
+// before any DDS thread exists) and returns that set for sigwait / sigtimedwait: a stop
+// request then takes the orderly shutdown path, never an async handler.
+sigset_t block_stop_signals();
 
 }  // namespace lamina::app

@@ -1,5 +1,7 @@
 #include "commands.hpp"
 
+#include <pthread.h>
+
 #include <cstdlib>
 
 #include "lamina/planner/planner_component.hpp"
@@ -26,6 +28,15 @@ void register_all_components(core::ComponentRegistry& registry) {
   ur5::register_components(registry);
   ndi::register_components(registry);
   safety_monitor::register_components(registry);
+}
+
+sigset_t block_stop_signals() {
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  return signals;
 }
 
 int resolve_domain(int cli_value) {

@@ -181,6 +181,7 @@ struct Harness {
   testing::Collector<lamina::SafetyEventPubSubType>* events = nullptr;
   testing::Collector<lamina::GrindingPathPubSubType>* paths = nullptr;
   testing::Collector<lamina::MotionProgramPubSubType>* programs = nullptr;
+  testing::Collector<lamina::SafetyStatusPubSubType>* statuses = nullptr;
   std::mutex m;
   std::vector<std::int64_t> event_received_ns;  // parallel to events->samples (filled lazily)
   int seq = 0;
@@ -190,6 +191,7 @@ struct Harness {
     registry.add<testing::Collector<lamina::SafetyEventPubSubType>>("event_collector", "");
     registry.add<testing::Collector<lamina::GrindingPathPubSubType>>("path_collector", "");
     registry.add<testing::Collector<lamina::MotionProgramPubSubType>>("program_collector", "");
+    registry.add<testing::Collector<lamina::SafetyStatusPubSubType>>("status_collector", "");
     core::HostOptions ho;
     ho.domain_id = domain;
     ho.participant_name = "fault_harness";
@@ -202,6 +204,8 @@ struct Harness {
         registry, core::ComponentSpec{"paths", "path_collector", YAML::Load("{topic: lamina/planner/path, profile: latched}")}));
     programs = dynamic_cast<testing::Collector<lamina::MotionProgramPubSubType>*>(&host->add(
         registry, core::ComponentSpec{"programs", "program_collector", YAML::Load("{topic: lamina/robot/program, profile: command}")}));
+    statuses = dynamic_cast<testing::Collector<lamina::SafetyStatusPubSubType>*>(&host->add(
+        registry, core::ComponentSpec{"statuses", "status_collector", YAML::Load("{topic: lamina/safety/status, profile: heartbeat}")}));
     host->configure_all();
     host->start_all();
   }
@@ -388,18 +392,18 @@ void BenchRun::arm_and_execute() {
     for (const auto& l : event_lines()) s += l + "\n";
     return s;
   }() << logs_tail();
-  // The backup's SafetyEvents are hidden behind the primary's (exclusive ownership), so its own
-  // log is the witness: re-arm until it too says armed after its last stop. Discovery can be
-  // one-sided for a second on this VM, so the backup may not have heard the first re-arms.
+  // The backup's SafetyEvents are hidden behind the primary's (exclusive ownership); its own
+  // SafetyStatus is not: re-arm until it says armed. Discovery can be one-sided for a second on
+  // this VM, so the backup may not have heard the first re-arms.
   ASSERT_TRUE(wait_for([&] {
-    if (monitor_armed_in_log("monitor_backup")) return true;
+    if (monitor_armed("monitor_backup")) return true;
     lamina::OperatorCommand again;
     again.command_id("rearm-" + std::to_string(++harness_->seq));
     again.action(lamina::OPERATOR_REARM);
     again.operator_id("fault-suite");
     harness_->console->command->publish(again);
     std::this_thread::sleep_for(300ms);
-    return monitor_armed_in_log("monitor_backup");
+    return monitor_armed("monitor_backup");
   }, 30s)) << "the backup monitor never armed" << logs_tail();
   std::this_thread::sleep_for(600ms);  // past the startup stops' repeats (5 x 100 ms)
   harness_->stamp_events();             // the start-up stops are not the faults' stops
@@ -408,12 +412,13 @@ void BenchRun::arm_and_execute() {
   ASSERT_TRUE(arm_.wait_moving(0.002, 10s)) << "the arm never moved" << logs_tail();
 }
 
-bool BenchRun::monitor_armed_in_log(const std::string& name) const {
-  const auto log = testing::read_file(dir_ + "/" + name + ".log");
-  const auto armed = log.rfind("ARMED by operator");
-  if (armed == std::string::npos) return false;
-  const auto stop = log.rfind("STOP [");
-  return stop == std::string::npos || stop < armed;
+bool BenchRun::monitor_armed(const std::string& name) const {
+  std::lock_guard<std::mutex> lock(harness_->statuses->mutex());
+  const auto& all = harness_->statuses->samples;
+  for (auto it = all.rbegin(); it != all.rend(); ++it) {
+    if (it->monitor_name().to_string() == name) return it->armed();
+  }
+  return false;
 }
 
 void BenchRun::execute(const std::string& plan_hash) {

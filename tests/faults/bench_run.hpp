@@ -123,8 +123,8 @@ class BenchRun {
   // The UR5 simulator's JSON summary (stops it: SIGTERM).
   std::string stop_ur5_sim_and_summary();
   std::string logs_tail() const;
-  // True once the monitor's own log says "ARMED" after its last stop.
-  bool monitor_armed_in_log(const std::string& name) const;
+  // What the monitor's own latest SafetyStatus says (false before its first).
+  bool monitor_armed(const std::string& name) const;
 
  private:
   std::vector<std::string> component_argv(const std::string& name) const;

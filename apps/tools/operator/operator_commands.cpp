@@ -87,7 +87,6 @@ struct Session {
     ho.domain_id = o.domain;
     ho.participant_name = "lamina_operator";
     ho.participant_profile = o.profile;
-    ho.data_sharing = o.profile == "loopback";
     ho.security = core::security_from_environment("console");
     host = std::make_unique<core::Host>(ho);
     console = &dynamic_cast<Console&>(host->add(registry, {o.operator_id, "console", YAML::Node(YAML::NodeType::Map)}));

@@ -16,6 +16,7 @@
 #include "lamina/imaging_dds/box_transport.hpp"
 #include "lamina/imaging_dds/geometry.hpp"
 #include "lamina/imaging_dds/volume_transport.hpp"
+#include "lamina/recorder/cdr_codec.hpp"
 #include "lamina/recorder/decode.hpp"
 #include "lamina/recorder/recording.hpp"
 #include "lamina/volume/volume_io.hpp"
@@ -28,22 +29,6 @@ namespace {
 
 using json = nlohmann::json;
 using recorder::RecordedSample;
-
-// A recorded sample decoded into its generated type (exact, no JSON on the way).
-template <class Support>
-std::optional<typename Support::type> decode(const RecordedSample& s) {
-  Support support;
-  typename Support::type value;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(s.cdr.size()));
-  std::copy(s.cdr.begin(), s.cdr.end(), payload.data);
-  payload.length = static_cast<std::uint32_t>(s.cdr.size());
-  try {
-    if (!support.deserialize(&payload, &value)) return std::nullopt;
-  } catch (...) {
-    return std::nullopt;
-  }
-  return value;
-}
 
 std::string enum_word(const json& v, const std::string& prefix) {
   std::string s = v.is_string() ? v.get<std::string>() : std::to_string(v.get<long>());
@@ -68,17 +53,17 @@ Extracted extract(recorder::RecordingReader& r) {
   r.for_each({}, [&](const RecordedSample& s) {
     const auto t = s.reception_monotonic_ns;
     if (s.topic == "lamina/volume/info" && !x.volume) {
-      if (auto info = decode<lamina::VolumeInfoPubSubType>(s)) {
+      if (auto info = recorder::decode_as<lamina::VolumeInfoPubSubType>(s.cdr)) {
         if (!assembler.on_info(*info)) x.volume_error = assembler.error();
         if (x.volume_info_ns == 0) x.volume_info_ns = t;
       }
     } else if (s.topic == "lamina/volume/chunks" && !x.volume) {
-      if (auto chunk = decode<lamina::VolumeChunkPubSubType>(s)) {
+      if (auto chunk = recorder::decode_as<lamina::VolumeChunkPubSubType>(s.cdr)) {
         if (!assembler.on_chunk(*chunk)) x.volume_error = assembler.error();
       }
     } else if (s.topic == "lamina/roi/box") {
       if (!x.path) {  // the box the plan was made for: the last one before it
-        x.box = decode<lamina::BoundingBoxPubSubType>(s);
+        x.box = recorder::decode_as<lamina::BoundingBoxPubSubType>(s.cdr);
         x.box_ns = t;
       }
     } else if (s.topic == "lamina/roi/mesh") {

@@ -56,25 +56,8 @@ void Executor::run_until(Clock::time_point now) {
     for (auto& t : timers_) t.next = now + t.period;
   }
   last_manual_now_ = now;
-  while (!stopping_) {
-    if (!tasks_.empty()) {
-      Task task = std::move(tasks_.front());
-      tasks_.pop_front();
-      lock.unlock();
-      run_guarded(task);
-      lock.lock();
-      continue;
-    }
-    Timer* due = nullptr;
-    for (auto& t : timers_) {
-      if (t.next <= now && (!due || t.next < due->next)) due = &t;
-    }
-    if (!due) return;
-    Task task = due->task;
-    due->next += due->period;
-    lock.unlock();
-    run_guarded(task);
-    lock.lock();
+  // Virtual time never stalls, so the grid is kept as it is (no late restart).
+  while (!stopping_ && run_next(lock, now, false)) {
   }
 }
 
@@ -123,31 +106,33 @@ void Executor::run_guarded(const Task& task) {
   }
 }
 
-void Executor::loop() {
-  std::unique_lock<std::mutex> lock(mutex_);
-  while (!stopping_) {
-    if (!tasks_.empty()) {
-      Task task = std::move(tasks_.front());
-      tasks_.pop_front();
-      lock.unlock();
-      run_guarded(task);
-      lock.lock();
-      continue;
-    }
-    const auto now = Clock::now();
+// One posted task, else the earliest timer due by `now`; false when there was neither. Called
+// and returns with `lock` held; the work itself runs unlocked.
+bool Executor::run_next(std::unique_lock<std::mutex>& lock, Clock::time_point now, bool restart_late_grid) {
+  Task task;
+  if (!tasks_.empty()) {
+    task = std::move(tasks_.front());
+    tasks_.pop_front();
+  } else {
     Timer* due = nullptr;
     for (auto& t : timers_) {
       if (t.next <= now && (!due || t.next < due->next)) due = &t;
     }
-    if (due) {
-      Task task = due->task;  // copy: the timer list may grow while the task runs
-      due->next += due->period;
-      if (due->next <= now) due->next = now + due->period;  // late by a whole period: restart the grid
-      lock.unlock();
-      run_guarded(task);
-      lock.lock();
-      continue;
-    }
+    if (!due) return false;
+    task = due->task;  // copy: the timer list may grow while the task runs
+    due->next += due->period;
+    if (restart_late_grid && due->next <= now) due->next = now + due->period;  // late by a whole period: restart the grid
+  }
+  lock.unlock();
+  run_guarded(task);
+  lock.lock();
+  return true;
+}
+
+void Executor::loop() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  while (!stopping_) {
+    if (run_next(lock, Clock::now(), true)) continue;
     if (timers_.empty()) {
       wake_.wait(lock);
     } else {

@@ -399,7 +399,16 @@ void Host::Dds::wait_for_all_acknowledgments(std::chrono::nanoseconds timeout) {
 }
 
 // ---------------------------------------------------------------------------------------------
-Host::Host(HostOptions options) : options_(std::move(options)), dds_(std::make_unique<Dds>(options_)) {}
+namespace {
+// Data-sharing needs one shared-memory domain: across PCs it cannot work, and between network
+// namespaces on one machine it would silently bypass the network. Only `loopback` may use it.
+HostOptions with_data_sharing_rule(HostOptions o) {
+  if (o.participant_profile != "loopback") o.data_sharing = false;
+  return o;
+}
+}  // namespace
+
+Host::Host(HostOptions options) : options_(with_data_sharing_rule(std::move(options))), dds_(std::make_unique<Dds>(options_)) {}
 
 Host::~Host() {
   stop_all();

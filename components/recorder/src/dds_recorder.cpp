@@ -7,6 +7,7 @@
 #include <deque>
 #include <map>
 #include <mutex>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -20,7 +21,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/rtps/builtin/data/WriterProxyData.h>
 
-#include "cdr_codec.hpp"
+#include "lamina/recorder/cdr_codec.hpp"
 #include "lamina/core/clock.hpp"
 #include "lamina/core/errors.hpp"
 #include "lamina/core/host.hpp"
@@ -66,14 +67,10 @@ struct DdsRecorder::Impl : public fdds::DomainParticipantListener {
         s.writer_guid = guid_text(info.sample_identity.writer_guid());
         s.writer_sequence = info.sample_identity.sequence_number().to64long();
         s.source_timestamp_ns = static_cast<std::int64_t>(info.source_timestamp.seconds()) * 1000000000 + info.source_timestamp.nanosec();
-        s.cdr = detail::to_cdr(*type, sample);
+        s.cdr = to_cdr(*type, sample);
         owner->enqueue(std::move(s));
       }
     }
-  };
-
-  struct Discovered {
-    TopicInfo info;
   };
 
   RecorderOptions options;
@@ -83,9 +80,9 @@ struct DdsRecorder::Impl : public fdds::DomainParticipantListener {
   std::mutex mutex;
   std::condition_variable wake;
   std::deque<RecordedSample> queue;
-  std::deque<Discovered> discovered;
+  std::deque<TopicInfo> discovered;  // writers' topics not yet given a reader
   std::map<std::string, std::unique_ptr<TopicReader>> readers;  // by topic
-  std::map<std::string, TopicInfo> known;                        // by topic (discovery thread)
+  std::set<std::string> known;                                   // topics tried (worker thread)
   std::thread worker;
   std::atomic<bool> stopping{false};
   std::mutex stats_mutex;
@@ -124,20 +121,18 @@ struct DdsRecorder::Impl : public fdds::DomainParticipantListener {
     t.exclusive_ownership = info.info.m_qos.m_ownership.kind == fdds::EXCLUSIVE_OWNERSHIP_QOS;
     {
       std::lock_guard<std::mutex> lock(mutex);
-      discovered.push_back({t});
+      discovered.push_back(t);
     }
     wake.notify_one();
   }
 
   // On the worker thread: entities are never created inside a DDS callback.
   void make_reader(const TopicInfo& t) {
-    auto it = known.find(t.name);
-    if (it != known.end()) {
+    if (!known.insert(t.name).second) {
       // Another writer on a known topic: the reader made for the first matches it, since every
       // writer of a Lamina topic uses the topic's one profile.
       return;
     }
-    known[t.name] = t;
     const auto* entry = types::find_type(t.type_name);
     auto r = std::make_unique<TopicReader>();
     r->owner = this;
@@ -178,14 +173,14 @@ struct DdsRecorder::Impl : public fdds::DomainParticipantListener {
     while (true) {
       wake.wait_for(lock, std::chrono::milliseconds(options.commit_period_ms / 2 + 1),
                     [&] { return stopping.load() || !queue.empty() || !discovered.empty(); });
-      std::deque<Discovered> d;
+      std::deque<TopicInfo> d;
       d.swap(discovered);
       std::deque<RecordedSample> q;
       q.swap(queue);
       const bool stop_now = stopping.load();
       lock.unlock();
       if (!stop_now) {
-        for (const auto& x : d) make_reader(x.info);
+        for (const auto& t : d) make_reader(t);
       }
       store(q);
       writer->maybe_commit(core::monotonic_ns());
@@ -238,7 +233,6 @@ DdsRecorder::DdsRecorder(RecorderOptions options) : impl_(std::make_unique<Impl>
   core::HostOptions ho;
   ho.domain_id = impl_->options.domain_id;
   ho.participant_profile = impl_->options.participant_profile;
-  ho.data_sharing = impl_->options.participant_profile == "loopback";
   ho.participant_name = "lamina:recorder";
   ho.heartbeats = false;
   ho.security = core::security_from_environment("recorder");
@@ -253,7 +247,7 @@ DdsRecorder::DdsRecorder(RecorderOptions options) : impl_(std::make_unique<Impl>
   for (const auto& t : {TopicInfo{"lamina/roi/box", "lamina::BoundingBox", true, false, false},
                         TopicInfo{"lamina/operator/command", "lamina::OperatorCommand", true, false, false},
                         TopicInfo{"lamina/robot/program", "lamina::MotionProgram", true, false, false}}) {
-    if (impl_->wanted(t.name)) impl_->discovered.push_back({t});
+    if (impl_->wanted(t.name)) impl_->discovered.push_back(t);
   }
   impl_->worker = std::thread([this] { impl_->run(); });
 }

@@ -12,7 +12,7 @@
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 
-#include "cdr_codec.hpp"
+#include "lamina/recorder/cdr_codec.hpp"
 #include "lamina/core/clock.hpp"
 #include "lamina/core/errors.hpp"
 #include "lamina/core/host.hpp"
@@ -68,7 +68,6 @@ ReplayStats replay_on_dds(const ReplayOptions& o) {
   core::HostOptions ho;
   ho.domain_id = o.domain_id;
   ho.participant_profile = o.participant_profile;
-  ho.data_sharing = o.participant_profile == "loopback";
   ho.participant_name = "lamina:replay";
   ho.heartbeats = false;
   // A replay writes what every component wrote: with DDS Security, the bench's rights.
@@ -101,11 +100,7 @@ ReplayStats replay_on_dds(const ReplayOptions& o) {
     selected.push_back(t.name);
     writers[t.name] = std::move(w);
   }
-  std::uint64_t total = 0;
-  reader.for_each(selected, [&](const RecordedSample&) {
-    ++total;
-    return true;
-  });
+  const std::uint64_t total = reader.count(selected);
   if (o.log) o.log("replaying " + std::to_string(total) + " samples on " + std::to_string(selected.size()) + " topic(s)");
   std::this_thread::sleep_for(std::chrono::duration<double>(o.start_delay_s));
 
@@ -120,7 +115,7 @@ ReplayStats replay_on_dds(const ReplayOptions& o) {
       if (wait > 0) std::this_thread::sleep_for(std::chrono::nanoseconds(wait));
     }
     auto& w = *writers.at(s.topic);
-    if (!detail::from_cdr(*w.type, s.cdr, w.sample)) {
+    if (!from_cdr(*w.type, s.cdr, w.sample)) {
       ++stats.skipped;
       return true;
     }

@@ -2,7 +2,7 @@
 
 #include <memory>
 
-#include "cdr_codec.hpp"
+#include "lamina/recorder/cdr_codec.hpp"
 #include "lamina/types/type_table.hpp"
 
 namespace lamina::recorder {
@@ -12,7 +12,7 @@ std::optional<nlohmann::json> sample_json(const std::string& type_name, const st
   if (!entry) return std::nullopt;
   std::unique_ptr<eprosima::fastdds::dds::TopicDataType> type(entry->make_type_support());
   std::unique_ptr<void, std::function<void(void*)>> sample(entry->new_sample(), entry->delete_sample);
-  if (!detail::from_cdr(*type, cdr, sample.get())) return std::nullopt;
+  if (!from_cdr(*type, cdr, sample.get())) return std::nullopt;
   return entry->to_json(sample.get());
 }
 

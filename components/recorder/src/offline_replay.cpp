@@ -4,7 +4,7 @@
 #include <map>
 #include <memory>
 
-#include "cdr_codec.hpp"
+#include "lamina/recorder/cdr_codec.hpp"
 #include "lamina/core/clock.hpp"
 #include "lamina/core/component.hpp"
 #include "lamina/core/errors.hpp"
@@ -39,7 +39,7 @@ class OfflinePorts : public core::PortFactory {
     OfflineWriter(OfflinePorts& ports, core::PortSpec spec, core::TypeSupportFactory make_type, std::string writer)
         : ports_(ports), spec_(std::move(spec)), type_(make_type()), writer_(std::move(writer)) {}
     bool write(void* sample) override {
-      auto cdr = detail::to_cdr(*type_, sample);
+      auto cdr = to_cdr(*type_, sample);
       if (cdr.empty()) return false;
       ports_.publish(spec_.topic, spec_.type_name, writer_, std::move(cdr));
       return true;
@@ -83,7 +83,7 @@ class OfflinePorts : public core::PortFactory {
     for (auto& r : readers_) {
       if (r->topic != topic) continue;
       std::shared_ptr<void> sample(r->type->createData(), [t = r->type.get()](void* p) { t->deleteData(p); });
-      if (!detail::from_cdr(*r->type, cdr, sample.get())) continue;
+      if (!from_cdr(*r->type, cdr, sample.get())) continue;
       r->executor->post([deliver = r->deliver, sample, meta] { deliver(sample.get(), meta); });
     }
   }
@@ -220,11 +220,7 @@ OfflineReplayResult replay_through_components(const OfflineReplayOptions& o, con
 
   set_time(first_mono);
   settle(first_mono);
-  std::uint64_t total = 0;
-  in.for_each(result.input_topics, [&](const RecordedSample&) {
-    ++total;
-    return true;
-  });
+  const std::uint64_t total = in.count(result.input_topics);
   std::int64_t last = first_mono;
   in.for_each(result.input_topics, [&](const RecordedSample& s) {
     advance(s.reception_monotonic_ns);

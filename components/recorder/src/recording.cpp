@@ -203,6 +203,19 @@ std::optional<std::string> RecordingReader::meta(const std::string& key) const {
   return std::nullopt;
 }
 
+std::uint64_t RecordingReader::count(const std::vector<std::string>& filter) const {
+  std::string sql = "SELECT COUNT(*) FROM samples s JOIN topics t ON t.id = s.topic_id";
+  for (std::size_t i = 0; i < filter.size(); ++i) sql += (i == 0 ? " WHERE t.name IN (?" : ", ?");
+  if (!filter.empty()) sql += ")";
+  sqlite3_stmt* st = nullptr;
+  if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &st, nullptr) != SQLITE_OK) return 0;
+  for (std::size_t i = 0; i < filter.size(); ++i) sqlite3_bind_text(st, static_cast<int>(i + 1), filter[i].c_str(), -1, SQLITE_TRANSIENT);
+  std::uint64_t n = 0;
+  if (sqlite3_step(st) == SQLITE_ROW) n = static_cast<std::uint64_t>(sqlite3_column_int64(st, 0));
+  sqlite3_finalize(st);
+  return n;
+}
+
 std::uint64_t RecordingReader::for_each(const std::vector<std::string>& filter, const std::function<bool(const RecordedSample&)>& visit) {
   sqlite3_stmt* st = nullptr;
   const char* sql =

@@ -68,6 +68,8 @@ TEST(Recording, RoundTripKeepsEveryFieldAndTheArrivalOrder) {
   });
   EXPECT_EQ(n, 500u);
   EXPECT_EQ(r.for_each({"lamina/safety/stop"}, [](const RecordedSample&) { return true; }), 100u);
+  EXPECT_EQ(r.count({"lamina/safety/stop"}), 100u);
+  EXPECT_EQ(r.count({}), 500u);
   EXPECT_TRUE(r.warning().empty());
 }
 

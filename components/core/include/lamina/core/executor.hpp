@@ -55,6 +55,7 @@ class Executor {
     Task task;
   };
   void loop();
+  bool run_next(std::unique_lock<std::mutex>& lock, Clock::time_point now, bool restart_late_grid);
   void run_guarded(const Task& task);
 
   std::string name_;

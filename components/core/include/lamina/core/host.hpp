@@ -35,7 +35,7 @@ struct HostOptions {
   std::string participant_profile = "loopback";
   std::string qos_file;        // empty: $LAMINA_QOS_FILE, else the shipped qos/lamina.xml
   std::string participant_name = "lamina";
-  bool data_sharing = true;    // false: every sample goes through the transports
+  bool data_sharing = true;    // false: every sample goes through the transports (always, unless "loopback")
   bool heartbeats = true;
   // DDS Security (PKI-DH, Access-Permissions, AES-GCM-GMAC) with this role's identity and
   // permissions; nullopt: plain DDS. See security.hpp and security/README.md.

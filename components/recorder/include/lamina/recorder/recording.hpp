@@ -92,6 +92,9 @@ class RecordingReader {
   // Calls `visit` for every sample (of `topic_filter`'s topics, all when empty) in arrival
   // order; `visit` returns false to stop. Returns the number visited.
   std::uint64_t for_each(const std::vector<std::string>& topic_filter, const std::function<bool(const RecordedSample&)>& visit);
+  // How many samples (of `topic_filter`'s topics, all when empty) the file holds, without
+  // reading them (for progress; a damaged file may yield fewer).
+  std::uint64_t count(const std::vector<std::string>& topic_filter) const;
   const std::string& warning() const { return warning_; }
 
  private:

@@ -1,13 +1,14 @@
 // A sample to and from its CDR bytes with the type's own (generated) type support: the bytes
-// a DDS writer puts on the wire, encapsulation header included.
+// a DDS writer puts on the wire, encapsulation header included. Glue only (Fast DDS header).
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include <fastdds/dds/topic/TopicDataType.hpp>
 
-namespace lamina::recorder::detail {
+namespace lamina::recorder {
 
 inline std::vector<std::uint8_t> to_cdr(eprosima::fastdds::dds::TopicDataType& type, void* sample) {
   eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(sample)());
@@ -26,4 +27,13 @@ inline bool from_cdr(eprosima::fastdds::dds::TopicDataType& type, const std::vec
   }
 }
 
-}  // namespace lamina::recorder::detail
+// A recorded sample decoded into its generated type, e.g. decode_as<lamina::VolumeInfoPubSubType>.
+template <class Support>
+std::optional<typename Support::type> decode_as(const std::vector<std::uint8_t>& cdr) {
+  Support support;
+  typename Support::type value;
+  if (!from_cdr(support, cdr, &value)) return std::nullopt;
+  return value;
+}
+
+}  // namespace lamina::recorder
