@@ -105,11 +105,12 @@ bool wait_matched(core::Output<T>& out, int readers, double timeout_s) {
   }
   // Discovery is one-sided for a moment: the reader may not know this writer yet. Readers
   // beyond the ones asked for (a recorder, a second console) are still matching: wait until
-  // the count has not changed for 250 ms (at most 1 s more).
+  // the count has not changed for 1 s (at most 3 s more; 250 ms lost a recorder's match on a
+  // loaded VM).
   int count = out.matched_readers();
   auto stable_since = Clock::now();
-  const auto settle_deadline = Clock::now() + 1s;
-  while (Clock::now() - stable_since < 250ms && Clock::now() < settle_deadline) {
+  const auto settle_deadline = Clock::now() + 3s;
+  while (Clock::now() - stable_since < 1s && Clock::now() < settle_deadline) {
     std::this_thread::sleep_for(10ms);
     if (out.matched_readers() != count) {
       count = out.matched_readers();
