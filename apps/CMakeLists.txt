@@ -13,7 +13,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 add_library(lamina_report_tool STATIC tools/report/report.cpp tools/report/margin.cpp)
 target_include_directories(lamina_report_tool PUBLIC tools/report)
 target_include_directories(lamina_report_tool SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(lamina_report_tool PUBLIC lamina::imaging nlohmann_json::nlohmann_json PRIVATE lamina::volume ${OpenCV_LIBS} lamina::warnings)
+target_link_libraries(lamina_report_tool PUBLIC lamina::imaging nlohmann_json::nlohmann_json PRIVATE lamina::volume lamina::planner ${OpenCV_LIBS} lamina::warnings)
 
 # The report rebuilt from a flight recording (volume, plan, states from the recorded samples).
 add_library(lamina_report_from_recording STATIC tools/report/from_recording.cpp)

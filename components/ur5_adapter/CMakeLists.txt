@@ -4,6 +4,7 @@
 add_library(lamina_ur5_adapter STATIC
   src/comm/tcp.cpp
   src/comm/stream_framer.cpp
+  src/comm/line_framer.cpp
   src/rt/rt_packet.cpp
   src/dashboard/dashboard_client.cpp
   src/control/ur_driver.cpp
@@ -24,6 +25,7 @@ if(LAMINA_BUILD_TESTS)
   add_executable(lamina_ur5_adapter_tests
     tests/rt_layout_test.cpp
     tests/stream_framer_test.cpp
+    tests/dashboard_reply_test.cpp
     tests/progress_tracker_test.cpp)
   target_link_libraries(lamina_ur5_adapter_tests PRIVATE lamina::ur5_adapter GTest::gtest_main lamina::warnings)
   gtest_discover_tests(lamina_ur5_adapter_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)

@@ -19,6 +19,7 @@
 
 #include "lamina/ur5/comm/tcp.hpp"
 #include "lamina/ur5/dashboard/dashboard_client.hpp"
+#include "lamina/urscript/script_stream.hpp"
 
 namespace lamina::sim::ur5 {
 
@@ -177,10 +178,9 @@ enum class ClientKind { kRealtime, kSecondary, kDashboard };
 struct Ur5Simulator::Client {
   ClientKind kind;
   comm::TcpConnection conn;
-  std::string in;
+  comm::LineFramer lines;               // dashboard clients
+  lamina::urscript::ScriptStreamReader script;  // script clients
   std::vector<std::uint8_t> out;
-  bool collecting_def = false;
-  std::string def_text;
   struct Pending {
     std::chrono::steady_clock::time_point due;
     std::string text;
@@ -625,32 +625,6 @@ void Ur5Simulator::apply_script_locked(scr::Program* parsed, const std::string& 
 }
 
 // Splits a script connection's bytes into programs (`def` ... `end`) and bare lines.
-void Ur5Simulator::collect_scripts_locked(Client& c, std::vector<std::string>& out) {
-  std::size_t nl;
-  while ((nl = c.in.find('\n')) != std::string::npos) {
-    std::string line = c.in.substr(0, nl);
-    c.in.erase(0, nl + 1);
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (c.collecting_def) {
-      c.def_text += line + "\n";
-      if (line.rfind("end", 0) == 0 && trim(line) == "end") {
-        c.collecting_def = false;
-        out.push_back(std::move(c.def_text));
-        c.def_text.clear();
-      }
-      continue;
-    }
-    if (line.rfind("def ", 0) == 0) {
-      c.collecting_def = true;
-      c.def_text = line + "\n";
-      continue;
-    }
-    if (trim(line).empty()) continue;
-    out.push_back(line + "\n");
-  }
-  if (c.in.size() > (1u << 20) || c.def_text.size() > (16u << 20)) c.close_me = true;  // garbage, not a program
-}
-
 std::string Ur5Simulator::dashboard_reply_locked(const std::string& raw, bool& close_after) {
   ++counters_.dashboard_commands;
   const std::string cmd = trim(raw);
@@ -780,19 +754,15 @@ void Ur5Simulator::io_loop() {
           continue;
         }
         if (n < 0) continue;
-        c.in.append(buf, static_cast<std::size_t>(n));
         if (c.kind == ClientKind::kDashboard) {
-          std::size_t nl;
-          while ((nl = c.in.find('\n')) != std::string::npos) {
-            const std::string line = c.in.substr(0, nl);
-            c.in.erase(0, nl + 1);
+          if (!c.lines.append(std::string_view(buf, static_cast<std::size_t>(n)))) c.close_me = true;  // garbage
+          while (auto line = c.lines.next()) {
             bool close_after = false;
-            const std::string r = dashboard_reply_locked(line, close_after);
+            const std::string r = dashboard_reply_locked(*line, close_after);
             c.replies.push_back({now + reply_delay_, r + "\n", close_after});
           }
-          if (c.in.size() > 65536) c.close_me = true;
-        } else {
-          collect_scripts_locked(c, scripts);
+        } else if (!c.script.append(std::string_view(buf, static_cast<std::size_t>(n)), scripts)) {
+          c.close_me = true;  // garbage, not a program
         }
       }
     }

@@ -192,7 +192,6 @@ class Ur5Simulator {
   void apply_motion_locked(double dt);
   void abort_program_locked(const std::string& why);
   void apply_script_locked(lamina::urscript::Program* parsed, const std::string& parse_error);
-  void collect_scripts_locked(Client& c, std::vector<std::string>& out);
   void wake_io() noexcept;
   std::string dashboard_reply_locked(const std::string& command, bool& close_after);
   void fill_state_locked(lamina::ur5::rt::RtState& s) const;

@@ -8,6 +8,8 @@
 #include <sstream>
 
 #include <nlohmann/json.hpp>
+
+#include "lamina/planner/plan_files.hpp"
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -26,7 +28,7 @@ json read_json(const std::string& path) {
   if (!f) throw std::invalid_argument(path + ": cannot open");
   try {
     return json::parse(f);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number beyond double
     throw std::invalid_argument(path + ": not valid JSON: " + e.what());
   }
 }
@@ -57,7 +59,7 @@ ForceStats force_stats(const std::string& path) {
     json j;
     try {
       j = json::parse(line);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {  // parse_error, and out_of_range for a number beyond double
       throw std::invalid_argument(path + ":" + std::to_string(line_no) + ": not a JSON RobotState: " + e.what());
     }
     if (!j.value("program_running", false)) continue;
@@ -134,7 +136,7 @@ int write_report(const ReportInputs& in) {
   try {
     std::filesystem::create_directories(in.out);
     const std::filesystem::path out(in.out);
-    const json plan = read_json(in.plan_json);
+    const planner::PlanSummary plan = planner::load_plan_summary(in.plan_json);
     const auto box = imaging::load_box_json(in.box);
     std::cerr << "report: loading the volumes before and after grinding" << std::endl;
     const auto before = volume::load_volume(in.original);
@@ -142,28 +144,23 @@ int write_report(const ReportInputs& in) {
     // Measure under the cut waypoints only (their extent in box coordinates).
     MarginOptions mo;
     mo.step_mm = in.margin_step_mm;
-    std::vector<Eigen::Vector3d> cut;
-    for (const auto& w : plan.at("waypoints")) {
-      if (w.at("kind") != "cut") continue;
-      const auto p = w.at("tip_image_mm");
-      cut.emplace_back(p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
-    }
+    const std::vector<Eigen::Vector3d>& cut = plan.cut_tips_image_mm;
     if (cut.empty()) throw std::invalid_argument(in.plan_json + ": no cut waypoints");
     limit_to_points(mo, box, cut);
     std::optional<imaging::PhantomModel> truth;
     if (in.phantom_truth) truth.emplace(imaging::PhantomOptions{});
     std::cerr << "report: measuring the bone left above the lower surface" << std::endl;
     const auto margin = measure_margin(before, after, box, mo, truth ? &*truth : nullptr);
-    const double target = plan.at("options").at("margin_mm").get<double>();
+    const double target = plan.margin_mm;
     save_margin_picture(margin, target, (out / "margin_map.png").string());
 
     std::ostringstream md;
     json summary;
     md << "# Lamina run report\n\n";
-    md << "Plan `" << plan.at("plan_hash").get<std::string>() << "`: " << plan.at("waypoint_count") << " waypoints in "
-       << plan.at("layers").at("count") << " layers, margin M = " << num(target, 2) << " mm, layer " << plan.at("options").at("layer_thickness_mm")
-       << " mm, burr radius " << plan.at("options").at("burr_radius_mm") << " mm, velocity " << plan.at("options").at("velocity_mode").get<std::string>()
-       << " (C_m " << plan.at("options").at("c_m") << ", " << plan.at("options").at("v_min_mm_s") << "-" << plan.at("options").at("v_max_mm_s")
+    md << "Plan `" << plan.plan_hash << "`: " << plan.waypoint_count << " waypoints in " << plan.layer_count
+       << " layers, margin M = " << num(target, 2) << " mm, layer " << plan.layer_thickness_mm << " mm, burr radius "
+       << plan.burr_radius_mm << " mm, velocity " << plan.velocity_mode << " (C_m " << plan.c_m << ", " << plan.v_min_mm_s
+       << "-" << plan.v_max_mm_s
        << " mm/s). Pictures: " << (in.plan_pictures ? "`speed_force.png`, `layers.png` (the plan), " : "") << "`margin_map.png`, `force.png`"
        << (in.sweep_json.empty() ? "" : ", `force_sweep.png`") << ".\n\n";
     if (!in.note.empty()) md << in.note << "\n\n";
@@ -181,7 +178,7 @@ int write_report(const ReportInputs& in) {
       nlohmann::ordered_json t;
       try {
         t = nlohmann::ordered_json::parse(tf);
-      } catch (const nlohmann::ordered_json::parse_error& e) {
+      } catch (const nlohmann::ordered_json::exception& e) {
         throw std::invalid_argument(in.timings_json + ": not valid JSON: " + e.what());
       }
       md << "## Stage timings\n\n| stage | ms |\n|---|---:|\n";

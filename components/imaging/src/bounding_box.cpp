@@ -128,7 +128,7 @@ BoundingBox box_from_json(const std::string& json_text, const std::string& sourc
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(json_text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number beyond double
     throw std::invalid_argument(where + "not valid JSON (" + e.what() + ")");
   }
   if (!j.is_object()) {

@@ -31,7 +31,7 @@ json read_json(const std::string& path) {
   if (!f) throw std::invalid_argument(path + ": cannot open");
   try {
     return json::parse(f);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number beyond double
     throw std::invalid_argument(path + ": not valid JSON: " + e.what());
   }
 }
@@ -141,40 +141,127 @@ void write_plan_files(const Plan& plan, const std::string& dir) {
   if (plan.verified()) write_file(d / "program.script", plan.urscript);
 }
 
-RegistrationInput load_registration_json(const std::string& path) {
-  const json j = read_json(path);
-  if (!j.is_object()) bad(path, "(top level)", "must be an object");
-  RegistrationInput r;
-  if (!j.contains("T_robot_image")) bad(path, "T_robot_image", "missing (4 rows of 4 numbers)");
-  const auto& T = j.at("T_robot_image");
-  if (!T.is_array() || T.size() != 4) bad(path, "T_robot_image", "must be 4 rows of 4 numbers");
-  for (int row = 0; row < 4; ++row) {
-    if (!T[row].is_array() || T[row].size() != 4) bad(path, "T_robot_image[" + std::to_string(row) + "]", "must be 4 numbers");
-    for (int c = 0; c < 4; ++c) r.T_robot_image(row, c) = number(T[row][c], path, "T_robot_image[" + std::to_string(row) + "][" + std::to_string(c) + "]");
+namespace {
+json parse_text(const std::string& text, const std::string& source) {
+  try {
+    return json::parse(text);
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number beyond double
+    throw std::invalid_argument(source + ": not valid JSON: " + e.what());
   }
-  r.registration_id = j.value("registration_id", std::filesystem::path(path).stem().string());
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw std::invalid_argument(path + ": cannot open");
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+const json& member(const json& j, const char* key, const std::string& source, const std::string& where, const char* what) {
+  if (!j.is_object()) bad(source, where.empty() ? "(top level)" : where, "must be an object");
+  const auto it = j.find(key);
+  if (it == j.end()) bad(source, where.empty() ? key : where + "." + key, std::string("missing (") + what + ")");
+  return *it;
+}
+
+std::string text_field(const json& j, const std::string& source, const std::string& field) {
+  if (!j.is_string()) bad(source, field, "must be a string");
+  return j.get<std::string>();
+}
+
+std::size_t count_field(const json& j, const std::string& source, const std::string& field) {
+  if (!j.is_number_integer() || j.get<std::int64_t>() < 0) bad(source, field, "must be a whole number >= 0");
+  return j.get<std::size_t>();
+}
+
+Eigen::Vector3d vec3(const json& j, const std::string& source, const std::string& field) {
+  if (!j.is_array() || j.size() != 3) bad(source, field, "must be [x, y, z]");
+  return {number(j[0], source, field + "[0]"), number(j[1], source, field + "[1]"), number(j[2], source, field + "[2]")};
+}
+}  // namespace
+
+RegistrationInput registration_from_json(const std::string& text, const std::string& source, std::int64_t default_stamp_ns,
+                                         const std::string& default_id) {
+  const json j = parse_text(text, source);
+  if (!j.is_object()) bad(source, "(top level)", "must be an object");
+  RegistrationInput r;
+  const auto& T = member(j, "T_robot_image", source, "", "4 rows of 4 numbers");
+  if (!T.is_array() || T.size() != 4) bad(source, "T_robot_image", "must be 4 rows of 4 numbers");
+  for (int row = 0; row < 4; ++row) {
+    if (!T[row].is_array() || T[row].size() != 4) bad(source, "T_robot_image[" + std::to_string(row) + "]", "must be 4 numbers");
+    for (int c = 0; c < 4; ++c) r.T_robot_image(row, c) = number(T[row][c], source, "T_robot_image[" + std::to_string(row) + "][" + std::to_string(c) + "]");
+  }
+  r.registration_id = j.contains("registration_id") ? text_field(j.at("registration_id"), source, "registration_id") : default_id;
   if (j.contains("valid")) {
-    if (!j.at("valid").is_boolean()) bad(path, "valid", "must be true or false");
+    if (!j.at("valid").is_boolean()) bad(source, "valid", "must be true or false");
     r.valid = j.at("valid").get<bool>();
   } else {
     r.valid = true;
   }
   if (j.contains("stamp_unix_s")) {
-    r.stamp_ns = static_cast<std::int64_t>(number(j.at("stamp_unix_s"), path, "stamp_unix_s") * 1e9);
+    const double s = number(j.at("stamp_unix_s"), source, "stamp_unix_s");
+    // int64 nanoseconds reach the year 2262; anything outside is not a time stamp.
+    if (!(s >= 0.0 && s < 9.2e9)) bad(source, "stamp_unix_s", "must be seconds since 1970 (0 to 9.2e9)");
+    r.stamp_ns = static_cast<std::int64_t>(s * 1e9);
   } else {
-    const auto ft = std::filesystem::last_write_time(path);
-    const auto sys = std::chrono::time_point_cast<std::chrono::nanoseconds>(ft - decltype(ft)::clock::now() + std::chrono::system_clock::now());
-    r.stamp_ns = sys.time_since_epoch().count();
+    r.stamp_ns = default_stamp_ns;
   }
   for (const char* f : {"fre_image_tracker_mm", "fre_tracker_robot_mm", "predicted_tre_mm"}) {
     if (!j.contains(f)) continue;
-    const double v = number(j.at(f), path, f);
+    const double v = number(j.at(f), source, f);
     if (std::string(f) == "fre_image_tracker_mm") r.fre_image_tracker_mm = v;
     else if (std::string(f) == "fre_tracker_robot_mm") r.fre_tracker_robot_mm = v;
     else r.predicted_tre_mm = v;
   }
   return r;
 }
+
+RegistrationInput load_registration_json(const std::string& path) {
+  const std::string text = read_text(path);
+  // Without stamp_unix_s the file's modification time is the registration's time.
+  std::error_code ec;
+  const auto ft = std::filesystem::last_write_time(path, ec);
+  std::int64_t stamp_ns = 0;
+  if (!ec) {
+    const auto sys = std::chrono::time_point_cast<std::chrono::nanoseconds>(ft - decltype(ft)::clock::now() + std::chrono::system_clock::now());
+    stamp_ns = sys.time_since_epoch().count();
+  }
+  return registration_from_json(text, path, stamp_ns, std::filesystem::path(path).stem().string());
+}
+
+PlanSummary plan_summary_from_json(const std::string& text, const std::string& source) {
+  const json j = parse_text(text, source);
+  PlanSummary p;
+  p.plan_hash = text_field(member(j, "plan_hash", source, "", "the plan's hash"), source, "plan_hash");
+  p.waypoint_count = count_field(member(j, "waypoint_count", source, "", "a count"), source, "waypoint_count");
+  const json& layers = member(j, "layers", source, "", "an object with count");
+  p.layer_count = count_field(member(layers, "count", source, "layers", "a count"), source, "layers.count");
+  const json& o = member(j, "options", source, "", "the planner options");
+  auto opt = [&](const char* key) { return number(member(o, key, source, "options", "a number"), source, std::string("options.") + key); };
+  p.margin_mm = opt("margin_mm");
+  p.layer_thickness_mm = opt("layer_thickness_mm");
+  p.burr_radius_mm = opt("burr_radius_mm");
+  p.c_m = opt("c_m");
+  p.v_min_mm_s = opt("v_min_mm_s");
+  p.v_max_mm_s = opt("v_max_mm_s");
+  p.velocity_mode = text_field(member(o, "velocity_mode", source, "options", "constant or image"), source, "options.velocity_mode");
+  const json& wps = member(j, "waypoints", source, "", "an array of waypoints");
+  if (!wps.is_array()) bad(source, "waypoints", "must be an array");
+  if (wps.size() != p.waypoint_count) {
+    bad(source, "waypoints", "holds " + std::to_string(wps.size()) + " waypoints, waypoint_count says " + std::to_string(p.waypoint_count));
+  }
+  for (std::size_t i = 0; i < wps.size(); ++i) {
+    const std::string where = "waypoints[" + std::to_string(i) + "]";
+    const std::string kind = text_field(member(wps[i], "kind", source, where, "cut, transit or retract"), source, where + ".kind");
+    if (kind != "cut" && kind != "transit" && kind != "retract") bad(source, where + ".kind", "must be cut, transit or retract, not '" + kind + "'");
+    const Eigen::Vector3d tip = vec3(member(wps[i], "tip_image_mm", source, where, "[x, y, z]"), source, where + ".tip_image_mm");
+    if (kind == "cut") p.cut_tips_image_mm.push_back(tip);
+  }
+  return p;
+}
+
+PlanSummary load_plan_summary(const std::string& path) { return plan_summary_from_json(read_text(path), path); }
 
 Eigen::Vector3d load_tcp_offset_json(const std::string& path) {
   const json j = read_json(path);

@@ -8,6 +8,7 @@
 
 #include "lamina/imaging/phantom.hpp"
 #include "lamina/planner/plan.hpp"
+#include "lamina/planner/plan_files.hpp"
 
 using namespace lamina;
 using namespace lamina::planner;
@@ -149,4 +150,52 @@ TEST(PhantomPlan, LayerSwitchesArePlungesAtVmin) {
     }
   }
   EXPECT_EQ(plunges, static_cast<int>(p.path.layer_count) - 1);
+}
+
+// plan.json read back (the report's reader; fuzzed in fuzz/): what plan_to_json wrote, and a
+// clear error naming the field for anything else.
+TEST(PlanFiles, SummaryReadsBackWhatPlanToJsonWrote) {
+  const auto& s = scene();
+  const Plan p = make_plan(s.grid, s.volume, registration(), PlanOptions{}, now_ns());
+  const PlanSummary back = plan_summary_from_json(plan_to_json(p), "plan.json");
+  EXPECT_EQ(back.plan_hash, p.plan_hash);
+  EXPECT_EQ(back.waypoint_count, p.path.waypoints.size());
+  EXPECT_EQ(back.layer_count, p.path.layer_count);
+  EXPECT_DOUBLE_EQ(back.margin_mm, p.options.layers.margin_mm);
+  std::size_t cuts = 0;
+  for (const auto& w : p.path.waypoints) cuts += w.kind == WaypointKind::Cut;
+  ASSERT_EQ(back.cut_tips_image_mm.size(), cuts);
+  ASSERT_GT(cuts, 0u);
+}
+
+TEST(PlanFiles, SummaryRefusesMalformedPlansNamingTheField) {
+  const auto message = [](const std::string& text) {
+    try {
+      plan_summary_from_json(text, "p.json");
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(message("{").find("p.json: not valid JSON"), std::string::npos);
+  EXPECT_NE(message("[]").find("p.json: (top level): must be an object"), std::string::npos);
+  EXPECT_NE(message(R"({"plan_hash": 3})").find("plan_hash: must be a string"), std::string::npos);
+  const std::string head = R"({"plan_hash":"h","waypoint_count":1,"layers":{"count":1},"options":{"margin_mm":1,"layer_thickness_mm":0.5,"burr_radius_mm":1.5,"c_m":0.5,"v_min_mm_s":1,"v_max_mm_s":3,"velocity_mode":"image"},)";
+  EXPECT_EQ(message(head + R"("waypoints":[{"kind":"cut","tip_image_mm":[1,2,3]}]})"), "accepted");
+  EXPECT_NE(message(head + R"("waypoints":[]})").find("holds 0 waypoints, waypoint_count says 1"), std::string::npos);
+  EXPECT_NE(message(head + R"("waypoints":[{"kind":"dig","tip_image_mm":[1,2,3]}]})").find("waypoints[0].kind"), std::string::npos);
+  EXPECT_NE(message(head + R"("waypoints":[{"kind":"cut","tip_image_mm":[1,2]}]})").find("waypoints[0].tip_image_mm: must be [x, y, z]"),
+            std::string::npos);
+  EXPECT_NE(message(head + R"("waypoints":[{"kind":"cut","tip_image_mm":[1,2,1e999]}]})").find("not valid JSON"), std::string::npos);
+}
+
+TEST(PlanFiles, RegistrationFromTextChecksTypes) {
+  const std::string T = R"("T_robot_image":[[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]])";
+  const auto r = registration_from_json("{" + T + "}", "r.json", 42, "r");
+  EXPECT_EQ(r.stamp_ns, 42);
+  EXPECT_EQ(r.registration_id, "r");
+  EXPECT_TRUE(r.valid);
+  EXPECT_THROW(registration_from_json("{" + T + R"(,"registration_id":7})", "r.json", 0, "r"), std::invalid_argument);
+  EXPECT_THROW(registration_from_json("{" + T + R"(,"stamp_unix_s":1e300})", "r.json", 0, "r"), std::invalid_argument);
+  EXPECT_THROW(registration_from_json(R"({"T_robot_image":[[1,0,0,0]]})", "r.json", 0, "r"), std::invalid_argument);
 }

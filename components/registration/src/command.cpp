@@ -28,7 +28,7 @@ json read_json_file(const std::string& path, const std::string& field) {
   if (!in) throw RegistrationError(field, "cannot open '" + path + "'");
   try {
     return json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number beyond double
     throw RegistrationError(field, "'" + path + "' is not valid JSON (" + std::string(e.what()) + ")");
   }
 }

@@ -42,7 +42,7 @@ void configure_stream_socket(int fd) {
 
 TcpConnection::~TcpConnection() { close(); }
 
-TcpConnection::TcpConnection(TcpConnection&& other) noexcept : fd_(other.fd_), line_buffer_(std::move(other.line_buffer_)) {
+TcpConnection::TcpConnection(TcpConnection&& other) noexcept : fd_(other.fd_), lines_(std::move(other.lines_)) {
   other.fd_ = -1;
 }
 
@@ -50,7 +50,7 @@ TcpConnection& TcpConnection::operator=(TcpConnection&& other) noexcept {
   if (this != &other) {
     close();
     fd_ = other.fd_;
-    line_buffer_ = std::move(other.line_buffer_);
+    lines_ = std::move(other.lines_);
     other.fd_ = -1;
   }
   return *this;
@@ -136,29 +136,25 @@ long TcpConnection::receive_some(void* buffer, std::size_t capacity, std::chrono
 bool TcpConnection::read_line(std::string& line, std::chrono::milliseconds timeout) {
   const auto deadline = Clock::now() + timeout;
   for (;;) {
-    const auto nl = line_buffer_.find('\n');
-    if (nl != std::string::npos) {
-      line = line_buffer_.substr(0, nl);
-      line_buffer_.erase(0, nl + 1);
-      if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (auto next = lines_.next()) {
+      line = std::move(*next);
       return true;
-    }
-    if (line_buffer_.size() > 65536) {  // no sane reply is that long: garbage
-      close();
-      return false;
     }
     char buf[1024];
     const int left = remaining_ms(deadline);
     const long n = receive_some(buf, sizeof buf, std::chrono::milliseconds(left));
     if (n <= 0) return false;
-    line_buffer_.append(buf, static_cast<std::size_t>(n));
+    if (!lines_.append(std::string_view(buf, static_cast<std::size_t>(n)))) {  // garbage
+      close();
+      return false;
+    }
   }
 }
 
 void TcpConnection::close() noexcept {
   if (fd_ >= 0) ::close(fd_);
   fd_ = -1;
-  line_buffer_.clear();
+  lines_.clear();
 }
 
 void TcpConnection::shutdown() noexcept {

@@ -63,33 +63,47 @@ Result DashboardClient::expect(const std::string& command, const std::string& su
 }
 
 namespace {
-std::optional<int> parse_mode(const Result& r, const std::string& prefix, int (*from_name)(const std::string&)) {
-  if (!r.ok || r.reply.compare(0, prefix.size(), prefix) != 0) return std::nullopt;
-  const int code = from_name(r.reply.substr(prefix.size()));
+std::optional<int> parse_mode(const std::string& line, const std::string& prefix, int (*from_name)(const std::string&)) {
+  if (line.compare(0, prefix.size(), prefix) != 0) return std::nullopt;
+  const int code = from_name(line.substr(prefix.size()));
   if (code == -2) return std::nullopt;
   return code;
 }
 }  // namespace
 
+std::optional<int> parse_robot_mode_reply(const std::string& line) {
+  return parse_mode(line, reply::kRobotmodePrefix, robot_mode_from_name);
+}
+
+std::optional<int> parse_safety_mode_reply(const std::string& line) {
+  return parse_mode(line, reply::kSafetymodePrefix, safety_mode_from_name);
+}
+
+std::optional<bool> parse_running_reply(const std::string& line) {
+  if (line == reply::kProgramRunningTrue) return true;
+  if (line == reply::kProgramRunningFalse) return false;
+  return std::nullopt;
+}
+
 std::optional<int> DashboardClient::robot_mode(std::string* reply_out) {
   const Result r = raw("robotmode");
   if (reply_out) *reply_out = r.reply;
-  return parse_mode(r, reply::kRobotmodePrefix, robot_mode_from_name);
+  if (!r.ok) return std::nullopt;
+  return parse_robot_mode_reply(r.reply);
 }
 
 std::optional<int> DashboardClient::safety_mode(std::string* reply_out) {
   const Result r = raw("safetymode");
   if (reply_out) *reply_out = r.reply;
-  return parse_mode(r, reply::kSafetymodePrefix, safety_mode_from_name);
+  if (!r.ok) return std::nullopt;
+  return parse_safety_mode_reply(r.reply);
 }
 
 std::optional<bool> DashboardClient::program_running(std::string* reply_out) {
   const Result r = raw("running");
   if (reply_out) *reply_out = r.reply;
   if (!r.ok) return std::nullopt;
-  if (r.reply == reply::kProgramRunningTrue) return true;
-  if (r.reply == reply::kProgramRunningFalse) return false;
-  return std::nullopt;
+  return parse_running_reply(r.reply);
 }
 
 }  // namespace lamina::ur5::dashboard

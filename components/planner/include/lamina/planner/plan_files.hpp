@@ -3,7 +3,10 @@
 // `lamina plan --registration` reads.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "lamina/planner/plan.hpp"
 
@@ -22,6 +25,24 @@ void write_plan_files(const Plan& plan, const std::string& dir);
 // has it). Without stamp_unix_s the file's modification time is the registration's time;
 // without "valid" it counts as valid. Throws std::invalid_argument "<path>: <field>: <why>".
 RegistrationInput load_registration_json(const std::string& path);
+// The same from text; `source` names it in errors, default_stamp_ns / default_id stand in for a
+// missing stamp_unix_s / registration_id.
+RegistrationInput registration_from_json(const std::string& text, const std::string& source, std::int64_t default_stamp_ns,
+                                         const std::string& default_id);
+
+// What a reader of plan.json (plan_to_json) needs, read back with every field checked: the
+// report measures the margin under the cut waypoints and quotes the options. Throws
+// std::invalid_argument "<source>: <field>: <why>" for anything missing, mistyped or inconsistent.
+struct PlanSummary {
+  std::string plan_hash;
+  std::size_t waypoint_count = 0;
+  std::size_t layer_count = 0;
+  double margin_mm = 0, layer_thickness_mm = 0, burr_radius_mm = 0, c_m = 0, v_min_mm_s = 0, v_max_mm_s = 0;
+  std::string velocity_mode;
+  std::vector<Eigen::Vector3d> cut_tips_image_mm;  // tip G of every cut waypoint, image frame
+};
+PlanSummary plan_summary_from_json(const std::string& json_text, const std::string& source);
+PlanSummary load_plan_summary(const std::string& path);
 // Tool calibration JSON with "t_tool_tip_mm": [x, y, z] (the output of `lamina register pivot`
 // has it under "least_squares" too); returns the TCP offset in the flange frame.
 Eigen::Vector3d load_tcp_offset_json(const std::string& path);

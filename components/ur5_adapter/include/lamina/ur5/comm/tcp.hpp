@@ -11,6 +11,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "lamina/ur5/comm/line_framer.hpp"
+
 namespace lamina::ur5::comm {
 
 class TcpError : public std::runtime_error {
@@ -49,7 +51,7 @@ class TcpConnection {
 
  private:
   int fd_ = -1;
-  std::string line_buffer_;
+  LineFramer lines_;
 };
 
 class TcpListener {

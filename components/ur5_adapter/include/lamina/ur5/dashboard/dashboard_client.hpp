@@ -38,6 +38,12 @@ constexpr char kDisconnected[] = "Disconnected";
 int robot_mode_from_name(const std::string& name);
 int safety_mode_from_name(const std::string& name);
 
+// The replies to "robotmode", "safetymode" and "running", parsed; nullopt for any other line.
+// Pure functions of outside bytes (unit-tested and fuzzed, fuzz/README.md).
+std::optional<int> parse_robot_mode_reply(const std::string& line);
+std::optional<int> parse_safety_mode_reply(const std::string& line);
+std::optional<bool> parse_running_reply(const std::string& line);
+
 struct Result {
   bool ok = false;
   std::string reply;  // the line the server sent, or a description of the transport failure
