@@ -11,6 +11,7 @@ find_package(ZLIB REQUIRED)
 
 add_library(lamina_volume STATIC
   src/itk_io.cpp
+  src/dicom_lengths.cpp
   src/volume_io.cpp
   src/phantom_files.cpp
   src/commands.cpp)
@@ -42,11 +43,17 @@ if(LAMINA_BUILD_TESTS)
   target_compile_definitions(lamina_volume_tests PRIVATE
     LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
   # Generous timeout: the DICOM and real-CT cases do real file I/O on a shared machine.
-  gtest_discover_tests(lamina_volume_tests PROPERTIES TIMEOUT 300 DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(lamina_volume_tests PROPERTIES LABELS unit TIMEOUT 300 DISCOVERY_TIMEOUT 60)
 endif()
 
 if(LAMINA_BUILD_BENCHMARKS)
   add_executable(lamina_volume_bench bench/volume_io_bench.cpp)
   target_link_libraries(lamina_volume_bench PRIVATE lamina::volume benchmark::benchmark
                         lamina::warnings)
+endif()
+
+# The fuzz build compiles with clang; see cmake/itk_clang_compat.h.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  set_source_files_properties(src/itk_io.cpp PROPERTIES
+    COMPILE_OPTIONS "-Wno-builtin-macro-redefined;-include;${LAMINA_SOURCE_DIR}/cmake/itk_clang_compat.h")
 endif()

@@ -2,6 +2,7 @@
 // ITK is used through explicit ImageIO objects rather than the IO factory, so that exactly the
 // formats we support are reachable and no factory registration (ITK_USE_FILE) is needed.
 #include "itk_bridge.hpp"
+#include "dicom_lengths.hpp"
 
 #include <itkCommand.h>
 #include <itkGDCMImageIO.h>
@@ -19,7 +20,12 @@
 #include <gdcmTrace.h>
 #include <zlib.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <csignal>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -489,6 +495,20 @@ std::array<std::uint32_t, 3> volume_dims(const std::string& path, const itk::Ima
   return dims;
 }
 
+// Refuses more voxels than options.max_voxels, with the product computed without overflow
+// (three 32-bit sizes can exceed 64 bits).
+void check_voxel_count(const std::string& path, const std::array<std::uint64_t, 3>& dims,
+                       const LoadOptions& options) {
+  const long double n = static_cast<long double>(dims[0]) * dims[1] * dims[2];
+  if (n > static_cast<long double>(options.max_voxels)) {
+    std::ostringstream s;
+    s << "declares " << dims[0] << " x " << dims[1] << " x " << dims[2] << " = " << n
+      << " voxels, more than the limit of " << options.max_voxels
+      << " (a corrupt header, or a volume too large for this machine)";
+    fail(path, s.str());
+  }
+}
+
 RawVolume load_file(const std::string& path, VolumeFormat format, const LoadOptions& options,
                  LoadReport* report) {
   require_regular_file(path);
@@ -508,6 +528,7 @@ RawVolume load_file(const std::string& path, VolumeFormat format, const LoadOpti
   RawGeometry& g = out.geometry;
   g.dims = volume_dims(path, *io);
   const auto& dims = g.dims;
+  check_voxel_count(path, {dims[0], dims[1], dims[2]}, options);
   for (unsigned a = 0; a < 3; ++a) {
     g.spacing_mm[a] = io->GetSpacing(a);
     g.origin_mm[a] = io->GetOrigin(a);
@@ -572,6 +593,64 @@ std::string join(const std::vector<std::string>& v, const std::string& sep) {
   return out;
 }
 
+// GDCM aborts the process (assert) on some malformed files instead of throwing (two such
+// asserts found by fuzz_volume_header: an invalid VR in the meta group, in the data set). So
+// the folder is first parsed by GDCM in a child process: every file of it read whole, then the
+// series scan. If the child dies, the folder is refused naming the file it was reading; the
+// parent never hands GDCM a file that brought it down. Costs one extra parse (page-cached).
+void probe_dicom_folder_in_child(const std::string& folder) {
+  int fds[2];
+  if (::pipe(fds) != 0) return;  // cannot isolate: read as before
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(fds[0]);
+    ::close(fds[1]);
+    return;
+  }
+  if (pid == 0) {
+    ::close(fds[0]);
+    for (int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) ::signal(sig, SIG_DFL);
+    std::error_code ec;
+    for (const auto& entry : fs::directory_iterator(folder, ec)) {
+      if (!entry.is_regular_file(ec)) continue;
+      const std::string name = entry.path().string() + "\n";
+      if (::write(fds[1], name.data(), name.size()) < 0) ::_exit(3);
+      gdcm::Reader r;
+      r.SetFileName(entry.path().c_str());
+      (void)r.Read();
+    }
+    const char scan[] = "(the series scan)\n";
+    if (::write(fds[1], scan, sizeof scan - 1) < 0) ::_exit(3);
+    try {
+      itk::GDCMSeriesFileNames::Pointer names;
+      (void)series_in(folder, names);
+    } catch (...) {
+    }
+    ::_exit(0);
+  }
+  ::close(fds[1]);
+  std::string trail;
+  char buf[4096];
+  for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) != 0;) {
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      break;
+    }
+    trail.append(buf, static_cast<std::size_t>(n));
+    if (trail.size() > 65536) trail.erase(0, trail.size() - 4096);
+  }
+  ::close(fds[0]);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
+  while (!trail.empty() && trail.back() == '\n') trail.pop_back();
+  const std::string last = trail.substr(trail.rfind('\n') == std::string::npos ? 0 : trail.rfind('\n') + 1);
+  const std::string how = WIFSIGNALED(status) ? "signal " + std::to_string(WTERMSIG(status)) : "exit " + std::to_string(WEXITSTATUS(status));
+  fail(folder, "corrupt DICOM: the DICOM library aborted (" + how + ") reading " + (last.empty() ? std::string("the folder") : "'" + last + "'") +
+                   "; remove or replace that file");
+}
+
 RawVolume load_dicom(const std::string& folder, const LoadOptions& options, LoadReport* report) {
   std::error_code ec;
   bool any_file = false;
@@ -584,6 +663,11 @@ RawVolume load_dicom(const std::string& folder, const LoadOptions& options, Load
   if (ec) fail(folder, "cannot list folder (" + ec.message() + ")");
   if (!any_file) fail(folder, "empty folder (no files, so no DICOM series)");
 
+  // GDCM allocates each element at its declared length while scanning: walk the headers first.
+  for (const auto& entry : fs::directory_iterator(folder, ec)) {
+    if (entry.is_regular_file(ec)) check_dicom_element_lengths(entry.path().string());
+  }
+  probe_dicom_folder_in_child(folder);
   report_progress(options.progress, 0.0, "scanning DICOM folder");
   itk::GDCMSeriesFileNames::Pointer names;
   std::vector<std::string> uids;
@@ -634,6 +718,10 @@ RawVolume load_dicom(const std::string& folder, const LoadOptions& options, Load
   check_scalar_pixel(files.front(), *dicom_io);
   const std::string source_type =
       itk::ImageIOBase::GetComponentTypeAsString(dicom_io->GetComponentType());
+  check_voxel_count(folder,
+                    {dicom_io->GetDimensions(0), dicom_io->GetDimensions(1),
+                     files.size() > 1 ? files.size() : dicom_io->GetDimensions(2)},
+                    options);
   if (files.size() == 1 && dicom_io->GetDimensions(2) <= 1) {
     fail(folder, "DICOM series '" + uid + "' is a single 2-D slice; a 3-D volume is needed");
   }
@@ -800,6 +888,10 @@ std::vector<std::string> itk_list_dicom_series(const std::string& folder) {
   quiet_itk();
   std::error_code ec;
   if (!fs::is_directory(folder, ec)) fail(folder, "not a folder");
+  for (const auto& entry : fs::directory_iterator(folder, ec)) {
+    if (entry.is_regular_file(ec)) check_dicom_element_lengths(entry.path().string());
+  }
+  probe_dicom_folder_in_child(folder);
   try {
     itk::GDCMSeriesFileNames::Pointer names;
     return series_in(folder, names);

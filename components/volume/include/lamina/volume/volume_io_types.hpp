@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -31,6 +32,10 @@ struct LoadOptions {
   std::string dicom_series_uid;
   ProgressFn progress;
   WarningFn warning;
+  // A header may declare any size; more voxels than this is refused before anything is
+  // allocated (a clear error instead of a memory blow-up). 2^30 voxels is a 1024^3 volume,
+  // 2 GiB as int16; a 512 x 512 x 2000 CT has 0.5 x 2^30.
+  std::uint64_t max_voxels = std::uint64_t{1} << 30;
 };
 
 // What load_volume found out about the source, beyond the voxels.
