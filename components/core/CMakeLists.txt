@@ -29,5 +29,5 @@ if(LAMINA_BUILD_TESTS)
     tests/composition_test.cpp
     tests/security_test.cpp)
   target_link_libraries(lamina_core_tests PRIVATE lamina::core GTest::gtest_main lamina::warnings)
-  gtest_discover_tests(lamina_core_tests DISCOVERY_TIMEOUT 30)
+  gtest_discover_tests(lamina_core_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)
 endif()

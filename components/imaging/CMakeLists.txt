@@ -24,7 +24,7 @@ if(LAMINA_BUILD_TESTS)
     tests/bounding_box_test.cpp)
   target_link_libraries(lamina_imaging_tests PRIVATE lamina::imaging GTest::gtest_main
                         lamina::warnings)
-  gtest_discover_tests(lamina_imaging_tests)
+  gtest_discover_tests(lamina_imaging_tests PROPERTIES LABELS unit)
 endif()
 
 # Glue: volumes to and from VolumeInfo/VolumeChunk (knows the IDL types; not the algorithms).

@@ -23,5 +23,5 @@ if(LAMINA_BUILD_TESTS)
     tests/protocol_test.cpp
     tests/rom_test.cpp)
   target_link_libraries(lamina_ndi_adapter_tests PRIVATE lamina::ndi_adapter GTest::gtest_main lamina::warnings)
-  gtest_discover_tests(lamina_ndi_adapter_tests DISCOVERY_TIMEOUT 30)
+  gtest_discover_tests(lamina_ndi_adapter_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)
 endif()

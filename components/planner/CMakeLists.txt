@@ -33,7 +33,7 @@ if(LAMINA_BUILD_TESTS)
     tests/verify_test.cpp
     tests/phantom_plan_test.cpp)
   target_link_libraries(lamina_planner_tests PRIVATE lamina::planner lamina::urscript GTest::gtest_main lamina::warnings)
-  gtest_discover_tests(lamina_planner_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
+  gtest_discover_tests(lamina_planner_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit TIMEOUT 120)
   add_executable(lamina_planner_component_tests tests/planner_component_test.cpp)
   target_link_libraries(lamina_planner_component_tests PRIVATE lamina::planner_component lamina::planner
                         lamina::imaging_dds lamina::core_dds lamina::urscript GTest::gtest_main lamina::warnings)

@@ -16,5 +16,5 @@ target_link_libraries(lamina_recorder PUBLIC lamina::recording lamina::core nloh
 if(LAMINA_BUILD_TESTS)
   add_executable(lamina_recording_tests tests/recording_test.cpp)
   target_link_libraries(lamina_recording_tests PRIVATE lamina::recording GTest::gtest_main lamina::warnings)
-  gtest_discover_tests(lamina_recording_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
+  gtest_discover_tests(lamina_recording_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit TIMEOUT 60)
 endif()

@@ -52,5 +52,5 @@ if(LAMINA_BUILD_TESTS)
                         nlohmann_json::nlohmann_json lamina::warnings)
   target_compile_definitions(lamina_registration_tests PRIVATE
     LAMINA_REGISTRATION_EXAMPLES="${CMAKE_CURRENT_SOURCE_DIR}/examples")
-  gtest_discover_tests(lamina_registration_tests PROPERTIES TIMEOUT 300 DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(lamina_registration_tests PROPERTIES LABELS unit TIMEOUT 300 DISCOVERY_TIMEOUT 60)
 endif()

@@ -47,7 +47,7 @@ if(LAMINA_BUILD_TESTS)
   target_link_libraries(lamina_roi_tests PRIVATE lamina::roi lamina_roi_itk_reference GTest::gtest_main
                         nlohmann_json::nlohmann_json lamina::warnings)
   target_include_directories(lamina_roi_tests PRIVATE src)  # the generated network, for its own test
-  gtest_discover_tests(lamina_roi_tests PROPERTIES TIMEOUT 300 DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(lamina_roi_tests PROPERTIES LABELS unit TIMEOUT 300 DISCOVERY_TIMEOUT 60)
 
   add_executable(lamina_roi_component_tests tests/roi_component_test.cpp)
   target_link_libraries(lamina_roi_component_tests PRIVATE lamina::roi_component lamina::roi lamina::core_dds

@@ -16,5 +16,5 @@ target_link_libraries(lamina_safety_monitor_component
 if(LAMINA_BUILD_TESTS)
   add_executable(lamina_safety_monitor_tests tests/rules_test.cpp)
   target_link_libraries(lamina_safety_monitor_tests PRIVATE lamina::safety_monitor GTest::gtest_main lamina::warnings)
-  gtest_discover_tests(lamina_safety_monitor_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
+  gtest_discover_tests(lamina_safety_monitor_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit TIMEOUT 60)
 endif()

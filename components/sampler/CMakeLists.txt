@@ -26,7 +26,7 @@ if(LAMINA_BUILD_TESTS)
     tests/ray_cast_test.cpp
     tests/phantom_accuracy_test.cpp)
   target_link_libraries(lamina_sampler_tests PRIVATE lamina::sampler GTest::gtest_main lamina::warnings)
-  gtest_discover_tests(lamina_sampler_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
+  gtest_discover_tests(lamina_sampler_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit TIMEOUT 120)
 endif()
 
 if(LAMINA_BUILD_BENCHMARKS)

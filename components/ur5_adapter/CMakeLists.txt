@@ -28,5 +28,5 @@ if(LAMINA_BUILD_TESTS)
     tests/dashboard_reply_test.cpp
     tests/progress_tracker_test.cpp)
   target_link_libraries(lamina_ur5_adapter_tests PRIVATE lamina::ur5_adapter GTest::gtest_main lamina::warnings)
-  gtest_discover_tests(lamina_ur5_adapter_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
+  gtest_discover_tests(lamina_ur5_adapter_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit TIMEOUT 60)
 endif()
