@@ -135,3 +135,12 @@ target_compile_definitions(lamina_security_tests PRIVATE
   LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 add_dependencies(lamina_security_tests lamina)
 gtest_discover_tests(lamina_security_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 LABELS security RUN_SERIAL TRUE)
+
+# The malformed-volume corpus through `lamina info` (issue: robustness).
+add_executable(lamina_malformed_tests malformed/malformed_volumes_test.cpp)
+target_link_libraries(lamina_malformed_tests PRIVATE lamina_test_support nlohmann_json::nlohmann_json GTest::gtest_main lamina::warnings)
+target_compile_definitions(lamina_malformed_tests PRIVATE
+  LAMINA_EXE="$<TARGET_FILE:lamina>"
+  LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
+add_dependencies(lamina_malformed_tests lamina)
+gtest_discover_tests(lamina_malformed_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS malformed)

@@ -14,9 +14,23 @@ std::string where(const std::string& source, const YAML::Node& node) {
   if (mark.line < 0) return source;
   return source + ":" + std::to_string(mark.line + 1);
 }
+
+CompositionSpec parse_unchecked(const std::string& yaml_text, const std::string& source);
 }  // namespace
 
 CompositionSpec parse_composition(const std::string& yaml_text, const std::string& source) {
+  // A key or value of the wrong kind (a list where a name belongs) makes yaml-cpp throw from
+  // as<>(); found by fuzz_composition. It becomes a CompositionError with the line like the rest.
+  try {
+    return parse_unchecked(yaml_text, source);
+  } catch (const YAML::Exception& e) {
+    throw CompositionError(source + (e.mark.line >= 0 ? ":" + std::to_string(e.mark.line + 1) : std::string()) + ": " + e.msg +
+                           " (a key or value of the wrong kind)");
+  }
+}
+
+namespace {
+CompositionSpec parse_unchecked(const std::string& yaml_text, const std::string& source) {
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);
@@ -68,6 +82,7 @@ CompositionSpec parse_composition(const std::string& yaml_text, const std::strin
   }
   return spec;
 }
+}  // namespace
 
 CompositionSpec load_composition(const std::string& path) {
   std::ifstream in(path);

@@ -63,3 +63,17 @@ TEST(Composition, ErrorsSayWhereAndWhat) {
   EXPECT_NE(error_of("domain: 400\ncomponents: [{type: a}]").find("[0, 232]"), std::string::npos);
   EXPECT_NE(error_of("components: [ {type: a").find("YAML syntax error"), std::string::npos);
 }
+
+// Found by fuzz_composition: a list where a name belongs made yaml-cpp's conversion error escape
+// parse_composition (not a CompositionError, no line).
+TEST(Composition, AValueOfTheWrongKindIsACompositionErrorWithItsLine) {
+  for (const char* text : {"components:\n  - type: [a, b]\n", "components:\n  - {type: t, name: {x: 1}}\n",
+                           "? [a]\n: 1\ncomponents:\n  - type: t\n", "components:\n  - {[k]: 1, type: t}\n"}) {
+    try {
+      lamina::core::parse_composition(text, "c.yaml");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const lamina::core::CompositionError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("c.yaml", 0), 0u) << e.what();
+    }
+  }
+}

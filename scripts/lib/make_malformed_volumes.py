@@ -1,0 +1,137 @@
+#!/usr/bin/env python3
+"""Writes the malformed-volume corpus (tests/malformed/volumes/) and its expectations
+(cases.json): truncated, wrong-dimension, NaN-spacing and huge-size NIfTI / NRRD / MetaImage
+files and DICOM folders. Each case names the substring its one-line error must contain.
+  scripts/lib/make_malformed_volumes.py REPO_ROOT
+The DICOM slices come from the fuzz seed corpus (fuzz/corpus/fuzz_volume_header/dicom_3_slices,
+written by the project's own DICOM writer)."""
+import gzip, json, math, os, shutil, struct, sys
+
+root = sys.argv[1]
+out = os.path.join(root, "tests", "malformed", "volumes")
+shutil.rmtree(out, ignore_errors=True)
+os.makedirs(out)
+cases = []
+
+def case(name, data, expect, why):
+    path = os.path.join(out, name)
+    if isinstance(data, dict):  # a folder
+        os.makedirs(path)
+        for f, b in data.items():
+            open(os.path.join(path, f), "wb").write(b)
+    else:
+        open(path, "wb").write(data)
+    cases.append({"path": name, "expect": expect, "why": why})
+
+# --- NIfTI-1 (.nii): 348-byte header, vox_offset 352
+def nifti(dims=(4, 3, 3), ndim=3, pixdim=(0.5, 0.6, 0.7), datatype=4, bitpix=16, data=None, vox_offset=352.0):
+    h = bytearray(348)
+    struct.pack_into("<i", h, 0, 348)
+    d = [ndim] + list(dims) + [1] * (7 - len(dims))
+    struct.pack_into("<8h", h, 40, *d)
+    struct.pack_into("<hh", h, 70, datatype, bitpix)
+    struct.pack_into("<8f", h, 76, 1.0, *pixdim, 1.0, 1.0, 1.0, 1.0)
+    struct.pack_into("<f", h, 108, vox_offset)
+    struct.pack_into("<ff", h, 112, 1.0, 0.0)
+    struct.pack_into("<hh", h, 252, 1, 0)  # qform_code scanner, no sform
+    h[344:348] = b"n+1\0"
+    n = 1
+    for x in dims:
+        n *= max(x, 1)
+    if data is None:
+        data = struct.pack("<%dh" % n, *([300] * n)) if n < 10**6 else b""
+    return bytes(h) + b"\0\0\0\0" + data
+
+good = nifti()
+case("nifti_truncated_header.nii", good[:200], "not a readable NIfTI", "header cut at 200 of 348 bytes")
+case("nifti_truncated_data.nii", good[:352 + 40], "truncated file", "voxel data cut short")
+case("nifti_nan_spacing.nii", nifti(pixdim=(math.nan, 0.6, 0.7)), "spacing", "pixdim[1] is NaN")
+case("nifti_zero_spacing.nii", nifti(pixdim=(0.5, 0.0, 0.7)), "spacing", "pixdim[2] is 0")
+case("nifti_huge_dims.nii", nifti(dims=(30000, 30000, 30000), data=b"\0" * 64), "more than the limit", "2.7e13 voxels declared in a tiny file")
+case("nifti_2d.nii", nifti(dims=(4, 3), ndim=2, data=struct.pack("<12h", *([1] * 12))), "3-D volume is needed", "a 2-D image")
+case("nifti_4d.nii", nifti(dims=(4, 3, 3, 2), ndim=4, data=struct.pack("<72h", *([1] * 72))), "single 3-D volume", "four dimensions")
+case("nifti_negative_dim.nii", nifti(dims=(4, -3, 3), data=b"\0" * 64), "dim[2] = -3", "dim[2] negative")
+case("nifti_bad_datatype.nii", nifti(datatype=1234, bitpix=16), "corrupt NIfTI header", "datatype code that does not exist")
+case("nifti_rgb.nii", nifti(datatype=128, bitpix=24, data=b"\1" * (36 * 3)), "scalar", "RGB voxels, not a CT")
+case("nifti_empty.nii", b"", "empty", "zero-byte file")
+gz = gzip.compress(good)
+case("nifti_truncated_gzip.nii.gz", gz[: len(gz) // 2], "not a readable NIfTI", "gzip stream cut in half")
+case("nifti_gzip_short_data.nii.gz", gzip.compress(good[:352 + 20]), "truncated", "a well-formed gzip of a short NIfTI")
+case("nifti_gzip_huge_dims.nii.gz", gzip.compress(nifti(dims=(20000, 20000, 20000), data=b"\0" * 64)), "more than the limit", "huge sizes behind gzip")
+
+# --- NRRD
+def nrrd(sizes="4 3 3", dimension=3, spacing="(0.5,0,0) (0,0.6,0) (0,0,0.7)", encoding="raw", data=None, type_="short", extra=""):
+    head = ("NRRD0004\ntype: %s\ndimension: %d\nspace: left-posterior-superior\nsizes: %s\n"
+            "space directions: %s\nspace origin: (0,0,0)\nendian: little\nencoding: %s\n%s\n" %
+            (type_, dimension, sizes, spacing, encoding, extra))
+    if data is None:
+        data = struct.pack("<36h", *([300] * 36))
+    return head.encode() + data
+
+case("nrrd_truncated_data.nrrd", nrrd()[:-30], "truncated file", "voxel data cut short")
+case("nrrd_nan_spacing.nrrd", nrrd(spacing="(nan,0,0) (0,0.6,0) (0,0,0.7)"), "corrupt NRRD header", "a NaN space direction")
+case("nrrd_huge_sizes_gzip.nrrd", nrrd(sizes="100000 100000 100000", encoding="gzip", data=gzip.compress(b"\0" * 100)),
+     "more than the limit", "10^15 voxels declared, gzip data")
+case("nrrd_huge_sizes_raw.nrrd", nrrd(sizes="100000 100000 100000"), "more than the limit", "10^15 voxels declared, 72 bytes of raw data")
+case("nrrd_wrong_size_count.nrrd", nrrd(sizes="4 3"), "corrupt NRRD header", "two sizes for three dimensions")
+case("nrrd_2d.nrrd", nrrd(sizes="4 9", dimension=2, spacing="(0.5,0) (0,0.6)").replace(b"space: left-posterior-superior\n", b"").replace(b"space origin: (0,0,0)\n", b""),
+     "corrupt NRRD header", "a 2-D image")
+case("nrrd_not_nrrd.nrrd", b"this is not a NRRD file\n" * 4, "not a readable NRRD", "no NRRD magic")
+case("nrrd_missing_data_file.nhdr", nrrd(encoding="raw", data=b"", extra="data file: does_not_exist.raw\n"), "corrupt NRRD header", "detached data file missing")
+case("nrrd_bad_type.nrrd", nrrd(type_="quaternion"), "corrupt NRRD header", "a type NRRD does not have")
+
+# --- MetaImage
+def mha(dimsize="4 3 3", spacing="0.5 0.6 0.7", etype="MET_SHORT", ndims=3, data=None, compressed=False):
+    head = "ObjectType = Image\nNDims = %d\nDimSize = %s\nElementSpacing = %s\n" % (ndims, dimsize, spacing)
+    if compressed:
+        head += "CompressedData = True\n"
+    head += "ElementType = %s\nElementDataFile = LOCAL\n" % etype
+    if data is None:
+        data = struct.pack("<36h", *([300] * 36))
+    return head.encode() + data
+
+case("mha_truncated.mha", mha()[:-20], "truncated file", "voxel data cut short")
+case("mha_nan_spacing.mha", mha(spacing="nan 0.6 0.7"), "corrupt MetaImage header", "ElementSpacing NaN")
+case("mha_huge_dimsize.mha", mha(dimsize="50000 50000 50000", compressed=True, data=b"x" * 50), "more than the limit", "1.25e14 voxels declared")
+case("mha_bad_element_type.mha", mha(etype="MET_NONSENSE"), "unsupported pixel type", "an element type MetaImage does not have")
+case("mha_zero_dimsize.mha", mha(dimsize="4 0 3"), "zero size along axis 1", "a zero size")
+
+# --- DICOM folders, from the seed's three slices
+seed = open(os.path.join(root, "fuzz", "corpus", "fuzz_volume_header", "dicom_3_slices"), "rb").read()[1:-1]
+slices, cur, i = [], bytearray(), 0
+while i < len(seed):
+    c = seed[i]
+    if c == 0x5C and len(slices) < 2:
+        if seed[i + 1] == 0x5C:
+            cur.append(0x5C); i += 2; continue
+        slices.append(bytes(cur)); cur = bytearray(); i += 2; continue
+    cur.append(c); i += 1
+slices.append(bytes(cur))
+assert len(slices) == 3 and all(s[128:132] == b"DICM" for s in slices), "seed layout changed"
+
+def dicom_folder(mutate_index, mutate):
+    return {"slice%d.dcm" % k: (mutate(s) if k == mutate_index else s) for k, s in enumerate(slices)}
+
+case("dicom_truncated_pixels", dicom_folder(1, lambda s: s[:-10]), "slice1.dcm': corrupt or truncated DICOM element (7fe0,0010)", "one slice's pixel data cut short")
+case("dicom_truncated_header", dicom_folder(2, lambda s: s[:200]), "slice2.dcm': corrupt or truncated DICOM element", "one slice cut inside its header")
+def huge_length(s):
+    b = bytearray(s)
+    # The first element after the meta group (the writer's data set is implicit VR little
+    # endian: tag, 32-bit length): give it a 1.2 GB length.
+    p = 132
+    while struct.unpack_from("<H", b, p)[0] == 2:
+        vr = bytes(b[p + 4:p + 6])
+        p += (12 + struct.unpack_from("<I", b, p + 8)[0]) if vr in (b"OB", b"UN", b"UT", b"SQ", b"OW") else (8 + struct.unpack_from("<H", b, p + 6)[0])
+    struct.pack_into("<I", b, p + 4, 1263814960)
+    return bytes(b)
+case("dicom_huge_element_length", dicom_folder(0, huge_length), "declares 1263814960 bytes", "an element declaring 1.2 GB in a small file")
+def bad_vr(s):
+    b = bytearray(s)
+    b[148:150] = b"O/"  # the VR of (0002,0001), the meta group's second element
+    return bytes(b)
+case("dicom_invalid_vr", dicom_folder(0, bad_vr), "not a value representation", "a meta element with VR 'O/' (GDCM asserts on it)")
+case("dicom_no_dicom_files", {"README.txt": b"scan exported by hand\n" * 8}, "README.txt': corrupt or truncated DICOM element", "a folder without DICOM files")
+case("dicom_single_slice", {"slice0.dcm": slices[0]}, "single 2-D slice", "one slice only")
+
+json.dump({"generator": "scripts/lib/make_malformed_volumes.py", "cases": cases}, open(os.path.join(root, "tests", "malformed", "cases.json"), "w"), indent=1)
+print("%d cases in %s" % (len(cases), out))
