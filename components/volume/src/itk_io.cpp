@@ -266,6 +266,44 @@ void require_regular_file(const std::string& path) {
   if (size == 0) fail(path, "file is empty");
 }
 
+// ITK's NIfTI reader replaces a zero or NaN pixdim and a negative dim without a word (the volume
+// then loads with made-up geometry), so check the raw header's dim and pixdim first.
+void check_raw_nifti_header(const std::string& path, const unsigned char* hdr) {
+  std::int32_t sizeof_hdr;
+  std::memcpy(&sizeof_hdr, hdr, 4);
+  const bool swap = sizeof_hdr != 348;
+  auto i16 = [&](std::size_t off) {
+    std::uint16_t u;
+    std::memcpy(&u, hdr + off, 2);
+    if (swap) u = static_cast<std::uint16_t>((u >> 8) | (u << 8));
+    return static_cast<std::int16_t>(u);
+  };
+  auto f32 = [&](std::size_t off) {
+    std::uint32_t u;
+    std::memcpy(&u, hdr + off, 4);
+    if (swap) u = __builtin_bswap32(u);
+    float f;
+    std::memcpy(&f, &u, 4);
+    return f;
+  };
+  const int ndim = i16(40);
+  if (ndim < 1 || ndim > 7) return;  // ITK refuses this header itself
+  for (int a = 1; a <= ndim; ++a) {
+    if (i16(40 + 2 * static_cast<std::size_t>(a)) < 1) {
+      fail(path, "NIfTI dim[" + std::to_string(a) + "] = " + std::to_string(i16(40 + 2 * static_cast<std::size_t>(a))) +
+                     " (every size must be at least 1)");
+    }
+  }
+  for (int a = 1; a <= std::min(ndim, 3); ++a) {
+    const float sp = f32(76 + 4 * static_cast<std::size_t>(a));
+    if (!std::isfinite(sp) || sp == 0.f) {
+      std::ostringstream m;
+      m << "zero, negative or invalid voxel spacing: NIfTI pixdim[" << a << "] = " << sp;
+      fail(path, m.str());
+    }
+  }
+}
+
 // ITK's NIfTI reader accepts a truncated .nii.gz silently (the missing voxels come back as
 // zeros), so check the decompressed size ourselves: the gzip trailer's ISIZE answers in O(1)
 // for a well-formed single-member file; anything else is decompressed and counted.
@@ -279,6 +317,7 @@ void check_gzip_nifti_size(const std::string& path, std::uint64_t data_bytes) {
   unsigned char hdr[352];
   const int got = gzread(gz, hdr, sizeof hdr);
   if (got < 348) fail(path, "truncated or corrupt gzip stream (NIfTI header incomplete)");
+  check_raw_nifti_header(path, hdr);
   std::int32_t sizeof_hdr;
   std::memcpy(&sizeof_hdr, hdr, 4);
   float vox_offset;
@@ -384,6 +423,7 @@ void check_uncompressed_size(const std::string& path, VolumeFormat format,
     std::ifstream in(path, std::ios::binary);
     char hdr[112];
     if (!in.read(hdr, sizeof hdr)) fail(path, "truncated NIfTI header");
+    check_raw_nifti_header(path, reinterpret_cast<const unsigned char*>(hdr));
     std::int32_t sizeof_hdr;
     std::memcpy(&sizeof_hdr, hdr, 4);
     float vox_offset = 0.f;
@@ -405,9 +445,9 @@ void check_uncompressed_size(const std::string& path, VolumeFormat format,
     // Attached raw data follows the header; if the whole file is smaller than the voxel data
     // it is certainly truncated (compressed or detached data is checked by ITK itself).
     const std::string ext = lower(fs::path(path).extension().string());
-    if ((ext == ".mha" || ext == ".nrrd") && file_bytes < data_bytes) {
+    if (ext == ".mha" || ext == ".nrrd") {
       std::ifstream in(path, std::ios::binary);
-      std::string header(4096, '\0');
+      std::string header(65536, '\0');
       in.read(&header[0], static_cast<std::streamsize>(header.size()));
       header.resize(static_cast<std::size_t>(in.gcount()));
       const std::string h = lower(header);
@@ -422,10 +462,21 @@ void check_uncompressed_size(const std::string& path, VolumeFormat format,
                               h.find("datafile:") != std::string::npos ||
                               (h.find("elementdatafile") != std::string::npos &&
                                h.find("elementdatafile = local") == std::string::npos);
-      if (!compressed) {
-        fail(path, "truncated file: " + std::to_string(file_bytes) +
-                       " bytes, smaller than the " + std::to_string(data_bytes) +
-                       " bytes of voxel data the header declares");
+      // Where the attached voxels start: after the blank line (NRRD) or the ElementDataFile line
+      // (MetaImage); ITK's MetaImage reader only warns when fewer bytes follow.
+      std::size_t header_end = std::string::npos;
+      if (ext == ".nrrd") {
+        const auto blank = header.find("\n\n");
+        if (blank != std::string::npos) header_end = blank + 2;
+      } else {
+        const auto key = h.find("elementdatafile");
+        const auto eol = key == std::string::npos ? key : header.find('\n', key);
+        if (eol != std::string::npos) header_end = eol + 1;
+      }
+      const std::uint64_t attached = header_end == std::string::npos ? file_bytes : file_bytes - std::min<std::uint64_t>(file_bytes, header_end);
+      if (!compressed && attached < data_bytes) {
+        fail(path, "truncated file: " + std::to_string(attached) + " bytes of voxel data after the header, the header declares " +
+                       std::to_string(data_bytes));
       }
     }
   }
