@@ -3,6 +3,8 @@
 // CompositionError and ParameterError (both core::Error), each naming the file or parameter.
 #include <fuzzer/FuzzedDataProvider.h>
 
+#include "documented.hpp"
+
 #include "lamina/core/composition.hpp"
 #include "lamina/core/errors.hpp"
 #include "lamina/core/parameters.hpp"
@@ -13,13 +15,7 @@
 using namespace lamina::core;
 
 namespace {
-template <class F>
-void documented(F&& f) {
-  try {
-    f();
-  } catch (const ParameterError&) {
-  }
-}
+using lamina::fuzz::documented;
 
 void read_parameters(const ComponentSpec& c) {
   Parameters p(c.params, "component '" + c.name + "' (" + c.type + ")");
@@ -27,13 +23,13 @@ void read_parameters(const ComponentSpec& c) {
   for (const auto& kv : c.params) {
     if (!kv.first.IsScalar()) continue;
     const std::string name = kv.first.Scalar();
-    documented([&] { (void)p.get_double(name, 0.0, -1e9, 1e9); });
-    documented([&] { (void)p.get_int(name, 0, -1000000, 1000000); });
-    documented([&] { (void)p.get_choice(name, "a", {"a", "b"}); });
-    documented([&] { (void)p.get<std::string>(name, ""); });
-    documented([&] { (void)p.get<bool>(name, false); });
-    documented([&] { (void)p.get<std::vector<std::string>>(name, {}); });
-    documented([&] { (void)p.get<std::vector<double>>(name, {}); });
+    documented<ParameterError>([&] { (void)p.get_double(name, 0.0, -1e9, 1e9); });
+    documented<ParameterError>([&] { (void)p.get_int(name, 0, -1000000, 1000000); });
+    documented<ParameterError>([&] { (void)p.get_choice(name, "a", {"a", "b"}); });
+    documented<ParameterError>([&] { (void)p.get<std::string>(name, ""); });
+    documented<ParameterError>([&] { (void)p.get<bool>(name, false); });
+    documented<ParameterError>([&] { (void)p.get<std::vector<std::string>>(name, {}); });
+    documented<ParameterError>([&] { (void)p.get<std::vector<double>>(name, {}); });
   }
   (void)p.unread();
 }

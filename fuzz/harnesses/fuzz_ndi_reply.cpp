@@ -6,6 +6,8 @@
 // Documented outcome for bad replies: NdiError.
 #include <fuzzer/FuzzedDataProvider.h>
 
+#include "documented.hpp"
+
 #include "lamina/ndi_adapter/protocol.hpp"
 
 #include <cmath>
@@ -16,13 +18,7 @@
 using namespace lamina::ndi;
 
 namespace {
-template <class F>
-void documented(F&& f) {
-  try {
-    f();
-  } catch (const NdiError&) {
-  }
-}
+using lamina::fuzz::documented;
 
 void check(const TrackingReply& r) {
   for (const auto& h : r.handles) {
@@ -41,10 +37,10 @@ void check(const TrackingReply& r) {
 
 void parse_frame(const ReplyFrame& f) {
   switch (f.kind) {
-    case ReplyFrame::Kind::Binary: documented([&] { check(parse_bx(f.binary)); }); break;
+    case ReplyFrame::Kind::Binary: documented<NdiError>([&] { check(parse_bx(f.binary)); }); break;
     case ReplyFrame::Kind::Data:
-      documented([&] { check(parse_tx(f.text)); });
-      documented([&] { (void)parse_phsr(f.text); });
+      documented<NdiError>([&] { check(parse_tx(f.text)); });
+      documented<NdiError>([&] { (void)parse_phsr(f.text); });
       break;
     case ReplyFrame::Kind::Error: (void)error_message(f.code); break;
     case ReplyFrame::Kind::Warning: (void)warning_message(f.code); break;
@@ -69,17 +65,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
     case 1: {
       const std::string text = in.ConsumeRemainingBytesAsString();
-      documented([&] { check(parse_tx(text)); });
+      documented<NdiError>([&] { check(parse_tx(text)); });
       break;
     }
     case 2: {
       const std::vector<std::uint8_t> bytes = in.ConsumeRemainingBytes<std::uint8_t>();
-      documented([&] { check(parse_bx(bytes)); });
+      documented<NdiError>([&] { check(parse_bx(bytes)); });
       break;
     }
     default: {
       const std::string text = in.ConsumeRemainingBytesAsString();
-      documented([&] { (void)parse_phsr(text); });
+      documented<NdiError>([&] { (void)parse_phsr(text); });
       break;
     }
   }
