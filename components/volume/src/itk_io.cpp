@@ -271,7 +271,9 @@ void require_regular_file(const std::string& path) {
 void check_raw_nifti_header(const std::string& path, const unsigned char* hdr) {
   std::int32_t sizeof_hdr;
   std::memcpy(&sizeof_hdr, hdr, 4);
+  // NIfTI-1 only (348 bytes, either byte order); NIfTI-2 (540) has other offsets and ITK checks it.
   const bool swap = sizeof_hdr != 348;
+  if (swap && static_cast<std::int32_t>(__builtin_bswap32(static_cast<std::uint32_t>(sizeof_hdr))) != 348) return;
   auto i16 = [&](std::size_t off) {
     std::uint16_t u;
     std::memcpy(&u, hdr + off, 2);
