@@ -54,6 +54,9 @@ case("nifti_negative_dim.nii", nifti(dims=(4, -3, 3), data=b"\0" * 64), "dim[2] 
 case("nifti_bad_datatype.nii", nifti(datatype=1234, bitpix=16), "corrupt NIfTI header", "datatype code that does not exist")
 case("nifti_rgb.nii", nifti(datatype=128, bitpix=24, data=b"\1" * (36 * 3)), "scalar", "RGB voxels, not a CT")
 case("nifti_empty.nii", b"", "empty", "zero-byte file")
+nan_q = bytearray(good)
+struct.pack_into("<f", nan_q, 260, math.nan)  # quatern_c
+case("nifti_nan_qform.nii", bytes(nan_q), "qform", "a NaN quaternion (ITK's vnl aborted on it)")
 gz = gzip.compress(good)
 case("nifti_truncated_gzip.nii.gz", gz[: len(gz) // 2], "not a readable NIfTI", "gzip stream cut in half")
 case("nifti_gzip_short_data.nii.gz", gzip.compress(good[:352 + 20]), "truncated", "a well-formed gzip of a short NIfTI")
@@ -129,6 +132,8 @@ def bad_vr(s):
     b = bytearray(s)
     b[148:150] = b"O/"  # the VR of (0002,0001), the meta group's second element
     return bytes(b)
+case("dicom_huge_trailing_element", dicom_folder(0, lambda s: s + struct.pack("<HHI", 0xfffc, 0xfffc, 1398079488) + b"\0" * 32),
+     "(fffc,fffc)", "an element after the pixel data declaring 1.4 GB (GDCM allocated it)")
 case("dicom_invalid_vr", dicom_folder(0, bad_vr), "not a value representation", "a meta element with VR 'O/' (GDCM asserts on it)")
 case("dicom_no_dicom_files", {"README.txt": b"scan exported by hand\n" * 8}, "README.txt': corrupt or truncated DICOM element", "a folder without DICOM files")
 case("dicom_single_slice", {"slice0.dcm": slices[0]}, "single 2-D slice", "one slice only")

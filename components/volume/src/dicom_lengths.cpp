@@ -147,7 +147,8 @@ void check_dicom_element_lengths(const std::string& file) {
       after_meta_explicit = uid != "1.2.840.10008.1.2";
       after_meta_little = uid != "1.2.840.10008.1.2.2";
     }
-    if (pixel_data) return;  // everything GDCM allocates from the header is before it
+    // No stop at the pixel data: GDCM reads the elements after it too (found: a trailing element
+    // declaring 1.4 GB).
     // An explicit SQ with a defined length: walk its items too (their lengths can lie as well).
     const bool sequence = (meta_here || explicit_vr) && h[4] == 'S' && h[5] == 'Q';
     if (!sequence) pos += length;

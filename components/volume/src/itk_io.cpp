@@ -296,6 +296,15 @@ void check_raw_nifti_header(const std::string& path, const unsigned char* hdr) {
                      " (every size must be at least 1)");
     }
   }
+  // vnl aborts the process (assert_finite) on a NaN in the orientation ITK builds from these.
+  const int qform_code = i16(252), sform_code = i16(254);
+  for (std::size_t off = 256; off < 280 && qform_code > 0; off += 4) {
+    if (!std::isfinite(f32(off))) fail(path, "NIfTI qform (quaternion or offset) is not finite");
+  }
+  for (std::size_t off = 280; off < 328 && sform_code > 0; off += 4) {
+    if (!std::isfinite(f32(off))) fail(path, "NIfTI sform (srow_x/y/z) is not finite");
+  }
+  if (!std::isfinite(f32(76))) fail(path, "NIfTI pixdim[0] (qfac) is not finite");
   for (int a = 1; a <= std::min(ndim, 3); ++a) {
     const float sp = f32(76 + 4 * static_cast<std::size_t>(a));
     if (!std::isfinite(sp) || sp == 0.f) {
@@ -567,6 +576,14 @@ RawVolume load_file(const std::string& path, VolumeFormat format, const LoadOpti
   require_regular_file(path);
   itk::ImageIOBase::Pointer io = make_io(format);
   report_progress(options.progress, 0.0, "reading header");
+  if (format == VolumeFormat::kNifti || format == VolumeFormat::kNiftiGz) {
+    // Before ITK reads it: a NaN in the orientation aborts inside ITK (found by fuzzing).
+    unsigned char hdr[348];
+    gzFile gz = gzopen(path.c_str(), "rb");  // reads a plain file as is too
+    const int got = gz == nullptr ? -1 : gzread(gz, hdr, sizeof hdr);
+    if (gz != nullptr) gzclose(gz);
+    if (got == static_cast<int>(sizeof hdr)) check_raw_nifti_header(path, hdr);
+  }
   try {
     if (!io->CanReadFile(path.c_str())) {
       fail(path, "not a readable " + to_string(format) + " file (corrupt or wrong header)");
