@@ -10,7 +10,11 @@ find_package(ZLIB REQUIRED)
 add_custom_target(lamina_fuzzers)
 
 function(lamina_fuzzer name)
-  add_executable(${name} harnesses/${name}.cpp)
+  lamina_fuzzer_from(${name} ${name} ${ARGN})
+endfunction()
+
+function(lamina_fuzzer_from name source)
+  add_executable(${name} harnesses/${source}.cpp)
   target_link_libraries(${name} PRIVATE ${ARGN} lamina::warnings)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
@@ -26,6 +30,8 @@ lamina_fuzzer(fuzz_composition lamina::core)
 lamina_fuzzer(fuzz_box_json lamina::imaging)
 lamina_fuzzer(fuzz_plan_json lamina::planner)
 lamina_fuzzer(fuzz_volume_header lamina::volume ZLIB::ZLIB)
+lamina_fuzzer_from(fuzz_volume_dicom fuzz_volume_header lamina::volume ZLIB::ZLIB)
+target_compile_definitions(fuzz_volume_dicom PRIVATE LAMINA_FUZZ_DICOM)
 
 # Writes the seed corpora (fuzz/corpus/<harness>/) from the project's own encoders; a plain
 # executable, run by `scripts/fuzz --make-seeds`.

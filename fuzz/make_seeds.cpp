@@ -209,10 +209,9 @@ void seed_volumes() {
   for (const auto& e : fs::directory_iterator(tmp / "dicom")) slices.push_back(e.path());
   std::sort(slices.begin(), slices.end());
   // Three slice files: two provider strings, the rest, and the file count (2 -> 3 files) last.
-  std::string bytes(1, 4);
-  bytes += provider_string(read(slices.at(0))) + provider_string(read(slices.at(1))) + read(slices.at(2));
+  std::string bytes = provider_string(read(slices.at(0))) + provider_string(read(slices.at(1))) + read(slices.at(2));
   bytes.push_back(2);
-  seed("fuzz_volume_header", "dicom_3_slices", bytes);
+  seed("fuzz_volume_dicom", "dicom_3_slices", bytes);
   fs::remove_all(tmp);
 }
 }  // namespace

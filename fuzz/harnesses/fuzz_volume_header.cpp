@@ -1,7 +1,8 @@
-// The volume readers (`lamina info`, the volume component) on arbitrary files: the first byte
-// chooses the format, the rest is the file (for .nii.gz the rest is gzip-compressed here, so the
-// NIfTI header behind the gzip layer is what mutates; for DICOM the rest is split into one to
-// three slice files of one folder). Documented outcome: VolumeError naming the path, and never
+// The volume readers (`lamina info`, the volume component) on arbitrary files. Built twice:
+// fuzz_volume_header (the first byte chooses NRRD, NIfTI, NIfTI behind gzip, MetaImage; for
+// .nii.gz the rest is gzip-compressed here, so the NIfTI header behind the gzip layer is what
+// mutates) and fuzz_volume_dicom (LAMINA_FUZZ_DICOM: the input split into one to three slice
+// files of one folder; slower, since the reader parses a folder in a child process first). Documented outcome: VolumeError naming the path, and never
 // more memory than the header's voxels within LoadOptions::max_voxels (lowered here so that
 // libFuzzer's RSS limit catches any allocation the header alone could trigger).
 #include <fuzzer/FuzzedDataProvider.h>
@@ -45,10 +46,16 @@ void write_gz(const fs::path& p, const std::string& bytes) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;
-  FuzzedDataProvider in(data + 1, size - 1);
   const fs::path& dir = work_dir();
   std::string path;
-  switch (data[0] % 5) {
+#ifdef LAMINA_FUZZ_DICOM
+  FuzzedDataProvider in(data, size);
+  const int selector = 4;
+#else
+  FuzzedDataProvider in(data + 1, size - 1);
+  const int selector = data[0] % 4;
+#endif
+  switch (selector) {
     case 0: path = (dir / "v.nrrd").string(); write(path, in.ConsumeRemainingBytesAsString()); break;
     case 1: path = (dir / "v.nii").string(); write(path, in.ConsumeRemainingBytesAsString()); break;
     case 2: path = (dir / "v.nii.gz").string(); write_gz(path, in.ConsumeRemainingBytesAsString()); break;

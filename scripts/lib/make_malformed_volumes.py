@@ -3,7 +3,7 @@
 (cases.json): truncated, wrong-dimension, NaN-spacing and huge-size NIfTI / NRRD / MetaImage
 files and DICOM folders. Each case names the substring its one-line error must contain.
   scripts/lib/make_malformed_volumes.py REPO_ROOT
-The DICOM slices come from the fuzz seed corpus (fuzz/corpus/fuzz_volume_header/dicom_3_slices,
+The DICOM slices come from the fuzz seed corpus (fuzz/corpus/fuzz_volume_dicom/dicom_3_slices,
 written by the project's own DICOM writer)."""
 import gzip, json, math, os, shutil, struct, sys
 
@@ -57,10 +57,10 @@ case("nifti_empty.nii", b"", "empty", "zero-byte file")
 nan_q = bytearray(good)
 struct.pack_into("<f", nan_q, 260, math.nan)  # quatern_c
 case("nifti_nan_qform.nii", bytes(nan_q), "qform", "a NaN quaternion (ITK's vnl aborted on it)")
-gz = gzip.compress(good)
+gz = gzip.compress(good, mtime=0)
 case("nifti_truncated_gzip.nii.gz", gz[: len(gz) // 2], "not a readable NIfTI", "gzip stream cut in half")
-case("nifti_gzip_short_data.nii.gz", gzip.compress(good[:352 + 20]), "truncated", "a well-formed gzip of a short NIfTI")
-case("nifti_gzip_huge_dims.nii.gz", gzip.compress(nifti(dims=(20000, 20000, 20000), data=b"\0" * 64)), "more than the limit", "huge sizes behind gzip")
+case("nifti_gzip_short_data.nii.gz", gzip.compress(good[:352 + 20], mtime=0), "truncated", "a well-formed gzip of a short NIfTI")
+case("nifti_gzip_huge_dims.nii.gz", gzip.compress(nifti(dims=(20000, 20000, 20000), data=b"\0" * 64), mtime=0), "more than the limit", "huge sizes behind gzip")
 
 # --- NRRD
 def nrrd(sizes="4 3 3", dimension=3, spacing="(0.5,0,0) (0,0.6,0) (0,0,0.7)", encoding="raw", data=None, type_="short", extra=""):
@@ -73,7 +73,7 @@ def nrrd(sizes="4 3 3", dimension=3, spacing="(0.5,0,0) (0,0.6,0) (0,0,0.7)", en
 
 case("nrrd_truncated_data.nrrd", nrrd()[:-30], "truncated file", "voxel data cut short")
 case("nrrd_nan_spacing.nrrd", nrrd(spacing="(nan,0,0) (0,0.6,0) (0,0,0.7)"), "corrupt NRRD header", "a NaN space direction")
-case("nrrd_huge_sizes_gzip.nrrd", nrrd(sizes="100000 100000 100000", encoding="gzip", data=gzip.compress(b"\0" * 100)),
+case("nrrd_huge_sizes_gzip.nrrd", nrrd(sizes="100000 100000 100000", encoding="gzip", data=gzip.compress(b"\0" * 100, mtime=0)),
      "more than the limit", "10^15 voxels declared, gzip data")
 case("nrrd_huge_sizes_raw.nrrd", nrrd(sizes="100000 100000 100000"), "more than the limit", "10^15 voxels declared, 72 bytes of raw data")
 case("nrrd_wrong_size_count.nrrd", nrrd(sizes="4 3"), "corrupt NRRD header", "two sizes for three dimensions")
@@ -100,7 +100,7 @@ case("mha_bad_element_type.mha", mha(etype="MET_NONSENSE"), "unsupported pixel t
 case("mha_zero_dimsize.mha", mha(dimsize="4 0 3"), "zero size along axis 1", "a zero size")
 
 # --- DICOM folders, from the seed's three slices
-seed = open(os.path.join(root, "fuzz", "corpus", "fuzz_volume_header", "dicom_3_slices"), "rb").read()[1:-1]
+seed = open(os.path.join(root, "fuzz", "corpus", "fuzz_volume_dicom", "dicom_3_slices"), "rb").read()[:-1]
 slices, cur, i = [], bytearray(), 0
 while i < len(seed):
     c = seed[i]

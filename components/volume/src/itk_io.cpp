@@ -328,7 +328,6 @@ void check_gzip_nifti_size(const std::string& path, std::uint64_t data_bytes) {
   unsigned char hdr[352];
   const int got = gzread(gz, hdr, sizeof hdr);
   if (got < 348) fail(path, "truncated or corrupt gzip stream (NIfTI header incomplete)");
-  check_raw_nifti_header(path, hdr);
   std::int32_t sizeof_hdr;
   std::memcpy(&sizeof_hdr, hdr, 4);
   float vox_offset;
@@ -434,7 +433,6 @@ void check_uncompressed_size(const std::string& path, VolumeFormat format,
     std::ifstream in(path, std::ios::binary);
     char hdr[112];
     if (!in.read(hdr, sizeof hdr)) fail(path, "truncated NIfTI header");
-    check_raw_nifti_header(path, reinterpret_cast<const unsigned char*>(hdr));
     std::int32_t sizeof_hdr;
     std::memcpy(&sizeof_hdr, hdr, 4);
     float vox_offset = 0.f;
