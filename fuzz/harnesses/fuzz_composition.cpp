@@ -17,19 +17,25 @@ using namespace lamina::core;
 namespace {
 using lamina::fuzz::documented;
 
-void read_parameters(const ComponentSpec& c) {
+// Each parameter read once, as one of the types components ask for (which one varies with the
+// key and its place, so every key meets every reader across inputs); a failed read throws, and
+// exceptions are slow under ASan, so reading each key seven ways made this harness 10x slower.
+void read_parameters(const ComponentSpec& c, std::uint8_t salt) {
   Parameters p(c.params, "component '" + c.name + "' (" + c.type + ")");
   if (!c.params.IsMap()) return;
+  std::size_t i = salt;
   for (const auto& kv : c.params) {
     if (!kv.first.IsScalar()) continue;
     const std::string name = kv.first.Scalar();
-    documented<ParameterError>([&] { (void)p.get_double(name, 0.0, -1e9, 1e9); });
-    documented<ParameterError>([&] { (void)p.get_int(name, 0, -1000000, 1000000); });
-    documented<ParameterError>([&] { (void)p.get_choice(name, "a", {"a", "b"}); });
-    documented<ParameterError>([&] { (void)p.get<std::string>(name, ""); });
-    documented<ParameterError>([&] { (void)p.get<bool>(name, false); });
-    documented<ParameterError>([&] { (void)p.get<std::vector<std::string>>(name, {}); });
-    documented<ParameterError>([&] { (void)p.get<std::vector<double>>(name, {}); });
+    switch ((name.size() + i++) % 7) {
+      case 0: documented<ParameterError>([&] { (void)p.get_double(name, 0.0, -1e9, 1e9); }); break;
+      case 1: documented<ParameterError>([&] { (void)p.get_int(name, 0, -1000000, 1000000); }); break;
+      case 2: documented<ParameterError>([&] { (void)p.get_choice(name, "a", {"a", "b"}); }); break;
+      case 3: documented<ParameterError>([&] { (void)p.get<std::string>(name, ""); }); break;
+      case 4: documented<ParameterError>([&] { (void)p.get<bool>(name, false); }); break;
+      case 5: documented<ParameterError>([&] { (void)p.get<std::vector<std::string>>(name, {}); }); break;
+      default: documented<ParameterError>([&] { (void)p.get<std::vector<double>>(name, {}); }); break;
+    }
   }
   (void)p.unread();
 }
@@ -38,17 +44,17 @@ void read_parameters(const ComponentSpec& c) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   FuzzedDataProvider in(data, size);
   // A few bytes for --only / --set, the rest is the file.
+  const auto salt = in.ConsumeIntegral<std::uint8_t>();  // from the end of the input
   const std::string only = in.ConsumeRandomLengthString(16);
   const std::string set = in.ConsumeRandomLengthString(48);
   const std::string text = in.ConsumeRemainingBytesAsString();
   try {
     CompositionSpec spec = parse_composition(text, "fuzz.yaml");
-    for (const auto& c : spec.components) read_parameters(c);
     try {
       apply_overrides(spec, {set});
-      for (const auto& c : spec.components) read_parameters(c);
     } catch (const CompositionError&) {
     }
+    for (const auto& c : spec.components) read_parameters(c, salt);
     try {
       select_components(spec, {only});
     } catch (const CompositionError&) {

@@ -97,6 +97,9 @@ case("mha_truncated.mha", mha()[:-20], "truncated file", "voxel data cut short")
 case("mha_nan_spacing.mha", mha(spacing="nan 0.6 0.7"), "corrupt MetaImage header", "ElementSpacing NaN")
 case("mha_huge_dimsize.mha", mha(dimsize="50000 50000 50000", compressed=True, data=b"x" * 50), "more than the limit", "1.25e14 voxels declared")
 case("mha_bad_element_type.mha", mha(etype="MET_NONSENSE"), "unsupported pixel type", "an element type MetaImage does not have")
+case("mha_overlong_key.mha", mha().replace(b"ElementType", b"X" * 300 + b" = 1\nElementType", 1), "a key of 300 characters",
+     "a 300-character key (MetaIO's strcpy into 255 bytes aborted)")
+case("mha_binary_header.mha", mha().replace(b"NDims = 3", b"NDims = 3\x00\xb6\xb6", 1), "non-text byte", "binary garbage inside the header")
 case("mha_zero_dimsize.mha", mha(dimsize="4 0 3"), "zero size along axis 1", "a zero size")
 
 # --- DICOM folders, from the seed's three slices

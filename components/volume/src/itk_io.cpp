@@ -266,6 +266,39 @@ void require_regular_file(const std::string& path) {
   if (size == 0) fail(path, "file is empty");
 }
 
+// MetaIO copies each header key into a fixed 255-byte buffer with strcpy (glibc's fortify check
+// then aborts the process; found by fuzz_volume_header). A MetaImage header is short ASCII
+// "Key = value" lines up to ElementDataFile: check that before ITK reads it.
+void check_metaimage_header_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.size() > 4096) fail(path, "MetaImage header line " + std::to_string(number) + " is " + std::to_string(line.size()) + " bytes long");
+    for (char c : line) {
+      const auto u = static_cast<unsigned char>(c);
+      if ((u < 0x20 && u != '\t') || u > 0x7e) {
+        fail(path, "MetaImage header line " + std::to_string(number) + " holds a non-text byte (corrupt header)");
+      }
+    }
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) {
+      if (line.find_first_not_of(" \t") == std::string::npos) continue;
+      fail(path, "MetaImage header line " + std::to_string(number) + " is not 'Key = value'");
+    }
+    const auto key_end = line.find_last_not_of(" \t", eq == 0 ? 0 : eq - 1);
+    const auto key_start = line.find_first_not_of(" \t");
+    const std::size_t key_len = (key_end == std::string::npos || eq == 0 || key_start >= eq) ? 0 : key_end - key_start + 1;
+    if (key_len == 0 || key_len > 64) {
+      fail(path, "MetaImage header line " + std::to_string(number) + ": a key of " + std::to_string(key_len) + " characters");
+    }
+    if (line.compare(key_start, 15, "ElementDataFile") == 0) return;  // the voxels follow
+    if (number > 1000) break;
+  }
+  if (in.eof()) return;  // a detached header (.mhd) ends with the file; MetaIO judges the rest
+  fail(path, "MetaImage header without an ElementDataFile line in its first 1000 lines");
+}
+
 // ITK's NIfTI reader replaces a zero or NaN pixdim and a negative dim without a word (the volume
 // then loads with made-up geometry), so check the raw header's dim and pixdim first.
 void check_raw_nifti_header(const std::string& path, const unsigned char* hdr) {
@@ -574,6 +607,7 @@ RawVolume load_file(const std::string& path, VolumeFormat format, const LoadOpti
   require_regular_file(path);
   itk::ImageIOBase::Pointer io = make_io(format);
   report_progress(options.progress, 0.0, "reading header");
+  if (format == VolumeFormat::kMetaImage) check_metaimage_header_text(path);
   if (format == VolumeFormat::kNifti || format == VolumeFormat::kNiftiGz) {
     // Before ITK reads it: a NaN in the orientation aborts inside ITK (found by fuzzing).
     unsigned char hdr[348];
