@@ -138,6 +138,8 @@ gtest_discover_tests(lamina_security_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEO
 
 # The malformed-volume corpus through `lamina info` (issue: robustness).
 add_executable(lamina_malformed_tests malformed/malformed_volumes_test.cpp)
+# A new case in cases.json re-links the test, so gtest_discover_tests lists it.
+set_property(SOURCE malformed/malformed_volumes_test.cpp APPEND PROPERTY OBJECT_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/malformed/cases.json)
 target_link_libraries(lamina_malformed_tests PRIVATE lamina_test_support nlohmann_json::nlohmann_json GTest::gtest_main lamina::warnings)
 target_compile_definitions(lamina_malformed_tests PRIVATE
   LAMINA_EXE="$<TARGET_FILE:lamina>"
