@@ -137,6 +137,8 @@ def bad_vr(s):
     return bytes(b)
 case("dicom_huge_trailing_element", dicom_folder(0, lambda s: s + struct.pack("<HHI", 0xfffc, 0xfffc, 1398079488) + b"\0" * 32),
      "(fffc,fffc)", "an element after the pixel data declaring 1.4 GB (GDCM allocated it)")
+case("dicom_bad_item_tag", dicom_folder(2, lambda s: s + struct.pack("<HHI", 0xfffe, 0xffff, 0x4d4d4d4d) + b"M" * 8),
+     "is no item or delimiter", "a tag (fffe,ffff) with a garbage length (GDCM allocated 1.3 GB from such a file)")
 case("dicom_invalid_vr", dicom_folder(0, bad_vr), "not a value representation", "a meta element with VR 'O/' (GDCM asserts on it)")
 case("dicom_no_dicom_files", {"README.txt": b"scan exported by hand\n" * 8}, "README.txt': corrupt or truncated DICOM element", "a folder without DICOM files")
 case("dicom_single_slice", {"slice0.dcm": slices[0]}, "single 2-D slice", "one slice only")

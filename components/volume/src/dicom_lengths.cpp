@@ -100,6 +100,16 @@ void check_dicom_element_lengths(const std::string& file) {
     if (group == 0xfffe) {  // item and delimiters: tag + 32-bit length, never a VR
       length = u32(h + 4, le);
       pos += 8;
+      // Only items and their two delimiters exist in group FFFE, and delimiters are empty
+      // (PS3.5 7.5); GDCM read a garbage length after anything else (found by fuzz_volume_dicom).
+      if (element != 0xe000 && element != 0xe00d && element != 0xe0dd) {
+        throw VolumeError("'" + file + "': corrupt DICOM data: tag " + tag_text(group, element) + " at byte " + std::to_string(at) +
+                          " is no item or delimiter");
+      }
+      if (element != 0xe000 && length != 0) {
+        throw VolumeError("'" + file + "': corrupt DICOM data: delimiter " + tag_text(group, element) + " at byte " + std::to_string(at) +
+                          " has length " + std::to_string(length) + " (must be 0)");
+      }
       if (element == 0xe0dd) in_encapsulated_pixels = false;
       if (element != 0xe000 || length == kUndefinedLength) continue;
       if (length > size - pos) {

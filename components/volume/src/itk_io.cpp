@@ -20,6 +20,7 @@
 #include <gdcmTrace.h>
 #include <zlib.h>
 
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -712,6 +713,26 @@ void probe_dicom_folder_in_child(const std::string& folder) {
   if (pid == 0) {
     ::close(fds[0]);
     for (int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) ::signal(sig, SIG_DFL);
+#if !defined(__SANITIZE_ADDRESS__) && !(defined(__has_feature) && __has_feature(address_sanitizer))
+    // A header that makes GDCM allocate gigabytes fails here, in the child, within 1 GiB more
+    // than the process already maps (ASan builds reserve terabytes of shadow: not there).
+    {
+      std::ifstream status("/proc/self/status");
+      std::string key;
+      unsigned long long vm_kb = 0;
+      while (status >> key) {
+        if (key == "VmSize:") {
+          status >> vm_kb;
+          break;
+        }
+      }
+      if (vm_kb > 0) {
+        const rlim_t limit = static_cast<rlim_t>(vm_kb) * 1024 + (rlim_t{1} << 30);
+        const struct rlimit rl = {limit, limit};
+        ::setrlimit(RLIMIT_AS, &rl);
+      }
+    }
+#endif
     std::error_code ec;
     for (const auto& entry : fs::directory_iterator(folder, ec)) {
       if (!entry.is_regular_file(ec)) continue;
