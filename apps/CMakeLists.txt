@@ -54,6 +54,7 @@ add_executable(lamina
   lamina/cmd_bench_ndi.cpp
   lamina/cmd_bench_stop.cpp
   lamina/cmd_bench_security.cpp
+  lamina/cmd_bench_console.cpp
   lamina/register_all.cpp)
 target_link_libraries(lamina PRIVATE lamina::core_dds lamina::imaging_dds lamina::probe lamina_operator_tool lamina_report_tool lamina_volume_sink lamina::volume_component
                       lamina::volume lamina::sampler lamina::sampler_component lamina::registration lamina::registration_component
@@ -61,7 +62,7 @@ target_link_libraries(lamina PRIVATE lamina::core_dds lamina::imaging_dds lamina
 target_link_libraries(lamina PRIVATE lamina::ur5_adapter_component lamina::ur5_sim lamina::ur5_adapter
                       nlohmann_json::nlohmann_json)
 target_link_libraries(lamina PRIVATE lamina::ndi_adapter_component lamina::ndi_sim)
-target_link_libraries(lamina PRIVATE lamina::safety_monitor_component)
+target_link_libraries(lamina PRIVATE lamina::safety_monitor_component lamina::console_component)
 target_link_libraries(lamina PRIVATE lamina::recorder lamina_report_from_recording)
 target_compile_definitions(lamina PRIVATE LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 set_target_properties(lamina PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -5,6 +5,7 @@
 #   lamina run apps/compositions/bench.yaml --set ur5.rt_port=... --set ur5.dashboard_port=... \
 #       --set registration.T_robot_tracker=[[...]]
 #   lamina operator box box.json ; lamina operator rearm ; lamina operator execute
+#   (or the same in the browser: the console prints "console: http://127.0.0.1:PORT/")
 # The same file split one component per process: `lamina run bench.yaml --only planner`, etc.
 # scripts/demo runs exactly this, with the geometry from scripts/lib/bench_scene.py.
 participant_profile: loopback
@@ -85,3 +86,10 @@ components:
       marker_timeout_ms: 400
       force_limit_n: 100
       floor_tolerance_mm: 0.03
+  - name: console
+    type: console
+    params:
+      # The surgeon's console (components/console): `lamina run` prints its URL. Loopback
+      # only unless `bind` says otherwise; port 0 picks a free port (--set console.port=8080).
+      bind: 127.0.0.1
+      port: 0

@@ -44,6 +44,7 @@ int main(int argc, char** argv) {
   lamina::app::add_bench_stop_command(app, action);
   lamina::app::add_bench_recorder_command(app, action);
   lamina::app::add_bench_security_command(app, action);
+  lamina::app::add_bench_console_command(app, action);
 
   try {
     app.parse(argc, argv);

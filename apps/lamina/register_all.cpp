@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 
+#include "lamina/console/console_component.hpp"
 #include "lamina/planner/planner_component.hpp"
 #include "lamina/registration/registration_component.hpp"
 #include "lamina/sampler/sampler_component.hpp"
@@ -28,6 +29,7 @@ void register_all_components(core::ComponentRegistry& registry) {
   ur5::register_components(registry);
   ndi::register_components(registry);
   safety_monitor::register_components(registry);
+  console::register_components(registry);
 }
 
 sigset_t block_stop_signals() {
