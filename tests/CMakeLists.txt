@@ -135,3 +135,18 @@ target_compile_definitions(lamina_security_tests PRIVATE
   LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 add_dependencies(lamina_security_tests lamina)
 gtest_discover_tests(lamina_security_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 LABELS security RUN_SERIAL TRUE)
+
+# The surgeon's console in a real browser (issue 14): Debian's chromium, headless, driven by
+# playwright-core (components/console/web, `npm ci` by scripts/setup) against volume, roi,
+# sampler and console from bench.yaml on loopback DDS; the screenshot is kept under
+# ${CMAKE_BINARY_DIR}/test-artefacts/console/.
+add_executable(lamina_console_browser_tests console/console_browser_test.cpp)
+target_include_directories(lamina_console_browser_tests PRIVATE dds)
+target_link_libraries(lamina_console_browser_tests PRIVATE lamina::core_dds lamina::imaging lamina::idl lamina_test_support
+                      nlohmann_json::nlohmann_json GTest::gtest_main Eigen3::Eigen lamina::warnings)
+target_compile_definitions(lamina_console_browser_tests PRIVATE
+  LAMINA_EXE="$<TARGET_FILE:lamina>"
+  LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}"
+  LAMINA_ARTEFACT_DIR="${CMAKE_BINARY_DIR}/test-artefacts")
+add_dependencies(lamina_console_browser_tests lamina)
+gtest_discover_tests(lamina_console_browser_tests TEST_PREFIX console. DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 LABELS "console;browser" RUN_SERIAL TRUE)

@@ -33,5 +33,5 @@ if(LAMINA_BUILD_TESTS)
     tests/slices_test.cpp)
   target_link_libraries(lamina_console_tests PRIVATE lamina::console Boost::headers GTest::gtest_main
                         nlohmann_json::nlohmann_json lamina::warnings)
-  gtest_discover_tests(lamina_console_tests PROPERTIES TIMEOUT 60 DISCOVERY_TIMEOUT 30)
+  gtest_discover_tests(lamina_console_tests TEST_PREFIX console. PROPERTIES TIMEOUT 60 DISCOVERY_TIMEOUT 30)
 endif()

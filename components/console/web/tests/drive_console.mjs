@@ -1,0 +1,133 @@
+// Drives the console page in Debian's chromium (headless, playwright-core, kept off the
+// network) the way a surgeon does: mouse drags on the box's TransformControls handle.
+//
+//   node drive_console.mjs check --url URL --screenshot PNG      the browser test's page side
+//   node drive_console.mjs bench --url URL --edits N              edit -> surface drawn, p50/p99
+//
+// Prints one JSON line (the result) on stdout; exit 0 when every check passed, 1 otherwise,
+// 2 for a bad command line. The DDS side of the checks (a BoundingBox and a StopCommand
+// arrived) is the caller's: tests/console/console_browser_test.cpp.
+import { chromium } from 'playwright-core';
+
+const args = process.argv.slice(2);
+const mode = args[0];
+const opt = (name, fallback) => {
+  const i = args.indexOf(`--${name}`);
+  return i >= 0 && i + 1 < args.length ? args[i + 1] : fallback;
+};
+const url = opt('url');
+if (!['check', 'bench'].includes(mode) || !url || !/^http:\/\/(127\.0\.0\.1|localhost|\[::1\]):\d+\/$/.test(url)) {
+  console.error('usage: drive_console.mjs check|bench --url http://127.0.0.1:PORT/ [--screenshot PNG] [--edits N]');
+  console.error('(the URL must be on loopback)');
+  process.exit(2);
+}
+const timeoutMs = Number(opt('timeout-s', '90')) * 1000;
+
+// Off the network: no proxy, every host name but loopback unresolvable, no background
+// services. --no-sandbox because tests run as root.
+const browser = await chromium.launch({
+  executablePath: opt('chromium', '/usr/bin/chromium'),
+  headless: true,
+  args: ['--no-sandbox', '--no-proxy-server', '--host-resolver-rules=MAP * ~NOTFOUND , EXCLUDE 127.0.0.1',
+    '--disable-background-networking', '--disable-component-update', '--no-first-run', '--disable-sync',
+    '--disable-default-apps', '--disable-extensions', '--metrics-recording-only', '--use-angle=swiftshader',
+    '--enable-unsafe-swiftshader'],
+});
+const result = { mode, ok: false, checks: {} };
+const fail = (why) => { throw new Error(why); };
+try {
+  const page = await browser.newPage({ viewport: { width: 1400, height: 900 } });
+  const pageErrors = [];
+  page.on('pageerror', (e) => pageErrors.push(String(e)));
+  page.on('console', (m) => { if (m.type() === 'error') pageErrors.push(m.text()); });
+  // Nothing but the console itself may be fetched.
+  const origin = new URL(url).origin;
+  await page.route('**/*', (route) => (route.request().url().startsWith(origin) ? route.continue() : route.abort()));
+  await page.goto(url);
+  const L = (expr, arg) => page.evaluate(expr, arg);
+  const waitFor = (fn, arg, what, ms = timeoutMs) =>
+    page.waitForFunction(fn, arg, { timeout: ms, polling: 50 }).catch(() => fail(`timed out waiting for ${what}`));
+
+  await waitFor(() => window.lamina && window.lamina.connected && window.lamina.boxReceived, null, 'the page to connect and show the box');
+  await waitFor(() => Object.values(window.lamina.slicesDrawn).every((n) => n > 0), null, 'the three slices');
+  result.checks.slices = await L(() => window.lamina.slicesDrawn);
+
+  // One drag of the box's centre handle (TransformControls, translate mode) by dx pixels;
+  // returns the edit's latency (ms) from the page once the surface of its revision is drawn.
+  const drag = async (dx) => {
+    const before = await L(() => ({ pos: window.lamina.boxPosition(), lat: window.lamina.latencies.length, v: window.lamina.surfaceVersion }));
+    // Find a spot on the X arrow that the gizmo itself reports as hovered.
+    let h = null;
+    for (const f of [1.0, 0.8, 1.3, 0.6, 1.6]) {
+      const p = await L((k) => window.lamina.handleOnScreen('X', k), f);
+      if (!p) fail('the box has no X handle on the screen');
+      await page.mouse.move(p.x, p.y);
+      if ((await L(() => window.lamina.hoveredAxis())) === 'X') { h = p; break; }
+    }
+    if (!h) fail('no point of the X arrow hovers it');
+    await page.mouse.down();
+    await page.mouse.move(h.x + h.dir.x * dx / 2, h.y + h.dir.y * dx / 2, { steps: 2 });
+    await page.mouse.move(h.x + h.dir.x * dx, h.y + h.dir.y * dx, { steps: 2 });
+    await page.mouse.up();
+    const after = await L(() => window.lamina.boxPosition());
+    const moved = Math.hypot(after[0] - before.pos[0], after[1] - before.pos[1], after[2] - before.pos[2]);
+    if (!(moved > 0.2)) fail(`the drag did not move the box (moved ${moved} mm)`);
+    // The drag's last edit is the one with the highest edit id; wait until its surface is drawn.
+    await waitFor((n) => window.lamina.edits.size === 0 && window.lamina.latencies.length > n, before.lat,
+      'the surface of the edited box');
+    const last = await L(() => {
+      const l = window.lamina;
+      const e = l.latencies.reduce((a, b) => (b.edit_id > a.edit_id ? b : a));
+      return { ...e, surfaceVersion: l.surfaceVersion, surfaceRevision: l.surfaceRevision, triangles: l.surfaceTriangles };
+    });
+    return { moved_mm: moved, surface_version_before: before.v, ...last };
+  };
+
+  if (mode === 'check') {
+    // Bad input gets a clear error back and the page stays connected.
+    const errorsBefore = await L(() => window.lamina.errors.length);
+    await L(() => window.lamina.sendRaw('{"type":"box","edit_id":1,"box_id":"x","bounds_mm":[5,-5,0,1,0,1],"T_image_box":[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1]}'));
+    await L(() => window.lamina.sendRaw('this is not json'));
+    await waitFor((n) => window.lamina.errors.length >= n + 2, errorsBefore, 'the errors for two bad messages', 10000);
+    result.checks.bad_input_errors = await L((n) => window.lamina.errors.slice(n), errorsBefore);
+    if (!result.checks.bad_input_errors.some((e) => e.startsWith('box:'))) fail(`no box error: ${result.checks.bad_input_errors}`);
+
+    const d = await drag(60);
+    result.checks.drag = d;
+    if (d.surfaceVersion <= d.surface_version_before) fail('the surface was not re-rendered');
+    if (d.surfaceRevision < d.revision) fail(`surface of revision ${d.surfaceRevision} drawn, edit was ${d.revision}`);
+    if (!(d.triangles > 100)) fail(`surface has ${d.triangles} triangles`);
+    result.checks.box_revision = d.revision;
+    const shot = opt('screenshot');
+    if (shot) {
+      await page.screenshot({ path: shot });
+      result.checks.screenshot = shot;
+    }
+    await page.click('#stop');
+    await waitFor(() => window.lamina.stopAcks.length > 0, null, 'the stop acknowledgement', 10000);
+    const ack = await L(() => window.lamina.stopAcks[0]);
+    result.checks.stop_ack = ack;
+    if (!ack.sent) fail('the console could not write the StopCommand');
+    if (!(await L(() => window.lamina.connected))) fail('the page lost its connection');
+  } else {
+    const edits = Number(opt('edits', '30'));
+    const samples = [];
+    for (let i = 0; i < edits; ++i) {
+      const d = await drag(i % 2 === 0 ? 40 : -40);
+      samples.push(d.ms);
+    }
+    samples.sort((a, b) => a - b);
+    const q = (p) => samples[Math.min(samples.length - 1, Math.ceil(p * samples.length) - 1)];
+    result.edits = edits;
+    result.latency_ms = { p50: q(0.5), p99: q(0.99), min: samples[0], max: samples[samples.length - 1] };
+    result.samples_ms = samples;
+  }
+  if (pageErrors.length) result.page_errors = pageErrors;
+  result.ok = true;
+} catch (e) {
+  result.error = String(e.message || e);
+} finally {
+  await browser.close();
+}
+console.log(JSON.stringify(result));
+process.exit(result.ok ? 0 : 1);
