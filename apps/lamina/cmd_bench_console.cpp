@@ -43,6 +43,7 @@ struct ConsoleBenchOptions {
   std::string node = "/usr/bin/node";
   std::string chromium = "/usr/bin/chromium";
   double phantom_spacing_mm = 0.3;
+  bool no_antialias = false;
 };
 
 // Publishes boxes and waits for the mesh of each revision.
@@ -151,7 +152,9 @@ int bench_console(const ConsoleBenchOptions& o) {
   std::fflush(stdout);
 
   const std::string log = (dir / "drive.log").string();
-  core::ChildProcess driver({o.node, script, "bench", "--url", url, "--edits", std::to_string(o.edits), "--chromium", o.chromium}, log);
+  std::vector<std::string> argv = {o.node, script, "bench", "--url", url, "--edits", std::to_string(o.edits), "--chromium", o.chromium};
+  if (o.no_antialias) argv.insert(argv.end(), {"--antialias", "0"});
+  core::ChildProcess driver(argv, log);
   const auto rc = driver.wait(std::chrono::minutes(10));
   host.stop_all();
   nlohmann::json r;
@@ -169,8 +172,14 @@ int bench_console(const ConsoleBenchOptions& o) {
     return 1;
   }
   const double p50 = r["latency_ms"]["p50"].get<double>(), p99 = r["latency_ms"]["p99"].get<double>();
-  std::printf("  browser:  p50 %.1f ms  p99 %.1f ms  (min %.1f, max %.1f)\n", p50, p99, r["latency_ms"]["min"].get<double>(),
-              r["latency_ms"]["max"].get<double>());
+  std::printf("  browser:  p50 %.1f ms  p99 %.1f ms  (min %.1f, max %.1f; antialias %s, renderer.render() p50 %.1f ms)\n", p50, p99,
+              r["latency_ms"]["min"].get<double>(), r["latency_ms"]["max"].get<double>(), o.no_antialias ? "off" : "on",
+              r.value("render_call_p50_ms", std::nan("")));
+  if (r.contains("parts_p50_ms")) {
+    const auto& pp = r["parts_p50_ms"];
+    std::printf("            p50 parts: edit -> console ack %.1f ms, edit -> mesh in the page %.1f ms, mesh -> drawn %.1f ms\n",
+                pp.value("to_ack", std::nan("")), pp.value("to_mesh", std::nan("")), pp.value("mesh_to_drawn", std::nan("")));
+  }
   std::printf("  ratio browser / baseline: p50 %.2f  p99 %.2f\n", p50 / quantile(baseline, 0.5), p99 / quantile(baseline, 0.99));
   std::error_code ec;
   std::filesystem::remove_all(dir, ec);
@@ -188,6 +197,7 @@ void add_bench_console_command(CLI::App& app, Action& action) {
   cmd->add_option("--node", o->node, "node executable");
   cmd->add_option("--chromium", o->chromium, "chromium executable");
   cmd->add_option("--phantom-spacing", o->phantom_spacing_mm, "phantom voxel size in mm (default 0.3)")->check(CLI::Range(0.1, 2.0));
+  cmd->add_flag("--no-antialias", o->no_antialias, "the page without MSAA (?antialias=0), for a software GPU");
   cmd->callback([&action, o] { action = [o] { return bench_console(*o); }; });
 }
 

@@ -312,7 +312,13 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 void WebServer::Impl::accept() {
   acceptor.async_accept([self = shared_from_this()](beast::error_code ec, tcp::socket socket) {
     if (self->stopped) return;
-    if (!ec) std::make_shared<HttpSession>(std::move(socket), self)->run();
+    if (!ec) {
+      // Small messages (acks, telemetry) right after one another: Nagle plus the browser's
+      // delayed ACK would hold each for ~40 ms.
+      beast::error_code ignored;
+      socket.set_option(tcp::no_delay(true), ignored);
+      std::make_shared<HttpSession>(std::move(socket), self)->run();
+    }
     self->accept();
   });
 }

@@ -31,6 +31,7 @@ const state = {
   stopAcks: [],
   commandAcks: [],
   volume: null,
+  renderMs: [],          // renderer.render() call times, the last 200
 };
 window.lamina = state;
 
@@ -38,7 +39,9 @@ const $ = (id) => document.getElementById(id);
 
 // ---- scene ----------------------------------------------------------------------------------
 const container = $('view3d');
-const renderer = new THREE.WebGLRenderer({ antialias: true });
+// ?antialias=0 for a slow software GPU (headless tests, VMs): MSAA costs most of a frame there.
+const query = new URLSearchParams(location.search);
+const renderer = new THREE.WebGLRenderer({ antialias: query.get('antialias') !== '0' });
 renderer.setPixelRatio(window.devicePixelRatio);
 container.appendChild(renderer.domElement);
 const scene = new THREE.Scene();
@@ -104,8 +107,11 @@ function requestRender(callback) {
   renderQueued = true;
   requestAnimationFrame(() => {
     renderQueued = false;
+    const start = performance.now();
     renderer.render(scene, camera);
     const now = performance.now();
+    state.renderMs.push(now - start);
+    if (state.renderMs.length > 200) state.renderMs.shift();
     for (const cb of afterDraw.splice(0)) cb(now);
   });
 }
@@ -203,6 +209,7 @@ let dragging = false;
 let editId = 0;
 let lastEditSent = 0;
 let firstBox = true;
+let slicesAfterSurface = false;
 
 function onBox(m) {
   state.boxReceived = true;
@@ -264,7 +271,7 @@ transform.addEventListener('dragging-changed', (e) => {
   orbit.enabled = !e.value;
   if (!e.value) {
     sendEdit();  // the drag's end always publishes
-    if ($('follow-box').checked) requestSlicesAtBox();
+    slicesAfterSurface = $('follow-box').checked;  // the surface first, then the slices
   }
 });
 transform.addEventListener('objectChange', () => {
@@ -274,9 +281,12 @@ transform.addEventListener('objectChange', () => {
 
 function onBoxAck(m) {
   const e = state.edits.get(m.edit_id);
-  if (e) e.revision = m.revision;
+  if (e) { e.revision = m.revision; e.acked = performance.now(); }
   state.boxRevision = Math.max(state.boxRevision, m.revision);
-  if (m.readers === 0) showError('box published, but no roi or sampler is listening');
+  if (m.readers === 0) {
+    showError('box published, but no roi or sampler is listening');
+    if (slicesAfterSurface) { slicesAfterSurface = false; requestSlicesAtBox(); }
+  }
 }
 
 function setMode(mode) {
@@ -327,6 +337,8 @@ window.lamina.hoveredAxis = () => transform.axis;
 
 // ---- surface, points, path --------------------------------------------------------------------
 function onMesh(h, a) {
+  const arrived = performance.now();
+  for (const e of state.edits.values()) if (e.revision !== null && e.revision <= h.box_revision && e.arrived === undefined) e.arrived = arrived;
   const g = new THREE.BufferGeometry();
   g.setAttribute('position', new THREE.BufferAttribute(a.vertices, 3));
   g.setIndex(new THREE.BufferAttribute(a.triangles, 1));
@@ -343,7 +355,12 @@ function onMesh(h, a) {
       if (e.done || e.revision === null || e.revision > revision) continue;
       e.done = true;
       const ms = now - e.t0;
-      state.latencies.push({ edit_id: id, revision: e.revision, ms, superseded: e.revision < revision });
+      state.latencies.push({ edit_id: id, revision: e.revision, ms, superseded: e.revision < revision,
+        to_ack_ms: e.acked - e.t0, to_mesh_ms: e.arrived - e.t0, mesh_to_drawn_ms: now - e.arrived });
+      if (e.revision === revision && slicesAfterSurface && state.edits.size === 1) {
+        slicesAfterSurface = false;
+        requestSlicesAtBox();
+      }
       if (e.revision === revision) $('latency').textContent = `box edit -> surface drawn: ${ms.toFixed(0)} ms (${state.surfaceTriangles} triangles, roi ${h.compute_ms.toFixed(0)} ms)`;
       state.edits.delete(id);
     }

@@ -2,7 +2,8 @@
 // network) the way a surgeon does: mouse drags on the box's TransformControls handle.
 //
 //   node drive_console.mjs check --url URL --screenshot PNG      the browser test's page side
-//   node drive_console.mjs bench --url URL --edits N              edit -> surface drawn, p50/p99
+//   node drive_console.mjs bench --url URL --edits N [--warmup 1] [--antialias 0]
+//                                                                 edit -> surface drawn, p50/p99
 //
 // Prints one JSON line (the result) on stdout; exit 0 when every check passed, 1 otherwise,
 // 2 for a bad command line. The DDS side of the checks (a BoundingBox and a StopCommand
@@ -43,7 +44,7 @@ try {
   // Nothing but the console itself may be fetched.
   const origin = new URL(url).origin;
   await page.route('**/*', (route) => (route.request().url().startsWith(origin) ? route.continue() : route.abort()));
-  await page.goto(url);
+  await page.goto(url + (opt('antialias') === '0' ? '?antialias=0' : ''));
   const L = (expr, arg) => page.evaluate(expr, arg);
   const waitFor = (fn, arg, what, ms = timeoutMs) =>
     page.waitForFunction(fn, arg, { timeout: ms, polling: 50 }).catch(() => fail(`timed out waiting for ${what}`));
@@ -111,16 +112,25 @@ try {
     if (!(await L(() => window.lamina.connected))) fail('the page lost its connection');
   } else {
     const edits = Number(opt('edits', '30'));
+    // Not counted: the first surface compiles the shaders (the baseline skips its first too).
+    for (let i = 0, n = Number(opt('warmup', '1')); i < n; ++i) await drag(i % 2 === 0 ? -40 : 40);
     const samples = [];
+    const parts = [];
     for (let i = 0; i < edits; ++i) {
       const d = await drag(i % 2 === 0 ? 40 : -40);
       samples.push(d.ms);
+      parts.push(d);
     }
     samples.sort((a, b) => a - b);
     const q = (p) => samples[Math.min(samples.length - 1, Math.ceil(p * samples.length) - 1)];
     result.edits = edits;
     result.latency_ms = { p50: q(0.5), p99: q(0.99), min: samples[0], max: samples[samples.length - 1] };
     result.samples_ms = samples;
+    // Where the time goes (p50 of each part): to the console's acknowledgement, to the mesh's
+    // arrival in the page, and from arrival to the frame in which it is drawn.
+    const med = (k) => { const v = parts.map((p) => p[k]).sort((a, b) => a - b); return v[Math.floor((v.length - 1) / 2)]; };
+    result.render_call_p50_ms = await L(() => { const v = [...window.lamina.renderMs].sort((a, b) => a - b); return v[Math.floor((v.length - 1) / 2)]; });
+    result.parts_p50_ms = { to_ack: med('to_ack_ms'), to_mesh: med('to_mesh_ms'), mesh_to_drawn: med('mesh_to_drawn_ms') };
   }
   if (pageErrors.length) result.page_errors = pageErrors;
   result.ok = true;
