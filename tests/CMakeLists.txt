@@ -140,8 +140,8 @@ gtest_discover_tests(lamina_security_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEO
 # playwright-core (components/console/web, `npm ci` by scripts/setup) against volume, roi,
 # sampler and console from bench.yaml on loopback DDS; the screenshot is kept under
 # ${CMAKE_BINARY_DIR}/test-artefacts/console/.
-add_executable(lamina_console_browser_tests console/console_browser_test.cpp)
-target_include_directories(lamina_console_browser_tests PRIVATE dds)
+add_executable(lamina_console_browser_tests console/console_browser_test.cpp e2e/bench_deploy.cpp)
+target_include_directories(lamina_console_browser_tests PRIVATE dds e2e)
 target_link_libraries(lamina_console_browser_tests PRIVATE lamina::core_dds lamina::imaging lamina::idl lamina_test_support
                       nlohmann_json::nlohmann_json GTest::gtest_main Eigen3::Eigen lamina::warnings)
 target_compile_definitions(lamina_console_browser_tests PRIVATE

@@ -9,10 +9,12 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <thread>
 
 #include <nlohmann/json.hpp>
 
+#include "bench_deploy.hpp"
 #include "imagingPubSubTypes.h"
 #include "lamina/core/host.hpp"
 #include "lamina/imaging/bounding_box.hpp"
@@ -148,6 +150,48 @@ TEST(ConsoleBrowser, DragTheBoxSeeTheSurfacePressStop) {
   bench.terminate();
   EXPECT_TRUE(bench.wait(20s).has_value());
   host.stop_all();
+}
+
+// The whole bench grinding on the simulators (tests/e2e/bench_deploy, composed): while the arm
+// runs, the page shows the verified plan, the registration, the live tool, the armed monitors,
+// the surface and the points; its STOP button then stops the arm (the run ends "stopped").
+TEST(ConsoleBrowser, DuringARunShowsPlanRobotAndMonitorsAndStopStopsTheArm) {
+  const std::string dir = std::string(LAMINA_ARTEFACT_DIR) + "/console_live";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const BenchScene scene = make_bench_scene(dir);
+  BenchDeployment dep;
+  dep.tag = "live";
+  // This test is about the console; the monitors' rules have their own tests (tests/safety,
+  // tests/faults). With chromium rendering in software on the same two cores, the simulator's
+  // force steps come coarser and the force-rate rule (R3) stopped one run before the page had
+  // loaded; its limit is raised here so that the stop under test is the console's.
+  dep.sets = {"monitor.force_rate_limit_n_s=100000", "monitor_backup.force_rate_limit_n_s=100000"};
+  std::optional<int> driver_rc;
+  std::string driver_log;
+  dep.during_motion = [&] {
+    std::string url;
+    for (int i = 0; i < 100 && url.empty(); ++i) {
+      const std::string log = read_file(dir + "/live/bench.log");
+      const auto at = log.find("console: http://");
+      if (at != std::string::npos) url = log.substr(at + 9, log.find('\n', at) - at - 9);
+      if (url.empty()) std::this_thread::sleep_for(50ms);
+    }
+    ASSERT_FALSE(url.empty()) << "the bench did not print the console's URL";
+    ChildProcess driver({"/usr/bin/node", std::string(LAMINA_SOURCE_DIR) + "/components/console/web/tests/drive_console.mjs", "live",
+                         "--url", url, "--screenshot", dir + "/console-live.png", "--timeout-s", "60"},
+                        dir + "/driver.log");
+    driver_rc = driver.wait(120s);
+    driver_log = driver.log();
+  };
+  const BenchOutcome out = run_bench(scene, dep);
+  std::cout << "page side: " << driver_log << "\n";
+  ASSERT_EQ(driver_rc, 0) << driver_log;
+  EXPECT_EQ(out.state, "stopped") << "the console's STOP did not stop the run";
+  EXPECT_NE(out.execute_rc, 0);
+  EXPECT_LT(out.final_tcp_speed_m_s, 1e-3) << "the arm still moves after STOP";
+  EXPECT_TRUE(std::filesystem::exists(dir + "/console-live.png"));
+  std::cout << "screenshots: " << dir << "/console-live.png, " << dir << "/console-live-stopped.png\n";
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 
 #include <Eigen/Dense>
@@ -197,8 +198,9 @@ class ConsoleComponent : public core::Component {
     server_->send_text(id, json{{"type", "hello"}, {"component", name()}, {"client", id}, {"slices", slices_},
                                 {"three", true}}
                                .dump());
-    if (volume_json_) server_->send_text(id, volume_json_->dump());
+    // The box before the volume: the page then opens the slices through the box's centre.
     if (box_) server_->send_text(id, box_json(*box_, box_revision_shown_, box_volume_id_, box_source_).dump());
+    if (volume_json_) server_->send_text(id, volume_json_->dump());
     for (const auto* f : {&mesh_frame_, &pairs_frame_, &path_frame_}) {
       if (*f) server_->send_binary(id, *f);
     }
@@ -227,6 +229,8 @@ class ConsoleComponent : public core::Component {
       server_->send_text(id, error_message("box revision " + std::to_string(revision) + " could not be written", "box"));
       return;
     }
+    own_revisions_.insert(revision);
+    if (own_revisions_.size() > 1024) own_revisions_.erase(own_revisions_.begin());
     box_ = edit.box;
     box_revision_shown_ = revision;
     box_source_ = name();
@@ -312,7 +316,9 @@ class ConsoleComponent : public core::Component {
   void on_box(const lamina::BoundingBox& sample) {
     const std::string source = sample.header().source().to_string();
     box_revision_ = std::max(box_revision_, sample.revision());
-    if (source == name()) return;  // our own edit, already shown
+    // Our own edit comes back through our reader: already shown. (The source alone does not
+    // tell: `lamina operator` writes as its operator id, "console" by default.)
+    if (source == name() && own_revisions_.count(sample.revision())) return;
     imaging::BoundingBox b = imaging::box_from_idl(sample);
     try {
       b.validate();
@@ -537,6 +543,7 @@ class ConsoleComponent : public core::Component {
   std::uint32_t box_revision_shown_ = 0;  // revision of box_
   std::string box_volume_id_;
   std::string box_source_;
+  std::set<std::uint32_t> own_revisions_;  // revisions this console wrote
 
   WebServer::Payload mesh_frame_, pairs_frame_, path_frame_;
   std::optional<json> path_summary_, registration_json_, motion_json_, robot_json_;

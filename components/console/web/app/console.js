@@ -346,6 +346,15 @@ function onMesh(h, a) {
   if (surface) { scene.remove(surface); surface.geometry.dispose(); }
   surface = new THREE.Mesh(g, surfaceMaterial);
   scene.add(surface);
+  if (firstBox && !boxObject.visible) {
+    // A console started after the box was sent sees the (latched) surface but not the box:
+    // look at the surface.
+    g.computeBoundingSphere();
+    firstBox = false;
+    orbit.target.copy(g.boundingSphere.center);
+    camera.position.copy(g.boundingSphere.center).addScaledVector(new THREE.Vector3(0.35, -1, 0.55).normalize(), g.boundingSphere.radius * 4 + 12);
+    orbit.update();
+  }
   const revision = h.box_revision;
   requestRender((now) => {
     state.surfaceVersion++;

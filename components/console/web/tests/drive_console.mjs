@@ -2,6 +2,8 @@
 // network) the way a surgeon does: mouse drags on the box's TransformControls handle.
 //
 //   node drive_console.mjs check --url URL --screenshot PNG      the browser test's page side
+//   node drive_console.mjs live --url URL --screenshot PNG    during a grinding run: plan, registration,
+//                                                                 live tool, monitors shown; then STOP
 //   node drive_console.mjs bench --url URL --edits N [--warmup 1] [--antialias 0]
 //                                                                 edit -> surface drawn, p50/p99
 //
@@ -17,7 +19,7 @@ const opt = (name, fallback) => {
   return i >= 0 && i + 1 < args.length ? args[i + 1] : fallback;
 };
 const url = opt('url');
-if (!['check', 'bench'].includes(mode) || !url || !/^http:\/\/(127\.0\.0\.1|localhost|\[::1\]):\d+\/$/.test(url)) {
+if (!['check', 'bench', 'live'].includes(mode) || !url || !/^http:\/\/(127\.0\.0\.1|localhost|\[::1\]):\d+\/$/.test(url)) {
   console.error('usage: drive_console.mjs check|bench --url http://127.0.0.1:PORT/ [--screenshot PNG] [--edits N]');
   console.error('(the URL must be on loopback)');
   process.exit(2);
@@ -49,6 +51,35 @@ try {
   const waitFor = (fn, arg, what, ms = timeoutMs) =>
     page.waitForFunction(fn, arg, { timeout: ms, polling: 50 }).catch(() => fail(`timed out waiting for ${what}`));
 
+  if (mode === 'live') {
+    // The arm is grinding: everything the surgeon watches must be on the page.
+    await waitFor(() => {
+      const l = window.lamina;
+      return l && l.connected && l.pathVersion > 0 && l.plan && l.plan.verified && l.registration && l.registration.valid &&
+        l.robot && l.robot.program_running && l.robot.tip_image_mm && l.robot.current_waypoint > 0 &&
+        l.monitors && Object.values(l.monitors).length >= 2 && Object.values(l.monitors).every((m) => m.armed) &&
+        l.surfaceVersion > 0 && l.pairsVersion > 0;
+    }, null, 'plan, registration, live tool, armed monitors, surface and points').catch(async (e) => {
+      const seen = await L(() => ({ path: window.lamina.pathVersion, plan: window.lamina.plan, registration: window.lamina.registration,
+        robot: window.lamina.robot, motion: window.lamina.motion, monitors: window.lamina.monitors, surface: window.lamina.surfaceVersion,
+        pairs: window.lamina.pairsVersion }));
+      throw new Error(`${e.message}; the page had ${JSON.stringify(seen)}`);
+    });
+    result.checks.live = await L(() => ({ plan: window.lamina.plan, registration: window.lamina.registration,
+      robot: window.lamina.robot, monitors: Object.keys(window.lamina.monitors) }));
+    const shot = opt('screenshot');
+    if (shot) await page.screenshot({ path: shot });
+    await page.click('#stop');
+    // The console hears its own stop back on lamina/safety/stop, and the arm stops.
+    await waitFor(() => window.lamina.events.some((e) => e.kind === 'stop' && e.channel === 'operator'), null, 'the operator stop on DDS', 10000);
+    await waitFor(() => window.lamina.motion && window.lamina.motion.state === 'stopped', null, 'the motion to be stopped', 20000);
+    result.checks.motion = await L(() => window.lamina.motion);
+    if (shot) await page.screenshot({ path: shot.replace(/\.png$/, '-stopped.png') });
+    result.ok = true;
+    await browser.close();
+    console.log(JSON.stringify(result));
+    process.exit(0);
+  }
   await waitFor(() => window.lamina && window.lamina.connected && window.lamina.boxReceived, null, 'the page to connect and show the box');
   await waitFor(() => Object.values(window.lamina.slicesDrawn).every((n) => n > 0), null, 'the three slices');
   result.checks.slices = await L(() => window.lamina.slicesDrawn);
