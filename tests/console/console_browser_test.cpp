@@ -122,6 +122,26 @@ TEST(ConsoleBrowser, DragTheBoxSeeTheSurfacePressStop) {
       EXPECT_NEAR(edit->bounds_mm()[2 * a + 1] - edit->bounds_mm()[2 * a], side_file, 1e-3) << "a move keeps the size, axis " << a;
     }
   }
+  // The resize: the console's box at that revision is longer or shorter in x, as the page said.
+  const auto resized = page["checks"]["resize_revision"].get<std::uint32_t>();
+  ASSERT_TRUE(boxes->wait_until(
+      [&] {
+        for (const auto& b : boxes->samples)
+          if (b.header().source().to_string() == "console" && b.revision() == resized) return true;
+        return false;
+      },
+      10s));
+  {
+    std::lock_guard<std::mutex> lock(boxes->mutex());
+    for (const auto& b : boxes->samples) {
+      if (b.header().source().to_string() != "console" || b.revision() != resized) continue;
+      const double x_side = b.bounds_mm()[1] - b.bounds_mm()[0];
+      const double page_x = page["checks"]["resize"]["after"][0].get<double>();
+      EXPECT_NEAR(x_side, page_x, 1e-3) << "the published x side is the page's";
+      const double file_x = (file_box.bounds_mm[1] - file_box.bounds_mm[0]) * file_box.T_image_box.block<3, 1>(0, 0).norm();
+      EXPECT_GT(std::abs(x_side - file_x), 0.2) << "the resize did not change x";
+    }
+  }
   // The roi answered that revision (the page drew it; this is the DDS side of the same mesh).
   EXPECT_TRUE(meshes->wait_until(
       [&] {

@@ -313,6 +313,7 @@ window.lamina.boxCentreOnScreen = () => {
   return { x: r.left + (p.x + 1) / 2 * r.width, y: r.top + (1 - p.y) / 2 * r.height };
 };
 window.lamina.boxPosition = () => boxObject.position.toArray();
+window.lamina.boxSize = () => boxObject.scale.toArray().map(Math.abs);
 // A point on a handle of the gizmo (the picker mesh named `axis` in the current mode, e.g. the
 // X arrow), scaled by `s` from the box centre to the picker's centre, and the screen direction
 // of that axis: where a mouse drag must start and which way it moves the box.

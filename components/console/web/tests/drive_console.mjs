@@ -86,8 +86,10 @@ try {
 
   // One drag of the box's centre handle (TransformControls, translate mode) by dx pixels;
   // returns the edit's latency (ms) from the page once the surface of its revision is drawn.
-  const drag = async (dx) => {
-    const before = await L(() => ({ pos: window.lamina.boxPosition(), lat: window.lamina.latencies.length, v: window.lamina.surfaceVersion }));
+  const drag = async (dx, what = 'position') => {
+    const probe = what === 'size' ? () => window.lamina.boxSize() : () => window.lamina.boxPosition();
+    const before = await L(({ p }) => ({ pos: (p === 'size' ? window.lamina.boxSize() : window.lamina.boxPosition()),
+      lat: window.lamina.latencies.length, v: window.lamina.surfaceVersion }), { p: what });
     // Find a spot on the X arrow that the gizmo itself reports as hovered.
     let h = null;
     for (const f of [1.0, 0.8, 1.3, 0.6, 1.6]) {
@@ -101,9 +103,9 @@ try {
     await page.mouse.move(h.x + h.dir.x * dx / 2, h.y + h.dir.y * dx / 2, { steps: 2 });
     await page.mouse.move(h.x + h.dir.x * dx, h.y + h.dir.y * dx, { steps: 2 });
     await page.mouse.up();
-    const after = await L(() => window.lamina.boxPosition());
+    const after = await L(probe);
     const moved = Math.hypot(after[0] - before.pos[0], after[1] - before.pos[1], after[2] - before.pos[2]);
-    if (!(moved > 0.2)) fail(`the drag did not move the box (moved ${moved} mm)`);
+    if (!(moved > 0.2)) fail(`the drag did not change the box's ${what} (by ${moved} mm)`);
     // The drag's last edit is the one with the highest edit id; wait until its surface is drawn.
     await waitFor((n) => window.lamina.edits.size === 0 && window.lamina.latencies.length > n, before.lat,
       'the surface of the edited box');
@@ -130,6 +132,15 @@ try {
     if (d.surfaceRevision < d.revision) fail(`surface of revision ${d.surfaceRevision} drawn, edit was ${d.revision}`);
     if (!(d.triangles > 100)) fail(`surface has ${d.triangles} triangles`);
     result.checks.box_revision = d.revision;
+    // Resize: the scale handles (TransformControls in scale mode), the X one dragged outwards.
+    await page.click('#mode-scale');
+    const sizeBefore = await L(() => window.lamina.boxSize());
+    const r = await drag(50, 'size');
+    const sizeAfter = await L(() => window.lamina.boxSize());
+    result.checks.resize = { before: sizeBefore, after: sizeAfter, revision: r.revision, surfaceRevision: r.surfaceRevision };
+    if (!(Math.abs(sizeAfter[0] - sizeBefore[0]) > 0.2)) fail(`the scale drag did not resize x (${sizeBefore} -> ${sizeAfter})`);
+    if (r.surfaceRevision < r.revision) fail('the surface of the resized box was not drawn');
+    result.checks.resize_revision = r.revision;
     const shot = opt('screenshot');
     if (shot) {
       await page.screenshot({ path: shot });
