@@ -171,7 +171,8 @@ class ConsoleComponent : public core::Component {
     try {
       server_ = std::make_unique<WebServer>(o, std::move(h));
     } catch (const std::exception& e) {
-      params().fail("port", e.what());
+      const std::string why = e.what();
+      params().fail(why.find("bad bind address") != std::string::npos ? "bind" : "port", why);
     }
   }
 
