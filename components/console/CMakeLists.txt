@@ -35,3 +35,14 @@ if(LAMINA_BUILD_TESTS)
                         nlohmann_json::nlohmann_json lamina::warnings)
   gtest_discover_tests(lamina_console_tests TEST_PREFIX console. PROPERTIES TIMEOUT 60 DISCOVERY_TIMEOUT 30)
 endif()
+
+if(LAMINA_BUILD_TESTS)
+  # The glue over real Fast DDS on loopback and a real WebSocket client on 127.0.0.1.
+  add_executable(lamina_console_component_tests tests/console_component_test.cpp)
+  target_include_directories(lamina_console_component_tests PRIVATE ${LAMINA_SOURCE_DIR}/tests/dds)
+  target_link_libraries(lamina_console_component_tests PRIVATE lamina::console_component lamina::console lamina::core_dds
+                        lamina::idl lamina_test_support Boost::headers GTest::gtest_main nlohmann_json::nlohmann_json
+                        lamina::warnings)
+  gtest_discover_tests(lamina_console_component_tests TEST_PREFIX console. PROPERTIES TIMEOUT 120 LABELS dds
+                       DISCOVERY_TIMEOUT 30)
+endif()

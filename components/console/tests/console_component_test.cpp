@@ -1,0 +1,258 @@
+// The console component's glue over real Fast DDS on loopback (its own domain) and a real
+// WebSocket client (Boost.Beast) on 127.0.0.1: a box edit becomes a BoundingBox, a stop a
+// StopCommand, bad messages an error and nothing on DDS; a SurfaceMesh reaches the browser as
+// a binary frame with the same arrays; the robot's TCP is sent in the image frame through the
+// registration's T_robot_image.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstring>
+#include <deque>
+#include <functional>
+#include <mutex>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/websocket.hpp>
+#include <nlohmann/json.hpp>
+
+#include "imagingPubSubTypes.h"
+#include "lamina/console/console_component.hpp"
+#include "lamina/console/messages.hpp"
+#include "lamina/core/host.hpp"
+#include "process.hpp"
+#include "registrationPubSubTypes.h"
+#include "robotPubSubTypes.h"
+#include "safetyPubSubTypes.h"
+#include "test_components.hpp"
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace websocket = beast::websocket;
+using tcp = asio::ip::tcp;
+using namespace std::chrono_literals;
+using nlohmann::json;
+
+namespace lamina::console {
+namespace {
+
+// Writes what the console reads.
+class World : public core::Component {
+ public:
+  explicit World(core::ComponentContext ctx) : Component(std::move(ctx)) {
+    mesh = &declare_output<lamina::SurfaceMeshPubSubType>("lamina/roi/mesh", "latched");
+    registration = &declare_output<lamina::RegistrationPubSubType>("lamina/registration/result", "latched");
+    core::QosOverrides telemetry;
+    telemetry.deadline = std::chrono::milliseconds(24);
+    robot = &declare_output<lamina::RobotStatePubSubType>("lamina/robot/state", "telemetry", telemetry);
+  }
+  core::Output<lamina::SurfaceMesh>* mesh = nullptr;
+  core::Output<lamina::Registration>* registration = nullptr;
+  core::Output<lamina::RobotState>* robot = nullptr;
+};
+
+// A WebSocket client whose own thread reads every message into a queue.
+class Browser {
+ public:
+  explicit Browser(const std::string& url) : ws_(ioc_) {
+    const auto port = static_cast<std::uint16_t>(std::stoi(url.substr(url.rfind(':') + 1)));
+    ws_.next_layer().connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
+    ws_.handshake("127.0.0.1", "/ws");
+    reader_ = std::thread([this] {
+      for (;;) {
+        beast::flat_buffer buf;
+        beast::error_code ec;
+        ws_.read(buf, ec);
+        std::lock_guard<std::mutex> lock(m_);
+        if (ec) {
+          closed_ = true;
+          cv_.notify_all();
+          return;
+        }
+        queue_.emplace_back(!ws_.got_text(), beast::buffers_to_string(buf.data()));
+        cv_.notify_all();
+      }
+    });
+  }
+  ~Browser() {
+    beast::error_code ec;
+    ws_.next_layer().shutdown(tcp::socket::shutdown_both, ec);
+    ws_.next_layer().close(ec);
+    reader_.join();
+  }
+  void send(const std::string& text) {
+    std::lock_guard<std::mutex> lock(write_m_);
+    ws_.write(asio::buffer(text));
+  }
+  // Takes messages until pred accepts one (binary?, data); `tick` runs every 100 ms meanwhile.
+  bool read_until(const std::function<bool(bool, const std::string&)>& pred, std::chrono::seconds timeout,
+                  const std::function<void()>& tick = {}) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    std::unique_lock<std::mutex> lock(m_);
+    while (std::chrono::steady_clock::now() < deadline) {
+      while (!queue_.empty()) {
+        auto [binary, data] = std::move(queue_.front());
+        queue_.pop_front();
+        lock.unlock();
+        const bool done = pred(binary, data);
+        lock.lock();
+        if (done) return true;
+      }
+      if (closed_) return false;
+      if (tick) {
+        lock.unlock();
+        tick();
+        lock.lock();
+      }
+      cv_.wait_for(lock, 100ms);
+    }
+    return false;
+  }
+
+ private:
+  asio::io_context ioc_;
+  websocket::stream<tcp::socket> ws_;
+  std::thread reader_;
+  std::mutex m_, write_m_;
+  std::condition_variable cv_;
+  std::deque<std::pair<bool, std::string>> queue_;
+  bool closed_ = false;
+};
+
+class ConsoleComponentTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = testing::temp_dir("console-component");
+    std::filesystem::create_directories(dir_ + "/web/app");
+    std::ofstream(dir_ + "/web/app/index.html") << "<html></html>";
+    register_components(registry_);
+    registry_.add<World>("world", "");
+    registry_.add<testing::Collector<lamina::BoundingBoxPubSubType>>("box_collector", "");
+    registry_.add<testing::Collector<lamina::StopCommandPubSubType>>("stop_collector", "");
+    core::HostOptions ho;
+    ho.domain_id = testing::test_domain("console-component");
+    ho.participant_name = "console_component_test";
+    ho.heartbeats = false;
+    host_ = std::make_unique<core::Host>(ho);
+    world_ = dynamic_cast<World*>(&host_->add(registry_, {"world", "world", YAML::Node(YAML::NodeType::Map)}));
+    boxes_ = dynamic_cast<testing::Collector<lamina::BoundingBoxPubSubType>*>(
+        &host_->add(registry_, {"boxes", "box_collector", YAML::Load("{topic: lamina/roi/box, profile: command}")}));
+    stops_ = dynamic_cast<testing::Collector<lamina::StopCommandPubSubType>*>(
+        &host_->add(registry_, {"stops", "stop_collector", YAML::Load("{topic: lamina/safety/stop, profile: safety}")}));
+    host_->add(registry_, {"console", "console",
+                           YAML::Load("{web_root: '" + dir_ + "/web', url_file: '" + dir_ + "/url', slices: false, telemetry_hz: 50}")});
+    host_->configure_all();
+    host_->start_all();
+    std::ifstream(dir_ + "/url") >> url_;
+    ASSERT_EQ(url_.rfind("http://127.0.0.1:", 0), 0u) << url_;
+    ASSERT_TRUE(boxes_->wait_until([&] { return boxes_->matched_writers >= 1; }, 10s));
+    ASSERT_TRUE(stops_->wait_until([&] { return stops_->matched_writers >= 1; }, 10s));
+  }
+  void TearDown() override { host_->stop_all(); }
+
+  std::string dir_, url_;
+  core::ComponentRegistry registry_;
+  std::unique_ptr<core::Host> host_;
+  World* world_ = nullptr;
+  testing::Collector<lamina::BoundingBoxPubSubType>* boxes_ = nullptr;
+  testing::Collector<lamina::StopCommandPubSubType>* stops_ = nullptr;
+};
+
+TEST_F(ConsoleComponentTest, BoxEditBecomesABoundingBoxAndBadInputOnlyAnError) {
+  Browser b(url_);
+  b.send(R"({"type":"box","edit_id":3,"box_id":"b","bounds_mm":[-1,1,-2,2,-3,3],"T_image_box":[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1]})");
+  b.send(R"({"type":"box","edit_id":4,"box_id":"b","bounds_mm":[1,-1,-2,2,-3,3],"T_image_box":[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1]})");
+  b.send("{{{");
+  std::uint32_t revision = 0;
+  int errors = 0;
+  ASSERT_TRUE(b.read_until(
+      [&](bool binary, const std::string& d) {
+        if (binary) return false;
+        const auto j = json::parse(d);
+        if (j["type"] == "box_ack" && j["edit_id"] == 3) revision = j["revision"].get<std::uint32_t>();
+        if (j["type"] == "error") ++errors;
+        return revision > 0 && errors == 2;
+      },
+      10s));
+  ASSERT_TRUE(boxes_->wait_until([&] { return !boxes_->samples.empty(); }, 10s));
+  std::this_thread::sleep_for(300ms);  // a wrongly published bad box would be here by now
+  std::lock_guard<std::mutex> lock(boxes_->mutex());
+  ASSERT_EQ(boxes_->samples.size(), 1u) << "only the valid edit is published";
+  EXPECT_EQ(boxes_->samples[0].revision(), revision);
+  EXPECT_EQ(boxes_->samples[0].box_id().to_string(), "b");
+  EXPECT_DOUBLE_EQ(boxes_->samples[0].bounds_mm()[5], 3.0);
+}
+
+TEST_F(ConsoleComponentTest, StopBecomesAStopCommandOnTheOperatorChannel) {
+  Browser b(url_);
+  b.send(R"({"type":"stop"})");
+  ASSERT_TRUE(stops_->wait_until([&] { return !stops_->samples.empty(); }, 10s));
+  std::lock_guard<std::mutex> lock(stops_->mutex());
+  EXPECT_EQ(stops_->samples[0].channel().to_string(), "operator");
+  EXPECT_EQ(stops_->samples[0].kind(), lamina::STOP_MOTION);
+}
+
+TEST_F(ConsoleComponentTest, MeshArrivesAsABinaryFrameWithTheSameArrays) {
+  Browser b(url_);
+  lamina::SurfaceMesh m;
+  m.box_id("b");
+  m.box_revision(7);
+  m.vertices_mm({0.f, 1.f, 2.f, 3.f, 4.f, 5.f, 6.f, 7.f, 8.5f});
+  m.triangles({0, 1, 2});
+  ASSERT_TRUE(world_->mesh->publish(m));
+  DecodedFrame f;
+  ASSERT_TRUE(b.read_until(
+      [&](bool binary, const std::string& d) {
+        if (!binary) return false;
+        f = decode_frame(d);
+        return f.header["kind"] == "mesh";
+      },
+      10s));
+  EXPECT_EQ(f.header["box_revision"], 7);
+  ASSERT_EQ(f.arrays.size(), 2u);
+  std::vector<float> v(9);
+  std::memcpy(v.data(), f.arrays[0].bytes.data(), 36);
+  EXPECT_EQ(v[8], 8.5f);
+  EXPECT_EQ(f.arrays[1].count, 3u);
+}
+
+TEST_F(ConsoleComponentTest, RobotTipIsSentInTheImageFrame) {
+  Browser b(url_);
+  // T_robot_image: image -> robot is a translation by (100, -50, 20) mm and 90 degrees about z.
+  lamina::Registration r;
+  r.valid(true);
+  const double T[16] = {0, -1, 0, 100, 1, 0, 0, -50, 0, 0, 1, 20, 0, 0, 0, 1};
+  for (int i = 0; i < 16; ++i) r.T_robot_image().m()[static_cast<std::size_t>(i)] = T[i];
+  r.predicted_tre_mm(0.5);
+  ASSERT_TRUE(world_->registration->publish(r));
+  ASSERT_TRUE(b.read_until([&](bool binary, const std::string& d) { return !binary && json::parse(d)["type"] == "registration"; }, 10s));
+  // A point p_image = (10, 20, 30) is at T * p = (100 - 20, -50 + 10, 20 + 30) = (80, -40, 50) mm in R.
+  json robot;
+  ASSERT_TRUE(b.read_until(
+      [&](bool binary, const std::string& d) {
+        if (binary) return false;
+        const auto j = json::parse(d);
+        if (j["type"] == "robot" && j.contains("tip_image_mm")) robot = j;
+        return !robot.is_null();
+      },
+      10s, [&] {
+        lamina::RobotState s;
+        s.tcp_position_m()[0] = 0.080;
+        s.tcp_position_m()[1] = -0.040;
+        s.tcp_position_m()[2] = 0.050;
+        s.tcp_force_n()[2] = 3.0;
+        s.connected(true);
+        world_->robot->publish(s);
+      }));
+  EXPECT_NEAR(robot["tip_image_mm"][0].get<double>(), 10.0, 1e-6);
+  EXPECT_NEAR(robot["tip_image_mm"][1].get<double>(), 20.0, 1e-6);
+  EXPECT_NEAR(robot["tip_image_mm"][2].get<double>(), 30.0, 1e-6);
+  EXPECT_NEAR(robot["force_n"].get<double>(), 3.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace lamina::console
