@@ -252,6 +252,15 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         reply_error(http::status::not_found, "no WebSocket at " + target + "\n", req.version(), false);
         return;
       }
+      // Another site open in the surgeon's browser may try ws://127.0.0.1:PORT too (cross-site
+      // WebSocket hijacking): a browser always names the page's origin, which must be this
+      // server's own. Clients that are not browsers send no Origin.
+      const auto origin = req.find(http::field::origin);
+      if (origin != req.end() && std::string(origin->value()) != "http://" + std::string(req[http::field::host])) {
+        reply_error(http::status::forbidden, "WebSocket from another origin (" + std::string(origin->value()) + ") refused\n",
+                    req.version(), false);
+        return;
+      }
       stream_.expires_never();
       const auto id = server_->next_id++;
       std::make_shared<WsSession>(stream_.release_socket(), server_, id)->run(std::move(req));

@@ -234,6 +234,23 @@ TEST_F(WebServerTest, OversizedMessageClosesOnlyThatClient) {
   server_->stop();
 }
 
+TEST_F(WebServerTest, RefusesAWebSocketFromAnotherOrigin) {
+  start();
+  asio::io_context ioc;
+  const std::string self = "127.0.0.1:" + std::to_string(server_->port());
+  auto with_origin = [&](const std::string& origin) {
+    websocket::stream<tcp::socket> ws(ioc);
+    ws.next_layer().connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), server_->port()));
+    ws.set_option(websocket::stream_base::decorator([origin](websocket::request_type& req) { req.set(http::field::origin, origin); }));
+    beast::error_code ec;
+    ws.handshake(self, "/ws", ec);
+    return !ec;
+  };
+  EXPECT_FALSE(with_origin("http://evil.example"));
+  EXPECT_FALSE(with_origin("http://127.0.0.1:1"));
+  EXPECT_TRUE(with_origin("http://" + self));  // the console's own page
+}
+
 TEST_F(WebServerTest, UpgradeOnlyOnTheWebSocketPath) {
   start();
   asio::io_context ioc;
