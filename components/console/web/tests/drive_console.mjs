@@ -40,9 +40,10 @@ const result = { mode, ok: false, checks: {} };
 const fail = (why) => { throw new Error(why); };
 try {
   const page = await browser.newPage({ viewport: { width: 1400, height: 900 } });
-  const pageErrors = [];
+  const pageErrors = [];    // uncaught exceptions in the page: a defect, the run fails
+  const consoleErrors = [];  // console.error lines (e.g. a refused reconnect): reported only
   page.on('pageerror', (e) => pageErrors.push(String(e)));
-  page.on('console', (m) => { if (m.type() === 'error') pageErrors.push(m.text()); });
+  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
   // Nothing but the console itself may be fetched.
   const origin = new URL(url).origin;
   await page.route('**/*', (route) => (route.request().url().startsWith(origin) ? route.continue() : route.abort()));
@@ -75,6 +76,7 @@ try {
     await waitFor(() => window.lamina.motion && window.lamina.motion.state === 'stopped', null, 'the motion to be stopped', 20000);
     result.checks.motion = await L(() => window.lamina.motion);
     if (shot) await page.screenshot({ path: shot.replace(/\.png$/, '-stopped.png') });
+    if (pageErrors.length) fail(`uncaught errors in the page: ${pageErrors.join(' | ')}`);
     result.ok = true;
     await browser.close();
     console.log(JSON.stringify(result));
@@ -174,7 +176,8 @@ try {
     result.render_call_p50_ms = await L(() => { const v = [...window.lamina.renderMs].sort((a, b) => a - b); return v[Math.floor((v.length - 1) / 2)]; });
     result.parts_p50_ms = { to_ack: med('to_ack_ms'), to_mesh: med('to_mesh_ms'), mesh_to_drawn: med('mesh_to_drawn_ms') };
   }
-  if (pageErrors.length) result.page_errors = pageErrors;
+  if (consoleErrors.length) result.console_errors = consoleErrors;
+  if (pageErrors.length) fail(`uncaught errors in the page: ${pageErrors.join(' | ')}`);
   result.ok = true;
 } catch (e) {
   result.error = String(e.message || e);
