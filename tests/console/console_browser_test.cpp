@@ -6,7 +6,9 @@
 // with a surface, and that the StopCommand arrived. The screenshot stays under the build dir.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -142,6 +144,29 @@ TEST(ConsoleBrowser, DragTheBoxSeeTheSurfacePressStop) {
       EXPECT_GT(std::abs(x_side - file_x), 0.2) << "the resize did not change x";
     }
   }
+  // The rotation: the console's box at that revision is turned against the file's, and rigid.
+  const auto rotated = page["checks"]["rotate_revision"].get<std::uint32_t>();
+  ASSERT_TRUE(boxes->wait_until(
+      [&] {
+        for (const auto& b : boxes->samples)
+          if (b.header().source().to_string() == "console" && b.revision() == rotated) return true;
+        return false;
+      },
+      10s));
+  {
+    std::lock_guard<std::mutex> lock(boxes->mutex());
+    for (const auto& b : boxes->samples) {
+      if (b.header().source().to_string() != "console" || b.revision() != rotated) continue;
+      Eigen::Matrix3d R_edit, R_file;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) R_edit(r, c) = b.T_image_box().m()[static_cast<std::size_t>(4 * r + c)];
+      R_file = file_box.T_image_box.topLeftCorner<3, 3>();
+      R_file.colwise().normalize();
+      EXPECT_LT((R_edit.transpose() * R_edit - Eigen::Matrix3d::Identity()).norm(), 1e-6) << "the published box is rigid";
+      const double cos_angle = std::clamp(((R_file.transpose() * R_edit).trace() - 1.0) / 2.0, -1.0, 1.0);
+      EXPECT_GT(std::acos(cos_angle) * 180.0 / M_PI, 2.0) << "the rotate drag did not turn the published box";
+    }
+  }
   // The roi answered that revision (the page drew it; this is the DDS side of the same mesh).
   EXPECT_TRUE(meshes->wait_until(
       [&] {
@@ -186,7 +211,10 @@ TEST(ConsoleBrowser, DuringARunShowsPlanRobotAndMonitorsAndStopStopsTheArm) {
   // tests/faults). With chromium rendering in software on the same two cores, the simulator's
   // force steps come coarser and the force-rate rule (R3) stopped one run before the page had
   // loaded; its limit is raised here so that the stop under test is the console's.
-  dep.sets = {"monitor.force_rate_limit_n_s=100000", "monitor_backup.force_rate_limit_n_s=100000"};
+  dep.sets = {"monitor.force_rate_limit_n_s=100000", "monitor_backup.force_rate_limit_n_s=100000",
+              // 0.5 mm layers (bench.yaml's own) instead of the e2e runs' 1 mm: a run long enough
+              // for chromium to start and load the page on a loaded machine before the plan ends.
+              "planner.layer_mm=0.5"};
   std::optional<int> driver_rc;
   std::string driver_log;
   dep.during_motion = [&] {
@@ -211,7 +239,7 @@ TEST(ConsoleBrowser, DuringARunShowsPlanRobotAndMonitorsAndStopStopsTheArm) {
   EXPECT_NE(out.execute_rc, 0);
   EXPECT_LT(out.final_tcp_speed_m_s, 1e-3) << "the arm still moves after STOP";
   EXPECT_TRUE(std::filesystem::exists(dir + "/console-live.png"));
-  std::cout << "screenshots: " << dir << "/console-live.png, " << dir << "/console-live-stopped.png\n";
+  std::cout << "screenshot: " << dir << "/console-live.png\n";
 }
 
 }  // namespace

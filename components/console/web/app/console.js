@@ -314,6 +314,7 @@ window.lamina.boxCentreOnScreen = () => {
 };
 window.lamina.boxPosition = () => boxObject.position.toArray();
 window.lamina.boxSize = () => boxObject.scale.toArray().map(Math.abs);
+window.lamina.boxQuaternion = () => boxObject.quaternion.toArray();
 // A point on a handle of the gizmo (the picker mesh named `axis` in the current mode, e.g. the
 // X arrow), scaled by `s` from the box centre to the picker's centre, and the screen direction
 // of that axis: where a mouse drag must start and which way it moves the box.
@@ -323,8 +324,25 @@ window.lamina.handleOnScreen = (axis, s = 1) => {
   if (group) picker = group.children.find((o) => o.name === axis) || null;
   if (!picker) return null;
   gizmo.updateMatrixWorld(true);
-  const centre = new THREE.Box3().setFromObject(picker).getCenter(new THREE.Vector3());
-  const point = boxObject.position.clone().lerp(centre, s);
+  let centre = new THREE.Box3().setFromObject(picker).getCenter(new THREE.Vector3());
+  let point = boxObject.position.clone().lerp(centre, s);
+  if (transform.mode === 'rotate') {
+    // The rotate pickers are rings (radius 0.5 in gizmo units) around the box's local axes:
+    // take the ring's point nearest the camera, and the ring's tangent there as the direction.
+    const axisWorld = new THREE.Vector3(axis === 'X' ? 1 : 0, axis === 'Y' ? 1 : 0, axis === 'Z' ? 1 : 0).applyQuaternion(boxObject.quaternion);
+    const toCamera = camera.position.clone().sub(boxObject.position).projectOnPlane(axisWorld).normalize();
+    const radius = 0.5 * picker.getWorldScale(new THREE.Vector3()).x * s;
+    point = boxObject.position.clone().addScaledVector(toCamera, radius);
+    centre = point.clone().addScaledVector(axisWorld.clone().cross(toCamera), radius);  // along the tangent
+    const toScreen = (v) => {
+      const p = v.clone().project(camera);
+      const r = renderer.domElement.getBoundingClientRect();
+      return { x: r.left + (p.x + 1) / 2 * r.width, y: r.top + (1 - p.y) / 2 * r.height };
+    };
+    const a = toScreen(point), b = toScreen(centre);
+    const len = Math.hypot(b.x - a.x, b.y - a.y) || 1;
+    return { x: a.x, y: a.y, dir: { x: (b.x - a.x) / len, y: (b.y - a.y) / len } };
+  }
   const toScreen = (v) => {
     const p = v.clone().project(camera);
     const r = renderer.domElement.getBoundingClientRect();

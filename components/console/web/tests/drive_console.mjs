@@ -68,14 +68,15 @@ try {
     });
     result.checks.live = await L(() => ({ plan: window.lamina.plan, registration: window.lamina.registration,
       robot: window.lamina.robot, monitors: Object.keys(window.lamina.monitors) }));
-    const shot = opt('screenshot');
-    if (shot) await page.screenshot({ path: shot });
+    // STOP at once (the run is short), then the pictures: the page still shows the plan, the
+    // tool where it stopped, the monitors and the events.
     await page.click('#stop');
+    const shot = opt('screenshot');
     // The console hears its own stop back on lamina/safety/stop, and the arm stops.
     await waitFor(() => window.lamina.events.some((e) => e.kind === 'stop' && e.channel === 'operator'), null, 'the operator stop on DDS', 10000);
     await waitFor(() => window.lamina.motion && window.lamina.motion.state === 'stopped', null, 'the motion to be stopped', 20000);
     result.checks.motion = await L(() => window.lamina.motion);
-    if (shot) await page.screenshot({ path: shot.replace(/\.png$/, '-stopped.png') });
+    if (shot) await page.screenshot({ path: shot });
     if (pageErrors.length) fail(`uncaught errors in the page: ${pageErrors.join(' | ')}`);
     result.ok = true;
     await browser.close();
@@ -89,8 +90,10 @@ try {
   // One drag of the box's centre handle (TransformControls, translate mode) by dx pixels;
   // returns the edit's latency (ms) from the page once the surface of its revision is drawn.
   const drag = async (dx, what = 'position') => {
-    const probe = what === 'size' ? () => window.lamina.boxSize() : () => window.lamina.boxPosition();
-    const before = await L(({ p }) => ({ pos: (p === 'size' ? window.lamina.boxSize() : window.lamina.boxPosition()),
+    const probe = what === 'size' ? () => window.lamina.boxSize()
+      : what === 'rotation' ? () => window.lamina.boxQuaternion() : () => window.lamina.boxPosition();
+    const before = await L(({ p }) => ({
+      pos: p === 'size' ? window.lamina.boxSize() : p === 'rotation' ? window.lamina.boxQuaternion() : window.lamina.boxPosition(),
       lat: window.lamina.latencies.length, v: window.lamina.surfaceVersion }), { p: what });
     // Find a spot on the X arrow that the gizmo itself reports as hovered.
     let h = null;
@@ -106,7 +109,10 @@ try {
     await page.mouse.move(h.x + h.dir.x * dx, h.y + h.dir.y * dx, { steps: 2 });
     await page.mouse.up();
     const after = await L(probe);
-    const moved = Math.hypot(after[0] - before.pos[0], after[1] - before.pos[1], after[2] - before.pos[2]);
+    // mm for a position or a size; for a rotation, the angle between the quaternions in degrees.
+    const moved = what === 'rotation'
+      ? 2 * Math.acos(Math.min(1, Math.abs(after.reduce((acc, v, i) => acc + v * before.pos[i], 0)))) * 180 / Math.PI
+      : Math.hypot(after[0] - before.pos[0], after[1] - before.pos[1], after[2] - before.pos[2]);
     if (!(moved > 0.2)) fail(`the drag did not change the box's ${what} (by ${moved} mm)`);
     // The drag's last edit is the one with the highest edit id; wait until its surface is drawn.
     await waitFor((n) => window.lamina.edits.size === 0 && window.lamina.latencies.length > n, before.lat,
@@ -143,6 +149,14 @@ try {
     if (!(Math.abs(sizeAfter[0] - sizeBefore[0]) > 0.2)) fail(`the scale drag did not resize x (${sizeBefore} -> ${sizeAfter})`);
     if (r.surfaceRevision < r.revision) fail('the surface of the resized box was not drawn');
     result.checks.resize_revision = r.revision;
+    // Rotate: the ring around the box's X axis, dragged along its tangent.
+    await page.click('#mode-rotate');
+    const t = await drag(60, 'rotation');
+    result.checks.rotate = { degrees: t.moved_mm, revision: t.revision, surfaceRevision: t.surfaceRevision,
+      quaternion: await L(() => window.lamina.boxQuaternion()) };
+    if (!(t.moved_mm > 2)) fail(`the rotate drag turned the box by ${t.moved_mm} degrees only`);
+    if (t.surfaceRevision < t.revision) fail('the surface of the rotated box was not drawn');
+    result.checks.rotate_revision = t.revision;
     const shot = opt('screenshot');
     if (shot) {
       await page.screenshot({ path: shot });
