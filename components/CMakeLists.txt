@@ -11,6 +11,7 @@ add_subdirectory(ur5_adapter)
 add_subdirectory(ndi_adapter)
 add_subdirectory(safety_monitor)
 add_subdirectory(recorder)
+add_subdirectory(console)
 
 # Every algorithm unit test (no DDS, no child processes): label `unit`. The sanitizer build
 # (scripts/sanitize) builds exactly these.
