@@ -169,6 +169,16 @@ void seed_boxes(const fs::path& repo) {
   if (fs::exists(example)) seed("fuzz_box_json", "tptbox_l3", read(example));
 }
 
+void seed_console() {
+  // The messages the console's page sends (components/console/web).
+  seed("fuzz_console_message", "box",
+       R"({"type":"box","edit_id":7,"box_id":"L4-left","bounds_mm":[-10,10,-4,4,-6,6],"T_image_box":[1,0,0,10,0,1,0,20,0,0,1,30,0,0,0,1]})");
+  seed("fuzz_console_message", "slice", R"({"type":"slice","axis":"coronal","index":12})");
+  seed("fuzz_console_message", "stop", R"({"type":"stop"})");
+  seed("fuzz_console_message", "rearm", R"({"type":"rearm"})");
+  seed("fuzz_console_message", "execute", R"({"type":"execute","plan_hash":"xxh3_128:00112233445566778899aabbccddeeff"})");
+}
+
 void seed_plans() {
   planner::Plan p;
   p.plan_hash = "xxh3_128:00112233445566778899aabbccddeeff";
@@ -231,6 +241,7 @@ int main(int argc, char** argv) {
     seed_composition(repo);
     seed_boxes(repo);
     seed_plans();
+    seed_console();
     seed_volumes();
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";

@@ -38,7 +38,10 @@ void write(const fs::path& p, const std::string& bytes) {
 
 void write_gz(const fs::path& p, const std::string& bytes) {
   gzFile gz = gzopen(p.c_str(), "wb1");
-  if (gz == nullptr) std::abort();
+  if (gz == nullptr) {
+    std::perror(p.c_str());
+    std::abort();  // the harness's own folder is gone: not a finding
+  }
   if (!bytes.empty()) gzwrite(gz, bytes.data(), static_cast<unsigned>(bytes.size()));
   gzclose(gz);
 }
@@ -47,6 +50,7 @@ void write_gz(const fs::path& p, const std::string& bytes) {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;
   const fs::path& dir = work_dir();
+  fs::create_directories(dir);  // again each time: a clean-up of /dev/shm must not break the run
   std::string path;
 #ifdef LAMINA_FUZZ_DICOM
   FuzzedDataProvider in(data, size);

@@ -75,6 +75,11 @@ CompositionSpec parse_unchecked(const std::string& yaml_text, const std::string&
     c.name = item["name"] ? item["name"].as<std::string>() : c.type;
     c.params = item["params"] ? YAML::Clone(item["params"]) : YAML::Node(YAML::NodeType::Map);
     if (!c.params.IsMap()) throw CompositionError(where(source, item["params"]) + ": 'params' must be a mapping");
+    // Parameter names are plain words; a list or mapping as a key (`? [a]: 1`) broke
+    // Parameters::unread (found by fuzz_composition).
+    for (const auto& kv : c.params) {
+      if (!kv.first.IsScalar()) throw CompositionError(where(source, kv.first) + ": a parameter name must be a plain word");
+    }
     if (!names.insert(c.name).second) {
       throw CompositionError(where(source, item) + ": duplicate component name '" + c.name + "'");
     }

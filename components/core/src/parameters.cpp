@@ -54,7 +54,7 @@ std::string Parameters::get_choice(const std::string& name, const std::string& f
 std::vector<std::string> Parameters::unread() const {
   std::vector<std::string> out;
   for (const auto& kv : node_) {
-    const auto key = kv.first.as<std::string>();
+    const auto key = kv.first.IsScalar() ? kv.first.Scalar() : YAML::Dump(kv.first);  // compositions refuse non-scalar names
     if (!read_.count(key)) out.push_back(key);
   }
   return out;

@@ -68,7 +68,8 @@ TEST(Composition, ErrorsSayWhereAndWhat) {
 // parse_composition (not a CompositionError, no line).
 TEST(Composition, AValueOfTheWrongKindIsACompositionErrorWithItsLine) {
   for (const char* text : {"components:\n  - type: [a, b]\n", "components:\n  - {type: t, name: {x: 1}}\n",
-                           "? [a]\n: 1\ncomponents:\n  - type: t\n", "components:\n  - {[k]: 1, type: t}\n"}) {
+                           "? [a]\n: 1\ncomponents:\n  - type: t\n", "components:\n  - {[k]: 1, type: t}\n",
+                           "components:\n  - type: t\n    params: {? [a, b] : 1}\n"}) {
     try {
       lamina::core::parse_composition(text, "c.yaml");
       ADD_FAILURE() << "accepted: " << text;
