@@ -2,7 +2,7 @@
 // WebSocket client (Boost.Beast) on 127.0.0.1: a box edit becomes a BoundingBox, a stop a
 // StopCommand, bad messages an error and nothing on DDS; a SurfaceMesh reaches the browser as
 // a binary frame with the same arrays; the robot's TCP is sent in the image frame through the
-// registration's T_robot_image.
+// registration's T_robot_image; execute goes out only for the latest verified plan.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -24,6 +24,7 @@
 #include "lamina/console/console_component.hpp"
 #include "lamina/console/messages.hpp"
 #include "lamina/core/host.hpp"
+#include "planningPubSubTypes.h"
 #include "process.hpp"
 #include "registrationPubSubTypes.h"
 #include "robotPubSubTypes.h"
@@ -49,10 +50,12 @@ class World : public core::Component {
     core::QosOverrides telemetry;
     telemetry.deadline = std::chrono::milliseconds(24);
     robot = &declare_output<lamina::RobotStatePubSubType>("lamina/robot/state", "telemetry", telemetry);
+    path = &declare_output<lamina::GrindingPathPubSubType>("lamina/planner/path", "latched");
   }
   core::Output<lamina::SurfaceMesh>* mesh = nullptr;
   core::Output<lamina::Registration>* registration = nullptr;
   core::Output<lamina::RobotState>* robot = nullptr;
+  core::Output<lamina::GrindingPath>* path = nullptr;
 };
 
 // A WebSocket client whose own thread reads every message into a queue.
@@ -133,6 +136,7 @@ class ConsoleComponentTest : public ::testing::Test {
     registry_.add<World>("world", "");
     registry_.add<testing::Collector<lamina::BoundingBoxPubSubType>>("box_collector", "");
     registry_.add<testing::Collector<lamina::StopCommandPubSubType>>("stop_collector", "");
+    registry_.add<testing::Collector<lamina::OperatorCommandPubSubType>>("command_collector", "");
     core::HostOptions ho;
     ho.domain_id = testing::test_domain("console-component");
     ho.participant_name = "console_component_test";
@@ -143,6 +147,8 @@ class ConsoleComponentTest : public ::testing::Test {
         &host_->add(registry_, {"boxes", "box_collector", YAML::Load("{topic: lamina/roi/box, profile: command}")}));
     stops_ = dynamic_cast<testing::Collector<lamina::StopCommandPubSubType>*>(
         &host_->add(registry_, {"stops", "stop_collector", YAML::Load("{topic: lamina/safety/stop, profile: safety}")}));
+    commands_ = dynamic_cast<testing::Collector<lamina::OperatorCommandPubSubType>*>(
+        &host_->add(registry_, {"commands", "command_collector", YAML::Load("{topic: lamina/operator/command, profile: command}")}));
     host_->add(registry_, {"console", "console",
                            YAML::Load("{web_root: '" + dir_ + "/web', url_file: '" + dir_ + "/url', slices: false, telemetry_hz: 50}")});
     host_->configure_all();
@@ -151,6 +157,7 @@ class ConsoleComponentTest : public ::testing::Test {
     ASSERT_EQ(url_.rfind("http://127.0.0.1:", 0), 0u) << url_;
     ASSERT_TRUE(boxes_->wait_until([&] { return boxes_->matched_writers >= 1; }, 10s));
     ASSERT_TRUE(stops_->wait_until([&] { return stops_->matched_writers >= 1; }, 10s));
+    ASSERT_TRUE(commands_->wait_until([&] { return commands_->matched_writers >= 1; }, 10s));
   }
   void TearDown() override { host_->stop_all(); }
 
@@ -160,6 +167,7 @@ class ConsoleComponentTest : public ::testing::Test {
   World* world_ = nullptr;
   testing::Collector<lamina::BoundingBoxPubSubType>* boxes_ = nullptr;
   testing::Collector<lamina::StopCommandPubSubType>* stops_ = nullptr;
+  testing::Collector<lamina::OperatorCommandPubSubType>* commands_ = nullptr;
 };
 
 TEST_F(ConsoleComponentTest, BoxEditBecomesABoundingBoxAndBadInputOnlyAnError) {
@@ -194,6 +202,59 @@ TEST_F(ConsoleComponentTest, StopBecomesAStopCommandOnTheOperatorChannel) {
   std::lock_guard<std::mutex> lock(stops_->mutex());
   EXPECT_EQ(stops_->samples[0].channel().to_string(), "operator");
   EXPECT_EQ(stops_->samples[0].kind(), lamina::STOP_MOTION);
+}
+
+// The execute button's message carries the plan hash the page shows; the console sends an
+// OPERATOR_EXECUTE only when that is the latest plan it received and that plan is verified.
+TEST_F(ConsoleComponentTest, ExecuteGoesOutOnlyForTheLatestVerifiedPlan) {
+  Browser b(url_);
+  std::vector<std::string> errors;
+  auto expect_refused = [&](const std::string& hash, const std::string& why) {
+    const std::size_t before = errors.size();
+    b.send(R"({"type":"execute","plan_hash":")" + hash + R"("})");
+    ASSERT_TRUE(b.read_until(
+        [&](bool binary, const std::string& d) {
+          if (binary) return false;
+          const auto j = json::parse(d);
+          if (j["type"] == "error") errors.push_back(j.dump());
+          return errors.size() > before;
+        },
+        10s))
+        << why;
+    EXPECT_NE(errors.back().find(hash), std::string::npos) << "the error names the plan: " << errors.back();
+  };
+  expect_refused("plan-a", "no plan received yet");
+
+  lamina::GrindingPath unverified;
+  unverified.plan_hash("plan-a");
+  unverified.verified(false);
+  ASSERT_TRUE(world_->path->publish(unverified));
+  ASSERT_TRUE(b.read_until([&](bool binary, const std::string& d) { return binary && decode_frame(d).header["kind"] == "path"; }, 10s));
+  expect_refused("plan-a", "the plan is not verified");
+
+  lamina::GrindingPath verified;
+  verified.plan_hash("plan-b");
+  verified.verified(true);
+  ASSERT_TRUE(world_->path->publish(verified));
+  ASSERT_TRUE(b.read_until(
+      [&](bool binary, const std::string& d) {
+        return binary && decode_frame(d).header["kind"] == "path" && decode_frame(d).header["plan_hash"] == "plan-b";
+      },
+      10s));
+  expect_refused("plan-a", "an older plan's hash");
+  std::this_thread::sleep_for(300ms);  // a wrongly sent command would have arrived by now
+  {
+    std::lock_guard<std::mutex> lock(commands_->mutex());
+    EXPECT_TRUE(commands_->samples.empty()) << "a refused execute reached DDS";
+  }
+
+  b.send(R"({"type":"execute","plan_hash":"plan-b"})");
+  ASSERT_TRUE(commands_->wait_until([&] { return !commands_->samples.empty(); }, 10s));
+  std::lock_guard<std::mutex> lock(commands_->mutex());
+  ASSERT_EQ(commands_->samples.size(), 1u);
+  EXPECT_EQ(commands_->samples[0].action(), lamina::OPERATOR_EXECUTE);
+  EXPECT_EQ(commands_->samples[0].plan_hash().to_string(), "plan-b");
+  EXPECT_EQ(commands_->samples[0].operator_id().to_string(), "console");
 }
 
 TEST_F(ConsoleComponentTest, MeshArrivesAsABinaryFrameWithTheSameArrays) {

@@ -3,7 +3,8 @@
 //
 //   node drive_console.mjs check --url URL --screenshot PNG      the browser test's page side
 //   node drive_console.mjs live --url URL --screenshot PNG    during a grinding run: plan, registration,
-//                                                                 live tool, monitors shown; then STOP
+//                                                                 live tool, monitors shown; then STOP,
+//                                                                 then re-arm (two presses)
 //   node drive_console.mjs bench --url URL --edits N [--warmup 1] [--antialias 0]
 //                                                                 edit -> surface drawn, p50/p99
 //
@@ -76,6 +77,26 @@ try {
     await waitFor(() => window.lamina.events.some((e) => e.kind === 'stop' && e.channel === 'operator'), null, 'the operator stop on DDS', 10000);
     await waitFor(() => window.lamina.motion && window.lamina.motion.state === 'stopped', null, 'the motion to be stopped', 20000);
     result.checks.motion = await L(() => window.lamina.motion);
+    // Re-arm is explicit: one press sends nothing (the button asks to be pressed again within
+    // 3 s and then falls back); two presses send an OperatorCommand, and every safety monitor
+    // answers on lamina/safety/event (armed, or refused with its reason).
+    const rearmAcks = () => L(() => window.lamina.commandAcks.filter((a) => a.command === 'rearm').length);
+    await page.click('#rearm');
+    await page.waitForTimeout(3500);
+    if ((await rearmAcks()) !== 0) fail('one press of re-arm sent a command');
+    const channels = await L(() => Object.values(window.lamina.monitors).map((m) => m.channel));
+    const answersBefore = await L(() => window.lamina.events.filter((e) => e.rule === 'operator_rearm').length);
+    await page.click('#rearm');
+    await page.click('#rearm');
+    await waitFor(() => window.lamina.commandAcks.some((a) => a.command === 'rearm' && a.sent && a.readers > 0), null,
+      'the re-arm command to be sent', 10000);
+    await waitFor(({ n, want }) => {
+      const got = new Set(window.lamina.events.filter((e) => e.rule === 'operator_rearm').slice(n).map((e) => e.channel));
+      return want.every((c) => got.has(c));
+    }, { n: answersBefore, want: channels }, `an operator_rearm answer from every monitor (${channels})`, 15000);
+    result.checks.rearm = await L((n) => window.lamina.events.filter((e) => e.rule === 'operator_rearm').slice(n)
+      .map((e) => ({ channel: e.channel, armed: e.armed, message: e.message })), answersBefore);
+    if ((await rearmAcks()) !== 1) fail('two presses of re-arm must send exactly one command');
     if (shot) await page.screenshot({ path: shot });
     if (pageErrors.length) fail(`uncaught errors in the page: ${pageErrors.join(' | ')}`);
     result.ok = true;
