@@ -2,7 +2,9 @@
 // fuzz_volume_header (the first byte chooses NRRD, NIfTI, NIfTI behind gzip, MetaImage; for
 // .nii.gz the rest is gzip-compressed here, so the NIfTI header behind the gzip layer is what
 // mutates) and fuzz_volume_dicom (LAMINA_FUZZ_DICOM: the input split into one to three slice
-// files of one folder; slower, since the reader parses a folder in a child process first). Documented outcome: VolumeError naming the path, and never
+// files of one folder, read with GDCM in this process: LoadOptions::dicom_parse_in_child off, so
+// that an abort inside GDCM is a finding and GDCM's coverage guides the fuzzer; in the shipped
+// reader the child process would turn that abort into an error). Documented outcome: VolumeError naming the path, and never
 // more memory than the header's voxels within LoadOptions::max_voxels (lowered here so that
 // libFuzzer's RSS limit catches any allocation the header alone could trigger).
 #include <fuzzer/FuzzedDataProvider.h>
@@ -79,6 +81,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   volume::LoadOptions options;
   options.max_voxels = std::uint64_t{1} << 22;  // 8 MiB of int16
+#ifdef LAMINA_FUZZ_DICOM
+  options.dicom_parse_in_child = false;
+#endif
   try {
     const imaging::Volume v = volume::load_volume(path, options);
     (void)v;

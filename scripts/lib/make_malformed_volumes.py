@@ -57,6 +57,30 @@ case("nifti_empty.nii", b"", "empty", "zero-byte file")
 nan_q = bytearray(good)
 struct.pack_into("<f", nan_q, 260, math.nan)  # quatern_c
 case("nifti_nan_qform.nii", bytes(nan_q), "qform", "a NaN quaternion (ITK's vnl aborted on it)")
+bad_size = bytearray(good)
+struct.pack_into("<I", bad_size, 0, 0xFFFF015C)  # the low half says 348, the field does not
+case("nifti_bad_sizeof_hdr.nii", bytes(bad_size), "not a NIfTI header", "sizeof_hdr neither 348 nor 540 (the NIfTI library guessed on and vnl aborted)")
+huge_q = bytearray(good)
+struct.pack_into("<f", huge_q, 256, 1e30)  # quatern_b: finite, but b*b overflows a float
+case("nifti_huge_quaternion.nii", bytes(huge_q), "is not a rotation", "a quaternion of length 1e30 (vnl aborted on the NaN direction)")
+singular = bytearray(good)
+struct.pack_into("<hh", singular, 252, 0, 1)  # sform only, and its 3x3 all zero
+case("nifti_singular_sform.nii", bytes(singular), "sform is singular", "an sform mapping every direction to nothing")
+def nifti_mixed_order_nan_qform():
+    """sizeof_hdr little endian, every other field big endian: the NIfTI library goes by dim[0]."""
+    h = bytearray(348)
+    struct.pack_into("<i", h, 0, 348)
+    struct.pack_into(">8h", h, 40, 3, 4, 3, 3, 1, 1, 1, 1)
+    struct.pack_into(">hh", h, 70, 4, 16)
+    struct.pack_into(">8f", h, 76, 1.0, 0.5, 0.6, 0.7, 1.0, 1.0, 1.0, 1.0)
+    struct.pack_into(">f", h, 108, 352.0)
+    struct.pack_into(">ff", h, 112, 1.0, 0.0)
+    struct.pack_into(">hh", h, 252, 1, 0)
+    struct.pack_into(">f", h, 260, math.nan)
+    h[344:348] = b"n+1\0"
+    return bytes(h) + b"\0\0\0\0" + struct.pack(">36h", *([300] * 36))
+case("nifti_mixed_byte_order_nan_qform.nii", nifti_mixed_order_nan_qform(), "qform",
+     "a NaN quaternion in a header whose byte order only dim[0] tells (vnl aborted)")
 gz = gzip.compress(good, mtime=0)
 case("nifti_truncated_gzip.nii.gz", gz[: len(gz) // 2], "not a readable NIfTI", "gzip stream cut in half")
 case("nifti_gzip_short_data.nii.gz", gzip.compress(good[:352 + 20], mtime=0), "truncated", "a well-formed gzip of a short NIfTI")
@@ -101,6 +125,10 @@ case("mha_overlong_key.mha", mha().replace(b"ElementType", b"X" * 300 + b" = 1\n
      "a 300-character key (MetaIO's strcpy into 255 bytes aborted)")
 case("mha_binary_header.mha", mha().replace(b"NDims = 3", b"NDims = 3\x00\xb6\xb6", 1), "non-text byte", "binary garbage inside the header")
 case("mha_zero_dimsize.mha", mha(dimsize="4 0 3"), "zero size along axis 1", "a zero size")
+case("mha_file_pattern_step_0.mha", mha().replace(b"ElementDataFile = LOCAL", b"ElementDataFile = slice%03d.raw 1 3 0", 1),
+     "file patterns ('%') are not supported", "a slice-file pattern with step 0 (MetaIO divided by it: SIGFPE)")
+case("mha_huge_ndims.mha", mha().replace(b"NDims = 3", b"NDims = 359999999999999998", 1), "NDims must be one whole number",
+     "NDims of 3.6e17 (MetaIO read numbers for minutes)")
 
 # --- DICOM folders, from the seed's three slices
 seed = open(os.path.join(root, "fuzz", "corpus", "fuzz_volume_dicom", "dicom_3_slices"), "rb").read()[:-1]
@@ -142,6 +170,49 @@ case("dicom_bad_item_tag", dicom_folder(2, lambda s: s + struct.pack("<HHI", 0xf
 case("dicom_invalid_vr", dicom_folder(0, bad_vr), "not a value representation", "a meta element with VR 'O/' (GDCM asserts on it)")
 case("dicom_no_dicom_files", {"README.txt": b"scan exported by hand\n" * 8}, "README.txt': corrupt or truncated DICOM element", "a folder without DICOM files")
 case("dicom_single_slice", {"slice0.dcm": slices[0]}, "single 2-D slice", "one slice only")
+
+# Found by fuzz_volume_dicom reading in-process: GDCM asserts (aborts) or crashes on these.
+def meta_end(s):
+    p = 132
+    while struct.unpack_from("<H", s, p)[0] == 2:
+        vr = bytes(s[p + 4:p + 6])
+        p += (12 + struct.unpack_from("<I", s, p + 8)[0]) if vr in (b"OB", b"UN", b"UT", b"SQ", b"OW") else (8 + struct.unpack_from("<H", s, p + 6)[0])
+    return p
+def find_implicit(s, group, element):
+    """Offset of a top-level element of the implicit-VR data set after the meta group."""
+    p = meta_end(s)
+    while p + 8 <= len(s):
+        g, e, n = struct.unpack_from("<HHI", s, p)
+        if (g, e) == (group, element):
+            return p
+        p += 8 + (0 if n == 0xFFFFFFFF else n)
+    raise AssertionError("no (%04x,%04x) in the seed slice" % (group, element))
+def long_meta(s):
+    b = bytearray(s)
+    struct.pack_into("<I", b, 140, len(s))  # (0002,0000) group length: more than the file holds
+    return bytes(b)
+case("dicom_meta_longer_than_file", dicom_folder(0, long_meta), "group 0002 declares", "the meta group's length runs past the end of the file")
+case("dicom_ends_in_meta", dicom_folder(1, lambda s: s[:meta_end(s)]), "ends inside its file meta information", "a slice that is only its meta group")
+case("dicom_trailing_bytes", dicom_folder(2, lambda s: s + b"\x10\x00\x20"), "are no complete element", "three stray bytes after the last element")
+case("dicom_meta_without_preamble", {"slice0.dcm": struct.pack("<HHI", 2, 0, 0), "slice1.dcm": slices[1]}, "not a value representation",
+     "a group 0002 without preamble in implicit VR")
+def spp(s):
+    b = bytearray(s)
+    struct.pack_into("<H", b, find_implicit(s, 0x0028, 0x0002) + 8, 2)
+    return bytes(b)
+case("dicom_samples_per_pixel", dicom_folder(0, spp), "Samples per Pixel", "two samples per pixel")
+def open_pixels(s):
+    b = bytearray(s)
+    struct.pack_into("<I", b, find_implicit(s, 0x7FE0, 0x0010) + 4, 0xFFFFFFFF)
+    return bytes(b)
+case("dicom_encapsulated_without_items", dicom_folder(1, open_pixels), "only items and their delimiter belong",
+     "undefined-length pixel data holding raw pixels instead of items")
+def recognition_code(s):
+    p = meta_end(s)
+    return s[:p] + struct.pack("<HHI", 0x0008, 0x0010, 8) + b"NOT-ACR " + s[p:]
+case("dicom_recognition_code", dicom_folder(2, recognition_code), "Recognition Code", "a retired recognition code that is not ACR-NEMA")
+case("dicom_same_position", {"slice0.dcm": slices[0], "slice0_copy.dcm": slices[0], "slice1.dcm": slices[1]}, "lie at the same position",
+     "two slices at one position (GDCM's instance-number ordering then crashed)")
 
 json.dump({"generator": "scripts/lib/make_malformed_volumes.py", "cases": cases}, open(os.path.join(root, "tests", "malformed", "cases.json"), "w"), indent=1)
 print("%d cases in %s" % (len(cases), out))

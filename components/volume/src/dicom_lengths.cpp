@@ -2,7 +2,11 @@
 
 #include "lamina/volume/volume_io_types.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <cstdlib>
+#include <map>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -25,6 +29,32 @@ bool long_vr(char a, char b) {
     if (v[0] == a && v[1] == b) return true;
   }
   return false;
+}
+
+// "a\\b\\c" (DS, PS3.5 6.2) into N finite numbers, or nothing.
+template <std::size_t N>
+std::optional<std::array<double, N>> decimal_strings(const std::string& text) {
+  std::array<double, N> out{};
+  std::size_t start = 0;
+  for (std::size_t i = 0; i < N; ++i) {
+    const std::size_t end = i + 1 < N ? text.find('\\', start) : text.size();
+    if (end == std::string::npos) return std::nullopt;
+    const std::string part = text.substr(start, end - start);
+    char* stop = nullptr;
+    const double v = std::strtod(part.c_str(), &stop);
+    if (stop == part.c_str() || !std::isfinite(v)) return std::nullopt;
+    out[i] = v;
+    start = end + 1;
+  }
+  return out;
+}
+
+// Unit, orthogonal row and column directions (GDCM's test before it uses an orientation).
+bool valid_direction_cosines(const std::array<double, 6>& c) {
+  const double row = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];
+  const double col = c[3] * c[3] + c[4] * c[4] + c[5] * c[5];
+  const double dot = c[0] * c[3] + c[1] * c[4] + c[2] * c[5];
+  return std::abs(row - 1) < 1e-3 && std::abs(col - 1) < 1e-3 && std::abs(dot) < 1e-3;
 }
 
 bool plausible_vr(char a, char b) { return a >= 'A' && a <= 'Z' && b >= 'A' && b <= 'Z'; }
@@ -66,7 +96,9 @@ std::uint32_t u32(const unsigned char* p, bool little) {
 }
 }  // namespace
 
-void check_dicom_element_lengths(const std::string& file) {
+DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
+  DicomSliceFacts facts;
+  facts.file = file;
   Reader r(file);
   const std::uint64_t size = r.size();
   unsigned char magic[4];
@@ -81,11 +113,23 @@ void check_dicom_element_lengths(const std::string& file) {
   bool after_meta_explicit = true, after_meta_little = true;
   if (!in_meta) {
     unsigned char h[6];
-    explicit_vr = r.bytes(0, h, 6) && plausible_vr(static_cast<char>(h[4]), static_cast<char>(h[5]));
+    // Without the preamble GDCM still reads a leading group 0002 as file meta information
+    // (explicit VR little endian, PS3.10 7.1), and asserts (aborts) when it is not (found by
+    // fuzz_volume_dicom): walk it as such.
+    if (r.bytes(0, h, 2) && u16(h, true) == 0x0002) {
+      in_meta = true;
+    } else {
+      explicit_vr = r.bytes(0, h, 6) && plausible_vr(static_cast<char>(h[4]), static_cast<char>(h[5]));
+    }
   }
   bool in_encapsulated_pixels = false;
+  // Open sequences and items: where each ends (kOpenEnded: at its delimiter), so that the facts
+  // come from the top-level data set only (a referenced-series item also has a series UID).
+  constexpr std::uint64_t kOpenEnded = ~std::uint64_t{0};
+  std::vector<std::uint64_t> open_ends;
   unsigned char h[12];
   while (pos + 8 <= size) {
+    while (!open_ends.empty() && open_ends.back() != kOpenEnded && pos >= open_ends.back()) open_ends.pop_back();
     if (!r.bytes(pos, h, 8)) break;
     const bool meta_here = in_meta && u16(h, true) == 0x0002;
     if (in_meta && !meta_here) {  // the meta group (always explicit little endian) ended
@@ -97,6 +141,12 @@ void check_dicom_element_lengths(const std::string& file) {
     const std::uint16_t group = u16(h, le), element = u16(h + 2, le);
     const std::uint64_t at = pos;
     std::uint32_t length = 0;
+    if (in_encapsulated_pixels && group != 0xfffe) {
+      // PS3.5 A.4: encapsulated pixel data is a sequence of items closed by a delimiter; GDCM
+      // asserts (aborts) on anything else there (found by fuzz_volume_dicom).
+      throw VolumeError("'" + file + "': corrupt DICOM pixel data: tag " + tag_text(group, element) + " at byte " + std::to_string(at) +
+                        " inside encapsulated (undefined-length) pixel data, where only items and their delimiter belong");
+    }
     if (group == 0xfffe) {  // item and delimiters: tag + 32-bit length, never a VR
       length = u32(h + 4, le);
       pos += 8;
@@ -111,13 +161,24 @@ void check_dicom_element_lengths(const std::string& file) {
                           " has length " + std::to_string(length) + " (must be 0)");
       }
       if (element == 0xe0dd) in_encapsulated_pixels = false;
-      if (element != 0xe000 || length == kUndefinedLength) continue;
+      if (element != 0xe000) {  // a delimiter closes the innermost open-ended item or sequence
+        if (!open_ends.empty() && open_ends.back() == kOpenEnded) open_ends.pop_back();
+        continue;
+      }
+      if (length == kUndefinedLength) {
+        if (!in_encapsulated_pixels) open_ends.push_back(kOpenEnded);
+        continue;
+      }
       if (length > size - pos) {
         throw VolumeError("'" + file + "': corrupt DICOM item at byte " + std::to_string(at) + ": declares " +
                           std::to_string(length) + " bytes, only " + std::to_string(size - pos) + " are left");
       }
-      if (in_encapsulated_pixels) pos += length;  // a compressed fragment: bytes, not elements
-      continue;                                   // otherwise walk into the item's elements
+      if (in_encapsulated_pixels) {
+        pos += length;  // a compressed fragment: bytes, not elements
+      } else {
+        open_ends.push_back(pos + length);  // walk into the item's elements
+      }
+      continue;
     }
     if (meta_here || explicit_vr) {
       const char a = static_cast<char>(h[4]), b = static_cast<char>(h[5]);
@@ -141,7 +202,11 @@ void check_dicom_element_lengths(const std::string& file) {
     }
     const bool pixel_data = group == 0x7fe0 && element == 0x0010;
     if (length == kUndefinedLength) {  // a sequence or encapsulated pixel data: walk inside
-      if (pixel_data) in_encapsulated_pixels = true;
+      if (pixel_data) {
+        in_encapsulated_pixels = true;
+      } else {
+        open_ends.push_back(kOpenEnded);
+      }
       continue;
     }
     if (length > size - pos) {
@@ -149,19 +214,110 @@ void check_dicom_element_lengths(const std::string& file) {
                         std::to_string(at) + ": declares " + std::to_string(length) + " bytes, only " +
                         std::to_string(size - pos) + " are left in the file (a series folder must hold only intact DICOM files)");
     }
+    if (meta_here && element == 0x0000 && length == 4) {  // the meta group's length
+      unsigned char v[4];
+      if (!r.bytes(pos, v, 4)) break;
+      const std::uint32_t meta_length = u32(v, true);
+      // GDCM reads the meta group to the length it declares and asserts (aborts) when the file
+      // ends first (found by fuzz_volume_dicom).
+      if (meta_length > size - (pos + 4)) {
+        throw VolumeError("'" + file + "': corrupt or truncated DICOM file meta information: group 0002 declares " +
+                          std::to_string(meta_length) + " bytes at byte " + std::to_string(at) + ", only " +
+                          std::to_string(size - (pos + 4)) + " are left in the file");
+      }
+    }
+    if (!meta_here && group == 0x0028 && element == 0x0002 && length >= 2) {  // samples per pixel
+      unsigned char v[2];
+      if (!r.bytes(pos, v, 2)) break;
+      const std::uint16_t spp = u16(v, le);
+      // PS3.3 C.7.6.3: 1, 3 or 4; GDCM asserts (aborts) on anything else (found by fuzz_volume_dicom).
+      if (spp != 1 && spp != 3 && spp != 4) {
+        throw VolumeError("'" + file + "': corrupt DICOM element (0028,0002) Samples per Pixel at byte " + std::to_string(at) + ": " +
+                          std::to_string(spp) + " (must be 1, 3 or 4; a CT volume has 1)");
+      }
+    }
+    if (!meta_here && group == 0x0008 && element == 0x0010) {  // ACR-NEMA recognition code (retired)
+      std::string code(std::min<std::uint32_t>(length, 16), '\0');
+      if (!code.empty() && !r.bytes(pos, reinterpret_cast<unsigned char*>(&code[0]), code.size())) break;
+      // GDCM asserts (aborts) unless it names one of the formats it knows (found by fuzz_volume_dicom).
+      if (code.rfind("ACR-NEMA", 0) != 0 && code.rfind("ACRNEMA", 0) != 0 && code.rfind("MIPS 2.0", 0) != 0) {
+        throw VolumeError("'" + file + "': corrupt DICOM element (0008,0010) Recognition Code at byte " + std::to_string(at) +
+                          ": not ACR-NEMA");
+      }
+    }
     if (meta_here && element == 0x0010) {  // transfer syntax UID
       std::string uid(length, '\0');
       r.bytes(pos, reinterpret_cast<unsigned char*>(&uid[0]), length);
       while (!uid.empty() && (uid.back() == '\0' || uid.back() == ' ')) uid.pop_back();
-      if (uid == "1.2.840.10008.1.2.1.99") return;  // deflated: the data set is compressed
+      if (uid == "1.2.840.10008.1.2.1.99") return facts;  // deflated: the data set is compressed
       after_meta_explicit = uid != "1.2.840.10008.1.2";
       after_meta_little = uid != "1.2.840.10008.1.2.2";
     }
     // No stop at the pixel data: GDCM reads the elements after it too (found: a trailing element
     // declaring 1.4 GB).
     // An explicit SQ with a defined length: walk its items too (their lengths can lie as well).
+    if (!meta_here && open_ends.empty() && group == 0x0020 && (element == 0x000e || element == 0x0032 || element == 0x0037) &&
+        length <= 1024) {
+      std::string text(length, '\0');
+      if (length > 0 && !r.bytes(pos, reinterpret_cast<unsigned char*>(&text[0]), length)) break;
+      while (!text.empty() && (text.back() == '\0' || text.back() == ' ')) text.pop_back();
+      if (element == 0x000e) {
+        facts.series_uid = text;
+      } else if (element == 0x0032) {
+        facts.position = decimal_strings<3>(text);
+      } else {
+        facts.orientation = decimal_strings<6>(text);
+      }
+    }
     const bool sequence = (meta_here || explicit_vr) && h[4] == 'S' && h[5] == 'Q';
-    if (!sequence) pos += length;
+    if (sequence) {
+      open_ends.push_back(pos + length);
+    } else {
+      pos += length;
+    }
+  }
+  // GDCM asserts (aborts) when the file ends inside the meta group or inside an element's
+  // header (found by fuzz_volume_dicom).
+  if (in_meta) {
+    throw VolumeError("'" + file + "': truncated DICOM file: it ends inside its file meta information (group 0002), before any data set");
+  }
+  if (pos < size) {
+    throw VolumeError("'" + file + "': truncated DICOM file: the last " + std::to_string(size - pos) + " byte(s) at byte " +
+                      std::to_string(pos) + " are no complete element");
+  }
+  if (in_encapsulated_pixels) {
+    throw VolumeError("'" + file + "': truncated DICOM file: the encapsulated pixel data has no sequence delimiter before the end of the file");
+  }
+  return facts;
+}
+
+void check_dicom_slice_positions(const std::string& folder, const std::vector<DicomSliceFacts>& slices) {
+  // By series UID: GDCM's groups (the UID refined by series details) lie within these, so a
+  // group GDCM would find without distinct positions is found here too.
+  std::map<std::string, std::vector<const DicomSliceFacts*>> series;
+  for (const auto& s : slices) series[s.series_uid].push_back(&s);
+  for (const auto& [key, files] : series) {
+    if (files.size() < 2) continue;
+    // The slice normal from the orientation, as GDCM computes it (its default for a missing or
+    // invalid orientation: the axial one).
+    std::array<double, 6> c = {1, 0, 0, 0, 1, 0};
+    if (files.front()->orientation && valid_direction_cosines(*files.front()->orientation)) c = *files.front()->orientation;
+    const double normal[3] = {c[1] * c[5] - c[2] * c[4], c[2] * c[3] - c[0] * c[5], c[0] * c[4] - c[1] * c[3]};
+    std::map<double, const DicomSliceFacts*> by_distance;
+    for (const DicomSliceFacts* f : files) {
+      if (!f->position) {
+        throw VolumeError("'" + folder + "': DICOM slice '" + f->file +
+                          "' has no readable Image Position (Patient) (0020,0032); each slice of a series of several files needs one");
+      }
+      double distance = 0;
+      for (int i = 0; i < 3; ++i) distance += normal[i] * (*f->position)[static_cast<std::size_t>(i)];
+      const auto [it, inserted] = by_distance.emplace(distance, f);
+      if (!inserted) {
+        throw VolumeError("'" + folder + "': DICOM slices '" + it->second->file + "' and '" + f->file +
+                          "' lie at the same position along the slice normal (" + std::to_string(distance) +
+                          " mm); a volume needs one slice per position");
+      }
+    }
   }
 }
 

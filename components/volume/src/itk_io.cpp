@@ -293,21 +293,156 @@ void check_metaimage_header_text(const std::string& path) {
     if (key_len == 0 || key_len > 64) {
       fail(path, "MetaImage header line " + std::to_string(number) + ": a key of " + std::to_string(key_len) + " characters");
     }
-    if (line.compare(key_start, 15, "ElementDataFile") == 0) return;  // the voxels follow
+    if (line.compare(key_start, key_len, "NDims") == 0 && key_len == 5) {
+      // MetaIO reads as many numbers per DimSize / ElementSpacing line as NDims says: a huge
+      // NDims kept it reading for minutes (found by fuzz_volume_header).
+      std::istringstream value(line.substr(eq + 1));
+      long long ndims = 0;
+      std::string rest;
+      if (!(value >> ndims) || (value >> rest) || ndims < 1 || ndims > 10) {
+        fail(path, "MetaImage header line " + std::to_string(number) + ": NDims must be one whole number from 1 to 10, not '" +
+                       line.substr(eq + 1, 40) + "'");
+      }
+    }
+    if (line.compare(key_start, 15, "ElementDataFile") == 0) {
+      // "name%03d.raw first last step" is MetaIO's file-pattern form; it divides by the step,
+      // and a step of 0 killed the process (SIGFPE; found by fuzz_volume_header). One data file
+      // (or LOCAL, or LIST) is what a CT volume needs.
+      if (line.find('%', eq) != std::string::npos) {
+        fail(path, "MetaImage header line " + std::to_string(number) + ": ElementDataFile file patterns ('%') are not supported");
+      }
+      return;  // the voxels follow
+    }
     if (number > 1000) break;
   }
   if (in.eof()) return;  // a detached header (.mhd) ends with the file; MetaIO judges the rest
   fail(path, "MetaImage header without an ElementDataFile line in its first 1000 lines");
 }
 
+// The geometry fields of either NIfTI version, widened to double.
+struct NiftiGeometry {
+  int ndim = 0;
+  double pixdim[3] = {1, 1, 1};
+  int qform_code = 0, sform_code = 0;
+  double quatern_bcd[3] = {0, 0, 0};
+  double srow[12] = {};  // srow_x, srow_y, srow_z
+};
+
+// ITK turns these into a direction matrix in float and vnl aborts the process (assert_finite)
+// when that overflows or divides by zero: a quaternion far from unit length (b*b overflows), a
+// sform whose 3x3 is singular (its columns are normalised), sizes beyond float's square root
+// (found by fuzz_volume_header). A CT has none of these: spacings and sform entries are within
+// 10^6 mm (a kilometre).
+void check_nifti_geometry(const std::string& path, const NiftiGeometry& g) {
+  constexpr double kMaxMm = 1e6;
+  for (int a = 1; a <= std::min(g.ndim, 3); ++a) {
+    const double sp = g.pixdim[a - 1];
+    if (!std::isfinite(sp) || sp == 0.0 || std::abs(sp) > kMaxMm) {
+      std::ostringstream m;
+      m << "zero, negative or invalid voxel spacing: NIfTI pixdim[" << a << "] = " << sp;
+      fail(path, m.str());
+    }
+  }
+  if (g.qform_code > 0) {
+    const double bcd = g.quatern_bcd[0] * g.quatern_bcd[0] + g.quatern_bcd[1] * g.quatern_bcd[1] + g.quatern_bcd[2] * g.quatern_bcd[2];
+    if (!(bcd <= 1.0 + 1e-4)) {
+      std::ostringstream m;
+      m << "NIfTI qform quaternion (b, c, d) = (" << g.quatern_bcd[0] << ", " << g.quatern_bcd[1] << ", " << g.quatern_bcd[2]
+        << ") is not a rotation (b^2 + c^2 + d^2 = " << bcd << " > 1)";
+      fail(path, m.str());
+    }
+  }
+  if (g.sform_code > 0) {
+    const double* r = g.srow;
+    for (int i = 0; i < 12; ++i) {
+      if (i % 4 != 3 && !(std::abs(r[i]) <= kMaxMm)) fail(path, "NIfTI sform entry beyond 10^6 mm: srow[" + std::to_string(i) + "]");
+    }
+    const double det = r[0] * (r[5] * r[10] - r[6] * r[9]) - r[1] * (r[4] * r[10] - r[6] * r[8]) + r[2] * (r[4] * r[9] - r[5] * r[8]);
+    double column_min = kMaxMm;
+    for (int c = 0; c < 3; ++c) column_min = std::min(column_min, std::sqrt(r[c] * r[c] + r[4 + c] * r[4 + c] + r[8 + c] * r[8 + c]));
+    if (!(std::abs(det) > 1e-12) || !(column_min > 1e-6)) fail(path, "NIfTI sform is singular (its 3x3 maps a direction to nothing)");
+  }
+}
+
+// The NIfTI-2 header (540 bytes): the same checks at its offsets, in double.
+void check_raw_nifti2_header(const std::string& path, const unsigned char* hdr, bool swap) {
+  auto i64 = [&](std::size_t off) {
+    std::uint64_t u;
+    std::memcpy(&u, hdr + off, 8);
+    if (swap) u = __builtin_bswap64(u);
+    return static_cast<std::int64_t>(u);
+  };
+  auto i32 = [&](std::size_t off) {
+    std::uint32_t u;
+    std::memcpy(&u, hdr + off, 4);
+    if (swap) u = __builtin_bswap32(u);
+    return static_cast<std::int32_t>(u);
+  };
+  auto f64 = [&](std::size_t off) {
+    const auto u = static_cast<std::uint64_t>(i64(off));
+    double d;
+    std::memcpy(&d, &u, 8);
+    return d;
+  };
+  const std::int64_t ndim = i64(16);
+  if (ndim < 1 || ndim > 7) return;  // ITK refuses this header itself
+  for (int a = 1; a <= ndim; ++a) {
+    if (i64(16 + 8 * static_cast<std::size_t>(a)) < 1) {
+      fail(path, "NIfTI dim[" + std::to_string(a) + "] = " + std::to_string(i64(16 + 8 * static_cast<std::size_t>(a))) +
+                     " (every size must be at least 1)");
+    }
+  }
+  NiftiGeometry g;
+  g.ndim = static_cast<int>(ndim);
+  if (!std::isfinite(f64(104))) fail(path, "NIfTI pixdim[0] (qfac) is not finite");
+  for (int a = 1; a <= 3; ++a) g.pixdim[a - 1] = f64(104 + 8 * static_cast<std::size_t>(a));
+  g.qform_code = i32(344);
+  g.sform_code = i32(348);
+  for (std::size_t off = 352; off < 400 && g.qform_code > 0; off += 8) {
+    if (!std::isfinite(f64(off))) fail(path, "NIfTI qform (quaternion or offset) is not finite");
+  }
+  for (std::size_t off = 400; off < 496 && g.sform_code > 0; off += 8) {
+    if (!std::isfinite(f64(off))) fail(path, "NIfTI sform (srow_x/y/z) is not finite");
+  }
+  for (int i = 0; i < 3; ++i) g.quatern_bcd[i] = f64(352 + 8 * static_cast<std::size_t>(i));
+  for (int i = 0; i < 12; ++i) g.srow[i] = f64(400 + 8 * static_cast<std::size_t>(i));
+  check_nifti_geometry(path, g);
+}
+
 // ITK's NIfTI reader replaces a zero or NaN pixdim and a negative dim without a word (the volume
 // then loads with made-up geometry), so check the raw header's dim and pixdim first.
-void check_raw_nifti_header(const std::string& path, const unsigned char* hdr) {
+void check_raw_nifti_header(const std::string& path, const unsigned char* hdr, std::size_t hdr_bytes) {
   std::int32_t sizeof_hdr;
   std::memcpy(&sizeof_hdr, hdr, 4);
-  // NIfTI-1 only (348 bytes, either byte order); NIfTI-2 (540) has other offsets and ITK checks it.
-  const bool swap = sizeof_hdr != 348;
-  if (swap && static_cast<std::int32_t>(__builtin_bswap32(static_cast<std::uint32_t>(sizeof_hdr))) != 348) return;
+  const auto swapped = static_cast<std::int32_t>(__builtin_bswap32(static_cast<std::uint32_t>(sizeof_hdr)));
+  // The NIfTI library guessed at a header whose size field was neither NIfTI-1's 348 nor
+  // NIfTI-2's 540 and went on to an orientation vnl aborted on (found by fuzz_volume_header).
+  if (sizeof_hdr != 348 && swapped != 348 && sizeof_hdr != 540 && swapped != 540) {
+    fail(path, "not a NIfTI header: sizeof_hdr is " + std::to_string(sizeof_hdr) + " (NIfTI-1 has 348, NIfTI-2 540)");
+  }
+  if (sizeof_hdr == 540 || swapped == 540) {
+    if (hdr_bytes < 540) fail(path, "truncated NIfTI-2 header (" + std::to_string(hdr_bytes) + " of 540 bytes)");
+    check_raw_nifti2_header(path, hdr, swapped == 540);
+    return;
+  }
+  // The byte order as the NIfTI library decides it: by dim[0] (1..7 as is, or byte-swapped),
+  // and by sizeof_hdr only when dim[0] is 0 (a header that said 348 in little endian but had a
+  // byte-swapped dim[0] was read swapped; found by fuzz_volume_header).
+  std::int16_t dim0;
+  std::memcpy(&dim0, hdr + 40, 2);
+  const auto dim0_swapped = static_cast<std::int16_t>((static_cast<std::uint16_t>(dim0) >> 8) | (static_cast<std::uint16_t>(dim0) << 8));
+  bool swap = false;
+  if (dim0 != 0) {
+    if (dim0 >= 1 && dim0 <= 7) {
+      swap = false;
+    } else if (dim0_swapped >= 1 && dim0_swapped <= 7) {
+      swap = true;
+    } else {
+      return;  // the library refuses the header itself
+    }
+  } else {
+    swap = sizeof_hdr != 348;
+  }
   auto i16 = [&](std::size_t off) {
     std::uint16_t u;
     std::memcpy(&u, hdr + off, 2);
@@ -339,14 +474,14 @@ void check_raw_nifti_header(const std::string& path, const unsigned char* hdr) {
     if (!std::isfinite(f32(off))) fail(path, "NIfTI sform (srow_x/y/z) is not finite");
   }
   if (!std::isfinite(f32(76))) fail(path, "NIfTI pixdim[0] (qfac) is not finite");
-  for (int a = 1; a <= std::min(ndim, 3); ++a) {
-    const float sp = f32(76 + 4 * static_cast<std::size_t>(a));
-    if (!std::isfinite(sp) || sp == 0.f) {
-      std::ostringstream m;
-      m << "zero, negative or invalid voxel spacing: NIfTI pixdim[" << a << "] = " << sp;
-      fail(path, m.str());
-    }
-  }
+  NiftiGeometry g;
+  g.ndim = ndim;
+  for (int a = 1; a <= 3; ++a) g.pixdim[a - 1] = f32(76 + 4 * static_cast<std::size_t>(a));
+  g.qform_code = qform_code;
+  g.sform_code = sform_code;
+  for (int i = 0; i < 3; ++i) g.quatern_bcd[i] = f32(256 + 4 * static_cast<std::size_t>(i));
+  for (int i = 0; i < 12; ++i) g.srow[i] = f32(280 + 4 * static_cast<std::size_t>(i));
+  check_nifti_geometry(path, g);
 }
 
 // ITK's NIfTI reader accepts a truncated .nii.gz silently (the missing voxels come back as
@@ -611,11 +746,11 @@ RawVolume load_file(const std::string& path, VolumeFormat format, const LoadOpti
   if (format == VolumeFormat::kMetaImage) check_metaimage_header_text(path);
   if (format == VolumeFormat::kNifti || format == VolumeFormat::kNiftiGz) {
     // Before ITK reads it: a NaN in the orientation aborts inside ITK (found by fuzzing).
-    unsigned char hdr[348];
+    unsigned char hdr[540] = {};
     gzFile gz = gzopen(path.c_str(), "rb");  // reads a plain file as is too
     const int got = gz == nullptr ? -1 : gzread(gz, hdr, sizeof hdr);
     if (gz != nullptr) gzclose(gz);
-    if (got == static_cast<int>(sizeof hdr)) check_raw_nifti_header(path, hdr);
+    if (got >= 348) check_raw_nifti_header(path, hdr, static_cast<std::size_t>(got));
   }
   try {
     if (!io->CanReadFile(path.c_str())) {
@@ -696,6 +831,17 @@ std::string join(const std::vector<std::string>& v, const std::string& sep) {
   return out;
 }
 
+// Every file's element headers (lengths, VRs, the malformations GDCM aborts on), then the
+// slice positions of each series, before GDCM sees the folder (dicom_lengths.hpp).
+void walk_dicom_folder(const std::string& folder) {
+  std::error_code ec;
+  std::vector<DicomSliceFacts> slices;
+  for (const auto& entry : fs::directory_iterator(folder, ec)) {
+    if (entry.is_regular_file(ec)) slices.push_back(check_dicom_element_lengths(entry.path().string()));
+  }
+  check_dicom_slice_positions(folder, slices);
+}
+
 // GDCM aborts the process (assert) on some malformed files instead of throwing (two such
 // asserts found by fuzz_volume_header: an invalid VR in the meta group, in the data set). So
 // the folder is first parsed by GDCM in a child process: every file of it read whole, then the
@@ -742,11 +888,13 @@ void probe_dicom_folder_in_child(const std::string& folder) {
       r.SetFileName(entry.path().c_str());
       (void)r.Read();
     }
-    const char scan[] = "(the series scan)\n";
+    const char scan[] = "(the series scan and the ordering of its slices)\n";
     if (::write(fds[1], scan, sizeof scan - 1) < 0) ::_exit(3);
     try {
       itk::GDCMSeriesFileNames::Pointer names;
-      (void)series_in(folder, names);
+      // GetFileNames orders the slices (by position, else by instance number): GDCM's instance
+      // number ordering crashed on slices sharing a position (found by fuzz_volume_dicom).
+      for (const auto& uid : series_in(folder, names)) (void)names->GetFileNames(uid);
     } catch (...) {
     }
     ::_exit(0);
@@ -787,10 +935,8 @@ RawVolume load_dicom(const std::string& folder, const LoadOptions& options, Load
   if (!any_file) fail(folder, "empty folder (no files, so no DICOM series)");
 
   // GDCM allocates each element at its declared length while scanning: walk the headers first.
-  for (const auto& entry : fs::directory_iterator(folder, ec)) {
-    if (entry.is_regular_file(ec)) check_dicom_element_lengths(entry.path().string());
-  }
-  probe_dicom_folder_in_child(folder);
+  walk_dicom_folder(folder);
+  if (options.dicom_parse_in_child) probe_dicom_folder_in_child(folder);
   report_progress(options.progress, 0.0, "scanning DICOM folder");
   itk::GDCMSeriesFileNames::Pointer names;
   std::vector<std::string> uids;
@@ -1011,9 +1157,7 @@ std::vector<std::string> itk_list_dicom_series(const std::string& folder) {
   quiet_itk();
   std::error_code ec;
   if (!fs::is_directory(folder, ec)) fail(folder, "not a folder");
-  for (const auto& entry : fs::directory_iterator(folder, ec)) {
-    if (entry.is_regular_file(ec)) check_dicom_element_lengths(entry.path().string());
-  }
+  walk_dicom_folder(folder);
   probe_dicom_folder_in_child(folder);
   try {
     itk::GDCMSeriesFileNames::Pointer names;

@@ -147,6 +147,21 @@ TEST_F(VolumeIoTest, DicomSeriesRoundTrip) {
   EXPECT_TRUE(std::is_sorted(fractions.begin(), fractions.end()));
 }
 
+// fuzz_volume_dicom reads with GDCM in its own process; what it reads must be what the shipped
+// reader (GDCM's first parse in a child process) reads.
+TEST_F(VolumeIoTest, DicomReadInProcessIsTheSameVolume) {
+  const Volume v = test_volume();
+  save_dicom_series(v, path("dicom"));
+  LoadOptions in_process;
+  in_process.dicom_parse_in_child = false;
+  const Volume a = load_volume(path("dicom"), in_process);
+  const Volume b = load_volume(path("dicom"));
+  expect_same_voxels(a, b);
+  EXPECT_EQ(a.origin_mm(), b.origin_mm());
+  EXPECT_EQ(a.spacing_mm(), b.spacing_mm());
+  expect_same_voxels(v, a);
+}
+
 TEST_F(VolumeIoTest, DicomSlicesAreSortedByPositionNotFileName) {
   // Reverse the file names: slice 1 gets the last name. Geometry must not change.
   const Volume v = test_volume(Eigen::Matrix3d::Identity());

@@ -36,6 +36,11 @@ struct LoadOptions {
   // allocated (a clear error instead of a memory blow-up). 2^30 voxels is a 1024^3 volume,
   // 2 GiB as int16; a 512 x 512 x 2000 CT has 0.5 x 2^30.
   std::uint64_t max_voxels = std::uint64_t{1} << 30;
+  // GDCM's first parse of a DICOM folder runs in a child process, so that an abort inside GDCM
+  // on a corrupt file is a clear error instead of the end of the program. Off only where the
+  // in-process parse is what is under test (fuzz_volume_dicom: a GDCM abort there is a finding,
+  // and the child's coverage would be invisible to the fuzzer).
+  bool dicom_parse_in_child = true;
 };
 
 // What load_volume found out about the source, beyond the voxels.
