@@ -160,7 +160,10 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
         throw VolumeError("'" + file + "': corrupt DICOM data: delimiter " + tag_text(group, element) + " at byte " + std::to_string(at) +
                           " has length " + std::to_string(length) + " (must be 0)");
       }
-      if (element == 0xe0dd) in_encapsulated_pixels = false;
+      if (element == 0xe0dd && in_encapsulated_pixels) {  // the end of the pixel data's fragments
+        in_encapsulated_pixels = false;
+        continue;
+      }
       if (element != 0xe000) {  // a delimiter closes the innermost open-ended item or sequence
         if (!open_ends.empty() && open_ends.back() == kOpenEnded) open_ends.pop_back();
         continue;
