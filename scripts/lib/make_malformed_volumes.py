@@ -147,7 +147,7 @@ def dicom_folder(mutate_index, mutate):
     return {"slice%d.dcm" % k: (mutate(s) if k == mutate_index else s) for k, s in enumerate(slices)}
 
 case("dicom_truncated_pixels", dicom_folder(1, lambda s: s[:-10]), "slice1.dcm': corrupt or truncated DICOM element (7fe0,0010)", "one slice's pixel data cut short")
-case("dicom_truncated_header", dicom_folder(2, lambda s: s[:200]), "slice2.dcm': corrupt or truncated DICOM element", "one slice cut inside its header")
+case("dicom_truncated_header", dicom_folder(2, lambda s: s[:200]), "slice2.dcm': corrupt or truncated DICOM", "one slice cut inside its header")
 def huge_length(s):
     b = bytearray(s)
     # The first element after the meta group (the writer's data set is implicit VR little

@@ -20,6 +20,8 @@ namespace {
 struct Case {
   std::string path, expect, why;
 };
+// gtest names each case by name_of; this keeps its listing from dumping the struct's bytes.
+void PrintTo(const Case& c, std::ostream* os) { *os << c.path; }
 
 std::vector<Case> cases() {
   std::ifstream f(std::string(LAMINA_SOURCE_DIR) + "/tests/malformed/cases.json");

@@ -284,6 +284,9 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
   if (in_meta) {
     throw VolumeError("'" + file + "': truncated DICOM file: it ends inside its file meta information (group 0002), before any data set");
   }
+  if (pos == 0 && size < 8) {
+    throw VolumeError("'" + file + "': not a DICOM file (" + std::to_string(size) + " bytes: no preamble and no complete element)");
+  }
   if (pos < size) {
     throw VolumeError("'" + file + "': truncated DICOM file: the last " + std::to_string(size - pos) + " byte(s) at byte " +
                       std::to_string(pos) + " are no complete element");

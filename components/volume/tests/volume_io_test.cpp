@@ -191,7 +191,7 @@ TEST_F(VolumeIoTest, EmptyFolder) {
 TEST_F(VolumeIoTest, FolderWithoutDicom) {
   fs::create_directories(path("notdicom"));
   write_file(path("notdicom/readme.txt"), "hello");
-  expect_error(path("notdicom"), {"no DICOM series"});
+  expect_error(path("notdicom"), {"readme.txt", "not a DICOM file"});
 }
 
 TEST_F(VolumeIoTest, TwoDicomSeriesInOneFolderAreRefusedUnlessChosen) {
