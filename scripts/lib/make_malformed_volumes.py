@@ -81,6 +81,10 @@ def nifti_mixed_order_nan_qform():
     return bytes(h) + b"\0\0\0\0" + struct.pack(">36h", *([300] * 36))
 case("nifti_mixed_byte_order_nan_qform.nii", nifti_mixed_order_nan_qform(), "qform",
      "a NaN quaternion in a header whose byte order only dim[0] tells (vnl aborted)")
+denormal = bytearray(good)
+struct.pack_into("<hh", denormal, 252, 0, 1)
+struct.pack_into("<12f", denormal, 280, 0.5, 0, 0, 0, 0, 0.6, 1e-42, 0, 0, 1e-40, 0.7, 0)
+case("nifti_denormal_sform.nii", bytes(denormal), "denormal", "an sform holding denormal floats (vnl's SVD never converged: a hang)")
 gz = gzip.compress(good, mtime=0)
 case("nifti_truncated_gzip.nii.gz", gz[: len(gz) // 2], "not a readable NIfTI", "gzip stream cut in half")
 case("nifti_gzip_short_data.nii.gz", gzip.compress(good[:352 + 20], mtime=0), "truncated", "a well-formed gzip of a short NIfTI")

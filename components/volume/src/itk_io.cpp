@@ -335,6 +335,18 @@ struct NiftiGeometry {
 // 10^6 mm (a kilometre).
 void check_nifti_geometry(const std::string& path, const NiftiGeometry& g) {
   constexpr double kMaxMm = 1e6;
+  // A value below float's smallest normal number (ITK works in float here): vnl's SVD did not
+  // converge on an sform holding such denormals (a hang; found by fuzz_volume_header).
+  auto denormal = [](double v) { return v != 0.0 && std::abs(v) < static_cast<double>(std::numeric_limits<float>::min()); };
+  for (double v : g.pixdim) {
+    if (denormal(v)) fail(path, "NIfTI pixdim holds a denormal number (corrupt header)");
+  }
+  for (double v : g.quatern_bcd) {
+    if (g.qform_code > 0 && denormal(v)) fail(path, "NIfTI qform quaternion holds a denormal number (corrupt header)");
+  }
+  for (double v : g.srow) {
+    if (g.sform_code > 0 && denormal(v)) fail(path, "NIfTI sform holds a denormal number (corrupt header)");
+  }
   for (int a = 1; a <= std::min(g.ndim, 3); ++a) {
     const double sp = g.pixdim[a - 1];
     if (!std::isfinite(sp) || sp == 0.0 || std::abs(sp) > kMaxMm) {
