@@ -906,7 +906,20 @@ void probe_dicom_folder_in_child(const std::string& folder) {
       itk::GDCMSeriesFileNames::Pointer names;
       // GetFileNames orders the slices (by position, else by instance number): GDCM's instance
       // number ordering crashed on slices sharing a position (found by fuzz_volume_dicom).
-      for (const auto& uid : series_in(folder, names)) (void)names->GetFileNames(uid);
+      // Then each slice's image information, as the parent reads it next: GDCM asserted in
+      // PixelFormat::GetScalarType on a corrupt pixel format there (found by fuzz_volume_dicom).
+      for (const auto& uid : series_in(folder, names)) {
+        for (const auto& slice : names->GetFileNames(uid)) {
+          const std::string line = slice + "\n";
+          if (::write(fds[1], line.data(), line.size()) < 0) ::_exit(3);
+          try {
+            auto io = itk::GDCMImageIO::New();
+            io->SetFileName(slice);
+            io->ReadImageInformation();
+          } catch (...) {
+          }
+        }
+      }
     } catch (...) {
     }
     ::_exit(0);
