@@ -78,8 +78,9 @@ try {
     await waitFor(() => window.lamina.motion && window.lamina.motion.state === 'stopped', null, 'the motion to be stopped', 20000);
     result.checks.motion = await L(() => window.lamina.motion);
     // Re-arm is explicit: one press sends nothing (the button asks to be pressed again within
-    // 3 s and then falls back); two presses send an OperatorCommand, and every safety monitor
-    // answers on lamina/safety/event (armed, or refused with its reason).
+    // 3 s and then falls back); two presses send an OperatorCommand, and on every safety
+    // channel the page shows a monitor answers on lamina/safety/event (armed, or refused with its
+    // reason; monitors sharing a channel are heard through its strongest writer).
     const rearmAcks = () => L(() => window.lamina.commandAcks.filter((a) => a.command === 'rearm').length);
     await page.click('#rearm');
     await page.waitForTimeout(3500);
@@ -93,7 +94,7 @@ try {
     await waitFor(({ n, want }) => {
       const got = new Set(window.lamina.events.filter((e) => e.rule === 'operator_rearm').slice(n).map((e) => e.channel));
       return want.every((c) => got.has(c));
-    }, { n: answersBefore, want: channels }, `an operator_rearm answer from every monitor (${channels})`, 15000);
+    }, { n: answersBefore, want: channels }, `an operator_rearm answer on every safety channel (${channels})`, 15000);
     result.checks.rearm = await L((n) => window.lamina.events.filter((e) => e.rule === 'operator_rearm').slice(n)
       .map((e) => ({ channel: e.channel, armed: e.armed, message: e.message })), answersBefore);
     if ((await rearmAcks()) !== 1) fail('two presses of re-arm must send exactly one command');
