@@ -152,15 +152,18 @@ def dicom_folder(mutate_index, mutate):
 
 case("dicom_truncated_pixels", dicom_folder(1, lambda s: s[:-10]), "slice1.dcm': corrupt or truncated DICOM element (7fe0,0010)", "one slice's pixel data cut short")
 case("dicom_truncated_header", dicom_folder(2, lambda s: s[:200]), "slice2.dcm': corrupt or truncated DICOM", "one slice cut inside its header")
+def meta_end(s):
+    """Offset of the first element after the meta group (explicit VR little endian)."""
+    p = 132
+    while struct.unpack_from("<H", s, p)[0] == 2:
+        vr = bytes(s[p + 4:p + 6])
+        p += (12 + struct.unpack_from("<I", s, p + 8)[0]) if vr in (b"OB", b"UN", b"UT", b"SQ", b"OW") else (8 + struct.unpack_from("<H", s, p + 6)[0])
+    return p
 def huge_length(s):
     b = bytearray(s)
     # The first element after the meta group (the writer's data set is implicit VR little
     # endian: tag, 32-bit length): give it a 1.2 GB length.
-    p = 132
-    while struct.unpack_from("<H", b, p)[0] == 2:
-        vr = bytes(b[p + 4:p + 6])
-        p += (12 + struct.unpack_from("<I", b, p + 8)[0]) if vr in (b"OB", b"UN", b"UT", b"SQ", b"OW") else (8 + struct.unpack_from("<H", b, p + 6)[0])
-    struct.pack_into("<I", b, p + 4, 1263814960)
+    struct.pack_into("<I", b, meta_end(s) + 4, 1263814960)
     return bytes(b)
 case("dicom_huge_element_length", dicom_folder(0, huge_length), "declares 1263814960 bytes", "an element declaring 1.2 GB in a small file")
 def bad_vr(s):
@@ -176,12 +179,6 @@ case("dicom_no_dicom_files", {"README.txt": b"scan exported by hand\n" * 8}, "RE
 case("dicom_single_slice", {"slice0.dcm": slices[0]}, "single 2-D slice", "one slice only")
 
 # Found by fuzz_volume_dicom reading in-process: GDCM asserts (aborts) or crashes on these.
-def meta_end(s):
-    p = 132
-    while struct.unpack_from("<H", s, p)[0] == 2:
-        vr = bytes(s[p + 4:p + 6])
-        p += (12 + struct.unpack_from("<I", s, p + 8)[0]) if vr in (b"OB", b"UN", b"UT", b"SQ", b"OW") else (8 + struct.unpack_from("<H", s, p + 6)[0])
-    return p
 def find_implicit(s, group, element):
     """Offset of a top-level element of the implicit-VR data set after the meta group."""
     p = meta_end(s)

@@ -321,11 +321,13 @@ void check_metaimage_header_text(const std::string& path) {
 
 // The geometry fields of either NIfTI version, widened to double.
 struct NiftiGeometry {
-  int ndim = 0;
+  int ndim = 0;                // dim[0], 1..7
+  std::int64_t dim[7] = {};    // dim[1..ndim]
+  double qfac = 1;             // pixdim[0]
   double pixdim[3] = {1, 1, 1};
   int qform_code = 0, sform_code = 0;
-  double quatern_bcd[3] = {0, 0, 0};
-  double srow[12] = {};  // srow_x, srow_y, srow_z
+  double qform[6] = {};        // quatern_b, c, d, qoffset_x, y, z
+  double srow[12] = {};        // srow_x, srow_y, srow_z
 };
 
 // ITK turns these into a direction matrix in float and vnl aborts the process (assert_finite)
@@ -334,6 +336,20 @@ struct NiftiGeometry {
 // (found by fuzz_volume_header). A CT has none of these: spacings and sform entries are within
 // 10^6 mm (a kilometre).
 void check_nifti_geometry(const std::string& path, const NiftiGeometry& g) {
+  for (int a = 1; a <= g.ndim; ++a) {
+    if (g.dim[a - 1] < 1) {
+      fail(path, "NIfTI dim[" + std::to_string(a) + "] = " + std::to_string(g.dim[a - 1]) + " (every size must be at least 1)");
+    }
+  }
+  // vnl aborts the process (assert_finite) on a NaN in the orientation ITK builds from these.
+  for (double v : g.qform) {
+    if (g.qform_code > 0 && !std::isfinite(v)) fail(path, "NIfTI qform (quaternion or offset) is not finite");
+  }
+  for (double v : g.srow) {
+    if (g.sform_code > 0 && !std::isfinite(v)) fail(path, "NIfTI sform (srow_x/y/z) is not finite");
+  }
+  if (!std::isfinite(g.qfac)) fail(path, "NIfTI pixdim[0] (qfac) is not finite");
+  const double* quatern_bcd = g.qform;
   constexpr double kMaxMm = 1e6;
   // A value below float's smallest normal number (ITK works in float here): vnl's SVD did not
   // converge on an sform holding such denormals (a hang; found by fuzz_volume_header).
@@ -341,8 +357,8 @@ void check_nifti_geometry(const std::string& path, const NiftiGeometry& g) {
   for (double v : g.pixdim) {
     if (denormal(v)) fail(path, "NIfTI pixdim holds a denormal number (corrupt header)");
   }
-  for (double v : g.quatern_bcd) {
-    if (g.qform_code > 0 && denormal(v)) fail(path, "NIfTI qform quaternion holds a denormal number (corrupt header)");
+  for (int i = 0; i < 3; ++i) {
+    if (g.qform_code > 0 && denormal(quatern_bcd[i])) fail(path, "NIfTI qform quaternion holds a denormal number (corrupt header)");
   }
   for (double v : g.srow) {
     if (g.sform_code > 0 && denormal(v)) fail(path, "NIfTI sform holds a denormal number (corrupt header)");
@@ -356,10 +372,10 @@ void check_nifti_geometry(const std::string& path, const NiftiGeometry& g) {
     }
   }
   if (g.qform_code > 0) {
-    const double bcd = g.quatern_bcd[0] * g.quatern_bcd[0] + g.quatern_bcd[1] * g.quatern_bcd[1] + g.quatern_bcd[2] * g.quatern_bcd[2];
+    const double bcd = quatern_bcd[0] * quatern_bcd[0] + quatern_bcd[1] * quatern_bcd[1] + quatern_bcd[2] * quatern_bcd[2];
     if (!(bcd <= 1.0 + 1e-4)) {
       std::ostringstream m;
-      m << "NIfTI qform quaternion (b, c, d) = (" << g.quatern_bcd[0] << ", " << g.quatern_bcd[1] << ", " << g.quatern_bcd[2]
+      m << "NIfTI qform quaternion (b, c, d) = (" << quatern_bcd[0] << ", " << quatern_bcd[1] << ", " << quatern_bcd[2]
         << ") is not a rotation (b^2 + c^2 + d^2 = " << bcd << " > 1)";
       fail(path, m.str());
     }
@@ -376,7 +392,7 @@ void check_nifti_geometry(const std::string& path, const NiftiGeometry& g) {
   }
 }
 
-// The NIfTI-2 header (540 bytes): the same checks at its offsets, in double.
+// The NIfTI-2 header (540 bytes): its fields at their offsets, in double.
 void check_raw_nifti2_header(const std::string& path, const unsigned char* hdr, bool swap) {
   auto i64 = [&](std::size_t off) {
     std::uint64_t u;
@@ -398,26 +414,15 @@ void check_raw_nifti2_header(const std::string& path, const unsigned char* hdr, 
   };
   const std::int64_t ndim = i64(16);
   if (ndim < 1 || ndim > 7) return;  // ITK refuses this header itself
-  for (int a = 1; a <= ndim; ++a) {
-    if (i64(16 + 8 * static_cast<std::size_t>(a)) < 1) {
-      fail(path, "NIfTI dim[" + std::to_string(a) + "] = " + std::to_string(i64(16 + 8 * static_cast<std::size_t>(a))) +
-                     " (every size must be at least 1)");
-    }
-  }
   NiftiGeometry g;
   g.ndim = static_cast<int>(ndim);
-  if (!std::isfinite(f64(104))) fail(path, "NIfTI pixdim[0] (qfac) is not finite");
-  for (int a = 1; a <= 3; ++a) g.pixdim[a - 1] = f64(104 + 8 * static_cast<std::size_t>(a));
+  for (std::size_t a = 0; a < 7; ++a) g.dim[a] = i64(24 + 8 * a);
+  g.qfac = f64(104);
+  for (std::size_t a = 0; a < 3; ++a) g.pixdim[a] = f64(112 + 8 * a);
   g.qform_code = i32(344);
   g.sform_code = i32(348);
-  for (std::size_t off = 352; off < 400 && g.qform_code > 0; off += 8) {
-    if (!std::isfinite(f64(off))) fail(path, "NIfTI qform (quaternion or offset) is not finite");
-  }
-  for (std::size_t off = 400; off < 496 && g.sform_code > 0; off += 8) {
-    if (!std::isfinite(f64(off))) fail(path, "NIfTI sform (srow_x/y/z) is not finite");
-  }
-  for (int i = 0; i < 3; ++i) g.quatern_bcd[i] = f64(352 + 8 * static_cast<std::size_t>(i));
-  for (int i = 0; i < 12; ++i) g.srow[i] = f64(400 + 8 * static_cast<std::size_t>(i));
+  for (std::size_t i = 0; i < 6; ++i) g.qform[i] = f64(352 + 8 * i);
+  for (std::size_t i = 0; i < 12; ++i) g.srow[i] = f64(400 + 8 * i);
   check_nifti_geometry(path, g);
 }
 
@@ -471,28 +476,15 @@ void check_raw_nifti_header(const std::string& path, const unsigned char* hdr, s
   };
   const int ndim = i16(40);
   if (ndim < 1 || ndim > 7) return;  // ITK refuses this header itself
-  for (int a = 1; a <= ndim; ++a) {
-    if (i16(40 + 2 * static_cast<std::size_t>(a)) < 1) {
-      fail(path, "NIfTI dim[" + std::to_string(a) + "] = " + std::to_string(i16(40 + 2 * static_cast<std::size_t>(a))) +
-                     " (every size must be at least 1)");
-    }
-  }
-  // vnl aborts the process (assert_finite) on a NaN in the orientation ITK builds from these.
-  const int qform_code = i16(252), sform_code = i16(254);
-  for (std::size_t off = 256; off < 280 && qform_code > 0; off += 4) {
-    if (!std::isfinite(f32(off))) fail(path, "NIfTI qform (quaternion or offset) is not finite");
-  }
-  for (std::size_t off = 280; off < 328 && sform_code > 0; off += 4) {
-    if (!std::isfinite(f32(off))) fail(path, "NIfTI sform (srow_x/y/z) is not finite");
-  }
-  if (!std::isfinite(f32(76))) fail(path, "NIfTI pixdim[0] (qfac) is not finite");
   NiftiGeometry g;
   g.ndim = ndim;
-  for (int a = 1; a <= 3; ++a) g.pixdim[a - 1] = f32(76 + 4 * static_cast<std::size_t>(a));
-  g.qform_code = qform_code;
-  g.sform_code = sform_code;
-  for (int i = 0; i < 3; ++i) g.quatern_bcd[i] = f32(256 + 4 * static_cast<std::size_t>(i));
-  for (int i = 0; i < 12; ++i) g.srow[i] = f32(280 + 4 * static_cast<std::size_t>(i));
+  for (std::size_t a = 0; a < 7; ++a) g.dim[a] = i16(42 + 2 * a);
+  g.qfac = f32(76);
+  for (std::size_t a = 0; a < 3; ++a) g.pixdim[a] = f32(80 + 4 * a);
+  g.qform_code = i16(252);
+  g.sform_code = i16(254);
+  for (std::size_t i = 0; i < 6; ++i) g.qform[i] = f32(256 + 4 * i);
+  for (std::size_t i = 0; i < 12; ++i) g.srow[i] = f32(280 + 4 * i);
   check_nifti_geometry(path, g);
 }
 
