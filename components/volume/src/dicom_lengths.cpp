@@ -83,6 +83,14 @@ class Reader {
     in_.seekg(static_cast<std::streamoff>(pos));
     return static_cast<bool>(in_.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n)));
   }
+  // A text value of `n` bytes at `pos` without its padding (trailing NUL or space, PS3.5 6.2),
+  // or nothing past the end.
+  std::optional<std::string> text(std::uint64_t pos, std::size_t n) {
+    std::string t(n, '\0');
+    if (n > 0 && !bytes(pos, reinterpret_cast<unsigned char*>(&t[0]), n)) return std::nullopt;
+    while (!t.empty() && (t.back() == '\0' || t.back() == ' ')) t.pop_back();
+    return t;
+  }
 
  private:
   std::ifstream in_;
@@ -240,8 +248,9 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
       }
     }
     if (!meta_here && group == 0x0008 && element == 0x0010) {  // ACR-NEMA recognition code (retired)
-      std::string code(std::min<std::uint32_t>(length, 16), '\0');
-      if (!code.empty() && !r.bytes(pos, reinterpret_cast<unsigned char*>(&code[0]), code.size())) break;
+      const auto read = r.text(pos, std::min<std::uint32_t>(length, 16));
+      if (!read) break;
+      const std::string& code = *read;
       // GDCM asserts (aborts) unless it names one of the formats it knows (found by fuzz_volume_dicom).
       if (code.rfind("ACR-NEMA", 0) != 0 && code.rfind("ACRNEMA", 0) != 0 && code.rfind("MIPS 2.0", 0) != 0) {
         throw VolumeError("'" + file + "': corrupt DICOM element (0008,0010) Recognition Code at byte " + std::to_string(at) +
@@ -249,9 +258,7 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
       }
     }
     if (meta_here && element == 0x0010) {  // transfer syntax UID
-      std::string uid(length, '\0');
-      r.bytes(pos, reinterpret_cast<unsigned char*>(&uid[0]), length);
-      while (!uid.empty() && (uid.back() == '\0' || uid.back() == ' ')) uid.pop_back();
+      const std::string uid = r.text(pos, length).value_or("");
       if (uid == "1.2.840.10008.1.2.1.99") return facts;  // deflated: the data set is compressed
       after_meta_explicit = uid != "1.2.840.10008.1.2";
       after_meta_little = uid != "1.2.840.10008.1.2.2";
@@ -261,9 +268,9 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
     // An explicit SQ with a defined length: walk its items too (their lengths can lie as well).
     if (!meta_here && open_ends.empty() && group == 0x0020 && (element == 0x000e || element == 0x0032 || element == 0x0037) &&
         length <= 1024) {
-      std::string text(length, '\0');
-      if (length > 0 && !r.bytes(pos, reinterpret_cast<unsigned char*>(&text[0]), length)) break;
-      while (!text.empty() && (text.back() == '\0' || text.back() == ' ')) text.pop_back();
+      const auto read = r.text(pos, length);
+      if (!read) break;
+      const std::string& text = *read;
       if (element == 0x000e) {
         facts.series_uid = text;
       } else if (element == 0x0032) {
