@@ -197,11 +197,18 @@ case("dicom_ends_in_meta", dicom_folder(1, lambda s: s[:meta_end(s)]), "ends ins
 case("dicom_trailing_bytes", dicom_folder(2, lambda s: s + b"\x10\x00\x20"), "are no complete element", "three stray bytes after the last element")
 case("dicom_meta_without_preamble", {"slice0.dcm": struct.pack("<HHI", 2, 0, 0), "slice1.dcm": slices[1]}, "not a value representation",
      "a group 0002 without preamble in implicit VR")
-def spp(s):
-    b = bytearray(s)
-    struct.pack_into("<H", b, find_implicit(s, 0x0028, 0x0002) + 8, 2)
-    return bytes(b)
-case("dicom_samples_per_pixel", dicom_folder(0, spp), "Samples per Pixel", "two samples per pixel")
+def us_value(group, element, value):
+    """Sets a top-level 2-byte unsigned (US) element of the data set to value."""
+    def mutate(s):
+        b = bytearray(s)
+        struct.pack_into("<H", b, find_implicit(s, group, element) + 8, value)
+        return bytes(b)
+    return mutate
+case("dicom_samples_per_pixel", dicom_folder(0, us_value(0x0028, 0x0002, 2)), "Samples per Pixel", "two samples per pixel")
+case("dicom_signed_one_bit_pixels", dicom_folder(0, us_value(0x0028, 0x0100, 1)), "Bits Allocated",
+     "a signed 1-bit pixel (GDCM asserts in PixelFormat::GetScalarType on it)")
+case("dicom_pixel_representation_3", dicom_folder(1, us_value(0x0028, 0x0103, 3)), "Pixel Representation",
+     "pixel representation 3, GDCM's private code for a 32-bit float, on 16-bit pixels (GDCM asserts)")
 def open_pixels(s):
     b = bytearray(s)
     struct.pack_into("<I", b, find_implicit(s, 0x7FE0, 0x0010) + 4, 0xFFFFFFFF)

@@ -247,6 +247,23 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
                           std::to_string(spp) + " (must be 1, 3 or 4; a CT volume has 1)");
       }
     }
+    if (!meta_here && group == 0x0028 && (element == 0x0100 || element == 0x0103) && length >= 2) {
+      unsigned char v[2];
+      if (!r.bytes(pos, v, 2)) break;
+      const std::uint16_t value = u16(v, le);
+      // GDCM asserts (aborts) in PixelFormat::GetScalarType on a signed 1-bit pixel and on its
+      // private float codes 2-4 with another width (found by fuzz_volume_dicom). PS3.3 C.7.6.3:
+      // Pixel Representation is 0 (unsigned) or 1 (two's complement); the integer widths GDCM
+      // reads are 8, 12, 16, 32 and 64 bits (a CT volume has 16).
+      if (element == 0x0100 && value != 8 && value != 12 && value != 16 && value != 32 && value != 64) {
+        throw VolumeError("'" + file + "': unsupported DICOM element (0028,0100) Bits Allocated at byte " + std::to_string(at) + ": " +
+                          std::to_string(value) + " (must be 8, 12, 16, 32 or 64; a CT volume has 16)");
+      }
+      if (element == 0x0103 && value > 1) {
+        throw VolumeError("'" + file + "': corrupt DICOM element (0028,0103) Pixel Representation at byte " + std::to_string(at) + ": " +
+                          std::to_string(value) + " (must be 0, unsigned, or 1, two's complement)");
+      }
+    }
     if (!meta_here && group == 0x0008 && element == 0x0010) {  // ACR-NEMA recognition code (retired)
       const auto read = r.text(pos, std::min<std::uint32_t>(length, 16));
       if (!read) break;
