@@ -209,6 +209,20 @@ case("dicom_signed_one_bit_pixels", dicom_folder(0, us_value(0x0028, 0x0100, 1))
      "a signed 1-bit pixel (GDCM asserts in PixelFormat::GetScalarType on it)")
 case("dicom_pixel_representation_3", dicom_folder(1, us_value(0x0028, 0x0103, 3)), "Pixel Representation",
      "pixel representation 3, GDCM's private code for a 32-bit float, on 16-bit pixels (GDCM asserts)")
+def narrow_rescale(s):
+    b = bytearray(us_value(0x0028, 0x0101, 7)(s))  # 7 bits stored of 16
+    p = find_implicit(s, 0x0028, 0x1052)
+    assert struct.unpack_from("<I", b, p + 4)[0] == 2, "the seed's intercept is no longer 2 bytes"
+    b[p + 8:p + 10] = b"1 "  # Rescale Intercept 1: the rescaled range fits 8 bits
+    return bytes(b)
+case("dicom_rescale_onto_narrower_type", dicom_folder(1, narrow_rescale), "a narrower type than the 16-bit pixels",
+     "7 bits stored in 16 with intercept 1 (ITK's GDCMImageIO asserts: pixel type larger than output type)")
+def drop_pixel_representation(s):
+    b = bytearray(s)
+    struct.pack_into("<H", b, find_implicit(s, 0x0028, 0x0103) + 2, 0x0174)  # retag it as another element
+    return bytes(b)
+case("dicom_no_pixel_representation", dicom_folder(2, drop_pixel_representation), "no (0028,0103) Pixel Representation",
+     "a slice without the required Pixel Representation")
 def open_pixels(s):
     b = bytearray(s)
     struct.pack_into("<I", b, find_implicit(s, 0x7FE0, 0x0010) + 4, 0xFFFFFFFF)

@@ -102,6 +102,74 @@ std::uint32_t u32(const unsigned char* p, bool little) {
   return little ? p[0] | (p[1] << 8) | (p[2] << 16) | (std::uint32_t{p[3]} << 24)
                 : (std::uint32_t{p[0]} << 24) | (p[1] << 16) | (p[2] << 8) | p[3];
 }
+// The top-level Image Pixel module (PS3.3 C.7.6.3) and the Modality LUT's rescale (C.11.1).
+struct PixelDescription {
+  bool has_pixel_data = false;
+  std::optional<std::uint16_t> bits_allocated, bits_stored, representation;
+  std::optional<std::string> slope_text, intercept_text;  // DS
+};
+
+// GDCM's stored scalar types in their order (gdcm::PixelFormat::ScalarType): ITK compares them.
+enum class Scalar { u8, i8, u12, i12, u16, i16, u32, i32, wider };
+
+Scalar stored_scalar(std::uint16_t bits_allocated, std::uint16_t representation) {
+  const Scalar u = bits_allocated == 8 ? Scalar::u8 : bits_allocated == 12 ? Scalar::u12 : bits_allocated == 16 ? Scalar::u16 : Scalar::u32;
+  return representation == 1 ? static_cast<Scalar>(static_cast<int>(u) + 1) : u;
+}
+
+// The narrowest type GDCM's Rescaler picks for the rescaled range [lo, hi] (integral slope and
+// intercept); `wider` for 64-bit floats.
+Scalar best_fit(double lo, double hi) {
+  if (lo >= 0) return hi <= 255 ? Scalar::u8 : hi <= 65535 ? Scalar::u16 : hi <= 4294967295.0 ? Scalar::u32 : Scalar::wider;
+  if (lo >= -128 && hi <= 127) return Scalar::i8;
+  if (lo >= -32768 && hi <= 32767) return Scalar::i16;
+  if (lo >= -2147483648.0 && hi <= 2147483647.0) return Scalar::i32;
+  return Scalar::wider;
+}
+
+// How the slice's pixels are stored, checked where ITK's GDCMImageIO would otherwise assert
+// (abort): the stored range rescaled by an integral slope and intercept must not fit a type
+// narrower than the stored one (found by fuzz_volume_dicom: 7 bits stored in 16, intercept 1).
+void check_pixel_description(const std::string& file, const PixelDescription& p) {
+  const auto bad = [&file](const std::string& what) { throw VolumeError("'" + file + "': unsupported DICOM pixel description: " + what); };
+  if (!p.bits_allocated || !p.bits_stored || !p.representation) {
+    bad(std::string("the image has pixel data but no ") +
+        (!p.bits_allocated ? "(0028,0100) Bits Allocated" : !p.bits_stored ? "(0028,0101) Bits Stored" : "(0028,0103) Pixel Representation") +
+        " (a required element of the Image Pixel module)");
+  }
+  if (*p.bits_stored == 0 || *p.bits_stored > *p.bits_allocated) {
+    bad("(0028,0101) Bits Stored " + std::to_string(*p.bits_stored) + " with Bits Allocated " + std::to_string(*p.bits_allocated) +
+        " (must be 1 to Bits Allocated)");
+  }
+  double rescale[2] = {1, 0};  // slope, intercept
+  const std::optional<std::string>* texts[2] = {&p.slope_text, &p.intercept_text};
+  const char* names[2] = {"(0028,1053) Rescale Slope", "(0028,1052) Rescale Intercept"};
+  for (int i = 0; i < 2; ++i) {
+    if (!*texts[i]) continue;
+    const std::string& t = **texts[i];
+    const auto v = decimal_strings<1>(t.substr(0, t.find('\\')));
+    // A CT rescale is slope 1 and intercept about -1024 (Hounsfield units); far beyond that
+    // GDCM's integer casts overflow.
+    if (!v || std::abs((*v)[0]) > (i == 0 ? 1e6 : 1e9) || (i == 0 && (*v)[0] == 0)) {
+      bad(std::string(names[i]) + " '" + t + "' (must be a number" + (i == 0 ? ", not 0, of magnitude up to 1e6)" : " of magnitude up to 1e9)"));
+    }
+    rescale[i] = (*v)[0];
+  }
+  const double slope = rescale[0], intercept = rescale[1];
+  if ((slope == 1 && intercept == 0) || slope != std::trunc(slope) || intercept != std::trunc(intercept)) return;  // no rescale, or to floats
+  const int bits = *p.bits_stored;
+  const double stored_lo = *p.representation == 1 ? -std::ldexp(1.0, bits - 1) : 0;
+  const double stored_hi = *p.representation == 1 ? std::ldexp(1.0, bits - 1) - 1 : std::ldexp(1.0, bits) - 1;
+  const double a = slope * stored_lo + intercept, b = slope * stored_hi + intercept;
+  const Scalar stored = stored_scalar(*p.bits_allocated, *p.representation);
+  if (best_fit(std::min(a, b), std::max(a, b)) < stored) {
+    char what[160];
+    std::snprintf(what, sizeof what, "Rescale Slope %g and Intercept %g map the %d stored bits onto [%.0f, %.0f]", slope, intercept, bits,
+                  std::min(a, b), std::max(a, b));
+    bad(std::string(what) + ", a narrower type than the " + std::to_string(*p.bits_allocated) +
+        "-bit pixels stored (ITK's DICOM reader aborts on that)");
+  }
+}
 }  // namespace
 
 DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
@@ -131,6 +199,7 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
     }
   }
   bool in_encapsulated_pixels = false;
+  PixelDescription pixels;
   // Open sequences and items: where each ends (kOpenEnded: at its delimiter), so that the facts
   // come from the top-level data set only (a referenced-series item also has a series UID).
   constexpr std::uint64_t kOpenEnded = ~std::uint64_t{0};
@@ -212,6 +281,7 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
       pos += 8;
     }
     const bool pixel_data = group == 0x7fe0 && element == 0x0010;
+    if (!meta_here && pixel_data && open_ends.empty()) pixels.has_pixel_data = true;
     if (length == kUndefinedLength) {  // a sequence or encapsulated pixel data: walk inside
       if (pixel_data) {
         in_encapsulated_pixels = true;
@@ -253,11 +323,12 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
       const std::uint16_t value = u16(v, le);
       // GDCM asserts (aborts) in PixelFormat::GetScalarType on a signed 1-bit pixel and on its
       // private float codes 2-4 with another width (found by fuzz_volume_dicom). PS3.3 C.7.6.3:
-      // Pixel Representation is 0 (unsigned) or 1 (two's complement); the integer widths GDCM
-      // reads are 8, 12, 16, 32 and 64 bits (a CT volume has 16).
-      if (element == 0x0100 && value != 8 && value != 12 && value != 16 && value != 32 && value != 64) {
+      // Pixel Representation is 0 (unsigned) or 1 (two's complement). Of the integer widths
+      // GDCM reads, 64 bits is left out: GDCM's pixel range throws a bare C string past
+      // 32 stored bits. A CT volume has 16.
+      if (element == 0x0100 && value != 8 && value != 12 && value != 16 && value != 32) {
         throw VolumeError("'" + file + "': unsupported DICOM element (0028,0100) Bits Allocated at byte " + std::to_string(at) + ": " +
-                          std::to_string(value) + " (must be 8, 12, 16, 32 or 64; a CT volume has 16)");
+                          std::to_string(value) + " (must be 8, 12, 16 or 32; a CT volume has 16)");
       }
       if (element == 0x0103 && value > 1) {
         throw VolumeError("'" + file + "': corrupt DICOM element (0028,0103) Pixel Representation at byte " + std::to_string(at) + ": " +
@@ -283,6 +354,17 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
     // No stop at the pixel data: GDCM reads the elements after it too (found: a trailing element
     // declaring 1.4 GB).
     // An explicit SQ with a defined length: walk its items too (their lengths can lie as well).
+    if (!meta_here && open_ends.empty() && group == 0x0028 && length <= 64) {
+      if (element == 0x0100 || element == 0x0101 || element == 0x0103) {
+        unsigned char v[2];
+        if (length >= 2 && r.bytes(pos, v, 2)) {
+          const std::uint16_t value = u16(v, le);
+          (element == 0x0100 ? pixels.bits_allocated : element == 0x0101 ? pixels.bits_stored : pixels.representation) = value;
+        }
+      } else if (element == 0x1052 || element == 0x1053) {
+        (element == 0x1052 ? pixels.intercept_text : pixels.slope_text) = r.text(pos, length).value_or("");
+      }
+    }
     if (!meta_here && open_ends.empty() && group == 0x0020 && (element == 0x000e || element == 0x0032 || element == 0x0037) &&
         length <= 1024) {
       const auto read = r.text(pos, length);
@@ -318,6 +400,7 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
   if (in_encapsulated_pixels) {
     throw VolumeError("'" + file + "': truncated DICOM file: the encapsulated pixel data has no sequence delimiter before the end of the file");
   }
+  if (pixels.has_pixel_data) check_pixel_description(file, pixels);
   return facts;
 }
 
