@@ -26,8 +26,10 @@ add_executable(lamina_multihost_tests
   multihost/netns.cpp
   multihost/volume_across_hosts_test.cpp
   multihost/bench_across_hosts_test.cpp
-  e2e/bench_deploy.cpp)
-target_include_directories(lamina_multihost_tests PRIVATE multihost e2e)
+  multihost/secure_across_hosts_test.cpp
+  e2e/bench_deploy.cpp
+  security/pki.cpp)
+target_include_directories(lamina_multihost_tests PRIVATE multihost e2e security)
 target_link_libraries(lamina_multihost_tests PRIVATE lamina::imaging lamina_test_support GTest::gtest_main Eigen3::Eigen
                       nlohmann_json::nlohmann_json lamina::warnings)
 target_compile_definitions(lamina_multihost_tests PRIVATE

@@ -13,6 +13,7 @@
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -257,6 +258,11 @@ class DdsReader : public ErasedReader, public fdds::DataReaderListener {
 };
 
 Host::Dds::Dds(const HostOptions& opts) : options(opts) {
+  // Fast DDS prints only its errors by default; $LAMINA_FASTDDS_LOG=warning adds its warnings
+  // (e.g. the security plugins' "No key material yet" when two participants never matched).
+  if (const char* level = std::getenv("LAMINA_FASTDDS_LOG"); level && std::string(level) == "warning") {
+    eprosima::fastdds::dds::Log::SetVerbosity(eprosima::fastdds::dds::Log::Kind::Warning);
+  }
   qos_file = opts.qos_file.empty() ? default_qos_file() : opts.qos_file;
   load_profiles_once(qos_file);
   auto* factory = fdds::DomainParticipantFactory::get_instance();

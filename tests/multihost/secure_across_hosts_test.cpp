@@ -1,0 +1,81 @@
+// The distributed deployment under DDS Security (issue 12): the lab bench on the three
+// namespace PCs of bench_across_hosts_test (planning, tracker, robot), one process per
+// component, each with its own role's identity and permissions (scripts/security), discovery by
+// multicast over the switch. It must give the composed plan and final arm pose, and every
+// process must say it runs secure as its role.
+//
+// DISABLED: on Debian's Fast DDS 2.9.1 it failed in all 5 runs of 2026-12-18 (with fuzzers at
+// nice 19 on both cores) and in 1 of 4 on a quiet machine earlier, so it stays out of CI until
+// that is solved. The secure deployment is tested one process per role on loopback instead
+// (tests/security/secure_bench_test.cpp). Run it with
+//   build/tests/lamina_multihost_tests --gtest_also_run_disabled_tests --gtest_filter='SecureAcross*'
+// What fails, in each run a different pair of participants A -> B, sometimes on one PC:
+// - Seen (one run with a per-reader trace of discovered and matched writers): B discovered
+//   none of A's writers, and matched every writer it did discover on the same topics.
+// - Seen (every run with LAMINA_FASTDDS_LOG=warning): B prints "[SECURITY_CRYPTO Warning] No
+//   key material yet -> lookup_reader" at A's publishing rate for the whole run, so A matched
+//   B's readers and keeps sending to them.
+// - Inferred: B lacks the key material for A's protected discovery traffic, a state of the
+//   participant pair that Fast DDS does not repair (it sends crypto tokens once). Re-creating
+//   B's readers cannot help (they never see A's writers); a new handshake between the two
+//   participants would.
+// The symptom: a monitor that refuses re-arm ("no heartbeat ever from component X"), or a
+// planner that never plans.
+#include <gtest/gtest.h>
+
+#include "bench_deploy.hpp"
+#include "netns.hpp"
+#include "pki.hpp"
+#include "process.hpp"
+
+using namespace lamina::testing;
+
+namespace {
+
+int pc_of(const std::string& who) {
+  if (who == "sim_ndi" || who == "tracker") return 1;
+  if (who == "sim_ur5" || who == "ur5" || who == "monitor" || who == "monitor_backup") return 2;
+  return 0;
+}
+
+}  // namespace
+
+TEST(SecureAcrossHosts, DISABLED_BenchOnThreePcsWithDdsSecurityGivesTheComposedPlanAndMotion) {
+  std::string why;
+  if (!NetnsLab::available(&why)) GTEST_SKIP() << why;
+  NetnsLab lab("s", 3);
+  ASSERT_TRUE(lab.ok()) << lab.error();
+  const auto dir = temp_dir("netns-secure");
+  const BenchScene sc = make_bench_scene(dir);
+  const std::string pki = "LAMINA_SECURITY_DIR=" + security_dir();
+
+  BenchDeployment composed_dep;
+  composed_dep.tag = "secure_composed";
+  composed_dep.env = {pki};
+  const BenchOutcome composed = run_bench(sc, composed_dep);
+  ASSERT_EQ(composed.execute_rc, 0) << "composed run: " << composed.state << "\n" << read_file(composed.dir + "/execute.log");
+
+  BenchDeployment dep;
+  dep.tag = "secure_across";
+  dep.split = true;
+  dep.profile = "lan";
+  dep.env = {pki};
+  dep.on_host = [&lab](const std::string& who) { return lab.exec_in(pc_of(who)); };
+  const BenchOutcome across = run_bench(sc, dep);
+  std::string logs;
+  for (const auto& name : bench_components()) logs += "--- " + name + "\n" + read_file(across.dir + "/" + name + ".log");
+  ASSERT_EQ(across.execute_rc, 0) << "secure run across PCs: " << across.state << "\n" << read_file(across.dir + "/execute.log") << logs;
+  EXPECT_EQ(across.state, "completed");
+  const std::pair<const char*, const char*> roles[] = {{"volume", "volume"}, {"sampler", "sampler"}, {"planner", "planner"},
+                                                       {"ur5", "ur5_adapter"}, {"tracker", "ndi_adapter"}, {"monitor", "safety_monitor"}};
+  for (const auto& [name, role] : roles) {
+    EXPECT_NE(read_file(across.dir + "/" + name + ".log").find("DDS Security as role '" + std::string(role) + "'"), std::string::npos) << name;
+  }
+  ASSERT_FALSE(composed.plan_hash.empty());
+  EXPECT_EQ(across.plan_hash, composed.plan_hash) << "the same inputs planned differently across hosts";
+  EXPECT_LT((across.final_tcp_m - composed.final_tcp_m).norm(), 1e-6)
+      << "final TCP " << across.final_tcp_m.transpose() << " vs composed " << composed.final_tcp_m.transpose();
+  // The PCs talked over their cables.
+  EXPECT_GT(lab.rx_bytes(0), 1000000);
+  EXPECT_GT(lab.rx_bytes(2), 1000000);
+}
