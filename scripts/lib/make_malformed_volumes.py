@@ -223,6 +223,12 @@ def drop_pixel_representation(s):
     return bytes(b)
 case("dicom_no_pixel_representation", dicom_folder(2, drop_pixel_representation), "no (0028,0103) Pixel Representation",
      "a slice without the required Pixel Representation")
+def duplicate_position(s):
+    p = find_implicit(s, 0x0020, 0x0032)
+    end = p + 8 + struct.unpack_from("<I", s, p + 4)[0]
+    return s[:end] + struct.pack("<HHI", 0x0020, 0x0032, 8) + b"-9\\5\\2 " + s[end:]
+case("dicom_duplicate_position", dicom_folder(0, duplicate_position), "ascending tag order",
+     "Image Position (Patient) twice in one slice (GDCM keeps the first; it then ordered by instance number and crashed)")
 def open_pixels(s):
     b = bytearray(s)
     struct.pack_into("<I", b, find_implicit(s, 0x7FE0, 0x0010) + 4, 0xFFFFFFFF)

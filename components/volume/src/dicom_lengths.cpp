@@ -200,6 +200,7 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
   }
   bool in_encapsulated_pixels = false;
   PixelDescription pixels;
+  std::optional<std::uint32_t> last_top_level_tag;
   // Open sequences and items: where each ends (kOpenEnded: at its delimiter), so that the facts
   // come from the top-level data set only (a referenced-series item also has a series UID).
   constexpr std::uint64_t kOpenEnded = ~std::uint64_t{0};
@@ -217,6 +218,18 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
     const bool le = meta_here ? true : little;
     const std::uint16_t group = u16(h, le), element = u16(h + 2, le);
     const std::uint64_t at = pos;
+    if (open_ends.empty() && !in_encapsulated_pixels && group != 0xfffe) {
+      // PS3.5 7.1: ascending tags, each at most once. GDCM keeps the first of two equal tags,
+      // this walk the last, so a duplicate position made the two disagree on the slice order
+      // and GDCM fell back to instance numbers, where it crashed (found by fuzz_volume_dicom).
+      const std::uint32_t tag = (std::uint32_t{group} << 16) | element;
+      if (last_top_level_tag && tag <= *last_top_level_tag) {
+        throw VolumeError("'" + file + "': corrupt DICOM data set: element " + tag_text(group, element) + " at byte " + std::to_string(at) +
+                          " follows " + tag_text(static_cast<std::uint16_t>(*last_top_level_tag >> 16), static_cast<std::uint16_t>(*last_top_level_tag)) +
+                          " (elements must be in ascending tag order, each at most once)");
+      }
+      last_top_level_tag = tag;
+    }
     std::uint32_t length = 0;
     if (in_encapsulated_pixels && group != 0xfffe) {
       // PS3.5 A.4: encapsulated pixel data is a sequence of items closed by a delimiter; GDCM
