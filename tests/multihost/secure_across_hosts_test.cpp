@@ -20,7 +20,11 @@
 //   B's readers cannot help (they never see A's writers); a new handshake between the two
 //   participants would.
 // The symptom: a monitor that refuses re-arm ("no heartbeat ever from component X"), or a
-// planner that never plans.
+// planner that never plans. B was a monitor in 7 of 8 failed runs (they read every component's
+// heartbeat, so they notice), A a component started before it.
+// Tried without effect (each failed the same way): starting the processes 1.5 s apart instead
+// of at once; the monitors' check thread at normal priority instead of SCHED_FIFO; re-creating
+// a reader that had discovered a writer but not matched it (it never had such a writer).
 #include <gtest/gtest.h>
 
 #include "bench_deploy.hpp"
