@@ -4,7 +4,7 @@
 // multicast over the switch. It must give the composed plan and final arm pose, and every
 // process must say it runs secure as its role.
 //
-// DISABLED: on Debian's Fast DDS 2.9.1 it failed in all 5 runs of 2026-12-18 (with fuzzers at
+// DISABLED: on Debian's Fast DDS 2.9.1 it failed in all 7 runs of 2026-12-18 (with fuzzers at
 // nice 19 on both cores) and in 1 of 4 on a quiet machine earlier, so it stays out of CI until
 // that is solved. The secure deployment is tested one process per role on loopback instead
 // (tests/security/secure_bench_test.cpp). Run it with
@@ -20,8 +20,8 @@
 //   B's readers cannot help (they never see A's writers); a new handshake between the two
 //   participants would.
 // The symptom: a monitor that refuses re-arm ("no heartbeat ever from component X"), or a
-// planner that never plans. B was a monitor in 7 of 8 failed runs (they read every component's
-// heartbeat, so they notice), A a component started before it.
+// planner that never plans. B was a monitor in all 7 (once the planner too): the monitors read
+// every component's heartbeat, so they notice. A was a component started before B.
 // Tried without effect (each failed the same way): starting the processes 1.5 s apart instead
 // of at once; the monitors' check thread at normal priority instead of SCHED_FIFO; re-creating
 // a reader that had discovered a writer but not matched it (it never had such a writer).
