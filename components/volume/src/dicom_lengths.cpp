@@ -102,6 +102,13 @@ std::uint32_t u32(const unsigned char* p, bool little) {
   return little ? p[0] | (p[1] << 8) | (p[2] << 16) | (std::uint32_t{p[3]} << 24)
                 : (std::uint32_t{p[0]} << 24) | (p[1] << 16) | (p[2] << 8) | p[3];
 }
+// A 2-byte unsigned (US) value of `length` bytes at `pos`, or nothing past the end.
+std::optional<std::uint16_t> us_at(Reader& r, std::uint64_t pos, std::uint32_t length, bool little) {
+  unsigned char v[2];
+  if (length < 2 || !r.bytes(pos, v, 2)) return std::nullopt;
+  return u16(v, little);
+}
+
 // The top-level Image Pixel module (PS3.3 C.7.6.3) and the Modality LUT's rescale (C.11.1).
 struct PixelDescription {
   bool has_pixel_data = false;
@@ -321,9 +328,9 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
       }
     }
     if (!meta_here && group == 0x0028 && element == 0x0002 && length >= 2) {  // samples per pixel
-      unsigned char v[2];
-      if (!r.bytes(pos, v, 2)) break;
-      const std::uint16_t spp = u16(v, le);
+      const auto read = us_at(r, pos, length, le);
+      if (!read) break;
+      const std::uint16_t spp = *read;
       // PS3.3 C.7.6.3: 1, 3 or 4; GDCM asserts (aborts) on anything else (found by fuzz_volume_dicom).
       if (spp != 1 && spp != 3 && spp != 4) {
         throw VolumeError("'" + file + "': corrupt DICOM element (0028,0002) Samples per Pixel at byte " + std::to_string(at) + ": " +
@@ -331,9 +338,9 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
       }
     }
     if (!meta_here && group == 0x0028 && (element == 0x0100 || element == 0x0103) && length >= 2) {
-      unsigned char v[2];
-      if (!r.bytes(pos, v, 2)) break;
-      const std::uint16_t value = u16(v, le);
+      const auto read = us_at(r, pos, length, le);
+      if (!read) break;
+      const std::uint16_t value = *read;
       // GDCM asserts (aborts) in PixelFormat::GetScalarType on a signed 1-bit pixel and on its
       // private float codes 2-4 with another width (found by fuzz_volume_dicom). PS3.3 C.7.6.3:
       // Pixel Representation is 0 (unsigned) or 1 (two's complement). Of the integer widths
@@ -346,6 +353,15 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
       if (element == 0x0103 && value > 1) {
         throw VolumeError("'" + file + "': corrupt DICOM element (0028,0103) Pixel Representation at byte " + std::to_string(at) + ": " +
                           std::to_string(value) + " (must be 0, unsigned, or 1, two's complement)");
+      }
+    }
+    if (!meta_here && open_ends.empty() && group == 0x0028 && length <= 64) {  // the pixel description
+      if (element == 0x0100 || element == 0x0101 || element == 0x0103) {
+        if (const auto value = us_at(r, pos, length, le)) {
+          (element == 0x0100 ? pixels.bits_allocated : element == 0x0101 ? pixels.bits_stored : pixels.representation) = *value;
+        }
+      } else if (element == 0x1052 || element == 0x1053) {
+        (element == 0x1052 ? pixels.intercept_text : pixels.slope_text) = r.text(pos, length).value_or("");
       }
     }
     if (!meta_here && group == 0x0008 && element == 0x0010) {  // ACR-NEMA recognition code (retired)
@@ -367,17 +383,6 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
     // No stop at the pixel data: GDCM reads the elements after it too (found: a trailing element
     // declaring 1.4 GB).
     // An explicit SQ with a defined length: walk its items too (their lengths can lie as well).
-    if (!meta_here && open_ends.empty() && group == 0x0028 && length <= 64) {
-      if (element == 0x0100 || element == 0x0101 || element == 0x0103) {
-        unsigned char v[2];
-        if (length >= 2 && r.bytes(pos, v, 2)) {
-          const std::uint16_t value = u16(v, le);
-          (element == 0x0100 ? pixels.bits_allocated : element == 0x0101 ? pixels.bits_stored : pixels.representation) = value;
-        }
-      } else if (element == 0x1052 || element == 0x1053) {
-        (element == 0x1052 ? pixels.intercept_text : pixels.slope_text) = r.text(pos, length).value_or("");
-      }
-    }
     if (!meta_here && open_ends.empty() && group == 0x0020 && (element == 0x000e || element == 0x0032 || element == 0x0037) &&
         length <= 1024) {
       const auto read = r.text(pos, length);
