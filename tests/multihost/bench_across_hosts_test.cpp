@@ -14,31 +14,11 @@
 #include <cstdio>
 #include <thread>
 
-#include "bench_deploy.hpp"
-#include "netns.hpp"
+#include "bench_pcs.hpp"
 #include "process.hpp"
 
 using namespace std::chrono_literals;
 using namespace lamina::testing;
-
-namespace {
-
-int pc_of(const std::string& who) {
-  if (who == "sim_ndi" || who == "tracker") return 1;
-  if (who == "sim_ur5" || who == "ur5" || who == "monitor" || who == "monitor_backup") return 2;
-  return 0;  // volume, roi, sampler, registration, planner, console
-}
-
-BenchDeployment across(const NetnsLab& lab, const std::string& tag) {
-  BenchDeployment d;
-  d.tag = tag;
-  d.split = true;
-  d.profile = "lan";
-  d.on_host = [&lab](const std::string& who) { return lab.exec_in(pc_of(who)); };
-  return d;
-}
-
-}  // namespace
 
 TEST(AcrossHosts, BenchOnThreePcsGivesTheComposedPlanAndMotionWithMulticastAndWithADiscoveryServer) {
   std::string why;
@@ -53,7 +33,7 @@ TEST(AcrossHosts, BenchOnThreePcsGivesTheComposedPlanAndMotionWithMulticastAndWi
   const BenchOutcome composed = run_bench(sc, composed_dep);
   ASSERT_EQ(composed.execute_rc, 0) << "composed run: " << composed.state << "\n" << read_file(composed.dir + "/execute.log");
 
-  const BenchOutcome multicast = run_bench(sc, across(lab, "multicast"));
+  const BenchOutcome multicast = run_bench(sc, bench_across_pcs(lab, "multicast"));
   EXPECT_EQ(multicast.execute_rc, 0) << "multicast run: " << multicast.state << "\n" << read_file(multicast.dir + "/execute.log");
 
   // The discovery server on the planning PC; every participant a client of it.
@@ -61,7 +41,7 @@ TEST(AcrossHosts, BenchOnThreePcsGivesTheComposedPlanAndMotionWithMulticastAndWi
   std::vector<std::string> ds = lab.exec_in(0);
   ds.insert(ds.end(), {"/usr/bin/fastdds", "discovery", "-i", "0", "-l", lab.address(0), "-p", "11811"});
   ChildProcess discovery_server(ds, dir + "/discovery_server.log");
-  BenchDeployment ds_dep = across(lab, "discovery_server");
+  BenchDeployment ds_dep = bench_across_pcs(lab, "discovery_server");
   ds_dep.env = {"ROS_DISCOVERY_SERVER=" + server};
   // While the clients run, a plain multicast participant on the planning PC must see none of
   // their topics: discovery really goes through the server.
@@ -103,7 +83,7 @@ TEST(AcrossHosts, PullingTheTrackerPcsCableMidRunStopsTheArm) {
   ASSERT_TRUE(lab.ok()) << lab.error();
   const auto dir = temp_dir("netns-cut");
   const BenchScene sc = make_bench_scene(dir);
-  BenchDeployment dep = across(lab, "cable_pulled");
+  BenchDeployment dep = bench_across_pcs(lab, "cable_pulled");
   dep.during_motion = [&] { lab.set_link(1, false); };
   const BenchOutcome o = run_bench(sc, dep);
   EXPECT_NE(o.execute_rc, 0) << "the plan completed without the tracker";

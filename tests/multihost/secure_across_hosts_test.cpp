@@ -27,22 +27,12 @@
 // a reader that had discovered a writer but not matched it (it never had such a writer).
 #include <gtest/gtest.h>
 
-#include "bench_deploy.hpp"
-#include "netns.hpp"
+#include "bench_pcs.hpp"
 #include "pki.hpp"
 #include "process.hpp"
 
 using namespace lamina::testing;
 
-namespace {
-
-int pc_of(const std::string& who) {
-  if (who == "sim_ndi" || who == "tracker") return 1;
-  if (who == "sim_ur5" || who == "ur5" || who == "monitor" || who == "monitor_backup") return 2;
-  return 0;
-}
-
-}  // namespace
 
 TEST(SecureAcrossHosts, DISABLED_BenchOnThreePcsWithDdsSecurityGivesTheComposedPlanAndMotion) {
   std::string why;
@@ -59,12 +49,8 @@ TEST(SecureAcrossHosts, DISABLED_BenchOnThreePcsWithDdsSecurityGivesTheComposedP
   const BenchOutcome composed = run_bench(sc, composed_dep);
   ASSERT_EQ(composed.execute_rc, 0) << "composed run: " << composed.state << "\n" << read_file(composed.dir + "/execute.log");
 
-  BenchDeployment dep;
-  dep.tag = "secure_across";
-  dep.split = true;
-  dep.profile = "lan";
+  BenchDeployment dep = bench_across_pcs(lab, "secure_across");
   dep.env = {pki};
-  dep.on_host = [&lab](const std::string& who) { return lab.exec_in(pc_of(who)); };
   const BenchOutcome across = run_bench(sc, dep);
   std::string logs;
   for (const auto& name : bench_components()) logs += "--- " + name + "\n" + read_file(across.dir + "/" + name + ".log");
