@@ -42,7 +42,8 @@ gtest_discover_tests(lamina_multihost_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIME
 # and the ur5_adapter component over DDS with the simulator.
 add_executable(lamina_ur5_sim_tests
   ur5/sim_adapter_test.cpp
-  ur5/grinding_test.cpp)
+  ur5/grinding_test.cpp
+  ur5/sim_force_timing_test.cpp)
 target_link_libraries(lamina_ur5_sim_tests PRIVATE lamina::ur5_adapter lamina::ur5_sim GTest::gtest_main
                       lamina::warnings)
 gtest_discover_tests(lamina_ur5_sim_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS ur5)

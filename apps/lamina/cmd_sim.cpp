@@ -144,6 +144,7 @@ int run_sim(const SimCli& c) {
   }
   std::cout << nlohmann::json{{"rt_port", simulator->rt_port()},
                               {"sched_fifo", rt_status.fifo},
+                              {"grinding_sched_fifo", rt_status.grinding_fifo},
                               {"mlockall", memory_locked},
                               {"spin_us", rt_status.spin_us},
                               {"secondary_port", simulator->secondary_port()},
@@ -201,6 +202,9 @@ int run_sim(const SimCli& c) {
                               {"removed_voxels", snap.removed_voxels},
                               {"removed_mass_mg", snap.removed_mass_mg},
                               {"grinding_overruns", snap.grinding_overruns},
+                              {"grinding_tick_cycles", snap.grinding_tick_cycles},
+                              {"grinding_late_reports", snap.grinding_late_reports},
+                              {"grinding_max_lag_cycles", snap.grinding_max_lag_cycles},
                               {"controller_time_s", snap.controller_time_s}}
                    .dump()
             << std::endl;

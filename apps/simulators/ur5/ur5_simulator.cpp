@@ -31,6 +31,13 @@ namespace reply = lamina::ur5::dashboard::reply;
 namespace {
 constexpr std::size_t kMaxSentHistory = 4000;
 constexpr std::size_t kGrindQueue = 4096;  // cycles of grinding the worker may lag (8 s at 500 Hz)
+// How long a tick waits for a worker that is in the middle of the segment the packet needs,
+// before it sends an older force. A segment takes ~0.1 ms, but the VM stalls threads, SCHED_FIFO
+// or not: 5-15 ms on a quiet 2-core machine, 50 ms and more under load (measured with the lag
+// counters of `lamina sim ur5`). A tick that waits sends a late packet with the right force,
+// which the monitors' controller-clock rules read correctly; much longer would be a stream stall.
+constexpr std::int64_t kGrindWaitNs = 30'000'000;
+constexpr std::size_t kGrindOutputs = 8;  // outputs kept per segment (the tick reads one back)
 constexpr std::size_t kTickStackPrefault = 128 * 1024;
 constexpr std::size_t kMaxClientBacklog = 256 * 1024;  // a reader this far behind is dropped
 constexpr double kDashboardStopDecel = 2.0;
@@ -72,15 +79,18 @@ Eigen::Matrix4d default_T_robot_image_mm() {
 
 // ------------------------------------------------------------------------------ grinding thread
 // Runs GrindingModel::step for the segments the tick thread posts, in order, off the tick
-// thread: its cost grows with the burr radius over the voxel size and must not stretch a cycle.
-// Single producer (tick) / single consumer (worker) ring, so posting never blocks or allocates;
-// a full ring is reported to the caller, who merges the cycle into the next post.
+// thread: its cost grows with the burr radius over the voxel size and should not stretch a
+// cycle. The tick posts through a single-producer ring, so posting never blocks or allocates;
+// a full ring is reported to the caller, who merges the cycle into the next post. Segments are
+// ground under model_m_, one at a time, by the worker or, when the worker has not reached the
+// one a packet needs, by the tick itself (see output_after).
 class Ur5Simulator::GrindingWorker {
  public:
   struct Output {
     Eigen::Vector3d force_robot_n = Eigen::Vector3d::Zero();
     std::uint64_t removed_voxels = 0;
     double removed_mass_mg = 0;
+    std::uint64_t segments = 0;  // segments ground when this was the state (0: none yet)
   };
 
   explicit GrindingWorker(std::unique_ptr<GrindingModel> model) : model_(std::move(model)) {
@@ -100,10 +110,39 @@ class Ur5Simulator::GrindingWorker {
     sem_post(&sem_);  // never blocks
     return true;
   }
+  std::uint64_t segments_posted() const { return head_.load(std::memory_order_relaxed); }
+  // The state after the latest segment ground.
   Output output() const {
     std::lock_guard<PiMutex> lock(out_m_);
-    return out_;
+    return outputs_[latest_ % kGrindOutputs];
   }
+  // Tick thread: the state after exactly `segments` segments (at most the number posted).
+  // When the worker has not ground them yet the tick grinds them itself, unless the worker is
+  // in the middle of one: then it waits for it until deadline_ns (CLOCK_MONOTONIC) and on
+  // timeout takes the latest state (out.segments tells). `ground_here` counts the tick's own.
+  Output output_after(std::uint64_t segments, std::int64_t deadline_ns, std::uint64_t& ground_here) {
+    while (tail_.load(std::memory_order_acquire) < segments) {
+      std::unique_lock<std::mutex> lock(model_m_, std::try_to_lock);
+      if (lock.owns_lock()) {
+        while (tail_.load(std::memory_order_relaxed) < segments && grind_one_locked()) ++ground_here;
+        break;
+      }
+      if (monotonic_ns() >= deadline_ns) break;
+      sleep_until_ns(monotonic_ns() + 20'000, 0);
+    }
+    std::lock_guard<PiMutex> lock(out_m_);
+    if (latest_ < segments || latest_ >= segments + kGrindOutputs) return outputs_[latest_ % kGrindOutputs];
+    return outputs_[segments % kGrindOutputs];
+  }
+  // SCHED_FIFO for the worker (false when not permitted). Beside a SCHED_FIFO tick it must not
+  // queue behind every normal process for its turn.
+  bool set_realtime_priority(int priority) {
+    sched_param sp{};
+    sp.sched_priority = priority;
+    return pthread_setschedparam(thread_.native_handle(), SCHED_FIFO, &sp) == 0;
+  }
+  // Fault knob: the worker grinds nothing for `duration` (as a VM stall of its CPU would).
+  void stall(std::chrono::nanoseconds duration) { stall_until_ns_.store(monotonic_ns() + duration.count()); }
   // Waits (bounded) until everything posted so far is ground; `spin` yields instead of
   // sleeping (offline runs wait once per period).
   bool wait_idle(std::chrono::milliseconds timeout, bool spin = false) const {
@@ -127,6 +166,7 @@ class Ur5Simulator::GrindingWorker {
   void finish() noexcept {
     if (!thread_.joinable()) return;
     stop_.store(true);
+    stall_until_ns_.store(0);
     sem_post(&sem_);
     thread_.join();
   }
@@ -136,27 +176,34 @@ class Ur5Simulator::GrindingWorker {
     Eigen::Vector3d from_m, to_m;
     double dt;
   };
+  // model_m_ held. Grinds the oldest queued segment; false when none is queued.
+  bool grind_one_locked() {
+    const std::size_t tail = tail_.load(std::memory_order_relaxed);
+    if (tail == head_.load(std::memory_order_acquire)) return false;
+    const Segment seg = ring_[tail % kGrindQueue];
+    model_->step(seg.from_m, seg.to_m, seg.dt);
+    Output o;
+    o.segments = tail + 1;
+    o.force_robot_n = model_->force_robot_n();
+    o.removed_voxels = model_->removed_voxels();
+    o.removed_mass_mg = model_->removed_mass_mg();
+    {
+      std::lock_guard<PiMutex> lock(out_m_);
+      outputs_[o.segments % kGrindOutputs] = o;
+      latest_ = o.segments;
+    }
+    tail_.store(tail + 1, std::memory_order_release);
+    return true;
+  }
   void run() {
     for (;;) {
       while (sem_wait(&sem_) != 0 && errno == EINTR) {
       }
       for (;;) {
-        const std::size_t tail = tail_.load(std::memory_order_relaxed);
-        if (tail == head_.load(std::memory_order_acquire)) break;
-        const Segment seg = ring_[tail % kGrindQueue];
-        Output o;
-        {
-          std::lock_guard<std::mutex> lock(model_m_);
-          model_->step(seg.from_m, seg.to_m, seg.dt);
-          o.force_robot_n = model_->force_robot_n();
-          o.removed_voxels = model_->removed_voxels();
-          o.removed_mass_mg = model_->removed_mass_mg();
-        }
-        {
-          std::lock_guard<PiMutex> lock(out_m_);
-          out_ = o;
-        }
-        tail_.store(tail + 1, std::memory_order_release);
+        const std::int64_t stalled_until = stall_until_ns_.load();
+        if (monotonic_ns() < stalled_until) sleep_until_ns(stalled_until, 0);
+        std::lock_guard<std::mutex> lock(model_m_);  // one segment at a time: the tick may take turns
+        if (!grind_one_locked()) break;
       }
       if (stop_.load()) return;
     }
@@ -167,9 +214,11 @@ class Ur5Simulator::GrindingWorker {
   std::atomic<std::size_t> head_{0}, tail_{0};
   sem_t sem_{};
   std::atomic<bool> stop_{false};
-  mutable std::mutex model_m_;  // the volume: worker while stepping, copy_volume()
+  std::atomic<std::int64_t> stall_until_ns_{0};
+  mutable std::mutex model_m_;  // the model: whoever grinds a segment, copy_volume()
   mutable PiMutex out_m_;       // read by the tick thread every cycle
-  Output out_;
+  std::array<Output, kGrindOutputs> outputs_{};  // by segments ground, modulo
+  std::uint64_t latest_ = 0;
   std::thread thread_;
 };
 
@@ -250,6 +299,7 @@ void Ur5Simulator::start() {
   io_thread_ = std::thread([this] { io_loop(); });
   tick_thread_ = std::thread([this, &fifo] { tick_loop(&fifo); });
   realtime_.fifo = fifo_set.get();
+  if (realtime_.fifo && grinding_) realtime_.grinding_fifo = grinding_->set_realtime_priority(std::max(1, options_.realtime_priority - 1));
 }
 
 void Ur5Simulator::stop() noexcept {
@@ -436,11 +486,16 @@ void Ur5Simulator::step_locked(double dt) {
     step_program_locked(dt);
   }
   if (grinding_) {
-    // The segment goes to the grinding thread; the force is that of the latest cycle it has
-    // finished (normally the previous one: one period of latency, short against the model's
-    // 20 ms lag). A full queue merges this cycle into the next post: a chord of the path.
+    // The segment goes to the grinding thread; the packet carries the force after the previous
+    // cycle's segment: one period of latency, short against the model's 20 ms lag, and the same
+    // in every cycle, so that the force on the controller clock does not depend on when the
+    // worker ran. (Taking whatever it had finished, a worker stalled for k cycles froze the
+    // force, then moved it k cycles' worth in one: a false R3 force-rate trip in CI.) A worker
+    // that has not reached that segment is overtaken: the tick grinds it. A full queue merges
+    // this cycle into the next post: a chord of the path.
     grind_dt_pending_ += dt;
-    if (grinding_->try_post(grind_pending_ ? grind_pending_from_m_ : grind_from_m_, burr_centre_locked(), grind_dt_pending_)) {
+    const bool posted = grinding_->try_post(grind_pending_ ? grind_pending_from_m_ : grind_from_m_, burr_centre_locked(), grind_dt_pending_);
+    if (posted) {
       grind_pending_ = false;
       grind_dt_pending_ = 0;
     } else {
@@ -448,7 +503,15 @@ void Ur5Simulator::step_locked(double dt) {
       grind_pending_ = true;
       ++counters_.grinding_overruns;
     }
-    force_n_ = grinding_->output().force_robot_n;
+    const std::uint64_t wanted = grinding_->segments_posted() > 0 ? grinding_->segments_posted() - 1 : 0;
+    // After one timeout the worker is known to be stuck in a segment: no more waiting until it
+    // is through, so that a stuck worker delays one packet, not every one.
+    const std::int64_t wait_until = posted && !grinding_behind_ ? monotonic_ns() + kGrindWaitNs : 0;
+    const GrindingWorker::Output out = grinding_->output_after(wanted, wait_until, counters_.grinding_tick_cycles);
+    grinding_behind_ = out.segments < wanted;
+    if (grinding_behind_) ++counters_.grinding_late_reports;
+    counters_.grinding_max_lag_cycles = std::max<std::uint64_t>(counters_.grinding_max_lag_cycles, wanted - std::min(wanted, out.segments));
+    force_n_ = out.force_robot_n;
     const double f = force_n_.norm();
     if (options_.protective_stop_force_n > 0 && f > options_.protective_stop_force_n &&
         safety_mode_ == rt::safety_mode::kNormal) {
@@ -873,6 +936,10 @@ void Ur5Simulator::set_dashboard_reply_delay(std::chrono::milliseconds delay) {
   std::lock_guard<PiMutex> lock(m_);
   reply_delay_ = delay;
   wake_io();
+}
+
+void Ur5Simulator::stall_grinding(std::chrono::milliseconds duration) {
+  if (grinding_) grinding_->stall(duration);
 }
 
 void Ur5Simulator::trigger_protective_stop(const std::string& why) {

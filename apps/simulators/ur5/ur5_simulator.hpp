@@ -13,8 +13,9 @@
 // Threads: the tick thread runs the controller cycle on absolute CLOCK_MONOTONIC deadlines
 // (optionally SCHED_FIFO, with a final spin), doing only bounded, allocation-free work: motion,
 // IK, packet encoding, non-blocking sends. The grinding model runs on its own thread, fed the
-// swept segments through a lock-free queue; a packet carries the force of the latest cycle it
-// has finished (normally the previous one). The I/O thread accepts, reads and parses scripts
+// swept segments through a lock-free queue, at SCHED_FIFO one below the tick; a packet carries
+// the force after the previous cycle's segment, which the tick grinds itself when the worker has
+// not (and waits up to 30 ms for when the worker is in the middle of it). The I/O thread accepts, reads and parses scripts
 // (outside the state lock) and answers the dashboard. State shared with the tick is under a
 // priority-inheriting mutex held only briefly.
 #pragma once
@@ -94,6 +95,12 @@ struct SimSnapshot {
   double removed_mass_mg = 0;
   // Cycles whose swept segment found the grinding queue full and was merged into the next one.
   std::uint64_t grinding_overruns = 0;
+  // Segments the tick ground itself because the grinding thread had not reached them.
+  std::uint64_t grinding_tick_cycles = 0;
+  // Packets whose force was older than the previous cycle's (the grinding thread stuck in a
+  // segment for more than 30 ms), and the most cycles it was behind then (0: always on time).
+  std::uint64_t grinding_late_reports = 0;
+  std::uint64_t grinding_max_lag_cycles = 0;
   std::vector<std::string> textmsgs;  // the last kMaxTextmsgs, oldest first
   std::string last_script_error;
 };
@@ -108,6 +115,7 @@ struct TickTiming {
 struct RealtimeStatus {
   bool requested_fifo = false;
   bool fifo = false;  // the tick thread runs SCHED_FIFO
+  bool grinding_fifo = false;  // the grinding thread runs SCHED_FIFO, one below the tick
   int spin_us = 0;
 };
 
@@ -174,6 +182,9 @@ class Ur5Simulator {
   void inject_stream_bytes(const std::vector<std::uint8_t>& bytes);
   void set_dashboard_reply_delay(std::chrono::milliseconds delay);
   void trigger_protective_stop(const std::string& why);
+  // The grinding thread grinds nothing for `duration` (as when the VM stalls its CPU); the
+  // packets' force must not show it. No effect without a volume.
+  void stall_grinding(std::chrono::milliseconds duration);
 
   // The volume as ground by every cycle run so far (waits for the grinding thread to catch up,
   // then copies); nullopt without a volume.
@@ -233,6 +244,7 @@ class Ur5Simulator {
   Eigen::Vector3d grind_from_m_ = Eigen::Vector3d::Zero();  // burr centre at the start of this cycle
   Eigen::Vector3d force_n_ = Eigen::Vector3d::Zero();       // the force the packets report
   bool grind_pending_ = false;  // a cycle that found the grinding queue full
+  bool grinding_behind_ = false;  // the last cycle's force was older than wanted (no waiting)
   Eigen::Vector3d grind_pending_from_m_ = Eigen::Vector3d::Zero();
   double grind_dt_pending_ = 0;
   SimSnapshot counters_;
