@@ -13,12 +13,19 @@
 // - Seen (one run with a per-reader trace of discovered and matched writers): B discovered
 //   none of A's writers, and matched every writer it did discover on the same topics.
 // - Seen (every run with LAMINA_FASTDDS_LOG=warning): B prints "[SECURITY_CRYPTO Warning] No
-//   key material yet -> lookup_reader" at A's publishing rate for the whole run, so A matched
-//   B's readers and keeps sending to them.
-// - Inferred: B lacks the key material for A's protected discovery traffic, a state of the
-//   participant pair that Fast DDS does not repair (it sends crypto tokens once). Re-creating
-//   B's readers cannot help (they never see A's writers); a new handshake between the two
-//   participants would.
+//   key material yet -> lookup_reader" at A's publishing rate for the whole run, so A keeps
+//   sending protected submessages to B.
+// - What that warning says (AESGCMGMAC_Transform.cpp of 2.9.1): B found the key of the A writer
+//   that sent the submessage, then, looking for its own reader the submessage is for, passed a
+//   local reader that holds no remote key at all. It does not by itself name the missing key.
+//   That B has A's writer key but never discovers A's writers points at the writer-to-reader
+//   crypto tokens or A's protected discovery data never being applied at B. Not proven.
+// - Fast DDS sends crypto tokens once, on a reliable volatile channel. SecurityManager drops
+//   participant tokens silently when B knows A but has not registered A's crypto yet
+//   (SecurityManager.cpp ~1716). participant_authorized registers it before it matches that
+//   channel, so this needs an earlier match; whether it happens here is not shown.
+//   Re-creating B's readers cannot help (they never see A's writers); a new handshake between
+//   the two participants might.
 // The symptom: a monitor that refuses re-arm ("no heartbeat ever from component X"), or a
 // planner that never plans. B was a monitor in all 7 (once the planner too): the monitors read
 // every component's heartbeat, so they notice. A was a component started before B.
