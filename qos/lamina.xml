@@ -26,9 +26,12 @@
         <segment_size>33554432</segment_size>
         <maxInitialPeersRange>32</maxInitialPeersRange>
       </transport_descriptor>
+      <!-- maxInitialPeersRange 32: with `lamina --peers` (unicast discovery) every participant
+           id up to 32 per host is reached, not only the default 4. -->
       <transport_descriptor>
         <transport_id>udp_lan</transport_id>
         <type>UDPv4</type>
+        <maxInitialPeersRange>32</maxInitialPeersRange>
         <sendBufferSize>4194304</sendBufferSize>
         <receiveBufferSize>4194304</receiveBufferSize>
       </transport_descriptor>
@@ -86,9 +89,11 @@
       </rtps>
     </participant>
 
-    <!-- Opt-in for deployments across PCs: real interfaces, multicast SIMPLE discovery (or a
-         discovery server via ROS_DISCOVERY_SERVER). UDP only, so that processes on one host in
-         different network namespaces cannot bypass the network through shared memory. -->
+    <!-- Opt-in for deployments across PCs: real interfaces, multicast SIMPLE discovery, or
+         unicast discovery to listed hosts (`lamina --peers`, $LAMINA_PEERS; what a secure
+         deployment uses), or a discovery server via ROS_DISCOVERY_SERVER. UDP only, so that
+         processes on one host in different network namespaces cannot bypass the network
+         through shared memory. -->
     <participant profile_name="lan">
       <rtps>
         <useBuiltinTransports>false</useBuiltinTransports>

@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "lamina/core/discovery_peers.hpp"
 #include "lamina/core/errors.hpp"
 #include "lamina/core/host.hpp"
 #include "lamina/core/logging.hpp"
@@ -18,6 +19,12 @@
 namespace lamina::app {
 
 namespace {
+std::string joined_peers(const std::vector<std::string>& peers) {
+  std::string out;
+  for (const auto& p : peers) out += (out.empty() ? "" : ",") + p;
+  return out;
+}
+
 struct RunOptions {
   std::string file;
   std::vector<std::string> only;
@@ -59,6 +66,7 @@ int run(const RunOptions& o, const core::ComponentRegistry& registry) {
     for (const auto& c : spec.components) types.push_back(c.type);
     host_options.security->role = core::security_role_for(types);
   }
+  host_options.discovery_peers = core::discovery_peers_from_environment();
   core::Host host(host_options);
   host.add_all(registry, spec);
   host.configure_all();
@@ -72,6 +80,7 @@ int run(const RunOptions& o, const core::ComponentRegistry& registry) {
   std::cerr << "lamina run: " << spec.components.size() << " component(s) from " << spec.source << " on domain "
             << spec.domain_id << " (profile " << spec.participant_profile
             << (host_options.security ? ", DDS Security as role '" + host_options.security->role + "'" : std::string(", plain DDS"))
+            << (host_options.discovery_peers.empty() ? std::string() : ", discovery peers " + joined_peers(host_options.discovery_peers))
             << ")\n";
   // The recorder (its own participant in this process) starts before the components, so it
   // is listening when their first samples go out.

@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "lamina/core/discovery_peers.hpp"
 #include "lamina/core/errors.hpp"
 
 int main(int argc, char** argv) {
@@ -21,6 +22,9 @@ int main(int argc, char** argv) {
                  "DDS Security: the folder made by scripts/security (same as $LAMINA_SECURITY_DIR); plain DDS without");
   app.add_option("--security-role", security_role,
                  "identity to use (default: the component's type for `run --only`, bench for a composed run, console for the tools)");
+  std::string peers;
+  app.add_option("--peers", peers,
+                 "unicast discovery to these hosts only, no multicast: IPv4 addresses, comma-separated (same as $LAMINA_PEERS)");
   app.fallthrough();
   lamina::app::Action action;
   lamina::app::add_run_command(app, action, registry);
@@ -56,6 +60,15 @@ int main(int argc, char** argv) {
     ::setenv("LAMINA_SECURITY_DIR", std::filesystem::absolute(security_dir).lexically_normal().c_str(), 1);
   }
   if (!security_role.empty()) ::setenv("LAMINA_SECURITY_ROLE", security_role.c_str(), 1);
+  if (!peers.empty()) {
+    try {
+      lamina::core::parse_discovery_peers(peers);
+    } catch (const lamina::core::Error& e) {
+      std::cerr << "error: --peers: " << e.what() << "\n";
+      return 2;
+    }
+    ::setenv("LAMINA_PEERS", peers.c_str(), 1);
+  }
   try {
     return action ? action() : 2;
   } catch (const lamina::core::Error& e) {

@@ -4,6 +4,7 @@ add_library(lamina_core STATIC
   src/child_process.cpp
   src/component.cpp
   src/composition.cpp
+  src/discovery_peers.cpp
   src/executor.cpp
   src/lifecycle.cpp
   src/logging.cpp
@@ -15,7 +16,7 @@ target_include_directories(lamina_core PUBLIC include)
 target_link_libraries(lamina_core PUBLIC yaml-cpp spdlog::spdlog Threads::Threads PRIVATE lamina::warnings)
 set_target_properties(lamina_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-add_library(lamina_core_dds STATIC src/host.cpp src/security_properties.cpp)
+add_library(lamina_core_dds STATIC src/host.cpp src/security_properties.cpp src/discovery_peers_qos.cpp)
 add_library(lamina::core_dds ALIAS lamina_core_dds)
 target_link_libraries(lamina_core_dds PUBLIC lamina::core lamina::idl fastrtps fastcdr PRIVATE lamina::warnings)
 target_compile_definitions(lamina_core_dds PRIVATE LAMINA_DEFAULT_QOS_FILE="${LAMINA_QOS_DIR}/lamina.xml")
@@ -27,7 +28,8 @@ if(LAMINA_BUILD_TESTS)
     tests/parameters_test.cpp
     tests/registry_test.cpp
     tests/composition_test.cpp
-    tests/security_test.cpp)
+    tests/security_test.cpp
+    tests/discovery_peers_test.cpp)
   target_link_libraries(lamina_core_tests PRIVATE lamina::core GTest::gtest_main lamina::warnings)
   gtest_discover_tests(lamina_core_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)
 endif()

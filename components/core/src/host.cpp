@@ -30,6 +30,8 @@
 #include "commonPubSubTypes.h"
 #include "lamina/core/errors.hpp"
 #include "lamina/core/logging.hpp"
+#include "discovery_peers_qos.hpp"
+#include "lamina/core/discovery_peers.hpp"
 #include "security_properties.hpp"
 
 #ifndef LAMINA_DEFAULT_QOS_FILE
@@ -279,6 +281,7 @@ Host::Dds::Dds(const HostOptions& opts) : options(opts) {
   bulk->max_bytes_per_period = 0;
   bulk->period_ms = 100;
   pqos.flow_controllers().push_back(bulk);
+  apply_discovery_peers(pqos, opts.discovery_peers.empty() ? discovery_peers_from_environment() : opts.discovery_peers);
   std::string security_note;
   if (opts.security) {
     add_security_properties(pqos, resolve_security_files(*opts.security));

@@ -40,6 +40,9 @@ struct HostOptions {
   // DDS Security (PKI-DH, Access-Permissions, AES-GCM-GMAC) with this role's identity and
   // permissions; nullopt: plain DDS. See security.hpp and security/README.md.
   std::optional<SecurityOptions> security;
+  // Unicast discovery to these IPv4 hosts only, no multicast (discovery_peers.hpp); empty:
+  // $LAMINA_PEERS, else the profile's own discovery.
+  std::vector<std::string> discovery_peers;
   // Listener for discovery tools (`lamina topics`); must outlive the host.
   eprosima::fastdds::dds::DomainParticipantListener* participant_listener = nullptr;
 };
