@@ -90,6 +90,16 @@ TEST(SecureCli, BadSecurityInputIsAClearErrorWithExitCode2) {
   EXPECT_EQ(r.rc, 2) << r.log;
   EXPECT_NE(r.log.find("error: unknown security role 'janitor'"), std::string::npos) << r.log;
 
+  // Peers that are not addresses, or peers off this machine for a loopback run.
+  r = run({"--peers", "10.0.0.1,robot-pc", "run", kProbe, "--duration", "1"}, dir + "/peers.log");
+  EXPECT_EQ(r.rc, 2) << r.log;
+  EXPECT_NE(r.log.find("error: --peers: discovery peers: entry 2 'robot-pc'"), std::string::npos) << r.log;
+  r = run({"--peers", "10.0.0.1", "run", kProbe, "--duration", "1"}, dir + "/peers_loopback.log");
+  EXPECT_EQ(r.rc, 2) << r.log;
+  EXPECT_NE(r.log.find("error: discovery peer 10.0.0.1 is not on this machine, and profile 'loopback' stays on 127.0.0.1"),
+            std::string::npos)
+      << r.log;
+
   r = run({"run", kProbe, "--security", pki, "--only", "sink", "--duration", "1"}, dir + "/type.log");
   EXPECT_EQ(r.rc, 2) << r.log;
   EXPECT_NE(r.log.find("error: component type 'probe_sink' has no security role"), std::string::npos) << r.log;

@@ -281,7 +281,18 @@ Host::Dds::Dds(const HostOptions& opts) : options(opts) {
   bulk->max_bytes_per_period = 0;
   bulk->period_ms = 100;
   pqos.flow_controllers().push_back(bulk);
-  apply_discovery_peers(pqos, opts.discovery_peers.empty() ? discovery_peers_from_environment() : opts.discovery_peers);
+  const std::vector<std::string> peers = opts.discovery_peers.empty() ? discovery_peers_from_environment() : opts.discovery_peers;
+  // The loopback profiles bind 127.0.0.1 only: peers elsewhere would never be reached, and the
+  // run would wait for components it can never discover.
+  if (!peers.empty() && opts.participant_profile.rfind("loopback", 0) == 0) {
+    for (const auto& peer : peers) {
+      if (peer.rfind("127.", 0) != 0) {
+        throw DdsError("discovery peer " + peer + " is not on this machine, and profile '" + opts.participant_profile +
+                       "' stays on 127.0.0.1: use --profile lan with --peers");
+      }
+    }
+  }
+  apply_discovery_peers(pqos, peers);
   std::string security_note;
   if (opts.security) {
     add_security_properties(pqos, resolve_security_files(*opts.security));
