@@ -4,6 +4,7 @@
 
 #include <iostream>
 
+#include "bone_slab.hpp"
 #include "grinding_model.hpp"
 #include "ur5_kinematics.hpp"
 
@@ -11,15 +12,7 @@ using lamina::sim::ur5::GrindingModel;
 using lamina::sim::ur5::GrindingParams;
 
 namespace {
-// 20 mm cube at 0.5 mm, bone (hu) for z_image < 10 mm, soft tissue above.
-std::shared_ptr<lamina::imaging::Volume> slab(std::int16_t hu) {
-  auto v = std::make_shared<lamina::imaging::Volume>(lamina::imaging::Dims{40, 40, 40}, Eigen::Vector3d::Constant(0.5),
-                                                     Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity(), std::int16_t{40});
-  for (std::uint32_t k = 0; k < 20; ++k)
-    for (std::uint32_t j = 0; j < 40; ++j)
-      for (std::uint32_t i = 0; i < 40; ++i) (*v)(i, j, k) = hu;
-  return v;
-}
+using lamina::testing::bone_slab;
 Eigen::Matrix4d T_robot_image() {
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
   T.topRightCorner<3, 1>() = Eigen::Vector3d(400, -10, 0);
@@ -55,7 +48,7 @@ double run_groove(GrindingModel& g, double speed_mm_s, double* peak_force = null
 TEST(Grinding, RemovesExactlyTheBoneTheBallSweeps) {
   GrindingParams p;
   p.burr_radius_mm = 1.5;
-  auto vol = slab(1000);
+  auto vol = bone_slab(1000);
   GrindingModel g(vol, T_robot_image(), p);
   run_groove(g, 2.0);
   EXPECT_GT(g.removed_voxels(), 0u);
@@ -86,15 +79,15 @@ TEST(Grinding, ForceGrowsWithRemovalRateAndDensityAndPushesBack) {
   double slow = 0, fast = 0, dense = 0;
   Eigen::Vector3d dir;
   {
-    GrindingModel g(slab(600), T_robot_image(), p);
+    GrindingModel g(bone_slab(600), T_robot_image(), p);
     run_groove(g, 1.0, &slow);
   }
   {
-    GrindingModel g(slab(600), T_robot_image(), p);
+    GrindingModel g(bone_slab(600), T_robot_image(), p);
     run_groove(g, 4.0, &fast, &dir);
   }
   {
-    GrindingModel g(slab(1400), T_robot_image(), p);
+    GrindingModel g(bone_slab(1400), T_robot_image(), p);
     run_groove(g, 4.0, &dense);
   }
   EXPECT_GT(slow, 0.0);
@@ -105,7 +98,7 @@ TEST(Grinding, ForceGrowsWithRemovalRateAndDensityAndPushesBack) {
   EXPECT_LT(dir.x(), 0.0);
   EXPECT_GT(dir.z(), 0.0);
   // Out of the bone, the force decays.
-  GrindingModel g(slab(600), T_robot_image(), p);
+  GrindingModel g(bone_slab(600), T_robot_image(), p);
   run_groove(g, 4.0);
   for (int n = 0; n < 200; ++n) g.step(robot_m({13, 10, 9.5}), robot_m({13, 10, 9.5}), 0.002);
   EXPECT_LT(g.force_robot_n().norm(), 1e-3);
@@ -116,7 +109,7 @@ TEST(Grinding, ForceGrowsWithRemovalRateAndDensityAndPushesBack) {
 // voxel counting gave peaks of several times the steady force here, above a 150 N protective stop).
 TEST(Grinding, SlowPlungeForceHasNoVoxelSpikes) {
   GrindingParams p;
-  GrindingModel g(slab(1400), T_robot_image(), p);
+  GrindingModel g(bone_slab(1400), T_robot_image(), p);
   const double dt = 0.002, speed_mm_s = 2.0;
   Eigen::Vector3d prev = robot_m({10.1, 10.2, 13.0});  // 1.5 mm above the surface at z = 10 (less r_b)
   double peak = 0, last = 0;

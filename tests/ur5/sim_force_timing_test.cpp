@@ -12,6 +12,7 @@
 #include <mutex>
 #include <thread>
 
+#include "bone_slab.hpp"
 #include "grinding_model.hpp"
 #include "lamina/ur5/control/ur_driver.hpp"
 #include "lamina/urscript/urscript.hpp"
@@ -28,16 +29,6 @@ using lamina::sim::ur5::Ur5Simulator;
 namespace {
 
 constexpr double kBurrRadiusMm = 1.5;
-
-// 20 mm cube at 0.5 mm, bone of 1000 HU for z_image < 10 mm, soft tissue above.
-std::shared_ptr<lamina::imaging::Volume> slab() {
-  auto v = std::make_shared<lamina::imaging::Volume>(lamina::imaging::Dims{40, 40, 40}, Eigen::Vector3d::Constant(0.5),
-                                                     Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity(), std::int16_t{40});
-  for (std::uint32_t k = 0; k < 20; ++k)
-    for (std::uint32_t j = 0; j < 40; ++j)
-      for (std::uint32_t i = 0; i < 40; ++i) (*v)(i, j, k) = 1000;
-  return v;
-}
 
 Eigen::Vector3d burr_centre_m(const rt::RtState& s) {
   const Eigen::Vector3d tcp(s.tcp_pose_actual[0], s.tcp_pose_actual[1], s.tcp_pose_actual[2]);
@@ -63,7 +54,7 @@ TEST(SimForceTiming, EveryPacketCarriesThePreviousCyclesForceWhileTheGrindingThr
   Eigen::Matrix4d T_robot_image = Eigen::Matrix4d::Identity();
   T_robot_image.topRightCorner<3, 1>() = home_centre_mm - Eigen::Vector3d(3, 10, 12);
   o.T_robot_image_mm = T_robot_image;
-  o.volume = slab();
+  o.volume = lamina::testing::bone_slab(1000);
   Ur5Simulator sim(o);
   sim.start();
 
@@ -140,7 +131,7 @@ TEST(SimForceTiming, EveryPacketCarriesThePreviousCyclesForceWhileTheGrindingThr
   ASSERT_GT(sent.size(), 800u);  // the program alone runs ~1.9 s: ~950 packets
 
   // Packet n carries the force after the segment swept from packet n-2's burr to packet n-1's.
-  GrindingModel reference(slab(), T_robot_image, o.grinding);
+  GrindingModel reference(lamina::testing::bone_slab(1000), T_robot_image, o.grinding);
   std::size_t mismatches = 0;
   double peak_n = 0, worst_gap_n = 0;
   for (std::size_t n = 2; n < sent.size(); ++n) {
