@@ -32,7 +32,8 @@ fs::path out_root;
 void seed(const std::string& harness, const std::string& name, const std::string& bytes) {
   const fs::path dir = out_root / harness;
   fs::create_directories(dir);
-  std::ofstream(dir / name, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  std::ofstream(dir / name, std::ios::binary)
+      .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
 }
 
 std::string read(const fs::path& p) {
@@ -80,10 +81,12 @@ void seed_ur_rt() {
 
 void seed_ur_dashboard() {
   seed("fuzz_ur_dashboard_reply", "session",
-       "Connected: Universal Robots Dashboard Server\nRobotmode: RUNNING\nSafetymode: NORMAL\nProgram running: true\n"
+       "Connected: Universal Robots Dashboard Server\nRobotmode: RUNNING\nSafetymode: "
+       "NORMAL\nProgram running: true\n"
        "Stopped\nRobotmode: POWER_OFF\r\nSafetymode: PROTECTIVE_STOP\nProgram running: false\n");
   seed("fuzz_ur_dashboard_reply", "modes",
-       "Robotmode: IDLE\nRobotmode: BOOTING\nSafetymode: SAFEGUARD_STOP\nSafetymode: SYSTEM_EMERGENCY_STOP\n"
+       "Robotmode: IDLE\nRobotmode: BOOTING\nSafetymode: SAFEGUARD_STOP\nSafetymode: "
+       "SYSTEM_EMERGENCY_STOP\n"
        "Safetymode: FAULT\nRobotmode: NO_CONTROLLER\n");
 }
 
@@ -99,7 +102,8 @@ void seed_urscript() {
   urscript::ProgramOptions o;
   o.tcp_offset_mm = {0, 0, 180};
   seed("fuzz_urscript", "grinding_program", urscript::generate_program(wps, o));
-  seed("fuzz_urscript", "bare_statements", "stopl(2.0)\ntextmsg(\"lamina\")\nsleep(0.5)\nset_tcp(p[0,0,0.18,0,0,0])\n");
+  seed("fuzz_urscript", "bare_statements",
+       "stopl(2.0)\ntextmsg(\"lamina\")\nsleep(0.5)\nset_tcp(p[0,0,0.18,0,0,0])\n");
   seed("fuzz_urscript", "program_then_stop", urscript::generate_program(wps, o) + "stopl(1.2)\r\n");
 }
 
@@ -171,12 +175,14 @@ void seed_boxes(const fs::path& repo) {
 
 void seed_console() {
   // The messages the console's page sends (components/console/web).
-  seed("fuzz_console_message", "box",
-       R"({"type":"box","edit_id":7,"box_id":"L4-left","bounds_mm":[-10,10,-4,4,-6,6],"T_image_box":[1,0,0,10,0,1,0,20,0,0,1,30,0,0,0,1]})");
+  seed(
+      "fuzz_console_message", "box",
+      R"({"type":"box","edit_id":7,"box_id":"L4-left","bounds_mm":[-10,10,-4,4,-6,6],"T_image_box":[1,0,0,10,0,1,0,20,0,0,1,30,0,0,0,1]})");
   seed("fuzz_console_message", "slice", R"({"type":"slice","axis":"coronal","index":12})");
   seed("fuzz_console_message", "stop", R"({"type":"stop"})");
   seed("fuzz_console_message", "rearm", R"({"type":"rearm"})");
-  seed("fuzz_console_message", "execute", R"({"type":"execute","plan_hash":"xxh3_128:00112233445566778899aabbccddeeff"})");
+  seed("fuzz_console_message", "execute",
+       R"({"type":"execute","plan_hash":"xxh3_128:00112233445566778899aabbccddeeff"})");
 }
 
 void seed_plans() {
@@ -194,14 +200,16 @@ void seed_plans() {
     p.path.waypoints.push_back(w);
   }
   seed("fuzz_plan_json", "plan", std::string(1, '\0') + planner::plan_to_json(p));
-  seed("fuzz_plan_json", "registration",
-       std::string(1, '\1') +
-           R"({"T_robot_image": [[1,0,0,450],[0,1,0,0],[0,0,1,120],[0,0,0,1]], "registration_id": "bench", "valid": true,)"
-           R"( "stamp_unix_s": 1765584000.5, "fre_image_tracker_mm": 0.21, "predicted_tre_mm": 0.4})");
+  seed(
+      "fuzz_plan_json", "registration",
+      std::string(1, '\1') +
+          R"({"T_robot_image": [[1,0,0,450],[0,1,0,0],[0,0,1,120],[0,0,0,1]], "registration_id": "bench", "valid": true,)"
+          R"( "stamp_unix_s": 1765584000.5, "fre_image_tracker_mm": 0.21, "predicted_tre_mm": 0.4})");
 }
 
 void seed_volumes() {
-  const imaging::Volume v({4, 3, 3}, {0.5, 0.6, 0.7}, {-10, 5, 2}, Eigen::Matrix3d::Identity(), std::int16_t{300});
+  const imaging::Volume v({4, 3, 3}, {0.5, 0.6, 0.7}, {-10, 5, 2}, Eigen::Matrix3d::Identity(),
+                          std::int16_t{300});
   const fs::path tmp = fs::temp_directory_path() / ("lamina-seeds-" + std::to_string(::getpid()));
   fs::create_directories(tmp);
   const std::pair<const char*, char> formats[] = {{"v.nrrd", 0}, {"v.nii", 1}, {"v.mha", 3}};
@@ -219,7 +227,8 @@ void seed_volumes() {
   for (const auto& e : fs::directory_iterator(tmp / "dicom")) slices.push_back(e.path());
   std::sort(slices.begin(), slices.end());
   // Three slice files: two provider strings, the rest, and the file count (2 -> 3 files) last.
-  std::string bytes = provider_string(read(slices.at(0))) + provider_string(read(slices.at(1))) + read(slices.at(2));
+  std::string bytes = provider_string(read(slices.at(0))) + provider_string(read(slices.at(1))) +
+                      read(slices.at(2));
   bytes.push_back(2);
   seed("fuzz_volume_dicom", "dicom_3_slices", bytes);
   fs::remove_all(tmp);

@@ -101,7 +101,9 @@ int raw_send(const BenchOptions& o) {
   const uint32_t chunk_bytes = static_cast<uint32_t>(o.chunk_mib * (1 << 20)) & ~1u;
   const uint32_t count = static_cast<uint32_t>((total + chunk_bytes - 1) / chunk_bytes);
   std::vector<uint8_t> bytes(total);
-  for (size_t i = 0; i < total / 2; ++i) reinterpret_cast<int16_t*>(bytes.data())[i] = static_cast<int16_t>((i * 2654435761u >> 7) % 3000 - 1000);
+  for (size_t i = 0; i < total / 2; ++i)
+    reinterpret_cast<int16_t*>(bytes.data())[i] =
+        static_cast<int16_t>((i * 2654435761u >> 7) % 3000 - 1000);
   fdds::PublicationMatchedStatus st;
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   do {
@@ -119,13 +121,16 @@ int raw_send(const BenchOptions& o) {
     const uint64_t n = std::min<uint64_t>(chunk_bytes, total - off);
     chunk.index(i);
     chunk.offset_bytes(off);
-    chunk.data().assign(bytes.begin() + static_cast<std::ptrdiff_t>(off), bytes.begin() + static_cast<std::ptrdiff_t>(off + n));
+    chunk.data().assign(bytes.begin() + static_cast<std::ptrdiff_t>(off),
+                        bytes.begin() + static_cast<std::ptrdiff_t>(off + n));
     if (!writer->write(&chunk)) return 1;
   }
   const int64_t last = monotonic_ns();
   // Stop writing and wait for acknowledgements before anything goes away (Fast DDS 2.9 trap).
   writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(60, 0));
-  std::ofstream(o.out) << nlohmann::json{{"first_write_ns", first}, {"last_write_ns", last}, {"bytes", total}}.dump() << "\n";
+  std::ofstream(o.out)
+      << nlohmann::json{{"first_write_ns", first}, {"last_write_ns", last}, {"bytes", total}}.dump()
+      << "\n";
   return 0;
 }
 
@@ -166,8 +171,10 @@ int raw_recv(const BenchOptions& o) {
   RawReceiver listener;
   auto* reader = sub->create_datareader(p.topic, qos, &listener);
   const bool ok = listener.wait_all(std::chrono::seconds(120));
-  std::ofstream(o.out) << nlohmann::json{{"ok", ok}, {"first_chunk_ns", listener.first_ns},
-                                         {"last_chunk_ns", listener.last_ns}, {"bytes", listener.bytes}}
+  std::ofstream(o.out) << nlohmann::json{{"ok", ok},
+                                         {"first_chunk_ns", listener.first_ns},
+                                         {"last_chunk_ns", listener.last_ns},
+                                         {"bytes", listener.bytes}}
                               .dump()
                        << "\n";
   // The receiver leaves only after its writer is done (its acknowledgements are in).
@@ -193,16 +200,20 @@ struct Measured {
   double first_ms;    // first chunk - first write
 };
 
-Measured measure(const nlohmann::json& receiver, const nlohmann::json& sender, double mb, double chunk_mb) {
+Measured measure(const nlohmann::json& receiver, const nlohmann::json& sender, double mb,
+                 double chunk_mb) {
   const auto first_write = sender.at("first_write_ns").get<int64_t>();
   const auto first = receiver.at("first_chunk_ns").get<int64_t>();
   const auto last = receiver.at("last_chunk_ns").get<int64_t>();
-  return Measured{(mb - chunk_mb) / ((last - first) / 1e9), mb / ((last - first_write) / 1e9), (first - first_write) / 1e6};
+  return Measured{(mb - chunk_mb) / ((last - first) / 1e9), mb / ((last - first_write) / 1e9),
+                  (first - first_write) / 1e6};
 }
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
+  return v.empty()
+             ? 0
+             : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
 }
 
 int orchestrate(const BenchOptions& o) {
@@ -210,23 +221,37 @@ int orchestrate(const BenchOptions& o) {
   const auto dir = fs::temp_directory_path() / ("lamina-bench-" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const int domain = resolve_domain(o.domain) ? resolve_domain(o.domain) : 1 + ::getpid() % 200;
-  const std::string dims = "[" + std::to_string(o.dims[0]) + "," + std::to_string(o.dims[1]) + "," + std::to_string(o.dims[2]) + "]";
+  const std::string dims = "[" + std::to_string(o.dims[0]) + "," + std::to_string(o.dims[1]) + "," +
+                           std::to_string(o.dims[2]) + "]";
   const double mb = double(o.dims[0]) * o.dims[1] * o.dims[2] * 2 / 1e6;
   const std::string composition = std::string(LAMINA_SOURCE_DIR) + "/apps/compositions/volume.yaml";
   const double chunk_mb = o.chunk_mib * 1048576.0 / 1e6;
   std::vector<double> raw_mbs, comp_mbs, raw_e2e, comp_e2e, verify;
-  std::printf("volume transfer, %u x %u x %u int16 (%.1f MB) in %.2f MiB chunks, two processes, loopback profile\n",
-              o.dims[0], o.dims[1], o.dims[2], mb, o.chunk_mib);
-  std::printf("stream MB/s: receiver, first to last chunk (the transfer itself); end-to-end MB/s: from the\n"
-              "first write to the last chunk, including the discovery handshake (first chunk after ... ms)\n");
+  std::printf(
+      "volume transfer, %u x %u x %u int16 (%.1f MB) in %.2f MiB chunks, two processes, loopback "
+      "profile\n",
+      o.dims[0], o.dims[1], o.dims[2], mb, o.chunk_mib);
+  std::printf(
+      "stream MB/s: receiver, first to last chunk (the transfer itself); end-to-end MB/s: from "
+      "the\n"
+      "first write to the last chunk, including the discovery handshake (first chunk after ... "
+      "ms)\n");
   std::printf("%-4s %-10s %12s %12s %12s\n", "run", "path", "stream MB/s", "e2e MB/s", "first ms");
   for (int run = 1; run <= o.runs; ++run) {
     // Raw Fast DDS pair.
     {
       const auto rf = (dir / "raw_recv.json").string(), sf = (dir / "raw_send.json").string();
-      std::vector<std::string> common = {o.self, "bench", "volume-transfer", "--domain", std::to_string(domain),
-                                         "--dims", std::to_string(o.dims[0]), std::to_string(o.dims[1]),
-                                         std::to_string(o.dims[2]), "--chunk-mib", std::to_string(o.chunk_mib)};
+      std::vector<std::string> common = {o.self,
+                                         "bench",
+                                         "volume-transfer",
+                                         "--domain",
+                                         std::to_string(domain),
+                                         "--dims",
+                                         std::to_string(o.dims[0]),
+                                         std::to_string(o.dims[1]),
+                                         std::to_string(o.dims[2]),
+                                         "--chunk-mib",
+                                         std::to_string(o.chunk_mib)};
       auto recv_args = common;
       recv_args.insert(recv_args.end(), {"--role", "raw-recv", "--out", rf});
       auto send_args = common;
@@ -243,19 +268,22 @@ int orchestrate(const BenchOptions& o) {
       const auto m = measure(r, s, mb, chunk_mb);
       raw_mbs.push_back(m.stream_mbs);
       raw_e2e.push_back(m.e2e_mbs);
-      std::printf("%-4d %-10s %12.1f %12.1f %12.0f\n", run, "raw DDS", m.stream_mbs, m.e2e_mbs, m.first_ms);
+      std::printf("%-4d %-10s %12.1f %12.1f %12.0f\n", run, "raw DDS", m.stream_mbs, m.e2e_mbs,
+                  m.first_ms);
     }
     // Component pair: volume -> volume_sink, each in its own process.
     {
       const auto sf = (dir / "sink.json").string(), tf = (dir / "volume_timing.json").string();
-      std::vector<std::string> base = {o.self, "run", composition, "--domain", std::to_string(domain), "--log-level", "warn"};
+      std::vector<std::string> base = {
+          o.self, "run", composition, "--domain", std::to_string(domain), "--log-level", "warn"};
       auto sink_args = base;
       sink_args.insert(sink_args.end(), {"--only", "sink", "--set", "sink.summary=" + sf});
       auto vol_args = base;
-      vol_args.insert(vol_args.end(), {"--only", "volume", "--set", "volume.source=synthetic", "--set",
-                                       "volume.synthetic_dims=" + dims, "--set", "volume.wait_for_readers=1", "--set",
-                                       "volume.chunk_mib=" + std::to_string(o.chunk_mib), "--set",
-                                       "volume.timing_out=" + tf, "--duration", "120"});
+      vol_args.insert(vol_args.end(),
+                      {"--only", "volume", "--set", "volume.source=synthetic", "--set",
+                       "volume.synthetic_dims=" + dims, "--set", "volume.wait_for_readers=1",
+                       "--set", "volume.chunk_mib=" + std::to_string(o.chunk_mib), "--set",
+                       "volume.timing_out=" + tf, "--duration", "120"});
       core::ChildProcess sink(sink_args, (dir / "sink.log").string());
       core::ChildProcess vol(vol_args, (dir / "volume.log").string());
       const auto rs = sink.wait(std::chrono::seconds(180));
@@ -267,19 +295,23 @@ int orchestrate(const BenchOptions& o) {
       }
       const auto r = read_json(sf), t = read_json(tf);
       const auto m = measure(r, t, mb, chunk_mb);
-      const double verify_ms = (r.at("verified_ns").get<int64_t>() - r.at("last_chunk_ns").get<int64_t>()) / 1e6;
+      const double verify_ms =
+          (r.at("verified_ns").get<int64_t>() - r.at("last_chunk_ns").get<int64_t>()) / 1e6;
       comp_mbs.push_back(m.stream_mbs);
       comp_e2e.push_back(m.e2e_mbs);
       verify.push_back(verify_ms);
-      std::printf("%-4d %-10s %12.1f %12.1f %12.0f\n", run, "component", m.stream_mbs, m.e2e_mbs, m.first_ms);
+      std::printf("%-4d %-10s %12.1f %12.1f %12.0f\n", run, "component", m.stream_mbs, m.e2e_mbs,
+                  m.first_ms);
     }
   }
   const double raw = median(raw_mbs), comp = median(comp_mbs);
-  std::printf("median stream: raw DDS %.1f MB/s, component %.1f MB/s, component/raw = %.0f %%\n", raw, comp,
-              100.0 * comp / raw);
-  std::printf("median end-to-end: raw DDS %.1f MB/s, component %.1f MB/s; component assembles and verifies the "
-              "checksum in %.0f ms after the last chunk\n",
-              median(raw_e2e), median(comp_e2e), median(verify));
+  std::printf("median stream: raw DDS %.1f MB/s, component %.1f MB/s, component/raw = %.0f %%\n",
+              raw, comp, 100.0 * comp / raw);
+  std::printf(
+      "median end-to-end: raw DDS %.1f MB/s, component %.1f MB/s; component assembles and verifies "
+      "the "
+      "checksum in %.0f ms after the last chunk\n",
+      median(raw_e2e), median(comp_e2e), median(verify));
   fs::remove_all(dir);
   return 0;
 }
@@ -290,7 +322,8 @@ void add_bench_command(CLI::App& app, Action& action) {
   auto* bench = app.add_subcommand("bench", "Benchmarks that print what they measured");
   bench->require_subcommand(1);
   auto o = std::make_shared<BenchOptions>();
-  auto* vt = bench->add_subcommand("volume-transfer", "volume between two processes: component vs raw Fast DDS");
+  auto* vt = bench->add_subcommand("volume-transfer",
+                                   "volume between two processes: component vs raw Fast DDS");
   vt->add_option("--runs", o->runs, "runs of each path")->check(CLI::Range(1, 50));
   vt->add_option("--dims", o->dims, "volume size in voxels (int16)");
   vt->add_option("--chunk-mib", o->chunk_mib, "chunk size in MiB");

@@ -51,13 +51,15 @@ class BaselineProbe : public core::Component {
  public:
   explicit BaselineProbe(core::ComponentContext ctx) : Component(std::move(ctx)) {
     box_out = &declare_output<lamina::BoundingBoxPubSubType>("lamina/roi/box", "command");
-    declare_input<lamina::SurfaceMeshPubSubType>("lamina/roi/mesh", "latched", [this](const lamina::SurfaceMesh& m, const core::SampleMeta&) {
-      std::lock_guard<std::mutex> lock(mutex);
-      last_revision = m.box_revision();
-      last_triangles = m.triangles().size() / 3;
-      last_compute_ms = m.compute_ms();
-      cv.notify_all();
-    });
+    declare_input<lamina::SurfaceMeshPubSubType>(
+        "lamina/roi/mesh", "latched",
+        [this](const lamina::SurfaceMesh& m, const core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(mutex);
+          last_revision = m.box_revision();
+          last_triangles = m.triangles().size() / 3;
+          last_compute_ms = m.compute_ms();
+          cv.notify_all();
+        });
   }
   core::Output<lamina::BoundingBox>* box_out = nullptr;
   std::mutex mutex;
@@ -70,20 +72,26 @@ class BaselineProbe : public core::Component {
 double quantile(std::vector<double> v, double p) {
   if (v.empty()) return std::nan("");
   std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(std::max(0.0, std::ceil(p * static_cast<double>(v.size())) - 1));
+  const auto i =
+      static_cast<std::size_t>(std::max(0.0, std::ceil(p * static_cast<double>(v.size())) - 1));
   return v[std::min(i, v.size() - 1)];
 }
 
 int bench_console(const ConsoleBenchOptions& o) {
-  const std::string script = std::string(LAMINA_SOURCE_DIR) + "/components/console/web/tests/drive_console.mjs";
-  for (const auto& [what, path] : {std::pair<std::string, std::string>{"node", o.node}, {"chromium", o.chromium}, {"driver", script}}) {
+  const std::string script =
+      std::string(LAMINA_SOURCE_DIR) + "/components/console/web/tests/drive_console.mjs";
+  for (const auto& [what, path] : {std::pair<std::string, std::string>{"node", o.node},
+                                   {"chromium", o.chromium},
+                                   {"driver", script}}) {
     if (!std::filesystem::exists(path)) {
-      std::cerr << "error: " << what << " not found at " << path << " (scripts/setup installs it)\n";
+      std::cerr << "error: " << what << " not found at " << path
+                << " (scripts/setup installs it)\n";
       return 2;
     }
   }
   const int domain = o.domain >= 0 ? o.domain : 100 + static_cast<int>(getpid() % 100);
-  const auto dir = std::filesystem::temp_directory_path() / ("lamina_bench_console_" + std::to_string(getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("lamina_bench_console_" + std::to_string(getpid()));
   std::filesystem::create_directories(dir);
 
   imaging::PhantomOptions po;
@@ -108,8 +116,10 @@ int bench_console(const ConsoleBenchOptions& o) {
   host.add(registry, core::ComponentSpec{"roi", "roi", YAML::Load("{publish_filtered: false}")});
   const std::string url_file = (dir / "url").string();
   host.add(registry, core::ComponentSpec{"console", "console",
-                                         YAML::Load("{port: 0, box_file: '" + box_path + "', url_file: '" + url_file + "'}")});
-  auto& probe = dynamic_cast<BaselineProbe&>(host.add(registry, core::ComponentSpec{"probe", "baseline_probe", YAML::Node(YAML::NodeType::Map)}));
+                                         YAML::Load("{port: 0, box_file: '" + box_path +
+                                                    "', url_file: '" + url_file + "'}")});
+  auto& probe = dynamic_cast<BaselineProbe&>(host.add(
+      registry, core::ComponentSpec{"probe", "baseline_probe", YAML::Node(YAML::NodeType::Map)}));
   host.configure_all();
   host.start_all();
   std::string url;
@@ -119,15 +129,21 @@ int bench_console(const ConsoleBenchOptions& o) {
     return 1;
   }
 
-  std::printf("lamina bench console: %d edits each way, phantom %.2f mm voxels, box '%s', %u CPUs, domain %d\n", o.edits,
-              o.phantom_spacing_mm, box.box_id.c_str(), std::thread::hardware_concurrency(), domain);
+  std::printf(
+      "lamina bench console: %d edits each way, phantom %.2f mm voxels, box '%s', %u CPUs, domain "
+      "%d\n",
+      o.edits, o.phantom_spacing_mm, box.box_id.c_str(), std::thread::hardware_concurrency(),
+      domain);
   std::printf("  baseline: BoundingBox -DDS-> roi (Algorithm 1) -DDS-> SurfaceMesh, no browser\n");
-  std::printf("  browser:  mouse drag in chromium -> WebSocket -> console -DDS-> roi -DDS-> console -> WebSocket -> drawn\n");
+  std::printf(
+      "  browser:  mouse drag in chromium -> WebSocket -> console -DDS-> roi -DDS-> console -> "
+      "WebSocket -> drawn\n");
   std::fflush(stdout);
 
   // Baseline: wait for the roi to be matched and the volume to be there (the first mesh).
   const auto deadline = std::chrono::steady_clock::now() + 120s;
-  while (probe.box_out->matched_readers() < 2 && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(20ms);
+  while (probe.box_out->matched_readers() < 2 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(20ms);
   std::vector<double> baseline;
   std::size_t triangles = 0;
   double compute_ms = 0;
@@ -138,21 +154,29 @@ int bench_console(const ConsoleBenchOptions& o) {
     const auto t0 = std::chrono::steady_clock::now();
     probe.box_out->publish(sample);
     std::unique_lock<std::mutex> lock(probe.mutex);
-    if (!probe.cv.wait_until(lock, i == 0 ? deadline : std::chrono::steady_clock::now() + 30s,
-                             [&] { return probe.last_revision == static_cast<std::uint32_t>(i + 1); })) {
+    if (!probe.cv.wait_until(lock, i == 0 ? deadline : std::chrono::steady_clock::now() + 30s, [&] {
+          return probe.last_revision == static_cast<std::uint32_t>(i + 1);
+        })) {
       std::cerr << "error: no surface for baseline revision " << i + 1 << "\n";
       return 1;
     }
-    if (i > 0) baseline.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    if (i > 0)
+      baseline.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     triangles = probe.last_triangles;
     compute_ms = probe.last_compute_ms;
   }
-  std::printf("  baseline: p50 %.1f ms  p99 %.1f ms  (min %.1f, max %.1f; %zu triangles, roi compute %.1f ms last)\n",
-              quantile(baseline, 0.5), quantile(baseline, 0.99), quantile(baseline, 0.0), quantile(baseline, 1.0), triangles, compute_ms);
+  std::printf(
+      "  baseline: p50 %.1f ms  p99 %.1f ms  (min %.1f, max %.1f; %zu triangles, roi compute %.1f "
+      "ms last)\n",
+      quantile(baseline, 0.5), quantile(baseline, 0.99), quantile(baseline, 0.0),
+      quantile(baseline, 1.0), triangles, compute_ms);
   std::fflush(stdout);
 
   const std::string log = (dir / "drive.log").string();
-  std::vector<std::string> argv = {o.node, script, "bench", "--url", url, "--edits", std::to_string(o.edits), "--chromium", o.chromium};
+  std::vector<std::string> argv = {
+      o.node,       script,    "bench", "--url", url, "--edits", std::to_string(o.edits),
+      "--chromium", o.chromium};
   if (o.no_antialias) argv.insert(argv.end(), {"--antialias", "0"});
   core::ChildProcess driver(argv, log);
   const auto rc = driver.wait(std::chrono::minutes(10));
@@ -163,24 +187,32 @@ int bench_console(const ConsoleBenchOptions& o) {
     if (!line.empty() && line[0] == '{') {
       try {
         r = nlohmann::json::parse(line);
-      } catch (const nlohmann::json::exception&) {
-      }
+      } catch (const nlohmann::json::exception&) {}
     }
   }
   if (!rc || *rc != 0 || !r.value("ok", false)) {
-    std::cerr << "error: the browser run failed: " << r.value("error", std::string("see ") + log) << "\n" << driver.log() << "\n";
+    std::cerr << "error: the browser run failed: " << r.value("error", std::string("see ") + log)
+              << "\n"
+              << driver.log() << "\n";
     return 1;
   }
-  const double p50 = r["latency_ms"]["p50"].get<double>(), p99 = r["latency_ms"]["p99"].get<double>();
-  std::printf("  browser:  p50 %.1f ms  p99 %.1f ms  (min %.1f, max %.1f; antialias %s, renderer.render() p50 %.1f ms)\n", p50, p99,
-              r["latency_ms"]["min"].get<double>(), r["latency_ms"]["max"].get<double>(), o.no_antialias ? "off" : "on",
-              r.value("render_call_p50_ms", std::nan("")));
+  const double p50 = r["latency_ms"]["p50"].get<double>(),
+               p99 = r["latency_ms"]["p99"].get<double>();
+  std::printf(
+      "  browser:  p50 %.1f ms  p99 %.1f ms  (min %.1f, max %.1f; antialias %s, renderer.render() "
+      "p50 %.1f ms)\n",
+      p50, p99, r["latency_ms"]["min"].get<double>(), r["latency_ms"]["max"].get<double>(),
+      o.no_antialias ? "off" : "on", r.value("render_call_p50_ms", std::nan("")));
   if (r.contains("parts_p50_ms")) {
     const auto& pp = r["parts_p50_ms"];
-    std::printf("            p50 parts: edit -> console ack %.1f ms, edit -> mesh in the page %.1f ms, mesh -> drawn %.1f ms\n",
-                pp.value("to_ack", std::nan("")), pp.value("to_mesh", std::nan("")), pp.value("mesh_to_drawn", std::nan("")));
+    std::printf(
+        "            p50 parts: edit -> console ack %.1f ms, edit -> mesh in the page %.1f ms, "
+        "mesh -> drawn %.1f ms\n",
+        pp.value("to_ack", std::nan("")), pp.value("to_mesh", std::nan("")),
+        pp.value("mesh_to_drawn", std::nan("")));
   }
-  std::printf("  ratio browser / baseline: p50 %.2f  p99 %.2f\n", p50 / quantile(baseline, 0.5), p99 / quantile(baseline, 0.99));
+  std::printf("  ratio browser / baseline: p50 %.2f  p99 %.2f\n", p50 / quantile(baseline, 0.5),
+              p99 / quantile(baseline, 0.99));
   std::error_code ec;
   std::filesystem::remove_all(dir, ec);
   return 0;
@@ -191,13 +223,19 @@ int bench_console(const ConsoleBenchOptions& o) {
 void add_bench_console_command(CLI::App& app, Action& action) {
   auto* bench = app.get_subcommand("bench");
   auto o = std::make_shared<ConsoleBenchOptions>();
-  auto* cmd = bench->add_subcommand("console", "box edit -> new surface drawn in the browser (headless chromium), vs the bare DDS round trip");
-  cmd->add_option("--edits", o->edits, "box edits each way (default 30)")->check(CLI::Range(1, 1000));
+  auto* cmd = bench->add_subcommand("console",
+                                    "box edit -> new surface drawn in the browser (headless "
+                                    "chromium), vs the bare DDS round trip");
+  cmd->add_option("--edits", o->edits, "box edits each way (default 30)")
+      ->check(CLI::Range(1, 1000));
   cmd->add_option("--domain", o->domain, "DDS domain (default: derived from the pid)");
   cmd->add_option("--node", o->node, "node executable");
   cmd->add_option("--chromium", o->chromium, "chromium executable");
-  cmd->add_option("--phantom-spacing", o->phantom_spacing_mm, "phantom voxel size in mm (default 0.3)")->check(CLI::Range(0.1, 2.0));
-  cmd->add_flag("--no-antialias", o->no_antialias, "the page without MSAA (?antialias=0), for a software GPU");
+  cmd->add_option("--phantom-spacing", o->phantom_spacing_mm,
+                  "phantom voxel size in mm (default 0.3)")
+      ->check(CLI::Range(0.1, 2.0));
+  cmd->add_flag("--no-antialias", o->no_antialias,
+                "the page without MSAA (?antialias=0), for a software GPU");
   cmd->callback([&action, o] { action = [o] { return bench_console(*o); }; });
 }
 

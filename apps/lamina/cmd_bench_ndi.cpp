@@ -49,7 +49,8 @@ class ToolPoseProbe : public core::Component {
     core::QosOverrides qos;  // at least the writer's deadline (3 tracker periods), or no match
     qos.deadline = std::chrono::seconds(1);
     declare_input<lamina::ToolPosePubSubType>(
-        params().require<std::string>("topic"), "telemetry", [this](const lamina::ToolPose& p, const core::SampleMeta&) {
+        params().require<std::string>("topic"), "telemetry",
+        [this](const lamina::ToolPose& p, const core::SampleMeta&) {
           const int64_t now = mono_ns();
           if (p.status() != lamina::TOOL_VALID) return;
           std::lock_guard<std::mutex> lock(d_.m);
@@ -65,7 +66,8 @@ class ToolPoseProbe : public core::Component {
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
-  const std::size_t i = std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5));
+  const std::size_t i =
+      std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5));
   return v[i];
 }
 
@@ -97,14 +99,18 @@ int run_bench_ndi(const BenchNdiOptions& o) {
   const std::string comp = dir + "/adapter.yaml";
   {
     std::ofstream f(comp);
-    f << "domain: " << domain << "\ncomponents:\n  - name: tracker\n    type: ndi_adapter\n    params:\n";
+    f << "domain: " << domain
+      << "\ncomponents:\n  - name: tracker\n    type: ndi_adapter\n    params:\n";
     if (o.tcp) {
       f << "      transport: tcp\n      host: 127.0.0.1\n      port: " << server.port() << "\n";
     } else {
-      f << "      transport: serial\n      device: " << server.pty_path() << "\n      baud: 921600\n";
+      f << "      transport: serial\n      device: " << server.pty_path()
+        << "\n      baud: 921600\n";
     }
-    f << "      mode: " << o.mode << "\n      rate_hz: " << o.rate_hz << "\n      topic_prefix: " << prefix
-      << "\n      tools:\n        - {tool_id: M_B, rom: 'builtin:M_B'}\n        - {tool_id: M_R, rom: 'builtin:M_R'}\n"
+    f << "      mode: " << o.mode << "\n      rate_hz: " << o.rate_hz
+      << "\n      topic_prefix: " << prefix
+      << "\n      tools:\n        - {tool_id: M_B, rom: 'builtin:M_B'}\n        - {tool_id: M_R, "
+         "rom: 'builtin:M_R'}\n"
       << "        - {tool_id: M_P, rom: 'builtin:M_P'}\n";
   }
 
@@ -118,7 +124,8 @@ int run_bench_ndi(const BenchNdiOptions& o) {
   ho.participant_name = "bench_ndi_subscriber";
   ho.heartbeats = false;
   core::Host host(ho);
-  host.add(registry, core::ComponentSpec{"probe", "tool_pose_probe", YAML::Load("{topic: " + prefix + "/tool_pose}")});
+  host.add(registry, core::ComponentSpec{"probe", "tool_pose_probe",
+                                         YAML::Load("{topic: " + prefix + "/tool_pose}")});
   host.configure_all();
   host.start_all();
 
@@ -164,15 +171,18 @@ int run_bench_ndi(const BenchNdiOptions& o) {
     }
   }
   if (latency_us.size() < 10) {
-    std::cerr << "bench ndi: only " << latency_us.size() << " frames measured; adapter log:\n" << adapter.log();
+    std::cerr << "bench ndi: only " << latency_us.size() << " frames measured; adapter log:\n"
+              << adapter.log();
     return 1;
   }
-  std::cout << "bench ndi: BX reply last byte (simulator, " << (o.tcp ? "TCP" : "pty at 921600 baud") << ") -> ToolPose delivered"
+  std::cout << "bench ndi: BX reply last byte (simulator, "
+            << (o.tcp ? "TCP" : "pty at 921600 baud") << ") -> ToolPose delivered"
             << " to a subscriber in another process than the adapter\n"
-            << "  mode " << o.mode << ", " << o.rate_hz << " Hz, 3 tools, " << o.duration_s << " s: " << latency_us.size()
-            << " of " << frames_sent << " frames matched\n";
-  std::printf("  latency us: p50 %.1f  p90 %.1f  p99 %.1f  max %.1f  min %.1f\n", percentile(latency_us, 0.5),
-              percentile(latency_us, 0.9), percentile(latency_us, 0.99), percentile(latency_us, 1.0),
+            << "  mode " << o.mode << ", " << o.rate_hz << " Hz, 3 tools, " << o.duration_s
+            << " s: " << latency_us.size() << " of " << frames_sent << " frames matched\n";
+  std::printf("  latency us: p50 %.1f  p90 %.1f  p99 %.1f  max %.1f  min %.1f\n",
+              percentile(latency_us, 0.5), percentile(latency_us, 0.9),
+              percentile(latency_us, 0.99), percentile(latency_us, 1.0),
               percentile(latency_us, 0.0));
   std::filesystem::remove_all(dir);
   return 0;
@@ -183,9 +193,11 @@ int run_bench_ndi(const BenchNdiOptions& o) {
 void add_bench_ndi_command(CLI::App& app, Action& action) {
   CLI::App* bench = app.get_subcommand("bench");
   auto o = std::make_shared<BenchNdiOptions>();
-  auto* cmd = bench->add_subcommand("ndi", "NDI: BX reply last byte -> ToolPose at a subscriber in another process");
+  auto* cmd = bench->add_subcommand(
+      "ndi", "NDI: BX reply last byte -> ToolPose at a subscriber in another process");
   cmd->add_option("--duration", o->duration_s, "measured seconds")->check(CLI::Range(1.0, 600.0));
-  cmd->add_option("--rate", o->rate_hz, "tracker rate in Hz (default 60, Spectra)")->check(CLI::Range(1.0, 400.0));
+  cmd->add_option("--rate", o->rate_hz, "tracker rate in Hz (default 60, Spectra)")
+      ->check(CLI::Range(1.0, 400.0));
   cmd->add_flag("--tcp", o->tcp, "TCP (Vega) instead of a pseudo-terminal");
   cmd->add_option("--mode", o->mode, "bx | tx")->check(CLI::IsMember({"bx", "tx"}));
   cmd->add_option("--domain", o->domain, "DDS domain id")->check(CLI::Range(0, 232));

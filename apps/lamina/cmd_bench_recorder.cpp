@@ -44,7 +44,8 @@ class TelemetryLoad : public core::Component {
     add_timer(std::chrono::microseconds(2000), [this] {
       lamina::RobotState s;
       s.controller_time_s(static_cast<double>(++ticks_) * 0.002);
-      for (int i = 0; i < 6; ++i) s.joint_positions_rad()[i] = 0.1 * i + 1e-4 * static_cast<double>(ticks_ % 1000);
+      for (int i = 0; i < 6; ++i)
+        s.joint_positions_rad()[i] = 0.1 * i + 1e-4 * static_cast<double>(ticks_ % 1000);
       s.tcp_position_m()[0] = 0.4;
       s.robot_mode(7);
       s.safety_mode(1);
@@ -94,7 +95,8 @@ double cpu_seconds(pid_t pid) {
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5))];
+  return v[std::min(v.size() - 1,
+                    static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5))];
 }
 
 bool wait_for_samples(const std::string& path, std::chrono::seconds timeout) {
@@ -109,8 +111,7 @@ bool wait_for_samples(const std::string& path, std::chrono::seconds timeout) {
           return false;
         });
         if (any) return true;
-      } catch (const recorder::RecordingError&) {
-      }
+      } catch (const recorder::RecordingError&) {}
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
@@ -128,7 +129,8 @@ int run_bench_recorder(const BenchRecorderOptions& o) {
   ho.domain_id = domain;
   ho.participant_name = "bench_recorder_load";
   core::Host host(ho);
-  auto& load = dynamic_cast<TelemetryLoad&>(host.add(registry, core::ComponentSpec{"load", "telemetry_load", YAML::Node(YAML::NodeType::Map)}));
+  auto& load = dynamic_cast<TelemetryLoad&>(host.add(
+      registry, core::ComponentSpec{"load", "telemetry_load", YAML::Node(YAML::NodeType::Map)}));
   host.configure_all();
   host.start_all();
   const std::string dom = std::to_string(domain);
@@ -146,7 +148,8 @@ int run_bench_recorder(const BenchRecorderOptions& o) {
   std::cerr << "bench recorder: measuring " << o.duration_s << " s under load\n";
   std::this_thread::sleep_for(std::chrono::duration<double>(o.duration_s));
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const double rec_cpu = (cpu_seconds(rec.pid()) - rec_cpu0) / wall, pub_cpu = (cpu_seconds(getpid()) - pub_cpu0) / wall;
+  const double rec_cpu = (cpu_seconds(rec.pid()) - rec_cpu0) / wall,
+               pub_cpu = (cpu_seconds(getpid()) - pub_cpu0) / wall;
   rec.terminate();
   rec.wait(std::chrono::seconds(10));
   std::uint64_t samples = 0, payload = 0;
@@ -168,7 +171,8 @@ int run_bench_recorder(const BenchRecorderOptions& o) {
   std::vector<double> loss_ms, lost_states;
   for (int t = 0; t < o.trials; ++t) {
     const std::string db = dir + "/kill" + std::to_string(t) + ".db";
-    core::ChildProcess k({self, "record", db, "--domain", dom}, dir + "/kill" + std::to_string(t) + ".log");
+    core::ChildProcess k({self, "record", db, "--domain", dom},
+                         dir + "/kill" + std::to_string(t) + ".log");
     if (!wait_for_samples(db, std::chrono::seconds(20))) {
       std::cerr << "bench recorder: trial " << t << " recorded nothing:\n" << k.log();
       return 1;
@@ -185,27 +189,38 @@ int run_bench_recorder(const BenchRecorderOptions& o) {
     r.for_each({}, [&](const recorder::RecordedSample& s) {
       last_rx = std::max(last_rx, s.reception_monotonic_ns);
       if (s.topic == "lamina/robot/state") {
-        if (auto j = recorder::sample_json("lamina::RobotState", s.cdr)) last_seq = (*j)["header"]["seq"].get<std::uint64_t>();
+        if (auto j = recorder::sample_json("lamina::RobotState", s.cdr))
+          last_seq = (*j)["header"]["seq"].get<std::uint64_t>();
       }
       return true;
     });
     loss_ms.push_back(static_cast<double>(kill_ns - last_rx) * 1e-6);
     lost_states.push_back(static_cast<double>(seq_at_kill > last_seq ? seq_at_kill - last_seq : 0));
-    std::cerr << "bench recorder: trial " << t + 1 << "/" << o.trials << ": " << loss_ms.back() << " ms lost\n";
+    std::cerr << "bench recorder: trial " << t + 1 << "/" << o.trials << ": " << loss_ms.back()
+              << " ms lost\n";
   }
   host.stop_all();
 
-  std::printf("bench recorder: lamina record (own process) under 500 Hz RobotState + 2 x 60 Hz ToolPose + heartbeats, %.0f s window\n",
-              wall);
-  std::printf("  CPU share: recorder %.1f %% of one core; publisher (this process, the baseline) %.1f %%; ratio %.2f\n", rec_cpu * 100,
-              pub_cpu * 100, pub_cpu > 0 ? rec_cpu / pub_cpu : 0.0);
-  std::printf("  recorded %llu samples in %.1f s (%.0f /s), payload %.2f MiB/min, file %.2f MiB/min\n",
-              static_cast<unsigned long long>(samples), recorded_s, static_cast<double>(samples) / std::max(1e-9, recorded_s),
-              static_cast<double>(payload) / std::max(1e-9, recorded_s) * 60 / 1048576.0, file_bytes / std::max(1e-9, recorded_s) * 60 / 1048576.0);
-  std::printf("  kill -9 over %d trials: loss (kill - last recorded sample) p50 %.1f ms, p90 %.1f ms, max %.1f ms; RobotState samples "
-              "lost p50 %.0f, max %.0f (500 Hz: 50 = 100 ms)\n",
-              o.trials, percentile(loss_ms, 0.5), percentile(loss_ms, 0.9), percentile(loss_ms, 1.0), percentile(lost_states, 0.5),
-              percentile(lost_states, 1.0));
+  std::printf(
+      "bench recorder: lamina record (own process) under 500 Hz RobotState + 2 x 60 Hz ToolPose + "
+      "heartbeats, %.0f s window\n",
+      wall);
+  std::printf(
+      "  CPU share: recorder %.1f %% of one core; publisher (this process, the baseline) %.1f %%; "
+      "ratio %.2f\n",
+      rec_cpu * 100, pub_cpu * 100, pub_cpu > 0 ? rec_cpu / pub_cpu : 0.0);
+  std::printf(
+      "  recorded %llu samples in %.1f s (%.0f /s), payload %.2f MiB/min, file %.2f MiB/min\n",
+      static_cast<unsigned long long>(samples), recorded_s,
+      static_cast<double>(samples) / std::max(1e-9, recorded_s),
+      static_cast<double>(payload) / std::max(1e-9, recorded_s) * 60 / 1048576.0,
+      file_bytes / std::max(1e-9, recorded_s) * 60 / 1048576.0);
+  std::printf(
+      "  kill -9 over %d trials: loss (kill - last recorded sample) p50 %.1f ms, p90 %.1f ms, max "
+      "%.1f ms; RobotState samples "
+      "lost p50 %.0f, max %.0f (500 Hz: 50 = 100 ms)\n",
+      o.trials, percentile(loss_ms, 0.5), percentile(loss_ms, 0.9), percentile(loss_ms, 1.0),
+      percentile(lost_states, 0.5), percentile(lost_states, 1.0));
   std::filesystem::remove_all(dir);
   return 0;
 }
@@ -215,8 +230,10 @@ int run_bench_recorder(const BenchRecorderOptions& o) {
 void add_bench_recorder_command(CLI::App& app, Action& action) {
   CLI::App* bench = app.get_subcommand("bench");
   auto o = std::make_shared<BenchRecorderOptions>();
-  auto* cmd = bench->add_subcommand("recorder", "Flight recorder: CPU share, bytes per minute, loss after kill -9");
-  cmd->add_option("--duration", o->duration_s, "measured seconds for CPU and bytes")->check(CLI::Range(1.0, 600.0));
+  auto* cmd = bench->add_subcommand(
+      "recorder", "Flight recorder: CPU share, bytes per minute, loss after kill -9");
+  cmd->add_option("--duration", o->duration_s, "measured seconds for CPU and bytes")
+      ->check(CLI::Range(1.0, 600.0));
   cmd->add_option("--trials", o->trials, "kill -9 trials")->check(CLI::Range(1, 1000));
   cmd->add_option("--domain", o->domain, "DDS domain id")->check(CLI::Range(0, 232));
   cmd->callback([&action, o] { action = [o] { return run_bench_recorder(*o); }; });

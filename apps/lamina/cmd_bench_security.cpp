@@ -63,7 +63,8 @@ struct Endpoints {
 
 // A participant (through the host, so the security properties are exactly those of `lamina
 // run`) with one raw writer or reader on the telemetry topic.
-std::unique_ptr<core::Host> participant(int domain, const std::string& role, const std::optional<std::string>& security_dir) {
+std::unique_ptr<core::Host> participant(int domain, const std::string& role,
+                                        const std::optional<std::string>& security_dir) {
   core::HostOptions o;
   o.domain_id = domain;
   o.participant_name = "bench_security_" + role;
@@ -107,7 +108,8 @@ Endpoints connect(int domain, const std::optional<std::string>& security_dir) {
     e.writer->get_publication_matched_status(ws);
     e.reader->get_subscription_matched_status(rs);
     if (ws.current_count > 0 && rs.current_count > 0) break;
-    if (std::chrono::steady_clock::now() > until) throw core::DdsError("writer and reader did not match within 20 s");
+    if (std::chrono::steady_clock::now() > until)
+      throw core::DdsError("writer and reader did not match within 20 s");
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   return e;
@@ -130,7 +132,8 @@ struct Receiver {
         while (reader->take_next_sample(&s, &info) == ReturnCode_t::RETCODE_OK) {
           if (!info.valid_data) continue;
           const int64_t now = core::monotonic_ns();
-          if (record && s.header().seq() > first_recorded_seq) latencies_ns.push_back(now - s.header().stamp_ns());
+          if (record && s.header().seq() > first_recorded_seq)
+            latencies_ns.push_back(now - s.header().stamp_ns());
           ++received;
         }
       }
@@ -172,7 +175,8 @@ void measure(Endpoints& e, const SecurityBenchOptions& o, ModeResult& r) {
       next += period;
       std::this_thread::sleep_until(next);
       s.header().seq(static_cast<uint64_t>(i + 1));
-      s.header().stamp_ns(core::monotonic_ns());  // one process, one clock: monotonic, not the header's realtime
+      s.header().stamp_ns(
+          core::monotonic_ns());  // one process, one clock: monotonic, not the header's realtime
       e.writer->write(&s);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
@@ -191,7 +195,8 @@ void measure(Endpoints& e, const SecurityBenchOptions& o, ModeResult& r) {
       s.header().stamp_ns(core::monotonic_ns());
       if (e.writer->write(&s)) ++sent;
     }
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     rx.finish();
     r.sent_per_s += sent / secs / o.rounds;
@@ -218,17 +223,24 @@ int bench_security(const SecurityBenchOptions& o) {
   settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
   eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);
   // Its own domain unless told: a benchmark must not hear a running bench.
-  const int domain = o.domain >= 0 ? o.domain : std::getenv("LAMINA_DOMAIN") ? resolve_domain(-1) : 1 + ::getpid() % 200;
+  const int domain = o.domain >= 0                  ? o.domain
+                     : std::getenv("LAMINA_DOMAIN") ? resolve_domain(-1)
+                                                    : 1 + ::getpid() % 200;
 
   lamina::RobotStatePubSubType support;
   lamina::RobotState typical = typical_state();
   const uint32_t bytes = support.getSerializedSizeProvider(&typical)();
-  std::printf("bench security: lamina::RobotState (%u bytes serialized) on %s, telemetry profile, loopback (SHM + UDP), "
-              "intra-process and data-sharing off, domain %d\n",
-              bytes, kTopic, domain);
-  std::printf("latency: %d samples at %.0f Hz per round; throughput: %.1f s back to back per round; %d rounds, plain and "
-              "secure alternating; security: %s (ur5_adapter -> safety_monitor; telemetry is signed, not encrypted)\n",
-              o.samples, o.rate_hz, o.throughput_s, o.rounds, dir.c_str());
+  std::printf(
+      "bench security: lamina::RobotState (%u bytes serialized) on %s, telemetry profile, loopback "
+      "(SHM + UDP), "
+      "intra-process and data-sharing off, domain %d\n",
+      bytes, kTopic, domain);
+  std::printf(
+      "latency: %d samples at %.0f Hz per round; throughput: %.1f s back to back per round; %d "
+      "rounds, plain and "
+      "secure alternating; security: %s (ur5_adapter -> safety_monitor; telemetry is signed, not "
+      "encrypted)\n",
+      o.samples, o.rate_hz, o.throughput_s, o.rounds, dir.c_str());
 
   ModeResult plain, secure;
   for (int round = 0; round < o.rounds; ++round) {
@@ -236,30 +248,38 @@ int bench_security(const SecurityBenchOptions& o) {
       const auto t0 = std::chrono::steady_clock::now();
       Endpoints e = connect(domain, is_secure ? std::optional<std::string>(dir) : std::nullopt);
       // Loading the QoS file must not have turned intra-process delivery back on.
-      if (eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings().intraprocess_delivery !=
-          eprosima::fastrtps::INTRAPROCESS_OFF) {
-        throw core::DdsError("intra-process delivery is on: the measurement would bypass the transports");
+      if (eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings()
+              .intraprocess_delivery != eprosima::fastrtps::INTRAPROCESS_OFF) {
+        throw core::DdsError(
+            "intra-process delivery is on: the measurement would bypass the transports");
       }
-      const double match_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      const double match_ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       measure(e, o, is_secure ? secure : plain);
-      std::printf("  round %d %-6s: matched in %.0f ms\n", round + 1, is_secure ? "secure" : "plain", match_ms);
+      std::printf("  round %d %-6s: matched in %.0f ms\n", round + 1,
+                  is_secure ? "secure" : "plain", match_ms);
     }
   }
 
   const auto row = [&](const char* mode, const ModeResult& r) {
-    std::printf("%-6s  p50 %7.1f us  p90 %7.1f us  p99 %7.1f us  max %8.1f us  received %llu/%llu  throughput %9.0f samples/s "
-                "(%.1f MB/s) of %9.0f written/s\n",
-                mode, percentile_us(r.latencies_ns, 0.50), percentile_us(r.latencies_ns, 0.90), percentile_us(r.latencies_ns, 0.99),
-                percentile_us(r.latencies_ns, 1.0), static_cast<unsigned long long>(r.latency_received),
-                static_cast<unsigned long long>(r.latency_sent), r.received_per_s, r.received_per_s * bytes / 1e6, r.sent_per_s);
+    std::printf(
+        "%-6s  p50 %7.1f us  p90 %7.1f us  p99 %7.1f us  max %8.1f us  received %llu/%llu  "
+        "throughput %9.0f samples/s "
+        "(%.1f MB/s) of %9.0f written/s\n",
+        mode, percentile_us(r.latencies_ns, 0.50), percentile_us(r.latencies_ns, 0.90),
+        percentile_us(r.latencies_ns, 0.99), percentile_us(r.latencies_ns, 1.0),
+        static_cast<unsigned long long>(r.latency_received),
+        static_cast<unsigned long long>(r.latency_sent), r.received_per_s,
+        r.received_per_s * bytes / 1e6, r.sent_per_s);
   };
   row("plain", plain);
   row("secure", secure);
   const auto ratio = [](double a, double b) { return b > 0 ? a / b : 0.0; };
-  std::printf("secure/plain: latency p50 x%.2f, p99 x%.2f; throughput x%.2f\n",
-              ratio(percentile_us(secure.latencies_ns, 0.5), percentile_us(plain.latencies_ns, 0.5)),
-              ratio(percentile_us(secure.latencies_ns, 0.99), percentile_us(plain.latencies_ns, 0.99)),
-              ratio(secure.received_per_s, plain.received_per_s));
+  std::printf(
+      "secure/plain: latency p50 x%.2f, p99 x%.2f; throughput x%.2f\n",
+      ratio(percentile_us(secure.latencies_ns, 0.5), percentile_us(plain.latencies_ns, 0.5)),
+      ratio(percentile_us(secure.latencies_ns, 0.99), percentile_us(plain.latencies_ns, 0.99)),
+      ratio(secure.received_per_s, plain.received_per_s));
   if (plain.latency_received == 0 || secure.latency_received == 0) {
     std::fprintf(stderr, "error: a mode received no sample\n");
     return 1;
@@ -272,13 +292,19 @@ int bench_security(const SecurityBenchOptions& o) {
 void add_bench_security_command(CLI::App& app, Action& action) {
   auto* bench = app.get_subcommand("bench");
   auto o = std::make_shared<SecurityBenchOptions>();
-  auto* cmd = bench->add_subcommand("security",
-                                    "RobotState latency and throughput, plain vs DDS Security, in one run (uses --security DIR, "
-                                    "default out/security)");
-  cmd->add_option("--samples", o->samples, "latency samples per round and mode")->check(CLI::Range(100, 1000000));
-  cmd->add_option("--rate-hz", o->rate_hz, "publication rate of the latency part")->check(CLI::Range(1.0, 10000.0));
-  cmd->add_option("--throughput-s", o->throughput_s, "seconds of back-to-back writes per round and mode")->check(CLI::Range(0.2, 60.0));
-  cmd->add_option("--rounds", o->rounds, "rounds, plain and secure alternating")->check(CLI::Range(1, 20));
+  auto* cmd = bench->add_subcommand(
+      "security",
+      "RobotState latency and throughput, plain vs DDS Security, in one run (uses --security DIR, "
+      "default out/security)");
+  cmd->add_option("--samples", o->samples, "latency samples per round and mode")
+      ->check(CLI::Range(100, 1000000));
+  cmd->add_option("--rate-hz", o->rate_hz, "publication rate of the latency part")
+      ->check(CLI::Range(1.0, 10000.0));
+  cmd->add_option("--throughput-s", o->throughput_s,
+                  "seconds of back-to-back writes per round and mode")
+      ->check(CLI::Range(0.2, 60.0));
+  cmd->add_option("--rounds", o->rounds, "rounds, plain and secure alternating")
+      ->check(CLI::Range(1, 20));
   cmd->add_option("--domain", o->domain, "DDS domain id")->check(CLI::Range(0, 232));
   cmd->callback([&action, o] { action = [o] { return bench_security(*o); }; });
 }

@@ -73,7 +73,8 @@ struct StopBenchOptions {
 // Raw entities on the host's participant, callbacks on the DDS listener thread (no executor).
 class RawEndpoint : public fdds::DataReaderListener {
  public:
-  RawEndpoint(fdds::DomainParticipant* p, const std::string& out_topic, const std::string& in_topic, bool echo)
+  RawEndpoint(fdds::DomainParticipant* p, const std::string& out_topic, const std::string& in_topic,
+              bool echo)
       : participant_(p), echo_(echo) {
     fdds::TypeSupport type(new lamina::RobotStatePubSubType());
     type.register_type(participant_);
@@ -81,7 +82,8 @@ class RawEndpoint : public fdds::DataReaderListener {
     sub_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
     out_ = participant_->create_topic(out_topic, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     in_ = participant_->create_topic(in_topic, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    if (!pub_ || !sub_ || !out_ || !in_) throw std::runtime_error("raw DDS entities could not be created");
+    if (!pub_ || !sub_ || !out_ || !in_)
+      throw std::runtime_error("raw DDS entities could not be created");
     // The telemetry profile's intent: best effort, keep last 1.
     fdds::DataWriterQos wq = pub_->get_default_datawriter_qos();
     wq.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
@@ -93,7 +95,8 @@ class RawEndpoint : public fdds::DataReaderListener {
     rq.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
     rq.history().depth = 1;
     reader_ = sub_->create_datareader(in_, rq, this);
-    if (!writer_ || !reader_) throw std::runtime_error("raw DDS writer/reader could not be created");
+    if (!writer_ || !reader_)
+      throw std::runtime_error("raw DDS writer/reader could not be created");
   }
   ~RawEndpoint() override {
     sub_->delete_datareader(reader_);
@@ -166,7 +169,8 @@ class ScriptRelay {
     sockaddr_in a{};
     a.sin_family = AF_INET;
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    if (::bind(listen_fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || ::listen(listen_fd_, 4) != 0) {
+    if (::bind(listen_fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+        ::listen(listen_fd_, 4) != 0) {
       throw std::runtime_error("relay: cannot listen on 127.0.0.1");
     }
     socklen_t len = sizeof a;
@@ -278,16 +282,20 @@ class World : public core::Component {
     const auto prefix = params().require<std::string>("topic_prefix");
     core::QosOverrides state_qos;
     state_qos.deadline = std::chrono::milliseconds(6);  // what the adapter offers at 500 Hz
-    state = &declare_output<lamina::RobotStatePubSubType>(prefix + "/bench/state", "telemetry", state_qos);
+    state = &declare_output<lamina::RobotStatePubSubType>(prefix + "/bench/state", "telemetry",
+                                                          state_qos);
     path = &declare_output<lamina::GrindingPathPubSubType>(prefix + "/planner/path", "latched");
-    registration = &declare_output<lamina::RegistrationPubSubType>(prefix + "/registration/result", "latched");
-    command = &declare_output<lamina::OperatorCommandPubSubType>(prefix + "/operator/command", "command");
-    declare_input<lamina::SafetyEventPubSubType>(prefix + "/safety/event", "safety",
-                                                 [this](const lamina::SafetyEvent& e, const core::SampleMeta&) {
-                                                   std::lock_guard<std::mutex> lock(m);
-                                                   armed = e.armed();
-                                                   cv.notify_all();
-                                                 });
+    registration =
+        &declare_output<lamina::RegistrationPubSubType>(prefix + "/registration/result", "latched");
+    command =
+        &declare_output<lamina::OperatorCommandPubSubType>(prefix + "/operator/command", "command");
+    declare_input<lamina::SafetyEventPubSubType>(
+        prefix + "/safety/event", "safety",
+        [this](const lamina::SafetyEvent& e, const core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(m);
+          armed = e.armed();
+          cv.notify_all();
+        });
   }
   core::Output<lamina::RobotState>* state = nullptr;
   core::Output<lamina::GrindingPath>* path = nullptr;
@@ -317,7 +325,8 @@ Percentiles percentiles(std::vector<std::int64_t> v, std::size_t lost) {
   p.p90_us = at(0.90);
   p.p99_us = at(0.99);
   p.max_us = static_cast<double>(v.back()) * 1e-3;
-  p.stalls_over_5ms = static_cast<std::size_t>(std::count_if(v.begin(), v.end(), [](std::int64_t x) { return x > 5000000; }));
+  p.stalls_over_5ms = static_cast<std::size_t>(
+      std::count_if(v.begin(), v.end(), [](std::int64_t x) { return x > 5000000; }));
   return p;
 }
 
@@ -338,7 +347,8 @@ int run_far(const StopBenchOptions& o) {
   ho.participant_name = "bench_stop_far";
   ho.heartbeats = false;
   core::Host host(ho);
-  host.add(registry, core::ComponentSpec{"monitor", "safety_monitor", YAML::Load(monitor_yaml(o.prefix))});
+  host.add(registry,
+           core::ComponentSpec{"monitor", "safety_monitor", YAML::Load(monitor_yaml(o.prefix))});
   host.configure_all();
   // Signals: the parent ends this process with SIGTERM; take it on a thread (sigwait) so that
   // the host shuts down in order.
@@ -347,7 +357,8 @@ int run_far(const StopBenchOptions& o) {
     int sig = 0;
     if (sigwait(&signals, &sig) == 0) host.request_shutdown(0);
   }).detach();
-  auto pong = std::make_unique<RawEndpoint>(host.participant(), o.prefix + "/bench/pong", o.prefix + "/bench/ping", true);
+  auto pong = std::make_unique<RawEndpoint>(host.participant(), o.prefix + "/bench/pong",
+                                            o.prefix + "/bench/ping", true);
   host.start_all();
   host.wait_for_shutdown(std::chrono::minutes(30));
   pong.reset();  // its entities go before the host deletes the participant
@@ -356,13 +367,15 @@ int run_far(const StopBenchOptions& o) {
 }
 
 void print_row(const char* name, const Percentiles& p) {
-  std::printf("  %-44s n=%5zu lost=%3zu  p50 %8.1f  p90 %8.1f  p99 %8.1f  max %9.1f us  >5 ms: %zu\n", name, p.n, p.lost,
-              p.p50_us, p.p90_us, p.p99_us, p.max_us, p.stalls_over_5ms);
+  std::printf(
+      "  %-44s n=%5zu lost=%3zu  p50 %8.1f  p90 %8.1f  p99 %8.1f  max %9.1f us  >5 ms: %zu\n", name,
+      p.n, p.lost, p.p50_us, p.p90_us, p.p99_us, p.max_us, p.stalls_over_5ms);
 }
 
 int run_main(const StopBenchOptions& o) {
   core::set_log_level("warn");
-  const int domain = resolve_domain(o.domain) > 0 ? resolve_domain(o.domain) : 1 + static_cast<int>(getpid() % 200);
+  const int domain = resolve_domain(o.domain) > 0 ? resolve_domain(o.domain)
+                                                  : 1 + static_cast<int>(getpid() % 200);
   const std::string prefix = "lamina/bench/stop_" + std::to_string(getpid());
   sim::ur5::SimOptions so;
   so.version = "5.11";
@@ -373,8 +386,12 @@ int run_main(const StopBenchOptions& o) {
   ScriptRelay relay(simulator.secondary_port());
 
   const std::string exe = std::filesystem::read_symlink("/proc/self/exe").string();
-  const std::string far_log = (std::filesystem::temp_directory_path() / ("lamina_bench_stop_far_" + std::to_string(getpid()) + ".log")).string();
-  core::ChildProcess far({exe, "bench", "stop-latency", "--role", "far", "--domain", std::to_string(domain), "--prefix", prefix}, far_log);
+  const std::string far_log = (std::filesystem::temp_directory_path() /
+                               ("lamina_bench_stop_far_" + std::to_string(getpid()) + ".log"))
+                                  .string();
+  core::ChildProcess far({exe, "bench", "stop-latency", "--role", "far", "--domain",
+                          std::to_string(domain), "--prefix", prefix},
+                         far_log);
 
   core::ComponentRegistry registry;
   ur5::register_components(registry);
@@ -384,20 +401,29 @@ int run_main(const StopBenchOptions& o) {
   ho.participant_name = "bench_stop_main";
   ho.heartbeats = false;
   core::Host host(ho);
-  host.add(registry, core::ComponentSpec{"robot", "ur5_adapter",
-                                         YAML::Load("{topic_prefix: " + prefix + ", rt_port: " + std::to_string(simulator.rt_port()) +
-                                                    ", script_port: " + std::to_string(relay.port()) + ", dashboard_port: " +
-                                                    std::to_string(simulator.dashboard_port()) + "}")});
-  auto& world = dynamic_cast<World&>(host.add(registry, core::ComponentSpec{"world", "world", YAML::Load("{topic_prefix: " + prefix + "}")}));
+  host.add(registry,
+           core::ComponentSpec{"robot", "ur5_adapter",
+                               YAML::Load("{topic_prefix: " + prefix + ", rt_port: " +
+                                          std::to_string(simulator.rt_port()) + ", script_port: " +
+                                          std::to_string(relay.port()) + ", dashboard_port: " +
+                                          std::to_string(simulator.dashboard_port()) + "}")});
+  auto& world = dynamic_cast<World&>(host.add(
+      registry,
+      core::ComponentSpec{"world", "world", YAML::Load("{topic_prefix: " + prefix + "}")}));
   host.configure_all();
-  auto ping_owner = std::make_unique<RawEndpoint>(host.participant(), prefix + "/bench/ping", prefix + "/bench/pong", false);
+  auto ping_owner = std::make_unique<RawEndpoint>(host.participant(), prefix + "/bench/ping",
+                                                  prefix + "/bench/pong", false);
   RawEndpoint& ping = *ping_owner;
   host.start_all();
 
-  std::printf("lamina bench stop-latency: %d trials, RobotState at %.0f Hz, %u CPUs, domain %d\n", o.trials, o.rate_hz,
-              std::thread::hardware_concurrency(), domain);
-  std::printf("  stop chain: publisher -DDS-> safety_monitor (child process) -DDS-> ur5_adapter -TCP-> relay -> simulator 30002\n");
-  std::printf("  bare:       raw DataWriter -DDS-> raw echo (child process, listener thread) -DDS-> raw DataReader\n");
+  std::printf("lamina bench stop-latency: %d trials, RobotState at %.0f Hz, %u CPUs, domain %d\n",
+              o.trials, o.rate_hz, std::thread::hardware_concurrency(), domain);
+  std::printf(
+      "  stop chain: publisher -DDS-> safety_monitor (child process) -DDS-> ur5_adapter -TCP-> "
+      "relay -> simulator 30002\n");
+  std::printf(
+      "  bare:       raw DataWriter -DDS-> raw echo (child process, listener thread) -DDS-> raw "
+      "DataReader\n");
 
   // The 500 Hz telemetry, all the time; `poison` makes the next sample the offending one.
   std::atomic<bool> pumping{true};
@@ -410,7 +436,8 @@ int run_main(const StopBenchOptions& o) {
     while (pumping) {
       next += period;
       std::this_thread::sleep_until(next);
-      if (std::chrono::steady_clock::now() - next > 4 * period) next = std::chrono::steady_clock::now();
+      if (std::chrono::steady_clock::now() - next > 4 * period)
+        next = std::chrono::steady_clock::now();
       lamina::RobotState s;
       s.header().frame_id("R");
       s.controller_time_s(t += 1.0 / o.rate_hz);
@@ -436,10 +463,15 @@ int run_main(const StopBenchOptions& o) {
     return false;
   };
   int rc = 0;
-  if (!wait_for([&] { return ping.matched() && world.command->matched_readers() > 0 && world.state->matched_readers() > 0 &&
-                             simulator.snapshot().rt_clients > 0; },
-                std::chrono::seconds(20))) {
-    std::fprintf(stderr, "bench stop-latency: discovery or controller connection timed out; far log: %s\n", far_log.c_str());
+  if (!wait_for(
+          [&] {
+            return ping.matched() && world.command->matched_readers() > 0 &&
+                   world.state->matched_readers() > 0 && simulator.snapshot().rt_clients > 0;
+          },
+          std::chrono::seconds(20))) {
+    std::fprintf(stderr,
+                 "bench stop-latency: discovery or controller connection timed out; far log: %s\n",
+                 far_log.c_str());
     rc = 1;
   }
   lamina::Registration reg;
@@ -460,7 +492,8 @@ int run_main(const StopBenchOptions& o) {
       c.operator_id("bench");
       world.command->publish(c);
       std::unique_lock<std::mutex> lock(world.m);
-      if (world.cv.wait_for(lock, std::chrono::milliseconds(200), [&] { return world.armed; })) return true;
+      if (world.cv.wait_for(lock, std::chrono::milliseconds(200), [&] { return world.armed; }))
+        return true;
     }
     return false;
   };
@@ -470,7 +503,9 @@ int run_main(const StopBenchOptions& o) {
   std::uint64_t ping_seq = 0;
   for (int trial = 0; trial < o.trials && rc == 0; ++trial) {
     if (!rearm()) {
-      std::fprintf(stderr, "bench stop-latency: the monitor refused to re-arm (trial %d); far log: %s\n", trial, far_log.c_str());
+      std::fprintf(stderr,
+                   "bench stop-latency: the monitor refused to re-arm (trial %d); far log: %s\n",
+                   trial, far_log.c_str());
       rc = 1;
       break;
     }
@@ -494,7 +529,8 @@ int run_main(const StopBenchOptions& o) {
     } else {
       stop_ns.push_back(t1 - t0);
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(30));  // dashboard stop and the event settle
+    std::this_thread::sleep_for(
+        std::chrono::milliseconds(30));  // dashboard stop and the event settle
   }
   pumping = false;
   pump.join();
@@ -511,9 +547,12 @@ int run_main(const StopBenchOptions& o) {
   print_row("NaN RobotState written -> stopl at simulator", stop_p);
   print_row("bare Fast DDS round trip (RobotState)", rtt_p);
   std::printf("  ratio stop/bare: p50 %.2f, p90 %.2f, p99 %.2f; simulator counted %llu stopl\n",
-              rtt_p.p50_us > 0 ? stop_p.p50_us / rtt_p.p50_us : 0.0, rtt_p.p90_us > 0 ? stop_p.p90_us / rtt_p.p90_us : 0.0,
-              rtt_p.p99_us > 0 ? stop_p.p99_us / rtt_p.p99_us : 0.0, static_cast<unsigned long long>(snap.stopl_received));
-  std::printf("target: stop p99 < 2000 us: %s\n", stop_p.n > 0 && stop_p.p99_us < 2000.0 ? "met" : "MISSED");
+              rtt_p.p50_us > 0 ? stop_p.p50_us / rtt_p.p50_us : 0.0,
+              rtt_p.p90_us > 0 ? stop_p.p90_us / rtt_p.p90_us : 0.0,
+              rtt_p.p99_us > 0 ? stop_p.p99_us / rtt_p.p99_us : 0.0,
+              static_cast<unsigned long long>(snap.stopl_received));
+  std::printf("target: stop p99 < 2000 us: %s\n",
+              stop_p.n > 0 && stop_p.p99_us < 2000.0 ? "met" : "MISSED");
   if (rc == 0 && stop_p.n == 0) rc = 1;
   return rc;
 }
@@ -524,16 +563,18 @@ void add_bench_stop_command(CLI::App& app, Action& action) {
   auto* bench = app.get_subcommand("bench");
   auto o = std::make_shared<StopBenchOptions>();
   auto* cmd = bench->add_subcommand("stop-latency",
-                                    "offending RobotState -> safety_monitor -> ur5_adapter -> stopl at the simulator, vs a bare DDS round trip");
+                                    "offending RobotState -> safety_monitor -> ur5_adapter -> "
+                                    "stopl at the simulator, vs a bare DDS round trip");
   cmd->add_option("--trials", o->trials, "stop trials")->check(CLI::Range(1, 100000));
   cmd->add_option("--rate-hz", o->rate_hz, "RobotState rate")->check(CLI::Range(10.0, 2000.0));
-  cmd->add_option("--pings-per-trial", o->pings_per_trial, "bare round trips between two stop trials")->check(CLI::Range(1, 100));
+  cmd->add_option("--pings-per-trial", o->pings_per_trial,
+                  "bare round trips between two stop trials")
+      ->check(CLI::Range(1, 100));
   cmd->add_option("--domain", o->domain, "DDS domain id")->check(CLI::Range(0, 232));
   cmd->add_option("--role", o->role, "main (default) or far (the child process: monitor + echo)");
   cmd->add_option("--prefix", o->prefix, "topic prefix (far role)");
-  cmd->callback([&action, o] {
-    action = [o] { return o->role == "far" ? run_far(*o) : run_main(*o); };
-  });
+  cmd->callback(
+      [&action, o] { action = [o] { return o->role == "far" ? run_far(*o) : run_main(*o); }; });
 }
 
 }  // namespace lamina::app

@@ -34,7 +34,8 @@ struct SweepCli {
 
 int sweep(const SweepCli& o) {
   if (o.T_robot_image.size() != 16) {
-    std::cerr << "error: --T-robot-image needs 16 numbers (row-major, mm), got " << o.T_robot_image.size() << "\n";
+    std::cerr << "error: --T-robot-image needs 16 numbers (row-major, mm), got "
+              << o.T_robot_image.size() << "\n";
     return 2;
   }
   Eigen::Matrix4d T_RI;
@@ -66,7 +67,8 @@ int sweep(const SweepCli& o) {
     po.layers.layer_thickness_mm = o.layer;
     po.layers.burr_radius_mm = o.burr_radius;
     po.scallop_tolerance_mm = o.scallop;
-    po.velocity.mode = m.name == "constant" ? planner::VelocityMode::Constant : planner::VelocityMode::ImageDriven;
+    po.velocity.mode =
+        m.name == "constant" ? planner::VelocityMode::Constant : planner::VelocityMode::ImageDriven;
     po.velocity.c_m = m.c_m;
     po.velocity.constant_speed_mm_s = o.constant_speed;
     po.tcp_offset_mm = Eigen::Vector3d(0, 0, 180);
@@ -79,7 +81,8 @@ int sweep(const SweepCli& o) {
       return 2;
     }
     if (!plan.verified()) {
-      std::cerr << "error: the " << m.name << " plan was refused: " << plan.violations.front().message << "\n";
+      std::cerr << "error: the " << m.name
+                << " plan was refused: " << plan.violations.front().message << "\n";
       return 1;
     }
     sim::ur5::SimOptions so;
@@ -114,10 +117,13 @@ int sweep(const SweepCli& o) {
     }
     tools::limit_to_points(mo, box, cut);
     const auto margin = tools::measure_margin(*volume, *after, box, mo, nullptr);
-    const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::cerr << "sweep: " << m.name << (m.name == "constant" ? "" : " C_m " + std::to_string(m.c_m).substr(0, 3)) << ": " << run.end << ", "
-              << run.duration_s << " s of motion in " << wall_s << " s; force mean " << mean << " N, sd " << sd << " N; margin "
-              << margin.mean << " +/- " << margin.stddev << " mm" << std::endl;
+    const double wall_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::cerr << "sweep: " << m.name
+              << (m.name == "constant" ? "" : " C_m " + std::to_string(m.c_m).substr(0, 3)) << ": "
+              << run.end << ", " << run.duration_s << " s of motion in " << wall_s
+              << " s; force mean " << mean << " N, sd " << sd << " N; margin " << margin.mean
+              << " +/- " << margin.stddev << " mm" << std::endl;
     runs.push_back({{"mode", m.name},
                     {"c_m", m.c_m},
                     {"plan_hash", plan.plan_hash},
@@ -133,12 +139,13 @@ int sweep(const SweepCli& o) {
                     {"removed_voxels", run.removed_voxels},
                     {"wall_s", wall_s}});
   }
-  nlohmann::json out = {
-      {"note",
-       "Each plan (the same box, registration and options; only the velocity law differs) ran on the UR5 simulator's motion and "
-       "grinding model offline (no sockets, each 2 ms period ground before the next, as fast as the CPU allows); the demo's main run "
-       "executes the C_m 0.5 plan over the real protocols in real time."},
-      {"runs", runs}};
+  nlohmann::json out = {{"note",
+                         "Each plan (the same box, registration and options; only the velocity law "
+                         "differs) ran on the UR5 simulator's motion and "
+                         "grinding model offline (no sockets, each 2 ms period ground before the "
+                         "next, as fast as the CPU allows); the demo's main run "
+                         "executes the C_m 0.5 plan over the real protocols in real time."},
+                        {"runs", runs}};
   std::ofstream(o.out) << out.dump(1) << "\n";
   if (!std::ofstream(o.out, std::ios::app)) {
     std::cerr << "error: cannot write '" << o.out << "'\n";
@@ -153,11 +160,16 @@ int sweep(const SweepCli& o) {
 void add_bench_sweep_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<SweepCli>();
   auto* bench = app.get_subcommand("bench");
-  auto* cmd = bench->add_subcommand("grinding-sweep", "Constant vs image-driven velocity at C_m 0.1..0.9 on the simulator (Tables 4, 5)");
+  auto* cmd = bench->add_subcommand(
+      "grinding-sweep",
+      "Constant vs image-driven velocity at C_m 0.1..0.9 on the simulator (Tables 4, 5)");
   cmd->add_option("volume", o->volume, "volume file or DICOM folder")->required();
   cmd->add_option("--box", o->box, "bounding box")->required();
-  cmd->add_option("--registration", o->registration, "registration JSON (T_robot_image used by the plans)")->required();
-  cmd->add_option("--T-robot-image", o->T_robot_image, "the true T_robot_image the simulator grinds with (16 numbers, row-major, mm)")
+  cmd->add_option("--registration", o->registration,
+                  "registration JSON (T_robot_image used by the plans)")
+      ->required();
+  cmd->add_option("--T-robot-image", o->T_robot_image,
+                  "the true T_robot_image the simulator grinds with (16 numbers, row-major, mm)")
       ->required()
       ->expected(16);
   cmd->add_option("--cm", o->c_m, "C_m values")->delimiter(',');

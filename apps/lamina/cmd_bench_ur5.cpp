@@ -36,7 +36,8 @@ struct BenchUr5Options {
   int domain = -1;
   int realtime_priority = 0;
   int spin_us = 0;
-  bool grind = false;  // the simulator grinds the phantom during phase 2 (grinding model in the loop)
+  bool grind =
+      false;  // the simulator grinds the phantom during phase 2 (grinding model in the loop)
 };
 
 struct JitterStats {
@@ -66,7 +67,8 @@ JitterStats jitter(const std::vector<std::int64_t>& periods_ns, double nominal_s
   auto pct = [](std::vector<double> v, double q) {
     if (v.empty()) return 0.0;
     std::sort(v.begin(), v.end());
-    return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size() - 1)))];
+    return v[std::min(v.size() - 1,
+                      static_cast<std::size_t>(q * static_cast<double>(v.size() - 1)))];
   };
   s.p50_us = pct(dev, 0.5);
   s.p99_us = pct(dev, 0.99);
@@ -107,10 +109,11 @@ std::vector<std::int64_t> idle_sleep_loop(double period_s, double duration_s) {
 class StateCounter : public core::Component {
  public:
   explicit StateCounter(core::ComponentContext ctx) : Component(std::move(ctx)) {
-    declare_input<lamina::RobotStatePubSubType>(params().require<std::string>("topic"), "telemetry",
-                                                [this](const lamina::RobotState& s, const core::SampleMeta&) {
-                                                  if (s.connected()) ++count;
-                                                });
+    declare_input<lamina::RobotStatePubSubType>(
+        params().require<std::string>("topic"), "telemetry",
+        [this](const lamina::RobotState& s, const core::SampleMeta&) {
+          if (s.connected()) ++count;
+        });
   }
   std::atomic<std::uint64_t> count{0};
 };
@@ -119,10 +122,12 @@ class StateCounter : public core::Component {
 // approach from home, then passes along the lamina at 5 mm/s, each 0.5 mm deeper than the last
 // (so every pass cuts fresh bone), alternating direction. T_robot_image is the simulator's default.
 std::string grinding_program(const imaging::PhantomModel& phantom, double grind_s) {
-  const Eigen::Vector3d origin_in_robot_mm = sim::ur5::default_T_robot_image_mm().topRightCorner<3, 1>();
+  const Eigen::Vector3d origin_in_robot_mm =
+      sim::ur5::default_T_robot_image_mm().topRightCorner<3, 1>();
   auto robot_mm = [&](double x_anat, double y_anat, double height_mm) {
     const double z = phantom.upper_surface_z(x_anat, y_anat) + height_mm;
-    return Eigen::Vector3d(phantom.anat_to_image(Eigen::Vector3d(x_anat, y_anat, z)) + origin_in_robot_mm);
+    return Eigen::Vector3d(phantom.anat_to_image(Eigen::Vector3d(x_anat, y_anat, z)) +
+                           origin_in_robot_mm);
   };
   std::vector<urscript::ScriptWaypoint> w;
   auto add = [&](const Eigen::Vector3d& p, double speed) {
@@ -156,7 +161,11 @@ Percentiles percentiles(std::vector<std::int64_t> ns) {
   Percentiles p;
   if (ns.empty()) return p;
   std::sort(ns.begin(), ns.end());
-  auto at = [&](double q) { return static_cast<double>(ns[std::min(ns.size() - 1, static_cast<std::size_t>(q * static_cast<double>(ns.size() - 1)))]) * 1e-3; };
+  auto at = [&](double q) {
+    return static_cast<double>(ns[std::min(
+               ns.size() - 1, static_cast<std::size_t>(q * static_cast<double>(ns.size() - 1)))]) *
+           1e-3;
+  };
   p.p50_us = at(0.5);
   p.p99_us = at(0.99);
   p.max_us = at(1.0);
@@ -164,10 +173,12 @@ Percentiles percentiles(std::vector<std::int64_t> ns) {
 }
 
 void print_stats(const char* name, const JitterStats& s) {
-  std::printf("  %-22s n=%zu mean period %.1f us | |period-nominal| p50 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us"
-              " | stalls >5 ms: %zu | p99 without stalls %.1f us\n",
-              name, s.count, s.mean_period_us, s.p50_us, s.p99_us, s.p999_us, s.max_us, s.stalls_over_5ms,
-              s.p99_us_without_stalls);
+  std::printf(
+      "  %-22s n=%zu mean period %.1f us | |period-nominal| p50 %.1f us, p99 %.1f us, p99.9 %.1f "
+      "us, max %.1f us"
+      " | stalls >5 ms: %zu | p99 without stalls %.1f us\n",
+      name, s.count, s.mean_period_us, s.p50_us, s.p99_us, s.p999_us, s.max_us, s.stalls_over_5ms,
+      s.p99_us_without_stalls);
 }
 
 int run_bench(const BenchUr5Options& o) {
@@ -188,13 +199,14 @@ int run_bench(const BenchUr5Options& o) {
   }
   const double period = ur5::rt::parse_version(o.version).period_s();
 
-  std::printf("lamina bench ur5: %.1f s per phase, controller %s (%.0f Hz), %u CPUs\n", o.duration_s, o.version.c_str(),
-              1.0 / period, std::thread::hardware_concurrency());
+  std::printf("lamina bench ur5: %.1f s per phase, controller %s (%.0f Hz), %u CPUs\n",
+              o.duration_s, o.version.c_str(), 1.0 / period, std::thread::hardware_concurrency());
   bool memory_locked = false;
   std::string mlock_why = "not requested";
   if (o.realtime_priority > 0) memory_locked = sim::ur5::lock_process_memory(&mlock_why);
   std::printf("scheduling: %s; mlockall: %s; simulator spin before deadline: %d us\n",
-              o.realtime_priority > 0 ? "SCHED_FIFO requested (idle loop and simulator tick thread)" : "SCHED_OTHER",
+              o.realtime_priority > 0 ? "SCHED_FIFO requested (idle loop and simulator tick thread)"
+                                      : "SCHED_OTHER",
               memory_locked ? "yes" : mlock_why.c_str(), o.spin_us);
   std::printf("phase 1: idle clock_nanosleep loop at %.1f ms (baseline)\n", period * 1e3);
   std::vector<std::int64_t> idle_periods;
@@ -205,7 +217,8 @@ int run_bench(const BenchUr5Options& o) {
   });
   idle_thread.join();
   const auto idle = jitter(idle_periods, period);
-  if (o.realtime_priority > 0 && !idle_fifo) std::printf("  SCHED_FIFO not permitted for the idle loop: normal scheduling\n");
+  if (o.realtime_priority > 0 && !idle_fifo)
+    std::printf("  SCHED_FIFO not permitted for the idle loop: normal scheduling\n");
 
   std::printf("phase 2: simulator -> ur5_adapter -> DDS RobotState reader%s\n",
               o.grind ? ", the simulator grinding the phantom (program on 30002)" : "");
@@ -214,8 +227,11 @@ int run_bench(const BenchUr5Options& o) {
   if (o.realtime_priority > 0 && !simulator.realtime().fifo) {
     std::printf("  SCHED_FIFO not permitted for the simulator's tick thread: normal scheduling\n");
   }
-  const int domain = resolve_domain(o.domain) > 0 ? resolve_domain(o.domain) : 1 + static_cast<int>(getpid() % 200);
-  const std::string timing = (std::filesystem::temp_directory_path() / ("lamina_bench_ur5_" + std::to_string(getpid()) + ".json")).string();
+  const int domain = resolve_domain(o.domain) > 0 ? resolve_domain(o.domain)
+                                                  : 1 + static_cast<int>(getpid() % 200);
+  const std::string timing = (std::filesystem::temp_directory_path() /
+                              ("lamina_bench_ur5_" + std::to_string(getpid()) + ".json"))
+                                 .string();
   const std::string prefix = "lamina/bench/ur5_" + std::to_string(getpid());
   core::ComponentRegistry registry;
   ur5::register_components(registry);
@@ -227,17 +243,23 @@ int run_bench(const BenchUr5Options& o) {
   std::uint64_t received = 0;
   {
     core::Host host(ho);
-    host.add(registry, core::ComponentSpec{"robot", "ur5_adapter",
-                                           YAML::Load("{topic_prefix: " + prefix + ", rt_port: " + std::to_string(simulator.rt_port()) +
-                                                      ", dashboard_port: " + std::to_string(simulator.dashboard_port()) +
-                                                      ", version: '" + o.version + "', timing_out: " + timing + "}")});
+    host.add(registry,
+             core::ComponentSpec{
+                 "robot", "ur5_adapter",
+                 YAML::Load("{topic_prefix: " + prefix +
+                            ", rt_port: " + std::to_string(simulator.rt_port()) +
+                            ", dashboard_port: " + std::to_string(simulator.dashboard_port()) +
+                            ", version: '" + o.version + "', timing_out: " + timing + "}")});
     auto& counter = dynamic_cast<StateCounter&>(
-        host.add(registry, core::ComponentSpec{"reader", "state_counter", YAML::Load("{topic: " + prefix + "/robot/state}")}));
+        host.add(registry, core::ComponentSpec{"reader", "state_counter",
+                                               YAML::Load("{topic: " + prefix + "/robot/state}")}));
     host.configure_all();
     host.start_all();
     if (phantom) {
-      auto script = ur5::comm::TcpConnection::connect("127.0.0.1", simulator.secondary_port(), std::chrono::milliseconds(1000));
-      if (!script.send_all(grinding_program(*phantom, o.duration_s) + "\n", std::chrono::milliseconds(1000))) {
+      auto script = ur5::comm::TcpConnection::connect("127.0.0.1", simulator.secondary_port(),
+                                                      std::chrono::milliseconds(1000));
+      if (!script.send_all(grinding_program(*phantom, o.duration_s) + "\n",
+                           std::chrono::milliseconds(1000))) {
         std::fprintf(stderr, "error: could not send the grinding program\n");
         return 1;
       }
@@ -258,33 +280,44 @@ int run_bench(const BenchUr5Options& o) {
   print_stats("idle sleep loop", idle);
   print_stats("simulator ticks", sim_stats);
   const auto late = percentiles(ticks.late_ns), work = percentiles(ticks.work_ns);
-  std::printf("  simulator tick: wake-up after deadline p50 %.1f us, p99 %.1f us, max %.1f us | work per tick"
-              " (lock, step, encode, send) p50 %.1f us, p99 %.1f us, max %.1f us\n",
-              late.p50_us, late.p99_us, late.max_us, work.p50_us, work.p99_us, work.max_us);
+  std::printf(
+      "  simulator tick: wake-up after deadline p50 %.1f us, p99 %.1f us, max %.1f us | work per "
+      "tick"
+      " (lock, step, encode, send) p50 %.1f us, p99 %.1f us, max %.1f us\n",
+      late.p50_us, late.p99_us, late.max_us, work.p50_us, work.p99_us, work.max_us);
   std::printf("  ratios sim/idle: p99 %.2f, p99 without stalls %.2f, stalls %zu vs %zu\n",
               idle.p99_us > 0 ? sim_stats.p99_us / idle.p99_us : 0.0,
-              idle.p99_us_without_stalls > 0 ? sim_stats.p99_us_without_stalls / idle.p99_us_without_stalls : 0.0,
+              idle.p99_us_without_stalls > 0
+                  ? sim_stats.p99_us_without_stalls / idle.p99_us_without_stalls
+                  : 0.0,
               sim_stats.stalls_over_5ms, idle.stalls_over_5ms);
   auto print_lat = [](const char* name, const nlohmann::json& j) {
-    std::printf("  adapter %-30s n=%llu p50 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us\n", name,
-                static_cast<unsigned long long>(j.value("count", 0)), j.value("p50_ns", 0) / 1e3, j.value("p99_ns", 0) / 1e3,
-                j.value("p999_ns", 0) / 1e3, j.value("max_ns", 0) / 1e3);
+    std::printf("  adapter %-30s n=%llu p50 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us\n",
+                name, static_cast<unsigned long long>(j.value("count", 0)),
+                j.value("p50_ns", 0) / 1e3, j.value("p99_ns", 0) / 1e3, j.value("p999_ns", 0) / 1e3,
+                j.value("max_ns", 0) / 1e3);
   };
   print_lat("decode + convert + publish:", lat["decode_publish"]);
   print_lat("receive -> published (+hand-off):", lat["receive_to_published"]);
   if (o.grind) {
-    std::printf("  grinding: %llu voxels removed, %.1f mg, program %s at the end, %llu cycles merged (queue full)\n",
-                static_cast<unsigned long long>(snap.removed_voxels), snap.removed_mass_mg,
-                snap.program_running ? "still running" : "ended", static_cast<unsigned long long>(snap.grinding_overruns));
+    std::printf(
+        "  grinding: %llu voxels removed, %.1f mg, program %s at the end, %llu cycles merged "
+        "(queue full)\n",
+        static_cast<unsigned long long>(snap.removed_voxels), snap.removed_mass_mg,
+        snap.program_running ? "still running" : "ended",
+        static_cast<unsigned long long>(snap.grinding_overruns));
   }
   std::printf("  packets sent %llu, states read by the DDS reader %llu, bad packets %llu\n",
-              static_cast<unsigned long long>(snap.packets_sent), static_cast<unsigned long long>(received),
+              static_cast<unsigned long long>(snap.packets_sent),
+              static_cast<unsigned long long>(received),
               static_cast<unsigned long long>(lat.value("bad_packets", 0)));
   const double lat_p99 = lat["decode_publish"].value("p99_ns", 0) / 1e3;
   const bool jitter_ok = sim_stats.p99_us_without_stalls < 500.0;
   const bool latency_ok = lat_p99 < 100.0;
-  std::printf("targets: simulator p99 jitter (stalls counted separately) < 500 us: %s; adapter p99 < 100 us: %s\n",
-              jitter_ok ? "met" : "MISSED", latency_ok ? "met" : "MISSED");
+  std::printf(
+      "targets: simulator p99 jitter (stalls counted separately) < 500 us: %s; adapter p99 < 100 "
+      "us: %s\n",
+      jitter_ok ? "met" : "MISSED", latency_ok ? "met" : "MISSED");
   return 0;
 }
 
@@ -293,19 +326,22 @@ int run_bench(const BenchUr5Options& o) {
 void add_bench_ur5_command(CLI::App& app, Action& action) {
   auto* bench = app.get_subcommand("bench");
   auto o = std::make_shared<BenchUr5Options>();
-  auto* ur5 = bench->add_subcommand("ur5", "UR5 simulator period jitter vs an idle loop; adapter decode+publish latency");
-  ur5->add_option("--duration-s", o->duration_s, "seconds per phase")->check(CLI::Range(1.0, 600.0));
+  auto* ur5 = bench->add_subcommand(
+      "ur5", "UR5 simulator period jitter vs an idle loop; adapter decode+publish latency");
+  ur5->add_option("--duration-s", o->duration_s, "seconds per phase")
+      ->check(CLI::Range(1.0, 600.0));
   ur5->add_option("--version", o->version, "controller version (5.x: 500 Hz, 3.x: 125 Hz)");
   ur5->add_option("--domain", o->domain, "DDS domain id")->check(CLI::Range(0, 232));
   ur5->add_option("--rt-priority", o->realtime_priority,
-                  "SCHED_FIFO priority for the idle loop and the simulator tick thread (0: normal scheduling)")
+                  "SCHED_FIFO priority for the idle loop and the simulator tick thread (0: normal "
+                  "scheduling)")
       ->check(CLI::Range(0, 99));
-  ur5->add_option("--spin-us", o->spin_us, "simulator: wake this long before each deadline and spin (0: sleep only)")
+  ur5->add_option("--spin-us", o->spin_us,
+                  "simulator: wake this long before each deadline and spin (0: sleep only)")
       ->check(CLI::Range(0, 900));
-  ur5->add_flag("--grind", o->grind, "the simulator grinds the phantom during phase 2 (grinding model in the loop)");
-  ur5->callback([&action, o] {
-    action = [o] { return run_bench(*o); };
-  });
+  ur5->add_flag("--grind", o->grind,
+                "the simulator grinds the phantom during phase 2 (grinding model in the loop)");
+  ur5->callback([&action, o] { action = [o] { return run_bench(*o); }; });
 }
 
 }  // namespace lamina::app

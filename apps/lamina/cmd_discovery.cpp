@@ -67,7 +67,8 @@ class DiscoveryListener : public fdds::DomainParticipantListener {
     changed_.notify_all();
   }
 
-  void on_subscriber_discovery(fdds::DomainParticipant*, rtps::ReaderDiscoveryInfo&& info) override {
+  void on_subscriber_discovery(fdds::DomainParticipant*,
+                               rtps::ReaderDiscoveryInfo&& info) override {
     std::lock_guard<std::mutex> lock(mutex_);
     auto& t = topics_[info.info.topicName().to_string()];
     if (t.type_name.empty()) t.type_name = info.info.typeName().to_string();
@@ -86,7 +87,8 @@ class DiscoveryListener : public fdds::DomainParticipantListener {
   }
 
   // Waits until a writer on `topic` is known; returns its info.
-  std::optional<TopicInfo> wait_for_writer(const std::string& topic, std::chrono::nanoseconds timeout) {
+  std::optional<TopicInfo> wait_for_writer(const std::string& topic,
+                                           std::chrono::nanoseconds timeout) {
     std::unique_lock<std::mutex> lock(mutex_);
     const bool found = changed_.wait_for(lock, timeout, [&] {
       auto it = topics_.find(topic);
@@ -102,8 +104,8 @@ class DiscoveryListener : public fdds::DomainParticipantListener {
   std::map<std::string, TopicInfo> topics_;
 };
 
-core::HostOptions tool_options(int domain, const std::string& profile, fdds::DomainParticipantListener* listener,
-                               const std::string& name) {
+core::HostOptions tool_options(int domain, const std::string& profile,
+                               fdds::DomainParticipantListener* listener, const std::string& name) {
   core::HostOptions o;
   o.domain_id = resolve_domain(domain);
   o.participant_profile = profile;
@@ -116,9 +118,12 @@ core::HostOptions tool_options(int domain, const std::string& profile, fdds::Dom
 
 const char* durability_name(fdds::DurabilityQosPolicyKind k) {
   switch (k) {
-    case fdds::VOLATILE_DURABILITY_QOS: return "volatile";
-    case fdds::TRANSIENT_LOCAL_DURABILITY_QOS: return "transient_local";
-    default: return "durable";
+    case fdds::VOLATILE_DURABILITY_QOS:
+      return "volatile";
+    case fdds::TRANSIENT_LOCAL_DURABILITY_QOS:
+      return "transient_local";
+    default:
+      return "durable";
   }
 }
 
@@ -132,12 +137,15 @@ struct TopicsOptions {
 int topics(const TopicsOptions& o) {
   DiscoveryListener listener;
   core::Host host(tool_options(o.domain, o.profile, &listener, "lamina:topics"));
-  std::this_thread::sleep_for(std::chrono::duration<double>(o.wait_s));  // discovery time is the point
+  std::this_thread::sleep_for(
+      std::chrono::duration<double>(o.wait_s));  // discovery time is the point
   const auto all = listener.snapshot();
   if (o.json) {
     nlohmann::json out = nlohmann::json::array();
     for (const auto& [name, t] : all) {
-      out.push_back({{"topic", name}, {"type", t.type_name}, {"writers", t.writers.size()},
+      out.push_back({{"topic", name},
+                     {"type", t.type_name},
+                     {"writers", t.writers.size()},
                      {"readers", t.readers.size()},
                      {"reliable", t.reliability == fdds::RELIABLE_RELIABILITY_QOS},
                      {"durability", durability_name(t.durability)}});
@@ -147,9 +155,12 @@ int topics(const TopicsOptions& o) {
   }
   std::printf("%-40s %-28s %7s %7s\n", "TOPIC", "TYPE", "WRITERS", "READERS");
   for (const auto& [name, t] : all) {
-    std::printf("%-40s %-28s %7zu %7zu\n", name.c_str(), t.type_name.c_str(), t.writers.size(), t.readers.size());
+    std::printf("%-40s %-28s %7zu %7zu\n", name.c_str(), t.type_name.c_str(), t.writers.size(),
+                t.readers.size());
   }
-  if (all.empty()) std::cerr << "no topics seen on domain " << resolve_domain(o.domain) << " within " << o.wait_s << " s\n";
+  if (all.empty())
+    std::cerr << "no topics seen on domain " << resolve_domain(o.domain) << " within " << o.wait_s
+              << " s\n";
   return 0;
 }
 
@@ -160,24 +171,29 @@ struct EchoOptions {
   double timeout_s = 10.0;
   bool meta = false;
   std::string profile = "loopback";
-  std::string type;  // known type: no discovery of the writer first
+  std::string type;               // known type: no discovery of the writer first
   std::string qos = "telemetry";  // with `type`: the reader's QoS intent (qos/lamina.xml)
 };
 
 // Prints samples from `reader` as JSON lines until `count` or the deadline.
-int print_samples(const EchoOptions& o, fdds::DataReader* reader, const types::TypeEntry& entry, const std::string& type_name,
-                  std::chrono::steady_clock::time_point deadline) {
+int print_samples(const EchoOptions& o, fdds::DataReader* reader, const types::TypeEntry& entry,
+                  const std::string& type_name, std::chrono::steady_clock::time_point deadline) {
   void* sample = entry.new_sample();
   long printed = 0;
   while ((o.count == 0 || printed < o.count) && std::chrono::steady_clock::now() < deadline) {
     if (!reader->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 100000000))) continue;
     fdds::SampleInfo si;
-    while ((o.count == 0 || printed < o.count) && reader->take_next_sample(sample, &si) == ReturnCode_t::RETCODE_OK) {
+    while ((o.count == 0 || printed < o.count) &&
+           reader->take_next_sample(sample, &si) == ReturnCode_t::RETCODE_OK) {
       if (!si.valid_data) continue;
       nlohmann::json data = entry.to_json(sample);
       if (o.meta) {
-        const int64_t stamp = static_cast<int64_t>(si.source_timestamp.seconds()) * 1000000000 + si.source_timestamp.nanosec();
-        data = {{"topic", o.topic}, {"type", type_name}, {"source_timestamp_ns", stamp}, {"data", data}};
+        const int64_t stamp = static_cast<int64_t>(si.source_timestamp.seconds()) * 1000000000 +
+                              si.source_timestamp.nanosec();
+        data = {{"topic", o.topic},
+                {"type", type_name},
+                {"source_timestamp_ns", stamp},
+                {"data", data}};
       }
       std::cout << data.dump() << "\n" << std::flush;
       ++printed;
@@ -185,41 +201,51 @@ int print_samples(const EchoOptions& o, fdds::DataReader* reader, const types::T
   }
   entry.delete_sample(sample);
   if (o.count > 0 && printed < o.count) {
-    std::cerr << "error: " << printed << " of " << o.count << " samples within " << o.timeout_s << " s\n";
+    std::cerr << "error: " << printed << " of " << o.count << " samples within " << o.timeout_s
+              << " s\n";
     return 1;
   }
   return 0;
 }
 
 // Creates the topic and a subscriber for `type_name` on the host's participant.
-std::pair<fdds::Topic*, fdds::Subscriber*> topic_and_subscriber(core::Host& host, const std::string& topic_name,
-                                                                const types::TypeEntry& entry, const std::string& type_name) {
+std::pair<fdds::Topic*, fdds::Subscriber*> topic_and_subscriber(core::Host& host,
+                                                                const std::string& topic_name,
+                                                                const types::TypeEntry& entry,
+                                                                const std::string& type_name) {
   fdds::DomainParticipant* participant = host.participant();
   fdds::TypeSupport type(entry.make_type_support());
   type.register_type(participant);
   fdds::Topic* topic = participant->create_topic(topic_name, type_name, fdds::TOPIC_QOS_DEFAULT);
   fdds::Subscriber* subscriber = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  if (!topic || !subscriber) throw core::DdsError("cannot create topic/subscriber for '" + topic_name + "'");
+  if (!topic || !subscriber)
+    throw core::DdsError("cannot create topic/subscriber for '" + topic_name + "'");
   return {topic, subscriber};
 }
 
 // With the type given, the reader is made at once with the project's reader profile for the
 // intent: a discovery-server client only hears of writers on topics it has endpoints on, so it
 // cannot find the type from the writer first.
-int echo_known_type(const EchoOptions& o, core::Host& host, std::chrono::steady_clock::time_point deadline) {
+int echo_known_type(const EchoOptions& o, core::Host& host,
+                    std::chrono::steady_clock::time_point deadline) {
   const auto* entry = types::find_type(o.type);
   if (!entry) {
-    std::cerr << "error: --type '" << o.type << "' is not a Lamina type (e.g. lamina::RobotState)\n";
+    std::cerr << "error: --type '" << o.type
+              << "' is not a Lamina type (e.g. lamina::RobotState)\n";
     return 2;
   }
   auto [topic, subscriber] = topic_and_subscriber(host, o.topic, *entry, o.type);
   fdds::DataReaderQos qos;
-  if (subscriber->get_datareader_qos_from_profile(o.qos + "_reader", qos) != ReturnCode_t::RETCODE_OK) {
-    std::cerr << "error: --qos '" << o.qos << "' is not a reader profile of the QoS file (telemetry, latched, command, safety, bulk, heartbeat)\n";
+  if (subscriber->get_datareader_qos_from_profile(o.qos + "_reader", qos) !=
+      ReturnCode_t::RETCODE_OK) {
+    std::cerr << "error: --qos '" << o.qos
+              << "' is not a reader profile of the QoS file (telemetry, latched, command, safety, "
+                 "bulk, heartbeat)\n";
     return 2;
   }
   // The profile's matching rules, but a deeper history: a printer must not drop a burst.
-  if (qos.history().kind == fdds::KEEP_LAST_HISTORY_QOS) qos.history().depth = std::max(qos.history().depth, 1000);
+  if (qos.history().kind == fdds::KEEP_LAST_HISTORY_QOS)
+    qos.history().depth = std::max(qos.history().depth, 1000);
   fdds::DataReader* reader = subscriber->create_datareader(topic, qos);
   if (!reader) throw core::DdsError("cannot create a reader on '" + o.topic + "'");
   const int rc = print_samples(o, reader, *entry, o.type, deadline);
@@ -231,18 +257,22 @@ int echo(const EchoOptions& o) {
   DiscoveryListener listener;
   core::Host host(tool_options(o.domain, o.profile, &listener, "lamina:echo"));
   const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(o.timeout_s));
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                            std::chrono::duration<double>(o.timeout_s));
   if (!o.type.empty()) return echo_known_type(o, host, deadline);
-  auto info = listener.wait_for_writer(o.topic, std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                                    std::chrono::duration<double>(o.timeout_s)));
+  auto info =
+      listener.wait_for_writer(o.topic, std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                            std::chrono::duration<double>(o.timeout_s)));
   if (!info) {
-    std::cerr << "error: no writer on topic '" << o.topic << "' seen on domain " << resolve_domain(o.domain)
-              << " within " << o.timeout_s << " s (with a discovery server, give --type)\n";
+    std::cerr << "error: no writer on topic '" << o.topic << "' seen on domain "
+              << resolve_domain(o.domain) << " within " << o.timeout_s
+              << " s (with a discovery server, give --type)\n";
     return 1;
   }
   const auto* entry = types::find_type(info->type_name);
   if (!entry) {
-    std::cerr << "error: topic '" << o.topic << "' has type '" << info->type_name << "', which is not a Lamina type\n";
+    std::cerr << "error: topic '" << o.topic << "' has type '" << info->type_name
+              << "', which is not a Lamina type\n";
     return 2;
   }
   auto [topic, subscriber] = topic_and_subscriber(host, o.topic, *entry, info->type_name);
@@ -264,9 +294,12 @@ int echo(const EchoOptions& o) {
 
 void add_topics_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<TopicsOptions>();
-  auto* cmd = app.add_subcommand("topics", "List the topics seen on the domain (name, type, writers, readers)");
-  cmd->add_option("--domain", o->domain, "DDS domain id (default $LAMINA_DOMAIN, else 0)")->check(CLI::Range(0, 232));
-  cmd->add_option("--wait", o->wait_s, "seconds to listen for discovery")->check(CLI::Range(0.1, 600.0));
+  auto* cmd = app.add_subcommand(
+      "topics", "List the topics seen on the domain (name, type, writers, readers)");
+  cmd->add_option("--domain", o->domain, "DDS domain id (default $LAMINA_DOMAIN, else 0)")
+      ->check(CLI::Range(0, 232));
+  cmd->add_option("--wait", o->wait_s, "seconds to listen for discovery")
+      ->check(CLI::Range(0.1, 600.0));
   cmd->add_flag("--json", o->json, "print JSON");
   cmd->add_option("--profile", o->profile, "participant profile");
   cmd->callback([&action, o] { action = [o] { return topics(*o); }; });
@@ -276,13 +309,20 @@ void add_echo_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<EchoOptions>();
   auto* cmd = app.add_subcommand("echo", "Print samples of a Lamina topic as JSON lines");
   cmd->add_option("topic", o->topic, "topic name, e.g. lamina/robot/state")->required();
-  cmd->add_option("--domain", o->domain, "DDS domain id (default $LAMINA_DOMAIN, else 0)")->check(CLI::Range(0, 232));
-  cmd->add_option("--count", o->count, "stop after this many samples (0: until the timeout)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--timeout", o->timeout_s, "seconds to wait in all")->check(CLI::Range(0.1, 86400.0));
+  cmd->add_option("--domain", o->domain, "DDS domain id (default $LAMINA_DOMAIN, else 0)")
+      ->check(CLI::Range(0, 232));
+  cmd->add_option("--count", o->count, "stop after this many samples (0: until the timeout)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--timeout", o->timeout_s, "seconds to wait in all")
+      ->check(CLI::Range(0.1, 86400.0));
   cmd->add_flag("--meta", o->meta, "wrap each sample with topic, type and source timestamp");
-  cmd->add_option("--type", o->type, "the topic's type (e.g. lamina::RobotState): read at once, without discovering the writer "
-                                     "first (needed with a discovery server)");
-  cmd->add_option("--qos", o->qos, "with --type: the reader's QoS intent (telemetry, latched, command, safety, bulk, heartbeat)");
+  cmd->add_option(
+      "--type", o->type,
+      "the topic's type (e.g. lamina::RobotState): read at once, without discovering the writer "
+      "first (needed with a discovery server)");
+  cmd->add_option("--qos", o->qos,
+                  "with --type: the reader's QoS intent (telemetry, latched, command, safety, "
+                  "bulk, heartbeat)");
   cmd->add_option("--profile", o->profile, "participant profile");
   cmd->callback([&action, o] { action = [o] { return echo(*o); }; });
 }

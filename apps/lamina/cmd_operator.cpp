@@ -7,7 +7,8 @@ namespace lamina::app {
 
 void add_operator_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<tools::OperatorOptions>();
-  auto* cmd = app.add_subcommand("operator", "Send what the surgeon's console sends: box, execute, rearm, power, stop");
+  auto* cmd = app.add_subcommand(
+      "operator", "Send what the surgeon's console sends: box, execute, rearm, power, stop");
   cmd->require_subcommand(1);
   auto common = [o](CLI::App* c) {
     c->add_option("--domain", o->domain, "DDS domain (default: $LAMINA_DOMAIN, else 0)");
@@ -42,8 +43,12 @@ void add_operator_command(CLI::App& app, Action& action) {
       return tools::operator_execute(*o, *hash, *status_out, !*no_follow);
     };
   });
-  auto* rearm = cmd->add_subcommand("rearm", "re-arm the safety monitors and wait until every one says armed");
-  rearm->add_option("--monitors", o->monitors, "how many safety monitors must answer armed (the bench runs 2)")->check(CLI::Range(1, 16));
+  auto* rearm = cmd->add_subcommand(
+      "rearm", "re-arm the safety monitors and wait until every one says armed");
+  rearm
+      ->add_option("--monitors", o->monitors,
+                   "how many safety monitors must answer armed (the bench runs 2)")
+      ->check(CLI::Range(1, 16));
   common(rearm);
   rearm->callback([&action, o] {
     action = [o] {

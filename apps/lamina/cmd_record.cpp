@@ -46,22 +46,26 @@ int record(const RecordOptions& o) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
   }
-  std::cerr << "lamina record: recording domain " << ro.domain_id << " (profile " << o.profile << ") to " << o.out
-            << (o.duration_s > 0 ? "" : "; Ctrl-C to stop") << "\n";
+  std::cerr << "lamina record: recording domain " << ro.domain_id << " (profile " << o.profile
+            << ") to " << o.out << (o.duration_s > 0 ? "" : "; Ctrl-C to stop") << "\n";
   const auto t0 = std::chrono::steady_clock::now();
   while (true) {
     timespec wait{1, 0};
     const int sig = sigtimedwait(&signals, nullptr, &wait);
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const auto st = rec->stats();
-    std::cerr << "lamina record: " << std::fixed << std::setprecision(0) << secs << " s, " << st.samples << " samples, " << st.topics
-              << " topics, " << std::setprecision(1) << static_cast<double>(st.bytes) / (1024.0 * 1024.0) << " MiB\n";
+    std::cerr << "lamina record: " << std::fixed << std::setprecision(0) << secs << " s, "
+              << st.samples << " samples, " << st.topics << " topics, " << std::setprecision(1)
+              << static_cast<double>(st.bytes) / (1024.0 * 1024.0) << " MiB\n";
     if (sig > 0 || (o.duration_s > 0 && secs >= o.duration_s)) break;
   }
   rec->stop();
   const auto st = rec->stats();
-  std::cerr << "lamina record: " << st.samples << " samples on " << st.topics << " topic(s) in " << o.out
-            << (st.dropped ? ", " + std::to_string(st.dropped) + " not stored" : std::string()) << "\n";
+  std::cerr << "lamina record: " << st.samples << " samples on " << st.topics << " topic(s) in "
+            << o.out
+            << (st.dropped ? ", " + std::to_string(st.dropped) + " not stored" : std::string())
+            << "\n";
   return st.dropped ? 1 : 0;
 }
 
@@ -88,12 +92,14 @@ void print_outputs(const recorder::OfflineReplayResult& r) {
   for (const auto& x : r.outputs) {
     if (x.type_name == "lamina::GrindingPath") {
       if (auto j = recorder::sample_json(x.type_name, x.cdr))
-        std::cout << "plan " << (*j)["plan_hash"].get<std::string>() << (j->value("verified", false) ? " verified" : " NOT verified")
-                  << " (" << x.writer << ")\n";
+        std::cout << "plan " << (*j)["plan_hash"].get<std::string>()
+                  << (j->value("verified", false) ? " verified" : " NOT verified") << " ("
+                  << x.writer << ")\n";
     } else if (x.type_name == "lamina::SafetyEvent") {
       if (auto j = recorder::sample_json(x.type_name, x.cdr))
-        std::cout << "safety event (" << x.writer << "): " << (*j)["rule"].get<std::string>() << (j->value("armed", false) ? " armed" : " not armed")
-                  << ": " << (*j)["message"].get<std::string>() << "\n";
+        std::cout << "safety event (" << x.writer << "): " << (*j)["rule"].get<std::string>()
+                  << (j->value("armed", false) ? " armed" : " not armed") << ": "
+                  << (*j)["message"].get<std::string>() << "\n";
     }
   }
 }
@@ -102,7 +108,8 @@ int replay(const ReplayCliOptions& o, const core::ComponentRegistry& registry) {
   try {
     if (!o.through.empty()) {
       if (o.composition.empty()) {
-        std::cerr << "error: --through needs --composition (the file with the components' parameters)\n";
+        std::cerr
+            << "error: --through needs --composition (the file with the components' parameters)\n";
         return 2;
       }
       auto spec = core::load_composition(o.composition);
@@ -119,8 +126,10 @@ int replay(const ReplayCliOptions& o, const core::ComponentRegistry& registry) {
       const auto r = recorder::replay_through_components(ro, registry, spec.components);
       std::cerr << "\n";
       if (!r.warning.empty()) std::cerr << "warning: " << r.warning << "\n";
-      std::cout << "re-ran " << o.through.size() << " component(s) on " << r.samples_in << " recorded samples of " << r.input_topics.size()
-                << " topic(s); " << r.outputs.size() << " samples out" << (o.out.empty() ? "" : " (written to " + o.out + ")") << "\n";
+      std::cout << "re-ran " << o.through.size() << " component(s) on " << r.samples_in
+                << " recorded samples of " << r.input_topics.size() << " topic(s); "
+                << r.outputs.size() << " samples out"
+                << (o.out.empty() ? "" : " (written to " + o.out + ")") << "\n";
       print_outputs(r);
       return 0;
     }
@@ -139,7 +148,9 @@ int replay(const ReplayCliOptions& o, const core::ComponentRegistry& registry) {
     const auto st = recorder::replay_on_dds(ro);
     if (!st.warning.empty()) std::cerr << "warning: " << st.warning << "\n";
     std::cerr << "lamina replay: " << st.samples << " samples published on domain " << ro.domain_id
-              << (st.skipped ? ", " + std::to_string(st.skipped) + " undecodable skipped" : std::string()) << "\n";
+              << (st.skipped ? ", " + std::to_string(st.skipped) + " undecodable skipped"
+                             : std::string())
+              << "\n";
     return 0;
   } catch (const recorder::RecordingError& e) {
     std::cerr << "error: " << e.what() << "\n";
@@ -157,30 +168,52 @@ int replay(const ReplayCliOptions& o, const core::ComponentRegistry& registry) {
 
 void add_record_commands(CLI::App& app, Action& action, const core::ComponentRegistry& registry) {
   auto ro = std::make_shared<RecordOptions>();
-  auto* rec = app.add_subcommand("record", "Record every Lamina topic of the domain into one file (SQLite), until Ctrl-C");
+  auto* rec = app.add_subcommand(
+      "record", "Record every Lamina topic of the domain into one file (SQLite), until Ctrl-C");
   rec->add_option("out", ro->out, "the new recording file")->required();
-  rec->add_option("--topics", ro->topics, "only these topics (fnmatch patterns, e.g. 'lamina/robot/*')");
-  rec->add_option("--domain", ro->domain, "DDS domain (default $LAMINA_DOMAIN, else 0)")->check(CLI::Range(0, 232));
+  rec->add_option("--topics", ro->topics,
+                  "only these topics (fnmatch patterns, e.g. 'lamina/robot/*')");
+  rec->add_option("--domain", ro->domain, "DDS domain (default $LAMINA_DOMAIN, else 0)")
+      ->check(CLI::Range(0, 232));
   rec->add_option("--profile", ro->profile, "participant profile (loopback, lan)");
-  rec->add_option("--duration", ro->duration_s, "stop after this many seconds (0: until SIGINT/SIGTERM)");
-  rec->add_option("--commit-ms", ro->commit_ms, "commit period: at most this much is lost on a kill -9")->check(CLI::Range(1, 10000));
+  rec->add_option("--duration", ro->duration_s,
+                  "stop after this many seconds (0: until SIGINT/SIGTERM)");
+  rec->add_option("--commit-ms", ro->commit_ms,
+                  "commit period: at most this much is lost on a kill -9")
+      ->check(CLI::Range(1, 10000));
   rec->callback([&action, ro] { action = [ro] { return record(*ro); }; });
 
   auto po = std::make_shared<ReplayCliOptions>();
-  auto* rep = app.add_subcommand("replay", "Republish a recording with its timing, or re-run components on it deterministically (--through)");
+  auto* rep = app.add_subcommand("replay",
+                                 "Republish a recording with its timing, or re-run components on "
+                                 "it deterministically (--through)");
   rep->add_option("file", po->file, "the recording")->required();
-  rep->add_option("--rate", po->rate, "speed factor (2: twice as fast; 0: as fast as possible)")->check(CLI::Range(0.0, 1000.0));
+  rep->add_option("--rate", po->rate, "speed factor (2: twice as fast; 0: as fast as possible)")
+      ->check(CLI::Range(0.0, 1000.0));
   rep->add_option("--topics", po->topics, "only these topics (fnmatch patterns)");
-  rep->add_option("--exclude", po->exclude, "leave these topics out (fnmatch), e.g. what a live re-run component writes");
-  rep->add_option("--domain", po->domain, "DDS domain (default $LAMINA_DOMAIN, else 0)")->check(CLI::Range(0, 232));
+  rep->add_option("--exclude", po->exclude,
+                  "leave these topics out (fnmatch), e.g. what a live re-run component writes");
+  rep->add_option("--domain", po->domain, "DDS domain (default $LAMINA_DOMAIN, else 0)")
+      ->check(CLI::Range(0, 232));
   rep->add_option("--profile", po->profile, "participant profile (loopback, lan)");
-  rep->add_option("--start-delay", po->start_delay_s, "seconds for readers to match before the first sample")->check(CLI::Range(0.0, 60.0));
-  rep->add_option("--through", po->through, "re-run these components of --composition on the recording, offline, on its time");
-  rep->add_option("--composition", po->composition, "with --through: the composition file with their parameters")->check(CLI::ExistingFile);
-  rep->add_option("--set", po->overrides, "with --through: override a parameter (component.param=value)");
-  rep->add_option("--out", po->out, "with --through: write what they publish to this new recording");
-  rep->add_option("--tail", po->tail_s, "with --through: keep their timers running this long after the last sample")->check(CLI::Range(0.0, 3600.0));
-  rep->callback([&action, po, &registry] { action = [po, &registry] { return replay(*po, registry); }; });
+  rep->add_option("--start-delay", po->start_delay_s,
+                  "seconds for readers to match before the first sample")
+      ->check(CLI::Range(0.0, 60.0));
+  rep->add_option(
+      "--through", po->through,
+      "re-run these components of --composition on the recording, offline, on its time");
+  rep->add_option("--composition", po->composition,
+                  "with --through: the composition file with their parameters")
+      ->check(CLI::ExistingFile);
+  rep->add_option("--set", po->overrides,
+                  "with --through: override a parameter (component.param=value)");
+  rep->add_option("--out", po->out,
+                  "with --through: write what they publish to this new recording");
+  rep->add_option("--tail", po->tail_s,
+                  "with --through: keep their timers running this long after the last sample")
+      ->check(CLI::Range(0.0, 3600.0));
+  rep->callback(
+      [&action, po, &registry] { action = [po, &registry] { return replay(*po, registry); }; });
 }
 
 }  // namespace lamina::app

@@ -12,14 +12,17 @@ namespace lamina::app {
 
 void add_register_command(CLI::App& app, Action& action) {
   auto cmd = std::make_shared<registration::RegisterCommand>();
-  auto* reg = app.add_subcommand("register",
-                                 "Tool/pivot calibration, automatic fiducials, paired-point registration and the "
-                                 "image-tracker-robot chain, from files (JSON out)");
+  auto* reg = app.add_subcommand(
+      "register",
+      "Tool/pivot calibration, automatic fiducials, paired-point registration and the "
+      "image-tracker-robot chain, from files (JSON out)");
   reg->add_option("mode", cmd->mode, "pivot | fiducials | paired | chain")
       ->required()
       ->check(CLI::IsMember({"pivot", "fiducials", "paired", "chain"}));
-  reg->add_option("input", cmd->input, "JSON input (the volume file or DICOM folder for fiducials)")->required();
-  reg->add_option("--config", cmd->config, "fiducials: JSON with block_model_mm and detection options");
+  reg->add_option("input", cmd->input, "JSON input (the volume file or DICOM folder for fiducials)")
+      ->required();
+  reg->add_option("--config", cmd->config,
+                  "fiducials: JSON with block_model_mm and detection options");
   reg->callback([&action, cmd] {
     action = [cmd] {
       cmd->load_volume = [](const std::string& path) { return volume::load_volume(path); };

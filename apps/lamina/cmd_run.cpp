@@ -58,7 +58,8 @@ int run(const RunOptions& o, const core::ComponentRegistry& registry) {
   host_options.domain_id = spec.domain_id;
   host_options.participant_profile = spec.participant_profile;
   host_options.data_sharing = spec.data_sharing;
-  host_options.participant_name = "lamina:" + (o.only.empty() ? std::string("all") : o.only.front());
+  host_options.participant_name =
+      "lamina:" + (o.only.empty() ? std::string("all") : o.only.front());
   // One identity per process: a split run takes its component's role, a composed run "bench".
   host_options.security = core::security_from_environment("");
   if (host_options.security && host_options.security->role.empty()) {
@@ -77,10 +78,14 @@ int run(const RunOptions& o, const core::ComponentRegistry& registry) {
   });
   signal_thread.detach();
 
-  std::cerr << "lamina run: " << spec.components.size() << " component(s) from " << spec.source << " on domain "
-            << spec.domain_id << " (profile " << spec.participant_profile
-            << (host_options.security ? ", DDS Security as role '" + host_options.security->role + "'" : std::string(", plain DDS"))
-            << (host_options.discovery_peers.empty() ? std::string() : ", discovery peers " + joined_peers(host_options.discovery_peers))
+  std::cerr << "lamina run: " << spec.components.size() << " component(s) from " << spec.source
+            << " on domain " << spec.domain_id << " (profile " << spec.participant_profile
+            << (host_options.security
+                    ? ", DDS Security as role '" + host_options.security->role + "'"
+                    : std::string(", plain DDS"))
+            << (host_options.discovery_peers.empty()
+                    ? std::string()
+                    : ", discovery peers " + joined_peers(host_options.discovery_peers))
             << ")\n";
   // The recorder (its own participant in this process) starts before the components, so it
   // is listening when their first samples go out.
@@ -97,7 +102,8 @@ int run(const RunOptions& o, const core::ComponentRegistry& registry) {
       std::cerr << "error: --record: " << e.what() << "\n";
       return 2;
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // discovery of the recorder by the other participant
+    std::this_thread::sleep_for(
+        std::chrono::milliseconds(300));  // discovery of the recorder by the other participant
   }
   const auto t0 = std::chrono::steady_clock::now();
   host.start_all();
@@ -108,17 +114,20 @@ int run(const RunOptions& o, const core::ComponentRegistry& registry) {
   if (flight_recorder) {
     flight_recorder->stop();
     const auto st = flight_recorder->stats();
-    std::cerr << "lamina run: recorded " << st.samples << " samples on " << st.topics << " topic(s) to " << o.record << "\n";
+    std::cerr << "lamina run: recorded " << st.samples << " samples on " << st.topics
+              << " topic(s) to " << o.record << "\n";
   }
   int faulted = 0;
   for (const auto& c : host.components()) {
     if (!c->fault_reason().empty()) {
-      std::cerr << "lamina run: component '" << c->name() << "' failed: " << c->fault_reason() << "\n";
+      std::cerr << "lamina run: component '" << c->name() << "' failed: " << c->fault_reason()
+                << "\n";
       ++faulted;
     }
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::cerr << "lamina run: stopped after " << secs << " s, exit code " << (faulted ? 1 : code) << "\n";
+  std::cerr << "lamina run: stopped after " << secs << " s, exit code " << (faulted ? 1 : code)
+            << "\n";
   return faulted ? 1 : code;
 }
 }  // namespace
@@ -126,22 +135,30 @@ int run(const RunOptions& o, const core::ComponentRegistry& registry) {
 void add_run_command(CLI::App& app, Action& action, const core::ComponentRegistry& registry) {
   auto o = std::make_shared<RunOptions>();
   auto* cmd = app.add_subcommand("run", "Host the components of a composition file");
-  cmd->add_option("file", o->file, "composition file (apps/compositions/*.yaml)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("file", o->file, "composition file (apps/compositions/*.yaml)")
+      ->required()
+      ->check(CLI::ExistingFile);
   cmd->add_option("--only", o->only, "host only these components (by name)");
   cmd->add_option("--set", o->overrides, "override a parameter: component.param=value");
-  cmd->add_option("--domain", o->domain, "DDS domain id (default: file, then $LAMINA_DOMAIN)")->check(CLI::Range(0, 232));
-  cmd->add_option("--duration", o->duration_s, "stop after this many seconds (0: until SIGINT/SIGTERM)");
+  cmd->add_option("--domain", o->domain, "DDS domain id (default: file, then $LAMINA_DOMAIN)")
+      ->check(CLI::Range(0, 232));
+  cmd->add_option("--duration", o->duration_s,
+                  "stop after this many seconds (0: until SIGINT/SIGTERM)");
   cmd->add_option("--profile", o->profile, "participant profile (loopback, lan)");
   cmd->add_option("--log-level", o->log_level, "trace, debug, info, warn, error");
-  cmd->add_option("--record", o->record, "record every Lamina topic of the domain into this file (a new SQLite recording)");
+  cmd->add_option(
+      "--record", o->record,
+      "record every Lamina topic of the domain into this file (a new SQLite recording)");
   cmd->callback([&action, o, &registry] { action = [o, &registry] { return run(*o, registry); }; });
 }
 
-void add_components_command(CLI::App& app, Action& action, const core::ComponentRegistry& registry) {
+void add_components_command(CLI::App& app, Action& action,
+                            const core::ComponentRegistry& registry) {
   auto* cmd = app.add_subcommand("components", "List the component types this executable can host");
   cmd->callback([&action, &registry] {
     action = [&registry] {
-      for (const auto& n : registry.names()) std::cout << n << "\t" << registry.description(n) << "\n";
+      for (const auto& n : registry.names())
+        std::cout << n << "\t" << registry.description(n) << "\n";
       return 0;
     };
   });

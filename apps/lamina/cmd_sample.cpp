@@ -64,12 +64,15 @@ int sample(const SampleCli& o) {
     std::cerr << "error: cannot write '" << o.out << "'\n";
     return 2;
   }
-  const std::string picture =
-      o.picture.empty() ? std::filesystem::path(o.out).replace_extension(".png").string() : o.picture;
+  const std::string picture = o.picture.empty()
+                                  ? std::filesystem::path(o.out).replace_extension(".png").string()
+                                  : o.picture;
   sampler::save_samples_picture(*volume, box, samples, options.window, picture);
-  std::cout << "{\"lights\": " << samples.cells.size() << ", \"grid\": [" << samples.rows << ", " << samples.cols
-            << "], \"hits_upper\": " << samples.hits_upper() << ", \"hits_lower\": " << samples.hits_lower()
-            << ", \"filtered\": " << (o.no_filter ? "false" : "true") << ", \"isovalue\": " << samples.isovalue << ", \"compute_ms\": " << samples.compute_ms
+  std::cout << "{\"lights\": " << samples.cells.size() << ", \"grid\": [" << samples.rows << ", "
+            << samples.cols << "], \"hits_upper\": " << samples.hits_upper()
+            << ", \"hits_lower\": " << samples.hits_lower()
+            << ", \"filtered\": " << (o.no_filter ? "false" : "true")
+            << ", \"isovalue\": " << samples.isovalue << ", \"compute_ms\": " << samples.compute_ms
             << ", \"pairs\": \"" << o.out << "\", \"picture\": \"" << picture << "\"}\n";
   return 0;
 }
@@ -77,7 +80,8 @@ int sample(const SampleCli& o) {
 
 void add_sample_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<SampleCli>();
-  auto* cmd = app.add_subcommand("sample", "Cast the light grid's rays to the lamina's upper and lower surfaces");
+  auto* cmd = app.add_subcommand(
+      "sample", "Cast the light grid's rays to the lamina's upper and lower surfaces");
   cmd->add_option("volume", o->volume, "volume file or DICOM folder")->required();
   cmd->add_option("--box", o->box, "bounding box (docs/BOX_FORMAT.md)")->required();
   cmd->add_option("--out", o->out, "pairs.json to write")->required();
@@ -85,7 +89,8 @@ void add_sample_command(CLI::App& app, Action& action) {
   cmd->add_option("--max-points", o->max_points, "the surgeon's maximum point count N (Eq. 2)");
   cmd->add_option("--window", o->window, "window level and width for the isoline")->expected(2);
   cmd->add_option("--isoline", o->isoline_gray, "isoline as a gray level in (0, 1)");
-  cmd->add_flag("--no-filter", o->no_filter, "sample the volume as loaded, without the ROI's fill and median");
+  cmd->add_flag("--no-filter", o->no_filter,
+                "sample the volume as loaded, without the ROI's fill and median");
   cmd->callback([&action, o] { action = [o] { return sample(*o); }; });
 }
 

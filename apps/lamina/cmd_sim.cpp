@@ -45,7 +45,7 @@ struct SimCli {
   double corrupt_every_s = 0;
   int reply_delay_ms = 0;
   int rt_priority = 80;  // the tick thread's SCHED_FIFO priority (0: normal scheduling)
-  int spin_us = 200;  // measured: removes most of this VM's wake-up latency (docs/BENCHMARKS.md)
+  int spin_us = 200;     // measured: removes most of this VM's wake-up latency (docs/BENCHMARKS.md)
   bool no_mlock = false;
   int usr1_stall_ms = 0;
   int usr1_corrupt = 0;
@@ -87,7 +87,8 @@ int run_sim(const SimCli& c) {
       std::cerr << "error: --T-robot-image needs 16 numbers (row-major 4x4, mm)\n";
       return 2;
     }
-    for (int i = 0; i < 16; ++i) o.T_robot_image_mm(i / 4, i % 4) = c.T_robot_image[static_cast<std::size_t>(i)];
+    for (int i = 0; i < 16; ++i)
+      o.T_robot_image_mm(i / 4, i % 4) = c.T_robot_image[static_cast<std::size_t>(i)];
   }
   // Checked before anything starts: a wrong path found at exit would lose the whole run.
   if (!c.save_volume.empty()) {
@@ -129,7 +130,8 @@ int run_sim(const SimCli& c) {
   if (!c.no_mlock) {
     std::string why;
     memory_locked = sim::ur5::lock_process_memory(&why);
-    if (!memory_locked) std::cerr << "sim ur5: mlockall not permitted (" << why << "); memory may page-fault\n";
+    if (!memory_locked)
+      std::cerr << "sim ur5: mlockall not permitted (" << why << "); memory may page-fault\n";
   }
   sigset_t set;
   sigemptyset(&set);
@@ -140,7 +142,8 @@ int run_sim(const SimCli& c) {
   simulator->start();
   const auto rt_status = simulator->realtime();
   if (rt_status.requested_fifo && !rt_status.fifo) {
-    std::cerr << "sim ur5: SCHED_FIFO " << c.rt_priority << " not permitted; the tick thread runs with normal scheduling\n";
+    std::cerr << "sim ur5: SCHED_FIFO " << c.rt_priority
+              << " not permitted; the tick thread runs with normal scheduling\n";
   }
   std::cout << nlohmann::json{{"rt_port", simulator->rt_port()},
                               {"sched_fifo", rt_status.fifo},
@@ -158,7 +161,8 @@ int run_sim(const SimCli& c) {
   double next_drop = c.drop_every_s > 0 ? t0 + c.drop_every_s : -1;
   double next_corrupt = c.corrupt_every_s > 0 ? t0 + c.corrupt_every_s : -1;
   bool stalled = false;
-  if (c.reply_delay_ms > 0) simulator->set_dashboard_reply_delay(std::chrono::milliseconds(c.reply_delay_ms));
+  if (c.reply_delay_ms > 0)
+    simulator->set_dashboard_reply_delay(std::chrono::milliseconds(c.reply_delay_ms));
   for (;;) {
     const timespec wait{0, 50000000};
     const int sig = sigtimedwait(&set, nullptr, &wait);
@@ -214,45 +218,64 @@ int run_sim(const SimCli& c) {
 }  // namespace
 
 void add_sim_command(CLI::App& app, Action& action) {
-  auto* simc = app.add_subcommand("sim", "Device simulators speaking the real protocols (127.0.0.1 only)");
+  auto* simc =
+      app.add_subcommand("sim", "Device simulators speaking the real protocols (127.0.0.1 only)");
   simc->require_subcommand(1);
   auto c = std::make_shared<SimCli>();
-  auto* ur5 = simc->add_subcommand("ur5", "UR5 controller: real-time 30003, script 30002/30003, dashboard 29999");
-  ur5->add_option("--version", c->version, "controller software version: 3.x (CB3, 125 Hz) or 5.x (e-Series, 500 Hz)");
+  auto* ur5 = simc->add_subcommand(
+      "ur5", "UR5 controller: real-time 30003, script 30002/30003, dashboard 29999");
+  ur5->add_option("--version", c->version,
+                  "controller software version: 3.x (CB3, 125 Hz) or 5.x (e-Series, 500 Hz)");
   ur5->add_option("--host", c->host, "loopback address to bind");
-  ur5->add_option("--port-base", c->port_base, "dashboard = B, secondary = B+3, real-time = B+4 (0: all ephemeral)")
+  ur5->add_option("--port-base", c->port_base,
+                  "dashboard = B, secondary = B+3, real-time = B+4 (0: all ephemeral)")
       ->check(CLI::Range(0, 65531));
-  ur5->add_option("--rt-port", c->rt_port, "real-time port (0: ephemeral)")->check(CLI::Range(0, 65535));
-  ur5->add_option("--secondary-port", c->secondary_port, "secondary (script) port")->check(CLI::Range(0, 65535));
-  ur5->add_option("--dashboard-port", c->dashboard_port, "dashboard port")->check(CLI::Range(0, 65535));
-  ur5->add_flag("--start-running", c->start_running, "start powered with brakes released (default: POWER_OFF)");
+  ur5->add_option("--rt-port", c->rt_port, "real-time port (0: ephemeral)")
+      ->check(CLI::Range(0, 65535));
+  ur5->add_option("--secondary-port", c->secondary_port, "secondary (script) port")
+      ->check(CLI::Range(0, 65535));
+  ur5->add_option("--dashboard-port", c->dashboard_port, "dashboard port")
+      ->check(CLI::Range(0, 65535));
+  ur5->add_flag("--start-running", c->start_running,
+                "start powered with brakes released (default: POWER_OFF)");
   ur5->add_flag("--phantom", c->phantom, "grind the analytic lumbar phantom");
-  ur5->add_option("--phantom-spacing-mm", c->phantom_spacing_mm, "phantom voxel spacing")->check(CLI::Range(0.1, 2.0));
-  ur5->add_option("--volume", c->volume_path, "grind this volume (NRRD, NIfTI, MetaImage, DICOM folder)");
+  ur5->add_option("--phantom-spacing-mm", c->phantom_spacing_mm, "phantom voxel spacing")
+      ->check(CLI::Range(0.1, 2.0));
+  ur5->add_option("--volume", c->volume_path,
+                  "grind this volume (NRRD, NIfTI, MetaImage, DICOM folder)");
   ur5->add_option("--save-volume", c->save_volume, "write the remaining bone here at exit");
-  ur5->add_option("--T-robot-image", c->T_robot_image, "16 numbers, row-major T_robot_image in mm (default in README)");
-  ur5->add_option("--burr-radius-mm", c->burr_radius_mm, "burr ball radius r_b")->check(CLI::Range(0.1, 10.0));
+  ur5->add_option("--T-robot-image", c->T_robot_image,
+                  "16 numbers, row-major T_robot_image in mm (default in README)");
+  ur5->add_option("--burr-radius-mm", c->burr_radius_mm, "burr ball radius r_b")
+      ->check(CLI::Range(0.1, 10.0));
   ur5->add_option("--bone-threshold-hu", c->bone_threshold_hu, "voxels above this are bone");
-  ur5->add_option("--force-gain", c->force_gain, "k_f in N per (mg/s) removed")->check(CLI::Range(0.0, 1000.0));
-  ur5->add_option("--pstop-force-n", c->pstop_force_n, "protective stop above this force (0: never)");
+  ur5->add_option("--force-gain", c->force_gain, "k_f in N per (mg/s) removed")
+      ->check(CLI::Range(0.0, 1000.0));
+  ur5->add_option("--pstop-force-n", c->pstop_force_n,
+                  "protective stop above this force (0: never)");
   ur5->add_option("--duration-s", c->duration_s, "stop after this long (0: until SIGINT/SIGTERM)");
-  ur5->add_option("--drop-every-s", c->drop_every_s, "fault: drop the real-time/script connections periodically");
-  ur5->add_option("--drop-refuse-ms", c->drop_refuse_ms, "fault: refuse reconnects this long after a drop");
+  ur5->add_option("--drop-every-s", c->drop_every_s,
+                  "fault: drop the real-time/script connections periodically");
+  ur5->add_option("--drop-refuse-ms", c->drop_refuse_ms,
+                  "fault: refuse reconnects this long after a drop");
   ur5->add_option("--stall-at-s", c->stall_at_s, "fault: stop streaming at this time ...");
   ur5->add_option("--stall-for-ms", c->stall_for_ms, "... for this long");
-  ur5->add_option("--corrupt-every-s", c->corrupt_every_s, "fault: corrupt one packet periodically");
+  ur5->add_option("--corrupt-every-s", c->corrupt_every_s,
+                  "fault: corrupt one packet periodically");
   ur5->add_option("--reply-delay-ms", c->reply_delay_ms, "fault: delay every dashboard reply");
-  ur5->add_option("--rt-priority", c->rt_priority, "SCHED_FIFO priority of the 500/125 Hz tick thread (0: normal scheduling)")
+  ur5->add_option("--rt-priority", c->rt_priority,
+                  "SCHED_FIFO priority of the 500/125 Hz tick thread (0: normal scheduling)")
       ->check(CLI::Range(0, 99));
-  ur5->add_option("--spin-us", c->spin_us, "wake this long before each cycle's deadline and spin to it (0: sleep only)")
+  ur5->add_option("--spin-us", c->spin_us,
+                  "wake this long before each cycle's deadline and spin to it (0: sleep only)")
       ->check(CLI::Range(0, 1000));
   ur5->add_flag("--no-mlock", c->no_mlock, "do not lock the process memory (mlockall)");
-  ur5->add_option("--usr1-stall-ms", c->usr1_stall_ms, "fault: on SIGUSR1 send no real-time packet for this long");
-  ur5->add_option("--usr1-corrupt", c->usr1_corrupt, "fault: on SIGUSR1 corrupt this many real-time packets (NaN doubles)");
+  ur5->add_option("--usr1-stall-ms", c->usr1_stall_ms,
+                  "fault: on SIGUSR1 send no real-time packet for this long");
+  ur5->add_option("--usr1-corrupt", c->usr1_corrupt,
+                  "fault: on SIGUSR1 corrupt this many real-time packets (NaN doubles)");
   ur5->add_flag("--verbose", c->verbose, "log textmsg and events to stderr");
-  ur5->callback([&action, c] {
-    action = [c] { return run_sim(*c); };
-  });
+  ur5->callback([&action, c] { action = [c] { return run_sim(*c); }; });
 }
 
 }  // namespace lamina::app

@@ -31,7 +31,7 @@ struct SimNdiOptions {
   double crc_error = 0, truncate = 0, silence = 0, garbage = 0;
   bool no_break = false;
   bool no_wire_time = false;
-  std::string usr1_hide;               // tool id
+  std::string usr1_hide;                // tool id
   std::vector<std::string> usr1_shift;  // tool id, dx, dy, dz (mm, camera frame)
 };
 
@@ -39,7 +39,8 @@ int run_sim_ndi(const SimNdiOptions& o) {
   sigset_t signals = block_stop_signals();
   sigaddset(&signals, SIGUSR1);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-  if (!o.usr1_shift.empty() && o.usr1_shift.size() != 4) throw core::Error("--usr1-shift-mm takes TOOL DX DY DZ");
+  if (!o.usr1_shift.empty() && o.usr1_shift.size() != 4)
+    throw core::Error("--usr1-shift-mm takes TOOL DX DY DZ");
 
   sim::ndi::Scene scene;
   try {
@@ -48,7 +49,8 @@ int run_sim_ndi(const SimNdiOptions& o) {
     throw core::Error(e.what());
   }
   if (!o.model.empty()) {
-    if (o.model != "vicra" && o.model != "spectra" && o.model != "vega") throw core::Error("--model must be vicra, spectra or vega");
+    if (o.model != "vicra" && o.model != "spectra" && o.model != "vega")
+      throw core::Error("--model must be vicra, spectra or vega");
     scene.model = o.model;
     scene.rate_hz = o.model == "vicra" ? 20 : 60;
   }
@@ -78,18 +80,21 @@ int run_sim_ndi(const SimNdiOptions& o) {
   if (o.tcp) {
     std::cout << "ndi sim: tcp " << server.endpoint() << std::endl;
   } else {
-    std::cout << "ndi sim: serial " << server.pty_path() << (o.link.empty() ? "" : " (link " + o.link + ")") << std::endl;
+    std::cout << "ndi sim: serial " << server.pty_path()
+              << (o.link.empty() ? "" : " (link " + o.link + ")") << std::endl;
   }
-  std::cout << "ndi sim: model " << scene.model << ", " << scene.rate_hz << " Hz, noise " << scene.noise_mm_rms
-            << " mm RMS, " << scene.tools.size() << " scene tool(s)" << std::endl;
+  std::cout << "ndi sim: model " << scene.model << ", " << scene.rate_hz << " Hz, noise "
+            << scene.noise_mm_rms << " mm RMS, " << scene.tools.size() << " scene tool(s)"
+            << std::endl;
 
   std::thread waiter([signals, &device, &o] {
     int sig = 0;
     while (sigwait(&signals, &sig) == 0 && sig == SIGUSR1) {
       if (!o.usr1_hide.empty()) device.hide_tool(o.usr1_hide, true);
       if (o.usr1_shift.size() == 4) {
-        device.shift_tool(o.usr1_shift[0], Eigen::Vector3d(std::stod(o.usr1_shift[1]), std::stod(o.usr1_shift[2]),
-                                                           std::stod(o.usr1_shift[3])));
+        device.shift_tool(o.usr1_shift[0],
+                          Eigen::Vector3d(std::stod(o.usr1_shift[1]), std::stod(o.usr1_shift[2]),
+                                          std::stod(o.usr1_shift[3])));
       }
       std::cout << "ndi sim: SIGUSR1 fault applied" << std::endl;
     }
@@ -116,25 +121,41 @@ void add_sim_ndi_command(CLI::App& app, Action& action) {
     sim->require_subcommand(1);
   }
   auto o = std::make_shared<SimNdiOptions>();
-  auto* cmd = sim->add_subcommand("ndi", "NDI Polaris/Vega tracker (Combined API) over a pty or TCP");
-  cmd->add_option("--scene", o->scene, "scene JSON (tools, motion, noise, rate); default: M_B, M_R, pivoting M_P")
+  auto* cmd =
+      sim->add_subcommand("ndi", "NDI Polaris/Vega tracker (Combined API) over a pty or TCP");
+  cmd->add_option("--scene", o->scene,
+                  "scene JSON (tools, motion, noise, rate); default: M_B, M_R, pivoting M_P")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--tcp", o->tcp, "serve TCP on 127.0.0.1 (Vega) instead of a pseudo-terminal");
-  cmd->add_option("--port", o->port, "TCP port (0: ephemeral; default 8765)")->check(CLI::Range(0, 65535));
-  cmd->add_option("--link", o->link, "pty: create this symlink to the device (stable across restarts)");
+  cmd->add_option("--port", o->port, "TCP port (0: ephemeral; default 8765)")
+      ->check(CLI::Range(0, 65535));
+  cmd->add_option("--link", o->link,
+                  "pty: create this symlink to the device (stable across restarts)");
   cmd->add_option("--model", o->model, "vicra (20 Hz) | spectra (60 Hz) | vega (60 Hz)");
-  cmd->add_option("--rate", o->rate_hz, "frame rate in Hz (overrides the model)")->check(CLI::Range(1.0, 400.0));
-  cmd->add_option("--noise-mm", o->noise_mm, "3D RMS position noise in mm (default 0.25)")->check(CLI::Range(0.0, 10.0));
+  cmd->add_option("--rate", o->rate_hz, "frame rate in Hz (overrides the model)")
+      ->check(CLI::Range(1.0, 400.0));
+  cmd->add_option("--noise-mm", o->noise_mm, "3D RMS position noise in mm (default 0.25)")
+      ->check(CLI::Range(0.0, 10.0));
   cmd->add_option("--seed", o->seed, "noise seed");
-  cmd->add_option("--duration", o->duration_s, "stop after this many seconds (default: until SIGTERM)");
-  cmd->add_option("--crc-error-rate", o->crc_error, "probability of a corrupted tracking reply")->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--truncate-rate", o->truncate, "probability of a truncated tracking reply")->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--silence-rate", o->silence, "probability of no reply to a tracking command")->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--garbage-rate", o->garbage, "probability of garbage bytes before a tracking reply")->check(CLI::Range(0.0, 1.0));
-  cmd->add_flag("--no-break-detect", o->no_break, "pty: ignore the host's break (it then never sees RESET)");
-  cmd->add_flag("--no-wire-time", o->no_wire_time, "pty: do not delay replies by their serial wire time");
-  cmd->add_option("--usr1-hide", o->usr1_hide, "fault: on SIGUSR1 this tool goes MISSING (occluded) for good");
-  cmd->add_option("--usr1-shift-mm", o->usr1_shift, "fault: on SIGUSR1 this tool moves: TOOL DX DY DZ (mm, camera frame)")
+  cmd->add_option("--duration", o->duration_s,
+                  "stop after this many seconds (default: until SIGTERM)");
+  cmd->add_option("--crc-error-rate", o->crc_error, "probability of a corrupted tracking reply")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--truncate-rate", o->truncate, "probability of a truncated tracking reply")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--silence-rate", o->silence, "probability of no reply to a tracking command")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--garbage-rate", o->garbage,
+                  "probability of garbage bytes before a tracking reply")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_flag("--no-break-detect", o->no_break,
+                "pty: ignore the host's break (it then never sees RESET)");
+  cmd->add_flag("--no-wire-time", o->no_wire_time,
+                "pty: do not delay replies by their serial wire time");
+  cmd->add_option("--usr1-hide", o->usr1_hide,
+                  "fault: on SIGUSR1 this tool goes MISSING (occluded) for good");
+  cmd->add_option("--usr1-shift-mm", o->usr1_shift,
+                  "fault: on SIGUSR1 this tool moves: TOOL DX DY DZ (mm, camera frame)")
       ->expected(4);
   cmd->callback([&action, o] { action = [o] { return run_sim_ndi(*o); }; });
 }

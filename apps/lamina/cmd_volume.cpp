@@ -23,22 +23,29 @@ struct PhantomCli {
 void add_volume_commands(CLI::App& app, Action& action) {
   auto path = std::make_shared<std::string>();
   auto series = std::make_shared<std::string>();
-  auto* info = app.add_subcommand("info", "Geometry, intensity range and checksum of a volume, as JSON");
+  auto* info =
+      app.add_subcommand("info", "Geometry, intensity range and checksum of a volume, as JSON");
   info->add_option("path", *path, "NIfTI, NRRD, MetaImage file or DICOM folder")->required();
   info->add_option("--series", *series, "DICOM series UID, for a folder with several");
   info->callback([&action, path, series] {
     // Every failure of `info` is bad input: exit 2.
-    action = [path, series] { return volume::run_info_command(*path, std::cout, std::cerr, *series) == 0 ? 0 : 2; };
+    action = [path, series] {
+      return volume::run_info_command(*path, std::cout, std::cerr, *series) == 0 ? 0 : 2;
+    };
   });
 
   auto p = std::make_shared<PhantomCli>();
-  auto* phantom = app.add_subcommand("phantom", "Write the lumbar phantom with ground truth and a default box");
+  auto* phantom =
+      app.add_subcommand("phantom", "Write the lumbar phantom with ground truth and a default box");
   phantom->add_option("--out", p->out, "output folder")->required();
   phantom->add_option("--spacing", p->spacing, "voxel spacing in mm: one value or sx,sy,sz");
-  phantom->add_option("--noise", p->noise, "Gaussian noise sigma in HU")->check(CLI::Range(0.0, 1000.0));
+  phantom->add_option("--noise", p->noise, "Gaussian noise sigma in HU")
+      ->check(CLI::Range(0.0, 1000.0));
   phantom->add_option("--seed", p->seed, "noise seed");
-  phantom->add_option("--blur", p->blur, "scanner blur sigma in mm (0: none)")->check(CLI::Range(0.0, 5.0));
-  phantom->add_option("--rotate", p->rotate, "oblique volume: axis x y z and angle in degrees")->expected(4);
+  phantom->add_option("--blur", p->blur, "scanner blur sigma in mm (0: none)")
+      ->check(CLI::Range(0.0, 5.0));
+  phantom->add_option("--rotate", p->rotate, "oblique volume: axis x y z and angle in degrees")
+      ->expected(4);
   phantom->add_flag("--streaks", p->streaks, "C-arm-like metal streaks around the steel balls");
   phantom->add_flag("--nifti", p->nifti, "write .nii.gz instead of .nrrd");
   phantom->callback([&action, p] {
@@ -47,7 +54,8 @@ void add_volume_commands(CLI::App& app, Action& action) {
       try {
         o.spacing_mm = volume::parse_spacing_mm(p->spacing);
         if (p->rotate.size() == 4) {
-          o.direction = volume::rotation_about_axis(Eigen::Vector3d(p->rotate[0], p->rotate[1], p->rotate[2]), p->rotate[3]);
+          o.direction = volume::rotation_about_axis(
+              Eigen::Vector3d(p->rotate[0], p->rotate[1], p->rotate[2]), p->rotate[3]);
         }
       } catch (const std::exception& e) {
         std::cerr << "error: " << e.what() << "\n";

@@ -39,7 +39,8 @@ void add_sim_ndi_command(CLI::App& app, Action& action);
 void add_bench_ndi_command(CLI::App& app, Action& action);
 // Adds `console` under `bench`: box edit -> surface drawn in headless chromium, vs bare DDS.
 void add_bench_console_command(CLI::App& app, Action& action);
-// Adds `stop-latency` under `bench`: offending RobotState -> safety_monitor -> stopl at the UR5 simulator.
+// Adds `stop-latency` under `bench`: offending RobotState -> safety_monitor -> stopl at the UR5
+// simulator.
 void add_bench_stop_command(CLI::App& app, Action& action);
 // Adds `recorder` under `bench`: the flight recorder's CPU, bytes and loss after kill -9.
 void add_bench_recorder_command(CLI::App& app, Action& action);

@@ -19,12 +19,15 @@ int main(int argc, char** argv) {
   // child processes a command starts all use it; options after the subcommand fall through here.
   std::string security_dir, security_role;
   app.add_option("--security", security_dir,
-                 "DDS Security: the folder made by scripts/security (same as $LAMINA_SECURITY_DIR); plain DDS without");
+                 "DDS Security: the folder made by scripts/security (same as "
+                 "$LAMINA_SECURITY_DIR); plain DDS without");
   app.add_option("--security-role", security_role,
-                 "identity to use (default: the component's type for `run --only`, bench for a composed run, console for the tools)");
+                 "identity to use (default: the component's type for `run --only`, bench for a "
+                 "composed run, console for the tools)");
   std::string peers;
   app.add_option("--peers", peers,
-                 "unicast discovery to these hosts only, no multicast: IPv4 addresses, comma-separated (same as $LAMINA_PEERS)");
+                 "unicast discovery to these hosts only, no multicast: IPv4 addresses, "
+                 "comma-separated (same as $LAMINA_PEERS)");
   app.fallthrough();
   lamina::app::Action action;
   lamina::app::add_run_command(app, action, registry);
@@ -57,7 +60,8 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : 2;
   }
   if (!security_dir.empty()) {
-    ::setenv("LAMINA_SECURITY_DIR", std::filesystem::absolute(security_dir).lexically_normal().c_str(), 1);
+    ::setenv("LAMINA_SECURITY_DIR",
+             std::filesystem::absolute(security_dir).lexically_normal().c_str(), 1);
   }
   if (!security_role.empty()) ::setenv("LAMINA_SECURITY_ROLE", security_role.c_str(), 1);
   if (!peers.empty()) {

@@ -13,7 +13,8 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 }
 }  // namespace
 
-SampledBox sample_box(const imaging::Volume& volume, const imaging::BoundingBox& box, std::uint32_t max_points, std::uint32_t box_revision) {
+SampledBox sample_box(const imaging::Volume& volume, const imaging::BoundingBox& box,
+                      std::uint32_t max_points, std::uint32_t box_revision) {
   SampledBox out;
   sampler::SamplerOptions so;
   so.max_points = max_points;

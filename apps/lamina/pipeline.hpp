@@ -19,7 +19,7 @@ struct SampledBox {
 };
 
 // Throws std::invalid_argument for a bad box (see roi::extract_roi, sampler::sample_surfaces).
-SampledBox sample_box(const imaging::Volume& volume, const imaging::BoundingBox& box, std::uint32_t max_points,
-                      std::uint32_t box_revision);
+SampledBox sample_box(const imaging::Volume& volume, const imaging::BoundingBox& box,
+                      std::uint32_t max_points, std::uint32_t box_revision);
 
 }  // namespace lamina::app

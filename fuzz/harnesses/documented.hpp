@@ -8,8 +8,7 @@ template <class DocumentedError, class F>
 void documented(F&& f) {
   try {
     f();
-  } catch (const DocumentedError&) {
-  }
+  } catch (const DocumentedError&) {}
 }
 
 }  // namespace lamina::fuzz

@@ -12,9 +12,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const auto box = lamina::imaging::box_from_json(text, "fuzz.json");
     box.validate();  // throws if box_from_json let an invalid box through: not documented here
     // Round trip: what was accepted is written and read back the same.
-    const auto again = lamina::imaging::box_from_json(lamina::imaging::box_to_json(box), "again.json");
+    const auto again =
+        lamina::imaging::box_from_json(lamina::imaging::box_to_json(box), "again.json");
     if (again.box_id != box.box_id) std::abort();
-  } catch (const std::invalid_argument&) {
-  }
+  } catch (const std::invalid_argument&) {}
   return 0;
 }

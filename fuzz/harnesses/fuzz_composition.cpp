@@ -28,13 +28,27 @@ void read_parameters(const ComponentSpec& c, std::uint8_t salt) {
     if (!kv.first.IsScalar()) continue;
     const std::string name = kv.first.Scalar();
     switch ((name.size() + i++) % 7) {
-      case 0: documented<ParameterError>([&] { (void)p.get_double(name, 0.0, -1e9, 1e9); }); break;
-      case 1: documented<ParameterError>([&] { (void)p.get_int(name, 0, -1000000, 1000000); }); break;
-      case 2: documented<ParameterError>([&] { (void)p.get_choice(name, "a", {"a", "b"}); }); break;
-      case 3: documented<ParameterError>([&] { (void)p.get<std::string>(name, ""); }); break;
-      case 4: documented<ParameterError>([&] { (void)p.get<bool>(name, false); }); break;
-      case 5: documented<ParameterError>([&] { (void)p.get<std::vector<std::string>>(name, {}); }); break;
-      default: documented<ParameterError>([&] { (void)p.get<std::vector<double>>(name, {}); }); break;
+      case 0:
+        documented<ParameterError>([&] { (void)p.get_double(name, 0.0, -1e9, 1e9); });
+        break;
+      case 1:
+        documented<ParameterError>([&] { (void)p.get_int(name, 0, -1000000, 1000000); });
+        break;
+      case 2:
+        documented<ParameterError>([&] { (void)p.get_choice(name, "a", {"a", "b"}); });
+        break;
+      case 3:
+        documented<ParameterError>([&] { (void)p.get<std::string>(name, ""); });
+        break;
+      case 4:
+        documented<ParameterError>([&] { (void)p.get<bool>(name, false); });
+        break;
+      case 5:
+        documented<ParameterError>([&] { (void)p.get<std::vector<std::string>>(name, {}); });
+        break;
+      default:
+        documented<ParameterError>([&] { (void)p.get<std::vector<double>>(name, {}); });
+        break;
     }
   }
   (void)p.unread();
@@ -52,14 +66,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     CompositionSpec spec = parse_composition(text, "fuzz.yaml");
     try {
       apply_overrides(spec, {set});
-    } catch (const CompositionError&) {
-    }
+    } catch (const CompositionError&) {}
     for (const auto& c : spec.components) read_parameters(c, salt);
     try {
       select_components(spec, {only});
-    } catch (const CompositionError&) {
-    }
-  } catch (const CompositionError&) {
-  }
+    } catch (const CompositionError&) {}
+  } catch (const CompositionError&) {}
   return 0;
 }

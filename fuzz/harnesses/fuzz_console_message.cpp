@@ -14,13 +14,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string text(reinterpret_cast<const char*>(data), size);
   const auto parsed = parse_client_message(text);
   if (const auto* message = std::get_if<ClientMessage>(&parsed)) {
-    if (const auto* edit = std::get_if<BoxEdit>(message)) edit->box.validate();  // throws if not: a crash here
+    if (const auto* edit = std::get_if<BoxEdit>(message))
+      edit->box.validate();  // throws if not: a crash here
   } else if (std::get<ParseError>(parsed).message.empty()) {
     std::abort();  // an error must say what was wrong
   }
   try {
     (void)decode_frame(text);
-  } catch (const std::invalid_argument&) {
-  }
+  } catch (const std::invalid_argument&) {}
   return 0;
 }

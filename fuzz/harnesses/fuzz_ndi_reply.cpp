@@ -37,14 +37,21 @@ void check(const TrackingReply& r) {
 
 void parse_frame(const ReplyFrame& f) {
   switch (f.kind) {
-    case ReplyFrame::Kind::Binary: documented<NdiError>([&] { check(parse_bx(f.binary)); }); break;
+    case ReplyFrame::Kind::Binary:
+      documented<NdiError>([&] { check(parse_bx(f.binary)); });
+      break;
     case ReplyFrame::Kind::Data:
       documented<NdiError>([&] { check(parse_tx(f.text)); });
       documented<NdiError>([&] { (void)parse_phsr(f.text); });
       break;
-    case ReplyFrame::Kind::Error: (void)error_message(f.code); break;
-    case ReplyFrame::Kind::Warning: (void)warning_message(f.code); break;
-    default: break;
+    case ReplyFrame::Kind::Error:
+      (void)error_message(f.code);
+      break;
+    case ReplyFrame::Kind::Warning:
+      (void)warning_message(f.code);
+      break;
+    default:
+      break;
   }
 }
 }  // namespace
@@ -56,7 +63,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     case 0: {
       ReplyExtractor extractor;
       while (in.remaining_bytes() > 0) {
-        const auto bytes = in.ConsumeBytes<std::uint8_t>(in.ConsumeIntegralInRange<std::size_t>(1, 512));
+        const auto bytes =
+            in.ConsumeBytes<std::uint8_t>(in.ConsumeIntegralInRange<std::size_t>(1, 512));
         extractor.append(bytes.data(), bytes.size());
         while (auto frame = extractor.next()) parse_frame(*frame);
         if (extractor.buffered() > 2 * ReplyExtractor::kMaxAsciiReply + 65536) std::abort();

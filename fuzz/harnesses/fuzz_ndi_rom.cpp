@@ -16,9 +16,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // What parses must serialise again (the simulator re-sends loaded tools).
     try {
       (void)parse_rom_image(make_rom_image(def));
-    } catch (const NdiError&) {
-    }
-  } catch (const NdiError&) {
-  }
+    } catch (const NdiError&) {}
+  } catch (const NdiError&) {}
   return 0;
 }

@@ -24,7 +24,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       const RegistrationInput r = registration_from_json(text, "registration.json", 0, "r");
       if (!r.T_robot_image.allFinite()) std::abort();
     }
-  } catch (const std::invalid_argument&) {
-  }
+  } catch (const std::invalid_argument&) {}
   return 0;
 }

@@ -16,8 +16,7 @@ void parse(const std::string& text) {
   try {
     const Program p = parse_program(text);
     (void)movel_targets(p);
-  } catch (const ScriptError&) {
-  }
+  } catch (const ScriptError&) {}
 }
 }  // namespace
 

@@ -4,9 +4,10 @@
 // mutates) and fuzz_volume_dicom (LAMINA_FUZZ_DICOM: the input split into one to three slice
 // files of one folder, read with GDCM in this process: LoadOptions::dicom_parse_in_child off, so
 // that an abort inside GDCM is a finding and GDCM's coverage guides the fuzzer; in the shipped
-// reader the child process would turn that abort into an error). Documented outcome: VolumeError naming the path, and never
-// more memory than the header's voxels within LoadOptions::max_voxels (lowered here so that
-// libFuzzer's RSS limit catches any allocation the header alone could trigger).
+// reader the child process would turn that abort into an error). Documented outcome: VolumeError
+// naming the path, and never more memory than the header's voxels within LoadOptions::max_voxels
+// (lowered here so that libFuzzer's RSS limit catches any allocation the header alone could
+// trigger).
 #include <fuzzer/FuzzedDataProvider.h>
 
 #include "lamina/volume/volume_io.hpp"
@@ -27,7 +28,8 @@ namespace {
 const fs::path& work_dir() {
   static const fs::path dir = [] {
     const char* shm = "/dev/shm";
-    fs::path d = fs::path(fs::exists(shm) ? shm : "/tmp") / ("lamina-fuzz-volume-" + std::to_string(::getpid()));
+    fs::path d = fs::path(fs::exists(shm) ? shm : "/tmp") /
+                 ("lamina-fuzz-volume-" + std::to_string(::getpid()));
     fs::create_directories(d);
     return d;
   }();
@@ -35,7 +37,8 @@ const fs::path& work_dir() {
 }
 
 void write(const fs::path& p, const std::string& bytes) {
-  std::ofstream(p, std::ios::binary | std::ios::trunc).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  std::ofstream(p, std::ios::binary | std::ios::trunc)
+      .write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
 }
 
 void write_gz(const fs::path& p, const std::string& bytes) {
@@ -62,17 +65,30 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const int selector = data[0] % 4;
 #endif
   switch (selector) {
-    case 0: path = (dir / "v.nrrd").string(); write(path, in.ConsumeRemainingBytesAsString()); break;
-    case 1: path = (dir / "v.nii").string(); write(path, in.ConsumeRemainingBytesAsString()); break;
-    case 2: path = (dir / "v.nii.gz").string(); write_gz(path, in.ConsumeRemainingBytesAsString()); break;
-    case 3: path = (dir / "v.mha").string(); write(path, in.ConsumeRemainingBytesAsString()); break;
+    case 0:
+      path = (dir / "v.nrrd").string();
+      write(path, in.ConsumeRemainingBytesAsString());
+      break;
+    case 1:
+      path = (dir / "v.nii").string();
+      write(path, in.ConsumeRemainingBytesAsString());
+      break;
+    case 2:
+      path = (dir / "v.nii.gz").string();
+      write_gz(path, in.ConsumeRemainingBytesAsString());
+      break;
+    case 3:
+      path = (dir / "v.mha").string();
+      write(path, in.ConsumeRemainingBytesAsString());
+      break;
     default: {
       const fs::path series = dir / "dicom";
       fs::remove_all(series);
       fs::create_directories(series);
       const int files = in.ConsumeIntegralInRange<int>(1, 3);
       for (int i = 0; i < files; ++i) {
-        const std::string bytes = i + 1 < files ? in.ConsumeRandomLengthString(1 << 16) : in.ConsumeRemainingBytesAsString();
+        const std::string bytes = i + 1 < files ? in.ConsumeRandomLengthString(1 << 16)
+                                                : in.ConsumeRemainingBytesAsString();
         write(series / ("slice" + std::to_string(i) + ".dcm"), bytes);
       }
       path = series.string();
@@ -87,7 +103,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     const imaging::Volume v = volume::load_volume(path, options);
     (void)v;
-  } catch (const volume::VolumeError&) {
-  }
+  } catch (const volume::VolumeError&) {}
   return 0;
 }

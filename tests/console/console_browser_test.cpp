@@ -29,7 +29,8 @@ using namespace std::chrono_literals;
 namespace lamina::testing {
 namespace {
 
-std::string wait_for_url(const std::string& url_file, ChildProcess& bench, std::chrono::seconds timeout) {
+std::string wait_for_url(const std::string& url_file, ChildProcess& bench,
+                         std::chrono::seconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (std::chrono::steady_clock::now() < deadline) {
     std::string url;
@@ -61,32 +62,41 @@ TEST(ConsoleBrowser, DragTheBoxSeeTheSurfacePressStop) {
   ho.participant_name = "console_browser_test";
   ho.heartbeats = false;
   core::Host host(ho);
-  auto* boxes = dynamic_cast<Collector<lamina::BoundingBoxPubSubType>*>(
-      &host.add(registry, {"boxes", "box_collector", YAML::Load("{topic: lamina/roi/box, profile: command}")}));
-  auto* meshes = dynamic_cast<Collector<lamina::SurfaceMeshPubSubType>*>(
-      &host.add(registry, {"meshes", "mesh_collector", YAML::Load("{topic: lamina/roi/mesh, profile: latched}")}));
-  auto* stops = dynamic_cast<Collector<lamina::StopCommandPubSubType>*>(
-      &host.add(registry, {"stops", "stop_collector", YAML::Load("{topic: lamina/safety/stop, profile: safety}")}));
+  auto* boxes = dynamic_cast<Collector<lamina::BoundingBoxPubSubType>*>(&host.add(
+      registry,
+      {"boxes", "box_collector", YAML::Load("{topic: lamina/roi/box, profile: command}")}));
+  auto* meshes = dynamic_cast<Collector<lamina::SurfaceMeshPubSubType>*>(&host.add(
+      registry,
+      {"meshes", "mesh_collector", YAML::Load("{topic: lamina/roi/mesh, profile: latched}")}));
+  auto* stops = dynamic_cast<Collector<lamina::StopCommandPubSubType>*>(&host.add(
+      registry,
+      {"stops", "stop_collector", YAML::Load("{topic: lamina/safety/stop, profile: safety}")}));
   host.configure_all();
   host.start_all();
 
   const std::string url_file = dir + "/url";
-  ChildProcess bench({LAMINA_EXE, "run", std::string(LAMINA_SOURCE_DIR) + "/apps/compositions/bench.yaml", "--only", "volume", "roi",
-                      "sampler", "console", "--domain", std::to_string(domain), "--set", "volume.path=" + dir + "/ph/phantom.nrrd",
-                      "--set", "console.box_file=" + dir + "/ph/box.json", "--set", "console.url_file=" + url_file},
-                     dir + "/bench.log");
+  ChildProcess bench(
+      {LAMINA_EXE, "run", std::string(LAMINA_SOURCE_DIR) + "/apps/compositions/bench.yaml",
+       "--only", "volume", "roi", "sampler", "console", "--domain", std::to_string(domain), "--set",
+       "volume.path=" + dir + "/ph/phantom.nrrd", "--set",
+       "console.box_file=" + dir + "/ph/box.json", "--set", "console.url_file=" + url_file},
+      dir + "/bench.log");
   const std::string url = wait_for_url(url_file, bench, 60s);
   ASSERT_FALSE(url.empty()) << bench.log();
-  EXPECT_EQ(url.rfind("http://127.0.0.1:", 0), 0u) << "the console must bind loopback by default: " << url;
-  EXPECT_NE(read_file(bench.log_path()).find("console: " + url), std::string::npos) << "the URL is printed";
+  EXPECT_EQ(url.rfind("http://127.0.0.1:", 0), 0u)
+      << "the console must bind loopback by default: " << url;
+  EXPECT_NE(read_file(bench.log_path()).find("console: " + url), std::string::npos)
+      << "the URL is printed";
   // The console's writers must be matched before the page acts, or the samples could pass us by.
   ASSERT_TRUE(boxes->wait_until([&] { return boxes->matched_writers >= 1; }, 30s)) << bench.log();
   ASSERT_TRUE(stops->wait_until([&] { return stops->matched_writers >= 1; }, 30s)) << bench.log();
 
   const std::string shot = dir + "/console.png";
-  ChildProcess driver({"/usr/bin/node", std::string(LAMINA_SOURCE_DIR) + "/components/console/web/tests/drive_console.mjs", "check",
-                       "--url", url, "--screenshot", shot, "--timeout-s", "120"},
-                      dir + "/driver.log");
+  ChildProcess driver(
+      {"/usr/bin/node",
+       std::string(LAMINA_SOURCE_DIR) + "/components/console/web/tests/drive_console.mjs", "check",
+       "--url", url, "--screenshot", shot, "--timeout-s", "120"},
+      dir + "/driver.log");
   const auto rc = driver.wait(300s);
   std::cout << "page side: " << driver.log() << "\n";
   ASSERT_EQ(rc, 0) << driver.log() << "\n--- bench ---\n" << bench.log();
@@ -113,15 +123,21 @@ TEST(ConsoleBrowser, DragTheBoxSeeTheSurfacePressStop) {
     for (const auto& b : boxes->samples)
       if (b.header().source().to_string() == "console" && b.revision() == revision) edit = &b;
     ASSERT_NE(edit, nullptr);
-    const Eigen::Vector3d centre_file = (file_box.T_image_box * Eigen::Vector4d(
-        (file_box.bounds_mm[0] + file_box.bounds_mm[1]) / 2, (file_box.bounds_mm[2] + file_box.bounds_mm[3]) / 2,
-        (file_box.bounds_mm[4] + file_box.bounds_mm[5]) / 2, 1)).head<3>();
-    const Eigen::Vector3d centre_edit(edit->T_image_box().m()[3], edit->T_image_box().m()[7], edit->T_image_box().m()[11]);
+    const Eigen::Vector3d centre_file =
+        (file_box.T_image_box * Eigen::Vector4d((file_box.bounds_mm[0] + file_box.bounds_mm[1]) / 2,
+                                                (file_box.bounds_mm[2] + file_box.bounds_mm[3]) / 2,
+                                                (file_box.bounds_mm[4] + file_box.bounds_mm[5]) / 2,
+                                                1))
+            .head<3>();
+    const Eigen::Vector3d centre_edit(edit->T_image_box().m()[3], edit->T_image_box().m()[7],
+                                      edit->T_image_box().m()[11]);
     EXPECT_GT((centre_edit - centre_file).norm(), 0.2) << "the dragged box did not move";
     EXPECT_LT((centre_edit - centre_file).norm(), 100.0);
     for (int a = 0; a < 3; ++a) {
-      const double side_file = (file_box.bounds_mm[2 * a + 1] - file_box.bounds_mm[2 * a]) * file_box.T_image_box.block<3, 1>(0, a).norm();
-      EXPECT_NEAR(edit->bounds_mm()[2 * a + 1] - edit->bounds_mm()[2 * a], side_file, 1e-3) << "a move keeps the size, axis " << a;
+      const double side_file = (file_box.bounds_mm[2 * a + 1] - file_box.bounds_mm[2 * a]) *
+                               file_box.T_image_box.block<3, 1>(0, a).norm();
+      EXPECT_NEAR(edit->bounds_mm()[2 * a + 1] - edit->bounds_mm()[2 * a], side_file, 1e-3)
+          << "a move keeps the size, axis " << a;
     }
   }
   // The resize: the console's box at that revision is longer or shorter in x, as the page said.
@@ -140,7 +156,8 @@ TEST(ConsoleBrowser, DragTheBoxSeeTheSurfacePressStop) {
       const double x_side = b.bounds_mm()[1] - b.bounds_mm()[0];
       const double page_x = page["checks"]["resize"]["after"][0].get<double>();
       EXPECT_NEAR(x_side, page_x, 1e-3) << "the published x side is the page's";
-      const double file_x = (file_box.bounds_mm[1] - file_box.bounds_mm[0]) * file_box.T_image_box.block<3, 1>(0, 0).norm();
+      const double file_x = (file_box.bounds_mm[1] - file_box.bounds_mm[0]) *
+                            file_box.T_image_box.block<3, 1>(0, 0).norm();
       EXPECT_GT(std::abs(x_side - file_x), 0.2) << "the resize did not change x";
     }
   }
@@ -159,12 +176,16 @@ TEST(ConsoleBrowser, DragTheBoxSeeTheSurfacePressStop) {
       if (b.header().source().to_string() != "console" || b.revision() != rotated) continue;
       Eigen::Matrix3d R_edit, R_file;
       for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) R_edit(r, c) = b.T_image_box().m()[static_cast<std::size_t>(4 * r + c)];
+        for (int c = 0; c < 3; ++c)
+          R_edit(r, c) = b.T_image_box().m()[static_cast<std::size_t>(4 * r + c)];
       R_file = file_box.T_image_box.topLeftCorner<3, 3>();
       R_file.colwise().normalize();
-      EXPECT_LT((R_edit.transpose() * R_edit - Eigen::Matrix3d::Identity()).norm(), 1e-6) << "the published box is rigid";
-      const double cos_angle = std::clamp(((R_file.transpose() * R_edit).trace() - 1.0) / 2.0, -1.0, 1.0);
-      EXPECT_GT(std::acos(cos_angle) * 180.0 / M_PI, 2.0) << "the rotate drag did not turn the published box";
+      EXPECT_LT((R_edit.transpose() * R_edit - Eigen::Matrix3d::Identity()).norm(), 1e-6)
+          << "the published box is rigid";
+      const double cos_angle =
+          std::clamp(((R_file.transpose() * R_edit).trace() - 1.0) / 2.0, -1.0, 1.0);
+      EXPECT_GT(std::acos(cos_angle) * 180.0 / M_PI, 2.0)
+          << "the rotate drag did not turn the published box";
     }
   }
   // The roi answered that revision (the page drew it; this is the DDS side of the same mesh).
@@ -176,7 +197,8 @@ TEST(ConsoleBrowser, DragTheBoxSeeTheSurfacePressStop) {
       },
       10s));
   // STOP: one StopCommand on the operator channel.
-  ASSERT_TRUE(stops->wait_until([&] { return !stops->samples.empty(); }, 10s)) << "no StopCommand arrived";
+  ASSERT_TRUE(stops->wait_until([&] { return !stops->samples.empty(); }, 10s))
+      << "no StopCommand arrived";
   {
     std::lock_guard<std::mutex> lock(stops->mutex());
     EXPECT_EQ(stops->samples.front().channel().to_string(), "operator");
@@ -226,9 +248,11 @@ TEST(ConsoleBrowser, DuringARunShowsPlanRobotAndMonitorsAndStopStopsTheArm) {
       if (url.empty()) std::this_thread::sleep_for(50ms);
     }
     ASSERT_FALSE(url.empty()) << "the bench did not print the console's URL";
-    ChildProcess driver({"/usr/bin/node", std::string(LAMINA_SOURCE_DIR) + "/components/console/web/tests/drive_console.mjs", "live",
-                         "--url", url, "--screenshot", dir + "/console-live.png", "--timeout-s", "60"},
-                        dir + "/driver.log");
+    ChildProcess driver(
+        {"/usr/bin/node",
+         std::string(LAMINA_SOURCE_DIR) + "/components/console/web/tests/drive_console.mjs", "live",
+         "--url", url, "--screenshot", dir + "/console-live.png", "--timeout-s", "60"},
+        dir + "/driver.log");
     driver_rc = driver.wait(120s);
     driver_log = driver.log();
   };

@@ -15,15 +15,18 @@ using lamina::testing::ChildProcess;
 namespace {
 const std::string kComposition = std::string(LAMINA_SOURCE_DIR) + "/apps/compositions/probe.yaml";
 
-std::vector<std::string> lamina_run(int domain, const std::string& prefix, std::vector<std::string> extra) {
-  std::vector<std::string> args = {LAMINA_EXE, "run", kComposition, "--domain", std::to_string(domain),
-                                   "--log-level", "warn"};
+std::vector<std::string> lamina_run(int domain, const std::string& prefix,
+                                    std::vector<std::string> extra) {
+  std::vector<std::string> args = {
+      LAMINA_EXE, "run", kComposition, "--domain", std::to_string(domain), "--log-level", "warn"};
   for (auto& e : extra) args.push_back(std::move(e));
   (void)prefix;
   return args;
 }
 
-nlohmann::json summary(const std::string& path) { return nlohmann::json::parse(lamina::testing::read_file(path)); }
+nlohmann::json summary(const std::string& path) {
+  return nlohmann::json::parse(lamina::testing::read_file(path));
+}
 }  // namespace
 
 TEST(Deployment, ComposedAndSplitRunsDeliverTheSameValues) {
@@ -43,9 +46,11 @@ TEST(Deployment, ComposedAndSplitRunsDeliverTheSameValues) {
 
   // Split: one process per component, same file.
   auto sink_args = lamina_run(domain, prefix, {"--only", "sink"});
-  sink_args.insert(sink_args.end(), {"--set", "sink.topic_prefix=" + prefix, "--set", "sink.summary=" + dir + "/split.json"});
+  sink_args.insert(sink_args.end(), {"--set", "sink.topic_prefix=" + prefix, "--set",
+                                     "sink.summary=" + dir + "/split.json"});
   auto source_args = lamina_run(domain, prefix, {"--only", "source"});
-  source_args.insert(source_args.end(), {"--set", "source.topic_prefix=" + prefix, "--set", "source.exit_when_done=true"});
+  source_args.insert(source_args.end(), {"--set", "source.topic_prefix=" + prefix, "--set",
+                                         "source.exit_when_done=true"});
   ChildProcess sink(sink_args, dir + "/sink.log");
   ChildProcess source(source_args, dir + "/source.log");
   const auto sink_rc = sink.wait(60s);
@@ -67,29 +72,32 @@ TEST(Deployment, ComposedAndSplitRunsDeliverTheSameValues) {
 
 TEST(Deployment, UnknownParameterIsAClearErrorNamingIt) {
   const auto dir = lamina::testing::temp_dir("badparam");
-  ChildProcess p({LAMINA_EXE, "run", kComposition, "--domain", "3", "--set", "sink.expcet=5"}, dir + "/log");
+  ChildProcess p({LAMINA_EXE, "run", kComposition, "--domain", "3", "--set", "sink.expcet=5"},
+                 dir + "/log");
   const auto rc = p.wait(30s);
   ASSERT_TRUE(rc.has_value());
   EXPECT_EQ(*rc, 2);
   const auto log = p.log();
-  EXPECT_NE(log.find("component 'sink' (probe_sink): unknown parameter 'expcet'"), std::string::npos) << log;
+  EXPECT_NE(log.find("component 'sink' (probe_sink): unknown parameter 'expcet'"),
+            std::string::npos)
+      << log;
 }
 
 TEST(Deployment, OutOfRangeParameterIsAClearErrorNamingIt) {
   const auto dir = lamina::testing::temp_dir("rangeparam");
-  ChildProcess p({LAMINA_EXE, "run", kComposition, "--domain", "3", "--set", "source.rate_hz=-5"}, dir + "/log");
+  ChildProcess p({LAMINA_EXE, "run", kComposition, "--domain", "3", "--set", "source.rate_hz=-5"},
+                 dir + "/log");
   const auto rc = p.wait(30s);
   ASSERT_TRUE(rc.has_value());
   EXPECT_EQ(*rc, 2);
-  EXPECT_NE(p.log().find("parameter 'rate_hz' must be a finite number in [0.1, 10000], got -5"), std::string::npos)
+  EXPECT_NE(p.log().find("parameter 'rate_hz' must be a finite number in [0.1, 10000], got -5"),
+            std::string::npos)
       << p.log();
 }
 
 TEST(Deployment, BrokenCompositionFileIsAClearError) {
   const auto dir = lamina::testing::temp_dir("badfile");
-  {
-    std::ofstream(dir + "/bad.yaml") << "components:\n  - name: a\n    type: no_such_type\n";
-  }
+  { std::ofstream(dir + "/bad.yaml") << "components:\n  - name: a\n    type: no_such_type\n"; }
   ChildProcess p({LAMINA_EXE, "run", dir + "/bad.yaml", "--domain", "3"}, dir + "/log");
   const auto rc = p.wait(30s);
   ASSERT_TRUE(rc.has_value());

@@ -19,10 +19,12 @@ using lamina::testing::ChildProcess;
 namespace {
 
 std::string write_registration(const std::string& dir, double age_s = 0) {
-  const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-  nlohmann::json j = {{"registration_id", "test-reg"},
-                      {"stamp_unix_s", now - age_s},
-                      {"T_robot_image", {{-1, 0, 0, 420}, {0, -1, 0, -30}, {0, 0, 1, 140}, {0, 0, 0, 1}}}};
+  const double now =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  nlohmann::json j = {
+      {"registration_id", "test-reg"},
+      {"stamp_unix_s", now - age_s},
+      {"T_robot_image", {{-1, 0, 0, 420}, {0, -1, 0, -30}, {0, 0, 1, 140}, {0, 0, 0, 1}}}};
   const std::string path = dir + "/reg.json";
   std::ofstream(path) << j.dump();
   return path;
@@ -40,8 +42,9 @@ TEST(PlanCli, PhantomToAVerifiedPlanWithItsProgramAndPictures) {
   const auto dir = lamina::testing::temp_dir("plan-cli");
   const auto ph = phantom(dir);
   std::ofstream(dir + "/cal.json") << R"({"t_tool_tip_mm": [0.5, -0.2, 182.5]})";
-  ChildProcess plan({LAMINA_EXE, "plan", ph + "/phantom.nrrd", "--box", ph + "/box.json", "--registration", write_registration(dir),
-                     "--tool-calibration", dir + "/cal.json", "--out", dir + "/out", "--quiet"},
+  ChildProcess plan({LAMINA_EXE, "plan", ph + "/phantom.nrrd", "--box", ph + "/box.json",
+                     "--registration", write_registration(dir), "--tool-calibration",
+                     dir + "/cal.json", "--out", dir + "/out", "--quiet"},
                     dir + "/plan.log");
   ASSERT_EQ(plan.wait(120s), 0) << plan.log();
   const auto summary = nlohmann::json::parse(plan.log());
@@ -50,9 +53,11 @@ TEST(PlanCli, PhantomToAVerifiedPlanWithItsProgramAndPictures) {
   const auto j = nlohmann::json::parse(lamina::testing::read_file(dir + "/out/plan.json"));
   EXPECT_EQ(j.at("plan_hash").get<std::string>(), hash);
   EXPECT_TRUE(j.at("violations").empty());
-  for (const char* png : {"/out/speed_force.png", "/out/layers.png"}) EXPECT_GT(std::filesystem::file_size(dir + png), 5000u) << png;
+  for (const char* png : {"/out/speed_force.png", "/out/layers.png"})
+    EXPECT_GT(std::filesystem::file_size(dir + png), 5000u) << png;
   // The program: named after the plan, the calibrated TCP, one movel per waypoint.
-  const auto program = lamina::urscript::parse_program(lamina::testing::read_file(dir + "/out/program.script"));
+  const auto program =
+      lamina::urscript::parse_program(lamina::testing::read_file(dir + "/out/program.script"));
   EXPECT_EQ(program.name, "lamina_" + hash.substr(9, 16));
   const auto* tcp = std::get_if<lamina::urscript::SetTcp>(&program.statements.front());
   ASSERT_NE(tcp, nullptr);
@@ -66,8 +71,10 @@ TEST(PlanCli, PhantomToAVerifiedPlanWithItsProgramAndPictures) {
   double lowest = 1e9;
   for (const auto& w : wps) {
     const auto p = w.at("tip_image_mm");
-    const Eigen::Vector3d a = model.image_to_anat({p[0].get<double>(), p[1].get<double>(), p[2].get<double>()});
-    if (model.lamina_exists_at(a.x(), a.y())) lowest = std::min(lowest, a.z() - model.lower_surface_z(a.x(), a.y()) - margin);
+    const Eigen::Vector3d a =
+        model.image_to_anat({p[0].get<double>(), p[1].get<double>(), p[2].get<double>()});
+    if (model.lamina_exists_at(a.x(), a.y()))
+      lowest = std::min(lowest, a.z() - model.lower_surface_z(a.x(), a.y()) - margin);
     EXPECT_GE(w.at("floor_clearance_mm").get<double>(), -1e-6);
   }
   EXPECT_GE(lowest, -0.05) << "a waypoint is " << -lowest << " mm below the analytic LS + M";
@@ -81,7 +88,8 @@ TEST(PlanCli, PhantomToAVerifiedPlanWithItsProgramAndPictures) {
 TEST(PlanCli, WithoutARegistrationThePlanIsRefusedAndNoProgramWritten) {
   const auto dir = lamina::testing::temp_dir("plan-cli-noreg");
   const auto ph = phantom(dir);
-  ChildProcess plan({LAMINA_EXE, "plan", ph + "/phantom.nrrd", "--box", ph + "/box.json", "--out", dir + "/out", "--quiet"},
+  ChildProcess plan({LAMINA_EXE, "plan", ph + "/phantom.nrrd", "--box", ph + "/box.json", "--out",
+                     dir + "/out", "--quiet"},
                     dir + "/plan.log");
   ASSERT_EQ(plan.wait(120s), 3) << plan.log();
   EXPECT_NE(plan.log().find("no registration"), std::string::npos) << plan.log();
@@ -89,9 +97,10 @@ TEST(PlanCli, WithoutARegistrationThePlanIsRefusedAndNoProgramWritten) {
   const auto j = nlohmann::json::parse(lamina::testing::read_file(dir + "/out/plan.json"));
   EXPECT_FALSE(j.at("verified").get<bool>());
   // A stale registration is refused the same way.
-  ChildProcess stale({LAMINA_EXE, "plan", ph + "/phantom.nrrd", "--box", ph + "/box.json", "--registration",
-                      write_registration(dir, 7200), "--out", dir + "/out2", "--quiet"},
-                     dir + "/stale.log");
+  ChildProcess stale(
+      {LAMINA_EXE, "plan", ph + "/phantom.nrrd", "--box", ph + "/box.json", "--registration",
+       write_registration(dir, 7200), "--out", dir + "/out2", "--quiet"},
+      dir + "/stale.log");
   ASSERT_EQ(stale.wait(120s), 3) << stale.log();
   EXPECT_NE(stale.log().find("old"), std::string::npos) << stale.log();
 }
@@ -104,9 +113,11 @@ TEST(PlanCli, BadInputExitsTwoNamingTheProblem) {
     std::vector<std::string> extra;
     std::string expect;
   };
-  std::ofstream(dir + "/bad_reg.json") << R"({"T_robot_image": [[1,0,0,0],[0,1,0,0],[0,0,1,"x"],[0,0,0,1]]})";
+  std::ofstream(dir + "/bad_reg.json")
+      << R"({"T_robot_image": [[1,0,0,0],[0,1,0,0],[0,0,1,"x"],[0,0,0,1]]})";
   const Case cases[] = {
-      {{"--registration", reg, "--layer", "2", "--burr-radius", "1"}, "larger than the burr radius"},
+      {{"--registration", reg, "--layer", "2", "--burr-radius", "1"},
+       "larger than the burr radius"},
       {{"--registration", reg, "--cm", "0"}, "C_m must be > 0"},
       {{"--registration", reg, "--vmin", "30"}, "above v_max"},
       {{"--registration", dir + "/bad_reg.json"}, "T_robot_image[2][3]"},
@@ -114,10 +125,12 @@ TEST(PlanCli, BadInputExitsTwoNamingTheProblem) {
   };
   int n = 0;
   for (const auto& c : cases) {
-    std::vector<std::string> args = {LAMINA_EXE, "plan", ph + "/phantom.nrrd", "--box", ph + "/box.json", "--out", dir + "/o", "--quiet"};
+    std::vector<std::string> args = {LAMINA_EXE,       "plan",  ph + "/phantom.nrrd", "--box",
+                                     ph + "/box.json", "--out", dir + "/o",           "--quiet"};
     args.insert(args.end(), c.extra.begin(), c.extra.end());
     ChildProcess p(args, dir + "/bad" + std::to_string(++n) + ".log");
     EXPECT_EQ(p.wait(60s), 2) << p.log();
-    EXPECT_NE(p.log().find(c.expect), std::string::npos) << "expected '" << c.expect << "' in: " << p.log();
+    EXPECT_NE(p.log().find(c.expect), std::string::npos)
+        << "expected '" << c.expect << "' in: " << p.log();
   }
 }

@@ -30,12 +30,12 @@ namespace {
 ComponentRegistry make_registry() {
   ComponentRegistry r;
   r.add("latched_source", "", [](lamina::core::ComponentContext ctx) {
-    return std::make_unique<Source<lamina::RegistrationPubSubType>>(std::move(ctx), [](uint64_t) {
-      return lamina::probe::expected_latched();
-    });
+    return std::make_unique<Source<lamina::RegistrationPubSubType>>(
+        std::move(ctx), [](uint64_t) { return lamina::probe::expected_latched(); });
   });
   r.add("telemetry_source", "", [](lamina::core::ComponentContext ctx) {
-    return std::make_unique<Source<lamina::RobotStatePubSubType>>(std::move(ctx), lamina::probe::expected_state);
+    return std::make_unique<Source<lamina::RobotStatePubSubType>>(std::move(ctx),
+                                                                  lamina::probe::expected_state);
   });
   r.add<Collector<lamina::RegistrationPubSubType>>("registration_collector", "");
   r.add<Collector<lamina::RobotStatePubSubType>>("state_collector", "");
@@ -71,27 +71,33 @@ TEST(QosProfiles, LatchedSampleReachesAReaderThatJoinsLate) {
 
   Host writer_host(options(domain, "writer"));
   auto& source = add<Source<lamina::RegistrationPubSubType>>(
-      writer_host, registry, spec("src", "latched_source", "{topic: " + topic + ", profile: latched, count: 1}"));
+      writer_host, registry,
+      spec("src", "latched_source", "{topic: " + topic + ", profile: latched, count: 1}"));
   writer_host.configure_all();
   writer_host.start_all();
   const auto until = std::chrono::steady_clock::now() + 5s;
-  while (source.sent == 0 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(1ms);
+  while (source.sent == 0 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(1ms);
   ASSERT_EQ(source.sent, 1u);
 
   // The readers' process starts only after the sample was written.
   Host reader_host(options(domain, "reader"));
   auto& late = add<Collector<lamina::RegistrationPubSubType>>(
-      reader_host, registry, spec("late", "registration_collector", "{topic: " + topic + ", profile: latched}"));
+      reader_host, registry,
+      spec("late", "registration_collector", "{topic: " + topic + ", profile: latched}"));
   auto& volatile_reader = add<Collector<lamina::RegistrationPubSubType>>(
-      reader_host, registry, spec("volatile", "registration_collector", "{topic: " + topic + ", profile: command}"));
+      reader_host, registry,
+      spec("volatile", "registration_collector", "{topic: " + topic + ", profile: command}"));
   reader_host.configure_all();
   reader_host.start_all();
 
-  ASSERT_TRUE(late.wait_until([&] { return !late.samples.empty(); }, 10s)) << "late joiner got no latched sample";
+  ASSERT_TRUE(late.wait_until([&] { return !late.samples.empty(); }, 10s))
+      << "late joiner got no latched sample";
   {
     std::lock_guard<std::mutex> lock(late.mutex());
     EXPECT_EQ(late.samples.front().registration_id().to_string(), "probe-latched");
-    EXPECT_EQ(late.samples.front().T_robot_image().m(), lamina::probe::expected_latched().T_robot_image().m());
+    EXPECT_EQ(late.samples.front().T_robot_image().m(),
+              lamina::probe::expected_latched().T_robot_image().m());
   }
   // Control: a volatile reader created at the same moment must not get the old sample.
   std::this_thread::sleep_for(300ms);  // proving absence needs a bounded wait
@@ -106,20 +112,24 @@ TEST(QosProfiles, TelemetryReaderReportsAMissedDeadlineWhenTheStreamStops) {
 
   Host reader_host(options(domain, "reader"));
   auto& reader = add<Collector<lamina::RobotStatePubSubType>>(
-      reader_host, registry, spec("reader", "state_collector", "{topic: " + topic + ", profile: telemetry}"));
+      reader_host, registry,
+      spec("reader", "state_collector", "{topic: " + topic + ", profile: telemetry}"));
   reader_host.configure_all();
   reader_host.start_all();
 
   Host writer_host(options(domain, "writer"));
   auto& source = add<Source<lamina::RobotStatePubSubType>>(
       writer_host, registry,
-      spec("src", "telemetry_source", "{topic: " + topic + ", profile: telemetry, count: 100, rate_hz: 200}"));
+      spec("src", "telemetry_source",
+           "{topic: " + topic + ", profile: telemetry, count: 100, rate_hz: 200}"));
   writer_host.configure_all();
   writer_host.start_all();
 
-  ASSERT_TRUE(reader.wait_until([&] { return !reader.samples.empty(); }, 10s)) << "no telemetry arrived";
+  ASSERT_TRUE(reader.wait_until([&] { return !reader.samples.empty(); }, 10s))
+      << "no telemetry arrived";
   const auto until = std::chrono::steady_clock::now() + 10s;
-  while (source.sent < 100 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(1ms);
+  while (source.sent < 100 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(1ms);
   ASSERT_EQ(source.sent, 100u);
   const auto stopped = std::chrono::steady_clock::now();
   uint32_t misses_at_stop = 0;
@@ -130,7 +140,8 @@ TEST(QosProfiles, TelemetryReaderReportsAMissedDeadlineWhenTheStreamStops) {
   // The deadline is 24 ms: within a second of the last sample the reader must have said so.
   ASSERT_TRUE(reader.wait_until([&] { return reader.deadline_missed_total > misses_at_stop; }, 2s));
   const auto seen = std::chrono::steady_clock::now();
-  std::cout << "deadline miss reported " << std::chrono::duration<double, std::milli>(seen - stopped).count()
+  std::cout << "deadline miss reported "
+            << std::chrono::duration<double, std::milli>(seen - stopped).count()
             << " ms after the last sample\n";
   std::lock_guard<std::mutex> lock(reader.mutex());
   EXPECT_GT(reader.samples.size(), 1u);
@@ -167,13 +178,15 @@ TEST(QosProfiles, SafetyWriterThatDiesIsSeenNotAliveWithinItsLease) {
 
   Host reader_host(options(domain, "reader"));
   auto& reader = add<Collector<lamina::StopCommandPubSubType>>(
-      reader_host, registry, spec("reader", "stop_collector", "{topic: " + topic + ", profile: safety}"));
+      reader_host, registry,
+      spec("reader", "stop_collector", "{topic: " + topic + ", profile: safety}"));
   reader_host.configure_all();
   reader_host.start_all();
 
   lamina::testing::ChildProcess child({"/proc/self/exe", "--child", std::to_string(domain), topic},
                                       lamina::testing::temp_dir("safety") + "/child.log");
-  ASSERT_TRUE(reader.wait_until([&] { return reader.alive_writers == 1 && !reader.samples.empty(); }, 15s))
+  ASSERT_TRUE(
+      reader.wait_until([&] { return reader.alive_writers == 1 && !reader.samples.empty(); }, 15s))
       << "safety writer never seen alive: " << child.log();
   std::this_thread::sleep_for(300ms);  // let liveliness run in steady state for a while
   {
@@ -182,7 +195,8 @@ TEST(QosProfiles, SafetyWriterThatDiesIsSeenNotAliveWithinItsLease) {
   }
   const auto killed = std::chrono::steady_clock::now();
   child.kill_hard();
-  ASSERT_TRUE(reader.wait_until([&] { return reader.alive_writers == 0 && reader.not_alive_writers == 1; }, 5s))
+  ASSERT_TRUE(reader.wait_until(
+      [&] { return reader.alive_writers == 0 && reader.not_alive_writers == 1; }, 5s))
       << "a killed safety writer was never reported not alive";
   std::lock_guard<std::mutex> lock(reader.mutex());
   const double ms = std::chrono::duration<double, std::milli>(reader.lost_at - killed).count();
@@ -195,7 +209,8 @@ namespace {
 ComponentRegistry make_more() {
   ComponentRegistry r = make_registry();
   r.add("command_burst", "", [](lamina::core::ComponentContext ctx) {
-    return std::make_unique<Source<lamina::RobotStatePubSubType>>(std::move(ctx), lamina::probe::expected_state);
+    return std::make_unique<Source<lamina::RobotStatePubSubType>>(std::move(ctx),
+                                                                  lamina::probe::expected_state);
   });
   r.add("chunk_source", "", [](lamina::core::ComponentContext ctx) {
     return std::make_unique<Source<lamina::VolumeChunkPubSubType>>(std::move(ctx), [](uint64_t i) {
@@ -205,7 +220,8 @@ ComponentRegistry make_more() {
       c.count(16);
       c.offset_bytes((i - 1) * (1u << 20));
       c.data().resize(1u << 20);
-      for (size_t k = 0; k < c.data().size(); ++k) c.data()[k] = static_cast<uint8_t>((k * 31 + i) & 0xff);
+      for (size_t k = 0; k < c.data().size(); ++k)
+        c.data()[k] = static_cast<uint8_t>((k * 31 + i) & 0xff);
       return c;
     });
   });
@@ -236,7 +252,8 @@ TEST(QosProfiles, CommandBurstArrivesCompleteAndInOrder) {
   const std::string topic = "lamina/test/command_" + std::to_string(domain);
   Host reader_host(options(domain, "reader"));
   auto& reader = add<Collector<lamina::RobotStatePubSubType>>(
-      reader_host, registry, spec("reader", "state_collector", "{topic: " + topic + ", profile: command}"));
+      reader_host, registry,
+      spec("reader", "state_collector", "{topic: " + topic + ", profile: command}"));
   reader_host.configure_all();
   reader_host.start_all();
   Host writer_host(options(domain, "writer"));
@@ -244,22 +261,26 @@ TEST(QosProfiles, CommandBurstArrivesCompleteAndInOrder) {
   auto& source = add<Source<lamina::RobotStatePubSubType>>(
       writer_host, registry,
       spec("src", "command_burst",
-           "{topic: " + topic + ", profile: command, count: 60, rate_hz: 5000, wait_for_readers: 1}"));
+           "{topic: " + topic +
+               ", profile: command, count: 60, rate_hz: 5000, wait_for_readers: 1}"));
   writer_host.configure_all();
   // Discovery is one-sided for a moment: the writer may know the reader before the reader knows
   // the writer, and a volatile reader drops what arrives in that gap. Start the burst only when
   // both sides have matched; what is tested is that nothing is lost after that.
-  ASSERT_TRUE(reader.wait_until([&] { return reader.matched_writers >= 1; }, 15s)) << "reader never matched";
+  ASSERT_TRUE(reader.wait_until([&] { return reader.matched_writers >= 1; }, 15s))
+      << "reader never matched";
   writer_host.start_all();
   ASSERT_TRUE(reader.wait_until([&] { return reader.samples.size() >= 60; }, 15s))
       << "only " << reader.samples.size() << " of 60 commands arrived";
   // The writer counts a command after its write returns, which can be after the reader has it.
   const auto until = std::chrono::steady_clock::now() + 5s;
-  while (source.sent < 60u && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(1ms);
+  while (source.sent < 60u && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(1ms);
   EXPECT_EQ(source.sent, 60u);
   std::lock_guard<std::mutex> lock(reader.mutex());
   ASSERT_EQ(reader.samples.size(), 60u);
-  for (size_t i = 0; i < reader.samples.size(); ++i) EXPECT_EQ(reader.samples[i].header().seq(), i + 1);
+  for (size_t i = 0; i < reader.samples.size(); ++i)
+    EXPECT_EQ(reader.samples[i].header().seq(), i + 1);
 }
 
 TEST(QosProfiles, BulkChunksAllReachAReaderThatJoinsLate) {
@@ -268,16 +289,20 @@ TEST(QosProfiles, BulkChunksAllReachAReaderThatJoinsLate) {
   const std::string topic = "lamina/test/chunks_" + std::to_string(domain);
   Host writer_host(options(domain, "writer"));
   auto& source = add<Source<lamina::VolumeChunkPubSubType>>(
-      writer_host, registry, spec("src", "chunk_source", "{topic: " + topic + ", profile: bulk, count: 16, rate_hz: 1000}"));
+      writer_host, registry,
+      spec("src", "chunk_source",
+           "{topic: " + topic + ", profile: bulk, count: 16, rate_hz: 1000}"));
   writer_host.configure_all();
   writer_host.start_all();
   const auto until = std::chrono::steady_clock::now() + 10s;
-  while (source.sent < 16 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(1ms);
+  while (source.sent < 16 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(1ms);
   ASSERT_EQ(source.sent, 16u);
 
   Host reader_host(options(domain, "reader"));
   auto& reader = add<Collector<lamina::VolumeChunkPubSubType>>(
-      reader_host, registry, spec("late", "chunk_collector", "{topic: " + topic + ", profile: bulk}"));
+      reader_host, registry,
+      spec("late", "chunk_collector", "{topic: " + topic + ", profile: bulk}"));
   reader_host.configure_all();
   reader_host.start_all();
   ASSERT_TRUE(reader.wait_until([&] { return reader.samples.size() >= 16; }, 20s))
@@ -288,7 +313,8 @@ TEST(QosProfiles, BulkChunksAllReachAReaderThatJoinsLate) {
     ASSERT_EQ(c.index(), i);
     ASSERT_EQ(c.data().size(), 1u << 20);
     bool intact = true;
-    for (size_t k = 0; k < c.data().size(); k += 4093) intact &= c.data()[k] == static_cast<uint8_t>((k * 31 + i + 1) & 0xff);
+    for (size_t k = 0; k < c.data().size(); k += 4093)
+      intact &= c.data()[k] == static_cast<uint8_t>((k * 31 + i + 1) & 0xff);
     EXPECT_TRUE(intact) << "chunk " << i << " corrupted";
   }
 }
@@ -299,7 +325,8 @@ TEST(QosProfiles, SafetyOwnershipHearsOnlyTheStrongestLiveWriter) {
   const std::string topic = "lamina/test/owned_" + std::to_string(domain);
   Host reader_host(options(domain, "reader"));
   auto& reader = add<Collector<lamina::StopCommandPubSubType>>(
-      reader_host, registry, spec("reader", "stop_collector", "{topic: " + topic + ", profile: safety}"));
+      reader_host, registry,
+      spec("reader", "stop_collector", "{topic: " + topic + ", profile: safety}"));
   reader_host.configure_all();
   reader_host.start_all();
 
@@ -311,7 +338,8 @@ TEST(QosProfiles, SafetyOwnershipHearsOnlyTheStrongestLiveWriter) {
       explicit Primary(lamina::core::ComponentContext c) : Component(std::move(c)) {
         lamina::core::QosOverrides o;
         o.ownership_strength = 100;
-        out = &declare_output<lamina::StopCommandPubSubType>(params().require<std::string>("topic"), "safety", o);
+        out = &declare_output<lamina::StopCommandPubSubType>(params().require<std::string>("topic"),
+                                                             "safety", o);
       }
       void on_start() override {
         add_timer(20ms, [this] {
@@ -330,7 +358,8 @@ TEST(QosProfiles, SafetyOwnershipHearsOnlyTheStrongestLiveWriter) {
       explicit Standby(lamina::core::ComponentContext c) : Component(std::move(c)) {
         lamina::core::QosOverrides o;
         o.ownership_strength = 50;
-        out = &declare_output<lamina::StopCommandPubSubType>(params().require<std::string>("topic"), "safety", o);
+        out = &declare_output<lamina::StopCommandPubSubType>(params().require<std::string>("topic"),
+                                                             "safety", o);
       }
       void on_start() override {
         add_timer(20ms, [this] {
@@ -364,7 +393,8 @@ TEST(QosProfiles, SafetyOwnershipHearsOnlyTheStrongestLiveWriter) {
   EXPECT_GT(heard_before_failover, 10u);
   // The primary goes away: the standby takes over.
   primary_host.reset();
-  ASSERT_TRUE(reader.wait_until([&] { return reader.samples.back().rule().to_string() == "standby"; }, 5s))
+  ASSERT_TRUE(
+      reader.wait_until([&] { return reader.samples.back().rule().to_string() == "standby"; }, 5s))
       << "standby never took over";
 }
 
@@ -379,16 +409,19 @@ TEST(QosProfiles, SixParticipantsOnOneDomainAllDiscoverEachOther) {
   for (int i = 0; i < 5; ++i) {
     hosts.push_back(std::make_unique<Host>(options(domain, "reader" + std::to_string(i))));
     readers.push_back(&add<Collector<lamina::RegistrationPubSubType>>(
-        *hosts.back(), registry, spec("r", "registration_collector", "{topic: " + topic + ", profile: latched}")));
+        *hosts.back(), registry,
+        spec("r", "registration_collector", "{topic: " + topic + ", profile: latched}")));
     hosts.back()->configure_all();
     hosts.back()->start_all();
   }
   Host writer(options(domain, "writer"));
-  writer.add(registry, spec("src", "latched_source", "{topic: " + topic + ", profile: latched, count: 1}"));
+  writer.add(registry,
+             spec("src", "latched_source", "{topic: " + topic + ", profile: latched, count: 1}"));
   writer.configure_all();
   writer.start_all();
   for (size_t i = 0; i < readers.size(); ++i) {
-    EXPECT_TRUE(readers[i]->wait_until([&] { return !readers[i]->samples.empty(); }, 15s)) << "reader " << i;
+    EXPECT_TRUE(readers[i]->wait_until([&] { return !readers[i]->samples.empty(); }, 15s))
+        << "reader " << i;
   }
 }
 
@@ -409,7 +442,8 @@ TEST(QosProfiles, LoopbackProfileBindsOnlyToLoopback) {
   const auto registry = make_registry();
   const int domain = lamina::testing::test_domain("lo-only");
   Host host(options(domain, "lo-only"));
-  host.add(registry, spec("r", "registration_collector", "{topic: lamina/test/lo_only, profile: latched}"));
+  host.add(registry,
+           spec("r", "registration_collector", "{topic: lamina/test/lo_only, profile: latched}"));
   host.configure_all();
   host.start_all();
   const auto inodes = own_socket_inodes();

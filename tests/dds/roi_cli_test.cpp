@@ -13,12 +13,14 @@ using lamina::testing::ChildProcess;
 
 TEST(RoiCli, PhantomToMeshWithEveryOption) {
   const auto dir = lamina::testing::temp_dir("roi-cli");
-  ChildProcess phantom({LAMINA_EXE, "phantom", "--out", dir + "/ph", "--spacing", "0.5", "--noise", "0"},
-                       dir + "/phantom.log");
+  ChildProcess phantom(
+      {LAMINA_EXE, "phantom", "--out", dir + "/ph", "--spacing", "0.5", "--noise", "0"},
+      dir + "/phantom.log");
   ASSERT_EQ(phantom.wait(120s), 0) << phantom.log();
-  ChildProcess roi({LAMINA_EXE, "roi", dir + "/ph/phantom.nrrd", "--box", dir + "/ph/box.json", "--out",
-                    dir + "/lamina.vtp", "--window", "690", "900", "--isoline", "170", "--fill", "-1000"},
-                   dir + "/roi.log");
+  ChildProcess roi(
+      {LAMINA_EXE, "roi", dir + "/ph/phantom.nrrd", "--box", dir + "/ph/box.json", "--out",
+       dir + "/lamina.vtp", "--window", "690", "900", "--isoline", "170", "--fill", "-1000"},
+      dir + "/roi.log");
   ASSERT_EQ(roi.wait(120s), 0) << roi.log();
   const auto j = nlohmann::json::parse(roi.log());
   EXPECT_EQ(j.at("fill_value").get<int>(), -1000);
@@ -34,14 +36,17 @@ TEST(RoiCli, PhantomToMeshWithEveryOption) {
   }
   const lamina::imaging::BoxMembership inside(grown);
   for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
-    const Eigen::Vector3d p(mesh.vertices_mm[3 * v], mesh.vertices_mm[3 * v + 1], mesh.vertices_mm[3 * v + 2]);
-    ASSERT_TRUE(inside.contains(p)) << "vertex " << v << " at " << p.transpose() << " is outside the box";
+    const Eigen::Vector3d p(mesh.vertices_mm[3 * v], mesh.vertices_mm[3 * v + 1],
+                            mesh.vertices_mm[3 * v + 2]);
+    ASSERT_TRUE(inside.contains(p))
+        << "vertex " << v << " at " << p.transpose() << " is outside the box";
   }
 }
 
 TEST(RoiCli, BadInputExitsTwoWithOneErrorLine) {
   const auto dir = lamina::testing::temp_dir("roi-cli-bad");
-  ChildProcess roi({LAMINA_EXE, "roi", dir + "/missing.nrrd", "--box", dir + "/box.json", "--out", dir + "/m.obj"},
+  ChildProcess roi({LAMINA_EXE, "roi", dir + "/missing.nrrd", "--box", dir + "/box.json", "--out",
+                    dir + "/m.obj"},
                    dir + "/roi.log");
   ASSERT_EQ(roi.wait(30s), 2) << roi.log();
   const auto log = roi.log();

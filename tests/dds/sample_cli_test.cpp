@@ -16,8 +16,8 @@ TEST(SampleCli, FilteredPhantomEveryLightHitsBothSurfaces) {
   const auto dir = lamina::testing::temp_dir("sample-cli");
   ChildProcess phantom({LAMINA_EXE, "phantom", "--out", dir + "/ph"}, dir + "/phantom.log");
   ASSERT_EQ(phantom.wait(120s), 0) << phantom.log();
-  ChildProcess sample({LAMINA_EXE, "sample", dir + "/ph/phantom.nrrd", "--box", dir + "/ph/box.json", "--out",
-                       dir + "/pairs.json"},
+  ChildProcess sample({LAMINA_EXE, "sample", dir + "/ph/phantom.nrrd", "--box",
+                       dir + "/ph/box.json", "--out", dir + "/pairs.json"},
                       dir + "/sample.log");
   ASSERT_EQ(sample.wait(120s), 0) << sample.log();
   const auto summary = nlohmann::json::parse(sample.log());
@@ -33,10 +33,11 @@ TEST(SampleCli, FilteredPhantomEveryLightHitsBothSurfaces) {
 
 TEST(SampleCli, TooFewPointsIsAClearError) {
   const auto dir = lamina::testing::temp_dir("sample-cli-bad");
-  ChildProcess phantom({LAMINA_EXE, "phantom", "--out", dir + "/ph", "--spacing", "0.6"}, dir + "/phantom.log");
+  ChildProcess phantom({LAMINA_EXE, "phantom", "--out", dir + "/ph", "--spacing", "0.6"},
+                       dir + "/phantom.log");
   ASSERT_EQ(phantom.wait(120s), 0) << phantom.log();
-  ChildProcess sample({LAMINA_EXE, "sample", dir + "/ph/phantom.nrrd", "--box", dir + "/ph/box.json", "--out",
-                       dir + "/pairs.json", "--max-points", "3"},
+  ChildProcess sample({LAMINA_EXE, "sample", dir + "/ph/phantom.nrrd", "--box",
+                       dir + "/ph/box.json", "--out", dir + "/pairs.json", "--max-points", "3"},
                       dir + "/sample.log");
   ASSERT_EQ(sample.wait(60s), 2) << sample.log();
   EXPECT_NE(sample.log().find("at least 4"), std::string::npos) << sample.log();

@@ -37,7 +37,8 @@ class Collector : public core::Component {
       cv_.notify_all();
     };
     declare_input<Support>(
-        params().template require<std::string>("topic"), params().template require<std::string>("profile"),
+        params().template require<std::string>("topic"),
+        params().template require<std::string>("profile"),
         [this](const T& s, const core::SampleMeta&) {
           std::lock_guard<std::mutex> lock(m_);
           samples.push_back(s);

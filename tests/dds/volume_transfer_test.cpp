@@ -32,16 +32,18 @@ TEST(VolumeTransfer, LateJoinerInAnotherProcessRebuildsTheIdenticalVolume) {
   const auto dir = lamina::testing::temp_dir("volume-late");
   const int domain = lamina::testing::test_domain("volume-late");
   const std::string prefix = "lamina/test/volume_" + std::to_string(domain);
-  ChildProcess server({LAMINA_EXE, "run", kComposition, "--only", "volume", "--domain", std::to_string(domain),
-                       "--set", "volume.topic_prefix=" + prefix, "--set", "volume.timing_out=" + dir + "/published.json",
-                       "--duration", "120", "--log-level", "warn"},
-                      dir + "/server.log");
+  ChildProcess server(
+      {LAMINA_EXE, "run", kComposition, "--only", "volume", "--domain", std::to_string(domain),
+       "--set", "volume.topic_prefix=" + prefix, "--set",
+       "volume.timing_out=" + dir + "/published.json", "--duration", "120", "--log-level", "warn"},
+      dir + "/server.log");
   // The receiver starts only once every chunk has been written: it must be served from history.
   ASSERT_TRUE(wait_for_file(dir + "/published.json", 60s)) << server.log();
-  ChildProcess sink({LAMINA_EXE, "run", kComposition, "--only", "sink", "--domain", std::to_string(domain), "--set",
-                     "sink.topic_prefix=" + prefix, "--set", "sink.summary=" + dir + "/summary.json", "--set",
-                     "sink.save=" + dir + "/received.nrrd", "--log-level", "warn"},
-                    dir + "/sink.log");
+  ChildProcess sink(
+      {LAMINA_EXE, "run", kComposition, "--only", "sink", "--domain", std::to_string(domain),
+       "--set", "sink.topic_prefix=" + prefix, "--set", "sink.summary=" + dir + "/summary.json",
+       "--set", "sink.save=" + dir + "/received.nrrd", "--log-level", "warn"},
+      dir + "/sink.log");
   const auto rc = sink.wait(90s);
   ASSERT_TRUE(rc.has_value()) << "sink hung: " << sink.log();
   ASSERT_EQ(*rc, 0) << sink.log() << server.log();
@@ -80,8 +82,8 @@ TEST(VolumeTransfer, ComposedRunDeliversAndVerifiesTheVolume) {
 TEST(VolumeTransfer, UnreadableVolumeIsAParameterErrorNamingTheFile) {
   const auto dir = lamina::testing::temp_dir("volume-bad");
   std::ofstream(dir + "/broken.nii.gz") << "not a nifti file";
-  ChildProcess p({LAMINA_EXE, "run", kComposition, "--only", "volume", "--domain", "3", "--set", "volume.source=file",
-                  "--set", "volume.path=" + dir + "/broken.nii.gz"},
+  ChildProcess p({LAMINA_EXE, "run", kComposition, "--only", "volume", "--domain", "3", "--set",
+                  "volume.source=file", "--set", "volume.path=" + dir + "/broken.nii.gz"},
                  dir + "/log");
   const auto rc = p.wait(30s);
   ASSERT_TRUE(rc.has_value());

@@ -18,16 +18,19 @@ TEST(BenchEndToEnd, ComposedAndOneProcessPerComponentGiveTheSamePlanAndTheSameAr
   BenchDeployment composed_dep;
   composed_dep.tag = "composed";
   const BenchOutcome composed = run_bench(sc, composed_dep);
-  ASSERT_EQ(composed.execute_rc, 0) << "composed run: " << composed.state << "\n" << read_file(composed.dir + "/execute.log");
+  ASSERT_EQ(composed.execute_rc, 0) << "composed run: " << composed.state << "\n"
+                                    << read_file(composed.dir + "/execute.log");
   BenchDeployment split_dep;
   split_dep.tag = "split";
   split_dep.split = true;
   const BenchOutcome split = run_bench(sc, split_dep);
-  ASSERT_EQ(split.execute_rc, 0) << "split run: " << split.state << "\n" << read_file(split.dir + "/execute.log");
+  ASSERT_EQ(split.execute_rc, 0) << "split run: " << split.state << "\n"
+                                 << read_file(split.dir + "/execute.log");
   EXPECT_EQ(composed.state, "completed");
   EXPECT_EQ(split.state, "completed");
   ASSERT_FALSE(composed.plan_hash.empty());
   EXPECT_EQ(composed.plan_hash, split.plan_hash) << "the same inputs planned differently";
-  EXPECT_LT((composed.final_tcp_m - split.final_tcp_m).norm(), 1e-6) << "final TCP " << composed.final_tcp_m.transpose() << " vs "
-                                                                       << split.final_tcp_m.transpose();
+  EXPECT_LT((composed.final_tcp_m - split.final_tcp_m).norm(), 1e-6)
+      << "final TCP " << composed.final_tcp_m.transpose() << " vs "
+      << split.final_tcp_m.transpose();
 }

@@ -19,11 +19,14 @@ using lamina::testing::ChildProcess;
 
 TEST(Demo, ExecutesThePlanAndTheReportIsWithinBounds) {
   const auto dir = lamina::testing::temp_dir("demo");
-  ChildProcess demo({"/bin/bash", std::string(LAMINA_SOURCE_DIR) + "/scripts/demo", "--out", dir + "/demo"}, dir + "/demo.log");
+  ChildProcess demo(
+      {"/bin/bash", std::string(LAMINA_SOURCE_DIR) + "/scripts/demo", "--out", dir + "/demo"},
+      dir + "/demo.log");
   const auto rc = demo.wait(300s);
   ASSERT_TRUE(rc.has_value()) << "the demo did not finish in 5 minutes";
   ASSERT_EQ(*rc, 0) << demo.log();
-  const auto r = nlohmann::json::parse(lamina::testing::read_file(dir + "/demo/report/report.json"));
+  const auto r =
+      nlohmann::json::parse(lamina::testing::read_file(dir + "/demo/report/report.json"));
   EXPECT_EQ(r.at("execution").at("state").get<std::string>(), "completed");
   const auto& m = r.at("margin_mm");
   const double target = m.at("target").get<double>();
@@ -31,12 +34,15 @@ TEST(Demo, ExecutesThePlanAndTheReportIsWithinBounds) {
   EXPECT_GE(m.at("mean").get<double>(), target - 0.1);
   EXPECT_LE(m.at("mean").get<double>(), target + 0.3);
   EXPECT_GE(m.at("p05").get<double>(), target - 0.2);
-  EXPECT_GE(m.at("min").get<double>(), target - 0.35) << "bone much thinner than the margin somewhere";
+  EXPECT_GE(m.at("min").get<double>(), target - 0.35)
+      << "bone much thinner than the margin somewhere";
   EXPECT_LT(m.at("sd").get<double>(), 0.2);
   EXPECT_LT(r.at("registration").at("fre_image_tracker_mm").get<double>(), 0.1);
   EXPECT_GT(r.at("force_n").at("samples").get<int>(), 1000);
-  for (const auto& run : r.at("sweep").at("runs")) EXPECT_TRUE(run.at("completed").get<bool>()) << run.dump();
-  for (const char* png : {"margin_map.png", "force.png", "force_sweep.png", "speed_force.png", "layers.png"}) {
+  for (const auto& run : r.at("sweep").at("runs"))
+    EXPECT_TRUE(run.at("completed").get<bool>()) << run.dump();
+  for (const char* png :
+       {"margin_map.png", "force.png", "force_sweep.png", "speed_force.png", "layers.png"}) {
     EXPECT_GT(std::filesystem::file_size(dir + "/demo/report/" + png), 5000u) << png;
   }
 }

@@ -42,7 +42,8 @@ std::string first_line(const std::string& path) {
   return line;
 }
 
-int run_to_end(const std::vector<std::string>& argv, const std::string& log, std::chrono::milliseconds timeout) {
+int run_to_end(const std::vector<std::string>& argv, const std::string& log,
+               std::chrono::milliseconds timeout) {
   core::ChildProcess p(argv, log);
   const auto rc = p.wait(timeout);
   return rc ? *rc : -1;
@@ -95,7 +96,9 @@ void ArmWatcher::run(std::uint16_t port) {
         a.received_ns = now;
         a.controller_time_s = s.time_s;
         a.tcp_m = Eigen::Vector3d(s.tcp_pose_actual[0], s.tcp_pose_actual[1], s.tcp_pose_actual[2]);
-        a.speed_m_s = Eigen::Vector3d(s.tcp_speed_actual[0], s.tcp_speed_actual[1], s.tcp_speed_actual[2]).norm();
+        a.speed_m_s =
+            Eigen::Vector3d(s.tcp_speed_actual[0], s.tcp_speed_actual[1], s.tcp_speed_actual[2])
+                .norm();
         a.playing = s.has_program_state && s.program_state == rt::program_state::kPlaying;
         a.robot_mode = s.robot_mode;
         a.safety_mode = s.safety_mode;
@@ -116,12 +119,14 @@ std::vector<ArmSample> ArmWatcher::samples_since(std::int64_t since_ns) const {
   return out;
 }
 
-std::optional<std::int64_t> ArmWatcher::clock_offset_ns(std::int64_t since_ns, std::int64_t until_ns) const {
+std::optional<std::int64_t> ArmWatcher::clock_offset_ns(std::int64_t since_ns,
+                                                        std::int64_t until_ns) const {
   std::lock_guard<std::mutex> lock(m_);
   std::optional<std::int64_t> best;
   for (const auto& s : samples_) {
     if (s.received_ns < since_ns || s.received_ns > until_ns) continue;
-    const auto off = s.received_ns - static_cast<std::int64_t>(std::llround(s.controller_time_s * 1e9));
+    const auto off =
+        s.received_ns - static_cast<std::int64_t>(std::llround(s.controller_time_s * 1e9));
     if (!best || off < *best) best = off;
   }
   return best;
@@ -145,22 +150,27 @@ std::optional<ArmSample> ArmWatcher::standstill_after(std::int64_t since_ns, dou
       continue;
     }
     if (!run_start) run_start = s;
-    if (s.controller_time_s - run_start->controller_time_s >= std::chrono::duration<double>(hold).count()) return run_start;
+    if (s.controller_time_s - run_start->controller_time_s >=
+        std::chrono::duration<double>(hold).count())
+      return run_start;
   }
   return std::nullopt;
 }
 
-std::optional<ArmSample> ArmWatcher::wait_standstill(std::int64_t since_ns, std::chrono::milliseconds timeout) const {
+std::optional<ArmSample> ArmWatcher::wait_standstill(std::int64_t since_ns,
+                                                     std::chrono::milliseconds timeout) const {
   std::optional<ArmSample> r;
   wait_for([&] { return (r = standstill_after(since_ns)).has_value(); }, timeout);
   return r;
 }
 
 bool ArmWatcher::wait_moving(double speed_m_s, std::chrono::milliseconds timeout) const {
-  return wait_for([&] {
-    const auto s = latest();
-    return s && s->playing && s->speed_m_s > speed_m_s;
-  }, timeout);
+  return wait_for(
+      [&] {
+        const auto s = latest();
+        return s && s->playing && s->speed_m_s > speed_m_s;
+      },
+      timeout);
 }
 
 // ------------------------------------------------------------------------------------ harness
@@ -168,7 +178,8 @@ class Console : public core::Component {
  public:
   explicit Console(core::ComponentContext ctx) : Component(std::move(ctx)) {
     program = &declare_output<lamina::MotionProgramPubSubType>("lamina/robot/program", "command");
-    command = &declare_output<lamina::OperatorCommandPubSubType>("lamina/operator/command", "command");
+    command =
+        &declare_output<lamina::OperatorCommandPubSubType>("lamina/operator/command", "command");
   }
   core::Output<lamina::MotionProgram>* program = nullptr;
   core::Output<lamina::OperatorCommand>* command = nullptr;
@@ -197,15 +208,24 @@ struct Harness {
     ho.participant_name = "fault_harness";
     ho.heartbeats = false;
     host = std::make_unique<core::Host>(ho);
-    console = dynamic_cast<Console*>(&host->add(registry, core::ComponentSpec{"console", "console", YAML::Load("{}")}));
+    console = dynamic_cast<Console*>(
+        &host->add(registry, core::ComponentSpec{"console", "console", YAML::Load("{}")}));
     events = dynamic_cast<testing::Collector<lamina::SafetyEventPubSubType>*>(&host->add(
-        registry, core::ComponentSpec{"events", "event_collector", YAML::Load("{topic: lamina/safety/event, profile: safety}")}));
+        registry,
+        core::ComponentSpec{"events", "event_collector",
+                            YAML::Load("{topic: lamina/safety/event, profile: safety}")}));
     paths = dynamic_cast<testing::Collector<lamina::GrindingPathPubSubType>*>(&host->add(
-        registry, core::ComponentSpec{"paths", "path_collector", YAML::Load("{topic: lamina/planner/path, profile: latched}")}));
+        registry,
+        core::ComponentSpec{"paths", "path_collector",
+                            YAML::Load("{topic: lamina/planner/path, profile: latched}")}));
     programs = dynamic_cast<testing::Collector<lamina::MotionProgramPubSubType>*>(&host->add(
-        registry, core::ComponentSpec{"programs", "program_collector", YAML::Load("{topic: lamina/robot/program, profile: command}")}));
+        registry,
+        core::ComponentSpec{"programs", "program_collector",
+                            YAML::Load("{topic: lamina/robot/program, profile: command}")}));
     statuses = dynamic_cast<testing::Collector<lamina::SafetyStatusPubSubType>*>(&host->add(
-        registry, core::ComponentSpec{"statuses", "status_collector", YAML::Load("{topic: lamina/safety/status, profile: heartbeat}")}));
+        registry,
+        core::ComponentSpec{"statuses", "status_collector",
+                            YAML::Load("{topic: lamina/safety/status, profile: heartbeat}")}));
     host->configure_all();
     host->start_all();
   }
@@ -214,18 +234,21 @@ struct Harness {
   // Receive times of the events, stamped when first looked at after arrival (polled every 5 ms).
   void stamp_events() {
     std::lock_guard<std::mutex> lock(events->mutex());
-    while (event_received_ns.size() < events->samples.size()) event_received_ns.push_back(core::monotonic_ns());
+    while (event_received_ns.size() < events->samples.size())
+      event_received_ns.push_back(core::monotonic_ns());
   }
 };
 
 // ------------------------------------------------------------------------------------ bench
 const std::vector<std::string>& BenchRun::component_names() {
-  static const std::vector<std::string> names = {"volume", "roi",     "sampler", "registration",  "planner",
-                                                 "ur5",    "tracker", "monitor", "monitor_backup"};
+  static const std::vector<std::string> names = {"volume",       "roi",     "sampler",
+                                                 "registration", "planner", "ur5",
+                                                 "tracker",      "monitor", "monitor_backup"};
   return names;
 }
 
-BenchRun::BenchRun(const std::string& name, BenchConfig config) : name_(name), config_(std::move(config)) {
+BenchRun::BenchRun(const std::string& name, BenchConfig config)
+    : name_(name), config_(std::move(config)) {
   dir_ = testing::temp_dir("faults_" + name);
   domain_ = testing::test_domain("faults_" + name);
 }
@@ -244,8 +267,13 @@ BenchRun::~BenchRun() {
 }
 
 std::vector<std::string> BenchRun::component_argv(const std::string& name) const {
-  std::vector<std::string> argv = {LAMINA_EXE, "run", std::string(LAMINA_SOURCE_DIR) + "/apps/compositions/bench.yaml",
-                                   "--only", name, "--domain", std::to_string(domain_)};
+  std::vector<std::string> argv = {LAMINA_EXE,
+                                   "run",
+                                   std::string(LAMINA_SOURCE_DIR) + "/apps/compositions/bench.yaml",
+                                   "--only",
+                                   name,
+                                   "--domain",
+                                   std::to_string(domain_)};
   auto set = [&](const std::string& kv) {
     argv.push_back("--set");
     argv.push_back(kv);
@@ -261,7 +289,8 @@ std::vector<std::string> BenchRun::component_argv(const std::string& name) const
     set("ur5.dashboard_port=" + std::to_string(dashboard_port_));
   }
   // The monitors' own path to the arm (the dashboard accepts several clients).
-  if (name == "monitor" || name == "monitor_backup") set(name + ".dashboard_port=" + std::to_string(dashboard_port_));
+  if (name == "monitor" || name == "monitor_backup")
+    set(name + ".dashboard_port=" + std::to_string(dashboard_port_));
   if (name == "tracker") set("tracker.device=" + dir_ + "/ndi0");
   if (name == "monitor" || name == "monitor_backup") {
     // Not the faults under test here: the grinding force (the simulator's model is being
@@ -284,48 +313,60 @@ std::vector<std::string> BenchRun::component_argv(const std::string& name) const
 
 void BenchRun::start() {
   const std::string exe = LAMINA_EXE;
-  ASSERT_EQ(run_to_end({exe, "phantom", "--out", dir_ + "/ph"}, dir_ + "/phantom.log", 60s), 0) << testing::read_file(dir_ + "/phantom.log");
+  ASSERT_EQ(run_to_end({exe, "phantom", "--out", dir_ + "/ph"}, dir_ + "/phantom.log", 60s), 0)
+      << testing::read_file(dir_ + "/phantom.log");
   // A 6 x 6 mm box (x/y in the box frame) around the original's centre: a run of ~10-20 s.
   {
     auto box = nlohmann::json::parse(testing::read_file(dir_ + "/ph/box.json"));
     auto& b = box["bounds_mm"];
-    const double cx = (b[0].get<double>() + b[1].get<double>()) / 2, cy = (b[2].get<double>() + b[3].get<double>()) / 2;
+    const double cx = (b[0].get<double>() + b[1].get<double>()) / 2,
+                 cy = (b[2].get<double>() + b[3].get<double>()) / 2;
     b[0] = cx - 3;
     b[1] = cx + 3;
     b[2] = cy - 3;
     b[3] = cy + 3;
     std::ofstream(dir_ + "/box_small.json") << box.dump();
   }
-  ASSERT_EQ(run_to_end({"/usr/bin/python3", std::string(LAMINA_SOURCE_DIR) + "/scripts/lib/bench_scene.py", dir_ + "/ph/ground_truth.json",
-                        dir_ + "/ph/box.json", "--out-dir", dir_},
-                       dir_ + "/scene.log", 30s),
+  ASSERT_EQ(run_to_end(
+                {"/usr/bin/python3", std::string(LAMINA_SOURCE_DIR) + "/scripts/lib/bench_scene.py",
+                 dir_ + "/ph/ground_truth.json", dir_ + "/ph/box.json", "--out-dir", dir_},
+                dir_ + "/scene.log", 30s),
             0)
       << testing::read_file(dir_ + "/scene.log");
   const auto bench = nlohmann::json::parse(testing::read_file(dir_ + "/bench.json"));
   T_robot_tracker_ = bench["T_robot_tracker"].dump();
 
-  std::vector<std::string> ur5 = {exe, "sim", "ur5", "--volume", dir_ + "/ph/phantom.nrrd", "--start-running", "--port-base", "0",
-                                  // the monitor, not the controller's own force protection, must stop the arm here
-                                  "--pstop-force-n", "0", "--verbose", "--T-robot-image"};
-  for (const auto& v : bench["T_robot_image_true_row_major"]) ur5.push_back(std::to_string(v.get<double>()));
+  std::vector<std::string> ur5 = {
+      exe, "sim", "ur5", "--volume", dir_ + "/ph/phantom.nrrd", "--start-running", "--port-base",
+      "0",
+      // the monitor, not the controller's own force protection, must stop the arm here
+      "--pstop-force-n", "0", "--verbose", "--T-robot-image"};
+  for (const auto& v : bench["T_robot_image_true_row_major"])
+    ur5.push_back(std::to_string(v.get<double>()));
   ur5.insert(ur5.end(), config_.ur5_sim_args.begin(), config_.ur5_sim_args.end());
   processes_["sim_ur5"] = std::make_unique<core::ChildProcess>(ur5, dir_ + "/sim_ur5.log");
   // Less tracker noise than the bench's 0.25 mm: with 0.25 mm per marker the 1 mm marker-shift
   // rule fires on noise alone within seconds (a finding, see docs/BENCHMARKS.md).
-  std::vector<std::string> ndi = {exe, "sim", "ndi", "--scene", dir_ + "/ndi_scene.json", "--link", dir_ + "/ndi0", "--noise-mm", "0.05"};
+  std::vector<std::string> ndi = {
+      exe,      "sim",          "ndi",        "--scene", dir_ + "/ndi_scene.json",
+      "--link", dir_ + "/ndi0", "--noise-mm", "0.05"};
   ndi.insert(ndi.end(), config_.ndi_sim_args.begin(), config_.ndi_sim_args.end());
   processes_["sim_ndi"] = std::make_unique<core::ChildProcess>(ndi, dir_ + "/sim_ndi.log");
 
   nlohmann::json ports;
-  ASSERT_TRUE(wait_for([&] {
-    const auto line = first_line(dir_ + "/sim_ur5.log");
-    if (line.empty() || line[0] != '{') return false;
-    ports = nlohmann::json::parse(line, nullptr, false);
-    return ports.is_object() && ports.contains("rt_port");
-  }, 15s)) << testing::read_file(dir_ + "/sim_ur5.log");
+  ASSERT_TRUE(wait_for(
+      [&] {
+        const auto line = first_line(dir_ + "/sim_ur5.log");
+        if (line.empty() || line[0] != '{') return false;
+        ports = nlohmann::json::parse(line, nullptr, false);
+        return ports.is_object() && ports.contains("rt_port");
+      },
+      15s))
+      << testing::read_file(dir_ + "/sim_ur5.log");
   rt_port_ = ports["rt_port"].get<std::uint16_t>();
   dashboard_port_ = ports["dashboard_port"].get<std::uint16_t>();
-  ASSERT_TRUE(wait_for([&] { return std::filesystem::exists(dir_ + "/ndi0"); }, 10s)) << testing::read_file(dir_ + "/sim_ndi.log");
+  ASSERT_TRUE(wait_for([&] { return std::filesystem::exists(dir_ + "/ndi0"); }, 10s))
+      << testing::read_file(dir_ + "/sim_ndi.log");
   arm_.start(rt_port_);
 
   // Jog the arm (as the surgeon does with the pendant, before the system is up) from the UR5's
@@ -336,32 +377,42 @@ void BenchRun::start() {
     const Eigen::Vector3d rv = urscript::tool_rotvec_pointing_down(Eigen::Vector3d::UnitZ());
     char jog[512];
     std::snprintf(jog, sizeof jog,
-                  "def jog():\n  set_tcp(p[0, 0, 0.1815, 0, 0, 0])\n  movel(p[%.6f, %.6f, %.6f, %.6f, %.6f, %.6f], a=1.0, v=0.25, r=0)\nend\n",
-                  c[0].get<double>() / 1000, c[1].get<double>() / 1000, (c[2].get<double>() + 40) / 1000, rv.x(), rv.y(), rv.z());
-    auto conn = ur5::comm::TcpConnection::connect("127.0.0.1", ports["secondary_port"].get<std::uint16_t>(), 2s);
+                  "def jog():\n  set_tcp(p[0, 0, 0.1815, 0, 0, 0])\n  movel(p[%.6f, %.6f, %.6f, "
+                  "%.6f, %.6f, %.6f], a=1.0, v=0.25, r=0)\nend\n",
+                  c[0].get<double>() / 1000, c[1].get<double>() / 1000,
+                  (c[2].get<double>() + 40) / 1000, rv.x(), rv.y(), rv.z());
+    auto conn = ur5::comm::TcpConnection::connect("127.0.0.1",
+                                                  ports["secondary_port"].get<std::uint16_t>(), 2s);
     ASSERT_TRUE(conn.send_all(std::string(jog), 2s));
     ASSERT_TRUE(arm_.wait_moving(0.01, 5s)) << "the jog did not start" << logs_tail();
-    ASSERT_TRUE(arm_.wait_standstill(core::monotonic_ns(), 20s)) << "the jog did not end" << logs_tail();
+    ASSERT_TRUE(arm_.wait_standstill(core::monotonic_ns(), 20s))
+        << "the jog did not end" << logs_tail();
   }
 
   harness_ = std::make_unique<Harness>(domain_);
   for (const auto& n : component_names()) {
-    processes_[n] = std::make_unique<core::ChildProcess>(component_argv(n), dir_ + "/" + n + ".log");
+    processes_[n] =
+        std::make_unique<core::ChildProcess>(component_argv(n), dir_ + "/" + n + ".log");
   }
   // The box; again with a new revision when no verified plan follows (the ROI -> sampler hand-
   // over is occasionally lost at start-up on this VM: seen by hand too, not this suite's fault).
   bool planned = false;
   for (int revision = 1; revision <= 3 && !planned; ++revision) {
-    ASSERT_EQ(run_to_end({exe, "operator", "box", dir_ + "/box_small.json", "--domain", std::to_string(domain_), "--timeout", "60",
-                          "--revision", std::to_string(revision)},
+    ASSERT_EQ(run_to_end({exe, "operator", "box", dir_ + "/box_small.json", "--domain",
+                          std::to_string(domain_), "--timeout", "60", "--revision",
+                          std::to_string(revision)},
                          dir_ + "/operator_box.log", 70s),
               0)
         << testing::read_file(dir_ + "/operator_box.log") << logs_tail();
     planned = harness_->paths->wait_until(
-        [&] { return !harness_->paths->samples.empty() && harness_->paths->samples.back().verified(); }, 20s);
+        [&] {
+          return !harness_->paths->samples.empty() && harness_->paths->samples.back().verified();
+        },
+        20s);
   }
   ASSERT_TRUE(planned) << "no verified plan" << logs_tail();
-  ASSERT_TRUE(harness_->programs->wait_until([&] { return !harness_->programs->samples.empty(); }, 10s))
+  ASSERT_TRUE(
+      harness_->programs->wait_until([&] { return !harness_->programs->samples.empty(); }, 10s))
       << "the planner's MotionProgram never arrived" << logs_tail();
 }
 
@@ -369,44 +420,55 @@ void BenchRun::arm_and_execute() {
   const auto plan_hash = plan()->plan_hash().to_string();
   // Re-arm until the primary says armed; every monitor hears every re-arm (the backup too,
   // though exclusive ownership hides its answer).
-  ASSERT_TRUE(wait_for([&] {
-    std::size_t before = 0;
-    {
-      std::lock_guard<std::mutex> lock(harness_->events->mutex());
-      before = harness_->events->samples.size();
-    }
-    lamina::OperatorCommand c;
-    c.command_id("rearm-" + std::to_string(++harness_->seq));
-    c.action(lamina::OPERATOR_REARM);
-    c.operator_id("fault-suite");
-    harness_->console->command->publish(c);
-    return harness_->events->wait_until([&] {
-      for (std::size_t i = before; i < harness_->events->samples.size(); ++i) {
-        const auto& e = harness_->events->samples[i];
-        if (e.rule().to_string() == "operator_rearm" && e.armed()) return true;
-      }
-      return false;
-    }, 500ms);
-  }, 30s)) << "the monitor never armed:\n" << [&] {
-    std::string s;
-    for (const auto& l : event_lines()) s += l + "\n";
-    return s;
-  }() << logs_tail();
+  ASSERT_TRUE(wait_for(
+      [&] {
+        std::size_t before = 0;
+        {
+          std::lock_guard<std::mutex> lock(harness_->events->mutex());
+          before = harness_->events->samples.size();
+        }
+        lamina::OperatorCommand c;
+        c.command_id("rearm-" + std::to_string(++harness_->seq));
+        c.action(lamina::OPERATOR_REARM);
+        c.operator_id("fault-suite");
+        harness_->console->command->publish(c);
+        return harness_->events->wait_until(
+            [&] {
+              for (std::size_t i = before; i < harness_->events->samples.size(); ++i) {
+                const auto& e = harness_->events->samples[i];
+                if (e.rule().to_string() == "operator_rearm" && e.armed()) return true;
+              }
+              return false;
+            },
+            500ms);
+      },
+      30s))
+      << "the monitor never armed:\n"
+      <<
+      [&] {
+        std::string s;
+        for (const auto& l : event_lines()) s += l + "\n";
+        return s;
+      }()
+      << logs_tail();
   // The backup's SafetyEvents are hidden behind the primary's (exclusive ownership); its own
   // SafetyStatus is not: re-arm until it says armed. Discovery can be one-sided for a second on
   // this VM, so the backup may not have heard the first re-arms.
-  ASSERT_TRUE(wait_for([&] {
-    if (monitor_armed("monitor_backup")) return true;
-    lamina::OperatorCommand again;
-    again.command_id("rearm-" + std::to_string(++harness_->seq));
-    again.action(lamina::OPERATOR_REARM);
-    again.operator_id("fault-suite");
-    harness_->console->command->publish(again);
-    std::this_thread::sleep_for(300ms);
-    return monitor_armed("monitor_backup");
-  }, 30s)) << "the backup monitor never armed" << logs_tail();
+  ASSERT_TRUE(wait_for(
+      [&] {
+        if (monitor_armed("monitor_backup")) return true;
+        lamina::OperatorCommand again;
+        again.command_id("rearm-" + std::to_string(++harness_->seq));
+        again.action(lamina::OPERATOR_REARM);
+        again.operator_id("fault-suite");
+        harness_->console->command->publish(again);
+        std::this_thread::sleep_for(300ms);
+        return monitor_armed("monitor_backup");
+      },
+      30s))
+      << "the backup monitor never armed" << logs_tail();
   std::this_thread::sleep_for(600ms);  // past the startup stops' repeats (5 x 100 ms)
-  harness_->stamp_events();             // the start-up stops are not the faults' stops
+  harness_->stamp_events();            // the start-up stops are not the faults' stops
   sim_log_mark_ = testing::read_file(dir_ + "/sim_ur5.log").size();
   execute(plan_hash);
   ASSERT_TRUE(arm_.wait_moving(0.002, 10s)) << "the arm never moved" << logs_tail();
@@ -436,7 +498,8 @@ void BenchRun::kill_hard(const std::string& name) { processes_.at(name)->kill_ha
 
 void BenchRun::restart(const std::string& name) {
   processes_[name].reset();
-  processes_[name] = std::make_unique<core::ChildProcess>(component_argv(name), dir_ + "/" + name + ".restart.log");
+  processes_[name] = std::make_unique<core::ChildProcess>(component_argv(name),
+                                                          dir_ + "/" + name + ".restart.log");
 }
 
 void BenchRun::signal(const std::string& name, int sig) { ::kill(processes_.at(name)->pid(), sig); }
@@ -449,7 +512,8 @@ std::optional<lamina::GrindingPath> BenchRun::plan() const {
 
 std::optional<lamina::MotionProgram> BenchRun::program() const {
   std::lock_guard<std::mutex> lock(harness_->programs->mutex());
-  for (auto it = harness_->programs->samples.rbegin(); it != harness_->programs->samples.rend(); ++it) {
+  for (auto it = harness_->programs->samples.rbegin(); it != harness_->programs->samples.rend();
+       ++it) {
     if (it->program_id().to_string().rfind("forged", 0) != 0) return *it;
   }
   return std::nullopt;
@@ -460,26 +524,35 @@ void BenchRun::publish_program(const lamina::MotionProgram& p) {
   harness_->console->program->publish(copy);
 }
 
-std::optional<std::pair<std::string, std::string>> BenchRun::first_stop_event_after(std::int64_t since_ns,
-                                                                                   std::chrono::milliseconds timeout) const {
+std::optional<std::pair<std::string, std::string>> BenchRun::first_stop_event_after(
+    std::int64_t since_ns, std::chrono::milliseconds timeout) const {
   std::optional<std::pair<std::string, std::string>> r;
-  wait_for([&] {
-    harness_->stamp_events();
-    std::lock_guard<std::mutex> lock(harness_->events->mutex());
-    for (std::size_t i = 0; i < harness_->events->samples.size() && i < harness_->event_received_ns.size(); ++i) {
-      const auto& e = harness_->events->samples[i];
-      if (harness_->event_received_ns[i] < since_ns || e.severity() != lamina::SAFETY_STOP) continue;
-      r = std::make_pair(e.rule().to_string(), e.header().source().to_string());
-      return true;
-    }
-    return false;
-  }, timeout);
+  wait_for(
+      [&] {
+        harness_->stamp_events();
+        std::lock_guard<std::mutex> lock(harness_->events->mutex());
+        for (std::size_t i = 0;
+             i < harness_->events->samples.size() && i < harness_->event_received_ns.size(); ++i) {
+          const auto& e = harness_->events->samples[i];
+          if (harness_->event_received_ns[i] < since_ns || e.severity() != lamina::SAFETY_STOP)
+            continue;
+          r = std::make_pair(e.rule().to_string(), e.header().source().to_string());
+          return true;
+        }
+        return false;
+      },
+      timeout);
   return r;
 }
 
 bool BenchRun::wait_waypoint(int index, std::chrono::milliseconds timeout) const {
   const std::string needle = "textmsg: lamina:wp:" + std::to_string(index);
-  return wait_for([&] { return testing::read_file(dir_ + "/sim_ur5.log").find(needle, sim_log_mark_) != std::string::npos; }, timeout);
+  return wait_for(
+      [&] {
+        return testing::read_file(dir_ + "/sim_ur5.log").find(needle, sim_log_mark_) !=
+               std::string::npos;
+      },
+      timeout);
 }
 
 void BenchRun::stamp_events() { harness_->stamp_events(); }
@@ -491,7 +564,9 @@ std::vector<double> BenchRun::sim_stop_times_s() const {
   const std::string tag = "[sim ur5 t=";
   while (std::getline(in, line)) {
     if (line.rfind(tag, 0) != 0) continue;
-    if (line.find("] stopl(") == std::string::npos && line.find("aborted: dashboard stop") == std::string::npos) continue;
+    if (line.find("] stopl(") == std::string::npos &&
+        line.find("aborted: dashboard stop") == std::string::npos)
+      continue;
     out.push_back(std::stod(line.substr(tag.size())));
   }
   return out;
@@ -501,8 +576,8 @@ std::vector<std::string> BenchRun::event_lines() const {
   std::lock_guard<std::mutex> lock(harness_->events->mutex());
   std::vector<std::string> out;
   for (const auto& e : harness_->events->samples) {
-    out.push_back(e.header().source().to_string() + " " + e.rule().to_string() + (e.armed() ? " armed: " : " not armed: ") +
-                  e.message().to_string());
+    out.push_back(e.header().source().to_string() + " " + e.rule().to_string() +
+                  (e.armed() ? " armed: " : " not armed: ") + e.message().to_string());
   }
   return out;
 }
@@ -541,7 +616,8 @@ std::string BenchRun::logs_tail() const {
     std::string line;
     while (std::getline(in, line)) lines.push_back(line);
     out += "\n--- " + name + " (" + p->log_path() + ")\n";
-    for (std::size_t i = lines.size() > 8 ? lines.size() - 8 : 0; i < lines.size(); ++i) out += lines[i] + "\n";
+    for (std::size_t i = lines.size() > 8 ? lines.size() - 8 : 0; i < lines.size(); ++i)
+      out += lines[i] + "\n";
   }
   return out;
 }
@@ -559,20 +635,24 @@ void record_row(const FaultRow& row) {
   } else {
     std::snprintf(ms, sizeof ms, "never");
   }
-  std::printf("| %s | %s | %s | %s | %s |\n", row.fault.c_str(), row.rule.c_str(), ms, row.pass ? "pass" : "FAIL", row.note.c_str());
+  std::printf("| %s | %s | %s | %s | %s |\n", row.fault.c_str(), row.rule.c_str(), ms,
+              row.pass ? "pass" : "FAIL", row.note.c_str());
   std::fflush(stdout);
   std::lock_guard<std::mutex> lock(table_m);
   table.push_back(row);
   if (const char* path = std::getenv("LAMINA_FAULTS_TABLE")) {
-    std::ofstream(path, std::ios::app) << "| " << row.fault << " | " << row.rule << " | " << ms << " | " << (row.pass ? "pass" : "FAIL")
-                                       << " | " << row.note << " |\n";
+    std::ofstream(path, std::ios::app)
+        << "| " << row.fault << " | " << row.rule << " | " << ms << " | "
+        << (row.pass ? "pass" : "FAIL") << " | " << row.note << " |\n";
   }
 }
 
 void print_table() {
   std::lock_guard<std::mutex> lock(table_m);
   if (table.empty()) return;
-  std::printf("\n| fault | detected by rule | fault -> arm standing still (ms) | result | note |\n|---|---|---|---|---|\n");
+  std::printf(
+      "\n| fault | detected by rule | fault -> arm standing still (ms) | result | note "
+      "|\n|---|---|---|---|---|\n");
   for (const auto& r : table) {
     char ms[32];
     if (r.standstill_ms >= 0) {
@@ -580,7 +660,8 @@ void print_table() {
     } else {
       std::snprintf(ms, sizeof ms, "never");
     }
-    std::printf("| %s | %s | %s | %s | %s |\n", r.fault.c_str(), r.rule.c_str(), ms, r.pass ? "pass" : "FAIL", r.note.c_str());
+    std::printf("| %s | %s | %s | %s | %s |\n", r.fault.c_str(), r.rule.c_str(), ms,
+                r.pass ? "pass" : "FAIL", r.note.c_str());
   }
 }
 

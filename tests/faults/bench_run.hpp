@@ -53,9 +53,11 @@ class ArmWatcher {
   std::optional<std::int64_t> clock_offset_ns(std::int64_t since_ns, std::int64_t until_ns) const;
   // Standstill: |v| < `speed_m_s` with no program playing for `hold` in a row, starting at
   // or after since_ns; returns the first sample of that run.
-  std::optional<ArmSample> standstill_after(std::int64_t since_ns, double speed_m_s = 1e-4,
-                                            std::chrono::milliseconds hold = std::chrono::milliseconds(20)) const;
-  std::optional<ArmSample> wait_standstill(std::int64_t since_ns, std::chrono::milliseconds timeout) const;
+  std::optional<ArmSample> standstill_after(
+      std::int64_t since_ns, double speed_m_s = 1e-4,
+      std::chrono::milliseconds hold = std::chrono::milliseconds(20)) const;
+  std::optional<ArmSample> wait_standstill(std::int64_t since_ns,
+                                           std::chrono::milliseconds timeout) const;
   bool wait_moving(double speed_m_s, std::chrono::milliseconds timeout) const;
   bool connected() const { return connected_; }
 
@@ -69,7 +71,7 @@ class ArmWatcher {
 };
 
 struct BenchConfig {
-  std::vector<std::string> sets;      // extra --set for every component process
+  std::vector<std::string> sets;  // extra --set for every component process
   std::vector<std::string> ur5_sim_args;
   std::vector<std::string> ndi_sim_args;
 };
@@ -107,8 +109,8 @@ class BenchRun {
   void execute(const std::string& plan_hash);
   // The first SafetyEvent that stopped the arm (severity STOP / POWER_OFF) at or after since_ns
   // (harness receive time): rule and source.
-  std::optional<std::pair<std::string, std::string>> first_stop_event_after(std::int64_t since_ns,
-                                                                           std::chrono::milliseconds timeout) const;
+  std::optional<std::pair<std::string, std::string>> first_stop_event_after(
+      std::int64_t since_ns, std::chrono::milliseconds timeout) const;
   std::vector<std::string> event_lines() const;
   // Waits until the simulator has started waypoint `index` of the program executed last (its
   // textmsg log, from the last EXECUTE on).

@@ -30,7 +30,9 @@ constexpr double kStopDecelerationM_s2 = 3.0;
 // Faults strike once the simulator runs this waypoint (0 is the approach from the safe height).
 constexpr int kFaultAtWaypoint = 4;
 
-double ms_since(std::int64_t t_ns, std::int64_t since_ns) { return static_cast<double>(t_ns - since_ns) * 1e-6; }
+double ms_since(std::int64_t t_ns, std::int64_t since_ns) {
+  return static_cast<double>(t_ns - since_ns) * 1e-6;
+}
 
 std::string join(const std::set<std::string>& s) {
   std::string out;
@@ -57,18 +59,24 @@ std::string lower_targets(const std::string& script, double dz_mm) {
 
 std::uint64_t stopl_count(const std::string& summary_json) {
   const auto j = nlohmann::json::parse(summary_json, nullptr, false);
-  return j.is_object() && j.contains("stopl_received") ? j["stopl_received"].get<std::uint64_t>() : 0;
+  return j.is_object() && j.contains("stopl_received") ? j["stopl_received"].get<std::uint64_t>()
+                                                       : 0;
 }
 
 struct Fault {
-  Fault(std::string l, BenchConfig c, std::function<void(BenchRun&)> i, std::set<std::string> r, std::string s = "monitor")
-      : label(std::move(l)), config(std::move(c)), inject(std::move(i)), rules(std::move(r)), source(std::move(s)) {}
+  Fault(std::string l, BenchConfig c, std::function<void(BenchRun&)> i, std::set<std::string> r,
+        std::string s = "monitor")
+      : label(std::move(l)),
+        config(std::move(c)),
+        inject(std::move(i)),
+        rules(std::move(r)),
+        source(std::move(s)) {}
   std::string label;
   BenchConfig config;
   std::function<void(BenchRun&)> inject;
-  std::set<std::string> rules;          // the stop must name one of these
-  std::string source = "monitor";       // the monitor expected to speak
-  std::chrono::milliseconds budget = 3s;  // fault -> standstill
+  std::set<std::string> rules;                  // the stop must name one of these
+  std::string source = "monitor";               // the monitor expected to speak
+  std::chrono::milliseconds budget = 3s;        // fault -> standstill
   std::function<void(BenchRun&)> before_fault;  // after the arm moves, before the fault
 };
 
@@ -92,17 +100,19 @@ void run_fault(const std::string& name, const Fault& f) {
     }
     const auto spurious = run.first_stop_event_after(t_exec, 100ms);
     retries += (retries.empty() ? "" : ", ") + (spurious ? spurious->first : std::string("?"));
-    ASSERT_LT(attempt, 2) << "the run never reached waypoint " << kFaultAtWaypoint << " (stops: " << retries << ")" << run.logs_tail();
+    ASSERT_LT(attempt, 2) << "the run never reached waypoint " << kFaultAtWaypoint
+                          << " (stops: " << retries << ")" << run.logs_tail();
   }
   if (f.before_fault) f.before_fault(run);
   if (::testing::Test::HasFatalFailure()) return;
   const auto pre = run.arm().latest();
   ASSERT_TRUE(pre && pre->playing) << "the program was no longer running before the fault:\n"
-                                   << [&] {
-                                        std::string s;
-                                        for (const auto& l : run.event_lines()) s += l + "\n";
-                                        return s;
-                                      }() << run.logs_tail();
+                                   <<
+      [&] {
+        std::string s;
+        for (const auto& l : run.event_lines()) s += l + "\n";
+        return s;
+      }() << run.logs_tail();
 
   run.stamp_events();
   const std::int64_t fault_ns = lamina::core::monotonic_ns();
@@ -130,12 +140,17 @@ void run_fault(const std::string& name, const Fault& f) {
       break;
     }
   }
-  if (!retries.empty()) row.note += (row.note.empty() ? "" : "; ") + std::string("re-run after a stop before the fault: ") + retries;
-  row.pass = still && event && f.rules.count(event->first) && event->second == f.source && stopl_count(summary) > 0;
+  if (!retries.empty())
+    row.note += (row.note.empty() ? "" : "; ") +
+                std::string("re-run after a stop before the fault: ") + retries;
+  row.pass = still && event && f.rules.count(event->first) && event->second == f.source &&
+             stopl_count(summary) > 0;
   lamina::faults::record_row(row);
-  ASSERT_TRUE(still) << "the arm did not stand still within " << f.budget.count() << " ms" << run.logs_tail();
+  ASSERT_TRUE(still) << "the arm did not stand still within " << f.budget.count() << " ms"
+                     << run.logs_tail();
   ASSERT_TRUE(event) << "no stop event after the fault";
-  EXPECT_TRUE(f.rules.count(event->first)) << "stopped by " << event->first << ", expected " << join(f.rules);
+  EXPECT_TRUE(f.rules.count(event->first))
+      << "stopped by " << event->first << ", expected " << join(f.rules);
   EXPECT_EQ(event->second, f.source);
   EXPECT_GT(stopl_count(summary), 0u) << "the controller got no stopl: " << summary;
 }
@@ -156,17 +171,23 @@ TEST(FaultInjection, KillPlanner) {
 }
 
 TEST(FaultInjection, KillRegistration) {
-  run_fault("kill_registration", {"kill -9 registration", {}, kill9("registration"), {"R1_component_lost"}});
+  run_fault("kill_registration",
+            {"kill -9 registration", {}, kill9("registration"), {"R1_component_lost"}});
 }
 
 TEST(FaultInjection, KillTrackerAdapter) {
-  run_fault("kill_tracker", {"kill -9 tracker (ndi_adapter)", {}, kill9("tracker"), {"R4_marker_missing", "R1_component_lost"}});
+  run_fault("kill_tracker", {"kill -9 tracker (ndi_adapter)",
+                             {},
+                             kill9("tracker"),
+                             {"R4_marker_missing", "R1_component_lost"}});
 }
 
 TEST(FaultInjection, StateStreamStalled) {
   BenchConfig c;
   c.ur5_sim_args = {"--usr1-stall-ms", "1500"};
-  run_fault("stall", {"robot state stream stalled 1.5 s (sim)", c, usr1("sim_ur5"), {"R1_robot_state_missing"}});
+  run_fault(
+      "stall",
+      {"robot state stream stalled 1.5 s (sim)", c, usr1("sim_ur5"), {"R1_robot_state_missing"}});
 }
 
 TEST(FaultInjection, NaNInRobotState) {
@@ -175,11 +196,15 @@ TEST(FaultInjection, NaNInRobotState) {
   // got through; tests/safety/monitor_dds_test.cpp covers that on the bus).
   BenchConfig c;
   c.ur5_sim_args = {"--usr1-corrupt", "500"};
-  run_fault("nan", {"NaN in RobotState (sim corrupt, 1 s)", c, usr1("sim_ur5"), {"R1_robot_state_missing", "R5_bad_input"}});
+  run_fault("nan", {"NaN in RobotState (sim corrupt, 1 s)",
+                    c,
+                    usr1("sim_ur5"),
+                    {"R1_robot_state_missing", "R5_bad_input"}});
 }
 
 TEST(FaultInjection, TrackerLinkCut) {
-  run_fault("link_cut", {"tracker link cut (kill -9 NDI sim)", {}, kill9("sim_ndi"), {"R4_marker_missing"}});
+  run_fault("link_cut",
+            {"tracker link cut (kill -9 NDI sim)", {}, kill9("sim_ndi"), {"R4_marker_missing"}});
 }
 
 TEST(FaultInjection, RegistrationMarkerOccluded) {
@@ -196,7 +221,9 @@ TEST(FaultInjection, BaseMarkerMoved2mm) {
 
 TEST(FaultInjection, ForgedProgramWithWrongHash) {
   // A program whose targets go 3 mm below the verified ones, labelled with another hash.
-  run_fault("forged_hash", {"forged MotionProgram, wrong hash (targets 3 mm below)", {}, [](BenchRun& r) {
+  run_fault("forged_hash", {"forged MotionProgram, wrong hash (targets 3 mm below)",
+                            {},
+                            [](BenchRun& r) {
                               lamina::MotionProgram p = *r.program();
                               p.program_id("forged-1");
                               p.plan_hash("xxh3_128:00000000000000000000000000000000");
@@ -211,12 +238,17 @@ TEST(FaultInjection, KillPrimaryMonitorThenStall) {
   // then the stream stalls: the backup must stop the arm.
   BenchConfig c;
   c.ur5_sim_args = {"--usr1-stall-ms", "1500"};
-  Fault f{"kill -9 monitor, then stream stalled", c, usr1("sim_ur5"), {"R1_robot_state_missing"}, "monitor_backup"};
+  Fault f{"kill -9 monitor, then stream stalled",
+          c,
+          usr1("sim_ur5"),
+          {"R1_robot_state_missing"},
+          "monitor_backup"};
   f.before_fault = [](BenchRun& r) {
     const auto killed_ns = lamina::core::monotonic_ns();
     r.kill_hard("monitor");
     std::this_thread::sleep_for(1500ms);
-    ASSERT_FALSE(r.arm().standstill_after(killed_ns)) << "the arm stopped on the primary's death alone";
+    ASSERT_FALSE(r.arm().standstill_after(killed_ns))
+        << "the arm stopped on the primary's death alone";
   };
   run_fault("kill_monitor", f);
 }
@@ -232,7 +264,8 @@ TEST(FaultInjection, KillUr5AdapterTheMonitorsStopTheArmOverTheDashboard) {
   if (HasFatalFailure()) return;
   run.arm_and_execute();
   if (HasFatalFailure()) return;
-  ASSERT_TRUE(run.wait_waypoint(kFaultAtWaypoint, 20s)) << "the run never reached the grinding" << run.logs_tail();
+  ASSERT_TRUE(run.wait_waypoint(kFaultAtWaypoint, 20s))
+      << "the run never reached the grinding" << run.logs_tail();
   run.stamp_events();
   const std::int64_t fault_ns = lamina::core::monotonic_ns();
   run.kill_hard("ur5");
@@ -280,22 +313,26 @@ TEST(FaultInjection, WaypointBelowFloorUnderTheVerifiedHash) {
     }
     std::this_thread::sleep_for(20ms);
   }
-  ASSERT_TRUE(below) << "the tip never went below the floor; events:\n" << [&] {
-    std::string e;
-    double best = 1e9, best_lat = 0, z0 = 0, z1 = 0;
-    for (const auto& s : run.arm().samples_since(start_ns)) {
-      const auto [floor_mm, lateral_mm] = run.floor_z_mm(s.tcp_m * 1000);
-      if (s.tcp_m.z() * 1000 - floor_mm < best) {
-        best = s.tcp_m.z() * 1000 - floor_mm;
-        best_lat = lateral_mm;
-        z0 = s.tcp_m.z() * 1000;
-        z1 = floor_mm;
-      }
-    }
-    e += "closest to the floor: " + std::to_string(best) + " mm above, lateral " + std::to_string(best_lat) + " z " + std::to_string(z0) + " floor " + std::to_string(z1) + "\n";
-    for (const auto& l : run.event_lines()) e += l + "\n";
-    return e;
-  }() << run.logs_tail();
+  ASSERT_TRUE(below) << "the tip never went below the floor; events:\n"
+                     <<
+      [&] {
+        std::string e;
+        double best = 1e9, best_lat = 0, z0 = 0, z1 = 0;
+        for (const auto& s : run.arm().samples_since(start_ns)) {
+          const auto [floor_mm, lateral_mm] = run.floor_z_mm(s.tcp_m * 1000);
+          if (s.tcp_m.z() * 1000 - floor_mm < best) {
+            best = s.tcp_m.z() * 1000 - floor_mm;
+            best_lat = lateral_mm;
+            z0 = s.tcp_m.z() * 1000;
+            z1 = floor_mm;
+          }
+        }
+        e += "closest to the floor: " + std::to_string(best) + " mm above, lateral " +
+             std::to_string(best_lat) + " z " + std::to_string(z0) + " floor " +
+             std::to_string(z1) + "\n";
+        for (const auto& l : run.event_lines()) e += l + "\n";
+        return e;
+      }() << run.logs_tail();
   const auto still = run.arm().wait_standstill(below->received_ns, 3s);
   const auto event = run.first_stop_event_after(below->received_ns - 50'000'000, 2s);
   const auto summary = run.stop_ur5_sim_and_summary();
@@ -303,7 +340,8 @@ TEST(FaultInjection, WaypointBelowFloorUnderTheVerifiedHash) {
   row.fault = "waypoint 3 mm below the floor, verified hash";
   row.rule = event ? event->first + " (" + event->second + ")" : "none";
   row.standstill_ms = still ? ms_since(still->received_ns, below->received_ns) : -1;
-  const bool r2 = event && (event->first == "R2_below_floor" || event->first == "R2_outside_corridor");
+  const bool r2 =
+      event && (event->first == "R2_below_floor" || event->first == "R2_outside_corridor");
   row.pass = still && r2;
   row.note = "fault time: first state below the floor";
   lamina::faults::record_row(row);

@@ -38,18 +38,22 @@ TEST_P(MalformedVolume, ClearErrorAndExitCode2) {
   const std::string file = std::string(LAMINA_SOURCE_DIR) + "/tests/malformed/volumes/" + c.path;
   ASSERT_TRUE(std::filesystem::exists(file)) << file;
   const std::string log = lamina::testing::temp_dir("malformed") + "/info.log";
-  lamina::testing::ChildProcess p({"/usr/bin/prlimit", "--as=4294967296", "--", LAMINA_EXE, "info", file}, log);
+  lamina::testing::ChildProcess p(
+      {"/usr/bin/prlimit", "--as=4294967296", "--", LAMINA_EXE, "info", file}, log);
   const auto code = p.wait(std::chrono::seconds(60));
   ASSERT_TRUE(code.has_value()) << c.path << " (" << c.why << "): still running after 60 s";
   const std::string out = lamina::testing::read_file(log);
   EXPECT_EQ(*code, 2) << c.path << " (" << c.why << "):\n" << out;
   EXPECT_NE(out.find("error: '" + file), std::string::npos) << "the error names the file:\n" << out;
-  EXPECT_NE(out.find(c.expect), std::string::npos) << c.path << " (" << c.why << "): expected '" << c.expect << "' in:\n" << out;
+  EXPECT_NE(out.find(c.expect), std::string::npos)
+      << c.path << " (" << c.why << "): expected '" << c.expect << "' in:\n"
+      << out;
 }
 
 std::string name_of(const ::testing::TestParamInfo<Case>& info) {
   std::string n;
-  for (char ch : info.param.path) n.push_back(std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_');
+  for (char ch : info.param.path)
+    n.push_back(std::isalnum(static_cast<unsigned char>(ch)) ? ch : '_');
   return n;
 }
 
@@ -58,7 +62,8 @@ INSTANTIATE_TEST_SUITE_P(Corpus, MalformedVolume, ::testing::ValuesIn(cases()), 
 TEST(MalformedCorpus, CoversEveryFormatAndTheIssuesKinds) {
   std::string all;
   for (const auto& c : cases()) all += c.path + " " + c.why + "\n";
-  for (const char* needle : {"nifti_", "nrrd_", "mha_", "dicom_", "truncated", "NaN", "2-D", "declared"}) {
+  for (const char* needle :
+       {"nifti_", "nrrd_", "mha_", "dicom_", "truncated", "NaN", "2-D", "declared"}) {
     EXPECT_NE(all.find(needle), std::string::npos) << needle;
   }
 }

@@ -20,7 +20,8 @@
 using namespace std::chrono_literals;
 using namespace lamina::testing;
 
-TEST(AcrossHosts, BenchOnThreePcsGivesTheComposedPlanAndMotionWithMulticastAndWithADiscoveryServer) {
+TEST(AcrossHosts,
+     BenchOnThreePcsGivesTheComposedPlanAndMotionWithMulticastAndWithADiscoveryServer) {
   std::string why;
   if (!NetnsLab::available(&why)) GTEST_SKIP() << why;
   NetnsLab lab("b", 3);
@@ -31,15 +32,18 @@ TEST(AcrossHosts, BenchOnThreePcsGivesTheComposedPlanAndMotionWithMulticastAndWi
   BenchDeployment composed_dep;
   composed_dep.tag = "composed";
   const BenchOutcome composed = run_bench(sc, composed_dep);
-  ASSERT_EQ(composed.execute_rc, 0) << "composed run: " << composed.state << "\n" << read_file(composed.dir + "/execute.log");
+  ASSERT_EQ(composed.execute_rc, 0) << "composed run: " << composed.state << "\n"
+                                    << read_file(composed.dir + "/execute.log");
 
   const BenchOutcome multicast = run_bench(sc, bench_across_pcs(lab, "multicast"));
-  EXPECT_EQ(multicast.execute_rc, 0) << "multicast run: " << multicast.state << "\n" << read_file(multicast.dir + "/execute.log");
+  EXPECT_EQ(multicast.execute_rc, 0) << "multicast run: " << multicast.state << "\n"
+                                     << read_file(multicast.dir + "/execute.log");
 
   // The discovery server on the planning PC; every participant a client of it.
   const std::string server = lab.address(0) + ":11811";
   std::vector<std::string> ds = lab.exec_in(0);
-  ds.insert(ds.end(), {"/usr/bin/fastdds", "discovery", "-i", "0", "-l", lab.address(0), "-p", "11811"});
+  ds.insert(ds.end(),
+            {"/usr/bin/fastdds", "discovery", "-i", "0", "-l", lab.address(0), "-p", "11811"});
   ChildProcess discovery_server(ds, dir + "/discovery_server.log");
   BenchDeployment ds_dep = bench_across_pcs(lab, "discovery_server");
   ds_dep.env = {"ROS_DISCOVERY_SERVER=" + server};
@@ -48,15 +52,16 @@ TEST(AcrossHosts, BenchOnThreePcsGivesTheComposedPlanAndMotionWithMulticastAndWi
   std::string simple_view;
   ds_dep.during_motion = [&] {
     std::vector<std::string> topics = lab.exec_in(0);
-    topics.insert(topics.end(), {LAMINA_EXE, "topics", "--profile", "lan", "--wait", "3", "--json", "--domain",
-                                 std::to_string(test_domain("e2e-discovery_server"))});
+    topics.insert(topics.end(), {LAMINA_EXE, "topics", "--profile", "lan", "--wait", "3", "--json",
+                                 "--domain", std::to_string(test_domain("e2e-discovery_server"))});
     ChildProcess probe(topics, dir + "/simple_view.json");
     probe.wait(30s);
     simple_view = probe.log();
   };
   const BenchOutcome via_server = run_bench(sc, ds_dep);
-  EXPECT_EQ(via_server.execute_rc, 0) << "discovery-server run: " << via_server.state << "\n"
-                                      << read_file(via_server.dir + "/execute.log") << discovery_server.log();
+  EXPECT_EQ(via_server.execute_rc, 0)
+      << "discovery-server run: " << via_server.state << "\n"
+      << read_file(via_server.dir + "/execute.log") << discovery_server.log();
   EXPECT_EQ(simple_view.find("lamina/robot/state"), std::string::npos)
       << "a SIMPLE participant discovered the discovery-server clients:\n"
       << simple_view;
@@ -64,9 +69,11 @@ TEST(AcrossHosts, BenchOnThreePcsGivesTheComposedPlanAndMotionWithMulticastAndWi
   ASSERT_FALSE(composed.plan_hash.empty());
   for (const BenchOutcome* o : {&multicast, &via_server}) {
     EXPECT_EQ(o->state, "completed") << o->dir;
-    EXPECT_EQ(o->plan_hash, composed.plan_hash) << o->dir << ": the same inputs planned differently across hosts";
+    EXPECT_EQ(o->plan_hash, composed.plan_hash)
+        << o->dir << ": the same inputs planned differently across hosts";
     EXPECT_LT((o->final_tcp_m - composed.final_tcp_m).norm(), 1e-6)
-        << o->dir << ": final TCP " << o->final_tcp_m.transpose() << " vs composed " << composed.final_tcp_m.transpose();
+        << o->dir << ": final TCP " << o->final_tcp_m.transpose() << " vs composed "
+        << composed.final_tcp_m.transpose();
   }
   // The PCs really talked over their cables (no shared-memory shortcut): the planning PC got
   // the robot state and tool poses, the robot PC the plan and program, the tracker PC at
@@ -91,9 +98,13 @@ TEST(AcrossHosts, PullingTheTrackerPcsCableMidRunStopsTheArm) {
   EXPECT_LT(o.final_tcp_speed_m_s, 1e-4) << "the arm still moves after the stop";
   const std::string monitor_log = read_file(o.dir + "/monitor.log");
   const bool marker_rule = monitor_log.find("STOP [R4_marker_missing]") != std::string::npos;
-  const bool lost_rule = monitor_log.find("STOP [R1_component_lost] no heartbeat") != std::string::npos;
-  EXPECT_TRUE(marker_rule || lost_rule) << "the monitor did not stop on the lost tracker:\n" << monitor_log;
+  const bool lost_rule =
+      monitor_log.find("STOP [R1_component_lost] no heartbeat") != std::string::npos;
+  EXPECT_TRUE(marker_rule || lost_rule) << "the monitor did not stop on the lost tracker:\n"
+                                        << monitor_log;
   // With this test's loose marker timeout (2 s, for a loaded VM) the stop follows within it.
   EXPECT_LT(o.during_motion_to_end_s, 5.0);
-  std::printf("tracker PC cable pulled -> motion ended (stopped) after %.2f s (marker timeout 2 s)\n", o.during_motion_to_end_s);
+  std::printf(
+      "tracker PC cable pulled -> motion ended (stopped) after %.2f s (marker timeout 2 s)\n",
+      o.during_motion_to_end_s);
 }

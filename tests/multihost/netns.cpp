@@ -50,7 +50,8 @@ NetnsLab::NetnsLab(const std::string& tag, int hosts) {
     run("ip -n " + n + " link set lo up");
     const std::string port = "sp" + id + "x" + std::to_string(h);
     const std::string nic = "vb" + id + "x" + std::to_string(h);
-    run("ip link add " + port + " netns " + switch_ + " type veth peer name " + nic + " netns " + n);
+    run("ip link add " + port + " netns " + switch_ + " type veth peer name " + nic + " netns " +
+        n);
     run("ip -n " + switch_ + " link set " + port + " master br0");
     run("ip -n " + switch_ + " link set " + port + " up");
     run("ip -n " + n + " addr add " + address(h) + "/24 dev " + nic);
@@ -67,7 +68,9 @@ NetnsLab::~NetnsLab() {
 
 std::string NetnsLab::address(int host) const { return "10.231.0." + std::to_string(host + 1); }
 
-std::vector<std::string> NetnsLab::exec_in(int host) const { return {"/usr/sbin/ip", "netns", "exec", ns(host)}; }
+std::vector<std::string> NetnsLab::exec_in(int host) const {
+  return {"/usr/sbin/ip", "netns", "exec", ns(host)};
+}
 
 void NetnsLab::set_link(int host, bool up) {
   // At the switch's end, as when a cable is pulled: the host keeps its address and routes
@@ -78,7 +81,8 @@ void NetnsLab::set_link(int host, bool up) {
 
 long long NetnsLab::rx_bytes(int host) const {
   const std::string b = "vb" + std::to_string(::getpid() % 100000) + "x" + std::to_string(host);
-  const std::string cmd = "ip netns exec " + ns(host) + " cat /sys/class/net/" + b + "/statistics/rx_bytes";
+  const std::string cmd =
+      "ip netns exec " + ns(host) + " cat /sys/class/net/" + b + "/statistics/rx_bytes";
   FILE* f = ::popen(cmd.c_str(), "r");
   if (!f) return -1;
   long long v = -1;

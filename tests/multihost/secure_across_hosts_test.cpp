@@ -28,8 +28,8 @@
 
 using namespace lamina::testing;
 
-
-TEST(SecureAcrossHosts, BenchOnThreePcsWithDdsSecurityAndUnicastDiscoveryGivesTheComposedPlanAndMotion) {
+TEST(SecureAcrossHosts,
+     BenchOnThreePcsWithDdsSecurityAndUnicastDiscoveryGivesTheComposedPlanAndMotion) {
   std::string why;
   if (!NetnsLab::available(&why)) GTEST_SKIP() << why;
   NetnsLab lab("s", 3);
@@ -42,26 +42,36 @@ TEST(SecureAcrossHosts, BenchOnThreePcsWithDdsSecurityAndUnicastDiscoveryGivesTh
   composed_dep.tag = "secure_composed";
   composed_dep.env = {pki};
   const BenchOutcome composed = run_bench(sc, composed_dep);
-  ASSERT_EQ(composed.execute_rc, 0) << "composed run: " << composed.state << "\n" << read_file(composed.dir + "/execute.log");
+  ASSERT_EQ(composed.execute_rc, 0) << "composed run: " << composed.state << "\n"
+                                    << read_file(composed.dir + "/execute.log");
 
   BenchDeployment dep = bench_across_pcs(lab, "secure_across");
   dep.env = {pki, "LAMINA_PEERS=" + lab.address(0) + "," + lab.address(1) + "," + lab.address(2)};
   const BenchOutcome across = run_bench(sc, dep);
   std::string logs;
-  for (const auto& name : bench_components()) logs += "--- " + name + "\n" + read_file(across.dir + "/" + name + ".log");
-  ASSERT_EQ(across.execute_rc, 0) << "secure run across PCs: " << across.state << "\n" << read_file(across.dir + "/execute.log") << logs;
+  for (const auto& name : bench_components())
+    logs += "--- " + name + "\n" + read_file(across.dir + "/" + name + ".log");
+  ASSERT_EQ(across.execute_rc, 0) << "secure run across PCs: " << across.state << "\n"
+                                  << read_file(across.dir + "/execute.log") << logs;
   EXPECT_EQ(across.state, "completed");
-  const std::pair<const char*, const char*> roles[] = {{"volume", "volume"}, {"sampler", "sampler"}, {"planner", "planner"},
-                                                       {"ur5", "ur5_adapter"}, {"tracker", "ndi_adapter"}, {"monitor", "safety_monitor"}};
+  const std::pair<const char*, const char*> roles[] = {
+      {"volume", "volume"},   {"sampler", "sampler"},     {"planner", "planner"},
+      {"ur5", "ur5_adapter"}, {"tracker", "ndi_adapter"}, {"monitor", "safety_monitor"}};
   for (const auto& [name, role] : roles) {
     const std::string log = read_file(across.dir + "/" + name + ".log");
-    EXPECT_NE(log.find("DDS Security as role '" + std::string(role) + "'"), std::string::npos) << name;
-    EXPECT_NE(log.find("discovery peers " + lab.address(0) + "," + lab.address(1) + "," + lab.address(2)), std::string::npos) << name;
+    EXPECT_NE(log.find("DDS Security as role '" + std::string(role) + "'"), std::string::npos)
+        << name;
+    EXPECT_NE(
+        log.find("discovery peers " + lab.address(0) + "," + lab.address(1) + "," + lab.address(2)),
+        std::string::npos)
+        << name;
   }
   ASSERT_FALSE(composed.plan_hash.empty());
-  EXPECT_EQ(across.plan_hash, composed.plan_hash) << "the same inputs planned differently across hosts";
+  EXPECT_EQ(across.plan_hash, composed.plan_hash)
+      << "the same inputs planned differently across hosts";
   EXPECT_LT((across.final_tcp_m - composed.final_tcp_m).norm(), 1e-6)
-      << "final TCP " << across.final_tcp_m.transpose() << " vs composed " << composed.final_tcp_m.transpose();
+      << "final TCP " << across.final_tcp_m.transpose() << " vs composed "
+      << composed.final_tcp_m.transpose();
   // The PCs talked over their cables.
   EXPECT_GT(lab.rx_bytes(0), 1000000);
   EXPECT_GT(lab.rx_bytes(2), 1000000);

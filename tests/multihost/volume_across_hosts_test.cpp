@@ -31,12 +31,13 @@ TEST(AcrossHosts, VolumeReachesAnotherHostIdentical) {
   NetnsLab lab("v", 2);
   ASSERT_TRUE(lab.ok()) << lab.error();
   const auto dir = lamina::testing::temp_dir("netns-volume");
-  const std::vector<std::string> run = {LAMINA_EXE, "run", kComposition, "--profile", "lan", "--domain", "9",
-                                        "--log-level", "warn"};
-  ChildProcess server(concat(lab.exec_in(0), concat(run, {"--only", "volume", "--duration", "120"})),
-                      dir + "/server.log");
-  ChildProcess sink(concat(lab.exec_in(1),
-                           concat(run, {"--only", "sink", "--set", "sink.summary=" + dir + "/summary.json"})),
+  const std::vector<std::string> run = {LAMINA_EXE, "run", kComposition,  "--profile", "lan",
+                                        "--domain", "9",   "--log-level", "warn"};
+  ChildProcess server(
+      concat(lab.exec_in(0), concat(run, {"--only", "volume", "--duration", "120"})),
+      dir + "/server.log");
+  ChildProcess sink(concat(lab.exec_in(1), concat(run, {"--only", "sink", "--set",
+                                                        "sink.summary=" + dir + "/summary.json"})),
                     dir + "/sink.log");
   const auto rc = sink.wait(120s);
   ASSERT_TRUE(rc.has_value()) << "sink hung: " << sink.log();
@@ -45,5 +46,6 @@ TEST(AcrossHosts, VolumeReachesAnotherHostIdentical) {
   const auto reference = lamina::imaging::generate_phantom(lamina::imaging::PhantomOptions{});
   EXPECT_EQ(summary.at("received_checksum").get<std::string>(), reference.checksum());
   // The bytes really crossed the link (no shared-memory shortcut between the namespaces).
-  EXPECT_GT(lab.rx_bytes(1), static_cast<long long>(reference.voxel_count() * sizeof(std::int16_t)));
+  EXPECT_GT(lab.rx_bytes(1),
+            static_cast<long long>(reference.voxel_count() * sizeof(std::int16_t)));
 }

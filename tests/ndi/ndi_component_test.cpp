@@ -32,13 +32,14 @@ class Collector : public lamina::core::Component {
   explicit Collector(lamina::core::ComponentContext ctx) : Component(std::move(ctx)) {
     lamina::core::QosOverrides qos;
     qos.deadline = std::chrono::milliseconds(params().get_int("deadline_ms", 500, 1, 100000));
-    declare_input<Support>(params().template require<std::string>("topic"), "telemetry",
-                           [this](const T& s, const lamina::core::SampleMeta&) {
-                             std::lock_guard<std::mutex> lock(m_);
-                             samples.push_back(s);
-                             cv_.notify_all();
-                           },
-                           qos);
+    declare_input<Support>(
+        params().template require<std::string>("topic"), "telemetry",
+        [this](const T& s, const lamina::core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(m_);
+          samples.push_back(s);
+          cv_.notify_all();
+        },
+        qos);
   }
   bool wait_until(const std::function<bool()>& pred, std::chrono::milliseconds timeout) {
     std::unique_lock<std::mutex> lock(m_);
@@ -55,7 +56,9 @@ using PoseCollector = Collector<lamina::ToolPosePubSubType>;
 using FrameCollector = Collector<lamina::TrackerFramePubSubType>;
 Eigen::Isometry3d iso(const lamina::Pose& p) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = Eigen::Quaterniond(p.orientation().w(), p.orientation().x(), p.orientation().y(), p.orientation().z()).toRotationMatrix();
+  T.linear() = Eigen::Quaterniond(p.orientation().w(), p.orientation().x(), p.orientation().y(),
+                                  p.orientation().z())
+                   .toRotationMatrix();
   T.translation() = Eigen::Vector3d(p.position_mm().x(), p.position_mm().y(), p.position_mm().z());
   return T;
 }
@@ -82,15 +85,21 @@ TEST(NdiComponent, PublishesToolPosesWithFlagsAndPosesRelativeToTheBase) {
   ho.participant_name = "ndi_test";
   ho.heartbeats = false;
   Host host(ho);
-  auto& poses = dynamic_cast<PoseCollector&>(
-      host.add(registry, ComponentSpec{"poses", "pose_collector", YAML::Load("{topic: " + prefix + "/tool_pose}")}));
-  auto& frames = dynamic_cast<FrameCollector&>(
-      host.add(registry, ComponentSpec{"frames", "frame_collector", YAML::Load("{topic: " + prefix + "/frame}")}));
-  host.add(registry, ComponentSpec{"tracker", "ndi_adapter",
-                                   YAML::Load("{transport: serial, device: " + server.pty_path() +
-                                              ", baud: 115200, mode: bx, rate_hz: 20, topic_prefix: " + prefix +
-                                              ", tools: [{tool_id: M_B, rom: 'builtin:M_B'}, {tool_id: M_R, rom: 'builtin:M_R'},"
-                                              " {tool_id: M_P, rom: 'builtin:M_P'}]}")});
+  auto& poses = dynamic_cast<PoseCollector&>(host.add(
+      registry,
+      ComponentSpec{"poses", "pose_collector", YAML::Load("{topic: " + prefix + "/tool_pose}")}));
+  auto& frames = dynamic_cast<FrameCollector&>(host.add(
+      registry,
+      ComponentSpec{"frames", "frame_collector", YAML::Load("{topic: " + prefix + "/frame}")}));
+  host.add(
+      registry,
+      ComponentSpec{
+          "tracker", "ndi_adapter",
+          YAML::Load(
+              "{transport: serial, device: " + server.pty_path() +
+              ", baud: 115200, mode: bx, rate_hz: 20, topic_prefix: " + prefix +
+              ", tools: [{tool_id: M_B, rom: 'builtin:M_B'}, {tool_id: M_R, rom: 'builtin:M_R'},"
+              " {tool_id: M_P, rom: 'builtin:M_P'}]}")});
   host.configure_all();
   host.start_all();
 
@@ -99,7 +108,11 @@ TEST(NdiComponent, PublishesToolPosesWithFlagsAndPosesRelativeToTheBase) {
     for (const auto& p : poses.samples) n += p.tool_id().to_string() == id && p.status() == st;
     return n;
   };
-  ASSERT_TRUE(poses.wait_until([&] { return count("M_P", lamina::TOOL_VALID) >= 10 && count("M_R", lamina::TOOL_MISSING) >= 10; }, 20s));
+  ASSERT_TRUE(poses.wait_until(
+      [&] {
+        return count("M_P", lamina::TOOL_VALID) >= 10 && count("M_R", lamina::TOOL_MISSING) >= 10;
+      },
+      20s));
   ASSERT_TRUE(frames.wait_until([&] { return frames.samples.size() >= 5; }, 5s));
   {
     std::lock_guard<std::mutex> lock(poses.mutex());
@@ -124,7 +137,8 @@ TEST(NdiComponent, PublishesToolPosesWithFlagsAndPosesRelativeToTheBase) {
       const Eigen::Isometry3d truth = sim::true_pose(id == "M_B" ? mb_truth : mp_truth, t_s);
       EXPECT_LT((T_tracker_tool.translation() - truth.translation()).norm(), 1.5) << id;
       if (id == "M_B") {
-        EXPECT_LT(iso(p.pose_base()).translation().norm(), 1e-9) << "M_B relative to itself is the identity";
+        EXPECT_LT(iso(p.pose_base()).translation().norm(), 1e-9)
+            << "M_B relative to itself is the identity";
       } else {
         const Eigen::Isometry3d rel_truth = sim::true_pose(mb_truth, t_s).inverse() * truth;
         EXPECT_LT((iso(p.pose_base()).translation() - rel_truth.translation()).norm(), 2.0);
@@ -148,15 +162,19 @@ TEST(NdiComponent, PublishesToolPosesWithFlagsAndPosesRelativeToTheBase) {
     before = poses.samples.size();
   }
   server.stop();
-  ASSERT_TRUE(poses.wait_until([&] {
-    int missing_mp = 0;
-    for (std::size_t i = before; i < poses.samples.size(); ++i) {
-      missing_mp += poses.samples[i].tool_id().to_string() == "M_P" && poses.samples[i].status() == lamina::TOOL_MISSING;
-    }
-    return missing_mp >= 1;
-  }, 10s));
+  ASSERT_TRUE(poses.wait_until(
+      [&] {
+        int missing_mp = 0;
+        for (std::size_t i = before; i < poses.samples.size(); ++i) {
+          missing_mp += poses.samples[i].tool_id().to_string() == "M_P" &&
+                        poses.samples[i].status() == lamina::TOOL_MISSING;
+        }
+        return missing_mp >= 1;
+      },
+      10s));
   host.stop_all();
-  for (const auto& c : host.components()) EXPECT_TRUE(c->fault_reason().empty()) << c->name() << ": " << c->fault_reason();
+  for (const auto& c : host.components())
+    EXPECT_TRUE(c->fault_reason().empty()) << c->name() << ": " << c->fault_reason();
 }
 
 TEST(NdiComponent, BadParametersAreClearErrors) {
@@ -165,11 +183,12 @@ TEST(NdiComponent, BadParametersAreClearErrors) {
   HostOptions ho;
   ho.domain_id = lamina::testing::test_domain("ndi_params");
   ho.heartbeats = false;
-  for (const char* yaml : {"{transport: serial, tools: [{tool_id: M_B}]}",                      // no device
-                           "{transport: serial, device: /dev/null, baud: 12345, tools: [{tool_id: M_B}]}",
-                           "{transport: tcp, tools: []}",
-                           "{transport: tcp, tools: [{tool_id: M_B, rom: /nonexistent.rom}]}",
-                           "{transport: tcp, mode: gx, tools: [{tool_id: M_B}]}"}) {
+  for (const char* yaml :
+       {"{transport: serial, tools: [{tool_id: M_B}]}",  // no device
+        "{transport: serial, device: /dev/null, baud: 12345, tools: [{tool_id: M_B}]}",
+        "{transport: tcp, tools: []}",
+        "{transport: tcp, tools: [{tool_id: M_B, rom: /nonexistent.rom}]}",
+        "{transport: tcp, mode: gx, tools: [{tool_id: M_B}]}"}) {
     Host host(ho);
     host.add(registry, ComponentSpec{"tracker", "ndi_adapter", YAML::Load(yaml)});
     EXPECT_THROW(host.configure_all(), lamina::core::ParameterError) << yaml;

@@ -72,8 +72,8 @@ struct Recorder {
   }
 };
 
-ndi::SessionOptions session_options(const std::string& transport, const std::string& where, int port,
-                                    ndi::TrackingMode mode, double rate_hz = 20) {
+ndi::SessionOptions session_options(const std::string& transport, const std::string& where,
+                                    int port, ndi::TrackingMode mode, double rate_hz = 20) {
   ndi::SessionOptions o;
   o.rate_hz = rate_hz;
   o.client.transport = transport;
@@ -110,8 +110,9 @@ void expect_good_tracking(bool tcp, ndi::TrackingMode mode) {
   sim::Server server(device, so);
   server.start();
   Recorder rec;
-  ndi::TrackerSession session(session_options(tcp ? "tcp" : "serial", server.pty_path(), server.port(), mode),
-                              rec.on_frame(), rec.on_link(), rec.logger());
+  ndi::TrackerSession session(
+      session_options(tcp ? "tcp" : "serial", server.pty_path(), server.port(), mode),
+      rec.on_frame(), rec.on_link(), rec.logger());
   session.start();
   ASSERT_TRUE(rec.wait_for([&] { return rec.frames.size() >= 25; }, 15s)) << rec.joined_log();
   session.stop();
@@ -125,8 +126,10 @@ void expect_good_tracking(bool tcp, ndi::TrackingMode mode) {
     const auto& f = rec.frames[i];
     ASSERT_EQ(f.tools.size(), 3u);
     if (i > 0) {
-      EXPECT_GT(f.frame_number, rec.frames[i - 1].frame_number) << "frames are reported once, in order";
-      EXPECT_EQ((f.frame_number - rec.frames[i - 1].frame_number) % 3, 0u) << "Vicra: 20 Hz on a 60 Hz counter";
+      EXPECT_GT(f.frame_number, rec.frames[i - 1].frame_number)
+          << "frames are reported once, in order";
+      EXPECT_EQ((f.frame_number - rec.frames[i - 1].frame_number) % 3, 0u)
+          << "Vicra: 20 Hz on a 60 Hz counter";
     }
     for (std::size_t k = 0; k < 3; ++k) {
       const auto& t = f.tools[k];
@@ -144,8 +147,8 @@ void expect_good_tracking(bool tcp, ndi::TrackingMode mode) {
         const Eigen::Isometry3d T = sim::true_pose(st, 0);
         sum_sq += (position(t->record) - T.translation()).squaredNorm();
         ++n;
-        const Eigen::Quaterniond q(t->record.q_tracker_tool[0], t->record.q_tracker_tool[1], t->record.q_tracker_tool[2],
-                                   t->record.q_tracker_tool[3]);
+        const Eigen::Quaterniond q(t->record.q_tracker_tool[0], t->record.q_tracker_tool[1],
+                                   t->record.q_tracker_tool[2], t->record.q_tracker_tool[3]);
         EXPECT_LT(q.angularDistance(Eigen::Quaterniond(T.rotation())), 0.2 * M_PI / 180) << id;
       }
     }
@@ -173,7 +176,9 @@ TEST(NdiTracking, MissingToolIsMissingNeverAStalePose) {
   x.part_number = "M_X";
   x.markers_mm[3] = {0, 40.0f, 140.0f};
   const auto image = ndi::make_rom_image(x);
-  std::ofstream(dir + "/mx.rom", std::ios::binary).write(reinterpret_cast<const char*>(image.data()), static_cast<std::streamsize>(image.size()));
+  std::ofstream(dir + "/mx.rom", std::ios::binary)
+      .write(reinterpret_cast<const char*>(image.data()),
+             static_cast<std::streamsize>(image.size()));
   sim::Device device(scene);
   sim::Server server(device, {});
   server.start();
@@ -183,11 +188,15 @@ TEST(NdiTracking, MissingToolIsMissingNeverAStalePose) {
   ndi::TrackerSession session(o, rec.on_frame(), rec.on_link(), rec.logger());
   session.start();
   // Until M_R was seen, lost and seen again.
-  ASSERT_TRUE(rec.wait_for([&] {
-    if (rec.frames.empty()) return false;
-    const auto* t = find_tool(rec.frames.back(), "M_R");
-    return t && t->record.state == ndi::HandleRecord::State::Valid && rec.frames.back().frame_number > 1.8 * 60;
-  }, 15s)) << rec.joined_log();
+  ASSERT_TRUE(rec.wait_for(
+      [&] {
+        if (rec.frames.empty()) return false;
+        const auto* t = find_tool(rec.frames.back(), "M_R");
+        return t && t->record.state == ndi::HandleRecord::State::Valid &&
+               rec.frames.back().frame_number > 1.8 * 60;
+      },
+      15s))
+      << rec.joined_log();
   session.stop();
   server.stop();
   std::lock_guard<std::mutex> lock(rec.m);
@@ -234,7 +243,8 @@ TEST(NdiTracking, OutOfVolumeIsFlaggedAndWithout0800Missing) {
     const auto& mr = reply.handles[1];
     const auto& mp = reply.handles[2];
     EXPECT_TRUE(mr.out_of_volume());
-    EXPECT_EQ(mr.state, option & 0x0800 ? ndi::HandleRecord::State::Valid : ndi::HandleRecord::State::Missing);
+    EXPECT_EQ(mr.state, option & 0x0800 ? ndi::HandleRecord::State::Valid
+                                        : ndi::HandleRecord::State::Missing);
     EXPECT_TRUE(mp.partially_out_of_volume());
     EXPECT_EQ(mp.state, ndi::HandleRecord::State::Valid);
   }
@@ -268,7 +278,8 @@ TEST(NdiTracking, GarbageAndCrcErrorsResynchronise) {
   for (const auto& f : rec.frames) {
     const auto* mb = find_tool(f, "M_B");
     ASSERT_EQ(mb->record.state, ndi::HandleRecord::State::Valid);
-    EXPECT_LT((position(mb->record) - truth_mb).norm(), 2.0) << "a corrupted reply was never taken for a pose";
+    EXPECT_LT((position(mb->record) - truth_mb).norm(), 2.0)
+        << "a corrupted reply was never taken for a pose";
   }
 }
 
@@ -285,7 +296,8 @@ TEST(NdiTracking, BreakResetsADeviceLeftAtHighBaud) {
   }
   EXPECT_EQ(device.baud(), 115200);
   std::vector<std::string> log;
-  ndi::ClientSession second(ndi::open_transport(o.client), o.client, [&](const std::string& l) { log.push_back(l); });
+  ndi::ClientSession second(ndi::open_transport(o.client), o.client,
+                            [&](const std::string& l) { log.push_back(l); });
   second.start();
   const auto reply = second.poll();
   EXPECT_EQ(reply.handles.size(), 3u);
@@ -312,7 +324,8 @@ TEST(NdiTracking, InitWithoutAResetReplyStillConnects) {
   std::this_thread::sleep_for(100ms);  // let the simulator take the partial line in
   auto o = session_options("serial", server.pty_path(), 0, ndi::TrackingMode::BX);
   std::vector<std::string> log;
-  ndi::ClientSession client(ndi::open_transport(o.client), o.client, [&](const std::string& l) { log.push_back(l); });
+  ndi::ClientSession client(ndi::open_transport(o.client), o.client,
+                            [&](const std::string& l) { log.push_back(l); });
   client.start();
   EXPECT_EQ(client.poll().handles.size(), 3u);
   client.stop();
@@ -340,7 +353,8 @@ TEST(NdiTracking, DeviceErrorsAreReadable) {
     client.command("BX", "0801", 500ms);
     FAIL() << "BX outside tracking must fail";
   } catch (const ndi::NdiError& e) {
-    EXPECT_NE(std::string(e.what()).find("command invalid in current mode"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("command invalid in current mode"), std::string::npos)
+        << e.what();
   }
   server.stop();
 }
@@ -358,7 +372,8 @@ int free_tcp_port() {
   return ntohs(a.sin_port);
 }
 
-bool wait_for_log(const lamina::testing::ChildProcess& p, const std::string& what, std::chrono::milliseconds timeout) {
+bool wait_for_log(const lamina::testing::ChildProcess& p, const std::string& what,
+                  std::chrono::milliseconds timeout) {
   const auto until = std::chrono::steady_clock::now() + timeout;
   while (std::chrono::steady_clock::now() < until) {
     if (p.log().find(what) != std::string::npos) return true;
@@ -380,13 +395,15 @@ void reconnect_after_restart(bool tcp) {
   auto sim1 = std::make_unique<lamina::testing::ChildProcess>(argv, dir + "/sim1.log");
   ASSERT_TRUE(wait_for_log(*sim1, "ndi sim: ", 10s)) << sim1->log();
   Recorder rec;
-  ndi::TrackerSession session(session_options(tcp ? "tcp" : "serial", link, port, ndi::TrackingMode::BX),
-                              rec.on_frame(), rec.on_link(), rec.logger());
+  ndi::TrackerSession session(
+      session_options(tcp ? "tcp" : "serial", link, port, ndi::TrackingMode::BX), rec.on_frame(),
+      rec.on_link(), rec.logger());
   session.start();
   ASSERT_TRUE(rec.wait_for([&] { return rec.frames.size() >= 10; }, 15s)) << rec.joined_log();
   sim1->kill_hard();
   sim1->wait(5000ms);
-  ASSERT_TRUE(rec.wait_for([&] { return rec.count(ndi::LinkEvent::Kind::Lost) >= 1; }, 10s)) << rec.joined_log();
+  ASSERT_TRUE(rec.wait_for([&] { return rec.count(ndi::LinkEvent::Kind::Lost) >= 1; }, 10s))
+      << rec.joined_log();
   std::size_t frames_at_loss;
   {
     std::lock_guard<std::mutex> lock(rec.m);
@@ -401,7 +418,8 @@ void reconnect_after_restart(bool tcp) {
   if (!tcp) std::filesystem::remove(link);  // a killed simulator leaves its link behind
   lamina::testing::ChildProcess sim2(argv, dir + "/sim2.log");
   ASSERT_TRUE(wait_for_log(sim2, "ndi sim: ", 10s)) << sim2.log();
-  ASSERT_TRUE(rec.wait_for([&] { return rec.frames.size() >= frames_at_loss + 10; }, 20s)) << rec.joined_log();
+  ASSERT_TRUE(rec.wait_for([&] { return rec.frames.size() >= frames_at_loss + 10; }, 20s))
+      << rec.joined_log();
   session.stop();
   EXPECT_EQ(session.reconnects(), 1u);
   std::lock_guard<std::mutex> lock(rec.m);
@@ -412,8 +430,12 @@ void reconnect_after_restart(bool tcp) {
 }
 }  // namespace
 
-TEST(NdiTracking, ReconnectsAfterTheSimulatorIsKilledAndRestartedPty) { reconnect_after_restart(false); }
-TEST(NdiTracking, ReconnectsAfterTheSimulatorIsKilledAndRestartedTcp) { reconnect_after_restart(true); }
+TEST(NdiTracking, ReconnectsAfterTheSimulatorIsKilledAndRestartedPty) {
+  reconnect_after_restart(false);
+}
+TEST(NdiTracking, ReconnectsAfterTheSimulatorIsKilledAndRestartedTcp) {
+  reconnect_after_restart(true);
+}
 
 TEST(NdiTracking, ProbePivotCalibrationRecoversTipAndPivot) {
   auto scene = sim::default_scene();
@@ -421,7 +443,8 @@ TEST(NdiTracking, ProbePivotCalibrationRecoversTipAndPivot) {
   scene.frame_increment = 1;
   scene.model = "spectra";
   SCOPED_TRACE("probe pivots about a known point with a known tip offset");
-  Eigen::Vector3d pivot_truth = Eigen::Vector3d::Constant(NAN), tip_truth = Eigen::Vector3d::Constant(NAN);
+  Eigen::Vector3d pivot_truth = Eigen::Vector3d::Constant(NAN),
+                  tip_truth = Eigen::Vector3d::Constant(NAN);
   for (auto& t : scene.tools) {
     if (t.tool_id != "M_P") continue;
     t.period_s = 2.0;
@@ -432,8 +455,9 @@ TEST(NdiTracking, ProbePivotCalibrationRecoversTipAndPivot) {
   sim::Server server(device, {});
   server.start();
   Recorder rec;
-  ndi::TrackerSession session(session_options("serial", server.pty_path(), 0, ndi::TrackingMode::BX, 60),
-                              rec.on_frame(), rec.on_link(), rec.logger());
+  ndi::TrackerSession session(
+      session_options("serial", server.pty_path(), 0, ndi::TrackingMode::BX, 60), rec.on_frame(),
+      rec.on_link(), rec.logger());
   session.start();
   ASSERT_TRUE(rec.wait_for([&] { return rec.frames.size() >= 150; }, 20s)) << rec.joined_log();
   session.stop();

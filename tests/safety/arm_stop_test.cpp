@@ -30,9 +30,12 @@ class Console : public lamina::core::Component {
   explicit Console(lamina::core::ComponentContext ctx) : Component(std::move(ctx)) {
     const auto prefix = params().require<std::string>("topic_prefix");
     path = &declare_output<lamina::GrindingPathPubSubType>(prefix + "/planner/path", "latched");
-    registration = &declare_output<lamina::RegistrationPubSubType>(prefix + "/registration/result", "latched");
-    program = &declare_output<lamina::MotionProgramPubSubType>(prefix + "/robot/program", "command");
-    command = &declare_output<lamina::OperatorCommandPubSubType>(prefix + "/operator/command", "command");
+    registration =
+        &declare_output<lamina::RegistrationPubSubType>(prefix + "/registration/result", "latched");
+    program =
+        &declare_output<lamina::MotionProgramPubSubType>(prefix + "/robot/program", "command");
+    command =
+        &declare_output<lamina::OperatorCommandPubSubType>(prefix + "/operator/command", "command");
   }
   lamina::core::Output<lamina::GrindingPath>* path = nullptr;
   lamina::core::Output<lamina::Registration>* registration = nullptr;
@@ -53,10 +56,12 @@ void run_fault(Fault fault, const std::string& salt) {
   const int domain = lamina::testing::test_domain(salt);
   const std::string prefix = "lamina/test/arm_" + salt + "_" + std::to_string(domain);
   // 10 periods (20 ms): the fault must be what stops the arm, not a VM stall of a few ms.
-  const std::string monitor_yaml = "{topic_prefix: " + prefix + ", state_timeout_periods: 10, state_deadline_ms: 20}";
+  const std::string monitor_yaml =
+      "{topic_prefix: " + prefix + ", state_timeout_periods: 10, state_deadline_ms: 20}";
   const std::string exe = std::filesystem::read_symlink("/proc/self/exe").string();
   const std::string log = lamina::testing::temp_dir("safety_arm_" + salt) + "/monitor.log";
-  lamina::testing::ChildProcess monitor({exe, "--safety-monitor-child", std::to_string(domain), prefix, monitor_yaml}, log);
+  lamina::testing::ChildProcess monitor(
+      {exe, "--safety-monitor-child", std::to_string(domain), prefix, monitor_yaml}, log);
 
   lamina::core::ComponentRegistry registry;
   lamina::ur5::register_components(registry);
@@ -69,13 +74,19 @@ void run_fault(Fault fault, const std::string& salt) {
   ho.heartbeats = false;
   lamina::core::Host host(ho);
   host.add(registry, ComponentSpec{"robot", "ur5_adapter",
-                                   YAML::Load("{topic_prefix: " + prefix + ", rt_port: " + std::to_string(sim.rt_port()) +
-                                              ", dashboard_port: " + std::to_string(sim.dashboard_port()) + "}")});
-  auto* console = dynamic_cast<Console*>(&host.add(registry, ComponentSpec{"console", "console", YAML::Load("{topic_prefix: " + prefix + "}")}));
-  auto* events = dynamic_cast<lamina::testing::Collector<lamina::SafetyEventPubSubType>*>(
-      &host.add(registry, ComponentSpec{"events", "event_collector", YAML::Load("{topic: " + prefix + "/safety/event, profile: safety}")}));
+                                   YAML::Load("{topic_prefix: " + prefix + ", rt_port: " +
+                                              std::to_string(sim.rt_port()) + ", dashboard_port: " +
+                                              std::to_string(sim.dashboard_port()) + "}")});
+  auto* console = dynamic_cast<Console*>(&host.add(
+      registry, ComponentSpec{"console", "console", YAML::Load("{topic_prefix: " + prefix + "}")}));
+  auto* events = dynamic_cast<lamina::testing::Collector<lamina::SafetyEventPubSubType>*>(&host.add(
+      registry,
+      ComponentSpec{"events", "event_collector",
+                    YAML::Load("{topic: " + prefix + "/safety/event, profile: safety}")}));
   auto* status = dynamic_cast<lamina::testing::Collector<lamina::MotionStatusPubSubType>*>(
-      &host.add(registry, ComponentSpec{"status", "status_collector", YAML::Load("{topic: " + prefix + "/robot/motion_status, profile: latched}")}));
+      &host.add(registry, ComponentSpec{"status", "status_collector",
+                                        YAML::Load("{topic: " + prefix +
+                                                   "/robot/motion_status, profile: latched}")}));
   host.configure_all();
   host.start_all();
 
@@ -87,7 +98,12 @@ void run_fault(Fault fault, const std::string& salt) {
     }
     return false;
   };
-  ASSERT_TRUE(wait_for([&] { return console->command->matched_readers() >= 2 && console->path->matched_readers() >= 1 && sim.snapshot().rt_clients > 0; }, 15s))
+  ASSERT_TRUE(wait_for(
+      [&] {
+        return console->command->matched_readers() >= 2 && console->path->matched_readers() >= 1 &&
+               sim.snapshot().rt_clients > 0;
+      },
+      15s))
       << lamina::testing::read_file(log);
 
   // A verified plan from where the TCP is: 20 mm along +x_R at 10 mm/s, floor 1 mm below.
@@ -123,15 +139,26 @@ void run_fault(Fault fault, const std::string& salt) {
     console->command->publish(c);
   };
   // Arm the monitor (its startup stop has reached the adapter by now or will before EXECUTE).
-  ASSERT_TRUE(wait_for([&] {
-    command(lamina::OPERATOR_REARM);
-    return events->wait_until([&] { return !events->samples.empty() && events->samples.back().armed(); }, 300ms);
-  }, 10s)) << lamina::testing::read_file(log);
+  ASSERT_TRUE(wait_for(
+      [&] {
+        command(lamina::OPERATOR_REARM);
+        return events->wait_until(
+            [&] { return !events->samples.empty() && events->samples.back().armed(); }, 300ms);
+      },
+      10s))
+      << lamina::testing::read_file(log);
   std::this_thread::sleep_for(300ms);  // past the startup stop's repeats
-  console->program->publish(*std::make_unique<lamina::MotionProgram>(lamina::ur5::make_motion_program(path, "prog-arm", 0, 0, 0)));
-  ASSERT_TRUE(status->wait_until([&] { return !status->samples.empty() && status->samples.back().message().to_string().find("program received") != std::string::npos; }, 5s));
+  console->program->publish(*std::make_unique<lamina::MotionProgram>(
+      lamina::ur5::make_motion_program(path, "prog-arm", 0, 0, 0)));
+  ASSERT_TRUE(status->wait_until(
+      [&] {
+        return !status->samples.empty() && status->samples.back().message().to_string().find(
+                                               "program received") != std::string::npos;
+      },
+      5s));
   command(lamina::OPERATOR_EXECUTE);
-  ASSERT_TRUE(wait_for([&] { return sim.snapshot().tcp_velocity_m_s.norm() > 0.008; }, 5s)) << "the arm never moved";
+  ASSERT_TRUE(wait_for([&] { return sim.snapshot().tcp_velocity_m_s.norm() > 0.008; }, 5s))
+      << "the arm never moved";
   ASSERT_TRUE(events->samples.back().armed()) << events->samples.back().message().to_string();
 
   const std::int64_t fault_ns = lamina::core::monotonic_ns();
@@ -140,22 +167,29 @@ void run_fault(Fault fault, const std::string& salt) {
   } else {
     sim.corrupt_next_packets(200);
   }
-  ASSERT_TRUE(wait_for([&] {
-    const auto s = sim.snapshot();
-    return s.stopl_received > 0 && s.tcp_velocity_m_s.norm() == 0.0;
-  }, 3s)) << "the arm did not stop; monitor log:\n" << lamina::testing::read_file(log);
+  ASSERT_TRUE(wait_for(
+      [&] {
+        const auto s = sim.snapshot();
+        return s.stopl_received > 0 && s.tcp_velocity_m_s.norm() == 0.0;
+      },
+      3s))
+      << "the arm did not stop; monitor log:\n"
+      << lamina::testing::read_file(log);
   const double ms = static_cast<double>(lamina::core::monotonic_ns() - fault_ns) * 1e-6;
   const Eigen::Vector3d travelled = sim.snapshot().tcp_position_m - start_m;
   std::printf("%s: fault -> arm standing still %.1f ms (travelled %.2f mm of 20)\n",
-              fault == Fault::Stall ? "stream stalled" : "packets corrupted (NaN)", ms, travelled.norm() * 1000);
+              fault == Fault::Stall ? "stream stalled" : "packets corrupted (NaN)", ms,
+              travelled.norm() * 1000);
   EXPECT_LT(travelled.x(), 0.0195) << "the arm ran to the end: it was not stopped";
   // The stop was the monitor's, for the missing state.
-  ASSERT_TRUE(events->wait_until([&] {
-    for (const auto& e : events->samples) {
-      if (e.rule().to_string() == "R1_robot_state_missing") return true;
-    }
-    return false;
-  }, 2s));
+  ASSERT_TRUE(events->wait_until(
+      [&] {
+        for (const auto& e : events->samples) {
+          if (e.rule().to_string() == "R1_robot_state_missing") return true;
+        }
+        return false;
+      },
+      2s));
   host.stop_all();
   sim.stop();
 }

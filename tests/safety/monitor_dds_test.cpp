@@ -38,11 +38,15 @@ class World : public lamina::core::Component {
     const auto prefix = params().require<std::string>("topic_prefix");
     lamina::core::QosOverrides state_qos;
     state_qos.deadline = 6ms;  // what the adapter offers at 500 Hz
-    state = &declare_output<lamina::RobotStatePubSubType>(prefix + "/robot/state", "telemetry", state_qos);
+    state = &declare_output<lamina::RobotStatePubSubType>(prefix + "/robot/state", "telemetry",
+                                                          state_qos);
     path = &declare_output<lamina::GrindingPathPubSubType>(prefix + "/planner/path", "latched");
-    registration = &declare_output<lamina::RegistrationPubSubType>(prefix + "/registration/result", "latched");
-    program = &declare_output<lamina::MotionProgramPubSubType>(prefix + "/robot/program", "command");
-    command = &declare_output<lamina::OperatorCommandPubSubType>(prefix + "/operator/command", "command");
+    registration =
+        &declare_output<lamina::RegistrationPubSubType>(prefix + "/registration/result", "latched");
+    program =
+        &declare_output<lamina::MotionProgramPubSubType>(prefix + "/robot/program", "command");
+    command =
+        &declare_output<lamina::OperatorCommandPubSubType>(prefix + "/operator/command", "command");
   }
   lamina::core::Output<lamina::RobotState>* state = nullptr;
   lamina::core::Output<lamina::GrindingPath>* path = nullptr;
@@ -53,7 +57,8 @@ class World : public lamina::core::Component {
 
 std::string monitor_params(const std::string& prefix, int strength) {
   return "{topic_prefix: " + prefix + ", ownership_strength: " + std::to_string(strength) +
-         ", state_timeout_periods: 25, state_deadline_ms: 50}";  // 50 ms: VM stalls of 5-20 ms must not trip these tests
+         ", state_timeout_periods: 25, state_deadline_ms: 50}";  // 50 ms: VM stalls of 5-20 ms must
+                                                                 // not trip these tests
 }
 
 lamina::core::HostOptions host_options(int domain, const std::string& name) {
@@ -90,15 +95,23 @@ struct Fixture {
     registry.add<Collector<lamina::SafetyStatusPubSubType>>("status_collector", "");
     host = std::make_unique<Host>(host_options(domain, "safety_test"));
     if (!monitor_name.empty()) {
-      host->add(registry, ComponentSpec{monitor_name, "safety_monitor", YAML::Load(monitor_params(prefix, strength))});
+      host->add(registry, ComponentSpec{monitor_name, "safety_monitor",
+                                        YAML::Load(monitor_params(prefix, strength))});
     }
-    world = dynamic_cast<World*>(&host->add(registry, ComponentSpec{"world", "world", YAML::Load("{topic_prefix: " + prefix + "}")}));
+    world = dynamic_cast<World*>(&host->add(
+        registry, ComponentSpec{"world", "world", YAML::Load("{topic_prefix: " + prefix + "}")}));
     stops = dynamic_cast<Collector<lamina::StopCommandPubSubType>*>(&host->add(
-        registry, ComponentSpec{"stops", "stop_collector", YAML::Load("{topic: " + prefix + "/safety/stop, profile: safety}")}));
+        registry,
+        ComponentSpec{"stops", "stop_collector",
+                      YAML::Load("{topic: " + prefix + "/safety/stop, profile: safety}")}));
     events = dynamic_cast<Collector<lamina::SafetyEventPubSubType>*>(&host->add(
-        registry, ComponentSpec{"events", "event_collector", YAML::Load("{topic: " + prefix + "/safety/event, profile: safety}")}));
+        registry,
+        ComponentSpec{"events", "event_collector",
+                      YAML::Load("{topic: " + prefix + "/safety/event, profile: safety}")}));
     statuses = dynamic_cast<Collector<lamina::SafetyStatusPubSubType>*>(&host->add(
-        registry, ComponentSpec{"statuses", "status_collector", YAML::Load("{topic: " + prefix + "/safety/status, profile: heartbeat}")}));
+        registry,
+        ComponentSpec{"statuses", "status_collector",
+                      YAML::Load("{topic: " + prefix + "/safety/status, profile: heartbeat}")}));
     host->configure_all();
     host->start_all();
   }
@@ -165,7 +178,8 @@ struct Fixture {
     return status_of_locked(monitor, from);
   }
   // The same, for wait_until predicates (which run with the collector's mutex held).
-  std::optional<lamina::SafetyStatus> status_of_locked(const std::string& monitor, std::size_t from) const {
+  std::optional<lamina::SafetyStatus> status_of_locked(const std::string& monitor,
+                                                       std::size_t from) const {
     for (std::size_t i = statuses->samples.size(); i-- > from;) {
       if (statuses->samples[i].monitor_name().to_string() == monitor) return statuses->samples[i];
     }
@@ -200,7 +214,8 @@ struct Fixture {
             armed_sources.clear();
             for (std::size_t i = before; i < events->samples.size(); ++i) {
               const auto& e = events->samples[i];
-              if (e.rule().to_string() == "operator_rearm" && e.armed()) armed_sources.insert(e.header().source().to_string());
+              if (e.rule().to_string() == "operator_rearm" && e.armed())
+                armed_sources.insert(e.header().source().to_string());
             }
             return armed_sources.size() >= 1;
           },
@@ -217,7 +232,8 @@ struct Fixture {
     while (std::chrono::steady_clock::now() < until) {
       if (world->state->matched_readers() >= static_cast<int>(monitors) &&
           world->command->matched_readers() >= static_cast<int>(monitors) &&
-          world->path->matched_readers() >= static_cast<int>(monitors) && stops->matched_writers >= static_cast<int>(monitors))
+          world->path->matched_readers() >= static_cast<int>(monitors) &&
+          stops->matched_writers >= static_cast<int>(monitors))
         return true;
       std::this_thread::sleep_for(10ms);
     }
@@ -249,7 +265,8 @@ TEST(SafetyMonitorDds, BadRobotStateProducesAStopCommandAndASafetyEvent) {
 
   const std::size_t before = f.stop_count();  // the startup stop
   f.bad = true;
-  ASSERT_TRUE(f.stops->wait_until([&] { return f.stops->samples.size() > before; }, 3s)) << "no StopCommand after a NaN RobotState";
+  ASSERT_TRUE(f.stops->wait_until([&] { return f.stops->samples.size() > before; }, 3s))
+      << "no StopCommand after a NaN RobotState";
   const auto arrived_ns = lamina::core::monotonic_ns();
   {
     std::lock_guard<std::mutex> lock(f.stops->mutex());
@@ -257,13 +274,17 @@ TEST(SafetyMonitorDds, BadRobotStateProducesAStopCommandAndASafetyEvent) {
     EXPECT_EQ(s.channel().to_string(), "monitor");
     EXPECT_EQ(s.rule().to_string(), "R5_bad_input");
     EXPECT_EQ(s.kind(), lamina::STOP_MOTION);
-    EXPECT_NE(s.reason().to_string().find("non-finite"), std::string::npos) << s.reason().to_string();
+    EXPECT_NE(s.reason().to_string().find("non-finite"), std::string::npos)
+        << s.reason().to_string();
   }
-  std::printf("NaN RobotState written -> StopCommand received: %.3f ms\n", static_cast<double>(arrived_ns - f.bad_sent_ns) * 1e-6);
+  std::printf("NaN RobotState written -> StopCommand received: %.3f ms\n",
+              static_cast<double>(arrived_ns - f.bad_sent_ns) * 1e-6);
   ASSERT_TRUE(f.events->wait_until(
       [&] {
         for (const auto& e : f.events->samples) {
-          if (e.rule().to_string() == "R5_bad_input" && e.severity() == lamina::SAFETY_STOP && !e.armed()) return true;
+          if (e.rule().to_string() == "R5_bad_input" && e.severity() == lamina::SAFETY_STOP &&
+              !e.armed())
+            return true;
         }
         return false;
       },
@@ -272,11 +293,16 @@ TEST(SafetyMonitorDds, BadRobotStateProducesAStopCommandAndASafetyEvent) {
   // While the NaN keeps coming the state is not usable: a re-arm is refused, and stays so.
   f.rearm();
   ASSERT_TRUE(f.events->wait_until(
-      [&] { return f.events->samples.back().rule().to_string() == "operator_rearm" && !f.events->samples.back().armed(); }, 2s));
+      [&] {
+        return f.events->samples.back().rule().to_string() == "operator_rearm" &&
+               !f.events->samples.back().armed();
+      },
+      2s));
   EXPECT_NE(f.events->samples.back().message().to_string().find("refused"), std::string::npos);
   // The monitor's own status says so too, with the reason, for a console to show.
   const std::size_t status_mark = f.status_count();
-  ASSERT_TRUE(f.statuses->wait_until([&] { return f.statuses->samples.size() > status_mark; }, 2s)) << "no SafetyStatus at 5 Hz";
+  ASSERT_TRUE(f.statuses->wait_until([&] { return f.statuses->samples.size() > status_mark; }, 2s))
+      << "no SafetyStatus at 5 Hz";
   {
     const auto st = f.status_of("monitor", status_mark);
     ASSERT_TRUE(st.has_value());
@@ -308,7 +334,10 @@ TEST(SafetyMonitorDds, ForgedProgramHashIsStopped) {
   p.script("def x():\nend\n");
   f.world->program->publish(p);
   ASSERT_TRUE(f.stops->wait_until(
-      [&] { return !f.stops->samples.empty() && f.stops->samples.back().rule().to_string() == "R6_program_not_verified_plan"; },
+      [&] {
+        return !f.stops->samples.empty() &&
+               f.stops->samples.back().rule().to_string() == "R6_program_not_verified_plan";
+      },
       3s));
 }
 
@@ -317,7 +346,8 @@ TEST(SafetyMonitorDds, WeakMonitorsStopArrivesAfterTheStrongOneIsKilled) {
   Fixture f("failover", "weak", 50);
   const std::string exe = std::filesystem::read_symlink("/proc/self/exe").string();
   const std::string log = lamina::testing::temp_dir("safety_failover") + "/strong.log";
-  lamina::testing::ChildProcess strong({exe, "--safety-monitor-child", std::to_string(f.domain), f.prefix}, log);
+  lamina::testing::ChildProcess strong(
+      {exe, "--safety-monitor-child", std::to_string(f.domain), f.prefix}, log);
   ASSERT_TRUE(f.wait_matched(2)) << lamina::testing::read_file(log);
   f.publish_plan_and_registration();
   f.start_pump();
@@ -330,7 +360,9 @@ TEST(SafetyMonitorDds, WeakMonitorsStopArrivesAfterTheStrongOneIsKilled) {
   // monitor reports under its own name (this is how `lamina operator rearm` sees them all).
   {
     const std::size_t mark = f.status_count();
-    ASSERT_TRUE(f.statuses->wait_until([&] { return f.status_of_locked("weak", mark) && f.status_of_locked("monitor", mark); }, 3s))
+    ASSERT_TRUE(f.statuses->wait_until(
+        [&] { return f.status_of_locked("weak", mark) && f.status_of_locked("monitor", mark); },
+        3s))
         << "a monitor's SafetyStatus is missing";
     EXPECT_EQ(f.status_of("weak", mark)->ownership_strength(), 50);
     EXPECT_EQ(f.status_of("monitor", mark)->ownership_strength(), 100);
@@ -345,7 +377,8 @@ TEST(SafetyMonitorDds, WeakMonitorsStopArrivesAfterTheStrongOneIsKilled) {
     std::lock_guard<std::mutex> lock(f.stops->mutex());
     for (std::size_t i = before_trip; i < f.stops->samples.size(); ++i) {
       const auto id = f.stops->samples[i].command_id().to_string();
-      EXPECT_EQ(id.rfind("monitor-", 0), 0u) << id << ": the weak monitor spoke while the strong one was alive";
+      EXPECT_EQ(id.rfind("monitor-", 0), 0u)
+          << id << ": the weak monitor spoke while the strong one was alive";
     }
   }
   f.bad = false;
@@ -380,7 +413,9 @@ int run_strong_monitor(int domain, const std::string& prefix, const std::string&
   lamina::core::ComponentRegistry registry;
   lamina::safety_monitor::register_components(registry);
   Host host(host_options(domain, "safety_test_strong"));
-  host.add(registry, ComponentSpec{"monitor", "safety_monitor", YAML::Load(params_yaml.empty() ? monitor_params(prefix, 100) : params_yaml)});
+  host.add(registry, ComponentSpec{"monitor", "safety_monitor",
+                                   YAML::Load(params_yaml.empty() ? monitor_params(prefix, 100)
+                                                                  : params_yaml)});
   host.configure_all();
   host.start_all();
   host.wait_for_shutdown(60s);

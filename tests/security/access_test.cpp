@@ -33,18 +33,21 @@ constexpr char kProgramTopic[] = "lamina/robot/program";
 ComponentRegistry make_registry() {
   ComponentRegistry r;
   r.add("program_source", "", [](lamina::core::ComponentContext ctx) {
-    return std::make_unique<Source<lamina::MotionProgramPubSubType>>(std::move(ctx), [](uint64_t i) {
-      lamina::MotionProgram p;
-      p.program_id("access-test-" + std::to_string(i));
-      p.script("def access_test():\nend\n");
-      return p;
-    });
+    return std::make_unique<Source<lamina::MotionProgramPubSubType>>(
+        std::move(ctx), [](uint64_t i) {
+          lamina::MotionProgram p;
+          p.program_id("access-test-" + std::to_string(i));
+          p.script("def access_test():\nend\n");
+          return p;
+        });
   });
   r.add("state_source", "", [](lamina::core::ComponentContext ctx) {
-    return std::make_unique<Source<lamina::RobotStatePubSubType>>(std::move(ctx), [](uint64_t) { return lamina::RobotState(); });
+    return std::make_unique<Source<lamina::RobotStatePubSubType>>(
+        std::move(ctx), [](uint64_t) { return lamina::RobotState(); });
   });
   r.add("stop_source", "", [](lamina::core::ComponentContext ctx) {
-    return std::make_unique<Source<lamina::StopCommandPubSubType>>(std::move(ctx), [](uint64_t) { return lamina::StopCommand(); });
+    return std::make_unique<Source<lamina::StopCommandPubSubType>>(
+        std::move(ctx), [](uint64_t) { return lamina::StopCommand(); });
   });
   r.add<Collector<lamina::MotionProgramPubSubType>>("program_collector", "");
   r.add<Collector<lamina::VolumeChunkPubSubType>>("chunk_collector", "");
@@ -52,7 +55,8 @@ ComponentRegistry make_registry() {
 }
 
 // A participant on `domain`: secure with `role`'s identity from `pki`, or plain when role is empty.
-std::unique_ptr<Host> make_host(int domain, const std::string& role, const std::string& pki = lamina::testing::security_dir()) {
+std::unique_ptr<Host> make_host(int domain, const std::string& role,
+                                const std::string& pki = lamina::testing::security_dir()) {
   HostOptions o;
   o.domain_id = domain;
   o.participant_name = role.empty() ? "plain" : role;
@@ -73,7 +77,8 @@ C& add(Host& host, const ComponentRegistry& r, const ComponentSpec& s) {
 }
 
 // The message of the DdsError that binding `type` on `topic` as `role` raises; "" when allowed.
-std::string refusal(const std::string& role, const std::string& type, const std::string& topic, const std::string& profile) {
+std::string refusal(const std::string& role, const std::string& type, const std::string& topic,
+                    const std::string& profile) {
   const auto registry = make_registry();
   auto host = make_host(lamina::testing::test_domain("refusal-" + role + type + topic), role);
   try {
@@ -88,20 +93,24 @@ using ProgramCollector = Collector<lamina::MotionProgramPubSubType>;
 
 // Two readers of the robot's program beside a planner writing it: `outsider` (plain or from
 // another CA) and, once it has had time, an insider. The outsider must never match or receive.
-void expect_outsider_kept_out(const std::string& name, const std::function<std::unique_ptr<Host>(int)>& make_outsider) {
+void expect_outsider_kept_out(const std::string& name,
+                              const std::function<std::unique_ptr<Host>(int)>& make_outsider) {
   const auto registry = make_registry();
   const int domain = lamina::testing::test_domain(name);
   const std::string reader = "{topic: " + std::string(kProgramTopic) + ", profile: command}";
 
   auto outsider_host = make_outsider(domain);
-  auto& outsider = add<ProgramCollector>(*outsider_host, registry, spec("outsider", "program_collector", reader));
+  auto& outsider = add<ProgramCollector>(*outsider_host, registry,
+                                         spec("outsider", "program_collector", reader));
   outsider_host->configure_all();
   outsider_host->start_all();
 
   auto planner_host = make_host(domain, "planner");
   auto& source = add<Source<lamina::MotionProgramPubSubType>>(
       *planner_host, registry,
-      spec("planner", "program_source", "{topic: " + std::string(kProgramTopic) + ", profile: command, count: 20, rate_hz: 50, wait_for_readers: 1}"));
+      spec("planner", "program_source",
+           "{topic: " + std::string(kProgramTopic) +
+               ", profile: command, count: 20, rate_hz: 50, wait_for_readers: 1}"));
   planner_host->configure_all();
   planner_host->start_all();
   // Discovery on loopback takes well under a second; an outsider that could join would be in.
@@ -109,7 +118,8 @@ void expect_outsider_kept_out(const std::string& name, const std::function<std::
   EXPECT_EQ(source.sent, 0u) << "the planner's writer matched the outsider";
 
   auto adapter_host = make_host(domain, "ur5_adapter");
-  auto& insider = add<ProgramCollector>(*adapter_host, registry, spec("insider", "program_collector", reader));
+  auto& insider =
+      add<ProgramCollector>(*adapter_host, registry, spec("insider", "program_collector", reader));
   adapter_host->configure_all();
   adapter_host->start_all();
   EXPECT_TRUE(insider.wait_until([&] { return insider.samples.size() == 20; }, 20s))
@@ -117,7 +127,8 @@ void expect_outsider_kept_out(const std::string& name, const std::function<std::
   std::this_thread::sleep_for(500ms);
   std::lock_guard<std::mutex> lock(outsider.mutex());
   EXPECT_EQ(outsider.matched_writers, 0);
-  EXPECT_TRUE(outsider.samples.empty()) << "the outsider received " << outsider.samples.size() << " programs";
+  EXPECT_TRUE(outsider.samples.empty())
+      << "the outsider received " << outsider.samples.size() << " programs";
 }
 
 }  // namespace
@@ -129,13 +140,17 @@ TEST(SecureJoin, AnUnauthenticatedParticipantCannotJoin) {
 TEST(SecureJoin, AParticipantWhoseIdentityIsFromAnotherCaCannotJoin) {
   // A complete, valid set made by another scripts/security run: its own CA signed it all.
   const std::string other = lamina::testing::security_dir("other-ca");
-  expect_outsider_kept_out("join-other-ca", [other](int domain) { return make_host(domain, "ur5_adapter", other); });
+  expect_outsider_kept_out("join-other-ca",
+                           [other](int domain) { return make_host(domain, "ur5_adapter", other); });
 }
 
 TEST(SecurePermissions, OnlyThePlannerAndTheConsoleMayCreateAWriterOnMotionProgram) {
-  for (const char* role : {"ndi_adapter", "ur5_adapter", "safety_monitor", "volume", "registration"}) {
+  for (const char* role :
+       {"ndi_adapter", "ur5_adapter", "safety_monitor", "volume", "registration"}) {
     const auto why = refusal(role, "program_source", kProgramTopic, "command");
-    EXPECT_NE(why.find("security role '" + std::string(role) + "' may not publish 'lamina/robot/program'"), std::string::npos)
+    EXPECT_NE(why.find("security role '" + std::string(role) +
+                       "' may not publish 'lamina/robot/program'"),
+              std::string::npos)
         << role << ": " << (why.empty() ? "the writer was created" : why);
   }
   for (const char* role : {"planner", "console", "bench"}) {

@@ -47,12 +47,13 @@ Exchange run_exchange(const std::string& name, bool secure, const std::string& m
   const int domain = lamina::testing::test_domain(name);
   lamina::core::ComponentRegistry registry;
   registry.add("program_source", "", [marker](lamina::core::ComponentContext ctx) {
-    return std::make_unique<Source<lamina::MotionProgramPubSubType>>(std::move(ctx), [marker](uint64_t i) {
-      lamina::MotionProgram p;
-      p.program_id("capture-" + std::to_string(i));
-      p.script("def grind():\n  textmsg(\"" + marker + "\")\nend\n");
-      return p;
-    });
+    return std::make_unique<Source<lamina::MotionProgramPubSubType>>(
+        std::move(ctx), [marker](uint64_t i) {
+          lamina::MotionProgram p;
+          p.program_id("capture-" + std::to_string(i));
+          p.script("def grind():\n  textmsg(\"" + marker + "\")\nend\n");
+          return p;
+        });
   });
   registry.add<Collector<lamina::MotionProgramPubSubType>>("program_collector", "");
   const auto options = [&](const std::string& role) {
@@ -75,19 +76,23 @@ Exchange run_exchange(const std::string& name, bool secure, const std::string& m
   {
     Host reader_host(options("ur5_adapter"));
     auto& reader = dynamic_cast<Collector<lamina::MotionProgramPubSubType>&>(
-        reader_host.add(registry, {"adapter", "program_collector", YAML::Load("{topic: lamina/robot/program, profile: command}")}));
+        reader_host.add(registry, {"adapter", "program_collector",
+                                   YAML::Load("{topic: lamina/robot/program, profile: command}")}));
     Host writer_host(options("planner"));
-    writer_host.add(registry, {"planner", "program_source",
-                               YAML::Load("{topic: lamina/robot/program, profile: command, count: " + std::to_string(kSamples) +
-                                          ", rate_hz: 20, wait_for_readers: 1}")});
+    writer_host.add(registry,
+                    {"planner", "program_source",
+                     YAML::Load("{topic: lamina/robot/program, profile: command, count: " +
+                                std::to_string(kSamples) + ", rate_hz: 20, wait_for_readers: 1}")});
     reader_host.configure_all();
     writer_host.configure_all();
     reader_host.start_all();
     writer_host.start_all();
-    reader.wait_until([&] { return reader.samples.size() >= static_cast<std::size_t>(kSamples); }, 20s);
+    reader.wait_until([&] { return reader.samples.size() >= static_cast<std::size_t>(kSamples); },
+                      20s);
     std::lock_guard<std::mutex> lock(reader.mutex());
     out.received = reader.samples.size();
-    out.marker_arrived = out.received > 0 && reader.samples.back().script().find(marker) != std::string::npos;
+    out.marker_arrived =
+        out.received > 0 && reader.samples.back().script().find(marker) != std::string::npos;
     // Hosts stop here, inside the capture: acknowledgements and goodbyes are on the wire too.
   }
   out.capture = capture.stop();
@@ -95,7 +100,9 @@ Exchange run_exchange(const std::string& name, bool secure, const std::string& m
   return out;
 }
 
-bool contains(const std::string& haystack, const std::string& needle) { return haystack.find(needle) != std::string::npos; }
+bool contains(const std::string& haystack, const std::string& needle) {
+  return haystack.find(needle) != std::string::npos;
+}
 
 }  // namespace
 
@@ -106,20 +113,24 @@ TEST(SecureCapture, SecureTrafficCarriesNoPayloadBytesOfAKnownSample) {
   ASSERT_EQ(plain.received, static_cast<std::size_t>(kSamples));
   ASSERT_GT(plain.datagrams, 0u) << "nothing captured on lo for the domain";
   // The control: without security the capture shows the payload and the discovery data.
-  EXPECT_TRUE(contains(plain.capture, marker)) << "plain DDS: the marker is not in " << plain.datagrams << " datagrams";
+  EXPECT_TRUE(contains(plain.capture, marker))
+      << "plain DDS: the marker is not in " << plain.datagrams << " datagrams";
   EXPECT_TRUE(contains(plain.capture, "lamina/robot/program"));
   EXPECT_TRUE(contains(plain.capture, "lamina::MotionProgram"));
 
   const Exchange secure = run_exchange("capture-secure", true, marker);
-  ASSERT_EQ(secure.received, static_cast<std::size_t>(kSamples)) << "the secure exchange did not happen";
+  ASSERT_EQ(secure.received, static_cast<std::size_t>(kSamples))
+      << "the secure exchange did not happen";
   EXPECT_TRUE(secure.marker_arrived) << "the reader did not get the plain text back";
   ASSERT_GT(secure.datagrams, 0u);
   EXPECT_FALSE(contains(secure.capture, marker)) << "the payload is readable on the wire";
-  EXPECT_FALSE(contains(secure.capture, marker.substr(0, 20))) << "part of the payload is readable on the wire";
+  EXPECT_FALSE(contains(secure.capture, marker.substr(0, 20)))
+      << "part of the payload is readable on the wire";
   // Discovery is encrypted too: the endpoint announcements' type names do not travel in clear.
   // (Topic names do: in the permissions documents the participants exchange when they
   // authenticate. A grant is signed, not secret.)
   EXPECT_FALSE(contains(secure.capture, "lamina::MotionProgram"));
   // What an eavesdropper does see: the authentication handshake (certificates are public).
-  EXPECT_TRUE(contains(secure.capture, "DDS:Auth:PKI-DH")) << "no handshake in the capture: was it secure traffic at all?";
+  EXPECT_TRUE(contains(secure.capture, "DDS:Auth:PKI-DH"))
+      << "no handshake in the capture: was it secure traffic at all?";
 }

@@ -14,10 +14,12 @@
 
 namespace lamina::testing {
 
-LoopbackCapture::LoopbackCapture(int domain) : port_min_(7400 + 250 * domain), port_max_(7400 + 250 * domain + 249) {
+LoopbackCapture::LoopbackCapture(int domain)
+    : port_min_(7400 + 250 * domain), port_max_(7400 + 250 * domain + 249) {
   fd_ = ::socket(AF_PACKET, SOCK_RAW, htons(ETH_P_ALL));
   if (fd_ < 0) {
-    error_ = std::string("cannot open a raw packet socket (needs root / CAP_NET_RAW): ") + std::strerror(errno);
+    error_ = std::string("cannot open a raw packet socket (needs root / CAP_NET_RAW): ") +
+             std::strerror(errno);
     return;
   }
   // Room for a burst of discovery and data while the test thread is busy.
@@ -29,7 +31,8 @@ LoopbackCapture::LoopbackCapture(int domain) : port_min_(7400 + 250 * domain), p
   where.sll_family = AF_PACKET;
   where.sll_protocol = htons(ETH_P_ALL);
   where.sll_ifindex = static_cast<int>(::if_nametoindex("lo"));
-  if (where.sll_ifindex == 0 || ::bind(fd_, reinterpret_cast<sockaddr*>(&where), sizeof where) != 0) {
+  if (where.sll_ifindex == 0 ||
+      ::bind(fd_, reinterpret_cast<sockaddr*>(&where), sizeof where) != 0) {
     error_ = std::string("cannot bind the packet socket to lo: ") + std::strerror(errno);
     ::close(fd_);
     fd_ = -1;
@@ -57,7 +60,8 @@ void LoopbackCapture::run() {
     if (::poll(&p, 1, 50) <= 0) continue;
     sockaddr_ll from{};
     socklen_t from_len = sizeof from;
-    const ssize_t n = ::recvfrom(fd_, frame.data(), frame.size(), 0, reinterpret_cast<sockaddr*>(&from), &from_len);
+    const ssize_t n = ::recvfrom(fd_, frame.data(), frame.size(), 0,
+                                 reinterpret_cast<sockaddr*>(&from), &from_len);
     // lo shows every datagram twice (sent and received): keep the received copy only.
     if (n <= 0 || from.sll_pkttype == PACKET_OUTGOING) continue;
     // Ethernet (14 bytes, zero addresses on lo) + IPv4 + UDP.

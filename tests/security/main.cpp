@@ -9,7 +9,8 @@
 int main(int argc, char** argv) {
   eprosima::fastrtps::LibrarySettingsAttributes settings;
   settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
-  eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);  // 2.9: no factory setter yet
+  eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(
+      settings);  // 2.9: no factory setter yet
   ::testing::InitGoogleTest(&argc, argv);
   return RUN_ALL_TESTS();
 }

@@ -17,7 +17,8 @@ const std::string& security_dir(const std::string& name) {
   auto it = made.find(name);
   if (it != made.end()) return it->second;
   const std::string dir = temp_dir("security-" + name) + "/pki";
-  ChildProcess script({"/bin/bash", std::string(LAMINA_SOURCE_DIR) + "/scripts/security", "--out", dir, "--days", "2"},
+  ChildProcess script({"/bin/bash", std::string(LAMINA_SOURCE_DIR) + "/scripts/security", "--out",
+                       dir, "--days", "2"},
                       dir + ".log");
   const auto rc = script.wait(std::chrono::seconds(60));
   EXPECT_EQ(rc, 0) << script.log();

@@ -22,7 +22,9 @@ BenchDeployment secure(const std::string& tag, bool split) {
   return d;
 }
 
-bool log_says(const std::string& path, const std::string& text) { return read_file(path).find(text) != std::string::npos; }
+bool log_says(const std::string& path, const std::string& text) {
+  return read_file(path).find(text) != std::string::npos;
+}
 
 }  // namespace
 
@@ -31,20 +33,29 @@ TEST(SecureBench, ComposedAndOneProcessPerRolePlanAndExecuteWithDdsSecurity) {
   const BenchScene sc = make_bench_scene(dir);
 
   const BenchOutcome composed = run_bench(sc, secure("secure_composed", false));
-  ASSERT_EQ(composed.execute_rc, 0) << "composed: " << composed.state << "\n" << read_file(composed.dir + "/execute.log")
-                                    << read_file(composed.dir + "/bench.log");
+  ASSERT_EQ(composed.execute_rc, 0)
+      << "composed: " << composed.state << "\n"
+      << read_file(composed.dir + "/execute.log") << read_file(composed.dir + "/bench.log");
   EXPECT_EQ(composed.state, "completed");
-  EXPECT_TRUE(log_says(composed.dir + "/bench.log", "DDS Security as role 'bench'")) << read_file(composed.dir + "/bench.log");
+  EXPECT_TRUE(log_says(composed.dir + "/bench.log", "DDS Security as role 'bench'"))
+      << read_file(composed.dir + "/bench.log");
 
   const BenchOutcome split = run_bench(sc, secure("secure_split", true));
   std::string logs;
-  for (const auto& name : bench_components()) logs += "--- " + name + "\n" + read_file(split.dir + "/" + name + ".log");
-  ASSERT_EQ(split.execute_rc, 0) << "split: " << split.state << "\n" << read_file(split.dir + "/execute.log") << logs;
+  for (const auto& name : bench_components())
+    logs += "--- " + name + "\n" + read_file(split.dir + "/" + name + ".log");
+  ASSERT_EQ(split.execute_rc, 0) << "split: " << split.state << "\n"
+                                 << read_file(split.dir + "/execute.log") << logs;
   EXPECT_EQ(split.state, "completed");
-  const std::pair<const char*, const char*> roles[] = {{"volume", "volume"},   {"planner", "planner"},        {"ur5", "ur5_adapter"},
-                                                       {"tracker", "ndi_adapter"}, {"monitor", "safety_monitor"}};
+  const std::pair<const char*, const char*> roles[] = {{"volume", "volume"},
+                                                       {"planner", "planner"},
+                                                       {"ur5", "ur5_adapter"},
+                                                       {"tracker", "ndi_adapter"},
+                                                       {"monitor", "safety_monitor"}};
   for (const auto& [name, role] : roles) {
-    EXPECT_TRUE(log_says(split.dir + "/" + name + ".log", "DDS Security as role '" + std::string(role) + "'")) << name;
+    EXPECT_TRUE(log_says(split.dir + "/" + name + ".log",
+                         "DDS Security as role '" + std::string(role) + "'"))
+        << name;
   }
 
   ASSERT_FALSE(composed.plan_hash.empty());

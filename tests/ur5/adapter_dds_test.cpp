@@ -28,8 +28,10 @@ class Console : public lamina::core::Component {
  public:
   explicit Console(lamina::core::ComponentContext ctx) : Component(std::move(ctx)) {
     const auto prefix = params().require<std::string>("topic_prefix");
-    program = &declare_output<lamina::MotionProgramPubSubType>(prefix + "/robot/program", "command");
-    command = &declare_output<lamina::OperatorCommandPubSubType>(prefix + "/operator/command", "command");
+    program =
+        &declare_output<lamina::MotionProgramPubSubType>(prefix + "/robot/program", "command");
+    command =
+        &declare_output<lamina::OperatorCommandPubSubType>(prefix + "/operator/command", "command");
     stop = &declare_output<lamina::StopCommandPubSubType>(prefix + "/safety/stop", "safety");
   }
   lamina::core::Output<lamina::MotionProgram>* program = nullptr;
@@ -37,7 +39,8 @@ class Console : public lamina::core::Component {
   lamina::core::Output<lamina::StopCommand>* stop = nullptr;
 };
 
-lamina::GrindingPath make_path(const Eigen::Vector3d& start_m, double length_mm, double speed_mm_s) {
+lamina::GrindingPath make_path(const Eigen::Vector3d& start_m, double length_mm,
+                               double speed_mm_s) {
   lamina::GrindingPath path;
   path.plan_hash("plan-abc123");
   path.verified(true);
@@ -71,7 +74,8 @@ struct Fixture {
     return o;
   }
 
-  explicit Fixture(const std::string& salt, const std::string& version = "5.11") : sim(sim_options(version)) {
+  explicit Fixture(const std::string& salt, const std::string& version = "5.11")
+      : sim(sim_options(version)) {
     sim.start();
     lamina::ur5::register_components(registry);
     registry.add<Collector<lamina::RobotStatePubSubType>>("state_collector", "");
@@ -84,17 +88,25 @@ struct Fixture {
     ho.participant_name = "ur5_test";
     ho.heartbeats = false;
     host = std::make_unique<Host>(ho);
-    host->add(registry, ComponentSpec{"robot", "ur5_adapter",
-                                      YAML::Load("{topic_prefix: " + prefix + ", rt_port: " + std::to_string(sim.rt_port()) +
-                                                 ", dashboard_port: " + std::to_string(sim.dashboard_port()) +
-                                                 ", version: '" + version + "'" +
-                                                 ", stall_timeout_ms: 150, backoff_initial_ms: 20, backoff_max_ms: 200}")});
+    host->add(
+        registry,
+        ComponentSpec{
+            "robot", "ur5_adapter",
+            YAML::Load("{topic_prefix: " + prefix + ", rt_port: " + std::to_string(sim.rt_port()) +
+                       ", dashboard_port: " + std::to_string(sim.dashboard_port()) +
+                       ", version: '" + version + "'" +
+                       ", stall_timeout_ms: 150, backoff_initial_ms: 20, backoff_max_ms: 200}")});
     states = dynamic_cast<Collector<lamina::RobotStatePubSubType>*>(&host->add(
-        registry, ComponentSpec{"states", "state_collector", YAML::Load("{topic: " + prefix + "/robot/state, profile: telemetry}")}));
-    status = dynamic_cast<Collector<lamina::MotionStatusPubSubType>*>(&host->add(
-        registry, ComponentSpec{"status", "status_collector",
-                                YAML::Load("{topic: " + prefix + "/robot/motion_status, profile: latched}")}));
-    console = dynamic_cast<Console*>(&host->add(registry, ComponentSpec{"console", "console", YAML::Load("{topic_prefix: " + prefix + "}")}));
+        registry,
+        ComponentSpec{"states", "state_collector",
+                      YAML::Load("{topic: " + prefix + "/robot/state, profile: telemetry}")}));
+    status = dynamic_cast<Collector<lamina::MotionStatusPubSubType>*>(
+        &host->add(registry, ComponentSpec{"status", "status_collector",
+                                           YAML::Load("{topic: " + prefix +
+                                                      "/robot/motion_status, profile: latched}")}));
+    console = dynamic_cast<Console*>(&host->add(
+        registry,
+        ComponentSpec{"console", "console", YAML::Load("{topic_prefix: " + prefix + "}")}));
     host->configure_all();
     host->start_all();
   }
@@ -130,7 +142,8 @@ struct Fixture {
     s.reason("test");
     console->stop->publish(s);
   }
-  bool wait_status(lamina::MotionState state, std::chrono::milliseconds timeout, const std::string& contains = "") {
+  bool wait_status(lamina::MotionState state, std::chrono::milliseconds timeout,
+                   const std::string& contains = "") {
     return status->wait_until(
         [&] {
           return !status->samples.empty() && status->samples.back().state() == state &&
@@ -142,7 +155,8 @@ struct Fixture {
     std::lock_guard<std::mutex> lock(status->mutex());
     return status->samples.empty() ? "" : status->samples.back().message().to_string();
   }
-  bool wait_sim(const std::function<bool(const lamina::sim::ur5::SimSnapshot&)>& pred, std::chrono::milliseconds timeout) {
+  bool wait_sim(const std::function<bool(const lamina::sim::ur5::SimSnapshot&)>& pred,
+                std::chrono::milliseconds timeout) {
     const auto until = std::chrono::steady_clock::now() + timeout;
     while (std::chrono::steady_clock::now() < until) {
       if (pred(sim.snapshot())) return true;
@@ -164,7 +178,8 @@ TEST(Ur5AdapterDds, RobotStateArrivesAtTheRobotRateWithTheSimulatorsPose) {
   EXPECT_EQ(s.robot_mode(), 7);
   EXPECT_EQ(s.safety_mode(), 1);
   EXPECT_EQ(s.header().frame_id().to_string(), "R");
-  for (int k = 0; k < 3; ++k) EXPECT_NEAR(s.tcp_position_m()[static_cast<std::size_t>(k)], snap.tcp_position_m[k], 1e-9);
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NEAR(s.tcp_position_m()[static_cast<std::size_t>(k)], snap.tcp_position_m[k], 1e-9);
   // 500 Hz: consecutive samples 2 ms apart in controller time (best effort may drop a few).
   const auto& v = f.states->samples;
   const double span = v.back().controller_time_s() - v[v.size() - 100].controller_time_s();
@@ -185,12 +200,15 @@ TEST(Ur5AdapterDds, Cb3StateAt125HzAndAProgramCompletes) {
     EXPECT_NEAR(span, 99 * 0.008, 0.1) << "125 Hz in controller time";
   }
   const Eigen::Vector3d start = f.sim.snapshot().tcp_position_m;
-  auto program = lamina::ur5::make_motion_program(make_path(start, 10.0, 10.0), "prog-cb3", 0, 0, 0);
+  auto program =
+      lamina::ur5::make_motion_program(make_path(start, 10.0, 10.0), "prog-cb3", 0, 0, 0);
   f.console->program->publish(program);
-  ASSERT_TRUE(f.wait_status(lamina::MOTION_IDLE, 5s, "waiting for an operator EXECUTE")) << f.last_status();
+  ASSERT_TRUE(f.wait_status(lamina::MOTION_IDLE, 5s, "waiting for an operator EXECUTE"))
+      << f.last_status();
   f.command(lamina::OPERATOR_EXECUTE, "plan-abc123");
   ASSERT_TRUE(f.wait_status(lamina::MOTION_COMPLETED, 15s)) << f.last_status();
-  EXPECT_LT((f.sim.snapshot().tcp_position_m - (start + Eigen::Vector3d(0.010, 0, 0))).norm(), 1e-6);
+  EXPECT_LT((f.sim.snapshot().tcp_position_m - (start + Eigen::Vector3d(0.010, 0, 0))).norm(),
+            1e-6);
   std::lock_guard<std::mutex> lock(f.status->mutex());
   EXPECT_EQ(f.status->samples.back().current_waypoint(), 4u);
 }
@@ -202,7 +220,8 @@ TEST(Ur5AdapterDds, ExecutesOnlyOnOperatorCommandStopsOnStopAndNeverResumesSilen
   const Eigen::Vector3d start = f.sim.snapshot().tcp_position_m;
   auto program = lamina::ur5::make_motion_program(make_path(start, 20.0, 10.0), "prog-1", 0, 0, 0);
   f.console->program->publish(program);
-  ASSERT_TRUE(f.wait_status(lamina::MOTION_IDLE, 5s, "waiting for an operator EXECUTE")) << f.last_status();
+  ASSERT_TRUE(f.wait_status(lamina::MOTION_IDLE, 5s, "waiting for an operator EXECUTE"))
+      << f.last_status();
   std::this_thread::sleep_for(200ms);
   EXPECT_EQ(f.sim.snapshot().programs_received, 0u) << "a program must not run without EXECUTE";
 
@@ -217,7 +236,8 @@ TEST(Ur5AdapterDds, ExecutesOnlyOnOperatorCommandStopsOnStopAndNeverResumesSilen
   // Stop during motion: the arm halts.
   f.stop_command(lamina::STOP_MOTION);
   ASSERT_TRUE(f.wait_status(lamina::MOTION_STOPPED, 5s)) << f.last_status();
-  ASSERT_TRUE(f.wait_sim([](const auto& s) { return s.tcp_velocity_m_s.norm() == 0.0 && !s.program_running; }, 2s));
+  ASSERT_TRUE(f.wait_sim(
+      [](const auto& s) { return s.tcp_velocity_m_s.norm() == 0.0 && !s.program_running; }, 2s));
   EXPECT_GE(f.sim.snapshot().stopl_received, 1u);
   const Eigen::Vector3d halted = f.sim.snapshot().tcp_position_m;
   EXPECT_LT((halted - start).x(), 0.0199);
@@ -227,15 +247,19 @@ TEST(Ur5AdapterDds, ExecutesOnlyOnOperatorCommandStopsOnStopAndNeverResumesSilen
   // A new explicit EXECUTE runs it again; then the connection drops in the middle.
   f.command(lamina::OPERATOR_EXECUTE, "plan-abc123");
   ASSERT_TRUE(f.wait_status(lamina::MOTION_RUNNING, 5s)) << f.last_status();
-  ASSERT_TRUE(f.wait_sim([](const auto& s) { return s.program_running && s.tcp_velocity_m_s.norm() > 0.009; }, 5s));
+  ASSERT_TRUE(f.wait_sim(
+      [](const auto& s) { return s.program_running && s.tcp_velocity_m_s.norm() > 0.009; }, 5s));
   const auto before = f.sim.snapshot();
   f.sim.drop_connections(300ms);
   ASSERT_TRUE(f.wait_status(lamina::MOTION_FAULT, 5s, "connection lost")) << f.last_status();
-  ASSERT_TRUE(f.states->wait_until([&] { return !f.states->samples.back().connected(); }, 2s)) << "connected=false not published";
+  ASSERT_TRUE(f.states->wait_until([&] { return !f.states->samples.back().connected(); }, 2s))
+      << "connected=false not published";
   // After the reconnect the adapter halts the arm (stopl) and does not resend the program.
-  ASSERT_TRUE(f.wait_sim([&](const auto& s) { return s.stopl_received > before.stopl_received; }, 5s));
+  ASSERT_TRUE(
+      f.wait_sim([&](const auto& s) { return s.stopl_received > before.stopl_received; }, 5s));
   ASSERT_TRUE(f.states->wait_until([&] { return f.states->samples.back().connected(); }, 5s));
-  ASSERT_TRUE(f.wait_sim([](const auto& s) { return !s.program_running && s.tcp_velocity_m_s.norm() == 0.0; }, 2s));
+  ASSERT_TRUE(f.wait_sim(
+      [](const auto& s) { return !s.program_running && s.tcp_velocity_m_s.norm() == 0.0; }, 2s));
   std::this_thread::sleep_for(500ms);
   EXPECT_EQ(f.sim.snapshot().programs_received, before.programs_received) << "silent resume";
   EXPECT_FALSE(f.sim.snapshot().program_running);
@@ -247,7 +271,8 @@ TEST(Ur5AdapterDds, ExecutesOnlyOnOperatorCommandStopsOnStopAndNeverResumesSilen
   EXPECT_EQ(f.status->samples.back().current_waypoint(), 4u);
   EXPECT_EQ(f.status->samples.back().waypoint_count(), 5u);
   EXPECT_EQ(f.status->samples.back().plan_hash().to_string(), "plan-abc123");
-  EXPECT_LT((f.sim.snapshot().tcp_position_m - (start + Eigen::Vector3d(0.020, 0, 0))).norm(), 1e-6);
+  EXPECT_LT((f.sim.snapshot().tcp_position_m - (start + Eigen::Vector3d(0.020, 0, 0))).norm(),
+            1e-6);
 }
 
 TEST(Ur5AdapterDds, StopAndPowerOffCutsArmPower) {
@@ -255,7 +280,8 @@ TEST(Ur5AdapterDds, StopAndPowerOffCutsArmPower) {
   ASSERT_TRUE(f.wait_matched());
   ASSERT_TRUE(f.states->wait_until([&] { return !f.states->samples.empty(); }, 10s));
   f.stop_command(lamina::STOP_AND_POWER_OFF);
-  ASSERT_TRUE(f.wait_sim([](const auto& s) { return s.robot_mode == 3; }, 5s)) << "robot not powered off";
+  ASSERT_TRUE(f.wait_sim([](const auto& s) { return s.robot_mode == 3; }, 5s))
+      << "robot not powered off";
   ASSERT_TRUE(f.states->wait_until([&] { return f.states->samples.back().robot_mode() == 3; }, 2s));
   // Power back on through the operator command: dashboard power on + brake release.
   f.command(lamina::OPERATOR_POWER_ON, "");
@@ -277,6 +303,8 @@ TEST(Ur5AdapterDds, ProtectiveStopDuringMotionIsReportedAndNeedsANewExecute) {
   ASSERT_TRUE(f.wait_status(lamina::MOTION_STOPPED, 5s, "PROTECTIVE_STOP")) << f.last_status();
   // EXECUTE while protective-stopped is refused.
   f.command(lamina::OPERATOR_EXECUTE, "plan-abc123");
-  ASSERT_TRUE(f.wait_status(lamina::MOTION_STOPPED, 5s, "EXECUTE refused: safety mode PROTECTIVE_STOP")) << f.last_status();
+  ASSERT_TRUE(
+      f.wait_status(lamina::MOTION_STOPPED, 5s, "EXECUTE refused: safety mode PROTECTIVE_STOP"))
+      << f.last_status();
   EXPECT_EQ(f.sim.snapshot().programs_received, 1u);
 }

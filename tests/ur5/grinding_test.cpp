@@ -19,9 +19,12 @@ Eigen::Matrix4d T_robot_image() {
   return T;
 }
 // Robot-frame metres of an image point in mm.
-Eigen::Vector3d robot_m(const Eigen::Vector3d& image_mm) { return (image_mm + Eigen::Vector3d(400, -10, 0)) / 1000.0; }
+Eigen::Vector3d robot_m(const Eigen::Vector3d& image_mm) {
+  return (image_mm + Eigen::Vector3d(400, -10, 0)) / 1000.0;
+}
 
-double run_groove(GrindingModel& g, double speed_mm_s, double* peak_force = nullptr, Eigen::Vector3d* force_dir = nullptr) {
+double run_groove(GrindingModel& g, double speed_mm_s, double* peak_force = nullptr,
+                  Eigen::Vector3d* force_dir = nullptr) {
   const double dt = 0.002;
   Eigen::Vector3d prev = robot_m({3, 10, 9.5});
   const double length_mm = 10;
@@ -70,7 +73,8 @@ TEST(Grinding, RemovesExactlyTheBoneTheBallSweeps) {
         if (hu == -1000) ++removed;
       }
   EXPECT_EQ(removed, g.removed_voxels());
-  const double expected_mass = static_cast<double>(removed) * 0.125 * 2.0;  // rho(1000 HU) = 2 mg/mm^3
+  const double expected_mass =
+      static_cast<double>(removed) * 0.125 * 2.0;  // rho(1000 HU) = 2 mg/mm^3
   EXPECT_NEAR(g.removed_mass_mg(), expected_mass, 1e-9);
 }
 
@@ -91,8 +95,10 @@ TEST(Grinding, ForceGrowsWithRemovalRateAndDensityAndPushesBack) {
     run_groove(g, 4.0, &dense);
   }
   EXPECT_GT(slow, 0.0);
-  std::cout << "steady grinding force: 1 mm/s " << slow << " N, 4 mm/s " << fast << " N, 4 mm/s dense " << dense << " N\n";
-  EXPECT_NEAR(fast / slow, 4.0, 0.8) << "four times the feed removes four times the mass per second";
+  std::cout << "steady grinding force: 1 mm/s " << slow << " N, 4 mm/s " << fast
+            << " N, 4 mm/s dense " << dense << " N\n";
+  EXPECT_NEAR(fast / slow, 4.0, 0.8)
+      << "four times the feed removes four times the mass per second";
   EXPECT_NEAR(dense / fast, 2.4 / 1.6, 0.15) << "rho(1400 HU) / rho(600 HU)";
   // Moving along +x through bone below: the force points back (-x) and up (+z).
   EXPECT_LT(dir.x(), 0.0);
@@ -111,7 +117,8 @@ TEST(Grinding, SlowPlungeForceHasNoVoxelSpikes) {
   GrindingParams p;
   GrindingModel g(bone_slab(1400), T_robot_image(), p);
   const double dt = 0.002, speed_mm_s = 2.0;
-  Eigen::Vector3d prev = robot_m({10.1, 10.2, 13.0});  // 1.5 mm above the surface at z = 10 (less r_b)
+  Eigen::Vector3d prev =
+      robot_m({10.1, 10.2, 13.0});  // 1.5 mm above the surface at z = 10 (less r_b)
   double peak = 0, last = 0;
   for (int n = 1; n * dt * speed_mm_s <= 8.0; ++n) {
     const Eigen::Vector3d now = robot_m({10.1, 10.2, 13.0 - n * dt * speed_mm_s});
@@ -120,8 +127,10 @@ TEST(Grinding, SlowPlungeForceHasNoVoxelSpikes) {
     peak = std::max(peak, g.force_robot_n().norm());
     last = g.force_robot_n().norm();
   }
-  const double continuous = M_PI * 1.5 * 1.5 * speed_mm_s * 2.4 * p.force_gain_n_per_mg_s;  // fully immersed
-  std::cout << "plunge at 2 mm/s into 1400 HU: peak " << peak << " N, end " << last << " N, continuous " << continuous << " N\n";
+  const double continuous =
+      M_PI * 1.5 * 1.5 * speed_mm_s * 2.4 * p.force_gain_n_per_mg_s;  // fully immersed
+  std::cout << "plunge at 2 mm/s into 1400 HU: peak " << peak << " N, end " << last
+            << " N, continuous " << continuous << " N\n";
   EXPECT_NEAR(last, continuous, 0.2 * continuous);
   EXPECT_LT(peak, 1.3 * continuous);
   EXPECT_GT(g.force_robot_n().z(), 0.0) << "pushes the burr back up";
@@ -133,6 +142,7 @@ TEST(Kinematics, InverseTracksForward) {
   lamina::sim::ur5::Joints guess = q;
   for (auto& v : guess) v += 0.05;
   double err = 1;
-  for (int i = 0; i < 10 && err > 1e-9; ++i) err = lamina::sim::ur5::track_inverse_kinematics(want, guess, 4);
+  for (int i = 0; i < 10 && err > 1e-9; ++i)
+    err = lamina::sim::ur5::track_inverse_kinematics(want, guess, 4);
   EXPECT_LT(err, 1e-8);
 }

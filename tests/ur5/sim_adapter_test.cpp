@@ -50,7 +50,8 @@ struct Recorder {
   }
 };
 
-std::unique_ptr<UrDriver> make_driver(const Ur5Simulator& sim, Recorder& rec, std::uint16_t script_port = 0,
+std::unique_ptr<UrDriver> make_driver(const Ur5Simulator& sim, Recorder& rec,
+                                      std::uint16_t script_port = 0,
                                       std::chrono::milliseconds stall_timeout = 150ms) {
   DriverOptions o;
   o.rt_port = sim.rt_port();
@@ -77,9 +78,12 @@ std::unique_ptr<UrDriver> make_driver(const Ur5Simulator& sim, Recorder& rec, st
   return d;
 }
 
-Eigen::Vector3d position(const rt::RtState& s) { return {s.tcp_pose_actual[0], s.tcp_pose_actual[1], s.tcp_pose_actual[2]}; }
+Eigen::Vector3d position(const rt::RtState& s) {
+  return {s.tcp_pose_actual[0], s.tcp_pose_actual[1], s.tcp_pose_actual[2]};
+}
 
-std::string program_from(const Eigen::Vector3d& start_m, const std::vector<Eigen::Vector3d>& offsets_mm, double speed_mm_s,
+std::string program_from(const Eigen::Vector3d& start_m,
+                         const std::vector<Eigen::Vector3d>& offsets_mm, double speed_mm_s,
                          double blend_mm, const Eigen::Vector3d& rotvec) {
   std::vector<scr::ScriptWaypoint> w;
   for (const auto& d : offsets_mm) {
@@ -111,7 +115,9 @@ TEST_P(SimAdapter, DecodedFieldsEqualWhatTheSimulatorSent) {
   for (std::size_t i = 0; i < rec.states.size(); ++i) {
     const auto& got = rec.states[i];
     EXPECT_EQ(got.message_size, sim.packet_size());
-    if (i > 0) EXPECT_NEAR(got.time_s - rec.states[i - 1].time_s, sim.period_s(), 1e-9) << "one packet per cycle, none lost";
+    if (i > 0)
+      EXPECT_NEAR(got.time_s - rec.states[i - 1].time_s, sim.period_s(), 1e-9)
+          << "one packet per cycle, none lost";
     const auto sent = sim.sent_state(got.time_s);
     if (!sent) continue;  // older than the simulator's history
     ++compared;
@@ -143,8 +149,10 @@ TEST_P(SimAdapter, ProgramRunsToCompletionThroughBlends) {
   const auto s0 = rec.last();
   const Eigen::Vector3d start = position(s0);
   const Eigen::Vector3d rv(s0.tcp_pose_actual[3], s0.tcp_pose_actual[4], s0.tcp_pose_actual[5]);
-  const std::string text = program_from(start, {{0, 0, -2}, {5, 0, -2}, {5, 5, -2}, {0, 5, -2}}, 10.0, 0.5, rv);
-  lamina::ur5::control::ProgressTracker tracker(scr::movel_targets(scr::parse_program(text)), 2e-4, 1e-3);
+  const std::string text =
+      program_from(start, {{0, 0, -2}, {5, 0, -2}, {5, 5, -2}, {0, 5, -2}}, 10.0, 0.5, rv);
+  lamina::ur5::control::ProgressTracker tracker(scr::movel_targets(scr::parse_program(text)), 2e-4,
+                                                1e-3);
   ASSERT_TRUE(driver->send_script(text));
   std::size_t seen = 0;
   std::vector<std::size_t> waypoints;
@@ -165,7 +173,9 @@ TEST_P(SimAdapter, ProgramRunsToCompletionThroughBlends) {
       EXPECT_LE(speed, 0.010 + 1e-9) << "never faster than v";
       // a = 0.5 m/s^2 in the program: the velocity vector changes by at most a * period per
       // packet, through the blends' turns too.
-      if (have_prev) EXPECT_LE((v - prev_v).norm(), 0.5 * sim.period_s() + 1e-9) << "acceleration limit at t=" << s.time_s;
+      if (have_prev)
+        EXPECT_LE((v - prev_v).norm(), 0.5 * sim.period_s() + 1e-9)
+            << "acceleration limit at t=" << s.time_s;
       prev_v = v;
       have_prev = true;
       if (tracker.update(position(s), speed)) waypoints.push_back(tracker.current_waypoint());
@@ -174,7 +184,8 @@ TEST_P(SimAdapter, ProgramRunsToCompletionThroughBlends) {
   ASSERT_TRUE(tracker.completed());
   EXPECT_EQ(waypoints, (std::vector<std::size_t>{1, 2, 3}));
   // The tracker says "there" within tolerance; the controller ends the program a cycle later.
-  ASSERT_TRUE(rec.wait([&] { return rec.states.back().program_state == rt::program_state::kStopped; }, 2s));
+  ASSERT_TRUE(
+      rec.wait([&] { return rec.states.back().program_state == rt::program_state::kStopped; }, 2s));
   const auto snap = sim.snapshot();
   EXPECT_LT((snap.tcp_position_m - (start + Eigen::Vector3d(0, 5e-3, -2e-3))).norm(), 1e-6);
   EXPECT_EQ(snap.programs_received, 1u);
@@ -192,7 +203,8 @@ TEST_P(SimAdapter, StoplDuringMotionHaltsTheArmShortOfTheTarget) {
   const Eigen::Vector3d start = position(s0);
   const Eigen::Vector3d rv(s0.tcp_pose_actual[3], s0.tcp_pose_actual[4], s0.tcp_pose_actual[5]);
   ASSERT_TRUE(driver->send_script(program_from(start, {{30, 0, 0}}, 20.0, 0.0, rv)));
-  ASSERT_TRUE(rec.wait([&] { return rec.states.back().tcp_speed_actual[0] > 0.015; }, 3s)) << "arm never reached speed";
+  ASSERT_TRUE(rec.wait([&] { return rec.states.back().tcp_speed_actual[0] > 0.015; }, 3s))
+      << "arm never reached speed";
   const std::size_t before_stop = rec.states.size();
   ASSERT_TRUE(driver->send_script("stopl(2.0)"));
   // 20 mm/s at 2 m/s^2 stops in 10 ms; allow the transport and one cycle.
@@ -204,11 +216,13 @@ TEST_P(SimAdapter, StoplDuringMotionHaltsTheArmShortOfTheTarget) {
     double v0 = 0;
     for (std::size_t i = before_stop; i < rec.states.size(); ++i) {
       const double drop = rec.states[i - 1].tcp_speed_actual[0] - rec.states[i].tcp_speed_actual[0];
-      EXPECT_LE(drop, 2.0 * sim.period_s() + 1e-9) << "faster than the stopl deceleration at t=" << rec.states[i].time_s;
+      EXPECT_LE(drop, 2.0 * sim.period_s() + 1e-9)
+          << "faster than the stopl deceleration at t=" << rec.states[i].time_s;
       if (drop > 1e-9 && decelerating++ == 0) v0 = rec.states[i - 1].tcp_speed_actual[0];
     }
     // Shedding v0 at 2 m/s^2 takes ceil(v0 / (2 * period)) cycles.
-    EXPECT_GE(decelerating, static_cast<int>(std::ceil(v0 / (2.0 * sim.period_s()) - 1e-9))) << "stopped too fast from " << v0;
+    EXPECT_GE(decelerating, static_cast<int>(std::ceil(v0 / (2.0 * sim.period_s()) - 1e-9)))
+        << "stopped too fast from " << v0;
   }
   const Eigen::Vector3d halted = position(rec.last());
   std::this_thread::sleep_for(200ms);
@@ -230,8 +244,10 @@ TEST_P(SimAdapter, DropIsReportedAndReconnectedWithBackoffWithoutResendingAnythi
   const auto dropped = std::chrono::steady_clock::now();
   ASSERT_TRUE(rec.wait([&] { return rec.connects >= 2 && rec.disconnects >= 1; }, 5s));
   const std::size_t n = rec.states.size();
-  ASSERT_TRUE(rec.wait([&] { return rec.states.size() > n + 10; }, 2s)) << "stream did not resume after reconnect";
-  EXPECT_GE(std::chrono::steady_clock::now() - dropped, 250ms) << "reconnected while the controller refused";
+  ASSERT_TRUE(rec.wait([&] { return rec.states.size() > n + 10; }, 2s))
+      << "stream did not resume after reconnect";
+  EXPECT_GE(std::chrono::steady_clock::now() - dropped, 250ms)
+      << "reconnected while the controller refused";
   EXPECT_EQ(sim.snapshot().programs_received, 0u);
   EXPECT_GE(driver->counters().connects.load(), 2u);
 }
@@ -268,7 +284,8 @@ TEST_P(SimAdapter, CorruptPacketsAndGarbageAreSkippedNotFatal) {
   sim.inject_stream_bytes(garbage);
   const std::size_t n = rec.states.size();
   ASSERT_TRUE(rec.wait([&] { return rec.states.size() > n + 50; }, 5s));
-  EXPECT_GE(driver->counters().bad_packets.load() + driver->counters().skipped_bytes.load() / 1000, 3u);
+  EXPECT_GE(driver->counters().bad_packets.load() + driver->counters().skipped_bytes.load() / 1000,
+            3u);
   EXPECT_GE(driver->counters().skipped_bytes.load(), 777u);
   EXPECT_EQ(rec.disconnects, 0) << rec.last_drop_why;
   std::lock_guard<std::mutex> lock(rec.m);
@@ -287,7 +304,8 @@ TEST_P(SimAdapter, ScriptsOnTheSecondaryPortRunToo) {
   const auto s0 = rec.last();
   const Eigen::Vector3d rv(s0.tcp_pose_actual[3], s0.tcp_pose_actual[4], s0.tcp_pose_actual[5]);
   ASSERT_TRUE(driver->send_script(program_from(position(s0), {{0, 0, 1}}, 10.0, 0.0, rv)));
-  ASSERT_TRUE(rec.wait([&] { return position(rec.states.back()).z() > position(s0).z() + 0.0009; }, 5s));
+  ASSERT_TRUE(
+      rec.wait([&] { return position(rec.states.back()).z() > position(s0).z() + 0.0009; }, 5s));
 }
 
 TEST_P(SimAdapter, ANewProgramReplacesTheRunningOne) {
@@ -300,27 +318,34 @@ TEST_P(SimAdapter, ANewProgramReplacesTheRunningOne) {
   const Eigen::Vector3d start = position(s0);
   const Eigen::Vector3d rv(s0.tcp_pose_actual[3], s0.tcp_pose_actual[4], s0.tcp_pose_actual[5]);
   ASSERT_TRUE(driver->send_script(program_from(start, {{30, 0, 0}}, 20.0, 0.0, rv)));
-  ASSERT_TRUE(rec.wait([&] { return position(rec.states.back()).x() > start.x() + 0.003; }, 5s)) << "first program never moved";
+  ASSERT_TRUE(rec.wait([&] { return position(rec.states.back()).x() > start.x() + 0.003; }, 5s))
+      << "first program never moved";
   const std::size_t switched = rec.states.size();
   ASSERT_TRUE(driver->send_script(program_from(start, {{0, 5, 0}}, 20.0, 0.0, rv)));
   ASSERT_TRUE(rec.wait(
       [&] {
-        return rec.states.size() > switched + 5 && rec.states.back().program_state == rt::program_state::kStopped &&
+        return rec.states.size() > switched + 5 &&
+               rec.states.back().program_state == rt::program_state::kStopped &&
                // 1e-6: the script carries metres with 6 decimals
                (position(rec.states.back()) - (start + Eigen::Vector3d(0, 0.005, 0))).norm() < 1e-6;
       },
       10s))
-      << "the second program did not take over and finish: at " << (position(rec.last()) - start).transpose() * 1000.0
-      << " mm, speed " << rec.last().tcp_speed_actual[0] << " " << rec.last().tcp_speed_actual[1] << ", program state "
-      << rec.last().program_state << ", programs " << sim.snapshot().programs_received << " " << sim.snapshot().last_script_error;
+      << "the second program did not take over and finish: at "
+      << (position(rec.last()) - start).transpose() * 1000.0 << " mm, speed "
+      << rec.last().tcp_speed_actual[0] << " " << rec.last().tcp_speed_actual[1]
+      << ", program state " << rec.last().program_state << ", programs "
+      << sim.snapshot().programs_received << " " << sim.snapshot().last_script_error;
   std::lock_guard<std::mutex> lock(rec.m);
   double max_x = -1e9;
   for (std::size_t i = switched; i < rec.states.size(); ++i) {
     max_x = std::max(max_x, rec.states[i].tcp_pose_actual[0]);
-    const Eigen::Vector3d v(rec.states[i].tcp_speed_actual[0], rec.states[i].tcp_speed_actual[1], rec.states[i].tcp_speed_actual[2]);
-    const Eigen::Vector3d v_prev(rec.states[i - 1].tcp_speed_actual[0], rec.states[i - 1].tcp_speed_actual[1],
+    const Eigen::Vector3d v(rec.states[i].tcp_speed_actual[0], rec.states[i].tcp_speed_actual[1],
+                            rec.states[i].tcp_speed_actual[2]);
+    const Eigen::Vector3d v_prev(rec.states[i - 1].tcp_speed_actual[0],
+                                 rec.states[i - 1].tcp_speed_actual[1],
                                  rec.states[i - 1].tcp_speed_actual[2]);
-    EXPECT_LE((v - v_prev).norm(), 0.5 * sim.period_s() + 1e-9) << "the switch broke the acceleration limit";
+    EXPECT_LE((v - v_prev).norm(), 0.5 * sim.period_s() + 1e-9)
+        << "the switch broke the acceleration limit";
   }
   EXPECT_LT(max_x, start.x() + 0.029) << "the first program's target was reached anyway";
   EXPECT_EQ(sim.snapshot().programs_received, 2u);
@@ -369,10 +394,12 @@ TEST(Dashboard, RepliesWithTheRealStringsAndModelsPowerAndProtectiveStop) {
   EXPECT_TRUE(r.ok);
   EXPECT_EQ(r.reply, "Powering on");
   const auto until = std::chrono::steady_clock::now() + 3s;
-  while (d.robot_mode() != rt::robot_mode::kIdle && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(10ms);
+  while (d.robot_mode() != rt::robot_mode::kIdle && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(10ms);
   EXPECT_EQ(d.robot_mode(), rt::robot_mode::kIdle);
   EXPECT_EQ(d.brake_release().reply, "Brake releasing");
-  while (d.robot_mode() != rt::robot_mode::kRunning && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(10ms);
+  while (d.robot_mode() != rt::robot_mode::kRunning && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(10ms);
   EXPECT_EQ(d.robot_mode(), rt::robot_mode::kRunning);
   EXPECT_EQ(d.safety_mode(&reply), rt::safety_mode::kNormal);
   EXPECT_EQ(reply, "Safetymode: NORMAL");

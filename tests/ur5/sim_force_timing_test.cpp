@@ -36,7 +36,9 @@ Eigen::Vector3d burr_centre_m(const rt::RtState& s) {
   return tcp - (kBurrRadiusMm / 1000.0) * lamina::sim::ur5::rotvec_to_rotation(rv).col(2);
 }
 
-Eigen::Vector3d force_n(const rt::RtState& s) { return {s.tcp_force[0], s.tcp_force[1], s.tcp_force[2]}; }
+Eigen::Vector3d force_n(const rt::RtState& s) {
+  return {s.tcp_force[0], s.tcp_force[1], s.tcp_force[2]};
+}
 
 }  // namespace
 
@@ -50,7 +52,8 @@ TEST(SimForceTiming, EveryPacketCarriesThePreviousCyclesForceWhileTheGrindingThr
   o.grinding.burr_radius_mm = kBurrRadiusMm;
   o.protective_stop_force_n = 0;
   const Eigen::Isometry3d home = lamina::sim::ur5::forward_kinematics(o.home_q_rad);
-  const Eigen::Vector3d home_centre_mm = home.translation() * 1000.0 - kBurrRadiusMm * home.linear().col(2);
+  const Eigen::Vector3d home_centre_mm =
+      home.translation() * 1000.0 - kBurrRadiusMm * home.linear().col(2);
   Eigen::Matrix4d T_robot_image = Eigen::Matrix4d::Identity();
   T_robot_image.topRightCorner<3, 1>() = home_centre_mm - Eigen::Vector3d(3, 10, 12);
   o.T_robot_image_mm = T_robot_image;
@@ -85,7 +88,8 @@ TEST(SimForceTiming, EveryPacketCarriesThePreviousCyclesForceWhileTheGrindingThr
   const Eigen::Vector3d rv = lamina::sim::ur5::rotation_to_rotvec(home.linear());
   const Eigen::Vector3d tip0_mm = home.translation() * 1000.0;
   std::vector<scr::ScriptWaypoint> w;
-  for (const Eigen::Vector3d& off : {Eigen::Vector3d(0, 0, -3), Eigen::Vector3d(12, 0, -3), Eigen::Vector3d(12, 0, 0)}) {
+  for (const Eigen::Vector3d& off :
+       {Eigen::Vector3d(0, 0, -3), Eigen::Vector3d(12, 0, -3), Eigen::Vector3d(12, 0, 0)}) {
     scr::ScriptWaypoint p;
     p.tip_robot_mm = tip0_mm + off;
     p.speed_mm_s = 10.0;
@@ -148,6 +152,7 @@ TEST(SimForceTiming, EveryPacketCarriesThePreviousCyclesForceWhileTheGrindingThr
   EXPECT_GE(snap.grinding_tick_cycles, static_cast<std::uint64_t>(stalls));
   // Only a packet the simulator counted as late (its thread stuck in a segment for 30 ms, a VM
   // stall of its own, never the stall above) may carry another force, and it says so.
-  EXPECT_LE(mismatches, snap.grinding_late_reports) << "worst force difference " << worst_gap_n << " N";
+  EXPECT_LE(mismatches, snap.grinding_late_reports)
+      << "worst force difference " << worst_gap_n << " N";
   EXPECT_LE(snap.grinding_late_reports, 10u);
 }

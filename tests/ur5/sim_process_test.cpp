@@ -41,13 +41,16 @@ constexpr double kBoneThresholdHu = 150.0;
 constexpr double kPhantomSpacingMm = 0.5;
 const Eigen::Vector3d kImageOriginInRobotMm(400.0, 0.0, 0.0);  // T_robot_image: identity rotation
 
-Eigen::Vector3d robot_mm_to_image_mm(const Eigen::Vector3d& p_robot_mm) { return p_robot_mm - kImageOriginInRobotMm; }
+Eigen::Vector3d robot_mm_to_image_mm(const Eigen::Vector3d& p_robot_mm) {
+  return p_robot_mm - kImageOriginInRobotMm;
+}
 
 std::optional<nlohmann::json> first_json_line_with(const std::string& log, const std::string& key) {
   std::istringstream in(log);
   std::string line;
   while (std::getline(in, line)) {
-    if (line.empty() || line.front() != '{' || line.find("\"" + key + "\"") == std::string::npos) continue;
+    if (line.empty() || line.front() != '{' || line.find("\"" + key + "\"") == std::string::npos)
+      continue;
     try {
       return nlohmann::json::parse(line);
     } catch (const nlohmann::json::exception&) {
@@ -57,7 +60,8 @@ std::optional<nlohmann::json> first_json_line_with(const std::string& log, const
   return std::nullopt;
 }
 
-std::optional<nlohmann::json> wait_for_json(const ChildProcess& p, const std::string& key, std::chrono::milliseconds timeout) {
+std::optional<nlohmann::json> wait_for_json(const ChildProcess& p, const std::string& key,
+                                            std::chrono::milliseconds timeout) {
   const auto until = std::chrono::steady_clock::now() + timeout;
   while (std::chrono::steady_clock::now() < until) {
     if (auto j = first_json_line_with(p.log(), key)) return j;
@@ -67,7 +71,8 @@ std::optional<nlohmann::json> wait_for_json(const ChildProcess& p, const std::st
 }
 
 // Distance from p to the segment [a, b].
-double distance_to_segment(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+double distance_to_segment(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                           const Eigen::Vector3d& b) {
   const Eigen::Vector3d ab = b - a;
   const double len2 = ab.squaredNorm();
   const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
@@ -75,7 +80,8 @@ double distance_to_segment(const Eigen::Vector3d& p, const Eigen::Vector3d& a, c
 }
 double distance_to_polyline(const Eigen::Vector3d& p, const std::vector<Eigen::Vector3d>& line) {
   double d = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 1; i < line.size(); ++i) d = std::min(d, distance_to_segment(p, line[i - 1], line[i]));
+  for (std::size_t i = 1; i < line.size(); ++i)
+    d = std::min(d, distance_to_segment(p, line[i - 1], line[i]));
   if (line.size() == 1) d = (p - line[0]).norm();
   return d;
 }
@@ -83,22 +89,25 @@ double distance_to_polyline(const Eigen::Vector3d& p, const std::vector<Eigen::V
 // Calls fn(i, j, k, centre_image_mm) for every voxel whose centre lies within `radius_mm` of the
 // segment [a, b] (image mm); the volume's direction is the identity (phantom default).
 template <typename Fn>
-void for_voxels_near_segment(const lamina::imaging::Volume& v, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                             double radius_mm, Fn fn) {
+void for_voxels_near_segment(const lamina::imaging::Volume& v, const Eigen::Vector3d& a,
+                             const Eigen::Vector3d& b, double radius_mm, Fn fn) {
   const Eigen::Vector3d lo_mm = a.cwiseMin(b) - Eigen::Vector3d::Constant(radius_mm);
   const Eigen::Vector3d hi_mm = a.cwiseMax(b) + Eigen::Vector3d::Constant(radius_mm);
   const Eigen::Vector3d lo = v.physical_to_index(lo_mm), hi = v.physical_to_index(hi_mm);
   std::int64_t l[3], h[3];
   for (int ax = 0; ax < 3; ++ax) {
-    l[ax] = std::max<std::int64_t>(0, static_cast<std::int64_t>(std::ceil(std::min(lo[ax], hi[ax]))));
-    h[ax] = std::min<std::int64_t>(static_cast<std::int64_t>(v.dims()[static_cast<std::size_t>(ax)]) - 1,
-                                   static_cast<std::int64_t>(std::floor(std::max(lo[ax], hi[ax]))));
+    l[ax] =
+        std::max<std::int64_t>(0, static_cast<std::int64_t>(std::ceil(std::min(lo[ax], hi[ax]))));
+    h[ax] = std::min<std::int64_t>(
+        static_cast<std::int64_t>(v.dims()[static_cast<std::size_t>(ax)]) - 1,
+        static_cast<std::int64_t>(std::floor(std::max(lo[ax], hi[ax]))));
     if (l[ax] > h[ax]) return;
   }
   for (std::int64_t k = l[2]; k <= h[2]; ++k)
     for (std::int64_t j = l[1]; j <= h[1]; ++j)
       for (std::int64_t i = l[0]; i <= h[0]; ++i) {
-        const Eigen::Vector3d c = v.index_to_physical(Eigen::Vector3d(static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)));
+        const Eigen::Vector3d c = v.index_to_physical(Eigen::Vector3d(
+            static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)));
         if (distance_to_segment(c, a, b) <= radius_mm) fn(i, j, k, c);
       }
 }
@@ -137,7 +146,8 @@ GrindingPlan make_plan(const lamina::imaging::PhantomModel& phantom) {
   const double x_anat = 8.0, y0 = -2.5, y1 = 2.5, depth_mm = 1.0;
   auto on_lamina_robot_mm = [&](double y_anat, double height_mm) {
     const double z = phantom.upper_surface_z(x_anat, y_anat) + height_mm;
-    return Eigen::Vector3d(phantom.anat_to_image(Eigen::Vector3d(x_anat, y_anat, z)) + kImageOriginInRobotMm);
+    return Eigen::Vector3d(phantom.anat_to_image(Eigen::Vector3d(x_anat, y_anat, z)) +
+                           kImageOriginInRobotMm);
   };
   auto add = [&](const Eigen::Vector3d& p_mm, double speed_mm_s) {
     scr::ScriptWaypoint w;
@@ -177,16 +187,18 @@ class SimProcess : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(SimProcess, GrindingProgramRemovesBoneAlongThePathAndReportsTheForce) {
   const std::string version = GetParam();
-  const auto dir = lamina::testing::temp_dir("ur5_sim_process_" + std::string(version == "3.15" ? "cb3" : "eseries"));
+  const auto dir = lamina::testing::temp_dir("ur5_sim_process_" +
+                                             std::string(version == "3.15" ? "cb3" : "eseries"));
   const std::string saved = dir + "/after.nrrd";
   std::ostringstream radius, spacing, threshold;
   radius << kBurrRadiusMm;
   spacing << kPhantomSpacingMm;
   threshold << kBoneThresholdHu;
-  ChildProcess sim({LAMINA_EXE, "sim", "ur5", "--version", version, "--port-base", "0", "--start-running", "--phantom",
-                    "--phantom-spacing-mm", spacing.str(), "--burr-radius-mm", radius.str(), "--bone-threshold-hu",
-                    threshold.str(), "--save-volume", saved, "--verbose"},
-                   dir + "/sim.log");
+  ChildProcess sim(
+      {LAMINA_EXE, "sim", "ur5", "--version", version, "--port-base", "0", "--start-running",
+       "--phantom", "--phantom-spacing-mm", spacing.str(), "--burr-radius-mm", radius.str(),
+       "--bone-threshold-hu", threshold.str(), "--save-volume", saved, "--verbose"},
+      dir + "/sim.log");
   const auto ready = wait_for_json(sim, "rt_port", 60s);
   ASSERT_TRUE(ready) << sim.log();
   const auto rt_port = (*ready)["rt_port"].get<std::uint16_t>();
@@ -204,11 +216,12 @@ TEST_P(SimProcess, GrindingProgramRemovesBoneAlongThePathAndReportsTheForce) {
       o,
       [&stream](const rt::RtState& s, std::int64_t) {
         std::lock_guard<std::mutex> lock(stream.m);
-        stream.packets.push_back({s.time_s,
-                                  {s.tcp_pose_actual[0], s.tcp_pose_actual[1], s.tcp_pose_actual[2]},
-                                  {s.tcp_force[0], s.tcp_force[1], s.tcp_force[2]},
-                                  s.program_state,
-                                  s.has_program_state});
+        stream.packets.push_back(
+            {s.time_s,
+             {s.tcp_pose_actual[0], s.tcp_pose_actual[1], s.tcp_pose_actual[2]},
+             {s.tcp_force[0], s.tcp_force[1], s.tcp_force[2]},
+             s.program_state,
+             s.has_program_state});
         stream.cv.notify_all();
       },
       [](bool, const std::string&) {});
@@ -223,23 +236,31 @@ TEST_P(SimProcess, GrindingProgramRemovesBoneAlongThePathAndReportsTheForce) {
   };
   ASSERT_TRUE(driver.send_script(plan.script));
   // Runs to completion: PLAYING, then no longer, resting on the last waypoint.
-  ASSERT_TRUE(stream.wait([&] { return stream.packets.back().program_state == rt::program_state::kPlaying; }, 5s))
-      << "the program never started\n" << sim.log();
-  ASSERT_TRUE(stream.wait([&] { return stream.packets.back().program_state != rt::program_state::kPlaying; }, 60s))
-      << "the program did not finish\n" << sim.log();
+  ASSERT_TRUE(stream.wait(
+      [&] { return stream.packets.back().program_state == rt::program_state::kPlaying; }, 5s))
+      << "the program never started\n"
+      << sim.log();
+  ASSERT_TRUE(stream.wait(
+      [&] { return stream.packets.back().program_state != rt::program_state::kPlaying; }, 60s))
+      << "the program did not finish\n"
+      << sim.log();
   const Eigen::Vector3d last_target_m = plan.waypoints.back().tip_robot_mm / 1000.0;
   // Half a second more in air, so that the force has decayed (tau = 20 ms).
   const std::size_t at_end = stream.packets.size();
-  ASSERT_TRUE(stream.wait([&] { return stream.packets.size() >= at_end + static_cast<std::size_t>(0.5 / period_s); }, 5s));
+  ASSERT_TRUE(stream.wait(
+      [&] { return stream.packets.size() >= at_end + static_cast<std::size_t>(0.5 / period_s); },
+      5s));
   driver.stop();
   std::vector<Packet> packets;
   {
     std::lock_guard<std::mutex> lock(stream.m);
     packets = stream.packets;
   }
-  EXPECT_LT((packets.back().tcp_m - last_target_m).norm(), 1e-6) << "the program stopped short of its last waypoint";
+  EXPECT_LT((packets.back().tcp_m - last_target_m).norm(), 1e-6)
+      << "the program stopped short of its last waypoint";
   for (std::size_t i = 1; i < packets.size(); ++i) {
-    ASSERT_NEAR(packets[i].time_s - packets[i - 1].time_s, period_s, 1e-9) << "a packet is missing at " << i;
+    ASSERT_NEAR(packets[i].time_s - packets[i - 1].time_s, period_s, 1e-9)
+        << "a packet is missing at " << i;
   }
 
   // SIGTERM: the simulator writes the remaining bone and its summary, then exits 0.
@@ -267,7 +288,8 @@ TEST_P(SimProcess, GrindingProgramRemovesBoneAlongThePathAndReportsTheForce) {
     }
   }
   ASSERT_EQ(path_image_mm.size(), 1u);
-  for (const auto& w : plan.waypoints) path_image_mm.push_back(burr_centre_image_mm(w.tip_robot_mm));
+  for (const auto& w : plan.waypoints)
+    path_image_mm.push_back(burr_centre_image_mm(w.tip_robot_mm));
 
   // (1) Only near the path: every changed voxel was bone, is now "removed", and lies within the
   // burr radius of the path.
@@ -285,23 +307,26 @@ TEST_P(SimProcess, GrindingProgramRemovesBoneAlongThePathAndReportsTheForce) {
   EXPECT_EQ(far, 0u) << "voxels removed farther than the burr radius from the path";
   EXPECT_EQ(not_bone, 0u) << "non-bone voxels changed";
   EXPECT_EQ(wrong_value, 0u);
-  EXPECT_EQ(changed, (*summary)["removed_voxels"].get<std::uint64_t>()) << "summary and saved volume disagree";
+  EXPECT_EQ(changed, (*summary)["removed_voxels"].get<std::uint64_t>())
+      << "summary and saved volume disagree";
 
   // (2) Along the path: every bone voxel within the burr radius of the plunge and the groove is
   // gone, and there is a lot of it (a 1.5 mm ball 1 mm deep along 5 mm of lamina).
   std::uint64_t bone_in_reach = 0, left_behind = 0;
   for (std::size_t w = plan.groove_first; w <= plan.groove_last + 1; ++w) {
-    for_voxels_near_segment(before, path_image_mm[w], path_image_mm[w + 1], kBurrRadiusMm - 1e-6,
-                            [&](std::int64_t i, std::int64_t j, std::int64_t k, const Eigen::Vector3d&) {
-                              const auto ui = static_cast<std::uint32_t>(i), uj = static_cast<std::uint32_t>(j),
-                                         uk = static_cast<std::uint32_t>(k);
-                              if (before(ui, uj, uk) <= kBoneThresholdHu) return;
-                              ++bone_in_reach;
-                              if (after(ui, uj, uk) != -1000) ++left_behind;
-                            });
+    for_voxels_near_segment(
+        before, path_image_mm[w], path_image_mm[w + 1], kBurrRadiusMm - 1e-6,
+        [&](std::int64_t i, std::int64_t j, std::int64_t k, const Eigen::Vector3d&) {
+          const auto ui = static_cast<std::uint32_t>(i), uj = static_cast<std::uint32_t>(j),
+                     uk = static_cast<std::uint32_t>(k);
+          if (before(ui, uj, uk) <= kBoneThresholdHu) return;
+          ++bone_in_reach;
+          if (after(ui, uj, uk) != -1000) ++left_behind;
+        });
   }
   EXPECT_EQ(left_behind, 0u) << "bone within the burr's reach left standing";
-  EXPECT_GT(bone_in_reach, 150u) << "the plan did not reach into the lamina (" << bone_in_reach << " voxels)";
+  EXPECT_GT(bone_in_reach, 150u) << "the plan did not reach into the lamina (" << bone_in_reach
+                                 << " voxels)";
 
   // (3) Force. The first packet whose swept segment (previous -> this TCP) comes within the burr
   // radius of an original bone voxel is the first contact; before it the force is exactly zero.
@@ -311,9 +336,12 @@ TEST_P(SimProcess, GrindingProgramRemovesBoneAlongThePathAndReportsTheForce) {
     const Eigen::Vector3d b = burr_centre_image_mm(packets[n].tcp_m * 1000.0);
     bool touches = false;
     // A little more than the radius: a near miss counts as contact, so "air" is surely air.
-    for_voxels_near_segment(before, a, b, kBurrRadiusMm + 0.05, [&](std::int64_t i, std::int64_t j, std::int64_t k, const Eigen::Vector3d&) {
-      touches = touches || before(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j), static_cast<std::uint32_t>(k)) > kBoneThresholdHu;
-    });
+    for_voxels_near_segment(
+        before, a, b, kBurrRadiusMm + 0.05,
+        [&](std::int64_t i, std::int64_t j, std::int64_t k, const Eigen::Vector3d&) {
+          touches = touches || before(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j),
+                                      static_cast<std::uint32_t>(k)) > kBoneThresholdHu;
+        });
     if (touches) first_contact = n;
   }
   ASSERT_LT(first_contact, packets.size()) << "the burr never reached bone";
@@ -334,16 +362,20 @@ TEST_P(SimProcess, GrindingProgramRemovesBoneAlongThePathAndReportsTheForce) {
   Eigen::Vector3d sum_dir = Eigen::Vector3d::Zero();
   for (const auto& p : packets) {
     const double s = (p.tcp_m - g0).dot(along);
-    if (distance_to_segment(p.tcp_m, g0, g1) > 1e-6 || s < 0.5e-3 || s > (g1 - g0).norm() - 1e-6) continue;
+    if (distance_to_segment(p.tcp_m, g0, g1) > 1e-6 || s < 0.5e-3 || s > (g1 - g0).norm() - 1e-6)
+      continue;
     ++in_groove;
     min_force = std::min(min_force, p.force_n.norm());
     sum_force += p.force_n.norm();
     sum_dir += p.force_n.normalized();
   }
-  ASSERT_GT(in_groove, static_cast<std::size_t>(1.0 / period_s)) << "at 3 mm/s the 4.5 mm take over a second";
-  std::cout << "groove: " << in_groove << " packets, force min " << min_force << " N, mean " << sum_force / in_groove
-            << " N, direction up " << sum_dir.normalized().dot(plan.up_robot) << " along " << sum_dir.normalized().dot(along)
-            << "; removed " << changed << " voxels, " << (*summary)["removed_mass_mg"].get<double>() << " mg\n";
+  ASSERT_GT(in_groove, static_cast<std::size_t>(1.0 / period_s))
+      << "at 3 mm/s the 4.5 mm take over a second";
+  std::cout << "groove: " << in_groove << " packets, force min " << min_force << " N, mean "
+            << sum_force / in_groove << " N, direction up "
+            << sum_dir.normalized().dot(plan.up_robot) << " along "
+            << sum_dir.normalized().dot(along) << "; removed " << changed << " voxels, "
+            << (*summary)["removed_mass_mg"].get<double>() << " mg\n";
   EXPECT_GT(min_force, 0.5) << "grinding bone gave (almost) no force";
   // The burr centre is 1 mm under the surface, so the cut is mostly ahead and a little below it.
   EXPECT_GT(sum_dir.normalized().dot(plan.up_robot), 0.05) << "the bone pushes the burr up and out";
@@ -355,16 +387,22 @@ TEST_P(SimProcess, GrindingProgramRemovesBoneAlongThePathAndReportsTheForce) {
     if (packets[n].tcp_m == packets[n - 1].tcp_m) continue;
     const Eigen::Vector3d b = burr_centre_image_mm(packets[n].tcp_m * 1000.0);
     bool near_bone = false;
-    for_voxels_near_segment(before, b, b, kBurrRadiusMm + 0.05, [&](std::int64_t i, std::int64_t j, std::int64_t k, const Eigen::Vector3d&) {
-      near_bone = near_bone || before(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j), static_cast<std::uint32_t>(k)) > kBoneThresholdHu;
-    });
+    for_voxels_near_segment(
+        before, b, b, kBurrRadiusMm + 0.05,
+        [&](std::int64_t i, std::int64_t j, std::int64_t k, const Eigen::Vector3d&) {
+          near_bone =
+              near_bone || before(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j),
+                                  static_cast<std::uint32_t>(k)) > kBoneThresholdHu;
+        });
     if (near_bone) last_contact = n;
   }
   ASSERT_GT(last_contact, first_contact);
   // The removal rate is averaged over the last voxel of travel (0.5 mm: 25 ms at the 20 mm/s
   // retreat), so the target force is zero 0.1 s after the last contact at the latest.
-  for (std::size_t n = last_contact + static_cast<std::size_t>(0.1 / period_s); n < packets.size(); ++n) {
-    EXPECT_LE(packets[n].force_n.norm(), packets[n - 1].force_n.norm() + 1e-12) << "force grew in air at packet " << n;
+  for (std::size_t n = last_contact + static_cast<std::size_t>(0.1 / period_s); n < packets.size();
+       ++n) {
+    EXPECT_LE(packets[n].force_n.norm(), packets[n - 1].force_n.norm() + 1e-12)
+        << "force grew in air at packet " << n;
   }
   EXPECT_LT(packets.back().force_n.norm(), 1e-3);
 }
@@ -375,9 +413,28 @@ INSTANTIATE_TEST_SUITE_P(Layouts, SimProcess, ::testing::Values("5.11", "3.15"))
 // periodic drops with refused reconnects, one stall, periodic corrupt packets, delayed replies.
 TEST(SimProcessCli, FaultKnobsDropStallCorruptAndDelay) {
   const auto dir = lamina::testing::temp_dir("ur5_sim_knobs");
-  ChildProcess sim({LAMINA_EXE, "sim", "ur5", "--version", "5.11", "--port-base", "0", "--start-running", "--duration-s", "30",
-                    "--drop-every-s", "1.0", "--drop-refuse-ms", "300", "--stall-at-s", "2.4", "--stall-for-ms", "500",
-                    "--corrupt-every-s", "0.2", "--reply-delay-ms", "400"},
+  ChildProcess sim({LAMINA_EXE,
+                    "sim",
+                    "ur5",
+                    "--version",
+                    "5.11",
+                    "--port-base",
+                    "0",
+                    "--start-running",
+                    "--duration-s",
+                    "30",
+                    "--drop-every-s",
+                    "1.0",
+                    "--drop-refuse-ms",
+                    "300",
+                    "--stall-at-s",
+                    "2.4",
+                    "--stall-for-ms",
+                    "500",
+                    "--corrupt-every-s",
+                    "0.2",
+                    "--reply-delay-ms",
+                    "400"},
                    dir + "/sim.log");
   const auto ready = wait_for_json(sim, "rt_port", 30s);
   ASSERT_TRUE(ready) << sim.log();
@@ -441,7 +498,8 @@ TEST(SimProcessCli, BadCommandLinesEndWithAClearErrorNotACrash) {
   };
   int n = 0;
   for (const auto& c : cases) {
-    std::vector<std::string> argv = {LAMINA_EXE, "sim", "ur5", "--port-base", "0", "--duration-s", "5"};
+    std::vector<std::string> argv = {LAMINA_EXE, "sim",          "ur5", "--port-base",
+                                     "0",        "--duration-s", "5"};
     argv.insert(argv.end(), c.args.begin(), c.args.end());
     ChildProcess p(argv, dir + "/cli" + std::to_string(++n) + ".log");
     const auto rc = p.wait(30s);

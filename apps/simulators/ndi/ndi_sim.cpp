@@ -39,7 +39,9 @@ namespace {
 using lamina::core::monotonic_ns;
 
 std::string hex2(unsigned v) { return proto::hex4(static_cast<uint16_t>(v)).substr(2); }
-std::string hex8(uint32_t v) { return proto::hex4(static_cast<uint16_t>(v >> 16)) + proto::hex4(static_cast<uint16_t>(v)); }
+std::string hex8(uint32_t v) {
+  return proto::hex4(static_cast<uint16_t>(v >> 16)) + proto::hex4(static_cast<uint16_t>(v));
+}
 
 // A reply as the device sends it: text + CRC + CR.
 std::string ascii(const std::string& text) { return text + proto::hex4(proto::crc16(text)) + "\r"; }
@@ -51,7 +53,8 @@ std::string signed_field(double value, double scale, int digits) {
   double v = std::round(value / scale);
   v = std::max(-limit, std::min(limit, v));
   char buf[16];
-  std::snprintf(buf, sizeof buf, "%c%0*lld", v < 0 ? '-' : '+', digits, static_cast<long long>(std::fabs(v)));
+  std::snprintf(buf, sizeof buf, "%c%0*lld", v < 0 ? '-' : '+', digits,
+                static_cast<long long>(std::fabs(v)));
   return buf;
 }
 
@@ -70,16 +73,20 @@ void put_f32(std::string& s, double v) {
 }
 
 Eigen::Vector3d vec3(const json& j, const char* field) {
-  if (!j.is_array() || j.size() != 3) throw std::runtime_error(std::string("scene: '") + field + "' must be [x, y, z]");
+  if (!j.is_array() || j.size() != 3)
+    throw std::runtime_error(std::string("scene: '") + field + "' must be [x, y, z]");
   return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()};
 }
 
 std::vector<TimeWindow> windows(const json& j, const char* field) {
   std::vector<TimeWindow> out;
   if (j.is_null()) return out;
-  if (!j.is_array()) throw std::runtime_error(std::string("scene: '") + field + "' must be a list of [start_s, end_s]");
+  if (!j.is_array())
+    throw std::runtime_error(std::string("scene: '") + field +
+                             "' must be a list of [start_s, end_s]");
   for (const auto& w : j) {
-    if (!w.is_array() || w.size() != 2) throw std::runtime_error(std::string("scene: '") + field + "' entries are [start_s, end_s]");
+    if (!w.is_array() || w.size() != 2)
+      throw std::runtime_error(std::string("scene: '") + field + "' entries are [start_s, end_s]");
     out.push_back({w[0].get<double>(), w[1].get<double>()});
   }
   return out;
@@ -115,11 +122,14 @@ Scene parse_scene(const std::string& text) {
       throw std::runtime_error("scene: 'model' must be vicra, spectra or vega");
     }
     s.rate_hz = j.value("rate_hz", s.rate_hz);
-    if (!(s.rate_hz > 0 && s.rate_hz <= 400)) throw std::runtime_error("scene: 'rate_hz' must be in (0, 400]");
+    if (!(s.rate_hz > 0 && s.rate_hz <= 400))
+      throw std::runtime_error("scene: 'rate_hz' must be in (0, 400]");
     s.noise_mm_rms = j.value("noise_mm_rms", s.noise_mm_rms);
     s.rotation_noise_deg = j.value("rotation_noise_deg", s.rotation_noise_deg);
-    if (s.noise_mm_rms < 0 || s.rotation_noise_deg < 0) throw std::runtime_error("scene: noise must be >= 0");
-    s.frame_increment = j.value("frame_increment", static_cast<uint32_t>(std::max(1.0, std::round(60.0 / s.rate_hz))));
+    if (s.noise_mm_rms < 0 || s.rotation_noise_deg < 0)
+      throw std::runtime_error("scene: noise must be >= 0");
+    s.frame_increment = j.value("frame_increment",
+                                static_cast<uint32_t>(std::max(1.0, std::round(60.0 / s.rate_hz))));
     s.seed = j.value("seed", s.seed);
     if (j.contains("volume")) {
       s.has_volume = true;
@@ -141,16 +151,21 @@ Scene parse_scene(const std::string& text) {
       } else if (motion == "circle") {
         t.motion = SceneTool::Motion::Circle;
       } else {
-        throw std::runtime_error("scene: tool '" + t.tool_id + "': motion must be static, pivot or circle");
+        throw std::runtime_error("scene: tool '" + t.tool_id +
+                                 "': motion must be static, pivot or circle");
       }
       if (jt.contains("position_mm")) t.position_mm = vec3(jt["position_mm"], "position_mm");
       if (jt.contains("quaternion")) {
         const auto& q = jt["quaternion"];
-        if (!q.is_array() || q.size() != 4) throw std::runtime_error("scene: 'quaternion' must be [w, x, y, z]");
-        t.orientation = Eigen::Quaterniond(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(), q[3].get<double>()).normalized();
+        if (!q.is_array() || q.size() != 4)
+          throw std::runtime_error("scene: 'quaternion' must be [w, x, y, z]");
+        t.orientation = Eigen::Quaterniond(q[0].get<double>(), q[1].get<double>(),
+                                           q[2].get<double>(), q[3].get<double>())
+                            .normalized();
       }
       if (jt.contains("pivot_mm")) t.pivot_mm = vec3(jt["pivot_mm"], "pivot_mm");
-      if (jt.contains("tip_in_tool_mm")) t.tip_in_tool_mm = vec3(jt["tip_in_tool_mm"], "tip_in_tool_mm");
+      if (jt.contains("tip_in_tool_mm"))
+        t.tip_in_tool_mm = vec3(jt["tip_in_tool_mm"], "tip_in_tool_mm");
       t.cone_deg = jt.value("cone_deg", t.cone_deg);
       t.twist_deg = jt.value("twist_deg", t.twist_deg);
       t.period_s = jt.value("period_s", t.period_s);
@@ -159,8 +174,10 @@ Scene parse_scene(const std::string& text) {
       t.hidden = windows(jt.value("hidden", json()), "hidden");
       t.dropout_probability = jt.value("dropout_probability", 0.0);
       t.out_of_volume = windows(jt.value("out_of_volume", json()), "out_of_volume");
-      t.partially_out_of_volume = windows(jt.value("partially_out_of_volume", json()), "partially_out_of_volume");
-      if (t.period_s <= 0) throw std::runtime_error("scene: tool '" + t.tool_id + "': period_s must be > 0");
+      t.partially_out_of_volume =
+          windows(jt.value("partially_out_of_volume", json()), "partially_out_of_volume");
+      if (t.period_s <= 0)
+        throw std::runtime_error("scene: tool '" + t.tool_id + "': period_s must be > 0");
       s.tools.push_back(t);
     }
     return s;
@@ -198,14 +215,17 @@ Eigen::Isometry3d true_pose(const SceneTool& tool, double t) {
       break;
     case SceneTool::Motion::Circle:
       T.linear() = tool.orientation.toRotationMatrix();
-      T.translation() = tool.position_mm + tool.radius_mm * Eigen::Vector3d(std::cos(phase), std::sin(phase), 0);
+      T.translation() =
+          tool.position_mm + tool.radius_mm * Eigen::Vector3d(std::cos(phase), std::sin(phase), 0);
       break;
     case SceneTool::Motion::Pivot: {
       const double cone = tool.cone_deg * M_PI / 180;
       const double twist = tool.twist_deg * M_PI / 180 * std::sin(2.3 * phase);
-      const Eigen::Matrix3d R = tool.orientation.toRotationMatrix() *
-                                Eigen::AngleAxisd(cone, Eigen::Vector3d(std::cos(phase), std::sin(phase), 0)).toRotationMatrix() *
-                                Eigen::AngleAxisd(twist, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      const Eigen::Matrix3d R =
+          tool.orientation.toRotationMatrix() *
+          Eigen::AngleAxisd(cone, Eigen::Vector3d(std::cos(phase), std::sin(phase), 0))
+              .toRotationMatrix() *
+          Eigen::AngleAxisd(twist, Eigen::Vector3d::UnitZ()).toRotationMatrix();
       T.linear() = R;
       T.translation() = tool.pivot_mm - R * tool.tip_in_tool_mm;  // R t_tip + p = pivot
       break;
@@ -217,9 +237,12 @@ Eigen::Isometry3d true_pose(const SceneTool& tool, double t) {
 // ---------------------------------------------------------------------------------------------
 // Device
 
-Device::Device(Scene scene, Faults faults) : scene_(std::move(scene)), faults_(faults), fault_rng_(scene_.seed * 7919 + 13) {
+Device::Device(Scene scene, Faults faults)
+    : scene_(std::move(scene)), faults_(faults), fault_rng_(scene_.seed * 7919 + 13) {
   const auto boot = std::chrono::steady_clock::now();
-  clock = [boot] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - boot).count(); };
+  clock = [boot] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - boot).count();
+  };
 }
 
 void Device::hide_tool(const std::string& tool_id, bool hidden) {
@@ -232,7 +255,9 @@ void Device::shift_tool(const std::string& tool_id, const Eigen::Vector3d& offse
   overrides_[tool_id].offset_mm += offset_mm;
 }
 
-int64_t Device::frame_index() const { return static_cast<int64_t>(std::floor(clock() * scene_.rate_hz)); }
+int64_t Device::frame_index() const {
+  return static_cast<int64_t>(std::floor(clock() * scene_.rate_hz));
+}
 
 uint32_t Device::frame_number(int64_t index) const {
   return static_cast<uint32_t>((index - frame_origin_index_) * scene_.frame_increment);
@@ -251,7 +276,10 @@ Reply Device::on_break() {
 Reply Device::handle(const std::string& raw) {
   std::string line = raw;
   while (!line.empty() && (line.back() == '\n' || line.front() == '\n')) {
-    if (line.back() == '\n') line.pop_back(); else line.erase(0, 1);
+    if (line.back() == '\n')
+      line.pop_back();
+    else
+      line.erase(0, 1);
   }
   std::string name, params;
   const auto colon = line.find(':');
@@ -279,7 +307,8 @@ Reply Device::handle(const std::string& raw) {
   } else {
     name = line;
   }
-  for (auto& c : params) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));  // hex is case-insensitive
+  for (auto& c : params)
+    c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));  // hex is case-insensitive
   Reply r = dispatch(name, params);
   if (r.tracking || faults_.also_setup) apply_faults(r);
   return r;
@@ -303,7 +332,8 @@ void Device::apply_faults(Reply& r) {
   if (u(fault_rng_) < faults_.garbage) {
     std::string junk;
     const int n = std::uniform_int_distribution<int>(1, 12)(fault_rng_);
-    for (int i = 0; i < n; ++i) junk.push_back(static_cast<char>(std::uniform_int_distribution<int>(0, 255)(fault_rng_)));
+    for (int i = 0; i < n; ++i)
+      junk.push_back(static_cast<char>(std::uniform_int_distribution<int>(0, 255)(fault_rng_)));
     r.bytes = junk + r.bytes;
   }
 }
@@ -319,23 +349,29 @@ Reply Device::dispatch(const std::string& name, const std::string& p) {
     return r;
   };
   auto parse_handle = [&](const std::string& s, Handle** out) -> int {
-    if (s.size() < 2 || !std::isxdigit(static_cast<unsigned char>(s[0])) || !std::isxdigit(static_cast<unsigned char>(s[1]))) return 0x07;
+    if (s.size() < 2 || !std::isxdigit(static_cast<unsigned char>(s[0])) ||
+        !std::isxdigit(static_cast<unsigned char>(s[1])))
+      return 0x07;
     const auto h = static_cast<uint8_t>(std::stoul(s.substr(0, 2), nullptr, 16));
     const auto it = handles_.find(h);
     if (it == handles_.end()) return 0x2B;
     *out = &it->second;
     return 0;
   };
-  static const std::vector<std::string> setup_only = {"PHSR", "PHF", "PHRQ", "PVWR", "PINIT", "PENA", "PDIS", "COMM", "IRATE"};
-  const bool known = name == "INIT" || name == "COMM" || name == "VER" || name == "APIREV" || name == "BEEP" ||
-                     name == "IRATE" || name == "PHSR" || name == "PHF" || name == "PHRQ" || name == "PVWR" ||
-                     name == "PINIT" || name == "PENA" || name == "PDIS" || name == "PHINF" || name == "TSTART" ||
-                     name == "TSTOP" || name == "TX" || name == "BX";
+  static const std::vector<std::string> setup_only = {"PHSR", "PHF",  "PHRQ", "PVWR", "PINIT",
+                                                      "PENA", "PDIS", "COMM", "IRATE"};
+  const bool known = name == "INIT" || name == "COMM" || name == "VER" || name == "APIREV" ||
+                     name == "BEEP" || name == "IRATE" || name == "PHSR" || name == "PHF" ||
+                     name == "PHRQ" || name == "PVWR" || name == "PINIT" || name == "PENA" ||
+                     name == "PDIS" || name == "PHINF" || name == "TSTART" || name == "TSTOP" ||
+                     name == "TX" || name == "BX";
   if (!known) return error(0x01);
-  if (!initialized_ && !(name == "INIT" || name == "COMM" || name == "VER" || name == "APIREV" || name == "BEEP")) {
+  if (!initialized_ &&
+      !(name == "INIT" || name == "COMM" || name == "VER" || name == "APIREV" || name == "BEEP")) {
     return error(0x10);
   }
-  if (tracking_ && std::find(setup_only.begin(), setup_only.end(), name) != setup_only.end()) return error(0x0C);
+  if (tracking_ && std::find(setup_only.begin(), setup_only.end(), name) != setup_only.end())
+    return error(0x0C);
 
   if (name == "INIT") {
     initialized_ = true;
@@ -346,13 +382,17 @@ Reply Device::dispatch(const std::string& name, const std::string& p) {
   if (name == "COMM") {
     if (p.size() != 5) return error(0x07);
     const int baud = proto::comm_baud_from_code(p[0]);
-    if (baud == 0 || p[1] != '0' || p[2] != '0' || p[3] != '0' || (p[4] != '0' && p[4] != '1')) return error(0x06);
+    if (baud == 0 || p[1] != '0' || p[2] != '0' || p[3] != '0' || (p[4] != '0' && p[4] != '1'))
+      return error(0x06);
     r.switch_baud_to = baud;  // OKAY goes out at the old rate
     return okay();
   }
   if (name == "VER") {
-    r.bytes = ascii(std::string(scene_.model == "vicra" ? "Polaris Vicra" : scene_.model == "spectra" ? "Polaris Spectra" : "Polaris Vega") +
-                    " Control Firmware (Lamina simulator)\nNDI S/N: SIM-00001\nFreeze Tag: Lamina NDI simulator Rev 001.000\n(C) Lamina\n");
+    r.bytes = ascii(std::string(scene_.model == "vicra"     ? "Polaris Vicra"
+                                : scene_.model == "spectra" ? "Polaris Spectra"
+                                                            : "Polaris Vega") +
+                    " Control Firmware (Lamina simulator)\nNDI S/N: SIM-00001\nFreeze Tag: Lamina "
+                    "NDI simulator Rev 001.000\n(C) Lamina\n");
     return r;
   }
   if (name == "APIREV") {
@@ -385,7 +425,8 @@ Reply Device::dispatch(const std::string& name, const std::string& p) {
       if (filter == "03") take = st.initialized && !st.enabled;
       if (filter == "04") take = st.enabled;
       if (!take) continue;
-      const unsigned status = (occupied ? 0x01 : 0) | (st.initialized ? 0x10 : 0) | (st.enabled ? 0x20 : 0);
+      const unsigned status =
+          (occupied ? 0x01 : 0) | (st.initialized ? 0x10 : 0) | (st.enabled ? 0x20 : 0);
       out += hex2(h) + hex2(status >> 8).substr(1) + hex2(status & 0xFF);
       ++n;
     }
@@ -402,7 +443,8 @@ Reply Device::dispatch(const std::string& name, const std::string& p) {
     return r;
   }
   Handle* h = nullptr;
-  if (name == "PHF" || name == "PVWR" || name == "PINIT" || name == "PENA" || name == "PDIS" || name == "PHINF") {
+  if (name == "PHF" || name == "PVWR" || name == "PINIT" || name == "PENA" || name == "PDIS" ||
+      name == "PHINF") {
     if (const int e = parse_handle(p, &h)) return error(e);
   }
   if (name == "PHF") {
@@ -415,7 +457,9 @@ Reply Device::dispatch(const std::string& name, const std::string& p) {
     if (addr % 64 != 0 || addr + 64 > 1024) return error(0x23);
     for (std::size_t i = 0; i < 64; ++i) {
       const std::string byte = p.substr(6 + 2 * i, 2);
-      if (!std::isxdigit(static_cast<unsigned char>(byte[0])) || !std::isxdigit(static_cast<unsigned char>(byte[1]))) return error(0x07);
+      if (!std::isxdigit(static_cast<unsigned char>(byte[0])) ||
+          !std::isxdigit(static_cast<unsigned char>(byte[1])))
+        return error(0x07);
       h->rom[addr + i] = static_cast<uint8_t>(std::stoul(byte, nullptr, 16));
     }
     h->rom_loaded = true;
@@ -426,7 +470,8 @@ Reply Device::dispatch(const std::string& name, const std::string& p) {
     if (!h->rom_loaded) return error(0x0D);
     proto::ToolDefinition def;
     try {
-      def = proto::parse_rom_image(std::vector<uint8_t>(h->rom.begin(), h->rom.begin() + proto::kRomSize));
+      def = proto::parse_rom_image(
+          std::vector<uint8_t>(h->rom.begin(), h->rom.begin() + proto::kRomSize));
     } catch (const std::exception&) {
       return error(0x41);
     }
@@ -469,7 +514,8 @@ Reply Device::dispatch(const std::string& name, const std::string& p) {
     char manufacturer[13];
     std::snprintf(manufacturer, sizeof manufacturer, "%-12s", "NDI");
     const unsigned status = 0x01 | (h->initialized ? 0x10 : 0) | (h->enabled ? 0x20 : 0);
-    r.bytes = ascii(hex2(h->main_type) + "000000" + manufacturer + "000" + "00000000" + hex2(status));
+    r.bytes =
+        ascii(hex2(h->main_type) + "000000" + manufacturer + "000" + "00000000" + hex2(status));
     return r;
   }
   if (name == "TSTART") {
@@ -487,11 +533,13 @@ Reply Device::dispatch(const std::string& name, const std::string& p) {
   if (!tracking_) return error(0x0C);
   const std::string option_text = p.empty() ? "0001" : p;
   unsigned option = 0;
-  if (option_text.size() != 4 || std::sscanf(option_text.c_str(), "%4x", &option) != 1) return error(0x07);
+  if (option_text.size() != 4 || std::sscanf(option_text.c_str(), "%4x", &option) != 1)
+    return error(0x07);
   return tracking_reply(name == "BX", static_cast<uint16_t>(option));
 }
 
-Device::ToolState Device::tool_state(const Handle& h, int64_t index, std::size_t handle_rank, bool report_oov) const {
+Device::ToolState Device::tool_state(const Handle& h, int64_t index, std::size_t handle_rank,
+                                     bool report_oov) const {
   ToolState s;
   s.port_status = 0x31;
   if (h.scene_tool < 0) return s;  // a ROM for a tool that is not in the scene: never seen
@@ -499,7 +547,8 @@ Device::ToolState Device::tool_state(const Handle& h, int64_t index, std::size_t
   const double t = static_cast<double>(index) / scene_.rate_hz;
   // Per-frame random numbers: polling the same frame twice returns the same values.
   std::mt19937_64 rng(scene_.seed ^ (static_cast<uint64_t>(index) * 0x9E3779B97F4A7C15ull) ^
-                      (static_cast<uint64_t>(h.scene_tool + 1) * 0xC2B2AE3D27D4EB4Full) ^ handle_rank);
+                      (static_cast<uint64_t>(h.scene_tool + 1) * 0xC2B2AE3D27D4EB4Full) ^
+                      handle_rank);
   std::uniform_real_distribution<double> u(0, 1);
   const bool dropped = u(rng) < tool.dropout_probability;
   Override over;
@@ -514,7 +563,8 @@ Device::ToolState Device::tool_state(const Handle& h, int64_t index, std::size_t
   bool partial = in_any(tool.partially_out_of_volume, t);
   if (scene_.has_volume) {
     const Eigen::Vector3d p = T.translation();
-    const bool inside = (p.array() >= scene_.volume_min_mm.array()).all() && (p.array() <= scene_.volume_max_mm.array()).all();
+    const bool inside = (p.array() >= scene_.volume_min_mm.array()).all() &&
+                        (p.array() <= scene_.volume_max_mm.array()).all();
     const bool deep = (p.array() >= scene_.volume_min_mm.array() + scene_.volume_margin_mm).all() &&
                       (p.array() <= scene_.volume_max_mm.array() - scene_.volume_margin_mm).all();
     out = out || !inside;
@@ -566,8 +616,8 @@ Reply Device::tracking_reply(bool binary, uint16_t option) {
         text += "MISSING" + hex8(s.port_status) + hex8(frame) + "\n";
         continue;
       }
-      text += signed_field(s.q.w(), 1e-4, 5) + signed_field(s.q.x(), 1e-4, 5) + signed_field(s.q.y(), 1e-4, 5) +
-              signed_field(s.q.z(), 1e-4, 5);
+      text += signed_field(s.q.w(), 1e-4, 5) + signed_field(s.q.x(), 1e-4, 5) +
+              signed_field(s.q.y(), 1e-4, 5) + signed_field(s.q.z(), 1e-4, 5);
       for (int k = 0; k < 3; ++k) text += signed_field(s.p_mm[k], 1e-2, 6);
       text += signed_field(s.rms_error_mm, 1e-4, 5) + hex8(s.port_status) + hex8(frame) + "\n";
     }
@@ -613,28 +663,34 @@ Reply Device::tracking_reply(bool binary, uint16_t option) {
 // Server
 
 namespace {
-speed_t to_speed(int baud) { return static_cast<speed_t>(::lamina::ndi::termios_speed_or_zero(baud)); }
+speed_t to_speed(int baud) {
+  return static_cast<speed_t>(::lamina::ndi::termios_speed_or_zero(baud));
+}
 }  // namespace
 
-Server::Server(Device& device, ServerOptions options) : device_(device), options_(std::move(options)) {}
+Server::Server(Device& device, ServerOptions options)
+    : device_(device), options_(std::move(options)) {}
 
 Server::~Server() { stop(); }
 
 void Server::start() {
   if (options_.tcp) {
     listen_fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    if (listen_fd_ < 0) throw std::runtime_error(std::string("ndi sim: socket: ") + std::strerror(errno));
+    if (listen_fd_ < 0)
+      throw std::runtime_error(std::string("ndi sim: socket: ") + std::strerror(errno));
     const int one = 1;
     setsockopt(listen_fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
     sockaddr_in a{};
     a.sin_family = AF_INET;
     a.sin_port = htons(static_cast<uint16_t>(options_.port));
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    if (::bind(listen_fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || ::listen(listen_fd_, 4) != 0) {
+    if (::bind(listen_fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+        ::listen(listen_fd_, 4) != 0) {
       const std::string why = std::strerror(errno);
       ::close(listen_fd_);
       listen_fd_ = -1;
-      throw std::runtime_error("ndi sim: cannot listen on 127.0.0.1:" + std::to_string(options_.port) + ": " + why);
+      throw std::runtime_error(
+          "ndi sim: cannot listen on 127.0.0.1:" + std::to_string(options_.port) + ": " + why);
     }
     socklen_t len = sizeof a;
     getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&a), &len);
@@ -659,7 +715,8 @@ void Server::start() {
     if (!options_.link_path.empty()) {
       ::unlink(options_.link_path.c_str());
       if (::symlink(pty_path_.c_str(), options_.link_path.c_str()) != 0) {
-        throw std::runtime_error("ndi sim: cannot create link '" + options_.link_path + "': " + std::strerror(errno));
+        throw std::runtime_error("ndi sim: cannot create link '" + options_.link_path +
+                                 "': " + std::strerror(errno));
       }
     }
   }
@@ -703,7 +760,8 @@ void Server::write_reply(int fd, const Reply& r) {
       return;
     }
   }
-  if (r.tracking && on_tracking_reply && done == r.bytes.size()) on_tracking_reply(r.frame_number, last_write_ns);
+  if (r.tracking && on_tracking_reply && done == r.bytes.size())
+    on_tracking_reply(r.frame_number, last_write_ns);
 }
 
 void Server::process(const std::string& line, int fd) {
@@ -713,7 +771,9 @@ void Server::process(const std::string& line, int fd) {
     if (tcgetattr(master_fd_, &t) == 0 && cfgetospeed(&t) != to_speed(device_.baud())) {
       // The client talks at another rate: the device sees framing errors and answers noise.
       Reply junk;
-      for (int i = 0; i < 6; ++i) junk.bytes.push_back(static_cast<char>(std::uniform_int_distribution<int>(0x80, 0xFE)(rng_)));
+      for (int i = 0; i < 6; ++i)
+        junk.bytes.push_back(
+            static_cast<char>(std::uniform_int_distribution<int>(0x80, 0xFE)(rng_)));
       write_reply(fd, junk);
       return;
     }

@@ -32,7 +32,7 @@ struct SceneTool {
   enum class Motion { Static, Pivot, Circle };
   std::string tool_id;
   Motion motion = Motion::Static;
-  Eigen::Vector3d position_mm = Eigen::Vector3d(0, 0, -1500);  // static pose / circle centre
+  Eigen::Vector3d position_mm = Eigen::Vector3d(0, 0, -1500);       // static pose / circle centre
   Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  // static / mean orientation
   // pivot: the tip (tip_in_tool_mm, in the tool frame) stays on pivot_mm while the tool sweeps
   // a cone of half-angle cone_deg about its mean orientation once per period_s, twisting by
@@ -42,22 +42,22 @@ struct SceneTool {
   double cone_deg = 25;
   double twist_deg = 20;
   double period_s = 6;
-  double radius_mm = 30;  // circle
-  double rms_error_mm = 0.12;  // the fit error the device reports for this tool
-  std::vector<TimeWindow> hidden;                 // occluded (MISSING)
-  double dropout_probability = 0;                 // per frame, random occlusion
-  std::vector<TimeWindow> out_of_volume;          // whole tool outside the characterised volume
+  double radius_mm = 30;                  // circle
+  double rms_error_mm = 0.12;             // the fit error the device reports for this tool
+  std::vector<TimeWindow> hidden;         // occluded (MISSING)
+  double dropout_probability = 0;         // per frame, random occlusion
+  std::vector<TimeWindow> out_of_volume;  // whole tool outside the characterised volume
   std::vector<TimeWindow> partially_out_of_volume;
 };
 
 struct Scene {
   std::string model = "vicra";  // vicra 20 Hz | spectra 60 Hz | vega 60 Hz
   double rate_hz = 20;
-  double noise_mm_rms = 0.25;   // 3D RMS of the position noise (Vicra acceptance: 0.25 mm)
+  double noise_mm_rms = 0.25;  // 3D RMS of the position noise (Vicra acceptance: 0.25 mm)
   double rotation_noise_deg = 0.03;
   uint32_t frame_increment = 3;  // frame counter runs at 60 Hz: 60 / rate per frame (inferred)
   uint64_t seed = 1;
-  bool has_volume = false;       // characterised volume as a box in the camera frame
+  bool has_volume = false;  // characterised volume as a box in the camera frame
   Eigen::Vector3d volume_min_mm = Eigen::Vector3d::Zero();
   Eigen::Vector3d volume_max_mm = Eigen::Vector3d::Zero();
   double volume_margin_mm = 20;  // within this of a face: partially out of volume
@@ -132,7 +132,8 @@ class Device {
 
   Reply dispatch(const std::string& name, const std::string& params);
   Reply tracking_reply(bool binary, uint16_t option);
-  ToolState tool_state(const Handle& h, int64_t frame_index, std::size_t tool_index, bool report_out_of_volume) const;
+  ToolState tool_state(const Handle& h, int64_t frame_index, std::size_t tool_index,
+                       bool report_out_of_volume) const;
   void apply_faults(Reply& r);
   int64_t frame_index() const;
   uint32_t frame_number(int64_t index) const;

@@ -8,23 +8,28 @@
 
 namespace lamina::sim::ur5 {
 
-GrindingModel::GrindingModel(std::shared_ptr<imaging::Volume> volume, const Eigen::Matrix4d& T, GrindingParams params)
+GrindingModel::GrindingModel(std::shared_ptr<imaging::Volume> volume, const Eigen::Matrix4d& T,
+                             GrindingParams params)
     : volume_(std::move(volume)), params_(params) {
   if (!volume_) throw std::invalid_argument("grinding model needs a volume");
-  if (!(params_.burr_radius_mm > 0) || !(params_.force_time_constant_s > 0) || params_.force_gain_n_per_mg_s < 0) {
-    throw std::invalid_argument("grinding model: burr radius and time constant must be > 0, gain >= 0");
+  if (!(params_.burr_radius_mm > 0) || !(params_.force_time_constant_s > 0) ||
+      params_.force_gain_n_per_mg_s < 0) {
+    throw std::invalid_argument(
+        "grinding model: burr radius and time constant must be > 0, gain >= 0");
   }
   R_robot_image_ = T.topLeftCorner<3, 3>();
   t_robot_image_mm_ = T.topRightCorner<3, 1>();
   if ((R_robot_image_.transpose() * R_robot_image_ - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
-      std::abs(T(3, 0)) + std::abs(T(3, 1)) + std::abs(T(3, 2)) > 1e-12 || std::abs(T(3, 3) - 1.0) > 1e-12) {
+      std::abs(T(3, 0)) + std::abs(T(3, 1)) + std::abs(T(3, 2)) > 1e-12 ||
+      std::abs(T(3, 3) - 1.0) > 1e-12) {
     throw std::invalid_argument("T_robot_image must be a rigid transform");
   }
   const auto& s = volume_->spacing_mm();
   voxel_volume_mm3_ = s.x() * s.y() * s.z();
 }
 
-void GrindingModel::remove_capsule(const Eigen::Vector3d& a_image_mm, const Eigen::Vector3d& b_image_mm, double& mass_mg,
+void GrindingModel::remove_capsule(const Eigen::Vector3d& a_image_mm,
+                                   const Eigen::Vector3d& b_image_mm, double& mass_mg,
                                    Eigen::Vector3d& sum_mm) {
   imaging::Volume& v = *volume_;
   const Eigen::Vector3d& s = v.spacing_mm();
@@ -38,25 +43,30 @@ void GrindingModel::remove_capsule(const Eigen::Vector3d& a_image_mm, const Eige
   const double r2 = r * r;
   std::int64_t lo[3], hi[3];
   for (int ax = 0; ax < 3; ++ax) {
-    lo[ax] = std::max<std::int64_t>(0, static_cast<std::int64_t>(std::ceil((std::min(a[ax], b[ax]) - r) / s[ax])));
-    hi[ax] = std::min<std::int64_t>(static_cast<std::int64_t>(v.dims()[static_cast<std::size_t>(ax)]) - 1,
-                                    static_cast<std::int64_t>(std::floor((std::max(a[ax], b[ax]) + r) / s[ax])));
+    lo[ax] = std::max<std::int64_t>(
+        0, static_cast<std::int64_t>(std::ceil((std::min(a[ax], b[ax]) - r) / s[ax])));
+    hi[ax] = std::min<std::int64_t>(
+        static_cast<std::int64_t>(v.dims()[static_cast<std::size_t>(ax)]) - 1,
+        static_cast<std::int64_t>(std::floor((std::max(a[ax], b[ax]) + r) / s[ax])));
     if (lo[ax] > hi[ax]) return;
   }
   const double threshold = params_.bone_threshold_hu;
   for (std::int64_t k = lo[2]; k <= hi[2]; ++k) {
     for (std::int64_t j = lo[1]; j <= hi[1]; ++j) {
       for (std::int64_t i = lo[0]; i <= hi[0]; ++i) {
-        const Eigen::Vector3d p(static_cast<double>(i) * s.x(), static_cast<double>(j) * s.y(), static_cast<double>(k) * s.z());
+        const Eigen::Vector3d p(static_cast<double>(i) * s.x(), static_cast<double>(j) * s.y(),
+                                static_cast<double>(k) * s.z());
         // Closest point of the segment: the swept ball is the capsule around it.
         const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
         if ((p - a - t * ab).squaredNorm() > r2) continue;
-        std::int16_t& hu = v(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j), static_cast<std::uint32_t>(k));
+        std::int16_t& hu = v(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j),
+                             static_cast<std::uint32_t>(k));
         if (hu <= threshold) continue;
         const double rho = std::clamp(1.0 + hu / 1000.0, 0.0, 3.0);
         const double m = rho * voxel_volume_mm3_;
         mass_mg += m;
-        sum_mm += m * v.index_to_physical(Eigen::Vector3d(static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)));
+        sum_mm += m * v.index_to_physical(Eigen::Vector3d(
+                          static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)));
         hu = params_.removed_value_hu;
         ++removed_voxels_;
       }
@@ -67,7 +77,9 @@ void GrindingModel::remove_capsule(const Eigen::Vector3d& a_image_mm, const Eige
 void GrindingModel::step(const Eigen::Vector3d& prev_m, const Eigen::Vector3d& now_m, double dt) {
   if (!(dt > 0)) return;
   const Eigen::Matrix3d R_image_robot = R_robot_image_.transpose();
-  auto to_image = [&](const Eigen::Vector3d& p_m) { return Eigen::Vector3d(R_image_robot * (p_m * 1000.0 - t_robot_image_mm_)); };
+  auto to_image = [&](const Eigen::Vector3d& p_m) {
+    return Eigen::Vector3d(R_image_robot * (p_m * 1000.0 - t_robot_image_mm_));
+  };
   const Eigen::Vector3d a = to_image(prev_m), b = to_image(now_m);
   // The ball swept from a to b is the capsule around the segment: one pass over its bounding
   // box, however far the burr moved this cycle.

@@ -6,7 +6,8 @@
 // 1 s back), times this cycle's feed speed, so that voxel bursts do not turn into force spikes:
 //     Q_m = (M_w / L_w) * |dp| / dt,   M_w = sum_removed rho(HU_v) * V_voxel over the window,
 //     L_w = travel in the window (>= max spacing),   rho(HU) = clamp(1 + HU/1000, 0, 3) mg/mm^3;
-// Q_m drives the force magnitude through a first-order lag (the burr's cutting is not instantaneous)
+// Q_m drives the force magnitude through a first-order lag (the burr's cutting is not
+// instantaneous)
 //     tau dF/dt = k_f * Q_m - F,
 // directed from the centroid of the removed voxels towards the burr centre (the bone pushes the
 // tool back), expressed in the robot base frame R. A burr that does not move, or has moved a voxel
@@ -27,14 +28,15 @@ struct GrindingParams {
   double burr_radius_mm = 1.5;
   double bone_threshold_hu = 150.0;
   std::int16_t removed_value_hu = -1000;
-  double force_gain_n_per_mg_s = 1.0;  // k_f
+  double force_gain_n_per_mg_s = 1.0;   // k_f
   double force_time_constant_s = 0.02;  // tau
 };
 
 class GrindingModel {
  public:
   // T_robot_image maps image mm into robot-base mm (a rigid 4x4).
-  GrindingModel(std::shared_ptr<imaging::Volume> volume, const Eigen::Matrix4d& T_robot_image_mm, GrindingParams params);
+  GrindingModel(std::shared_ptr<imaging::Volume> volume, const Eigen::Matrix4d& T_robot_image_mm,
+                GrindingParams params);
 
   // Advances one cycle of dt seconds with the burr centre moving from prev to now (metres, R).
   void step(const Eigen::Vector3d& prev_tcp_m, const Eigen::Vector3d& tcp_m, double dt);
@@ -47,8 +49,8 @@ class GrindingModel {
   const GrindingParams& params() const { return params_; }
 
  private:
-  void remove_capsule(const Eigen::Vector3d& a_image_mm, const Eigen::Vector3d& b_image_mm, double& mass_mg,
-                      Eigen::Vector3d& weighted_sum_image_mm);
+  void remove_capsule(const Eigen::Vector3d& a_image_mm, const Eigen::Vector3d& b_image_mm,
+                      double& mass_mg, Eigen::Vector3d& weighted_sum_image_mm);
 
   static constexpr double kMaxRateWindowS = 1.0;
   struct Cycle {

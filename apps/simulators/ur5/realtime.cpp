@@ -41,8 +41,7 @@ void sleep_until_ns(std::int64_t deadline_ns, std::int64_t spin_ns) {
   timespec t{};
   t.tv_sec = static_cast<time_t>(wake_ns / 1000000000);
   t.tv_nsec = static_cast<long>(wake_ns % 1000000000);
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) == EINTR) {
-  }
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &t, nullptr) == EINTR) {}
   if (spin_ns <= 0) return;
   while (core::monotonic_ns() < deadline_ns) {
 #if defined(__x86_64__) || defined(__i386__)

@@ -11,7 +11,8 @@ constexpr double kD[6] = {0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823};
 constexpr double kA[6] = {0.0, -0.425, -0.39225, 0.0, 0.0, 0.0};
 constexpr double kAlpha[6] = {M_PI / 2, 0.0, 0.0, M_PI / 2, -M_PI / 2, 0.0};
 
-Eigen::Matrix<double, 6, 1> pose_error(const Eigen::Isometry3d& want, const Eigen::Isometry3d& have) {
+Eigen::Matrix<double, 6, 1> pose_error(const Eigen::Isometry3d& want,
+                                       const Eigen::Isometry3d& have) {
   Eigen::Matrix<double, 6, 1> e;
   e.head<3>() = want.translation() - have.translation();
   e.tail<3>() = rotation_to_rotvec(want.linear() * have.linear().transpose());
@@ -55,7 +56,8 @@ double track_inverse_kinematics(const Eigen::Isometry3d& want, Joints& q, int it
       qp[static_cast<std::size_t>(j)] += kStep;
       J.col(j) = pose_error(forward_kinematics(qp), have) / kStep;
     }
-    const Eigen::Matrix<double, 6, 6> JJt = J * J.transpose() + kLambda * kLambda * Eigen::Matrix<double, 6, 6>::Identity();
+    const Eigen::Matrix<double, 6, 6> JJt =
+        J * J.transpose() + kLambda * kLambda * Eigen::Matrix<double, 6, 6>::Identity();
     const Eigen::Matrix<double, 6, 1> dq = J.transpose() * JJt.ldlt().solve(e);
     for (int j = 0; j < 6; ++j) q[static_cast<std::size_t>(j)] += dq[j];
   }

@@ -16,7 +16,8 @@ using Joints = std::array<double, 6>;
 Eigen::Isometry3d forward_kinematics(const Joints& q);
 
 // A few DLS iterations from `q` towards the flange pose; returns the remaining position error (m).
-double track_inverse_kinematics(const Eigen::Isometry3d& T_base_flange, Joints& q, int iterations = 4);
+double track_inverse_kinematics(const Eigen::Isometry3d& T_base_flange, Joints& q,
+                                int iterations = 4);
 
 Eigen::Vector3d rotation_to_rotvec(const Eigen::Matrix3d& R);
 Eigen::Matrix3d rotvec_to_rotation(const Eigen::Vector3d& rv);

@@ -120,18 +120,21 @@ class Ur5Simulator::GrindingWorker {
   // When the worker has not ground them yet the tick grinds them itself, unless the worker is
   // in the middle of one: then it waits for it until deadline_ns (CLOCK_MONOTONIC) and on
   // timeout takes the latest state (out.segments tells). `ground_here` counts the tick's own.
-  Output output_after(std::uint64_t segments, std::int64_t deadline_ns, std::uint64_t& ground_here) {
+  Output output_after(std::uint64_t segments, std::int64_t deadline_ns,
+                      std::uint64_t& ground_here) {
     while (tail_.load(std::memory_order_acquire) < segments) {
       std::unique_lock<std::mutex> lock(model_m_, std::try_to_lock);
       if (lock.owns_lock()) {
-        while (tail_.load(std::memory_order_relaxed) < segments && grind_one_locked()) ++ground_here;
+        while (tail_.load(std::memory_order_relaxed) < segments && grind_one_locked())
+          ++ground_here;
         break;
       }
       if (monotonic_ns() >= deadline_ns) break;
       sleep_until_ns(monotonic_ns() + 20'000, 0);
     }
     std::lock_guard<PiMutex> lock(out_m_);
-    if (latest_ < segments || latest_ >= segments + kGrindOutputs) return outputs_[latest_ % kGrindOutputs];
+    if (latest_ < segments || latest_ >= segments + kGrindOutputs)
+      return outputs_[latest_ % kGrindOutputs];
     return outputs_[segments % kGrindOutputs];
   }
   // SCHED_FIFO for the worker (false when not permitted). Beside a SCHED_FIFO tick it must not
@@ -142,7 +145,9 @@ class Ur5Simulator::GrindingWorker {
     return pthread_setschedparam(thread_.native_handle(), SCHED_FIFO, &sp) == 0;
   }
   // Fault knob: the worker grinds nothing for `duration` (as a VM stall of its CPU would).
-  void stall(std::chrono::nanoseconds duration) { stall_until_ns_.store(monotonic_ns() + duration.count()); }
+  void stall(std::chrono::nanoseconds duration) {
+    stall_until_ns_.store(monotonic_ns() + duration.count());
+  }
   // Waits (bounded) until everything posted so far is ground; `spin` yields instead of
   // sleeping (offline runs wait once per period).
   bool wait_idle(std::chrono::milliseconds timeout, bool spin = false) const {
@@ -197,12 +202,12 @@ class Ur5Simulator::GrindingWorker {
   }
   void run() {
     for (;;) {
-      while (sem_wait(&sem_) != 0 && errno == EINTR) {
-      }
+      while (sem_wait(&sem_) != 0 && errno == EINTR) {}
       for (;;) {
         const std::int64_t stalled_until = stall_until_ns_.load();
         if (monotonic_ns() < stalled_until) sleep_until_ns(stalled_until, 0);
-        std::lock_guard<std::mutex> lock(model_m_);  // one segment at a time: the tick may take turns
+        std::lock_guard<std::mutex> lock(
+            model_m_);  // one segment at a time: the tick may take turns
         if (!grind_one_locked()) break;
       }
       if (stop_.load()) return;
@@ -227,7 +232,7 @@ enum class ClientKind { kRealtime, kSecondary, kDashboard };
 struct Ur5Simulator::Client {
   ClientKind kind;
   comm::TcpConnection conn;
-  comm::LineFramer lines;               // dashboard clients
+  comm::LineFramer lines;                       // dashboard clients
   lamina::urscript::ScriptStreamReader script;  // script clients
   std::vector<std::uint8_t> out;
   struct Pending {
@@ -253,16 +258,19 @@ Ur5Simulator::Ur5Simulator(SimOptions options) : options_(std::move(options)) {
   version_ = rt::parse_version(options_.version);
   packet_size_ = rt::packet_size_for(version_);
   if (options_.spin_us < 0 || options_.spin_us * 1e-6 >= 0.5 * version_.period_s()) {
-    throw std::invalid_argument("spin_us must be in [0, half the period), got " + std::to_string(options_.spin_us));
+    throw std::invalid_argument("spin_us must be in [0, half the period), got " +
+                                std::to_string(options_.spin_us));
   }
   if (options_.volume) {
-    grinding_ = std::make_unique<GrindingWorker>(
-        std::make_unique<GrindingModel>(options_.volume, options_.T_robot_image_mm, options_.grinding));
+    grinding_ = std::make_unique<GrindingWorker>(std::make_unique<GrindingModel>(
+        options_.volume, options_.T_robot_image_mm, options_.grinding));
   }
   listeners_ = std::make_unique<Listeners>();
   listeners_->rt = std::make_unique<comm::TcpListener>(options_.host, options_.rt_port);
-  listeners_->secondary = std::make_unique<comm::TcpListener>(options_.host, options_.secondary_port);
-  listeners_->dashboard = std::make_unique<comm::TcpListener>(options_.host, options_.dashboard_port);
+  listeners_->secondary =
+      std::make_unique<comm::TcpListener>(options_.host, options_.secondary_port);
+  listeners_->dashboard =
+      std::make_unique<comm::TcpListener>(options_.host, options_.dashboard_port);
   rt_port_ = listeners_->rt->port();
   secondary_port_ = listeners_->secondary->port();
   dashboard_port_ = listeners_->dashboard->port();
@@ -299,7 +307,9 @@ void Ur5Simulator::start() {
   io_thread_ = std::thread([this] { io_loop(); });
   tick_thread_ = std::thread([this, &fifo] { tick_loop(&fifo); });
   realtime_.fifo = fifo_set.get();
-  if (realtime_.fifo && grinding_) realtime_.grinding_fifo = grinding_->set_realtime_priority(std::max(1, options_.realtime_priority - 1));
+  if (realtime_.fifo && grinding_)
+    realtime_.grinding_fifo =
+        grinding_->set_realtime_priority(std::max(1, options_.realtime_priority - 1));
 }
 
 void Ur5Simulator::stop() noexcept {
@@ -312,7 +322,8 @@ void Ur5Simulator::stop() noexcept {
   clients_.clear();
 }
 
-Ur5Simulator::OfflineRun Ur5Simulator::run_offline(const std::string& program_text, double max_time_s) {
+Ur5Simulator::OfflineRun Ur5Simulator::run_offline(const std::string& program_text,
+                                                   double max_time_s) {
   if (running_.load()) throw std::logic_error("run_offline on a running simulator");
   scr::Program parsed = scr::parse_program(program_text);  // throws ScriptError with the line
   std::lock_guard<PiMutex> lock(m_);
@@ -334,13 +345,15 @@ Ur5Simulator::OfflineRun Ur5Simulator::run_offline(const std::string& program_te
     }
     run.samples.push_back({time_s_, p_m_, force_n_, program_ != nullptr});
     if (!program_) {
-      run.completed = !stopping_ && safety_mode_ == rt::safety_mode::kNormal && robot_mode_ == rt::robot_mode::kRunning;
+      run.completed = !stopping_ && safety_mode_ == rt::safety_mode::kNormal &&
+                      robot_mode_ == rt::robot_mode::kRunning;
       run.end = run.completed ? "completed" : "aborted";
       break;
     }
   }
   if (run.end.empty()) run.end = "still running after " + std::to_string(max_time_s) + " s";
-  run.duration_s = run.samples.empty() ? 0.0 : run.samples.back().time_s - run.samples.front().time_s;
+  run.duration_s =
+      run.samples.empty() ? 0.0 : run.samples.back().time_s - run.samples.front().time_s;
   if (grinding_) run.removed_voxels = grinding_->output().removed_voxels;
   return run;
 }
@@ -388,7 +401,8 @@ void Ur5Simulator::step_program_locked(double dt) {
       continue;
     }
     if (const auto* msg = std::get_if<scr::TextMsg>(&s)) {
-      textmsgs_[textmsg_next_] = msg->text;  // reuses the slot's capacity: no allocation for short texts
+      textmsgs_[textmsg_next_] =
+          msg->text;  // reuses the slot's capacity: no allocation for short texts
       textmsg_next_ = (textmsg_next_ + 1) % kMaxTextmsgs;
       textmsg_count_ = std::min(textmsg_count_ + 1, kMaxTextmsgs);
       if (options_.verbose) log("textmsg: " + msg->text);
@@ -434,7 +448,9 @@ void Ur5Simulator::step_program_locked(double dt) {
     const Eigen::Vector3d rot_err = rotation_to_rotvec(R_target * R_.transpose());
     const double max_rot = kMaxAngularSpeed * dt;
     const bool orientation_done = rot_err.norm() <= max_rot;
-    R_ = (orientation_done ? R_target : Eigen::Matrix3d(rotvec_to_rotation(rot_err * (max_rot / rot_err.norm())) * R_));
+    R_ = (orientation_done
+              ? R_target
+              : Eigen::Matrix3d(rotvec_to_rotation(rot_err * (max_rot / rot_err.norm())) * R_));
     // Settle on the last target only from a speed the arm can shed in one cycle; faster (the
     // velocity's direction was still being corrected after a blend), it keeps braking and may
     // pass the target by a few micrometres and come back, as an acceleration-limited arm would.
@@ -447,7 +463,8 @@ void Ur5Simulator::step_program_locked(double dt) {
       }
       return;
     }
-    const Eigen::Vector3d v_des = d > 1e-12 ? Eigen::Vector3d(to_target * (v_cap / d)) : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d v_des =
+        d > 1e-12 ? Eigen::Vector3d(to_target * (v_cap / d)) : Eigen::Vector3d::Zero();
     Eigen::Vector3d dv = v_des - v_m_s_;
     const double dv_max = m.a_m_s2 * dt;
     if (dv.norm() > dv_max) dv *= dv_max / dv.norm();
@@ -494,7 +511,8 @@ void Ur5Simulator::step_locked(double dt) {
     // that has not reached that segment is overtaken: the tick grinds it. A full queue merges
     // this cycle into the next post: a chord of the path.
     grind_dt_pending_ += dt;
-    const bool posted = grinding_->try_post(grind_pending_ ? grind_pending_from_m_ : grind_from_m_, burr_centre_locked(), grind_dt_pending_);
+    const bool posted = grinding_->try_post(grind_pending_ ? grind_pending_from_m_ : grind_from_m_,
+                                            burr_centre_locked(), grind_dt_pending_);
     if (posted) {
       grind_pending_ = false;
       grind_dt_pending_ = 0;
@@ -503,14 +521,17 @@ void Ur5Simulator::step_locked(double dt) {
       grind_pending_ = true;
       ++counters_.grinding_overruns;
     }
-    const std::uint64_t wanted = grinding_->segments_posted() > 0 ? grinding_->segments_posted() - 1 : 0;
+    const std::uint64_t wanted =
+        grinding_->segments_posted() > 0 ? grinding_->segments_posted() - 1 : 0;
     // After one timeout the worker is known to be stuck in a segment: no more waiting until it
     // is through, so that a stuck worker delays one packet, not every one.
     const std::int64_t wait_until = posted && !grinding_behind_ ? monotonic_ns() + kGrindWaitNs : 0;
-    const GrindingWorker::Output out = grinding_->output_after(wanted, wait_until, counters_.grinding_tick_cycles);
+    const GrindingWorker::Output out =
+        grinding_->output_after(wanted, wait_until, counters_.grinding_tick_cycles);
     grinding_behind_ = out.segments < wanted;
     if (grinding_behind_) ++counters_.grinding_late_reports;
-    counters_.grinding_max_lag_cycles = std::max<std::uint64_t>(counters_.grinding_max_lag_cycles, wanted - std::min(wanted, out.segments));
+    counters_.grinding_max_lag_cycles = std::max<std::uint64_t>(
+        counters_.grinding_max_lag_cycles, wanted - std::min(wanted, out.segments));
     force_n_ = out.force_robot_n;
     const double f = force_n_.norm();
     if (options_.protective_stop_force_n > 0 && f > options_.protective_stop_force_n &&
@@ -533,7 +554,8 @@ void Ur5Simulator::fill_state_locked(rt::RtState& s) const {
   s.message_size = packet_size_;
   s.time_s = time_s_;
   const double dt = version_.period_s();
-  const bool powered = robot_mode_ == rt::robot_mode::kRunning || robot_mode_ == rt::robot_mode::kIdle ||
+  const bool powered = robot_mode_ == rt::robot_mode::kRunning ||
+                       robot_mode_ == rt::robot_mode::kIdle ||
                        robot_mode_ == rt::robot_mode::kPowerOn;
   for (std::size_t j = 0; j < 6; ++j) {
     s.q_actual_rad[j] = s.q_target_rad[j] = q_[j];
@@ -549,8 +571,10 @@ void Ur5Simulator::fill_state_locked(rt::RtState& s) const {
     s.tcp_pose_actual[static_cast<std::size_t>(k + 3)] = rv[k];
     s.tcp_pose_target[static_cast<std::size_t>(k)] = target_p_m_[k];
     s.tcp_pose_target[static_cast<std::size_t>(k + 3)] = rv[k];
-    s.tcp_speed_actual[static_cast<std::size_t>(k)] = s.tcp_speed_target[static_cast<std::size_t>(k)] = v_m_s_[k];
-    s.tcp_speed_actual[static_cast<std::size_t>(k + 3)] = s.tcp_speed_target[static_cast<std::size_t>(k + 3)] = 0.0;
+    s.tcp_speed_actual[static_cast<std::size_t>(k)] =
+        s.tcp_speed_target[static_cast<std::size_t>(k)] = v_m_s_[k];
+    s.tcp_speed_actual[static_cast<std::size_t>(k + 3)] =
+        s.tcp_speed_target[static_cast<std::size_t>(k + 3)] = 0.0;
     s.tcp_force[static_cast<std::size_t>(k)] = force_n_[k];
     s.tcp_force[static_cast<std::size_t>(k + 3)] = 0.0;
   }
@@ -606,7 +630,8 @@ void Ur5Simulator::send_rt_locked() {
       break;
     }
     if (data == packet_.data()) {
-      if (sent < size) c->out.assign(packet_.begin() + static_cast<std::ptrdiff_t>(sent), packet_.end());
+      if (sent < size)
+        c->out.assign(packet_.begin() + static_cast<std::ptrdiff_t>(sent), packet_.end());
     } else {
       c->out.erase(c->out.begin(), c->out.begin() + static_cast<std::ptrdiff_t>(sent));
     }
@@ -616,7 +641,8 @@ void Ur5Simulator::send_rt_locked() {
 }
 
 void Ur5Simulator::tick_loop(std::promise<bool>* fifo_result) {
-  const bool fifo = options_.realtime_priority > 0 && set_realtime_priority(options_.realtime_priority);
+  const bool fifo =
+      options_.realtime_priority > 0 && set_realtime_priority(options_.realtime_priority);
   // SCHED_OTHER sleeps get 50 us of timer slack by default; FIFO threads get none anyway.
   if (!fifo) set_timer_slack_ns(1);
   prefault_stack(kTickStackPrefault);
@@ -659,7 +685,8 @@ void Ur5Simulator::apply_script_locked(scr::Program* parsed, const std::string& 
     return;
   }
   scr::Program& prog = *parsed;
-  if (!prog.is_def && prog.statements.size() == 1 && std::holds_alternative<scr::StopL>(prog.statements[0])) {
+  if (!prog.is_def && prog.statements.size() == 1 &&
+      std::holds_alternative<scr::StopL>(prog.statements[0])) {
     ++counters_.stopl_received;
     abort_program_locked("stopl");
     stopping_ = true;
@@ -669,8 +696,9 @@ void Ur5Simulator::apply_script_locked(scr::Program* parsed, const std::string& 
   }
   if (robot_mode_ != rt::robot_mode::kRunning || safety_mode_ != rt::safety_mode::kNormal) {
     ++counters_.programs_rejected;
-    counters_.last_script_error = std::string("robot not ready: robot mode ") + rt::robot_mode_name(robot_mode_) +
-                                  ", safety mode " + rt::safety_mode_name(safety_mode_);
+    counters_.last_script_error = std::string("robot not ready: robot mode ") +
+                                  rt::robot_mode_name(robot_mode_) + ", safety mode " +
+                                  rt::safety_mode_name(safety_mode_);
     if (options_.verbose) log(counters_.last_script_error);
     return;
   }
@@ -682,8 +710,8 @@ void Ur5Simulator::apply_script_locked(scr::Program* parsed, const std::string& 
   counters_.program_name = program_->program.name;
   counters_.program_moves_done = 0;
   if (options_.verbose) {
-    log("program '" + program_->program.name + "' started (" + std::to_string(program_->program.statements.size()) +
-        " statements)");
+    log("program '" + program_->program.name + "' started (" +
+        std::to_string(program_->program.statements.size()) + " statements)");
   }
 }
 
@@ -733,15 +761,19 @@ std::string Ur5Simulator::dashboard_reply_locked(const std::string& raw, bool& c
     return reply::kProtectiveStopReleasing;
   }
   if (cmd == "close safety popup") return reply::kClosingSafetyPopup;
-  if (cmd == "robotmode") return std::string(reply::kRobotmodePrefix) + rt::robot_mode_name(robot_mode_);
-  if (cmd == "safetymode") return std::string(reply::kSafetymodePrefix) + rt::safety_mode_name(safety_mode_);
-  if (cmd == "safetystatus" && version_.e_series()) return std::string("Safetystatus: ") + rt::safety_mode_name(safety_mode_);
+  if (cmd == "robotmode")
+    return std::string(reply::kRobotmodePrefix) + rt::robot_mode_name(robot_mode_);
+  if (cmd == "safetymode")
+    return std::string(reply::kSafetymodePrefix) + rt::safety_mode_name(safety_mode_);
+  if (cmd == "safetystatus" && version_.e_series())
+    return std::string("Safetystatus: ") + rt::safety_mode_name(safety_mode_);
   if (cmd == "running") return program_ ? reply::kProgramRunningTrue : reply::kProgramRunningFalse;
   if (cmd == "programState") {
     const std::string name = counters_.program_name.empty() ? "<unnamed>" : counters_.program_name;
     return (program_ ? "PLAYING " : "STOPPED ") + name;
   }
-  if (cmd == "PolyscopeVersion") return "URSoftware " + version_.to_string() + ".0.0 (lamina simulator)";
+  if (cmd == "PolyscopeVersion")
+    return "URSoftware " + version_.to_string() + ".0.0 (lamina simulator)";
   if (cmd == "version" && version_.e_series()) return version_.to_string() + ".0.0";
   if (cmd == "get robot model") return "UR5";
   if (cmd == "quit") {
@@ -775,7 +807,10 @@ void Ur5Simulator::io_loop() {
         fds.push_back({c->conn.fd(), POLLIN, 0});
         order.push_back(c.get());
         if (!c->replies.empty()) {
-          const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(c->replies.front().due - now).count() + 1;
+          const auto wait =
+              std::chrono::duration_cast<std::chrono::milliseconds>(c->replies.front().due - now)
+                  .count() +
+              1;
           timeout_ms = std::max(0, std::min<int>(timeout_ms, static_cast<int>(wait)));
         }
       }
@@ -789,14 +824,17 @@ void Ur5Simulator::io_loop() {
     {
       std::lock_guard<PiMutex> lock(m_);
       const auto now = std::chrono::steady_clock::now();
-      const ClientKind kinds[3] = {ClientKind::kRealtime, ClientKind::kSecondary, ClientKind::kDashboard};
-      comm::TcpListener* listeners[3] = {listeners_->rt.get(), listeners_->secondary.get(), listeners_->dashboard.get()};
+      const ClientKind kinds[3] = {ClientKind::kRealtime, ClientKind::kSecondary,
+                                   ClientKind::kDashboard};
+      comm::TcpListener* listeners[3] = {listeners_->rt.get(), listeners_->secondary.get(),
+                                         listeners_->dashboard.get()};
       for (int l = 0; l < 3; ++l) {
         if (!(fds[static_cast<std::size_t>(l + 1)].revents & POLLIN)) continue;
         for (;;) {
           comm::TcpConnection conn = listeners[l]->accept_pending();
           if (!conn.is_open()) break;
-          if (kinds[l] != ClientKind::kDashboard && now < refuse_until_) continue;  // closed at once
+          if (kinds[l] != ClientKind::kDashboard && now < refuse_until_)
+            continue;  // closed at once
           auto c = std::make_unique<Client>();
           c->kind = kinds[l];
           c->conn = std::move(conn);
@@ -818,7 +856,8 @@ void Ur5Simulator::io_loop() {
         }
         if (n < 0) continue;
         if (c.kind == ClientKind::kDashboard) {
-          if (!c.lines.append(std::string_view(buf, static_cast<std::size_t>(n)))) c.close_me = true;  // garbage
+          if (!c.lines.append(std::string_view(buf, static_cast<std::size_t>(n))))
+            c.close_me = true;  // garbage
           while (auto line = c.lines.next()) {
             bool close_after = false;
             const std::string r = dashboard_reply_locked(*line, close_after);
@@ -857,8 +896,9 @@ void Ur5Simulator::io_loop() {
         if (c->close_me) closed.push_back(std::move(c));
       }
       clients_.erase(std::remove(clients_.begin(), clients_.end(), nullptr), clients_.end());
-      counters_.rt_clients = static_cast<std::uint64_t>(std::count_if(
-          clients_.begin(), clients_.end(), [](const auto& c) { return c->kind == ClientKind::kRealtime; }));
+      counters_.rt_clients = static_cast<std::uint64_t>(
+          std::count_if(clients_.begin(), clients_.end(),
+                        [](const auto& c) { return c->kind == ClientKind::kRealtime; }));
     }
   }
 }
@@ -869,7 +909,8 @@ SimSnapshot Ur5Simulator::snapshot() const {
   SimSnapshot s = counters_;
   s.textmsgs.reserve(textmsg_count_);
   for (std::size_t n = 0; n < textmsg_count_; ++n) {
-    s.textmsgs.push_back(textmsgs_[(textmsg_next_ + kMaxTextmsgs - textmsg_count_ + n) % kMaxTextmsgs]);
+    s.textmsgs.push_back(
+        textmsgs_[(textmsg_next_ + kMaxTextmsgs - textmsg_count_ + n) % kMaxTextmsgs]);
   }
   s.controller_time_s = time_s_;
   s.tcp_position_m = p_m_;
@@ -955,7 +996,8 @@ void Ur5Simulator::trigger_protective_stop(const std::string& why) {
 std::optional<imaging::Volume> Ur5Simulator::remaining_volume() const {
   if (!grinding_) return std::nullopt;
   // Not under m_: the copy takes a while and the tick must not wait for it.
-  if (!grinding_->wait_idle(std::chrono::seconds(10))) throw std::runtime_error("grinding thread did not catch up within 10 s");
+  if (!grinding_->wait_idle(std::chrono::seconds(10)))
+    throw std::runtime_error("grinding thread did not catch up within 10 s");
   return grinding_->copy_volume();
 }
 

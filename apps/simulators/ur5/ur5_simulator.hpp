@@ -15,9 +15,9 @@
 // IK, packet encoding, non-blocking sends. The grinding model runs on its own thread, fed the
 // swept segments through a lock-free queue, at SCHED_FIFO one below the tick; a packet carries
 // the force after the previous cycle's segment, which the tick grinds itself when the worker has
-// not (and waits up to 30 ms for when the worker is in the middle of it). The I/O thread accepts, reads and parses scripts
-// (outside the state lock) and answers the dashboard. State shared with the tick is under a
-// priority-inheriting mutex held only briefly.
+// not (and waits up to 30 ms for when the worker is in the middle of it). The I/O thread accepts,
+// reads and parses scripts (outside the state lock) and answers the dashboard. State shared with
+// the tick is under a priority-inheriting mutex held only briefly.
 #pragma once
 
 #include <Eigen/Core>
@@ -65,12 +65,13 @@ struct SimOptions {
   // Time the dashboard's power on / brake release take to reach IDLE / RUNNING.
   double power_transition_s = 0.1;
   bool record_periods = false;  // keep every tick's period, lateness and work time (benchmark)
-  std::size_t record_capacity = std::size_t{1} << 19;  // ticks kept (preallocated: 17 min at 500 Hz)
-  int realtime_priority = 0;    // SCHED_FIFO priority of the tick thread (0: normal scheduling)
+  std::size_t record_capacity = std::size_t{1}
+                                << 19;  // ticks kept (preallocated: 17 min at 500 Hz)
+  int realtime_priority = 0;  // SCHED_FIFO priority of the tick thread (0: normal scheduling)
   // Wake this long before each deadline and spin to it (0: sleep only). Costs that much CPU per
   // cycle; absorbs the sleep's wake-up latency when it is shorter than this.
   int spin_us = 0;
-  bool verbose = false;         // textmsg and events to stderr
+  bool verbose = false;  // textmsg and events to stderr
 };
 
 struct SimSnapshot {
@@ -114,7 +115,7 @@ struct TickTiming {
 
 struct RealtimeStatus {
   bool requested_fifo = false;
-  bool fifo = false;  // the tick thread runs SCHED_FIFO
+  bool fifo = false;           // the tick thread runs SCHED_FIFO
   bool grinding_fifo = false;  // the grinding thread runs SCHED_FIFO, one below the tick
   int spin_us = 0;
 };
@@ -241,9 +242,10 @@ class Ur5Simulator {
   bool stopping_ = false;
   double stop_decel_m_s2_ = 0;
   std::unique_ptr<GrindingWorker> grinding_;
-  Eigen::Vector3d grind_from_m_ = Eigen::Vector3d::Zero();  // burr centre at the start of this cycle
-  Eigen::Vector3d force_n_ = Eigen::Vector3d::Zero();       // the force the packets report
-  bool grind_pending_ = false;  // a cycle that found the grinding queue full
+  Eigen::Vector3d grind_from_m_ =
+      Eigen::Vector3d::Zero();                         // burr centre at the start of this cycle
+  Eigen::Vector3d force_n_ = Eigen::Vector3d::Zero();  // the force the packets report
+  bool grind_pending_ = false;                         // a cycle that found the grinding queue full
   bool grinding_behind_ = false;  // the last cycle's force was older than wanted (no waiting)
   Eigen::Vector3d grind_pending_from_m_ = Eigen::Vector3d::Zero();
   double grind_dt_pending_ = 0;

@@ -32,34 +32,41 @@ class Console : public core::Component {
  public:
   explicit Console(core::ComponentContext ctx) : Component(std::move(ctx)) {
     box_out = &declare_output<lamina::BoundingBoxPubSubType>("lamina/roi/box", "command");
-    command_out = &declare_output<lamina::OperatorCommandPubSubType>("lamina/operator/command", "command");
+    command_out =
+        &declare_output<lamina::OperatorCommandPubSubType>("lamina/operator/command", "command");
     stop_out = &declare_output<lamina::StopCommandPubSubType>("lamina/safety/stop", "safety");
-    declare_input<lamina::GrindingPathPubSubType>("lamina/planner/path", "latched", [this](const lamina::GrindingPath& p, const core::SampleMeta&) {
-      std::lock_guard<std::mutex> lock(m);
-      path = p;
-      cv.notify_all();
-    });
-    declare_input<lamina::MotionStatusPubSubType>("lamina/robot/motion_status", "latched",
-                                                  [this](const lamina::MotionStatus& s, const core::SampleMeta&) {
-                                                    std::lock_guard<std::mutex> lock(m);
-                                                    status = s;
-                                                    ++status_count;
-                                                    cv.notify_all();
-                                                  });
-    declare_input<lamina::SafetyStatusPubSubType>("lamina/safety/status", "heartbeat",
-                                                  [this](const lamina::SafetyStatus& st, const core::SampleMeta&) {
-                                                    std::lock_guard<std::mutex> lock(m);
-                                                    // Stamped on arrival, on this clock: monitors on other PCs may not agree on the time.
-                                                    auto& entry = monitors[st.monitor_name().to_string()];
-                                                    entry.status = st;
-                                                    entry.received_ns = core::monotonic_ns();
-                                                    cv.notify_all();
-                                                  });
-    declare_input<lamina::SafetyEventPubSubType>("lamina/safety/event", "safety", [this](const lamina::SafetyEvent& e, const core::SampleMeta&) {
-      std::lock_guard<std::mutex> lock(m);
-      events.push_back(e);
-      cv.notify_all();
-    });
+    declare_input<lamina::GrindingPathPubSubType>(
+        "lamina/planner/path", "latched",
+        [this](const lamina::GrindingPath& p, const core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(m);
+          path = p;
+          cv.notify_all();
+        });
+    declare_input<lamina::MotionStatusPubSubType>(
+        "lamina/robot/motion_status", "latched",
+        [this](const lamina::MotionStatus& s, const core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(m);
+          status = s;
+          ++status_count;
+          cv.notify_all();
+        });
+    declare_input<lamina::SafetyStatusPubSubType>(
+        "lamina/safety/status", "heartbeat",
+        [this](const lamina::SafetyStatus& st, const core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(m);
+          // Stamped on arrival, on this clock: monitors on other PCs may not agree on the time.
+          auto& entry = monitors[st.monitor_name().to_string()];
+          entry.status = st;
+          entry.received_ns = core::monotonic_ns();
+          cv.notify_all();
+        });
+    declare_input<lamina::SafetyEventPubSubType>(
+        "lamina/safety/event", "safety",
+        [this](const lamina::SafetyEvent& e, const core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(m);
+          events.push_back(e);
+          cv.notify_all();
+        });
   }
   core::Output<lamina::BoundingBox>* box_out = nullptr;
   core::Output<lamina::OperatorCommand>* command_out = nullptr;
@@ -89,7 +96,8 @@ struct Session {
     ho.participant_profile = o.profile;
     ho.security = core::security_from_environment("console");
     host = std::make_unique<core::Host>(ho);
-    console = &dynamic_cast<Console&>(host->add(registry, {o.operator_id, "console", YAML::Node(YAML::NodeType::Map)}));
+    console = &dynamic_cast<Console&>(
+        host->add(registry, {o.operator_id, "console", YAML::Node(YAML::NodeType::Map)}));
     host->configure_all();
     host->start_all();
   }
@@ -120,15 +128,22 @@ bool wait_matched(core::Output<T>& out, int readers, double timeout_s) {
   return true;
 }
 
-std::string command_id(const std::string& what) { return what + "-" + std::to_string(core::realtime_ns()); }
+std::string command_id(const std::string& what) {
+  return what + "-" + std::to_string(core::realtime_ns());
+}
 
 const char* state_name(lamina::MotionState s) {
   switch (s) {
-    case lamina::MOTION_IDLE: return "idle";
-    case lamina::MOTION_RUNNING: return "running";
-    case lamina::MOTION_COMPLETED: return "completed";
-    case lamina::MOTION_STOPPED: return "stopped";
-    case lamina::MOTION_FAULT: return "fault";
+    case lamina::MOTION_IDLE:
+      return "idle";
+    case lamina::MOTION_RUNNING:
+      return "running";
+    case lamina::MOTION_COMPLETED:
+      return "completed";
+    case lamina::MOTION_STOPPED:
+      return "stopped";
+    case lamina::MOTION_FAULT:
+      return "fault";
   }
   return "?";
 }
@@ -146,27 +161,34 @@ int operator_send_box(const OperatorOptions& o, const std::string& path, unsigne
   Session s(o);
   // roi and sampler both read the box.
   if (!wait_matched(*s.console->box_out, 2, o.timeout_s)) {
-    std::cerr << "error: no roi and sampler on domain " << o.domain << " within " << o.timeout_s << " s ("
-              << s.console->box_out->matched_readers() << " box readers)\n";
+    std::cerr << "error: no roi and sampler on domain " << o.domain << " within " << o.timeout_s
+              << " s (" << s.console->box_out->matched_readers() << " box readers)\n";
     return 1;
   }
   auto sample = imaging::box_to_idl(box, revision);
   s.console->box_out->publish(sample);
-  if (!o.quiet) std::cerr << "operator: box '" << box.box_id << "' revision " << revision << " sent\n";
+  if (!o.quiet)
+    std::cerr << "operator: box '" << box.box_id << "' revision " << revision << " sent\n";
   return 0;
 }
 
-int operator_execute(const OperatorOptions& o, const std::string& plan_hash, const std::string& status_out, bool follow) {
+int operator_execute(const OperatorOptions& o, const std::string& plan_hash,
+                     const std::string& status_out, bool follow) {
   Session s(o);
   auto& c = *s.console;
   std::unique_lock<std::mutex> lock(c.m);
   const auto deadline = Clock::now() + std::chrono::duration<double>(o.timeout_s);
   const bool got = c.cv.wait_until(lock, deadline, [&] {
-    return c.path && c.path->verified() && (plan_hash.empty() || c.path->plan_hash().to_string() == plan_hash);
+    return c.path && c.path->verified() &&
+           (plan_hash.empty() || c.path->plan_hash().to_string() == plan_hash);
   });
   if (!got) {
-    std::cerr << "error: no verified plan" << (plan_hash.empty() ? "" : " " + plan_hash) << " within " << o.timeout_s << " s"
-              << (c.path ? " (the latest plan is " + std::string(c.path->verified() ? "verified" : "refused") + ")" : "") << "\n";
+    std::cerr << "error: no verified plan" << (plan_hash.empty() ? "" : " " + plan_hash)
+              << " within " << o.timeout_s << " s"
+              << (c.path ? " (the latest plan is " +
+                               std::string(c.path->verified() ? "verified" : "refused") + ")"
+                         : "")
+              << "\n";
     return 1;
   }
   const std::string hash = c.path->plan_hash().to_string();
@@ -195,7 +217,8 @@ int operator_execute(const OperatorOptions& o, const std::string& plan_hash, con
     // The command writer matched one reader, not necessarily the adapter's (the monitors read
     // it too, and with DDS Security each pair matches after its own handshake): until the
     // adapter answers, the same command again. It runs a command id once, so this is safe.
-    const bool answered = c.status && c.status->plan_hash().to_string() == hash && c.status->state() != lamina::MOTION_IDLE;
+    const bool answered = c.status && c.status->plan_hash().to_string() == hash &&
+                          c.status->state() != lamina::MOTION_IDLE;
     if (!answered && Clock::now() - last_sent > 500ms) {
       c.command_out->publish(cmd);
       last_sent = Clock::now();
@@ -203,15 +226,22 @@ int operator_execute(const OperatorOptions& o, const std::string& plan_hash, con
     if (c.status && c.status->plan_hash().to_string() == hash) {
       const auto st = c.status->state();
       if (!o.quiet && (Clock::now() - last_print > 1s || st != lamina::MOTION_RUNNING)) {
-        std::cerr << "operator: " << state_name(st) << " waypoint " << c.status->current_waypoint() << "/" << c.status->waypoint_count()
-                  << (c.status->message().to_string().empty() ? "" : " (" + c.status->message().to_string() + ")") << "\n";
+        std::cerr << "operator: " << state_name(st) << " waypoint " << c.status->current_waypoint()
+                  << "/" << c.status->waypoint_count()
+                  << (c.status->message().to_string().empty()
+                          ? ""
+                          : " (" + c.status->message().to_string() + ")")
+                  << "\n";
         last_print = Clock::now();
       }
       if (st == lamina::MOTION_COMPLETED) rc = 0;
-      if (st == lamina::MOTION_COMPLETED || st == lamina::MOTION_STOPPED || st == lamina::MOTION_FAULT) break;
+      if (st == lamina::MOTION_COMPLETED || st == lamina::MOTION_STOPPED ||
+          st == lamina::MOTION_FAULT)
+        break;
     }
     for (const auto& e : c.events) {
-      if (e.severity() == lamina::SAFETY_STOP && !o.quiet) std::cerr << "operator: safety stop [" << e.rule() << "] " << e.message() << "\n";
+      if (e.severity() == lamina::SAFETY_STOP && !o.quiet)
+        std::cerr << "operator: safety stop [" << e.rule() << "] " << e.message() << "\n";
     }
     c.events.clear();
   }
@@ -245,9 +275,12 @@ int operator_simple(const OperatorOptions& o, const std::string& action) {
     return 0;
   }
   lamina::OperatorCommand cmd;
-  if (action == "power-on") cmd.action(lamina::OPERATOR_POWER_ON);
-  else if (action == "power-off") cmd.action(lamina::OPERATOR_POWER_OFF);
-  else if (action == "unlock") cmd.action(lamina::OPERATOR_UNLOCK_PROTECTIVE_STOP);
+  if (action == "power-on")
+    cmd.action(lamina::OPERATOR_POWER_ON);
+  else if (action == "power-off")
+    cmd.action(lamina::OPERATOR_POWER_OFF);
+  else if (action == "unlock")
+    cmd.action(lamina::OPERATOR_UNLOCK_PROTECTIVE_STOP);
   else {
     std::cerr << "error: unknown operator action '" << action << "'\n";
     return 2;
@@ -267,8 +300,9 @@ int operator_rearm(const OperatorOptions& o) {
   Session s(o);
   auto& c = *s.console;
   if (!wait_matched(*c.command_out, o.monitors, o.timeout_s)) {
-    std::cerr << "error: " << c.command_out->matched_readers() << " reader(s) of lamina/operator/command within " << o.timeout_s
-              << " s, " << o.monitors << " safety monitor(s) expected\n";
+    std::cerr << "error: " << c.command_out->matched_readers()
+              << " reader(s) of lamina/operator/command within " << o.timeout_s << " s, "
+              << o.monitors << " safety monitor(s) expected\n";
     return 1;
   }
   const auto deadline = Clock::now() + std::chrono::duration<double>(o.timeout_s);
@@ -277,7 +311,9 @@ int operator_rearm(const OperatorOptions& o) {
   std::map<std::string, Console::MonitorSeen> seen;
   // Armed means: a status received after our first re-arm says so (an older "armed" may have
   // been latched off since).
-  auto armed_after_send = [&](const Console::MonitorSeen& m) { return m.status.armed() && m.received_ns >= sent_ns; };
+  auto armed_after_send = [&](const Console::MonitorSeen& m) {
+    return m.status.armed() && m.received_ns >= sent_ns;
+  };
   while (true) {
     lamina::OperatorCommand cmd;
     cmd.action(lamina::OPERATOR_REARM);
@@ -299,21 +335,31 @@ int operator_rearm(const OperatorOptions& o) {
     for (const auto& [name, st] : seen) armed += armed_after_send(st) ? 1 : 0;
     if (armed >= o.monitors && armed == static_cast<int>(seen.size())) break;
     if (Clock::now() > deadline) {
-      std::cerr << "error: " << armed << " of " << std::max<int>(o.monitors, static_cast<int>(seen.size()))
-                << " safety monitor(s) armed after " << sends << " re-arm(s) in " << o.timeout_s << " s\n";
+      std::cerr << "error: " << armed << " of "
+                << std::max<int>(o.monitors, static_cast<int>(seen.size()))
+                << " safety monitor(s) armed after " << sends << " re-arm(s) in " << o.timeout_s
+                << " s\n";
       for (const auto& [name, m] : seen) {
         if (!armed_after_send(m))
-          std::cerr << "  " << name << ": NOT ARMED" << (m.status.reason().to_string().empty() ? "" : ": " + m.status.reason().to_string()) << "\n";
+          std::cerr << "  " << name << ": NOT ARMED"
+                    << (m.status.reason().to_string().empty()
+                            ? ""
+                            : ": " + m.status.reason().to_string())
+                    << "\n";
       }
       if (static_cast<int>(seen.size()) < o.monitors)
-        std::cerr << "  " << o.monitors - static_cast<int>(seen.size()) << " monitor(s) never reported on lamina/safety/status\n";
+        std::cerr << "  " << o.monitors - static_cast<int>(seen.size())
+                  << " monitor(s) never reported on lamina/safety/status\n";
       return 1;
     }
   }
   if (!o.quiet) {
     for (const auto& [name, m] : seen)
-      std::cout << name << ": ARMED (channel " << m.status.channel().to_string() << ", strength " << m.status.ownership_strength()
-                << (m.status.active_plan_hash().to_string().empty() ? std::string(", no plan") : ", plan " + m.status.active_plan_hash().to_string())
+      std::cout << name << ": ARMED (channel " << m.status.channel().to_string() << ", strength "
+                << m.status.ownership_strength()
+                << (m.status.active_plan_hash().to_string().empty()
+                        ? std::string(", no plan")
+                        : ", plan " + m.status.active_plan_hash().to_string())
                 << ")\n";
   }
   return 0;

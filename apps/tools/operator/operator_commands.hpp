@@ -10,7 +10,7 @@
 namespace lamina::tools {
 
 struct OperatorOptions {
-  int domain = -1;  // -1: $LAMINA_DOMAIN, else 0
+  int domain = -1;                   // -1: $LAMINA_DOMAIN, else 0
   std::string profile = "loopback";  // participant profile of qos/lamina.xml (lan: across PCs)
   double timeout_s = 30;
   std::string operator_id = "console";
@@ -20,15 +20,19 @@ struct OperatorOptions {
 
 // Exit codes: 0 done (EXECUTE: the motion completed), 1 the system answered "no" (refused,
 // stopped, fault, timeout waiting for it), 2 bad input.
-int operator_send_box(const OperatorOptions& o, const std::string& box_json_path, unsigned revision);
+int operator_send_box(const OperatorOptions& o, const std::string& box_json_path,
+                      unsigned revision);
 // Waits for a verified GrindingPath (or the one with `plan_hash`), sends EXECUTE with its hash
 // and follows MotionStatus until COMPLETED (0), STOPPED or FAULT (1). `status_out`: the final
 // MotionStatus and the plan hash as JSON.
-int operator_execute(const OperatorOptions& o, const std::string& plan_hash, const std::string& status_out, bool follow);
+int operator_execute(const OperatorOptions& o, const std::string& plan_hash,
+                     const std::string& status_out, bool follow);
 // Sends OPERATOR_REARM until `o.monitors` safety monitors report armed on lamina/safety/status
 // (re-sent every 0.5 s: a monitor whose discovery of this console is still one-sided misses a
-// command), prints each monitor's state; 1 with the reasons of those still not armed at the timeout.
+// command), prints each monitor's state; 1 with the reasons of those still not armed at the
+// timeout.
 int operator_rearm(const OperatorOptions& o);
-int operator_simple(const OperatorOptions& o, const std::string& action);  // power-on | power-off | unlock | stop
+int operator_simple(const OperatorOptions& o,
+                    const std::string& action);  // power-on | power-off | unlock | stop
 
 }  // namespace lamina::tools

@@ -73,7 +73,8 @@ uint64_t fold_digest(uint64_t h, const lamina::RobotState& s) {
   h = fold_bytes(h, modes, sizeof modes);
   const uint32_t wp = s.current_waypoint();
   h = fold_bytes(h, &wp, sizeof wp);
-  const unsigned char flags = static_cast<unsigned char>(s.program_running() * 1 + s.connected() * 2);
+  const unsigned char flags =
+      static_cast<unsigned char>(s.program_running() * 1 + s.connected() * 2);
   return fold_bytes(h, &flags, 1);
 }
 
@@ -101,7 +102,8 @@ class ProbeSource : public core::Component {
     // first samples, so the probe checks the data path and not the discovery race.
     core::QosOverrides durable;
     durable.history_depth = static_cast<int32_t>(std::clamp<uint64_t>(count_, 1, kMaxDepth));
-    samples_ = &declare_output<lamina::RobotStatePubSubType>(prefix_ + "/samples", "latched", durable);
+    samples_ =
+        &declare_output<lamina::RobotStatePubSubType>(prefix_ + "/samples", "latched", durable);
     latched_ = &declare_output<lamina::RegistrationPubSubType>(prefix_ + "/latched", "latched");
   }
 
@@ -121,7 +123,8 @@ class ProbeSource : public core::Component {
  private:
   void tick() {
     if (count_ > 0 && sent_ >= count_) {
-      if (exit_when_done_ && !exit_requested_ && samples_->wait_for_acknowledgments(std::chrono::milliseconds(10))) {
+      if (exit_when_done_ && !exit_requested_ &&
+          samples_->wait_for_acknowledgments(std::chrono::milliseconds(10))) {
         exit_requested_ = true;
         log().info("sent {} samples, all acknowledged", sent_);
         request_shutdown(0);
@@ -158,7 +161,8 @@ class ProbeSink : public core::Component {
         prefix_ + "/latched", "latched",
         [this](const lamina::Registration& r, const core::SampleMeta&) {
           const auto want = expected_latched();
-          latched_ok_ = r.registration_id() == want.registration_id() && r.T_robot_image().m() == want.T_robot_image().m() &&
+          latched_ok_ = r.registration_id() == want.registration_id() &&
+                        r.T_robot_image().m() == want.T_robot_image().m() &&
                         r.fre_tracker_robot_mm() == want.fre_tracker_robot_mm();
           latched_seen_ = true;
           check_done();
@@ -175,7 +179,8 @@ class ProbeSink : public core::Component {
   void on_start() override {
     started_ = std::chrono::steady_clock::now();
     add_timer(std::chrono::milliseconds(100), [this] {
-      if (!done_ && std::chrono::steady_clock::now() - started_ > std::chrono::duration<double>(timeout_s_)) {
+      if (!done_ &&
+          std::chrono::steady_clock::now() - started_ > std::chrono::duration<double>(timeout_s_)) {
         log().error("timed out after {} s with {}/{} samples", timeout_s_, received_, expect_);
         finish(false);
       }
@@ -204,10 +209,16 @@ class ProbeSink : public core::Component {
 
   void finish(bool complete) {
     done_ = true;
-    const bool ok = complete && in_order_ && mismatches_ == 0 && latched_ok_ && digest_ == expected_digest(expect_);
-    nlohmann::json j = {{"received", received_}, {"expected", expect_},     {"in_order", in_order_},
-                        {"mismatches", mismatches_}, {"latched_ok", latched_ok_}, {"digest", digest_},
-                        {"expected_digest", expected_digest(expect_)}, {"ok", ok}};
+    const bool ok = complete && in_order_ && mismatches_ == 0 && latched_ok_ &&
+                    digest_ == expected_digest(expect_);
+    nlohmann::json j = {{"received", received_},
+                        {"expected", expect_},
+                        {"in_order", in_order_},
+                        {"mismatches", mismatches_},
+                        {"latched_ok", latched_ok_},
+                        {"digest", digest_},
+                        {"expected_digest", expected_digest(expect_)},
+                        {"ok", ok}};
     if (!summary_path_.empty()) {
       std::ofstream(summary_path_) << j.dump(2) << "\n";
     }
@@ -234,8 +245,10 @@ class ProbeSink : public core::Component {
 }  // namespace
 
 void register_components(core::ComponentRegistry& registry) {
-  registry.add<ProbeSource>("probe_source", "publishes a deterministic RobotState stream and a latched Registration");
-  registry.add<ProbeSink>("probe_sink", "checks the probe stream value by value and writes a JSON summary");
+  registry.add<ProbeSource>(
+      "probe_source", "publishes a deterministic RobotState stream and a latched Registration");
+  registry.add<ProbeSink>("probe_sink",
+                          "checks the probe stream value by value and writes a JSON summary");
 }
 
 }  // namespace lamina::probe

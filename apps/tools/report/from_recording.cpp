@@ -42,7 +42,8 @@ struct Extracted {
   std::string volume_error;
   std::optional<lamina::BoundingBox> box;
   std::optional<json> path, registration, status;
-  std::int64_t box_ns = 0, mesh_ns = 0, pairs_ns = 0, path_ns = 0, volume_info_ns = 0, volume_done_ns = 0, registration_ns = 0;
+  std::int64_t box_ns = 0, mesh_ns = 0, pairs_ns = 0, path_ns = 0, volume_info_ns = 0,
+               volume_done_ns = 0, registration_ns = 0;
   std::int64_t running_ns = 0, finished_ns = 0;
   std::vector<json> states, events;
 };
@@ -78,9 +79,11 @@ Extracted extract(recorder::RecordingReader& r) {
       }
     } else if (s.topic == "lamina/registration/result") {
       x.registration = recorder::sample_json("lamina::Registration", s.cdr);
-      if (x.registration && x.registration->value("valid", false) && !x.registration_ns) x.registration_ns = t;
+      if (x.registration && x.registration->value("valid", false) && !x.registration_ns)
+        x.registration_ns = t;
     } else if (s.topic == "lamina/robot/state") {
-      if (auto j = recorder::sample_json("lamina::RobotState", s.cdr)) x.states.push_back(std::move(*j));
+      if (auto j = recorder::sample_json("lamina::RobotState", s.cdr))
+        x.states.push_back(std::move(*j));
     } else if (s.topic == "lamina/robot/motion_status") {
       if (auto j = recorder::sample_json("lamina::MotionStatus", s.cdr)) {
         const auto state = enum_word((*j)["state"], "MOTION_");
@@ -114,7 +117,8 @@ json plan_json(const json& path) {
                          {"tip_image_mm", {p.at("x"), p.at("y"), p.at("z")}},
                          {"speed_mm_s", w.at("speed_mm_s")}});
   }
-  const double v_min = path.at("v_min_mm_s").get<double>(), v_max = path.at("v_max_mm_s").get<double>();
+  const double v_min = path.at("v_min_mm_s").get<double>(),
+               v_max = path.at("v_max_mm_s").get<double>();
   return {{"plan_hash", path.at("plan_hash")},
           {"waypoint_count", path.at("waypoints").size()},
           {"layers", {{"count", path.at("layer_count")}}},
@@ -138,8 +142,8 @@ Eigen::Matrix4d matrix_of(const json& transform) {
 
 // The bone left after the recorded motion: the grinding model's burr swept along the recorded
 // TCP (ball centre r_b behind the tip along the tool's z), in the image via the registration.
-imaging::Volume grind_along(const imaging::Volume& before, const std::vector<json>& states, const Eigen::Matrix4d& T_robot_image,
-                            double burr_radius_mm) {
+imaging::Volume grind_along(const imaging::Volume& before, const std::vector<json>& states,
+                            const Eigen::Matrix4d& T_robot_image, double burr_radius_mm) {
   auto volume = std::make_shared<imaging::Volume>(before);
   sim::ur5::GrindingParams gp;
   gp.burr_radius_mm = burr_radius_mm;
@@ -151,8 +155,12 @@ imaging::Volume grind_along(const imaging::Volume& before, const std::vector<jso
     const auto& r = s.at("tcp_rotvec_rad");
     const Eigen::Vector3d rv(r[0].get<double>(), r[1].get<double>(), r[2].get<double>());
     const double angle = rv.norm();
-    const Eigen::Matrix3d R = angle > 1e-12 ? Eigen::AngleAxisd(angle, rv / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
-    const Eigen::Vector3d centre = Eigen::Vector3d(p[0].get<double>(), p[1].get<double>(), p[2].get<double>()) - burr_radius_mm / 1000.0 * R.col(2);
+    const Eigen::Matrix3d R = angle > 1e-12
+                                  ? Eigen::AngleAxisd(angle, rv / angle).toRotationMatrix()
+                                  : Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d centre =
+        Eigen::Vector3d(p[0].get<double>(), p[1].get<double>(), p[2].get<double>()) -
+        burr_radius_mm / 1000.0 * R.col(2);
     const double t = s.value("controller_time_s", 0.0);
     if (prev) model.step(*prev, centre, std::max(1e-4, t - prev_t));
     prev = centre;
@@ -178,7 +186,9 @@ int write_report_from_recording(const RecordingReportOptions& o) {
     std::cerr << "error: " << o.recording << " has no " << what << ": a report needs it\n";
     return 1;
   };
-  if (!x.volume) return missing("complete volume (lamina/volume/info + chunks)" + (x.volume_error.empty() ? "" : ": " + x.volume_error));
+  if (!x.volume)
+    return missing("complete volume (lamina/volume/info + chunks)" +
+                   (x.volume_error.empty() ? "" : ": " + x.volume_error));
   if (!x.box) return missing("bounding box (lamina/roi/box)");
   if (!x.path) return missing("verified plan (lamina/planner/path)");
   std::filesystem::create_directories(o.out);
@@ -214,28 +224,41 @@ int write_report_from_recording(const RecordingReportOptions& o) {
   // Stage timings from arrival times at the recorder.
   nlohmann::ordered_json timings;
   auto ms = [](std::int64_t a, std::int64_t b) { return static_cast<double>(b - a) * 1e-6; };
-  if (x.volume_info_ns && x.volume_done_ns) timings["volume on DDS: info -> last chunk"] = ms(x.volume_info_ns, x.volume_done_ns);
-  if (x.volume_done_ns && x.registration_ns > x.volume_done_ns) timings["registration: volume complete -> Registration"] = ms(x.volume_done_ns, x.registration_ns);
+  if (x.volume_info_ns && x.volume_done_ns)
+    timings["volume on DDS: info -> last chunk"] = ms(x.volume_info_ns, x.volume_done_ns);
+  if (x.volume_done_ns && x.registration_ns > x.volume_done_ns)
+    timings["registration: volume complete -> Registration"] =
+        ms(x.volume_done_ns, x.registration_ns);
   if (x.box_ns && x.mesh_ns) timings["roi: box -> surface mesh"] = ms(x.box_ns, x.mesh_ns);
   if (x.box_ns && x.pairs_ns) timings["sampler: box -> surface pairs"] = ms(x.box_ns, x.pairs_ns);
-  if (x.box_ns && x.path_ns) timings["packet: box -> verified GrindingPath"] = ms(x.box_ns, x.path_ns);
-  if (x.running_ns && x.finished_ns) timings["execution: running -> " + x.status->value("state", std::string("end"))] = ms(x.running_ns, x.finished_ns);
+  if (x.box_ns && x.path_ns)
+    timings["packet: box -> verified GrindingPath"] = ms(x.box_ns, x.path_ns);
+  if (x.running_ns && x.finished_ns)
+    timings["execution: running -> " + x.status->value("state", std::string("end"))] =
+        ms(x.running_ns, x.finished_ns);
   in.timings_json = (inputs / "timings.json").string();
   std::ofstream(in.timings_json) << timings.dump(1);
 
   if (!o.ground.empty()) {
     in.ground = o.ground;
-    in.note = "Rebuilt from the recording `" + o.recording + "`; the bone after grinding from `" + o.ground + "`.";
+    in.note = "Rebuilt from the recording `" + o.recording + "`; the bone after grinding from `" +
+              o.ground + "`.";
   } else {
-    if (!x.registration || x.states.empty()) return missing("Registration and RobotState (needed to rebuild the ground bone without --ground)");
-    std::cerr << "report: sweeping the burr along " << x.states.size() << " recorded TCP samples" << std::endl;
-    const auto after = grind_along(*x.volume, x.states, matrix_of(x.registration->at("T_robot_image")),
-                                   x.path->at("burr_radius_mm").get<double>());
+    if (!x.registration || x.states.empty())
+      return missing(
+          "Registration and RobotState (needed to rebuild the ground bone without --ground)");
+    std::cerr << "report: sweeping the burr along " << x.states.size() << " recorded TCP samples"
+              << std::endl;
+    const auto after =
+        grind_along(*x.volume, x.states, matrix_of(x.registration->at("T_robot_image")),
+                    x.path->at("burr_radius_mm").get<double>());
     in.ground = (inputs / "after_grinding.nrrd").string();
     volume::save_volume(after, in.ground);
     in.note = "Rebuilt from the recording `" + o.recording +
-              "` alone. The bone after grinding is the simulator's grinding model swept along the recorded tool path, placed in the"
-              " image with the recorded registration: the registration's own error is not in this margin (a scan after grinding, given"
+              "` alone. The bone after grinding is the simulator's grinding model swept along the "
+              "recorded tool path, placed in the"
+              " image with the recorded registration: the registration's own error is not in this "
+              "margin (a scan after grinding, given"
               " as --ground, would have it).";
   }
   return write_report(in);

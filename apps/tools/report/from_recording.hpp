@@ -14,7 +14,8 @@ namespace lamina::tools {
 struct RecordingReportOptions {
   std::string recording;
   std::string out;
-  std::string ground;  // optional: the volume after grinding (scan, or lamina sim ur5 --save-volume)
+  std::string
+      ground;  // optional: the volume after grinding (scan, or lamina sim ur5 --save-volume)
   bool phantom_truth = false;
   double margin_step_mm = 0.25;
 };

@@ -12,12 +12,15 @@ namespace lamina::tools {
 
 namespace {
 
-Eigen::Vector3d apply(const Eigen::Matrix4d& T, const Eigen::Vector3d& p) { return T.topLeftCorner<3, 3>() * p + T.topRightCorner<3, 1>(); }
+Eigen::Vector3d apply(const Eigen::Matrix4d& T, const Eigen::Vector3d& p) {
+  return T.topLeftCorner<3, 3>() * p + T.topRightCorner<3, 1>();
+}
 
 // First t in [t0, t1] along p(t) where f crosses `level` in the direction `rising` (true: from
 // below to above), refined by bisection; nullopt when there is none.
 template <class F>
-std::optional<double> crossing(const F& f, double t0, double t1, double step, double level, bool rising) {
+std::optional<double> crossing(const F& f, double t0, double t1, double step, double level,
+                               bool rising) {
   double prev_t = t0, prev = f(t0);
   auto past = [&](double v) { return rising ? v >= level : v <= level; };
   if (past(prev)) return t0;
@@ -48,7 +51,8 @@ void stats(const std::vector<double>& v, double& mean, double& sd) {
 
 }  // namespace
 
-void limit_to_points(MarginOptions& o, const imaging::BoundingBox& box, const std::vector<Eigen::Vector3d>& points) {
+void limit_to_points(MarginOptions& o, const imaging::BoundingBox& box,
+                     const std::vector<Eigen::Vector3d>& points) {
   if (points.empty()) throw std::invalid_argument("margin: no cut waypoints to measure under");
   const Eigen::Matrix4d T_box_image = box.T_box_image();
   o.x0 = o.y0 = 1e9;
@@ -62,16 +66,19 @@ void limit_to_points(MarginOptions& o, const imaging::BoundingBox& box, const st
   }
 }
 
-MarginResult measure_margin(const imaging::Volume& before, const imaging::Volume& after, const imaging::BoundingBox& box,
-                            const MarginOptions& o, const imaging::PhantomModel* truth) {
+MarginResult measure_margin(const imaging::Volume& before, const imaging::Volume& after,
+                            const imaging::BoundingBox& box, const MarginOptions& o,
+                            const imaging::PhantomModel* truth) {
   box.validate();
   const auto& b = box.bounds_mm;
   const Eigen::Matrix4d& T = box.T_image_box;
   const Eigen::Vector3d up = T.topLeftCorner<3, 3>().col(2);
   const double mm_per_unit_z = up.norm();
   MarginResult r;
-  const double xa = std::max(b[0], o.x0), xb = std::min(b[1], o.x1), ya = std::max(b[2], o.y0), yb = std::min(b[3], o.y1);
-  if (!(xb > xa) || !(yb > ya)) throw std::invalid_argument("margin: the measurement rectangle is empty");
+  const double xa = std::max(b[0], o.x0), xb = std::min(b[1], o.x1), ya = std::max(b[2], o.y0),
+               yb = std::min(b[3], o.y1);
+  if (!(xb > xa) || !(yb > ya))
+    throw std::invalid_argument("margin: the measurement rectangle is empty");
   r.nx = static_cast<int>(std::floor((xb - xa) / o.step_mm)) + 1;
   r.ny = static_cast<int>(std::floor((yb - ya) / o.step_mm)) + 1;
   std::vector<double> values, truth_values;
@@ -87,12 +94,14 @@ MarginResult measure_margin(const imaging::Volume& before, const imaging::Volume
       // Lower surface: the first rise through the bone isoline going up from the box bottom;
       // upper surface before: the same going down from the top.
       const auto lower = crossing(hu_before, b[4], b[5], step, o.bone_isovalue_hu, true);
-      const auto upper = crossing([&](double t) { return hu_before(b[5] - (t - b[4])); }, b[4], b[5], step, o.bone_isovalue_hu, true);
+      const auto upper = crossing([&](double t) { return hu_before(b[5] - (t - b[4])); }, b[4],
+                                  b[5], step, o.bone_isovalue_hu, true);
       if (lower && upper) {
         const double z_upper = b[5] - (*upper - b[4]);
         // Top of what is left: going up from inside the lower cortex, the first fall to air in
         // the volume after. No air below the original upper surface: not ground here.
-        const auto top = crossing(hu_after, *lower + 0.1 / mm_per_unit_z, z_upper + 0.2 / mm_per_unit_z, step, o.air_hu, false);
+        const auto top = crossing(hu_after, *lower + 0.1 / mm_per_unit_z,
+                                  z_upper + 0.2 / mm_per_unit_z, step, o.air_hu, false);
         if (top && *top < z_upper - 0.05 / mm_per_unit_z) {
           s.measured = true;
           s.margin_mm = (*top - *lower) * mm_per_unit_z;
@@ -150,13 +159,19 @@ void save_margin_picture(const MarginResult& r, double target, const std::string
   }
   char buf[128];
   std::snprintf(buf, sizeof buf, "%.2f", target + 0.5);
-  cv::putText(img, buf, {bx + bar_w + 4, top + 10}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(230, 230, 230));
+  cv::putText(img, buf, {bx + bar_w + 4, top + 10}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+              cv::Scalar(230, 230, 230));
   std::snprintf(buf, sizeof buf, "%.2f", target - 0.5);
-  cv::putText(img, buf, {bx + bar_w + 4, top + r.ny * cell}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(230, 230, 230));
-  std::snprintf(buf, sizeof buf, "bone left above the lower surface (mm), target M = %.2f; grey: not ground", target);
+  cv::putText(img, buf, {bx + bar_w + 4, top + r.ny * cell}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+              cv::Scalar(230, 230, 230));
+  std::snprintf(buf, sizeof buf,
+                "bone left above the lower surface (mm), target M = %.2f; grey: not ground",
+                target);
   cv::putText(img, buf, {left, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(230, 230, 230));
-  std::snprintf(buf, sizeof buf, "%zu positions, %.2f mm apart: mean %.3f, sd %.3f, min %.3f, max %.3f mm", r.measured,
-                r.samples.size() > 1 ? r.samples[1].x_box - r.samples[0].x_box : 0.0, r.mean, r.stddev, r.min, r.max);
+  std::snprintf(buf, sizeof buf,
+                "%zu positions, %.2f mm apart: mean %.3f, sd %.3f, min %.3f, max %.3f mm",
+                r.measured, r.samples.size() > 1 ? r.samples[1].x_box - r.samples[0].x_box : 0.0,
+                r.mean, r.stddev, r.min, r.max);
   cv::putText(img, buf, {left, H - 20}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(230, 230, 230));
   if (!cv::imwrite(path, img)) throw std::runtime_error("cannot write picture '" + path + "'");
 }

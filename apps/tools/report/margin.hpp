@@ -38,10 +38,12 @@ struct MarginResult {
 
 // Limits the measurement to the extent, in box coordinates, of these points (the plan's cut
 // waypoints, frame I). Throws std::invalid_argument when there are none.
-void limit_to_points(MarginOptions& options, const imaging::BoundingBox& box, const std::vector<Eigen::Vector3d>& points_image_mm);
+void limit_to_points(MarginOptions& options, const imaging::BoundingBox& box,
+                     const std::vector<Eigen::Vector3d>& points_image_mm);
 
-MarginResult measure_margin(const imaging::Volume& before, const imaging::Volume& after, const imaging::BoundingBox& box,
-                            const MarginOptions& options, const imaging::PhantomModel* truth);
+MarginResult measure_margin(const imaging::Volume& before, const imaging::Volume& after,
+                            const imaging::BoundingBox& box, const MarginOptions& options,
+                            const imaging::PhantomModel* truth);
 
 // Map of the margin over the box footprint (colour: target - 0.5 .. target + 0.5 mm).
 void save_margin_picture(const MarginResult& r, double target_mm, const std::string& png_path);

@@ -59,12 +59,15 @@ ForceStats force_stats(const std::string& path) {
     json j;
     try {
       j = json::parse(line);
-    } catch (const json::exception& e) {  // parse_error, and out_of_range for a number beyond double
-      throw std::invalid_argument(path + ":" + std::to_string(line_no) + ": not a JSON RobotState: " + e.what());
+    } catch (
+        const json::exception& e) {  // parse_error, and out_of_range for a number beyond double
+      throw std::invalid_argument(path + ":" + std::to_string(line_no) +
+                                  ": not a JSON RobotState: " + e.what());
     }
     if (!j.value("program_running", false)) continue;
     const auto& F = j.at("tcp_force_n");
-    const double f = std::sqrt(F[0].get<double>() * F[0].get<double>() + F[1].get<double>() * F[1].get<double>() +
+    const double f = std::sqrt(F[0].get<double>() * F[0].get<double>() +
+                               F[1].get<double>() * F[1].get<double>() +
                                F[2].get<double>() * F[2].get<double>());
     const double t = j.value("controller_time_s", 0.0);
     if (t0 < 0) t0 = t;
@@ -88,20 +91,27 @@ void save_force_picture(const ForceStats& s, const std::string& path) {
   cv::Mat img(360, 1000, CV_8UC3, cv::Scalar(25, 25, 25));
   const cv::Rect area(60, 30, 910, 280);
   cv::rectangle(img, area, cv::Scalar(120, 120, 120));
-  const double fmax = std::max(10.0, std::ceil(s.max / 10.0) * 10.0), tmax = std::max(1.0, s.duration_s);
+  const double fmax = std::max(10.0, std::ceil(s.max / 10.0) * 10.0),
+               tmax = std::max(1.0, s.duration_s);
   auto px = [&](double t, double f) {
-    return cv::Point(area.x + static_cast<int>(t / tmax * (area.width - 1)), area.y + area.height - 1 - static_cast<int>(f / fmax * (area.height - 1)));
+    return cv::Point(area.x + static_cast<int>(t / tmax * (area.width - 1)),
+                     area.y + area.height - 1 - static_cast<int>(f / fmax * (area.height - 1)));
   };
   for (int k = 0; k <= 4; ++k) {
     const double f = fmax * k / 4;
     cv::line(img, px(0, f), px(tmax, f), cv::Scalar(60, 60, 60));
-    cv::putText(img, num(f, 0), px(0, f) + cv::Point(-40, 4), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(230, 230, 230));
+    cv::putText(img, num(f, 0), px(0, f) + cv::Point(-40, 4), cv::FONT_HERSHEY_SIMPLEX, 0.4,
+                cv::Scalar(230, 230, 230));
   }
-  for (std::size_t i = 1; i < s.f.size(); ++i) cv::line(img, px(s.t[i - 1], s.f[i - 1]), px(s.t[i], s.f[i]), cv::Scalar(80, 200, 255));
+  for (std::size_t i = 1; i < s.f.size(); ++i)
+    cv::line(img, px(s.t[i - 1], s.f[i - 1]), px(s.t[i], s.f[i]), cv::Scalar(80, 200, 255));
   cv::line(img, px(0, s.mean), px(tmax, s.mean), cv::Scalar(80, 255, 80));
-  cv::putText(img, "|F_TCP| (N) while the program ran; green: mean " + num(s.mean, 2) + " N, sd " + num(s.stddev, 2) + " N, max " + num(s.max, 1) + " N",
+  cv::putText(img,
+              "|F_TCP| (N) while the program ran; green: mean " + num(s.mean, 2) + " N, sd " +
+                  num(s.stddev, 2) + " N, max " + num(s.max, 1) + " N",
               {60, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(230, 230, 230));
-  cv::putText(img, "time (s): 0 .. " + num(tmax, 1), {60, 340}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(230, 230, 230));
+  cv::putText(img, "time (s): 0 .. " + num(tmax, 1), {60, 340}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+              cv::Scalar(230, 230, 230));
   if (!cv::imwrite(path, img)) throw std::runtime_error("cannot write picture '" + path + "'");
 }
 
@@ -118,15 +128,22 @@ void save_sweep_picture(const json& sweep, const std::string& path) {
     const double sd = r.at("force_sd_n").get<double>();
     const int x0 = area.x + 20 + i * (area.width - 40) / n, w = (area.width - 40) / n - 20;
     const int h = static_cast<int>(sd / smax * (area.height - 10));
-    cv::rectangle(img, cv::Rect(x0, area.y + area.height - h, w, h), r.at("mode") == "constant" ? cv::Scalar(80, 80, 230) : cv::Scalar(80, 200, 255), cv::FILLED);
-    const std::string label = r.at("mode") == "constant" ? "const" : "Cm " + num(r.at("c_m").get<double>(), 1);
-    cv::putText(img, label, {x0, area.y + area.height + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(230, 230, 230));
-    cv::putText(img, num(sd, 2), {x0, area.y + area.height - h - 6}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(230, 230, 230));
+    cv::rectangle(img, cv::Rect(x0, area.y + area.height - h, w, h),
+                  r.at("mode") == "constant" ? cv::Scalar(80, 80, 230) : cv::Scalar(80, 200, 255),
+                  cv::FILLED);
+    const std::string label =
+        r.at("mode") == "constant" ? "const" : "Cm " + num(r.at("c_m").get<double>(), 1);
+    cv::putText(img, label, {x0, area.y + area.height + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                cv::Scalar(230, 230, 230));
+    cv::putText(img, num(sd, 2), {x0, area.y + area.height - h - 6}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                cv::Scalar(230, 230, 230));
   }
-  cv::putText(img, "standard deviation of |F_TCP| (N) along the run: constant speed vs image-driven (Eq. 20)", {20, 22},
+  cv::putText(
+      img,
+      "standard deviation of |F_TCP| (N) along the run: constant speed vs image-driven (Eq. 20)",
+      {20, 22}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(230, 230, 230));
+  cv::putText(img, "paper (Table 4): constant 4.566 N, image-driven 2.788 N", {20, 365},
               cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(230, 230, 230));
-  cv::putText(img, "paper (Table 4): constant 4.566 N, image-driven 2.788 N", {20, 365}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
-              cv::Scalar(230, 230, 230));
   if (!cv::imwrite(path, img)) throw std::runtime_error("cannot write picture '" + path + "'");
 }
 
@@ -157,17 +174,23 @@ int write_report(const ReportInputs& in) {
     std::ostringstream md;
     json summary;
     md << "# Lamina run report\n\n";
-    md << "Plan `" << plan.plan_hash << "`: " << plan.waypoint_count << " waypoints in " << plan.layer_count
-       << " layers, margin M = " << num(target, 2) << " mm, layer " << plan.layer_thickness_mm << " mm, burr radius "
-       << plan.burr_radius_mm << " mm, velocity " << plan.velocity_mode << " (C_m " << plan.c_m << ", " << plan.v_min_mm_s
-       << "-" << plan.v_max_mm_s
-       << " mm/s). Pictures: " << (in.plan_pictures ? "`speed_force.png`, `layers.png` (the plan), " : "") << "`margin_map.png`, `force.png`"
-       << (in.sweep_json.empty() ? "" : ", `force_sweep.png`") << ".\n\n";
+    md << "Plan `" << plan.plan_hash << "`: " << plan.waypoint_count << " waypoints in "
+       << plan.layer_count << " layers, margin M = " << num(target, 2) << " mm, layer "
+       << plan.layer_thickness_mm << " mm, burr radius " << plan.burr_radius_mm << " mm, velocity "
+       << plan.velocity_mode << " (C_m " << plan.c_m << ", " << plan.v_min_mm_s << "-"
+       << plan.v_max_mm_s << " mm/s). Pictures: "
+       << (in.plan_pictures ? "`speed_force.png`, `layers.png` (the plan), " : "")
+       << "`margin_map.png`, `force.png`" << (in.sweep_json.empty() ? "" : ", `force_sweep.png`")
+       << ".\n\n";
     if (!in.note.empty()) md << in.note << "\n\n";
     if (!in.status_json.empty()) {
       const json st = read_json(in.status_json);
-      md << "Execution on the simulated UR5: **" << st.at("state").get<std::string>() << "** (waypoint " << st.at("current_waypoint") << " of "
-         << st.at("waypoint_count") << ")" << (st.at("message").get<std::string>().empty() ? "" : ": " + st.at("message").get<std::string>()) << ".\n\n";
+      md << "Execution on the simulated UR5: **" << st.at("state").get<std::string>()
+         << "** (waypoint " << st.at("current_waypoint") << " of " << st.at("waypoint_count") << ")"
+         << (st.at("message").get<std::string>().empty()
+                 ? ""
+                 : ": " + st.at("message").get<std::string>())
+         << ".\n\n";
       summary["execution"] = st;
     }
 
@@ -182,50 +205,77 @@ int write_report(const ReportInputs& in) {
         throw std::invalid_argument(in.timings_json + ": not valid JSON: " + e.what());
       }
       md << "## Stage timings\n\n| stage | ms |\n|---|---:|\n";
-      for (auto it = t.begin(); it != t.end(); ++it) md << "| " << it.key() << " | " << num(it.value().get<double>(), 1) << " |\n";
-      md << "\nThe paper's packet (plan) time: ~870 ms constant, ~980 ms image-driven (Table 4).\n\n";
+      for (auto it = t.begin(); it != t.end(); ++it)
+        md << "| " << it.key() << " | " << num(it.value().get<double>(), 1) << " |\n";
+      md << "\nThe paper's packet (plan) time: ~870 ms constant, ~980 ms image-driven (Table "
+            "4).\n\n";
       summary["timings_ms"] = json::parse(t.dump());
     }
 
     if (!in.registration_json.empty()) {
       const json r = read_json(in.registration_json);
       md << "## Registration\n\n| | this run | paper (Table 3) |\n|---|---:|---:|\n";
-      md << "| FRE image-tracker (mm) | " << num(r.at("fre_image_tracker_mm").get<double>(), 3) << " | 0.235 |\n";
-      md << "| predicted TRE at the target (mm, FLE " << num(r.at("fle_mm").get<double>(), 2) << ") | " << num(r.at("predicted_tre_mm").get<double>(), 3)
+      md << "| FRE image-tracker (mm) | " << num(r.at("fre_image_tracker_mm").get<double>(), 3)
+         << " | 0.235 |\n";
+      md << "| predicted TRE at the target (mm, FLE " << num(r.at("fle_mm").get<double>(), 2)
+         << ") | " << num(r.at("predicted_tre_mm").get<double>(), 3)
          << " | 0.573 (N-R error) |\n\n";
-      summary["registration"] = {{"fre_image_tracker_mm", r.at("fre_image_tracker_mm")}, {"predicted_tre_mm", r.at("predicted_tre_mm")}};
+      summary["registration"] = {{"fre_image_tracker_mm", r.at("fre_image_tracker_mm")},
+                                 {"predicted_tre_mm", r.at("predicted_tre_mm")}};
     }
 
-    md << "## Achieved margin\n\nBone left above the lower lamina surface after the simulated grinding, at " << margin.measured
-       << " positions " << num(mo.step_mm, 2) << " mm apart under the cut waypoints (lower surface: the bone isoline in the volume before;"
+    md << "## Achieved margin\n\nBone left above the lower lamina surface after the simulated "
+          "grinding, at "
+       << margin.measured << " positions " << num(mo.step_mm, 2)
+       << " mm apart under the cut waypoints (lower surface: the bone isoline in the volume before;"
        << " top: the first air going up in the volume after).\n\n";
-    if (margin.measured == 0) md << "**No position under the plan was ground** (the run did not remove bone there).\n\n";
+    if (margin.measured == 0)
+      md << "**No position under the plan was ground** (the run did not remove bone there).\n\n";
     md << "| | mean | sd | min | p5 | p95 | max |\n|---|---:|---:|---:|---:|---:|---:|\n";
-    md << "| margin (mm), target " << num(target, 2) << " | " << num(margin.mean, 3) << " | " << num(margin.stddev, 3) << " | " << num(margin.min, 3)
-       << " | " << num(margin.p05, 3) << " | " << num(margin.p95, 3) << " | " << num(margin.max, 3) << " |\n";
-    if (truth) md << "| against the phantom's analytic lower surface | " << num(margin.truth_mean, 3) << " | " << num(margin.truth_stddev, 3) << " | | | | |\n";
-    md << "\nThe paper: 1.108 +/- 0.136 mm at C_m 0.5 for M = 1 mm (Table 5). ![margin](margin_map.png)\n\n";
-    summary["margin_mm"] = {{"target", target}, {"positions", margin.measured}, {"mean", margin.mean}, {"sd", margin.stddev},
-                            {"min", margin.min}, {"max", margin.max}, {"p05", margin.p05}, {"p95", margin.p95}};
+    md << "| margin (mm), target " << num(target, 2) << " | " << num(margin.mean, 3) << " | "
+       << num(margin.stddev, 3) << " | " << num(margin.min, 3) << " | " << num(margin.p05, 3)
+       << " | " << num(margin.p95, 3) << " | " << num(margin.max, 3) << " |\n";
+    if (truth)
+      md << "| against the phantom's analytic lower surface | " << num(margin.truth_mean, 3)
+         << " | " << num(margin.truth_stddev, 3) << " | | | | |\n";
+    md << "\nThe paper: 1.108 +/- 0.136 mm at C_m 0.5 for M = 1 mm (Table 5). "
+          "![margin](margin_map.png)\n\n";
+    summary["margin_mm"] = {{"target", target},    {"positions", margin.measured},
+                            {"mean", margin.mean}, {"sd", margin.stddev},
+                            {"min", margin.min},   {"max", margin.max},
+                            {"p05", margin.p05},   {"p95", margin.p95}};
     if (truth) summary["margin_mm"]["truth_mean"] = margin.truth_mean;
 
     if (!in.states_jsonl.empty()) {
       const auto f = force_stats(in.states_jsonl);
       save_force_picture(f, (out / "force.png").string());
-      md << "## Force\n\n|F_TCP| over " << f.samples << " RobotState samples while the program ran (" << num(f.duration_s, 1)
-         << " s): mean **" << num(f.mean, 2) << " N**, max " << num(f.max, 2) << " N, sd **" << num(f.stddev, 2)
-         << " N** (paper: 15-30 N, sd 2.788 N image-driven, 4.566 N constant). ![force](force.png)\n\n";
-      summary["force_n"] = {{"samples", f.samples}, {"mean", f.mean}, {"max", f.max}, {"sd", f.stddev}, {"duration_s", f.duration_s}};
+      md << "## Force\n\n|F_TCP| over " << f.samples
+         << " RobotState samples while the program ran (" << num(f.duration_s, 1) << " s): mean **"
+         << num(f.mean, 2) << " N**, max " << num(f.max, 2) << " N, sd **" << num(f.stddev, 2)
+         << " N** (paper: 15-30 N, sd 2.788 N image-driven, 4.566 N constant). "
+            "![force](force.png)\n\n";
+      summary["force_n"] = {{"samples", f.samples},
+                            {"mean", f.mean},
+                            {"max", f.max},
+                            {"sd", f.stddev},
+                            {"duration_s", f.duration_s}};
     }
     if (!in.safety_events.empty()) {
-      md << "## Safety events\n\n| # | rule | severity | armed after | message |\n|---:|---|---|---|---|\n";
+      md << "## Safety events\n\n| # | rule | severity | armed after | message "
+            "|\n|---:|---|---|---|---|\n";
       json events = json::array();
       int n = 0;
       for (const auto& e : in.safety_events) {
-        const std::string severity = e.at("severity").is_string() ? e.at("severity").get<std::string>() : std::to_string(e.at("severity").get<int>());
-        md << "| " << ++n << " | " << e.at("rule").get<std::string>() << " | " << severity << " | " << (e.value("armed", false) ? "yes" : "no")
-           << " | " << e.at("message").get<std::string>() << " |\n";
-        events.push_back({{"rule", e.at("rule")}, {"severity", severity}, {"armed", e.value("armed", false)}, {"message", e.at("message")}});
+        const std::string severity = e.at("severity").is_string()
+                                         ? e.at("severity").get<std::string>()
+                                         : std::to_string(e.at("severity").get<int>());
+        md << "| " << ++n << " | " << e.at("rule").get<std::string>() << " | " << severity << " | "
+           << (e.value("armed", false) ? "yes" : "no") << " | "
+           << e.at("message").get<std::string>() << " |\n";
+        events.push_back({{"rule", e.at("rule")},
+                          {"severity", severity},
+                          {"armed", e.value("armed", false)},
+                          {"message", e.at("message")}});
       }
       md << "\n";
       summary["safety_events"] = events;
@@ -233,15 +283,22 @@ int write_report(const ReportInputs& in) {
     if (!in.sweep_json.empty()) {
       const json sweep = read_json(in.sweep_json);
       save_sweep_picture(sweep.at("runs"), (out / "force_sweep.png").string());
-      md << "## Constant vs image-driven velocity (Tables 4 and 5)\n\n" << sweep.value("note", std::string()) << "\n\n";
-      md << "| velocity | C_m | duration (s) | force mean (N) | max (N) | sd (N) | margin mean (mm) | margin sd (mm) |\n|---|---:|---:|---:|---:|---:|---:|---:|\n";
+      md << "## Constant vs image-driven velocity (Tables 4 and 5)\n\n"
+         << sweep.value("note", std::string()) << "\n\n";
+      md << "| velocity | C_m | duration (s) | force mean (N) | max (N) | sd (N) | margin mean "
+            "(mm) | margin sd (mm) |\n|---|---:|---:|---:|---:|---:|---:|---:|\n";
       for (const auto& r : sweep.at("runs")) {
-        md << "| " << r.at("mode").get<std::string>() << " | " << (r.at("mode") == "constant" ? std::string("-") : num(r.at("c_m").get<double>(), 1)) << " | "
-           << num(r.at("duration_s").get<double>(), 1) << " | " << num(r.at("force_mean_n").get<double>(), 2) << " | " << num(r.at("force_max_n").get<double>(), 2)
-           << " | " << num(r.at("force_sd_n").get<double>(), 2) << " | " << num(r.at("margin_mean_mm").get<double>(), 3) << " | "
+        md << "| " << r.at("mode").get<std::string>() << " | "
+           << (r.at("mode") == "constant" ? std::string("-") : num(r.at("c_m").get<double>(), 1))
+           << " | " << num(r.at("duration_s").get<double>(), 1) << " | "
+           << num(r.at("force_mean_n").get<double>(), 2) << " | "
+           << num(r.at("force_max_n").get<double>(), 2) << " | "
+           << num(r.at("force_sd_n").get<double>(), 2) << " | "
+           << num(r.at("margin_mean_mm").get<double>(), 3) << " | "
            << num(r.at("margin_sd_mm").get<double>(), 3) << " |\n";
       }
-      md << "\nThe paper: force sd 4.566 N constant, 2.788 N image-driven; margin 1.262 / 1.184 / 1.108 / 1.149 / 1.225 mm at C_m 0.1 ... 0.9."
+      md << "\nThe paper: force sd 4.566 N constant, 2.788 N image-driven; margin 1.262 / 1.184 / "
+            "1.108 / 1.149 / 1.225 mm at C_m 0.1 ... 0.9."
          << " ![sweep](force_sweep.png)\n\n";
       summary["sweep"] = sweep;
     }

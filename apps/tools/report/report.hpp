@@ -11,13 +11,15 @@
 namespace lamina::tools {
 
 struct ReportInputs {
-  std::string original, ground, box, plan_json, states_jsonl, registration_json, timings_json, sweep_json, status_json;
-  bool phantom_truth = false;  // the volume is the embedded phantom: also compare with its analytic surfaces
+  std::string original, ground, box, plan_json, states_jsonl, registration_json, timings_json,
+      sweep_json, status_json;
+  bool phantom_truth =
+      false;  // the volume is the embedded phantom: also compare with its analytic surfaces
   std::string out;
   double margin_step_mm = 0.25;
   std::vector<nlohmann::json> safety_events;  // SafetyEvent samples as JSON (a recording has them)
   std::string note;                           // a first paragraph, e.g. where the inputs came from
-  bool plan_pictures = true;                  // speed_force.png and layers.png (from `lamina plan`) are beside it
+  bool plan_pictures = true;  // speed_force.png and layers.png (from `lamina plan`) are beside it
 };
 
 // 0 written; 2 bad input (named on stderr).

@@ -22,18 +22,19 @@ class VolumeSink : public core::Component {
  public:
   explicit VolumeSink(core::ComponentContext ctx) : Component(std::move(ctx)) {
     const auto prefix = params().get<std::string>("topic_prefix", "lamina/volume");
-    declare_input<lamina::VolumeInfoPubSubType>(prefix + "/info", "latched",
-                                                [this](const lamina::VolumeInfo& info, const core::SampleMeta&) {
-                                                  if (!assembler_.on_info(info)) log().error("{}", assembler_.error());
-                                                  check();
-                                                });
-    declare_input<lamina::VolumeChunkPubSubType>(prefix + "/chunks", "bulk",
-                                                 [this](const lamina::VolumeChunk& c, const core::SampleMeta&) {
-                                                   if (first_chunk_ns_ == 0) first_chunk_ns_ = monotonic_ns();
-                                                   last_chunk_ns_ = monotonic_ns();
-                                                   if (!assembler_.on_chunk(c)) log().error("{}", assembler_.error());
-                                                   check();
-                                                 });
+    declare_input<lamina::VolumeInfoPubSubType>(
+        prefix + "/info", "latched",
+        [this](const lamina::VolumeInfo& info, const core::SampleMeta&) {
+          if (!assembler_.on_info(info)) log().error("{}", assembler_.error());
+          check();
+        });
+    declare_input<lamina::VolumeChunkPubSubType>(
+        prefix + "/chunks", "bulk", [this](const lamina::VolumeChunk& c, const core::SampleMeta&) {
+          if (first_chunk_ns_ == 0) first_chunk_ns_ = monotonic_ns();
+          last_chunk_ns_ = monotonic_ns();
+          if (!assembler_.on_chunk(c)) log().error("{}", assembler_.error());
+          check();
+        });
   }
 
  protected:
@@ -47,7 +48,8 @@ class VolumeSink : public core::Component {
   void on_start() override {
     started_ = std::chrono::steady_clock::now();
     add_timer(std::chrono::milliseconds(100), [this] {
-      if (!done_ && std::chrono::steady_clock::now() - started_ > std::chrono::duration<double>(timeout_s_)) {
+      if (!done_ &&
+          std::chrono::steady_clock::now() - started_ > std::chrono::duration<double>(timeout_s_)) {
         finish(false, "timed out after " + std::to_string(timeout_s_) + " s with " +
                           std::to_string(assembler_.chunks_received()) + "/" +
                           std::to_string(assembler_.chunks_expected()) + " chunks");
@@ -58,14 +60,17 @@ class VolumeSink : public core::Component {
  private:
   void check() {
     if (done_) return;
-    if (assembler_.state() == imaging::VolumeAssembler::State::Failed) finish(false, assembler_.error());
+    if (assembler_.state() == imaging::VolumeAssembler::State::Failed)
+      finish(false, assembler_.error());
     if (assembler_.state() == imaging::VolumeAssembler::State::Complete) finish(true, "");
   }
 
   void finish(bool ok, const std::string& why) {
     done_ = true;
-    nlohmann::json j = {{"ok", ok}, {"chunks", assembler_.chunks_received()},
-                        {"first_chunk_ns", first_chunk_ns_}, {"last_chunk_ns", last_chunk_ns_},
+    nlohmann::json j = {{"ok", ok},
+                        {"chunks", assembler_.chunks_received()},
+                        {"first_chunk_ns", first_chunk_ns_},
+                        {"last_chunk_ns", last_chunk_ns_},
                         {"verified_ns", monotonic_ns()}};
     if (!why.empty()) j["error"] = why;
     if (const auto& info = assembler_.info()) {
@@ -111,7 +116,8 @@ class VolumeSink : public core::Component {
 }  // namespace
 
 void register_volume_sink(core::ComponentRegistry& registry) {
-  registry.add<VolumeSink>("volume_sink", "receives a volume over DDS, verifies its checksum, saves it");
+  registry.add<VolumeSink>("volume_sink",
+                           "receives a volume over DDS, verifies its checksum, saves it");
 }
 
 }  // namespace lamina::tools

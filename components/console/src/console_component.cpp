@@ -54,33 +54,48 @@ json vec(const lamina::Vector3& v) { return json::array({v.x(), v.y(), v.z()}); 
 
 const char* motion_state_name(lamina::MotionState s) {
   switch (s) {
-    case lamina::MOTION_IDLE: return "idle";
-    case lamina::MOTION_RUNNING: return "running";
-    case lamina::MOTION_COMPLETED: return "completed";
-    case lamina::MOTION_STOPPED: return "stopped";
-    case lamina::MOTION_FAULT: return "fault";
+    case lamina::MOTION_IDLE:
+      return "idle";
+    case lamina::MOTION_RUNNING:
+      return "running";
+    case lamina::MOTION_COMPLETED:
+      return "completed";
+    case lamina::MOTION_STOPPED:
+      return "stopped";
+    case lamina::MOTION_FAULT:
+      return "fault";
   }
   return "?";
 }
 
 const char* lifecycle_name(lamina::LifecycleState s) {
   switch (s) {
-    case lamina::LIFECYCLE_CONSTRUCTED: return "constructed";
-    case lamina::LIFECYCLE_CONFIGURED: return "configured";
-    case lamina::LIFECYCLE_RUNNING: return "running";
-    case lamina::LIFECYCLE_STOPPED: return "stopped";
-    case lamina::LIFECYCLE_FAULT: return "fault";
+    case lamina::LIFECYCLE_CONSTRUCTED:
+      return "constructed";
+    case lamina::LIFECYCLE_CONFIGURED:
+      return "configured";
+    case lamina::LIFECYCLE_RUNNING:
+      return "running";
+    case lamina::LIFECYCLE_STOPPED:
+      return "stopped";
+    case lamina::LIFECYCLE_FAULT:
+      return "fault";
   }
   return "?";
 }
 
 const char* tool_status_name(lamina::ToolStatus s) {
   switch (s) {
-    case lamina::TOOL_VALID: return "valid";
-    case lamina::TOOL_MISSING: return "missing";
-    case lamina::TOOL_DISABLED: return "disabled";
-    case lamina::TOOL_OUT_OF_VOLUME: return "out_of_volume";
-    case lamina::TOOL_PARTIALLY_OUT_OF_VOLUME: return "partially_out_of_volume";
+    case lamina::TOOL_VALID:
+      return "valid";
+    case lamina::TOOL_MISSING:
+      return "missing";
+    case lamina::TOOL_DISABLED:
+      return "disabled";
+    case lamina::TOOL_OUT_OF_VOLUME:
+      return "out_of_volume";
+    case lamina::TOOL_PARTIALLY_OUT_OF_VOLUME:
+      return "partially_out_of_volume";
   }
   return "?";
 }
@@ -91,49 +106,63 @@ class ConsoleComponent : public core::Component {
     slices_ = params().get<bool>("slices", true);
     box_out_ = &declare_output<lamina::BoundingBoxPubSubType>("lamina/roi/box", "command");
     stop_out_ = &declare_output<lamina::StopCommandPubSubType>("lamina/safety/stop", "safety");
-    command_out_ = &declare_output<lamina::OperatorCommandPubSubType>("lamina/operator/command", "command");
+    command_out_ =
+        &declare_output<lamina::OperatorCommandPubSubType>("lamina/operator/command", "command");
 
-    declare_input<lamina::BoundingBoxPubSubType>("lamina/roi/box", "command",
-                                                 [this](const lamina::BoundingBox& b, const core::SampleMeta&) { on_box(b); });
-    declare_input<lamina::SurfaceMeshPubSubType>("lamina/roi/mesh", "latched",
-                                                 [this](const lamina::SurfaceMesh& m, const core::SampleMeta&) { on_mesh(m); });
-    declare_input<lamina::SurfacePairsPubSubType>("lamina/sampler/pairs", "latched",
-                                                  [this](const lamina::SurfacePairs& p, const core::SampleMeta&) { on_pairs(p); });
-    declare_input<lamina::GrindingPathPubSubType>("lamina/planner/path", "latched",
-                                                  [this](const lamina::GrindingPath& p, const core::SampleMeta&) { on_path(p); });
+    declare_input<lamina::BoundingBoxPubSubType>(
+        "lamina/roi/box", "command",
+        [this](const lamina::BoundingBox& b, const core::SampleMeta&) { on_box(b); });
+    declare_input<lamina::SurfaceMeshPubSubType>(
+        "lamina/roi/mesh", "latched",
+        [this](const lamina::SurfaceMesh& m, const core::SampleMeta&) { on_mesh(m); });
+    declare_input<lamina::SurfacePairsPubSubType>(
+        "lamina/sampler/pairs", "latched",
+        [this](const lamina::SurfacePairs& p, const core::SampleMeta&) { on_pairs(p); });
+    declare_input<lamina::GrindingPathPubSubType>(
+        "lamina/planner/path", "latched",
+        [this](const lamina::GrindingPath& p, const core::SampleMeta&) { on_path(p); });
     declare_input<lamina::RegistrationPubSubType>(
         "lamina/registration/result", "latched",
         [this](const lamina::Registration& r, const core::SampleMeta&) { on_registration(r); });
     if (slices_) {
-      declare_input<lamina::VolumeInfoPubSubType>("lamina/volume/info", "latched",
-                                                  [this](const lamina::VolumeInfo& i, const core::SampleMeta&) {
-                                                    if (!assembler_.on_info(i)) log().error("{}", assembler_.error());
-                                                    check_volume();
-                                                  });
-      declare_input<lamina::VolumeChunkPubSubType>("lamina/volume/chunks", "bulk",
-                                                   [this](const lamina::VolumeChunk& c, const core::SampleMeta&) {
-                                                     if (!assembler_.on_chunk(c)) log().error("{}", assembler_.error());
-                                                     check_volume();
-                                                   });
+      declare_input<lamina::VolumeInfoPubSubType>(
+          "lamina/volume/info", "latched",
+          [this](const lamina::VolumeInfo& i, const core::SampleMeta&) {
+            if (!assembler_.on_info(i)) log().error("{}", assembler_.error());
+            check_volume();
+          });
+      declare_input<lamina::VolumeChunkPubSubType>(
+          "lamina/volume/chunks", "bulk",
+          [this](const lamina::VolumeChunk& c, const core::SampleMeta&) {
+            if (!assembler_.on_chunk(c)) log().error("{}", assembler_.error());
+            check_volume();
+          });
     }
     // A reader's deadline must be at least the writer's offer or DDS does not match them; the
     // console only displays, so it asks for none worth mentioning.
     core::QosOverrides relaxed;
     relaxed.deadline = std::chrono::seconds(3600);
     declare_input<lamina::RobotStatePubSubType>(
-        "lamina/robot/state", "telemetry", [this](const lamina::RobotState& s, const core::SampleMeta&) { on_robot(s); }, relaxed);
+        "lamina/robot/state", "telemetry",
+        [this](const lamina::RobotState& s, const core::SampleMeta&) { on_robot(s); }, relaxed);
     declare_input<lamina::ToolPosePubSubType>(
-        "lamina/tracker/tool_pose", "telemetry", [this](const lamina::ToolPose& p, const core::SampleMeta&) { on_tool(p); }, relaxed);
-    declare_input<lamina::MotionStatusPubSubType>("lamina/robot/motion_status", "latched",
-                                                  [this](const lamina::MotionStatus& s, const core::SampleMeta&) { on_motion(s); });
-    declare_input<lamina::StopCommandPubSubType>("lamina/safety/stop", "safety",
-                                                 [this](const lamina::StopCommand& s, const core::SampleMeta&) { on_stop_seen(s); });
-    declare_input<lamina::SafetyEventPubSubType>("lamina/safety/event", "safety",
-                                                 [this](const lamina::SafetyEvent& e, const core::SampleMeta&) { on_event(e); });
+        "lamina/tracker/tool_pose", "telemetry",
+        [this](const lamina::ToolPose& p, const core::SampleMeta&) { on_tool(p); }, relaxed);
+    declare_input<lamina::MotionStatusPubSubType>(
+        "lamina/robot/motion_status", "latched",
+        [this](const lamina::MotionStatus& s, const core::SampleMeta&) { on_motion(s); });
+    declare_input<lamina::StopCommandPubSubType>(
+        "lamina/safety/stop", "safety",
+        [this](const lamina::StopCommand& s, const core::SampleMeta&) { on_stop_seen(s); });
+    declare_input<lamina::SafetyEventPubSubType>(
+        "lamina/safety/event", "safety",
+        [this](const lamina::SafetyEvent& e, const core::SampleMeta&) { on_event(e); });
     declare_input<lamina::SafetyStatusPubSubType>(
-        "lamina/safety/status", "heartbeat", [this](const lamina::SafetyStatus& s, const core::SampleMeta&) { on_safety_status(s); });
-    declare_input<lamina::HeartbeatPubSubType>("lamina/system/heartbeat", "heartbeat",
-                                               [this](const lamina::Heartbeat& h, const core::SampleMeta&) { on_heartbeat(h); });
+        "lamina/safety/status", "heartbeat",
+        [this](const lamina::SafetyStatus& s, const core::SampleMeta&) { on_safety_status(s); });
+    declare_input<lamina::HeartbeatPubSubType>(
+        "lamina/system/heartbeat", "heartbeat",
+        [this](const lamina::Heartbeat& h, const core::SampleMeta&) { on_heartbeat(h); });
   }
 
  protected:
@@ -142,9 +171,11 @@ class ConsoleComponent : public core::Component {
     o.bind = params().get<std::string>("bind", "127.0.0.1");
     o.port = static_cast<std::uint16_t>(params().get_int("port", 0, 0, 65535));
     const auto root = params().get<std::string>("web_root", LAMINA_CONSOLE_WEB_DIR);
-    telemetry_period_ns_ = static_cast<std::int64_t>(1e9 / params().get_double("telemetry_hz", 20.0, 0.5, 500.0));
+    telemetry_period_ns_ =
+        static_cast<std::int64_t>(1e9 / params().get_double("telemetry_hz", 20.0, 0.5, 500.0));
     operator_id_ = params().get<std::string>("operator_id", "console");
-    if (operator_id_.empty() || operator_id_.size() > 63) params().fail("operator_id", "must be 1 to 63 characters");
+    if (operator_id_.empty() || operator_id_.size() > 63)
+      params().fail("operator_id", "must be 1 to 63 characters");
     url_file_ = params().get<std::string>("url_file", "");
     const auto box_file = params().get<std::string>("box_file", "");
     if (!box_file.empty()) {
@@ -155,19 +186,26 @@ class ConsoleComponent : public core::Component {
       }
       box_source_ = "file";
     }
-    if (!fs::is_directory(fs::path(root) / "app")) params().fail("web_root", "'" + root + "' has no app/ folder");
+    if (!fs::is_directory(fs::path(root) / "app"))
+      params().fail("web_root", "'" + root + "' has no app/ folder");
     o.mounts.push_back({"/", (fs::path(root) / "app").string()});
     const fs::path three = fs::path(root) / "node_modules" / "three";
     if (fs::is_directory(three)) {
       o.mounts.push_back({"/vendor/three/", three.string()});
     } else {
       // The bench still runs; the page says what is missing.
-      log().warn("{} is missing: run scripts/setup (npm ci in {}); the page cannot draw without three.js", three.string(), root);
+      log().warn(
+          "{} is missing: run scripts/setup (npm ci in {}); the page cannot draw without three.js",
+          three.string(), root);
     }
     WebServer::Handlers h;
     h.on_open = [this](WebServer::ClientId id) { post([this, id] { on_client(id); }); };
-    h.on_text = [this](WebServer::ClientId id, const std::string& text) { post([this, id, text] { on_message(id, text); }); };
-    h.on_close = [this](WebServer::ClientId id) { post([this, id] { log().info("browser {} left", id); }); };
+    h.on_text = [this](WebServer::ClientId id, const std::string& text) {
+      post([this, id, text] { on_message(id, text); });
+    };
+    h.on_close = [this](WebServer::ClientId id) {
+      post([this, id] { log().info("browser {} left", id); });
+    };
     try {
       server_ = std::make_unique<WebServer>(o, std::move(h));
     } catch (const std::exception& e) {
@@ -196,11 +234,16 @@ class ConsoleComponent : public core::Component {
   // ---- browser -> DDS ------------------------------------------------------------------
   void on_client(WebServer::ClientId id) {
     log().info("browser {} connected", id);
-    server_->send_text(id, json{{"type", "hello"}, {"component", name()}, {"client", id}, {"slices", slices_},
+    server_->send_text(id, json{{"type", "hello"},
+                                {"component", name()},
+                                {"client", id},
+                                {"slices", slices_},
                                 {"three", true}}
                                .dump());
     // The box before the volume: the page then opens the slices through the box's centre.
-    if (box_) server_->send_text(id, box_json(*box_, box_revision_shown_, box_volume_id_, box_source_).dump());
+    if (box_)
+      server_->send_text(id,
+                         box_json(*box_, box_revision_shown_, box_volume_id_, box_source_).dump());
     if (volume_json_) server_->send_text(id, volume_json_->dump());
     for (const auto* f : {&mesh_frame_, &pairs_frame_, &path_frame_}) {
       if (*f) server_->send_binary(id, *f);
@@ -227,7 +270,9 @@ class ConsoleComponent : public core::Component {
     const std::uint32_t revision = ++box_revision_;
     auto sample = imaging::box_to_idl(edit.box, revision, box_volume_id_);
     if (!box_out_->publish(sample)) {
-      server_->send_text(id, error_message("box revision " + std::to_string(revision) + " could not be written", "box"));
+      server_->send_text(
+          id, error_message("box revision " + std::to_string(revision) + " could not be written",
+                            "box"));
       return;
     }
     own_revisions_.insert(revision);
@@ -235,7 +280,9 @@ class ConsoleComponent : public core::Component {
     box_ = edit.box;
     box_revision_shown_ = revision;
     box_source_ = name();
-    server_->send_text(id, json{{"type", "box_ack"}, {"edit_id", edit.edit_id}, {"revision", revision},
+    server_->send_text(id, json{{"type", "box_ack"},
+                                {"edit_id", edit.edit_id},
+                                {"revision", revision},
                                 {"readers", box_out_->matched_readers()}}
                                .dump());
     server_->broadcast_text(box_json(*box_, revision, box_volume_id_, box_source_).dump());
@@ -243,11 +290,14 @@ class ConsoleComponent : public core::Component {
 
   void handle(WebServer::ClientId id, const SliceRequest& r) {
     if (!volume_) {
-      server_->send_text(id, error_message(slices_ ? "no volume received yet" : "slices are off (parameter slices=false)", "slice"));
+      server_->send_text(id, error_message(slices_ ? "no volume received yet"
+                                                   : "slices are off (parameter slices=false)",
+                                           "slice"));
       return;
     }
     try {
-      server_->send_binary(id, std::make_shared<const std::string>(encode_slice(extract_slice(*volume_, r.axis, r.index), volume_id_)));
+      server_->send_binary(id, std::make_shared<const std::string>(encode_slice(
+                                   extract_slice(*volume_, r.axis, r.index), volume_id_)));
     } catch (const std::invalid_argument& e) {
       server_->send_text(id, error_message(e.what(), "slice"));
     }
@@ -264,21 +314,31 @@ class ConsoleComponent : public core::Component {
     stop.reason("stop button on the console (" + operator_id_ + ")");
     const bool ok = stop_out_->publish(stop);
     log().warn("STOP pressed in browser {}: {}", id, ok ? "sent" : "NOT SENT");
-    server_->broadcast_text(json{{"type", "stop_ack"}, {"command_id", cid}, {"sent", ok}, {"readers", stop_out_->matched_readers()}}.dump());
+    server_->broadcast_text(json{{"type", "stop_ack"},
+                                 {"command_id", cid},
+                                 {"sent", ok},
+                                 {"readers", stop_out_->matched_readers()}}
+                                .dump());
     if (!ok) server_->send_text(id, error_message("the StopCommand could not be written", "stop"));
   }
 
-  void handle(WebServer::ClientId id, const RearmRequest&) { send_command(id, lamina::OPERATOR_REARM, "", "rearm"); }
+  void handle(WebServer::ClientId id, const RearmRequest&) {
+    send_command(id, lamina::OPERATOR_REARM, "", "rearm");
+  }
 
   void handle(WebServer::ClientId id, const ExecuteRequest& r) {
-    if (!path_summary_ || !(*path_summary_)["verified"].get<bool>() || (*path_summary_)["plan_hash"] != r.plan_hash) {
-      server_->send_text(id, error_message("plan '" + r.plan_hash + "' is not the latest verified plan", "execute"));
+    if (!path_summary_ || !(*path_summary_)["verified"].get<bool>() ||
+        (*path_summary_)["plan_hash"] != r.plan_hash) {
+      server_->send_text(
+          id,
+          error_message("plan '" + r.plan_hash + "' is not the latest verified plan", "execute"));
       return;
     }
     send_command(id, lamina::OPERATOR_EXECUTE, r.plan_hash, "execute");
   }
 
-  void send_command(WebServer::ClientId id, lamina::OperatorAction action, const std::string& plan_hash, const std::string& what) {
+  void send_command(WebServer::ClientId id, lamina::OperatorAction action,
+                    const std::string& plan_hash, const std::string& what) {
     lamina::OperatorCommand cmd;
     cmd.header().stamp_ns(core::realtime_ns());
     const std::string cid = "console-" + what + "-" + std::to_string(core::realtime_ns());
@@ -288,7 +348,10 @@ class ConsoleComponent : public core::Component {
     cmd.operator_id(operator_id_);
     const bool ok = command_out_->publish(cmd);
     log().info("{} from browser {}: {}", what, id, ok ? "sent" : "NOT SENT");
-    server_->broadcast_text(json{{"type", "command_ack"}, {"command", what}, {"command_id", cid}, {"sent", ok},
+    server_->broadcast_text(json{{"type", "command_ack"},
+                                 {"command", what},
+                                 {"command_id", cid},
+                                 {"sent", ok},
                                  {"readers", command_out_->matched_readers()}}
                                 .dump());
   }
@@ -301,15 +364,17 @@ class ConsoleComponent : public core::Component {
     volume_ = assembler_.take_volume();
     const Eigen::Matrix4d T = volume_->T_image_voxel();
     const auto& d = volume_->dims();
-    volume_json_ = json{{"type", "volume"},
-                        {"volume_id", volume_id_},
-                        {"dims", {d[0], d[1], d[2]}},
-                        {"spacing_mm", {volume_->spacing_mm()[0], volume_->spacing_mm()[1], volume_->spacing_mm()[2]}},
-                        {"T_image_voxel", row_major(T)},
-                        {"T_voxel_image", row_major(T.inverse())},
-                        {"intensity_min", info.intensity_min()},
-                        {"intensity_max", info.intensity_max()},
-                        {"modality", info.modality().to_string()}};
+    volume_json_ =
+        json{{"type", "volume"},
+             {"volume_id", volume_id_},
+             {"dims", {d[0], d[1], d[2]}},
+             {"spacing_mm",
+              {volume_->spacing_mm()[0], volume_->spacing_mm()[1], volume_->spacing_mm()[2]}},
+             {"T_image_voxel", row_major(T)},
+             {"T_voxel_image", row_major(T.inverse())},
+             {"intensity_min", info.intensity_min()},
+             {"intensity_max", info.intensity_max()},
+             {"modality", info.modality().to_string()}};
     log().info("volume '{}' received for the slices", volume_id_);
     server_->broadcast_text(volume_json_->dump());
   }
@@ -331,7 +396,8 @@ class ConsoleComponent : public core::Component {
     box_revision_shown_ = sample.revision();
     box_volume_id_ = sample.volume_id().to_string();
     box_source_ = source;
-    server_->broadcast_text(box_json(*box_, box_revision_shown_, box_volume_id_, box_source_).dump());
+    server_->broadcast_text(
+        box_json(*box_, box_revision_shown_, box_volume_id_, box_source_).dump());
   }
 
   void on_mesh(const lamina::SurfaceMesh& m) {
@@ -343,22 +409,32 @@ class ConsoleComponent : public core::Component {
               {"compute_ms", m.compute_ms()},
               {"source", m.header().source().to_string()}};
     mesh_frame_ = std::make_shared<const std::string>(
-        encode_frame(std::move(h), {{"vertices", DType::kFloat32, m.vertices_mm().data(), m.vertices_mm().size()},
-                                    {"triangles", DType::kUint32, m.triangles().data(), m.triangles().size()}}));
+        encode_frame(std::move(h),
+                     {{"vertices", DType::kFloat32, m.vertices_mm().data(), m.vertices_mm().size()},
+                      {"triangles", DType::kUint32, m.triangles().data(), m.triangles().size()}}));
     server_->broadcast_binary(mesh_frame_);
   }
 
   void on_pairs(const lamina::SurfacePairs& p) {
     std::vector<float> upper, lower;
     for (const auto& c : p.pairs()) {
-      if (c.upper_hit()) upper.insert(upper.end(), {float(c.upper_mm().x()), float(c.upper_mm().y()), float(c.upper_mm().z())});
-      if (c.lower_hit()) lower.insert(lower.end(), {float(c.lower_mm().x()), float(c.lower_mm().y()), float(c.lower_mm().z())});
+      if (c.upper_hit())
+        upper.insert(upper.end(),
+                     {float(c.upper_mm().x()), float(c.upper_mm().y()), float(c.upper_mm().z())});
+      if (c.lower_hit())
+        lower.insert(lower.end(),
+                     {float(c.lower_mm().x()), float(c.lower_mm().y()), float(c.lower_mm().z())});
     }
-    json h = {{"kind", "pairs"},         {"box_id", p.box_id().to_string()}, {"box_revision", p.box_revision()},
-              {"rows", p.rows()},        {"cols", p.cols()},                 {"up_direction", vec(p.up_direction())},
+    json h = {{"kind", "pairs"},
+              {"box_id", p.box_id().to_string()},
+              {"box_revision", p.box_revision()},
+              {"rows", p.rows()},
+              {"cols", p.cols()},
+              {"up_direction", vec(p.up_direction())},
               {"cells", p.pairs().size()}};
-    pairs_frame_ = std::make_shared<const std::string>(encode_frame(
-        std::move(h), {{"upper", DType::kFloat32, upper.data(), upper.size()}, {"lower", DType::kFloat32, lower.data(), lower.size()}}));
+    pairs_frame_ = std::make_shared<const std::string>(
+        encode_frame(std::move(h), {{"upper", DType::kFloat32, upper.data(), upper.size()},
+                                    {"lower", DType::kFloat32, lower.data(), lower.size()}}));
     server_->broadcast_binary(pairs_frame_);
   }
 
@@ -369,7 +445,8 @@ class ConsoleComponent : public core::Component {
     std::vector<std::uint8_t> kind;
     positions.reserve(3 * w.size());
     for (const auto& wp : w) {
-      positions.insert(positions.end(), {float(wp.tip_image_mm().x()), float(wp.tip_image_mm().y()), float(wp.tip_image_mm().z())});
+      positions.insert(positions.end(), {float(wp.tip_image_mm().x()), float(wp.tip_image_mm().y()),
+                                         float(wp.tip_image_mm().z())});
       speed.push_back(static_cast<float>(wp.speed_mm_s()));
       layer.push_back(wp.layer());
       kind.push_back(static_cast<std::uint8_t>(wp.kind()));
@@ -397,7 +474,8 @@ class ConsoleComponent : public core::Component {
 
   void on_registration(const lamina::Registration& r) {
     const Eigen::Matrix4d T_RI = imaging::transform_from_idl(r.T_robot_image());
-    if (r.valid() && T_RI.allFinite() && std::abs(T_RI.topLeftCorner<3, 3>().determinant()) > 1e-9) {
+    if (r.valid() && T_RI.allFinite() &&
+        std::abs(T_RI.topLeftCorner<3, 3>().determinant()) > 1e-9) {
       T_image_robot_ = T_RI.inverse();
     } else {
       T_image_robot_.reset();
@@ -414,7 +492,8 @@ class ConsoleComponent : public core::Component {
   }
 
   void on_robot(const lamina::RobotState& s) {
-    const Eigen::Vector3d tcp_mm(1000.0 * s.tcp_position_m()[0], 1000.0 * s.tcp_position_m()[1], 1000.0 * s.tcp_position_m()[2]);
+    const Eigen::Vector3d tcp_mm(1000.0 * s.tcp_position_m()[0], 1000.0 * s.tcp_position_m()[1],
+                                 1000.0 * s.tcp_position_m()[2]);
     const Eigen::Vector3d f(s.tcp_force_n()[0], s.tcp_force_n()[1], s.tcp_force_n()[2]);
     const Eigen::Vector3d v(s.tcp_speed_m_s()[0], s.tcp_speed_m_s()[1], s.tcp_speed_m_s()[2]);
     json j = {{"type", "robot"},
@@ -485,7 +564,9 @@ class ConsoleComponent : public core::Component {
   }
 
   void on_event(const lamina::SafetyEvent& e) {
-    const char* severity = e.severity() == lamina::SAFETY_STOP ? "stop" : e.severity() == lamina::SAFETY_WARNING ? "warning" : "info";
+    const char* severity = e.severity() == lamina::SAFETY_STOP      ? "stop"
+                           : e.severity() == lamina::SAFETY_WARNING ? "warning"
+                                                                    : "info";
     remember(json{{"type", "safety_event"},
                   {"kind", "event"},
                   {"channel", e.channel().to_string()},
@@ -540,7 +621,7 @@ class ConsoleComponent : public core::Component {
   std::optional<json> volume_json_;
 
   std::optional<imaging::BoundingBox> box_;
-  std::uint32_t box_revision_ = 0;        // highest revision seen or written: the next edit is above it
+  std::uint32_t box_revision_ = 0;  // highest revision seen or written: the next edit is above it
   std::uint32_t box_revision_shown_ = 0;  // revision of box_
   std::string box_volume_id_;
   std::string box_source_;
@@ -559,7 +640,8 @@ class ConsoleComponent : public core::Component {
 }  // namespace
 
 void register_components(core::ComponentRegistry& registry) {
-  registry.add<ConsoleComponent>("console", "the surgeon's console: web page (3-D box, plan, robot, stop) bridged to DDS");
+  registry.add<ConsoleComponent>(
+      "console", "the surgeon's console: web page (3-D box, plan, robot, stop) bridged to DDS");
 }
 
 }  // namespace lamina::console

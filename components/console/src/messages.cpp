@@ -33,10 +33,12 @@ template <std::size_t N>
 std::array<double, N> numbers(const json& j, const char* name) {
   const json& a = field(j, name);
   if (!a.is_array() || a.size() != N) {
-    throw std::invalid_argument(std::string("'") + name + "' must be an array of " + std::to_string(N) + " numbers");
+    throw std::invalid_argument(std::string("'") + name + "' must be an array of " +
+                                std::to_string(N) + " numbers");
   }
   std::array<double, N> out{};
-  for (std::size_t i = 0; i < N; ++i) out[i] = number(a[i], std::string("'") + name + "'[" + std::to_string(i) + "]");
+  for (std::size_t i = 0; i < N; ++i)
+    out[i] = number(a[i], std::string("'") + name + "'[" + std::to_string(i) + "]");
   return out;
 }
 
@@ -45,7 +47,8 @@ std::string text_field(const json& j, const char* name, std::size_t max_chars) {
   if (!v.is_string()) throw std::invalid_argument(std::string("'") + name + "' must be a string");
   auto s = v.get<std::string>();
   if (s.size() > max_chars) {
-    throw std::invalid_argument(std::string("'") + name + "' is longer than " + std::to_string(max_chars) + " characters");
+    throw std::invalid_argument(std::string("'") + name + "' is longer than " +
+                                std::to_string(max_chars) + " characters");
   }
   return s;
 }
@@ -68,8 +71,9 @@ BoxEdit parse_box(const json& j) {
     const double side = (e.box.bounds_mm[2 * axis + 1] - e.box.bounds_mm[2 * axis]) *
                         e.box.T_image_box.block<3, 1>(0, axis).norm();
     if (side > kMaxBoxSideMm) {
-      throw std::invalid_argument("box side " + std::string(1, "xyz"[axis]) + " is " + std::to_string(side) +
-                                  " mm, more than " + std::to_string(kMaxBoxSideMm) + " mm");
+      throw std::invalid_argument("box side " + std::string(1, "xyz"[axis]) + " is " +
+                                  std::to_string(side) + " mm, more than " +
+                                  std::to_string(kMaxBoxSideMm) + " mm");
     }
   }
   return e;
@@ -79,12 +83,18 @@ SliceRequest parse_slice(const json& j) {
   SliceRequest r;
   const json& a = field(j, "axis");
   const std::string axis = a.is_string() ? a.get<std::string>() : "";
-  if (axis == "axial") r.axis = SliceAxis::kAxial;
-  else if (axis == "coronal") r.axis = SliceAxis::kCoronal;
-  else if (axis == "sagittal") r.axis = SliceAxis::kSagittal;
-  else throw std::invalid_argument("'axis' must be \"axial\", \"coronal\" or \"sagittal\", got " + a.dump());
+  if (axis == "axial")
+    r.axis = SliceAxis::kAxial;
+  else if (axis == "coronal")
+    r.axis = SliceAxis::kCoronal;
+  else if (axis == "sagittal")
+    r.axis = SliceAxis::kSagittal;
+  else
+    throw std::invalid_argument("'axis' must be \"axial\", \"coronal\" or \"sagittal\", got " +
+                                a.dump());
   const json& i = field(j, "index");
-  if (!i.is_number_integer()) throw std::invalid_argument("'index' must be an integer, got " + i.dump());
+  if (!i.is_number_integer())
+    throw std::invalid_argument("'index' must be an integer, got " + i.dump());
   r.index = i.get<long long>();
   return r;
 }
@@ -93,22 +103,28 @@ SliceRequest parse_slice(const json& j) {
 
 const char* slice_axis_name(SliceAxis axis) {
   switch (axis) {
-    case SliceAxis::kAxial: return "axial";
-    case SliceAxis::kCoronal: return "coronal";
-    case SliceAxis::kSagittal: return "sagittal";
+    case SliceAxis::kAxial:
+      return "axial";
+    case SliceAxis::kCoronal:
+      return "coronal";
+    case SliceAxis::kSagittal:
+      return "sagittal";
   }
   return "?";
 }
 
 std::variant<ClientMessage, ParseError> parse_client_message(const std::string& text) {
-  if (text.empty()) return ParseError{"empty or binary message: the console expects one JSON object per text message"};
+  if (text.empty())
+    return ParseError{
+        "empty or binary message: the console expects one JSON object per text message"};
   json j;
   try {
     j = json::parse(text);
   } catch (const json::exception& e) {  // parse_error, and out_of_range for a number like 1e999
     return ParseError{std::string("not JSON: ") + e.what()};
   }
-  if (!j.is_object()) return ParseError{"a message must be a JSON object, got " + std::string(j.type_name())};
+  if (!j.is_object())
+    return ParseError{"a message must be a JSON object, got " + std::string(j.type_name())};
   const auto t = j.find("type");
   if (t == j.end() || !t->is_string()) return ParseError{"a message needs a string field 'type'"};
   const std::string type = t->get<std::string>();
@@ -130,30 +146,41 @@ std::string error_message(const std::string& message, const std::string& request
   return j.dump();
 }
 
-json box_json(const imaging::BoundingBox& box, std::uint32_t revision, const std::string& volume_id, const std::string& source) {
+json box_json(const imaging::BoundingBox& box, std::uint32_t revision, const std::string& volume_id,
+              const std::string& source) {
   json T = json::array();
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) T.push_back(box.T_image_box(r, c));
-  return {{"type", "box"},     {"box_id", box.box_id},   {"revision", revision}, {"bounds_mm", box.bounds_mm},
-          {"T_image_box", T}, {"volume_id", volume_id}, {"source", source}};
+  return {{"type", "box"},        {"box_id", box.box_id},
+          {"revision", revision}, {"bounds_mm", box.bounds_mm},
+          {"T_image_box", T},     {"volume_id", volume_id},
+          {"source", source}};
 }
 
 const char* dtype_name(DType t) {
   switch (t) {
-    case DType::kFloat32: return "float32";
-    case DType::kUint32: return "uint32";
-    case DType::kInt16: return "int16";
-    case DType::kUint8: return "uint8";
+    case DType::kFloat32:
+      return "float32";
+    case DType::kUint32:
+      return "uint32";
+    case DType::kInt16:
+      return "int16";
+    case DType::kUint8:
+      return "uint8";
   }
   return "?";
 }
 
 std::size_t dtype_size(DType t) {
   switch (t) {
-    case DType::kFloat32: return 4;
-    case DType::kUint32: return 4;
-    case DType::kInt16: return 2;
-    case DType::kUint8: return 1;
+    case DType::kFloat32:
+      return 4;
+    case DType::kUint32:
+      return 4;
+    case DType::kInt16:
+      return 2;
+    case DType::kUint8:
+      return 1;
   }
   return 1;
 }
@@ -167,7 +194,8 @@ std::string encode_frame(json header, const std::vector<ArrayView>& arrays) {
   // arrays out after a header padded to a fixed width that is then checked.
   json descriptors = json::array();
   for (const auto& a : arrays) {
-    descriptors.push_back({{"name", a.name}, {"dtype", dtype_name(a.dtype)}, {"count", a.count}, {"offset", 0}});
+    descriptors.push_back(
+        {{"name", a.name}, {"dtype", dtype_name(a.dtype)}, {"count", a.count}, {"offset", 0}});
   }
   header["arrays"] = descriptors;
   std::size_t header_room = align8(header.dump().size() + 8 + 24 * arrays.size() + 16);
@@ -185,38 +213,53 @@ std::string encode_frame(json header, const std::vector<ArrayView>& arrays) {
     std::string out(offset, '\0');
     std::memcpy(out.data(), kMagic, 4);
     const auto h = static_cast<std::uint32_t>(header_room);
-    for (int b = 0; b < 4; ++b) out[4 + static_cast<std::size_t>(b)] = static_cast<char>((h >> (8 * b)) & 0xff);
+    for (int b = 0; b < 4; ++b)
+      out[4 + static_cast<std::size_t>(b)] = static_cast<char>((h >> (8 * b)) & 0xff);
     std::memcpy(out.data() + 8, text.data(), text.size());
-    std::memset(out.data() + 8 + text.size(), ' ', header_room - text.size());  // JSON allows trailing blanks
+    std::memset(out.data() + 8 + text.size(), ' ',
+                header_room - text.size());  // JSON allows trailing blanks
     for (std::size_t i = 0; i < arrays.size(); ++i) {
       const std::size_t bytes = arrays[i].count * dtype_size(arrays[i].dtype);
-      if (bytes) std::memcpy(out.data() + header["arrays"][i]["offset"].get<std::size_t>(), arrays[i].data, bytes);
+      if (bytes)
+        std::memcpy(out.data() + header["arrays"][i]["offset"].get<std::size_t>(), arrays[i].data,
+                    bytes);
     }
     return out;
   }
 }
 
 DecodedFrame decode_frame(const std::string& frame) {
-  if (frame.size() < 8 || std::memcmp(frame.data(), kMagic, 4) != 0) throw std::invalid_argument("frame: bad magic or too short");
+  if (frame.size() < 8 || std::memcmp(frame.data(), kMagic, 4) != 0)
+    throw std::invalid_argument("frame: bad magic or too short");
   std::uint32_t h = 0;
-  for (int b = 0; b < 4; ++b) h |= static_cast<std::uint32_t>(static_cast<unsigned char>(frame[4 + static_cast<std::size_t>(b)])) << (8 * b);
-  if (8 + static_cast<std::size_t>(h) > frame.size()) throw std::invalid_argument("frame: header longer than the frame");
+  for (int b = 0; b < 4; ++b)
+    h |= static_cast<std::uint32_t>(
+             static_cast<unsigned char>(frame[4 + static_cast<std::size_t>(b)]))
+         << (8 * b);
+  if (8 + static_cast<std::size_t>(h) > frame.size())
+    throw std::invalid_argument("frame: header longer than the frame");
   DecodedFrame out;
   try {
     out.header = json::parse(frame.substr(8, h));
   } catch (const json::parse_error& e) {
     throw std::invalid_argument(std::string("frame: bad header: ") + e.what());
   }
-  if (!out.header.contains("arrays") || !out.header["arrays"].is_array()) throw std::invalid_argument("frame: no arrays in header");
+  if (!out.header.contains("arrays") || !out.header["arrays"].is_array())
+    throw std::invalid_argument("frame: no arrays in header");
   for (const auto& d : out.header["arrays"]) {
     DecodedArray a;
     a.name = d.at("name").get<std::string>();
     const auto t = d.at("dtype").get<std::string>();
-    if (t == "float32") a.dtype = DType::kFloat32;
-    else if (t == "uint32") a.dtype = DType::kUint32;
-    else if (t == "int16") a.dtype = DType::kInt16;
-    else if (t == "uint8") a.dtype = DType::kUint8;
-    else throw std::invalid_argument("frame: unknown dtype " + t);
+    if (t == "float32")
+      a.dtype = DType::kFloat32;
+    else if (t == "uint32")
+      a.dtype = DType::kUint32;
+    else if (t == "int16")
+      a.dtype = DType::kInt16;
+    else if (t == "uint8")
+      a.dtype = DType::kUint8;
+    else
+      throw std::invalid_argument("frame: unknown dtype " + t);
     a.count = d.at("count").get<std::size_t>();
     const auto offset = d.at("offset").get<std::size_t>();
     const std::size_t bytes = a.count * dtype_size(a.dtype);

@@ -31,10 +31,15 @@ namespace fs = std::filesystem;
 
 std::string content_type_for(const std::string& path) {
   static const std::map<std::string, std::string> types = {
-      {".html", "text/html; charset=utf-8"}, {".js", "text/javascript; charset=utf-8"},
-      {".mjs", "text/javascript; charset=utf-8"}, {".css", "text/css; charset=utf-8"},
-      {".json", "application/json"}, {".png", "image/png"}, {".svg", "image/svg+xml"},
-      {".ico", "image/x-icon"}, {".wasm", "application/wasm"}};
+      {".html", "text/html; charset=utf-8"},
+      {".js", "text/javascript; charset=utf-8"},
+      {".mjs", "text/javascript; charset=utf-8"},
+      {".css", "text/css; charset=utf-8"},
+      {".json", "application/json"},
+      {".png", "image/png"},
+      {".svg", "image/svg+xml"},
+      {".ico", "image/x-icon"},
+      {".wasm", "application/wasm"}};
   const auto ext = fs::path(path).extension().string();
   const auto it = types.find(ext);
   return it == types.end() ? "application/octet-stream" : it->second;
@@ -52,7 +57,8 @@ std::string resolve_target(const std::vector<Mount>& mounts, const std::string& 
   // The longest matching prefix wins ("/vendor/three/" before "/").
   const Mount* best = nullptr;
   for (const auto& m : mounts) {
-    if (target.compare(0, m.url_prefix.size(), m.url_prefix) == 0 && (!best || m.url_prefix.size() > best->url_prefix.size())) {
+    if (target.compare(0, m.url_prefix.size(), m.url_prefix) == 0 &&
+        (!best || m.url_prefix.size() > best->url_prefix.size())) {
       best = &m;
     }
   }
@@ -134,13 +140,15 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (f.droppable) {
       std::size_t droppable = 0;
       for (const auto& q : queue_) droppable += q.droppable ? 1 : 0;
-      if (droppable >= server_->options.max_droppable_queued) return;  // telemetry: the next one will do
+      if (droppable >= server_->options.max_droppable_queued)
+        return;  // telemetry: the next one will do
     }
     queued_bytes_ += f.data->size();
     queue_.push_back(std::move(f));
     if (queued_bytes_ > server_->options.max_queued_bytes) {
       // Drop what can be dropped first, then give up on this client.
-      for (auto it = queue_.begin(); it != queue_.end() && queued_bytes_ > server_->options.max_queued_bytes;) {
+      for (auto it = queue_.begin();
+           it != queue_.end() && queued_bytes_ > server_->options.max_queued_bytes;) {
         if (it->droppable && !(writing_ && it == queue_.begin())) {
           queued_bytes_ -= it->data->size();
           it = queue_.erase(it);
@@ -160,7 +168,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (closing_) return;
     closing_ = true;
     if (!open_) return;
-    ws_.async_close(code, [self = shared_from_this()](beast::error_code) { self->server_->remove(self->id_); });
+    ws_.async_close(
+        code, [self = shared_from_this()](beast::error_code) { self->server_->remove(self->id_); });
   }
 
  private:
@@ -187,18 +196,19 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     writing_ = true;
     const Frame& f = queue_.front();
     ws_.binary(f.binary);
-    ws_.async_write(asio::buffer(*f.data), [self = shared_from_this()](beast::error_code ec, std::size_t) {
-      self->writing_ = false;
-      if (!self->queue_.empty()) {
-        self->queued_bytes_ -= self->queue_.front().data->size();
-        self->queue_.pop_front();
-      }
-      if (ec) {
-        self->server_->remove(self->id_);
-        return;
-      }
-      self->write_next();
-    });
+    ws_.async_write(asio::buffer(*f.data),
+                    [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                      self->writing_ = false;
+                      if (!self->queue_.empty()) {
+                        self->queued_bytes_ -= self->queue_.front().data->size();
+                        self->queue_.pop_front();
+                      }
+                      if (ec) {
+                        self->server_->remove(self->id_);
+                        return;
+                      }
+                      self->write_next();
+                    });
   }
 
   websocket::stream<beast::tcp_stream> ws_;
@@ -228,37 +238,44 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     parser_->body_limit(64 * 1024);
     parser_->header_limit(16 * 1024);
     stream_.expires_after(std::chrono::seconds(30));
-    http::async_read(stream_, buffer_, *parser_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
-      if (ec) {
-        if (ec != http::error::end_of_stream) {
-          // A malformed or oversized request: answer 400 once, then close.
-          if (ec != beast::error::timeout && ec != asio::error::operation_aborted && ec != asio::error::connection_reset) {
-            self->reply_error(http::status::bad_request, "bad request: " + ec.message() + "\n", 11, false);
+    http::async_read(
+        stream_, buffer_, *parser_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+          if (ec) {
+            if (ec != http::error::end_of_stream) {
+              // A malformed or oversized request: answer 400 once, then close.
+              if (ec != beast::error::timeout && ec != asio::error::operation_aborted &&
+                  ec != asio::error::connection_reset) {
+                self->reply_error(http::status::bad_request, "bad request: " + ec.message() + "\n",
+                                  11, false);
+                return;
+              }
+            }
+            beast::error_code ignored;
+            self->stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
             return;
           }
-        }
-        beast::error_code ignored;
-        self->stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
-        return;
-      }
-      self->handle(self->parser_->release());
-    });
+          self->handle(self->parser_->release());
+        });
   }
 
   void handle(http::request<http::string_body> req) {
     const std::string target(req.target());
     if (websocket::is_upgrade(req)) {
       if (target.substr(0, target.find('?')) != server_->options.websocket_path) {
-        reply_error(http::status::not_found, "no WebSocket at " + target + "\n", req.version(), false);
+        reply_error(http::status::not_found, "no WebSocket at " + target + "\n", req.version(),
+                    false);
         return;
       }
       // Another site open in the surgeon's browser may try ws://127.0.0.1:PORT too (cross-site
       // WebSocket hijacking): a browser always names the page's origin, which must be this
       // server's own. Clients that are not browsers send no Origin.
       const auto origin = req.find(http::field::origin);
-      if (origin != req.end() && std::string(origin->value()) != "http://" + std::string(req[http::field::host])) {
-        reply_error(http::status::forbidden, "WebSocket from another origin (" + std::string(origin->value()) + ") refused\n",
-                    req.version(), false);
+      if (origin != req.end() &&
+          std::string(origin->value()) != "http://" + std::string(req[http::field::host])) {
+        reply_error(
+            http::status::forbidden,
+            "WebSocket from another origin (" + std::string(origin->value()) + ") refused\n",
+            req.version(), false);
         return;
       }
       stream_.expires_never();
@@ -267,12 +284,14 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       return;
     }
     if (req.method() != http::verb::get && req.method() != http::verb::head) {
-      reply_error(http::status::method_not_allowed, "only GET and HEAD\n", req.version(), req.keep_alive());
+      reply_error(http::status::method_not_allowed, "only GET and HEAD\n", req.version(),
+                  req.keep_alive());
       return;
     }
     const std::string file = resolve_target(server_->options.mounts, target);
     if (file.empty()) {
-      reply_error(http::status::not_found, "not found: " + target + "\n", req.version(), req.keep_alive());
+      reply_error(http::status::not_found, "not found: " + target + "\n", req.version(),
+                  req.keep_alive());
       return;
     }
     std::ifstream in(file, std::ios::binary);
@@ -289,7 +308,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     send(res);
   }
 
-  void reply_error(http::status status, const std::string& text, unsigned version, bool keep_alive) {
+  void reply_error(http::status status, const std::string& text, unsigned version,
+                   bool keep_alive) {
     auto res = std::make_shared<http::response<http::string_body>>(status, version);
     res->set(http::field::server, "lamina-console");
     res->set(http::field::content_type, "text/plain; charset=utf-8");
@@ -300,14 +320,15 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   }
 
   void send(std::shared_ptr<http::response<http::string_body>> res) {
-    http::async_write(stream_, *res, [self = shared_from_this(), res](beast::error_code ec, std::size_t) {
-      if (ec || !res->keep_alive()) {
-        beast::error_code ignored;
-        self->stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
-        return;
-      }
-      self->read();
-    });
+    http::async_write(stream_, *res,
+                      [self = shared_from_this(), res](beast::error_code ec, std::size_t) {
+                        if (ec || !res->keep_alive()) {
+                          beast::error_code ignored;
+                          self->stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+                          return;
+                        }
+                        self->read();
+                      });
   }
 
   beast::tcp_stream stream_;
@@ -357,24 +378,29 @@ void WebServer::Impl::post_all(Frame f) {
   });
 }
 
-WebServer::WebServer(WebServerOptions options, Handlers handlers) : impl_(std::make_shared<Impl>()) {
+WebServer::WebServer(WebServerOptions options, Handlers handlers)
+    : impl_(std::make_shared<Impl>()) {
   for (const auto& m : options.mounts) {
     if (m.url_prefix.empty() || m.url_prefix.front() != '/' || m.url_prefix.back() != '/') {
-      throw std::invalid_argument("web server: mount prefix '" + m.url_prefix + "' must start and end with '/'");
+      throw std::invalid_argument("web server: mount prefix '" + m.url_prefix +
+                                  "' must start and end with '/'");
     }
     if (!fs::is_directory(m.directory)) {
-      throw std::runtime_error("web server: '" + m.directory + "' (mounted at " + m.url_prefix + ") is not a directory");
+      throw std::runtime_error("web server: '" + m.directory + "' (mounted at " + m.url_prefix +
+                               ") is not a directory");
     }
   }
   impl_->options = std::move(options);
   impl_->handlers = std::move(handlers);
   beast::error_code ec;
   const auto address = asio::ip::make_address(impl_->options.bind, ec);
-  if (ec) throw std::runtime_error("web server: bad bind address '" + impl_->options.bind + "': " + ec.message());
+  if (ec)
+    throw std::runtime_error("web server: bad bind address '" + impl_->options.bind +
+                             "': " + ec.message());
   const tcp::endpoint endpoint(address, impl_->options.port);
   auto fail = [&](const char* what) {
-    throw std::runtime_error(std::string("web server: cannot ") + what + " " + impl_->options.bind + ":" +
-                             std::to_string(impl_->options.port) + ": " + ec.message());
+    throw std::runtime_error(std::string("web server: cannot ") + what + " " + impl_->options.bind +
+                             ":" + std::to_string(impl_->options.port) + ": " + ec.message());
   };
   impl_->acceptor.open(endpoint.protocol(), ec);
   if (ec) fail("open");
@@ -415,8 +441,7 @@ void WebServer::stop() noexcept {
       impl_->ioc.stop();
       impl_->thread.join();
     }
-  } catch (...) {
-  }
+  } catch (...) {}
   std::lock_guard<std::mutex> lock(impl_->clients_mutex);
   impl_->clients.clear();
 }
@@ -424,7 +449,9 @@ void WebServer::stop() noexcept {
 std::uint16_t WebServer::port() const { return impl_->bound_port; }
 
 std::string WebServer::url() const {
-  const std::string host = impl_->options.bind.find(':') != std::string::npos ? "[" + impl_->options.bind + "]" : impl_->options.bind;
+  const std::string host = impl_->options.bind.find(':') != std::string::npos
+                               ? "[" + impl_->options.bind + "]"
+                               : impl_->options.bind;
   return "http://" + host + ":" + std::to_string(impl_->bound_port) + "/";
 }
 
@@ -432,13 +459,17 @@ void WebServer::send_text(ClientId client, std::string text) {
   impl_->post_to(client, Frame{std::make_shared<const std::string>(std::move(text)), false, false});
 }
 
-void WebServer::send_binary(ClientId client, Payload frame) { impl_->post_to(client, Frame{std::move(frame), true, false}); }
+void WebServer::send_binary(ClientId client, Payload frame) {
+  impl_->post_to(client, Frame{std::move(frame), true, false});
+}
 
 void WebServer::broadcast_text(std::string text, bool droppable) {
   impl_->post_all(Frame{std::make_shared<const std::string>(std::move(text)), false, droppable});
 }
 
-void WebServer::broadcast_binary(Payload frame, bool droppable) { impl_->post_all(Frame{std::move(frame), true, droppable}); }
+void WebServer::broadcast_binary(Payload frame, bool droppable) {
+  impl_->post_all(Frame{std::move(frame), true, droppable});
+}
 
 std::size_t WebServer::client_count() const {
   std::lock_guard<std::mutex> lock(impl_->clients_mutex);

@@ -46,10 +46,12 @@ class World : public core::Component {
  public:
   explicit World(core::ComponentContext ctx) : Component(std::move(ctx)) {
     mesh = &declare_output<lamina::SurfaceMeshPubSubType>("lamina/roi/mesh", "latched");
-    registration = &declare_output<lamina::RegistrationPubSubType>("lamina/registration/result", "latched");
+    registration =
+        &declare_output<lamina::RegistrationPubSubType>("lamina/registration/result", "latched");
     core::QosOverrides telemetry;
     telemetry.deadline = std::chrono::milliseconds(24);
-    robot = &declare_output<lamina::RobotStatePubSubType>("lamina/robot/state", "telemetry", telemetry);
+    robot =
+        &declare_output<lamina::RobotStatePubSubType>("lamina/robot/state", "telemetry", telemetry);
     path = &declare_output<lamina::GrindingPathPubSubType>("lamina/planner/path", "latched");
   }
   core::Output<lamina::SurfaceMesh>* mesh = nullptr;
@@ -92,8 +94,8 @@ class Browser {
     ws_.write(asio::buffer(text));
   }
   // Takes messages until pred accepts one (binary?, data); `tick` runs every 100 ms meanwhile.
-  bool read_until(const std::function<bool(bool, const std::string&)>& pred, std::chrono::seconds timeout,
-                  const std::function<void()>& tick = {}) {
+  bool read_until(const std::function<bool(bool, const std::string&)>& pred,
+                  std::chrono::seconds timeout, const std::function<void()>& tick = {}) {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     std::unique_lock<std::mutex> lock(m_);
     while (std::chrono::steady_clock::now() < deadline) {
@@ -142,15 +144,20 @@ class ConsoleComponentTest : public ::testing::Test {
     ho.participant_name = "console_component_test";
     ho.heartbeats = false;
     host_ = std::make_unique<core::Host>(ho);
-    world_ = dynamic_cast<World*>(&host_->add(registry_, {"world", "world", YAML::Node(YAML::NodeType::Map)}));
-    boxes_ = dynamic_cast<testing::Collector<lamina::BoundingBoxPubSubType>*>(
-        &host_->add(registry_, {"boxes", "box_collector", YAML::Load("{topic: lamina/roi/box, profile: command}")}));
-    stops_ = dynamic_cast<testing::Collector<lamina::StopCommandPubSubType>*>(
-        &host_->add(registry_, {"stops", "stop_collector", YAML::Load("{topic: lamina/safety/stop, profile: safety}")}));
+    world_ = dynamic_cast<World*>(
+        &host_->add(registry_, {"world", "world", YAML::Node(YAML::NodeType::Map)}));
+    boxes_ = dynamic_cast<testing::Collector<lamina::BoundingBoxPubSubType>*>(&host_->add(
+        registry_,
+        {"boxes", "box_collector", YAML::Load("{topic: lamina/roi/box, profile: command}")}));
+    stops_ = dynamic_cast<testing::Collector<lamina::StopCommandPubSubType>*>(&host_->add(
+        registry_,
+        {"stops", "stop_collector", YAML::Load("{topic: lamina/safety/stop, profile: safety}")}));
     commands_ = dynamic_cast<testing::Collector<lamina::OperatorCommandPubSubType>*>(
-        &host_->add(registry_, {"commands", "command_collector", YAML::Load("{topic: lamina/operator/command, profile: command}")}));
+        &host_->add(registry_, {"commands", "command_collector",
+                                YAML::Load("{topic: lamina/operator/command, profile: command}")}));
     host_->add(registry_, {"console", "console",
-                           YAML::Load("{web_root: '" + dir_ + "/web', url_file: '" + dir_ + "/url', slices: false, telemetry_hz: 50}")});
+                           YAML::Load("{web_root: '" + dir_ + "/web', url_file: '" + dir_ +
+                                      "/url', slices: false, telemetry_hz: 50}")});
     host_->configure_all();
     host_->start_all();
     std::ifstream(dir_ + "/url") >> url_;
@@ -172,8 +179,10 @@ class ConsoleComponentTest : public ::testing::Test {
 
 TEST_F(ConsoleComponentTest, BoxEditBecomesABoundingBoxAndBadInputOnlyAnError) {
   Browser b(url_);
-  b.send(R"({"type":"box","edit_id":3,"box_id":"b","bounds_mm":[-1,1,-2,2,-3,3],"T_image_box":[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1]})");
-  b.send(R"({"type":"box","edit_id":4,"box_id":"b","bounds_mm":[1,-1,-2,2,-3,3],"T_image_box":[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1]})");
+  b.send(
+      R"({"type":"box","edit_id":3,"box_id":"b","bounds_mm":[-1,1,-2,2,-3,3],"T_image_box":[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1]})");
+  b.send(
+      R"({"type":"box","edit_id":4,"box_id":"b","bounds_mm":[1,-1,-2,2,-3,3],"T_image_box":[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1]})");
   b.send("{{{");
   std::uint32_t revision = 0;
   int errors = 0;
@@ -181,7 +190,8 @@ TEST_F(ConsoleComponentTest, BoxEditBecomesABoundingBoxAndBadInputOnlyAnError) {
       [&](bool binary, const std::string& d) {
         if (binary) return false;
         const auto j = json::parse(d);
-        if (j["type"] == "box_ack" && j["edit_id"] == 3) revision = j["revision"].get<std::uint32_t>();
+        if (j["type"] == "box_ack" && j["edit_id"] == 3)
+          revision = j["revision"].get<std::uint32_t>();
         if (j["type"] == "error") ++errors;
         return revision > 0 && errors == 2;
       },
@@ -221,7 +231,8 @@ TEST_F(ConsoleComponentTest, ExecuteGoesOutOnlyForTheLatestVerifiedPlan) {
         },
         10s))
         << why;
-    EXPECT_NE(errors.back().find(hash), std::string::npos) << "the error names the plan: " << errors.back();
+    EXPECT_NE(errors.back().find(hash), std::string::npos)
+        << "the error names the plan: " << errors.back();
   };
   expect_refused("plan-a", "no plan received yet");
 
@@ -229,7 +240,11 @@ TEST_F(ConsoleComponentTest, ExecuteGoesOutOnlyForTheLatestVerifiedPlan) {
   unverified.plan_hash("plan-a");
   unverified.verified(false);
   ASSERT_TRUE(world_->path->publish(unverified));
-  ASSERT_TRUE(b.read_until([&](bool binary, const std::string& d) { return binary && decode_frame(d).header["kind"] == "path"; }, 10s));
+  ASSERT_TRUE(b.read_until(
+      [&](bool binary, const std::string& d) {
+        return binary && decode_frame(d).header["kind"] == "path";
+      },
+      10s));
   expect_refused("plan-a", "the plan is not verified");
 
   lamina::GrindingPath verified;
@@ -238,7 +253,8 @@ TEST_F(ConsoleComponentTest, ExecuteGoesOutOnlyForTheLatestVerifiedPlan) {
   ASSERT_TRUE(world_->path->publish(verified));
   ASSERT_TRUE(b.read_until(
       [&](bool binary, const std::string& d) {
-        return binary && decode_frame(d).header["kind"] == "path" && decode_frame(d).header["plan_hash"] == "plan-b";
+        return binary && decode_frame(d).header["kind"] == "path" &&
+               decode_frame(d).header["plan_hash"] == "plan-b";
       },
       10s));
   expect_refused("plan-a", "an older plan's hash");
@@ -290,8 +306,13 @@ TEST_F(ConsoleComponentTest, RobotTipIsSentInTheImageFrame) {
   for (int i = 0; i < 16; ++i) r.T_robot_image().m()[static_cast<std::size_t>(i)] = T[i];
   r.predicted_tre_mm(0.5);
   ASSERT_TRUE(world_->registration->publish(r));
-  ASSERT_TRUE(b.read_until([&](bool binary, const std::string& d) { return !binary && json::parse(d)["type"] == "registration"; }, 10s));
-  // A point p_image = (10, 20, 30) is at T * p = (100 - 20, -50 + 10, 20 + 30) = (80, -40, 50) mm in R.
+  ASSERT_TRUE(b.read_until(
+      [&](bool binary, const std::string& d) {
+        return !binary && json::parse(d)["type"] == "registration";
+      },
+      10s));
+  // A point p_image = (10, 20, 30) is at T * p = (100 - 20, -50 + 10, 20 + 30) = (80, -40, 50) mm
+  // in R.
   json robot;
   ASSERT_TRUE(b.read_until(
       [&](bool binary, const std::string& d) {
@@ -300,7 +321,8 @@ TEST_F(ConsoleComponentTest, RobotTipIsSentInTheImageFrame) {
         if (j["type"] == "robot" && j.contains("tip_image_mm")) robot = j;
         return !robot.is_null();
       },
-      10s, [&] {
+      10s,
+      [&] {
         lamina::RobotState s;
         s.tcp_position_m()[0] = 0.080;
         s.tcp_position_m()[1] = -0.040;

@@ -9,7 +9,8 @@
 namespace lamina::console {
 namespace {
 
-const char* kGoodBox = R"({"type":"box","edit_id":7,"box_id":"L4-left","bounds_mm":[-10,10,-4,4,-6,6],
+const char* kGoodBox =
+    R"({"type":"box","edit_id":7,"box_id":"L4-left","bounds_mm":[-10,10,-4,4,-6,6],
   "T_image_box":[1,0,0,12.5, 0,1,0,-3, 0,0,1,40, 0,0,0,1]})";
 
 std::string error_of(const std::string& text) {
@@ -35,8 +36,10 @@ TEST(Messages, ParsesTheOtherRequests) {
   ASSERT_TRUE(std::holds_alternative<ClientMessage>(slice));
   EXPECT_EQ(std::get<SliceRequest>(std::get<ClientMessage>(slice)).axis, SliceAxis::kCoronal);
   EXPECT_EQ(std::get<SliceRequest>(std::get<ClientMessage>(slice)).index, 12);
-  EXPECT_TRUE(std::holds_alternative<StopRequest>(std::get<ClientMessage>(parse_client_message(R"({"type":"stop"})"))));
-  EXPECT_TRUE(std::holds_alternative<RearmRequest>(std::get<ClientMessage>(parse_client_message(R"({"type":"rearm"})"))));
+  EXPECT_TRUE(std::holds_alternative<StopRequest>(
+      std::get<ClientMessage>(parse_client_message(R"({"type":"stop"})"))));
+  EXPECT_TRUE(std::holds_alternative<RearmRequest>(
+      std::get<ClientMessage>(parse_client_message(R"({"type":"rearm"})"))));
   auto exec = parse_client_message(R"({"type":"execute","plan_hash":"abc"})");
   EXPECT_EQ(std::get<ExecuteRequest>(std::get<ClientMessage>(exec)).plan_hash, "abc");
 }
@@ -46,9 +49,12 @@ TEST(Messages, MalformedMessagesAreErrorsWithAReason) {
   EXPECT_NE(error_of("{not json").find("not JSON"), std::string::npos);
   EXPECT_NE(error_of("[1,2]").find("must be a JSON object"), std::string::npos);
   EXPECT_NE(error_of(R"({"kind":"box"})").find("'type'"), std::string::npos);
-  EXPECT_NE(error_of(R"({"type":"launch"})").find("unknown message type 'launch'"), std::string::npos);
-  EXPECT_NE(error_of(R"({"type":"slice","axis":"oblique","index":1})").find("'axis'"), std::string::npos);
-  EXPECT_NE(error_of(R"({"type":"slice","axis":"axial","index":1.5})").find("'index'"), std::string::npos);
+  EXPECT_NE(error_of(R"({"type":"launch"})").find("unknown message type 'launch'"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"type":"slice","axis":"oblique","index":1})").find("'axis'"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"type":"slice","axis":"axial","index":1.5})").find("'index'"),
+            std::string::npos);
   EXPECT_NE(error_of(R"({"type":"execute"})").find("missing field 'plan_hash'"), std::string::npos);
   std::string deep(100000, '[');
   EXPECT_FALSE(error_of(deep).empty());
@@ -61,14 +67,18 @@ TEST(Messages, BadBoxValuesAreErrorsNamingTheField) {
     return error_of(j.dump());
   };
   EXPECT_NE(with("bounds_mm", "[10,-10,-4,4,-6,6]").find("box:"), std::string::npos);
-  EXPECT_NE(with("bounds_mm", "[-10,10,-4,4,-6]").find("'bounds_mm' must be an array of 6"), std::string::npos);
+  EXPECT_NE(with("bounds_mm", "[-10,10,-4,4,-6]").find("'bounds_mm' must be an array of 6"),
+            std::string::npos);
   EXPECT_NE(with("bounds_mm", R"([-10,10,-4,4,-6,"6"])").find("'bounds_mm'[5]"), std::string::npos);
   EXPECT_NE(with("bounds_mm", "[-1000,1000,-4,4,-6,6]").find("more than 500"), std::string::npos);
-  EXPECT_NE(with("T_image_box", "[0,0,0,0, 0,0,0,0, 0,0,0,0, 0,0,0,1]").find("box:"), std::string::npos);
-  EXPECT_NE(with("T_image_box", "[1,0,0,0, 0,1,0,0, 0,0,1,0, 1,0,0,1]").find("box:"), std::string::npos);
+  EXPECT_NE(with("T_image_box", "[0,0,0,0, 0,0,0,0, 0,0,0,0, 0,0,0,1]").find("box:"),
+            std::string::npos);
+  EXPECT_NE(with("T_image_box", "[1,0,0,0, 0,1,0,0, 0,0,1,0, 1,0,0,1]").find("box:"),
+            std::string::npos);
   EXPECT_NE(with("T_image_box", "[1,0,0,0]").find("16"), std::string::npos);
   EXPECT_NE(with("box_id", "\"\"").find("box:"), std::string::npos);
-  EXPECT_NE(with("box_id", '"' + std::string(80, 'x') + '"').find("longer than 63"), std::string::npos);
+  EXPECT_NE(with("box_id", '"' + std::string(80, 'x') + '"').find("longer than 63"),
+            std::string::npos);
   EXPECT_NE(with("edit_id", "-1").find("'edit_id'"), std::string::npos);
   // NaN cannot be written in JSON; a number too large for a double is an error, not a throw.
   std::string huge = kGoodBox;
@@ -117,7 +127,8 @@ TEST(Messages, FramesRoundTripWithAlignedArrays) {
 
 TEST(Messages, DamagedFramesAreErrors) {
   const std::vector<float> v = {1, 2, 3};
-  const std::string f = encode_frame({{"kind", "points"}}, {{"p", DType::kFloat32, v.data(), v.size()}});
+  const std::string f =
+      encode_frame({{"kind", "points"}}, {{"p", DType::kFloat32, v.data(), v.size()}});
   EXPECT_THROW(decode_frame("LMN"), std::invalid_argument);
   EXPECT_THROW(decode_frame("XXXX" + f.substr(4)), std::invalid_argument);
   EXPECT_THROW(decode_frame(f.substr(0, f.size() - 8)), std::invalid_argument);  // array cut

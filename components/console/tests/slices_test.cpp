@@ -10,7 +10,8 @@ imaging::Volume coded_volume() {
   imaging::Volume v({5, 4, 3}, {0.5, 0.75, 2.0}, {0, 0, 0}, Eigen::Matrix3d::Identity());
   for (std::uint32_t k = 0; k < 3; ++k)
     for (std::uint32_t j = 0; j < 4; ++j)
-      for (std::uint32_t i = 0; i < 5; ++i) v(i, j, k) = static_cast<std::int16_t>(100 * k + 10 * j + i);
+      for (std::uint32_t i = 0; i < 5; ++i)
+        v(i, j, k) = static_cast<std::int16_t>(100 * k + 10 * j + i);
   return v;
 }
 
@@ -46,7 +47,8 @@ TEST(Slices, OutOfRangeIndexIsAnError) {
 }
 
 TEST(Slices, FrameCarriesGeometryAndVoxels) {
-  const auto f = decode_frame(encode_slice(extract_slice(coded_volume(), SliceAxis::kAxial, 0), "vol"));
+  const auto f =
+      decode_frame(encode_slice(extract_slice(coded_volume(), SliceAxis::kAxial, 0), "vol"));
   EXPECT_EQ(f.header["kind"], "slice");
   EXPECT_EQ(f.header["axis"], "axial");
   EXPECT_EQ(f.header["width"], 5);

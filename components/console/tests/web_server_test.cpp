@@ -36,8 +36,9 @@ namespace {
 class WebServerTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ = fs::temp_directory_path() / ("lamina_console_ws_" + std::to_string(::getpid()) + "_" +
-                                         ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    root_ = fs::temp_directory_path() /
+            ("lamina_console_ws_" + std::to_string(::getpid()) + "_" +
+             ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(root_ / "app");
     fs::create_directories(root_ / "three" / "build");
     fs::create_directories(root_ / "secret");
@@ -61,7 +62,8 @@ class WebServerTest : public ::testing::Test {
     server_->start();
   }
 
-  http::response<http::string_body> get(const std::string& target, http::verb verb = http::verb::get) {
+  http::response<http::string_body> get(const std::string& target,
+                                        http::verb verb = http::verb::get) {
     asio::io_context ioc;
     beast::tcp_stream s(ioc);
     s.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), server_->port()));
@@ -75,7 +77,8 @@ class WebServerTest : public ::testing::Test {
     return parser.release();
   }
 
-  std::unique_ptr<websocket::stream<tcp::socket>> connect_ws(asio::io_context& ioc, const std::string& path = "/ws") {
+  std::unique_ptr<websocket::stream<tcp::socket>> connect_ws(asio::io_context& ioc,
+                                                             const std::string& path = "/ws") {
     auto ws = std::make_unique<websocket::stream<tcp::socket>>(ioc);
     ws->next_layer().connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), server_->port()));
     ws->handshake("127.0.0.1", path);
@@ -108,8 +111,9 @@ TEST_F(WebServerTest, BindsLoopbackOnAFreePortAndServesMountedFiles) {
 
 TEST_F(WebServerTest, RefusesWhatIsOutsideTheMounts) {
   start();
-  for (const std::string t : {"/../secret/key.txt", "/vendor/three/../../secret/key.txt", "/.hidden", "/escape.txt",
-                              "/missing.js", "/vendor/three/build", "/%2e%2e/secret/key.txt"}) {
+  for (const std::string t :
+       {"/../secret/key.txt", "/vendor/three/../../secret/key.txt", "/.hidden", "/escape.txt",
+        "/missing.js", "/vendor/three/build", "/%2e%2e/secret/key.txt"}) {
     auto r = get(t);
     EXPECT_EQ(r.result(), http::status::not_found) << t;
     EXPECT_EQ(r.body().find("secret\n"), std::string::npos) << t;
@@ -241,7 +245,8 @@ TEST_F(WebServerTest, RefusesAWebSocketFromAnotherOrigin) {
   auto with_origin = [&](const std::string& origin) {
     websocket::stream<tcp::socket> ws(ioc);
     ws.next_layer().connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), server_->port()));
-    ws.set_option(websocket::stream_base::decorator([origin](websocket::request_type& req) { req.set(http::field::origin, origin); }));
+    ws.set_option(websocket::stream_base::decorator(
+        [origin](websocket::request_type& req) { req.set(http::field::origin, origin); }));
     beast::error_code ec;
     ws.handshake(self, "/ws", ec);
     return !ec;

@@ -26,7 +26,8 @@ Component::~Component() { stop(); }
 void Component::set_state(Lifecycle to) {
   const Lifecycle from = state_.load();
   if (!transition_allowed(from, to)) {
-    throw Error("component '" + name() + "': cannot go from " + to_string(from) + " to " + to_string(to));
+    throw Error("component '" + name() + "': cannot go from " + to_string(from) + " to " +
+                to_string(to));
   }
   state_.store(to);
 }
@@ -57,8 +58,7 @@ void Component::stop() noexcept {
   if (from == Lifecycle::Running || from == Lifecycle::Fault) {
     try {
       on_stop();
-    } catch (...) {
-    }
+    } catch (...) {}
   }
   state_.store(Lifecycle::Stopped);
 }
@@ -67,8 +67,7 @@ void Component::fault(const std::string& reason) noexcept {
   try {
     fault_reason_ = reason;
     logger_->error("{}", reason);
-  } catch (...) {
-  }
+  } catch (...) {}
   state_.store(Lifecycle::Fault);
 }
 
@@ -76,8 +75,9 @@ void Component::request_shutdown(int exit_code) {
   if (context_.request_shutdown) context_.request_shutdown(exit_code);
 }
 
-PortSpec Component::make_spec(const std::string& topic, const std::string& type_name, const std::string& profile,
-                              PortDirection direction, const QosOverrides& overrides) {
+PortSpec Component::make_spec(const std::string& topic, const std::string& type_name,
+                              const std::string& profile, PortDirection direction,
+                              const QosOverrides& overrides) {
   for (const auto& p : port_specs_) {
     if (p.topic == topic && p.direction == direction) {
       throw Error("component '" + name() + "': port on topic '" + topic + "' declared twice");

@@ -24,8 +24,9 @@ CompositionSpec parse_composition(const std::string& yaml_text, const std::strin
   try {
     return parse_unchecked(yaml_text, source);
   } catch (const YAML::Exception& e) {
-    throw CompositionError(source + (e.mark.line >= 0 ? ":" + std::to_string(e.mark.line + 1) : std::string()) + ": " + e.msg +
-                           " (a key or value of the wrong kind)");
+    throw CompositionError(
+        source + (e.mark.line >= 0 ? ":" + std::to_string(e.mark.line + 1) : std::string()) + ": " +
+        e.msg + " (a key or value of the wrong kind)");
   }
 }
 
@@ -35,26 +36,32 @@ CompositionSpec parse_unchecked(const std::string& yaml_text, const std::string&
   try {
     root = YAML::Load(yaml_text);
   } catch (const YAML::ParserException& e) {
-    throw CompositionError(source + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
+    throw CompositionError(source + ":" + std::to_string(e.mark.line + 1) +
+                           ": YAML syntax error: " + e.msg);
   }
-  if (!root.IsMap()) throw CompositionError(source + ": expected a mapping with a 'components' list");
-  static const std::set<std::string> known_keys = {"domain", "participant_profile", "data_sharing", "components"};
+  if (!root.IsMap())
+    throw CompositionError(source + ": expected a mapping with a 'components' list");
+  static const std::set<std::string> known_keys = {"domain", "participant_profile", "data_sharing",
+                                                   "components"};
   for (const auto& kv : root) {
     const auto key = kv.first.as<std::string>();
-    if (!known_keys.count(key)) throw CompositionError(where(source, kv.first) + ": unknown key '" + key + "'");
+    if (!known_keys.count(key))
+      throw CompositionError(where(source, kv.first) + ": unknown key '" + key + "'");
   }
   CompositionSpec spec;
   spec.source = source;
   try {
     if (root["domain"]) spec.domain_id = root["domain"].as<int>();
-    if (root["participant_profile"]) spec.participant_profile = root["participant_profile"].as<std::string>();
+    if (root["participant_profile"])
+      spec.participant_profile = root["participant_profile"].as<std::string>();
     if (root["data_sharing"]) spec.data_sharing = root["data_sharing"].as<bool>();
   } catch (const YAML::Exception& e) {
     throw CompositionError(source + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
   // 7400 + 250 * domain must stay a valid UDP port (Fast DDS port arithmetic).
   if (spec.domain_id < 0 || spec.domain_id > 232) {
-    throw CompositionError(source + ": domain must be in [0, 232], got " + std::to_string(spec.domain_id));
+    throw CompositionError(source + ": domain must be in [0, 232], got " +
+                           std::to_string(spec.domain_id));
   }
   const YAML::Node list = root["components"];
   if (!list || !list.IsSequence() || list.size() == 0) {
@@ -62,7 +69,8 @@ CompositionSpec parse_unchecked(const std::string& yaml_text, const std::string&
   }
   std::set<std::string> names;
   for (const auto& item : list) {
-    if (!item.IsMap()) throw CompositionError(where(source, item) + ": each component must be a mapping");
+    if (!item.IsMap())
+      throw CompositionError(where(source, item) + ": each component must be a mapping");
     for (const auto& kv : item) {
       const auto key = kv.first.as<std::string>();
       if (key != "name" && key != "type" && key != "params") {
@@ -74,11 +82,13 @@ CompositionSpec parse_unchecked(const std::string& yaml_text, const std::string&
     c.type = item["type"].as<std::string>();
     c.name = item["name"] ? item["name"].as<std::string>() : c.type;
     c.params = item["params"] ? YAML::Clone(item["params"]) : YAML::Node(YAML::NodeType::Map);
-    if (!c.params.IsMap()) throw CompositionError(where(source, item["params"]) + ": 'params' must be a mapping");
+    if (!c.params.IsMap())
+      throw CompositionError(where(source, item["params"]) + ": 'params' must be a mapping");
     // Parameter names are plain words; a list or mapping as a key (`? [a]: 1`) broke
     // Parameters::unread (found by fuzz_composition).
     for (const auto& kv : c.params) {
-      if (!kv.first.IsScalar()) throw CompositionError(where(source, kv.first) + ": a parameter name must be a plain word");
+      if (!kv.first.IsScalar())
+        throw CompositionError(where(source, kv.first) + ": a parameter name must be a plain word");
     }
     if (!names.insert(c.name).second) {
       throw CompositionError(where(source, item) + ": duplicate component name '" + c.name + "'");
@@ -111,7 +121,8 @@ void select_components(CompositionSpec& spec, const std::vector<std::string>& on
     if (!found) {
       std::string known;
       for (const auto& c : spec.components) known += (known.empty() ? "" : ", ") + c.name;
-      throw CompositionError(spec.source + ": --only names unknown component '" + name + "' (components: " + known + ")");
+      throw CompositionError(spec.source + ": --only names unknown component '" + name +
+                             "' (components: " + known + ")");
     }
   }
   spec.components = std::move(kept);
@@ -138,7 +149,9 @@ void apply_overrides(CompositionSpec& spec, const std::vector<std::string>& over
       found = true;
     }
     // Applied before --only selects the hosted ones (lamina run), so this is a typo.
-    if (!found) throw CompositionError("override '" + o + "' names no component '" + component + "' of the composition");
+    if (!found)
+      throw CompositionError("override '" + o + "' names no component '" + component +
+                             "' of the composition");
   }
 }
 

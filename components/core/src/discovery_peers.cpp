@@ -22,10 +22,12 @@ std::vector<std::string> parse_discovery_peers(const std::string& list) {
   std::size_t start = 0;
   for (int index = 1;; ++index) {
     const std::size_t comma = list.find(',', start);
-    const std::string entry = trimmed(list.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    const std::string entry =
+        trimmed(list.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
     in_addr parsed{};
     if (entry.empty() || ::inet_pton(AF_INET, entry.c_str(), &parsed) != 1) {
-      throw Error("discovery peers: entry " + std::to_string(index) + " '" + entry + "' of '" + list +
+      throw Error("discovery peers: entry " + std::to_string(index) + " '" + entry + "' of '" +
+                  list +
                   "' is not an IPv4 address (a comma-separated list like 10.0.0.1,10.0.0.2)");
     }
     peers.push_back(entry);

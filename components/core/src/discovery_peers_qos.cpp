@@ -5,7 +5,8 @@
 
 namespace lamina::core {
 
-void apply_discovery_peers(eprosima::fastdds::dds::DomainParticipantQos& qos, const std::vector<std::string>& peers) {
+void apply_discovery_peers(eprosima::fastdds::dds::DomainParticipantQos& qos,
+                           const std::vector<std::string>& peers) {
   if (peers.empty()) return;
   using eprosima::fastrtps::rtps::IPLocator;
   using eprosima::fastrtps::rtps::Locator_t;

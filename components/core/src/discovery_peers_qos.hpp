@@ -13,6 +13,7 @@ namespace lamina::core {
 // every participant id the transport's maxInitialPeersRange covers) and gives the participant
 // an explicit metatraffic unicast locator on every interface of the profile, which makes Fast
 // DDS drop its multicast discovery locators. Nothing changes for an empty list.
-void apply_discovery_peers(eprosima::fastdds::dds::DomainParticipantQos& qos, const std::vector<std::string>& peers);
+void apply_discovery_peers(eprosima::fastdds::dds::DomainParticipantQos& qos,
+                           const std::vector<std::string>& peers);
 
 }  // namespace lamina::core

@@ -57,8 +57,7 @@ void Executor::run_until(Clock::time_point now) {
   }
   last_manual_now_ = now;
   // Virtual time never stalls, so the grid is kept as it is (no late restart).
-  while (!stopping_ && run_next(lock, now, false)) {
-  }
+  while (!stopping_ && run_next(lock, now, false)) {}
 }
 
 Executor::Clock::time_point Executor::next_deadline() const {
@@ -108,7 +107,8 @@ void Executor::run_guarded(const Task& task) {
 
 // One posted task, else the earliest timer due by `now`; false when there was neither. Called
 // and returns with `lock` held; the work itself runs unlocked.
-bool Executor::run_next(std::unique_lock<std::mutex>& lock, Clock::time_point now, bool restart_late_grid) {
+bool Executor::run_next(std::unique_lock<std::mutex>& lock, Clock::time_point now,
+                        bool restart_late_grid) {
   Task task;
   if (!tasks_.empty()) {
     task = std::move(tasks_.front());
@@ -121,7 +121,8 @@ bool Executor::run_next(std::unique_lock<std::mutex>& lock, Clock::time_point no
     if (!due) return false;
     task = due->task;  // copy: the timer list may grow while the task runs
     due->next += due->period;
-    if (restart_late_grid && due->next <= now) due->next = now + due->period;  // late by a whole period: restart the grid
+    if (restart_late_grid && due->next <= now)
+      due->next = now + due->period;  // late by a whole period: restart the grid
   }
   lock.unlock();
   run_guarded(task);

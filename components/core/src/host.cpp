@@ -49,7 +49,8 @@ constexpr char kBulkFlowController[] = "lamina_bulk";
 
 eprosima::fastrtps::Duration_t to_duration(std::chrono::nanoseconds ns) {
   const auto count = ns.count();
-  return eprosima::fastrtps::Duration_t(static_cast<int32_t>(count / 1000000000), static_cast<uint32_t>(count % 1000000000));
+  return eprosima::fastrtps::Duration_t(static_cast<int32_t>(count / 1000000000),
+                                        static_cast<uint32_t>(count % 1000000000));
 }
 
 std::chrono::nanoseconds from_duration(const eprosima::fastrtps::Duration_t& d) {
@@ -60,7 +61,9 @@ int64_t to_ns(const eprosima::fastrtps::rtps::Time_t& t) {
   return static_cast<int64_t>(t.seconds()) * 1000000000 + t.nanosec();
 }
 
-bool is_infinite(const eprosima::fastrtps::Duration_t& d) { return d == eprosima::fastrtps::c_TimeInfinite; }
+bool is_infinite(const eprosima::fastrtps::Duration_t& d) {
+  return d == eprosima::fastrtps::c_TimeInfinite;
+}
 
 void load_profiles_once(const std::string& file) {
   static std::mutex m;
@@ -68,8 +71,10 @@ void load_profiles_once(const std::string& file) {
   std::lock_guard<std::mutex> lock(m);
   if (loaded.count(file)) return;
   struct stat st {};
-  if (::stat(file.c_str(), &st) != 0) throw DdsError("QoS file '" + file + "' does not exist (set LAMINA_QOS_FILE)");
-  if (fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(file) != ReturnCode_t::RETCODE_OK) {
+  if (::stat(file.c_str(), &st) != 0)
+    throw DdsError("QoS file '" + file + "' does not exist (set LAMINA_QOS_FILE)");
+  if (fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(file) !=
+      ReturnCode_t::RETCODE_OK) {
     throw DdsError("QoS file '" + file + "' could not be parsed by Fast DDS");
   }
   loaded.insert(file);
@@ -104,16 +109,18 @@ struct Host::Dds : public PortFactory {
   ~Dds() override;
 
   fdds::Topic* topic_for(const PortSpec& spec, const TypeSupportFactory& make_type);
-  std::unique_ptr<ErasedWriter> create_writer(const PortSpec& spec, TypeSupportFactory make_type, Executor& executor,
-                                              OutputEvents events) override;
-  std::unique_ptr<ErasedReader> create_reader(const PortSpec& spec, TypeSupportFactory make_type, Executor& executor,
-                                              DeliverFn deliver, InputEvents events) override;
+  std::unique_ptr<ErasedWriter> create_writer(const PortSpec& spec, TypeSupportFactory make_type,
+                                              Executor& executor, OutputEvents events) override;
+  std::unique_ptr<ErasedReader> create_reader(const PortSpec& spec, TypeSupportFactory make_type,
+                                              Executor& executor, DeliverFn deliver,
+                                              InputEvents events) override;
   void wait_for_all_acknowledgments(std::chrono::nanoseconds timeout);
   // With DDS Security the usual reason an endpoint is refused: the role's grant lacks the topic.
   std::string permission_hint(const std::string& action, const std::string& topic) const {
     if (!options.security) return "";
-    return ": security role '" + options.security->role + "' may not " + action + " '" + topic + "' (its grant: " +
-           options.security->dir + "/" + options.security->role + "/permissions.xml)";
+    return ": security role '" + options.security->role + "' may not " + action + " '" + topic +
+           "' (its grant: " + options.security->dir + "/" + options.security->role +
+           "/permissions.xml)";
   }
 };
 
@@ -151,18 +158,22 @@ class DdsWriter : public ErasedWriter, public fdds::DataWriterListener {
     return writer_->wait_for_acknowledgments(to_duration(timeout)) == ReturnCode_t::RETCODE_OK;
   }
 
-  bool reliable() const { return writer_->get_qos().reliability().kind == fdds::RELIABLE_RELIABILITY_QOS; }
+  bool reliable() const {
+    return writer_->get_qos().reliability().kind == fdds::RELIABLE_RELIABILITY_QOS;
+  }
 
   void assert_liveliness() { writer_->assert_liveliness(); }
 
-  void on_offered_deadline_missed(fdds::DataWriter*, const fdds::OfferedDeadlineMissedStatus& status) override {
+  void on_offered_deadline_missed(fdds::DataWriter*,
+                                  const fdds::OfferedDeadlineMissedStatus& status) override {
     if (events_.on_deadline_missed) {
       const uint32_t total = status.total_count;
       executor_.post([this, total] { events_.on_deadline_missed(total); });
     }
   }
 
-  void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& status) override {
+  void on_publication_matched(fdds::DataWriter*,
+                              const fdds::PublicationMatchedStatus& status) override {
     if (events_.on_matched) {
       const int32_t current = status.current_count;
       executor_.post([this, current] { events_.on_matched(current); });
@@ -178,8 +189,13 @@ class DdsWriter : public ErasedWriter, public fdds::DataWriterListener {
 
 class DdsReader : public ErasedReader, public fdds::DataReaderListener {
  public:
-  DdsReader(Host::Dds& owner, Executor& executor, DeliverFn deliver, InputEvents events, fdds::TypeSupport type)
-      : owner_(owner), executor_(executor), deliver_(std::move(deliver)), events_(std::move(events)), type_(type) {
+  DdsReader(Host::Dds& owner, Executor& executor, DeliverFn deliver, InputEvents events,
+            fdds::TypeSupport type)
+      : owner_(owner),
+        executor_(executor),
+        deliver_(std::move(deliver)),
+        events_(std::move(events)),
+        type_(type) {
     sample_ = type_.create_data();
   }
 
@@ -205,14 +221,16 @@ class DdsReader : public ErasedReader, public fdds::DataReaderListener {
 
   void on_data_available(fdds::DataReader*) override { schedule_drain(); }
 
-  void on_requested_deadline_missed(fdds::DataReader*, const fdds::RequestedDeadlineMissedStatus& status) override {
+  void on_requested_deadline_missed(fdds::DataReader*,
+                                    const fdds::RequestedDeadlineMissedStatus& status) override {
     if (events_.on_deadline_missed) {
       const uint32_t total = status.total_count;
       executor_.post([this, total] { events_.on_deadline_missed(total); });
     }
   }
 
-  void on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus& status) override {
+  void on_liveliness_changed(fdds::DataReader*,
+                             const fdds::LivelinessChangedStatus& status) override {
     if (events_.on_liveliness_changed) {
       const int32_t alive = status.alive_count;
       const int32_t not_alive = status.not_alive_count;
@@ -220,7 +238,8 @@ class DdsReader : public ErasedReader, public fdds::DataReaderListener {
     }
   }
 
-  void on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus& status) override {
+  void on_subscription_matched(fdds::DataReader*,
+                               const fdds::SubscriptionMatchedStatus& status) override {
     if (events_.on_matched) {
       const int32_t current = status.current_count;
       executor_.post([this, current] { events_.on_matched(current); });
@@ -262,15 +281,18 @@ class DdsReader : public ErasedReader, public fdds::DataReaderListener {
 Host::Dds::Dds(const HostOptions& opts) : options(opts) {
   // Fast DDS prints only its errors by default; $LAMINA_FASTDDS_LOG=warning adds its warnings
   // (e.g. the security plugins' "No key material yet" when two participants never matched).
-  if (const char* level = std::getenv("LAMINA_FASTDDS_LOG"); level && std::string(level) == "warning") {
+  if (const char* level = std::getenv("LAMINA_FASTDDS_LOG");
+      level && std::string(level) == "warning") {
     eprosima::fastdds::dds::Log::SetVerbosity(eprosima::fastdds::dds::Log::Kind::Warning);
   }
   qos_file = opts.qos_file.empty() ? default_qos_file() : opts.qos_file;
   load_profiles_once(qos_file);
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   fdds::DomainParticipantQos pqos;
-  if (factory->get_participant_qos_from_profile(opts.participant_profile, pqos) != ReturnCode_t::RETCODE_OK) {
-    throw DdsError("participant profile '" + opts.participant_profile + "' not found in " + qos_file);
+  if (factory->get_participant_qos_from_profile(opts.participant_profile, pqos) !=
+      ReturnCode_t::RETCODE_OK) {
+    throw DdsError("participant profile '" + opts.participant_profile + "' not found in " +
+                   qos_file);
   }
   pqos.name(opts.participant_name);
   // Flow controllers cannot be declared in XML in Fast DDS 2.9; the bulk profile's writers
@@ -281,13 +303,15 @@ Host::Dds::Dds(const HostOptions& opts) : options(opts) {
   bulk->max_bytes_per_period = 0;
   bulk->period_ms = 100;
   pqos.flow_controllers().push_back(bulk);
-  const std::vector<std::string> peers = opts.discovery_peers.empty() ? discovery_peers_from_environment() : opts.discovery_peers;
+  const std::vector<std::string> peers =
+      opts.discovery_peers.empty() ? discovery_peers_from_environment() : opts.discovery_peers;
   // The loopback profiles bind 127.0.0.1 only: peers elsewhere would never be reached, and the
   // run would wait for components it can never discover.
   if (!peers.empty() && opts.participant_profile.rfind("loopback", 0) == 0) {
     for (const auto& peer : peers) {
       if (peer.rfind("127.", 0) != 0) {
-        throw DdsError("discovery peer " + peer + " is not on this machine, and profile '" + opts.participant_profile +
+        throw DdsError("discovery peer " + peer + " is not on this machine, and profile '" +
+                       opts.participant_profile +
                        "' stays on 127.0.0.1: use --profile lan with --peers");
       }
     }
@@ -297,7 +321,8 @@ Host::Dds::Dds(const HostOptions& opts) : options(opts) {
   if (opts.security) {
     add_security_properties(pqos, resolve_security_files(*opts.security));
     security_note = " as security role '" + opts.security->role + "' (" + opts.security->dir +
-                    "; a certificate, key, governance or permissions document not made by the same scripts/security run, "
+                    "; a certificate, key, governance or permissions document not made by the same "
+                    "scripts/security run, "
                     "or expired, is refused; $LAMINA_SECURITY_LOG=FILE says why)";
   }
   if (opts.domain_id < 0 || opts.domain_id > 232) {
@@ -333,13 +358,15 @@ fdds::Topic* Host::Dds::topic_for(const PortSpec& spec, const TypeSupportFactory
   auto it = topics.find(spec.topic);
   if (it != topics.end()) {
     if (it->second->get_type_name() != spec.type_name) {
-      throw DdsError("topic '" + spec.topic + "' is used with type " + it->second->get_type_name() + " and " +
-                     spec.type_name);
+      throw DdsError("topic '" + spec.topic + "' is used with type " + it->second->get_type_name() +
+                     " and " + spec.type_name);
     }
     return it->second;
   }
-  fdds::Topic* topic = participant->create_topic(spec.topic, spec.type_name, fdds::TOPIC_QOS_DEFAULT);
-  if (!topic) throw DdsError("cannot create topic '" + spec.topic + "' (names: letters, digits, _ and /)");
+  fdds::Topic* topic =
+      participant->create_topic(spec.topic, spec.type_name, fdds::TOPIC_QOS_DEFAULT);
+  if (!topic)
+    throw DdsError("cannot create topic '" + spec.topic + "' (names: letters, digits, _ and /)");
   topics.emplace(spec.topic, topic);
   return topic;
 }
@@ -356,39 +383,51 @@ void apply_overrides(Qos& qos, const QosOverrides& o) {
 }
 }  // namespace
 
-std::unique_ptr<ErasedWriter> Host::Dds::create_writer(const PortSpec& spec, TypeSupportFactory make_type,
+std::unique_ptr<ErasedWriter> Host::Dds::create_writer(const PortSpec& spec,
+                                                       TypeSupportFactory make_type,
                                                        Executor& executor, OutputEvents events) {
   fdds::Topic* topic = topic_for(spec, make_type);
   fdds::DataWriterQos qos;
-  if (publisher->get_datawriter_qos_from_profile(spec.profile + "_writer", qos) != ReturnCode_t::RETCODE_OK) {
-    throw DdsError("topic '" + spec.topic + "': no writer QoS profile '" + spec.profile + "_writer' in " + qos_file);
+  if (publisher->get_datawriter_qos_from_profile(spec.profile + "_writer", qos) !=
+      ReturnCode_t::RETCODE_OK) {
+    throw DdsError("topic '" + spec.topic + "': no writer QoS profile '" + spec.profile +
+                   "_writer' in " + qos_file);
   }
   apply_overrides(qos, spec.overrides);
-  if (spec.overrides.ownership_strength) qos.ownership_strength().value = static_cast<uint32_t>(*spec.overrides.ownership_strength);
+  if (spec.overrides.ownership_strength)
+    qos.ownership_strength().value = static_cast<uint32_t>(*spec.overrides.ownership_strength);
   if (!options.data_sharing) qos.data_sharing().off();
-  if (qos.publish_mode().kind == fdds::ASYNCHRONOUS_PUBLISH_MODE) qos.publish_mode().flow_controller_name = kBulkFlowController;
+  if (qos.publish_mode().kind == fdds::ASYNCHRONOUS_PUBLISH_MODE)
+    qos.publish_mode().flow_controller_name = kBulkFlowController;
   auto out = std::make_unique<DdsWriter>(*this, executor, std::move(events));
-  fdds::DataWriter* writer = publisher->create_datawriter(topic, qos, out.get(), fdds::StatusMask::all());
+  fdds::DataWriter* writer =
+      publisher->create_datawriter(topic, qos, out.get(), fdds::StatusMask::all());
   if (!writer) {
-    throw DdsError("cannot create a writer on '" + spec.topic + "' with profile '" + spec.profile + "'" +
-                   permission_hint("publish", spec.topic));
+    throw DdsError("cannot create a writer on '" + spec.topic + "' with profile '" + spec.profile +
+                   "'" + permission_hint("publish", spec.topic));
   }
   out->bind(writer);
   // MANUAL_BY_TOPIC liveliness is asserted from the component's own thread, so a component
   // whose thread hangs is seen as not alive even when nothing else is wrong.
-  if (qos.liveliness().kind == fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS && !is_infinite(qos.liveliness().lease_duration)) {
+  if (qos.liveliness().kind == fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS &&
+      !is_infinite(qos.liveliness().lease_duration)) {
     DdsWriter* raw = out.get();
-    executor.add_timer(from_duration(qos.liveliness().lease_duration) / 4, [raw] { raw->assert_liveliness(); });
+    executor.add_timer(from_duration(qos.liveliness().lease_duration) / 4,
+                       [raw] { raw->assert_liveliness(); });
   }
   return out;
 }
 
-std::unique_ptr<ErasedReader> Host::Dds::create_reader(const PortSpec& spec, TypeSupportFactory make_type,
-                                                       Executor& executor, DeliverFn deliver, InputEvents events) {
+std::unique_ptr<ErasedReader> Host::Dds::create_reader(const PortSpec& spec,
+                                                       TypeSupportFactory make_type,
+                                                       Executor& executor, DeliverFn deliver,
+                                                       InputEvents events) {
   fdds::Topic* topic = topic_for(spec, make_type);
   fdds::DataReaderQos qos;
-  if (subscriber->get_datareader_qos_from_profile(spec.profile + "_reader", qos) != ReturnCode_t::RETCODE_OK) {
-    throw DdsError("topic '" + spec.topic + "': no reader QoS profile '" + spec.profile + "_reader' in " + qos_file);
+  if (subscriber->get_datareader_qos_from_profile(spec.profile + "_reader", qos) !=
+      ReturnCode_t::RETCODE_OK) {
+    throw DdsError("topic '" + spec.topic + "': no reader QoS profile '" + spec.profile +
+                   "_reader' in " + qos_file);
   }
   apply_overrides(qos, spec.overrides);
   if (!options.data_sharing) qos.data_sharing().off();
@@ -397,11 +436,13 @@ std::unique_ptr<ErasedReader> Host::Dds::create_reader(const PortSpec& spec, Typ
     std::lock_guard<std::mutex> lock(mutex);
     type = types.at(spec.type_name);
   }
-  auto in = std::make_unique<DdsReader>(*this, executor, std::move(deliver), std::move(events), type);
-  fdds::DataReader* reader = subscriber->create_datareader(topic, qos, in.get(), fdds::StatusMask::all());
+  auto in =
+      std::make_unique<DdsReader>(*this, executor, std::move(deliver), std::move(events), type);
+  fdds::DataReader* reader =
+      subscriber->create_datareader(topic, qos, in.get(), fdds::StatusMask::all());
   if (!reader) {
-    throw DdsError("cannot create a reader on '" + spec.topic + "' with profile '" + spec.profile + "'" +
-                   permission_hint("subscribe", spec.topic));
+    throw DdsError("cannot create a reader on '" + spec.topic + "' with profile '" + spec.profile +
+                   "'" + permission_hint("subscribe", spec.topic));
   }
   in->bind(reader);
   return in;
@@ -428,7 +469,8 @@ HostOptions with_data_sharing_rule(HostOptions o) {
 }
 }  // namespace
 
-Host::Host(HostOptions options) : options_(with_data_sharing_rule(std::move(options))), dds_(std::make_unique<Dds>(options_)) {}
+Host::Host(HostOptions options)
+    : options_(with_data_sharing_rule(std::move(options))), dds_(std::make_unique<Dds>(options_)) {}
 
 Host::~Host() {
   stop_all();
@@ -444,7 +486,8 @@ PortFactory& Host::ports() { return *dds_; }
 
 Component& Host::add(const ComponentRegistry& registry, const ComponentSpec& spec) {
   for (const auto& c : components_) {
-    if (c->name() == spec.name) throw CompositionError("component name '" + spec.name + "' used twice");
+    if (c->name() == spec.name)
+      throw CompositionError("component name '" + spec.name + "' used twice");
   }
   ComponentContext ctx;
   ctx.name = spec.name;
@@ -455,9 +498,12 @@ Component& Host::add(const ComponentRegistry& registry, const ComponentSpec& spe
   components_.push_back(registry.create(spec.type, std::move(ctx)));
   Component& c = *components_.back();
   if (options_.heartbeats) {
-    PortSpec hb{"lamina/system/heartbeat", "lamina::Heartbeat", "heartbeat", PortDirection::Output, {}};
-    auto writer = dds_->create_writer(hb, [] { return new lamina::HeartbeatPubSubType(); }, c.executor(), {});
-    heartbeats_.push_back(std::make_unique<Output<lamina::Heartbeat>>(hb, c.name(), std::move(writer)));
+    PortSpec hb{
+        "lamina/system/heartbeat", "lamina::Heartbeat", "heartbeat", PortDirection::Output, {}};
+    auto writer =
+        dds_->create_writer(hb, [] { return new lamina::HeartbeatPubSubType(); }, c.executor(), {});
+    heartbeats_.push_back(
+        std::make_unique<Output<lamina::Heartbeat>>(hb, c.name(), std::move(writer)));
     Output<lamina::Heartbeat>* port = heartbeats_.back().get();
     auto sample = std::make_shared<lamina::Heartbeat>();
     sample->component_name(c.name());
@@ -470,11 +516,21 @@ Component& Host::add(const ComponentRegistry& registry, const ComponentSpec& spe
       sample->count(sample->count() + 1);
       sample->header().stamp_ns(0);
       switch (raw->state()) {
-        case Lifecycle::Constructed: sample->state(lamina::LIFECYCLE_CONSTRUCTED); break;
-        case Lifecycle::Configured: sample->state(lamina::LIFECYCLE_CONFIGURED); break;
-        case Lifecycle::Running: sample->state(lamina::LIFECYCLE_RUNNING); break;
-        case Lifecycle::Stopped: sample->state(lamina::LIFECYCLE_STOPPED); break;
-        case Lifecycle::Fault: sample->state(lamina::LIFECYCLE_FAULT); break;
+        case Lifecycle::Constructed:
+          sample->state(lamina::LIFECYCLE_CONSTRUCTED);
+          break;
+        case Lifecycle::Configured:
+          sample->state(lamina::LIFECYCLE_CONFIGURED);
+          break;
+        case Lifecycle::Running:
+          sample->state(lamina::LIFECYCLE_RUNNING);
+          break;
+        case Lifecycle::Stopped:
+          sample->state(lamina::LIFECYCLE_STOPPED);
+          break;
+        case Lifecycle::Fault:
+          sample->state(lamina::LIFECYCLE_FAULT);
+          break;
       }
       port->publish(*sample);
     });
@@ -494,8 +550,8 @@ void Host::configure_all() {
       std::string names, known;
       for (const auto& n : unread) names += (names.empty() ? "'" : ", '") + n + "'";
       for (const auto& n : c->params().read_names()) known += (known.empty() ? "" : ", ") + n;
-      throw ParameterError(c->params().owner() + ": unknown parameter " + names + " (it reads: " +
-                           (known.empty() ? "none" : known) + ")");
+      throw ParameterError(c->params().owner() + ": unknown parameter " + names +
+                           " (it reads: " + (known.empty() ? "none" : known) + ")");
     }
   }
 }
@@ -515,8 +571,7 @@ void Host::stop_all() noexcept {
   // still sending; let every reliable writer's data be acknowledged before anything goes.
   try {
     dds_->wait_for_all_acknowledgments(std::chrono::milliseconds(500));
-  } catch (...) {
-  }
+  } catch (...) {}
 }
 
 void Host::request_shutdown(int exit_code) noexcept {

@@ -14,13 +14,16 @@ Parameters::Parameters(YAML::Node node, std::string owner) : owner_(std::move(ow
   }
 }
 
-bool Parameters::has(const std::string& name) const { return node_[name].IsDefined() && !node_[name].IsNull(); }
+bool Parameters::has(const std::string& name) const {
+  return node_[name].IsDefined() && !node_[name].IsNull();
+}
 
 void Parameters::fail(const std::string& name, const std::string& what) const {
   throw ParameterError(owner_ + ": parameter '" + name + "' " + what);
 }
 
-double Parameters::get_double(const std::string& name, double fallback, double min, double max) const {
+double Parameters::get_double(const std::string& name, double fallback, double min,
+                              double max) const {
   const double v = get<double>(name, fallback);
   if (!std::isfinite(v) || v < min || v > max) {
     std::ostringstream os;
@@ -30,7 +33,8 @@ double Parameters::get_double(const std::string& name, double fallback, double m
   return v;
 }
 
-long long Parameters::get_int(const std::string& name, long long fallback, long long min, long long max) const {
+long long Parameters::get_int(const std::string& name, long long fallback, long long min,
+                              long long max) const {
   const long long v = get<long long>(name, fallback);
   if (v < min || v > max) {
     std::ostringstream os;
@@ -54,7 +58,9 @@ std::string Parameters::get_choice(const std::string& name, const std::string& f
 std::vector<std::string> Parameters::unread() const {
   std::vector<std::string> out;
   for (const auto& kv : node_) {
-    const auto key = kv.first.IsScalar() ? kv.first.Scalar() : YAML::Dump(kv.first);  // compositions refuse non-scalar names
+    const auto key = kv.first.IsScalar()
+                         ? kv.first.Scalar()
+                         : YAML::Dump(kv.first);  // compositions refuse non-scalar names
     if (!read_.count(key)) out.push_back(key);
   }
   return out;

@@ -4,16 +4,20 @@
 
 namespace lamina::core {
 
-void ComponentRegistry::add(const std::string& type_name, const std::string& description, Factory factory) {
+void ComponentRegistry::add(const std::string& type_name, const std::string& description,
+                            Factory factory) {
   if (type_name.empty()) throw Error("component type name must not be empty");
   if (!factory) throw Error("component type '" + type_name + "' has no factory");
   if (entries_.count(type_name)) throw Error("component type '" + type_name + "' registered twice");
   entries_.emplace(type_name, Entry{description, std::move(factory)});
 }
 
-bool ComponentRegistry::contains(const std::string& type_name) const { return entries_.count(type_name) > 0; }
+bool ComponentRegistry::contains(const std::string& type_name) const {
+  return entries_.count(type_name) > 0;
+}
 
-std::unique_ptr<Component> ComponentRegistry::create(const std::string& type_name, ComponentContext context) const {
+std::unique_ptr<Component> ComponentRegistry::create(const std::string& type_name,
+                                                     ComponentContext context) const {
   const auto it = entries_.find(type_name);
   if (it == entries_.end()) {
     std::string known;

@@ -25,9 +25,10 @@ std::string env_or_empty(const char* name) {
 }  // namespace
 
 const std::vector<std::string>& security_roles() {
-  static const std::vector<std::string> roles = {"volume",      "roi",         "sampler",        "registration", "planner",
-                                                 "ur5_adapter", "ndi_adapter", "safety_monitor", "console",      "recorder",
-                                                 "bench"};
+  static const std::vector<std::string> roles = {
+      "volume",  "roi",         "sampler",     "registration",
+      "planner", "ur5_adapter", "ndi_adapter", "safety_monitor",
+      "console", "recorder",    "bench"};
   return roles;
 }
 
@@ -56,16 +57,19 @@ SecurityFiles resolve_security_files(const SecurityOptions& options) {
   if (std::find(roles.begin(), roles.end(), options.role) == roles.end()) {
     throw Error("unknown security role '" + options.role + "' (roles: " + joined(roles) + ")");
   }
-  if (options.dir.empty()) throw Error("no security directory given (make one with scripts/security)");
+  if (options.dir.empty())
+    throw Error("no security directory given (make one with scripts/security)");
   std::error_code ec;
   const fs::path dir = fs::absolute(options.dir, ec).lexically_normal();
   if (ec || !fs::is_directory(dir)) {
-    throw Error("security directory '" + options.dir + "' does not exist (make it with scripts/security --out " + options.dir + ")");
+    throw Error("security directory '" + options.dir +
+                "' does not exist (make it with scripts/security --out " + options.dir + ")");
   }
   const auto need = [&dir](const fs::path& relative) {
     const fs::path p = dir / relative;
     if (!fs::is_regular_file(p)) {
-      throw Error("security file '" + p.string() + "' does not exist (remake the folder with scripts/security --out " +
+      throw Error("security file '" + p.string() +
+                  "' does not exist (remake the folder with scripts/security --out " +
                   dir.string() + ")");
     }
     return p.string();

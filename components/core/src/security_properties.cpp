@@ -5,9 +5,12 @@
 
 namespace lamina::core {
 
-void add_security_properties(eprosima::fastdds::dds::DomainParticipantQos& qos, const SecurityFiles& files) {
+void add_security_properties(eprosima::fastdds::dds::DomainParticipantQos& qos,
+                             const SecurityFiles& files) {
   auto& props = qos.properties().properties();
-  const auto set = [&props](const std::string& name, const std::string& value) { props.emplace_back(name, value); };
+  const auto set = [&props](const std::string& name, const std::string& value) {
+    props.emplace_back(name, value);
+  };
   set("dds.sec.auth.plugin", "builtin.PKI-DH");
   set("dds.sec.auth.builtin.PKI-DH.identity_ca", file_uri(files.identity_ca));
   set("dds.sec.auth.builtin.PKI-DH.identity_certificate", file_uri(files.identity_certificate));

@@ -12,6 +12,7 @@ namespace lamina::core {
 // Adds the plugin properties for `files` (absolute paths) to `qos`. With $LAMINA_SECURITY_LOG
 // set to a file, the plugins' own log (why a handshake or a permission check failed) goes
 // there too: without it Fast DDS only reports that the participant could not be created.
-void add_security_properties(eprosima::fastdds::dds::DomainParticipantQos& qos, const SecurityFiles& files);
+void add_security_properties(eprosima::fastdds::dds::DomainParticipantQos& qos,
+                             const SecurityFiles& files);
 
 }  // namespace lamina::core

@@ -55,10 +55,12 @@ TEST(Composition, OverridesSetParameters) {
 }
 
 TEST(Composition, ErrorsSayWhereAndWhat) {
-  EXPECT_NE(error_of("components: [ {type: a}, {type: a} ]").find("duplicate component name 'a'"), std::string::npos);
-  EXPECT_NE(error_of("components: []").find("non-empty list"), std::string::npos);
-  EXPECT_NE(error_of("domian: 3\ncomponents: [{type: a}]").find("bench.yaml:1: unknown key 'domian'"),
+  EXPECT_NE(error_of("components: [ {type: a}, {type: a} ]").find("duplicate component name 'a'"),
             std::string::npos);
+  EXPECT_NE(error_of("components: []").find("non-empty list"), std::string::npos);
+  EXPECT_NE(
+      error_of("domian: 3\ncomponents: [{type: a}]").find("bench.yaml:1: unknown key 'domian'"),
+      std::string::npos);
   EXPECT_NE(error_of("components:\n  - name: x\n").find("without 'type'"), std::string::npos);
   EXPECT_NE(error_of("domain: 400\ncomponents: [{type: a}]").find("[0, 232]"), std::string::npos);
   EXPECT_NE(error_of("components: [ {type: a").find("YAML syntax error"), std::string::npos);
@@ -67,9 +69,10 @@ TEST(Composition, ErrorsSayWhereAndWhat) {
 // Found by fuzz_composition: a list where a name belongs made yaml-cpp's conversion error escape
 // parse_composition (not a CompositionError, no line).
 TEST(Composition, AValueOfTheWrongKindIsACompositionErrorWithItsLine) {
-  for (const char* text : {"components:\n  - type: [a, b]\n", "components:\n  - {type: t, name: {x: 1}}\n",
-                           "? [a]\n: 1\ncomponents:\n  - type: t\n", "components:\n  - {[k]: 1, type: t}\n",
-                           "components:\n  - type: t\n    params: {? [a, b] : 1}\n"}) {
+  for (const char* text :
+       {"components:\n  - type: [a, b]\n", "components:\n  - {type: t, name: {x: 1}}\n",
+        "? [a]\n: 1\ncomponents:\n  - type: t\n", "components:\n  - {[k]: 1, type: t}\n",
+        "components:\n  - type: t\n    params: {? [a, b] : 1}\n"}) {
     try {
       lamina::core::parse_composition(text, "c.yaml");
       ADD_FAILURE() << "accepted: " << text;

@@ -19,9 +19,12 @@ TEST(DiscoveryPeers, ParsesAddressesInOrderIgnoringSpaces) {
 
 TEST(DiscoveryPeers, AnythingButAnIpv4AddressIsAnErrorNamingTheEntry) {
   const std::pair<const char*, const char*> bad[] = {
-      {"10.0.0.1,,10.0.0.2", "entry 2 ''"},       {"10.0.0.1,", "entry 2 ''"},
-      {"robot-pc", "entry 1 'robot-pc'"},         {"10.0.0.1:7400", "entry 1 '10.0.0.1:7400'"},
-      {"10.0.0.256", "entry 1 '10.0.0.256'"},     {"::1", "entry 1 '::1'"},
+      {"10.0.0.1,,10.0.0.2", "entry 2 ''"},
+      {"10.0.0.1,", "entry 2 ''"},
+      {"robot-pc", "entry 1 'robot-pc'"},
+      {"10.0.0.1:7400", "entry 1 '10.0.0.1:7400'"},
+      {"10.0.0.256", "entry 1 '10.0.0.256'"},
+      {"::1", "entry 1 '::1'"},
       {"10.0.0.1;10.0.0.2", "entry 1 '10.0.0.1;10.0.0.2'"}};
   for (const auto& [list, says] : bad) {
     try {
@@ -35,7 +38,8 @@ TEST(DiscoveryPeers, AnythingButAnIpv4AddressIsAnErrorNamingTheEntry) {
 
 TEST(DiscoveryPeers, ComeFromTheEnvironment) {
   ::setenv("LAMINA_PEERS", "10.1.2.3,10.1.2.4", 1);
-  EXPECT_EQ(lamina::core::discovery_peers_from_environment(), (std::vector<std::string>{"10.1.2.3", "10.1.2.4"}));
+  EXPECT_EQ(lamina::core::discovery_peers_from_environment(),
+            (std::vector<std::string>{"10.1.2.3", "10.1.2.4"}));
   ::setenv("LAMINA_PEERS", "10.1.2.x", 1);
   EXPECT_THROW(lamina::core::discovery_peers_from_environment(), lamina::core::Error);
   ::unsetenv("LAMINA_PEERS");

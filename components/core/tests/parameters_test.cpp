@@ -6,7 +6,9 @@ using lamina::core::ParameterError;
 using lamina::core::Parameters;
 
 namespace {
-Parameters make(const std::string& yaml) { return Parameters(YAML::Load(yaml), "component 'p' (probe)"); }
+Parameters make(const std::string& yaml) {
+  return Parameters(YAML::Load(yaml), "component 'p' (probe)");
+}
 
 std::string error_of(const std::function<void()>& f) {
   try {
@@ -64,9 +66,7 @@ TEST(Parameters, UnreadParametersAreReported) {
   EXPECT_EQ(p.unread(), std::vector<std::string>{"rate_hx"});
 }
 
-TEST(Parameters, NonMappingParamsAreAnError) {
-  EXPECT_THROW(make("[1, 2]"), ParameterError);
-}
+TEST(Parameters, NonMappingParamsAreAnError) { EXPECT_THROW(make("[1, 2]"), ParameterError); }
 
 TEST(Parameters, OverrideFromString) {
   auto p = make("{count: 1}");

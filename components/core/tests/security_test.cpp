@@ -18,11 +18,13 @@ using lamina::core::SecurityOptions;
 namespace {
 
 fs::path fake_security_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("lamina-security-test-" + name + "-" + std::to_string(::getpid()));
+  const fs::path dir = fs::temp_directory_path() /
+                       ("lamina-security-test-" + name + "-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir / "ca");
   fs::create_directories(dir / "planner");
-  for (const char* f : {"ca/ca_cert.pem", "governance.p7s", "planner/cert.pem", "planner/key.pem", "planner/permissions.p7s"}) {
+  for (const char* f : {"ca/ca_cert.pem", "governance.p7s", "planner/cert.pem", "planner/key.pem",
+                        "planner/permissions.p7s"}) {
     std::ofstream(dir / f) << "x";
   }
   return dir;
@@ -41,7 +43,8 @@ std::string error_of(const SecurityOptions& o) {
 
 TEST(SecurityRole, OneComponentTypeUsesItsOwnRoleSeveralUseTheBench) {
   EXPECT_EQ(lamina::core::security_role_for({"planner"}), "planner");
-  EXPECT_EQ(lamina::core::security_role_for({"safety_monitor", "safety_monitor"}), "safety_monitor");
+  EXPECT_EQ(lamina::core::security_role_for({"safety_monitor", "safety_monitor"}),
+            "safety_monitor");
   EXPECT_EQ(lamina::core::security_role_for({"volume", "roi", "planner"}), "bench");
   EXPECT_THROW(lamina::core::security_role_for({"probe_sink"}), Error);
 }
@@ -57,12 +60,16 @@ TEST(SecurityFiles, ResolvesAbsolutePathsOfTheRole) {
 
 TEST(SecurityFiles, UnknownRoleAndMissingFilesAreNamed) {
   const auto dir = fake_security_dir("bad");
-  EXPECT_NE(error_of({dir.string(), "janitor"}).find("unknown security role 'janitor'"), std::string::npos);
-  EXPECT_NE(error_of({(dir / "nope").string(), "planner"}).find("does not exist"), std::string::npos);
+  EXPECT_NE(error_of({dir.string(), "janitor"}).find("unknown security role 'janitor'"),
+            std::string::npos);
+  EXPECT_NE(error_of({(dir / "nope").string(), "planner"}).find("does not exist"),
+            std::string::npos);
   // The roi role's identity was never made in this folder.
-  EXPECT_NE(error_of({dir.string(), "roi"}).find((dir / "roi/cert.pem").string()), std::string::npos);
+  EXPECT_NE(error_of({dir.string(), "roi"}).find((dir / "roi/cert.pem").string()),
+            std::string::npos);
   fs::remove(dir / "planner/permissions.p7s");
-  EXPECT_NE(error_of({dir.string(), "planner"}).find((dir / "planner/permissions.p7s").string()), std::string::npos);
+  EXPECT_NE(error_of({dir.string(), "planner"}).find((dir / "planner/permissions.p7s").string()),
+            std::string::npos);
 }
 
 TEST(SecurityEnvironment, UnsetMeansPlainAndTheRoleCanBeForced) {

@@ -128,7 +128,8 @@ BoundingBox box_from_json(const std::string& json_text, const std::string& sourc
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(json_text);
-  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number beyond double
+  } catch (const nlohmann::json::exception&
+               e) {  // parse_error, and out_of_range for a number beyond double
     throw std::invalid_argument(where + "not valid JSON (" + e.what() + ")");
   }
   if (!j.is_object()) {
@@ -140,8 +141,9 @@ BoundingBox box_from_json(const std::string& json_text, const std::string& sourc
   }
   box.box_id = j["box_id"].get<std::string>();
   if (!j.contains("bounds_mm") || !j["bounds_mm"].is_array() || j["bounds_mm"].size() != 6) {
-    throw std::invalid_argument(where + "field 'bounds_mm' must be an array of 6 numbers "
-                                        "[xs, xe, ys, ye, zs, ze]");
+    throw std::invalid_argument(where +
+                                "field 'bounds_mm' must be an array of 6 numbers "
+                                "[xs, xe, ys, ye, zs, ze]");
   }
   for (std::size_t i = 0; i < 6; ++i) {
     if (!j["bounds_mm"][i].is_number()) {

@@ -1,6 +1,5 @@
 #include "lamina/imaging/phantom.hpp"
 
-
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
@@ -24,7 +23,7 @@ constexpr double kPi = 3.14159265358979323846;
 // Lamina surface parameters (frame A, mm). Upper: a gentle dome, tilted cranio-caudally the
 // way laminae shingle; thickness varies smoothly within [t0 - ta, t0 + ta] = [2.5, 5.5] mm.
 struct LaminaParams {
-  double zu0 = 9.0, cx = 0.015, cy = 0.01, sy = 0.1;   // f = zu0 - cx x^2 - cy y^2 - sy y
+  double zu0 = 9.0, cx = 0.015, cy = 0.01, sy = 0.1;  // f = zu0 - cx x^2 - cy y^2 - sy y
   double t0 = 4.0, ta = 1.5, kx = kPi / 20.0, phase = 0.3, ky = kPi / 30.0;
   // t = t0 + ta sin(kx x + phase) cos(ky y)
 };
@@ -173,14 +172,22 @@ Eigen::Matrix3d rotation_about_axis(const Eigen::Vector3d& axis, double angle_de
 
 const char* to_string(Region region) {
   switch (region) {
-    case Region::kAir: return "air";
-    case Region::kSoft: return "soft";
-    case Region::kFlavum: return "flavum";
-    case Region::kCanal: return "canal";
-    case Region::kCancellous: return "cancellous";
-    case Region::kCortical: return "cortical";
-    case Region::kBlock: return "block";
-    case Region::kBall: return "ball";
+    case Region::kAir:
+      return "air";
+    case Region::kSoft:
+      return "soft";
+    case Region::kFlavum:
+      return "flavum";
+    case Region::kCanal:
+      return "canal";
+    case Region::kCancellous:
+      return "cancellous";
+    case Region::kCortical:
+      return "cortical";
+    case Region::kBlock:
+      return "block";
+    case Region::kBall:
+      return "ball";
   }
   return "unknown";
 }
@@ -218,8 +225,8 @@ PhantomModel::PhantomModel(const PhantomOptions& options) : options_(options) {
         std::max(2.0, std::round(options_.fov_mm[a] / options_.spacing_mm[a])));
     half_extent_index[a] = 0.5 * (dims_[a] - 1);
   }
-  origin_mm_ = centre_image -
-               options_.direction * options_.spacing_mm.asDiagonal() * half_extent_index;
+  origin_mm_ =
+      centre_image - options_.direction * options_.spacing_mm.asDiagonal() * half_extent_index;
 }
 
 double PhantomModel::upper_surface_z(double x, double y) const {
@@ -248,9 +255,7 @@ Eigen::Vector3d PhantomModel::image_to_anat(const Eigen::Vector3d& p) const {
   return apply(T_anat_image_, p);
 }
 
-Eigen::Vector3d PhantomModel::up_direction_image() const {
-  return T_image_anat_.block<3, 1>(0, 2);
-}
+Eigen::Vector3d PhantomModel::up_direction_image() const { return T_image_anat_.block<3, 1>(0, 2); }
 
 std::array<Eigen::Vector3d, 6> PhantomModel::ball_centres_image_mm() const {
   std::array<Eigen::Vector3d, 6> out;
@@ -295,8 +300,8 @@ Region PhantomModel::classify(const Eigen::Vector3d& p) const {
         const double ty = -L.ta * L.ky * std::sin(L.kx * x + L.phase) * std::sin(L.ky * y);
         const double du = (f - z) / std::sqrt(1.0 + fx * fx + fy * fy);
         const double dl = (z - g) / std::sqrt(1.0 + (fx - tx) * (fx - tx) + (fy - ty) * (fy - ty));
-        const double d = std::min({du, dl, lamina_half_width_mm() - ax,
-                                   lamina_half_length_mm() - ay});
+        const double d =
+            std::min({du, dl, lamina_half_width_mm() - ax, lamina_half_length_mm() - ay});
         return d < ct ? Region::kCortical : Region::kCancellous;
       }
     }
@@ -304,8 +309,8 @@ Region PhantomModel::classify(const Eigen::Vector3d& p) const {
   // Spinous process: a midline plate rising from the lamina (merges into it below).
   if (ax <= kSpinousHalfWidth && y >= kSpinousYMin && y <= kSpinousYMax && z <= kSpinousTopZ &&
       z >= upper_surface_z(x, y) - 1.0) {
-    const double d = std::min({kSpinousHalfWidth - ax, y - kSpinousYMin, kSpinousYMax - y,
-                               kSpinousTopZ - z});
+    const double d =
+        std::min({kSpinousHalfWidth - ax, y - kSpinousYMin, kSpinousYMax - y, kSpinousTopZ - z});
     return d < ct ? Region::kCortical : Region::kCancellous;
   }
   // Pedicles: elliptic columns from the vertebral body up into the lateral lamina.
@@ -371,14 +376,22 @@ double PhantomModel::cancellous_hu(const Eigen::Vector3d& p) const {
 
 double PhantomModel::hu_at_anat(const Eigen::Vector3d& p) const {
   switch (classify(p)) {
-    case Region::kAir: return PhantomIntensities::kAir;
-    case Region::kSoft: return PhantomIntensities::kSoft;
-    case Region::kFlavum: return PhantomIntensities::kFlavum;
-    case Region::kCanal: return PhantomIntensities::kCanal;
-    case Region::kCancellous: return cancellous_hu(p);
-    case Region::kCortical: return PhantomIntensities::kCortical;
-    case Region::kBlock: return PhantomIntensities::kBlock;
-    case Region::kBall: return PhantomIntensities::kBall;
+    case Region::kAir:
+      return PhantomIntensities::kAir;
+    case Region::kSoft:
+      return PhantomIntensities::kSoft;
+    case Region::kFlavum:
+      return PhantomIntensities::kFlavum;
+    case Region::kCanal:
+      return PhantomIntensities::kCanal;
+    case Region::kCancellous:
+      return cancellous_hu(p);
+    case Region::kCortical:
+      return PhantomIntensities::kCortical;
+    case Region::kBlock:
+      return PhantomIntensities::kBlock;
+    case Region::kBall:
+      return PhantomIntensities::kBall;
   }
   return PhantomIntensities::kAir;
 }
@@ -396,7 +409,11 @@ BoundingBox PhantomModel::default_box() const {
   BoundingBox box;
   box.box_id = "lamina";
   // Rounded outward to 0.1 mm so the file reads well; margins stay >= 3 mm.
-  box.bounds_mm = {xs, xe, ys, ye, std::floor((zmin - 3.0) * 10.0) / 10.0,
+  box.bounds_mm = {xs,
+                   xe,
+                   ys,
+                   ye,
+                   std::floor((zmin - 3.0) * 10.0) / 10.0,
                    std::ceil((zmax + 3.0) * 10.0) / 10.0};
   box.T_image_box = T_image_anat_;  // box coordinates are frame A
   return box;
@@ -432,10 +449,17 @@ std::string PhantomModel::ground_truth_json() const {
       {"lower_surface", "z = upper - t"},
       {"frame", "anat"},
       {"params",
-       {{"zu0", L.zu0}, {"cx", L.cx}, {"cy", L.cy}, {"sy", L.sy}, {"t0", L.t0},
-        {"ta", L.ta}, {"kx", L.kx}, {"phase", L.phase}, {"ky", L.ky}}},
-      {"extent", {{"x_abs_max_mm", lamina_half_width_mm()},
-                  {"y_abs_max_mm", lamina_half_length_mm()}}},
+       {{"zu0", L.zu0},
+        {"cx", L.cx},
+        {"cy", L.cy},
+        {"sy", L.sy},
+        {"t0", L.t0},
+        {"ta", L.ta},
+        {"kx", L.kx},
+        {"phase", L.phase},
+        {"ky", L.ky}}},
+      {"extent",
+       {{"x_abs_max_mm", lamina_half_width_mm()}, {"y_abs_max_mm", lamina_half_length_mm()}}},
       {"thickness_range_mm", {L.t0 - L.ta, L.t0 + L.ta}},
       {"cortical_thickness_mm", cortical_thickness_mm()}};
   j["intensities_hu"] = {{"air", PhantomIntensities::kAir},
@@ -450,9 +474,8 @@ std::string PhantomModel::ground_truth_json() const {
   json balls = json::array();
   const auto img = ball_centres_image_mm();
   for (std::size_t b = 0; b < 6; ++b) {
-    balls.push_back({{"index", b},
-                     {"markerR_mm", vec_json(balls_marker_[b])},
-                     {"image_mm", vec_json(img[b])}});
+    balls.push_back(
+        {{"index", b}, {"markerR_mm", vec_json(balls_marker_[b])}, {"image_mm", vec_json(img[b])}});
   }
   j["registration_block"] = {{"T_image_markerR", mat_json(T_image_markerR_)},
                              {"block_size_mm", vec_json(block_size_mm())},
@@ -483,16 +506,19 @@ void blur_axis(std::vector<float>& data, const Dims& dims, int axis, double sigm
   const std::size_t n_axis = dims[axis];
   const std::size_t stride = axis == 0 ? 1 : (axis == 1 ? nx : nx * ny);
   // Lines are indexed by the two other axes; parallelise over the slowest of them.
-  const std::uint32_t outer = axis == 2 ? static_cast<std::uint32_t>(ny)
-                                        : static_cast<std::uint32_t>(nz);
+  const std::uint32_t outer =
+      axis == 2 ? static_cast<std::uint32_t>(ny) : static_cast<std::uint32_t>(nz);
   parallel_for(outer, [&](std::uint32_t o) {
     std::vector<float> line(n_axis);
     const std::size_t inner_count = axis == 0 ? ny : nx;
     for (std::size_t in = 0; in < inner_count; ++in) {
       std::size_t base;
-      if (axis == 0) base = (o * ny + in) * nx;
-      else if (axis == 1) base = o * nx * ny + in;
-      else base = o * nx + in;
+      if (axis == 0)
+        base = (o * ny + in) * nx;
+      else if (axis == 1)
+        base = o * nx * ny + in;
+      else
+        base = o * nx + in;
       for (std::size_t t = 0; t < n_axis; ++t) line[t] = data[base + t * stride];
       for (std::size_t t = 0; t < n_axis; ++t) {
         float acc = 0.f;
@@ -556,8 +582,8 @@ Volume generate_phantom(const PhantomModel& model) {
   const Eigen::Matrix3d voxel_from_anat = A.inverse();
   for (const auto& b_img : model.ball_centres_image_mm()) {
     const Eigen::Vector3d c = voxel_from_anat * (model.image_to_anat(b_img) - t);
-    const Eigen::Vector3d r = (PhantomModel::ball_diameter_mm() * 0.5 + 0.1) *
-                              o.spacing_mm.cwiseInverse();
+    const Eigen::Vector3d r =
+        (PhantomModel::ball_diameter_mm() * 0.5 + 0.1) * o.spacing_mm.cwiseInverse();
     std::int64_t lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
       lo[a] = std::max<std::int64_t>(0, static_cast<std::int64_t>(std::floor(c[a] - r[a] - 1)));

@@ -27,8 +27,7 @@ void validate_geometry(const Dims& dims, const Eigen::Vector3d& spacing_mm,
                        const Eigen::Vector3d& origin_mm, const Eigen::Matrix3d& direction) {
   if (dims[0] == 0 || dims[1] == 0 || dims[2] == 0) {
     throw std::invalid_argument("Volume: dims must all be > 0, got " + std::to_string(dims[0]) +
-                                " x " + std::to_string(dims[1]) + " x " +
-                                std::to_string(dims[2]));
+                                " x " + std::to_string(dims[1]) + " x " + std::to_string(dims[2]));
   }
   const double count = static_cast<double>(dims[0]) * dims[1] * dims[2];
   if (count > static_cast<double>(std::numeric_limits<std::ptrdiff_t>::max() / 2)) {
@@ -47,9 +46,8 @@ void validate_geometry(const Dims& dims, const Eigen::Vector3d& spacing_mm,
   if (!direction.allFinite()) {
     throw std::invalid_argument("Volume: direction contains NaN or infinity");
   }
-  const double err = (direction.transpose() * direction - Eigen::Matrix3d::Identity())
-                         .cwiseAbs()
-                         .maxCoeff();
+  const double err =
+      (direction.transpose() * direction - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
   if (err > Volume::kDirectionTolerance) {
     std::ostringstream s;
     s << "Volume: direction columns must be orthonormal (max |D^T D - I| = " << err
@@ -106,10 +104,10 @@ bool Volume::contains_index(std::int64_t i, std::int64_t j, std::int64_t k) cons
 
 std::int16_t Volume::at(std::uint32_t i, std::uint32_t j, std::uint32_t k) const {
   if (!contains_index(i, j, k)) {
-    throw std::out_of_range("Volume::at: index (" + std::to_string(i) + ", " +
-                            std::to_string(j) + ", " + std::to_string(k) +
-                            ") outside dims " + std::to_string(dims_[0]) + " x " +
-                            std::to_string(dims_[1]) + " x " + std::to_string(dims_[2]));
+    throw std::out_of_range("Volume::at: index (" + std::to_string(i) + ", " + std::to_string(j) +
+                            ", " + std::to_string(k) + ") outside dims " +
+                            std::to_string(dims_[0]) + " x " + std::to_string(dims_[1]) + " x " +
+                            std::to_string(dims_[2]));
   }
   return (*this)(i, j, k);
 }
@@ -188,11 +186,14 @@ PhysicalBounds Volume::physical_bounds_of_voxel_edges() const {
 }
 
 std::string Volume::checksum() const {
-  static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the checksum is defined over little-endian voxel bytes");
+  static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
+                "the checksum is defined over little-endian voxel bytes");
   return format_checksum(xxh3_64(voxels_.data(), voxels_.size() * sizeof(std::int16_t)));
 }
 
-std::uint64_t xxh3_64(const void* data, std::size_t size_bytes) { return XXH3_64bits(data, size_bytes); }
+std::uint64_t xxh3_64(const void* data, std::size_t size_bytes) {
+  return XXH3_64bits(data, size_bytes);
+}
 
 std::string format_checksum(std::uint64_t xxh3_64_value) {
   char buf[17];
@@ -209,7 +210,8 @@ VoxelBuffer allocate_voxels(std::size_t count) {
   const auto begin = reinterpret_cast<std::uintptr_t>(v.data());
   const auto end = begin + count * sizeof(std::int16_t);
   const auto aligned = (begin + kHuge - 1) & ~(kHuge - 1);
-  if (end > aligned + kHuge) ::madvise(reinterpret_cast<void*>(aligned), (end - aligned) & ~(kHuge - 1), MADV_HUGEPAGE);
+  if (end > aligned + kHuge)
+    ::madvise(reinterpret_cast<void*>(aligned), (end - aligned) & ~(kHuge - 1), MADV_HUGEPAGE);
   v.resize(count);  // no touch: pages fault in as the caller fills them
   return v;
 }

@@ -9,8 +9,9 @@ namespace lamina::imaging {
 
 void Window::validate() const {
   if (!std::isfinite(level) || !std::isfinite(width) || !(width > 0.0)) {
-    throw std::invalid_argument("Window: level must be finite and width finite and > 0, got level " +
-                                std::to_string(level) + ", width " + std::to_string(width));
+    throw std::invalid_argument(
+        "Window: level must be finite and width finite and > 0, got level " +
+        std::to_string(level) + ", width " + std::to_string(width));
   }
 }
 

@@ -37,9 +37,9 @@ TEST(BoundingBox, ContainsOnRotatedUnequallyScaledBox) {
     bool inside;
   };
   const Case cases[] = {
-      {{0, 0, 1.5}, true},       {{0.99, 1.99, 2.99}, true}, {{1.01, 0, 1}, false},
-      {{0, -2.01, 1}, false},    {{0, 0, -0.01}, false},     {{0, 0, 3.01}, false},
-      {{-1, -2, 0}, true},       {{1, 2, 3}, true},  // corners are inclusive
+      {{0, 0, 1.5}, true},    {{0.99, 1.99, 2.99}, true}, {{1.01, 0, 1}, false},
+      {{0, -2.01, 1}, false}, {{0, 0, -0.01}, false},     {{0, 0, 3.01}, false},
+      {{-1, -2, 0}, true},    {{1, 2, 3}, true},  // corners are inclusive
   };
   for (const Case& c : cases) {
     const Eigen::Vector3d p = to_image(b, c.q_box);
@@ -116,8 +116,9 @@ TEST(BoundingBox, JsonErrorsNameTheField) {
   expect_bad(R"({"box_id": "a", "bounds_mm": [0,1,0,1,0], )" + T + "}", "bounds_mm");
   expect_bad(R"({"box_id": "a", "bounds_mm": [0,1,0,1,0,"x"], )" + T + "}", "bounds_mm'[5]");
   expect_bad(R"({"box_id": "a", "bounds_mm": [0,1,0,1,0,1]})", "T_image_box");
-  expect_bad(R"({"box_id": "a", "bounds_mm": [0,1,0,1,0,1], "T_image_box": [[1,0,0,0],[0,1,0,0],[0,0,1,0]]})",
-             "T_image_box");
+  expect_bad(
+      R"({"box_id": "a", "bounds_mm": [0,1,0,1,0,1], "T_image_box": [[1,0,0,0],[0,1,0,0],[0,0,1,0]]})",
+      "T_image_box");
   expect_bad(R"({"box_id": "a", "bounds_mm": [0,1,1,1,0,1], )" + T + "}", "ye");
 }
 

@@ -89,8 +89,7 @@ TEST(Volume, RejectsBadGeometry) {
   sheared(0, 1) = 0.1;
   EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, sheared), std::invalid_argument);
   EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, 2.0 * I), std::invalid_argument);
-  EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, I, VoxelBuffer(7)),
-               std::invalid_argument);
+  EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, I, VoxelBuffer(7)), std::invalid_argument);
   try {
     Volume({2, 2, 2}, {1, 0, 1}, {0, 0, 0}, I);
   } catch (const std::invalid_argument& e) {

@@ -19,7 +19,8 @@ std::unique_ptr<Transport> open_transport(const ClientOptions& o) {
   throw NdiError("transport must be serial or tcp, got '" + o.transport + "'");
 }
 
-ClientSession::ClientSession(std::unique_ptr<Transport> transport, ClientOptions options, Logger log)
+ClientSession::ClientSession(std::unique_ptr<Transport> transport, ClientOptions options,
+                             Logger log)
     : transport_(std::move(transport)), options_(std::move(options)), log_(std::move(log)) {
   if (!log_) log_ = [](const std::string&) {};
 }
@@ -29,8 +30,7 @@ ClientSession::~ClientSession() = default;
 void ClientSession::drain() {
   // Late bytes of an earlier, timed-out reply must not be taken for this command's reply.
   uint8_t buf[512];
-  while (transport_->read_some(buf, sizeof buf, std::chrono::milliseconds(0)) > 0) {
-  }
+  while (transport_->read_some(buf, sizeof buf, std::chrono::milliseconds(0)) > 0) {}
   extractor_.clear();
 }
 
@@ -40,13 +40,17 @@ ReplyFrame ClientSession::read_reply(std::chrono::milliseconds timeout) {
   for (;;) {
     if (auto f = extractor_.next()) return *f;
     const int64_t left_ns = deadline - monotonic_ns();
-    if (left_ns <= 0) throw TimeoutError(transport_->describe() + ": no valid reply within " + std::to_string(timeout.count()) + " ms");
-    const std::size_t n = transport_->read_some(buf, sizeof buf, std::chrono::milliseconds(left_ns / 1'000'000 + 1));
+    if (left_ns <= 0)
+      throw TimeoutError(transport_->describe() + ": no valid reply within " +
+                         std::to_string(timeout.count()) + " ms");
+    const std::size_t n =
+        transport_->read_some(buf, sizeof buf, std::chrono::milliseconds(left_ns / 1'000'000 + 1));
     if (n > 0) extractor_.append(buf, n, monotonic_ns());
   }
 }
 
-ReplyFrame ClientSession::command(const std::string& name, const std::string& params, std::chrono::milliseconds timeout) {
+ReplyFrame ClientSession::command(const std::string& name, const std::string& params,
+                                  std::chrono::milliseconds timeout) {
   drain();
   transport_->write_all(frame_command(name, params));
   ReplyFrame f = read_reply(timeout);
@@ -76,7 +80,8 @@ void ClientSession::initialize() {
     log_("no RESET after the break (a pseudo-terminal cannot carry one); trying INIT anyway");
   }
   const auto f = command("INIT", "", options_.init_timeout);
-  if (f.kind != ReplyFrame::Kind::Okay) throw NdiError("INIT after break answered '" + f.text + "'");
+  if (f.kind != ReplyFrame::Kind::Okay)
+    throw NdiError("INIT after break answered '" + f.text + "'");
 }
 
 void ClientSession::load_tool(const ToolConfig& tool, std::map<uint8_t, uint8_t>& main_type) {
@@ -85,10 +90,12 @@ void ClientSession::load_tool(const ToolConfig& tool, std::map<uint8_t, uint8_t>
   try {
     type = parse_rom_image(rom).main_type;
   } catch (const NdiError& e) {
-    log_("tool '" + tool.tool_id + "': ROM header not parsed (" + e.what() + "); loading it anyway");
+    log_("tool '" + tool.tool_id + "': ROM header not parsed (" + e.what() +
+         "); loading it anyway");
   }
   const auto h = command("PHRQ", "*********1****", options_.command_timeout);
-  if (h.kind != ReplyFrame::Kind::Data || h.text.size() != 2) throw NdiError("PHRQ answered '" + h.text + "'");
+  if (h.kind != ReplyFrame::Kind::Data || h.text.size() != 2)
+    throw NdiError("PHRQ answered '" + h.text + "'");
   const uint8_t handle = parse_hex_byte(h.text);
   for (std::size_t addr = 0; addr < rom.size(); addr += 64) {
     std::string params = hex2(handle) + hex4(static_cast<uint16_t>(addr));
@@ -101,7 +108,8 @@ void ClientSession::load_tool(const ToolConfig& tool, std::map<uint8_t, uint8_t>
   }
   tool_by_handle_[handle] = tool.tool_id;
   main_type[handle] = type;
-  log_("tool '" + tool.tool_id + "' on port handle " + hex2(handle) + " (" + std::to_string(rom.size()) + " ROM bytes)");
+  log_("tool '" + tool.tool_id + "' on port handle " + hex2(handle) + " (" +
+       std::to_string(rom.size()) + " ROM bytes)");
 }
 
 void ClientSession::start() {
@@ -118,13 +126,15 @@ void ClientSession::start() {
   }
   // Free handles left over from an earlier session.
   const auto stale = command("PHSR", "01", options_.command_timeout);
-  for (const auto& info : parse_phsr(stale.text)) command("PHF", hex2(info.handle), options_.command_timeout);
+  for (const auto& info : parse_phsr(stale.text))
+    command("PHF", hex2(info.handle), options_.command_timeout);
   std::map<uint8_t, uint8_t> main_type;
   for (const auto& tool : options_.tools) load_tool(tool, main_type);
   const auto to_init = command("PHSR", "02", options_.command_timeout);
   for (const auto& info : parse_phsr(to_init.text)) {
     const auto r = command("PINIT", hex2(info.handle), std::chrono::milliseconds(6000));
-    if (r.kind == ReplyFrame::Kind::Warning) log_("PINIT " + hex2(info.handle) + ": " + warning_message(r.code));
+    if (r.kind == ReplyFrame::Kind::Warning)
+      log_("PINIT " + hex2(info.handle) + ": " + warning_message(r.code));
   }
   const auto to_enable = command("PHSR", "03", options_.command_timeout);
   for (const auto& info : parse_phsr(to_enable.text)) {
@@ -134,8 +144,8 @@ void ClientSession::start() {
   }
   const auto enabled = parse_phsr(command("PHSR", "04", options_.command_timeout).text);
   if (enabled.size() != options_.tools.size()) {
-    throw NdiError(std::to_string(enabled.size()) + " port handles enabled, " + std::to_string(options_.tools.size()) +
-                   " tools configured");
+    throw NdiError(std::to_string(enabled.size()) + " port handles enabled, " +
+                   std::to_string(options_.tools.size()) + " tools configured");
   }
   command("TSTART", "", std::chrono::milliseconds(6000));
   tracking_ = true;
@@ -146,7 +156,8 @@ TrackingReply ClientSession::poll(int64_t* last_byte_mono_ns) {
   const auto f = command(bx ? "BX" : "TX", hex4(options_.reply_option), options_.command_timeout);
   if (last_byte_mono_ns) *last_byte_mono_ns = f.last_byte_mono_ns;
   if (bx) {
-    if (f.kind != ReplyFrame::Kind::Binary) throw NdiError("BX answered with a text reply '" + f.text + "'");
+    if (f.kind != ReplyFrame::Kind::Binary)
+      throw NdiError("BX answered with a text reply '" + f.text + "'");
     return parse_bx(f.binary);
   }
   if (f.kind != ReplyFrame::Kind::Data) throw NdiError("TX answered '" + f.text + "'");
@@ -169,8 +180,12 @@ void ClientSession::stop() noexcept {
 
 // ---------------------------------------------------------------------------------------------
 
-TrackerSession::TrackerSession(SessionOptions options, FrameCallback on_frame, LinkCallback on_link, Logger log)
-    : options_(std::move(options)), on_frame_(std::move(on_frame)), on_link_(std::move(on_link)), log_(std::move(log)) {
+TrackerSession::TrackerSession(SessionOptions options, FrameCallback on_frame, LinkCallback on_link,
+                               Logger log)
+    : options_(std::move(options)),
+      on_frame_(std::move(on_frame)),
+      on_link_(std::move(on_link)),
+      log_(std::move(log)) {
   if (!log_) log_ = [](const std::string&) {};
 }
 
@@ -213,7 +228,8 @@ void TrackerSession::run() {
   while (!stop_) {
     if (!client) {
       try {
-        auto c = std::make_unique<ClientSession>(open_transport(options_.client), options_.client, log_);
+        auto c =
+            std::make_unique<ClientSession>(open_transport(options_.client), options_.client, log_);
         c->start();
         client = std::move(c);
         if (ever_connected) ++reconnects_;
@@ -221,7 +237,9 @@ void TrackerSession::run() {
         failures = 0;
         have_frame = false;
         crc_base = 0;
-        guarded([&] { on_link_(LinkEvent{LinkEvent::Kind::Connected, client->transport().describe()}); });
+        guarded([&] {
+          on_link_(LinkEvent{LinkEvent::Kind::Connected, client->transport().describe()});
+        });
       } catch (const std::exception& e) {
         guarded([&] { on_link_(LinkEvent{LinkEvent::Kind::ConnectFailed, e.what()}); });
         sleep_for(options_.reconnect_delay);

@@ -19,9 +19,12 @@ namespace {
 
 lamina::ToolStatus to_status(const HandleRecord& r) {
   switch (r.state) {
-    case HandleRecord::State::Missing: return lamina::TOOL_MISSING;
-    case HandleRecord::State::Disabled: return lamina::TOOL_DISABLED;
-    case HandleRecord::State::Valid: break;
+    case HandleRecord::State::Missing:
+      return lamina::TOOL_MISSING;
+    case HandleRecord::State::Disabled:
+      return lamina::TOOL_DISABLED;
+    case HandleRecord::State::Valid:
+      break;
   }
   if (r.out_of_volume()) return lamina::TOOL_OUT_OF_VOLUME;
   if (r.partially_out_of_volume()) return lamina::TOOL_PARTIALLY_OUT_OF_VOLUME;
@@ -29,11 +32,13 @@ lamina::ToolStatus to_status(const HandleRecord& r) {
 }
 
 Eigen::Isometry3d to_isometry(const HandleRecord& r) {
-  Eigen::Quaterniond q(r.q_tracker_tool[0], r.q_tracker_tool[1], r.q_tracker_tool[2], r.q_tracker_tool[3]);
+  Eigen::Quaterniond q(r.q_tracker_tool[0], r.q_tracker_tool[1], r.q_tracker_tool[2],
+                       r.q_tracker_tool[3]);
   q.normalize();  // the device rounds to 1e-4 and does not renormalise
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = q.toRotationMatrix();
-  T.translation() = Eigen::Vector3d(r.p_tool_in_tracker_mm[0], r.p_tool_in_tracker_mm[1], r.p_tool_in_tracker_mm[2]);
+  T.translation() = Eigen::Vector3d(r.p_tool_in_tracker_mm[0], r.p_tool_in_tracker_mm[1],
+                                    r.p_tool_in_tracker_mm[2]);
   return T;
 }
 
@@ -63,8 +68,10 @@ class NdiAdapterComponent : public core::Component {
     rate_hz_ = params().get_double("rate_hz", 20.0, 1.0, 500.0);
     core::QosOverrides deadline;
     deadline.deadline = std::chrono::nanoseconds(static_cast<int64_t>(3e9 / rate_hz_));
-    pose_out_ = &declare_output<lamina::ToolPosePubSubType>(prefix + "/tool_pose", "telemetry", deadline);
-    frame_out_ = &declare_output<lamina::TrackerFramePubSubType>(prefix + "/frame", "telemetry", deadline);
+    pose_out_ =
+        &declare_output<lamina::ToolPosePubSubType>(prefix + "/tool_pose", "telemetry", deadline);
+    frame_out_ =
+        &declare_output<lamina::TrackerFramePubSubType>(prefix + "/frame", "telemetry", deadline);
   }
 
  protected:
@@ -85,17 +92,21 @@ class NdiAdapterComponent : public core::Component {
       c.host = params().get<std::string>("host", "127.0.0.1");
       c.port = static_cast<int>(params().get_int("port", 8765, 1, 65535));
     }
-    c.mode = params().get_choice("mode", "bx", {"bx", "tx"}) == "tx" ? TrackingMode::TX : TrackingMode::BX;
+    c.mode = params().get_choice("mode", "bx", {"bx", "tx"}) == "tx" ? TrackingMode::TX
+                                                                     : TrackingMode::BX;
     const auto option = params().get<std::string>("reply_option", "0801");
-    if (option.size() != 4 || option.find_first_not_of("0123456789abcdefABCDEF") != std::string::npos) {
+    if (option.size() != 4 ||
+        option.find_first_not_of("0123456789abcdefABCDEF") != std::string::npos) {
       params().fail("reply_option", "must be 4 hex digits, got '" + option + "'");
     }
     c.reply_option = static_cast<uint16_t>(std::stoul(option, nullptr, 16));
-    if ((c.reply_option & reply_option::kTransform) == 0) params().fail("reply_option", "must include 0001 (transforms)");
+    if ((c.reply_option & reply_option::kTransform) == 0)
+      params().fail("reply_option", "must include 0001 (transforms)");
     base_tool_id_ = params().get<std::string>("base_tool_id", "M_B");
     const YAML::Node tools = params().get<YAML::Node>("tools", YAML::Node());
     if (!tools || !tools.IsSequence() || tools.size() == 0) {
-      params().fail("tools", "must be a list of {tool_id, rom} (rom: a .rom path or builtin:M_B|M_R|M_P)");
+      params().fail("tools",
+                    "must be a list of {tool_id, rom} (rom: a .rom path or builtin:M_B|M_R|M_P)");
     }
     for (const auto& t : tools) {
       ToolConfig tc;
@@ -105,9 +116,11 @@ class NdiAdapterComponent : public core::Component {
       } catch (const YAML::Exception&) {
         params().fail("tools", "each entry needs tool_id (and rom)");
       }
-      if (tc.tool_id.empty() || tc.tool_id.size() > 32) params().fail("tools", "tool_id must have 1 to 32 characters");
+      if (tc.tool_id.empty() || tc.tool_id.size() > 32)
+        params().fail("tools", "tool_id must have 1 to 32 characters");
       for (const auto& other : c.tools) {
-        if (other.tool_id == tc.tool_id) params().fail("tools", "tool_id '" + tc.tool_id + "' appears twice");
+        if (other.tool_id == tc.tool_id)
+          params().fail("tools", "tool_id '" + tc.tool_id + "' appears twice");
       }
       try {
         load_rom(tc.rom);  // a missing file is a configuration error, not a link fault
@@ -121,8 +134,7 @@ class NdiAdapterComponent : public core::Component {
 
   void on_start() override {
     session_ = std::make_unique<TrackerSession>(
-        options_,
-        [this](const TrackerFrameData& f) { post([this, f] { publish_frame(f); }); },
+        options_, [this](const TrackerFrameData& f) { post([this, f] { publish_frame(f); }); },
         [this](const LinkEvent& e) { post([this, e] { on_link(e); }); },
         [this](const std::string& line) { log().info("{}", line); });
     session_->start();
@@ -145,7 +157,8 @@ class NdiAdapterComponent : public core::Component {
         publish_all_missing();
         break;
       case LinkEvent::Kind::ConnectFailed:
-        if (connect_failures_++ % 20 == 0) log().warn("cannot connect to the tracker: {}", e.message);
+        if (connect_failures_++ % 20 == 0)
+          log().warn("cannot connect to the tracker: {}", e.message);
         break;
     }
   }
@@ -166,7 +179,8 @@ class NdiAdapterComponent : public core::Component {
     last_frame_number_ = f.frame_number;
     std::optional<Eigen::Isometry3d> T_tracker_base;
     for (const auto& s : f.tools) {
-      if (s.tool_id == base_tool_id_ && to_status(s.record) == lamina::TOOL_VALID) T_tracker_base = to_isometry(s.record);
+      if (s.tool_id == base_tool_id_ && to_status(s.record) == lamina::TOOL_VALID)
+        T_tracker_base = to_isometry(s.record);
     }
     lamina::TrackerFrame frame;
     frame.frame_number(f.frame_number);
@@ -210,7 +224,8 @@ class NdiAdapterComponent : public core::Component {
 }  // namespace
 
 void register_components(core::ComponentRegistry& registry) {
-  registry.add<NdiAdapterComponent>("ndi_adapter", "NDI optical tracker (Polaris serial / Vega TCP) -> ToolPose");
+  registry.add<NdiAdapterComponent>("ndi_adapter",
+                                    "NDI optical tracker (Polaris serial / Vega TCP) -> ToolPose");
 }
 
 }  // namespace lamina::ndi

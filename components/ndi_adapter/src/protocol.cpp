@@ -11,7 +11,9 @@ namespace {
 constexpr uint8_t kBinaryStart0 = 0xC4;  // 0xA5C4 little-endian
 constexpr uint8_t kBinaryStart1 = 0xA5;
 
-bool is_hex(char c) { return (c >= '0' && c <= '9') || (c >= 'A' && c <= 'F') || (c >= 'a' && c <= 'f'); }
+bool is_hex(char c) {
+  return (c >= '0' && c <= '9') || (c >= 'A' && c <= 'F') || (c >= 'a' && c <= 'f');
+}
 
 int hex_value(char c) {
   if (c >= '0' && c <= '9') return c - '0';
@@ -25,7 +27,8 @@ uint32_t parse_hex(std::string_view text, const char* field) {
   uint32_t v = 0;
   for (char c : text) {
     const int d = hex_value(c);
-    if (d < 0) throw NdiError(std::string("bad hex digit in ") + field + ": '" + std::string(text) + "'");
+    if (d < 0)
+      throw NdiError(std::string("bad hex digit in ") + field + ": '" + std::string(text) + "'");
     v = (v << 4) | static_cast<uint32_t>(d);
   }
   return v;
@@ -48,8 +51,8 @@ double parse_signed(std::string_view text, double scale, const char* field) {
 
 uint16_t get_u16(const uint8_t* p) { return static_cast<uint16_t>(p[0] | (p[1] << 8)); }
 uint32_t get_u32(const uint8_t* p) {
-  return static_cast<uint32_t>(p[0]) | (static_cast<uint32_t>(p[1]) << 8) | (static_cast<uint32_t>(p[2]) << 16) |
-         (static_cast<uint32_t>(p[3]) << 24);
+  return static_cast<uint32_t>(p[0]) | (static_cast<uint32_t>(p[1]) << 8) |
+         (static_cast<uint32_t>(p[2]) << 16) | (static_cast<uint32_t>(p[3]) << 24);
 }
 float get_f32(const uint8_t* p) {
   const uint32_t u = get_u32(p);
@@ -63,7 +66,9 @@ float get_f32(const uint8_t* p) {
 uint16_t crc16(const uint8_t* data, std::size_t size, uint16_t crc) {
   for (std::size_t i = 0; i < size; ++i) {
     crc ^= data[i];
-    for (int b = 0; b < 8; ++b) crc = (crc & 1) ? static_cast<uint16_t>((crc >> 1) ^ 0xA001) : static_cast<uint16_t>(crc >> 1);
+    for (int b = 0; b < 8; ++b)
+      crc =
+          (crc & 1) ? static_cast<uint16_t>((crc >> 1) ^ 0xA001) : static_cast<uint16_t>(crc >> 1);
   }
   return crc;
 }
@@ -142,21 +147,30 @@ std::string warning_message(int code) {
 
 const char* to_string(ReplyFrame::Kind kind) {
   switch (kind) {
-    case ReplyFrame::Kind::Okay: return "OKAY";
-    case ReplyFrame::Kind::Reset: return "RESET";
-    case ReplyFrame::Kind::Error: return "ERROR";
-    case ReplyFrame::Kind::Warning: return "WARNING";
-    case ReplyFrame::Kind::Data: return "data";
-    case ReplyFrame::Kind::Binary: return "binary";
+    case ReplyFrame::Kind::Okay:
+      return "OKAY";
+    case ReplyFrame::Kind::Reset:
+      return "RESET";
+    case ReplyFrame::Kind::Error:
+      return "ERROR";
+    case ReplyFrame::Kind::Warning:
+      return "WARNING";
+    case ReplyFrame::Kind::Data:
+      return "data";
+    case ReplyFrame::Kind::Binary:
+      return "binary";
   }
   return "?";
 }
 
 const char* to_string(HandleRecord::State state) {
   switch (state) {
-    case HandleRecord::State::Valid: return "valid";
-    case HandleRecord::State::Missing: return "missing";
-    case HandleRecord::State::Disabled: return "disabled";
+    case HandleRecord::State::Valid:
+      return "valid";
+    case HandleRecord::State::Missing:
+      return "missing";
+    case HandleRecord::State::Disabled:
+      return "disabled";
   }
   return "?";
 }
@@ -180,7 +194,8 @@ std::optional<ReplyFrame> ReplyExtractor::next() {
     const std::size_t size = buffer_.size();
     // Earliest CR (end of an ASCII reply) and earliest plausible binary header before it.
     const auto cr_it = std::find(buffer_.begin(), buffer_.end(), static_cast<uint8_t>('\r'));
-    const std::size_t cr = cr_it == buffer_.end() ? size : static_cast<std::size_t>(cr_it - buffer_.begin());
+    const std::size_t cr =
+        cr_it == buffer_.end() ? size : static_cast<std::size_t>(cr_it - buffer_.begin());
     std::size_t bin = size;
     bool bin_incomplete_header = false;
     for (std::size_t i = 0; i + 1 < size && i < cr; ++i) {
@@ -233,8 +248,9 @@ std::optional<ReplyFrame> ReplyExtractor::next() {
     // ASCII line [0, cr): find the earliest start s whose text matches the 4 hex CRC digits
     // before the CR, so that garbage in front of a good reply is skipped.
     std::optional<std::size_t> start;
-    if (cr >= 4 && is_hex(static_cast<char>(buffer_[cr - 4])) && is_hex(static_cast<char>(buffer_[cr - 3])) &&
-        is_hex(static_cast<char>(buffer_[cr - 2])) && is_hex(static_cast<char>(buffer_[cr - 1]))) {
+    if (cr >= 4 && is_hex(static_cast<char>(buffer_[cr - 4])) &&
+        is_hex(static_cast<char>(buffer_[cr - 3])) && is_hex(static_cast<char>(buffer_[cr - 2])) &&
+        is_hex(static_cast<char>(buffer_[cr - 1]))) {
       const std::string crc_text(buffer_.begin() + static_cast<std::ptrdiff_t>(cr - 4),
                                  buffer_.begin() + static_cast<std::ptrdiff_t>(cr));
       const uint16_t want = static_cast<uint16_t>(parse_hex(crc_text, "reply CRC"));
@@ -262,12 +278,15 @@ std::optional<ReplyFrame> ReplyExtractor::next() {
       f.kind = ReplyFrame::Kind::Okay;
     } else if (f.text == "RESET") {
       f.kind = ReplyFrame::Kind::Reset;
-    } else if (f.text.size() == 7 && f.text.compare(0, 5, "ERROR") == 0 && is_hex(f.text[5]) && is_hex(f.text[6])) {
+    } else if (f.text.size() == 7 && f.text.compare(0, 5, "ERROR") == 0 && is_hex(f.text[5]) &&
+               is_hex(f.text[6])) {
       f.kind = ReplyFrame::Kind::Error;
       f.code = static_cast<int>(parse_hex(std::string_view(f.text).substr(5), "error code"));
     } else if (f.text.compare(0, 7, "WARNING") == 0) {
       f.kind = ReplyFrame::Kind::Warning;
-      f.code = f.text.size() == 9 ? static_cast<int>(parse_hex(std::string_view(f.text).substr(7), "warning code")) : 0;
+      f.code = f.text.size() == 9
+                   ? static_cast<int>(parse_hex(std::string_view(f.text).substr(7), "warning code"))
+                   : 0;
     } else {
       f.kind = ReplyFrame::Kind::Data;
     }
@@ -293,13 +312,15 @@ uint8_t parse_hex_byte(std::string_view text) {
 
 TrackingReply parse_tx(std::string_view text) {
   TrackingReply reply;
-  if (text.size() < 2 + 4) throw NdiError("TX reply too short (" + std::to_string(text.size()) + " characters)");
+  if (text.size() < 2 + 4)
+    throw NdiError("TX reply too short (" + std::to_string(text.size()) + " characters)");
   const uint32_t count = parse_hex(text.substr(0, 2), "TX handle count");
   std::size_t pos = 2;
   for (uint32_t i = 0; i < count; ++i) {
     const std::size_t lf = text.find('\n', pos);
     if (lf == std::string_view::npos) {
-      throw NdiError("TX reply: record " + std::to_string(i + 1) + " of " + std::to_string(count) + " has no LF");
+      throw NdiError("TX reply: record " + std::to_string(i + 1) + " of " + std::to_string(count) +
+                     " has no LF");
     }
     const std::string_view rec = text.substr(pos, lf - pos);
     pos = lf + 1;
@@ -308,7 +329,9 @@ TrackingReply parse_tx(std::string_view text) {
     h.handle = parse_hex_byte(rec.substr(0, 2));
     const std::string_view rest = rec.substr(2);
     if (rest.compare(0, 7, "MISSING") == 0) {
-      if (rest.size() != 7 + 16) throw NdiError("TX reply: MISSING record of handle " + std::string(rec.substr(0, 2)) + " has wrong length");
+      if (rest.size() != 7 + 16)
+        throw NdiError("TX reply: MISSING record of handle " + std::string(rec.substr(0, 2)) +
+                       " has wrong length");
       h.state = HandleRecord::State::Missing;
       h.port_status = parse_hex(rest.substr(7, 8), "port status");
       h.frame_number = parse_hex(rest.substr(15, 8), "frame number");
@@ -323,12 +346,14 @@ TrackingReply parse_tx(std::string_view text) {
       h.state = HandleRecord::State::Disabled;
     } else {
       if (rest.size() != 51 + 16) {
-        throw NdiError("TX reply: transform record of handle " + std::string(rec.substr(0, 2)) + " has " +
-                       std::to_string(rest.size()) + " characters, expected 67");
+        throw NdiError("TX reply: transform record of handle " + std::string(rec.substr(0, 2)) +
+                       " has " + std::to_string(rest.size()) + " characters, expected 67");
       }
       h.state = HandleRecord::State::Valid;
-      for (int k = 0; k < 4; ++k) h.q_tracker_tool[k] = parse_signed(rest.substr(6 * k, 6), 1e-4, "quaternion");
-      for (int k = 0; k < 3; ++k) h.p_tool_in_tracker_mm[k] = parse_signed(rest.substr(24 + 7 * k, 7), 1e-2, "position");
+      for (int k = 0; k < 4; ++k)
+        h.q_tracker_tool[k] = parse_signed(rest.substr(6 * k, 6), 1e-4, "quaternion");
+      for (int k = 0; k < 3; ++k)
+        h.p_tool_in_tracker_mm[k] = parse_signed(rest.substr(24 + 7 * k, 7), 1e-2, "position");
       h.rms_error_mm = parse_signed(rest.substr(45, 6), 1e-4, "RMS error");
       h.port_status = parse_hex(rest.substr(51, 8), "port status");
       h.frame_number = parse_hex(rest.substr(59, 8), "frame number");
@@ -344,18 +369,21 @@ TrackingReply parse_tx(std::string_view text) {
 }
 
 TrackingReply parse_bx(const std::vector<uint8_t>& b) {
-  if (b.size() < 8 || b[0] != kBinaryStart0 || b[1] != kBinaryStart1) throw NdiError("BX reply: no C4 A5 start sequence");
+  if (b.size() < 8 || b[0] != kBinaryStart0 || b[1] != kBinaryStart1)
+    throw NdiError("BX reply: no C4 A5 start sequence");
   if (crc16(b.data(), 4) != get_u16(&b[4])) throw NdiError("BX reply: header CRC mismatch");
   const std::size_t body = get_u16(&b[2]);
   if (b.size() != body + 8) {
-    throw NdiError("BX reply: length field says " + std::to_string(body) + " body bytes, reply has " +
+    throw NdiError("BX reply: length field says " + std::to_string(body) +
+                   " body bytes, reply has " +
                    std::to_string(b.size() - std::min<std::size_t>(b.size(), 8)));
   }
   if (crc16(&b[6], body) != get_u16(&b[6 + body])) throw NdiError("BX reply: body CRC mismatch");
   const uint8_t* p = &b[6];
   const uint8_t* end = p + body;
   auto need = [&](std::size_t n, const char* what) {
-    if (static_cast<std::size_t>(end - p) < n) throw NdiError(std::string("BX reply truncated in ") + what);
+    if (static_cast<std::size_t>(end - p) < n)
+      throw NdiError(std::string("BX reply truncated in ") + what);
   };
   TrackingReply reply;
   need(1, "handle count");
@@ -381,8 +409,8 @@ TrackingReply parse_bx(const std::vector<uint8_t>& b) {
       reply.handles.push_back(h);
       continue;
     } else {
-      throw NdiError("BX reply: unknown handle status 0x" + hex4(status).substr(2) + " for handle " +
-                     std::to_string(h.handle));
+      throw NdiError("BX reply: unknown handle status 0x" + hex4(status).substr(2) +
+                     " for handle " + std::to_string(h.handle));
     }
     h.port_status = get_u32(p);
     h.frame_number = get_u32(p + 4);
@@ -392,7 +420,9 @@ TrackingReply parse_bx(const std::vector<uint8_t>& b) {
   need(2, "system status");
   reply.system_status = get_u16(p);
   p += 2;
-  if (p != end) throw NdiError("BX reply: " + std::to_string(end - p) + " unexpected bytes after system status");
+  if (p != end)
+    throw NdiError("BX reply: " + std::to_string(end - p) +
+                   " unexpected bytes after system status");
   return reply;
 }
 
@@ -400,8 +430,8 @@ std::vector<PortHandleInfo> parse_phsr(std::string_view text) {
   if (text.size() < 2) throw NdiError("PHSR reply too short");
   const uint32_t n = parse_hex(text.substr(0, 2), "PHSR count");
   if (text.size() != 2 + 5 * n) {
-    throw NdiError("PHSR reply: " + std::to_string(n) + " handles need " + std::to_string(2 + 5 * n) +
-                   " characters, got " + std::to_string(text.size()));
+    throw NdiError("PHSR reply: " + std::to_string(n) + " handles need " +
+                   std::to_string(2 + 5 * n) + " characters, got " + std::to_string(text.size()));
   }
   std::vector<PortHandleInfo> out;
   for (uint32_t i = 0; i < n; ++i) {
@@ -415,31 +445,54 @@ std::vector<PortHandleInfo> parse_phsr(std::string_view text) {
 
 char comm_baud_code(int baud) {
   switch (baud) {
-    case 9600: return '0';
-    case 14400: return '1';
-    case 19200: return '2';
-    case 38400: return '3';
-    case 57600: return '4';
-    case 115200: return '5';
-    case 921600: return '6';
-    case 1228739: return '7';
-    case 230400: return 'A';
-    default: throw NdiError("baud " + std::to_string(baud) + " is not a COMM rate (9600, 14400, 19200, 38400, 57600, 115200, 230400, 921600, 1228739)");
+    case 9600:
+      return '0';
+    case 14400:
+      return '1';
+    case 19200:
+      return '2';
+    case 38400:
+      return '3';
+    case 57600:
+      return '4';
+    case 115200:
+      return '5';
+    case 921600:
+      return '6';
+    case 1228739:
+      return '7';
+    case 230400:
+      return 'A';
+    default:
+      throw NdiError("baud " + std::to_string(baud) +
+                     " is not a COMM rate (9600, 14400, 19200, 38400, 57600, 115200, 230400, "
+                     "921600, 1228739)");
   }
 }
 
 int comm_baud_from_code(char code) {
   switch (code) {
-    case '0': return 9600;
-    case '1': return 14400;
-    case '2': return 19200;
-    case '3': return 38400;
-    case '4': return 57600;
-    case '5': return 115200;
-    case '6': return 921600;
-    case '7': return 1228739;
-    case 'A': case 'a': return 230400;
-    default: return 0;
+    case '0':
+      return 9600;
+    case '1':
+      return 14400;
+    case '2':
+      return 19200;
+    case '3':
+      return 38400;
+    case '4':
+      return 57600;
+    case '5':
+      return 115200;
+    case '6':
+      return 921600;
+    case '7':
+      return 1228739;
+    case 'A':
+    case 'a':
+      return 230400;
+    default:
+      return 0;
   }
 }
 

@@ -41,9 +41,11 @@ std::string get_text(const std::vector<uint8_t>& b, std::size_t at, std::size_t 
 
 std::vector<uint8_t> make_rom_image(const ToolDefinition& def) {
   if (def.markers_mm.size() < 3 || def.markers_mm.size() > kMaxMarkers) {
-    throw NdiError("tool '" + def.part_number + "' needs 3 to 20 markers, has " + std::to_string(def.markers_mm.size()));
+    throw NdiError("tool '" + def.part_number + "' needs 3 to 20 markers, has " +
+                   std::to_string(def.markers_mm.size()));
   }
-  if (def.part_number.size() > 20 || def.manufacturer.size() > 12) throw NdiError("tool part number or manufacturer too long");
+  if (def.part_number.size() > 20 || def.manufacturer.size() > 12)
+    throw NdiError("tool part number or manufacturer too long");
   std::vector<uint8_t> b(kRomSize, 0);
   b[0] = 'N';
   b[1] = 'D';
@@ -54,7 +56,8 @@ std::vector<uint8_t> make_rom_image(const ToolDefinition& def) {
   b[kMinMarkersOffset] = def.min_markers;
   put_f32(b, kMaxErrorOffset, def.max_error_mm);
   for (std::size_t i = 0; i < def.markers_mm.size(); ++i) {
-    for (std::size_t k = 0; k < 3; ++k) put_f32(b, kMarkersOffset + 12 * i + 4 * k, def.markers_mm[i][k]);
+    for (std::size_t k = 0; k < 3; ++k)
+      put_f32(b, kMarkersOffset + 12 * i + 4 * k, def.markers_mm[i][k]);
     put_f32(b, kNormalsOffset + 12 * i + 8, 1.0f);  // markers face +z of the tool
   }
   std::memcpy(&b[kManufacturerOffset], def.manufacturer.data(), def.manufacturer.size());
@@ -66,20 +69,25 @@ std::vector<uint8_t> make_rom_image(const ToolDefinition& def) {
 }
 
 ToolDefinition parse_rom_image(const std::vector<uint8_t>& b) {
-  if (b.size() < kRomSize) throw NdiError("tool definition has " + std::to_string(b.size()) + " bytes, expected 752");
-  if (b[0] != 'N' || b[1] != 'D' || b[2] != 'I') throw NdiError("tool definition lacks the 'NDI' magic");
+  if (b.size() < kRomSize)
+    throw NdiError("tool definition has " + std::to_string(b.size()) + " bytes, expected 752");
+  if (b[0] != 'N' || b[1] != 'D' || b[2] != 'I')
+    throw NdiError("tool definition lacks the 'NDI' magic");
   const uint16_t stored = static_cast<uint16_t>(b[kChecksumOffset] | (b[kChecksumOffset + 1] << 8));
   if (stored != checksum(b)) {
-    throw NdiError("tool definition checksum mismatch (stored " + hex4(stored) + ", computed " + hex4(checksum(b)) + ")");
+    throw NdiError("tool definition checksum mismatch (stored " + hex4(stored) + ", computed " +
+                   hex4(checksum(b)) + ")");
   }
   ToolDefinition d;
   d.main_type = b[kMainTypeOffset];
   const std::size_t n = b[kMarkerCountOffset];
-  if (n < 3 || n > kMaxMarkers) throw NdiError("tool definition has " + std::to_string(n) + " markers");
+  if (n < 3 || n > kMaxMarkers)
+    throw NdiError("tool definition has " + std::to_string(n) + " markers");
   d.min_markers = b[kMinMarkersOffset];
   d.max_error_mm = get_f32(b, kMaxErrorOffset);
   for (std::size_t i = 0; i < n; ++i) {
-    d.markers_mm.push_back({get_f32(b, kMarkersOffset + 12 * i), get_f32(b, kMarkersOffset + 12 * i + 4),
+    d.markers_mm.push_back({get_f32(b, kMarkersOffset + 12 * i),
+                            get_f32(b, kMarkersOffset + 12 * i + 4),
                             get_f32(b, kMarkersOffset + 12 * i + 8)});
   }
   d.manufacturer = get_text(b, kManufacturerOffset, 12);
@@ -90,14 +98,18 @@ ToolDefinition parse_rom_image(const std::vector<uint8_t>& b) {
 std::vector<uint8_t> read_rom_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw NdiError("cannot open tool definition '" + path + "'");
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                             std::istreambuf_iterator<char>());
   if (bytes.empty() || bytes.size() > 1024) {
-    throw NdiError("tool definition '" + path + "' has " + std::to_string(bytes.size()) + " bytes (1..1024 allowed)");
+    throw NdiError("tool definition '" + path + "' has " + std::to_string(bytes.size()) +
+                   " bytes (1..1024 allowed)");
   }
   return bytes;
 }
 
-bool has_builtin_tool(const std::string& name) { return name == "M_B" || name == "M_R" || name == "M_P"; }
+bool has_builtin_tool(const std::string& name) {
+  return name == "M_B" || name == "M_R" || name == "M_P";
+}
 
 ToolDefinition builtin_tool(const std::string& name) {
   ToolDefinition d;
@@ -121,7 +133,8 @@ ToolDefinition builtin_tool(const std::string& name) {
 
 std::vector<uint8_t> load_rom(const std::string& spec) {
   const std::string prefix = "builtin:";
-  if (spec.compare(0, prefix.size(), prefix) == 0) return make_rom_image(builtin_tool(spec.substr(prefix.size())));
+  if (spec.compare(0, prefix.size(), prefix) == 0)
+    return make_rom_image(builtin_tool(spec.substr(prefix.size())));
   return read_rom_file(spec);
 }
 

@@ -18,17 +18,24 @@ namespace lamina::ndi {
 
 unsigned int termios_speed_or_zero(int baud) {
   switch (baud) {
-    case 9600: return B9600;
-    case 19200: return B19200;
-    case 38400: return B38400;
-    case 57600: return B57600;
-    case 115200: return B115200;
-    case 230400: return B230400;
-    case 921600: return B921600;
-    default: return B0;
+    case 9600:
+      return B9600;
+    case 19200:
+      return B19200;
+    case 38400:
+      return B38400;
+    case 57600:
+      return B57600;
+    case 115200:
+      return B115200;
+    case 230400:
+      return B230400;
+    case 921600:
+      return B921600;
+    default:
+      return B0;
   }
 }
-
 
 namespace {
 
@@ -38,7 +45,8 @@ speed_t termios_speed(int baud) {
   const speed_t s = static_cast<speed_t>(termios_speed_or_zero(baud));
   if (s == B0) {
     throw NdiError("baud " + std::to_string(baud) +
-                   " is not supported by this serial driver (9600, 19200, 38400, 57600, 115200, 230400, 921600)");
+                   " is not supported by this serial driver (9600, 19200, 38400, 57600, 115200, "
+                   "230400, 921600)");
   }
   return s;
 }
@@ -68,7 +76,8 @@ class FdTransport : public Transport {
       throw LinkError(name_ + ": write failed: " + errno_text());
     }
   }
-  std::size_t read_some(uint8_t* buffer, std::size_t capacity, std::chrono::milliseconds timeout) override {
+  std::size_t read_some(uint8_t* buffer, std::size_t capacity,
+                        std::chrono::milliseconds timeout) override {
     pollfd p{fd_, POLLIN, 0};
     const int r = ::poll(&p, 1, static_cast<int>(timeout.count()));
     if (r < 0) {
@@ -105,7 +114,8 @@ class SerialTransport : public FdTransport {
     const speed_t s = termios_speed(baud);
     cfsetispeed(&t, s);
     cfsetospeed(&t, s);
-    if (tcsetattr(fd_, TCSANOW, &t) != 0) throw LinkError(name_ + ": tcsetattr failed: " + errno_text());
+    if (tcsetattr(fd_, TCSANOW, &t) != 0)
+      throw LinkError(name_ + ": tcsetattr failed: " + errno_text());
   }
   // The flush of both queues comes first, as ndicapi does; a pseudo-terminal ignores the break
   // itself (reference §3.4), so the caller must cope with no RESET reply.
@@ -133,7 +143,8 @@ std::unique_ptr<Transport> open_serial(const std::string& device, int baud) {
   return t;
 }
 
-std::unique_ptr<Transport> open_tcp(const std::string& host, int port, std::chrono::milliseconds timeout) {
+std::unique_ptr<Transport> open_tcp(const std::string& host, int port,
+                                    std::chrono::milliseconds timeout) {
   addrinfo hints{};
   hints.ai_family = AF_INET;
   hints.ai_socktype = SOCK_STREAM;

@@ -15,7 +15,8 @@ std::vector<uint8_t> from_hex(const std::string& hex) {
   for (char c : hex) {
     if (c != ' ') digits.push_back(c);
   }
-  for (std::size_t i = 0; i + 1 < digits.size(); i += 2) out.push_back(static_cast<uint8_t>(std::stoul(digits.substr(i, 2), nullptr, 16)));
+  for (std::size_t i = 0; i + 1 < digits.size(); i += 2)
+    out.push_back(static_cast<uint8_t>(std::stoul(digits.substr(i, 2), nullptr, 16)));
   return out;
 }
 std::vector<ReplyFrame> drain(ReplyExtractor& x) {
@@ -26,7 +27,8 @@ std::vector<ReplyFrame> drain(ReplyExtractor& x) {
 // The reference's one-tool BX example: handle 0x0A valid, q = (1,0,0,0),
 // t = (10.0, -20.5, -1500.25) mm, error 0.15 mm, port status 0x31, frame 1234.
 const char* kBxExample =
-    "c4a5 2d00 3043 01 0a01 0000803f 00000000 00000000 00000000 00002041 0000a4c1 0088bbc4 9a99193e "
+    "c4a5 2d00 3043 01 0a01 0000803f 00000000 00000000 00000000 00002041 0000a4c1 0088bbc4 "
+    "9a99193e "
     "31000000 d2040000 0000 fb60";
 }  // namespace
 
@@ -165,7 +167,9 @@ TEST(Tx, OneToolWorkedExample) {
 
 TEST(Tx, SecondToolMissingAndOutOfVolumeFlags) {
   ReplyExtractor x;
-  x.append("020A+10000+00000+00000+00000+001000-002050-150025+0150000000031000004D2\n0BMISSING00000011000004D2\n0000091E\r");
+  x.append(
+      "020A+10000+00000+00000+00000+001000-002050-150025+"
+      "0150000000031000004D2\n0BMISSING00000011000004D2\n0000091E\r");
   const auto f = x.next();
   ASSERT_TRUE(f);
   const auto r = parse_tx(f->text);
@@ -189,7 +193,9 @@ TEST(Tx, SecondToolMissingAndOutOfVolumeFlags) {
 
 TEST(Tx, MalformedRepliesThrowReadableErrors) {
   EXPECT_THROW(parse_tx("010A+10000"), NdiError);
-  EXPECT_THROW(parse_tx("010A+1000x+00000+00000+00000+001000-002050-150025+0150000000031000004D2\n0000"), NdiError);
+  EXPECT_THROW(
+      parse_tx("010A+1000x+00000+00000+00000+001000-002050-150025+0150000000031000004D2\n0000"),
+      NdiError);
   EXPECT_THROW(parse_tx("010BMISSING00000011000004D2\n00"), NdiError);
   try {
     parse_tx("010A+10000\n0000");
@@ -203,7 +209,8 @@ TEST(Bx, WorkedExampleDecodes) {
   const auto bytes = from_hex(kBxExample);
   ASSERT_EQ(bytes.size(), 53u);
   // Residue property: the CRC over everything but the last two bytes equals the trailer.
-  EXPECT_EQ(crc16(bytes.data(), bytes.size() - 2), 0x60FB);  // 51 bytes (the reference says 49: a slip)
+  EXPECT_EQ(crc16(bytes.data(), bytes.size() - 2),
+            0x60FB);  // 51 bytes (the reference says 49: a slip)
   const auto r = parse_bx(bytes);
   ASSERT_EQ(r.handles.size(), 1u);
   const auto& h = r.handles[0];
@@ -220,8 +227,8 @@ TEST(Bx, WorkedExampleDecodes) {
 
 TEST(Bx, MissingAndDisabledHandles) {
   // Body: 3 handles: 0x01 missing (status 0x11, frame 7), 0x02 disabled, 0x03 missing OOV.
-  std::vector<uint8_t> body = {0x03, 0x01, 0x02, 0x11, 0, 0, 0, 0x07, 0, 0, 0, 0x02, 0x04,
-                               0x03, 0x02, 0x51, 0, 0, 0, 0x07, 0, 0, 0, 0x40, 0x00};
+  std::vector<uint8_t> body = {0x03, 0x01, 0x02, 0x11, 0, 0, 0,    0x07, 0, 0, 0,    0x02, 0x04,
+                               0x03, 0x02, 0x51, 0,    0, 0, 0x07, 0,    0, 0, 0x40, 0x00};
   std::vector<uint8_t> msg = {0xC4, 0xA5, static_cast<uint8_t>(body.size()), 0};
   const uint16_t hcrc = crc16(msg.data(), 4);
   msg.push_back(static_cast<uint8_t>(hcrc & 0xFF));

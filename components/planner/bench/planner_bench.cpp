@@ -15,7 +15,9 @@ using namespace lamina::planner;
 namespace {
 
 std::int64_t now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
 }
 
 const imaging::PhantomModel& model() {
@@ -39,13 +41,16 @@ SurfaceGrid grid(std::uint32_t rows, std::uint32_t cols) {
     for (std::uint32_t c = 0; c < cols; ++c) {
       const double xb = b[0] + 0.6 + (b[1] - b[0] - 1.2) * c / (cols - 1);
       const double yb = b[2] + 0.6 + (b[3] - b[2] - 1.2) * r / (rows - 1);
-      const Eigen::Vector3d a = model().image_to_anat((box.T_image_box * Eigen::Vector4d(xb, yb, b[5], 1)).head<3>());
+      const Eigen::Vector3d a =
+          model().image_to_anat((box.T_image_box * Eigen::Vector4d(xb, yb, b[5], 1)).head<3>());
       SurfaceCell cell;
       cell.row = r;
       cell.col = c;
       cell.upper_hit = cell.lower_hit = true;
-      cell.upper_image_mm = model().anat_to_image({a.x(), a.y(), model().upper_surface_z(a.x(), a.y())});
-      cell.lower_image_mm = model().anat_to_image({a.x(), a.y(), model().lower_surface_z(a.x(), a.y())});
+      cell.upper_image_mm =
+          model().anat_to_image({a.x(), a.y(), model().upper_surface_z(a.x(), a.y())});
+      cell.lower_image_mm =
+          model().anat_to_image({a.x(), a.y(), model().lower_surface_z(a.x(), a.y())});
       g.cells.push_back(cell);
     }
   }
@@ -63,7 +68,8 @@ RegistrationInput registration() {
 
 // Plans on the grid as sampled (scallop 0) so that the point count is the one named; the
 // densified plan is benchmarked separately.
-void run(benchmark::State& state, std::uint32_t rows, std::uint32_t cols, double scallop_mm, VelocityMode mode) {
+void run(benchmark::State& state, std::uint32_t rows, std::uint32_t cols, double scallop_mm,
+         VelocityMode mode) {
   const auto g = grid(rows, cols);
   PlanOptions o;
   o.scallop_tolerance_mm = scallop_mm;

@@ -9,9 +9,12 @@ namespace lamina::planner {
 
 const char* to_string(WaypointKind kind) {
   switch (kind) {
-    case WaypointKind::Cut: return "cut";
-    case WaypointKind::Transit: return "transit";
-    case WaypointKind::Retract: return "retract";
+    case WaypointKind::Cut:
+      return "cut";
+    case WaypointKind::Transit:
+      return "transit";
+    case WaypointKind::Retract:
+      return "retract";
   }
   return "?";
 }
@@ -25,15 +28,22 @@ void LayerOptions::validate() const {
   finite(burr_radius_mm, "burr_radius_mm");
   finite(blend_max_mm, "blend_max_mm");
   finite(retract_clearance_mm, "retract_clearance_mm");
-  if (margin_mm < 0) throw std::invalid_argument("margin_mm must be >= 0, got " + std::to_string(margin_mm));
-  if (burr_radius_mm <= 0) throw std::invalid_argument("burr_radius_mm must be > 0, got " + std::to_string(burr_radius_mm));
-  if (layer_thickness_mm <= 0) throw std::invalid_argument("layer_thickness_mm must be > 0, got " + std::to_string(layer_thickness_mm));
+  if (margin_mm < 0)
+    throw std::invalid_argument("margin_mm must be >= 0, got " + std::to_string(margin_mm));
+  if (burr_radius_mm <= 0)
+    throw std::invalid_argument("burr_radius_mm must be > 0, got " +
+                                std::to_string(burr_radius_mm));
+  if (layer_thickness_mm <= 0)
+    throw std::invalid_argument("layer_thickness_mm must be > 0, got " +
+                                std::to_string(layer_thickness_mm));
   if (layer_thickness_mm > burr_radius_mm) {
-    throw std::invalid_argument("layer_thickness_mm " + std::to_string(layer_thickness_mm) + " is larger than the burr radius " +
+    throw std::invalid_argument("layer_thickness_mm " + std::to_string(layer_thickness_mm) +
+                                " is larger than the burr radius " +
                                 std::to_string(burr_radius_mm) + " (METHOD §5: d <= r_b)");
   }
   if (blend_max_mm < 0) throw std::invalid_argument("blend_max_mm must be >= 0");
-  if (!(blend_fraction > 0 && blend_fraction < 0.5)) throw std::invalid_argument("blend_fraction must be in (0, 0.5)");
+  if (!(blend_fraction > 0 && blend_fraction < 0.5))
+    throw std::invalid_argument("blend_fraction must be in (0, 0.5)");
   if (retract_clearance_mm < 0) throw std::invalid_argument("retract_clearance_mm must be >= 0");
   if (!(floor_allowance_mm >= 0) || floor_allowance_mm > layer_thickness_mm) {
     throw std::invalid_argument("floor_allowance_mm must be in [0, layer_thickness_mm]");
@@ -52,12 +62,17 @@ double max_pair_distance_mm(const SurfaceGrid& grid) {
 
 std::uint32_t layer_count(double D, double M, double d) {
   if (!(d > 0)) throw std::invalid_argument("layer thickness must be > 0");
-  if (!(D > M)) throw std::invalid_argument("nothing to cut: the thickest pair (" + std::to_string(D) + " mm) is not thicker than the margin (" + std::to_string(M) + " mm)");
-  // A hair of tolerance so that (D - M) / d landing on an integer by arithmetic does not add a layer.
+  if (!(D > M))
+    throw std::invalid_argument("nothing to cut: the thickest pair (" + std::to_string(D) +
+                                " mm) is not thicker than the margin (" + std::to_string(M) +
+                                " mm)");
+  // A hair of tolerance so that (D - M) / d landing on an integer by arithmetic does not add a
+  // layer.
   return static_cast<std::uint32_t>(std::ceil((D - M) / d - 1e-9)) + 1;
 }
 
-LayeredPath interpolate_layers(const SurfaceGrid& grid, const FloorModel& floor, const LayerOptions& o) {
+LayeredPath interpolate_layers(const SurfaceGrid& grid, const FloorModel& floor,
+                               const LayerOptions& o) {
   o.validate();
   grid.validate();
   const Eigen::Vector3d up = grid.up_image.normalized();
@@ -66,7 +81,8 @@ LayeredPath interpolate_layers(const SurfaceGrid& grid, const FloorModel& floor,
 
   const double D = max_pair_distance_mm(grid);
   out.max_pair_distance_mm = D;
-  if (grid.usable_count() == 0) throw std::invalid_argument("nothing to cut: no light found both lamina surfaces");
+  if (grid.usable_count() == 0)
+    throw std::invalid_argument("nothing to cut: no light found both lamina surfaces");
   const std::uint32_t nc = layer_count(D, o.margin_mm, o.layer_thickness_mm);
   out.layer_count = nc;
 
@@ -96,7 +112,8 @@ LayeredPath interpolate_layers(const SurfaceGrid& grid, const FloorModel& floor,
     ++out.cut_pairs;
     out.layer_step_mm[i] = h / static_cast<double>(nc - 1);
   }
-  if (out.cut_pairs == 0) throw std::invalid_argument("nothing to cut: every pair is at most the margin thick");
+  if (out.cut_pairs == 0)
+    throw std::invalid_argument("nothing to cut: every pair is at most the margin thick");
   safe_height += o.retract_clearance_mm;
 
   // Serpentine cell order of an even layer: rows in order, even rows over increasing columns,
@@ -117,9 +134,12 @@ LayeredPath interpolate_layers(const SurfaceGrid& grid, const FloorModel& floor,
     // Four-neighbours only: along a diagonal the bilinear floor is a saddle that can rise above
     // the straight move between two points on the floor.
     return std::abs(static_cast<int>(ca.row) - static_cast<int>(cb.row)) +
-               std::abs(static_cast<int>(ca.col) - static_cast<int>(cb.col)) <= 1;
+               std::abs(static_cast<int>(ca.col) - static_cast<int>(cb.col)) <=
+           1;
   };
-  auto lifted = [&](const Eigen::Vector3d& p) { return Eigen::Vector3d(p + (safe_height - p.dot(up)) * up); };
+  auto lifted = [&](const Eigen::Vector3d& p) {
+    return Eigen::Vector3d(p + (safe_height - p.dot(up)) * up);
+  };
 
   for (std::uint32_t k = 0; k < nc; ++k) {
     // Algorithm 2 line 11: odd layers run the even order backwards, so each layer starts where
@@ -136,7 +156,9 @@ LayeredPath interpolate_layers(const SurfaceGrid& grid, const FloorModel& floor,
         w.kind = WaypointKind::Cut;
         w.cut_depth_mm = out.layer_step_mm[i];
         w.tip_image_mm = c.upper_image_mm - static_cast<double>(k) * out.layer_step_mm[i] * up;
-        if (k == nc - 1) w.tip_image_mm = nls[i] + (c.upper_image_mm - nls[i] - (c.upper_image_mm - nls[i]).dot(up) * up);
+        if (k == nc - 1)
+          w.tip_image_mm =
+              nls[i] + (c.upper_image_mm - nls[i] - (c.upper_image_mm - nls[i]).dot(up) * up);
       } else {
         w.kind = WaypointKind::Transit;
         w.tip_image_mm = nls[i];
@@ -184,8 +206,8 @@ LayeredPath interpolate_layers(const SurfaceGrid& grid, const FloorModel& floor,
   return out;
 }
 
-double blend_curve_clearance_mm(const Eigen::Vector3d& prev, const Eigen::Vector3d& p, const Eigen::Vector3d& next,
-                                double r, const FloorModel& floor) {
+double blend_curve_clearance_mm(const Eigen::Vector3d& prev, const Eigen::Vector3d& p,
+                                const Eigen::Vector3d& next, double r, const FloorModel& floor) {
   if (r <= 0) return floor.clearance_mm(p);
   const Eigen::Vector3d a = p + r * (prev - p).normalized();
   const Eigen::Vector3d b = p + r * (next - p).normalized();
@@ -199,20 +221,25 @@ double blend_curve_clearance_mm(const Eigen::Vector3d& prev, const Eigen::Vector
   return lowest;
 }
 
-void assign_blend_radii(std::vector<PlannedWaypoint>& w, const FloorModel& floor, const LayerOptions& o) {
+void assign_blend_radii(std::vector<PlannedWaypoint>& w, const FloorModel& floor,
+                        const LayerOptions& o) {
   for (std::size_t i = 0; i < w.size(); ++i) {
     w[i].blend_radius_mm = 0;
     if (i == 0 || i + 1 == w.size()) continue;
     // A retract corner is a change of direction of 90 degrees through air: stopping there
     // costs nothing and keeps the lift exactly vertical.
-    if (w[i].kind == WaypointKind::Retract || w[i - 1].kind == WaypointKind::Retract || w[i + 1].kind == WaypointKind::Retract) continue;
+    if (w[i].kind == WaypointKind::Retract || w[i - 1].kind == WaypointKind::Retract ||
+        w[i + 1].kind == WaypointKind::Retract)
+      continue;
     const double prev_len = (w[i].tip_image_mm - w[i - 1].tip_image_mm).norm();
     const double next_len = (w[i + 1].tip_image_mm - w[i].tip_image_mm).norm();
     double r = std::min(o.blend_max_mm, o.blend_fraction * std::min(prev_len, next_len));
     // Halve until the blend curve stays above the floor (at a peak between a deep cut and a
     // transit point the curve passes below the corner), at most 6 times, then no blend.
     int tries = 0;
-    while (r > 0 && blend_curve_clearance_mm(w[i - 1].tip_image_mm, w[i].tip_image_mm, w[i + 1].tip_image_mm, r, floor) < -kFloorTolerance_mm) {
+    while (r > 0 &&
+           blend_curve_clearance_mm(w[i - 1].tip_image_mm, w[i].tip_image_mm, w[i + 1].tip_image_mm,
+                                    r, floor) < -kFloorTolerance_mm) {
       r = (++tries > 6) ? 0.0 : 0.5 * r;
     }
     w[i].blend_radius_mm = r;

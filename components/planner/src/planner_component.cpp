@@ -48,7 +48,8 @@ Eigen::Vector3d parse_vector(const std::string& text) {
   std::istringstream is(text);
   Eigen::Vector3d v;
   char comma1 = 0, comma2 = 0;
-  if (!(is >> v.x() >> comma1 >> v.y() >> comma2 >> v.z()) || comma1 != ',' || comma2 != ',' || !v.allFinite()) {
+  if (!(is >> v.x() >> comma1 >> v.y() >> comma2 >> v.z()) || comma1 != ',' || comma2 != ',' ||
+      !v.allFinite()) {
     throw core::ParameterError("tcp_offset_mm: expected \"x,y,z\" in mm, got '" + text + "'");
   }
   return v;
@@ -58,7 +59,8 @@ class PlannerComponent : public core::Component {
  public:
   explicit PlannerComponent(core::ComponentContext ctx) : Component(std::move(ctx)) {
     const auto volume_prefix = params().get<std::string>("volume_prefix", "lamina/volume");
-    path_out_ = &declare_output<lamina::GrindingPathPubSubType>(params().get<std::string>("path_topic", "lamina/planner/path"), "latched");
+    path_out_ = &declare_output<lamina::GrindingPathPubSubType>(
+        params().get<std::string>("path_topic", "lamina/planner/path"), "latched");
     // The command profile is volatile: an adapter that joins (or restarts) after the plan was
     // made would never get its program. A newly matched reader gets the current one again
     // (the adapter stores programs by plan hash and runs one only on an operator's EXECUTE).
@@ -68,65 +70,79 @@ class PlannerComponent : public core::Component {
         // Discovery is one-sided for a moment after the match; the reader may not know us yet.
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
         program_out_->publish(*last_program_);
-        log().info("program for plan {} sent again to a new reader", last_program_->plan_hash().to_string());
+        log().info("program for plan {} sent again to a new reader",
+                   last_program_->plan_hash().to_string());
       }
       program_readers_ = readers;
     };
-    program_out_ = &declare_output<lamina::MotionProgramPubSubType>(params().get<std::string>("program_topic", "lamina/robot/program"),
-                                                                    "command", {}, program_events);
-    declare_input<lamina::SurfacePairsPubSubType>(params().get<std::string>("pairs_topic", "lamina/sampler/pairs"), "latched",
-                                                  [this](const lamina::SurfacePairs& s, const core::SampleMeta&) {
-                                                    pairs_ = s;
-                                                    try_plan();
-                                                  });
-    declare_input<lamina::RegistrationPubSubType>(params().get<std::string>("registration_topic", "lamina/registration/result"), "latched",
-                                                  [this](const lamina::Registration& r, const core::SampleMeta&) {
-                                                    registration_ = r;
-                                                    try_plan();
-                                                  });
+    program_out_ = &declare_output<lamina::MotionProgramPubSubType>(
+        params().get<std::string>("program_topic", "lamina/robot/program"), "command", {},
+        program_events);
+    declare_input<lamina::SurfacePairsPubSubType>(
+        params().get<std::string>("pairs_topic", "lamina/sampler/pairs"), "latched",
+        [this](const lamina::SurfacePairs& s, const core::SampleMeta&) {
+          pairs_ = s;
+          try_plan();
+        });
+    declare_input<lamina::RegistrationPubSubType>(
+        params().get<std::string>("registration_topic", "lamina/registration/result"), "latched",
+        [this](const lamina::Registration& r, const core::SampleMeta&) {
+          registration_ = r;
+          try_plan();
+        });
     declare_input<lamina::ToolCalibrationPubSubType>(
-        params().get<std::string>("calibration_topic", "lamina/registration/tool_calibration"), "latched",
-        [this](const lamina::ToolCalibration& c, const core::SampleMeta&) {
+        params().get<std::string>("calibration_topic", "lamina/registration/tool_calibration"),
+        "latched", [this](const lamina::ToolCalibration& c, const core::SampleMeta&) {
           if (c.tool_id().to_string() != tool_id_) return;
           const Eigen::Vector3d t = imaging::vector_from_idl(c.t_tool_tip_mm());
           if (!t.allFinite() || !c.converged()) {
-            log().error("tool calibration of '{}' is not usable (converged {}, finite {})", tool_id_, c.converged(), t.allFinite());
+            log().error("tool calibration of '{}' is not usable (converged {}, finite {})",
+                        tool_id_, c.converged(), t.allFinite());
             return;
           }
           tcp_offset_mm_ = t;
           try_plan();
         });
-    declare_input<lamina::VolumeInfoPubSubType>(volume_prefix + "/info", "latched",
-                                                [this](const lamina::VolumeInfo& info, const core::SampleMeta&) {
-                                                  if (!assembler_.on_info(info)) log().error("{}", assembler_.error());
-                                                  take_volume();
-                                                });
-    declare_input<lamina::VolumeChunkPubSubType>(volume_prefix + "/chunks", "bulk",
-                                                 [this](const lamina::VolumeChunk& c, const core::SampleMeta&) {
-                                                   if (!assembler_.on_chunk(c)) log().error("{}", assembler_.error());
-                                                   take_volume();
-                                                 });
+    declare_input<lamina::VolumeInfoPubSubType>(
+        volume_prefix + "/info", "latched",
+        [this](const lamina::VolumeInfo& info, const core::SampleMeta&) {
+          if (!assembler_.on_info(info)) log().error("{}", assembler_.error());
+          take_volume();
+        });
+    declare_input<lamina::VolumeChunkPubSubType>(
+        volume_prefix + "/chunks", "bulk",
+        [this](const lamina::VolumeChunk& c, const core::SampleMeta&) {
+          if (!assembler_.on_chunk(c)) log().error("{}", assembler_.error());
+          take_volume();
+        });
   }
 
  protected:
   void on_configure() override {
     auto& o = options_;
     o.layers.margin_mm = params().get_double("margin_mm", o.layers.margin_mm, 0, 10);
-    o.layers.layer_thickness_mm = params().get_double("layer_mm", o.layers.layer_thickness_mm, 0.01, 10);
-    o.layers.burr_radius_mm = params().get_double("burr_radius_mm", o.layers.burr_radius_mm, 0.1, 10);
+    o.layers.layer_thickness_mm =
+        params().get_double("layer_mm", o.layers.layer_thickness_mm, 0.01, 10);
+    o.layers.burr_radius_mm =
+        params().get_double("burr_radius_mm", o.layers.burr_radius_mm, 0.1, 10);
     o.layers.blend_max_mm = params().get_double("blend_max_mm", o.layers.blend_max_mm, 0, 10);
-    o.layers.retract_clearance_mm = params().get_double("retract_mm", o.layers.retract_clearance_mm, 0, 50);
+    o.layers.retract_clearance_mm =
+        params().get_double("retract_mm", o.layers.retract_clearance_mm, 0, 50);
     o.velocity.c_m = params().get_double("c_m", o.velocity.c_m, 1e-6, 100);
     o.velocity.v_min_mm_s = params().get_double("v_min_mm_s", o.velocity.v_min_mm_s, 0.01, 500);
     o.velocity.v_max_mm_s = params().get_double("v_max_mm_s", o.velocity.v_max_mm_s, 0.01, 500);
-    o.velocity.mode = params().get_choice("velocity", "image", {"image", "constant"}) == "constant" ? VelocityMode::Constant
-                                                                                                    : VelocityMode::ImageDriven;
-    o.velocity.constant_speed_mm_s = params().get_double("constant_speed_mm_s", o.velocity.constant_speed_mm_s, 0.01, 500);
+    o.velocity.mode = params().get_choice("velocity", "image", {"image", "constant"}) == "constant"
+                          ? VelocityMode::Constant
+                          : VelocityMode::ImageDriven;
+    o.velocity.constant_speed_mm_s =
+        params().get_double("constant_speed_mm_s", o.velocity.constant_speed_mm_s, 0.01, 500);
     o.force.radius_mm = params().get_double("force_radius_mm", o.force.radius_mm, 0.1, 20);
     o.force.threshold = params().get_double("force_threshold", o.force.threshold, 0, 1);
-    o.force.profile = parse_weight_profile(params().get_choice("force_profile", "linear", {"linear", "uniform", "gaussian"}));
+    o.force.profile = parse_weight_profile(
+        params().get_choice("force_profile", "linear", {"linear", "uniform", "gaussian"}));
     o.scallop_tolerance_mm = params().get_double("scallop_mm", o.scallop_tolerance_mm, 0, 5);
-    o.max_registration_age_s = params().get_double("max_registration_age_s", o.max_registration_age_s, 1, 1e7);
+    o.max_registration_age_s =
+        params().get_double("max_registration_age_s", o.max_registration_age_s, 1, 1e7);
     o.acceleration_m_s2 = params().get_double("acceleration_m_s2", o.acceleration_m_s2, 0.01, 10);
     tool_id_ = params().get<std::string>("tool_id", "bit");
     const auto tcp = params().get<std::string>("tcp_offset_mm", "");
@@ -151,7 +167,8 @@ class PlannerComponent : public core::Component {
     // Pairs sampled on the filtered ROI name "<box>@<rev>"; any other id must be this volume's.
     const std::string pairs_volume = pairs_->volume_id().to_string();
     if (imaging::revision_of_derived_volume(pairs_volume) < 0 && pairs_volume != volume_id_) {
-      log().warn("pairs of volume '{}' but the loaded volume is '{}': waiting", pairs_volume, volume_id_);
+      log().warn("pairs of volume '{}' but the loaded volume is '{}': waiting", pairs_volume,
+                 volume_id_);
       return;
     }
     RegistrationInput reg;
@@ -168,7 +185,8 @@ class PlannerComponent : public core::Component {
     try {
       plan = make_plan(grid_from_idl(*pairs_), *volume_, reg, o, core::realtime_ns());
     } catch (const std::exception& e) {
-      log().error("box '{}' r{}: no plan: {}", pairs_->box_id().to_string(), pairs_->box_revision(), e.what());
+      log().error("box '{}' r{}: no plan: {}", pairs_->box_id().to_string(), pairs_->box_revision(),
+                  e.what());
       return;
     }
     publish(plan);
@@ -202,9 +220,15 @@ class PlannerComponent : public core::Component {
       out.virtual_force(w.virtual_force);
       out.floor_clearance_mm(w.floor_clearance_mm);
       switch (w.kind) {
-        case WaypointKind::Cut: out.kind(lamina::WAYPOINT_CUT); break;
-        case WaypointKind::Transit: out.kind(lamina::WAYPOINT_TRANSIT); break;
-        case WaypointKind::Retract: out.kind(lamina::WAYPOINT_RETRACT); break;
+        case WaypointKind::Cut:
+          out.kind(lamina::WAYPOINT_CUT);
+          break;
+        case WaypointKind::Transit:
+          out.kind(lamina::WAYPOINT_TRANSIT);
+          break;
+        case WaypointKind::Retract:
+          out.kind(lamina::WAYPOINT_RETRACT);
+          break;
       }
       path.waypoints().push_back(out);
     }
@@ -212,8 +236,8 @@ class PlannerComponent : public core::Component {
     if (!plan.verified()) {
       last_program_.reset();  // a refused plan replaces the last one: nothing may be re-sent
       const auto& v = plan.violations.front();
-      log().error("box '{}' r{}: plan refused ({} violations), first: [{}] {}", plan.box_id, plan.box_revision, plan.violations.size(),
-                  v.check, v.message);
+      log().error("box '{}' r{}: plan refused ({} violations), first: [{}] {}", plan.box_id,
+                  plan.box_revision, plan.violations.size(), v.check, v.message);
       return;
     }
     lamina::MotionProgram program;
@@ -224,9 +248,12 @@ class PlannerComponent : public core::Component {
     program.script(plan.urscript);
     program_out_->publish(program);
     last_program_ = program;
-    log().info("plan {}: box '{}' r{}, {} waypoints in {} layers, {:.1f} ms (virtual force {:.1f} ms), registration '{}'",
-               plan.plan_hash, plan.box_id, plan.box_revision, plan.waypoints().size(), plan.path.layer_count, plan.timings.total_ms,
-               plan.timings.virtual_force_ms, plan.registration_id);
+    log().info(
+        "plan {}: box '{}' r{}, {} waypoints in {} layers, {:.1f} ms (virtual force {:.1f} ms), "
+        "registration '{}'",
+        plan.plan_hash, plan.box_id, plan.box_revision, plan.waypoints().size(),
+        plan.path.layer_count, plan.timings.total_ms, plan.timings.virtual_force_ms,
+        plan.registration_id);
   }
 
   PlanOptions options_;
@@ -247,7 +274,8 @@ class PlannerComponent : public core::Component {
 }  // namespace
 
 void register_components(core::ComponentRegistry& registry) {
-  registry.add<PlannerComponent>("planner", "layered grinding path, virtual force, image-driven speed, verified URScript");
+  registry.add<PlannerComponent>(
+      "planner", "layered grinding path, virtual force, image-driven speed, verified URScript");
 }
 
 }  // namespace lamina::planner

@@ -15,27 +15,34 @@ std::string cell_name(const SurfaceCell& c) {
 }  // namespace
 
 std::size_t SurfaceGrid::usable_count() const {
-  return static_cast<std::size_t>(std::count_if(cells.begin(), cells.end(), [](const SurfaceCell& c) { return c.usable(); }));
+  return static_cast<std::size_t>(
+      std::count_if(cells.begin(), cells.end(), [](const SurfaceCell& c) { return c.usable(); }));
 }
 
 void SurfaceGrid::validate() const {
-  if (rows == 0 || cols == 0) throw std::invalid_argument("surface grid: rows and cols must be > 0");
+  if (rows == 0 || cols == 0)
+    throw std::invalid_argument("surface grid: rows and cols must be > 0");
   if (cells.size() != static_cast<std::size_t>(rows) * cols) {
-    throw std::invalid_argument("surface grid: " + std::to_string(cells.size()) + " pairs for a " + std::to_string(rows) +
-                                " x " + std::to_string(cols) + " grid");
+    throw std::invalid_argument("surface grid: " + std::to_string(cells.size()) + " pairs for a " +
+                                std::to_string(rows) + " x " + std::to_string(cols) + " grid");
   }
-  if (!up_image.allFinite() || up_image.norm() < 1e-9) throw std::invalid_argument("surface grid: up_direction is not a finite non-zero vector");
+  if (!up_image.allFinite() || up_image.norm() < 1e-9)
+    throw std::invalid_argument("surface grid: up_direction is not a finite non-zero vector");
   const Eigen::Vector3d up = up_image.normalized();
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const auto& c = cells[i];
     if (c.row * cols + c.col != i || c.row >= rows || c.col >= cols) {
-      throw std::invalid_argument("surface grid: pair " + std::to_string(i) + " says row " + std::to_string(c.row) + ", col " +
-                                  std::to_string(c.col) + " (pairs must be row-major)");
+      throw std::invalid_argument("surface grid: pair " + std::to_string(i) + " says row " +
+                                  std::to_string(c.row) + ", col " + std::to_string(c.col) +
+                                  " (pairs must be row-major)");
     }
-    if (c.upper_hit && !c.upper_image_mm.allFinite()) throw std::invalid_argument("surface grid: " + cell_name(c) + ": non-finite upper point");
-    if (c.lower_hit && !c.lower_image_mm.allFinite()) throw std::invalid_argument("surface grid: " + cell_name(c) + ": non-finite lower point");
+    if (c.upper_hit && !c.upper_image_mm.allFinite())
+      throw std::invalid_argument("surface grid: " + cell_name(c) + ": non-finite upper point");
+    if (c.lower_hit && !c.lower_image_mm.allFinite())
+      throw std::invalid_argument("surface grid: " + cell_name(c) + ": non-finite lower point");
     if (c.usable() && (c.upper_image_mm - c.lower_image_mm).dot(up) < -1e-6) {
-      throw std::invalid_argument("surface grid: " + cell_name(c) + ": lower surface point lies above the upper one along N_d");
+      throw std::invalid_argument("surface grid: " + cell_name(c) +
+                                  ": lower surface point lies above the upper one along N_d");
     }
   }
 }
@@ -49,7 +56,8 @@ double scallop_height_mm(double r_b, double w) {
 
 double stepover_for_scallop_mm(double r_b, double tol) {
   if (!(r_b > 0)) throw std::invalid_argument("burr radius must be > 0");
-  if (!(tol > 0) || tol >= r_b) throw std::invalid_argument("scallop tolerance must be in (0, r_b)");
+  if (!(tol > 0) || tol >= r_b)
+    throw std::invalid_argument("scallop tolerance must be in (0, r_b)");
   return 2.0 * std::sqrt(r_b * r_b - (r_b - tol) * (r_b - tol));
 }
 
@@ -69,7 +77,9 @@ SurfaceGrid transposed(const SurfaceGrid& g) {
 }
 
 SurfaceGrid densify_rows(const SurfaceGrid& g, std::uint32_t factor) {
-  if (factor == 0 || factor > 64) throw std::invalid_argument("densification factor must be in 1..64, got " + std::to_string(factor));
+  if (factor == 0 || factor > 64)
+    throw std::invalid_argument("densification factor must be in 1..64, got " +
+                                std::to_string(factor));
   if (factor == 1 || g.rows < 2) return g;
   SurfaceGrid out = g;
   out.rows = (g.rows - 1) * factor + 1;
@@ -100,11 +110,14 @@ SurfaceGrid densify_rows(const SurfaceGrid& g, std::uint32_t factor) {
   return out;
 }
 
-FloorModel::FloorModel(const SurfaceGrid& grid, double margin_mm) : rows_(grid.rows), cols_(grid.cols) {
+FloorModel::FloorModel(const SurfaceGrid& grid, double margin_mm)
+    : rows_(grid.rows), cols_(grid.cols) {
   grid.validate();
   up_ = grid.up_image.normalized();
   // Any orthonormal lateral basis perpendicular to N_d.
-  e1_ = (std::abs(up_.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY()).cross(up_).normalized();
+  e1_ = (std::abs(up_.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY())
+            .cross(up_)
+            .normalized();
   e2_ = up_.cross(e1_);
   floor_.assign(grid.cells.size(), std::nullopt);
   // Least squares: lateral (a, b) = offset + A (row, col).
@@ -124,8 +137,10 @@ FloorModel::FloorModel(const SurfaceGrid& grid, double margin_mm) : rows_(grid.r
   }
   Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(design);
   if (n < 3 || qr.rank() < 3) {
-    throw std::invalid_argument("surface grid: fewer than three usable pairs spanning both grid directions (" + std::to_string(n) +
-                                " usable of " + std::to_string(grid.cells.size()) + "); no floor can be modelled");
+    throw std::invalid_argument(
+        "surface grid: fewer than three usable pairs spanning both grid directions (" +
+        std::to_string(n) + " usable of " + std::to_string(grid.cells.size()) +
+        "); no floor can be modelled");
   }
   const Eigen::MatrixXd coef = qr.solve(lateral);  // 3 x 2
   Eigen::Matrix2d A;
@@ -134,7 +149,8 @@ FloorModel::FloorModel(const SurfaceGrid& grid, double margin_mm) : rows_(grid.r
   lateral_offset_ = coef.row(2).transpose();
   row_step_mm_ = A.col(0).norm();
   col_step_mm_ = A.col(1).norm();
-  if (std::abs(A.determinant()) < 1e-9) throw std::invalid_argument("surface grid: the pairs' lateral positions are degenerate");
+  if (std::abs(A.determinant()) < 1e-9)
+    throw std::invalid_argument("surface grid: the pairs' lateral positions are degenerate");
   lateral_to_grid_ = A.inverse();
 }
 
@@ -147,8 +163,10 @@ double FloorModel::floor_height_mm(const Eigen::Vector3d& p) const {
   const Eigen::Vector2d rc = grid_coordinates(p);
   const double r = std::clamp(rc.x(), 0.0, static_cast<double>(rows_ - 1));
   const double c = std::clamp(rc.y(), 0.0, static_cast<double>(cols_ - 1));
-  const auto r0 = static_cast<std::uint32_t>(std::min(std::floor(r), static_cast<double>(rows_ > 1 ? rows_ - 2 : 0)));
-  const auto c0 = static_cast<std::uint32_t>(std::min(std::floor(c), static_cast<double>(cols_ > 1 ? cols_ - 2 : 0)));
+  const auto r0 = static_cast<std::uint32_t>(
+      std::min(std::floor(r), static_cast<double>(rows_ > 1 ? rows_ - 2 : 0)));
+  const auto c0 = static_cast<std::uint32_t>(
+      std::min(std::floor(c), static_cast<double>(cols_ > 1 ? cols_ - 2 : 0)));
   const std::uint32_t r1 = std::min(r0 + 1, rows_ - 1), c1 = std::min(c0 + 1, cols_ - 1);
   const double tr = r - r0, tc = c - c0;
   const std::uint32_t rr[4] = {r0, r0, r1, r1};

@@ -11,20 +11,27 @@ void VelocityOptions::validate() const {
   for (double v : {v_min_mm_s, v_max_mm_s, c_m, constant_speed_mm_s}) {
     if (!std::isfinite(v)) throw std::invalid_argument("velocity options must be finite");
   }
-  if (c_m <= 0) throw std::invalid_argument("C_m must be > 0, got " + std::to_string(c_m) + " (Eq. 20 divides by C_m + ...)");
-  if (v_min_mm_s <= 0) throw std::invalid_argument("v_min must be > 0 mm/s, got " + std::to_string(v_min_mm_s));
+  if (c_m <= 0)
+    throw std::invalid_argument("C_m must be > 0, got " + std::to_string(c_m) +
+                                " (Eq. 20 divides by C_m + ...)");
+  if (v_min_mm_s <= 0)
+    throw std::invalid_argument("v_min must be > 0 mm/s, got " + std::to_string(v_min_mm_s));
   if (v_min_mm_s > v_max_mm_s) {
-    throw std::invalid_argument("v_min " + std::to_string(v_min_mm_s) + " mm/s is above v_max " + std::to_string(v_max_mm_s) + " mm/s");
+    throw std::invalid_argument("v_min " + std::to_string(v_min_mm_s) + " mm/s is above v_max " +
+                                std::to_string(v_max_mm_s) + " mm/s");
   }
-  if (mode == VelocityMode::Constant && (constant_speed_mm_s < v_min_mm_s || constant_speed_mm_s > v_max_mm_s)) {
-    throw std::invalid_argument("constant speed " + std::to_string(constant_speed_mm_s) + " mm/s is outside [v_min, v_max]");
+  if (mode == VelocityMode::Constant &&
+      (constant_speed_mm_s < v_min_mm_s || constant_speed_mm_s > v_max_mm_s)) {
+    throw std::invalid_argument("constant speed " + std::to_string(constant_speed_mm_s) +
+                                " mm/s is outside [v_min, v_max]");
   }
 }
 
 double phi_of_depth(double depth, double r_b) {
   if (!(r_b > 0)) throw std::invalid_argument("burr radius must be > 0");
   if (!(depth >= 0) || depth > r_b * (1 + 1e-12)) {
-    throw std::invalid_argument("cut depth " + std::to_string(depth) + " mm is outside [0, r_b = " + std::to_string(r_b) + " mm]");
+    throw std::invalid_argument("cut depth " + std::to_string(depth) +
+                                " mm is outside [0, r_b = " + std::to_string(r_b) + " mm]");
   }
   return std::clamp(1.0 - depth / r_b, 0.0, 1.0);
 }
@@ -34,8 +41,10 @@ double grinding_speed_mm_s(double fv, double phi, const VelocityOptions& o) {
   fv = std::clamp(fv, 0.0, 1.0);
   phi = std::clamp(phi, 0.0, 1.0);
   // Eq. 17's removal term: arccos(phi) - sqrt(phi^2 - phi^4) grows with the cut depth.
-  const double removal = std::acos(phi) - std::sqrt(std::max(0.0, phi * phi - phi * phi * phi * phi));
-  const double v = o.c_m * (o.v_max_mm_s - o.v_min_mm_s) * (1.0 - fv) / (o.c_m + removal) + o.v_min_mm_s;
+  const double removal =
+      std::acos(phi) - std::sqrt(std::max(0.0, phi * phi - phi * phi * phi * phi));
+  const double v =
+      o.c_m * (o.v_max_mm_s - o.v_min_mm_s) * (1.0 - fv) / (o.c_m + removal) + o.v_min_mm_s;
   return std::clamp(v, o.v_min_mm_s, o.v_max_mm_s);
 }
 

@@ -9,10 +9,10 @@ using lamina::planner::test::flat_grid;
 using lamina::planner::test::make_grid;
 
 TEST(LayerCount, Eq10ByHand) {
-  EXPECT_EQ(layer_count(4.0, 1.0, 0.5), 7u);   // ceil(3 / 0.5) + 1
-  EXPECT_EQ(layer_count(4.2, 1.0, 0.5), 8u);   // ceil(6.4) + 1
-  EXPECT_EQ(layer_count(1.3, 1.0, 0.5), 2u);   // ceil(0.6) + 1
-  EXPECT_EQ(layer_count(6.0, 1.0, 1.0), 6u);   // exactly 5 steps
+  EXPECT_EQ(layer_count(4.0, 1.0, 0.5), 7u);                        // ceil(3 / 0.5) + 1
+  EXPECT_EQ(layer_count(4.2, 1.0, 0.5), 8u);                        // ceil(6.4) + 1
+  EXPECT_EQ(layer_count(1.3, 1.0, 0.5), 2u);                        // ceil(0.6) + 1
+  EXPECT_EQ(layer_count(6.0, 1.0, 1.0), 6u);                        // exactly 5 steps
   EXPECT_THROW(layer_count(1.0, 1.0, 0.5), std::invalid_argument);  // nothing above the margin
   EXPECT_THROW(layer_count(3.0, 1.0, 0.0), std::invalid_argument);
 }
@@ -35,7 +35,8 @@ TEST(Layers, FlatGridByHand) {
   EXPECT_EQ(p.waypoints.front().kind, WaypointKind::Retract);
   EXPECT_EQ(p.waypoints.back().kind, WaypointKind::Retract);
   EXPECT_NEAR(p.waypoints.front().tip_image_mm.z(), 5.0 + o.retract_clearance_mm, 1e-12);
-  EXPECT_NEAR((p.waypoints.front().tip_image_mm - p.waypoints[1].tip_image_mm).head<2>().norm(), 0.0, 1e-12);
+  EXPECT_NEAR((p.waypoints.front().tip_image_mm - p.waypoints[1].tip_image_mm).head<2>().norm(),
+              0.0, 1e-12);
   // Layer 0 serpentine: row 0 over columns 0, 1, 2, then row 1 back over 2, 1, 0.
   const std::uint32_t even[6] = {0, 1, 2, 5, 4, 3};
   for (int k = 0; k < 4; ++k) {
@@ -56,7 +57,9 @@ TEST(Layers, FlatGridByHand) {
 
 TEST(Layers, PerPairStepFollowsItsOwnThickness) {
   // Thickness grows along x: 3, 4, 5 mm; M = 1, d = 1 -> D = 5, n_c = 5; steps 2/4, 3/4, 4/4.
-  const auto g = make_grid(2, 3, 2.0, [](double x, double) { return 3.0 + x / 2.0; }, [](double, double) { return 0.0; });
+  const auto g = make_grid(
+      2, 3, 2.0, [](double x, double) { return 3.0 + x / 2.0; },
+      [](double, double) { return 0.0; });
   LayerOptions o;
   o.margin_mm = 1.0;
   o.layer_thickness_mm = 1.0;
@@ -98,7 +101,8 @@ TEST(Layers, ThinPairsAreLeftUncutAndMissesAreRetractedAround) {
     EXPECT_NE(w.cell, 6u) << "a missed cell has no waypoint";
     if (w.cell == 1) {
       EXPECT_EQ(w.kind, WaypointKind::Transit);
-      EXPECT_NEAR(w.tip_image_mm.z(), 2.0, 1e-12);  // on its floor NLS = 1 + 1, above the 1.8 mm bone top
+      EXPECT_NEAR(w.tip_image_mm.z(), 2.0,
+                  1e-12);  // on its floor NLS = 1 + 1, above the 1.8 mm bone top
     }
     if (w.kind == WaypointKind::Retract) {
       ++retracts;
@@ -127,8 +131,9 @@ TEST(Layers, LayerThickerThanTheBurrIsRefused) {
 }
 
 TEST(Blends, ZeroAtTheEndsNeverOverlappingAndAboveTheFloor) {
-  const auto g = make_grid(3, 5, 2.0, [](double x, double y) { return 5.0 + 0.2 * x - 0.1 * y; },
-                           [](double x, double) { return 0.5 + 0.1 * x; });
+  const auto g = make_grid(
+      3, 5, 2.0, [](double x, double y) { return 5.0 + 0.2 * x - 0.1 * y; },
+      [](double x, double) { return 0.5 + 0.1 * x; });
   LayerOptions o;
   o.margin_mm = 1.0;
   o.layer_thickness_mm = 0.5;
@@ -147,7 +152,8 @@ TEST(Blends, ZeroAtTheEndsNeverOverlappingAndAboveTheFloor) {
     EXPECT_LE(w[i].blend_radius_mm, 0.45 * std::min(prev, next) + 1e-12);
     EXPECT_LE(w[i].blend_radius_mm, 0.5);
     EXPECT_LE(w[i].blend_radius_mm + w[i + 1].blend_radius_mm, next + 1e-12);
-    EXPECT_GE(blend_curve_clearance_mm(w[i - 1].tip_image_mm, w[i].tip_image_mm, w[i + 1].tip_image_mm, w[i].blend_radius_mm, floor),
+    EXPECT_GE(blend_curve_clearance_mm(w[i - 1].tip_image_mm, w[i].tip_image_mm,
+                                       w[i + 1].tip_image_mm, w[i].blend_radius_mm, floor),
               -kFloorTolerance_mm);
     if (w[i].blend_radius_mm > 0) ++blended;
   }
@@ -170,7 +176,8 @@ TEST(Blends, APeakBetweenADeepCutAndAThinPairIsNotBlendedBelowTheFloor) {
   assign_blend_radii(p.waypoints, floor, o);
   const auto& w = p.waypoints;
   for (std::size_t i = 1; i + 1 < w.size(); ++i) {
-    EXPECT_GE(blend_curve_clearance_mm(w[i - 1].tip_image_mm, w[i].tip_image_mm, w[i + 1].tip_image_mm, w[i].blend_radius_mm, floor),
+    EXPECT_GE(blend_curve_clearance_mm(w[i - 1].tip_image_mm, w[i].tip_image_mm,
+                                       w[i + 1].tip_image_mm, w[i].blend_radius_mm, floor),
               -kFloorTolerance_mm)
         << "waypoint " << i;
   }
@@ -181,7 +188,8 @@ TEST(Scallop, HeightAndDensification) {
   EXPECT_DOUBLE_EQ(scallop_height_mm(1.0, 3.0), 1.0);
   const double w = stepover_for_scallop_mm(1.5, 0.1);
   EXPECT_NEAR(scallop_height_mm(1.5, w), 0.1, 1e-12);
-  const auto g = make_grid(3, 2, 3.0, [](double, double y) { return 5.0 + y; }, [](double, double) { return 0.0; });
+  const auto g = make_grid(
+      3, 2, 3.0, [](double, double y) { return 5.0 + y; }, [](double, double) { return 0.0; });
   const auto d = densify_rows(g, 3);
   EXPECT_EQ(d.rows, 7u);
   EXPECT_NEAR(d.at(1, 0).upper_image_mm.y(), 1.0, 1e-12);
@@ -196,11 +204,12 @@ TEST(Scallop, HeightAndDensification) {
 
 TEST(Floor, UnknownNeighboursCountAsHigh) {
   auto g = flat_grid(3, 3, 2.0, 5.0, 1.0);
-  g.cells[4].lower_hit = false;                     // the centre is unknown
-  g.cells[2].lower_image_mm.z() = 2.0;              // one neighbour has a higher floor (3.0)
+  g.cells[4].lower_hit = false;         // the centre is unknown
+  g.cells[2].lower_image_mm.z() = 2.0;  // one neighbour has a higher floor (3.0)
   const FloorModel f(g, 1.0);
   EXPECT_NEAR(f.floor_height_mm({0, 0, 0}), 2.0, 1e-9);  // a known corner
-  EXPECT_NEAR(f.floor_height_mm({3.0, 1.0, 0}), 3.0, 1e-9);  // next to the unknown centre: the highest
+  EXPECT_NEAR(f.floor_height_mm({3.0, 1.0, 0}), 3.0,
+              1e-9);  // next to the unknown centre: the highest
 }
 
 TEST(Layers, TheLastLayerKeepsTheTrackingAllowanceAboveTheFloor) {

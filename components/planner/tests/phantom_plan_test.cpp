@@ -16,14 +16,17 @@ using namespace lamina::planner;
 namespace {
 
 std::int64_t now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
 }
 
 struct Scene {
   imaging::PhantomModel model;
   imaging::Volume volume;
   SurfaceGrid grid;
-  explicit Scene(const imaging::PhantomOptions& o) : model(o), volume(imaging::generate_phantom(model)) {
+  explicit Scene(const imaging::PhantomOptions& o)
+      : model(o), volume(imaging::generate_phantom(model)) {
     // A 6 x 8 light grid over the default box's footprint, pairs on the analytic surfaces.
     const auto box = model.default_box();
     grid.volume_id = "phantom";
@@ -36,14 +39,17 @@ struct Scene {
       for (std::uint32_t c = 0; c < grid.cols; ++c) {
         const double xb = b[0] + 0.5 + (b[1] - b[0] - 1.0) * c / (grid.cols - 1);
         const double yb = b[2] + 0.5 + (b[3] - b[2] - 1.0) * r / (grid.rows - 1);
-        const Eigen::Vector3d top_image = (box.T_image_box * Eigen::Vector4d(xb, yb, b[5], 1)).head<3>();
+        const Eigen::Vector3d top_image =
+            (box.T_image_box * Eigen::Vector4d(xb, yb, b[5], 1)).head<3>();
         const Eigen::Vector3d a = model.image_to_anat(top_image);
         SurfaceCell cell;
         cell.row = r;
         cell.col = c;
         cell.upper_hit = cell.lower_hit = model.lamina_exists_at(a.x(), a.y());
-        cell.upper_image_mm = model.anat_to_image({a.x(), a.y(), model.upper_surface_z(a.x(), a.y())});
-        cell.lower_image_mm = model.anat_to_image({a.x(), a.y(), model.lower_surface_z(a.x(), a.y())});
+        cell.upper_image_mm =
+            model.anat_to_image({a.x(), a.y(), model.upper_surface_z(a.x(), a.y())});
+        cell.lower_image_mm =
+            model.anat_to_image({a.x(), a.y(), model.lower_surface_z(a.x(), a.y())});
         grid.cells.push_back(cell);
       }
     }
@@ -120,7 +126,8 @@ TEST(PhantomPlan, SlowerInTheCorticalShellThanInTheCancellousCore) {
   }
   ASSERT_GT(nc, 10);
   ASSERT_GT(nk, 10);
-  EXPECT_LT(cortical / nc, cancellous / nk) << "mean speed cortical " << cortical / nc << ", cancellous " << cancellous / nk;
+  EXPECT_LT(cortical / nc, cancellous / nk)
+      << "mean speed cortical " << cortical / nc << ", cancellous " << cancellous / nk;
 }
 
 TEST(PhantomPlan, ConstantVelocityIsTheBaseline) {
@@ -144,7 +151,8 @@ TEST(PhantomPlan, LayerSwitchesArePlungesAtVmin) {
   for (std::size_t i = 1; i < p.waypoints().size(); ++i) {
     const auto& w = p.waypoints()[i];
     if (w.kind == WaypointKind::Retract) continue;
-    if (w.layer != p.waypoints()[i - 1].layer && p.waypoints()[i - 1].kind != WaypointKind::Retract) {
+    if (w.layer != p.waypoints()[i - 1].layer &&
+        p.waypoints()[i - 1].kind != WaypointKind::Retract) {
       EXPECT_DOUBLE_EQ(w.speed_mm_s, o.velocity.v_min_mm_s) << "layer switch at waypoint " << i;
       ++plunges;
     }
@@ -180,13 +188,20 @@ TEST(PlanFiles, SummaryRefusesMalformedPlansNamingTheField) {
   EXPECT_NE(message("{").find("p.json: not valid JSON"), std::string::npos);
   EXPECT_NE(message("[]").find("p.json: (top level): must be an object"), std::string::npos);
   EXPECT_NE(message(R"({"plan_hash": 3})").find("plan_hash: must be a string"), std::string::npos);
-  const std::string head = R"({"plan_hash":"h","waypoint_count":1,"layers":{"count":1},"options":{"margin_mm":1,"layer_thickness_mm":0.5,"burr_radius_mm":1.5,"c_m":0.5,"v_min_mm_s":1,"v_max_mm_s":3,"velocity_mode":"image"},)";
+  const std::string head =
+      R"({"plan_hash":"h","waypoint_count":1,"layers":{"count":1},"options":{"margin_mm":1,"layer_thickness_mm":0.5,"burr_radius_mm":1.5,"c_m":0.5,"v_min_mm_s":1,"v_max_mm_s":3,"velocity_mode":"image"},)";
   EXPECT_EQ(message(head + R"("waypoints":[{"kind":"cut","tip_image_mm":[1,2,3]}]})"), "accepted");
-  EXPECT_NE(message(head + R"("waypoints":[]})").find("holds 0 waypoints, waypoint_count says 1"), std::string::npos);
-  EXPECT_NE(message(head + R"("waypoints":[{"kind":"dig","tip_image_mm":[1,2,3]}]})").find("waypoints[0].kind"), std::string::npos);
-  EXPECT_NE(message(head + R"("waypoints":[{"kind":"cut","tip_image_mm":[1,2]}]})").find("waypoints[0].tip_image_mm: must be [x, y, z]"),
+  EXPECT_NE(message(head + R"("waypoints":[]})").find("holds 0 waypoints, waypoint_count says 1"),
             std::string::npos);
-  EXPECT_NE(message(head + R"("waypoints":[{"kind":"cut","tip_image_mm":[1,2,1e999]}]})").find("not valid JSON"), std::string::npos);
+  EXPECT_NE(message(head + R"("waypoints":[{"kind":"dig","tip_image_mm":[1,2,3]}]})")
+                .find("waypoints[0].kind"),
+            std::string::npos);
+  EXPECT_NE(message(head + R"("waypoints":[{"kind":"cut","tip_image_mm":[1,2]}]})")
+                .find("waypoints[0].tip_image_mm: must be [x, y, z]"),
+            std::string::npos);
+  EXPECT_NE(message(head + R"("waypoints":[{"kind":"cut","tip_image_mm":[1,2,1e999]}]})")
+                .find("not valid JSON"),
+            std::string::npos);
 }
 
 TEST(PlanFiles, RegistrationFromTextChecksTypes) {
@@ -195,7 +210,10 @@ TEST(PlanFiles, RegistrationFromTextChecksTypes) {
   EXPECT_EQ(r.stamp_ns, 42);
   EXPECT_EQ(r.registration_id, "r");
   EXPECT_TRUE(r.valid);
-  EXPECT_THROW(registration_from_json("{" + T + R"(,"registration_id":7})", "r.json", 0, "r"), std::invalid_argument);
-  EXPECT_THROW(registration_from_json("{" + T + R"(,"stamp_unix_s":1e300})", "r.json", 0, "r"), std::invalid_argument);
-  EXPECT_THROW(registration_from_json(R"({"T_robot_image":[[1,0,0,0]]})", "r.json", 0, "r"), std::invalid_argument);
+  EXPECT_THROW(registration_from_json("{" + T + R"(,"registration_id":7})", "r.json", 0, "r"),
+               std::invalid_argument);
+  EXPECT_THROW(registration_from_json("{" + T + R"(,"stamp_unix_s":1e300})", "r.json", 0, "r"),
+               std::invalid_argument);
+  EXPECT_THROW(registration_from_json(R"({"T_robot_image":[[1,0,0,0]]})", "r.json", 0, "r"),
+               std::invalid_argument);
 }

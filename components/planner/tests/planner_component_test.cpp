@@ -36,17 +36,18 @@ class Bench : public core::Component {
     pairs = &declare_output<lamina::SurfacePairsPubSubType>(p + "/pairs", "latched");
     registration = &declare_output<lamina::RegistrationPubSubType>(p + "/registration", "latched");
     calibration = &declare_output<lamina::ToolCalibrationPubSubType>(p + "/calibration", "latched");
-    declare_input<lamina::GrindingPathPubSubType>(p + "/path", "latched", [this](const lamina::GrindingPath& s, const core::SampleMeta&) {
-      std::lock_guard<std::mutex> lock(m);
-      paths.push_back(s);
-      cv.notify_all();
-    });
-    declare_input<lamina::MotionProgramPubSubType>(p + "/program", "command",
-                                                   [this](const lamina::MotionProgram& s, const core::SampleMeta&) {
-                                                     std::lock_guard<std::mutex> lock(m);
-                                                     programs.push_back(s);
-                                                     cv.notify_all();
-                                                   });
+    declare_input<lamina::GrindingPathPubSubType>(
+        p + "/path", "latched", [this](const lamina::GrindingPath& s, const core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(m);
+          paths.push_back(s);
+          cv.notify_all();
+        });
+    declare_input<lamina::MotionProgramPubSubType>(
+        p + "/program", "command", [this](const lamina::MotionProgram& s, const core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(m);
+          programs.push_back(s);
+          cv.notify_all();
+        });
   }
   core::Output<lamina::VolumeInfo>* info = nullptr;
   core::Output<lamina::VolumeChunk>* chunks = nullptr;
@@ -80,13 +81,16 @@ struct Scene {
       for (std::uint32_t c = 0; c < grid.cols; ++c) {
         const double xb = b[0] + 0.6 + (b[1] - b[0] - 1.2) * c / (grid.cols - 1);
         const double yb = b[2] + 0.6 + (b[3] - b[2] - 1.2) * r / (grid.rows - 1);
-        const Eigen::Vector3d a = model.image_to_anat((box.T_image_box * Eigen::Vector4d(xb, yb, b[5], 1)).head<3>());
+        const Eigen::Vector3d a =
+            model.image_to_anat((box.T_image_box * Eigen::Vector4d(xb, yb, b[5], 1)).head<3>());
         planner::SurfaceCell cell;
         cell.row = r;
         cell.col = c;
         cell.upper_hit = cell.lower_hit = true;
-        cell.upper_image_mm = model.anat_to_image({a.x(), a.y(), model.upper_surface_z(a.x(), a.y())});
-        cell.lower_image_mm = model.anat_to_image({a.x(), a.y(), model.lower_surface_z(a.x(), a.y())});
+        cell.upper_image_mm =
+            model.anat_to_image({a.x(), a.y(), model.upper_surface_z(a.x(), a.y())});
+        cell.lower_image_mm =
+            model.anat_to_image({a.x(), a.y(), model.lower_surface_z(a.x(), a.y())});
         grid.cells.push_back(cell);
       }
     }
@@ -133,11 +137,15 @@ struct Rig {
     ho.domain_id = domain;
     ho.heartbeats = false;
     host = std::make_unique<core::Host>(ho);
-    host->add(registry, {"planner", "planner",
-                         YAML::Load("{volume_prefix: " + prefix + "/volume, pairs_topic: " + prefix + "/pairs, registration_topic: " + prefix +
-                                    "/registration, calibration_topic: " + prefix + "/calibration, path_topic: " + prefix +
-                                    "/path, program_topic: " + prefix + "/program, tool_id: bit}")});
-    bench = &dynamic_cast<Bench&>(host->add(registry, {"bench", "bench", YAML::Load("{prefix: " + prefix + "}")}));
+    host->add(registry,
+              {"planner", "planner",
+               YAML::Load("{volume_prefix: " + prefix + "/volume, pairs_topic: " + prefix +
+                          "/pairs, registration_topic: " + prefix +
+                          "/registration, calibration_topic: " + prefix +
+                          "/calibration, path_topic: " + prefix +
+                          "/path, program_topic: " + prefix + "/program, tool_id: bit}")});
+    bench = &dynamic_cast<Bench&>(
+        host->add(registry, {"bench", "bench", YAML::Load("{prefix: " + prefix + "}")}));
     host->configure_all();
     host->start_all();
   }
@@ -178,7 +186,8 @@ TEST(PlannerComponent, PublishesAVerifiedPathAndItsProgram) {
   Rig rig;
   rig.send_all(scene(), true);
   std::unique_lock<std::mutex> lock(rig.bench->m);
-  ASSERT_TRUE(rig.bench->cv.wait_for(lock, 30s, [&] { return !rig.bench->paths.empty() && !rig.bench->programs.empty(); }))
+  ASSERT_TRUE(rig.bench->cv.wait_for(
+      lock, 30s, [&] { return !rig.bench->paths.empty() && !rig.bench->programs.empty(); }))
       << "paths " << rig.bench->paths.size() << ", programs " << rig.bench->programs.size();
   const auto path = rig.bench->paths.back();
   const auto program = rig.bench->programs.back();
@@ -206,7 +215,8 @@ TEST(PlannerComponent, PublishesAVerifiedPathAndItsProgram) {
   ASSERT_NE(tcp, nullptr);
   EXPECT_NEAR(tcp->tcp.position_m.z(), 0.1825 + 0.0015, 1e-9);  // the ball's centre + r_b: its tip
   // Up in the robot frame is the registration's rotation applied to N_d.
-  const Eigen::Vector3d up = T_robot_image().topLeftCorner<3, 3>() * scene().model.up_direction_image();
+  const Eigen::Vector3d up =
+      T_robot_image().topLeftCorner<3, 3>() * scene().model.up_direction_image();
   EXPECT_NEAR(path.up_direction_robot().x(), up.x(), 1e-9);
   EXPECT_NEAR(path.up_direction_robot().z(), up.z(), 1e-9);
 }
@@ -227,12 +237,13 @@ namespace {
 class LateReader : public core::Component {
  public:
   explicit LateReader(core::ComponentContext ctx) : Component(std::move(ctx)) {
-    declare_input<lamina::MotionProgramPubSubType>(params().require<std::string>("topic"), "command",
-                                                   [this](const lamina::MotionProgram& p, const core::SampleMeta&) {
-                                                     std::lock_guard<std::mutex> lock(m);
-                                                     programs.push_back(p);
-                                                     cv.notify_all();
-                                                   });
+    declare_input<lamina::MotionProgramPubSubType>(
+        params().require<std::string>("topic"), "command",
+        [this](const lamina::MotionProgram& p, const core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(m);
+          programs.push_back(p);
+          cv.notify_all();
+        });
   }
   std::mutex m;
   std::condition_variable cv;
@@ -255,11 +266,13 @@ TEST(PlannerComponent, AnAdapterThatJoinsLateStillGetsTheProgram) {
   ho.domain_id = rig.domain;
   ho.heartbeats = false;
   core::Host late_host(ho);
-  auto& late = dynamic_cast<LateReader&>(late_host.add(registry, {"late", "late", YAML::Load("{topic: " + rig.prefix + "/program}")}));
+  auto& late = dynamic_cast<LateReader&>(
+      late_host.add(registry, {"late", "late", YAML::Load("{topic: " + rig.prefix + "/program}")}));
   late_host.configure_all();
   late_host.start_all();
   std::unique_lock<std::mutex> lock(late.m);
-  ASSERT_TRUE(late.cv.wait_for(lock, 10s, [&] { return !late.programs.empty(); })) << "the late reader never got the program";
+  ASSERT_TRUE(late.cv.wait_for(lock, 10s, [&] { return !late.programs.empty(); }))
+      << "the late reader never got the program";
   EXPECT_EQ(late.programs.front().plan_hash().to_string(), hash);
   lock.unlock();
   late_host.stop_all();

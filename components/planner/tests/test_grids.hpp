@@ -33,8 +33,11 @@ inline SurfaceGrid make_grid(std::uint32_t rows, std::uint32_t cols, double spac
   return g;
 }
 
-inline SurfaceGrid flat_grid(std::uint32_t rows, std::uint32_t cols, double spacing_mm, double upper_z, double lower_z) {
-  return make_grid(rows, cols, spacing_mm, [=](double, double) { return upper_z; }, [=](double, double) { return lower_z; });
+inline SurfaceGrid flat_grid(std::uint32_t rows, std::uint32_t cols, double spacing_mm,
+                             double upper_z, double lower_z) {
+  return make_grid(
+      rows, cols, spacing_mm, [=](double, double) { return upper_z; },
+      [=](double, double) { return lower_z; });
 }
 
 }  // namespace lamina::planner::test

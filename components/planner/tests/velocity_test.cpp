@@ -8,9 +8,10 @@
 using namespace lamina::planner;
 
 TEST(Velocity, Eq20Limits) {
-  VelocityOptions o;  // 10..25 mm/s, C_m 0.5
+  VelocityOptions o;                                         // 10..25 mm/s, C_m 0.5
   EXPECT_DOUBLE_EQ(grinding_speed_mm_s(0.0, 1.0, o), 25.0);  // no bone, no depth: v_max
-  for (double phi : {0.0, 0.3, 0.7, 1.0}) EXPECT_DOUBLE_EQ(grinding_speed_mm_s(1.0, phi, o), 10.0);  // all cortical: v_min
+  for (double phi : {0.0, 0.3, 0.7, 1.0})
+    EXPECT_DOUBLE_EQ(grinding_speed_mm_s(1.0, phi, o), 10.0);  // all cortical: v_min
   // By hand: F_v = 0.5, phi = 0.5: arccos(0.5) = pi/3, sqrt(0.25 - 0.0625) = 0.4330127.
   const double removal = M_PI / 3 - std::sqrt(0.1875);
   EXPECT_NEAR(grinding_speed_mm_s(0.5, 0.5, o), 0.5 * 15.0 * 0.5 / (0.5 + removal) + 10.0, 1e-12);

@@ -15,11 +15,14 @@ using namespace lamina::planner;
 namespace {
 
 std::int64_t now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
 }
 
 imaging::Volume soft_volume() {
-  return imaging::Volume({60, 60, 40}, Eigen::Vector3d::Constant(0.3), Eigen::Vector3d(-3, -3, -2), Eigen::Matrix3d::Identity(), 40);
+  return imaging::Volume({60, 60, 40}, Eigen::Vector3d::Constant(0.3), Eigen::Vector3d(-3, -3, -2),
+                         Eigen::Matrix3d::Identity(), 40);
 }
 
 RegistrationInput registration() {
@@ -33,15 +36,17 @@ RegistrationInput registration() {
   return r;
 }
 
-Plan plan_of(const SurfaceGrid& g, const std::optional<RegistrationInput>& reg, PlanOptions o = {}) {
+Plan plan_of(const SurfaceGrid& g, const std::optional<RegistrationInput>& reg,
+             PlanOptions o = {}) {
   static const imaging::Volume volume = soft_volume();
   o.layers.burr_radius_mm = 1.5;
   return make_plan(g, volume, reg, o, now_ns());
 }
 
 const SurfaceGrid& grid() {
-  static const SurfaceGrid g = test::make_grid(4, 6, 2.0, [](double x, double y) { return 5.0 + 0.1 * x + 0.05 * y; },
-                                                [](double x, double) { return 1.0 + 0.05 * x; });
+  static const SurfaceGrid g = test::make_grid(
+      4, 6, 2.0, [](double x, double y) { return 5.0 + 0.1 * x + 0.05 * y; },
+      [](double x, double) { return 1.0 + 0.05 * x; });
   return g;
 }
 
@@ -91,7 +96,8 @@ TEST(Verify, StaleInvalidOrNonRigidRegistrationsAreRefused) {
   stale.stamp_ns -= static_cast<std::int64_t>(3600e9);
   Plan p = plan_of(grid(), stale);
   ASSERT_FALSE(p.verified());
-  EXPECT_NE(p.violations.front().message.find("old"), std::string::npos) << p.violations.front().message;
+  EXPECT_NE(p.violations.front().message.find("old"), std::string::npos)
+      << p.violations.front().message;
 
   auto invalid = registration();
   invalid.valid = false;
@@ -109,7 +115,8 @@ TEST(Verify, AWaypointPushedBelowTheFloorIsNamed) {
   ASSERT_TRUE(p.verified());
   auto& w = p.path.waypoints[40];
   w.tip_image_mm -= (w.floor_clearance_mm + 0.05) * p.up_image;
-  w.tip_robot_mm = p.registration->T_robot_image.topLeftCorner<3, 3>() * w.tip_image_mm + p.registration->T_robot_image.topRightCorner<3, 1>();
+  w.tip_robot_mm = p.registration->T_robot_image.topLeftCorner<3, 3>() * w.tip_image_mm +
+                   p.registration->T_robot_image.topRightCorner<3, 1>();
   const auto v = verify_plan(p, now_ns());
   ASSERT_FALSE(v.empty());
   EXPECT_EQ(v.front().check, "floor");
@@ -133,7 +140,8 @@ TEST(Verify, SpeedsBlendsJumpsAndForgedRobotCoordinatesAreRefused) {
     p.path.waypoints.back().blend_radius_mm = 0.2;
     EXPECT_EQ(verify_plan(p, now_ns()).front().check, "blend");
     p = good;
-    const double seg = (p.path.waypoints[11].tip_image_mm - p.path.waypoints[10].tip_image_mm).norm();
+    const double seg =
+        (p.path.waypoints[11].tip_image_mm - p.path.waypoints[10].tip_image_mm).norm();
     p.path.waypoints[10].blend_radius_mm = 0.6 * seg;
     p.path.waypoints[11].blend_radius_mm = 0.6 * seg;
     EXPECT_EQ(verify_plan(p, now_ns()).front().check, "blend");

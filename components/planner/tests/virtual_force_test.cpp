@@ -13,7 +13,8 @@ using namespace lamina::planner;
 
 namespace {
 imaging::Volume uniform(std::int16_t hu) {
-  return imaging::Volume({40, 40, 40}, Eigen::Vector3d::Constant(0.3), Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity(), hu);
+  return imaging::Volume({40, 40, 40}, Eigen::Vector3d::Constant(0.3), Eigen::Vector3d::Zero(),
+                         Eigen::Matrix3d::Identity(), hu);
 }
 }  // namespace
 
@@ -89,9 +90,11 @@ TEST(VirtualForce, InvariantToTheVolumesOrientation) {
     }
   }
   EXPECT_GT(n, 50);
-  std::printf("F_v straight vs oblique volume: mean |difference| %.4f, worst %.4f over %d points\n", sum / n, worst, n);
+  std::printf("F_v straight vs oblique volume: mean |difference| %.4f, worst %.4f over %d points\n",
+              sum / n, worst, n);
   EXPECT_LT(sum / n, 0.02);
-  EXPECT_LT(worst, 0.12) << "F_v differs by " << worst << " between the straight and the oblique volume";
+  EXPECT_LT(worst, 0.12) << "F_v differs by " << worst
+                         << " between the straight and the oblique volume";
 }
 
 TEST(VirtualForce, TheFieldForManyPointsEqualsSamplingEachPoint) {
@@ -106,10 +109,12 @@ TEST(VirtualForce, TheFieldForManyPointsEqualsSamplingEachPoint) {
   for (double x = -10; x <= 10; x += 0.37)
     for (double y = -6; y <= 6; y += 0.41)
       for (double t = 0; t <= 1.0; t += 0.2)
-        points.push_back(model.anat_to_image({x, y, model.lower_surface_z(x, y) + t * model.lamina_thickness_mm(x, y)}));
+        points.push_back(model.anat_to_image(
+            {x, y, model.lower_surface_z(x, y) + t * model.lamina_thickness_mm(x, y)}));
   const auto field = f.at(points, 2, false);
   const auto direct = f.at(points, 2, true);
   double worst = 0;
-  for (std::size_t i = 0; i < points.size(); ++i) worst = std::max(worst, std::abs(field[i] - direct[i]));
+  for (std::size_t i = 0; i < points.size(); ++i)
+    worst = std::max(worst, std::abs(field[i] - direct[i]));
   EXPECT_LT(worst, 1e-5) << "over " << points.size() << " points";
 }

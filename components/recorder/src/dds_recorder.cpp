@@ -66,7 +66,9 @@ struct DdsRecorder::Impl : public fdds::DomainParticipantListener {
         s.topic = topic;
         s.writer_guid = guid_text(info.sample_identity.writer_guid());
         s.writer_sequence = info.sample_identity.sequence_number().to64long();
-        s.source_timestamp_ns = static_cast<std::int64_t>(info.source_timestamp.seconds()) * 1000000000 + info.source_timestamp.nanosec();
+        s.source_timestamp_ns =
+            static_cast<std::int64_t>(info.source_timestamp.seconds()) * 1000000000 +
+            info.source_timestamp.nanosec();
         s.cdr = to_cdr(*type, sample);
         owner->enqueue(std::move(s));
       }
@@ -82,7 +84,7 @@ struct DdsRecorder::Impl : public fdds::DomainParticipantListener {
   std::deque<RecordedSample> queue;
   std::deque<TopicInfo> discovered;  // writers' topics not yet given a reader
   std::map<std::string, std::unique_ptr<TopicReader>> readers;  // by topic
-  std::set<std::string> known;                                   // topics tried (worker thread)
+  std::set<std::string> known;                                  // topics tried (worker thread)
   std::thread worker;
   std::atomic<bool> stopping{false};
   std::mutex stats_mutex;
@@ -142,15 +144,19 @@ struct DdsRecorder::Impl : public fdds::DomainParticipantListener {
     r->sample = entry->new_sample();
     fdds::TypeSupport support(entry->make_type_support());
     support.register_type(host->participant());
-    fdds::Topic* topic = host->participant()->create_topic(t.name, t.type_name, fdds::TOPIC_QOS_DEFAULT);
+    fdds::Topic* topic =
+        host->participant()->create_topic(t.name, t.type_name, fdds::TOPIC_QOS_DEFAULT);
     if (!topic) {
       log("cannot record topic " + t.name + " (" + t.type_name + "): topic not created");
       return;
     }
     fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
-    qos.reliability().kind = t.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
-    qos.durability().kind = t.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
-    qos.ownership().kind = t.exclusive_ownership ? fdds::EXCLUSIVE_OWNERSHIP_QOS : fdds::SHARED_OWNERSHIP_QOS;
+    qos.reliability().kind =
+        t.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
+    qos.durability().kind =
+        t.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
+    qos.ownership().kind =
+        t.exclusive_ownership ? fdds::EXCLUSIVE_OWNERSHIP_QOS : fdds::SHARED_OWNERSHIP_QOS;
     // Nothing accepted is dropped: keep all (a volume's chunks arrive in a burst).
     qos.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
     r->reader = subscriber->create_datareader(topic, qos, r.get());
@@ -164,7 +170,8 @@ struct DdsRecorder::Impl : public fdds::DomainParticipantListener {
       ++stats.topics;
     }
     log("recording " + t.name + " (" + t.type_name + (t.reliable ? ", reliable" : ", best effort") +
-        (t.transient_local ? ", latched" : "") + (t.exclusive_ownership ? ", exclusive" : "") + ")");
+        (t.transient_local ? ", latched" : "") + (t.exclusive_ownership ? ", exclusive" : "") +
+        ")");
     readers[t.name] = std::move(r);
   }
 
@@ -225,7 +232,8 @@ struct DdsRecorder::Impl : public fdds::DomainParticipantListener {
 
 DdsRecorder::DdsRecorder(RecorderOptions options) : impl_(std::make_unique<Impl>()) {
   impl_->options = std::move(options);
-  impl_->writer = std::make_unique<RecordingWriter>(impl_->options.path, impl_->options.commit_period_ms);
+  impl_->writer =
+      std::make_unique<RecordingWriter>(impl_->options.path, impl_->options.commit_period_ms);
   impl_->writer->set_meta("domain_id", std::to_string(impl_->options.domain_id));
   impl_->writer->set_meta("participant_profile", impl_->options.participant_profile);
   impl_->writer->set_meta("started_realtime_ns", std::to_string(core::realtime_ns()));
@@ -244,9 +252,10 @@ DdsRecorder::DdsRecorder(RecorderOptions options) : impl_(std::make_unique<Impl>
   // and a reader made only after discovering the writer matches it later than the components'
   // readers do (a console sends its box as soon as roi and sampler match). Their readers are
   // made now; every other topic is found by discovery.
-  for (const auto& t : {TopicInfo{"lamina/roi/box", "lamina::BoundingBox", true, false, false},
-                        TopicInfo{"lamina/operator/command", "lamina::OperatorCommand", true, false, false},
-                        TopicInfo{"lamina/robot/program", "lamina::MotionProgram", true, false, false}}) {
+  for (const auto& t :
+       {TopicInfo{"lamina/roi/box", "lamina::BoundingBox", true, false, false},
+        TopicInfo{"lamina/operator/command", "lamina::OperatorCommand", true, false, false},
+        TopicInfo{"lamina/robot/program", "lamina::MotionProgram", true, false, false}}) {
     if (impl_->wanted(t.name)) impl_->discovered.push_back(t);
   }
   impl_->worker = std::thread([this] { impl_->run(); });

@@ -46,10 +46,13 @@ struct TopicWriter {
 // the topic matches (an offer must be at least as strict as the request).
 fdds::DataWriterQos writer_qos(const TopicInfo& t) {
   fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
-  q.reliability().kind = t.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
+  q.reliability().kind =
+      t.reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
   q.reliability().max_blocking_time = eprosima::fastrtps::Duration_t(10, 0);
-  q.durability().kind = t.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
-  q.ownership().kind = t.exclusive_ownership ? fdds::EXCLUSIVE_OWNERSHIP_QOS : fdds::SHARED_OWNERSHIP_QOS;
+  q.durability().kind =
+      t.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
+  q.ownership().kind =
+      t.exclusive_ownership ? fdds::EXCLUSIVE_OWNERSHIP_QOS : fdds::SHARED_OWNERSHIP_QOS;
   q.ownership_strength().value = 100;
   q.history().kind = t.transient_local ? fdds::KEEP_ALL_HISTORY_QOS : fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = 100;
@@ -84,7 +87,9 @@ ReplayStats replay_on_dds(const ReplayOptions& o) {
     if (matches_any(o.exclude, t.name)) continue;
     const auto* entry = types::find_type(t.type_name);
     if (!entry) {
-      if (o.log) o.log("topic " + t.name + " has type " + t.type_name + ", unknown to this build: not replayed");
+      if (o.log)
+        o.log("topic " + t.name + " has type " + t.type_name +
+              ", unknown to this build: not replayed");
       continue;
     }
     auto w = std::make_unique<TopicWriter>();
@@ -101,7 +106,9 @@ ReplayStats replay_on_dds(const ReplayOptions& o) {
     writers[t.name] = std::move(w);
   }
   const std::uint64_t total = reader.count(selected);
-  if (o.log) o.log("replaying " + std::to_string(total) + " samples on " + std::to_string(selected.size()) + " topic(s)");
+  if (o.log)
+    o.log("replaying " + std::to_string(total) + " samples on " + std::to_string(selected.size()) +
+          " topic(s)");
   std::this_thread::sleep_for(std::chrono::duration<double>(o.start_delay_s));
 
   std::int64_t first_recorded = 0;
@@ -110,7 +117,9 @@ ReplayStats replay_on_dds(const ReplayOptions& o) {
   reader.for_each(selected, [&](const RecordedSample& s) {
     if (first_recorded == 0) first_recorded = s.reception_monotonic_ns;
     if (o.rate > 0) {
-      const auto due = start + static_cast<std::int64_t>(static_cast<double>(s.reception_monotonic_ns - first_recorded) / o.rate);
+      const auto due =
+          start + static_cast<std::int64_t>(
+                      static_cast<double>(s.reception_monotonic_ns - first_recorded) / o.rate);
       const auto wait = due - core::monotonic_ns();
       if (wait > 0) std::this_thread::sleep_for(std::chrono::nanoseconds(wait));
     }
@@ -130,7 +139,8 @@ ReplayStats replay_on_dds(const ReplayOptions& o) {
   });
   stats.warning = reader.warning();
   // Reliable samples reach late readers only while the writers live: wait for them.
-  for (auto& [name, w] : writers) w->writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+  for (auto& [name, w] : writers)
+    w->writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
   if (o.progress) o.progress(stats.samples, total);
   participant->delete_contained_entities();
   return stats;

@@ -16,7 +16,9 @@ namespace {
 
 using Clock = core::Executor::Clock;
 
-Clock::time_point at(std::int64_t monotonic_ns) { return Clock::time_point(std::chrono::nanoseconds(monotonic_ns)); }
+Clock::time_point at(std::int64_t monotonic_ns) {
+  return Clock::time_point(std::chrono::nanoseconds(monotonic_ns));
+}
 
 // The "network" of a replay: readers by topic; writers hand their samples to them.
 class OfflinePorts : public core::PortFactory {
@@ -36,7 +38,8 @@ class OfflinePorts : public core::PortFactory {
 
   class OfflineWriter : public core::ErasedWriter {
    public:
-    OfflineWriter(OfflinePorts& ports, core::PortSpec spec, core::TypeSupportFactory make_type, std::string writer)
+    OfflineWriter(OfflinePorts& ports, core::PortSpec spec, core::TypeSupportFactory make_type,
+                  std::string writer)
         : ports_(ports), spec_(std::move(spec)), type_(make_type()), writer_(std::move(writer)) {}
     bool write(void* sample) override {
       auto cdr = to_cdr(*type_, sample);
@@ -44,7 +47,9 @@ class OfflinePorts : public core::PortFactory {
       ports_.publish(spec_.topic, spec_.type_name, writer_, std::move(cdr));
       return true;
     }
-    int32_t matched_readers() const override { return std::max<int32_t>(1, ports_.reader_count(spec_.topic)); }
+    int32_t matched_readers() const override {
+      return std::max<int32_t>(1, ports_.reader_count(spec_.topic));
+    }
     bool wait_for_acknowledgments(std::chrono::nanoseconds) override { return true; }
 
    private:
@@ -59,14 +64,18 @@ class OfflinePorts : public core::PortFactory {
   // The component being constructed: its writers are named after it.
   void constructing(const std::string& name) { constructing_ = name; }
 
-  std::unique_ptr<core::ErasedWriter> create_writer(const core::PortSpec& spec, core::TypeSupportFactory make_type, core::Executor&,
-                                                    core::OutputEvents) override {
+  std::unique_ptr<core::ErasedWriter> create_writer(const core::PortSpec& spec,
+                                                    core::TypeSupportFactory make_type,
+                                                    core::Executor&, core::OutputEvents) override {
     written_topics_.push_back(spec.topic);
     return std::make_unique<OfflineWriter>(*this, spec, std::move(make_type), constructing_);
   }
 
-  std::unique_ptr<core::ErasedReader> create_reader(const core::PortSpec& spec, core::TypeSupportFactory make_type, core::Executor& executor,
-                                                    core::DeliverFn deliver, core::InputEvents) override {
+  std::unique_ptr<core::ErasedReader> create_reader(const core::PortSpec& spec,
+                                                    core::TypeSupportFactory make_type,
+                                                    core::Executor& executor,
+                                                    core::DeliverFn deliver,
+                                                    core::InputEvents) override {
     auto r = std::make_unique<Reader>();
     r->topic = spec.topic;
     r->type.reset(make_type());
@@ -79,16 +88,19 @@ class OfflinePorts : public core::PortFactory {
 
   // Posts a copy of the sample (decoded from its bytes, as a DDS reader would get it) to
   // every reader of the topic.
-  void deliver(const std::string& topic, const std::vector<std::uint8_t>& cdr, const core::SampleMeta& meta) {
+  void deliver(const std::string& topic, const std::vector<std::uint8_t>& cdr,
+               const core::SampleMeta& meta) {
     for (auto& r : readers_) {
       if (r->topic != topic) continue;
-      std::shared_ptr<void> sample(r->type->createData(), [t = r->type.get()](void* p) { t->deleteData(p); });
+      std::shared_ptr<void> sample(r->type->createData(),
+                                   [t = r->type.get()](void* p) { t->deleteData(p); });
       if (!from_cdr(*r->type, cdr, sample.get())) continue;
       r->executor->post([deliver = r->deliver, sample, meta] { deliver(sample.get(), meta); });
     }
   }
 
-  void publish(const std::string& topic, const std::string& type_name, const std::string& writer, std::vector<std::uint8_t> cdr) {
+  void publish(const std::string& topic, const std::string& type_name, const std::string& writer,
+               std::vector<std::uint8_t> cdr) {
     const std::int64_t now = core::monotonic_ns();
     core::SampleMeta meta;
     meta.source_timestamp_ns = core::realtime_ns();
@@ -100,7 +112,8 @@ class OfflinePorts : public core::PortFactory {
   }
 
   int32_t reader_count(const std::string& topic) const {
-    return static_cast<int32_t>(std::count_if(readers_.begin(), readers_.end(), [&](const auto& r) { return r->topic == topic; }));
+    return static_cast<int32_t>(std::count_if(readers_.begin(), readers_.end(),
+                                              [&](const auto& r) { return r->topic == topic; }));
   }
   std::vector<std::string> read_topics() const {
     std::vector<std::string> t;
@@ -120,7 +133,8 @@ class OfflinePorts : public core::PortFactory {
 };
 
 // Which output topics were recorded with which QoS, for the output recording.
-TopicInfo info_for(const std::string& topic, const RecordingReader& in, const std::string& type_name) {
+TopicInfo info_for(const std::string& topic, const RecordingReader& in,
+                   const std::string& type_name) {
   if (const TopicInfo* t = in.topic(topic)) return *t;
   TopicInfo t;
   t.name = topic;
@@ -132,17 +146,20 @@ TopicInfo info_for(const std::string& topic, const RecordingReader& in, const st
 }  // namespace
 
 bool replayable_type(const std::string& type) {
-  return type == "planner" || type == "safety_monitor" || type == "roi" || type == "sampler" || type == "registration";
+  return type == "planner" || type == "safety_monitor" || type == "roi" || type == "sampler" ||
+         type == "registration";
 }
 
-OfflineReplayResult replay_through_components(const OfflineReplayOptions& o, const core::ComponentRegistry& registry,
+OfflineReplayResult replay_through_components(const OfflineReplayOptions& o,
+                                              const core::ComponentRegistry& registry,
                                               const std::vector<core::ComponentSpec>& specs) {
   OfflineReplayResult result;
   RecordingReader in(o.recording);
   for (const auto& s : specs) {
     if (!replayable_type(s.type)) {
       throw core::CompositionError("component '" + s.name + "' (" + s.type +
-                                   ") cannot be re-run from a recording: it drives a device (re-run roi, sampler, registration, planner, "
+                                   ") cannot be re-run from a recording: it drives a device "
+                                   "(re-run roi, sampler, registration, planner, "
                                    "safety_monitor)");
     }
   }
@@ -156,7 +173,8 @@ OfflineReplayResult replay_through_components(const OfflineReplayOptions& o, con
   core::VirtualClock clock;
   clock.monotonic_ns = first_mono;
   clock.realtime_ns = first_real;
-  std::int64_t real_offset = first_real - first_mono;  // realtime = monotonic + offset, re-anchored at each sample
+  std::int64_t real_offset =
+      first_real - first_mono;  // realtime = monotonic + offset, re-anchored at each sample
   auto set_time = [&](std::int64_t mono) {
     clock.monotonic_ns = mono;
     clock.realtime_ns = mono + real_offset;
@@ -193,7 +211,8 @@ OfflineReplayResult replay_through_components(const OfflineReplayOptions& o, con
   // Inputs: what the components read and none of them writes (those they make anew).
   for (const auto& t : ports.read_topics()) {
     const auto& w = ports.written_topics();
-    if (std::find(w.begin(), w.end(), t) == w.end() && in.topic(t)) result.input_topics.push_back(t);
+    if (std::find(w.begin(), w.end(), t) == w.end() && in.topic(t))
+      result.input_topics.push_back(t);
   }
 
   // Runs every component's due work at `now`, until all are idle (a sample one of them writes
@@ -211,7 +230,8 @@ OfflineReplayResult replay_through_components(const OfflineReplayOptions& o, con
       auto next = Clock::time_point::max();
       for (auto& c : components) next = std::min(next, c->executor().next_deadline());
       if (next == Clock::time_point::max() || next > at(until)) break;
-      const std::int64_t t = std::chrono::duration_cast<std::chrono::nanoseconds>(next.time_since_epoch()).count();
+      const std::int64_t t =
+          std::chrono::duration_cast<std::chrono::nanoseconds>(next.time_since_epoch()).count();
       set_time(t);
       settle(t);
     }

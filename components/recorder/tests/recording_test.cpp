@@ -15,7 +15,8 @@ using namespace lamina::recorder;
 namespace {
 
 std::string fresh_path(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("lamina-recording-" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("lamina-recording-" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const auto p = dir / name;
   std::filesystem::remove(p);
@@ -45,7 +46,8 @@ TEST(Recording, RoundTripKeepsEveryFieldAndTheArrivalOrder) {
     RecordingWriter w(path);
     w.add_topic({"lamina/robot/state", "lamina::RobotState", false, false, false});
     w.add_topic({"lamina/safety/stop", "lamina::StopCommand", true, true, true});
-    for (std::uint64_t i = 1; i <= 500; ++i) w.add(sample(i % 5 == 0 ? "lamina/safety/stop" : "lamina/robot/state", i));
+    for (std::uint64_t i = 1; i <= 500; ++i)
+      w.add(sample(i % 5 == 0 ? "lamina/safety/stop" : "lamina/robot/state", i));
     w.set_meta("domain_id", "7");
   }
   RecordingReader r(path);
@@ -104,12 +106,14 @@ TEST(Recording, AWriterKilledMidRunKeepsEverythingCommitted) {
     w.commit();
     const std::uint64_t committed = 300;
     if (::write(pipefd[1], &committed, sizeof committed) != sizeof committed) ::_exit(3);
-    for (std::uint64_t i = 301; i <= 310; ++i) w.add(sample("lamina/robot/state", i));  // not committed (within 100 ms)
-    ::_exit(0);  // as kill -9: no destructor, no commit
+    for (std::uint64_t i = 301; i <= 310; ++i)
+      w.add(sample("lamina/robot/state", i));  // not committed (within 100 ms)
+    ::_exit(0);                                // as kill -9: no destructor, no commit
   }
   ::close(pipefd[1]);
   std::uint64_t committed = 0;
-  ASSERT_EQ(::read(pipefd[0], &committed, sizeof committed), static_cast<ssize_t>(sizeof committed));
+  ASSERT_EQ(::read(pipefd[0], &committed, sizeof committed),
+            static_cast<ssize_t>(sizeof committed));
   ::close(pipefd[0]);
   int status = 0;
   ::waitpid(child, &status, 0);
@@ -127,9 +131,7 @@ TEST(Recording, ATruncatedFileIsReadUpToItsLastIntactSampleWithAWarning) {
     for (std::uint64_t i = 1; i <= 4000; ++i) w.add(sample("lamina/robot/state", i, 400));
   }
   // Fold the log into the file, then cut the file to 60 %.
-  {
-    RecordingReader r(path);
-  }
+  { RecordingReader r(path); }
   std::filesystem::remove(path + "-wal");
   const auto size = std::filesystem::file_size(path);
   ASSERT_GT(size, 1000000u);
@@ -138,8 +140,10 @@ TEST(Recording, ATruncatedFileIsReadUpToItsLastIntactSampleWithAWarning) {
   std::uint64_t last = 0;
   bool in_order = true;
   const auto n = r.for_each({}, [&](const RecordedSample& s) {
-    if (in_order && !(s.writer_sequence == last + 1 && s.cdr == sample(s.topic, s.writer_sequence, 400).cdr)) {
-      ADD_FAILURE() << "after sample " << last << ": sample " << s.writer_sequence << " with " << s.cdr.size() << " bytes";
+    if (in_order &&
+        !(s.writer_sequence == last + 1 && s.cdr == sample(s.topic, s.writer_sequence, 400).cdr)) {
+      ADD_FAILURE() << "after sample " << last << ": sample " << s.writer_sequence << " with "
+                    << s.cdr.size() << " bytes";
       in_order = false;
     }
     last = s.writer_sequence;

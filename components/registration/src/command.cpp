@@ -29,18 +29,23 @@ json read_json_file(const std::string& path, const std::string& field) {
   try {
     return json::parse(in);
   } catch (const json::exception& e) {  // parse_error, and out_of_range for a number beyond double
-    throw RegistrationError(field, "'" + path + "' is not valid JSON (" + std::string(e.what()) + ")");
+    throw RegistrationError(field,
+                            "'" + path + "' is not valid JSON (" + std::string(e.what()) + ")");
   }
 }
 
 const json& member(const json& j, const std::string& key, const std::string& path) {
-  if (!j.is_object()) throw RegistrationError(path.empty() ? "input" : path, "must be a JSON object");
+  if (!j.is_object())
+    throw RegistrationError(path.empty() ? "input" : path, "must be a JSON object");
   const auto it = j.find(key);
-  if (it == j.end()) throw RegistrationError(path.empty() ? key : path + "." + key, "is required but missing");
+  if (it == j.end())
+    throw RegistrationError(path.empty() ? key : path + "." + key, "is required but missing");
   return *it;
 }
 
-std::string join(const std::string& path, const std::string& key) { return path.empty() ? key : path + "." + key; }
+std::string join(const std::string& path, const std::string& key) {
+  return path.empty() ? key : path + "." + key;
+}
 
 double number(const json& j, const std::string& field) {
   // JSON has no NaN; a null (what many writers emit for NaN) or a string is refused here.
@@ -50,49 +55,59 @@ double number(const json& j, const std::string& field) {
   return v;
 }
 
-double optional_number(const json& j, const std::string& key, double fallback, const std::string& path) {
+double optional_number(const json& j, const std::string& key, double fallback,
+                       const std::string& path) {
   if (!j.is_object() || !j.contains(key)) return fallback;
   return number(j.at(key), join(path, key));
 }
 
 Eigen::Vector3d vec3(const json& j, const std::string& field) {
-  if (!j.is_array() || j.size() != 3) throw RegistrationError(field, "must be an array of 3 numbers");
+  if (!j.is_array() || j.size() != 3)
+    throw RegistrationError(field, "must be an array of 3 numbers");
   return {number(j[0], field + "[0]"), number(j[1], field + "[1]"), number(j[2], field + "[2]")};
 }
 
 Points points(const json& j, const std::string& field) {
   if (!j.is_array()) throw RegistrationError(field, "must be an array of [x, y, z] points");
   Points out;
-  for (std::size_t k = 0; k < j.size(); ++k) out.push_back(vec3(j[k], field + "[" + std::to_string(k) + "]"));
+  for (std::size_t k = 0; k < j.size(); ++k)
+    out.push_back(vec3(j[k], field + "[" + std::to_string(k) + "]"));
   return out;
 }
 
 Eigen::Matrix4d mat4(const json& j, const std::string& field) {
-  if (!j.is_array() || j.size() != 4) throw RegistrationError(field, "must be 4 rows of 4 numbers (row-major)");
+  if (!j.is_array() || j.size() != 4)
+    throw RegistrationError(field, "must be 4 rows of 4 numbers (row-major)");
   Eigen::Matrix4d m;
   for (int r = 0; r < 4; ++r) {
     const auto& row = j[static_cast<std::size_t>(r)];
     const std::string rf = field + "[" + std::to_string(r) + "]";
-    if (!row.is_array() || row.size() != 4) throw RegistrationError(rf, "must be a row of 4 numbers");
-    for (int c = 0; c < 4; ++c) m(r, c) = number(row[static_cast<std::size_t>(c)], rf + "[" + std::to_string(c) + "]");
+    if (!row.is_array() || row.size() != 4)
+      throw RegistrationError(rf, "must be a row of 4 numbers");
+    for (int c = 0; c < 4; ++c)
+      m(r, c) = number(row[static_cast<std::size_t>(c)], rf + "[" + std::to_string(c) + "]");
   }
   return m;
 }
 
-Eigen::Isometry3d rigid(const json& j, const std::string& field) { return checked_rigid(mat4(j, field), field); }
+Eigen::Isometry3d rigid(const json& j, const std::string& field) {
+  return checked_rigid(mat4(j, field), field);
+}
 
 Eigen::Matrix3d rotation_of(const json& pose, const std::string& path) {
   if (pose.contains("rotation_vector_rad")) {
     const Eigen::Vector3d u = vec3(pose.at("rotation_vector_rad"), path + ".rotation_vector_rad");
     const double angle = u.norm();
-    return angle > 0.0 ? Eigen::AngleAxisd(angle, u / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+    return angle > 0.0 ? Eigen::AngleAxisd(angle, u / angle).toRotationMatrix()
+                       : Eigen::Matrix3d::Identity();
   }
   if (pose.contains("quaternion_wxyz")) {
     const auto& q = pose.at("quaternion_wxyz");
     const std::string f = path + ".quaternion_wxyz";
-    if (!q.is_array() || q.size() != 4) throw RegistrationError(f, "must be an array of 4 numbers (w, x, y, z)");
-    const std::array<double, 4> wxyz{number(q[0], f + "[0]"), number(q[1], f + "[1]"), number(q[2], f + "[2]"),
-                                     number(q[3], f + "[3]")};
+    if (!q.is_array() || q.size() != 4)
+      throw RegistrationError(f, "must be an array of 4 numbers (w, x, y, z)");
+    const std::array<double, 4> wxyz{number(q[0], f + "[0]"), number(q[1], f + "[1]"),
+                                     number(q[2], f + "[2]"), number(q[3], f + "[3]")};
     return isometry_from_pose(Eigen::Vector3d::Zero(), wxyz, f).linear();
   }
   if (pose.contains("rotation")) {
@@ -100,10 +115,13 @@ Eigen::Matrix3d rotation_of(const json& pose, const std::string& path) {
     const std::string f = path + ".rotation";
     if (!r.is_array() || r.size() != 3) throw RegistrationError(f, "must be 3 rows of 3 numbers");
     Eigen::Matrix3d R;
-    for (int a = 0; a < 3; ++a) R.row(a) = vec3(r[static_cast<std::size_t>(a)], f + "[" + std::to_string(a) + "]").transpose();
+    for (int a = 0; a < 3; ++a)
+      R.row(a) =
+          vec3(r[static_cast<std::size_t>(a)], f + "[" + std::to_string(a) + "]").transpose();
     return R;
   }
-  throw RegistrationError(path, "needs an orientation: rotation_vector_rad, quaternion_wxyz or rotation");
+  throw RegistrationError(path,
+                          "needs an orientation: rotation_vector_rad, quaternion_wxyz or rotation");
 }
 
 // --- Writing -------------------------------------------------------------------------------
@@ -112,7 +130,8 @@ json to_json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
 json to_json(const Eigen::Isometry3d& T) {
   json rows = json::array();
-  for (int r = 0; r < 4; ++r) rows.push_back({T.matrix()(r, 0), T.matrix()(r, 1), T.matrix()(r, 2), T.matrix()(r, 3)});
+  for (int r = 0; r < 4; ++r)
+    rows.push_back({T.matrix()(r, 0), T.matrix()(r, 1), T.matrix()(r, 2), T.matrix()(r, 3)});
   return rows;
 }
 
@@ -133,8 +152,10 @@ json run_pivot(const json& in) {
   if (in.contains("options")) {
     const auto& o = in.at("options");
     options.max_jaccard = optional_number(o, "max_jaccard", options.max_jaccard, "options");
-    options.min_pair_angle_deg = optional_number(o, "min_pair_angle_deg", options.min_pair_angle_deg, "options");
-    options.max_condition_number = optional_number(o, "max_condition_number", options.max_condition_number, "options");
+    options.min_pair_angle_deg =
+        optional_number(o, "min_pair_angle_deg", options.min_pair_angle_deg, "options");
+    options.max_condition_number =
+        optional_number(o, "max_condition_number", options.max_condition_number, "options");
     if (o.contains("jaccard_relative_to_mean")) {
       if (!o.at("jaccard_relative_to_mean").is_boolean()) {
         throw RegistrationError("options.jaccard_relative_to_mean", "must be true or false");
@@ -160,8 +181,9 @@ json run_pivot(const json& in) {
     poses.push_back(s);
   }
   const PivotCalibration chosen = calibrate_pivot(poses, method, options);
-  const PivotMethod other_method =
-      method == PivotMethod::kLeastSquares ? PivotMethod::kSphereIteration : PivotMethod::kLeastSquares;
+  const PivotMethod other_method = method == PivotMethod::kLeastSquares
+                                       ? PivotMethod::kSphereIteration
+                                       : PivotMethod::kLeastSquares;
   json out = pivot_json(chosen);
   out["mode"] = "pivot";
   out["tool_id"] = in.value("tool_id", std::string("tool"));
@@ -198,9 +220,11 @@ json run_fiducials(const RegisterCommand& cmd) {
   }
   FiducialDetectionOptions detection;
   detection.threshold_hu = optional_number(config, "threshold_hu", detection.threshold_hu, "");
-  detection.max_volume_mm3 = optional_number(config, "max_volume_mm3", detection.max_volume_mm3, "");
+  detection.max_volume_mm3 =
+      optional_number(config, "max_volume_mm3", detection.max_volume_mm3, "");
   detection.max_radius_mm = optional_number(config, "max_radius_mm", detection.max_radius_mm, "");
-  detection.window_radius_mm = optional_number(config, "window_radius_mm", detection.window_radius_mm, "");
+  detection.window_radius_mm =
+      optional_number(config, "window_radius_mm", detection.window_radius_mm, "");
   FiducialMatchOptions matching;
   matching.distance_tolerance_mm =
       optional_number(config, "distance_tolerance_mm", matching.distance_tolerance_mm, "");
@@ -241,7 +265,9 @@ json run_fiducials(const RegisterCommand& cmd) {
   out["candidates"] = candidates;
   json rejected = json::array();
   for (const auto& r : found.detection.rejected) {
-    rejected.push_back({{"centroid_mm", to_json(r.centroid_image_mm)}, {"voxel_count", r.voxel_count}, {"reason", r.reason}});
+    rejected.push_back({{"centroid_mm", to_json(r.centroid_image_mm)},
+                        {"voxel_count", r.voxel_count},
+                        {"reason", r.reason}});
   }
   out["rejected_component_count"] = found.detection.rejected.size();
   if (rejected.size() <= 20) out["rejected"] = rejected;
@@ -269,14 +295,15 @@ json run_paired(const json& in) {
     const Eigen::Isometry3d initial =
         in.contains("initial") ? rigid(in.at("initial"), "initial") : Eigen::Isometry3d::Identity();
     IcpOptions options;
-    options.max_correspondence_distance_mm =
-        optional_number(in, "max_correspondence_distance_mm", options.max_correspondence_distance_mm, "");
+    options.max_correspondence_distance_mm = optional_number(
+        in, "max_correspondence_distance_mm", options.max_correspondence_distance_mm, "");
     const IcpResult icp = icp_register(source, target, initial, options);
     T = icp.T_target_source;
     out["rms_closest_point_mm"] = icp.rms_closest_point_mm;
     out["converged"] = icp.converged;
   } else {
-    throw RegistrationError("correspondence", "must be \"known\" or \"unknown\", got \"" + correspondence + "\"");
+    throw RegistrationError("correspondence",
+                            "must be \"known\" or \"unknown\", got \"" + correspondence + "\"");
   }
   out["T_target_source"] = to_json(T);
   out["T_" + target_frame + "_" + source_frame] = to_json(T);
@@ -297,8 +324,10 @@ json run_paired(const json& in) {
 }
 
 json run_chain(const json& in) {
-  const Eigen::Isometry3d T_robot_tracker = rigid(member(in, "T_robot_tracker", ""), "T_robot_tracker");
-  const Eigen::Isometry3d T_tracker_image = rigid(member(in, "T_tracker_image", ""), "T_tracker_image");
+  const Eigen::Isometry3d T_robot_tracker =
+      rigid(member(in, "T_robot_tracker", ""), "T_robot_tracker");
+  const Eigen::Isometry3d T_tracker_image =
+      rigid(member(in, "T_tracker_image", ""), "T_tracker_image");
   const Eigen::Isometry3d T_robot_image = chain_robot_image(T_robot_tracker, T_tracker_image);
   json out{{"mode", "chain"}, {"T_robot_image", to_json(T_robot_image)}};
   if (in.contains("target_image_mm")) {
@@ -319,9 +348,12 @@ int run_register_command(const RegisterCommand& command, std::ostream& out, std:
     } else if (command.mode == "pivot" || command.mode == "paired" || command.mode == "chain") {
       const json in = read_json_file(command.input, "input");
       if (!in.is_object()) throw RegistrationError("input", "must be a JSON object");
-      result = command.mode == "pivot" ? run_pivot(in) : command.mode == "paired" ? run_paired(in) : run_chain(in);
+      result = command.mode == "pivot"    ? run_pivot(in)
+               : command.mode == "paired" ? run_paired(in)
+                                          : run_chain(in);
     } else {
-      throw RegistrationError("mode", "must be pivot, fiducials, paired or chain, got \"" + command.mode + "\"");
+      throw RegistrationError(
+          "mode", "must be pivot, fiducials, paired or chain, got \"" + command.mode + "\"");
     }
     out << result.dump(2) << "\n";
     return 0;

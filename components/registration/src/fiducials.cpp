@@ -23,10 +23,13 @@ std::string fmt(double v) {
 
 void check_options(const FiducialDetectionOptions& o) {
   const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  if (!std::isfinite(o.threshold_hu)) throw RegistrationError("options", "threshold_hu must be finite");
+  if (!std::isfinite(o.threshold_hu))
+    throw RegistrationError("options", "threshold_hu must be finite");
   if (!positive(o.ball_diameter_mm) || !positive(o.max_volume_mm3) || !positive(o.max_radius_mm) ||
       !positive(o.window_radius_mm)) {
-    throw RegistrationError("options", "ball_diameter_mm, max_volume_mm3, max_radius_mm and window_radius_mm must be > 0");
+    throw RegistrationError(
+        "options",
+        "ball_diameter_mm, max_volume_mm3, max_radius_mm and window_radius_mm must be > 0");
   }
   if (!(o.level_fraction >= 0.0 && o.level_fraction < 1.0)) {
     throw RegistrationError("options", "level_fraction must be in [0, 1)");
@@ -52,14 +55,15 @@ IndexBox index_box(const imaging::Volume& v, const Eigen::Vector3d& centre_mm, d
 }
 
 template <class F>
-void for_each_in_sphere(const imaging::Volume& v, const Eigen::Vector3d& centre_mm, double r_in_mm, double r_out_mm,
-                        F&& body) {
+void for_each_in_sphere(const imaging::Volume& v, const Eigen::Vector3d& centre_mm, double r_in_mm,
+                        double r_out_mm, F&& body) {
   const IndexBox box = index_box(v, centre_mm, r_out_mm);
   const double r_in2 = r_in_mm * r_in_mm, r_out2 = r_out_mm * r_out_mm;
   for (std::int64_t k = box.lo[2]; k <= box.hi[2]; ++k)
     for (std::int64_t j = box.lo[1]; j <= box.hi[1]; ++j)
       for (std::int64_t i = box.lo[0]; i <= box.hi[0]; ++i) {
-        const Eigen::Vector3d p = v.index_to_physical(Eigen::Vector3d(double(i), double(j), double(k)));
+        const Eigen::Vector3d p =
+            v.index_to_physical(Eigen::Vector3d(double(i), double(j), double(k)));
         const double d2 = (p - centre_mm).squaredNorm();
         if (d2 < r_in2 || d2 > r_out2) continue;
         body(p, static_cast<double>(v(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j),
@@ -68,30 +72,33 @@ void for_each_in_sphere(const imaging::Volume& v, const Eigen::Vector3d& centre_
 }
 
 // Sub-voxel centroid about `start` (see the header for the weighting).
-FiducialCandidate refine_centroid(const imaging::Volume& v, const Eigen::Vector3d& start, double peak_hu,
-                                  const FiducialDetectionOptions& o) {
+FiducialCandidate refine_centroid(const imaging::Volume& v, const Eigen::Vector3d& start,
+                                  double peak_hu, const FiducialDetectionOptions& o) {
   FiducialCandidate out;
   out.peak_hu = peak_hu;
   Eigen::Vector3d centre = start;
   const double voxel_diag = v.spacing_mm().norm();
   for (int iteration = 0; iteration < 10; ++iteration) {
     std::vector<double> shell;
-    for_each_in_sphere(v, centre, o.window_radius_mm, o.window_radius_mm + std::max(1.0, voxel_diag),
+    for_each_in_sphere(v, centre, o.window_radius_mm,
+                       o.window_radius_mm + std::max(1.0, voxel_diag),
                        [&](const Eigen::Vector3d&, double hu) { shell.push_back(hu); });
     double background = -1000.0;  // the shell is empty only at the volume's edge: assume air
     if (!shell.empty()) {
-      std::nth_element(shell.begin(), shell.begin() + static_cast<std::ptrdiff_t>(shell.size() / 2), shell.end());
+      std::nth_element(shell.begin(), shell.begin() + static_cast<std::ptrdiff_t>(shell.size() / 2),
+                       shell.end());
       background = shell[shell.size() / 2];
     }
     const double level = background + o.level_fraction * (peak_hu - background);
     double mass = 0.0;
     Eigen::Vector3d moment = Eigen::Vector3d::Zero();
-    for_each_in_sphere(v, centre, 0.0, o.window_radius_mm, [&](const Eigen::Vector3d& p, double hu) {
-      const double w = hu - level;
-      if (w <= 0.0) return;
-      mass += w;
-      moment += w * p;
-    });
+    for_each_in_sphere(v, centre, 0.0, o.window_radius_mm,
+                       [&](const Eigen::Vector3d& p, double hu) {
+                         const double w = hu - level;
+                         if (w <= 0.0) return;
+                         mass += w;
+                         moment += w * p;
+                       });
     out.background_hu = background;
     if (!(mass > 0.0)) break;
     const Eigen::Vector3d next = moment / mass;
@@ -105,7 +112,8 @@ FiducialCandidate refine_centroid(const imaging::Volume& v, const Eigen::Vector3
 
 }  // namespace
 
-FiducialDetection detect_fiducials(const imaging::Volume& volume, const FiducialDetectionOptions& options) {
+FiducialDetection detect_fiducials(const imaging::Volume& volume,
+                                   const FiducialDetectionOptions& options) {
   check_options(options);
   const auto& dims = volume.dims();
   const std::size_t n = volume.voxel_count();
@@ -159,8 +167,9 @@ FiducialDetection detect_fiducials(const imaging::Volume& volume, const Fiducial
     for (const auto& p : centres) radius = std::max(radius, (p - centroid).norm());
     const double component_volume = voxel_volume * static_cast<double>(members.size());
     if (component_volume > options.max_volume_mm3) {
-      out.rejected.push_back({centroid, members.size(),
-                              "too large: " + fmt(component_volume) + " mm^3 > " + fmt(options.max_volume_mm3)});
+      out.rejected.push_back(
+          {centroid, members.size(),
+           "too large: " + fmt(component_volume) + " mm^3 > " + fmt(options.max_volume_mm3)});
       continue;
     }
     if (radius > options.max_radius_mm) {
@@ -182,15 +191,18 @@ FiducialDetection detect_fiducials(const imaging::Volume& volume, const Fiducial
   return out;
 }
 
-FiducialMatch match_fiducials(const Points& candidates, const Points& model, const FiducialMatchOptions& options) {
+FiducialMatch match_fiducials(const Points& candidates, const Points& model,
+                              const FiducialMatchOptions& options) {
   check_point_set(model, "block_model_mm", options.limits);
   for (std::size_t k = 0; k < candidates.size(); ++k) {
-    if (!candidates[k].allFinite()) throw RegistrationError("fiducials", "candidate " + std::to_string(k) + " is not finite");
+    if (!candidates[k].allFinite())
+      throw RegistrationError("fiducials", "candidate " + std::to_string(k) + " is not finite");
   }
   if (candidates.size() < model.size()) {
-    throw RegistrationError("fiducials", "found " + std::to_string(candidates.size()) +
-                                             " ball candidates in the volume, the block model has " +
-                                             std::to_string(model.size()));
+    throw RegistrationError("fiducials",
+                            "found " + std::to_string(candidates.size()) +
+                                " ball candidates in the volume, the block model has " +
+                                std::to_string(model.size()));
   }
   const std::size_t m = model.size();
   std::vector<std::size_t> assignment(m);
@@ -234,28 +246,33 @@ FiducialMatch match_fiducials(const Points& candidates, const Points& model, con
   search(0);
 
   if (consistent == 0) {
-    throw RegistrationError("fiducials", "no assignment of the " + std::to_string(candidates.size()) +
-                                             " candidates to the block model matches its distance pattern within " +
-                                             fmt(options.distance_tolerance_mm) + " mm");
+    throw RegistrationError(
+        "fiducials", "no assignment of the " + std::to_string(candidates.size()) +
+                         " candidates to the block model matches its distance pattern within " +
+                         fmt(options.distance_tolerance_mm) + " mm");
   }
   if (best_rms > options.max_fit_rms_mm) {
     throw RegistrationError("fiducials", "best match to the block model leaves " + fmt(best_rms) +
-                                             " mm RMS (maximum " + fmt(options.max_fit_rms_mm) + " mm)");
+                                             " mm RMS (maximum " + fmt(options.max_fit_rms_mm) +
+                                             " mm)");
   }
   if (second_rms <= options.max_fit_rms_mm) {
-    throw RegistrationError("fiducials", "ambiguous match: two assignments fit the block model (" + fmt(best_rms) +
-                                             " and " + fmt(second_rms) + " mm RMS, both within " +
-                                             fmt(options.max_fit_rms_mm) + " mm)");
+    throw RegistrationError("fiducials", "ambiguous match: two assignments fit the block model (" +
+                                             fmt(best_rms) + " and " + fmt(second_rms) +
+                                             " mm RMS, both within " + fmt(options.max_fit_rms_mm) +
+                                             " mm)");
   }
   best.consistent_assignments = consistent;
   best.second_best_rms_mm = std::isfinite(second_rms) ? second_rms : -1.0;
   best.image_mm.resize(m);
   for (std::size_t a = 0; a < m; ++a) best.image_mm[a] = candidates[best.candidate_of_model[a]];
-  best.fit = register_paired_points(model, best.image_mm, options.limits, "block_model_mm", "fiducials");
+  best.fit =
+      register_paired_points(model, best.image_mm, options.limits, "block_model_mm", "fiducials");
   return best;
 }
 
-LocatedFiducials locate_block_fiducials(const imaging::Volume& volume, const Points& model_markerR_mm,
+LocatedFiducials locate_block_fiducials(const imaging::Volume& volume,
+                                        const Points& model_markerR_mm,
                                         const FiducialDetectionOptions& detection,
                                         const FiducialMatchOptions& matching) {
   LocatedFiducials out;

@@ -13,10 +13,12 @@
 namespace lamina::registration {
 
 IcpResult icp_register(const Points& source_points, const Points& target_points,
-                       const Eigen::Isometry3d& initial_T_target_source, const IcpOptions& options) {
+                       const Eigen::Isometry3d& initial_T_target_source,
+                       const IcpOptions& options) {
   check_point_set(source_points, "source_points_mm");
   check_point_set(target_points, "target_points_mm");
-  if (!initial_T_target_source.matrix().allFinite()) throw RegistrationError("initial", "has a non-finite entry");
+  if (!initial_T_target_source.matrix().allFinite())
+    throw RegistrationError("initial", "has a non-finite entry");
   if (options.max_iterations < 1) throw RegistrationError("options", "max_iterations must be >= 1");
 
   // PCL works in float: express both sets about the target centroid so that coordinates of a
@@ -29,7 +31,8 @@ IcpResult icp_register(const Points& source_points, const Points& target_points,
 
   pcl::PointCloud<pcl::PointXYZ>::Ptr source(new pcl::PointCloud<pcl::PointXYZ>);
   pcl::PointCloud<pcl::PointXYZ>::Ptr target(new pcl::PointCloud<pcl::PointXYZ>);
-  for (const auto& p : source_points) source->push_back(pcl::PointXYZ(float(p.x()), float(p.y()), float(p.z())));
+  for (const auto& p : source_points)
+    source->push_back(pcl::PointXYZ(float(p.x()), float(p.y()), float(p.z())));
   for (const auto& p : target_points) {
     const Eigen::Vector3d q = p - shift;
     target->push_back(pcl::PointXYZ(float(q.x()), float(q.y()), float(q.z())));
@@ -45,13 +48,15 @@ IcpResult icp_register(const Points& source_points, const Points& target_points,
   pcl::PointCloud<pcl::PointXYZ> aligned;
   icp.align(aligned, guess);
   if (!icp.hasConverged()) {
-    throw RegistrationError("source_points_mm", "ICP did not converge (no correspondences within " +
-                                                    std::to_string(options.max_correspondence_distance_mm) +
-                                                    " mm of the initial guess?)");
+    throw RegistrationError("source_points_mm",
+                            "ICP did not converge (no correspondences within " +
+                                std::to_string(options.max_correspondence_distance_mm) +
+                                " mm of the initial guess?)");
   }
   Eigen::Isometry3d T_shifted(icp.getFinalTransformation().cast<double>());
   // Re-orthonormalise the float rotation so that callers get a rigid transform.
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(T_shifted.linear(), Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(T_shifted.linear(),
+                                              Eigen::ComputeFullU | Eigen::ComputeFullV);
   T_shifted.linear() = svd.matrixU() * svd.matrixV().transpose();
   IcpResult out;
   out.T_target_source = T_shift.inverse() * T_shifted;

@@ -31,17 +31,21 @@ Eigen::Vector3d rotation_vector(const Eigen::Matrix3d& R) {
 void check_poses(const std::vector<ToolPoseSample>& poses, const PivotOptions& options) {
   const std::size_t min_poses = std::max<std::size_t>(options.min_poses, 4);
   if (poses.size() < min_poses) {
-    throw RegistrationError("poses", "needs at least " + std::to_string(min_poses) + " poses, got " +
-                                         std::to_string(poses.size()));
+    throw RegistrationError("poses", "needs at least " + std::to_string(min_poses) +
+                                         " poses, got " + std::to_string(poses.size()));
   }
   for (std::size_t i = 0; i < poses.size(); ++i) {
     const auto& s = poses[i];
     if (!s.R_ref_tool.allFinite() || !s.p_tool_in_ref_mm.allFinite()) {
-      throw RegistrationError("poses", "pose " + std::to_string(i) + " has a non-finite value (NaN or inf)");
+      throw RegistrationError("poses",
+                              "pose " + std::to_string(i) + " has a non-finite value (NaN or inf)");
     }
-    const double ortho = (s.R_ref_tool.transpose() * s.R_ref_tool - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+    const double ortho = (s.R_ref_tool.transpose() * s.R_ref_tool - Eigen::Matrix3d::Identity())
+                             .cwiseAbs()
+                             .maxCoeff();
     if (ortho > 1e-6 || s.R_ref_tool.determinant() < 0.0) {
-      throw RegistrationError("poses", "pose " + std::to_string(i) + " orientation is not a rotation matrix");
+      throw RegistrationError(
+          "poses", "pose " + std::to_string(i) + " orientation is not a rotation matrix");
     }
   }
 }
@@ -69,7 +73,8 @@ Eigen::MatrixXd ls_matrix(const std::vector<ToolPoseSample>& poses) {
 void fill_residuals(const std::vector<ToolPoseSample>& poses, PivotCalibration& out) {
   out.residuals_mm.clear();
   for (const auto& s : poses) {
-    out.residuals_mm.push_back((s.R_ref_tool * out.t_tool_tip_mm + s.p_tool_in_ref_mm - out.pivot_in_ref_mm).norm());
+    out.residuals_mm.push_back(
+        (s.R_ref_tool * out.t_tool_tip_mm + s.p_tool_in_ref_mm - out.pivot_in_ref_mm).norm());
   }
   out.residual_rms_mm = rms(out.residuals_mm);
 }
@@ -83,23 +88,27 @@ const char* to_string(PivotMethod method) {
 PivotMethod pivot_method_from_string(const std::string& name) {
   if (name == "least_squares") return PivotMethod::kLeastSquares;
   if (name == "sphere_iteration") return PivotMethod::kSphereIteration;
-  throw RegistrationError("method", "must be \"least_squares\" or \"sphere_iteration\", got \"" + name + "\"");
+  throw RegistrationError(
+      "method", "must be \"least_squares\" or \"sphere_iteration\", got \"" + name + "\"");
 }
 
 double generalised_jaccard(const Eigen::Vector3d& u, const Eigen::Vector3d& v) {
   const double uv = u.dot(v);
-  const double den = u.squaredNorm() + v.squaredNorm() - uv;  // = |u - v|^2 + u.v >= 0.5(|u|^2 + |v|^2)
+  const double den =
+      u.squaredNorm() + v.squaredNorm() - uv;  // = |u - v|^2 + u.v >= 0.5(|u|^2 + |v|^2)
   return den > 0.0 ? uv / den : 0.0;
 }
 
-PoseDiversity assess_pose_diversity(const std::vector<ToolPoseSample>& poses, const PivotOptions& options) {
+PoseDiversity assess_pose_diversity(const std::vector<ToolPoseSample>& poses,
+                                    const PivotOptions& options) {
   check_poses(poses, options);
   PoseDiversity d;
   const Eigen::Matrix3d R_mean = mean_orientation(poses);
   std::vector<Eigen::Vector3d> u;
   for (const auto& s : poses) {
-    u.push_back(rotation_vector(options.jaccard_relative_to_mean ? Eigen::Matrix3d(R_mean.transpose() * s.R_ref_tool)
-                                                                 : s.R_ref_tool));
+    u.push_back(rotation_vector(options.jaccard_relative_to_mean
+                                    ? Eigen::Matrix3d(R_mean.transpose() * s.R_ref_tool)
+                                    : s.R_ref_tool));
   }
   d.max_jaccard = -std::numeric_limits<double>::infinity();
   d.min_pair_angle_deg = std::numeric_limits<double>::infinity();
@@ -112,7 +121,8 @@ PoseDiversity assess_pose_diversity(const std::vector<ToolPoseSample>& poses, co
         d.jaccard_pair[1] = j;
       }
       const double angle =
-          Eigen::AngleAxisd(poses[i].R_ref_tool.transpose() * poses[j].R_ref_tool).angle() * 180.0 / kPi;
+          Eigen::AngleAxisd(poses[i].R_ref_tool.transpose() * poses[j].R_ref_tool).angle() * 180.0 /
+          kPi;
       if (angle < d.min_pair_angle_deg) {
         d.min_pair_angle_deg = angle;
         d.angle_pair[0] = i;
@@ -122,7 +132,8 @@ PoseDiversity assess_pose_diversity(const std::vector<ToolPoseSample>& poses, co
   }
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(ls_matrix(poses));
   const auto& sv = svd.singularValues();
-  d.condition_number = sv[sv.size() - 1] > 0.0 ? sv[0] / sv[sv.size() - 1] : std::numeric_limits<double>::infinity();
+  d.condition_number =
+      sv[sv.size() - 1] > 0.0 ? sv[0] / sv[sv.size() - 1] : std::numeric_limits<double>::infinity();
   return d;
 }
 
@@ -134,9 +145,9 @@ PivotCalibration calibrate_pivot(const std::vector<ToolPoseSample>& poses, Pivot
   const auto& d = out.diversity;
   if (d.max_jaccard > options.max_jaccard) {
     throw RegistrationError("poses", "poses " + std::to_string(d.jaccard_pair[0]) + " and " +
-                                         std::to_string(d.jaccard_pair[1]) + " are too similar: Jaccard " +
-                                         fmt(d.max_jaccard) + " > " + fmt(options.max_jaccard) +
-                                         "; tilt the tool differently");
+                                         std::to_string(d.jaccard_pair[1]) +
+                                         " are too similar: Jaccard " + fmt(d.max_jaccard) + " > " +
+                                         fmt(options.max_jaccard) + "; tilt the tool differently");
   }
   if (d.min_pair_angle_deg < options.min_pair_angle_deg) {
     throw RegistrationError("poses", "poses " + std::to_string(d.angle_pair[0]) + " and " +
@@ -146,7 +157,8 @@ PivotCalibration calibrate_pivot(const std::vector<ToolPoseSample>& poses, Pivot
   }
   if (!(d.condition_number <= options.max_condition_number)) {
     throw RegistrationError("poses", "least-squares system is ill-conditioned (condition number " +
-                                         fmt(d.condition_number) + " > " + fmt(options.max_condition_number) +
+                                         fmt(d.condition_number) + " > " +
+                                         fmt(options.max_condition_number) +
                                          "); rotate about more than one axis");
   }
 
@@ -154,7 +166,8 @@ PivotCalibration calibrate_pivot(const std::vector<ToolPoseSample>& poses, Pivot
   if (method == PivotMethod::kLeastSquares) {
     const Eigen::MatrixXd A = ls_matrix(poses);
     Eigen::VectorXd b(3 * poses.size());
-    for (std::size_t i = 0; i < poses.size(); ++i) b.segment<3>(static_cast<Eigen::Index>(3 * i)) = -poses[i].p_tool_in_ref_mm;
+    for (std::size_t i = 0; i < poses.size(); ++i)
+      b.segment<3>(static_cast<Eigen::Index>(3 * i)) = -poses[i].p_tool_in_ref_mm;
     const Eigen::VectorXd x = A.jacobiSvd(Eigen::ComputeThinU | Eigen::ComputeThinV).solve(b);
     out.t_tool_tip_mm = x.head<3>();
     out.pivot_in_ref_mm = x.tail<3>();
@@ -164,10 +177,11 @@ PivotCalibration calibrate_pivot(const std::vector<ToolPoseSample>& poses, Pivot
     const Eigen::Vector3d spread = principal_spread_mm(positions);
     const double ratio = spread[0] > 0.0 ? spread[2] / spread[0] : 0.0;
     if (ratio < options.min_position_spread_ratio) {
-      throw RegistrationError("poses", "sphere iteration: the tool positions are nearly coplanar (spread ratio " +
-                                           fmt(ratio) + " < " + fmt(options.min_position_spread_ratio) +
-                                           "), so the sphere centre is undetermined; vary the tilt or use "
-                                           "least_squares");
+      throw RegistrationError(
+          "poses", "sphere iteration: the tool positions are nearly coplanar (spread ratio " +
+                       fmt(ratio) + " < " + fmt(options.min_position_spread_ratio) +
+                       "), so the sphere centre is undetermined; vary the tilt or use "
+                       "least_squares");
     }
     Eigen::Vector3d p_mean = Eigen::Vector3d::Zero();
     for (const auto& s : poses) p_mean += s.p_tool_in_ref_mm;
@@ -181,7 +195,8 @@ PivotCalibration calibrate_pivot(const std::vector<ToolPoseSample>& poses, Pivot
         const Eigen::Vector3d delta = c - s.p_tool_in_ref_mm;
         const double length = delta.norm();
         if (length <= 0.0) {
-          throw RegistrationError("poses", "sphere iteration: the estimate coincides with a tool position");
+          throw RegistrationError("poses",
+                                  "sphere iteration: the estimate coincides with a tool position");
         }
         mean_length += length;
         mean_direction += delta / length;

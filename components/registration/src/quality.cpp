@@ -11,13 +11,14 @@ namespace lamina::registration {
 namespace {
 void check_fle(double fle_rms_mm) {
   if (!std::isfinite(fle_rms_mm) || fle_rms_mm < 0.0) {
-    throw RegistrationError("fle_mm", "must be a finite number >= 0, got " + std::to_string(fle_rms_mm));
+    throw RegistrationError("fle_mm",
+                            "must be a finite number >= 0, got " + std::to_string(fle_rms_mm));
   }
 }
 }  // namespace
 
-TrePrediction predict_tre(const Points& fiducials, const Eigen::Vector3d& target_mm, double fle_rms_mm,
-                          const PointSetLimits& limits) {
+TrePrediction predict_tre(const Points& fiducials, const Eigen::Vector3d& target_mm,
+                          double fle_rms_mm, const PointSetLimits& limits) {
   check_point_set(fiducials, "fiducials", limits);
   check_fle(fle_rms_mm);
   if (!target_mm.allFinite()) throw RegistrationError("target_mm", "has a non-finite coordinate");
@@ -57,7 +58,8 @@ double expected_fre_mean_mm(std::size_t fiducial_count, double fle_rms_mm) {
   const double n = static_cast<double>(fiducial_count);
   const double dof = 3.0 * n - 6.0;
   const double sigma = fle_rms_mm / std::sqrt(3.0);
-  const double mean_chi = std::sqrt(2.0) * std::exp(std::lgamma((dof + 1.0) / 2.0) - std::lgamma(dof / 2.0));
+  const double mean_chi =
+      std::sqrt(2.0) * std::exp(std::lgamma((dof + 1.0) / 2.0) - std::lgamma(dof / 2.0));
   return sigma / std::sqrt(n) * mean_chi;
 }
 

@@ -24,8 +24,9 @@ namespace {
 
 Eigen::Isometry3d pose_of(const lamina::Pose& p) {
   const auto& q = p.orientation();
-  return isometry_from_pose(Eigen::Vector3d(p.position_mm().x(), p.position_mm().y(), p.position_mm().z()),
-                            {q.w(), q.x(), q.y(), q.z()}, "pose");
+  return isometry_from_pose(
+      Eigen::Vector3d(p.position_mm().x(), p.position_mm().y(), p.position_mm().z()),
+      {q.w(), q.x(), q.y(), q.z()}, "pose");
 }
 
 class RegistrationComponent : public core::Component {
@@ -36,21 +37,24 @@ class RegistrationComponent : public core::Component {
         params().get<std::string>("fiducials_topic", "lamina/registration/fiducials"), "latched");
     result_out_ = &declare_output<lamina::RegistrationPubSubType>(
         params().get<std::string>("result_topic", "lamina/registration/result"), "latched");
-    declare_input<lamina::VolumeInfoPubSubType>(volume_prefix + "/info", "latched",
-                                                [this](const lamina::VolumeInfo& i, const core::SampleMeta&) {
-                                                  if (!assembler_.on_info(i)) log().error("{}", assembler_.error());
-                                                  take_volume();
-                                                });
-    declare_input<lamina::VolumeChunkPubSubType>(volume_prefix + "/chunks", "bulk",
-                                                 [this](const lamina::VolumeChunk& c, const core::SampleMeta&) {
-                                                   if (!assembler_.on_chunk(c)) log().error("{}", assembler_.error());
-                                                   take_volume();
-                                                 });
+    declare_input<lamina::VolumeInfoPubSubType>(
+        volume_prefix + "/info", "latched",
+        [this](const lamina::VolumeInfo& i, const core::SampleMeta&) {
+          if (!assembler_.on_info(i)) log().error("{}", assembler_.error());
+          take_volume();
+        });
+    declare_input<lamina::VolumeChunkPubSubType>(
+        volume_prefix + "/chunks", "bulk",
+        [this](const lamina::VolumeChunk& c, const core::SampleMeta&) {
+          if (!assembler_.on_chunk(c)) log().error("{}", assembler_.error());
+          take_volume();
+        });
     core::QosOverrides tracker_rate;
     tracker_rate.deadline = std::chrono::milliseconds(150);  // 3 periods at 20 Hz (Vicra)
     declare_input<lamina::ToolPosePubSubType>(
         params().get<std::string>("tool_pose_topic", "lamina/tracker/tool_pose"), "telemetry",
-        [this](const lamina::ToolPose& p, const core::SampleMeta&) { on_tool_pose(p); }, tracker_rate);
+        [this](const lamina::ToolPose& p, const core::SampleMeta&) { on_tool_pose(p); },
+        tracker_rate);
   }
 
  protected:
@@ -70,7 +74,8 @@ class RegistrationComponent : public core::Component {
       Eigen::Matrix4d M;
       if (rows.size() != 4) params().fail("T_robot_tracker", "must be 4 rows of 4 numbers");
       for (int r = 0; r < 4; ++r) {
-        if (rows[static_cast<size_t>(r)].size() != 4) params().fail("T_robot_tracker", "must be 4 rows of 4 numbers");
+        if (rows[static_cast<size_t>(r)].size() != 4)
+          params().fail("T_robot_tracker", "must be 4 rows of 4 numbers");
         for (int c = 0; c < 4; ++c) M(r, c) = rows[static_cast<size_t>(r)][static_cast<size_t>(c)];
       }
       try {
@@ -111,8 +116,8 @@ class RegistrationComponent : public core::Component {
         set.fiducials().push_back(f);
       }
       fiducials_out_->publish(set);
-      log().info("volume '{}': {} block fiducials found, model fit {:.3f} mm RMS", volume_id_, image_fiducials_.size(),
-                 located.match.fit.fre_mm);
+      log().info("volume '{}': {} block fiducials found, model fit {:.3f} mm RMS", volume_id_,
+                 image_fiducials_.size(), located.match.fit.fre_mm);
     } catch (const std::exception& e) {
       log().error("volume '{}': registration block not found: {}", volume_id_, e.what());
     }
@@ -126,7 +131,8 @@ class RegistrationComponent : public core::Component {
       return;
     }
     try {
-      (id == base_tool_ ? base_ : block_) = std::make_pair(p.frame_number(), pose_of(p.pose_camera()));
+      (id == base_tool_ ? base_ : block_) =
+          std::make_pair(p.frame_number(), pose_of(p.pose_camera()));
     } catch (const std::exception& e) {
       log().warn("tool '{}' frame {}: unusable pose ({}), ignored", id, p.frame_number(), e.what());
       (id == base_tool_ ? base_ : block_).reset();
@@ -137,7 +143,8 @@ class RegistrationComponent : public core::Component {
     last_frame_ = base_->first;
     if (image_fiducials_.empty() || registered_) return;
     const Eigen::Isometry3d T_N_MR = pose_relative_to_base(base_->second, block_->second);
-    for (std::size_t k = 0; k < block_model_mm_.size(); ++k) ball_sums_[k] += T_N_MR * block_model_mm_[k];
+    for (std::size_t k = 0; k < block_model_mm_.size(); ++k)
+      ball_sums_[k] += T_N_MR * block_model_mm_[k];
     if (++frames_used_ >= average_frames_) register_now();
   }
 
@@ -148,7 +155,8 @@ class RegistrationComponent : public core::Component {
     out.header().frame_id("R");
     out.registration_id(volume_id_ + "/r" + std::to_string(++count_));
     try {
-      const auto fit = register_paired_points(image_fiducials_, balls_N, {}, "image fiducials", "tracker fiducials");
+      const auto fit = register_paired_points(image_fiducials_, balls_N, {}, "image fiducials",
+                                              "tracker fiducials");
       const Eigen::Vector3d target = target_image_mm_ ? *target_image_mm_ : volume_centre_;
       const auto tre = predict_tre(image_fiducials_, target, fle_mm_);
       imaging::transform_to_idl(fit.T_target_source.matrix(), out.T_tracker_image());
@@ -156,10 +164,13 @@ class RegistrationComponent : public core::Component {
       out.predicted_tre_mm(tre.tre_rms_mm);
       out.fle_mm(fle_mm_);
       out.target_image_mm(imaging::vector_to_idl(target));
-      std::string inputs = "volume=" + volume_id_ + ";tracker_frames=" + std::to_string(frames_used_);
+      std::string inputs =
+          "volume=" + volume_id_ + ";tracker_frames=" + std::to_string(frames_used_);
       if (T_robot_tracker_) {
         imaging::transform_to_idl(T_robot_tracker_->matrix(), out.T_robot_tracker());
-        imaging::transform_to_idl(chain_robot_image(*T_robot_tracker_, fit.T_target_source).matrix(), out.T_robot_image());
+        imaging::transform_to_idl(
+            chain_robot_image(*T_robot_tracker_, fit.T_target_source).matrix(),
+            out.T_robot_image());
         out.fre_tracker_robot_mm(fre_tracker_robot_mm_);
         out.valid(true);
         inputs += ";T_robot_tracker=parameter";
@@ -169,9 +180,11 @@ class RegistrationComponent : public core::Component {
       out.inputs(inputs);
       result_out_->publish(out);
       registered_ = true;
-      log().info("registration '{}': FRE {:.3f} mm, predicted TRE {:.3f} mm at the target (FLE {:.2f} mm){}",
-                 out.registration_id().to_string(), fit.fre_mm, tre.tre_rms_mm, fle_mm_,
-                 T_robot_tracker_ ? "" : "; no T_robot_tracker, not valid for the robot");
+      log().info(
+          "registration '{}': FRE {:.3f} mm, predicted TRE {:.3f} mm at the target (FLE {:.2f} "
+          "mm){}",
+          out.registration_id().to_string(), fit.fre_mm, tre.tre_rms_mm, fle_mm_,
+          T_robot_tracker_ ? "" : "; no T_robot_tracker, not valid for the robot");
     } catch (const std::exception& e) {
       log().error("registration refused: {}", e.what());
       frames_used_ = 0;
@@ -200,7 +213,8 @@ class RegistrationComponent : public core::Component {
 }  // namespace
 
 void register_components(core::ComponentRegistry& registry) {
-  registry.add<RegistrationComponent>("registration", "finds the block's balls and registers image, tracker and robot");
+  registry.add<RegistrationComponent>(
+      "registration", "finds the block's balls and registers image, tracker and robot");
 }
 
 }  // namespace lamina::registration

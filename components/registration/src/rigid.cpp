@@ -30,7 +30,8 @@ Eigen::Vector3d principal_spread_mm(const Points& points) {
   if (points.empty()) return Eigen::Vector3d::Zero();
   const Eigen::Vector3d c = centroid(points);
   Eigen::MatrixXd centred(points.size(), 3);
-  for (std::size_t k = 0; k < points.size(); ++k) centred.row(static_cast<Eigen::Index>(k)) = (points[k] - c).transpose();
+  for (std::size_t k = 0; k < points.size(); ++k)
+    centred.row(static_cast<Eigen::Index>(k)) = (points[k] - c).transpose();
   const Eigen::JacobiSVD<Eigen::MatrixXd> svd(centred);
   return svd.singularValues() / std::sqrt(static_cast<double>(points.size()));
 }
@@ -42,7 +43,8 @@ void check_point_set(const Points& points, const std::string& field, const Point
   }
   for (std::size_t k = 0; k < points.size(); ++k) {
     if (!points[k].allFinite()) {
-      throw RegistrationError(field, "point " + std::to_string(k) + " has a non-finite coordinate (NaN or inf)");
+      throw RegistrationError(
+          field, "point " + std::to_string(k) + " has a non-finite coordinate (NaN or inf)");
     }
   }
   for (std::size_t a = 0; a < points.size(); ++a) {
@@ -58,8 +60,8 @@ void check_point_set(const Points& points, const std::string& field, const Point
   const Eigen::Vector3d s = principal_spread_mm(points);
   const double ratio = s[0] > 0.0 ? s[1] / s[0] : 0.0;
   if (ratio < limits.min_singular_ratio) {
-    throw RegistrationError(field, "points are (nearly) collinear: spread ratio s2/s1 = " + fmt(ratio) +
-                                       " < " + fmt(limits.min_singular_ratio) +
+    throw RegistrationError(field, "points are (nearly) collinear: spread ratio s2/s1 = " +
+                                       fmt(ratio) + " < " + fmt(limits.min_singular_ratio) +
                                        "; the rotation about their line is undetermined");
   }
 }
@@ -68,7 +70,8 @@ Eigen::Isometry3d fit_rigid_unchecked(const Points& source, const Points& target
   const Eigen::Vector3d cs = centroid(source);
   const Eigen::Vector3d ct = centroid(target);
   Eigen::Matrix3d H = Eigen::Matrix3d::Zero();  // sum (s - cs)(t - ct)^T
-  for (std::size_t k = 0; k < source.size(); ++k) H += (source[k] - cs) * (target[k] - ct).transpose();
+  for (std::size_t k = 0; k < source.size(); ++k)
+    H += (source[k] - cs) * (target[k] - ct).transpose();
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const Eigen::Matrix3d& U = svd.matrixU();
   const Eigen::Matrix3d& V = svd.matrixV();
@@ -93,7 +96,8 @@ Points transform_points(const Eigen::Isometry3d& T_target_source, const Points& 
 std::vector<double> residuals_mm(const Eigen::Isometry3d& T_target_source, const Points& source,
                                  const Points& target) {
   std::vector<double> r(source.size());
-  for (std::size_t k = 0; k < source.size(); ++k) r[k] = (T_target_source * source[k] - target[k]).norm();
+  for (std::size_t k = 0; k < source.size(); ++k)
+    r[k] = (T_target_source * source[k] - target[k]).norm();
   return r;
 }
 
@@ -104,13 +108,16 @@ double rms(const std::vector<double>& values) {
   return std::sqrt(sum / static_cast<double>(values.size()));
 }
 
-PairedRegistration register_paired_points(const Points& source, const Points& target, const PointSetLimits& limits,
-                                          const std::string& source_field, const std::string& target_field) {
+PairedRegistration register_paired_points(const Points& source, const Points& target,
+                                          const PointSetLimits& limits,
+                                          const std::string& source_field,
+                                          const std::string& target_field) {
   check_point_set(source, source_field, limits);
   check_point_set(target, target_field, limits);
   if (source.size() != target.size()) {
-    throw RegistrationError(target_field, "has " + std::to_string(target.size()) + " points but " + source_field +
-                                              " has " + std::to_string(source.size()) + "; pairs go by index");
+    throw RegistrationError(target_field,
+                            "has " + std::to_string(target.size()) + " points but " + source_field +
+                                " has " + std::to_string(source.size()) + "; pairs go by index");
   }
   PairedRegistration out;
   out.T_target_source = fit_rigid_unchecked(source, target);

@@ -25,7 +25,8 @@ struct CommandRun {
   std::string err;
 };
 
-CommandRun run(const std::string& mode, const std::string& input, VolumeLoader loader = {}, const std::string& config = "") {
+CommandRun run(const std::string& mode, const std::string& input, VolumeLoader loader = {},
+               const std::string& config = "") {
   std::ostringstream out, err;
   RegisterCommand cmd{mode, input, config, std::move(loader)};
   const int rc = run_register_command(cmd, out, err);
@@ -35,7 +36,8 @@ CommandRun run(const std::string& mode, const std::string& input, VolumeLoader l
 }
 
 std::string write_temp(const std::string& name, const std::string& text) {
-  const fs::path dir = fs::temp_directory_path() / ("lamina_register_test_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("lamina_register_test_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path p = dir / name;
   std::ofstream(p) << text;
@@ -53,7 +55,10 @@ TEST(RegisterCommand, PivotExample) {
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_EQ(r.out["method"], "least_squares");
   const auto& t = r.out["t_tool_tip_mm"];
-  EXPECT_LT(std::hypot(t[0].get<double>() - 2.0, t[1].get<double>() + 3.0, t[2].get<double>() - 180.0), 0.1) << t;
+  EXPECT_LT(
+      std::hypot(t[0].get<double>() - 2.0, t[1].get<double>() + 3.0, t[2].get<double>() - 180.0),
+      0.1)
+      << t;
   EXPECT_EQ(r.out["comparison"]["method"], "sphere_iteration");
   EXPECT_TRUE(r.out["comparison"]["converged"].get<bool>());
   // The paper's iteration is noisier (pivot_test prints by how much) but in the same place.
@@ -78,7 +83,9 @@ TEST(RegisterCommand, PairedAndChainExamples) {
 
 TEST(RegisterCommand, FiducialsFromAVolume) {
   const imaging::PhantomModel model;
-  const CommandRun r = run("fiducials", "phantom", [](const std::string&) { return imaging::generate_phantom(imaging::PhantomOptions{}); });
+  const CommandRun r = run("fiducials", "phantom", [](const std::string&) {
+    return imaging::generate_phantom(imaging::PhantomOptions{});
+  });
   ASSERT_EQ(r.rc, 0) << r.err;
   ASSERT_EQ(r.out["fiducials"].size(), 6u);
   const auto truth = model.ball_centres_image_mm();
@@ -86,8 +93,10 @@ TEST(RegisterCommand, FiducialsFromAVolume) {
     const auto& p = r.out["fiducials"][k]["position_mm"];
     EXPECT_LT((Eigen::Vector3d(p[0], p[1], p[2]) - truth[k]).norm(), 0.1);
   }
-  const CommandRun missing = run("fiducials", "/nonexistent.nrrd",
-                          [](const std::string& path) -> imaging::Volume { throw std::runtime_error("no file " + path); });
+  const CommandRun missing =
+      run("fiducials", "/nonexistent.nrrd", [](const std::string& path) -> imaging::Volume {
+        throw std::runtime_error("no file " + path);
+      });
   expect_one_line_error(missing, "volume");
 }
 
@@ -95,27 +104,35 @@ TEST(RegisterCommand, BadInputIsOneLineNamingTheField) {
   expect_one_line_error(run("pivot", "/nonexistent/poses.json"), "input");
   expect_one_line_error(run("pivot", write_temp("bad.json", "{\"poses\": [")), "input");
   expect_one_line_error(run("pivot", write_temp("empty.json", "{}")), "poses");
-  expect_one_line_error(run("paired", write_temp("nan.json", R"({"source_points_mm": [[0,0,0],[1,0,0],[0,1,0]],
+  expect_one_line_error(
+      run("paired", write_temp("nan.json", R"({"source_points_mm": [[0,0,0],[1,0,0],[0,1,0]],
       "target_points_mm": [[0,0,0],[1,null,0],[0,1,0]]})")),
-                        "target_points_mm[1][1]");
-  expect_one_line_error(run("paired", write_temp("few.json", R"({"source_points_mm": [[0,0,0],[1,0,0]],
+      "target_points_mm[1][1]");
+  expect_one_line_error(
+      run("paired", write_temp("few.json", R"({"source_points_mm": [[0,0,0],[1,0,0]],
       "target_points_mm": [[0,0,0],[1,0,0]]})")),
-                        "source_points_mm");
-  expect_one_line_error(run("paired", write_temp("collinear.json", R"({"source_points_mm": [[0,0,0],[10,0,0],[20,0,0],[30,0,0]],
+      "source_points_mm");
+  expect_one_line_error(
+      run("paired",
+          write_temp("collinear.json", R"({"source_points_mm": [[0,0,0],[10,0,0],[20,0,0],[30,0,0]],
       "target_points_mm": [[0,0,0],[10,0,0],[20,0,0],[30,0,0]]})")),
-                        "source_points_mm");
+      "source_points_mm");
   expect_one_line_error(run("pivot", write_temp("three.json", R"({"poses": [
       {"position_mm": [0,0,0], "rotation_vector_rad": [0,0,0]},
       {"position_mm": [0,0,0], "rotation_vector_rad": [0.5,0,0]},
       {"position_mm": [0,0,0], "rotation_vector_rad": [0,0.5,0]}]})")),
                         "poses");
-  expect_one_line_error(run("pivot", write_temp("noorient.json", R"({"poses": [{"position_mm": [0,0,0]}]})")),
-                        "poses[0]");
-  expect_one_line_error(run("chain", write_temp("chain.json", R"({"T_robot_tracker": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]})")),
-                        "T_tracker_image");
-  expect_one_line_error(run("paired", write_temp("corr.json", R"({"source_points_mm": [[0,0,0],[10,0,0],[0,10,0]],
+  expect_one_line_error(
+      run("pivot", write_temp("noorient.json", R"({"poses": [{"position_mm": [0,0,0]}]})")),
+      "poses[0]");
+  expect_one_line_error(
+      run("chain", write_temp("chain.json",
+                              R"({"T_robot_tracker": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]})")),
+      "T_tracker_image");
+  expect_one_line_error(
+      run("paired", write_temp("corr.json", R"({"source_points_mm": [[0,0,0],[10,0,0],[0,10,0]],
       "target_points_mm": [[0,0,0],[10,0,0],[0,10,0]], "correspondence": "maybe"})")),
-                        "correspondence");
+      "correspondence");
   expect_one_line_error(run("align", kExamples + "/chain.json"), "mode");
 }
 

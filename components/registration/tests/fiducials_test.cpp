@@ -23,7 +23,8 @@ void expect_found_at_ground_truth(const imaging::PhantomOptions& options, const 
   ASSERT_EQ(found.match.image_mm.size(), 6u);
   double worst = 0.0;
   std::printf("%s: %zu candidates, %zu rejected components, fit RMS %.4f mm\n", label,
-              found.detection.candidates.size(), found.detection.rejected.size(), found.match.fit.fre_mm);
+              found.detection.candidates.size(), found.detection.rejected.size(),
+              found.match.fit.fre_mm);
   for (std::size_t k = 0; k < 6; ++k) {
     const double error = (found.match.image_mm[k] - truth[k]).norm();
     worst = std::max(worst, error);
@@ -62,7 +63,7 @@ TEST(Fiducials, LargeBrightObjectIsRejectedAndNotABall) {
   imaging::Volume volume({40, 40, 40}, Eigen::Vector3d::Constant(0.5), Eigen::Vector3d::Zero(),
                          Eigen::Matrix3d::Identity(), std::int16_t{-80});
   for (std::uint32_t k = 16; k < 24; ++k) volume(20, 20, k) = 3000;  // a 4 mm pin (1 mm^3)
-  volume(5, 5, 5) = 3000;                                             // a one-voxel speck
+  volume(5, 5, 5) = 3000;                                            // a one-voxel speck
   const FiducialDetection d = detect_fiducials(volume);
   ASSERT_EQ(d.rejected.size(), 1u);
   EXPECT_NE(d.rejected[0].reason.find("not compact"), std::string::npos) << d.rejected[0].reason;
@@ -75,8 +76,8 @@ TEST(FiducialMatching, ExtraCandidatesAreToleratedAndOrderIsFound) {
   const Points block = model_points(model);
   const auto truth = model.ball_centres_image_mm();
   // Shuffled, plus two spurious bright specks.
-  Points candidates{truth[3], truth[0], Eigen::Vector3d(30, 2, 1), truth[5], truth[1], truth[4],
-                    Eigen::Vector3d(14, -3, 40), truth[2]};
+  Points candidates{truth[3], truth[0], Eigen::Vector3d(30, 2, 1),   truth[5],
+                    truth[1], truth[4], Eigen::Vector3d(14, -3, 40), truth[2]};
   const FiducialMatch match = match_fiducials(candidates, block);
   const std::vector<std::size_t> expected{1, 4, 7, 0, 5, 3};
   EXPECT_EQ(match.candidate_of_model, expected);

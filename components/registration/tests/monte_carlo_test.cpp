@@ -45,15 +45,19 @@ TEST(MonteCarlo, MeasuredFreAndTreAgreeWithPredictions) {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   for (const auto& p : fiducials_image) centroid += p;
   centroid /= 6.0;
-  std::printf("\nMonte Carlo, %d trials, 6 block balls, FLE %.2f mm RMS (isotropic), target %.1f mm from the "
-              "fiducial centroid\n",
-              trials, fle_mm, (target_image - centroid).norm());
-  std::printf("%-10s %12s %12s %12s %10s\n", "quantity", "measured", "predicted", "ratio", "statistic");
-  std::printf("%-10s %12.4f %12.4f %12.3f %10s\n", "FRE", mean_fre, predicted_fre_mean, mean_fre / predicted_fre_mean,
-              "mean");
-  std::printf("%-10s %12.4f %12.4f %12.3f %10s\n", "FRE", rms_fre, predicted_fre_rms, rms_fre / predicted_fre_rms,
-              "RMS");
-  std::printf("%-10s %12.4f %12.4f %12.3f %10s\n", "TRE", rms_tre, tre.tre_rms_mm, rms_tre / tre.tre_rms_mm, "RMS");
+  std::printf(
+      "\nMonte Carlo, %d trials, 6 block balls, FLE %.2f mm RMS (isotropic), target %.1f mm from "
+      "the "
+      "fiducial centroid\n",
+      trials, fle_mm, (target_image - centroid).norm());
+  std::printf("%-10s %12s %12s %12s %10s\n", "quantity", "measured", "predicted", "ratio",
+              "statistic");
+  std::printf("%-10s %12.4f %12.4f %12.3f %10s\n", "FRE", mean_fre, predicted_fre_mean,
+              mean_fre / predicted_fre_mean, "mean");
+  std::printf("%-10s %12.4f %12.4f %12.3f %10s\n", "FRE", rms_fre, predicted_fre_rms,
+              rms_fre / predicted_fre_rms, "RMS");
+  std::printf("%-10s %12.4f %12.4f %12.3f %10s\n", "TRE", rms_tre, tre.tre_rms_mm,
+              rms_tre / tre.tre_rms_mm, "RMS");
   std::printf("%-10s %12.4f %12s %12s %10s\n\n", "TRE", mean_tre, "-", "-", "mean");
 
   // The formulas predict E[FRE^2] and E[TRE^2]: compare RMS with them; the mean FRE with its
@@ -62,19 +66,23 @@ TEST(MonteCarlo, MeasuredFreAndTreAgreeWithPredictions) {
   EXPECT_NEAR(rms_fre / predicted_fre_rms, 1.0, 0.10);
   EXPECT_NEAR(rms_tre / tre.tre_rms_mm, 1.0, 0.10);
   // And the TRE prediction does depend on the target: far targets are worse.
-  EXPECT_GT(predict_tre(fiducials_image, target_image + Eigen::Vector3d(0, 0, 100), fle_mm).tre_rms_mm,
-            2.0 * tre.tre_rms_mm);
+  EXPECT_GT(
+      predict_tre(fiducials_image, target_image + Eigen::Vector3d(0, 0, 100), fle_mm).tre_rms_mm,
+      2.0 * tre.tre_rms_mm);
 }
 
 TEST(Quality, PredictionsRefuseBadInput) {
   const Points ok{{0, 0, 0}, {10, 0, 0}, {0, 10, 0}, {3, 3, 8}};
   EXPECT_THROW(predict_tre(ok, Eigen::Vector3d(0, std::nan(""), 0), 0.25), RegistrationError);
   EXPECT_THROW(predict_tre(ok, Eigen::Vector3d::Zero(), -1.0), RegistrationError);
-  EXPECT_THROW(predict_tre(Points{{0, 0, 0}, {1, 1, 1}}, Eigen::Vector3d::Zero(), 0.25), RegistrationError);
+  EXPECT_THROW(predict_tre(Points{{0, 0, 0}, {1, 1, 1}}, Eigen::Vector3d::Zero(), 0.25),
+               RegistrationError);
   EXPECT_THROW(expected_fre_rms_mm(2, 0.25), RegistrationError);
   // At the centroid of an isotropic configuration TRE = FLE / sqrt(N).
-  const Points cube{{1, 1, 1}, {1, 1, -1}, {1, -1, 1}, {1, -1, -1}, {-1, 1, 1}, {-1, 1, -1}, {-1, -1, 1}, {-1, -1, -1}};
-  EXPECT_NEAR(predict_tre(cube, Eigen::Vector3d::Zero(), 0.3).tre_rms_mm, 0.3 / std::sqrt(8.0), 1e-12);
+  const Points cube{{1, 1, 1},  {1, 1, -1},  {1, -1, 1},  {1, -1, -1},
+                    {-1, 1, 1}, {-1, 1, -1}, {-1, -1, 1}, {-1, -1, -1}};
+  EXPECT_NEAR(predict_tre(cube, Eigen::Vector3d::Zero(), 0.3).tre_rms_mm, 0.3 / std::sqrt(8.0),
+              1e-12);
 }
 
 }  // namespace

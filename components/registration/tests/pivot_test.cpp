@@ -19,8 +19,8 @@ const Eigen::Vector3d kPivotInRobot(420.0, -110.0, 60.0);
 // between poses, by a tilt that varies around `tilt_deg` (or exactly tilt_deg when
 // `same_tilt`), with a spin about the tool axis: the way one drags the arm in free drive
 // around the calibration tip (paper Fig. 5).
-std::vector<ToolPoseSample> pivot_poses(int n, double tilt_deg, std::mt19937_64* rng, double noise_sigma_mm,
-                                        bool same_tilt = false) {
+std::vector<ToolPoseSample> pivot_poses(int n, double tilt_deg, std::mt19937_64* rng,
+                                        double noise_sigma_mm, bool same_tilt = false) {
   const double tilt_scale[6] = {0.5, 1.15, 0.8, 1.35, 0.65, 1.0};
   std::vector<ToolPoseSample> poses;
   std::normal_distribution<double> noise(0.0, noise_sigma_mm);
@@ -31,7 +31,8 @@ std::vector<ToolPoseSample> pivot_poses(int n, double tilt_deg, std::mt19937_64*
     const double tilt = same_tilt ? tilt_deg : tilt_deg * tilt_scale[i % 6];
     s.R_ref_tool = Eigen::AngleAxisd(tilt * kPi / 180.0, tilt_axis).toRotationMatrix() *
                    Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix() *
-                   Eigen::AngleAxisd((i % 2 ? 25.0 : -20.0) * kPi / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+                   Eigen::AngleAxisd((i % 2 ? 25.0 : -20.0) * kPi / 180.0, Eigen::Vector3d::UnitZ())
+                       .toRotationMatrix();
     s.p_tool_in_ref_mm = kPivotInRobot - s.R_ref_tool * kTipInFlange;
     if (rng) s.p_tool_in_ref_mm += Eigen::Vector3d(noise(*rng), noise(*rng), noise(*rng));
     poses.push_back(s);
@@ -62,7 +63,8 @@ TEST(Pivot, SixPosesWithNoiseWithinTenthOfMillimetreAndMethodsCompared) {
     const auto poses = pivot_poses(6, 30.0, &rng, 0.05);
     const PivotCalibration ls = calibrate_pivot(poses, PivotMethod::kLeastSquares);
     const PivotCalibration it = calibrate_pivot(poses, PivotMethod::kSphereIteration);
-    const double e_ls = (ls.t_tool_tip_mm - kTipInFlange).norm(), e_it = (it.t_tool_tip_mm - kTipInFlange).norm();
+    const double e_ls = (ls.t_tool_tip_mm - kTipInFlange).norm(),
+                 e_it = (it.t_tool_tip_mm - kTipInFlange).norm();
     sum2_ls += e_ls * e_ls;
     sum2_it += e_it * e_it;
     max_ls = std::max(max_ls, e_ls);
@@ -74,18 +76,24 @@ TEST(Pivot, SixPosesWithNoiseWithinTenthOfMillimetreAndMethodsCompared) {
     if (t == 0) {
       EXPECT_LT(e_ls, 0.1) << "first (fixed-seed) set";
       EXPECT_LT(e_it, 0.1) << "first (fixed-seed) set";
-      std::printf("pose diversity of the six poses: max Jaccard %.3f (relative to mean), min pair angle %.1f deg, "
-                  "condition number %.2f\n",
-                  ls.diversity.max_jaccard, ls.diversity.min_pair_angle_deg, ls.diversity.condition_number);
+      std::printf(
+          "pose diversity of the six poses: max Jaccard %.3f (relative to mean), min pair angle "
+          "%.1f deg, "
+          "condition number %.2f\n",
+          ls.diversity.max_jaccard, ls.diversity.min_pair_angle_deg, ls.diversity.condition_number);
     }
   }
   const double rms_ls = std::sqrt(sum2_ls / trials), rms_it = std::sqrt(sum2_it / trials);
-  std::printf("\nTool offset from 6 poses, 0.05 mm noise per axis, %d trials (true t_EG = [2, -3, 180] mm)\n", trials);
-  std::printf("%-18s %14s %14s %18s %12s\n", "method", "RMS tip err mm", "max tip err mm", "mean residual mm",
-              "iterations");
-  std::printf("%-18s %14.4f %14.4f %18.4f %12s\n", "least_squares", rms_ls, max_ls, res_ls / trials, "-");
-  std::printf("%-18s %14.4f %14.4f %18.4f %12.0f\n\n", "sphere_iteration", rms_it, max_it, res_it / trials,
-              double(iterations) / trials);
+  std::printf(
+      "\nTool offset from 6 poses, 0.05 mm noise per axis, %d trials (true t_EG = [2, -3, 180] "
+      "mm)\n",
+      trials);
+  std::printf("%-18s %14s %14s %18s %12s\n", "method", "RMS tip err mm", "max tip err mm",
+              "mean residual mm", "iterations");
+  std::printf("%-18s %14.4f %14.4f %18.4f %12s\n", "least_squares", rms_ls, max_ls, res_ls / trials,
+              "-");
+  std::printf("%-18s %14.4f %14.4f %18.4f %12.0f\n\n", "sphere_iteration", rms_it, max_it,
+              res_it / trials, double(iterations) / trials);
   // The requirement is on the default (least squares). The paper's iteration uses only the
   // positions, i.e. fits a sphere to a ~60 degree cap, which amplifies the same noise several
   // times more: it is reported, and must not beat least squares.
@@ -106,7 +114,9 @@ TEST(Pivot, JaccardRelativeToMeanDoesNotDependOnTheBaseFrame) {
   literal.jaccard_relative_to_mean = false;
   const auto poses = pivot_poses(6, 30.0, nullptr, 0.0);
   auto turned = poses;  // the same poses seen from a base frame turned by 100 degrees
-  const Eigen::Matrix3d Q = Eigen::AngleAxisd(100.0 * kPi / 180.0, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d Q =
+      Eigen::AngleAxisd(100.0 * kPi / 180.0, Eigen::Vector3d(1, 1, 0).normalized())
+          .toRotationMatrix();
   for (auto& s : turned) {
     s.R_ref_tool = Q * s.R_ref_tool;
     s.p_tool_in_ref_mm = Q * s.p_tool_in_ref_mm;
@@ -115,16 +125,21 @@ TEST(Pivot, JaccardRelativeToMeanDoesNotDependOnTheBaseFrame) {
   const double literal_b = assess_pose_diversity(turned, literal).max_jaccard;
   const double relative_a = assess_pose_diversity(poses).max_jaccard;
   const double relative_b = assess_pose_diversity(turned).max_jaccard;
-  std::printf("max Jaccard of one pose set, base frame: %.3f vs %.3f after turning the base; relative to the mean: "
-              "%.3f vs %.3f\n",
-              literal_a, literal_b, relative_a, relative_b);
+  std::printf(
+      "max Jaccard of one pose set, base frame: %.3f vs %.3f after turning the base; relative to "
+      "the mean: "
+      "%.3f vs %.3f\n",
+      literal_a, literal_b, relative_a, relative_b);
   EXPECT_GT(std::abs(literal_a - literal_b), 0.005);
   EXPECT_NEAR(relative_a, relative_b, 1e-9);
   // Two poses 15 degrees apart, both pointing down: the literal reading calls them ~identical.
-  const Eigen::Vector3d u1 = Eigen::AngleAxisd(poses[0].R_ref_tool).angle() * Eigen::AngleAxisd(poses[0].R_ref_tool).axis();
-  const Eigen::Matrix3d R2 = Eigen::AngleAxisd(15.0 * kPi / 180.0, Eigen::Vector3d::UnitY()) * poses[0].R_ref_tool;
+  const Eigen::Vector3d u1 = Eigen::AngleAxisd(poses[0].R_ref_tool).angle() *
+                             Eigen::AngleAxisd(poses[0].R_ref_tool).axis();
+  const Eigen::Matrix3d R2 =
+      Eigen::AngleAxisd(15.0 * kPi / 180.0, Eigen::Vector3d::UnitY()) * poses[0].R_ref_tool;
   const Eigen::Vector3d u2 = Eigen::AngleAxisd(R2).angle() * Eigen::AngleAxisd(R2).axis();
-  std::printf("base-frame Jaccard of two flange-down poses 15 deg apart: %.3f\n", generalised_jaccard(u1, u2));
+  std::printf("base-frame Jaccard of two flange-down poses 15 deg apart: %.3f\n",
+              generalised_jaccard(u1, u2));
   EXPECT_GT(generalised_jaccard(u1, u2), 0.95);
   EXPECT_NEAR(generalised_jaccard({1, 2, 3}, {1, 2, 3}), 1.0, 1e-15);
   EXPECT_NEAR(generalised_jaccard({1, 0, 0}, {0, 1, 0}), 0.0, 1e-15);
@@ -159,10 +174,13 @@ TEST(Pivot, RefusesTooFewSimilarDegenerateAndNonFinitePoses) {
 
   auto similar = poses;
   similar[3] = similar[2];
-  similar[3].R_ref_tool = Eigen::AngleAxisd(1.0 * kPi / 180.0, Eigen::Vector3d::UnitY()) * similar[2].R_ref_tool;
+  similar[3].R_ref_tool =
+      Eigen::AngleAxisd(1.0 * kPi / 180.0, Eigen::Vector3d::UnitY()) * similar[2].R_ref_tool;
   similar[3].p_tool_in_ref_mm = kPivotInRobot - similar[3].R_ref_tool * kTipInFlange;
   const std::string why = refusal(similar);
-  EXPECT_TRUE(why.find("too similar") != std::string::npos || why.find("differ by only") != std::string::npos) << why;
+  EXPECT_TRUE(why.find("too similar") != std::string::npos ||
+              why.find("differ by only") != std::string::npos)
+      << why;
 
   // Every pose a rotation about the same (vertical) axis: the tip is unobservable along it.
   std::vector<ToolPoseSample> one_axis;

@@ -30,18 +30,18 @@ class Bench : public core::Component {
     core::QosOverrides rate;
     rate.deadline = std::chrono::milliseconds(150);
     poses = &declare_output<lamina::ToolPosePubSubType>(p + "/tool_pose", "telemetry", rate);
-    declare_input<lamina::RegistrationPubSubType>(p + "/result", "latched",
-                                                  [this](const lamina::Registration& r, const core::SampleMeta&) {
-                                                    std::lock_guard<std::mutex> lock(m);
-                                                    results.push_back(r);
-                                                    cv.notify_all();
-                                                  });
-    declare_input<lamina::FiducialSetPubSubType>(p + "/fiducials", "latched",
-                                                 [this](const lamina::FiducialSet& f, const core::SampleMeta&) {
-                                                   std::lock_guard<std::mutex> lock(m);
-                                                   fiducials.push_back(f);
-                                                   cv.notify_all();
-                                                 });
+    declare_input<lamina::RegistrationPubSubType>(
+        p + "/result", "latched", [this](const lamina::Registration& r, const core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(m);
+          results.push_back(r);
+          cv.notify_all();
+        });
+    declare_input<lamina::FiducialSetPubSubType>(
+        p + "/fiducials", "latched", [this](const lamina::FiducialSet& f, const core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(m);
+          fiducials.push_back(f);
+          cv.notify_all();
+        });
   }
   core::Output<lamina::VolumeInfo>* info = nullptr;
   core::Output<lamina::VolumeChunk>* chunks = nullptr;
@@ -52,7 +52,8 @@ class Bench : public core::Component {
   std::vector<lamina::FiducialSet> fiducials;
 };
 
-lamina::ToolPose tool_pose(const std::string& id, std::uint32_t frame, const Eigen::Isometry3d& T_camera_tool) {
+lamina::ToolPose tool_pose(const std::string& id, std::uint32_t frame,
+                           const Eigen::Isometry3d& T_camera_tool) {
   lamina::ToolPose p;
   p.tool_id(id);
   p.status(lamina::TOOL_VALID);
@@ -88,11 +89,15 @@ TEST(RegistrationComponent, RecoversTheImageToTrackerTransform) {
   ho.domain_id = domain;
   ho.heartbeats = false;
   core::Host host(ho);
-  host.add(registry, {"registration", "registration",
-                      YAML::Load("{volume_prefix: " + prefix + "/volume, tool_pose_topic: " + prefix +
-                                 "/tool_pose, fiducials_topic: " + prefix + "/fiducials, result_topic: " + prefix +
-                                 "/result, average_frames: 5, T_robot_tracker: [[1,0,0,100],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}")});
-  auto& bench = dynamic_cast<Bench&>(host.add(registry, {"bench", "bench", YAML::Load("{prefix: " + prefix + "}")}));
+  host.add(
+      registry,
+      {"registration", "registration",
+       YAML::Load("{volume_prefix: " + prefix + "/volume, tool_pose_topic: " + prefix +
+                  "/tool_pose, fiducials_topic: " + prefix + "/fiducials, result_topic: " + prefix +
+                  "/result, average_frames: 5, T_robot_tracker: "
+                  "[[1,0,0,100],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}")});
+  auto& bench = dynamic_cast<Bench&>(
+      host.add(registry, {"bench", "bench", YAML::Load("{prefix: " + prefix + "}")}));
   host.configure_all();
   host.start_all();
 
@@ -109,7 +114,8 @@ TEST(RegistrationComponent, RecoversTheImageToTrackerTransform) {
   }
   {
     std::unique_lock<std::mutex> lock(bench.m);
-    ASSERT_TRUE(bench.cv.wait_for(lock, 30s, [&] { return !bench.fiducials.empty(); })) << "no FiducialSet";
+    ASSERT_TRUE(bench.cv.wait_for(lock, 30s, [&] { return !bench.fiducials.empty(); }))
+        << "no FiducialSet";
     EXPECT_EQ(bench.fiducials.front().fiducials().size(), 6u);
   }
 
@@ -127,16 +133,19 @@ TEST(RegistrationComponent, RecoversTheImageToTrackerTransform) {
     if (bench.cv.wait_for(lock, 20ms, [&] { return !bench.results.empty(); })) break;
   }
   std::unique_lock<std::mutex> lock(bench.m);
-  ASSERT_TRUE(bench.cv.wait_for(lock, 10s, [&] { return !bench.results.empty(); })) << "no Registration";
+  ASSERT_TRUE(bench.cv.wait_for(lock, 10s, [&] { return !bench.results.empty(); }))
+      << "no Registration";
   const auto& reg = bench.results.front();
   Eigen::Matrix4d T;
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) T(r, c) = reg.T_tracker_image().m()[static_cast<size_t>(4 * r + c)];
   // The image fiducials are found to ~0.02 mm; over a ~20 mm block that bounds the transform.
   const Eigen::Vector3d probe = volume.index_to_physical(Eigen::Vector3d(100, 100, 80));
-  EXPECT_LT((T.topLeftCorner<3, 3>() * probe + T.topRightCorner<3, 1>() - T_N_I * probe).norm(), 0.2);
+  EXPECT_LT((T.topLeftCorner<3, 3>() * probe + T.topRightCorner<3, 1>() - T_N_I * probe).norm(),
+            0.2);
   EXPECT_LT(reg.fre_image_tracker_mm(), 0.05);
   EXPECT_GT(reg.predicted_tre_mm(), 0.0);
   EXPECT_TRUE(reg.valid());
-  EXPECT_DOUBLE_EQ(reg.T_robot_image().m()[3], T(0, 3) + 100.0);  // chained with T_RN (a pure shift)
+  EXPECT_DOUBLE_EQ(reg.T_robot_image().m()[3],
+                   T(0, 3) + 100.0);  // chained with T_RN (a pure shift)
 }

@@ -26,7 +26,8 @@ TEST(PairedRegistration, RecoversKnownTransformsExactlyFromNoiseFreeData) {
     const Eigen::Isometry3d T_true = test::random_rigid(rng, 300.0);
     const Points target = transform_points(T_true, source);
     const PairedRegistration reg = register_paired_points(source, target);
-    EXPECT_LT((reg.T_target_source.matrix() - T_true.matrix()).cwiseAbs().maxCoeff(), 1e-9) << "trial " << trial;
+    EXPECT_LT((reg.T_target_source.matrix() - T_true.matrix()).cwiseAbs().maxCoeff(), 1e-9)
+        << "trial " << trial;
     EXPECT_LT(reg.fre_mm, 1e-9);
     EXPECT_NEAR(reg.T_target_source.linear().determinant(), 1.0, 1e-12);
   }
@@ -51,7 +52,8 @@ TEST(PairedRegistration, NeverReturnsAReflection) {
     for (const auto& p : source) target.push_back(T * Eigen::Vector3d(-p.x(), p.y(), p.z()));
     const PairedRegistration reg = register_paired_points(source, target);
     EXPECT_NEAR(reg.T_target_source.linear().determinant(), 1.0, 1e-9);
-    EXPECT_LT((reg.T_target_source.linear().transpose() * reg.T_target_source.linear() - Eigen::Matrix3d::Identity())
+    EXPECT_LT((reg.T_target_source.linear().transpose() * reg.T_target_source.linear() -
+               Eigen::Matrix3d::Identity())
                   .cwiseAbs()
                   .maxCoeff(),
               1e-9);
@@ -70,7 +72,8 @@ TEST(PairedRegistration, ReflectionFixGivesTheBestRotation) {
   std::normal_distribution<double> n(0.0, 0.02);
   for (int k = 0; k < 200; ++k) {
     Eigen::Isometry3d P = reg.T_target_source;
-    P.linear() = Eigen::AngleAxisd(std::abs(n(rng)) + 1e-3, Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized())
+    P.linear() = Eigen::AngleAxisd(std::abs(n(rng)) + 1e-3,
+                                   Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized())
                      .toRotationMatrix() *
                  P.linear();
     EXPECT_GE(rms(residuals_mm(P, source, target)) + 1e-12, reg.fre_mm);
@@ -88,11 +91,15 @@ TEST(PointSetChecks, RefuseTooFewNanCoincidentAndCollinear) {
     return std::string("accepted");
   };
   EXPECT_NE(message_of({{0, 0, 0}, {1, 0, 0}}).find("at least 3"), std::string::npos);
-  EXPECT_NE(message_of({{0, 0, 0}, {1, std::nan(""), 0}, {0, 1, 0}}).find("non-finite"), std::string::npos);
-  EXPECT_NE(message_of({{0, 0, 0}, {std::numeric_limits<double>::infinity(), 0, 0}, {0, 1, 0}}).find("non-finite"),
+  EXPECT_NE(message_of({{0, 0, 0}, {1, std::nan(""), 0}, {0, 1, 0}}).find("non-finite"),
             std::string::npos);
-  EXPECT_NE(message_of({{0, 0, 0}, {10, 0, 0}, {0, 10, 0}, {10, 0, 0.01}}).find("coincide"), std::string::npos);
-  EXPECT_NE(message_of({{0, 0, 0}, {10, 0.1, 0}, {20, 0, 0.1}, {30, 0.1, 0.1}}).find("collinear"), std::string::npos);
+  EXPECT_NE(message_of({{0, 0, 0}, {std::numeric_limits<double>::infinity(), 0, 0}, {0, 1, 0}})
+                .find("non-finite"),
+            std::string::npos);
+  EXPECT_NE(message_of({{0, 0, 0}, {10, 0, 0}, {0, 10, 0}, {10, 0, 0.01}}).find("coincide"),
+            std::string::npos);
+  EXPECT_NE(message_of({{0, 0, 0}, {10, 0.1, 0}, {20, 0, 0.1}, {30, 0.1, 0.1}}).find("collinear"),
+            std::string::npos);
   // Just above the documented tolerance is accepted.
   EXPECT_EQ(message_of({{0, 0, 0}, {10, 0, 0}, {20, 0, 0}, {30, 0, 0}, {15, 3, 0}}), "accepted");
   // Mismatched sizes name the target field.
@@ -116,7 +123,8 @@ TEST(Icp, RecoversTransformWithoutCorrespondences) {
     source.push_back({x, y, 3.0 * std::sin(x / 5.0) * std::cos(y / 7.0) + 0.01 * x * y + 0.05 * x});
   }
   Eigen::Isometry3d T_true = Eigen::Isometry3d::Identity();
-  T_true.linear() = Eigen::AngleAxisd(0.05, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  T_true.linear() =
+      Eigen::AngleAxisd(0.05, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
   T_true.translation() = Eigen::Vector3d(120.0, -40.0, 300.0);
   Points target = transform_points(T_true, source);
   std::mt19937_64 rng(5);
@@ -126,7 +134,8 @@ TEST(Icp, RecoversTransformWithoutCorrespondences) {
   const IcpResult icp = icp_register(source, target, initial);
   EXPECT_TRUE(icp.converged);
   EXPECT_LT((icp.T_target_source.translation() - T_true.translation()).norm(), 0.05);
-  EXPECT_LT(Eigen::AngleAxisd(icp.T_target_source.linear().transpose() * T_true.linear()).angle(), 1e-3);
+  EXPECT_LT(Eigen::AngleAxisd(icp.T_target_source.linear().transpose() * T_true.linear()).angle(),
+            1e-3);
   EXPECT_LT(icp.rms_closest_point_mm, 0.02);
   EXPECT_THROW(icp_register(Points{{0, 0, 0}}, target, initial), RegistrationError);
 }
@@ -145,7 +154,8 @@ TEST(Chain, RelativeToBaseMarkerAndEq9) {
   const Eigen::Isometry3d T_RN = test::random_rigid(rng), T_NI = test::random_rigid(rng);
   const Eigen::Vector3d p_image(3, -4, 5);
   EXPECT_LT((chain_robot_image(T_RN, T_NI) * p_image - T_RN * (T_NI * p_image)).norm(), 1e-9);
-  EXPECT_THROW(isometry_from_pose(Eigen::Vector3d::Zero(), {0.5, 0.5, 0.5, 0.0}, "pose"), RegistrationError);
+  EXPECT_THROW(isometry_from_pose(Eigen::Vector3d::Zero(), {0.5, 0.5, 0.5, 0.0}, "pose"),
+               RegistrationError);
   Eigen::Matrix4d not_rigid = Eigen::Matrix4d::Identity();
   not_rigid(0, 0) = -1.0;
   EXPECT_THROW(checked_rigid(not_rigid, "T"), RegistrationError);

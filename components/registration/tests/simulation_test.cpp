@@ -35,7 +35,8 @@ constexpr double kTrackerSphereRms = 0.25;
 constexpr double kRobotRms = 0.1;
 
 // Four-sphere passive tool geometry (marker frame, mm), similar to NDI's 8700339.
-const Points kMarkerSpheres{{0.0, 0.0, 0.0}, {0.0, 28.59, 41.02}, {0.0, 0.0, 88.0}, {0.0, -44.32, 40.45}};
+const Points kMarkerSpheres{
+    {0.0, 0.0, 0.0}, {0.0, 28.59, 41.02}, {0.0, 0.0, 88.0}, {0.0, -44.32, 40.45}};
 
 Eigen::Isometry3d make(const Eigen::Matrix3d& R, const Eigen::Vector3d& t) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -50,7 +51,8 @@ Eigen::Matrix3d rot(const Eigen::Vector3d& axis, double deg) {
 
 // What the tracker reports for a marker at true pose T_camera_marker.
 Eigen::Isometry3d measure_marker(const Eigen::Isometry3d& T_camera_marker, std::mt19937_64& rng) {
-  const Points measured = test::add_noise(transform_points(T_camera_marker, kMarkerSpheres), rng, kTrackerSphereRms);
+  const Points measured =
+      test::add_noise(transform_points(T_camera_marker, kMarkerSpheres), rng, kTrackerSphereRms);
   return register_paired_points(kMarkerSpheres, measured).T_target_source;
 }
 
@@ -70,11 +72,13 @@ TEST(Simulation, RegistrationErrorsComparedWithPaperTable3) {
   const imaging::PhantomModel phantom;
   const auto balls_marker = phantom.ball_centres_marker_mm();
   const Points block_MR(balls_marker.begin(), balls_marker.end());
-  const LocatedFiducials found = locate_block_fiducials(imaging::generate_phantom(phantom), block_MR);
+  const LocatedFiducials found =
+      locate_block_fiducials(imaging::generate_phantom(phantom), block_MR);
   const Points& balls_image = found.match.image_mm;
   const Eigen::Vector3d target_image = phantom.anat_to_image(Eigen::Vector3d(6.5, 0.0, 7.0));
   double image_fle2 = 0.0;
-  for (std::size_t k = 0; k < 6; ++k) image_fle2 += (balls_image[k] - phantom.ball_centres_image_mm()[k]).squaredNorm();
+  for (std::size_t k = 0; k < 6; ++k)
+    image_fle2 += (balls_image[k] - phantom.ball_centres_image_mm()[k]).squaredNorm();
   const double image_fle = std::sqrt(image_fle2 / 6.0);
 
   // True geometry: camera 1 m away, M_B beside the patient, robot base 600 mm off.
@@ -96,8 +100,8 @@ TEST(Simulation, RegistrationErrorsComparedWithPaperTable3) {
     for (int i = 0; i < 6; ++i) {
       const double az = 360.0 * i / 6;
       ToolPoseSample s;
-      s.R_ref_tool = rot({std::cos(az * kPi / 180), std::sin(az * kPi / 180), 0.0}, 30.0) * rot({1, 0, 0}, 180.0) *
-                     rot({0, 0, 1}, i % 2 ? 25.0 : -20.0);
+      s.R_ref_tool = rot({std::cos(az * kPi / 180), std::sin(az * kPi / 180), 0.0}, 30.0) *
+                     rot({1, 0, 0}, 180.0) * rot({0, 0, 1}, i % 2 ? 25.0 : -20.0);
       s.p_tool_in_ref_mm = cal_point_R - s.R_ref_tool * t_EG_true + test::noise_3d(rng, kRobotRms);
       flange.push_back(s);
     }
@@ -110,10 +114,12 @@ TEST(Simulation, RegistrationErrorsComparedWithPaperTable3) {
     const Eigen::Isometry3d T_camera_MB_meas_cal = measure_marker(T_camera_MB, rng);
     for (int i = 0; i < 6; ++i) {
       const double az = 360.0 * i / 6;
-      const Eigen::Matrix3d R = rot({std::cos(az * kPi / 180), std::sin(az * kPi / 180), 0.0}, 30.0) *
-                                rot({0, 1, 0}, 180.0) * rot({0, 0, 1}, i % 2 ? 20.0 : -25.0);
+      const Eigen::Matrix3d R =
+          rot({std::cos(az * kPi / 180), std::sin(az * kPi / 180), 0.0}, 30.0) *
+          rot({0, 1, 0}, 180.0) * rot({0, 0, 1}, i % 2 ? 20.0 : -25.0);
       const Eigen::Isometry3d T_N_MP = make(R, divot_N - R * tip_MP_true);
-      const Eigen::Isometry3d meas = pose_relative_to_base(T_camera_MB_meas_cal, measure_marker(T_camera_MB * T_N_MP, rng));
+      const Eigen::Isometry3d meas =
+          pose_relative_to_base(T_camera_MB_meas_cal, measure_marker(T_camera_MB * T_N_MP, rng));
       probe.push_back({meas.linear(), meas.translation()});
     }
     const Eigen::Vector3d tip_MP = calibrate_pivot(probe).t_tool_tip_mm;
@@ -121,41 +127,58 @@ TEST(Simulation, RegistrationErrorsComparedWithPaperTable3) {
 
     // --- I-N: block balls through the measured M_R pose relative to M_B.
     const Eigen::Isometry3d T_camera_MB_meas = measure_marker(T_camera_MB, rng);
-    const Eigen::Isometry3d T_N_MR_meas = pose_relative_to_base(T_camera_MB_meas, measure_marker(T_camera_MB * T_N_MR, rng));
-    const PairedRegistration in = register_paired_points(balls_image, transform_points(T_N_MR_meas, block_MR));
+    const Eigen::Isometry3d T_N_MR_meas =
+        pose_relative_to_base(T_camera_MB_meas, measure_marker(T_camera_MB * T_N_MR, rng));
+    const PairedRegistration in =
+        register_paired_points(balls_image, transform_points(T_N_MR_meas, block_MR));
     fre_in.add(in.fre_mm);
     tre_in.add((in.T_target_source * target_image - T_N_image * target_image).norm());
 
     // --- N-R: six robot positions; the probe tip touches the bit tip at each.
-    const Points robot_targets{{470, 150, -60}, {520, 175, -55}, {490, 230, -70}, {455, 205, -30},
-                               {530, 140, -25}, {505, 190, -85}};
+    const Points robot_targets{{470, 150, -60}, {520, 175, -55}, {490, 230, -70},
+                               {455, 205, -30}, {530, 140, -25}, {505, 190, -85}};
     Points in_robot, in_tracker;
     for (std::size_t i = 0; i < robot_targets.size(); ++i) {
-      const Eigen::Matrix3d R_E = rot({std::cos(0.7 * i), std::sin(0.7 * i), 0.0}, 15.0) * rot({1, 0, 0}, 180.0);
-      const Eigen::Vector3d p_E_reported = robot_targets[i] - R_E * t_EG_true + test::noise_3d(rng, kRobotRms);
+      const Eigen::Matrix3d R_E =
+          rot({std::cos(0.7 * i), std::sin(0.7 * i), 0.0}, 15.0) * rot({1, 0, 0}, 180.0);
+      const Eigen::Vector3d p_E_reported =
+          robot_targets[i] - R_E * t_EG_true + test::noise_3d(rng, kRobotRms);
       in_robot.push_back(R_E * t_EG + p_E_reported);
       const Eigen::Vector3d tip_N = T_robot_N.inverse() * robot_targets[i];
-      const Eigen::Matrix3d R_P = rot({std::sin(1.1 * i), std::cos(1.1 * i), 0.3}, 25.0) * rot({0, 1, 0}, 150.0);
+      const Eigen::Matrix3d R_P =
+          rot({std::sin(1.1 * i), std::cos(1.1 * i), 0.3}, 25.0) * rot({0, 1, 0}, 150.0);
       const Eigen::Isometry3d T_N_MP = make(R_P, tip_N - R_P * tip_MP_true);
-      const Eigen::Isometry3d meas = pose_relative_to_base(T_camera_MB_meas, measure_marker(T_camera_MB * T_N_MP, rng));
+      const Eigen::Isometry3d meas =
+          pose_relative_to_base(T_camera_MB_meas, measure_marker(T_camera_MB * T_N_MP, rng));
       in_tracker.push_back(meas * tip_MP);
     }
     const PairedRegistration nr = register_paired_points(in_tracker, in_robot);
     fre_nr.add(nr.fre_mm);
     const Eigen::Vector3d target_N = T_N_image * target_image;
     tre_nr.add((nr.T_target_source * target_N - target_robot).norm());
-    tre_chain.add((chain_robot_image(nr.T_target_source, in.T_target_source) * target_image - target_robot).norm());
+    tre_chain.add(
+        (chain_robot_image(nr.T_target_source, in.T_target_source) * target_image - target_robot)
+            .norm());
   }
 
-  std::printf("\nRegistration accuracy, simulation (%d trials; noise model in simulation_test.cpp)\n", trials);
-  std::printf("image fiducial localisation (our detector, phantom 0.3 mm): %.3f mm RMS\n", image_fle);
-  std::printf("bit offset t_EG error %.3f mm RMS; probe tip error %.3f mm RMS\n", bit_err.rms(), probe_err.rms());
+  std::printf(
+      "\nRegistration accuracy, simulation (%d trials; noise model in simulation_test.cpp)\n",
+      trials);
+  std::printf("image fiducial localisation (our detector, phantom 0.3 mm): %.3f mm RMS\n",
+              image_fle);
+  std::printf("bit offset t_EG error %.3f mm RMS; probe tip error %.3f mm RMS\n", bit_err.rms(),
+              probe_err.rms());
   std::printf("%-32s %12s %12s %14s\n", "", "ours mean", "ours RMS", "paper Table 3");
-  std::printf("%-32s %12.3f %12.3f %14.3f\n", "I-N registration error (FRE)", fre_in.mean(), fre_in.rms(), 0.235);
-  std::printf("%-32s %12.3f %12.3f %14.3f\n", "N-R registration error (FRE)", fre_nr.mean(), fre_nr.rms(), 0.573);
-  std::printf("%-32s %12.3f %12.3f %14s\n", "I-N TRE at lamina target", tre_in.mean(), tre_in.rms(), "-");
-  std::printf("%-32s %12.3f %12.3f %14s\n", "N-R TRE at lamina target", tre_nr.mean(), tre_nr.rms(), "-");
-  std::printf("%-32s %12.3f %12.3f %14s\n\n", "I-R (chain) TRE at lamina target", tre_chain.mean(), tre_chain.rms(), "-");
+  std::printf("%-32s %12.3f %12.3f %14.3f\n", "I-N registration error (FRE)", fre_in.mean(),
+              fre_in.rms(), 0.235);
+  std::printf("%-32s %12.3f %12.3f %14.3f\n", "N-R registration error (FRE)", fre_nr.mean(),
+              fre_nr.rms(), 0.573);
+  std::printf("%-32s %12.3f %12.3f %14s\n", "I-N TRE at lamina target", tre_in.mean(), tre_in.rms(),
+              "-");
+  std::printf("%-32s %12.3f %12.3f %14s\n", "N-R TRE at lamina target", tre_nr.mean(), tre_nr.rms(),
+              "-");
+  std::printf("%-32s %12.3f %12.3f %14s\n\n", "I-R (chain) TRE at lamina target", tre_chain.mean(),
+              tre_chain.rms(), "-");
 
   // Bounds that can fail. The I-N FRE sees only the image localisation error: the tracker
   // error of the M_R and M_B poses moves all six balls rigidly, which the fit absorbs into

@@ -50,12 +50,15 @@ Fixture& fixture() {
     x.roi_box.T_image_box.block<3, 1>(0, 3) = centre;
     const auto e = x.full->physical_bounds_of_voxel_edges();
     x.whole_box.box_id = "whole";
-    x.whole_box.bounds_mm = {e.min_mm.x(), e.max_mm.x(), e.min_mm.y(), e.max_mm.y(), e.min_mm.z(), e.max_mm.z()};
-    x.filled = std::make_unique<lamina::roi::CroppedRoi>(lamina::roi::crop_and_fill(*x.full, x.roi_box));
+    x.whole_box.bounds_mm = {e.min_mm.x(), e.max_mm.x(), e.min_mm.y(),
+                             e.max_mm.y(), e.min_mm.z(), e.max_mm.z()};
+    x.filled =
+        std::make_unique<lamina::roi::CroppedRoi>(lamina::roi::crop_and_fill(*x.full, x.roi_box));
     x.filtered = std::make_unique<Volume>(lamina::roi::median3x3x3(x.filled->volume));
     const auto& d = x.filled->volume.dims();
-    std::fprintf(stderr, "ROI %u x %u x %u = %.2f M voxels; median path %s; %u hardware threads\n", d[0], d[1], d[2],
-                 x.filled->volume.voxel_count() / 1e6, lamina::roi::to_string(lamina::roi::best_median_isa()),
+    std::fprintf(stderr, "ROI %u x %u x %u = %.2f M voxels; median path %s; %u hardware threads\n",
+                 d[0], d[1], d[2], x.filled->volume.voxel_count() / 1e6,
+                 lamina::roi::to_string(lamina::roi::best_median_isa()),
                  std::thread::hardware_concurrency());
     return x;
   }();
@@ -122,7 +125,8 @@ void BM_RoiMedian(benchmark::State& state) {
   o.auto_isa = state.range(0) < 0;
   o.isa = static_cast<lamina::roi::MedianIsa>(std::max<int64_t>(0, state.range(0)));
   o.threads = static_cast<unsigned>(state.range(1));
-  const std::string isa = lamina::roi::to_string(lamina::roi::median_isa_for(f.filled->volume.dims(), o));
+  const std::string isa =
+      lamina::roi::to_string(lamina::roi::median_isa_for(f.filled->volume.dims(), o));
   state.SetLabel(isa + ", " + std::to_string(o.threads) + " threads");
   Timer timer(state, "roi median " + isa + " x" + std::to_string(o.threads));
   Volume out = f.filled->volume;
@@ -132,9 +136,9 @@ void BM_RoiMedian(benchmark::State& state) {
     benchmark::ClobberMemory();
     timer.add(elapsed_ms(t0));
   }
-  state.counters["ns_per_voxel"] =
-      benchmark::Counter(double(f.filled->volume.voxel_count()), benchmark::Counter::kIsIterationInvariantRate |
-                                                                     benchmark::Counter::kInvert);
+  state.counters["ns_per_voxel"] = benchmark::Counter(
+      double(f.filled->volume.voxel_count()),
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
 void BM_RoiItkMedian(benchmark::State& state) {
@@ -143,7 +147,8 @@ void BM_RoiItkMedian(benchmark::State& state) {
   Volume out = f.filled->volume;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
-    lamina::roi::reference::itk_median3x3x3(f.filled->volume.data(), f.filled->volume.dims(), out.data());
+    lamina::roi::reference::itk_median3x3x3(f.filled->volume.data(), f.filled->volume.dims(),
+                                            out.data());
     benchmark::ClobberMemory();
     timer.add(elapsed_ms(t0));
   }
@@ -193,7 +198,9 @@ void run_total(benchmark::State& state, const BoundingBox& box, const std::strin
 }
 
 void BM_RoiTotal(benchmark::State& state) { run_total(state, fixture().roi_box, "roi"); }
-void BM_WholeVolumeTotal(benchmark::State& state) { run_total(state, fixture().whole_box, "whole volume"); }
+void BM_WholeVolumeTotal(benchmark::State& state) {
+  run_total(state, fixture().whole_box, "whole volume");
+}
 
 void BM_WholeVolumeItkMedian(benchmark::State& state) {
   auto& f = fixture();
@@ -210,18 +217,27 @@ void BM_WholeVolumeItkMedian(benchmark::State& state) {
 void register_all() {
   using benchmark::kMillisecond;
   benchmark::RegisterBenchmark("roi/crop_fill", BM_RoiCropFill)->Unit(kMillisecond)->MinTime(1.0);
-  benchmark::RegisterBenchmark("roi/crop_fill_cold", BM_RoiCropFillCold)->Unit(kMillisecond)->Iterations(50);
-  auto* median = benchmark::RegisterBenchmark("roi/median", BM_RoiMedian)->Unit(kMillisecond)->MinTime(1.0);
+  benchmark::RegisterBenchmark("roi/crop_fill_cold", BM_RoiCropFillCold)
+      ->Unit(kMillisecond)
+      ->Iterations(50);
+  auto* median =
+      benchmark::RegisterBenchmark("roi/median", BM_RoiMedian)->Unit(kMillisecond)->MinTime(1.0);
   median->ArgNames({"isa", "threads"});
   median->Args({-1, 2})->Args({-1, 1});
   for (const auto isa : lamina::roi::supported_median_isas()) {
     if (isa != lamina::roi::MedianIsa::kScalar) median->Args({static_cast<int64_t>(isa), 2});
   }
   median->Args({static_cast<int64_t>(lamina::roi::MedianIsa::kScalar), 2});
-  benchmark::RegisterBenchmark("roi/median_itk", BM_RoiItkMedian)->Unit(kMillisecond)->Iterations(5);
-  benchmark::RegisterBenchmark("roi/isosurface", BM_RoiIsosurface)->Unit(kMillisecond)->MinTime(1.0);
+  benchmark::RegisterBenchmark("roi/median_itk", BM_RoiItkMedian)
+      ->Unit(kMillisecond)
+      ->Iterations(5);
+  benchmark::RegisterBenchmark("roi/isosurface", BM_RoiIsosurface)
+      ->Unit(kMillisecond)
+      ->MinTime(1.0);
   benchmark::RegisterBenchmark("roi/total", BM_RoiTotal)->Unit(kMillisecond)->MinTime(2.0);
-  benchmark::RegisterBenchmark("whole_volume/total", BM_WholeVolumeTotal)->Unit(kMillisecond)->Iterations(3);
+  benchmark::RegisterBenchmark("whole_volume/total", BM_WholeVolumeTotal)
+      ->Unit(kMillisecond)
+      ->Iterations(3);
   benchmark::RegisterBenchmark("whole_volume/median_itk", BM_WholeVolumeItkMedian)
       ->Unit(kMillisecond)
       ->Iterations(1);
@@ -240,12 +256,15 @@ int main(int argc, char** argv) {
   std::printf("\nsummary (mean wall ms per run)\n");
   for (const auto& [name, ms] : m) std::printf("  %-40s %10.2f\n", name.c_str(), ms);
   const auto ratio = [&](const std::string& a, const std::string& b) {
-    if (m.count(a) && m.count(b) && m[b] > 0) std::printf("  %-60s %8.1fx\n", (a + " / " + b).c_str(), m[a] / m[b]);
+    if (m.count(a) && m.count(b) && m[b] > 0)
+      std::printf("  %-60s %8.1fx\n", (a + " / " + b).c_str(), m[a] / m[b]);
   };
-  const std::string best = std::string("roi median ") + lamina::roi::to_string(lamina::roi::best_median_isa()) + " x2";
+  const std::string best =
+      std::string("roi median ") + lamina::roi::to_string(lamina::roi::best_median_isa()) + " x2";
   std::printf("ratios (same run)\n");
   ratio("roi median ITK", best);
   ratio("whole volume median ITK", "whole volume median (in total)");
-  if (m.count("roi total")) std::printf("  roi total %.2f ms against the 50 ms budget\n", m["roi total"]);
+  if (m.count("roi total"))
+    std::printf("  roi total %.2f ms against the 50 ms budget\n", m["roi total"]);
   return 0;
 }

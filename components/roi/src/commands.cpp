@@ -14,7 +14,8 @@ namespace {
 
 nlohmann::json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
-// Rounded to `decimals` places as the nearest double, so the JSON reads 18.397, not 18.397000000000002.
+// Rounded to `decimals` places as the nearest double, so the JSON reads 18.397,
+// not 18.397000000000002.
 double round_to(double v, int decimals) {
   const double scale = std::pow(10.0, decimals);
   return std::round(v * scale) / scale;
@@ -22,28 +23,32 @@ double round_to(double v, int decimals) {
 
 bool known_mesh_extension(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
   return ext == ".stl" || ext == ".ply" || ext == ".vtp";
 }
 
 }  // namespace
 
-int run_roi_command(const std::string& volume_path, const std::string& box_path, const std::string& out_path,
-                    const RoiOptions& options, std::ostream& out, std::ostream& err, const VolumeLoader& load_volume) {
+int run_roi_command(const std::string& volume_path, const std::string& box_path,
+                    const std::string& out_path, const RoiOptions& options, std::ostream& out,
+                    std::ostream& err, const VolumeLoader& load_volume) {
   std::optional<RoiResult> computed;
   imaging::BoundingBox box;
   try {
     // Cheap checks first: a typo in --out must not cost a volume load.
     if (!known_mesh_extension(out_path)) {
-      throw std::invalid_argument("--out '" + out_path + "': unknown mesh extension (use .stl, .ply or .vtp)");
+      throw std::invalid_argument("--out '" + out_path +
+                                  "': unknown mesh extension (use .stl, .ply or .vtp)");
     }
     options.validate();
     box = imaging::load_box_json(box_path);
     const imaging::Volume volume = load_volume(volume_path);
     computed.emplace(extract_roi(volume, box, options));
     if (computed->mesh.empty()) {
-      throw std::invalid_argument("no surface at isovalue " + std::to_string(computed->isovalue) + " inside box '" +
-                                  box.box_id + "' (window or isoline outside the bone's range?)");
+      throw std::invalid_argument("no surface at isovalue " + std::to_string(computed->isovalue) +
+                                  " inside box '" + box.box_id +
+                                  "' (window or isoline outside the bone's range?)");
     }
   } catch (const std::exception& e) {
     err << "error: " << e.what() << "\n";

@@ -30,7 +30,8 @@ std::string dims_text(const imaging::Dims& d) {
 
 }  // namespace
 
-CroppedRoi crop_and_fill(const imaging::Volume& volume, const imaging::BoundingBox& box, const RoiOptions& options) {
+CroppedRoi crop_and_fill(const imaging::Volume& volume, const imaging::BoundingBox& box,
+                         const RoiOptions& options) {
   box.validate();
   options.validate();
   const imaging::BoxMembership membership(box);
@@ -51,18 +52,20 @@ CroppedRoi crop_and_fill(const imaging::Volume& volume, const imaging::BoundingB
     // Outside means beyond the outer voxel faces (index -0.5 .. n - 0.5) on some axis.
     if (hi_c[a] < -0.5 || lo_c[a] > dims[a] - 0.5) {
       std::ostringstream s;
-      s << "box '" << box.box_id << "' lies entirely outside the volume: its voxel-index hull is [" << lo_c.x()
-        << ", " << hi_c.x() << "] x [" << lo_c.y() << ", " << hi_c.y() << "] x [" << lo_c.z() << ", " << hi_c.z()
-        << "], the volume has " << dims_text(dims) << " voxels";
+      s << "box '" << box.box_id << "' lies entirely outside the volume: its voxel-index hull is ["
+        << lo_c.x() << ", " << hi_c.x() << "] x [" << lo_c.y() << ", " << hi_c.y() << "] x ["
+        << lo_c.z() << ", " << hi_c.z() << "], the volume has " << dims_text(dims) << " voxels";
       throw std::invalid_argument(s.str());
     }
     lo[a] = std::max<std::int64_t>(0, static_cast<std::int64_t>(std::ceil(lo_c[a] - kSlackVoxels)));
-    hi[a] = std::min<std::int64_t>(dims[a] - 1, static_cast<std::int64_t>(std::floor(hi_c[a] + kSlackVoxels)));
+    hi[a] = std::min<std::int64_t>(dims[a] - 1,
+                                   static_cast<std::int64_t>(std::floor(hi_c[a] + kSlackVoxels)));
   }
   const auto no_voxel = [&box] {
-    return std::invalid_argument("box '" + box.box_id +
-                                 "' contains no voxel centre of the volume (it lies outside the volume's voxel "
-                                 "centres or between them)");
+    return std::invalid_argument(
+        "box '" + box.box_id +
+        "' contains no voxel centre of the volume (it lies outside the volume's voxel "
+        "centres or between them)");
   };
   for (int a = 0; a < 3; ++a) {
     if (lo[a] > hi[a]) throw no_voxel();
@@ -75,7 +78,8 @@ CroppedRoi crop_and_fill(const imaging::Volume& volume, const imaging::BoundingB
   const Eigen::Vector3d t = T_box_voxel.block<3, 1>(0, 3);
   const Eigen::Vector3d dq = A.col(0);
   const auto inside = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
-    return membership.contains(volume.index_to_physical(Eigen::Vector3d(double(i), double(j), double(k))));
+    return membership.contains(
+        volume.index_to_physical(Eigen::Vector3d(double(i), double(j), double(k))));
   };
   const std::int64_t ny_loose = hi[1] - lo[1] + 1;  // rows of the loose hull: ny_loose per slice
   std::vector<RowSpan> spans(static_cast<std::size_t>(ny_loose * (hi[2] - lo[2] + 1)));
@@ -89,7 +93,8 @@ CroppedRoi crop_and_fill(const imaging::Volume& volume, const imaging::BoundingB
       for (int a = 0; a < 3 && first <= last; ++a) {
         const double b_lo = box.bounds_mm[2 * a], b_hi = box.bounds_mm[2 * a + 1];
         if (std::abs(dq[a]) < 1e-12) {
-          if (q0[a] < b_lo - 1e-6 || q0[a] > b_hi + 1e-6) first = last + 1;  // the row misses this slab
+          if (q0[a] < b_lo - 1e-6 || q0[a] > b_hi + 1e-6)
+            first = last + 1;  // the row misses this slab
           continue;
         }
         double e0 = (b_lo - q0[a]) / dq[a], e1 = (b_hi - q0[a]) / dq[a];
@@ -99,8 +104,11 @@ CroppedRoi crop_and_fill(const imaging::Volume& volume, const imaging::BoundingB
       }
       RowSpan span;
       if (first <= last + 2 * kSlackVoxels) {
-        span.begin = std::max<std::int64_t>(lo[0], static_cast<std::int64_t>(std::ceil(first - kSlackVoxels)));
-        span.end = std::min<std::int64_t>(hi[0], static_cast<std::int64_t>(std::floor(last + kSlackVoxels))) + 1;
+        span.begin = std::max<std::int64_t>(
+            lo[0], static_cast<std::int64_t>(std::ceil(first - kSlackVoxels)));
+        span.end = std::min<std::int64_t>(
+                       hi[0], static_cast<std::int64_t>(std::floor(last + kSlackVoxels))) +
+                   1;
         // Settle both ends by the definition (the analytic ends can differ by an ulp).
         while (span.begin < span.end && !inside(span.begin, j, k)) ++span.begin;
         while (span.begin < span.end && !inside(span.end - 1, j, k)) --span.end;
@@ -126,9 +134,11 @@ CroppedRoi crop_and_fill(const imaging::Volume& volume, const imaging::BoundingB
     const std::int64_t c1 = std::min<std::int64_t>(dims[a] - 1, tight_hi[a] + 1);
     crop_dims[a] = static_cast<std::uint32_t>(c1 - c0[a] + 1);
   }
-  const Eigen::Vector3d origin = volume.index_to_physical(Eigen::Vector3d(double(c0[0]), double(c0[1]), double(c0[2])));
-  imaging::Volume crop(crop_dims, volume.spacing_mm(), origin, volume.direction(),
-                       imaging::allocate_voxels(std::size_t{crop_dims[0]} * crop_dims[1] * crop_dims[2]));
+  const Eigen::Vector3d origin =
+      volume.index_to_physical(Eigen::Vector3d(double(c0[0]), double(c0[1]), double(c0[2])));
+  imaging::Volume crop(
+      crop_dims, volume.spacing_mm(), origin, volume.direction(),
+      imaging::allocate_voxels(std::size_t{crop_dims[0]} * crop_dims[1] * crop_dims[2]));
   const auto span_of_crop_row = [&](std::uint32_t jc, std::uint32_t kc) {
     const std::int64_t j = c0[1] + jc, k = c0[2] + kc;
     if (j < lo[1] || j > hi[1] || k < lo[2] || k > hi[2]) return RowSpan{};
@@ -141,7 +151,8 @@ CroppedRoi crop_and_fill(const imaging::Volume& volume, const imaging::BoundingB
     for (std::uint32_t jc = 0; jc < crop_dims[1]; ++jc) {
       const RowSpan span = span_of_crop_row(jc, kc);
       if (span.begin >= span.end) continue;
-      std::int16_t* dst = crop.data() + crop.linear_index(static_cast<std::uint32_t>(span.begin - c0[0]), jc, kc);
+      std::int16_t* dst =
+          crop.data() + crop.linear_index(static_cast<std::uint32_t>(span.begin - c0[0]), jc, kc);
       const std::int64_t n = span.end - span.begin;
       std::memcpy(dst,
                   volume.data() + volume.linear_index(static_cast<std::uint32_t>(span.begin),
@@ -152,7 +163,8 @@ CroppedRoi crop_and_fill(const imaging::Volume& volume, const imaging::BoundingB
       for (std::int64_t i = 0; i < n; ++i) in_box_min = std::min(in_box_min, dst[i]);
     }
   }
-  const std::int16_t fill = options.fill_mode == FillMode::kInBoxMinimum ? in_box_min : options.fill_value;
+  const std::int16_t fill =
+      options.fill_mode == FillMode::kInBoxMinimum ? in_box_min : options.fill_value;
   // Pass 2: everything else gets the fill value.
   for (std::uint32_t kc = 0; kc < crop_dims[2]; ++kc) {
     for (std::uint32_t jc = 0; jc < crop_dims[1]; ++jc) {

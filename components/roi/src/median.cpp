@@ -59,8 +59,8 @@ typedef std::int16_t v32i16 __attribute__((vector_size(64)));
 }  // namespace avx512
 #pragma GCC pop_options
 
-using RowKernel = void (*)(const std::int16_t*, std::uint32_t, std::uint32_t, std::uint32_t, std::int16_t*,
-                           std::size_t, std::size_t, std::int16_t*);
+using RowKernel = void (*)(const std::int16_t*, std::uint32_t, std::uint32_t, std::uint32_t,
+                           std::int16_t*, std::size_t, std::size_t, std::int16_t*);
 
 struct KernelChoice {
   RowKernel kernel;
@@ -69,20 +69,28 @@ struct KernelChoice {
 
 KernelChoice kernel_for(MedianIsa isa) {
   switch (isa) {
-    case MedianIsa::kAvx512: return {avx512::median_rows, avx512::kLanes};
-    case MedianIsa::kAvx2: return {avx2::median_rows, avx2::kLanes};
-    case MedianIsa::kSse2: return {sse2::median_rows, sse2::kLanes};
-    case MedianIsa::kScalar: break;
+    case MedianIsa::kAvx512:
+      return {avx512::median_rows, avx512::kLanes};
+    case MedianIsa::kAvx2:
+      return {avx2::median_rows, avx2::kLanes};
+    case MedianIsa::kSse2:
+      return {sse2::median_rows, sse2::kLanes};
+    case MedianIsa::kScalar:
+      break;
   }
   return {scalar::median_rows, scalar::kLanes};
 }
 
 bool cpu_has(MedianIsa isa) {
   switch (isa) {
-    case MedianIsa::kAvx512: return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw");
-    case MedianIsa::kAvx2: return __builtin_cpu_supports("avx2");
-    case MedianIsa::kSse2: return __builtin_cpu_supports("sse2");
-    case MedianIsa::kScalar: return true;
+    case MedianIsa::kAvx512:
+      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw");
+    case MedianIsa::kAvx2:
+      return __builtin_cpu_supports("avx2");
+    case MedianIsa::kSse2:
+      return __builtin_cpu_supports("sse2");
+    case MedianIsa::kScalar:
+      return true;
   }
   return false;
 }
@@ -90,7 +98,8 @@ bool cpu_has(MedianIsa isa) {
 // The widest path, no wider than `isa`, whose vectors fit in one row of nx voxels.
 MedianIsa narrow_to_fit(MedianIsa isa, std::uint32_t nx) {
   for (MedianIsa candidate : {MedianIsa::kAvx512, MedianIsa::kAvx2, MedianIsa::kSse2}) {
-    if (static_cast<int>(candidate) <= static_cast<int>(isa) && kernel_for(candidate).lanes <= nx) return candidate;
+    if (static_cast<int>(candidate) <= static_cast<int>(isa) && kernel_for(candidate).lanes <= nx)
+      return candidate;
   }
   return MedianIsa::kScalar;
 }
@@ -99,17 +108,22 @@ MedianIsa narrow_to_fit(MedianIsa isa, std::uint32_t nx) {
 
 const char* to_string(MedianIsa isa) {
   switch (isa) {
-    case MedianIsa::kScalar: return "scalar";
-    case MedianIsa::kSse2: return "sse2";
-    case MedianIsa::kAvx2: return "avx2";
-    case MedianIsa::kAvx512: return "avx512bw";
+    case MedianIsa::kScalar:
+      return "scalar";
+    case MedianIsa::kSse2:
+      return "sse2";
+    case MedianIsa::kAvx2:
+      return "avx2";
+    case MedianIsa::kAvx512:
+      return "avx512bw";
   }
   return "unknown";
 }
 
 std::vector<MedianIsa> supported_median_isas() {
   std::vector<MedianIsa> out;
-  for (MedianIsa isa : {MedianIsa::kAvx512, MedianIsa::kAvx2, MedianIsa::kSse2, MedianIsa::kScalar}) {
+  for (MedianIsa isa :
+       {MedianIsa::kAvx512, MedianIsa::kAvx2, MedianIsa::kSse2, MedianIsa::kScalar}) {
     if (cpu_has(isa)) out.push_back(isa);
   }
   return out;
@@ -119,16 +133,18 @@ MedianIsa best_median_isa() { return supported_median_isas().front(); }
 
 MedianIsa median_isa_for(const imaging::Dims& dims, const MedianOptions& options) {
   if (!options.auto_isa && !cpu_has(options.isa)) {
-    throw std::invalid_argument(std::string("median3x3x3: this CPU does not support ") + to_string(options.isa));
+    throw std::invalid_argument(std::string("median3x3x3: this CPU does not support ") +
+                                to_string(options.isa));
   }
   return narrow_to_fit(options.auto_isa ? best_median_isa() : options.isa, dims[0]);
 }
 
-void median3x3x3(const std::int16_t* in, const imaging::Dims& dims, std::int16_t* out, const MedianOptions& options) {
+void median3x3x3(const std::int16_t* in, const imaging::Dims& dims, std::int16_t* out,
+                 const MedianOptions& options) {
   const std::uint32_t nx = dims[0], ny = dims[1], nz = dims[2];
   if (nx == 0 || ny == 0 || nz == 0) {
-    throw std::invalid_argument("median3x3x3: dims must be positive, got " + std::to_string(nx) + " x " +
-                                std::to_string(ny) + " x " + std::to_string(nz));
+    throw std::invalid_argument("median3x3x3: dims must be positive, got " + std::to_string(nx) +
+                                " x " + std::to_string(ny) + " x " + std::to_string(nz));
   }
   const std::size_t bytes = std::size_t{nx} * ny * nz * sizeof(std::int16_t);
   const auto* in_bytes = reinterpret_cast<const char*>(in);
@@ -139,7 +155,8 @@ void median3x3x3(const std::int16_t* in, const imaging::Dims& dims, std::int16_t
   const KernelChoice choice = kernel_for(median_isa_for(dims, options));
 
   const std::size_t rows = std::size_t{ny} * nz;
-  unsigned threads = options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+  unsigned threads =
+      options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
   // A thread costs ~50 us to start; below ~64 rows per thread it is not worth it.
   threads = static_cast<unsigned>(std::clamp<std::size_t>(rows / 64, 1, threads));
   const std::size_t scratch_per_thread = 9 * (std::size_t{nx} + 2);

@@ -24,7 +24,8 @@ void RoiOptions::validate() const {
   window.validate();
   if (!(isoline_gray > 0.0 && isoline_gray < 1.0)) {
     std::ostringstream s;
-    s << "roi: isoline must lie strictly inside the window's gray range (0, 1), got " << isoline_gray;
+    s << "roi: isoline must lie strictly inside the window's gray range (0, 1), got "
+      << isoline_gray;
     throw std::invalid_argument(s.str());
   }
 }
@@ -34,21 +35,23 @@ double RoiOptions::isovalue() const {
   return window.intensity_at_gray(isoline_gray);
 }
 
-RoiResult extract_roi(const imaging::Volume& volume, const imaging::BoundingBox& box, const RoiOptions& options) {
+RoiResult extract_roi(const imaging::Volume& volume, const imaging::BoundingBox& box,
+                      const RoiOptions& options) {
   const auto t0 = Clock::now();
   const double isovalue = options.isovalue();
   CroppedRoi crop = crop_and_fill(volume, box, options);
   const auto t1 = Clock::now();
 
-  RoiResult result{{},
-                   imaging::Volume(crop.volume.dims(), crop.volume.spacing_mm(), crop.volume.origin_mm(),
-                                   crop.volume.direction(), imaging::allocate_voxels(crop.volume.voxel_count())),
-                   crop.offset_voxels,
-                   crop.in_box_voxels,
-                   crop.fill_value,
-                   isovalue,
-                   median_isa_for(crop.volume.dims(), options.median),
-                   {}};
+  RoiResult result{
+      {},
+      imaging::Volume(crop.volume.dims(), crop.volume.spacing_mm(), crop.volume.origin_mm(),
+                      crop.volume.direction(), imaging::allocate_voxels(crop.volume.voxel_count())),
+      crop.offset_voxels,
+      crop.in_box_voxels,
+      crop.fill_value,
+      isovalue,
+      median_isa_for(crop.volume.dims(), options.median),
+      {}};
   median3x3x3(crop.volume.data(), crop.volume.dims(), result.filtered.data(), options.median);
   const auto t2 = Clock::now();
 

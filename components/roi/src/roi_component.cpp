@@ -32,31 +32,36 @@ class RoiComponent : public core::Component {
     const auto volume_prefix = params().get<std::string>("volume_topic_prefix", "lamina/volume");
     const auto prefix = params().get<std::string>("topic_prefix", "lamina/roi");
     const auto history = params().get_int("filtered_history_chunks", 64, 1, 4096);
-    declare_input<lamina::VolumeInfoPubSubType>(volume_prefix + "/info", "latched",
-                                                [this](const lamina::VolumeInfo& info, const core::SampleMeta&) {
-                                                  if (!assembler_.on_info(info)) log().error("{}", assembler_.error());
-                                                  check_volume();
-                                                });
-    declare_input<lamina::VolumeChunkPubSubType>(volume_prefix + "/chunks", "bulk",
-                                                 [this](const lamina::VolumeChunk& c, const core::SampleMeta&) {
-                                                   if (!assembler_.on_chunk(c)) log().error("{}", assembler_.error());
-                                                   check_volume();
-                                                 });
+    declare_input<lamina::VolumeInfoPubSubType>(
+        volume_prefix + "/info", "latched",
+        [this](const lamina::VolumeInfo& info, const core::SampleMeta&) {
+          if (!assembler_.on_info(info)) log().error("{}", assembler_.error());
+          check_volume();
+        });
+    declare_input<lamina::VolumeChunkPubSubType>(
+        volume_prefix + "/chunks", "bulk",
+        [this](const lamina::VolumeChunk& c, const core::SampleMeta&) {
+          if (!assembler_.on_chunk(c)) log().error("{}", assembler_.error());
+          check_volume();
+        });
     declare_input<lamina::BoundingBoxPubSubType>(
         prefix + "/box", "command",
         [this](const lamina::BoundingBox& b, const core::SampleMeta&) { on_box(b); });
     mesh_out_ = &declare_output<lamina::SurfaceMeshPubSubType>(prefix + "/mesh", "latched");
-    filtered_info_out_ = &declare_output<lamina::VolumeInfoPubSubType>(prefix + "/filtered/info", "latched");
+    filtered_info_out_ =
+        &declare_output<lamina::VolumeInfoPubSubType>(prefix + "/filtered/info", "latched");
     core::QosOverrides keep_last;
     keep_last.history_depth = static_cast<int32_t>(history);
-    filtered_chunks_out_ =
-        &declare_output<lamina::VolumeChunkPubSubType>(prefix + "/filtered/chunks", "bulk", keep_last);
+    filtered_chunks_out_ = &declare_output<lamina::VolumeChunkPubSubType>(
+        prefix + "/filtered/chunks", "bulk", keep_last);
   }
 
  protected:
   void on_configure() override {
-    options_.window.level = params().get_double("window_level", options_.window.level, -32768.0, 32767.0);
-    options_.window.width = params().get_double("window_width", options_.window.width, 1e-3, 65536.0);
+    options_.window.level =
+        params().get_double("window_level", options_.window.level, -32768.0, 32767.0);
+    options_.window.width =
+        params().get_double("window_width", options_.window.width, 1e-3, 65536.0);
     options_.isoline_gray = params().get_double("isoline", 170.0, 0.0, 255.0) / 255.0;
     const auto fill = params().get<std::string>("fill", "in_box_min");
     if (fill != "in_box_min") {
@@ -67,12 +72,16 @@ class RoiComponent : public core::Component {
         options_.fill_mode = FillMode::kValue;
         options_.fill_value = static_cast<std::int16_t>(value);
       } catch (const std::exception&) {
-        params().fail("fill", "must be \"in_box_min\" or an integer intensity in [-32768, 32767], got '" + fill + "'");
+        params().fail("fill",
+                      "must be \"in_box_min\" or an integer intensity in [-32768, 32767], got '" +
+                          fill + "'");
       }
     }
     options_.median.threads = static_cast<unsigned>(params().get_int("median_threads", 0, 0, 64));
     publish_filtered_ = params().get<bool>("publish_filtered", true);
-    chunk_bytes_ = static_cast<std::uint32_t>(params().get_double("chunk_mib", 2.0, 0.0625, 64.0) * (1 << 20)) & ~1u;
+    chunk_bytes_ = static_cast<std::uint32_t>(params().get_double("chunk_mib", 2.0, 0.0625, 64.0) *
+                                              (1 << 20)) &
+                   ~1u;
     try {
       options_.validate();
     } catch (const std::invalid_argument& e) {
@@ -89,13 +98,14 @@ class RoiComponent : public core::Component {
     if (assembler_.state() != imaging::VolumeAssembler::State::Complete) return;
     volume_id_ = assembler_.info()->volume_id().to_string();
     volume_ = assembler_.take_volume();
-    log().info("volume '{}' received ({} x {} x {})", volume_id_, volume_->dims()[0], volume_->dims()[1],
-               volume_->dims()[2]);
+    log().info("volume '{}' received ({} x {} x {})", volume_id_, volume_->dims()[0],
+               volume_->dims()[1], volume_->dims()[2]);
     if (latest_) schedule();
   }
 
   void on_box(const lamina::BoundingBox& sample) {
-    PendingBox pending{imaging::box_from_idl(sample), sample.revision(), sample.volume_id().to_string()};
+    PendingBox pending{imaging::box_from_idl(sample), sample.revision(),
+                       sample.volume_id().to_string()};
     try {
       pending.box.validate();
     } catch (const std::invalid_argument& e) {
@@ -121,8 +131,8 @@ class RoiComponent : public core::Component {
     if (!latest_ || !volume_) return;
     const PendingBox& b = *latest_;
     if (!b.volume_id.empty() && b.volume_id != volume_id_) {
-      log().warn("box '{}' revision {} is for volume '{}', have '{}': waiting for that volume", b.box.box_id,
-                 b.revision, b.volume_id, volume_id_);
+      log().warn("box '{}' revision {} is for volume '{}', have '{}': waiting for that volume",
+                 b.box.box_id, b.revision, b.volume_id, volume_id_);
       return;
     }
     std::optional<RoiResult> computed;
@@ -141,12 +151,15 @@ class RoiComponent : public core::Component {
     mesh.isovalue(result.isovalue);
     mesh.compute_ms(result.timings.total_ms);
     if (!mesh_out_->publish(mesh)) {
-      fault("mesh of box '" + b.box.box_id + "' revision " + std::to_string(b.revision) + " could not be written");
+      fault("mesh of box '" + b.box.box_id + "' revision " + std::to_string(b.revision) +
+            " could not be written");
       return;
     }
-    log().info("box '{}' revision {}: {} triangles in {:.1f} ms (crop+fill {:.1f}, median {:.1f}, isosurface {:.1f})",
-               b.box.box_id, b.revision, result.mesh.triangle_count(), result.timings.total_ms,
-               result.timings.crop_fill_ms, result.timings.median_ms, result.timings.isosurface_ms);
+    log().info(
+        "box '{}' revision {}: {} triangles in {:.1f} ms (crop+fill {:.1f}, median {:.1f}, "
+        "isosurface {:.1f})",
+        b.box.box_id, b.revision, result.mesh.triangle_count(), result.timings.total_ms,
+        result.timings.crop_fill_ms, result.timings.median_ms, result.timings.isosurface_ms);
     if (publish_filtered_) publish_filtered(result, b);
   }
 
@@ -189,7 +202,8 @@ class RoiComponent : public core::Component {
 }  // namespace
 
 void register_components(core::ComponentRegistry& registry) {
-  registry.add<RoiComponent>("roi", "bounding box in, bone surface (and filtered ROI) out: METHOD §2, Algorithm 1");
+  registry.add<RoiComponent>(
+      "roi", "bounding box in, bone surface (and filtered ROI) out: METHOD §2, Algorithm 1");
 }
 
 }  // namespace lamina::roi

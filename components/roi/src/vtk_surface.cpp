@@ -37,7 +37,8 @@
 namespace lamina::roi {
 namespace {
 
-static_assert(sizeof(short) == sizeof(std::int16_t), "vtkShortArray must be able to borrow int16 voxels");
+static_assert(sizeof(short) == sizeof(std::int16_t),
+              "vtkShortArray must be able to borrow int16 voxels");
 
 // Collects VTK's error messages instead of letting vtkOutputWindow print them, so that a
 // failure becomes one exception with the reason in it.
@@ -69,7 +70,8 @@ class VtkErrors {
 
 std::string extension_of(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
   return ext;
 }
 
@@ -87,10 +89,12 @@ void copy_triangles(vtkCellArray* polys, std::vector<std::uint32_t>& out, const 
   }
   if (polys->IsStorage64Bit()) {
     const auto* ids = polys->GetConnectivityArray64()->GetPointer(0);
-    std::transform(ids, ids + cells * 3, out.begin(), [](vtkTypeInt64 id) { return static_cast<std::uint32_t>(id); });
+    std::transform(ids, ids + cells * 3, out.begin(),
+                   [](vtkTypeInt64 id) { return static_cast<std::uint32_t>(id); });
   } else {
     const auto* ids = polys->GetConnectivityArray32()->GetPointer(0);
-    std::transform(ids, ids + cells * 3, out.begin(), [](vtkTypeInt32 id) { return static_cast<std::uint32_t>(id); });
+    std::transform(ids, ids + cells * 3, out.begin(),
+                   [](vtkTypeInt32 id) { return static_cast<std::uint32_t>(id); });
   }
 }
 
@@ -103,7 +107,8 @@ vtkSmartPointer<vtkPolyData> to_polydata(const Mesh& mesh) {
   points->SetData(coords);
   vtkNew<vtkTypeInt64Array> offsets, connectivity;
   offsets->SetNumberOfValues(static_cast<vtkIdType>(mesh.triangle_count() + 1));
-  for (std::size_t t = 0; t <= mesh.triangle_count(); ++t) offsets->SetValue(static_cast<vtkIdType>(t), 3 * t);
+  for (std::size_t t = 0; t <= mesh.triangle_count(); ++t)
+    offsets->SetValue(static_cast<vtkIdType>(t), 3 * t);
   connectivity->SetNumberOfValues(static_cast<vtkIdType>(mesh.triangles.size()));
   std::copy(mesh.triangles.begin(), mesh.triangles.end(), connectivity->GetPointer(0));
   vtkNew<vtkCellArray> polys;
@@ -139,7 +144,8 @@ Mesh isosurface(const imaging::Volume& volume, double isovalue) {
   flying_edges->ComputeGradientsOff();
   flying_edges->ComputeScalarsOff();
   flying_edges->Update();
-  if (errors.failed()) throw std::runtime_error("isosurface: vtkFlyingEdges3D failed: " + errors.message());
+  if (errors.failed())
+    throw std::runtime_error("isosurface: vtkFlyingEdges3D failed: " + errors.message());
 
   vtkPolyData* surface = flying_edges->GetOutput();
   Mesh mesh;
@@ -152,7 +158,8 @@ Mesh isosurface(const imaging::Volume& volume, double isovalue) {
   vtkPoints* points = surface->GetPoints();
   const auto put = [&](vtkIdType p, double i, double j, double k) {
     const Eigen::Vector3d q = M * Eigen::Vector3d(i, j, k) + o;
-    for (int a = 0; a < 3; ++a) mesh.vertices_mm[3 * static_cast<std::size_t>(p) + a] = static_cast<float>(q[a]);
+    for (int a = 0; a < 3; ++a)
+      mesh.vertices_mm[3 * static_cast<std::size_t>(p) + a] = static_cast<float>(q[a]);
   };
   // Flying edges writes float points for integer input; read them directly (no virtual call
   // per point), and fall back to the generic accessor for any other precision.
@@ -173,7 +180,8 @@ Mesh isosurface(const imaging::Volume& volume, double isovalue) {
 void save_mesh(const Mesh& mesh, const std::string& path) {
   const std::string ext = extension_of(path);
   if (ext != ".stl" && ext != ".ply" && ext != ".vtp") unknown_extension(path);
-  if (mesh.empty()) throw std::invalid_argument("mesh file '" + path + "': the mesh has no triangles");
+  if (mesh.empty())
+    throw std::invalid_argument("mesh file '" + path + "': the mesh has no triangles");
   const auto poly = to_polydata(mesh);
   const auto write = [&](auto& writer) {
     VtkErrors errors(writer);
@@ -205,13 +213,15 @@ void save_mesh(const Mesh& mesh, const std::string& path) {
 Mesh load_mesh(const std::string& path) {
   const std::string ext = extension_of(path);
   if (ext != ".stl" && ext != ".ply" && ext != ".vtp") unknown_extension(path);
-  if (!std::filesystem::is_regular_file(path)) throw std::runtime_error("cannot read mesh file '" + path + "'");
+  if (!std::filesystem::is_regular_file(path))
+    throw std::runtime_error("cannot read mesh file '" + path + "'");
   vtkSmartPointer<vtkPolyData> poly;
   const auto read = [&](auto& reader) {
     VtkErrors errors(reader);
     reader->SetFileName(path.c_str());
     reader->Update();
-    if (errors.failed()) throw std::runtime_error("cannot read mesh file '" + path + "': " + errors.message());
+    if (errors.failed())
+      throw std::runtime_error("cannot read mesh file '" + path + "': " + errors.message());
     poly = reader->GetOutput();
   };
   if (ext == ".stl") {
@@ -230,7 +240,8 @@ Mesh load_mesh(const std::string& path) {
   for (vtkIdType p = 0; p < n; ++p) {
     double x[3];
     poly->GetPoint(p, x);
-    for (int a = 0; a < 3; ++a) mesh.vertices_mm[3 * static_cast<std::size_t>(p) + a] = static_cast<float>(x[a]);
+    for (int a = 0; a < 3; ++a)
+      mesh.vertices_mm[3 * static_cast<std::size_t>(p) + a] = static_cast<float>(x[a]);
   }
   copy_triangles(poly->GetPolys(), mesh.triangles, "mesh file '" + path + "'");
   return mesh;

@@ -15,7 +15,8 @@
 namespace {
 
 std::string temp_dir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("lamina-roi-cmd-" + name + "-" + std::to_string(::getpid()));
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("lamina-roi-cmd-" + name + "-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir.string();
@@ -43,8 +44,8 @@ TEST(RoiCommand, WritesTheMeshAndPrintsTheSummary) {
   const lamina::imaging::PhantomModel model(small_phantom());
   lamina::imaging::save_box_json(model.default_box(), dir + "/box.json");
   std::ostringstream out, err;
-  const int rc = lamina::roi::run_roi_command("phantom", dir + "/box.json", dir + "/lamina.ply", {}, out, err,
-                                              fake_loader);
+  const int rc = lamina::roi::run_roi_command("phantom", dir + "/box.json", dir + "/lamina.ply", {},
+                                              out, err, fake_loader);
   ASSERT_EQ(rc, 0) << err.str();
   EXPECT_TRUE(err.str().empty());
   const auto j = nlohmann::json::parse(out.str());
@@ -86,7 +87,8 @@ TEST(RoiCommand, BadInputIsOneErrorLineAndExitTwo) {
   };
   for (const auto& c : cases) {
     std::ostringstream out, err;
-    EXPECT_EQ(lamina::roi::run_roi_command(c.volume, c.box, c.out, {}, out, err, fake_loader), 2) << c.expect;
+    EXPECT_EQ(lamina::roi::run_roi_command(c.volume, c.box, c.out, {}, out, err, fake_loader), 2)
+        << c.expect;
     const std::string e = err.str();
     EXPECT_EQ(e.rfind("error: ", 0), 0u) << e;
     EXPECT_EQ(std::count(e.begin(), e.end(), '\n'), 1) << e;
@@ -97,6 +99,8 @@ TEST(RoiCommand, BadInputIsOneErrorLineAndExitTwo) {
   lamina::roi::RoiOptions high;
   high.window = {30000, 100};
   std::ostringstream out, err;
-  EXPECT_EQ(lamina::roi::run_roi_command("phantom", dir + "/box.json", dir + "/m.stl", high, out, err, fake_loader), 2);
+  EXPECT_EQ(lamina::roi::run_roi_command("phantom", dir + "/box.json", dir + "/m.stl", high, out,
+                                         err, fake_loader),
+            2);
   EXPECT_NE(err.str().find("no surface"), std::string::npos) << err.str();
 }

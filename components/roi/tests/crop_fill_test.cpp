@@ -23,8 +23,10 @@ constexpr double kPi = 3.14159265358979323846;
 
 // 1 mm voxels at integer physical coordinates (origin 0), every voxel a distinct positive value.
 Volume numbered_volume(std::uint32_t n) {
-  Volume v({n, n, n}, Eigen::Vector3d::Ones(), Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity(), std::int16_t{0});
-  for (std::size_t i = 0; i < v.voxel_count(); ++i) v.data()[i] = static_cast<std::int16_t>(1 + i % 30000);
+  Volume v({n, n, n}, Eigen::Vector3d::Ones(), Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity(),
+           std::int16_t{0});
+  for (std::size_t i = 0; i < v.voxel_count(); ++i)
+    v.data()[i] = static_cast<std::int16_t>(1 + i % 30000);
   return v;
 }
 
@@ -58,7 +60,8 @@ double face_distance(const Eigen::Vector3d& p) {
   const Eigen::Vector3d d = p - Eigen::Vector3d(20, 21, 19);
   const double c = std::cos(kPi / 6), s = std::sin(kPi / 6);
   const double bx = (c * d.x() + s * d.y()) / 3.0, by = (-s * d.x() + c * d.y()) / 1.5, bz = d.z();
-  return std::min({std::abs(std::abs(bx) - 4), std::abs(std::abs(by) - 4), std::abs(std::abs(bz) - 3)});
+  return std::min(
+      {std::abs(std::abs(bx) - 4), std::abs(std::abs(by) - 4), std::abs(std::abs(bz) - 3)});
 }
 
 RoiOptions fill_with(std::int16_t v) {
@@ -76,7 +79,8 @@ TEST(CropFill, RotatedUnequallyScaledBoxKeepsExactlyTheVoxelsOfTheDefinition) {
   // Known points, worked by hand: (box coordinates) -> image mm = R * S * q + t.
   //  centre                          (0, 0, 0)        -> (20, 21, 19)  inside
   //  box x = +3.9 (11.7 mm along x') (3.9, 0, 0)      -> (30.13, 26.85, 19) is not a voxel centre;
-  // use voxel centres instead: (30, 27, 19): d = (10, 6, 0), bx = (8.66 + 3)/3 = 3.887, by = (-5 + 5.196)/1.5 = 0.131 -> inside
+  // use voxel centres instead: (30, 27, 19): d = (10, 6, 0), bx = (8.66 + 3)/3 = 3.887, by = (-5
+  // + 5.196)/1.5 = 0.131 -> inside
   //  (31, 27, 19): bx = (9.526 + 3)/3 = 4.175 -> outside (beyond +x face)
   //  (20, 27, 19): d = (0, 6, 0), bx = 1, by = 5.196/1.5 = 3.464 -> inside
   //  (20, 28, 19): by = 6.062/1.5 = 4.041 -> outside (beyond +y face)
@@ -86,13 +90,16 @@ TEST(CropFill, RotatedUnequallyScaledBoxKeepsExactlyTheVoxelsOfTheDefinition) {
     Eigen::Vector3i index;
     bool inside;
   };
-  const Known known[] = {{{20, 21, 19}, true},  {{30, 27, 19}, true},  {{31, 27, 19}, false}, {{20, 27, 19}, true},
-                         {{20, 28, 19}, false}, {{20, 21, 22}, true},  {{20, 21, 23}, false}, {{10, 15, 16}, true},
-                         {{9, 15, 16}, false}};
+  const Known known[] = {{{20, 21, 19}, true},  {{30, 27, 19}, true},  {{31, 27, 19}, false},
+                         {{20, 27, 19}, true},  {{20, 28, 19}, false}, {{20, 21, 22}, true},
+                         {{20, 21, 23}, false}, {{10, 15, 16}, true},  {{9, 15, 16}, false}};
   for (const auto& k : known) {
     const Eigen::Vector3d p = k.index.cast<double>();  // 1 mm voxels at the origin: index == mm
-    ASSERT_EQ(inside_by_hand(p), k.inside) << "the hand computation disagrees with the table at " << p.transpose();
-    const Eigen::Vector3i c = k.index - Eigen::Vector3i(crop.offset_voxels[0], crop.offset_voxels[1], crop.offset_voxels[2]);
+    ASSERT_EQ(inside_by_hand(p), k.inside)
+        << "the hand computation disagrees with the table at " << p.transpose();
+    const Eigen::Vector3i c =
+        k.index -
+        Eigen::Vector3i(crop.offset_voxels[0], crop.offset_voxels[1], crop.offset_voxels[2]);
     const bool in_crop = (c.array() >= 0).all() && c.x() < int(crop.volume.dims()[0]) &&
                          c.y() < int(crop.volume.dims()[1]) && c.z() < int(crop.volume.dims()[2]);
     if (!in_crop) {
@@ -139,8 +146,8 @@ TEST(CropFill, CropIsTheHullPlusTheMedianMarginWithTheRightGeometry) {
   EXPECT_EQ(crop.volume.dims(), (lamina::imaging::Dims{12, 7, 11}));
   EXPECT_EQ(crop.in_box_voxels, 10u * 5u * 10u);
   EXPECT_TRUE(crop.volume.origin_mm().isApprox(Eigen::Vector3d(10, 4, 29)));
-  EXPECT_EQ(crop.volume(0, 3, 5), -1000);               // the margin is filled
-  EXPECT_EQ(crop.volume(1, 1, 1), v(11, 5, 30));         // first in-box voxel kept
+  EXPECT_EQ(crop.volume(0, 3, 5), -1000);         // the margin is filled
+  EXPECT_EQ(crop.volume(1, 1, 1), v(11, 5, 30));  // first in-box voxel kept
   EXPECT_EQ(crop.volume(11, 6, 10), -1000);
 }
 
@@ -183,13 +190,14 @@ TEST(CropFill, MarginMakesTheCropEqualToFilteringTheWholeVolume) {
   for (std::uint32_t k = 0; k < d[2]; ++k)
     for (std::uint32_t j = 0; j < d[1]; ++j)
       for (std::uint32_t i = 0; i < d[0]; ++i)
-        differing += result.filtered(i, j, k) !=
-                     expected(i + result.offset_voxels[0], j + result.offset_voxels[1], k + result.offset_voxels[2]);
+        differing += result.filtered(i, j, k) != expected(i + result.offset_voxels[0],
+                                                          j + result.offset_voxels[1],
+                                                          k + result.offset_voxels[2]);
   EXPECT_EQ(differing, 0u);
   EXPECT_GT(result.in_box_voxels, 1000u);
   // And the crop sits where its voxels came from.
-  const Eigen::Vector3d o = v.index_to_physical(Eigen::Vector3d(result.offset_voxels[0], result.offset_voxels[1],
-                                                                result.offset_voxels[2]));
+  const Eigen::Vector3d o = v.index_to_physical(
+      Eigen::Vector3d(result.offset_voxels[0], result.offset_voxels[1], result.offset_voxels[2]));
   EXPECT_LT((result.filtered.origin_mm() - o).norm(), 1e-9);
 }
 

@@ -85,9 +85,10 @@ TEST(MedianNetwork, SelectorFindsRankThirteenOfThreeSortedColumns) {
 }
 
 TEST(Median, EqualsItkOnNoiseForEveryPathSizeAndThreadCount) {
-  const std::vector<Dims> sizes = {{1, 1, 1},  {2, 1, 1},  {1, 3, 1},   {3, 1, 5},  {7, 5, 3},  {8, 2, 2},
-                                   {9, 4, 3},  {15, 3, 2}, {16, 2, 3},  {17, 3, 3}, {31, 2, 2}, {32, 3, 2},
-                                   {33, 4, 3}, {47, 5, 6}, {63, 3, 2},  {65, 7, 5}, {37, 23, 11}, {134, 9, 7}};
+  const std::vector<Dims> sizes = {{1, 1, 1},  {2, 1, 1},    {1, 3, 1},  {3, 1, 5},  {7, 5, 3},
+                                   {8, 2, 2},  {9, 4, 3},    {15, 3, 2}, {16, 2, 3}, {17, 3, 3},
+                                   {31, 2, 2}, {32, 3, 2},   {33, 4, 3}, {47, 5, 6}, {63, 3, 2},
+                                   {65, 7, 5}, {37, 23, 11}, {134, 9, 7}};
   std::uint32_t seed = 7;
   for (const Dims& d : sizes) {
     const auto in = noise(d, seed++);
@@ -102,8 +103,9 @@ TEST(Median, EqualsItkOnNoiseForEveryPathSizeAndThreadCount) {
         std::vector<std::int16_t> got(in.size(), 12345);
         lamina::roi::median3x3x3(in.data(), d, got.data(), o);
         const long at = first_difference(got, expected);
-        ASSERT_EQ(at, -1) << dims_name(d) << " " << lamina::roi::to_string(isa) << " threads " << threads
-                          << ": voxel " << at << " is " << got[at] << ", ITK says " << expected[at];
+        ASSERT_EQ(at, -1) << dims_name(d) << " " << lamina::roi::to_string(isa) << " threads "
+                          << threads << ": voxel " << at << " is " << got[at] << ", ITK says "
+                          << expected[at];
       }
     }
   }
@@ -145,6 +147,7 @@ TEST(Median, RejectsBadArguments) {
     MedianOptions o;
     o.auto_isa = false;
     o.isa = MedianIsa::kAvx512;
-    EXPECT_THROW(lamina::roi::median3x3x3(a.data(), Dims{2, 2, 2}, b.data(), o), std::invalid_argument);
+    EXPECT_THROW(lamina::roi::median3x3x3(a.data(), Dims{2, 2, 2}, b.data(), o),
+                 std::invalid_argument);
   }
 }

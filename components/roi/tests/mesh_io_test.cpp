@@ -15,7 +15,8 @@
 namespace {
 
 std::string temp_dir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("lamina-roi-" + name + "-" + std::to_string(::getpid()));
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("lamina-roi-" + name + "-" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir.string();
@@ -23,9 +24,10 @@ std::string temp_dir(const std::string& name) {
 
 // A sphere of radius 5 voxels in an oblique, anisotropic volume.
 lamina::imaging::Volume sphere_volume() {
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
-  lamina::imaging::Volume v({21, 21, 21}, Eigen::Vector3d(0.5, 0.7, 0.9), Eigen::Vector3d(-3, 4, 10), R,
-                            std::int16_t{0});
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+  lamina::imaging::Volume v({21, 21, 21}, Eigen::Vector3d(0.5, 0.7, 0.9),
+                            Eigen::Vector3d(-3, 4, 10), R, std::int16_t{0});
   for (std::uint32_t k = 0; k < 21; ++k)
     for (std::uint32_t j = 0; j < 21; ++j)
       for (std::uint32_t i = 0; i < 21; ++i) {
@@ -46,7 +48,8 @@ TEST(Isosurface, VerticesAreInPhysicalCoordinates) {
   // ignored the direction or the spacing would put vertices millimetres away.
   const Eigen::Vector3d centre_index(10, 10, 10);
   for (std::size_t p = 0; p < mesh.vertex_count(); ++p) {
-    const Eigen::Vector3d x(mesh.vertices_mm[3 * p], mesh.vertices_mm[3 * p + 1], mesh.vertices_mm[3 * p + 2]);
+    const Eigen::Vector3d x(mesh.vertices_mm[3 * p], mesh.vertices_mm[3 * p + 1],
+                            mesh.vertices_mm[3 * p + 2]);
     const double r = (v.physical_to_index(x) - centre_index).norm();
     ASSERT_GT(r, 4.4) << "vertex " << p;
     ASSERT_LT(r, 6.1) << "vertex " << p;
@@ -81,9 +84,11 @@ TEST(MeshIo, BadRequestsAreClearErrors) {
     lamina::roi::save_mesh(mesh, dir + "/mesh.obj");
     FAIL();
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("unknown extension '.obj'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("unknown extension '.obj'"), std::string::npos)
+        << e.what();
   }
-  EXPECT_THROW(lamina::roi::save_mesh(lamina::roi::Mesh{}, dir + "/empty.stl"), std::invalid_argument);
+  EXPECT_THROW(lamina::roi::save_mesh(lamina::roi::Mesh{}, dir + "/empty.stl"),
+               std::invalid_argument);
   EXPECT_THROW(lamina::roi::save_mesh(mesh, dir + "/no/such/dir/mesh.ply"), std::runtime_error);
   EXPECT_THROW(lamina::roi::load_mesh(dir + "/missing.vtp"), std::runtime_error);
 }

@@ -31,24 +31,27 @@ class Operator : public lamina::core::Component {
     info_ = &declare_output<lamina::VolumeInfoPubSubType>(prefix + "/volume/info", "latched");
     chunks_ = &declare_output<lamina::VolumeChunkPubSubType>(prefix + "/volume/chunks", "bulk");
     box_ = &declare_output<lamina::BoundingBoxPubSubType>(prefix + "/roi/box", "command");
-    declare_input<lamina::SurfaceMeshPubSubType>(prefix + "/roi/mesh", "latched",
-                                                 [this](const lamina::SurfaceMesh& m, const lamina::core::SampleMeta&) {
-                                                   std::lock_guard<std::mutex> lock(m_);
-                                                   meshes.push_back(m);
-                                                   cv_.notify_all();
-                                                 });
-    declare_input<lamina::VolumeInfoPubSubType>(prefix + "/roi/filtered/info", "latched",
-                                                [this](const lamina::VolumeInfo& i, const lamina::core::SampleMeta&) {
-                                                  std::lock_guard<std::mutex> lock(m_);
-                                                  filtered.on_info(i);
-                                                  cv_.notify_all();
-                                                });
-    declare_input<lamina::VolumeChunkPubSubType>(prefix + "/roi/filtered/chunks", "bulk",
-                                                 [this](const lamina::VolumeChunk& c, const lamina::core::SampleMeta&) {
-                                                   std::lock_guard<std::mutex> lock(m_);
-                                                   filtered.on_chunk(c);
-                                                   cv_.notify_all();
-                                                 });
+    declare_input<lamina::SurfaceMeshPubSubType>(
+        prefix + "/roi/mesh", "latched",
+        [this](const lamina::SurfaceMesh& m, const lamina::core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(m_);
+          meshes.push_back(m);
+          cv_.notify_all();
+        });
+    declare_input<lamina::VolumeInfoPubSubType>(
+        prefix + "/roi/filtered/info", "latched",
+        [this](const lamina::VolumeInfo& i, const lamina::core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(m_);
+          filtered.on_info(i);
+          cv_.notify_all();
+        });
+    declare_input<lamina::VolumeChunkPubSubType>(
+        prefix + "/roi/filtered/chunks", "bulk",
+        [this](const lamina::VolumeChunk& c, const lamina::core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(m_);
+          filtered.on_chunk(c);
+          cv_.notify_all();
+        });
   }
 
   void send_volume(const lamina::imaging::Volume& v, const std::string& id) {
@@ -121,10 +124,11 @@ TEST(RoiComponent, BoxBeforeVolumeThenBadBoxThenNewRevision) {
 
   lamina::core::Host roi_host(host_options(domain, "roi"));
   roi_host.add(registry, {"roi", "roi",
-                          YAML::Load("{topic_prefix: " + prefix + "/roi, volume_topic_prefix: " + prefix +
-                                     "/volume, chunk_mib: 0.25}")});
+                          YAML::Load("{topic_prefix: " + prefix + "/roi, volume_topic_prefix: " +
+                                     prefix + "/volume, chunk_mib: 0.25}")});
   lamina::core::Host op_host(host_options(domain, "operator"));
-  auto& op = dynamic_cast<Operator&>(op_host.add(registry, {"op", "operator", YAML::Load("{prefix: " + prefix + "}")}));
+  auto& op = dynamic_cast<Operator&>(
+      op_host.add(registry, {"op", "operator", YAML::Load("{prefix: " + prefix + "}")}));
   roi_host.configure_all();
   op_host.configure_all();
   roi_host.start_all();
@@ -137,7 +141,8 @@ TEST(RoiComponent, BoxBeforeVolumeThenBadBoxThenNewRevision) {
 
   // 1. The box first: the component has no volume yet and must keep it.
   const auto until = std::chrono::steady_clock::now() + 10s;
-  while (op.box_readers() < 1 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(5ms);
+  while (op.box_readers() < 1 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(5ms);
   ASSERT_GE(op.box_readers(), 1) << "the roi component's box reader never matched";
   ASSERT_TRUE(op.send_box(box_sample(box, 1)));
   std::this_thread::sleep_for(200ms);  // proving nothing comes out yet needs a bounded wait
@@ -146,7 +151,8 @@ TEST(RoiComponent, BoxBeforeVolumeThenBadBoxThenNewRevision) {
     EXPECT_TRUE(op.meshes.empty()) << "a mesh without a volume";
   }
   op.send_volume(volume, "phantom-test");
-  ASSERT_TRUE(op.wait_until([&] { return !op.meshes.empty(); }, 30s)) << "no mesh after the volume arrived";
+  ASSERT_TRUE(op.wait_until([&] { return !op.meshes.empty(); }, 30s))
+      << "no mesh after the volume arrived";
   {
     std::lock_guard<std::mutex> lock(op.mutex());
     const auto& m = op.meshes.front();
@@ -161,7 +167,8 @@ TEST(RoiComponent, BoxBeforeVolumeThenBadBoxThenNewRevision) {
   }
   // The filtered ROI arrives complete, checksum-verified, with the crop's geometry.
   ASSERT_TRUE(op.wait_until(
-      [&] { return op.filtered.state() == lamina::imaging::VolumeAssembler::State::Complete; }, 30s))
+      [&] { return op.filtered.state() == lamina::imaging::VolumeAssembler::State::Complete; },
+      30s))
       << "filtered ROI incomplete: " << op.filtered.error();
   {
     std::lock_guard<std::mutex> lock(op.mutex());
@@ -179,7 +186,8 @@ TEST(RoiComponent, BoxBeforeVolumeThenBadBoxThenNewRevision) {
   auto far = box;
   far.T_image_box(1, 3) += 1000.0;
   ASSERT_TRUE(op.send_box(box_sample(far, 3)));
-  std::this_thread::sleep_for(300ms);  // again a bounded wait for an absence (both are processed by then)
+  std::this_thread::sleep_for(
+      300ms);  // again a bounded wait for an absence (both are processed by then)
   {
     std::lock_guard<std::mutex> lock(op.mutex());
     EXPECT_EQ(op.meshes.size(), 1u) << "a bad box or a box outside the volume produced a mesh";
@@ -188,12 +196,14 @@ TEST(RoiComponent, BoxBeforeVolumeThenBadBoxThenNewRevision) {
   auto smaller = box;
   smaller.bounds_mm[1] -= 2.0;
   ASSERT_TRUE(op.send_box(box_sample(smaller, 4)));
-  ASSERT_TRUE(op.wait_until([&] { return op.meshes.size() >= 2; }, 30s)) << "no mesh for revision 4";
+  ASSERT_TRUE(op.wait_until([&] { return op.meshes.size() >= 2; }, 30s))
+      << "no mesh for revision 4";
   std::this_thread::sleep_for(200ms);
   std::lock_guard<std::mutex> lock(op.mutex());
   ASSERT_EQ(op.meshes.size(), 2u) << "the bad boxes produced output";
   EXPECT_EQ(op.meshes[1].box_revision(), 4u);
-  EXPECT_EQ(op.meshes[1].triangles().size(), lamina::roi::extract_roi(volume, smaller).mesh.triangles.size());
+  EXPECT_EQ(op.meshes[1].triangles().size(),
+            lamina::roi::extract_roi(volume, smaller).mesh.triangles.size());
   EXPECT_LT(op.meshes[1].triangles().size(), op.meshes[0].triangles().size());
   EXPECT_NE(roi_host.components().front()->state(), lamina::core::Lifecycle::Fault);
 }
@@ -208,10 +218,11 @@ TEST(RoiComponent, MeshOfAFortyMillimetreRoiArrivesWhole) {
   registry.add<Operator>("operator", "test side");
   lamina::core::Host roi_host(host_options(domain, "roi"));
   roi_host.add(registry, {"roi", "roi",
-                          YAML::Load("{topic_prefix: " + prefix + "/roi, volume_topic_prefix: " + prefix +
-                                     "/volume, fill: -1000}")});
+                          YAML::Load("{topic_prefix: " + prefix + "/roi, volume_topic_prefix: " +
+                                     prefix + "/volume, fill: -1000}")});
   lamina::core::Host op_host(host_options(domain, "operator"));
-  auto& op = dynamic_cast<Operator&>(op_host.add(registry, {"op", "operator", YAML::Load("{prefix: " + prefix + "}")}));
+  auto& op = dynamic_cast<Operator&>(
+      op_host.add(registry, {"op", "operator", YAML::Load("{prefix: " + prefix + "}")}));
   roi_host.configure_all();
   op_host.configure_all();
   roi_host.start_all();
@@ -232,11 +243,13 @@ TEST(RoiComponent, MeshOfAFortyMillimetreRoiArrivesWhole) {
 
   op.send_volume(volume, "phantom-large");
   const auto until = std::chrono::steady_clock::now() + 10s;
-  while (op.box_readers() < 1 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(5ms);
+  while (op.box_readers() < 1 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(5ms);
   ASSERT_TRUE(op.send_box(box_sample(box, 7)));
   ASSERT_TRUE(op.wait_until([&] { return !op.meshes.empty(); }, 60s)) << "no mesh";
   ASSERT_TRUE(op.wait_until(
-      [&] { return op.filtered.state() == lamina::imaging::VolumeAssembler::State::Complete; }, 60s))
+      [&] { return op.filtered.state() == lamina::imaging::VolumeAssembler::State::Complete; },
+      60s))
       << "filtered ROI incomplete: " << op.filtered.error();
   std::lock_guard<std::mutex> lock(op.mutex());
   EXPECT_EQ(op.meshes.front().triangles(), expected.mesh.triangles);

@@ -52,13 +52,15 @@ SurfaceScore score(const PhantomModel& model, const lamina::roi::Mesh& mesh, dou
   std::vector<double> distances;
   std::set<std::pair<int, int>> cells_upper, cells_lower;
   for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
-    const Eigen::Vector3d p_image(mesh.vertices_mm[3 * v], mesh.vertices_mm[3 * v + 1], mesh.vertices_mm[3 * v + 2]);
+    const Eigen::Vector3d p_image(mesh.vertices_mm[3 * v], mesh.vertices_mm[3 * v + 1],
+                                  mesh.vertices_mm[3 * v + 2]);
     const Eigen::Vector3d p = model.image_to_anat(p_image);
     if (p.x() < xs || p.x() > xe || p.y() < ys || p.y() > ye) continue;
     const double du = normal_distance(upper, p.x(), p.y(), p.z());   // > 0 below the upper surface
     const double dl = -normal_distance(lower, p.x(), p.y(), p.z());  // > 0 above the lower surface
     const double ct = PhantomModel::cortical_thickness_mm();
-    distances.push_back(std::min({std::abs(du), std::abs(du - ct), std::abs(dl), std::abs(dl - ct)}));
+    distances.push_back(
+        std::min({std::abs(du), std::abs(du - ct), std::abs(dl), std::abs(dl - ct)}));
     const std::pair<int, int> cell{int(std::floor(p.x() - xs)), int(std::floor(p.y() - ys))};
     if (std::abs(du) < on_surface_mm) cells_upper.insert(cell);
     if (std::abs(dl) < on_surface_mm) cells_lower.insert(cell);
@@ -74,7 +76,8 @@ SurfaceScore score(const PhantomModel& model, const lamina::roi::Mesh& mesh, dou
   // The footprint's cells, enumerated on a fine grid (the last row and column are partial).
   std::set<std::pair<int, int>> cells;
   for (double x = xs; x <= xe; x += 0.05)
-    for (double y = ys; y <= ye; y += 0.05) cells.insert({int(std::floor(x - xs)), int(std::floor(y - ys))});
+    for (double y = ys; y <= ye; y += 0.05)
+      cells.insert({int(std::floor(x - xs)), int(std::floor(y - ys))});
   const auto covered = [&](const std::set<std::pair<int, int>>& hit) {
     std::size_t n = 0;
     for (const auto& c : cells) n += hit.count(c);
@@ -87,14 +90,16 @@ SurfaceScore score(const PhantomModel& model, const lamina::roi::Mesh& mesh, dou
 
 void print(const char* what, const SurfaceScore& s, const lamina::roi::RoiResult& r) {
   std::cout << what << ": " << r.mesh.triangle_count() << " triangles, " << s.scored
-            << " interior vertices, mean distance " << s.mean_mm << " mm, p95 " << s.p95_mm << " mm, coverage upper "
-            << s.coverage_upper << " lower " << s.coverage_lower << "; crop+fill " << r.timings.crop_fill_ms
-            << " ms, median " << r.timings.median_ms << " ms, isosurface " << r.timings.isosurface_ms << " ms\n";
+            << " interior vertices, mean distance " << s.mean_mm << " mm, p95 " << s.p95_mm
+            << " mm, coverage upper " << s.coverage_upper << " lower " << s.coverage_lower
+            << "; crop+fill " << r.timings.crop_fill_ms << " ms, median " << r.timings.median_ms
+            << " ms, isosurface " << r.timings.isosurface_ms << " ms\n";
 }
 
 PhantomOptions clean_phantom() {
   PhantomOptions o;
-  o.noise_sigma_hu = 0.0;  // deterministic and noise-free; blur (0.2 mm PSF) and partial volume stay
+  o.noise_sigma_hu =
+      0.0;  // deterministic and noise-free; blur (0.2 mm PSF) and partial volume stay
   o.fov_mm = Eigen::Vector3d(36.0, 36.0, 36.0);  // enough for the default box, and quick to build
   return o;
 }
@@ -119,7 +124,8 @@ TEST(RoiPhantom, LaminaMeshLiesWithinHalfAVoxelOfTheAnalyticSurfaces) {
   EXPECT_GT(result.timings.median_ms, 0.0);
   EXPECT_GT(result.timings.isosurface_ms, 0.0);
   EXPECT_NEAR(result.timings.total_ms,
-              result.timings.crop_fill_ms + result.timings.median_ms + result.timings.isosurface_ms, 0.5);
+              result.timings.crop_fill_ms + result.timings.median_ms + result.timings.isosurface_ms,
+              0.5);
 }
 
 TEST(RoiPhantom, ObliqueAnisotropicVolumeGivesTheMeshInTheSamePhysicalPlace) {
@@ -144,8 +150,8 @@ TEST(RoiPhantom, ObliqueAnisotropicVolumeGivesTheMeshInTheSamePhysicalPlace) {
 }
 
 TEST(RoiPhantom, ScoringRejectsAMisplacedMesh) {
-  // The score must be able to fail: the same mesh shifted by 0.6 mm (two voxels) along the lamina normal
-  // is out of tolerance.
+  // The score must be able to fail: the same mesh shifted by 0.6 mm (two voxels) along the lamina
+  // normal is out of tolerance.
   const PhantomModel model(clean_phantom());
   const auto volume = lamina::imaging::generate_phantom(model);
   auto result = lamina::roi::extract_roi(volume, model.default_box());

@@ -19,7 +19,9 @@ namespace {
 bool read_line(int fd, std::string& line, std::chrono::steady_clock::time_point deadline) {
   line.clear();
   for (;;) {
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()).count();
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                          deadline - std::chrono::steady_clock::now())
+                          .count();
     if (left <= 0) return false;
     pollfd p{fd, POLLIN, 0};
     if (::poll(&p, 1, static_cast<int>(left)) <= 0) return false;
@@ -75,7 +77,8 @@ std::string DashboardStop::send(const std::string& command, std::string& reply) 
     pollfd p{fd, POLLOUT, 0};
     int so_error = 0;
     socklen_t len = sizeof so_error;
-    if (::poll(&p, 1, timeout_ms_) <= 0 || ::getsockopt(fd, SOL_SOCKET, SO_ERROR, &so_error, &len) != 0 || so_error != 0) {
+    if (::poll(&p, 1, timeout_ms_) <= 0 ||
+        ::getsockopt(fd, SOL_SOCKET, SO_ERROR, &so_error, &len) != 0 || so_error != 0) {
       error = std::string("connect: ") + (so_error ? std::strerror(so_error) : "timed out");
     }
   }
@@ -83,7 +86,8 @@ std::string DashboardStop::send(const std::string& command, std::string& reply) 
   if (error.empty() && !read_line(fd, welcome, deadline)) error = "no welcome line";
   if (error.empty()) {
     const std::string line = command + "\n";
-    if (::send(fd, line.data(), line.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(line.size())) error = "send failed";
+    if (::send(fd, line.data(), line.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(line.size()))
+      error = "send failed";
   }
   if (error.empty() && !read_line(fd, reply, deadline)) error = "no reply to '" + command + "'";
   ::close(fd);
@@ -106,10 +110,12 @@ void DashboardStop::run() {
     // strings of a UR controller are "Stopped" and "Powering off".
     std::string reply;
     std::string error = send("stop", reply);
-    log_(error.empty() && reply == "Stopped", "dashboard stop (" + why + "): " + (error.empty() ? "'" + reply + "'" : error));
+    log_(error.empty() && reply == "Stopped",
+         "dashboard stop (" + why + "): " + (error.empty() ? "'" + reply + "'" : error));
     if (power_off) {
       error = send("power off", reply);
-      log_(error.empty() && reply == "Powering off", "dashboard power off (" + why + "): " + (error.empty() ? "'" + reply + "'" : error));
+      log_(error.empty() && reply == "Powering off",
+           "dashboard power off (" + why + "): " + (error.empty() ? "'" + reply + "'" : error));
     }
   }
 }

@@ -120,7 +120,8 @@ double PlanGeometry::corridor_distance_mm(const Eigen::Vector3d& tip) const {
 // ------------------------------------------------------------------------------ rules
 SafetyRules::SafetyRules(Thresholds thresholds) : t_(std::move(thresholds)) {
   auto positive = [](double v, const char* name) {
-    if (!(std::isfinite(v) && v > 0)) throw std::invalid_argument(std::string(name) + " must be > 0, got " + fmt(v));
+    if (!(std::isfinite(v) && v > 0))
+      throw std::invalid_argument(std::string(name) + " must be > 0, got " + fmt(v));
   };
   positive(t_.robot_period_ms, "robot_period_ms");
   positive(t_.state_timeout_periods, "state_timeout_periods");
@@ -135,8 +136,10 @@ SafetyRules::SafetyRules(Thresholds thresholds) : t_(std::move(thresholds)) {
   positive(t_.marker_rotation_deg, "marker_rotation_deg");
   positive(t_.workspace_radius_m, "workspace_radius_m");
   positive(t_.stop_repeat_ms, "stop_repeat_ms");
-  if (!(std::isfinite(t_.floor_tolerance_mm) && t_.floor_tolerance_mm >= 0)) throw std::invalid_argument("floor_tolerance_mm must be >= 0");
-  if (!(std::isfinite(t_.speed_tolerance_ratio) && t_.speed_tolerance_ratio >= 0)) throw std::invalid_argument("speed_tolerance_ratio must be >= 0");
+  if (!(std::isfinite(t_.floor_tolerance_mm) && t_.floor_tolerance_mm >= 0))
+    throw std::invalid_argument("floor_tolerance_mm must be >= 0");
+  if (!(std::isfinite(t_.speed_tolerance_ratio) && t_.speed_tolerance_ratio >= 0))
+    throw std::invalid_argument("speed_tolerance_ratio must be >= 0");
 }
 
 std::int64_t SafetyRules::state_timeout_ns() const {
@@ -145,7 +148,10 @@ std::int64_t SafetyRules::state_timeout_ns() const {
 
 bool SafetyRules::moving() const {
   if (!last_state_) return false;
-  const double speed_mm_s = vec({last_state_->tcp_speed_m_s[0], last_state_->tcp_speed_m_s[1], last_state_->tcp_speed_m_s[2]}).norm() * 1000.0;
+  const double speed_mm_s = vec({last_state_->tcp_speed_m_s[0], last_state_->tcp_speed_m_s[1],
+                                 last_state_->tcp_speed_m_s[2]})
+                                .norm() *
+                            1000.0;
   return last_state_->program_running || speed_mm_s > t_.motion_speed_mm_s;
 }
 
@@ -153,8 +159,11 @@ void SafetyRules::report(std::vector<Violation>& out, Violation v) {
   if (v.rule == rule::kMotionNotArmed) {
     // Not latched per rule: repeated while the arm keeps moving, but rate-limited, and not in
     // the grace time in which a stop that was just sent is still decelerating the arm.
-    if (v.t_ns - last_not_armed_stop_ns_ < static_cast<std::int64_t>(ms_to_ns(t_.stop_repeat_ms))) return;
-    if (latched_at_ns_ != 0 && v.t_ns - latched_at_ns_ < static_cast<std::int64_t>(ms_to_ns(t_.stop_grace_ms))) return;
+    if (v.t_ns - last_not_armed_stop_ns_ < static_cast<std::int64_t>(ms_to_ns(t_.stop_repeat_ms)))
+      return;
+    if (latched_at_ns_ != 0 &&
+        v.t_ns - latched_at_ns_ < static_cast<std::int64_t>(ms_to_ns(t_.stop_grace_ms)))
+      return;
     last_not_armed_stop_ns_ = v.t_ns;
     out.push_back(std::move(v));
     return;
@@ -180,7 +189,8 @@ bool SafetyRules::registration_ok(std::string* why) const {
     return false;
   }
   if (plan_active_ && !plan_.registration_id.empty() && plan_.registration_id != registration_id_) {
-    *why = "plan " + plan_.plan_hash + " was made for registration " + plan_.registration_id + ", current is " + registration_id_;
+    *why = "plan " + plan_.plan_hash + " was made for registration " + plan_.registration_id +
+           ", current is " + registration_id_;
     return false;
   }
   return true;
@@ -191,28 +201,34 @@ std::vector<Violation> SafetyRules::on_robot_state(const RobotSample& s) {
   const std::int64_t now = s.t_ns;
   // R5: every number finite and physically possible, else the sample is not used at all.
   const double radius_m = vec(s.tcp_position_m).norm();
-  const double speed_m_s = std::sqrt(s.tcp_speed_m_s[0] * s.tcp_speed_m_s[0] + s.tcp_speed_m_s[1] * s.tcp_speed_m_s[1] +
-                                     s.tcp_speed_m_s[2] * s.tcp_speed_m_s[2]);
+  const double speed_m_s =
+      std::sqrt(s.tcp_speed_m_s[0] * s.tcp_speed_m_s[0] + s.tcp_speed_m_s[1] * s.tcp_speed_m_s[1] +
+                s.tcp_speed_m_s[2] * s.tcp_speed_m_s[2]);
   const double force_n = vec(s.tcp_force_n).norm();
   std::string bad;
   std::vector<double> bad_values;
-  if (!std::isfinite(s.controller_time_s) || !all_finite(s.tcp_position_m) || !all_finite(s.tcp_rotvec_rad) ||
-      !all_finite(s.tcp_speed_m_s) || !all_finite(s.tcp_force_n) || !all_finite(s.tcp_torque_nm) ||
-      !all_finite(s.joint_positions_rad) || !all_finite(s.joint_speeds_rad_s)) {
+  if (!std::isfinite(s.controller_time_s) || !all_finite(s.tcp_position_m) ||
+      !all_finite(s.tcp_rotvec_rad) || !all_finite(s.tcp_speed_m_s) || !all_finite(s.tcp_force_n) ||
+      !all_finite(s.tcp_torque_nm) || !all_finite(s.joint_positions_rad) ||
+      !all_finite(s.joint_speeds_rad_s)) {
     bad = "non-finite value in RobotState";
-    bad_values = {s.tcp_position_m[0], s.tcp_position_m[1], s.tcp_position_m[2], s.tcp_force_n[0], s.tcp_force_n[1],
-                  s.tcp_force_n[2], s.tcp_speed_m_s[0], s.controller_time_s};
+    bad_values = {s.tcp_position_m[0], s.tcp_position_m[1], s.tcp_position_m[2],
+                  s.tcp_force_n[0],    s.tcp_force_n[1],    s.tcp_force_n[2],
+                  s.tcp_speed_m_s[0],  s.controller_time_s};
   } else if (radius_m > t_.workspace_radius_m) {
-    bad = "TCP " + fmt(radius_m) + " m from the base, beyond the workspace radius " + fmt(t_.workspace_radius_m) + " m";
+    bad = "TCP " + fmt(radius_m) + " m from the base, beyond the workspace radius " +
+          fmt(t_.workspace_radius_m) + " m";
     bad_values = {radius_m, t_.workspace_radius_m};
   } else if (speed_m_s > t_.max_tcp_speed_m_s) {
-    bad = "TCP speed " + fmt(speed_m_s) + " m/s beyond any possible " + fmt(t_.max_tcp_speed_m_s) + " m/s";
+    bad = "TCP speed " + fmt(speed_m_s) + " m/s beyond any possible " + fmt(t_.max_tcp_speed_m_s) +
+          " m/s";
     bad_values = {speed_m_s, t_.max_tcp_speed_m_s};
   } else if (force_n > t_.max_force_n) {
     bad = "TCP force " + fmt(force_n) + " N beyond the sensor range " + fmt(t_.max_force_n) + " N";
     bad_values = {force_n, t_.max_force_n};
   } else if (s.robot_mode < -1 || s.robot_mode > 8 || s.safety_mode < 0 || s.safety_mode > 13) {
-    bad = "robot mode " + std::to_string(s.robot_mode) + " / safety mode " + std::to_string(s.safety_mode) + " out of range";
+    bad = "robot mode " + std::to_string(s.robot_mode) + " / safety mode " +
+          std::to_string(s.safety_mode) + " out of range";
     bad_values = {static_cast<double>(s.robot_mode), static_cast<double>(s.safety_mode)};
   } else {
     for (double q : s.joint_positions_rad) {
@@ -233,8 +249,11 @@ std::vector<Violation> SafetyRules::on_robot_state(const RobotSample& s) {
     // unwatched, which is the same as no state at all.
     state_connected_ = false;
     if (last_state_) {
-      report(out, {rule::kStateMissing, StopAction::StopMotion, "the UR5 adapter reports the controller stream down",
-                   {static_cast<double>(now - last_state_ns_) * 1e-6}, now});
+      report(out, {rule::kStateMissing,
+                   StopAction::StopMotion,
+                   "the UR5 adapter reports the controller stream down",
+                   {static_cast<double>(now - last_state_ns_) * 1e-6},
+                   now});
     }
     return out;
   }
@@ -251,29 +270,41 @@ std::vector<Violation> SafetyRules::on_robot_state(const RobotSample& s) {
   const double v_max = plan_active_ ? plan_.v_max_mm_s : t_.v_max_without_plan_mm_s;
   const double speed_limit = v_max * (1.0 + t_.speed_tolerance_ratio) + t_.speed_tolerance_mm_s;
   if (speed_mm_s > speed_limit) {
-    report(out, {rule::kTcpSpeed, StopAction::StopMotion,
-                 "TCP speed " + fmt(speed_mm_s) + " mm/s above " + fmt(speed_limit) + " mm/s (v_max " + fmt(v_max) +
-                     (plan_active_ ? " of plan " + plan_.plan_hash : std::string(" without a plan")) + ")",
-                 {speed_mm_s, speed_limit, v_max}, now});
+    report(
+        out,
+        {rule::kTcpSpeed,
+         StopAction::StopMotion,
+         "TCP speed " + fmt(speed_mm_s) + " mm/s above " + fmt(speed_limit) + " mm/s (v_max " +
+             fmt(v_max) +
+             (plan_active_ ? " of plan " + plan_.plan_hash : std::string(" without a plan")) + ")",
+         {speed_mm_s, speed_limit, v_max},
+         now});
   }
   // R3 force and its rate of rise, on the controller's own clock (immune to DDS jitter).
   if (force_n > t_.force_limit_n) {
-    report(out, {rule::kForce, StopAction::StopAndPowerOff,
-                 "TCP force " + fmt(force_n) + " N above " + fmt(t_.force_limit_n) + " N", {force_n, t_.force_limit_n}, now});
+    report(out, {rule::kForce,
+                 StopAction::StopAndPowerOff,
+                 "TCP force " + fmt(force_n) + " N above " + fmt(t_.force_limit_n) + " N",
+                 {force_n, t_.force_limit_n},
+                 now});
   }
   force_history_.emplace_back(s.controller_time_s, force_n);
   const double window_s = t_.force_rate_window_ms * 1e-3;
-  while (force_history_.size() > 2 && force_history_[1].first <= s.controller_time_s - window_s) force_history_.pop_front();
+  while (force_history_.size() > 2 && force_history_[1].first <= s.controller_time_s - window_s)
+    force_history_.pop_front();
   if (force_history_.size() >= 2) {
     const auto& [t0, f0] = force_history_.front();
     const double dt = s.controller_time_s - t0;
     if (dt >= window_s * 0.5) {
       const double rate = (force_n - f0) / dt;
       if (rate > t_.force_rate_limit_n_s) {
-        report(out, {rule::kForceRate, StopAction::StopAndPowerOff,
-                     "TCP force rising at " + fmt(rate) + " N/s (from " + fmt(f0) + " to " + fmt(force_n) + " N in " +
-                         fmt(dt * 1e3) + " ms), above " + fmt(t_.force_rate_limit_n_s) + " N/s",
-                     {rate, t_.force_rate_limit_n_s, f0, force_n, dt}, now});
+        report(out, {rule::kForceRate,
+                     StopAction::StopAndPowerOff,
+                     "TCP force rising at " + fmt(rate) + " N/s (from " + fmt(f0) + " to " +
+                         fmt(force_n) + " N in " + fmt(dt * 1e3) + " ms), above " +
+                         fmt(t_.force_rate_limit_n_s) + " N/s",
+                     {rate, t_.force_rate_limit_n_s, f0, force_n, dt},
+                     now});
       }
     }
   }
@@ -281,10 +312,15 @@ std::vector<Violation> SafetyRules::on_robot_state(const RobotSample& s) {
   // the path, laterally), moving or not.
   if (plan_active_ && !geometry_.empty()) {
     const auto fq = geometry_.floor_at(tip_mm);
-    if (fq.lateral_distance_mm <= t_.corridor_mm && fq.height_above_floor_mm < -t_.floor_tolerance_mm) {
-      report(out, {rule::kBelowFloor, StopAction::StopAndPowerOff,
-                   "tool tip " + fmt(-fq.height_above_floor_mm) + " mm below the margin-lifted floor of plan " + plan_.plan_hash,
-                   {fq.height_above_floor_mm, -t_.floor_tolerance_mm, tip_mm.x(), tip_mm.y(), tip_mm.z()}, now});
+    if (fq.lateral_distance_mm <= t_.corridor_mm &&
+        fq.height_above_floor_mm < -t_.floor_tolerance_mm) {
+      report(out, {rule::kBelowFloor,
+                   StopAction::StopAndPowerOff,
+                   "tool tip " + fmt(-fq.height_above_floor_mm) +
+                       " mm below the margin-lifted floor of plan " + plan_.plan_hash,
+                   {fq.height_above_floor_mm, -t_.floor_tolerance_mm, tip_mm.x(), tip_mm.y(),
+                    tip_mm.z()},
+                   now});
     }
     // R2 corridor: during motion, once the tip has reached the path (the approach move from
     // wherever the arm was is not on the path).
@@ -292,9 +328,12 @@ std::vector<Violation> SafetyRules::on_robot_state(const RobotSample& s) {
       const double d = geometry_.corridor_distance_mm(tip_mm);
       if (d <= t_.corridor_mm) corridor_entered_ = true;
       if (corridor_entered_ && d > t_.corridor_mm) {
-        report(out, {rule::kOutsideCorridor, StopAction::StopMotion,
-                     "tool tip " + fmt(d) + " mm from the path of plan " + plan_.plan_hash + ", corridor " + fmt(t_.corridor_mm) + " mm",
-                     {d, t_.corridor_mm, tip_mm.x(), tip_mm.y(), tip_mm.z()}, now});
+        report(out, {rule::kOutsideCorridor,
+                     StopAction::StopMotion,
+                     "tool tip " + fmt(d) + " mm from the path of plan " + plan_.plan_hash +
+                         ", corridor " + fmt(t_.corridor_mm) + " mm",
+                     {d, t_.corridor_mm, tip_mm.x(), tip_mm.y(), tip_mm.z()},
+                     now});
       }
     } else {
       corridor_entered_ = false;
@@ -302,10 +341,15 @@ std::vector<Violation> SafetyRules::on_robot_state(const RobotSample& s) {
   }
   if (in_motion) {
     std::string why;
-    if (!registration_ok(&why)) report(out, {rule::kNoRegistration, StopAction::StopMotion, "motion with " + why, {}, now});
+    if (!registration_ok(&why))
+      report(out, {rule::kNoRegistration, StopAction::StopMotion, "motion with " + why, {}, now});
     check_markers_in_motion(out, now);
-    if (!armed_) report(out, {rule::kMotionNotArmed, StopAction::StopMotion, "the arm moves while the monitor is not armed (" + latch_reason_ + ")",
-                              {speed_mm_s}, now});
+    if (!armed_)
+      report(out, {rule::kMotionNotArmed,
+                   StopAction::StopMotion,
+                   "the arm moves while the monitor is not armed (" + latch_reason_ + ")",
+                   {speed_mm_s},
+                   now});
   }
   return out;
 }
@@ -314,16 +358,27 @@ void SafetyRules::check_markers_in_motion(std::vector<Violation>& out, std::int6
   for (const auto& id : t_.tracked_tools) {
     const auto it = tools_.find(id);
     if (it == tools_.end()) {
-      report(out, {rule::kMarkerMissing, StopAction::StopMotion, "marker " + id + " never seen during motion", {}, now});
+      report(out, {rule::kMarkerMissing,
+                   StopAction::StopMotion,
+                   "marker " + id + " never seen during motion",
+                   {},
+                   now});
       continue;
     }
     const double age_ms = static_cast<double>(now - it->second.t_ns) * 1e-6;
     if (!it->second.visible) {
-      report(out, {rule::kMarkerMissing, StopAction::StopMotion, "marker " + id + " not visible during motion", {age_ms}, now});
+      report(out, {rule::kMarkerMissing,
+                   StopAction::StopMotion,
+                   "marker " + id + " not visible during motion",
+                   {age_ms},
+                   now});
     } else if (age_ms > t_.marker_timeout_ms) {
-      report(out, {rule::kMarkerMissing, StopAction::StopMotion,
-                   "marker " + id + " pose " + fmt(age_ms) + " ms old during motion (limit " + fmt(t_.marker_timeout_ms) + " ms)",
-                   {age_ms, t_.marker_timeout_ms}, now});
+      report(out, {rule::kMarkerMissing,
+                   StopAction::StopMotion,
+                   "marker " + id + " pose " + fmt(age_ms) + " ms old during motion (limit " +
+                       fmt(t_.marker_timeout_ms) + " ms)",
+                   {age_ms, t_.marker_timeout_ms},
+                   now});
     }
   }
 }
@@ -332,13 +387,20 @@ std::vector<Violation> SafetyRules::on_tool_pose(const ToolSample& s) {
   std::vector<Violation> out;
   const std::int64_t now = s.t_ns;
   if (s.visible) {
-    const double qn = std::sqrt(s.q_base_tool_wxyz[0] * s.q_base_tool_wxyz[0] + s.q_base_tool_wxyz[1] * s.q_base_tool_wxyz[1] +
-                                s.q_base_tool_wxyz[2] * s.q_base_tool_wxyz[2] + s.q_base_tool_wxyz[3] * s.q_base_tool_wxyz[3]);
-    const bool finite = all_finite(s.p_tool_in_base_mm) && all_finite(s.q_base_tool_wxyz) && std::isfinite(s.rms_error_mm);
+    const double qn = std::sqrt(s.q_base_tool_wxyz[0] * s.q_base_tool_wxyz[0] +
+                                s.q_base_tool_wxyz[1] * s.q_base_tool_wxyz[1] +
+                                s.q_base_tool_wxyz[2] * s.q_base_tool_wxyz[2] +
+                                s.q_base_tool_wxyz[3] * s.q_base_tool_wxyz[3]);
+    const bool finite = all_finite(s.p_tool_in_base_mm) && all_finite(s.q_base_tool_wxyz) &&
+                        std::isfinite(s.rms_error_mm);
     if (!finite || (s.relative_valid && std::abs(qn - 1.0) > 1e-3) || s.rms_error_mm < 0 ||
         vec(s.p_tool_in_base_mm).norm() > 1e4) {
-      report(out, {rule::kBadInput, StopAction::StopMotion, "non-finite or out-of-range pose of tool " + s.tool_id,
-                   {s.p_tool_in_base_mm[0], s.p_tool_in_base_mm[1], s.p_tool_in_base_mm[2], qn, s.rms_error_mm}, now});
+      report(out, {rule::kBadInput,
+                   StopAction::StopMotion,
+                   "non-finite or out-of-range pose of tool " + s.tool_id,
+                   {s.p_tool_in_base_mm[0], s.p_tool_in_base_mm[1], s.p_tool_in_base_mm[2], qn,
+                    s.rms_error_mm},
+                   now});
       ToolSample missing = s;  // a corrupt pose counts as not seen
       missing.visible = false;
       tools_[s.tool_id] = missing;
@@ -351,7 +413,8 @@ std::vector<Violation> SafetyRules::on_tool_pose(const ToolSample& s) {
   // registration was made (both are fixed to the patient; a change invalidates T_NI).
   if (s.tool_id == t_.registration_tool && s.visible && s.relative_valid && registration_valid_) {
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = Eigen::Quaterniond(s.q_base_tool_wxyz[0], s.q_base_tool_wxyz[1], s.q_base_tool_wxyz[2], s.q_base_tool_wxyz[3])
+    T.linear() = Eigen::Quaterniond(s.q_base_tool_wxyz[0], s.q_base_tool_wxyz[1],
+                                    s.q_base_tool_wxyz[2], s.q_base_tool_wxyz[3])
                      .normalized()
                      .toRotationMatrix();
     T.translation() = vec(s.p_tool_in_base_mm);
@@ -370,16 +433,20 @@ std::vector<Violation> SafetyRules::on_tool_pose(const ToolSample& s) {
     }
     if (T_base_regtool_at_registration_ && recent_frames_.size() >= frames) {
       const Eigen::Isometry3d d =
-          T_base_regtool_at_registration_->inverse() * mean_pose(std::vector<Eigen::Isometry3d>(recent_frames_.begin(), recent_frames_.end()));
+          T_base_regtool_at_registration_->inverse() *
+          mean_pose(std::vector<Eigen::Isometry3d>(recent_frames_.begin(), recent_frames_.end()));
       const double shift_mm = d.translation().norm();
       const double rot_deg = Eigen::AngleAxisd(d.linear()).angle() * 180.0 / kPi;
       if (shift_mm > t_.marker_shift_mm || rot_deg > t_.marker_rotation_deg) {
         registration_invalidated_ = true;
-        report(out, {rule::kMarkerShift, StopAction::StopMotion,
-                     "marker " + s.tool_id + " moved " + fmt(shift_mm) + " mm / " + fmt(rot_deg) + " deg relative to " + t_.base_tool +
-                         " since registration " + registration_id_ + " (limits " + fmt(t_.marker_shift_mm) + " mm, " +
+        report(out, {rule::kMarkerShift,
+                     StopAction::StopMotion,
+                     "marker " + s.tool_id + " moved " + fmt(shift_mm) + " mm / " + fmt(rot_deg) +
+                         " deg relative to " + t_.base_tool + " since registration " +
+                         registration_id_ + " (limits " + fmt(t_.marker_shift_mm) + " mm, " +
                          fmt(t_.marker_rotation_deg) + " deg)",
-                     {shift_mm, t_.marker_shift_mm, rot_deg, t_.marker_rotation_deg}, now});
+                     {shift_mm, t_.marker_shift_mm, rot_deg, t_.marker_rotation_deg},
+                     now});
       }
     }
   }
@@ -402,7 +469,8 @@ std::vector<Violation> SafetyRules::on_plan(const Plan& p, std::int64_t now) {
       const auto& w = p.points[i];
       if (!w.tip_robot_mm.allFinite() || w.tip_robot_mm.norm() > t_.workspace_radius_m * 1000.0 ||
           !(std::isfinite(w.floor_clearance_mm) && w.floor_clearance_mm >= 0)) {
-        bad = "waypoint " + std::to_string(i) + " non-finite, out of the workspace or with a negative floor clearance";
+        bad = "waypoint " + std::to_string(i) +
+              " non-finite, out of the workspace or with a negative floor clearance";
         break;
       }
     }
@@ -412,7 +480,11 @@ std::vector<Violation> SafetyRules::on_plan(const Plan& p, std::int64_t now) {
     plan_active_ = false;
     plan_ = Plan{};
     geometry_ = PlanGeometry{};
-    report(out, {rule::kBadInput, StopAction::StopMotion, "GrindingPath " + p.plan_hash + " refused: " + bad, {}, now});
+    report(out, {rule::kBadInput,
+                 StopAction::StopMotion,
+                 "GrindingPath " + p.plan_hash + " refused: " + bad,
+                 {},
+                 now});
     return out;
   }
   plan_ = p;
@@ -425,13 +497,21 @@ std::vector<Violation> SafetyRules::on_plan(const Plan& p, std::int64_t now) {
 std::vector<Violation> SafetyRules::on_program(const Program& p, std::int64_t now) {
   std::vector<Violation> out;
   if (!plan_active_ || p.plan_hash != plan_.plan_hash) {
-    report(out, {rule::kProgramNotVerifiedPlan, StopAction::StopMotion,
-                 "MotionProgram " + p.program_id + " for plan '" + p.plan_hash + "' is not the active verified plan '" +
+    report(out, {rule::kProgramNotVerifiedPlan,
+                 StopAction::StopMotion,
+                 "MotionProgram " + p.program_id + " for plan '" + p.plan_hash +
+                     "' is not the active verified plan '" +
                      (plan_active_ ? plan_.plan_hash : std::string("(none)")) + "'",
-                 {}, now});
+                 {},
+                 now});
   }
   std::string why;
-  if (!registration_ok(&why)) report(out, {rule::kNoRegistration, StopAction::StopMotion, "MotionProgram " + p.program_id + " with " + why, {}, now});
+  if (!registration_ok(&why))
+    report(out, {rule::kNoRegistration,
+                 StopAction::StopMotion,
+                 "MotionProgram " + p.program_id + " with " + why,
+                 {},
+                 now});
   return out;
 }
 
@@ -439,7 +519,11 @@ std::vector<Violation> SafetyRules::on_registration(const RegistrationSample& r,
   std::vector<Violation> out;
   if (!all_finite(r.numbers.data(), r.numbers.size())) {
     registration_valid_ = false;
-    report(out, {rule::kBadInput, StopAction::StopMotion, "Registration " + r.registration_id + " has non-finite values", {}, now});
+    report(out, {rule::kBadInput,
+                 StopAction::StopMotion,
+                 "Registration " + r.registration_id + " has non-finite values",
+                 {},
+                 now});
     return out;
   }
   registration_id_ = r.registration_id;
@@ -458,7 +542,11 @@ std::vector<Violation> SafetyRules::on_registration(const RegistrationSample& r,
     }
   }
   if (!r.valid && moving() && t_.require_registration) {
-    report(out, {rule::kNoRegistration, StopAction::StopMotion, "Registration " + r.registration_id + " not valid during motion", {}, now});
+    report(out, {rule::kNoRegistration,
+                 StopAction::StopMotion,
+                 "Registration " + r.registration_id + " not valid during motion",
+                 {},
+                 now});
   }
   return out;
 }
@@ -466,8 +554,13 @@ std::vector<Violation> SafetyRules::on_registration(const RegistrationSample& r,
 std::vector<Violation> SafetyRules::on_heartbeat(const HeartbeatSample& h) {
   std::vector<Violation> out;
   heartbeats_[h.component] = {h.t_ns, h.faulted};
-  if (h.faulted && std::find(t_.watched_components.begin(), t_.watched_components.end(), h.component) != t_.watched_components.end()) {
-    report(out, {rule::kComponentLost, StopAction::StopMotion, "component " + h.component + " reports FAULT", {}, h.t_ns});
+  if (h.faulted && std::find(t_.watched_components.begin(), t_.watched_components.end(),
+                             h.component) != t_.watched_components.end()) {
+    report(out, {rule::kComponentLost,
+                 StopAction::StopMotion,
+                 "component " + h.component + " reports FAULT",
+                 {},
+                 h.t_ns});
   }
   return out;
 }
@@ -475,8 +568,11 @@ std::vector<Violation> SafetyRules::on_heartbeat(const HeartbeatSample& h) {
 std::vector<Violation> SafetyRules::on_state_deadline_missed(std::int64_t now) {
   std::vector<Violation> out;
   if (last_state_) {
-    report(out, {rule::kStateMissing, StopAction::StopMotion, "RobotState deadline missed (DDS)",
-                 {static_cast<double>(now - last_state_ns_) * 1e-6}, now});
+    report(out, {rule::kStateMissing,
+                 StopAction::StopMotion,
+                 "RobotState deadline missed (DDS)",
+                 {static_cast<double>(now - last_state_ns_) * 1e-6},
+                 now});
   }
   return out;
 }
@@ -486,22 +582,32 @@ std::vector<Violation> SafetyRules::tick(std::int64_t now) {
   if (first_tick_ns_ < 0) first_tick_ns_ = now;
   if (last_state_ && state_connected_ && now - last_state_ns_ > state_timeout_ns()) {
     const double age_ms = static_cast<double>(now - last_state_ns_) * 1e-6;
-    report(out, {rule::kStateMissing, StopAction::StopMotion,
-                 "no RobotState for " + fmt(age_ms) + " ms (limit " + fmt(static_cast<double>(state_timeout_ns()) * 1e-6) + " ms)",
-                 {age_ms, static_cast<double>(state_timeout_ns()) * 1e-6}, now});
+    report(out, {rule::kStateMissing,
+                 StopAction::StopMotion,
+                 "no RobotState for " + fmt(age_ms) + " ms (limit " +
+                     fmt(static_cast<double>(state_timeout_ns()) * 1e-6) + " ms)",
+                 {age_ms, static_cast<double>(state_timeout_ns()) * 1e-6},
+                 now});
   }
   const auto hb_timeout = static_cast<std::int64_t>(ms_to_ns(t_.heartbeat_timeout_ms));
   for (const auto& name : t_.watched_components) {
     const auto it = heartbeats_.find(name);
     if (it == heartbeats_.end()) {
       if (now - first_tick_ns_ > hb_timeout) {
-        report(out, {rule::kComponentLost, StopAction::StopMotion, "no heartbeat ever from component " + name, {}, now});
+        report(out, {rule::kComponentLost,
+                     StopAction::StopMotion,
+                     "no heartbeat ever from component " + name,
+                     {},
+                     now});
       }
     } else if (now - it->second.first > hb_timeout) {
       const double age_ms = static_cast<double>(now - it->second.first) * 1e-6;
-      report(out, {rule::kComponentLost, StopAction::StopMotion,
-                   "component " + name + " silent for " + fmt(age_ms) + " ms (limit " + fmt(t_.heartbeat_timeout_ms) + " ms)",
-                   {age_ms, t_.heartbeat_timeout_ms}, now});
+      report(out, {rule::kComponentLost,
+                   StopAction::StopMotion,
+                   "component " + name + " silent for " + fmt(age_ms) + " ms (limit " +
+                       fmt(t_.heartbeat_timeout_ms) + " ms)",
+                   {age_ms, t_.heartbeat_timeout_ms},
+                   now});
     }
   }
   if (moving()) check_markers_in_motion(out, now);
@@ -523,17 +629,21 @@ std::vector<std::string> SafetyRules::active_conditions(std::int64_t now) const 
     if (f > t_.force_limit_n) c.push_back("TCP force " + fmt(f) + " N above the limit");
     if (plan_active_ && !geometry_.empty()) {
       const auto fq = geometry_.floor_at(vec(last_state_->tcp_position_m) * 1000.0);
-      if (fq.lateral_distance_mm <= t_.corridor_mm && fq.height_above_floor_mm < -t_.floor_tolerance_mm) c.push_back("tool tip below the floor");
+      if (fq.lateral_distance_mm <= t_.corridor_mm &&
+          fq.height_above_floor_mm < -t_.floor_tolerance_mm)
+        c.push_back("tool tip below the floor");
     }
   }
   const auto hb_timeout = static_cast<std::int64_t>(ms_to_ns(t_.heartbeat_timeout_ms));
   for (const auto& name : t_.watched_components) {
     const auto it = heartbeats_.find(name);
-    if (it == heartbeats_.end() || now - it->second.first > hb_timeout || it->second.second) c.push_back("component " + name + " not alive");
+    if (it == heartbeats_.end() || now - it->second.first > hb_timeout || it->second.second)
+      c.push_back("component " + name + " not alive");
   }
   for (const auto& id : t_.tracked_tools) {
     const auto it = tools_.find(id);
-    if (it == tools_.end() || !it->second.visible || now - it->second.t_ns > static_cast<std::int64_t>(ms_to_ns(t_.marker_timeout_ms))) {
+    if (it == tools_.end() || !it->second.visible ||
+        now - it->second.t_ns > static_cast<std::int64_t>(ms_to_ns(t_.marker_timeout_ms))) {
       c.push_back("marker " + id + " not tracked");
     }
   }

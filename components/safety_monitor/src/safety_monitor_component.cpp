@@ -46,32 +46,43 @@ class SafetyMonitorComponent : public core::Component {
     core::QosOverrides state_qos;
     // A reader's deadline must be >= the writer's offer (3 periods) or DDS does not match them;
     // the tighter 2-period check is the monitor's own (tick()).
-    state_qos.deadline = std::chrono::nanoseconds(
-        static_cast<std::int64_t>(params().get_double("state_deadline_ms", 3 * period_ms, 3 * period_ms, 10000.0) * 1e6));
+    state_qos.deadline = std::chrono::nanoseconds(static_cast<std::int64_t>(
+        params().get_double("state_deadline_ms", 3 * period_ms, 3 * period_ms, 10000.0) * 1e6));
     core::QosOverrides pose_qos;
-    pose_qos.deadline = std::chrono::milliseconds(params().get_int("tool_pose_deadline_ms", 150, 1, 10000));
+    pose_qos.deadline =
+        std::chrono::milliseconds(params().get_int("tool_pose_deadline_ms", 150, 1, 10000));
     core::QosOverrides out_qos;
-    out_qos.ownership_strength = static_cast<std::int32_t>(params().get_int("ownership_strength", 100, 0, 1000000));
+    out_qos.ownership_strength =
+        static_cast<std::int32_t>(params().get_int("ownership_strength", 100, 0, 1000000));
 
-    stop_out_ = &declare_output<lamina::StopCommandPubSubType>(prefix + "/safety/stop", "safety", out_qos);
-    event_out_ = &declare_output<lamina::SafetyEventPubSubType>(prefix + "/safety/event", "safety", out_qos);
-    status_out_ = &declare_output<lamina::SafetyStatusPubSubType>(prefix + "/safety/status", "heartbeat");
+    stop_out_ =
+        &declare_output<lamina::StopCommandPubSubType>(prefix + "/safety/stop", "safety", out_qos);
+    event_out_ =
+        &declare_output<lamina::SafetyEventPubSubType>(prefix + "/safety/event", "safety", out_qos);
+    status_out_ =
+        &declare_output<lamina::SafetyStatusPubSubType>(prefix + "/safety/status", "heartbeat");
     ownership_strength_ = *out_qos.ownership_strength;
 
     core::InputEvents state_events;
-    state_events.on_deadline_missed = [this](std::uint32_t) { handle(rules_->on_state_deadline_missed(monotonic_ns())); };
+    state_events.on_deadline_missed = [this](std::uint32_t) {
+      handle(rules_->on_state_deadline_missed(monotonic_ns()));
+    };
     declare_input<lamina::RobotStatePubSubType>(
         params().get<std::string>("state_topic", prefix + "/robot/state"), "telemetry",
-        [this](const lamina::RobotState& s, const core::SampleMeta&) { on_state(s); }, state_qos, state_events);
+        [this](const lamina::RobotState& s, const core::SampleMeta&) { on_state(s); }, state_qos,
+        state_events);
     declare_input<lamina::ToolPosePubSubType>(
         prefix + "/tracker/tool_pose", "telemetry",
         [this](const lamina::ToolPose& p, const core::SampleMeta&) { on_tool(p); }, pose_qos);
     declare_input<lamina::GrindingPathPubSubType>(
-        prefix + "/planner/path", "latched", [this](const lamina::GrindingPath& p, const core::SampleMeta&) { on_path(p); });
+        prefix + "/planner/path", "latched",
+        [this](const lamina::GrindingPath& p, const core::SampleMeta&) { on_path(p); });
     declare_input<lamina::MotionProgramPubSubType>(
-        prefix + "/robot/program", "command", [this](const lamina::MotionProgram& p, const core::SampleMeta&) {
+        prefix + "/robot/program", "command",
+        [this](const lamina::MotionProgram& p, const core::SampleMeta&) {
           if (!rules_) return;
-          handle(rules_->on_program({p.program_id().to_string(), p.plan_hash().to_string()}, monotonic_ns()));
+          handle(rules_->on_program({p.program_id().to_string(), p.plan_hash().to_string()},
+                                    monotonic_ns()));
         });
     declare_input<lamina::RegistrationPubSubType>(
         prefix + "/registration/result", "latched",
@@ -83,7 +94,8 @@ class SafetyMonitorComponent : public core::Component {
         params().get<std::string>("heartbeat_topic", "lamina/system/heartbeat"), "heartbeat",
         [this](const lamina::Heartbeat& h, const core::SampleMeta&) {
           if (!rules_) return;
-          handle(rules_->on_heartbeat({monotonic_ns(), h.component_name().to_string(), h.state() == lamina::LIFECYCLE_FAULT}));
+          handle(rules_->on_heartbeat({monotonic_ns(), h.component_name().to_string(),
+                                       h.state() == lamina::LIFECYCLE_FAULT}));
         });
   }
 
@@ -92,24 +104,31 @@ class SafetyMonitorComponent : public core::Component {
     Thresholds t;
     auto& p = params();
     t.robot_period_ms = p.get_double("robot_period_ms", t.robot_period_ms, 0.5, 100.0);
-    t.state_timeout_periods = p.get_double("state_timeout_periods", t.state_timeout_periods, 1.0, 1000.0);
-    t.heartbeat_timeout_ms = p.get_double("heartbeat_timeout_ms", t.heartbeat_timeout_ms, 10.0, 60000.0);
+    t.state_timeout_periods =
+        p.get_double("state_timeout_periods", t.state_timeout_periods, 1.0, 1000.0);
+    t.heartbeat_timeout_ms =
+        p.get_double("heartbeat_timeout_ms", t.heartbeat_timeout_ms, 10.0, 60000.0);
     t.watched_components = p.get<std::vector<std::string>>("watched_components", {});
     t.floor_tolerance_mm = p.get_double("floor_tolerance_mm", t.floor_tolerance_mm, 0.0, 10.0);
     t.corridor_mm = p.get_double("corridor_mm", t.corridor_mm, 0.01, 100.0);
-    t.speed_tolerance_ratio = p.get_double("speed_tolerance_ratio", t.speed_tolerance_ratio, 0.0, 1.0);
-    t.speed_tolerance_mm_s = p.get_double("speed_tolerance_mm_s", t.speed_tolerance_mm_s, 0.0, 100.0);
-    t.v_max_without_plan_mm_s = p.get_double("v_max_without_plan_mm_s", t.v_max_without_plan_mm_s, 0.1, 1000.0);
+    t.speed_tolerance_ratio =
+        p.get_double("speed_tolerance_ratio", t.speed_tolerance_ratio, 0.0, 1.0);
+    t.speed_tolerance_mm_s =
+        p.get_double("speed_tolerance_mm_s", t.speed_tolerance_mm_s, 0.0, 100.0);
+    t.v_max_without_plan_mm_s =
+        p.get_double("v_max_without_plan_mm_s", t.v_max_without_plan_mm_s, 0.1, 1000.0);
     t.force_limit_n = p.get_double("force_limit_n", t.force_limit_n, 0.1, 1000.0);
     t.force_rate_limit_n_s = p.get_double("force_rate_limit_n_s", t.force_rate_limit_n_s, 1.0, 1e6);
-    t.force_rate_window_ms = p.get_double("force_rate_window_ms", t.force_rate_window_ms, 1.0, 1000.0);
+    t.force_rate_window_ms =
+        p.get_double("force_rate_window_ms", t.force_rate_window_ms, 1.0, 1000.0);
     t.tracked_tools = p.get<std::vector<std::string>>("tracked_tools", {});
     t.base_tool = p.get<std::string>("base_tool", t.base_tool);
     t.registration_tool = p.get<std::string>("registration_tool", t.registration_tool);
     t.marker_timeout_ms = p.get_double("marker_timeout_ms", t.marker_timeout_ms, 1.0, 10000.0);
     t.marker_shift_mm = p.get_double("marker_shift_mm", t.marker_shift_mm, 0.01, 100.0);
     t.marker_rotation_deg = p.get_double("marker_rotation_deg", t.marker_rotation_deg, 0.01, 90.0);
-    t.marker_shift_frames = static_cast<int>(p.get_int("marker_shift_frames", t.marker_shift_frames, 1, 1000));
+    t.marker_shift_frames =
+        static_cast<int>(p.get_int("marker_shift_frames", t.marker_shift_frames, 1, 1000));
     t.workspace_radius_m = p.get_double("workspace_radius_m", t.workspace_radius_m, 0.1, 10.0);
     t.max_tcp_speed_m_s = p.get_double("max_tcp_speed_m_s", t.max_tcp_speed_m_s, 0.01, 100.0);
     t.max_force_n = p.get_double("max_force_n", t.max_force_n, 1.0, 1e5);
@@ -134,13 +153,15 @@ class SafetyMonitorComponent : public core::Component {
 
   void on_start() override {
     if (!dashboard_host_.empty()) {
-      dashboard_ = std::make_unique<DashboardStop>(dashboard_host_, dashboard_port_, dashboard_timeout_ms_, [this](bool ok, const std::string& line) {
-        if (ok) {
-          log().info("{}", line);
-        } else {
-          log().error("{}", line);
-        }
-      });
+      dashboard_ =
+          std::make_unique<DashboardStop>(dashboard_host_, dashboard_port_, dashboard_timeout_ms_,
+                                          [this](bool ok, const std::string& line) {
+                                            if (ok) {
+                                              log().info("{}", line);
+                                            } else {
+                                              log().error("{}", line);
+                                            }
+                                          });
     }
     // The priority belongs to the executor thread, so it is set from a task running there.
     post([this] {
@@ -154,7 +175,8 @@ class SafetyMonitorComponent : public core::Component {
       if (rc == 0) {
         log().info("checks on the monitor thread at SCHED_FIFO {}", realtime_priority_);
       } else {
-        log().warn("SCHED_FIFO {} not permitted ({}): checks run at normal priority", realtime_priority_, std::strerror(rc));
+        log().warn("SCHED_FIFO {} not permitted ({}): checks run at normal priority",
+                   realtime_priority_, std::strerror(rc));
       }
     });
     add_timer(std::chrono::nanoseconds(check_period_ns_), [this] {
@@ -166,9 +188,13 @@ class SafetyMonitorComponent : public core::Component {
     // A monitor starts not armed and says so with a stop. This also makes it a writer of the
     // "monitor" instance at once: exclusive ownership picks among writers the readers have
     // heard on the instance, so a strong monitor that never wrote would let a weaker one speak.
-    handle({Violation{"startup_not_armed", StopAction::StopMotion,
-                      "safety monitor " + name() + " started: not armed until an operator re-arm", {}, monotonic_ns()}});
-    log().info("safety monitor '{}' started NOT ARMED (channel {}): an operator re-arm is needed", name(), channel_);
+    handle({Violation{"startup_not_armed",
+                      StopAction::StopMotion,
+                      "safety monitor " + name() + " started: not armed until an operator re-arm",
+                      {},
+                      monotonic_ns()}});
+    log().info("safety monitor '{}' started NOT ARMED (channel {}): an operator re-arm is needed",
+               name(), channel_);
     publish_status();
   }
 
@@ -201,7 +227,8 @@ class SafetyMonitorComponent : public core::Component {
     t.relative_valid = p.relative_valid();
     const auto& pb = p.pose_base();
     t.p_tool_in_base_mm = {pb.position_mm().x(), pb.position_mm().y(), pb.position_mm().z()};
-    t.q_base_tool_wxyz = {pb.orientation().w(), pb.orientation().x(), pb.orientation().y(), pb.orientation().z()};
+    t.q_base_tool_wxyz = {pb.orientation().w(), pb.orientation().x(), pb.orientation().y(),
+                          pb.orientation().z()};
     t.rms_error_mm = p.rms_error_mm();
     handle(rules_->on_tool_pose(t));
   }
@@ -212,19 +239,21 @@ class SafetyMonitorComponent : public core::Component {
     p.plan_hash = g.plan_hash().to_string();
     p.registration_id = g.registration_id().to_string();
     p.verified = g.verified();
-    p.up_direction_robot = Eigen::Vector3d(g.up_direction_robot().x(), g.up_direction_robot().y(), g.up_direction_robot().z());
+    p.up_direction_robot = Eigen::Vector3d(g.up_direction_robot().x(), g.up_direction_robot().y(),
+                                           g.up_direction_robot().z());
     p.v_max_mm_s = g.v_max_mm_s();
     p.points.reserve(g.waypoints().size());
     for (const auto& w : g.waypoints()) {
       PlanPoint pt;
-      pt.tip_robot_mm = Eigen::Vector3d(w.tip_robot_mm().x(), w.tip_robot_mm().y(), w.tip_robot_mm().z());
+      pt.tip_robot_mm =
+          Eigen::Vector3d(w.tip_robot_mm().x(), w.tip_robot_mm().y(), w.tip_robot_mm().z());
       pt.floor_clearance_mm = w.floor_clearance_mm();
       p.points.push_back(pt);
     }
     handle(rules_->on_plan(p, monotonic_ns()));
     active_plan_hash_ = rules_->plan_active() ? p.plan_hash : std::string();
-    log().info("plan {} ({} waypoints, v_max {} mm/s) {}", p.plan_hash, p.points.size(), p.v_max_mm_s,
-               rules_->plan_active() ? "active" : "NOT active");
+    log().info("plan {} ({} waypoints, v_max {} mm/s) {}", p.plan_hash, p.points.size(),
+               p.v_max_mm_s, rules_->plan_active() ? "active" : "NOT active");
   }
 
   void on_registration(const lamina::Registration& g) {
@@ -268,14 +297,16 @@ class SafetyMonitorComponent : public core::Component {
       lamina::StopCommand s;
       s.channel(channel_);
       s.command_id(name().substr(0, 40) + "-" + std::to_string(++stops_));
-      s.kind(v.action == StopAction::StopAndPowerOff ? lamina::STOP_AND_POWER_OFF : lamina::STOP_MOTION);
+      s.kind(v.action == StopAction::StopAndPowerOff ? lamina::STOP_AND_POWER_OFF
+                                                     : lamina::STOP_MOTION);
       s.rule(v.rule);
       s.reason(v.message.substr(0, 255));
       stop_out_->publish(s);  // first: nothing may delay the stop
       if (dashboard_) dashboard_->request(v.action == StopAction::StopAndPowerOff, v.rule);
       last_stop_ = s;
       repeats_left_ = repeat_count_;
-      next_repeat_ns_ = v.t_ns + static_cast<std::int64_t>(rules_->thresholds().stop_repeat_ms * 1e6);
+      next_repeat_ns_ =
+          v.t_ns + static_cast<std::int64_t>(rules_->thresholds().stop_repeat_ms * 1e6);
 
       lamina::SafetyEvent e;
       e.channel(channel_);
@@ -286,7 +317,8 @@ class SafetyMonitorComponent : public core::Component {
       for (std::size_t i = 0; i < v.values.size() && i < 8; ++i) e.values().push_back(v.values[i]);
       e.armed(rules_->armed());
       event_out_->publish(e);
-      log().error("STOP{} [{}] {}", v.action == StopAction::StopAndPowerOff ? " AND POWER OFF" : "", v.rule, v.message);
+      log().error("STOP{} [{}] {}", v.action == StopAction::StopAndPowerOff ? " AND POWER OFF" : "",
+                  v.rule, v.message);
       last_rule_ = v.rule;
       not_armed_reason_ = v.message;
     }
@@ -341,7 +373,8 @@ class SafetyMonitorComponent : public core::Component {
 
 void register_components(core::ComponentRegistry& registry) {
   registry.add<SafetyMonitorComponent>("safety_monitor",
-                                       "independent safety monitor: rules on robot, tool, plan, tracker and registration -> StopCommand");
+                                       "independent safety monitor: rules on robot, tool, plan, "
+                                       "tracker and registration -> StopCommand");
 }
 
 }  // namespace lamina::safety_monitor

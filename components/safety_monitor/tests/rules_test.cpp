@@ -46,10 +46,12 @@ struct Rig {
   std::int64_t now = 1000 * kMs;
   double ctrl_s = 100.0;
 
-  explicit Rig(sm::Thresholds t = {}) : th(std::move(t)) { rules = std::make_unique<sm::SafetyRules>(th); }
+  explicit Rig(sm::Thresholds t = {}) : th(std::move(t)) {
+    rules = std::make_unique<sm::SafetyRules>(th);
+  }
 
-  sm::RobotSample state(Eigen::Vector3d tip_mm, Eigen::Vector3d v_mm_s = Eigen::Vector3d::Zero(), double force_n = 0.0,
-                        bool running = false) {
+  sm::RobotSample state(Eigen::Vector3d tip_mm, Eigen::Vector3d v_mm_s = Eigen::Vector3d::Zero(),
+                        double force_n = 0.0, bool running = false) {
     sm::RobotSample s;
     s.t_ns = now;
     s.controller_time_s = ctrl_s;
@@ -62,8 +64,9 @@ struct Rig {
     return s;
   }
   // Advances 2 ms (one e-Series period) and feeds a state.
-  std::vector<sm::Violation> step(Eigen::Vector3d tip_mm, Eigen::Vector3d v_mm_s = Eigen::Vector3d::Zero(), double force_n = 0.0,
-                                  bool running = false) {
+  std::vector<sm::Violation> step(Eigen::Vector3d tip_mm,
+                                  Eigen::Vector3d v_mm_s = Eigen::Vector3d::Zero(),
+                                  double force_n = 0.0, bool running = false) {
     now += 2 * kMs;
     ctrl_s += 0.002;
     return rules->on_robot_state(state(tip_mm, v_mm_s, force_n, running));
@@ -93,8 +96,8 @@ const Eigen::Vector3d kFeed(5.0, 0.0, 0.0);  // 5 mm/s along the path
 // ------------------------------------------------------------------------------ geometry
 TEST(PlanGeometry, FloorIsTheTipMinusClearanceAlongUpInterpolatedOnTheNearestSegment) {
   sm::Plan p = straight_plan();
-  p.points[0].floor_clearance_mm = 0.0;   // floor at z = 300 under x = 400
-  p.points[1].floor_clearance_mm = 2.0;   // floor at z = 298 under x = 402
+  p.points[0].floor_clearance_mm = 0.0;  // floor at z = 300 under x = 400
+  p.points[1].floor_clearance_mm = 2.0;  // floor at z = 298 under x = 402
   sm::PlanGeometry g(p);
   const auto q = g.floor_at({401.0, 0.5, 299.5});
   EXPECT_NEAR(q.lateral_distance_mm, 0.5, 1e-9);
@@ -164,9 +167,11 @@ TEST(SafetyRules, MotionWhileNotArmedIsStoppedRepeatedlyButRateLimited) {
   r.registration();
   auto v = r.step(kOnPath, kFeed, 0, true);
   EXPECT_TRUE(has_rule(v, sm::rule::kMotionNotArmed));
-  EXPECT_FALSE(has_rule(r.step(kOnPath, kFeed, 0, true), sm::rule::kMotionNotArmed)) << "2 ms later: rate-limited";
+  EXPECT_FALSE(has_rule(r.step(kOnPath, kFeed, 0, true), sm::rule::kMotionNotArmed))
+      << "2 ms later: rate-limited";
   for (int i = 0; i < 48; ++i) r.step(kOnPath, kFeed, 0, true);  // up to 98 ms after the first
-  EXPECT_TRUE(has_rule(r.step(kOnPath, kFeed, 0, true), sm::rule::kMotionNotArmed)) << "after stop_repeat_ms again";
+  EXPECT_TRUE(has_rule(r.step(kOnPath, kFeed, 0, true), sm::rule::kMotionNotArmed))
+      << "after stop_repeat_ms again";
 }
 
 // ------------------------------------------------------------------------------ R1
@@ -225,7 +230,8 @@ TEST(SafetyRules, R1_WatchedComponentHeartbeatLostOrFaulted) {
 TEST(SafetyRules, R2_TipBelowTheMarginLiftedFloor) {
   Rig r;
   r.armed_with_plan();
-  EXPECT_FALSE(has_rule(r.step({410, 0, 299.01}, kFeed, 0, true), sm::rule::kBelowFloor)) << "0.01 mm above the floor";
+  EXPECT_FALSE(has_rule(r.step({410, 0, 299.01}, kFeed, 0, true), sm::rule::kBelowFloor))
+      << "0.01 mm above the floor";
   auto v = r.step({410, 0, 298.9}, kFeed, 0, true);
   ASSERT_TRUE(has_rule(v, sm::rule::kBelowFloor));
   EXPECT_EQ(v.front().action, sm::StopAction::StopAndPowerOff);
@@ -237,7 +243,8 @@ TEST(SafetyRules, R2_OutsideTheCorridorDuringMotionAfterReachingThePath) {
   r.armed_with_plan();
   // The approach from far away does not trip the corridor (the path was not reached yet).
   EXPECT_FALSE(has_rule(r.step({400, 0, 320}, kFeed, 0, true), sm::rule::kOutsideCorridor));
-  EXPECT_FALSE(has_rule(r.step({404, 1.9, 300}, kFeed, 0, true), sm::rule::kOutsideCorridor)) << "1.9 mm: inside";
+  EXPECT_FALSE(has_rule(r.step({404, 1.9, 300}, kFeed, 0, true), sm::rule::kOutsideCorridor))
+      << "1.9 mm: inside";
   auto v = r.step({406, 2.2, 300}, kFeed, 0, true);
   ASSERT_TRUE(has_rule(v, sm::rule::kOutsideCorridor));
   EXPECT_NEAR(v.front().values[0], 2.2, 1e-6);
@@ -283,7 +290,8 @@ TEST(SafetyRules, R3_ForceRisingTooFast) {
 }
 
 // ------------------------------------------------------------------------------ R4
-sm::ToolSample tool(std::int64_t t, const std::string& id, bool visible, Eigen::Vector3d p = Eigen::Vector3d(50, 20, 0),
+sm::ToolSample tool(std::int64_t t, const std::string& id, bool visible,
+                    Eigen::Vector3d p = Eigen::Vector3d(50, 20, 0),
                     Eigen::Quaterniond q = Eigen::Quaterniond::Identity()) {
   sm::ToolSample s;
   s.t_ns = t;
@@ -302,7 +310,8 @@ TEST(SafetyRules, R4_TrackedMarkerInvisibleOrStaleDuringMotion) {
   Rig r(t);
   r.rules->on_tool_pose(tool(r.now, "M_B", true));
   r.armed_with_plan();
-  EXPECT_TRUE(r.rules->on_tool_pose(tool(r.now, "M_B", false)).empty()) << "at rest an occlusion is no stop";
+  EXPECT_TRUE(r.rules->on_tool_pose(tool(r.now, "M_B", false)).empty())
+      << "at rest an occlusion is no stop";
   r.rules->on_tool_pose(tool(r.now, "M_B", true));
   auto v = r.rules->on_tool_pose(tool(r.now, "M_B", true));
   EXPECT_TRUE(v.empty());
@@ -313,10 +322,12 @@ TEST(SafetyRules, R4_TrackedMarkerInvisibleOrStaleDuringMotion) {
   Rig s(t);
   s.rules->on_tool_pose(tool(s.now, "M_B", true));
   s.armed_with_plan();
-  for (int i = 0; i < 70; ++i) ASSERT_FALSE(has_rule(s.step(kOnPath, kFeed, 0, true), sm::rule::kMarkerMissing)) << i;
+  for (int i = 0; i < 70; ++i)
+    ASSERT_FALSE(has_rule(s.step(kOnPath, kFeed, 0, true), sm::rule::kMarkerMissing)) << i;
   // 72 * 2 = 144 ms old so far; 150 ms is the limit.
   bool fired = false;
-  for (int i = 0; i < 5 && !fired; ++i) fired = has_rule(s.step(kOnPath, kFeed, 0, true), sm::rule::kMarkerMissing);
+  for (int i = 0; i < 5 && !fired; ++i)
+    fired = has_rule(s.step(kOnPath, kFeed, 0, true), sm::rule::kMarkerMissing);
   EXPECT_TRUE(fired);
 }
 
@@ -326,8 +337,13 @@ TEST(SafetyRules, R4_RegistrationMarkerMovedRelativeToTheBaseInvalidatesTheRegis
   Rig r(single);
   r.rules->on_tool_pose(tool(r.now, "M_R", true, {50, 20, 0}));
   r.armed_with_plan();  // registration taken with M_R at (50, 20, 0) in N
-  EXPECT_TRUE(r.rules->on_tool_pose(tool(r.now, "M_R", true, {50.9, 20, 0})).empty()) << "0.9 mm: within 1 mm";
-  EXPECT_TRUE(r.rules->on_tool_pose(tool(r.now, "M_R", true, {50, 20, 0}, Eigen::Quaterniond(Eigen::AngleAxisd(0.9 * M_PI / 180, Eigen::Vector3d::UnitX())))).empty());
+  EXPECT_TRUE(r.rules->on_tool_pose(tool(r.now, "M_R", true, {50.9, 20, 0})).empty())
+      << "0.9 mm: within 1 mm";
+  EXPECT_TRUE(r.rules
+                  ->on_tool_pose(tool(r.now, "M_R", true, {50, 20, 0},
+                                      Eigen::Quaterniond(Eigen::AngleAxisd(
+                                          0.9 * M_PI / 180, Eigen::Vector3d::UnitX()))))
+                  .empty());
   auto v = r.rules->on_tool_pose(tool(r.now, "M_R", true, {52, 20, 0}));
   ASSERT_TRUE(has_rule(v, sm::rule::kMarkerShift));
   EXPECT_NEAR(v.front().values[0], 2.0, 1e-9);
@@ -340,8 +356,11 @@ TEST(SafetyRules, R4_RegistrationMarkerMovedRelativeToTheBaseInvalidatesTheRegis
   Rig q(single);
   q.rules->on_tool_pose(tool(q.now, "M_R", true));
   q.armed_with_plan();
-  EXPECT_TRUE(has_rule(q.rules->on_tool_pose(tool(q.now, "M_R", true, {50, 20, 0}, Eigen::Quaterniond(Eigen::AngleAxisd(1.5 * M_PI / 180, Eigen::Vector3d::UnitY())))),
-                       sm::rule::kMarkerShift));
+  EXPECT_TRUE(has_rule(
+      q.rules->on_tool_pose(
+          tool(q.now, "M_R", true, {50, 20, 0},
+               Eigen::Quaterniond(Eigen::AngleAxisd(1.5 * M_PI / 180, Eigen::Vector3d::UnitY())))),
+      sm::rule::kMarkerShift));
 }
 
 TEST(SafetyRules, R4_TrackerNoiseDoesNotLookLikeAShiftButTwoMillimetresDo) {
@@ -354,13 +373,15 @@ TEST(SafetyRules, R4_TrackerNoiseDoesNotLookLikeAShiftButTwoMillimetresDo) {
   r.armed_with_plan();
   for (int i = 0; i < 400; ++i) {
     const auto v = r.rules->on_tool_pose(tool(r.now, "M_R", true, noisy(50)));
-    ASSERT_FALSE(has_rule(v, sm::rule::kMarkerShift)) << "frame " << i << ": noise alone crossed the limit";
+    ASSERT_FALSE(has_rule(v, sm::rule::kMarkerShift))
+        << "frame " << i << ": noise alone crossed the limit";
   }
   int frames = 0;
   bool fired = false;
   while (!fired && frames < 20) {
     ++frames;
-    fired = has_rule(r.rules->on_tool_pose(tool(r.now, "M_R", true, noisy(52))), sm::rule::kMarkerShift);
+    fired = has_rule(r.rules->on_tool_pose(tool(r.now, "M_R", true, noisy(52))),
+                     sm::rule::kMarkerShift);
   }
   EXPECT_TRUE(fired);
   EXPECT_LE(frames, 10) << "a 2 mm shift took " << frames << " frames";
@@ -375,7 +396,8 @@ TEST(SafetyRules, R5_NonFiniteOrOutOfRangeRobotState) {
   auto v = r.rules->on_robot_state(s);
   ASSERT_TRUE(has_rule(v, sm::rule::kBadInput));
   EXPECT_FALSE(r.rules->armed());
-  EXPECT_EQ(r.rules->rearm(r.now).reason, "the latest RobotState is not valid") << "older good samples are still fresh";
+  EXPECT_EQ(r.rules->rearm(r.now).reason, "the latest RobotState is not valid")
+      << "older good samples are still fresh";
   // A NaN sample never counts as fresh state.
   r.now += 10 * kMs;
   EXPECT_TRUE(has_rule(r.rules->tick(r.now), sm::rule::kStateMissing));
@@ -384,8 +406,8 @@ TEST(SafetyRules, R5_NonFiniteOrOutOfRangeRobotState) {
     Rig q;
     q.armed_with_plan();
     auto x = q.state(kOnPath);
-    if (which == 0) x.tcp_position_m = {2.0, 0, 0};          // 2 m from the base
-    if (which == 1) x.tcp_speed_m_s[0] = 5.0;                // 5 m/s
+    if (which == 0) x.tcp_position_m = {2.0, 0, 0};  // 2 m from the base
+    if (which == 1) x.tcp_speed_m_s[0] = 5.0;        // 5 m/s
     if (which == 2) x.tcp_force_n[0] = 5000.0;
     if (which == 3) x.robot_mode = 42;
     if (which == 4) x.joint_positions_rad[3] = 20.0;
@@ -435,14 +457,16 @@ TEST(SafetyRules, R6_ProgramWhoseHashIsNotTheActiveVerifiedPlan) {
   p.verified = false;
   u.rules->on_plan(p, u.now);
   u.registration();
-  EXPECT_TRUE(has_rule(u.rules->on_program({"prog-1", "plan-1"}, u.now), sm::rule::kProgramNotVerifiedPlan));
+  EXPECT_TRUE(has_rule(u.rules->on_program({"prog-1", "plan-1"}, u.now),
+                       sm::rule::kProgramNotVerifiedPlan));
 }
 
 TEST(SafetyRules, R6_ProgramOrMotionWithoutAValidRegistration) {
   Rig r;
   r.armed_with_plan();
   r.registration("reg-1", false);  // registration withdrawn
-  EXPECT_TRUE(has_rule(r.rules->on_program({"prog-1", "plan-1"}, r.now), sm::rule::kNoRegistration));
+  EXPECT_TRUE(
+      has_rule(r.rules->on_program({"prog-1", "plan-1"}, r.now), sm::rule::kNoRegistration));
 
   Rig m;
   m.armed_with_plan();
@@ -453,8 +477,14 @@ TEST(SafetyRules, R6_ProgramOrMotionWithoutAValidRegistration) {
 // ------------------------------------------------------------------------------ robustness
 TEST(SafetyRules, RandomGarbageNeverCrashesAndAlwaysEndsNotArmed) {
   std::mt19937_64 rng(12345);
-  const double specials[] = {kNaN, std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
-                             1e308, -1e308, 0.0, -0.0, 1e-320};
+  const double specials[] = {kNaN,
+                             std::numeric_limits<double>::infinity(),
+                             -std::numeric_limits<double>::infinity(),
+                             1e308,
+                             -1e308,
+                             0.0,
+                             -0.0,
+                             1e-320};
   auto any = [&]() {
     const auto k = rng() % 10;
     if (k < 8) return specials[k];
@@ -489,8 +519,12 @@ TEST(SafetyRules, RandomGarbageNeverCrashesAndAlwaysEndsNotArmed) {
         r.rules->on_plan(p, r.now);
         break;
       }
-      case 3: r.rules->tick(r.now); break;
-      default: r.rules->rearm(r.now); break;
+      case 3:
+        r.rules->tick(r.now);
+        break;
+      default:
+        r.rules->rearm(r.now);
+        break;
     }
   }
   auto s = r.state(kOnPath);

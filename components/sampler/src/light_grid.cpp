@@ -9,8 +9,9 @@ namespace lamina::sampler {
 
 GridSize grid_size(double face_length_mm, double face_width_mm, std::uint32_t max_points) {
   if (max_points < 4) {
-    throw std::invalid_argument("maximum point count N must be at least 4 (two lights per side), got " +
-                                std::to_string(max_points));
+    throw std::invalid_argument(
+        "maximum point count N must be at least 4 (two lights per side), got " +
+        std::to_string(max_points));
   }
   if (!(face_length_mm > 0.0) || !(face_width_mm > 0.0) || !std::isfinite(face_length_mm) ||
       !std::isfinite(face_width_mm)) {
@@ -25,7 +26,8 @@ GridSize grid_size(double face_length_mm, double face_width_mm, std::uint32_t ma
   // always fits for N >= 4 only when s <= 1, so start at 0 and accept n = 0 as "corners only".
   std::uint32_t n = 0;
   auto fits = [&](std::uint32_t k) {
-    return (static_cast<double>(k) + 1.0) * (s * static_cast<double>(k) + 1.0) <= static_cast<double>(max_points) + 1e-9;
+    return (static_cast<double>(k) + 1.0) * (s * static_cast<double>(k) + 1.0) <=
+           static_cast<double>(max_points) + 1e-9;
   };
   while (fits(n + 1)) ++n;
   GridSize g;
@@ -34,7 +36,8 @@ GridSize grid_size(double face_length_mm, double face_width_mm, std::uint32_t ma
   g.along_length = static_cast<std::uint32_t>(std::floor(s * n + 1e-9)) + 1;
   if (g.across_width < 2 || g.along_length < 2) {
     std::ostringstream os;
-    os << "N = " << max_points << " is too small for a face of aspect " << s << " (needs at least 2 x 2 lights)";
+    os << "N = " << max_points << " is too small for a face of aspect " << s
+       << " (needs at least 2 x 2 lights)";
     throw std::invalid_argument(os.str());
   }
   return g;
@@ -43,13 +46,16 @@ GridSize grid_size(double face_length_mm, double face_width_mm, std::uint32_t ma
 Eigen::Vector2d face_edges_mm(const imaging::BoundingBox& box) {
   const Eigen::Matrix3d A = box.T_image_box.topLeftCorner<3, 3>();
   const auto& b = box.bounds_mm;
-  return {(A * Eigen::Vector3d(b[1] - b[0], 0, 0)).norm(), (A * Eigen::Vector3d(0, b[3] - b[2], 0)).norm()};
+  return {(A * Eigen::Vector3d(b[1] - b[0], 0, 0)).norm(),
+          (A * Eigen::Vector3d(0, b[3] - b[2], 0)).norm()};
 }
 
-LightGrid make_light_grid(const imaging::BoundingBox& box, std::uint32_t max_points, double inset_mm) {
+LightGrid make_light_grid(const imaging::BoundingBox& box, std::uint32_t max_points,
+                          double inset_mm) {
   box.validate();
   const Eigen::Vector2d edges = face_edges_mm(box);
-  const GridSize g = grid_size(std::max(edges.x(), edges.y()), std::min(edges.x(), edges.y()), max_points);
+  const GridSize g =
+      grid_size(std::max(edges.x(), edges.y()), std::min(edges.x(), edges.y()), max_points);
   LightGrid grid;
   const bool x_is_length = edges.x() >= edges.y();
   grid.cols = x_is_length ? g.along_length : g.across_width;

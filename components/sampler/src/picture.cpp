@@ -29,12 +29,15 @@ struct Panel {
   Eigen::Vector3d box_point(double u, double z) const {
     return axis == 0 ? Eigen::Vector3d(u, fixed, z) : Eigen::Vector3d(fixed, u, z);
   }
-  cv::Point2d pixel(double u, double z) const { return {(u - u0) / units_per_px, (z1 - z) / units_per_px}; }
+  cv::Point2d pixel(double u, double z) const {
+    return {(u - u0) / units_per_px, (z1 - z) / units_per_px};
+  }
 };
 
-cv::Mat render(const imaging::Volume& v, const imaging::BoundingBox& box, const imaging::Window& w, const Panel& p,
-               int margin_px) {
-  cv::Mat img(p.height() + 2 * margin_px, p.width() + 2 * margin_px, CV_8UC3, cv::Scalar(30, 30, 30));
+cv::Mat render(const imaging::Volume& v, const imaging::BoundingBox& box, const imaging::Window& w,
+               const Panel& p, int margin_px) {
+  cv::Mat img(p.height() + 2 * margin_px, p.width() + 2 * margin_px, CV_8UC3,
+              cv::Scalar(30, 30, 30));
   for (int r = 0; r < p.height(); ++r) {
     for (int c = 0; c < p.width(); ++c) {
       const double u = p.u0 + c * p.units_per_px, z = p.z1 - r * p.units_per_px;
@@ -46,13 +49,16 @@ cv::Mat render(const imaging::Volume& v, const imaging::BoundingBox& box, const 
   return img;
 }
 
-cv::Point shift(const cv::Point2d& p, int m) { return {static_cast<int>(std::lround(p.x)) + m, static_cast<int>(std::lround(p.y)) + m}; }
+cv::Point shift(const cv::Point2d& p, int m) {
+  return {static_cast<int>(std::lround(p.x)) + m, static_cast<int>(std::lround(p.y)) + m};
+}
 
-void draw(cv::Mat& img, const imaging::BoundingBox& box, const SurfaceSamples& s, const Panel& p, int m,
-          const std::string& title) {
+void draw(cv::Mat& img, const imaging::BoundingBox& box, const SurfaceSamples& s, const Panel& p,
+          int m, const std::string& title) {
   const Eigen::Matrix4d T_box_image = box.T_box_image();
   const auto& b = box.bounds_mm;
-  const cv::Scalar face(255, 200, 0), ray(160, 160, 160), upper(60, 220, 60), lower(60, 60, 230), miss(0, 140, 255);
+  const cv::Scalar face(255, 200, 0), ray(160, 160, 160), upper(60, 220, 60), lower(60, 60, 230),
+      miss(0, 140, 255);
   cv::rectangle(img, shift(p.pixel(p.u0, b[5]), m), shift(p.pixel(p.u1, b[4]), m), face, 1);
   for (const auto& c : s.cells) {
     const Eigen::Vector3d lu = apply(T_box_image, c.upper_light_image_mm);
@@ -76,17 +82,21 @@ void draw(cv::Mat& img, const imaging::BoundingBox& box, const SurfaceSamples& s
     mark(c.upper, b[5], upper);
     mark(c.lower, b[4], lower);
   }
-  cv::putText(img, title, {m, m - 8}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  cv::putText(img, title, {m, m - 8}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1,
+              cv::LINE_AA);
   // 1 mm scale bar, bottom left.
-  const int y = img.rows - m / 2, x = m, len = static_cast<int>(std::lround(1.0 / p.mm_per_unit / p.units_per_px));
+  const int y = img.rows - m / 2, x = m,
+            len = static_cast<int>(std::lround(1.0 / p.mm_per_unit / p.units_per_px));
   cv::line(img, {x, y}, {x + len, y}, cv::Scalar(255, 255, 255), 2);
-  cv::putText(img, "1 mm", {x + len + 6, y + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  cv::putText(img, "1 mm", {x + len + 6, y + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+              cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
 }
 
 }  // namespace
 
-void save_samples_picture(const imaging::Volume& volume, const imaging::BoundingBox& box, const SurfaceSamples& s,
-                          const imaging::Window& window, const std::string& png_path) {
+void save_samples_picture(const imaging::Volume& volume, const imaging::BoundingBox& box,
+                          const SurfaceSamples& s, const imaging::Window& window,
+                          const std::string& png_path) {
   const auto& b = box.bounds_mm;
   if (s.cells.empty()) throw std::runtime_error("no samples to draw");
   // Box units per pixel so that the taller panel is ~420 px high.
@@ -106,13 +116,16 @@ void save_samples_picture(const imaging::Volume& volume, const imaging::Bounding
   const int legend = 28;
   const int h = std::max(a.rows, c.rows) + legend;
   cv::Mat out(h, std::max(a.cols + c.cols, 480), CV_8UC3, cv::Scalar(30, 30, 30));
-  const std::string text = "green: upper surface Q_m   red: lower surface Q_n   orange x: miss   (" +
-                           std::to_string(s.hits_upper()) + "+" + std::to_string(s.hits_lower()) + " hits of " +
-                           std::to_string(2 * s.cells.size()) + " rays)";
-  cv::putText(out, text, {10, h - 10}, cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  const std::string text =
+      "green: upper surface Q_m   red: lower surface Q_n   orange x: miss   (" +
+      std::to_string(s.hits_upper()) + "+" + std::to_string(s.hits_lower()) + " hits of " +
+      std::to_string(2 * s.cells.size()) + " rays)";
+  cv::putText(out, text, {10, h - 10}, cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(255, 255, 255), 1,
+              cv::LINE_AA);
   a.copyTo(out(cv::Rect(0, 0, a.cols, a.rows)));
   c.copyTo(out(cv::Rect(a.cols, 0, c.cols, c.rows)));
-  if (!cv::imwrite(png_path, out)) throw std::runtime_error("cannot write picture '" + png_path + "'");
+  if (!cv::imwrite(png_path, out))
+    throw std::runtime_error("cannot write picture '" + png_path + "'");
 }
 
 }  // namespace lamina::sampler

@@ -6,10 +6,14 @@ namespace lamina::sampler {
 
 const char* to_string(RayOutcome outcome) {
   switch (outcome) {
-    case RayOutcome::Hit: return "hit";
-    case RayOutcome::NoCrossing: return "no_crossing";
-    case RayOutcome::StartsInside: return "starts_inside";
-    case RayOutcome::LeavesVolume: return "leaves_volume";
+    case RayOutcome::Hit:
+      return "hit";
+    case RayOutcome::NoCrossing:
+      return "no_crossing";
+    case RayOutcome::StartsInside:
+      return "starts_inside";
+    case RayOutcome::LeavesVolume:
+      return "leaves_volume";
   }
   return "unknown";
 }
@@ -38,8 +42,9 @@ std::optional<double> trilinear_at_index(const imaging::Volume& v, const Eigen::
   return c0 + (c1 - c0) * f[2];
 }
 
-RayHit first_crossing(const imaging::Volume& volume, const Eigen::Vector3d& p0, const Eigen::Vector3d& dir,
-                      double length_mm, double iso, const RayCastOptions& o) {
+RayHit first_crossing(const imaging::Volume& volume, const Eigen::Vector3d& p0,
+                      const Eigen::Vector3d& dir, double length_mm, double iso,
+                      const RayCastOptions& o) {
   RayHit hit;
   const Eigen::Vector3d i0 = volume.physical_to_index(p0);
   // Index-space direction per mm of travel: one matrix product for the whole ray.
@@ -90,7 +95,8 @@ RayHit first_crossing(const imaging::Volume& volume, const Eigen::Vector3d& p0, 
         }
         if (gm == 0.0) break;
       }
-      const double t_hit = (ghi == 0.0) ? hi : (ghi > glo ? lo + (-glo) / (ghi - glo) * (hi - lo) : hi);
+      const double t_hit =
+          (ghi == 0.0) ? hi : (ghi > glo ? lo + (-glo) / (ghi - glo) * (hi - lo) : hi);
       hit.outcome = RayOutcome::Hit;
       hit.distance_mm = t_hit;
       hit.p_image_mm = p0 + dir * t_hit;

@@ -10,10 +10,12 @@
 namespace lamina::sampler {
 
 std::size_t SurfaceSamples::hits_upper() const {
-  return static_cast<std::size_t>(std::count_if(cells.begin(), cells.end(), [](const CellSample& c) { return c.upper.hit(); }));
+  return static_cast<std::size_t>(
+      std::count_if(cells.begin(), cells.end(), [](const CellSample& c) { return c.upper.hit(); }));
 }
 std::size_t SurfaceSamples::hits_lower() const {
-  return static_cast<std::size_t>(std::count_if(cells.begin(), cells.end(), [](const CellSample& c) { return c.lower.hit(); }));
+  return static_cast<std::size_t>(
+      std::count_if(cells.begin(), cells.end(), [](const CellSample& c) { return c.lower.hit(); }));
 }
 
 namespace {
@@ -40,8 +42,10 @@ SurfaceSamples sample_surfaces(const imaging::Volume& volume, const imaging::Bou
   if (!(options.isoline_gray > 0.0 && options.isoline_gray < 1.0)) {
     throw std::invalid_argument("isoline must be a gray level strictly between 0 and 1");
   }
-  if (!overlaps(volume, box)) throw std::invalid_argument("box '" + box.box_id + "' lies outside the volume");
-  const double inset_mm = options.edge_inset_mm >= 0.0 ? options.edge_inset_mm : 2.0 * volume.spacing_mm().maxCoeff();
+  if (!overlaps(volume, box))
+    throw std::invalid_argument("box '" + box.box_id + "' lies outside the volume");
+  const double inset_mm =
+      options.edge_inset_mm >= 0.0 ? options.edge_inset_mm : 2.0 * volume.spacing_mm().maxCoeff();
   const LightGrid grid = make_light_grid(box, options.max_points, inset_mm);
 
   SurfaceSamples out;
@@ -64,13 +68,16 @@ SurfaceSamples sample_surfaces(const imaging::Volume& volume, const imaging::Bou
       c.col = l.col;
       c.upper_light_image_mm = apply(box.T_image_box, Eigen::Vector3d(l.x_box, l.y_box, b[5]));
       c.lower_light_image_mm = apply(box.T_image_box, Eigen::Vector3d(l.x_box, l.y_box, b[4]));
-      const RayHit up = first_crossing(volume, c.upper_light_image_mm, -out.up_direction, length_mm, out.isovalue, options.ray);
-      const RayHit lo = first_crossing(volume, c.lower_light_image_mm, out.up_direction, length_mm, out.isovalue, options.ray);
+      const RayHit up = first_crossing(volume, c.upper_light_image_mm, -out.up_direction, length_mm,
+                                       out.isovalue, options.ray);
+      const RayHit lo = first_crossing(volume, c.lower_light_image_mm, out.up_direction, length_mm,
+                                       out.isovalue, options.ray);
       c.upper = SurfaceHit{up.outcome, up.p_image_mm};
       c.lower = SurfaceHit{lo.outcome, lo.p_image_mm};
     }
   };
-  unsigned threads = options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+  unsigned threads =
+      options.threads ? options.threads : std::max(1u, std::thread::hardware_concurrency());
   // Threads only pay off for dense grids; 48 rays take well under a millisecond on one core.
   if (grid.lights.size() < 512) threads = 1;
   if (threads == 1) {
@@ -78,10 +85,12 @@ SurfaceSamples sample_surfaces(const imaging::Volume& volume, const imaging::Bou
   } else {
     std::vector<std::thread> pool;
     const std::size_t n = grid.lights.size();
-    for (unsigned t = 0; t < threads; ++t) pool.emplace_back(work, n * t / threads, n * (t + 1) / threads);
+    for (unsigned t = 0; t < threads; ++t)
+      pool.emplace_back(work, n * t / threads, n * (t + 1) / threads);
     for (auto& th : pool) th.join();
   }
-  out.compute_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  out.compute_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
 
@@ -90,9 +99,14 @@ std::string samples_to_json(const SurfaceSamples& s) {
   auto vec = [](const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); };
   json cells = json::array();
   for (const auto& c : s.cells) {
-    json j = {{"row", c.row}, {"col", c.col}, {"upper_hit", c.upper.hit()}, {"lower_hit", c.lower.hit()},
-              {"upper_outcome", to_string(c.upper.outcome)}, {"lower_outcome", to_string(c.lower.outcome)},
-              {"upper_light_mm", vec(c.upper_light_image_mm)}, {"lower_light_mm", vec(c.lower_light_image_mm)}};
+    json j = {{"row", c.row},
+              {"col", c.col},
+              {"upper_hit", c.upper.hit()},
+              {"lower_hit", c.lower.hit()},
+              {"upper_outcome", to_string(c.upper.outcome)},
+              {"lower_outcome", to_string(c.lower.outcome)},
+              {"upper_light_mm", vec(c.upper_light_image_mm)},
+              {"lower_light_mm", vec(c.lower_light_image_mm)}};
     if (c.upper.hit()) j["upper_mm"] = vec(c.upper.p_image_mm);
     if (c.lower.hit()) j["lower_mm"] = vec(c.lower.p_image_mm);
     cells.push_back(j);

@@ -23,29 +23,34 @@ class SamplerComponent : public core::Component {
     const auto volume_prefix = params().get<std::string>("volume_prefix", "lamina/roi/filtered");
     const auto pairs_topic = params().get<std::string>("pairs_topic", "lamina/sampler/pairs");
     pairs_out_ = &declare_output<lamina::SurfacePairsPubSubType>(pairs_topic, "latched");
-    declare_input<lamina::BoundingBoxPubSubType>(box_topic, "command",
-                                                 [this](const lamina::BoundingBox& b, const core::SampleMeta&) {
-                                                   box_ = b;
-                                                   try_sample();
-                                                 });
-    declare_input<lamina::VolumeInfoPubSubType>(volume_prefix + "/info", "latched",
-                                                [this](const lamina::VolumeInfo& info, const core::SampleMeta&) {
-                                                  if (!assembler_.on_info(info)) log().error("{}", assembler_.error());
-                                                  take_volume();
-                                                });
-    declare_input<lamina::VolumeChunkPubSubType>(volume_prefix + "/chunks", "bulk",
-                                                 [this](const lamina::VolumeChunk& c, const core::SampleMeta&) {
-                                                   if (!assembler_.on_chunk(c)) log().error("{}", assembler_.error());
-                                                   take_volume();
-                                                 });
+    declare_input<lamina::BoundingBoxPubSubType>(
+        box_topic, "command", [this](const lamina::BoundingBox& b, const core::SampleMeta&) {
+          box_ = b;
+          try_sample();
+        });
+    declare_input<lamina::VolumeInfoPubSubType>(
+        volume_prefix + "/info", "latched",
+        [this](const lamina::VolumeInfo& info, const core::SampleMeta&) {
+          if (!assembler_.on_info(info)) log().error("{}", assembler_.error());
+          take_volume();
+        });
+    declare_input<lamina::VolumeChunkPubSubType>(
+        volume_prefix + "/chunks", "bulk",
+        [this](const lamina::VolumeChunk& c, const core::SampleMeta&) {
+          if (!assembler_.on_chunk(c)) log().error("{}", assembler_.error());
+          take_volume();
+        });
   }
 
  protected:
   void on_configure() override {
-    options_.max_points = static_cast<std::uint32_t>(params().get_int("max_points", 48, 4, 1000000));
-    options_.window.level = params().get_double("window_level", options_.window.level, -5000, 10000);
+    options_.max_points =
+        static_cast<std::uint32_t>(params().get_int("max_points", 48, 4, 1000000));
+    options_.window.level =
+        params().get_double("window_level", options_.window.level, -5000, 10000);
     options_.window.width = params().get_double("window_width", options_.window.width, 1e-3, 20000);
-    options_.isoline_gray = params().get_double("isoline_gray", options_.isoline_gray, 1e-6, 1.0 - 1e-6);
+    options_.isoline_gray =
+        params().get_double("isoline_gray", options_.isoline_gray, 1e-6, 1.0 - 1e-6);
   }
 
  private:
@@ -59,7 +64,8 @@ class SamplerComponent : public core::Component {
   void try_sample() {
     if (!box_ || !volume_) return;
     const long long wanted = imaging::revision_of_derived_volume(volume_id_);
-    if (wanted >= 0 && volume_id_ != imaging::derived_volume_id(box_->box_id().to_string(), box_->revision())) {
+    if (wanted >= 0 &&
+        volume_id_ != imaging::derived_volume_id(box_->box_id().to_string(), box_->revision())) {
       return;  // the filtered volume of this box edit has not arrived yet
     }
     const auto box = imaging::box_from_idl(*box_);
@@ -90,8 +96,8 @@ class SamplerComponent : public core::Component {
       out.pairs().push_back(p);
     }
     pairs_out_->publish(out);
-    log().info("box '{}' r{}: {} lights, {} upper and {} lower hits in {:.2f} ms", box.box_id, box_->revision(),
-               s.cells.size(), s.hits_upper(), s.hits_lower(), s.compute_ms);
+    log().info("box '{}' r{}: {} lights, {} upper and {} lower hits in {:.2f} ms", box.box_id,
+               box_->revision(), s.cells.size(), s.hits_upper(), s.hits_lower(), s.compute_ms);
   }
 
   SamplerOptions options_;
@@ -105,7 +111,8 @@ class SamplerComponent : public core::Component {
 }  // namespace
 
 void register_components(core::ComponentRegistry& registry) {
-  registry.add<SamplerComponent>("sampler", "light grid and ray casting to the lamina's upper and lower surfaces");
+  registry.add<SamplerComponent>(
+      "sampler", "light grid and ray casting to the lamina's upper and lower surfaces");
 }
 
 }  // namespace lamina::sampler

@@ -42,7 +42,8 @@ TEST(LightGrid, CornersIncludedAndLengthFollowsPhysicalMillimetres) {
   box.bounds_mm = {0, 10, 0, 10, -2, 2};
   // Unequal scaling: box x is stretched to 20 mm, so x is the long edge (s = 2).
   box.T_image_box.topLeftCorner<3, 3>() =
-      Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix() * Eigen::Vector3d(2, 1, 1).asDiagonal();
+      Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+      Eigen::Vector3d(2, 1, 1).asDiagonal();
   LightGrid grid;
   try {
     grid = make_light_grid(box, 48);

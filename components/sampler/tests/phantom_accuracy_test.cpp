@@ -25,7 +25,9 @@ struct Errors {
     std::sort(v.begin(), v.end());
     return v[v.size() / 2];
   }
-  double max(const std::vector<double>& v) const { return v.empty() ? NAN : *std::max_element(v.begin(), v.end()); }
+  double max(const std::vector<double>& v) const {
+    return v.empty() ? NAN : *std::max_element(v.begin(), v.end());
+  }
   std::vector<double> all() const {
     auto a = upper;
     a.insert(a.end(), lower.begin(), lower.end());
@@ -38,7 +40,9 @@ struct Errors {
 double surface_distance(const PhantomModel& m, const Eigen::Vector3d& p_image, bool upper) {
   const Eigen::Vector3d a = m.image_to_anat(p_image);
   const double h = 1e-4;
-  auto f = [&](double x, double y) { return upper ? m.upper_surface_z(x, y) : m.lower_surface_z(x, y); };
+  auto f = [&](double x, double y) {
+    return upper ? m.upper_surface_z(x, y) : m.lower_surface_z(x, y);
+  };
   const double fx = (f(a.x() + h, a.y()) - f(a.x() - h, a.y())) / (2 * h);
   const double fy = (f(a.x(), a.y() + h) - f(a.x(), a.y() - h)) / (2 * h);
   return std::abs(a.z() - f(a.x(), a.y())) / std::sqrt(1 + fx * fx + fy * fy);
@@ -56,7 +60,8 @@ bool over_lamina(const PhantomModel& m, const Eigen::Vector3d& p_image) {
 
 // Where the analytic model says a ray first meets bone (cortical or cancellous), marching the
 // region function in 0.01 mm steps; nullopt when it meets none.
-std::optional<Eigen::Vector3d> analytic_first_bone(const PhantomModel& m, const Eigen::Vector3d& start,
+std::optional<Eigen::Vector3d> analytic_first_bone(const PhantomModel& m,
+                                                   const Eigen::Vector3d& start,
                                                    const Eigen::Vector3d& dir, double length_mm) {
   for (double t = 0; t <= length_mm; t += 0.01) {
     const Eigen::Vector3d p = start + t * dir;
@@ -69,8 +74,8 @@ std::optional<Eigen::Vector3d> analytic_first_bone(const PhantomModel& m, const 
 // True when bone lies within half a millimetre of the ray before it reaches `until_mm`: the
 // scanner blur then lifts the field through the isovalue early, a tangent effect of a
 // neighbouring structure (a pedicle), not an error of the sampler.
-bool grazes_other_bone(const PhantomModel& m, const Eigen::Vector3d& start, const Eigen::Vector3d& dir,
-                       double until_mm) {
+bool grazes_other_bone(const PhantomModel& m, const Eigen::Vector3d& start,
+                       const Eigen::Vector3d& dir, double until_mm) {
   const Eigen::Vector3d u = dir.unitOrthogonal(), v = dir.cross(u);
   for (double t = 0; t < until_mm - 0.5; t += 0.05) {
     const Eigen::Vector3d offsets[4] = {u, -u, v, -v};
@@ -96,7 +101,8 @@ Errors measure(const PhantomModel& m, const sampler::SurfaceSamples& s) {
       const Eigen::Vector3d start = upper ? c.upper_light_image_mm : c.lower_light_image_mm;
       const Eigen::Vector3d dir = upper ? -s.up_direction : s.up_direction;
       const auto truth = analytic_first_bone(m, start, dir, length);
-      if (!truth || surface_distance(m, *truth, upper) > 0.02) continue;  // first bone is not this surface
+      if (!truth || surface_distance(m, *truth, upper) > 0.02)
+        continue;  // first bone is not this surface
       if (grazes_other_bone(m, start, dir, (*truth - start).norm())) continue;
       (upper ? e.upper : e.lower).push_back(surface_distance(m, h.p_image_mm, upper));
     }
@@ -116,8 +122,8 @@ sampler::SamplerOptions midpoint_isoline(std::uint32_t n = 48) {
 }
 
 void report(const char* what, const Errors& e, const sampler::SurfaceSamples& s) {
-  std::printf("%-44s cells %3zu  hits up/low %3zu/%3zu  |err| median %.4f mm  max %.4f mm\n", what, s.cells.size(),
-              s.hits_upper(), s.hits_lower(), e.median(e.all()), e.max(e.all()));
+  std::printf("%-44s cells %3zu  hits up/low %3zu/%3zu  |err| median %.4f mm  max %.4f mm\n", what,
+              s.cells.size(), s.hits_upper(), s.hits_lower(), e.median(e.all()), e.max(e.all()));
 }
 
 PhantomOptions noise_free() {
@@ -127,7 +133,8 @@ PhantomOptions noise_free() {
 }
 
 // The default box turned about its own z axis and tilted, still over the lamina.
-imaging::BoundingBox rotated(const imaging::BoundingBox& box, double yaw_deg, double tilt_deg, Eigen::Vector3d scale) {
+imaging::BoundingBox rotated(const imaging::BoundingBox& box, double yaw_deg, double tilt_deg,
+                             Eigen::Vector3d scale) {
   imaging::BoundingBox b = box;
   const auto& B = box.bounds_mm;
   const Eigen::Vector3d c((B[0] + B[1]) / 2, (B[2] + B[3]) / 2, (B[4] + B[5]) / 2);
@@ -140,7 +147,8 @@ imaging::BoundingBox rotated(const imaging::BoundingBox& box, double yaw_deg, do
   b.T_image_box = box.T_image_box * M;
   // Keep the scaled box the same physical size.
   for (int a = 0; a < 3; ++a) {
-    const double mid = (B[2 * a] + B[2 * a + 1]) / 2, half = (B[2 * a + 1] - B[2 * a]) / 2 / scale[a];
+    const double mid = (B[2 * a] + B[2 * a + 1]) / 2,
+                 half = (B[2 * a + 1] - B[2 * a]) / 2 / scale[a];
     b.bounds_mm[2 * a] = mid - half;
     b.bounds_mm[2 * a + 1] = mid + half;
   }
@@ -243,8 +251,10 @@ TEST(PhantomAccuracy, CellsBeyondTheLaminasEdgeAreMisses) {
   for (const auto& c : s.cells) {
     const Eigen::Vector3d a = m.image_to_anat(c.upper_light_image_mm);
     // Ambiguous within a voxel of the edge: skip.
-    const bool clearly_out = !m.lamina_exists_at(a.x(), a.y() - 0.6) && !m.lamina_exists_at(a.x(), a.y());
-    const bool clearly_in = m.lamina_exists_at(a.x(), a.y() + 0.6) && m.lamina_exists_at(a.x(), a.y());
+    const bool clearly_out =
+        !m.lamina_exists_at(a.x(), a.y() - 0.6) && !m.lamina_exists_at(a.x(), a.y());
+    const bool clearly_in =
+        m.lamina_exists_at(a.x(), a.y() + 0.6) && m.lamina_exists_at(a.x(), a.y());
     if (clearly_out) {
       EXPECT_FALSE(c.upper.hit()) << "cell " << c.row << "," << c.col << " at y_A " << a.y();
       EXPECT_FALSE(c.lower.hit()) << "cell " << c.row << "," << c.col << " at y_A " << a.y();

@@ -12,11 +12,15 @@ namespace {
 // An oblique, anisotropic volume holding the linear field f(p) = a . p + c exactly (trilinear
 // interpolation reproduces a linear field, so every crossing is known in closed form).
 Volume linear_field(const Eigen::Vector3d& a, double c) {
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.5, Eigen::Vector3d(1, -2, 0.5).normalized()).toRotationMatrix();
-  Volume v({40, 30, 25}, Eigen::Vector3d(0.3, 0.4, 0.5), Eigen::Vector3d(-3, 2, 1), R, std::int16_t{0});
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.5, Eigen::Vector3d(1, -2, 0.5).normalized()).toRotationMatrix();
+  Volume v({40, 30, 25}, Eigen::Vector3d(0.3, 0.4, 0.5), Eigen::Vector3d(-3, 2, 1), R,
+           std::int16_t{0});
   for (std::uint32_t k = 0; k < 25; ++k)
     for (std::uint32_t j = 0; j < 30; ++j)
-      for (std::uint32_t i = 0; i < 40; ++i) v(i, j, k) = static_cast<std::int16_t>(std::lround(a.dot(v.index_to_physical(Eigen::Vector3d(i, j, k))) + c));
+      for (std::uint32_t i = 0; i < 40; ++i)
+        v(i, j, k) = static_cast<std::int16_t>(
+            std::lround(a.dot(v.index_to_physical(Eigen::Vector3d(i, j, k))) + c));
   return v;
 }
 }  // namespace
@@ -54,9 +58,12 @@ TEST(RayCast, MissesAreExplicit) {
   const Eigen::Vector3d centre = v.index_to_physical(Eigen::Vector3d(20, 15, 12));
   const double f = 100.0 * centre.z();
   // The field falls along -z: never rises through a level above the start.
-  EXPECT_EQ(first_crossing(v, centre, -Eigen::Vector3d::UnitZ(), 2.0, f + 50).outcome, RayOutcome::NoCrossing);
+  EXPECT_EQ(first_crossing(v, centre, -Eigen::Vector3d::UnitZ(), 2.0, f + 50).outcome,
+            RayOutcome::NoCrossing);
   // Start already above the level: the ray never entered, nothing is invented.
-  EXPECT_EQ(first_crossing(v, centre, Eigen::Vector3d::UnitZ(), 2.0, f - 50).outcome, RayOutcome::StartsInside);
+  EXPECT_EQ(first_crossing(v, centre, Eigen::Vector3d::UnitZ(), 2.0, f - 50).outcome,
+            RayOutcome::StartsInside);
   // Leaving the data before any crossing.
-  EXPECT_EQ(first_crossing(v, centre, Eigen::Vector3d::UnitX(), 100.0, f + 50).outcome, RayOutcome::LeavesVolume);
+  EXPECT_EQ(first_crossing(v, centre, Eigen::Vector3d::UnitX(), 100.0, f + 50).outcome,
+            RayOutcome::LeavesVolume);
 }

@@ -30,12 +30,12 @@ class Bench : public core::Component {
     info = &declare_output<lamina::VolumeInfoPubSubType>(p + "/filtered/info", "latched");
     chunks = &declare_output<lamina::VolumeChunkPubSubType>(p + "/filtered/chunks", "bulk");
     box = &declare_output<lamina::BoundingBoxPubSubType>(p + "/box", "command");
-    declare_input<lamina::SurfacePairsPubSubType>(p + "/pairs", "latched",
-                                                  [this](const lamina::SurfacePairs& s, const core::SampleMeta&) {
-                                                    std::lock_guard<std::mutex> lock(m);
-                                                    received.push_back(s);
-                                                    cv.notify_all();
-                                                  });
+    declare_input<lamina::SurfacePairsPubSubType>(
+        p + "/pairs", "latched", [this](const lamina::SurfacePairs& s, const core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(m);
+          received.push_back(s);
+          cv.notify_all();
+        });
   }
   core::Output<lamina::VolumeInfo>* info = nullptr;
   core::Output<lamina::VolumeChunk>* chunks = nullptr;
@@ -60,7 +60,8 @@ TEST(SamplerComponent, PublishesTheAlgorithmsResultForTheMatchingBoxRevision) {
   host.add(registry, {"sampler", "sampler",
                       YAML::Load("{box_topic: " + prefix + "/box, volume_prefix: " + prefix +
                                  "/filtered, pairs_topic: " + prefix + "/pairs}")});
-  auto& bench = dynamic_cast<Bench&>(host.add(registry, {"bench", "bench", YAML::Load("{prefix: " + prefix + "}")}));
+  auto& bench = dynamic_cast<Bench&>(
+      host.add(registry, {"bench", "bench", YAML::Load("{prefix: " + prefix + "}")}));
   host.configure_all();
   host.start_all();
 
@@ -79,7 +80,8 @@ TEST(SamplerComponent, PublishesTheAlgorithmsResultForTheMatchingBoxRevision) {
     ASSERT_TRUE(bench.chunks->publish(chunk));
   }
   // Wait until the sampler's box reader has matched before sending commands to it.
-  for (int i = 0; i < 500 && bench.box->matched_readers() == 0; ++i) std::this_thread::sleep_for(10ms);
+  for (int i = 0; i < 500 && bench.box->matched_readers() == 0; ++i)
+    std::this_thread::sleep_for(10ms);
   ASSERT_EQ(bench.box->matched_readers(), 1);
 
   // An older edit of the box: its volume is not this one, so nothing may come back. The edits

@@ -32,11 +32,16 @@ using core::monotonic_ns;
 
 const char* state_name(lamina::MotionState s) {
   switch (s) {
-    case lamina::MOTION_IDLE: return "IDLE";
-    case lamina::MOTION_RUNNING: return "RUNNING";
-    case lamina::MOTION_COMPLETED: return "COMPLETED";
-    case lamina::MOTION_STOPPED: return "STOPPED";
-    case lamina::MOTION_FAULT: return "FAULT";
+    case lamina::MOTION_IDLE:
+      return "IDLE";
+    case lamina::MOTION_RUNNING:
+      return "RUNNING";
+    case lamina::MOTION_COMPLETED:
+      return "COMPLETED";
+    case lamina::MOTION_STOPPED:
+      return "STOPPED";
+    case lamina::MOTION_FAULT:
+      return "FAULT";
   }
   return "?";
 }
@@ -57,9 +62,12 @@ class Ur5AdapterComponent : public core::Component {
       params().fail("version", e.what());
     }
     core::QosOverrides telemetry;
-    telemetry.deadline = std::chrono::nanoseconds(static_cast<std::int64_t>(3 * version_.period_s() * 1e9));
-    state_out_ = &declare_output<lamina::RobotStatePubSubType>(prefix + "/robot/state", "telemetry", telemetry);
-    status_out_ = &declare_output<lamina::MotionStatusPubSubType>(prefix + "/robot/motion_status", "latched");
+    telemetry.deadline =
+        std::chrono::nanoseconds(static_cast<std::int64_t>(3 * version_.period_s() * 1e9));
+    state_out_ = &declare_output<lamina::RobotStatePubSubType>(prefix + "/robot/state", "telemetry",
+                                                               telemetry);
+    status_out_ =
+        &declare_output<lamina::MotionStatusPubSubType>(prefix + "/robot/motion_status", "latched");
     declare_input<lamina::MotionProgramPubSubType>(
         prefix + "/robot/program", "command",
         [this](const lamina::MotionProgram& p, const core::SampleMeta&) { on_program(p); });
@@ -76,16 +84,24 @@ class Ur5AdapterComponent : public core::Component {
     control::DriverOptions o;
     o.host = params().get<std::string>("host", "127.0.0.1");
     in_addr probe{};
-    if (inet_pton(AF_INET, o.host.c_str(), &probe) != 1) params().fail("host", "must be an IPv4 address, got '" + o.host + "'");
+    if (inet_pton(AF_INET, o.host.c_str(), &probe) != 1)
+      params().fail("host", "must be an IPv4 address, got '" + o.host + "'");
     o.rt_port = static_cast<std::uint16_t>(params().get_int("rt_port", 30003, 1, 65535));
-    o.script_port = static_cast<std::uint16_t>(params().get_int("script_port", o.rt_port, 1, 65535));
-    o.dashboard_port = static_cast<std::uint16_t>(params().get_int("dashboard_port", 29999, 1, 65535));
-    o.stall_timeout = std::chrono::milliseconds(params().get_int("stall_timeout_ms", 200, 10, 60000));
-    o.backoff_initial = std::chrono::milliseconds(params().get_int("backoff_initial_ms", 50, 1, 60000));
+    o.script_port =
+        static_cast<std::uint16_t>(params().get_int("script_port", o.rt_port, 1, 65535));
+    o.dashboard_port =
+        static_cast<std::uint16_t>(params().get_int("dashboard_port", 29999, 1, 65535));
+    o.stall_timeout =
+        std::chrono::milliseconds(params().get_int("stall_timeout_ms", 200, 10, 60000));
+    o.backoff_initial =
+        std::chrono::milliseconds(params().get_int("backoff_initial_ms", 50, 1, 60000));
     o.backoff_max = std::chrono::milliseconds(params().get_int("backoff_max_ms", 2000, 1, 600000));
-    o.connect_timeout = std::chrono::milliseconds(params().get_int("connect_timeout_ms", 500, 10, 60000));
-    o.dashboard_timeout = std::chrono::milliseconds(params().get_int("dashboard_timeout_ms", 1000, 10, 60000));
-    if (o.backoff_max < o.backoff_initial) params().fail("backoff_max_ms", "must be >= backoff_initial_ms");
+    o.connect_timeout =
+        std::chrono::milliseconds(params().get_int("connect_timeout_ms", 500, 10, 60000));
+    o.dashboard_timeout =
+        std::chrono::milliseconds(params().get_int("dashboard_timeout_ms", 1000, 10, 60000));
+    if (o.backoff_max < o.backoff_initial)
+      params().fail("backoff_max_ms", "must be >= backoff_initial_ms");
     driver_options_ = o;
     stop_decel_m_s2_ = params().get_double("stop_deceleration_m_s2", 3.0, 0.1, 20.0);
     realtime_priority_ = static_cast<int>(params().get_int("realtime_priority", 70, 0, 99));
@@ -104,7 +120,9 @@ class Ur5AdapterComponent : public core::Component {
           const std::int64_t decoded_ns = monotonic_ns();
           post([this, s, receive_ns, decoded_ns] { on_state(s, receive_ns, decoded_ns); });
         },
-        [this](bool connected, const std::string& why) { post([this, connected, why] { on_connection(connected, why); }); });
+        [this](bool connected, const std::string& why) {
+          post([this, connected, why] { on_connection(connected, why); });
+        });
     driver_->start();
     // The component thread publishes every RobotState and sends stopl: it gets SCHED_FIFO too.
     post([this] {
@@ -112,10 +130,12 @@ class Ur5AdapterComponent : public core::Component {
       if (why.empty()) {
         log().info("stream and component threads at SCHED_FIFO {}", realtime_priority_);
       } else {
-        log().warn("SCHED_FIFO {} for the component thread: {} (normal priority)", realtime_priority_, why);
+        log().warn("SCHED_FIFO {} for the component thread: {} (normal priority)",
+                   realtime_priority_, why);
       }
     });
-    publish_status(lamina::MOTION_IDLE, "adapter started; waiting for a program and an operator EXECUTE");
+    publish_status(lamina::MOTION_IDLE,
+                   "adapter started; waiting for a program and an operator EXECUTE");
     add_timer(std::chrono::milliseconds(100), [this] { watchdog(); });
   }
 
@@ -169,18 +189,21 @@ class Ur5AdapterComponent : public core::Component {
     if (state_ != lamina::MOTION_RUNNING) return;
     if (s.safety_mode != rt::safety_mode::kNormal) {
       needs_operator_ = true;
-      publish_status(lamina::MOTION_STOPPED, std::string("controller safety mode ") + rt::safety_mode_name(s.safety_mode) +
-                                                 ": motion halted; unlock and a new operator EXECUTE are needed");
+      publish_status(lamina::MOTION_STOPPED,
+                     std::string("controller safety mode ") + rt::safety_mode_name(s.safety_mode) +
+                         ": motion halted; unlock and a new operator EXECUTE are needed");
       return;
     }
     if (s.robot_mode != rt::robot_mode::kRunning) {
       needs_operator_ = true;
-      publish_status(lamina::MOTION_FAULT, std::string("robot mode ") + rt::robot_mode_name(s.robot_mode) +
+      publish_status(lamina::MOTION_FAULT, std::string("robot mode ") +
+                                               rt::robot_mode_name(s.robot_mode) +
                                                " during motion; a new operator EXECUTE is needed");
       return;
     }
     const Eigen::Vector3d p(s.tcp_pose_actual[0], s.tcp_pose_actual[1], s.tcp_pose_actual[2]);
-    const double speed = Eigen::Vector3d(s.tcp_speed_actual[0], s.tcp_speed_actual[1], s.tcp_speed_actual[2]).norm();
+    const double speed =
+        Eigen::Vector3d(s.tcp_speed_actual[0], s.tcp_speed_actual[1], s.tcp_speed_actual[2]).norm();
     const bool playing = s.has_program_state && s.program_state == rt::program_state::kPlaying;
     if (playing) seen_playing_ = true;
     const bool moved = tracker_.update(p, speed);
@@ -190,7 +213,8 @@ class Ur5AdapterComponent : public core::Component {
     }
     if (s.has_program_state && seen_playing_ && !playing && !tracker_.completed()) {
       needs_operator_ = true;
-      publish_status(lamina::MOTION_FAULT, "the controller stopped the program before its last waypoint");
+      publish_status(lamina::MOTION_FAULT,
+                     "the controller stopped the program before its last waypoint");
       return;
     }
     if (moved) publish_status(lamina::MOTION_RUNNING, "running");
@@ -217,7 +241,8 @@ class Ur5AdapterComponent : public core::Component {
       interrupted_in_motion_ = !send_stop("reconnect after a connection loss during motion", false);
     }
     if (state_ == lamina::MOTION_FAULT) {
-      publish_status(lamina::MOTION_FAULT, "reconnected; the arm stays halted until a new operator EXECUTE");
+      publish_status(lamina::MOTION_FAULT,
+                     "reconnected; the arm stays halted until a new operator EXECUTE");
     }
   }
 
@@ -232,7 +257,8 @@ class Ur5AdapterComponent : public core::Component {
     if (state_ == lamina::MOTION_RUNNING && !seen_playing_ && last_.has_program_state &&
         monotonic_ns() - started_ns_ > start_timeout_ns_) {
       needs_operator_ = true;
-      publish_status(lamina::MOTION_FAULT, "the controller did not start the program (rejected or not ready)");
+      publish_status(lamina::MOTION_FAULT,
+                     "the controller did not start the program (rejected or not ready)");
     }
   }
 
@@ -247,20 +273,21 @@ class Ur5AdapterComponent : public core::Component {
     sp.sample = p;
     try {
       const auto prog = urscript::parse_program(p.script());
-      if (!prog.is_def) throw urscript::ScriptError("a motion program must be a def ... end program");
+      if (!prog.is_def)
+        throw urscript::ScriptError("a motion program must be a def ... end program");
       sp.targets = urscript::movel_targets(prog);
       if (sp.targets.empty()) throw urscript::ScriptError("no movel in the program");
       if (p.waypoint_count() != 0 && p.waypoint_count() != sp.targets.size()) {
-        throw urscript::ScriptError("waypoint_count " + std::to_string(p.waypoint_count()) + " but " +
-                                  std::to_string(sp.targets.size()) + " movel lines");
+        throw urscript::ScriptError("waypoint_count " + std::to_string(p.waypoint_count()) +
+                                    " but " + std::to_string(sp.targets.size()) + " movel lines");
       }
     } catch (const urscript::ScriptError& e) {
       log().error("program '{}' refused: {}", id, e.what());
       return;
     }
     programs_[p.plan_hash().to_string()] = std::move(sp);
-    log().info("program '{}' for plan {} received ({} waypoints); waiting for an operator EXECUTE", id,
-               p.plan_hash().to_string(), p.waypoint_count());
+    log().info("program '{}' for plan {} received ({} waypoints); waiting for an operator EXECUTE",
+               id, p.plan_hash().to_string(), p.waypoint_count());
     if (state_ != lamina::MOTION_RUNNING) {
       status_program_id_ = id;
       status_plan_hash_ = p.plan_hash().to_string();
@@ -274,7 +301,9 @@ class Ur5AdapterComponent : public core::Component {
     const std::string cid = c.command_id().to_string();
     if (!cid.empty() && !seen_commands_.insert(cid).second) return;  // the same command twice
     switch (c.action()) {
-      case lamina::OPERATOR_EXECUTE: execute(c); break;
+      case lamina::OPERATOR_EXECUTE:
+        execute(c);
+        break;
       case lamina::OPERATOR_POWER_ON:
         driver_->post_dashboard([this](dashboard::DashboardClient& d) {
           report_dashboard("power on", d.power_on());
@@ -282,14 +311,17 @@ class Ur5AdapterComponent : public core::Component {
         });
         break;
       case lamina::OPERATOR_POWER_OFF:
-        driver_->post_dashboard([this](dashboard::DashboardClient& d) { report_dashboard("power off", d.power_off()); });
+        driver_->post_dashboard([this](dashboard::DashboardClient& d) {
+          report_dashboard("power off", d.power_off());
+        });
         break;
       case lamina::OPERATOR_UNLOCK_PROTECTIVE_STOP:
         driver_->post_dashboard([this](dashboard::DashboardClient& d) {
           report_dashboard("unlock protective stop", d.unlock_protective_stop());
         });
         break;
-      case lamina::OPERATOR_REARM: break;  // the safety monitor's command
+      case lamina::OPERATOR_REARM:
+        break;  // the safety monitor's command
     }
   }
 
@@ -298,13 +330,17 @@ class Ur5AdapterComponent : public core::Component {
     const auto it = programs_.find(hash);
     auto refuse = [&](const std::string& why) {
       log().warn("EXECUTE of plan {} by '{}' refused: {}", hash, c.operator_id().to_string(), why);
-      publish_status(state_ == lamina::MOTION_RUNNING ? lamina::MOTION_RUNNING : state_, "EXECUTE refused: " + why);
+      publish_status(state_ == lamina::MOTION_RUNNING ? lamina::MOTION_RUNNING : state_,
+                     "EXECUTE refused: " + why);
     };
     if (it == programs_.end()) return refuse("no program received for this plan");
     if (!connected_) return refuse("controller not connected");
-    if (last_.robot_mode != rt::robot_mode::kRunning) return refuse(std::string("robot mode ") + rt::robot_mode_name(last_.robot_mode));
-    if (last_.safety_mode != rt::safety_mode::kNormal) return refuse(std::string("safety mode ") + rt::safety_mode_name(last_.safety_mode));
-    if (!driver_->send_script(it->second.sample.script())) return refuse("the script could not be sent");
+    if (last_.robot_mode != rt::robot_mode::kRunning)
+      return refuse(std::string("robot mode ") + rt::robot_mode_name(last_.robot_mode));
+    if (last_.safety_mode != rt::safety_mode::kNormal)
+      return refuse(std::string("safety mode ") + rt::safety_mode_name(last_.safety_mode));
+    if (!driver_->send_script(it->second.sample.script()))
+      return refuse("the script could not be sent");
     status_program_id_ = it->second.sample.program_id().to_string();
     status_plan_hash_ = hash;
     status_count_ = static_cast<std::uint32_t>(it->second.targets.size());
@@ -312,16 +348,21 @@ class Ur5AdapterComponent : public core::Component {
     seen_playing_ = false;
     needs_operator_ = false;
     started_ns_ = monotonic_ns();
-    log().info("executing program '{}' (plan {}) for operator '{}'", status_program_id_, hash, c.operator_id().to_string());
-    publish_status(lamina::MOTION_RUNNING, "running (operator " + c.operator_id().to_string() + ")");
+    log().info("executing program '{}' (plan {}) for operator '{}'", status_program_id_, hash,
+               c.operator_id().to_string());
+    publish_status(lamina::MOTION_RUNNING,
+                   "running (operator " + c.operator_id().to_string() + ")");
   }
 
   void on_stop(const lamina::StopCommand& s) {
     const bool power_off = s.kind() == lamina::STOP_AND_POWER_OFF;
-    const std::string who = s.channel().to_string() + " (" + s.rule().to_string() + "): " + s.reason().to_string();
+    const std::string who =
+        s.channel().to_string() + " (" + s.rule().to_string() + "): " + s.reason().to_string();
     send_stop(who, power_off);
     needs_operator_ = true;
-    publish_status(state_ == lamina::MOTION_RUNNING || state_ == lamina::MOTION_STOPPED ? lamina::MOTION_STOPPED : state_,
+    publish_status(state_ == lamina::MOTION_RUNNING || state_ == lamina::MOTION_STOPPED
+                       ? lamina::MOTION_STOPPED
+                       : state_,
                    std::string(power_off ? "stop and power off by " : "stop by ") + who);
   }
 
@@ -330,11 +371,14 @@ class Ur5AdapterComponent : public core::Component {
     std::snprintf(line, sizeof line, "stopl(%.3f)\n", stop_decel_m_s2_);
     const bool sent = driver_->send_script(line);
     if (!sent) log().error("stopl could not be sent ({}); relying on the dashboard stop", why);
-    driver_->post_dashboard([this](dashboard::DashboardClient& d) { report_dashboard("stop", d.stop()); });
+    driver_->post_dashboard(
+        [this](dashboard::DashboardClient& d) { report_dashboard("stop", d.stop()); });
     if (power_off) {
-      driver_->post_dashboard([this](dashboard::DashboardClient& d) { report_dashboard("power off", d.power_off()); });
+      driver_->post_dashboard(
+          [this](dashboard::DashboardClient& d) { report_dashboard("power off", d.power_off()); });
     }
-    log().warn("stop sent ({}): stopl {}, dashboard stop{}", why, sent ? "sent" : "NOT sent", power_off ? ", power off" : "");
+    log().warn("stop sent ({}): stopl {}, dashboard stop{}", why, sent ? "sent" : "NOT sent",
+               power_off ? ", power off" : "");
     return sent;
   }
 
@@ -363,24 +407,32 @@ class Ur5AdapterComponent : public core::Component {
     st.waypoint_count(status_count_);
     st.message(message.substr(0, 255));
     status_out_->publish(st);
-    log().debug("motion status {} wp {}/{}: {}", state_name(state), tracker_.current_waypoint(), status_count_, message);
+    log().debug("motion status {} wp {}/{}: {}", state_name(state), tracker_.current_waypoint(),
+                status_count_, message);
   }
 
   void write_timing() noexcept {
     try {
       auto stats = [](std::vector<std::int64_t> v) {
         std::sort(v.begin(), v.end());
-        auto pct = [&](double p) { return v.empty() ? 0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * (v.size() - 1)))]; };
-        return nlohmann::json{{"count", v.size()}, {"p50_ns", pct(0.5)}, {"p99_ns", pct(0.99)},
-                              {"p999_ns", pct(0.999)}, {"max_ns", v.empty() ? 0 : v.back()}};
+        auto pct = [&](double p) {
+          return v.empty()
+                     ? 0
+                     : v[std::min(v.size() - 1, static_cast<std::size_t>(p * (v.size() - 1)))];
+        };
+        return nlohmann::json{{"count", v.size()},
+                              {"p50_ns", pct(0.5)},
+                              {"p99_ns", pct(0.99)},
+                              {"p999_ns", pct(0.999)},
+                              {"max_ns", v.empty() ? 0 : v.back()}};
       };
-      std::ofstream(timing_out_) << nlohmann::json{{"decode_publish", stats(latencies_ns_)},
-                                                   {"receive_to_published", stats(end_to_end_ns_)},
-                                                   {"bad_packets", driver_ ? driver_->counters().bad_packets.load() : 0}}
-                                        .dump()
-                                 << "\n";
-    } catch (...) {
-    }
+      std::ofstream(timing_out_)
+          << nlohmann::json{{"decode_publish", stats(latencies_ns_)},
+                            {"receive_to_published", stats(end_to_end_ns_)},
+                            {"bad_packets", driver_ ? driver_->counters().bad_packets.load() : 0}}
+                 .dump()
+          << "\n";
+    } catch (...) {}
   }
 
   rt::ControllerVersion version_;
@@ -415,14 +467,17 @@ class Ur5AdapterComponent : public core::Component {
 
 }  // namespace
 
-lamina::MotionProgram make_motion_program(const lamina::GrindingPath& path, const std::string& program_id,
-                                          double tx_mm, double ty_mm, double tz_mm, double acceleration_m_s2) {
-  if (!path.verified()) throw urscript::ScriptError("plan " + path.plan_hash().to_string() + " is not verified");
+lamina::MotionProgram make_motion_program(const lamina::GrindingPath& path,
+                                          const std::string& program_id, double tx_mm, double ty_mm,
+                                          double tz_mm, double acceleration_m_s2) {
+  if (!path.verified())
+    throw urscript::ScriptError("plan " + path.plan_hash().to_string() + " is not verified");
   std::vector<urscript::ScriptWaypoint> wps;
   wps.reserve(path.waypoints().size());
   for (const auto& w : path.waypoints()) {
     urscript::ScriptWaypoint s;
-    s.tip_robot_mm = Eigen::Vector3d(w.tip_robot_mm().x(), w.tip_robot_mm().y(), w.tip_robot_mm().z());
+    s.tip_robot_mm =
+        Eigen::Vector3d(w.tip_robot_mm().x(), w.tip_robot_mm().y(), w.tip_robot_mm().z());
     s.speed_mm_s = w.speed_mm_s();
     s.blend_radius_mm = w.blend_radius_mm();
     wps.push_back(s);
@@ -442,7 +497,8 @@ lamina::MotionProgram make_motion_program(const lamina::GrindingPath& path, cons
 }
 
 void register_components(core::ComponentRegistry& registry) {
-  registry.add<Ur5AdapterComponent>("ur5_adapter", "UR5 controller (real-time 30003, script, dashboard 29999) on DDS");
+  registry.add<Ur5AdapterComponent>(
+      "ur5_adapter", "UR5 controller (real-time 30003, script, dashboard 29999) on DDS");
 }
 
 }  // namespace lamina::ur5

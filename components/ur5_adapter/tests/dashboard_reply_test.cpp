@@ -39,11 +39,13 @@ TEST(DashboardReplies, ParsesTheModesAndRunningAndRefusesAnythingElse) {
   using namespace dashboard;
   EXPECT_EQ(parse_robot_mode_reply("Robotmode: RUNNING"), rt::robot_mode::kRunning);
   EXPECT_EQ(parse_robot_mode_reply("Robotmode: POWER_OFF"), rt::robot_mode::kPowerOff);
-  EXPECT_EQ(parse_safety_mode_reply("Safetymode: PROTECTIVE_STOP"), rt::safety_mode::kProtectiveStop);
+  EXPECT_EQ(parse_safety_mode_reply("Safetymode: PROTECTIVE_STOP"),
+            rt::safety_mode::kProtectiveStop);
   EXPECT_EQ(parse_running_reply("Program running: true"), true);
   EXPECT_EQ(parse_running_reply("Program running: false"), false);
-  for (const char* bad : {"", "Robotmode:", "Robotmode: running", "Robotmode: RUNNING ", "Safetymode: RUNNING",
-                          "robotmode: RUNNING", "Program running: yes", "Program running: true\r"}) {
+  for (const char* bad :
+       {"", "Robotmode:", "Robotmode: running", "Robotmode: RUNNING ", "Safetymode: RUNNING",
+        "robotmode: RUNNING", "Program running: yes", "Program running: true\r"}) {
     EXPECT_FALSE(parse_robot_mode_reply(bad).has_value()) << bad;
     EXPECT_FALSE(parse_running_reply(bad).has_value()) << bad;
   }

@@ -17,7 +17,8 @@ namespace {
 void put_double(std::vector<std::uint8_t>& b, std::size_t off, double v) {
   std::uint64_t bits;
   std::memcpy(&bits, &v, 8);
-  for (int i = 0; i < 8; ++i) b[off + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(bits >> (56 - 8 * i));
+  for (int i = 0; i < 8; ++i)
+    b[off + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(bits >> (56 - 8 * i));
 }
 
 // A message of `size` bytes where every double slot holds a value derived from its offset,
@@ -28,12 +29,13 @@ std::vector<std::uint8_t> reference_packet(std::size_t size) {
   b[1] = static_cast<std::uint8_t>(size >> 16);
   b[2] = static_cast<std::uint8_t>(size >> 8);
   b[3] = static_cast<std::uint8_t>(size);
-  for (std::size_t off = 4; off + 8 <= size; off += 8) put_double(b, off, 0.5 + 0.001 * static_cast<double>(off));
-  put_double(b, 756, 7.0);                                      // robot mode RUNNING
+  for (std::size_t off = 4; off + 8 <= size; off += 8)
+    put_double(b, off, 0.5 + 0.001 * static_cast<double>(off));
+  put_double(b, 756, 7.0);                                                // robot mode RUNNING
   for (std::size_t j = 0; j < 6; ++j) put_double(b, 764 + 8 * j, 253.0);  // joint modes RUNNING
-  put_double(b, 812, 3.0);                                      // safety mode PROTECTIVE_STOP
-  if (size >= 1060) put_double(b, 1052, 2.0);                   // program state
-  if (size >= 1116) put_double(b, 1108, 1.0);                   // safety status NORMAL
+  put_double(b, 812, 3.0);                     // safety mode PROTECTIVE_STOP
+  if (size >= 1060) put_double(b, 1052, 2.0);  // program state
+  if (size >= 1116) put_double(b, 1108, 1.0);  // safety status NORMAL
   return b;
 }
 
@@ -98,8 +100,8 @@ TEST_P(RtLayout, EncoderWritesTheSameBytesAsTheReference) {
   rt::encode(s, size, encoded);
   ASSERT_EQ(encoded.size(), size);
   // Reserved blocks are not decoded, so they come back as zero; every decoded field must match.
-  const std::size_t reserved[][2] = {{156, 252}, {348, 444}, {692, 740}, {748, 756}, {820, 868}, {892, 940},
-                                     {956, 972}, {1116, 1140}};
+  const std::size_t reserved[][2] = {{156, 252}, {348, 444}, {692, 740}, {748, 756},
+                                     {820, 868}, {892, 940}, {956, 972}, {1116, 1140}};
   for (std::size_t i = 0; i < size; ++i) {
     bool skip = false;
     for (const auto& r : reserved) skip = skip || (i >= r[0] && i < r[1]);
@@ -109,14 +111,17 @@ TEST_P(RtLayout, EncoderWritesTheSameBytesAsTheReference) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(AllVersions, RtLayout, ::testing::Values(1044, 1060, 1108, 1116, 1140, 1220));
+INSTANTIATE_TEST_SUITE_P(AllVersions, RtLayout,
+                         ::testing::Values(1044, 1060, 1108, 1116, 1140, 1220));
 
 TEST(RtVersions, SizeFollowsTheSoftwareVersion) {
   const std::pair<const char*, std::size_t> cases[] = {
-      {"3.0", 1044}, {"3.1", 1044}, {"3.2", 1060}, {"3.4", 1060}, {"3.5", 1108}, {"3.9", 1108}, {"3.10", 1116},
-      {"3.13", 1116}, {"3.14", 1140}, {"3.15", 1140}, {"5.0", 1108}, {"5.3", 1108}, {"5.4", 1116}, {"5.8", 1116},
-      {"5.9", 1140}, {"5.10", 1220}, {"5.11", 1220}, {"5.11.6", 1220}};
-  for (const auto& [text, size] : cases) EXPECT_EQ(rt::packet_size_for(rt::parse_version(text)), size) << text;
+      {"3.0", 1044},  {"3.1", 1044},  {"3.2", 1060},   {"3.4", 1060},  {"3.5", 1108},
+      {"3.9", 1108},  {"3.10", 1116}, {"3.13", 1116},  {"3.14", 1140}, {"3.15", 1140},
+      {"5.0", 1108},  {"5.3", 1108},  {"5.4", 1116},   {"5.8", 1116},  {"5.9", 1140},
+      {"5.10", 1220}, {"5.11", 1220}, {"5.11.6", 1220}};
+  for (const auto& [text, size] : cases)
+    EXPECT_EQ(rt::packet_size_for(rt::parse_version(text)), size) << text;
   EXPECT_DOUBLE_EQ(rt::parse_version("3.15").period_s(), 0.008);
   EXPECT_DOUBLE_EQ(rt::parse_version("5.11").period_s(), 0.002);
   EXPECT_THROW(rt::parse_version("1.8"), std::invalid_argument);

@@ -24,7 +24,8 @@ std::vector<std::uint8_t> packet(std::size_t size, double time_s) {
 }
 
 // Feeds `stream` in chunks of the given sizes (cycled) and decodes every message.
-std::vector<double> run(StreamFramer& f, const std::vector<std::uint8_t>& stream, const std::vector<std::size_t>& chunks) {
+std::vector<double> run(StreamFramer& f, const std::vector<std::uint8_t>& stream,
+                        const std::vector<std::size_t>& chunks) {
   std::vector<double> times;
   std::size_t pos = 0, c = 0;
   while (pos < stream.size()) {
@@ -54,7 +55,8 @@ TEST(StreamFramer, ReassemblesSplitAndCoalescedMessages) {
       const auto p = packet(size, 0.002 * i);
       stream.insert(stream.end(), p.begin(), p.end());
     }
-    for (const auto& chunks : std::vector<std::vector<std::size_t>>{{1}, {3, 1000}, {size}, {2 * size + 5}, {7000}}) {
+    for (const auto& chunks :
+         std::vector<std::vector<std::size_t>>{{1}, {3, 1000}, {size}, {2 * size + 5}, {7000}}) {
       StreamFramer f(rt::kMinCb3Size, rt::kMaxPlausibleSize);
       const auto times = run(f, stream, chunks);
       ASSERT_EQ(times.size(), 20u) << size;

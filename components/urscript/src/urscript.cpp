@@ -22,7 +22,8 @@ void append_fixed(std::string& out, double v, int digits) {
     return;
   }
   const char* begin = buf;
-  if (buf[0] == '-' && std::all_of(buf + 1, end, [](char c) { return c == '0' || c == '.'; })) ++begin;
+  if (buf[0] == '-' && std::all_of(buf + 1, end, [](char c) { return c == '0' || c == '.'; }))
+    ++begin;
   out.append(begin, static_cast<std::size_t>(end - begin));
 }
 
@@ -52,37 +53,49 @@ std::string pose_text(const Eigen::Vector3d& p_m, const Eigen::Vector3d& rv) {
 
 bool valid_name(const std::string& n) {
   if (n.empty() || !(std::isalpha(static_cast<unsigned char>(n[0])) || n[0] == '_')) return false;
-  return std::all_of(n.begin(), n.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
+  return std::all_of(n.begin(), n.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
+  });
 }
 
 }  // namespace
 
 Eigen::Vector3d tool_rotvec_pointing_down(const Eigen::Vector3d& up_robot) {
-  if (!up_robot.allFinite() || up_robot.norm() < 1e-9) throw ScriptError("up direction must be a finite non-zero vector");
+  if (!up_robot.allFinite() || up_robot.norm() < 1e-9)
+    throw ScriptError("up direction must be a finite non-zero vector");
   const Eigen::Vector3d target = -up_robot.normalized();
   const Eigen::Quaterniond q = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), target);
   const Eigen::AngleAxisd aa(q);
   return aa.axis() * aa.angle();
 }
 
-std::string generate_program(const std::vector<ScriptWaypoint>& waypoints, const ProgramOptions& o) {
+std::string generate_program(const std::vector<ScriptWaypoint>& waypoints,
+                             const ProgramOptions& o) {
   if (waypoints.empty()) throw ScriptError("cannot make a program from an empty path");
-  if (!valid_name(o.name)) throw ScriptError("program name '" + o.name + "' is not a URScript identifier");
-  if (!(o.acceleration_m_s2 > 0) || !std::isfinite(o.acceleration_m_s2)) throw ScriptError("acceleration must be > 0");
-  if (!o.tcp_offset_mm.allFinite() || !o.tool_rotvec_rad.allFinite()) throw ScriptError("non-finite TCP offset or tool orientation");
+  if (!valid_name(o.name))
+    throw ScriptError("program name '" + o.name + "' is not a URScript identifier");
+  if (!(o.acceleration_m_s2 > 0) || !std::isfinite(o.acceleration_m_s2))
+    throw ScriptError("acceleration must be > 0");
+  if (!o.tcp_offset_mm.allFinite() || !o.tool_rotvec_rad.allFinite())
+    throw ScriptError("non-finite TCP offset or tool orientation");
   for (std::size_t i = 0; i < waypoints.size(); ++i) {
     const auto& w = waypoints[i];
-    if (!w.tip_robot_mm.allFinite() || !std::isfinite(w.speed_mm_s) || !std::isfinite(w.blend_radius_mm)) {
+    if (!w.tip_robot_mm.allFinite() || !std::isfinite(w.speed_mm_s) ||
+        !std::isfinite(w.blend_radius_mm)) {
       throw ScriptError("waypoint " + std::to_string(i) + " has a non-finite value");
     }
-    if (w.speed_mm_s <= 0) throw ScriptError("waypoint " + std::to_string(i) + ": speed_mm_s must be > 0, got " + std::to_string(w.speed_mm_s));
-    if (w.blend_radius_mm < 0) throw ScriptError("waypoint " + std::to_string(i) + ": negative blend radius");
+    if (w.speed_mm_s <= 0)
+      throw ScriptError("waypoint " + std::to_string(i) + ": speed_mm_s must be > 0, got " +
+                        std::to_string(w.speed_mm_s));
+    if (w.blend_radius_mm < 0)
+      throw ScriptError("waypoint " + std::to_string(i) + ": negative blend radius");
   }
   std::string os;
   os.reserve(64 + waypoints.size() * (o.progress_markers ? 120 : 90));
   os += "def " + o.name + "():\n";
   os += "  set_tcp(" + pose_text(o.tcp_offset_mm / 1000.0, Eigen::Vector3d::Zero()) + ")\n";
-  if (o.progress_markers) os += "  textmsg(\"lamina:start:" + std::to_string(waypoints.size()) + "\")\n";
+  if (o.progress_markers)
+    os += "  textmsg(\"lamina:start:" + std::to_string(waypoints.size()) + "\")\n";
   const std::string a = fmt(o.acceleration_m_s2, 4);
   for (std::size_t i = 0; i < waypoints.size(); ++i) {
     const auto& w = waypoints[i];
@@ -91,7 +104,8 @@ std::string generate_program(const std::vector<ScriptWaypoint>& waypoints, const
       r_mm = 0;
     } else {
       const double next_len = (waypoints[i + 1].tip_robot_mm - w.tip_robot_mm).norm();
-      const double prev_len = i > 0 ? (w.tip_robot_mm - waypoints[i - 1].tip_robot_mm).norm() : next_len;
+      const double prev_len =
+          i > 0 ? (w.tip_robot_mm - waypoints[i - 1].tip_robot_mm).norm() : next_len;
       r_mm = std::min(r_mm, 0.49 * std::min(next_len, prev_len));
     }
     if (o.progress_markers) {
@@ -141,7 +155,8 @@ double parse_number(const std::string& s, int line) {
   if (t.empty()) fail(line, "empty number");
   char* end = nullptr;
   const double v = std::strtod(t.c_str(), &end);
-  if (end != t.c_str() + t.size() || !std::isfinite(v)) fail(line, "'" + t + "' is not a finite number");
+  if (end != t.c_str() + t.size() || !std::isfinite(v))
+    fail(line, "'" + t + "' is not a finite number");
   return v;
 }
 
@@ -190,10 +205,13 @@ Arg parse_arg(const std::string& text, int line) {
   }
   if (v.size() >= 3 && v[0] == 'p' && v[1] == '[' && v.back() == ']') {
     const auto parts = split_args(v.substr(2, v.size() - 3), line);
-    if (parts.size() != 6) fail(line, "a pose needs 6 numbers, got " + std::to_string(parts.size()));
+    if (parts.size() != 6)
+      fail(line, "a pose needs 6 numbers, got " + std::to_string(parts.size()));
     a.kind = Arg::kPose;
-    for (int i = 0; i < 3; ++i) a.pose.position_m[i] = parse_number(parts[static_cast<std::size_t>(i)], line);
-    for (int i = 0; i < 3; ++i) a.pose.rotvec_rad[i] = parse_number(parts[static_cast<std::size_t>(i + 3)], line);
+    for (int i = 0; i < 3; ++i)
+      a.pose.position_m[i] = parse_number(parts[static_cast<std::size_t>(i)], line);
+    for (int i = 0; i < 3; ++i)
+      a.pose.rotvec_rad[i] = parse_number(parts[static_cast<std::size_t>(i + 3)], line);
     return a;
   }
   a.kind = Arg::kNumber;
@@ -202,8 +220,8 @@ Arg parse_arg(const std::string& text, int line) {
 }
 
 // Binds positional and keyword arguments to the parameter names of a function.
-std::vector<const Arg*> bind(const std::vector<Arg>& args, const std::vector<std::string>& names, int line,
-                             const std::string& fn) {
+std::vector<const Arg*> bind(const std::vector<Arg>& args, const std::vector<std::string>& names,
+                             int line, const std::string& fn) {
   std::vector<const Arg*> bound(names.size(), nullptr);
   bool seen_key = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
@@ -216,7 +234,8 @@ std::vector<const Arg*> bind(const std::vector<Arg>& args, const std::vector<std
     } else if (seen_key) {
       fail(line, fn + "(): positional argument after a keyword argument");
     }
-    if (slot >= names.size()) fail(line, fn + "() takes at most " + std::to_string(names.size()) + " arguments");
+    if (slot >= names.size())
+      fail(line, fn + "() takes at most " + std::to_string(names.size()) + " arguments");
     if (bound[slot]) fail(line, fn + "(): parameter '" + names[slot] + "' given twice");
     bound[slot] = &args[i];
   }
@@ -231,7 +250,8 @@ double number_arg(const Arg* a, double fallback, int line, const std::string& wh
 
 Statement parse_statement(const std::string& text, int line) {
   const auto open = text.find('(');
-  if (open == std::string::npos || text.back() != ')') fail(line, "expected a function call, got '" + text + "'");
+  if (open == std::string::npos || text.back() != ')')
+    fail(line, "expected a function call, got '" + text + "'");
   const std::string fn = trim(text.substr(0, open));
   std::vector<Arg> args;
   for (const auto& s : split_args(text.substr(open + 1, text.size() - open - 2), line)) {
@@ -240,14 +260,16 @@ Statement parse_statement(const std::string& text, int line) {
   }
   if (fn == "movel") {
     const auto b = bind(args, {"pose", "a", "v", "t", "r"}, line, fn);
-    if (!b[0] || b[0]->kind != Arg::kPose) fail(line, "movel() needs a pose p[...] (joint targets are not in the subset)");
+    if (!b[0] || b[0]->kind != Arg::kPose)
+      fail(line, "movel() needs a pose p[...] (joint targets are not in the subset)");
     if (b[3]) fail(line, "movel(t=...) is not in the subset");
     MoveL m;
     m.target = b[0]->pose;
     m.a_m_s2 = number_arg(b[1], m.a_m_s2, line, "a");
     m.v_m_s = number_arg(b[2], m.v_m_s, line, "v");
     m.r_m = number_arg(b[4], m.r_m, line, "r");
-    if (m.a_m_s2 <= 0 || m.v_m_s <= 0 || m.r_m < 0) fail(line, "movel() needs a > 0, v > 0, r >= 0");
+    if (m.a_m_s2 <= 0 || m.v_m_s <= 0 || m.r_m < 0)
+      fail(line, "movel() needs a > 0, v > 0, r >= 0");
     return m;
   }
   if (fn == "stopl") {
@@ -307,7 +329,8 @@ Program parse_program(const std::string& text) {
       if (in_def || !p.statements.empty()) fail(line, "'def' must open the program");
       if (raw[0] != 'd') fail(line, "'def' must start in column 1");
       const std::string rest = trim(t.substr(4));
-      if (rest.size() < 4 || rest.compare(rest.size() - 3, 3, "():") != 0) fail(line, "expected 'def name():'");
+      if (rest.size() < 4 || rest.compare(rest.size() - 3, 3, "():") != 0)
+        fail(line, "expected 'def name():'");
       p.name = rest.substr(0, rest.size() - 3);
       if (!valid_name(p.name)) fail(line, "bad program name '" + p.name + "'");
       p.is_def = in_def = true;
@@ -321,7 +344,8 @@ Program parse_program(const std::string& text) {
       ended = true;
       continue;
     }
-    if (in_def && !std::isspace(static_cast<unsigned char>(raw[0]))) fail(line, "program lines must be indented");
+    if (in_def && !std::isspace(static_cast<unsigned char>(raw[0])))
+      fail(line, "program lines must be indented");
     p.statements.push_back(parse_statement(t, line));
   }
   if (in_def) fail(line, "program '" + p.name + "' has no 'end'");

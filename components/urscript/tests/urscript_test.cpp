@@ -30,11 +30,14 @@ TEST(UrScript, ProgramHasTheDocumentedShapeAndUnits) {
             "  set_tcp(p[0.000000,0.000000,0.152500,0.000000,0.000000,0.000000])\n"
             "  textmsg(\"lamina:start:3\")\n"
             "  textmsg(\"lamina:wp:0\")\n"
-            "  movel(p[0.400000,-0.020000,0.035000,0.000000,3.141593,0.000000], a=0.5000, v=0.002000, r=0.000500)\n"
+            "  movel(p[0.400000,-0.020000,0.035000,0.000000,3.141593,0.000000], a=0.5000, "
+            "v=0.002000, r=0.000500)\n"
             "  textmsg(\"lamina:wp:1\")\n"
-            "  movel(p[0.410000,-0.020000,0.035000,0.000000,3.141593,0.000000], a=0.5000, v=0.001500, r=0.004900)\n"
+            "  movel(p[0.410000,-0.020000,0.035000,0.000000,3.141593,0.000000], a=0.5000, "
+            "v=0.001500, r=0.004900)\n"
             "  textmsg(\"lamina:wp:2\")\n"
-            "  movel(p[0.410000,-0.010000,0.034500,0.000000,3.141593,0.000000], a=0.5000, v=0.001000, r=0.000000)\n"
+            "  movel(p[0.410000,-0.010000,0.034500,0.000000,3.141593,0.000000], a=0.5000, "
+            "v=0.001000, r=0.000000)\n"
             "  textmsg(\"lamina:done\")\n"
             "end\n");
   EXPECT_EQ(text, s::generate_program(path(), o)) << "same path, same bytes";
@@ -70,7 +73,9 @@ TEST(UrScript, ParserAcceptsTheSubsetAndRefusesTheRest) {
   const auto bare = s::parse_program("stopl(2.5)\n");
   ASSERT_EQ(bare.statements.size(), 1u);
   EXPECT_DOUBLE_EQ(std::get<s::StopL>(bare.statements[0]).a_m_s2, 2.5);
-  const auto p = s::parse_program("def a():\n  movel(p[0.1,0.2,0.3,0,0,0], v=0.1, a=1.0)\n  sleep(0.5)\n  textmsg(\"x \", 3)\nend\n");
+  const auto p = s::parse_program(
+      "def a():\n  movel(p[0.1,0.2,0.3,0,0,0], v=0.1, a=1.0)\n  sleep(0.5)\n  textmsg(\"x \", "
+      "3)\nend\n");
   const auto& m = std::get<s::MoveL>(p.statements[0]);
   EXPECT_DOUBLE_EQ(m.v_m_s, 0.1);
   EXPECT_DOUBLE_EQ(m.a_m_s2, 1.0);

@@ -58,8 +58,8 @@ int main(int argc, char** argv) {
   auto t0 = std::chrono::steady_clock::now();
   const auto volume = lamina::volume::generate_phantom(o);
   std::printf("volume %u x %u x %u int16 (%.0f MB), phantom generated in %.2f s\n",
-              volume.dims()[0], volume.dims()[1], volume.dims()[2],
-              volume.voxel_count() * 2 / 1e6, seconds_since(t0));
+              volume.dims()[0], volume.dims()[1], volume.dims()[2], volume.voxel_count() * 2 / 1e6,
+              seconds_since(t0));
 
   for (const std::string name : {"v.nrrd", "v.nii", "v.nii.gz", "v.mha"}) {
     t0 = std::chrono::steady_clock::now();
@@ -77,9 +77,8 @@ int main(int argc, char** argv) {
     lamina::imaging::Volume part(
         {volume.dims()[0], volume.dims()[1], slices}, volume.spacing_mm(), volume.origin_mm(),
         volume.direction(),
-        lamina::imaging::VoxelBuffer(volume.data(),
-                                  volume.data() + std::size_t(volume.dims()[0]) *
-                                                      volume.dims()[1] * slices));
+        lamina::imaging::VoxelBuffer(volume.data(), volume.data() + std::size_t(volume.dims()[0]) *
+                                                                        volume.dims()[1] * slices));
     t0 = std::chrono::steady_clock::now();
     lamina::volume::save_dicom_series(part, (g_dir / dicom_name).string());
     std::printf("write %s %.2f s\n", dicom_name.c_str(), seconds_since(t0));

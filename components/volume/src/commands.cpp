@@ -54,8 +54,8 @@ int run_info_command(const std::string& path, std::ostream& out, std::ostream& e
     j["pixel_type"] = "int16";
     j["source_pixel_type"] = report.source_pixel_type;
     j["intensity_range"] = {{"min", range.min}, {"max", range.max}};
-    j["physical_bounds_mm"] = {{"min", vec(b.min_mm)}, {"max", vec(b.max_mm)},
-                               {"of", "voxel centres"}};
+    j["physical_bounds_mm"] = {
+        {"min", vec(b.min_mm)}, {"max", vec(b.max_mm)}, {"of", "voxel centres"}};
     j["voxel_edge_bounds_mm"] = {{"min", vec(e.min_mm)}, {"max", vec(e.max_mm)}};
     j["checksum"] = v.checksum();
     if (report.format == VolumeFormat::kDicomSeries) {

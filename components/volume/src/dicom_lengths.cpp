@@ -24,7 +24,8 @@ std::string tag_text(std::uint16_t group, std::uint16_t element) {
 
 // VRs whose explicit encoding has 2 reserved bytes and a 32-bit length (PS3.5 7.1.2).
 bool long_vr(char a, char b) {
-  static const char* const kLong[] = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ", "SV", "UC", "UN", "UR", "UT", "UV"};
+  static const char* const kLong[] = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ",
+                                      "SV", "UC", "UN", "UR", "UT", "UV"};
   for (const char* v : kLong) {
     if (v[0] == a && v[1] == b) return true;
   }
@@ -61,9 +62,10 @@ bool plausible_vr(char a, char b) { return a >= 'A' && a <= 'Z' && b >= 'A' && b
 
 // The value representations of PS3.5 6.2. GDCM asserts (aborts) on others in the meta group.
 bool known_vr(char a, char b) {
-  static const char* const kVrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FD", "FL", "IS", "LO", "LT",
-                                     "OB", "OD", "OF", "OL", "OV", "OW", "PN", "SH", "SL", "SQ", "SS", "ST",
-                                     "SV", "TM", "UC", "UI", "UL", "UN", "UR", "US", "UT", "UV"};
+  static const char* const kVrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FD", "FL",
+                                     "IS", "LO", "LT", "OB", "OD", "OF", "OL", "OV", "OW",
+                                     "PN", "SH", "SL", "SQ", "SS", "ST", "SV", "TM", "UC",
+                                     "UI", "UL", "UN", "UR", "US", "UT", "UV"};
   for (const char* v : kVrs) {
     if (v[0] == a && v[1] == b) return true;
   }
@@ -81,7 +83,8 @@ class Reader {
   bool bytes(std::uint64_t pos, unsigned char* out, std::size_t n) {
     if (pos + n > size_) return false;
     in_.seekg(static_cast<std::streamoff>(pos));
-    return static_cast<bool>(in_.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n)));
+    return static_cast<bool>(
+        in_.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n)));
   }
   // A text value of `n` bytes at `pos` without its padding (trailing NUL or space, PS3.5 6.2),
   // or nothing past the end.
@@ -97,13 +100,16 @@ class Reader {
   std::uint64_t size_ = 0;
 };
 
-std::uint16_t u16(const unsigned char* p, bool little) { return little ? p[0] | (p[1] << 8) : (p[0] << 8) | p[1]; }
+std::uint16_t u16(const unsigned char* p, bool little) {
+  return little ? p[0] | (p[1] << 8) : (p[0] << 8) | p[1];
+}
 std::uint32_t u32(const unsigned char* p, bool little) {
   return little ? p[0] | (p[1] << 8) | (p[2] << 16) | (std::uint32_t{p[3]} << 24)
                 : (std::uint32_t{p[0]} << 24) | (p[1] << 16) | (p[2] << 8) | p[3];
 }
 // A 2-byte unsigned (US) value of `length` bytes at `pos`, or nothing past the end.
-std::optional<std::uint16_t> us_at(Reader& r, std::uint64_t pos, std::uint32_t length, bool little) {
+std::optional<std::uint16_t> us_at(Reader& r, std::uint64_t pos, std::uint32_t length,
+                                   bool little) {
   unsigned char v[2];
   if (length < 2 || !r.bytes(pos, v, 2)) return std::nullopt;
   return u16(v, little);
@@ -120,14 +126,21 @@ struct PixelDescription {
 enum class Scalar { u8, i8, u12, i12, u16, i16, u32, i32, wider };
 
 Scalar stored_scalar(std::uint16_t bits_allocated, std::uint16_t representation) {
-  const Scalar u = bits_allocated == 8 ? Scalar::u8 : bits_allocated == 12 ? Scalar::u12 : bits_allocated == 16 ? Scalar::u16 : Scalar::u32;
+  const Scalar u = bits_allocated == 8    ? Scalar::u8
+                   : bits_allocated == 12 ? Scalar::u12
+                   : bits_allocated == 16 ? Scalar::u16
+                                          : Scalar::u32;
   return representation == 1 ? static_cast<Scalar>(static_cast<int>(u) + 1) : u;
 }
 
 // The narrowest type GDCM's Rescaler picks for the rescaled range [lo, hi] (integral slope and
 // intercept); `wider` for 64-bit floats.
 Scalar best_fit(double lo, double hi) {
-  if (lo >= 0) return hi <= 255 ? Scalar::u8 : hi <= 65535 ? Scalar::u16 : hi <= 4294967295.0 ? Scalar::u32 : Scalar::wider;
+  if (lo >= 0)
+    return hi <= 255            ? Scalar::u8
+           : hi <= 65535        ? Scalar::u16
+           : hi <= 4294967295.0 ? Scalar::u32
+                                : Scalar::wider;
   if (lo >= -128 && hi <= 127) return Scalar::i8;
   if (lo >= -32768 && hi <= 32767) return Scalar::i16;
   if (lo >= -2147483648.0 && hi <= 2147483647.0) return Scalar::i32;
@@ -138,15 +151,19 @@ Scalar best_fit(double lo, double hi) {
 // (abort): the stored range rescaled by an integral slope and intercept must not fit a type
 // narrower than the stored one (found by fuzz_volume_dicom: 7 bits stored in 16, intercept 1).
 void check_pixel_description(const std::string& file, const PixelDescription& p) {
-  const auto bad = [&file](const std::string& what) { throw VolumeError("'" + file + "': unsupported DICOM pixel description: " + what); };
+  const auto bad = [&file](const std::string& what) {
+    throw VolumeError("'" + file + "': unsupported DICOM pixel description: " + what);
+  };
   if (!p.bits_allocated || !p.bits_stored || !p.representation) {
     bad(std::string("the image has pixel data but no ") +
-        (!p.bits_allocated ? "(0028,0100) Bits Allocated" : !p.bits_stored ? "(0028,0101) Bits Stored" : "(0028,0103) Pixel Representation") +
+        (!p.bits_allocated ? "(0028,0100) Bits Allocated"
+         : !p.bits_stored  ? "(0028,0101) Bits Stored"
+                           : "(0028,0103) Pixel Representation") +
         " (a required element of the Image Pixel module)");
   }
   if (*p.bits_stored == 0 || *p.bits_stored > *p.bits_allocated) {
-    bad("(0028,0101) Bits Stored " + std::to_string(*p.bits_stored) + " with Bits Allocated " + std::to_string(*p.bits_allocated) +
-        " (must be 1 to Bits Allocated)");
+    bad("(0028,0101) Bits Stored " + std::to_string(*p.bits_stored) + " with Bits Allocated " +
+        std::to_string(*p.bits_allocated) + " (must be 1 to Bits Allocated)");
   }
   double rescale[2] = {1, 0};  // slope, intercept
   const std::optional<std::string>* texts[2] = {&p.slope_text, &p.intercept_text};
@@ -158,21 +175,26 @@ void check_pixel_description(const std::string& file, const PixelDescription& p)
     // A CT rescale is slope 1 and intercept about -1024 (Hounsfield units); far beyond that
     // GDCM's integer casts overflow.
     if (!v || std::abs((*v)[0]) > (i == 0 ? 1e6 : 1e9) || (i == 0 && (*v)[0] == 0)) {
-      bad(std::string(names[i]) + " '" + t + "' (must be a number" + (i == 0 ? ", not 0, of magnitude up to 1e6)" : " of magnitude up to 1e9)"));
+      bad(std::string(names[i]) + " '" + t + "' (must be a number" +
+          (i == 0 ? ", not 0, of magnitude up to 1e6)" : " of magnitude up to 1e9)"));
     }
     rescale[i] = (*v)[0];
   }
   const double slope = rescale[0], intercept = rescale[1];
-  if ((slope == 1 && intercept == 0) || slope != std::trunc(slope) || intercept != std::trunc(intercept)) return;  // no rescale, or to floats
+  if ((slope == 1 && intercept == 0) || slope != std::trunc(slope) ||
+      intercept != std::trunc(intercept))
+    return;  // no rescale, or to floats
   const int bits = *p.bits_stored;
   const double stored_lo = *p.representation == 1 ? -std::ldexp(1.0, bits - 1) : 0;
-  const double stored_hi = *p.representation == 1 ? std::ldexp(1.0, bits - 1) - 1 : std::ldexp(1.0, bits) - 1;
+  const double stored_hi =
+      *p.representation == 1 ? std::ldexp(1.0, bits - 1) - 1 : std::ldexp(1.0, bits) - 1;
   const double a = slope * stored_lo + intercept, b = slope * stored_hi + intercept;
   const Scalar stored = stored_scalar(*p.bits_allocated, *p.representation);
   if (best_fit(std::min(a, b), std::max(a, b)) < stored) {
     char what[160];
-    std::snprintf(what, sizeof what, "Rescale Slope %g and Intercept %g map the %d stored bits onto [%.0f, %.0f]", slope, intercept, bits,
-                  std::min(a, b), std::max(a, b));
+    std::snprintf(what, sizeof what,
+                  "Rescale Slope %g and Intercept %g map the %d stored bits onto [%.0f, %.0f]",
+                  slope, intercept, bits, std::min(a, b), std::max(a, b));
     bad(std::string(what) + ", a narrower type than the " + std::to_string(*p.bits_allocated) +
         "-bit pixels stored (ITK's DICOM reader aborts on that)");
   }
@@ -202,7 +224,8 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
     if (r.bytes(0, h, 2) && u16(h, true) == 0x0002) {
       in_meta = true;
     } else {
-      explicit_vr = r.bytes(0, h, 6) && plausible_vr(static_cast<char>(h[4]), static_cast<char>(h[5]));
+      explicit_vr =
+          r.bytes(0, h, 6) && plausible_vr(static_cast<char>(h[4]), static_cast<char>(h[5]));
     }
   }
   bool in_encapsulated_pixels = false;
@@ -214,7 +237,8 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
   std::vector<std::uint64_t> open_ends;
   unsigned char h[12];
   while (pos + 8 <= size) {
-    while (!open_ends.empty() && open_ends.back() != kOpenEnded && pos >= open_ends.back()) open_ends.pop_back();
+    while (!open_ends.empty() && open_ends.back() != kOpenEnded && pos >= open_ends.back())
+      open_ends.pop_back();
     if (!r.bytes(pos, h, 8)) break;
     const bool meta_here = in_meta && u16(h, true) == 0x0002;
     if (in_meta && !meta_here) {  // the meta group (always explicit little endian) ended
@@ -231,8 +255,11 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
       // and GDCM fell back to instance numbers, where it crashed (found by fuzz_volume_dicom).
       const std::uint32_t tag = (std::uint32_t{group} << 16) | element;
       if (last_top_level_tag && tag <= *last_top_level_tag) {
-        throw VolumeError("'" + file + "': corrupt DICOM data set: element " + tag_text(group, element) + " at byte " + std::to_string(at) +
-                          " follows " + tag_text(static_cast<std::uint16_t>(*last_top_level_tag >> 16), static_cast<std::uint16_t>(*last_top_level_tag)) +
+        throw VolumeError("'" + file + "': corrupt DICOM data set: element " +
+                          tag_text(group, element) + " at byte " + std::to_string(at) +
+                          " follows " +
+                          tag_text(static_cast<std::uint16_t>(*last_top_level_tag >> 16),
+                                   static_cast<std::uint16_t>(*last_top_level_tag)) +
                           " (elements must be in ascending tag order, each at most once)");
       }
       last_top_level_tag = tag;
@@ -241,8 +268,10 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
     if (in_encapsulated_pixels && group != 0xfffe) {
       // PS3.5 A.4: encapsulated pixel data is a sequence of items closed by a delimiter; GDCM
       // asserts (aborts) on anything else there (found by fuzz_volume_dicom).
-      throw VolumeError("'" + file + "': corrupt DICOM pixel data: tag " + tag_text(group, element) + " at byte " + std::to_string(at) +
-                        " inside encapsulated (undefined-length) pixel data, where only items and their delimiter belong");
+      throw VolumeError("'" + file + "': corrupt DICOM pixel data: tag " +
+                        tag_text(group, element) + " at byte " + std::to_string(at) +
+                        " inside encapsulated (undefined-length) pixel data, where only items and "
+                        "their delimiter belong");
     }
     if (group == 0xfffe) {  // item and delimiters: tag + 32-bit length, never a VR
       length = u32(h + 4, le);
@@ -250,11 +279,12 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
       // Only items and their two delimiters exist in group FFFE, and delimiters are empty
       // (PS3.5 7.5); GDCM read a garbage length after anything else (found by fuzz_volume_dicom).
       if (element != 0xe000 && element != 0xe00d && element != 0xe0dd) {
-        throw VolumeError("'" + file + "': corrupt DICOM data: tag " + tag_text(group, element) + " at byte " + std::to_string(at) +
-                          " is no item or delimiter");
+        throw VolumeError("'" + file + "': corrupt DICOM data: tag " + tag_text(group, element) +
+                          " at byte " + std::to_string(at) + " is no item or delimiter");
       }
       if (element != 0xe000 && length != 0) {
-        throw VolumeError("'" + file + "': corrupt DICOM data: delimiter " + tag_text(group, element) + " at byte " + std::to_string(at) +
+        throw VolumeError("'" + file + "': corrupt DICOM data: delimiter " +
+                          tag_text(group, element) + " at byte " + std::to_string(at) +
                           " has length " + std::to_string(length) + " (must be 0)");
       }
       if (element == 0xe0dd && in_encapsulated_pixels) {  // the end of the pixel data's fragments
@@ -270,8 +300,9 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
         continue;
       }
       if (length > size - pos) {
-        throw VolumeError("'" + file + "': corrupt DICOM item at byte " + std::to_string(at) + ": declares " +
-                          std::to_string(length) + " bytes, only " + std::to_string(size - pos) + " are left");
+        throw VolumeError("'" + file + "': corrupt DICOM item at byte " + std::to_string(at) +
+                          ": declares " + std::to_string(length) + " bytes, only " +
+                          std::to_string(size - pos) + " are left");
       }
       if (in_encapsulated_pixels) {
         pos += length;  // a compressed fragment: bytes, not elements
@@ -284,9 +315,11 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
       const char a = static_cast<char>(h[4]), b = static_cast<char>(h[5]);
       if (!known_vr(a, b)) {
         char vr[8];
-        std::snprintf(vr, sizeof vr, "%02x %02x", static_cast<unsigned char>(a), static_cast<unsigned char>(b));
-        throw VolumeError("'" + file + "': corrupt DICOM element " + tag_text(group, element) + " at byte " + std::to_string(at) +
-                          ": bytes " + vr + " are not a value representation (explicit VR encoding)");
+        std::snprintf(vr, sizeof vr, "%02x %02x", static_cast<unsigned char>(a),
+                      static_cast<unsigned char>(b));
+        throw VolumeError("'" + file + "': corrupt DICOM element " + tag_text(group, element) +
+                          " at byte " + std::to_string(at) + ": bytes " + vr +
+                          " are not a value representation (explicit VR encoding)");
       }
       if (long_vr(a, b)) {
         if (!r.bytes(pos, h, 12)) break;
@@ -311,9 +344,11 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
       continue;
     }
     if (length > size - pos) {
-      throw VolumeError("'" + file + "': corrupt or truncated DICOM element " + tag_text(group, element) + " at byte " +
-                        std::to_string(at) + ": declares " + std::to_string(length) + " bytes, only " +
-                        std::to_string(size - pos) + " are left in the file (a series folder must hold only intact DICOM files)");
+      throw VolumeError(
+          "'" + file + "': corrupt or truncated DICOM element " + tag_text(group, element) +
+          " at byte " + std::to_string(at) + ": declares " + std::to_string(length) +
+          " bytes, only " + std::to_string(size - pos) +
+          " are left in the file (a series folder must hold only intact DICOM files)");
     }
     if (meta_here && element == 0x0000 && length == 4) {  // the meta group's length
       unsigned char v[4];
@@ -322,19 +357,24 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
       // GDCM reads the meta group to the length it declares and asserts (aborts) when the file
       // ends first (found by fuzz_volume_dicom).
       if (meta_length > size - (pos + 4)) {
-        throw VolumeError("'" + file + "': corrupt or truncated DICOM file meta information: group 0002 declares " +
-                          std::to_string(meta_length) + " bytes at byte " + std::to_string(at) + ", only " +
-                          std::to_string(size - (pos + 4)) + " are left in the file");
+        throw VolumeError(
+            "'" + file +
+            "': corrupt or truncated DICOM file meta information: group 0002 declares " +
+            std::to_string(meta_length) + " bytes at byte " + std::to_string(at) + ", only " +
+            std::to_string(size - (pos + 4)) + " are left in the file");
       }
     }
     if (!meta_here && group == 0x0028 && element == 0x0002 && length >= 2) {  // samples per pixel
       const auto read = us_at(r, pos, length, le);
       if (!read) break;
       const std::uint16_t spp = *read;
-      // PS3.3 C.7.6.3: 1, 3 or 4; GDCM asserts (aborts) on anything else (found by fuzz_volume_dicom).
+      // PS3.3 C.7.6.3: 1, 3 or 4; GDCM asserts (aborts) on anything else (found by
+      // fuzz_volume_dicom).
       if (spp != 1 && spp != 3 && spp != 4) {
-        throw VolumeError("'" + file + "': corrupt DICOM element (0028,0002) Samples per Pixel at byte " + std::to_string(at) + ": " +
-                          std::to_string(spp) + " (must be 1, 3 or 4; a CT volume has 1)");
+        throw VolumeError("'" + file +
+                          "': corrupt DICOM element (0028,0002) Samples per Pixel at byte " +
+                          std::to_string(at) + ": " + std::to_string(spp) +
+                          " (must be 1, 3 or 4; a CT volume has 1)");
       }
     }
     if (!meta_here && group == 0x0028 && (element == 0x0100 || element == 0x0103) && length >= 2) {
@@ -347,31 +387,43 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
       // GDCM reads, 64 bits is left out: GDCM's pixel range throws a bare C string past
       // 32 stored bits. A CT volume has 16.
       if (element == 0x0100 && value != 8 && value != 12 && value != 16 && value != 32) {
-        throw VolumeError("'" + file + "': unsupported DICOM element (0028,0100) Bits Allocated at byte " + std::to_string(at) + ": " +
-                          std::to_string(value) + " (must be 8, 12, 16 or 32; a CT volume has 16)");
+        throw VolumeError("'" + file +
+                          "': unsupported DICOM element (0028,0100) Bits Allocated at byte " +
+                          std::to_string(at) + ": " + std::to_string(value) +
+                          " (must be 8, 12, 16 or 32; a CT volume has 16)");
       }
       if (element == 0x0103 && value > 1) {
-        throw VolumeError("'" + file + "': corrupt DICOM element (0028,0103) Pixel Representation at byte " + std::to_string(at) + ": " +
-                          std::to_string(value) + " (must be 0, unsigned, or 1, two's complement)");
+        throw VolumeError("'" + file +
+                          "': corrupt DICOM element (0028,0103) Pixel Representation at byte " +
+                          std::to_string(at) + ": " + std::to_string(value) +
+                          " (must be 0, unsigned, or 1, two's complement)");
       }
     }
-    if (!meta_here && open_ends.empty() && group == 0x0028 && length <= 64) {  // the pixel description
+    if (!meta_here && open_ends.empty() && group == 0x0028 &&
+        length <= 64) {  // the pixel description
       if (element == 0x0100 || element == 0x0101 || element == 0x0103) {
         if (const auto value = us_at(r, pos, length, le)) {
-          (element == 0x0100 ? pixels.bits_allocated : element == 0x0101 ? pixels.bits_stored : pixels.representation) = *value;
+          (element == 0x0100   ? pixels.bits_allocated
+           : element == 0x0101 ? pixels.bits_stored
+                               : pixels.representation) = *value;
         }
       } else if (element == 0x1052 || element == 0x1053) {
-        (element == 0x1052 ? pixels.intercept_text : pixels.slope_text) = r.text(pos, length).value_or("");
+        (element == 0x1052 ? pixels.intercept_text : pixels.slope_text) =
+            r.text(pos, length).value_or("");
       }
     }
-    if (!meta_here && group == 0x0008 && element == 0x0010) {  // ACR-NEMA recognition code (retired)
+    if (!meta_here && group == 0x0008 &&
+        element == 0x0010) {  // ACR-NEMA recognition code (retired)
       const auto read = r.text(pos, std::min<std::uint32_t>(length, 16));
       if (!read) break;
       const std::string& code = *read;
-      // GDCM asserts (aborts) unless it names one of the formats it knows (found by fuzz_volume_dicom).
-      if (code.rfind("ACR-NEMA", 0) != 0 && code.rfind("ACRNEMA", 0) != 0 && code.rfind("MIPS 2.0", 0) != 0) {
-        throw VolumeError("'" + file + "': corrupt DICOM element (0008,0010) Recognition Code at byte " + std::to_string(at) +
-                          ": not ACR-NEMA");
+      // GDCM asserts (aborts) unless it names one of the formats it knows (found by
+      // fuzz_volume_dicom).
+      if (code.rfind("ACR-NEMA", 0) != 0 && code.rfind("ACRNEMA", 0) != 0 &&
+          code.rfind("MIPS 2.0", 0) != 0) {
+        throw VolumeError("'" + file +
+                          "': corrupt DICOM element (0008,0010) Recognition Code at byte " +
+                          std::to_string(at) + ": not ACR-NEMA");
       }
     }
     if (meta_here && element == 0x0010) {  // transfer syntax UID
@@ -383,8 +435,8 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
     // No stop at the pixel data: GDCM reads the elements after it too (found: a trailing element
     // declaring 1.4 GB).
     // An explicit SQ with a defined length: walk its items too (their lengths can lie as well).
-    if (!meta_here && open_ends.empty() && group == 0x0020 && (element == 0x000e || element == 0x0032 || element == 0x0037) &&
-        length <= 1024) {
+    if (!meta_here && open_ends.empty() && group == 0x0020 &&
+        (element == 0x000e || element == 0x0032 || element == 0x0037) && length <= 1024) {
       const auto read = r.text(pos, length);
       if (!read) break;
       const std::string& text = *read;
@@ -406,23 +458,30 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file) {
   // GDCM asserts (aborts) when the file ends inside the meta group or inside an element's
   // header (found by fuzz_volume_dicom).
   if (in_meta) {
-    throw VolumeError("'" + file + "': truncated DICOM file: it ends inside its file meta information (group 0002), before any data set");
+    throw VolumeError("'" + file +
+                      "': truncated DICOM file: it ends inside its file meta information (group "
+                      "0002), before any data set");
   }
   if (pos == 0 && size < 8) {
-    throw VolumeError("'" + file + "': not a DICOM file (" + std::to_string(size) + " bytes: no preamble and no complete element)");
+    throw VolumeError("'" + file + "': not a DICOM file (" + std::to_string(size) +
+                      " bytes: no preamble and no complete element)");
   }
   if (pos < size) {
-    throw VolumeError("'" + file + "': truncated DICOM file: the last " + std::to_string(size - pos) + " byte(s) at byte " +
-                      std::to_string(pos) + " are no complete element");
+    throw VolumeError("'" + file + "': truncated DICOM file: the last " +
+                      std::to_string(size - pos) + " byte(s) at byte " + std::to_string(pos) +
+                      " are no complete element");
   }
   if (in_encapsulated_pixels) {
-    throw VolumeError("'" + file + "': truncated DICOM file: the encapsulated pixel data has no sequence delimiter before the end of the file");
+    throw VolumeError("'" + file +
+                      "': truncated DICOM file: the encapsulated pixel data has no sequence "
+                      "delimiter before the end of the file");
   }
   if (pixels.has_pixel_data) check_pixel_description(file, pixels);
   return facts;
 }
 
-void check_dicom_slice_positions(const std::string& folder, const std::vector<DicomSliceFacts>& slices) {
+void check_dicom_slice_positions(const std::string& folder,
+                                 const std::vector<DicomSliceFacts>& slices) {
   // By series UID: GDCM's groups (the UID refined by series details) lie within these, so a
   // group GDCM would find without distinct positions is found here too.
   std::map<std::string, std::vector<const DicomSliceFacts*>> series;
@@ -432,21 +491,25 @@ void check_dicom_slice_positions(const std::string& folder, const std::vector<Di
     // The slice normal from the orientation, as GDCM computes it (its default for a missing or
     // invalid orientation: the axial one).
     std::array<double, 6> c = {1, 0, 0, 0, 1, 0};
-    if (files.front()->orientation && valid_direction_cosines(*files.front()->orientation)) c = *files.front()->orientation;
-    const double normal[3] = {c[1] * c[5] - c[2] * c[4], c[2] * c[3] - c[0] * c[5], c[0] * c[4] - c[1] * c[3]};
+    if (files.front()->orientation && valid_direction_cosines(*files.front()->orientation))
+      c = *files.front()->orientation;
+    const double normal[3] = {c[1] * c[5] - c[2] * c[4], c[2] * c[3] - c[0] * c[5],
+                              c[0] * c[4] - c[1] * c[3]};
     std::map<double, const DicomSliceFacts*> by_distance;
     for (const DicomSliceFacts* f : files) {
       if (!f->position) {
         throw VolumeError("'" + folder + "': DICOM slice '" + f->file +
-                          "' has no readable Image Position (Patient) (0020,0032); each slice of a series of several files needs one");
+                          "' has no readable Image Position (Patient) (0020,0032); each slice of a "
+                          "series of several files needs one");
       }
       double distance = 0;
-      for (int i = 0; i < 3; ++i) distance += normal[i] * (*f->position)[static_cast<std::size_t>(i)];
+      for (int i = 0; i < 3; ++i)
+        distance += normal[i] * (*f->position)[static_cast<std::size_t>(i)];
       const auto [it, inserted] = by_distance.emplace(distance, f);
       if (!inserted) {
-        throw VolumeError("'" + folder + "': DICOM slices '" + it->second->file + "' and '" + f->file +
-                          "' lie at the same position along the slice normal (" + std::to_string(distance) +
-                          " mm); a volume needs one slice per position");
+        throw VolumeError("'" + folder + "': DICOM slices '" + it->second->file + "' and '" +
+                          f->file + "' lie at the same position along the slice normal (" +
+                          std::to_string(distance) + " mm); a volume needs one slice per position");
       }
     }
   }

@@ -14,8 +14,8 @@ namespace lamina::volume::detail {
 // What the walk read on the way, from the top-level data set (not from nested sequences).
 struct DicomSliceFacts {
   std::string file;
-  std::string series_uid;                          // (0020,000E), trailing NUL/space removed
-  std::optional<std::array<double, 3>> position;   // (0020,0032) Image Position (Patient), mm
+  std::string series_uid;                            // (0020,000E), trailing NUL/space removed
+  std::optional<std::array<double, 3>> position;     // (0020,0032) Image Position (Patient), mm
   std::optional<std::array<double, 6>> orientation;  // (0020,0037) Image Orientation (Patient)
 };
 
@@ -29,6 +29,7 @@ DicomSliceFacts check_dicom_element_lengths(const std::string& file);
 // orders the files by instance number with a comparison that reads uninitialised values, and
 // std::sort ran off the end of the list (a crash found by fuzz_volume_dicom). A volume needs
 // one slice per position anyway. Throws VolumeError "'folder': ..." naming both files.
-void check_dicom_slice_positions(const std::string& folder, const std::vector<DicomSliceFacts>& slices);
+void check_dicom_slice_positions(const std::string& folder,
+                                 const std::vector<DicomSliceFacts>& slices);
 
 }  // namespace lamina::volume::detail

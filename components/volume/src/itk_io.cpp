@@ -62,7 +62,6 @@ std::string lower(std::string s) {
   return s;
 }
 
-
 // ITK exception texts span several lines with file/line noise; keep the description, one line.
 std::string one_line(const std::string& text) {
   std::string out;
@@ -102,7 +101,7 @@ class ProgressForwarder : public itk::Command {
   using Pointer = itk::SmartPointer<Self>;
   itkNewMacro(Self)
 
-  void setup(const ProgressFn* fn, double offset, double scale, std::string stage) {
+      void setup(const ProgressFn* fn, double offset, double scale, std::string stage) {
     fn_ = fn;
     offset_ = offset;
     scale_ = scale;
@@ -196,19 +195,30 @@ void convert_buffer(itk::IOComponentEnum type, const void* buf, std::size_t n, s
                     ConversionStats& stats, const std::string& path) {
   using C = itk::IOComponentEnum;
   switch (type) {
-    case C::UCHAR: return convert_to_int16(static_cast<const unsigned char*>(buf), n, dst, stats);
-    case C::CHAR: return convert_to_int16(static_cast<const signed char*>(buf), n, dst, stats);
-    case C::USHORT: return convert_to_int16(static_cast<const unsigned short*>(buf), n, dst, stats);
-    case C::SHORT: return convert_to_int16(static_cast<const short*>(buf), n, dst, stats);
-    case C::UINT: return convert_to_int16(static_cast<const unsigned int*>(buf), n, dst, stats);
-    case C::INT: return convert_to_int16(static_cast<const int*>(buf), n, dst, stats);
-    case C::ULONG: return convert_to_int16(static_cast<const unsigned long*>(buf), n, dst, stats);
-    case C::LONG: return convert_to_int16(static_cast<const long*>(buf), n, dst, stats);
+    case C::UCHAR:
+      return convert_to_int16(static_cast<const unsigned char*>(buf), n, dst, stats);
+    case C::CHAR:
+      return convert_to_int16(static_cast<const signed char*>(buf), n, dst, stats);
+    case C::USHORT:
+      return convert_to_int16(static_cast<const unsigned short*>(buf), n, dst, stats);
+    case C::SHORT:
+      return convert_to_int16(static_cast<const short*>(buf), n, dst, stats);
+    case C::UINT:
+      return convert_to_int16(static_cast<const unsigned int*>(buf), n, dst, stats);
+    case C::INT:
+      return convert_to_int16(static_cast<const int*>(buf), n, dst, stats);
+    case C::ULONG:
+      return convert_to_int16(static_cast<const unsigned long*>(buf), n, dst, stats);
+    case C::LONG:
+      return convert_to_int16(static_cast<const long*>(buf), n, dst, stats);
     case C::ULONGLONG:
       return convert_to_int16(static_cast<const unsigned long long*>(buf), n, dst, stats);
-    case C::LONGLONG: return convert_to_int16(static_cast<const long long*>(buf), n, dst, stats);
-    case C::FLOAT: return convert_to_int16(static_cast<const float*>(buf), n, dst, stats);
-    case C::DOUBLE: return convert_to_int16(static_cast<const double*>(buf), n, dst, stats);
+    case C::LONGLONG:
+      return convert_to_int16(static_cast<const long long*>(buf), n, dst, stats);
+    case C::FLOAT:
+      return convert_to_int16(static_cast<const float*>(buf), n, dst, stats);
+    case C::DOUBLE:
+      return convert_to_int16(static_cast<const double*>(buf), n, dst, stats);
     default:
       fail(path, "unsupported pixel component type '" +
                      itk::ImageIOBase::GetComponentTypeAsString(type) + "'");
@@ -218,12 +228,25 @@ void convert_buffer(itk::IOComponentEnum type, const void* buf, std::size_t n, s
 std::size_t component_size(itk::IOComponentEnum type) {
   using C = itk::IOComponentEnum;
   switch (type) {
-    case C::UCHAR: case C::CHAR: return 1;
-    case C::USHORT: case C::SHORT: return 2;
-    case C::UINT: case C::INT: case C::FLOAT: return 4;
-    case C::ULONG: case C::LONG: return sizeof(long);
-    case C::ULONGLONG: case C::LONGLONG: case C::DOUBLE: return 8;
-    default: return 0;
+    case C::UCHAR:
+    case C::CHAR:
+      return 1;
+    case C::USHORT:
+    case C::SHORT:
+      return 2;
+    case C::UINT:
+    case C::INT:
+    case C::FLOAT:
+      return 4;
+    case C::ULONG:
+    case C::LONG:
+      return sizeof(long);
+    case C::ULONGLONG:
+    case C::LONGLONG:
+    case C::DOUBLE:
+      return 8;
+    default:
+      return 0;
   }
 }
 
@@ -275,11 +298,14 @@ void check_metaimage_header_text(const std::string& path) {
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.size() > 4096) fail(path, "MetaImage header line " + std::to_string(number) + " is " + std::to_string(line.size()) + " bytes long");
+    if (line.size() > 4096)
+      fail(path, "MetaImage header line " + std::to_string(number) + " is " +
+                     std::to_string(line.size()) + " bytes long");
     for (char c : line) {
       const auto u = static_cast<unsigned char>(c);
       if ((u < 0x20 && u != '\t') || u > 0x7e) {
-        fail(path, "MetaImage header line " + std::to_string(number) + " holds a non-text byte (corrupt header)");
+        fail(path, "MetaImage header line " + std::to_string(number) +
+                       " holds a non-text byte (corrupt header)");
       }
     }
     const auto eq = line.find('=');
@@ -289,9 +315,11 @@ void check_metaimage_header_text(const std::string& path) {
     }
     const auto key_end = line.find_last_not_of(" \t", eq == 0 ? 0 : eq - 1);
     const auto key_start = line.find_first_not_of(" \t");
-    const std::size_t key_len = (key_end == std::string::npos || eq == 0 || key_start >= eq) ? 0 : key_end - key_start + 1;
+    const std::size_t key_len =
+        (key_end == std::string::npos || eq == 0 || key_start >= eq) ? 0 : key_end - key_start + 1;
     if (key_len == 0 || key_len > 64) {
-      fail(path, "MetaImage header line " + std::to_string(number) + ": a key of " + std::to_string(key_len) + " characters");
+      fail(path, "MetaImage header line " + std::to_string(number) + ": a key of " +
+                     std::to_string(key_len) + " characters");
     }
     if (line.compare(key_start, key_len, "NDims") == 0 && key_len == 5) {
       // MetaIO reads as many numbers per DimSize / ElementSpacing line as NDims says: a huge
@@ -300,7 +328,8 @@ void check_metaimage_header_text(const std::string& path) {
       long long ndims = 0;
       std::string rest;
       if (!(value >> ndims) || (value >> rest) || ndims < 1 || ndims > 10) {
-        fail(path, "MetaImage header line " + std::to_string(number) + ": NDims must be one whole number from 1 to 10, not '" +
+        fail(path, "MetaImage header line " + std::to_string(number) +
+                       ": NDims must be one whole number from 1 to 10, not '" +
                        line.substr(eq + 1, 40) + "'");
       }
     }
@@ -309,7 +338,8 @@ void check_metaimage_header_text(const std::string& path) {
       // and a step of 0 killed the process (SIGFPE; found by fuzz_volume_header). One data file
       // (or LOCAL, or LIST) is what a CT volume needs.
       if (line.find('%', eq) != std::string::npos) {
-        fail(path, "MetaImage header line " + std::to_string(number) + ": ElementDataFile file patterns ('%') are not supported");
+        fail(path, "MetaImage header line " + std::to_string(number) +
+                       ": ElementDataFile file patterns ('%') are not supported");
       }
       return;  // the voxels follow
     }
@@ -321,13 +351,13 @@ void check_metaimage_header_text(const std::string& path) {
 
 // The geometry fields of either NIfTI version, widened to double.
 struct NiftiGeometry {
-  int ndim = 0;                // dim[0], 1..7
-  std::int64_t dim[7] = {};    // dim[1..ndim]
-  double qfac = 1;             // pixdim[0]
+  int ndim = 0;              // dim[0], 1..7
+  std::int64_t dim[7] = {};  // dim[1..ndim]
+  double qfac = 1;           // pixdim[0]
   double pixdim[3] = {1, 1, 1};
   int qform_code = 0, sform_code = 0;
-  double qform[6] = {};        // quatern_b, c, d, qoffset_x, y, z
-  double srow[12] = {};        // srow_x, srow_y, srow_z
+  double qform[6] = {};  // quatern_b, c, d, qoffset_x, y, z
+  double srow[12] = {};  // srow_x, srow_y, srow_z
 };
 
 // ITK turns these into a direction matrix in float and vnl aborts the process (assert_finite)
@@ -338,12 +368,14 @@ struct NiftiGeometry {
 void check_nifti_geometry(const std::string& path, const NiftiGeometry& g) {
   for (int a = 1; a <= g.ndim; ++a) {
     if (g.dim[a - 1] < 1) {
-      fail(path, "NIfTI dim[" + std::to_string(a) + "] = " + std::to_string(g.dim[a - 1]) + " (every size must be at least 1)");
+      fail(path, "NIfTI dim[" + std::to_string(a) + "] = " + std::to_string(g.dim[a - 1]) +
+                     " (every size must be at least 1)");
     }
   }
   // vnl aborts the process (assert_finite) on a NaN in the orientation ITK builds from these.
   for (double v : g.qform) {
-    if (g.qform_code > 0 && !std::isfinite(v)) fail(path, "NIfTI qform (quaternion or offset) is not finite");
+    if (g.qform_code > 0 && !std::isfinite(v))
+      fail(path, "NIfTI qform (quaternion or offset) is not finite");
   }
   for (double v : g.srow) {
     if (g.sform_code > 0 && !std::isfinite(v)) fail(path, "NIfTI sform (srow_x/y/z) is not finite");
@@ -353,15 +385,19 @@ void check_nifti_geometry(const std::string& path, const NiftiGeometry& g) {
   constexpr double kMaxMm = 1e6;
   // A value below float's smallest normal number (ITK works in float here): vnl's SVD did not
   // converge on an sform holding such denormals (a hang; found by fuzz_volume_header).
-  auto denormal = [](double v) { return v != 0.0 && std::abs(v) < static_cast<double>(std::numeric_limits<float>::min()); };
+  auto denormal = [](double v) {
+    return v != 0.0 && std::abs(v) < static_cast<double>(std::numeric_limits<float>::min());
+  };
   for (double v : g.pixdim) {
     if (denormal(v)) fail(path, "NIfTI pixdim holds a denormal number (corrupt header)");
   }
   for (int i = 0; i < 3; ++i) {
-    if (g.qform_code > 0 && denormal(quatern_bcd[i])) fail(path, "NIfTI qform quaternion holds a denormal number (corrupt header)");
+    if (g.qform_code > 0 && denormal(quatern_bcd[i]))
+      fail(path, "NIfTI qform quaternion holds a denormal number (corrupt header)");
   }
   for (double v : g.srow) {
-    if (g.sform_code > 0 && denormal(v)) fail(path, "NIfTI sform holds a denormal number (corrupt header)");
+    if (g.sform_code > 0 && denormal(v))
+      fail(path, "NIfTI sform holds a denormal number (corrupt header)");
   }
   for (int a = 1; a <= std::min(g.ndim, 3); ++a) {
     const double sp = g.pixdim[a - 1];
@@ -372,23 +408,29 @@ void check_nifti_geometry(const std::string& path, const NiftiGeometry& g) {
     }
   }
   if (g.qform_code > 0) {
-    const double bcd = quatern_bcd[0] * quatern_bcd[0] + quatern_bcd[1] * quatern_bcd[1] + quatern_bcd[2] * quatern_bcd[2];
+    const double bcd = quatern_bcd[0] * quatern_bcd[0] + quatern_bcd[1] * quatern_bcd[1] +
+                       quatern_bcd[2] * quatern_bcd[2];
     if (!(bcd <= 1.0 + 1e-4)) {
       std::ostringstream m;
-      m << "NIfTI qform quaternion (b, c, d) = (" << quatern_bcd[0] << ", " << quatern_bcd[1] << ", " << quatern_bcd[2]
-        << ") is not a rotation (b^2 + c^2 + d^2 = " << bcd << " > 1)";
+      m << "NIfTI qform quaternion (b, c, d) = (" << quatern_bcd[0] << ", " << quatern_bcd[1]
+        << ", " << quatern_bcd[2] << ") is not a rotation (b^2 + c^2 + d^2 = " << bcd << " > 1)";
       fail(path, m.str());
     }
   }
   if (g.sform_code > 0) {
     const double* r = g.srow;
     for (int i = 0; i < 12; ++i) {
-      if (i % 4 != 3 && !(std::abs(r[i]) <= kMaxMm)) fail(path, "NIfTI sform entry beyond 10^6 mm: srow[" + std::to_string(i) + "]");
+      if (i % 4 != 3 && !(std::abs(r[i]) <= kMaxMm))
+        fail(path, "NIfTI sform entry beyond 10^6 mm: srow[" + std::to_string(i) + "]");
     }
-    const double det = r[0] * (r[5] * r[10] - r[6] * r[9]) - r[1] * (r[4] * r[10] - r[6] * r[8]) + r[2] * (r[4] * r[9] - r[5] * r[8]);
+    const double det = r[0] * (r[5] * r[10] - r[6] * r[9]) - r[1] * (r[4] * r[10] - r[6] * r[8]) +
+                       r[2] * (r[4] * r[9] - r[5] * r[8]);
     double column_min = kMaxMm;
-    for (int c = 0; c < 3; ++c) column_min = std::min(column_min, std::sqrt(r[c] * r[c] + r[4 + c] * r[4 + c] + r[8 + c] * r[8 + c]));
-    if (!(std::abs(det) > 1e-12) || !(column_min > 1e-6)) fail(path, "NIfTI sform is singular (its 3x3 maps a direction to nothing)");
+    for (int c = 0; c < 3; ++c)
+      column_min =
+          std::min(column_min, std::sqrt(r[c] * r[c] + r[4 + c] * r[4 + c] + r[8 + c] * r[8 + c]));
+    if (!(std::abs(det) > 1e-12) || !(column_min > 1e-6))
+      fail(path, "NIfTI sform is singular (its 3x3 maps a direction to nothing)");
   }
 }
 
@@ -428,17 +470,21 @@ void check_raw_nifti2_header(const std::string& path, const unsigned char* hdr, 
 
 // ITK's NIfTI reader replaces a zero or NaN pixdim and a negative dim without a word (the volume
 // then loads with made-up geometry), so check the raw header's dim and pixdim first.
-void check_raw_nifti_header(const std::string& path, const unsigned char* hdr, std::size_t hdr_bytes) {
+void check_raw_nifti_header(const std::string& path, const unsigned char* hdr,
+                            std::size_t hdr_bytes) {
   std::int32_t sizeof_hdr;
   std::memcpy(&sizeof_hdr, hdr, 4);
-  const auto swapped = static_cast<std::int32_t>(__builtin_bswap32(static_cast<std::uint32_t>(sizeof_hdr)));
+  const auto swapped =
+      static_cast<std::int32_t>(__builtin_bswap32(static_cast<std::uint32_t>(sizeof_hdr)));
   // The NIfTI library guessed at a header whose size field was neither NIfTI-1's 348 nor
   // NIfTI-2's 540 and went on to an orientation vnl aborted on (found by fuzz_volume_header).
   if (sizeof_hdr != 348 && swapped != 348 && sizeof_hdr != 540 && swapped != 540) {
-    fail(path, "not a NIfTI header: sizeof_hdr is " + std::to_string(sizeof_hdr) + " (NIfTI-1 has 348, NIfTI-2 540)");
+    fail(path, "not a NIfTI header: sizeof_hdr is " + std::to_string(sizeof_hdr) +
+                   " (NIfTI-1 has 348, NIfTI-2 540)");
   }
   if (sizeof_hdr == 540 || swapped == 540) {
-    if (hdr_bytes < 540) fail(path, "truncated NIfTI-2 header (" + std::to_string(hdr_bytes) + " of 540 bytes)");
+    if (hdr_bytes < 540)
+      fail(path, "truncated NIfTI-2 header (" + std::to_string(hdr_bytes) + " of 540 bytes)");
     check_raw_nifti2_header(path, hdr, swapped == 540);
     return;
   }
@@ -447,7 +493,8 @@ void check_raw_nifti_header(const std::string& path, const unsigned char* hdr, s
   // byte-swapped dim[0] was read swapped; found by fuzz_volume_header).
   std::int16_t dim0;
   std::memcpy(&dim0, hdr + 40, 2);
-  const auto dim0_swapped = static_cast<std::int16_t>((static_cast<std::uint16_t>(dim0) >> 8) | (static_cast<std::uint16_t>(dim0) << 8));
+  const auto dim0_swapped = static_cast<std::int16_t>((static_cast<std::uint16_t>(dim0) >> 8) |
+                                                      (static_cast<std::uint16_t>(dim0) << 8));
   bool swap = false;
   if (dim0 != 0) {
     if (dim0 >= 1 && dim0 <= 7) {
@@ -520,8 +567,8 @@ void check_gzip_nifti_size(const std::string& path, std::uint64_t data_bytes) {
       raw.seekg(static_cast<std::streamoff>(size - 4));
       unsigned char t[4];
       if (raw.read(reinterpret_cast<char*>(t), 4)) {
-        const std::uint32_t isize = t[0] | (t[1] << 8) | (t[2] << 16) |
-                                    (static_cast<std::uint32_t>(t[3]) << 24);
+        const std::uint32_t isize =
+            t[0] | (t[1] << 8) | (t[2] << 16) | (static_cast<std::uint32_t>(t[3]) << 24);
         if (isize == static_cast<std::uint32_t>(need & 0xffffffffu)) return;
       }
     }
@@ -539,8 +586,8 @@ void check_gzip_nifti_size(const std::string& path, std::uint64_t data_bytes) {
     total += static_cast<std::uint64_t>(n);
     if (total >= need) return;
   }
-  fail(path, "truncated file: " + std::to_string(total) + " bytes after decompression, header needs " +
-                 std::to_string(need));
+  fail(path, "truncated file: " + std::to_string(total) +
+                 " bytes after decompression, header needs " + std::to_string(need));
 }
 
 // GDCM reads a DICOM file whose pixel data is cut short with only a console warning (ITK then
@@ -655,9 +702,13 @@ void check_uncompressed_size(const std::string& path, VolumeFormat format,
         const auto eol = key == std::string::npos ? key : header.find('\n', key);
         if (eol != std::string::npos) header_end = eol + 1;
       }
-      const std::uint64_t attached = header_end == std::string::npos ? file_bytes : file_bytes - std::min<std::uint64_t>(file_bytes, header_end);
+      const std::uint64_t attached =
+          header_end == std::string::npos
+              ? file_bytes
+              : file_bytes - std::min<std::uint64_t>(file_bytes, header_end);
       if (!compressed && attached < data_bytes) {
-        fail(path, "truncated file: " + std::to_string(attached) + " bytes of voxel data after the header, the header declares " +
+        fail(path, "truncated file: " + std::to_string(attached) +
+                       " bytes of voxel data after the header, the header declares " +
                        std::to_string(data_bytes));
       }
     }
@@ -669,15 +720,18 @@ void check_uncompressed_size(const std::string& path, VolumeFormat format,
 
 itk::ImageIOBase::Pointer make_io(VolumeFormat format) {
   switch (format) {
-    case VolumeFormat::kNrrd: return itk::NrrdImageIO::New().GetPointer();
+    case VolumeFormat::kNrrd:
+      return itk::NrrdImageIO::New().GetPointer();
     case VolumeFormat::kNifti:
-    case VolumeFormat::kNiftiGz: return itk::NiftiImageIO::New().GetPointer();
+    case VolumeFormat::kNiftiGz:
+      return itk::NiftiImageIO::New().GetPointer();
     case VolumeFormat::kMetaImage: {
       auto io = itk::MetaImageIO::New();
       io->SetDoublePrecision(17);  // full double round trip of the geometry
       return io.GetPointer();
     }
-    case VolumeFormat::kDicomSeries: break;
+    case VolumeFormat::kDicomSeries:
+      break;
   }
   return nullptr;
 }
@@ -743,7 +797,7 @@ void check_voxel_count(const std::string& path, const std::array<std::uint64_t, 
 }
 
 RawVolume load_file(const std::string& path, VolumeFormat format, const LoadOptions& options,
-                 LoadReport* report) {
+                    LoadReport* report) {
   require_regular_file(path);
   itk::ImageIOBase::Pointer io = make_io(format);
   report_progress(options.progress, 0.0, "reading header");
@@ -775,7 +829,8 @@ RawVolume load_file(const std::string& path, VolumeFormat format, const LoadOpti
     g.spacing_mm[a] = io->GetSpacing(a);
     g.origin_mm[a] = io->GetOrigin(a);
     const std::vector<double> col = io->GetDirection(a);
-    for (unsigned r = 0; r < 3; ++r) g.direction_row_major[3 * r + a] = r < col.size() ? col[r] : 0.0;
+    for (unsigned r = 0; r < 3; ++r)
+      g.direction_row_major[3 * r + a] = r < col.size() ? col[r] : 0.0;
   }
   const auto ctype = io->GetComponentType();
   const std::size_t n = static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
@@ -841,7 +896,8 @@ void walk_dicom_folder(const std::string& folder) {
   std::error_code ec;
   std::vector<DicomSliceFacts> slices;
   for (const auto& entry : fs::directory_iterator(folder, ec)) {
-    if (entry.is_regular_file(ec)) slices.push_back(check_dicom_element_lengths(entry.path().string()));
+    if (entry.is_regular_file(ec))
+      slices.push_back(check_dicom_element_lengths(entry.path().string()));
   }
   check_dicom_slice_positions(folder, slices);
 }
@@ -908,12 +964,10 @@ void probe_dicom_folder_in_child(const std::string& folder) {
             auto io = itk::GDCMImageIO::New();
             io->SetFileName(slice);
             io->ReadImageInformation();
-          } catch (...) {
-          }
+          } catch (...) {}
         }
       }
-    } catch (...) {
-    }
+    } catch (...) {}
     ::_exit(0);
   }
   ::close(fds[1]);
@@ -929,13 +983,15 @@ void probe_dicom_folder_in_child(const std::string& folder) {
   }
   ::close(fds[0]);
   int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {}
   if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
   while (!trail.empty() && trail.back() == '\n') trail.pop_back();
-  const std::string last = trail.substr(trail.rfind('\n') == std::string::npos ? 0 : trail.rfind('\n') + 1);
-  const std::string how = WIFSIGNALED(status) ? "signal " + std::to_string(WTERMSIG(status)) : "exit " + std::to_string(WEXITSTATUS(status));
-  fail(folder, "corrupt DICOM: the DICOM library aborted (" + how + ") reading " + (last.empty() ? std::string("the folder") : "'" + last + "'") +
+  const std::string last =
+      trail.substr(trail.rfind('\n') == std::string::npos ? 0 : trail.rfind('\n') + 1);
+  const std::string how = WIFSIGNALED(status) ? "signal " + std::to_string(WTERMSIG(status))
+                                              : "exit " + std::to_string(WEXITSTATUS(status));
+  fail(folder, "corrupt DICOM: the DICOM library aborted (" + how + ") reading " +
+                   (last.empty() ? std::string("the folder") : "'" + last + "'") +
                    "; remove or replace that file");
 }
 
@@ -983,7 +1039,8 @@ RawVolume load_dicom(const std::string& folder, const LoadOptions& options, Load
       if (u.rfind(options.dicom_series_uid, 0) == 0) matches.push_back(u);
     }
     if (matches.empty()) {
-      fail(folder, "no DICOM series '" + options.dicom_series_uid + "'; found: " + join(uids, ", "));
+      fail(folder,
+           "no DICOM series '" + options.dicom_series_uid + "'; found: " + join(uids, ", "));
     }
     if (matches.size() > 1) {
       fail(folder, "series '" + options.dicom_series_uid +
@@ -1026,8 +1083,8 @@ RawVolume load_dicom(const std::string& folder, const LoadOptions& options, Load
   try {
     reader->Update();
   } catch (const itk::ExceptionObject& e) {
-    fail(folder, "cannot read DICOM series '" + uid + "' (truncated or corrupt slice?): " +
-                     itk_reason(e));
+    fail(folder,
+         "cannot read DICOM series '" + uid + "' (truncated or corrupt slice?): " + itk_reason(e));
   }
   Image3f* img = reader->GetOutput();
   const auto size = img->GetLargestPossibleRegion().GetSize();
@@ -1067,20 +1124,22 @@ RawVolume load_dicom(const std::string& folder, const LoadOptions& options, Load
       }
       const auto mm = std::minmax_element(gaps.begin(), gaps.end());
       if (*mm.first < 1e-4) {
-        fail(folder, "DICOM series '" + uid + "' has two slices at the same position "
-                     "(duplicate slices or mixed series)");
+        fail(folder, "DICOM series '" + uid +
+                         "' has two slices at the same position "
+                         "(duplicate slices or mixed series)");
       }
       if (*mm.second - *mm.first > 0.01 * *mm.second + 1e-3) {
         std::ostringstream s;
-        s << "DICOM series '" << uid << "' has non-uniform slice spacing (" << *mm.first
-          << " to " << *mm.second << " mm; missing slices?)";
+        s << "DICOM series '" << uid << "' has non-uniform slice spacing (" << *mm.first << " to "
+          << *mm.second << " mm; missing slices?)";
         fail(folder, s.str());
       }
       g.spacing_mm[2] =
           std::abs(along.back() - along.front()) / static_cast<double>(along.size() - 1);
     } else {
-      fail(folder, "DICOM series '" + uid + "': ImagePositionPatient missing in some slices, "
-                   "cannot establish the slice geometry");
+      fail(folder, "DICOM series '" + uid +
+                       "': ImagePositionPatient missing in some slices, "
+                       "cannot establish the slice geometry");
     }
   }
   check_geometry(folder, g);
@@ -1134,9 +1193,9 @@ std::string fresh_uid() {
   // "2.25." + a large integer is a valid UID without a registered root (PS3.5 B.2).
   static std::atomic<std::uint64_t> counter{0};
   std::random_device rd;
-  const std::uint64_t a = (static_cast<std::uint64_t>(rd()) << 32) ^ rd() ^
-                          static_cast<std::uint64_t>(
-                              std::chrono::steady_clock::now().time_since_epoch().count());
+  const std::uint64_t a =
+      (static_cast<std::uint64_t>(rd()) << 32) ^ rd() ^
+      static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
   const std::uint64_t b = (static_cast<std::uint64_t>(rd()) << 32) ^ rd() ^ ++counter;
   return "2.25." + std::to_string(a) + std::to_string(b % 1000000000ULL);
 }

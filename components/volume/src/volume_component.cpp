@@ -24,11 +24,12 @@ using core::monotonic_ns;
 
 // A deterministic pattern of the requested size: benchmarks need big volumes fast.
 imaging::Volume synthetic_volume(const imaging::Volume::Dims& dims) {
-  imaging::Volume v(dims, Eigen::Vector3d::Constant(0.5), Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity(),
-                    std::int16_t{0});
+  imaging::Volume v(dims, Eigen::Vector3d::Constant(0.5), Eigen::Vector3d::Zero(),
+                    Eigen::Matrix3d::Identity(), std::int16_t{0});
   std::int16_t* p = v.data();
   const std::size_t n = v.voxel_count();
-  for (std::size_t i = 0; i < n; ++i) p[i] = static_cast<std::int16_t>((i * 2654435761u >> 7) % 3000 - 1000);
+  for (std::size_t i = 0; i < n; ++i)
+    p[i] = static_cast<std::int16_t>((i * 2654435761u >> 7) % 3000 - 1000);
   return v;
 }
 
@@ -70,8 +71,10 @@ class VolumeComponent : public core::Component {
       d.modality = "synthetic";
     } else {
       PhantomOptions options;
-      options.spacing_mm = Eigen::Vector3d::Constant(params().get_double("phantom_spacing_mm", 0.3, 0.05, 5.0));
-      options.noise_sigma_hu = params().get_double("phantom_noise_hu", options.noise_sigma_hu, 0.0, 1000.0);
+      options.spacing_mm =
+          Eigen::Vector3d::Constant(params().get_double("phantom_spacing_mm", 0.3, 0.05, 5.0));
+      options.noise_sigma_hu =
+          params().get_double("phantom_noise_hu", options.noise_sigma_hu, 0.0, 1000.0);
       options.seed = static_cast<std::uint64_t>(params().get_int("phantom_seed", 1, 0, 1LL << 62));
       volume_.emplace(generate_phantom(options));
       d.source_uri = "phantom";
@@ -80,9 +83,9 @@ class VolumeComponent : public core::Component {
     info_ = imaging::make_volume_info(*volume_, d);
     const std::string fallback_id = d.modality + "-" + info_.checksum().to_string().substr(8, 8);
     info_.volume_id(params().get<std::string>("volume_id", fallback_id));
-    log().info("volume '{}': {} x {} x {} voxels, {:.1f} MiB in {} chunks", info_.volume_id().to_string(),
-               info_.dims()[0], info_.dims()[1], info_.dims()[2], info_.total_bytes() / 1048576.0,
-               info_.chunk_count());
+    log().info("volume '{}': {} x {} x {} voxels, {:.1f} MiB in {} chunks",
+               info_.volume_id().to_string(), info_.dims()[0], info_.dims()[1], info_.dims()[2],
+               info_.total_bytes() / 1048576.0, info_.chunk_count());
   }
 
   void on_start() override {
@@ -101,15 +104,17 @@ class VolumeComponent : public core::Component {
     for (std::uint32_t i = 0; i < info_.chunk_count(); ++i) {
       imaging::fill_volume_chunk(*volume_, info_, i, chunk);
       if (!chunk_out_->publish(chunk)) {
-        fault("chunk " + std::to_string(i) + " of volume '" + info_.volume_id().to_string() + "' could not be written");
+        fault("chunk " + std::to_string(i) + " of volume '" + info_.volume_id().to_string() +
+              "' could not be written");
         return;
       }
     }
     const int64_t last = monotonic_ns();
-    log().info("published volume '{}' ({} chunks) in {:.1f} ms", info_.volume_id().to_string(), info_.chunk_count(),
-               (last - first) / 1e6);
+    log().info("published volume '{}' ({} chunks) in {:.1f} ms", info_.volume_id().to_string(),
+               info_.chunk_count(), (last - first) / 1e6);
     if (!timing_out_.empty()) {
-      std::ofstream(timing_out_) << nlohmann::json{{"first_write_ns", first}, {"last_write_ns", last},
+      std::ofstream(timing_out_) << nlohmann::json{{"first_write_ns", first},
+                                                   {"last_write_ns", last},
                                                    {"bytes", info_.total_bytes()}}
                                         .dump()
                                  << "\n";
@@ -128,7 +133,8 @@ class VolumeComponent : public core::Component {
 }  // namespace
 
 void register_components(core::ComponentRegistry& registry) {
-  registry.add<VolumeComponent>("volume", "loads a CT/C-arm volume (or the phantom) and serves it over DDS");
+  registry.add<VolumeComponent>("volume",
+                                "loads a CT/C-arm volume (or the phantom) and serves it over DDS");
 }
 
 }  // namespace lamina::volume

@@ -55,11 +55,16 @@ VolumeFormat file_format_for_writing(const std::string& path) {
 
 std::string to_string(VolumeFormat format) {
   switch (format) {
-    case VolumeFormat::kNrrd: return "NRRD";
-    case VolumeFormat::kNifti: return "NIfTI";
-    case VolumeFormat::kNiftiGz: return "NIfTI (gzip)";
-    case VolumeFormat::kMetaImage: return "MetaImage";
-    case VolumeFormat::kDicomSeries: return "DICOM series";
+    case VolumeFormat::kNrrd:
+      return "NRRD";
+    case VolumeFormat::kNifti:
+      return "NIfTI";
+    case VolumeFormat::kNiftiGz:
+      return "NIfTI (gzip)";
+    case VolumeFormat::kMetaImage:
+      return "MetaImage";
+    case VolumeFormat::kDicomSeries:
+      return "DICOM series";
   }
   return "unknown";
 }

@@ -86,8 +86,7 @@ void expect_voxels_match_ground_truth(const PhantomOptions& o, double cortical_m
   const PhantomModel m(o);
   const auto t0 = std::chrono::steady_clock::now();
   const imaging::Volume v = generate_phantom(m);
-  const double s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   ::testing::Test::RecordProperty("generation_seconds", std::to_string(s));
   std::printf("phantom %ux%ux%u generated in %.2f s\n", m.dims()[0], m.dims()[1], m.dims()[2], s);
   ASSERT_EQ(v.dims(), m.dims());
@@ -96,7 +95,9 @@ void expect_voxels_match_ground_truth(const PhantomOptions& o, double cortical_m
   for (double x = 4.0; x <= 9.5; x += 0.75) {
     for (double y = -5.0; y <= 5.0; y += 0.75, ++checked) {
       const double f = m.upper_surface_z(x, y), g = m.lower_surface_z(x, y);
-      const auto at = [&](double z) { return v.sample_trilinear(m.anat_to_image({x, y, z}), -5000); };
+      const auto at = [&](double z) {
+        return v.sample_trilinear(m.anat_to_image({x, y, z}), -5000);
+      };
       EXPECT_LT(at(f + 1.0), 300.0) << "above upper surface at " << x << "," << y;
       EXPECT_GT(at(f - 0.5), cortical_min_hu) << "below upper surface at " << x << "," << y;
       EXPECT_GT(at(g + 0.5), cortical_min_hu) << "above lower surface at " << x << "," << y;
@@ -185,10 +186,10 @@ TEST(Phantom, GroundTruthJsonReevaluatesTheSurfaces) {
   const double x = 5.3, y = -2.1;
   const double upper = p["zu0"].get<double>() - p["cx"].get<double>() * x * x -
                        p["cy"].get<double>() * y * y - p["sy"].get<double>() * y;
-  const double t = p["t0"].get<double>() +
-                   p["ta"].get<double>() * std::sin(p["kx"].get<double>() * x +
-                                                    p["phase"].get<double>()) *
-                       std::cos(p["ky"].get<double>() * y);
+  const double t =
+      p["t0"].get<double>() + p["ta"].get<double>() *
+                                  std::sin(p["kx"].get<double>() * x + p["phase"].get<double>()) *
+                                  std::cos(p["ky"].get<double>() * y);
   EXPECT_DOUBLE_EQ(upper, m.upper_surface_z(x, y));
   EXPECT_DOUBLE_EQ(upper - t, m.lower_surface_z(x, y));
   Eigen::Matrix4d T;
@@ -201,7 +202,8 @@ TEST(Phantom, GroundTruthJsonReevaluatesTheSurfaces) {
 }
 
 TEST(Phantom, WritePhantomRoundTrips) {
-  const std::string dir = ::testing::TempDir() + "/lamina_phantom_write_" + std::to_string(::getpid());
+  const std::string dir =
+      ::testing::TempDir() + "/lamina_phantom_write_" + std::to_string(::getpid());
   fs::remove_all(dir);
   const PhantomOptions o = small_options();
   const PhantomFiles files = write_phantom(o, dir);

@@ -52,7 +52,8 @@ TEST(RealCt, ArchIsPosteriorToBodyInPhysicalCoordinates) {
   ASSERT_GT(n_body, 100u);
   // LPS: +y is posterior. The arch lies well behind the body (tens of mm in a lumbar spine),
   // and roughly at the same height and on the midline.
-  EXPECT_GT(arch.y() - body.y(), 15.0) << "arch " << arch.transpose() << " body " << body.transpose();
+  EXPECT_GT(arch.y() - body.y(), 15.0)
+      << "arch " << arch.transpose() << " body " << body.transpose();
   EXPECT_LT(std::abs(arch.x() - body.x()), 10.0);
   EXPECT_LT(std::abs(arch.z() - body.z()), 20.0);
   // In voxel index terms the separation is NOT along the third axis (README: i runs posterior).

@@ -9,17 +9,20 @@ namespace lamina::imaging {
 BoundingBox box_from_idl(const lamina::BoundingBox& s) {
   BoundingBox b;
   b.box_id = s.box_id().to_string();
-  for (int i = 0; i < 6; ++i) b.bounds_mm[static_cast<size_t>(i)] = s.bounds_mm()[static_cast<size_t>(i)];
+  for (int i = 0; i < 6; ++i)
+    b.bounds_mm[static_cast<size_t>(i)] = s.bounds_mm()[static_cast<size_t>(i)];
   b.T_image_box = transform_from_idl(s.T_image_box());
   return b;
 }
 
-lamina::BoundingBox box_to_idl(const BoundingBox& b, std::uint32_t revision, const std::string& volume_id) {
+lamina::BoundingBox box_to_idl(const BoundingBox& b, std::uint32_t revision,
+                               const std::string& volume_id) {
   lamina::BoundingBox s;
   s.box_id(b.box_id);
   s.revision(revision);
   s.volume_id(volume_id);
-  for (int i = 0; i < 6; ++i) s.bounds_mm()[static_cast<size_t>(i)] = b.bounds_mm[static_cast<size_t>(i)];
+  for (int i = 0; i < 6; ++i)
+    s.bounds_mm()[static_cast<size_t>(i)] = b.bounds_mm[static_cast<size_t>(i)];
   transform_to_idl(b.T_image_box, s.T_image_box());
   s.header().frame_id("I");
   return s;

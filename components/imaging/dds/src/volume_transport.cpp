@@ -14,7 +14,8 @@ constexpr std::size_t kMaxEarlyChunks = 4096;  // bounded memory for chunks with
 
 lamina::VolumeInfo make_volume_info(const Volume& volume, const VolumeDescription& d) {
   if (d.chunk_bytes == 0 || d.chunk_bytes % sizeof(std::int16_t) != 0) {
-    throw std::invalid_argument("chunk size must be a positive even number of bytes, got " + std::to_string(d.chunk_bytes));
+    throw std::invalid_argument("chunk size must be a positive even number of bytes, got " +
+                                std::to_string(d.chunk_bytes));
   }
   lamina::VolumeInfo info;
   info.volume_id(d.volume_id);
@@ -30,12 +31,14 @@ lamina::VolumeInfo make_volume_info(const Volume& volume, const VolumeDescriptio
   const auto range = volume.intensity_range();
   info.intensity_min(range.min);
   info.intensity_max(range.max);
-  const std::uint64_t total = static_cast<std::uint64_t>(volume.voxel_count()) * sizeof(std::int16_t);
+  const std::uint64_t total =
+      static_cast<std::uint64_t>(volume.voxel_count()) * sizeof(std::int16_t);
   info.total_bytes(total);
   info.chunk_bytes(d.chunk_bytes);
   info.chunk_count(static_cast<std::uint32_t>((total + d.chunk_bytes - 1) / d.chunk_bytes));
   info.checksum(volume.checksum());
-  info.source_uri(d.source_uri.size() > 256 ? d.source_uri.substr(d.source_uri.size() - 256) : d.source_uri);
+  info.source_uri(d.source_uri.size() > 256 ? d.source_uri.substr(d.source_uri.size() - 256)
+                                            : d.source_uri);
   info.modality(d.modality);
   info.header().frame_id("I");
   return info;
@@ -43,15 +46,19 @@ lamina::VolumeInfo make_volume_info(const Volume& volume, const VolumeDescriptio
 
 void fill_volume_chunk(const Volume& volume, const lamina::VolumeInfo& info, std::uint32_t index,
                        lamina::VolumeChunk& chunk) {
-  if (index >= info.chunk_count()) throw std::out_of_range("chunk index " + std::to_string(index) + " of " + std::to_string(info.chunk_count()));
+  if (index >= info.chunk_count())
+    throw std::out_of_range("chunk index " + std::to_string(index) + " of " +
+                            std::to_string(info.chunk_count()));
   const std::uint64_t offset = static_cast<std::uint64_t>(index) * info.chunk_bytes();
-  const std::uint64_t size = std::min<std::uint64_t>(info.chunk_bytes(), info.total_bytes() - offset);
+  const std::uint64_t size =
+      std::min<std::uint64_t>(info.chunk_bytes(), info.total_bytes() - offset);
   chunk.volume_id(info.volume_id());
   chunk.index(index);
   chunk.count(info.chunk_count());
   chunk.offset_bytes(offset);
   chunk.data().resize(size);
-  std::memcpy(chunk.data().data(), reinterpret_cast<const unsigned char*>(volume.data()) + offset, size);
+  std::memcpy(chunk.data().data(), reinterpret_cast<const unsigned char*>(volume.data()) + offset,
+              size);
 }
 
 Volume empty_volume_like(const lamina::VolumeInfo& info) {
@@ -81,8 +88,10 @@ bool VolumeAssembler::on_info(const lamina::VolumeInfo& info) {
   error_.clear();
   volume_.reset();
   const std::string id = info.volume_id().to_string();
-  if (info.pixel_type() != lamina::PIXEL_INT16) return fail("volume '" + id + "': only int16 voxels are supported");
-  const std::uint64_t voxels = static_cast<std::uint64_t>(info.dims()[0]) * info.dims()[1] * info.dims()[2];
+  if (info.pixel_type() != lamina::PIXEL_INT16)
+    return fail("volume '" + id + "': only int16 voxels are supported");
+  const std::uint64_t voxels =
+      static_cast<std::uint64_t>(info.dims()[0]) * info.dims()[1] * info.dims()[2];
   if (voxels == 0) return fail("volume '" + id + "': zero dimensions");
   if (info.total_bytes() != voxels * sizeof(std::int16_t)) {
     std::ostringstream os;
@@ -90,11 +99,13 @@ bool VolumeAssembler::on_info(const lamina::VolumeInfo& info) {
        << voxels * sizeof(std::int16_t) << " expected)";
     return fail(os.str());
   }
-  if (info.chunk_bytes() == 0 || info.chunk_count() != (info.total_bytes() + info.chunk_bytes() - 1) / info.chunk_bytes()) {
+  if (info.chunk_bytes() == 0 ||
+      info.chunk_count() != (info.total_bytes() + info.chunk_bytes() - 1) / info.chunk_bytes()) {
     return fail("volume '" + id + "': chunk_count and chunk_bytes do not cover total_bytes");
   }
   for (int a = 0; a < 3; ++a) {
-    if (!(info.spacing_mm()[a] > 0.0) || !std::isfinite(info.spacing_mm()[a]) || !std::isfinite(info.origin_mm()[a])) {
+    if (!(info.spacing_mm()[a] > 0.0) || !std::isfinite(info.spacing_mm()[a]) ||
+        !std::isfinite(info.origin_mm()[a])) {
       return fail("volume '" + id + "': spacing must be positive and origin finite");
     }
   }
@@ -134,15 +145,17 @@ bool VolumeAssembler::accept(const lamina::VolumeChunk& c) {
   const auto& info = *info_;
   const std::string id = info.volume_id().to_string();
   if (c.count() != info.chunk_count() || c.index() >= info.chunk_count()) {
-    return fail("volume '" + id + "': chunk " + std::to_string(c.index()) + "/" + std::to_string(c.count()) +
-                " does not match the announced " + std::to_string(info.chunk_count()) + " chunks");
+    return fail("volume '" + id + "': chunk " + std::to_string(c.index()) + "/" +
+                std::to_string(c.count()) + " does not match the announced " +
+                std::to_string(info.chunk_count()) + " chunks");
   }
   const std::uint64_t offset = static_cast<std::uint64_t>(c.index()) * info.chunk_bytes();
-  const std::uint64_t size = std::min<std::uint64_t>(info.chunk_bytes(), info.total_bytes() - offset);
+  const std::uint64_t size =
+      std::min<std::uint64_t>(info.chunk_bytes(), info.total_bytes() - offset);
   if (c.offset_bytes() != offset || c.data().size() != size) {
     return fail("volume '" + id + "': chunk " + std::to_string(c.index()) + " has offset " +
-                std::to_string(c.offset_bytes()) + " and " + std::to_string(c.data().size()) + " bytes, expected " +
-                std::to_string(offset) + " and " + std::to_string(size));
+                std::to_string(c.offset_bytes()) + " and " + std::to_string(c.data().size()) +
+                " bytes, expected " + std::to_string(offset) + " and " + std::to_string(size));
   }
   if (have_[c.index()]) return true;
   std::memcpy(reinterpret_cast<unsigned char*>(voxels_.data()) + offset, c.data().data(), size);
@@ -164,8 +177,8 @@ void VolumeAssembler::finish() {
     Volume v(dims, spacing, origin, direction, std::move(voxels_));
     const std::string sum = v.checksum();
     if (sum != info.checksum().to_string()) {
-      fail("volume '" + info.volume_id().to_string() + "': checksum " + sum + " does not match the announced " +
-           info.checksum().to_string());
+      fail("volume '" + info.volume_id().to_string() + "': checksum " + sum +
+           " does not match the announced " + info.checksum().to_string());
       return;
     }
     volume_ = std::move(v);

@@ -12,15 +12,19 @@ using lamina::imaging::VolumeAssembler;
 namespace {
 Volume oblique_volume() {
   Volume::Dims dims{37, 23, 11};
-  Eigen::Matrix3d direction = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  Eigen::Matrix3d direction =
+      Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
   lamina::imaging::VoxelBuffer voxels(37 * 23 * 11);
-  for (size_t i = 0; i < voxels.size(); ++i) voxels[i] = static_cast<std::int16_t>((i * 7919) % 4000 - 1000);
-  return Volume(dims, Eigen::Vector3d(0.3, 0.45, 1.2), Eigen::Vector3d(-12.5, 40.0, 7.25), direction, voxels);
+  for (size_t i = 0; i < voxels.size(); ++i)
+    voxels[i] = static_cast<std::int16_t>((i * 7919) % 4000 - 1000);
+  return Volume(dims, Eigen::Vector3d(0.3, 0.45, 1.2), Eigen::Vector3d(-12.5, 40.0, 7.25),
+                direction, voxels);
 }
 
 std::vector<lamina::VolumeChunk> chunks_of(const Volume& v, const lamina::VolumeInfo& info) {
   std::vector<lamina::VolumeChunk> out(info.chunk_count());
-  for (std::uint32_t i = 0; i < info.chunk_count(); ++i) lamina::imaging::fill_volume_chunk(v, info, i, out[i]);
+  for (std::uint32_t i = 0; i < info.chunk_count(); ++i)
+    lamina::imaging::fill_volume_chunk(v, info, i, out[i]);
   return out;
 }
 

@@ -8,7 +8,8 @@
 
 namespace lamina::roi::reference {
 
-void itk_median3x3x3(const std::int16_t* in, const imaging::Dims& dims, std::int16_t* out, unsigned work_units) {
+void itk_median3x3x3(const std::int16_t* in, const imaging::Dims& dims, std::int16_t* out,
+                     unsigned work_units) {
   using Image = itk::Image<std::int16_t, 3>;
   // Wrap the caller's buffer (no copy); geometry is irrelevant to the median.
   auto import = itk::ImportImageFilter<std::int16_t, 3>::New();

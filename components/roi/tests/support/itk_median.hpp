@@ -10,7 +10,8 @@
 namespace lamina::roi::reference {
 
 // work_units 0 = ITK's default (the global thread pool, 2 threads on this machine).
-void itk_median3x3x3(const std::int16_t* in, const imaging::Dims& dims, std::int16_t* out, unsigned work_units = 0);
+void itk_median3x3x3(const std::int16_t* in, const imaging::Dims& dims, std::int16_t* out,
+                     unsigned work_units = 0);
 imaging::Volume itk_median3x3x3(const imaging::Volume& in, unsigned work_units = 0);
 
 }  // namespace lamina::roi::reference

@@ -10,7 +10,8 @@ bool LineFramer::append(std::string_view bytes) {
   }
   buffer_.append(bytes.data(), bytes.size());
   const std::size_t last_nl = buffer_.rfind('\n');
-  const std::size_t partial_start = last_nl == std::string::npos || last_nl < read_pos_ ? read_pos_ : last_nl + 1;
+  const std::size_t partial_start =
+      last_nl == std::string::npos || last_nl < read_pos_ ? read_pos_ : last_nl + 1;
   if (buffer_.size() - partial_start > kMaxLineBytes) {
     clear();
     return false;

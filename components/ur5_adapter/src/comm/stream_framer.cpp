@@ -5,7 +5,8 @@
 
 namespace lamina::ur5::comm {
 
-StreamFramer::StreamFramer(std::size_t min_size, std::size_t max_size) : min_size_(min_size), max_size_(max_size) {
+StreamFramer::StreamFramer(std::size_t min_size, std::size_t max_size)
+    : min_size_(min_size), max_size_(max_size) {
   if (min_size < 4 || max_size < min_size) {
     throw std::invalid_argument("StreamFramer: bad size range [" + std::to_string(min_size) + ", " +
                                 std::to_string(max_size) + "]");
@@ -15,7 +16,8 @@ StreamFramer::StreamFramer(std::size_t min_size, std::size_t max_size) : min_siz
 
 void StreamFramer::feed(const std::uint8_t* data, std::size_t size) {
   // Compact before growing so the buffer stays near a few messages long.
-  if (read_pos_ > 0 && (read_pos_ >= buffer_.size() / 2 || buffer_.size() + size > buffer_.capacity())) {
+  if (read_pos_ > 0 &&
+      (read_pos_ >= buffer_.size() / 2 || buffer_.size() + size > buffer_.capacity())) {
     buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<std::ptrdiff_t>(read_pos_));
     last_start_ = last_start_ >= read_pos_ ? last_start_ - read_pos_ : 0;
     read_pos_ = 0;
@@ -38,7 +40,8 @@ void StreamFramer::skip_byte() {
 bool StreamFramer::next(const std::uint8_t*& message, std::size_t& size) {
   while (buffered() >= 4) {
     const std::uint8_t* p = buffer_.data() + read_pos_;
-    const std::size_t declared = (std::size_t{p[0]} << 24) | (std::size_t{p[1]} << 16) | (std::size_t{p[2]} << 8) | p[3];
+    const std::size_t declared =
+        (std::size_t{p[0]} << 24) | (std::size_t{p[1]} << 16) | (std::size_t{p[2]} << 8) | p[3];
     if (!plausible(declared)) {
       skip_byte();
       continue;

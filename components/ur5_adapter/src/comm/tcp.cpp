@@ -28,7 +28,8 @@ sockaddr_in make_address(const std::string& host, std::uint16_t port) {
 using Clock = std::chrono::steady_clock;
 
 int remaining_ms(Clock::time_point deadline) {
-  const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
+  const auto left =
+      std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
   return left < 0 ? 0 : static_cast<int>(left);
 }
 
@@ -42,7 +43,8 @@ void configure_stream_socket(int fd) {
 
 TcpConnection::~TcpConnection() { close(); }
 
-TcpConnection::TcpConnection(TcpConnection&& other) noexcept : fd_(other.fd_), lines_(std::move(other.lines_)) {
+TcpConnection::TcpConnection(TcpConnection&& other) noexcept
+    : fd_(other.fd_), lines_(std::move(other.lines_)) {
   other.fd_ = -1;
 }
 
@@ -56,7 +58,8 @@ TcpConnection& TcpConnection::operator=(TcpConnection&& other) noexcept {
   return *this;
 }
 
-TcpConnection TcpConnection::connect(const std::string& host, std::uint16_t port, std::chrono::milliseconds timeout) {
+TcpConnection TcpConnection::connect(const std::string& host, std::uint16_t port,
+                                     std::chrono::milliseconds timeout) {
   const sockaddr_in addr = make_address(host, port);
   const std::string where = host + ":" + std::to_string(port);
   const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
@@ -67,16 +70,20 @@ TcpConnection TcpConnection::connect(const std::string& host, std::uint16_t port
     if (errno != EINPROGRESS) throw TcpError("connect to " + where + ": " + std::strerror(errno));
     pollfd pfd{fd, POLLOUT, 0};
     const int rc = ::poll(&pfd, 1, static_cast<int>(timeout.count()));
-    if (rc == 0) throw TcpError("connect to " + where + ": timed out after " + std::to_string(timeout.count()) + " ms");
+    if (rc == 0)
+      throw TcpError("connect to " + where + ": timed out after " +
+                     std::to_string(timeout.count()) + " ms");
     int err = 0;
     socklen_t len = sizeof err;
     ::getsockopt(fd, SOL_SOCKET, SO_ERROR, &err, &len);
-    if (rc < 0 || err != 0) throw TcpError("connect to " + where + ": " + std::strerror(rc < 0 ? errno : err));
+    if (rc < 0 || err != 0)
+      throw TcpError("connect to " + where + ": " + std::strerror(rc < 0 ? errno : err));
   }
   return conn;
 }
 
-bool TcpConnection::send_all(const void* data, std::size_t size, std::chrono::milliseconds timeout) {
+bool TcpConnection::send_all(const void* data, std::size_t size,
+                             std::chrono::milliseconds timeout) {
   if (fd_ < 0) return false;
   const auto deadline = Clock::now() + timeout;
   const auto* p = static_cast<const char*>(data);
@@ -103,7 +110,8 @@ bool TcpConnection::send_all(const void* data, std::size_t size, std::chrono::mi
   return true;
 }
 
-long TcpConnection::receive_some(void* buffer, std::size_t capacity, std::chrono::milliseconds timeout) {
+long TcpConnection::receive_some(void* buffer, std::size_t capacity,
+                                 std::chrono::milliseconds timeout) {
   if (fd_ < 0) return -1;
   for (;;) {
     const ssize_t n = ::recv(fd_, buffer, capacity, 0);
@@ -167,7 +175,8 @@ TcpListener::TcpListener(const std::string& host, std::uint16_t port) {
   if (fd_ < 0) throw TcpError(std::string("socket(): ") + std::strerror(errno));
   const int one = 1;
   ::setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-  if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0 || ::listen(fd_, 8) != 0) {
+  if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0 ||
+      ::listen(fd_, 8) != 0) {
     const std::string why = std::strerror(errno);
     ::close(fd_);
     fd_ = -1;

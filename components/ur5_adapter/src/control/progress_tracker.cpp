@@ -4,7 +4,8 @@
 
 namespace lamina::ur5::control {
 
-ProgressTracker::ProgressTracker(std::vector<urscript::MoveL> targets, double tolerance_m, double rest_speed_m_s)
+ProgressTracker::ProgressTracker(std::vector<urscript::MoveL> targets, double tolerance_m,
+                                 double rest_speed_m_s)
     : targets_(std::move(targets)), tolerance_m_(tolerance_m), rest_speed_m_s_(rest_speed_m_s) {}
 
 bool ProgressTracker::update(const Eigen::Vector3d& p, double speed) {
@@ -16,8 +17,8 @@ bool ProgressTracker::update(const Eigen::Vector3d& p, double speed) {
     if ((p - t.target.position_m).norm() > reach) break;
     ++current_;
   }
-  if (current_ + 1 == targets_.size() && (p - targets_.back().target.position_m).norm() <= tolerance_m_ &&
-      speed <= rest_speed_m_s_) {
+  if (current_ + 1 == targets_.size() &&
+      (p - targets_.back().target.position_m).norm() <= tolerance_m_ && speed <= rest_speed_m_s_) {
     completed_ = true;
   }
   return current_ != before;

@@ -17,7 +17,9 @@ namespace lamina::ur5::control {
 using core::monotonic_ns;
 
 UrDriver::UrDriver(DriverOptions options, StateFn on_state, ConnectionFn on_connection)
-    : options_(std::move(options)), on_state_(std::move(on_state)), on_connection_(std::move(on_connection)) {}
+    : options_(std::move(options)),
+      on_state_(std::move(on_state)),
+      on_connection_(std::move(on_connection)) {}
 
 UrDriver::~UrDriver() { stop(); }
 
@@ -73,7 +75,8 @@ void UrDriver::stream_loop() {
   while (running_) {
     if (!stream_connected_) {
       try {
-        comm::TcpConnection c = comm::TcpConnection::connect(options_.host, options_.rt_port, options_.connect_timeout);
+        comm::TcpConnection c =
+            comm::TcpConnection::connect(options_.host, options_.rt_port, options_.connect_timeout);
         std::lock_guard<std::mutex> lock(conn_mutex_);
         stream_ = std::move(c);
       } catch (const comm::TcpError& e) {
@@ -99,7 +102,8 @@ void UrDriver::stream_loop() {
         if (script_.is_open()) {
           char sink[4096];
           const ssize_t n = ::recv(script_.fd(), sink, sizeof sink, MSG_DONTWAIT);
-          if (n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)) script_.close();
+          if (n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR))
+            script_.close();
         }
       }
       const long n = stream_.receive_some(buf.data(), buf.size(), std::chrono::milliseconds(20));
@@ -112,7 +116,10 @@ void UrDriver::stream_loop() {
         if (now - last_packet > options_.stall_timeout) {
           ++counters_.stalls;
           drop_stream("real-time stream stalled: no packet for " +
-                      std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(now - last_packet).count()) + " ms");
+                      std::to_string(
+                          std::chrono::duration_cast<std::chrono::milliseconds>(now - last_packet)
+                              .count()) +
+                      " ms");
           break;
         }
         continue;
@@ -137,15 +144,18 @@ void UrDriver::stream_loop() {
         if (!announced) {
           announced = true;
           ++counters_.connects;
-          if (on_connection_) on_connection_(true, "stream connected to " + options_.host + ":" + std::to_string(options_.rt_port));
+          if (on_connection_)
+            on_connection_(true, "stream connected to " + options_.host + ":" +
+                                     std::to_string(options_.rt_port));
         }
         if (on_state_) on_state_(state, receive_ns);
       }
       counters_.skipped_bytes = framer.skipped_bytes();
       if (consecutive_bad > options_.max_consecutive_bad_packets ||
           framer.buffered() > 4 * rt::kMaxPlausibleSize) {
-        drop_stream("real-time stream is garbage: " + std::to_string(consecutive_bad) + " undecodable packets, " +
-                    std::to_string(framer.skipped_bytes()) + " bytes skipped");
+        drop_stream("real-time stream is garbage: " + std::to_string(consecutive_bad) +
+                    " undecodable packets, " + std::to_string(framer.skipped_bytes()) +
+                    " bytes skipped");
         break;
       }
       if (now - last_packet > options_.stall_timeout) {  // bytes arrive but no valid packet
@@ -165,14 +175,16 @@ bool UrDriver::send_locked(int fd, const std::string& text) {
   const auto deadline = std::chrono::steady_clock::now() + options_.script_send_timeout;
   std::size_t sent = 0;
   while (sent < text.size()) {
-    const ssize_t n = ::send(fd, text.data() + sent, text.size() - sent, MSG_NOSIGNAL | MSG_DONTWAIT);
+    const ssize_t n =
+        ::send(fd, text.data() + sent, text.size() - sent, MSG_NOSIGNAL | MSG_DONTWAIT);
     if (n > 0) {
       sent += static_cast<std::size_t>(n);
       continue;
     }
     if (n < 0 && errno == EINTR) continue;
     if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          deadline - std::chrono::steady_clock::now());
       pollfd pfd{fd, POLLOUT, 0};
       if (left.count() <= 0 || ::poll(&pfd, 1, static_cast<int>(left.count())) <= 0) return false;
       continue;
@@ -192,7 +204,8 @@ bool UrDriver::send_script(const std::string& text) {
   }
   if (!script_.is_open()) {
     try {
-      script_ = comm::TcpConnection::connect(options_.host, options_.script_port, options_.connect_timeout);
+      script_ = comm::TcpConnection::connect(options_.host, options_.script_port,
+                                             options_.connect_timeout);
     } catch (const comm::TcpError&) {
       return false;
     }
@@ -218,7 +231,8 @@ bool UrDriver::wait_dashboard_idle(std::chrono::milliseconds timeout) {
 }
 
 void UrDriver::dashboard_loop() {
-  dashboard::DashboardClient client(options_.host, options_.dashboard_port, options_.dashboard_timeout);
+  dashboard::DashboardClient client(options_.host, options_.dashboard_port,
+                                    options_.dashboard_timeout);
   for (;;) {
     DashboardTask task;
     {

@@ -18,7 +18,8 @@ int safety_mode_from_name(const std::string& name) {
   return -2;
 }
 
-DashboardClient::DashboardClient(std::string host, std::uint16_t port, std::chrono::milliseconds timeout)
+DashboardClient::DashboardClient(std::string host, std::uint16_t port,
+                                 std::chrono::milliseconds timeout)
     : host_(std::move(host)), port_(port), timeout_(timeout) {}
 
 void DashboardClient::connect() {
@@ -26,12 +27,13 @@ void DashboardClient::connect() {
   std::string welcome;
   if (!conn_.read_line(welcome, timeout_)) {
     conn_.close();
-    throw comm::TcpError("dashboard " + host_ + ":" + std::to_string(port_) + ": no welcome line within " +
-                         std::to_string(timeout_.count()) + " ms");
+    throw comm::TcpError("dashboard " + host_ + ":" + std::to_string(port_) +
+                         ": no welcome line within " + std::to_string(timeout_.count()) + " ms");
   }
   if (welcome != kWelcome) {
     conn_.close();
-    throw comm::TcpError("dashboard " + host_ + ":" + std::to_string(port_) + ": unexpected welcome '" + welcome + "'");
+    throw comm::TcpError("dashboard " + host_ + ":" + std::to_string(port_) +
+                         ": unexpected welcome '" + welcome + "'");
   }
 }
 
@@ -49,7 +51,8 @@ Result DashboardClient::raw(const std::string& command) {
   }
   if (!conn_.read_line(r.reply, timeout_)) {
     conn_.close();  // a late reply must not answer the next command
-    r.reply = "dashboard: no reply to '" + command + "' within " + std::to_string(timeout_.count()) + " ms";
+    r.reply = "dashboard: no reply to '" + command + "' within " +
+              std::to_string(timeout_.count()) + " ms";
     return r;
   }
   r.ok = true;
@@ -63,7 +66,8 @@ Result DashboardClient::expect(const std::string& command, const std::string& su
 }
 
 namespace {
-std::optional<int> parse_mode(const std::string& line, const std::string& prefix, int (*from_name)(const std::string&)) {
+std::optional<int> parse_mode(const std::string& line, const std::string& prefix,
+                              int (*from_name)(const std::string&)) {
   if (line.compare(0, prefix.size(), prefix) != 0) return std::nullopt;
   const int code = from_name(line.substr(prefix.size()));
   if (code == -2) return std::nullopt;

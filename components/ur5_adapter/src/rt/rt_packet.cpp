@@ -7,7 +7,8 @@
 namespace lamina::ur5::rt {
 
 std::uint32_t read_be_u32(const std::uint8_t* p) {
-  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) | std::uint32_t{p[3]};
+  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) |
+         std::uint32_t{p[3]};
 }
 
 void write_be_u32(std::uint8_t* p, std::uint32_t v) {
@@ -36,46 +37,74 @@ void write_be_double(std::uint8_t* p, double v) {
 
 const char* robot_mode_name(int mode) {
   switch (mode) {
-    case -1: return "NO_CONTROLLER";
-    case 0: return "DISCONNECTED";
-    case 1: return "CONFIRM_SAFETY";
-    case 2: return "BOOTING";
-    case 3: return "POWER_OFF";
-    case 4: return "POWER_ON";
-    case 5: return "IDLE";
-    case 6: return "BACKDRIVE";
-    case 7: return "RUNNING";
-    case 8: return "UPDATING_FIRMWARE";
-    default: return "UNKNOWN";
+    case -1:
+      return "NO_CONTROLLER";
+    case 0:
+      return "DISCONNECTED";
+    case 1:
+      return "CONFIRM_SAFETY";
+    case 2:
+      return "BOOTING";
+    case 3:
+      return "POWER_OFF";
+    case 4:
+      return "POWER_ON";
+    case 5:
+      return "IDLE";
+    case 6:
+      return "BACKDRIVE";
+    case 7:
+      return "RUNNING";
+    case 8:
+      return "UPDATING_FIRMWARE";
+    default:
+      return "UNKNOWN";
   }
 }
 
 const char* safety_mode_name(int mode) {
   switch (mode) {
-    case 1: return "NORMAL";
-    case 2: return "REDUCED";
-    case 3: return "PROTECTIVE_STOP";
-    case 4: return "RECOVERY";
-    case 5: return "SAFEGUARD_STOP";
-    case 6: return "SYSTEM_EMERGENCY_STOP";
-    case 7: return "ROBOT_EMERGENCY_STOP";
-    case 8: return "VIOLATION";
-    case 9: return "FAULT";
-    case 10: return "VALIDATE_JOINT_ID";
-    case 11: return "UNDEFINED_SAFETY_MODE";
-    case 12: return "AUTOMATIC_MODE_SAFEGUARD_STOP";
-    case 13: return "SYSTEM_THREE_POSITION_ENABLING_STOP";
-    default: return "UNKNOWN";
+    case 1:
+      return "NORMAL";
+    case 2:
+      return "REDUCED";
+    case 3:
+      return "PROTECTIVE_STOP";
+    case 4:
+      return "RECOVERY";
+    case 5:
+      return "SAFEGUARD_STOP";
+    case 6:
+      return "SYSTEM_EMERGENCY_STOP";
+    case 7:
+      return "ROBOT_EMERGENCY_STOP";
+    case 8:
+      return "VIOLATION";
+    case 9:
+      return "FAULT";
+    case 10:
+      return "VALIDATE_JOINT_ID";
+    case 11:
+      return "UNDEFINED_SAFETY_MODE";
+    case 12:
+      return "AUTOMATIC_MODE_SAFEGUARD_STOP";
+    case 13:
+      return "SYSTEM_THREE_POSITION_ENABLING_STOP";
+    default:
+      return "UNKNOWN";
   }
 }
 
-std::string ControllerVersion::to_string() const { return std::to_string(major) + "." + std::to_string(minor); }
+std::string ControllerVersion::to_string() const {
+  return std::to_string(major) + "." + std::to_string(minor);
+}
 
 ControllerVersion parse_version(const std::string& text) {
   ControllerVersion v;
   std::size_t dot = text.find('.');
   try {
-    if (dot == std::string::npos || dot == 0 || dot + 1 >= text.size()) throw std::invalid_argument("");
+    if (dot == std::string::npos || dot == 0 || dot + 1 >= text.size())
+      throw std::invalid_argument("");
     std::size_t used = 0;
     v.major = std::stoi(text.substr(0, dot), &used);
     if (used != dot) throw std::invalid_argument("");
@@ -84,12 +113,15 @@ ControllerVersion parse_version(const std::string& text) {
     v.minor = std::stoi(rest, &used);
     if (used != rest.size() && rest[used] != '.') throw std::invalid_argument("");
   } catch (const std::exception&) {
-    throw std::invalid_argument("controller version '" + text + "' is not <major>.<minor> (e.g. 3.15 or 5.11)");
+    throw std::invalid_argument("controller version '" + text +
+                                "' is not <major>.<minor> (e.g. 3.15 or 5.11)");
   }
   if (v.major != 3 && v.major != 5) {
-    throw std::invalid_argument("controller version '" + text + "': only CB3 (3.x) and e-Series (5.x) are supported");
+    throw std::invalid_argument("controller version '" + text +
+                                "': only CB3 (3.x) and e-Series (5.x) are supported");
   }
-  if (v.minor < 0) throw std::invalid_argument("controller version '" + text + "': negative minor version");
+  if (v.minor < 0)
+    throw std::invalid_argument("controller version '" + text + "': negative minor version");
   return v;
 }
 
@@ -109,12 +141,18 @@ std::size_t packet_size_for(const ControllerVersion& v) {
 
 const char* to_string(DecodeError error) {
   switch (error) {
-    case DecodeError::kNone: return "ok";
-    case DecodeError::kTooShort: return "message too short";
-    case DecodeError::kSizeMismatch: return "message size field does not match the message length";
-    case DecodeError::kUnsupportedSize: return "unsupported message size (pre-3.0 layout or garbage)";
-    case DecodeError::kNotFinite: return "non-finite value in a state field";
-    case DecodeError::kBadEnum: return "mode field is not a valid integer code";
+    case DecodeError::kNone:
+      return "ok";
+    case DecodeError::kTooShort:
+      return "message too short";
+    case DecodeError::kSizeMismatch:
+      return "message size field does not match the message length";
+    case DecodeError::kUnsupportedSize:
+      return "unsupported message size (pre-3.0 layout or garbage)";
+    case DecodeError::kNotFinite:
+      return "non-finite value in a state field";
+    case DecodeError::kBadEnum:
+      return "mode field is not a valid integer code";
   }
   return "?";
 }
@@ -179,20 +217,23 @@ DecodeError decode(const std::uint8_t* data, std::size_t size, RtState& out) {
 
   // Corruption checks on what a client acts on: time, poses, speeds, force and the modes.
   if (!std::isfinite(out.time_s) || out.time_s < 0) return DecodeError::kNotFinite;
-  if (!all_finite(out.q_actual_rad) || !all_finite(out.qd_actual_rad_s) || !all_finite(out.tcp_pose_actual) ||
-      !all_finite(out.tcp_speed_actual) || !all_finite(out.tcp_force)) {
+  if (!all_finite(out.q_actual_rad) || !all_finite(out.qd_actual_rad_s) ||
+      !all_finite(out.tcp_pose_actual) || !all_finite(out.tcp_speed_actual) ||
+      !all_finite(out.tcp_force)) {
     return DecodeError::kNotFinite;
   }
   if (!read_code(data, offset::kRobotMode, -1, 255, out.robot_mode)) return DecodeError::kBadEnum;
   if (!read_code(data, offset::kSafetyMode, 0, 255, out.safety_mode)) return DecodeError::kBadEnum;
   for (std::size_t j = 0; j < 6; ++j) {
-    if (!read_code(data, offset::kJointModes + 8 * j, 0, 255, out.joint_modes[j])) return DecodeError::kBadEnum;
+    if (!read_code(data, offset::kJointModes + 8 * j, 0, 255, out.joint_modes[j]))
+      return DecodeError::kBadEnum;
   }
 
   out.has_program_state = declared >= 1060;
   if (out.has_program_state) {
     out.digital_outputs = read_be_double(data + offset::kDigitalOutputs);
-    if (!read_code(data, offset::kProgramState, 0, 255, out.program_state)) return DecodeError::kBadEnum;
+    if (!read_code(data, offset::kProgramState, 0, 255, out.program_state))
+      return DecodeError::kBadEnum;
   }
   out.has_elbow = declared >= 1108;
   if (out.has_elbow) {
@@ -215,7 +256,9 @@ DecodeError decode(const std::uint8_t* data, std::size_t size, RtState& out) {
 void encode(const RtState& s, std::size_t size, std::vector<std::uint8_t>& out) {
   bool known = false;
   for (std::size_t k : kKnownSizes) known = known || k == size;
-  if (!known) throw std::invalid_argument("rt::encode: " + std::to_string(size) + " is not a known packet size");
+  if (!known)
+    throw std::invalid_argument("rt::encode: " + std::to_string(size) +
+                                " is not a known packet size");
   out.assign(size, 0);
   std::uint8_t* d = out.data();
   write_be_u32(d, static_cast<std::uint32_t>(size));
@@ -234,7 +277,8 @@ void encode(const RtState& s, std::size_t size, std::vector<std::uint8_t>& out) 
   write_array(d, offset::kMotorTemperatures, s.motor_temperatures_c);
   write_be_double(d + offset::kControllerTimer, s.controller_timer_s);
   write_be_double(d + offset::kRobotMode, s.robot_mode);
-  for (std::size_t j = 0; j < 6; ++j) write_be_double(d + offset::kJointModes + 8 * j, s.joint_modes[j]);
+  for (std::size_t j = 0; j < 6; ++j)
+    write_be_double(d + offset::kJointModes + 8 * j, s.joint_modes[j]);
   write_be_double(d + offset::kSafetyMode, s.safety_mode);
   write_array(d, offset::kToolAccelerometer, s.tool_accelerometer);
   write_be_double(d + offset::kSpeedScaling, s.speed_scaling);

@@ -7,21 +7,21 @@
 //
 // Ports:
 //   out  lamina/roi/box              lamina::BoundingBox     command    per box edit in the browser
-//   out  lamina/safety/stop          lamina::StopCommand     safety     per stop press (channel "operator")
-//   out  lamina/operator/command     lamina::OperatorCommand command    per re-arm / execute press
-//   in   lamina/roi/box              lamina::BoundingBox     command    boxes of other consoles / tools
-//   in   lamina/roi/mesh             lamina::SurfaceMesh     latched    per box edit
-//   in   lamina/sampler/pairs        lamina::SurfacePairs    latched    per box edit
-//   in   lamina/planner/path         lamina::GrindingPath    latched    per plan
-//   in   lamina/registration/result  lamina::Registration    latched    per registration
-//   in   lamina/volume/info, /chunks lamina::VolumeInfo/Chunk latched/bulk once per volume (slices;
+//   out  lamina/safety/stop          lamina::StopCommand     safety     per stop press (channel
+//   "operator") out  lamina/operator/command     lamina::OperatorCommand command    per re-arm /
+//   execute press in   lamina/roi/box              lamina::BoundingBox     command    boxes of
+//   other consoles / tools in   lamina/roi/mesh             lamina::SurfaceMesh     latched    per
+//   box edit in   lamina/sampler/pairs        lamina::SurfacePairs    latched    per box edit in
+//   lamina/planner/path         lamina::GrindingPath    latched    per plan in
+//   lamina/registration/result  lamina::Registration    latched    per registration in
+//   lamina/volume/info, /chunks lamina::VolumeInfo/Chunk latched/bulk once per volume (slices;
 //                                                            param slices=false leaves them out)
-//   in   lamina/robot/state          lamina::RobotState      telemetry  125/500 Hz, sent on at telemetry_hz
-//   in   lamina/robot/motion_status  lamina::MotionStatus    latched    per change
-//   in   lamina/tracker/tool_pose    lamina::ToolPose        telemetry  20-60 Hz, sent on at telemetry_hz
-//   in   lamina/safety/stop          lamina::StopCommand     safety     per stop
-//   in   lamina/safety/event         lamina::SafetyEvent     safety     per event
-//   in   lamina/safety/status        lamina::SafetyStatus    heartbeat  per monitor, ~1 Hz and on change
+//   in   lamina/robot/state          lamina::RobotState      telemetry  125/500 Hz, sent on at
+//   telemetry_hz in   lamina/robot/motion_status  lamina::MotionStatus    latched    per change in
+//   lamina/tracker/tool_pose    lamina::ToolPose        telemetry  20-60 Hz, sent on at
+//   telemetry_hz in   lamina/safety/stop          lamina::StopCommand     safety     per stop in
+//   lamina/safety/event         lamina::SafetyEvent     safety     per event in
+//   lamina/safety/status        lamina::SafetyStatus    heartbeat  per monitor, ~1 Hz and on change
 //   in   lamina/system/heartbeat     lamina::Heartbeat       heartbeat  per component, ~1 Hz
 //
 // Parameters:

@@ -51,7 +51,8 @@ struct ExecuteRequest {
   std::string plan_hash;
 };
 
-using ClientMessage = std::variant<BoxEdit, SliceRequest, StopRequest, RearmRequest, ExecuteRequest>;
+using ClientMessage =
+    std::variant<BoxEdit, SliceRequest, StopRequest, RearmRequest, ExecuteRequest>;
 
 struct ParseError {
   std::string message;
@@ -65,14 +66,15 @@ std::string error_message(const std::string& message, const std::string& request
 
 // A box as the browser gets it: {"box_id","revision","bounds_mm","T_image_box" (row-major),
 // "volume_id","source"}.
-nlohmann::json box_json(const imaging::BoundingBox& box, std::uint32_t revision, const std::string& volume_id,
-                        const std::string& source);
+nlohmann::json box_json(const imaging::BoundingBox& box, std::uint32_t revision,
+                        const std::string& volume_id, const std::string& source);
 
 // Binary frames: little-endian
 //   bytes 0-3   "LMN1"
 //   bytes 4-7   uint32 header length H
-//   bytes 8..   H bytes of JSON header: {"kind": ..., ..., "arrays": [{"name","dtype","count","offset"}]}
-//   then each array, starting at its "offset" (from the frame start, a multiple of 8)
+//   bytes 8..   H bytes of JSON header: {"kind": ..., ..., "arrays":
+//   [{"name","dtype","count","offset"}]} then each array, starting at its "offset" (from the frame
+//   start, a multiple of 8)
 // so the browser wraps each array as a typed array over the frame's buffer without a copy.
 enum class DType { kFloat32, kUint32, kInt16, kUint8 };
 const char* dtype_name(DType t);

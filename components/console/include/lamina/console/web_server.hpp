@@ -26,9 +26,9 @@ struct WebServerOptions {
   std::uint16_t port = 0;  // 0: the kernel picks a free one (see WebServer::port())
   std::vector<Mount> mounts;
   std::string websocket_path = "/ws";
-  std::size_t max_message_bytes = 1 << 20;       // a browser message larger than this closes it
-  std::size_t max_queued_bytes = 256u << 20;     // per client; then droppable frames are dropped
-  std::size_t max_droppable_queued = 8;          // droppable frames kept waiting per client
+  std::size_t max_message_bytes = 1 << 20;    // a browser message larger than this closes it
+  std::size_t max_queued_bytes = 256u << 20;  // per client; then droppable frames are dropped
+  std::size_t max_droppable_queued = 8;       // droppable frames kept waiting per client
 };
 
 class WebServer {

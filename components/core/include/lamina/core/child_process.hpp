@@ -22,8 +22,8 @@ class ChildProcess {
 
   // Exit code (128 + signal when killed), or nullopt when still running at the timeout.
   std::optional<int> wait(std::chrono::milliseconds timeout);
-  void kill_hard();            // SIGKILL
-  void terminate();            // SIGTERM
+  void kill_hard();  // SIGKILL
+  void terminate();  // SIGTERM
   pid_t pid() const { return pid_; }
   const std::string& log_path() const { return log_path_; }
   std::string log() const;

@@ -24,18 +24,24 @@ extern std::atomic<const VirtualClock*> g_virtual_clock;
 }
 
 // nullptr: back to the system's clocks.
-inline void install_virtual_clock(const VirtualClock* clock) { detail::g_virtual_clock.store(clock); }
-inline bool virtual_clock_installed() { return detail::g_virtual_clock.load(std::memory_order_relaxed) != nullptr; }
+inline void install_virtual_clock(const VirtualClock* clock) {
+  detail::g_virtual_clock.store(clock);
+}
+inline bool virtual_clock_installed() {
+  return detail::g_virtual_clock.load(std::memory_order_relaxed) != nullptr;
+}
 
 inline std::int64_t monotonic_ns() {
-  if (const VirtualClock* v = detail::g_virtual_clock.load(std::memory_order_relaxed)) return v->monotonic_ns.load();
+  if (const VirtualClock* v = detail::g_virtual_clock.load(std::memory_order_relaxed))
+    return v->monotonic_ns.load();
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
   return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
 }
 
 inline std::int64_t realtime_ns() {
-  if (const VirtualClock* v = detail::g_virtual_clock.load(std::memory_order_relaxed)) return v->realtime_ns.load();
+  if (const VirtualClock* v = detail::g_virtual_clock.load(std::memory_order_relaxed))
+    return v->realtime_ns.load();
   timespec ts{};
   clock_gettime(CLOCK_REALTIME, &ts);
   return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;

@@ -28,7 +28,7 @@ struct ComponentContext {
   std::string name;  // instance name, unique in a composition
   std::string type;  // registered type name
   Parameters params;
-  PortFactory* ports = nullptr;             // nullptr: ports are declared but not bound
+  PortFactory* ports = nullptr;               // nullptr: ports are declared but not bound
   std::function<void(int)> request_shutdown;  // ask the hosting process to stop
 };
 
@@ -63,12 +63,16 @@ class Component {
   virtual void on_stop() noexcept {}
 
   template <class Support>
-  Output<typename Support::type>& declare_output(const std::string& topic, const std::string& profile,
-                                                 QosOverrides overrides = {}, OutputEvents events = {}) {
-    PortSpec spec = make_spec(topic, Support().getName(), profile, PortDirection::Output, overrides);
+  Output<typename Support::type>& declare_output(const std::string& topic,
+                                                 const std::string& profile,
+                                                 QosOverrides overrides = {},
+                                                 OutputEvents events = {}) {
+    PortSpec spec =
+        make_spec(topic, Support().getName(), profile, PortDirection::Output, overrides);
     std::unique_ptr<ErasedWriter> writer;
     if (context_.ports) {
-      writer = context_.ports->create_writer(spec, [] { return new Support(); }, executor_, std::move(events));
+      writer = context_.ports->create_writer(
+          spec, [] { return new Support(); }, executor_, std::move(events));
     }
     auto out = std::make_shared<Output<typename Support::type>>(spec, name(), std::move(writer));
     keep_alive_.push_back(out);
@@ -76,9 +80,10 @@ class Component {
   }
 
   template <class Support>
-  void declare_input(const std::string& topic, const std::string& profile,
-                     std::function<void(const typename Support::type&, const SampleMeta&)> on_sample,
-                     QosOverrides overrides = {}, InputEvents events = {}) {
+  void declare_input(
+      const std::string& topic, const std::string& profile,
+      std::function<void(const typename Support::type&, const SampleMeta&)> on_sample,
+      QosOverrides overrides = {}, InputEvents events = {}) {
     using T = typename Support::type;
     PortSpec spec = make_spec(topic, Support().getName(), profile, PortDirection::Input, overrides);
     if (!context_.ports) return;
@@ -91,13 +96,16 @@ class Component {
     readers_.push_back(std::move(reader));
   }
 
-  void add_timer(std::chrono::nanoseconds period, Executor::Task task) { executor_.add_timer(period, std::move(task)); }
+  void add_timer(std::chrono::nanoseconds period, Executor::Task task) {
+    executor_.add_timer(period, std::move(task));
+  }
   void post(Executor::Task task) { executor_.post(std::move(task)); }
   void request_shutdown(int exit_code = 0);
 
  private:
-  PortSpec make_spec(const std::string& topic, const std::string& type_name, const std::string& profile,
-                     PortDirection direction, const QosOverrides& overrides);
+  PortSpec make_spec(const std::string& topic, const std::string& type_name,
+                     const std::string& profile, PortDirection direction,
+                     const QosOverrides& overrides);
   void set_state(Lifecycle to);
 
   ComponentContext context_;

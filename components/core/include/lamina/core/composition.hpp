@@ -17,10 +17,10 @@ struct ComponentSpec {
 };
 
 struct CompositionSpec {
-  std::string source;                 // file name, for messages
+  std::string source;  // file name, for messages
   int domain_id = 0;
   std::string participant_profile = "loopback";
-  bool data_sharing = true;           // false forces every byte through the transports
+  bool data_sharing = true;  // false forces every byte through the transports
   std::vector<ComponentSpec> components;
 };
 

@@ -38,20 +38,20 @@ class DdsError : public Error {
 
 }  // namespace lamina::core
 
-#define LAMINA_REQUIRE(cond, msg_stream)                                   \
-  do {                                                                     \
-    if (!(cond)) {                                                         \
-      std::ostringstream lamina_require_os;                                \
-      lamina_require_os << msg_stream;                                     \
-      throw ::lamina::core::Error(lamina_require_os.str());                \
-    }                                                                      \
+#define LAMINA_REQUIRE(cond, msg_stream)                    \
+  do {                                                      \
+    if (!(cond)) {                                          \
+      std::ostringstream lamina_require_os;                 \
+      lamina_require_os << msg_stream;                      \
+      throw ::lamina::core::Error(lamina_require_os.str()); \
+    }                                                       \
   } while (false)
 
-#define LAMINA_ASSERT(cond)                                                             \
-  do {                                                                                  \
-    if (!(cond)) {                                                                      \
-      std::fprintf(stderr, "lamina: internal invariant broken: %s (%s:%d)\n", #cond,    \
-                   __FILE__, __LINE__);                                                 \
-      std::abort();                                                                     \
-    }                                                                                   \
+#define LAMINA_ASSERT(cond)                                                                    \
+  do {                                                                                         \
+    if (!(cond)) {                                                                             \
+      std::fprintf(stderr, "lamina: internal invariant broken: %s (%s:%d)\n", #cond, __FILE__, \
+                   __LINE__);                                                                  \
+      std::abort();                                                                            \
+    }                                                                                          \
   } while (false)

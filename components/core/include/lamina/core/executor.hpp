@@ -66,7 +66,7 @@ class Executor {
   ErrorHandler on_error_;
   bool started_ = false;
   bool manual_ = false;
-  bool grid_started_ = false;         // manual mode: timers placed on the virtual grid
+  bool grid_started_ = false;  // manual mode: timers placed on the virtual grid
   Clock::time_point last_manual_now_{};
   bool stopping_ = false;
   std::thread thread_;

@@ -33,9 +33,10 @@ struct HostOptions {
   // A participant profile of the QoS file: "loopback" keeps every byte on this machine;
   // "lan" uses the real interfaces (opt-in, for deployments across PCs).
   std::string participant_profile = "loopback";
-  std::string qos_file;        // empty: $LAMINA_QOS_FILE, else the shipped qos/lamina.xml
+  std::string qos_file;  // empty: $LAMINA_QOS_FILE, else the shipped qos/lamina.xml
   std::string participant_name = "lamina";
-  bool data_sharing = true;    // false: every sample goes through the transports (always, unless "loopback")
+  bool data_sharing =
+      true;  // false: every sample goes through the transports (always, unless "loopback")
   bool heartbeats = true;
   // DDS Security (PKI-DH, Access-Permissions, AES-GCM-GMAC) with this role's identity and
   // permissions; nullopt: plain DDS. See security.hpp and security/README.md.

@@ -42,7 +42,8 @@ class Parameters {
 
   // Numeric parameter with an inclusive range check.
   double get_double(const std::string& name, double fallback, double min, double max) const;
-  long long get_int(const std::string& name, long long fallback, long long min, long long max) const;
+  long long get_int(const std::string& name, long long fallback, long long min,
+                    long long max) const;
   // A string from a fixed set of choices.
   std::string get_choice(const std::string& name, const std::string& fallback,
                          const std::vector<std::string>& choices) const;

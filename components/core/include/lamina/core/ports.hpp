@@ -78,9 +78,11 @@ class ErasedReader {
 class PortFactory {
  public:
   virtual ~PortFactory() = default;
-  virtual std::unique_ptr<ErasedWriter> create_writer(const PortSpec& spec, TypeSupportFactory make_type,
+  virtual std::unique_ptr<ErasedWriter> create_writer(const PortSpec& spec,
+                                                      TypeSupportFactory make_type,
                                                       Executor& executor, OutputEvents events) = 0;
-  virtual std::unique_ptr<ErasedReader> create_reader(const PortSpec& spec, TypeSupportFactory make_type,
+  virtual std::unique_ptr<ErasedReader> create_reader(const PortSpec& spec,
+                                                      TypeSupportFactory make_type,
                                                       Executor& executor, DeliverFn deliver,
                                                       InputEvents events) = 0;
 };

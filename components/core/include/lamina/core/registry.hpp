@@ -21,7 +21,8 @@ class ComponentRegistry {
   void add(const std::string& type_name, const std::string& description, Factory factory);
   template <class C>
   void add(const std::string& type_name, const std::string& description) {
-    add(type_name, description, [](ComponentContext ctx) { return std::make_unique<C>(std::move(ctx)); });
+    add(type_name, description,
+        [](ComponentContext ctx) { return std::make_unique<C>(std::move(ctx)); });
   }
 
   bool contains(const std::string& type_name) const;

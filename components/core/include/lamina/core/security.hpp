@@ -4,7 +4,8 @@
 //
 // Security is per participant, so one identity per process: a split run (`lamina run --only X`)
 // uses the role of X's component type, a composed run the "bench" role, the terminal tools the
-// "console" role, the flight recorder "recorder", a replay onto DDS "bench". The folder is made by scripts/security (layout in security/README.md):
+// "console" role, the flight recorder "recorder", a replay onto DDS "bench". The folder is made by
+// scripts/security (layout in security/README.md):
 //   DIR/ca/ca_cert.pem  DIR/governance.p7s  DIR/<role>/{cert.pem,key.pem,permissions.p7s}
 #pragma once
 
@@ -15,7 +16,7 @@
 namespace lamina::core {
 
 struct SecurityOptions {
-  std::string dir;   // made by scripts/security; relative paths are taken from the working directory
+  std::string dir;  // made by scripts/security; relative paths are taken from the working directory
   std::string role;  // one of security_roles()
 };
 

@@ -114,5 +114,4 @@ class Volume {
 std::uint64_t xxh3_64(const void* data, std::size_t size_bytes);
 std::string format_checksum(std::uint64_t xxh3_64_value);
 
-
 }  // namespace lamina::imaging

@@ -41,7 +41,7 @@ struct ClientOptions {
   int port = 8765;                   // tcp
   int baud = 115200;                 // serial: the rate COMM switches to (9600 = stay)
   TrackingMode mode = TrackingMode::BX;
-  uint16_t reply_option = 0x0801;    // transforms, also out of volume (flagged)
+  uint16_t reply_option = 0x0801;  // transforms, also out of volume (flagged)
   std::chrono::milliseconds command_timeout{1000};
   std::chrono::milliseconds init_timeout{2000};   // first INIT (Vega: up to 5 s)
   std::chrono::milliseconds reset_timeout{1500};  // wait for RESET after a break
@@ -64,7 +64,8 @@ class ClientSession {
 
   // Sends one command (CRC'd form) and returns its verified reply; ERROR replies throw
   // NdiError with the decoded message.
-  ReplyFrame command(const std::string& name, const std::string& params, std::chrono::milliseconds timeout);
+  ReplyFrame command(const std::string& name, const std::string& params,
+                     std::chrono::milliseconds timeout);
 
   const std::map<uint8_t, std::string>& tool_by_handle() const { return tool_by_handle_; }
   uint64_t crc_errors() const { return extractor_.crc_errors(); }
@@ -110,9 +111,9 @@ struct LinkEvent {
 
 struct SessionOptions {
   ClientOptions client;
-  double rate_hz = 20;                       // the tracker's frame rate
-  double polls_per_frame = 2;                // poll faster than the rate, report new frames only
-  int failures_before_lost = 3;              // consecutive failed polls -> link lost, reconnect
+  double rate_hz = 20;           // the tracker's frame rate
+  double polls_per_frame = 2;    // poll faster than the rate, report new frames only
+  int failures_before_lost = 3;  // consecutive failed polls -> link lost, reconnect
   std::chrono::milliseconds reconnect_delay{500};
 };
 
@@ -122,7 +123,8 @@ class TrackerSession {
   using FrameCallback = std::function<void(const TrackerFrameData&)>;
   using LinkCallback = std::function<void(const LinkEvent&)>;
   using Logger = ClientSession::Logger;
-  TrackerSession(SessionOptions options, FrameCallback on_frame, LinkCallback on_link, Logger log = {});
+  TrackerSession(SessionOptions options, FrameCallback on_frame, LinkCallback on_link,
+                 Logger log = {});
   ~TrackerSession();
   void start();
   void stop() noexcept;  // idempotent; sends TSTOP when connected

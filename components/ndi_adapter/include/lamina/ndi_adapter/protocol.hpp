@@ -37,9 +37,9 @@ std::string warning_message(int code);
 struct ReplyFrame {
   enum class Kind { Okay, Reset, Error, Warning, Data, Binary };
   Kind kind = Kind::Data;
-  int code = 0;              // ERRORxx / WARNINGxx code
-  std::string text;          // ASCII: the reply without CRC and CR
-  std::vector<uint8_t> binary;  // Binary: the whole reply, header to trailing CRC
+  int code = 0;                   // ERRORxx / WARNINGxx code
+  std::string text;               // ASCII: the reply without CRC and CR
+  std::vector<uint8_t> binary;    // Binary: the whole reply, header to trailing CRC
   int64_t last_byte_mono_ns = 0;  // CLOCK_MONOTONIC when the frame's last byte was taken in
 };
 const char* to_string(ReplyFrame::Kind kind);
@@ -100,7 +100,9 @@ struct HandleRecord {
   uint32_t frame_number = 0;  // valid and missing only
 
   bool out_of_volume() const { return (port_status & port_status::kOutOfVolume) != 0; }
-  bool partially_out_of_volume() const { return (port_status & port_status::kPartiallyOutOfVolume) != 0; }
+  bool partially_out_of_volume() const {
+    return (port_status & port_status::kPartiallyOutOfVolume) != 0;
+  }
 };
 const char* to_string(HandleRecord::State state);
 

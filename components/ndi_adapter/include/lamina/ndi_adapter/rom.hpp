@@ -17,9 +17,9 @@
 namespace lamina::ndi {
 
 struct ToolDefinition {
-  std::string part_number;    // e.g. "8700339", or the tool id for built-in definitions
+  std::string part_number;  // e.g. "8700339", or the tool id for built-in definitions
   std::string manufacturer = "NDI";
-  uint8_t main_type = 1;      // 01 reference, 02 pointer
+  uint8_t main_type = 1;  // 01 reference, 02 pointer
   uint8_t min_markers = 3;
   float max_error_mm = 0.75f;
   std::vector<std::array<float, 3>> markers_mm;  // marker positions in the tool frame

@@ -33,7 +33,8 @@ class Transport {
   // Writes every byte or throws LinkError.
   virtual void write_all(std::string_view bytes) = 0;
   // Waits up to `timeout` for bytes; returns how many were read (0 on timeout). LinkError on loss.
-  virtual std::size_t read_some(uint8_t* buffer, std::size_t capacity, std::chrono::milliseconds timeout) = 0;
+  virtual std::size_t read_some(uint8_t* buffer, std::size_t capacity,
+                                std::chrono::milliseconds timeout) = 0;
   virtual bool is_serial() const = 0;
   // Serial only (no-ops on TCP).
   virtual void set_baud(int /*baud*/) {}
@@ -45,6 +46,7 @@ class Transport {
 // Opens the device at `baud` 8N1 raw, no handshake. Throws LinkError.
 std::unique_ptr<Transport> open_serial(const std::string& device, int baud = 9600);
 // Connects to host:port (numeric IPv4 or a name). Throws LinkError.
-std::unique_ptr<Transport> open_tcp(const std::string& host, int port, std::chrono::milliseconds timeout);
+std::unique_ptr<Transport> open_tcp(const std::string& host, int port,
+                                    std::chrono::milliseconds timeout);
 
 }  // namespace lamina::ndi

@@ -27,23 +27,23 @@ const char* to_string(WaypointKind kind);
 struct PlannedWaypoint {
   Eigen::Vector3d tip_image_mm = Eigen::Vector3d::Zero();
   Eigen::Vector3d tip_robot_mm = Eigen::Vector3d::Zero();  // set once a registration is applied
-  std::uint32_t layer = 0;     // 0 = contact layer (on US)
+  std::uint32_t layer = 0;                                 // 0 = contact layer (on US)
   std::uint32_t cell = kNoCell;  // grid cell (of the planning grid), kNoCell for retracts
   WaypointKind kind = WaypointKind::Cut;
-  double cut_depth_mm = 0;     // delta_y: the pair's layer step (0 for transit and retract)
+  double cut_depth_mm = 0;  // delta_y: the pair's layer step (0 for transit and retract)
   double floor_clearance_mm = 0;
-  double virtual_force = 0;    // F_v
-  double phi = 1;              // Eq. 16
+  double virtual_force = 0;  // F_v
+  double phi = 1;            // Eq. 16
   double speed_mm_s = 0;
   double blend_radius_mm = 0;
 };
 
 struct LayerOptions {
-  double margin_mm = 1.0;             // M
-  double layer_thickness_mm = 0.5;    // d, <= r_b
-  double burr_radius_mm = 1.5;        // r_b (ball-end bit)
-  double blend_max_mm = 0.5;          // upper bound of any blend radius
-  double blend_fraction = 0.45;       // of the shorter adjacent segment (UR skips overlapping blends)
+  double margin_mm = 1.0;           // M
+  double layer_thickness_mm = 0.5;  // d, <= r_b
+  double burr_radius_mm = 1.5;      // r_b (ball-end bit)
+  double blend_max_mm = 0.5;        // upper bound of any blend radius
+  double blend_fraction = 0.45;     // of the shorter adjacent segment (UR skips overlapping blends)
   double retract_clearance_mm = 3.0;  // safe height above the highest upper surface point
   // The path keeps this far above NLS (the last layer and transit points lie here, not on NLS):
   // room for the arm's tracking error and for the safety monitor's own floor model (nearest
@@ -56,11 +56,11 @@ struct LayerOptions {
 };
 
 struct LayeredPath {
-  std::uint32_t layer_count = 0;   // n_c (Eq. 10)
+  std::uint32_t layer_count = 0;    // n_c (Eq. 10)
   double max_pair_distance_mm = 0;  // D
   std::uint32_t cut_pairs = 0;
-  std::uint32_t thin_pairs = 0;    // usable but already at or below NLS: left uncut
-  std::uint32_t missing_pairs = 0;  // a ray missed
+  std::uint32_t thin_pairs = 0;       // usable but already at or below NLS: left uncut
+  std::uint32_t missing_pairs = 0;    // a ray missed
   std::vector<double> layer_step_mm;  // delta_i per grid cell (0 when not cut)
   std::vector<PlannedWaypoint> waypoints;
 };
@@ -76,17 +76,20 @@ std::uint32_t layer_count(double max_pair_distance_mm, double margin_mm, double 
 // thin pairs, retracts around misses. Floor clearances are filled in from the floor model.
 // Throws std::invalid_argument when no pair can be cut (the lamina is at most M thick
 // everywhere, or every ray missed).
-LayeredPath interpolate_layers(const SurfaceGrid& grid, const FloorModel& floor, const LayerOptions& options);
+LayeredPath interpolate_layers(const SurfaceGrid& grid, const FloorModel& floor,
+                               const LayerOptions& options);
 
 // Blend radii (METHOD §5): 0 at the ends and at retract corners, at most blend_fraction of the
 // shorter adjacent segment and blend_max_mm, and reduced (halved, down to 0) until the blend
 // curve stays above the floor (see blend_curve_clearance_mm).
-void assign_blend_radii(std::vector<PlannedWaypoint>& waypoints, const FloorModel& floor, const LayerOptions& options);
+void assign_blend_radii(std::vector<PlannedWaypoint>& waypoints, const FloorModel& floor,
+                        const LayerOptions& options);
 
 // The blend around waypoint i modelled as the quadratic Bezier from the entry point (r before
 // p_i on the incoming segment) over p_i to the exit point (r after it): a UR blend stays inside
 // that triangle. Lowest clearance above the floor along it, sampled every 0.05 mm.
-double blend_curve_clearance_mm(const Eigen::Vector3d& prev, const Eigen::Vector3d& p, const Eigen::Vector3d& next,
-                                double radius_mm, const FloorModel& floor);
+double blend_curve_clearance_mm(const Eigen::Vector3d& prev, const Eigen::Vector3d& p,
+                                const Eigen::Vector3d& next, double radius_mm,
+                                const FloorModel& floor);
 
 }  // namespace lamina::planner

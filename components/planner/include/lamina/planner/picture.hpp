@@ -17,6 +17,7 @@ void save_profile_picture(const Plan& plan, const std::string& png_path);
 // Two sections through the volume, gray in `window`: the middle grid row (a pass, over the
 // columns) and the middle grid column (across the passes), each with the upper surface US, the
 // lower surface LS, the floor NLS and the waypoints of that row/column coloured by layer.
-void save_layers_picture(const imaging::Volume& volume, const Plan& plan, const imaging::Window& window, const std::string& png_path);
+void save_layers_picture(const imaging::Volume& volume, const Plan& plan,
+                         const imaging::Window& window, const std::string& png_path);
 
 }  // namespace lamina::planner

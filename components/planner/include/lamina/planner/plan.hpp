@@ -50,7 +50,7 @@ struct PlanOptions {
 };
 
 struct Violation {
-  std::string check;           // floor | speed | blend | continuity | registration | layers | values
+  std::string check;  // floor | speed | blend | continuity | registration | layers | values
   std::int64_t waypoint = -1;  // index, -1 when not about one waypoint
   std::string message;
 };
@@ -64,9 +64,9 @@ struct Plan {
   std::string volume_id, box_id, registration_id;
   std::uint32_t box_revision = 0;
   PlanOptions options;
-  std::uint32_t grid_rows = 0, grid_cols = 0;      // as sampled
-  std::uint32_t plan_rows = 0, plan_cols = 0;      // after transposition and densification
-  bool transposed = false;                         // passes run along the sampled grid's columns
+  std::uint32_t grid_rows = 0, grid_cols = 0;  // as sampled
+  std::uint32_t plan_rows = 0, plan_cols = 0;  // after transposition and densification
+  bool transposed = false;                     // passes run along the sampled grid's columns
   std::uint32_t densify_factor = 1;
   double grid_stepover_mm = 0, plan_stepover_mm = 0;
   double grid_scallop_mm = 0, plan_scallop_mm = 0;  // ridge height between passes
@@ -89,8 +89,9 @@ struct Plan {
 // (bad options, bad grid, nothing to cut); a plan that is made but fails verification is
 // returned with its violations, no hash and no program. now_ns: CLOCK_REALTIME for the
 // registration's age.
-Plan make_plan(const SurfaceGrid& grid, const imaging::Volume& volume, const std::optional<RegistrationInput>& registration,
-               const PlanOptions& options, std::int64_t now_ns);
+Plan make_plan(const SurfaceGrid& grid, const imaging::Volume& volume,
+               const std::optional<RegistrationInput>& registration, const PlanOptions& options,
+               std::int64_t now_ns);
 
 // The independent check before anything can be sent (METHOD §5, §8): every waypoint and every
 // segment and blend curve at or above NLS, every speed in [v_min, v_max], blend radii valid

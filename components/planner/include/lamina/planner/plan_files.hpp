@@ -27,7 +27,8 @@ void write_plan_files(const Plan& plan, const std::string& dir);
 RegistrationInput load_registration_json(const std::string& path);
 // The same from text; `source` names it in errors, default_stamp_ns / default_id stand in for a
 // missing stamp_unix_s / registration_id.
-RegistrationInput registration_from_json(const std::string& text, const std::string& source, std::int64_t default_stamp_ns,
+RegistrationInput registration_from_json(const std::string& text, const std::string& source,
+                                         std::int64_t default_stamp_ns,
                                          const std::string& default_id);
 
 // What a reader of plan.json (plan_to_json) needs, read back with every field checked: the
@@ -37,7 +38,8 @@ struct PlanSummary {
   std::string plan_hash;
   std::size_t waypoint_count = 0;
   std::size_t layer_count = 0;
-  double margin_mm = 0, layer_thickness_mm = 0, burr_radius_mm = 0, c_m = 0, v_min_mm_s = 0, v_max_mm_s = 0;
+  double margin_mm = 0, layer_thickness_mm = 0, burr_radius_mm = 0, c_m = 0, v_min_mm_s = 0,
+         v_max_mm_s = 0;
   std::string velocity_mode;
   std::vector<Eigen::Vector3d> cut_tips_image_mm;  // tip G of every cut waypoint, image frame
 };

@@ -2,12 +2,14 @@
 // calibration and the volume into a verified grinding path and its URScript motion program.
 //
 // Ports:
-//   in  `pairs_topic`        (lamina/sampler/pairs)                 lamina::SurfacePairs     latched  per box edit
-//   in  `registration_topic` (lamina/registration/result)           lamina::Registration     latched  on registration
-//   in  `calibration_topic`  (lamina/registration/tool_calibration) lamina::ToolCalibration  latched  on calibration (tool `tool_id`)
-//   in  `volume_prefix`/info, /chunks (lamina/volume)               VolumeInfo / VolumeChunk latched / bulk, once per volume
-//   out `path_topic`         (lamina/planner/path)                  lamina::GrindingPath     latched  per plan
-//   out `program_topic`      (lamina/robot/program)                 lamina::MotionProgram    command  per verified plan
+//   in  `pairs_topic`        (lamina/sampler/pairs)                 lamina::SurfacePairs latched
+//   per box edit in  `registration_topic` (lamina/registration/result) lamina::Registration latched
+//   on registration in  `calibration_topic`  (lamina/registration/tool_calibration)
+//   lamina::ToolCalibration  latched  on calibration (tool `tool_id`) in  `volume_prefix`/info,
+//   /chunks (lamina/volume)               VolumeInfo / VolumeChunk latched / bulk, once per volume
+//   out `path_topic`         (lamina/planner/path)                  lamina::GrindingPath latched
+//   per plan out `program_topic`      (lamina/robot/program)                 lamina::MotionProgram
+//   command  per verified plan
 //
 // A plan is made whenever an input changes and all of them are there (pairs of the loaded
 // volume, a registration, the tool calibration unless `tcp_offset_mm` is given). A verified plan

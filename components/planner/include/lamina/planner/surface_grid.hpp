@@ -32,7 +32,9 @@ struct SurfaceGrid {
   Eigen::Vector3d up_image = Eigen::Vector3d::UnitZ();  // N_d, lower -> upper surface, frame I
   std::vector<SurfaceCell> cells;                       // row-major, index = row * cols + col
 
-  const SurfaceCell& at(std::uint32_t row, std::uint32_t col) const { return cells[row * cols + col]; }
+  const SurfaceCell& at(std::uint32_t row, std::uint32_t col) const {
+    return cells[row * cols + col];
+  }
   std::size_t usable_count() const;
   // Throws std::invalid_argument naming the first problem: a size that does not match rows x
   // cols, a cell whose row/col disagree with its place, a non-finite or zero N_d, a hit with a

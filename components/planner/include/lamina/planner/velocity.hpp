@@ -11,7 +11,7 @@ struct VelocityOptions {
   VelocityMode mode = VelocityMode::ImageDriven;
   double v_min_mm_s = 10.0;
   double v_max_mm_s = 25.0;
-  double c_m = 0.5;                 // C_m (paper's best margin at 0.5, Table 5)
+  double c_m = 0.5;                   // C_m (paper's best margin at 0.5, Table 5)
   double constant_speed_mm_s = 17.5;  // the baseline's speed (midway in the paper's 10-25 mm/s)
   // Throws std::invalid_argument naming the field: C_m <= 0, v_min <= 0, v_min > v_max,
   // a constant speed outside [v_min, v_max], anything non-finite.

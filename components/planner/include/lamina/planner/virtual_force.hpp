@@ -27,8 +27,8 @@ WeightProfile parse_weight_profile(const std::string& name);
 const char* to_string(WeightProfile profile);
 
 struct VirtualForceOptions {
-  double radius_mm = 2.5;                                       // R (paper: 2.5 mm)
-  double threshold = 0.5;                                       // t: gray above t counts as 1
+  double radius_mm = 2.5;  // R (paper: 2.5 mm)
+  double threshold = 0.5;  // t: gray above t counts as 1
   WeightProfile profile = WeightProfile::Linear;
   imaging::Window window = imaging::window_presets::kVelocity;  // Fig. 9
   double sample_step_mm = 0;  // disc sampling step; <= 0: the volume's smallest spacing
@@ -43,7 +43,8 @@ class VirtualForce {
   double at(const Eigen::Vector3d& p_image_mm) const;
   // For every point, on `threads` threads (0: hardware concurrency). Uses the field when the
   // volume is axis-aligned and the points are many (see above), unless `direct` is set.
-  std::vector<double> at(const std::vector<Eigen::Vector3d>& points_image_mm, unsigned threads = 0, bool direct = false) const;
+  std::vector<double> at(const std::vector<Eigen::Vector3d>& points_image_mm, unsigned threads = 0,
+                         bool direct = false) const;
   std::size_t samples_per_point() const { return offsets_index_.size(); }
   bool axis_aligned() const { return axis_aligned_; }
 
@@ -58,8 +59,9 @@ class VirtualForce {
   std::vector<Eigen::Vector3d> offsets_index_;  // disc sample offsets in continuous voxel index
   std::vector<Eigen::Vector3i> offsets_voxel_;  // the same, integer, when axis-aligned
   std::vector<float> weights_;
-  Eigen::Vector3i reach_ = Eigen::Vector3i::Zero();  // largest |offset| per voxel axis (voxels, rounded up)
-  double weight_sum_ = 0;  // S_max
+  Eigen::Vector3i reach_ =
+      Eigen::Vector3i::Zero();  // largest |offset| per voxel axis (voxels, rounded up)
+  double weight_sum_ = 0;       // S_max
 };
 
 }  // namespace lamina::planner

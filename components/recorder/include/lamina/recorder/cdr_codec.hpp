@@ -16,7 +16,8 @@ inline std::vector<std::uint8_t> to_cdr(eprosima::fastdds::dds::TopicDataType& t
   return std::vector<std::uint8_t>(payload.data, payload.data + payload.length);
 }
 
-inline bool from_cdr(eprosima::fastdds::dds::TopicDataType& type, const std::vector<std::uint8_t>& cdr, void* sample) {
+inline bool from_cdr(eprosima::fastdds::dds::TopicDataType& type,
+                     const std::vector<std::uint8_t>& cdr, void* sample) {
   eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(cdr.size()));
   std::copy(cdr.begin(), cdr.end(), payload.data);
   payload.length = static_cast<std::uint32_t>(cdr.size());

@@ -14,7 +14,7 @@
 namespace lamina::recorder {
 
 struct RecorderOptions {
-  std::string path;                 // the recording file (must not exist)
+  std::string path;  // the recording file (must not exist)
   int domain_id = 0;
   std::string participant_profile = "loopback";
   std::vector<std::string> topics;  // fnmatch patterns; empty: every Lamina topic

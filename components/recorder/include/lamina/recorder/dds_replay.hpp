@@ -14,10 +14,11 @@ struct ReplayOptions {
   std::string path;
   int domain_id = 0;
   std::string participant_profile = "loopback";
-  std::vector<std::string> topics;   // fnmatch patterns; empty: all
-  std::vector<std::string> exclude;  // fnmatch patterns left out (e.g. what a re-run component writes)
-  double rate = 1.0;                 // 0: as fast as possible
-  double start_delay_s = 1.0;        // lets late readers match before the first sample
+  std::vector<std::string> topics;  // fnmatch patterns; empty: all
+  std::vector<std::string>
+      exclude;                 // fnmatch patterns left out (e.g. what a re-run component writes)
+  double rate = 1.0;           // 0: as fast as possible
+  double start_delay_s = 1.0;  // lets late readers match before the first sample
   std::function<void(const std::string&)> log;
   std::function<void(std::uint64_t done, std::uint64_t total)> progress;
 };

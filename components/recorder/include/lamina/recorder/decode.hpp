@@ -12,6 +12,7 @@
 namespace lamina::recorder {
 
 // nullopt: unknown type or bytes that do not decode as it.
-std::optional<nlohmann::json> sample_json(const std::string& type_name, const std::vector<std::uint8_t>& cdr);
+std::optional<nlohmann::json> sample_json(const std::string& type_name,
+                                          const std::vector<std::uint8_t>& cdr);
 
 }  // namespace lamina::recorder

@@ -44,7 +44,8 @@ struct OfflineReplayResult {
 bool replayable_type(const std::string& type);
 
 // Throws RecordingError (bad recording), CompositionError / ParameterError (bad components).
-OfflineReplayResult replay_through_components(const OfflineReplayOptions& options, const core::ComponentRegistry& registry,
+OfflineReplayResult replay_through_components(const OfflineReplayOptions& options,
+                                              const core::ComponentRegistry& registry,
                                               const std::vector<core::ComponentSpec>& components);
 
 }  // namespace lamina::recorder

@@ -32,11 +32,12 @@ struct TopicInfo {
 struct RecordedSample {
   std::string topic;
   std::string writer_guid;
-  std::uint64_t writer_sequence = 0;   // RTPS sequence number of the sample at its writer
-  std::int64_t source_timestamp_ns = 0;   // the writer's clock (CLOCK_REALTIME)
-  std::int64_t reception_realtime_ns = 0;   // the recorder's CLOCK_REALTIME on arrival
-  std::int64_t reception_monotonic_ns = 0;  // the recorder's CLOCK_MONOTONIC on arrival (replay timing)
-  std::vector<std::uint8_t> cdr;        // the serialized payload, encapsulation header included
+  std::uint64_t writer_sequence = 0;       // RTPS sequence number of the sample at its writer
+  std::int64_t source_timestamp_ns = 0;    // the writer's clock (CLOCK_REALTIME)
+  std::int64_t reception_realtime_ns = 0;  // the recorder's CLOCK_REALTIME on arrival
+  std::int64_t reception_monotonic_ns =
+      0;                          // the recorder's CLOCK_MONOTONIC on arrival (replay timing)
+  std::vector<std::uint8_t> cdr;  // the serialized payload, encapsulation header included
 };
 
 class RecordingError : public std::runtime_error {
@@ -91,7 +92,8 @@ class RecordingReader {
   std::optional<std::string> meta(const std::string& key) const;
   // Calls `visit` for every sample (of `topic_filter`'s topics, all when empty) in arrival
   // order; `visit` returns false to stop. Returns the number visited.
-  std::uint64_t for_each(const std::vector<std::string>& topic_filter, const std::function<bool(const RecordedSample&)>& visit);
+  std::uint64_t for_each(const std::vector<std::string>& topic_filter,
+                         const std::function<bool(const RecordedSample&)>& visit);
   // How many samples (of `topic_filter`'s topics, all when empty) the file holds, without
   // reading them (for progress; a damaged file may yield fewer).
   std::uint64_t count(const std::vector<std::string>& topic_filter) const;

@@ -17,12 +17,14 @@ Eigen::Isometry3d pose_relative_to_base(const Eigen::Isometry3d& T_camera_baseMB
 
 // Eq. 9 (the paper prints the product in the other order; with T_AB mapping B into A the image
 // is mapped into the tracker first): T_RI = T_RN * T_NI.
-Eigen::Isometry3d chain_robot_image(const Eigen::Isometry3d& T_robot_tracker, const Eigen::Isometry3d& T_tracker_image);
+Eigen::Isometry3d chain_robot_image(const Eigen::Isometry3d& T_robot_tracker,
+                                    const Eigen::Isometry3d& T_tracker_image);
 
 // Pose from a position and a unit quaternion (scalar first, as in common.idl). Throws
 // RegistrationError(field) for non-finite values or a quaternion whose norm is not 1 within 1e-3
 // (it is normalised within that tolerance: tracker quaternions come with ~1e-4 rounding).
-Eigen::Isometry3d isometry_from_pose(const Eigen::Vector3d& position_mm, const std::array<double, 4>& quaternion_wxyz,
+Eigen::Isometry3d isometry_from_pose(const Eigen::Vector3d& position_mm,
+                                     const std::array<double, 4>& quaternion_wxyz,
                                      const std::string& field);
 
 // Checks a 4x4 homogeneous matrix is rigid (finite, orthonormal rotation with det +1 within

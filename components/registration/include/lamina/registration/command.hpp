@@ -24,9 +24,9 @@ namespace lamina::registration {
 using VolumeLoader = std::function<imaging::Volume(const std::string& path)>;
 
 struct RegisterCommand {
-  std::string mode;         // pivot | fiducials | paired | chain
-  std::string input;        // JSON file, or the volume (file or DICOM folder) for fiducials
-  std::string config;       // fiducials only: optional JSON with the block model and options
+  std::string mode;          // pivot | fiducials | paired | chain
+  std::string input;         // JSON file, or the volume (file or DICOM folder) for fiducials
+  std::string config;        // fiducials only: optional JSON with the block model and options
   VolumeLoader load_volume;  // fiducials only
 };
 

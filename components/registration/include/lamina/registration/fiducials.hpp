@@ -50,7 +50,8 @@ struct FiducialDetectionOptions {
   double max_radius_mm = 1.0;     // voxel centres from the component centroid
   double window_radius_mm = 1.5;  // centroid window: ball radius + 1 mm for blur and partial volume
   double level_fraction = 0.2;
-  std::size_t max_candidates = 64;  // more bright compact blobs than this is not a registration block
+  std::size_t max_candidates =
+      64;  // more bright compact blobs than this is not a registration block
 };
 
 struct FiducialCandidate {
@@ -74,7 +75,8 @@ struct FiducialDetection {
 
 // Throws RegistrationError("options", ...) for non-finite or non-positive options and
 // ("volume", ...) when more than max_candidates compact blobs are found.
-FiducialDetection detect_fiducials(const imaging::Volume& volume, const FiducialDetectionOptions& options = {});
+FiducialDetection detect_fiducials(const imaging::Volume& volume,
+                                   const FiducialDetectionOptions& options = {});
 
 struct FiducialMatchOptions {
   double distance_tolerance_mm = 0.5;  // pruning only; the model's distances differ by >= 0.39 mm
@@ -102,7 +104,8 @@ struct LocatedFiducials {
 };
 
 // Detection followed by matching to the block model (ball centres in the marker frame M_R).
-LocatedFiducials locate_block_fiducials(const imaging::Volume& volume, const Points& model_markerR_mm,
+LocatedFiducials locate_block_fiducials(const imaging::Volume& volume,
+                                        const Points& model_markerR_mm,
                                         const FiducialDetectionOptions& detection = {},
                                         const FiducialMatchOptions& matching = {});
 

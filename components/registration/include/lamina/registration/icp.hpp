@@ -21,12 +21,14 @@ struct IcpOptions {
 struct IcpResult {
   Eigen::Isometry3d T_target_source = Eigen::Isometry3d::Identity();
   bool converged = false;
-  double rms_closest_point_mm = 0.0;  // RMS distance of transformed source points to their closest target point
+  double rms_closest_point_mm =
+      0.0;  // RMS distance of transformed source points to their closest target point
 };
 
 // Throws RegistrationError for degenerate or non-finite sets ("source_points_mm",
 // "target_points_mm"), a non-finite initial guess ("initial"), or when ICP does not converge.
 IcpResult icp_register(const Points& source_points, const Points& target_points,
-                       const Eigen::Isometry3d& initial_T_target_source, const IcpOptions& options = {});
+                       const Eigen::Isometry3d& initial_T_target_source,
+                       const IcpOptions& options = {});
 
 }  // namespace lamina::registration

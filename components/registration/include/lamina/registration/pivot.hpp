@@ -46,13 +46,15 @@
 namespace lamina::registration {
 
 struct ToolPoseSample {
-  Eigen::Matrix3d R_ref_tool = Eigen::Matrix3d::Identity();  // orientation of the tool in the reference
+  Eigen::Matrix3d R_ref_tool =
+      Eigen::Matrix3d::Identity();  // orientation of the tool in the reference
   Eigen::Vector3d p_tool_in_ref_mm = Eigen::Vector3d::Zero();  // tool origin in the reference
 };
 
 enum class PivotMethod { kLeastSquares, kSphereIteration };
 const char* to_string(PivotMethod method);  // "least_squares", "sphere_iteration"
-PivotMethod pivot_method_from_string(const std::string& name);  // throws RegistrationError("method", ...)
+PivotMethod pivot_method_from_string(
+    const std::string& name);  // throws RegistrationError("method", ...)
 
 struct PivotOptions {
   std::size_t min_poses = 4;
@@ -66,21 +68,22 @@ struct PivotOptions {
 };
 
 struct PoseDiversity {
-  double max_jaccard = 0.0;          // most similar pair (Eq. 3)
+  double max_jaccard = 0.0;  // most similar pair (Eq. 3)
   std::size_t jaccard_pair[2] = {0, 0};
-  double min_pair_angle_deg = 0.0;   // closest pair, geodesic angle between orientations
+  double min_pair_angle_deg = 0.0;  // closest pair, geodesic angle between orientations
   std::size_t angle_pair[2] = {0, 0};
-  double condition_number = 0.0;     // of the least-squares matrix [R_i -I]
+  double condition_number = 0.0;  // of the least-squares matrix [R_i -I]
 };
 
 // Measures the set without refusing anything (beyond too few poses or non-finite values).
-PoseDiversity assess_pose_diversity(const std::vector<ToolPoseSample>& poses, const PivotOptions& options = {});
+PoseDiversity assess_pose_diversity(const std::vector<ToolPoseSample>& poses,
+                                    const PivotOptions& options = {});
 
 struct PivotCalibration {
   PivotMethod method = PivotMethod::kLeastSquares;
-  Eigen::Vector3d t_tool_tip_mm = Eigen::Vector3d::Zero();  // tip in the tool frame (t_EG)
+  Eigen::Vector3d t_tool_tip_mm = Eigen::Vector3d::Zero();    // tip in the tool frame (t_EG)
   Eigen::Vector3d pivot_in_ref_mm = Eigen::Vector3d::Zero();  // fixed point c
-  std::vector<double> residuals_mm;  // |R_i t + p_i - c|
+  std::vector<double> residuals_mm;                           // |R_i t + p_i - c|
   double residual_rms_mm = 0.0;
   PoseDiversity diversity;
   int iterations = 0;     // sphere iteration only

@@ -16,16 +16,16 @@
 namespace lamina::registration {
 
 struct TrePrediction {
-  double tre_rms_mm = 0.0;                 // sqrt(E[TRE^2]) at the target
-  std::array<double, 3> d_mm{};            // distance of the target from principal axis k
-  std::array<double, 3> f_mm{};            // RMS distance of the fiducials from axis k
+  double tre_rms_mm = 0.0;       // sqrt(E[TRE^2]) at the target
+  std::array<double, 3> d_mm{};  // distance of the target from principal axis k
+  std::array<double, 3> f_mm{};  // RMS distance of the fiducials from axis k
 };
 
 // TRE^2(r) ~= FLE^2 / N * (1 + 1/3 * sum_k d_k^2 / f_k^2), principal axes of the centred
 // fiducial configuration (in the frame the target is given in). Checks the set like
 // check_point_set (field "fiducials") and refuses a non-finite target or FLE < 0.
-TrePrediction predict_tre(const Points& fiducials, const Eigen::Vector3d& target_mm, double fle_rms_mm,
-                          const PointSetLimits& limits = {});
+TrePrediction predict_tre(const Points& fiducials, const Eigen::Vector3d& target_mm,
+                          double fle_rms_mm, const PointSetLimits& limits = {});
 
 // sqrt(E[FRE^2]) = sqrt(1 - 2/N) * FLE  (FRE = RMS over the N fiducials of one registration).
 double expected_fre_rms_mm(std::size_t fiducial_count, double fle_rms_mm);

@@ -4,10 +4,11 @@
 // publishes T_RI (Eq. 9) with FRE and the predicted TRE at the target.
 //
 // Ports:
-//   in  `volume_prefix`/info, /chunks (lamina/volume/...)  VolumeInfo, VolumeChunk  latched, bulk  once
-//   in  `tool_pose_topic` (lamina/tracker/tool_pose)        lamina::ToolPose        telemetry      20-60 Hz per tool
-//   out `fiducials_topic` (lamina/registration/fiducials)   lamina::FiducialSet     latched        on detection (frame I)
-//   out `result_topic` (lamina/registration/result)         lamina::Registration    latched        on registration
+//   in  `volume_prefix`/info, /chunks (lamina/volume/...)  VolumeInfo, VolumeChunk  latched, bulk
+//   once in  `tool_pose_topic` (lamina/tracker/tool_pose)        lamina::ToolPose        telemetry
+//   20-60 Hz per tool out `fiducials_topic` (lamina/registration/fiducials)   lamina::FiducialSet
+//   latched        on detection (frame I) out `result_topic` (lamina/registration/result)
+//   lamina::Registration    latched        on registration
 //
 // Parameters:
 //   base_tool (M_B), block_tool (M_R): tool ids of the markers

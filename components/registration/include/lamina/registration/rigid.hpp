@@ -38,7 +38,8 @@ struct PointSetLimits {
 
 // Throws RegistrationError naming `field` for: fewer than 3 points, a non-finite coordinate,
 // coincident points, or a near-collinear configuration (see PointSetLimits).
-void check_point_set(const Points& points, const std::string& field, const PointSetLimits& limits = {});
+void check_point_set(const Points& points, const std::string& field,
+                     const PointSetLimits& limits = {});
 
 // Singular values (descending) of the centred point matrix divided by sqrt(n): the RMS spread
 // of the points along their principal axes, in mm.

@@ -24,7 +24,8 @@ namespace lamina::roi {
 // A loader throws (any std::exception) with a one-line reason when the file is bad.
 using VolumeLoader = std::function<imaging::Volume(const std::string& path)>;
 
-int run_roi_command(const std::string& volume_path, const std::string& box_path, const std::string& out_path,
-                    const RoiOptions& options, std::ostream& out, std::ostream& err, const VolumeLoader& load_volume);
+int run_roi_command(const std::string& volume_path, const std::string& box_path,
+                    const std::string& out_path, const RoiOptions& options, std::ostream& out,
+                    std::ostream& err, const VolumeLoader& load_volume);
 
 }  // namespace lamina::roi

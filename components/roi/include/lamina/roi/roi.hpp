@@ -34,7 +34,7 @@ enum class FillMode {
 };
 
 struct RoiOptions {
-  imaging::Window window = imaging::window_presets::kReconstruction;      // 690 / 900
+  imaging::Window window = imaging::window_presets::kReconstruction;          // 690 / 900
   double isoline_gray = imaging::window_presets::kReconstructionIsolineGray;  // 170/255, in (0, 1)
   FillMode fill_mode = FillMode::kInBoxMinimum;
   std::int16_t fill_value = -1000;  // used when fill_mode == kValue
@@ -49,9 +49,9 @@ struct RoiOptions {
 
 // Stage 1 and 2 alone, for tests and for callers that filter differently.
 struct CroppedRoi {
-  imaging::Volume volume;                          // the crop; geometry places it in frame I
-  std::array<std::uint32_t, 3> offset_voxels{};    // source index of the crop's voxel (0, 0, 0)
-  std::size_t in_box_voxels = 0;                   // voxels kept (all others hold fill_value)
+  imaging::Volume volume;                        // the crop; geometry places it in frame I
+  std::array<std::uint32_t, 3> offset_voxels{};  // source index of the crop's voxel (0, 0, 0)
+  std::size_t in_box_voxels = 0;                 // voxels kept (all others hold fill_value)
   std::int16_t fill_value = 0;
 };
 CroppedRoi crop_and_fill(const imaging::Volume& volume, const imaging::BoundingBox& box,
@@ -71,7 +71,7 @@ struct RoiResult {
   std::size_t in_box_voxels = 0;
   std::int16_t fill_value = 0;
   double isovalue = 0;
-  MedianIsa median_isa = MedianIsa::kScalar;     // the path that ran
+  MedianIsa median_isa = MedianIsa::kScalar;  // the path that ran
   RoiTimings timings;
 };
 

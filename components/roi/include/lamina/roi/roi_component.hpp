@@ -4,13 +4,14 @@
 // revision (and every new volume) recomputes; a bad box or a box outside the volume is logged
 // as an error and published nowhere.
 //
-// Ports (v = `volume_topic_prefix`, default "lamina/volume"; p = `topic_prefix`, default "lamina/roi"):
+// Ports (v = `volume_topic_prefix`, default "lamina/volume"; p = `topic_prefix`, default
+// "lamina/roi"):
 //   in   v/info            lamina::VolumeInfo    latched  once per volume
-//   in   v/chunks          lamina::VolumeChunk   bulk     once per volume (assembled, checksum-verified)
-//   in   p/box             lamina::BoundingBox   command  per box edit
-//   out  p/mesh            lamina::SurfaceMesh   latched  per box edit (frame I, LPS mm)
-//   out  p/filtered/info   lamina::VolumeInfo    latched  per box edit (the median-filtered ROI)
-//   out  p/filtered/chunks lamina::VolumeChunk   bulk     per box edit; writer history keeps the last
+//   in   v/chunks          lamina::VolumeChunk   bulk     once per volume (assembled,
+//   checksum-verified) in   p/box             lamina::BoundingBox   command  per box edit out
+//   p/mesh            lamina::SurfaceMesh   latched  per box edit (frame I, LPS mm) out
+//   p/filtered/info   lamina::VolumeInfo    latched  per box edit (the median-filtered ROI) out
+//   p/filtered/chunks lamina::VolumeChunk   bulk     per box edit; writer history keeps the last
 //                                                         `filtered_history_chunks` chunks
 // The filtered ROI's volume_id is "<box_id>@<revision>" (the box id cut to fit 64 characters;
 // the sampler matches it to the box edit), its source_uri the source volume's id, modality "roi".

@@ -107,10 +107,10 @@ struct Thresholds {
   // 2 mm shift still shows within half a second at 20 Hz.
   int marker_shift_frames = 10;
   // R5 ranges
-  double workspace_radius_m = 1.0;   // UR5 reach 0.85 m
-  double max_tcp_speed_m_s = 3.0;    // beyond any UR5 TCP speed: a corrupt value, not a fast arm
+  double workspace_radius_m = 1.0;  // UR5 reach 0.85 m
+  double max_tcp_speed_m_s = 3.0;   // beyond any UR5 TCP speed: a corrupt value, not a fast arm
   double max_force_n = 1000.0;
-  double max_joint_abs_rad = 6.3;    // UR joints turn +-2 pi
+  double max_joint_abs_rad = 6.3;  // UR joints turn +-2 pi
   // R6
   bool require_registration = true;
   // Motion and latch
@@ -247,7 +247,7 @@ class SafetyRules {
   std::int64_t last_not_armed_stop_ns_ = 0;
   std::int64_t first_tick_ns_ = -1;
 
-  std::optional<RobotSample> last_state_;      // last valid, connected sample
+  std::optional<RobotSample> last_state_;  // last valid, connected sample
   std::int64_t last_state_ns_ = 0;
   bool state_connected_ = false;
   bool last_state_bad_ = false;  // the latest RobotState failed R5: no re-arm on older good ones
@@ -266,8 +266,9 @@ class SafetyRules {
   bool registration_invalidated_ = false;  // by a marker shift
   bool reference_pending_ = false;
   std::optional<Eigen::Isometry3d> T_base_regtool_at_registration_;
-  std::vector<Eigen::Isometry3d> reference_frames_;  // the first marker_shift_frames after the registration
-  std::deque<Eigen::Isometry3d> recent_frames_;      // the last marker_shift_frames
+  std::vector<Eigen::Isometry3d>
+      reference_frames_;  // the first marker_shift_frames after the registration
+  std::deque<Eigen::Isometry3d> recent_frames_;  // the last marker_shift_frames
 };
 
 // Finite and within [lo, hi].

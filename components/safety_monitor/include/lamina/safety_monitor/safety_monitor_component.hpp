@@ -12,15 +12,16 @@
 // Ports (prefix = `topic_prefix`, default "lamina"):
 //   in  <prefix>/robot/state          lamina::RobotState      telemetry, deadline state_deadline_ms
 //                                      (>= the writer's 3 periods)       125 / 500 Hz
-//   in  <prefix>/tracker/tool_pose    lamina::ToolPose        telemetry, deadline 150 ms  20-60 Hz per tool
-//   in  <prefix>/planner/path         lamina::GrindingPath    latched                      per plan
-//   in  <prefix>/robot/program        lamina::MotionProgram   command                      per execution
-//   in  <prefix>/registration/result  lamina::Registration    latched                      on registration
-//   in  <prefix>/operator/command     lamina::OperatorCommand command (OPERATOR_REARM)     on demand
-//   in  `heartbeat_topic` (lamina/system/heartbeat) lamina::Heartbeat heartbeat            5 Hz per component
-//   out <prefix>/safety/stop          lamina::StopCommand     safety, ownership_strength   on violation
-//   out <prefix>/safety/event         lamina::SafetyEvent     safety, ownership_strength   on violation, re-arm
-//   out <prefix>/safety/status        lamina::SafetyStatus    heartbeat (shared)           5 Hz and on change
+//   in  <prefix>/tracker/tool_pose    lamina::ToolPose        telemetry, deadline 150 ms  20-60 Hz
+//   per tool in  <prefix>/planner/path         lamina::GrindingPath    latched per plan in
+//   <prefix>/robot/program        lamina::MotionProgram   command                      per
+//   execution in  <prefix>/registration/result  lamina::Registration    latched on registration in
+//   <prefix>/operator/command     lamina::OperatorCommand command (OPERATOR_REARM)     on demand in
+//   `heartbeat_topic` (lamina/system/heartbeat) lamina::Heartbeat heartbeat            5 Hz per
+//   component out <prefix>/safety/stop          lamina::StopCommand     safety, ownership_strength
+//   on violation out <prefix>/safety/event         lamina::SafetyEvent     safety,
+//   ownership_strength   on violation, re-arm out <prefix>/safety/status lamina::SafetyStatus
+//   heartbeat (shared)           5 Hz and on change
 //
 // Parameters (thresholds are documented in rules.hpp and README.md): channel ("monitor"),
 // ownership_strength (100), realtime_priority (60; 0 = normal scheduling), check_period_ms (1),

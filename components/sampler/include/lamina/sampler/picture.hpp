@@ -15,6 +15,7 @@ namespace lamina::sampler {
 
 // Throws std::runtime_error when the file cannot be written.
 void save_samples_picture(const imaging::Volume& volume, const imaging::BoundingBox& box,
-                          const SurfaceSamples& samples, const imaging::Window& window, const std::string& png_path);
+                          const SurfaceSamples& samples, const imaging::Window& window,
+                          const std::string& png_path);
 
 }  // namespace lamina::sampler

@@ -12,8 +12,8 @@
 namespace lamina::sampler {
 
 struct RayCastOptions {
-  double step_voxels = 0.5;         // march step in voxels (of the smallest spacing)
-  double tolerance_mm = 1e-4;       // refinement stops below this bracket length
+  double step_voxels = 0.5;    // march step in voxels (of the smallest spacing)
+  double tolerance_mm = 1e-4;  // refinement stops below this bracket length
 };
 
 enum class RayOutcome { Hit, NoCrossing, StartsInside, LeavesVolume };
@@ -36,6 +36,7 @@ RayHit first_crossing(const imaging::Volume& volume, const Eigen::Vector3d& p_st
 
 // Trilinear interpolation at a continuous voxel index; nullopt outside [0, n-1] on any axis.
 // The same field as Volume::sample_trilinear, in index space so a ray is transformed once.
-std::optional<double> trilinear_at_index(const imaging::Volume& volume, const Eigen::Vector3d& index);
+std::optional<double> trilinear_at_index(const imaging::Volume& volume,
+                                         const Eigen::Vector3d& index);
 
 }  // namespace lamina::sampler

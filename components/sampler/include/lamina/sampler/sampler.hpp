@@ -50,9 +50,9 @@ struct SurfaceSamples {
   std::string box_id;
   std::uint32_t rows = 0;
   std::uint32_t cols = 0;
-  double isovalue = 0.0;                                  // intensity units
+  double isovalue = 0.0;                                    // intensity units
   Eigen::Vector3d up_direction = Eigen::Vector3d::UnitZ();  // N_d: unit box +z in frame I
-  std::vector<CellSample> cells;                          // row-major
+  std::vector<CellSample> cells;                            // row-major
   double compute_ms = 0.0;
   std::size_t hits_upper() const;
   std::size_t hits_lower() const;

@@ -3,9 +3,10 @@
 //
 // Ports:
 //   in  `box_topic`      (lamina/roi/box)            lamina::BoundingBox   command   per box edit
-//   in  `volume_prefix`/info   (lamina/roi/filtered/info)   lamina::VolumeInfo   latched   per box edit
-//   in  `volume_prefix`/chunks (lamina/roi/filtered/chunks) lamina::VolumeChunk  bulk      per box edit
-//   out `pairs_topic`    (lamina/sampler/pairs)      lamina::SurfacePairs  latched   per box edit
+//   in  `volume_prefix`/info   (lamina/roi/filtered/info)   lamina::VolumeInfo   latched   per box
+//   edit in  `volume_prefix`/chunks (lamina/roi/filtered/chunks) lamina::VolumeChunk  bulk      per
+//   box edit out `pairs_topic`    (lamina/sampler/pairs)      lamina::SurfacePairs  latched   per
+//   box edit
 //
 // A filtered volume whose id names a box revision ("<box_id>@<revision>", set by the roi
 // component) is used only with that revision of the box, so an edit never gets surface points

@@ -40,8 +40,9 @@ void register_components(core::ComponentRegistry& registry);
 // The MotionProgram for a verified grinding path (script from urscript::generate_program with
 // the TCP offset of the tool calibration, in mm, and the tool pointing along -N_d).
 // Throws urscript::ScriptError when the path is not verified or not convertible.
-lamina::MotionProgram make_motion_program(const lamina::GrindingPath& path, const std::string& program_id,
-                                          double tcp_offset_x_mm, double tcp_offset_y_mm, double tcp_offset_z_mm,
+lamina::MotionProgram make_motion_program(const lamina::GrindingPath& path,
+                                          const std::string& program_id, double tcp_offset_x_mm,
+                                          double tcp_offset_y_mm, double tcp_offset_z_mm,
                                           double acceleration_m_s2 = 0.5);
 
 }  // namespace lamina::ur5

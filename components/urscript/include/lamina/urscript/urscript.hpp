@@ -48,7 +48,8 @@ Eigen::Vector3d tool_rotvec_pointing_down(const Eigen::Vector3d& up_robot);
 // non-finite coordinates, speeds <= 0, or negative blend radii. Blend radii larger than 0.49 of
 // an adjacent segment are reduced to that (UR skips moves whose blends overlap), and the last
 // move always gets r = 0 (otherwise the arm never settles on it).
-std::string generate_program(const std::vector<ScriptWaypoint>& waypoints, const ProgramOptions& options);
+std::string generate_program(const std::vector<ScriptWaypoint>& waypoints,
+                             const ProgramOptions& options);
 
 // --- Parsed subset.
 struct Pose {
@@ -76,8 +77,8 @@ struct Sleep {
 using Statement = std::variant<SetTcp, MoveL, StopL, TextMsg, Sleep>;
 
 struct Program {
-  std::string name;      // empty for bare statements sent without def
-  bool is_def = false;   // true: `def name():` ... `end`
+  std::string name;     // empty for bare statements sent without def
+  bool is_def = false;  // true: `def name():` ... `end`
   std::vector<Statement> statements;
 };
 

@@ -37,7 +37,6 @@ VolumeFormat format_from_path(const std::string& path);
 // them as float32, so they come back to ~1e-6 relative.
 void save_volume(const imaging::Volume& volume, const std::string& path);
 
-
 // Writes one single-frame DICOM file per k-slice (CT image storage, int16) into folder (created
 // if needed), with ImagePositionPatient / ImageOrientationPatient from the volume's geometry.
 // DICOM derives the slice normal as row x column, so a left-handed direction comes back

@@ -11,7 +11,8 @@
 namespace lamina::imaging {
 
 BoundingBox box_from_idl(const lamina::BoundingBox& sample);
-lamina::BoundingBox box_to_idl(const BoundingBox& box, std::uint32_t revision, const std::string& volume_id = "");
+lamina::BoundingBox box_to_idl(const BoundingBox& box, std::uint32_t revision,
+                               const std::string& volume_id = "");
 
 // The id a component gives a volume derived from a box (the filtered ROI): "<box_id>@<revision>",
 // so consumers can tell which box edit a volume belongs to. The box id is cut to fit the IDL's

@@ -16,7 +16,8 @@
 
 namespace lamina::imaging {
 
-constexpr std::uint32_t kDefaultChunkBytes = 2u << 20;  // 2 MiB: fits the 32 MiB SHM segment many times
+constexpr std::uint32_t kDefaultChunkBytes =
+    2u << 20;  // 2 MiB: fits the 32 MiB SHM segment many times
 
 struct VolumeDescription {
   std::string volume_id;
@@ -63,7 +64,8 @@ class VolumeAssembler {
   VoxelBuffer voxels_;
   std::vector<bool> have_;
   std::uint32_t received_count_ = 0;
-  std::map<std::string, std::vector<lamina::VolumeChunk>> early_;  // by volume id, before their info
+  std::map<std::string, std::vector<lamina::VolumeChunk>>
+      early_;  // by volume id, before their info
   std::optional<Volume> volume_;
 };
 

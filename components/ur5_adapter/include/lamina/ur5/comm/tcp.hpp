@@ -31,7 +31,8 @@ class TcpConnection {
   TcpConnection& operator=(const TcpConnection&) = delete;
 
   // Throws TcpError naming host:port and the reason (refused, timeout, bad address).
-  static TcpConnection connect(const std::string& host, std::uint16_t port, std::chrono::milliseconds timeout);
+  static TcpConnection connect(const std::string& host, std::uint16_t port,
+                               std::chrono::milliseconds timeout);
 
   bool is_open() const { return fd_ >= 0; }
   int fd() const { return fd_; }
@@ -74,7 +75,8 @@ class TcpListener {
 // Exponential backoff for reconnects: initial, doubling, capped.
 class Backoff {
  public:
-  Backoff(std::chrono::milliseconds initial, std::chrono::milliseconds max) : initial_(initial), max_(max), next_(initial) {}
+  Backoff(std::chrono::milliseconds initial, std::chrono::milliseconds max)
+      : initial_(initial), max_(max), next_(initial) {}
   std::chrono::milliseconds next() {
     const auto d = next_;
     next_ = std::min(max_, next_ * 2);

@@ -25,7 +25,8 @@ constexpr char kBrakeReleasing[] = "Brake releasing";
 constexpr char kStopped[] = "Stopped";
 constexpr char kProtectiveStopReleasing[] = "Protective stop releasing";
 constexpr char kUnlockTooEarly[] =
-    "Cannot unlock protective stop until 5s after occurrence. Always inspect cause of protective stop before unlocking";
+    "Cannot unlock protective stop until 5s after occurrence. Always inspect cause of protective "
+    "stop before unlocking";
 constexpr char kClosingSafetyPopup[] = "closing safety popup";
 constexpr char kRobotmodePrefix[] = "Robotmode: ";
 constexpr char kSafetymodePrefix[] = "Safetymode: ";
@@ -66,7 +67,9 @@ class DashboardClient {
   Result power_off() { return expect("power off", reply::kPoweringOff); }
   Result brake_release() { return expect("brake release", reply::kBrakeReleasing); }
   Result stop() { return expect("stop", reply::kStopped); }
-  Result unlock_protective_stop() { return expect("unlock protective stop", reply::kProtectiveStopReleasing); }
+  Result unlock_protective_stop() {
+    return expect("unlock protective stop", reply::kProtectiveStopReleasing);
+  }
   Result close_safety_popup() { return expect("close safety popup", reply::kClosingSafetyPopup); }
   // Mode codes parsed from "Robotmode: RUNNING" / "Safetymode: NORMAL"; nullopt on failure.
   std::optional<int> robot_mode(std::string* reply_out = nullptr);

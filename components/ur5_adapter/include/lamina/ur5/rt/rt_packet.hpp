@@ -50,24 +50,25 @@ constexpr std::size_t kVMain = 972;
 constexpr std::size_t kVRobot = 980;
 constexpr std::size_t kIRobot = 988;
 constexpr std::size_t kVActual = 996;
-constexpr std::size_t kDigitalOutputs = 1044;   // 3.2+
-constexpr std::size_t kProgramState = 1052;     // 3.2+
-constexpr std::size_t kElbowPosition = 1060;    // 3.5 / 5.0+
-constexpr std::size_t kElbowVelocity = 1084;    // 3.5 / 5.0+
-constexpr std::size_t kSafetyStatus = 1108;     // 3.10 / 5.4+
-constexpr std::size_t kPayloadMass = 1140;      // 5.10+
-constexpr std::size_t kPayloadCog = 1148;       // 5.10+
-constexpr std::size_t kPayloadInertia = 1172;   // 5.10+
+constexpr std::size_t kDigitalOutputs = 1044;  // 3.2+
+constexpr std::size_t kProgramState = 1052;    // 3.2+
+constexpr std::size_t kElbowPosition = 1060;   // 3.5 / 5.0+
+constexpr std::size_t kElbowVelocity = 1084;   // 3.5 / 5.0+
+constexpr std::size_t kSafetyStatus = 1108;    // 3.10 / 5.4+
+constexpr std::size_t kPayloadMass = 1140;     // 5.10+
+constexpr std::size_t kPayloadCog = 1148;      // 5.10+
+constexpr std::size_t kPayloadInertia = 1172;  // 5.10+
 }  // namespace offset
 
-constexpr std::size_t kMinCb3Size = 1044;   // smallest CB3 3.x layout
+constexpr std::size_t kMinCb3Size = 1044;        // smallest CB3 3.x layout
 constexpr std::size_t kMaxPlausibleSize = 4096;  // anything longer is treated as garbage
 constexpr std::array<std::size_t, 6> kKnownSizes = {1044, 1060, 1108, 1116, 1140, 1220};
 
 // Robot and safety modes carried in the doubles (§2.4).
 namespace robot_mode {
-constexpr int kNoController = -1, kDisconnected = 0, kConfirmSafety = 1, kBooting = 2, kPowerOff = 3,
-              kPowerOn = 4, kIdle = 5, kBackdrive = 6, kRunning = 7, kUpdatingFirmware = 8;
+constexpr int kNoController = -1, kDisconnected = 0, kConfirmSafety = 1, kBooting = 2,
+              kPowerOff = 3, kPowerOn = 4, kIdle = 5, kBackdrive = 6, kRunning = 7,
+              kUpdatingFirmware = 8;
 }
 namespace safety_mode {
 constexpr int kNormal = 1, kReduced = 2, kProtectiveStop = 3, kRecovery = 4, kSafeguardStop = 5,
@@ -105,9 +106,9 @@ struct RtState {
   std::array<double, 6> q_actual_rad{};
   std::array<double, 6> qd_actual_rad_s{};
   std::array<double, 6> i_actual_a{};
-  std::array<double, 6> tcp_pose_actual{};     // x, y, z [m], rx, ry, rz [rad] in base frame
-  std::array<double, 6> tcp_speed_actual{};    // [m/s], [rad/s]
-  std::array<double, 6> tcp_force{};           // [N], [Nm]
+  std::array<double, 6> tcp_pose_actual{};   // x, y, z [m], rx, ry, rz [rad] in base frame
+  std::array<double, 6> tcp_speed_actual{};  // [m/s], [rad/s]
+  std::array<double, 6> tcp_force{};         // [N], [Nm]
   std::array<double, 6> tcp_pose_target{};
   std::array<double, 6> tcp_speed_target{};
   double digital_input_bits = 0;
@@ -124,12 +125,12 @@ struct RtState {
   bool has_program_state = false;  // 3.2+
   double digital_outputs = 0;
   int program_state = 0;
-  bool has_elbow = false;           // 3.5 / 5.0+
+  bool has_elbow = false;  // 3.5 / 5.0+
   std::array<double, 3> elbow_position_m{};
   std::array<double, 3> elbow_velocity_m_s{};
-  bool has_safety_status = false;   // 3.10 / 5.4+
+  bool has_safety_status = false;  // 3.10 / 5.4+
   int safety_status = 0;
-  bool has_payload = false;         // 5.10+
+  bool has_payload = false;  // 5.10+
   double payload_mass_kg = 0;
   std::array<double, 3> payload_cog_m{};
   std::array<double, 6> payload_inertia{};
@@ -137,11 +138,11 @@ struct RtState {
 
 enum class DecodeError {
   kNone,
-  kTooShort,        // buffer shorter than the size field says, or than 4 bytes
-  kSizeMismatch,    // size field != buffer length
-  kUnsupportedSize, // < 1044 (pre-3.0 layout) or beyond kMaxPlausibleSize
-  kNotFinite,       // a field that must be finite is NaN/inf: corruption
-  kBadEnum,         // a mode field is not an integer in its range: corruption
+  kTooShort,         // buffer shorter than the size field says, or than 4 bytes
+  kSizeMismatch,     // size field != buffer length
+  kUnsupportedSize,  // < 1044 (pre-3.0 layout) or beyond kMaxPlausibleSize
+  kNotFinite,        // a field that must be finite is NaN/inf: corruption
+  kBadEnum,          // a mode field is not an integer in its range: corruption
 };
 const char* to_string(DecodeError error);
 
