@@ -73,13 +73,19 @@ int main(int argc, char** argv) {
     }
     ::setenv("LAMINA_PEERS", peers.c_str(), 1);
   }
+  // The one place where errors become exit codes: every Lamina error says which it is (a
+  // caller's mistake 2, a run-time failure 1); std::invalid_argument is a caller's mistake
+  // too; anything else is a failure.
   try {
     return action ? action() : 2;
   } catch (const lamina::core::Error& e) {
     std::cerr << "error: " << e.what() << "\n";
-    return 2;
+    return static_cast<int>(e.exit_code());
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return static_cast<int>(lamina::core::ExitCode::kBadInput);
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
-    return 1;
+    return static_cast<int>(lamina::core::ExitCode::kRuntimeFailure);
   }
 }

@@ -1,5 +1,11 @@
 # Core: the component base, lifecycle, executor, registry, parameters and composition files
 # (lamina_core, no DDS), and the DDS host that binds ports to Fast DDS (lamina_core_dds).
+# lamina::errors: errors.hpp alone (header-only), for the libraries below the core that throw
+# Lamina's errors without needing the rest of it (urscript, recording, volume, ...).
+add_library(lamina_errors INTERFACE)
+add_library(lamina::errors ALIAS lamina_errors)
+target_include_directories(lamina_errors INTERFACE include)
+
 add_library(lamina_core STATIC
   src/child_process.cpp
   src/component.cpp
@@ -22,6 +28,12 @@ target_link_libraries(lamina_core_dds PUBLIC lamina::core lamina::idl fastrtps f
 target_compile_definitions(lamina_core_dds PRIVATE LAMINA_DEFAULT_QOS_FILE="${LAMINA_QOS_DIR}/lamina.xml")
 
 if(LAMINA_BUILD_TESTS)
+  # Test support for every floor above (a domain id and a folder per test, child processes,
+  # test components that collect samples): here, below the components it serves.
+  add_library(lamina_test_support STATIC testing/process.cpp)
+  target_include_directories(lamina_test_support PUBLIC testing)
+  target_link_libraries(lamina_test_support PUBLIC lamina::core PRIVATE lamina::warnings)
+
   add_executable(lamina_core_tests
     tests/executor_test.cpp
     tests/lifecycle_test.cpp

@@ -4,7 +4,7 @@ pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 add_library(lamina_recording STATIC src/recording.cpp)
 add_library(lamina::recording ALIAS lamina_recording)
 target_include_directories(lamina_recording PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(lamina_recording PRIVATE PkgConfig::SQLITE3 lamina::warnings)
+target_link_libraries(lamina_recording PUBLIC lamina::errors PRIVATE PkgConfig::SQLITE3 lamina::warnings)
 target_compile_features(lamina_recording PUBLIC cxx_std_17)
 
 # Glue: recording from DDS, replay onto DDS, and the deterministic re-run of components.

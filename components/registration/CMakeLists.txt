@@ -20,7 +20,7 @@ add_library(lamina_registration STATIC
 add_library(lamina::registration ALIAS lamina_registration)
 target_include_directories(lamina_registration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(lamina_registration
-  PUBLIC lamina::imaging Eigen3::Eigen
+  PUBLIC lamina::imaging Eigen3::Eigen lamina::errors
   PRIVATE nlohmann_json::nlohmann_json lamina::warnings)
 # PCL is private and only icp_pcl.cpp sees its headers (they are heavy).
 # -isystem: PCL headers are not warning-clean under -Wpedantic.

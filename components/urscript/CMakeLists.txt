@@ -4,7 +4,7 @@
 add_library(lamina_urscript STATIC src/urscript.cpp src/script_stream.cpp)
 add_library(lamina::urscript ALIAS lamina_urscript)
 target_include_directories(lamina_urscript PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(lamina_urscript PUBLIC Eigen3::Eigen PRIVATE lamina::warnings)
+target_link_libraries(lamina_urscript PUBLIC Eigen3::Eigen lamina::errors PRIVATE lamina::warnings)
 target_compile_features(lamina_urscript PUBLIC cxx_std_17)
 
 if(LAMINA_BUILD_TESTS)

@@ -11,10 +11,24 @@
 
 namespace lamina::core {
 
-// A caller's mistake: bad arguments, bad input files, bad configuration.
+// The exit codes of every `lamina` command; main maps each Error to one of them in one place.
+enum class ExitCode : int { kSuccess = 0, kRuntimeFailure = 1, kBadInput = 2 };
+
+// The root of Lamina's errors. By default a caller's mistake: bad arguments, bad input files,
+// bad configuration (exit 2). Every component's error type derives from it (VolumeError,
+// RegistrationError, ScriptError, RecordingError, NdiError, TcpError, ...).
 class Error : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+  virtual ExitCode exit_code() const noexcept { return ExitCode::kBadInput; }
+};
+
+// Something failed while running although the input was fine: a device, a link, a process
+// (exit 1).
+class RuntimeFailure : public Error {
+ public:
+  using Error::Error;
+  ExitCode exit_code() const noexcept override { return ExitCode::kRuntimeFailure; }
 };
 
 // A component parameter that is missing, of the wrong type, or out of range. The message

@@ -12,12 +12,15 @@
 #include <string_view>
 #include <vector>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::ndi {
 
 // A protocol or device error with a readable message (never a bare code).
-class NdiError : public std::runtime_error {
+// (a run-time failure, exit 1; its subclasses LinkError and TimeoutError too).
+class NdiError : public core::RuntimeFailure {
  public:
-  using std::runtime_error::runtime_error;
+  using core::RuntimeFailure::RuntimeFailure;
 };
 
 // CRC-16/ARC: reflected polynomial 0xA001, init 0, no final XOR ("123456789" -> 0xBB3D).

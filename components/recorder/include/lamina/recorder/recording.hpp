@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "lamina/core/errors.hpp"
+
 struct sqlite3;
 struct sqlite3_stmt;
 
@@ -40,9 +42,10 @@ struct RecordedSample {
   std::vector<std::uint8_t> cdr;  // the serialized payload, encapsulation header included
 };
 
-class RecordingError : public std::runtime_error {
+// A recording file that cannot be made, opened or read (bad input, exit 2).
+class RecordingError : public core::Error {
  public:
-  using std::runtime_error::runtime_error;
+  using core::Error::Error;
 };
 
 // Appends samples; commits at most `commit_period_ms` after a sample was added (call

@@ -7,12 +7,14 @@
 #include <stdexcept>
 #include <string>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::registration {
 
-class RegistrationError : public std::invalid_argument {
+class RegistrationError : public core::Error {
  public:
   RegistrationError(std::string field, const std::string& why)
-      : std::invalid_argument(field + ": " + why), field_(std::move(field)) {}
+      : core::Error(field + ": " + why), field_(std::move(field)) {}
   const std::string& field() const { return field_; }
 
  private:

@@ -12,11 +12,14 @@
 #include <variant>
 #include <vector>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::urscript {
 
-class ScriptError : public std::runtime_error {
+// A program that cannot be made or a script that does not parse (bad input, exit 2).
+class ScriptError : public core::Error {
  public:
-  using std::runtime_error::runtime_error;
+  using core::Error::Error;
 };
 
 struct ScriptWaypoint {

@@ -10,11 +10,14 @@
 #include <string>
 #include <vector>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::volume {
 
-class VolumeError : public std::runtime_error {
+// A volume that cannot be read or is not usable (bad input, exit 2).
+class VolumeError : public core::Error {
  public:
-  using std::runtime_error::runtime_error;
+  using core::Error::Error;
 };
 
 // fraction in [0, 1], non-decreasing within one load; stage is a short human label.

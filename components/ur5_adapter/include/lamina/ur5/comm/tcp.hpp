@@ -13,11 +13,14 @@
 
 #include "lamina/ur5/comm/line_framer.hpp"
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::ur5::comm {
 
-class TcpError : public std::runtime_error {
+// A connection that failed or broke (a run-time failure, exit 1).
+class TcpError : public core::RuntimeFailure {
  public:
-  using std::runtime_error::runtime_error;
+  using core::RuntimeFailure::RuntimeFailure;
 };
 
 class TcpConnection {
