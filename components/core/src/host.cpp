@@ -484,6 +484,10 @@ fdds::DomainParticipant* Host::participant() const { return dds_->participant; }
 
 PortFactory& Host::ports() { return *dds_; }
 
+PortSpec Host::heartbeat_port() {
+  return {"lamina/system/heartbeat", "lamina::Heartbeat", "heartbeat", PortDirection::Output, {}};
+}
+
 Component& Host::add(const ComponentRegistry& registry, const ComponentSpec& spec) {
   for (const auto& c : components_) {
     if (c->name() == spec.name)
@@ -498,8 +502,7 @@ Component& Host::add(const ComponentRegistry& registry, const ComponentSpec& spe
   components_.push_back(registry.create(spec.type, std::move(ctx)));
   Component& c = *components_.back();
   if (options_.heartbeats) {
-    PortSpec hb{
-        "lamina/system/heartbeat", "lamina::Heartbeat", "heartbeat", PortDirection::Output, {}};
+    const PortSpec hb = heartbeat_port();
     auto writer =
         dds_->create_writer(hb, [] { return new lamina::HeartbeatPubSubType(); }, c.executor(), {});
     heartbeats_.push_back(

@@ -4,6 +4,18 @@
 
 namespace lamina::core {
 
+YAML::Node make_params(std::initializer_list<std::pair<std::string, ParamValue>> entries) {
+  YAML::Node node(YAML::NodeType::Map);
+  for (const auto& [name, value] : entries) {
+    if (name.empty()) throw ParameterError("make_params: a parameter has an empty name");
+    if (node[name].IsDefined()) {
+      throw ParameterError("make_params: parameter '" + name + "' given twice");
+    }
+    node[name] = value.node;
+  }
+  return node;
+}
+
 Parameters::Parameters(YAML::Node node, std::string owner) : owner_(std::move(owner)) {
   if (!node || node.IsNull()) {
     node_ = YAML::Node(YAML::NodeType::Map);
@@ -15,7 +27,31 @@ Parameters::Parameters(YAML::Node node, std::string owner) : owner_(std::move(ow
 }
 
 bool Parameters::has(const std::string& name) const {
+  check_declared(name);
   return node_[name].IsDefined() && !node_[name].IsNull();
+}
+
+void Parameters::declare(std::vector<std::string> names) {
+  std::sort(names.begin(), names.end());
+  for (std::size_t i = 1; i < names.size(); ++i) {
+    if (names[i] == names[i - 1]) {
+      throw ParameterError(owner_ + ": parameter '" + names[i] + "' declared twice");
+    }
+  }
+  declared_ = std::move(names);
+}
+
+void Parameters::note_read(const std::string& name) const {
+  check_declared(name);
+  read_.insert(name);
+}
+
+void Parameters::check_declared(const std::string& name) const {
+  if (!declared_.empty() && !std::binary_search(declared_.begin(), declared_.end(), name)) {
+    fail(name,
+         "is read but its component type does not declare it (a bug: add it to the "
+         "names given to ComponentRegistry::add)");
+  }
 }
 
 void Parameters::fail(const std::string& name, const std::string& what) const {

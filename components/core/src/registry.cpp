@@ -5,11 +5,13 @@
 namespace lamina::core {
 
 void ComponentRegistry::add(const std::string& type_name, const std::string& description,
-                            Factory factory) {
+                            Factory factory, std::vector<std::string> parameters) {
   if (type_name.empty()) throw Error("component type name must not be empty");
   if (!factory) throw Error("component type '" + type_name + "' has no factory");
   if (entries_.count(type_name)) throw Error("component type '" + type_name + "' registered twice");
-  entries_.emplace(type_name, Entry{description, std::move(factory)});
+  Parameters check;  // refuses a name declared twice
+  check.declare(parameters);
+  entries_.emplace(type_name, Entry{description, std::move(factory), check.declared()});
 }
 
 bool ComponentRegistry::contains(const std::string& type_name) const {
@@ -24,6 +26,7 @@ std::unique_ptr<Component> ComponentRegistry::create(const std::string& type_nam
     for (const auto& kv : entries_) known += (known.empty() ? "" : ", ") + kv.first;
     throw CompositionError("unknown component type '" + type_name + "' (known: " + known + ")");
   }
+  if (!it->second.parameters.empty()) context.params.declare(it->second.parameters);
   return it->second.factory(std::move(context));
 }
 
@@ -36,6 +39,24 @@ std::vector<std::string> ComponentRegistry::names() const {
 std::string ComponentRegistry::description(const std::string& type_name) const {
   const auto it = entries_.find(type_name);
   return it == entries_.end() ? std::string() : it->second.description;
+}
+
+}  // namespace lamina::core
+
+namespace lamina::core {
+
+std::vector<std::string> ComponentRegistry::parameters(const std::string& type_name) const {
+  const auto it = entries_.find(type_name);
+  return it == entries_.end() ? std::vector<std::string>() : it->second.parameters;
+}
+
+std::vector<PortSpec> ComponentRegistry::default_ports(const std::string& type_name) const {
+  ComponentContext context;
+  context.name = type_name;
+  context.type = type_name;
+  context.params =
+      Parameters(YAML::Node(YAML::NodeType::Map), "component type '" + type_name + "'");
+  return create(type_name, std::move(context))->ports();
 }
 
 }  // namespace lamina::core

@@ -73,3 +73,28 @@ TEST(Parameters, OverrideFromString) {
   p.set_from_string("count", "42");
   EXPECT_EQ(p.get<int>("count", 0), 42);
 }
+
+TEST(Parameters, MakeParamsBuildsTypedValues) {
+  const auto node =
+      lamina::core::make_params({{"topic_prefix", "lamina/x"},
+                                 {"rt_port", 30003},
+                                 {"rate_hz", 62.5},
+                                 {"exit_when_done", true},
+                                 {"tracked_tools", std::vector<std::string>{"a", "b"}}});
+  Parameters p(node, "component 'p' (probe)");
+  EXPECT_EQ(p.get<std::string>("topic_prefix", ""), "lamina/x");
+  EXPECT_EQ(p.get_int("rt_port", 0, 1, 65535), 30003);
+  EXPECT_DOUBLE_EQ(p.get_double("rate_hz", 0, 0, 100), 62.5);
+  EXPECT_TRUE(p.get<bool>("exit_when_done", false));
+  EXPECT_EQ(p.get<std::vector<std::string>>("tracked_tools", {}),
+            (std::vector<std::string>{"a", "b"}));
+  // A value that YAML would read as another type stays what it was in code.
+  const auto text = lamina::core::make_params({{"name", "1e3"}, {"flag", "true"}});
+  EXPECT_EQ(text["name"].as<std::string>(), "1e3");
+  EXPECT_EQ(text["flag"].as<std::string>(), "true");
+}
+
+TEST(Parameters, MakeParamsRefusesEmptyAndRepeatedNames) {
+  EXPECT_THROW(lamina::core::make_params({{"", 1}}), ParameterError);
+  EXPECT_THROW(lamina::core::make_params({{"a", 1}, {"a", 2}}), ParameterError);
+}

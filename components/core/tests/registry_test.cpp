@@ -58,3 +58,48 @@ TEST(Registry, PortsDeclaredWithoutTransportAreListedButUnbound) {
   auto c = r.create("dummy", named("d"));
   EXPECT_TRUE(c->ports().empty());
 }
+
+namespace {
+// Reads `rate_hz` in on_configure and, when asked to, a name it did not declare.
+class Reader : public Component {
+ public:
+  explicit Reader(ComponentContext ctx) : Component(std::move(ctx)) {}
+
+ protected:
+  void on_configure() override {
+    params().get_double("rate_hz", 10.0, 1.0, 100.0);
+    if (params().get<bool>("read_undeclared", false)) params().get<int>("undeclared", 0);
+  }
+};
+}  // namespace
+
+TEST(Registry, DeclaredParametersAreListedAndNoOtherNameCanBeRead) {
+  ComponentRegistry r;
+  r.add<Reader>("reader", "reads parameters", {"rate_hz", "read_undeclared"});
+  EXPECT_EQ(r.parameters("reader"), (std::vector<std::string>{"rate_hz", "read_undeclared"}));
+  auto ok = named("ok");
+  ok.params = Parameters(make_params({{"rate_hz", 20.0}}), "component 'ok' (reader)");
+  EXPECT_NO_THROW(r.create("reader", std::move(ok))->configure());
+
+  auto bad = named("bad");
+  bad.params = Parameters(make_params({{"read_undeclared", true}}), "component 'bad' (reader)");
+  auto c = r.create("reader", std::move(bad));
+  try {
+    c->configure();
+    FAIL() << "reading an undeclared parameter must throw";
+  } catch (const ParameterError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("'undeclared'"), std::string::npos) << what;
+    EXPECT_NE(what.find("does not declare"), std::string::npos) << what;
+  }
+  // A type registered without a list (a test's own helper) may read any name.
+  r.add<Reader>("free_reader", "no list");
+  auto free = named("free");
+  free.params = Parameters(make_params({{"read_undeclared", true}}), "component 'free' (reader)");
+  EXPECT_NO_THROW(r.create("free_reader", std::move(free))->configure());
+}
+
+TEST(Registry, AParameterDeclaredTwiceIsRefused) {
+  ComponentRegistry r;
+  EXPECT_THROW(r.add<Reader>("reader", "", {"rate_hz", "rate_hz"}), ParameterError);
+}

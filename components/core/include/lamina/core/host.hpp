@@ -58,6 +58,9 @@ class Host {
   Host(const Host&) = delete;
   Host& operator=(const Host&) = delete;
 
+  // The heartbeat writer the host adds to every component it hosts (lamina/system/heartbeat).
+  static PortSpec heartbeat_port();
+
   // Constructs a component through the registry (ports are bound at once).
   Component& add(const ComponentRegistry& registry, const ComponentSpec& spec);
   // Adds every component of a composition (already filtered with --only).

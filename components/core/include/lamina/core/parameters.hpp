@@ -1,9 +1,13 @@
 // Component parameters from a composition file, with validation that names the parameter.
 // Every read is recorded, so the host can reject parameters nobody asked for (a typo such as
-// `rate_hx` is an error, not a silently ignored setting).
+// `rate_hx` is an error, not a silently ignored setting). A component type registers the names
+// it reads (ComponentRegistry::add); reading any other name is then a bug in the component and
+// throws at once, so the declared list that `lamina components --ports` prints and the READMEs
+// are checked against cannot drift from the code.
 #pragma once
 
 #include <cmath>
+#include <initializer_list>
 #include <map>
 #include <optional>
 #include <set>
@@ -17,6 +21,20 @@
 
 namespace lamina::core {
 
+// One parameter value in code (a string, number, bool, list or YAML node), for make_params.
+struct ParamValue {
+  template <class T>
+  ParamValue(const T& value) : node(value) {}                        // NOLINT: implicit by design
+  ParamValue(const char* value) : node(std::string(value)) {}        // NOLINT
+  ParamValue(const YAML::Node& value) : node(YAML::Clone(value)) {}  // NOLINT
+  YAML::Node node;
+};
+
+// Component parameters built in code, typed, instead of YAML text pasted together:
+//   make_params({{"topic_prefix", prefix}, {"rt_port", port}, {"tracked_tools", tools}})
+// Throws ParameterError when a name is empty or given twice.
+YAML::Node make_params(std::initializer_list<std::pair<std::string, ParamValue>> entries);
+
 class Parameters {
  public:
   Parameters() : node_(YAML::NodeType::Map) {}
@@ -25,17 +43,21 @@ class Parameters {
 
   bool has(const std::string& name) const;
 
+  // The only names the owner may read from now on (empty: any name, for tests' own components).
+  void declare(std::vector<std::string> names);
+  const std::vector<std::string>& declared() const { return declared_; }
+
   // Required parameter; throws ParameterError when absent or not convertible.
   template <class T>
   T require(const std::string& name) const {
-    read_.insert(name);
+    note_read(name);
     if (!has(name)) fail(name, "is required but missing");
     return convert<T>(name);
   }
 
   template <class T>
   T get(const std::string& name, const T& fallback) const {
-    read_.insert(name);
+    note_read(name);
     if (!has(name)) return fallback;
     return convert<T>(name);
   }
@@ -61,6 +83,10 @@ class Parameters {
   [[noreturn]] void fail(const std::string& name, const std::string& what) const;
 
  private:
+  // Records the read; throws ParameterError when the name is not among the declared ones.
+  void note_read(const std::string& name) const;
+  void check_declared(const std::string& name) const;
+
   template <class T>
   T convert(const std::string& name) const {
     try {
@@ -75,6 +101,7 @@ class Parameters {
   YAML::Node node_;
   std::string owner_ = "parameters";
   mutable std::set<std::string> read_;
+  std::vector<std::string> declared_;
 };
 
 }  // namespace lamina::core

@@ -17,12 +17,17 @@ class ComponentRegistry {
  public:
   using Factory = std::function<std::unique_ptr<Component>(ComponentContext)>;
 
-  // Throws Error when the name is taken or empty.
-  void add(const std::string& type_name, const std::string& description, Factory factory);
+  // Throws Error when the name is taken or empty. `parameters`: every name the type reads;
+  // instances made by create() may read no other (empty: no check, for tests' own helpers).
+  void add(const std::string& type_name, const std::string& description, Factory factory,
+           std::vector<std::string> parameters = {});
   template <class C>
-  void add(const std::string& type_name, const std::string& description) {
-    add(type_name, description,
-        [](ComponentContext ctx) { return std::make_unique<C>(std::move(ctx)); });
+  void add(const std::string& type_name, const std::string& description,
+           std::vector<std::string> parameters = {}) {
+    add(
+        type_name, description,
+        [](ComponentContext ctx) { return std::make_unique<C>(std::move(ctx)); },
+        std::move(parameters));
   }
 
   bool contains(const std::string& type_name) const;
@@ -30,11 +35,17 @@ class ComponentRegistry {
   std::unique_ptr<Component> create(const std::string& type_name, ComponentContext context) const;
   std::vector<std::string> names() const;
   std::string description(const std::string& type_name) const;
+  // The parameter names the type declared, sorted.
+  std::vector<std::string> parameters(const std::string& type_name) const;
+  // The ports an instance declares with every parameter at its default: made with no
+  // transport, so nothing is bound and nothing is sent.
+  std::vector<PortSpec> default_ports(const std::string& type_name) const;
 
  private:
   struct Entry {
     std::string description;
     Factory factory;
+    std::vector<std::string> parameters;
   };
   std::map<std::string, Entry> entries_;
 };
