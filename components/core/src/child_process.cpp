@@ -15,9 +15,18 @@
 #include <stdexcept>
 #include <thread>
 
+#include "lamina/core/errors.hpp"
+
 extern char** environ;
 
 namespace lamina::core {
+
+std::string self_executable() {
+  std::error_code ec;
+  const auto path = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) throw RuntimeFailure("cannot read /proc/self/exe: " + ec.message());
+  return path.string();
+}
 
 ChildProcess::ChildProcess(const std::vector<std::string>& argv, const std::string& log_path)
     : log_path_(log_path) {
@@ -33,7 +42,7 @@ ChildProcess::ChildProcess(const std::vector<std::string>& argv, const std::stri
   }
   const int rc = posix_spawn(&pid_, args[0], &actions, nullptr, args.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) throw std::runtime_error("cannot start " + argv[0] + ": " + std::strerror(rc));
+  if (rc != 0) throw RuntimeFailure("cannot start " + argv[0] + ": " + std::strerror(rc));
 }
 
 ChildProcess::ChildProcess(ChildProcess&& other) noexcept

@@ -11,6 +11,10 @@
 
 namespace lamina::core {
 
+// The path of the running executable (/proc/self/exe resolved): benchmarks and tests that
+// re-run themselves in a child process start this. Throws Error when it cannot be read.
+std::string self_executable();
+
 class ChildProcess {
  public:
   // Starts argv[0] with the given arguments; stdout/stderr go to `log_path` when not empty.
