@@ -152,16 +152,4 @@ void add_run_command(CLI::App& app, Action& action, const core::ComponentRegistr
   cmd->callback([&action, o, &registry] { action = [o, &registry] { return run(*o, registry); }; });
 }
 
-void add_components_command(CLI::App& app, Action& action,
-                            const core::ComponentRegistry& registry) {
-  auto* cmd = app.add_subcommand("components", "List the component types this executable can host");
-  cmd->callback([&action, &registry] {
-    action = [&registry] {
-      for (const auto& n : registry.names())
-        std::cout << n << "\t" << registry.description(n) << "\n";
-      return 0;
-    };
-  });
-}
-
 }  // namespace lamina::app

@@ -246,9 +246,11 @@ class ProbeSink : public core::Component {
 
 void register_components(core::ComponentRegistry& registry) {
   registry.add<ProbeSource>(
-      "probe_source", "publishes a deterministic RobotState stream and a latched Registration");
+      "probe_source", "publishes a deterministic RobotState stream and a latched Registration",
+      {"count", "exit_when_done", "rate_hz", "topic_prefix", "wait_for_readers"});
   registry.add<ProbeSink>("probe_sink",
-                          "checks the probe stream value by value and writes a JSON summary");
+                          "checks the probe stream value by value and writes a JSON summary",
+                          {"exit_when_done", "expect", "summary", "timeout_s", "topic_prefix"});
 }
 
 }  // namespace lamina::probe

@@ -117,7 +117,8 @@ class VolumeSink : public core::Component {
 
 void register_volume_sink(core::ComponentRegistry& registry) {
   registry.add<VolumeSink>("volume_sink",
-                           "receives a volume over DDS, verifies its checksum, saves it");
+                           "receives a volume over DDS, verifies its checksum, saves it",
+                           {"exit_when_done", "save", "summary", "timeout_s", "topic_prefix"});
 }
 
 }  // namespace lamina::tools

@@ -641,7 +641,9 @@ class ConsoleComponent : public core::Component {
 
 void register_components(core::ComponentRegistry& registry) {
   registry.add<ConsoleComponent>(
-      "console", "the surgeon's console: web page (3-D box, plan, robot, stop) bridged to DDS");
+      "console", "the surgeon's console: web page (3-D box, plan, robot, stop) bridged to DDS",
+      {"bind", "box_file", "operator_id", "port", "slices", "telemetry_hz", "url_file",
+       "web_root"});
 }
 
 }  // namespace lamina::console

@@ -224,8 +224,10 @@ class NdiAdapterComponent : public core::Component {
 }  // namespace
 
 void register_components(core::ComponentRegistry& registry) {
-  registry.add<NdiAdapterComponent>("ndi_adapter",
-                                    "NDI optical tracker (Polaris serial / Vega TCP) -> ToolPose");
+  registry.add<NdiAdapterComponent>(
+      "ndi_adapter", "NDI optical tracker (Polaris serial / Vega TCP) -> ToolPose",
+      {"base_tool_id", "baud", "device", "host", "mode", "port", "rate_hz", "reply_option", "tools",
+       "topic_prefix", "transport"});
 }
 
 }  // namespace lamina::ndi

@@ -275,7 +275,19 @@ class PlannerComponent : public core::Component {
 
 void register_components(core::ComponentRegistry& registry) {
   registry.add<PlannerComponent>(
-      "planner", "layered grinding path, virtual force, image-driven speed, verified URScript");
+      "planner", "layered grinding path, virtual force, image-driven speed, verified URScript",
+      {"acceleration_m_s2", "blend_max_mm",
+       "burr_radius_mm",    "c_m",
+       "calibration_topic", "constant_speed_mm_s",
+       "force_profile",     "force_radius_mm",
+       "force_threshold",   "layer_mm",
+       "margin_mm",         "max_registration_age_s",
+       "pairs_topic",       "path_topic",
+       "program_topic",     "registration_topic",
+       "retract_mm",        "scallop_mm",
+       "tcp_offset_mm",     "tool_id",
+       "v_max_mm_s",        "v_min_mm_s",
+       "velocity",          "volume_prefix"});
 }
 
 }  // namespace lamina::planner

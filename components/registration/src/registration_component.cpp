@@ -214,7 +214,10 @@ class RegistrationComponent : public core::Component {
 
 void register_components(core::ComponentRegistry& registry) {
   registry.add<RegistrationComponent>(
-      "registration", "finds the block's balls and registers image, tracker and robot");
+      "registration", "finds the block's balls and registers image, tracker and robot",
+      {"T_robot_tracker", "average_frames", "base_tool", "block_tool", "fiducials_topic", "fle_mm",
+       "fre_tracker_robot_mm", "max_marker_rms_mm", "result_topic", "target_image_mm",
+       "tool_pose_topic", "volume_prefix"});
 }
 
 }  // namespace lamina::registration

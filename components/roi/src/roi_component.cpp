@@ -203,7 +203,9 @@ class RoiComponent : public core::Component {
 
 void register_components(core::ComponentRegistry& registry) {
   registry.add<RoiComponent>(
-      "roi", "bounding box in, bone surface (and filtered ROI) out: METHOD §2, Algorithm 1");
+      "roi", "bounding box in, bone surface (and filtered ROI) out: METHOD §2, Algorithm 1",
+      {"chunk_mib", "fill", "filtered_history_chunks", "isoline", "median_threads",
+       "publish_filtered", "topic_prefix", "volume_topic_prefix", "window_level", "window_width"});
 }
 
 }  // namespace lamina::roi

@@ -112,7 +112,9 @@ class SamplerComponent : public core::Component {
 
 void register_components(core::ComponentRegistry& registry) {
   registry.add<SamplerComponent>(
-      "sampler", "light grid and ray casting to the lamina's upper and lower surfaces");
+      "sampler", "light grid and ray casting to the lamina's upper and lower surfaces",
+      {"box_topic", "isoline_gray", "max_points", "pairs_topic", "volume_prefix", "window_level",
+       "window_width"});
 }
 
 }  // namespace lamina::sampler

@@ -3,6 +3,7 @@
 // threads only post into it.
 #include "lamina/ur5/ur5_adapter_component.hpp"
 #include "lamina/core/clock.hpp"
+#include "lamina/core/percentile.hpp"
 
 #include <arpa/inet.h>
 #include <time.h>
@@ -413,18 +414,15 @@ class Ur5AdapterComponent : public core::Component {
 
   void write_timing() noexcept {
     try {
-      auto stats = [](std::vector<std::int64_t> v) {
-        std::sort(v.begin(), v.end());
-        auto pct = [&](double p) {
-          return v.empty()
-                     ? 0
-                     : v[std::min(v.size() - 1, static_cast<std::size_t>(p * (v.size() - 1)))];
+      auto stats = [](const std::vector<std::int64_t>& v) {
+        auto pct = [&](double q) {
+          return v.empty() ? std::int64_t{0} : static_cast<std::int64_t>(core::percentile(v, q));
         };
         return nlohmann::json{{"count", v.size()},
                               {"p50_ns", pct(0.5)},
                               {"p99_ns", pct(0.99)},
                               {"p999_ns", pct(0.999)},
-                              {"max_ns", v.empty() ? 0 : v.back()}};
+                              {"max_ns", pct(1.0)}};
       };
       std::ofstream(timing_out_)
           << nlohmann::json{{"decode_publish", stats(latencies_ns_)},
@@ -498,7 +496,11 @@ lamina::MotionProgram make_motion_program(const lamina::GrindingPath& path,
 
 void register_components(core::ComponentRegistry& registry) {
   registry.add<Ur5AdapterComponent>(
-      "ur5_adapter", "UR5 controller (real-time 30003, script, dashboard 29999) on DDS");
+      "ur5_adapter", "UR5 controller (real-time 30003, script, dashboard 29999) on DDS",
+      {"backoff_initial_ms", "backoff_max_ms", "connect_timeout_ms", "dashboard_port",
+       "dashboard_timeout_ms", "host", "program_start_timeout_ms", "realtime_priority", "rt_port",
+       "script_port", "stall_timeout_ms", "stop_deceleration_m_s2", "timing_out", "topic_prefix",
+       "version", "waypoint_tolerance_mm"});
 }
 
 }  // namespace lamina::ur5

@@ -133,8 +133,10 @@ class VolumeComponent : public core::Component {
 }  // namespace
 
 void register_components(core::ComponentRegistry& registry) {
-  registry.add<VolumeComponent>("volume",
-                                "loads a CT/C-arm volume (or the phantom) and serves it over DDS");
+  registry.add<VolumeComponent>(
+      "volume", "loads a CT/C-arm volume (or the phantom) and serves it over DDS",
+      {"chunk_mib", "path", "phantom_noise_hu", "phantom_seed", "phantom_spacing_mm", "series_uid",
+       "source", "synthetic_dims", "timing_out", "topic_prefix", "volume_id", "wait_for_readers"});
 }
 
 }  // namespace lamina::volume
