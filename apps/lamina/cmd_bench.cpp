@@ -332,7 +332,7 @@ void add_bench_command(CLI::App& app, Action& action) {
   vt->add_option("--out", o->out, "internal: result file of a child role");
   vt->callback([&action, o] {
     action = [o] {
-      o->self = std::filesystem::read_symlink("/proc/self/exe").string();
+      o->self = core::self_executable();
       if (o->role == "raw-send") return raw_send(*o);
       if (o->role == "raw-recv") return raw_recv(*o);
       return orchestrate(*o);

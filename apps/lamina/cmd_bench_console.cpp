@@ -25,6 +25,7 @@
 #include "imagingPubSubTypes.h"
 #include "lamina/console/console_component.hpp"
 #include "lamina/core/child_process.hpp"
+#include "lamina/core/percentile.hpp"
 #include "lamina/core/clock.hpp"
 #include "lamina/core/host.hpp"
 #include "lamina/imaging/phantom.hpp"
@@ -69,14 +70,6 @@ class BaselineProbe : public core::Component {
   double last_compute_ms = 0;
 };
 
-double quantile(std::vector<double> v, double p) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const auto i =
-      static_cast<std::size_t>(std::max(0.0, std::ceil(p * static_cast<double>(v.size())) - 1));
-  return v[std::min(i, v.size() - 1)];
-}
-
 int bench_console(const ConsoleBenchOptions& o) {
   const std::string script =
       std::string(LAMINA_SOURCE_DIR) + "/components/console/web/tests/drive_console.mjs";
@@ -110,14 +103,17 @@ int bench_console(const ConsoleBenchOptions& o) {
   ho.participant_name = "bench_console";
   ho.heartbeats = false;
   core::Host host(ho);
-  std::ostringstream vp;
-  vp << "{source: phantom, phantom_spacing_mm: " << o.phantom_spacing_mm << "}";
-  host.add(registry, core::ComponentSpec{"volume", "volume", YAML::Load(vp.str())});
-  host.add(registry, core::ComponentSpec{"roi", "roi", YAML::Load("{publish_filtered: false}")});
+  host.add(registry,
+           core::ComponentSpec{"volume", "volume",
+                               core::make_params({{"source", "phantom"},
+                                                  {"phantom_spacing_mm", o.phantom_spacing_mm}})});
+  host.add(registry,
+           core::ComponentSpec{"roi", "roi", core::make_params({{"publish_filtered", false}})});
   const std::string url_file = (dir / "url").string();
-  host.add(registry, core::ComponentSpec{"console", "console",
-                                         YAML::Load("{port: 0, box_file: '" + box_path +
-                                                    "', url_file: '" + url_file + "'}")});
+  host.add(registry,
+           core::ComponentSpec{
+               "console", "console",
+               core::make_params({{"port", 0}, {"box_file", box_path}, {"url_file", url_file}})});
   auto& probe = dynamic_cast<BaselineProbe&>(host.add(
       registry, core::ComponentSpec{"probe", "baseline_probe", YAML::Node(YAML::NodeType::Map)}));
   host.configure_all();
@@ -169,8 +165,8 @@ int bench_console(const ConsoleBenchOptions& o) {
   std::printf(
       "  baseline: p50 %.1f ms  p99 %.1f ms  (min %.1f, max %.1f; %zu triangles, roi compute %.1f "
       "ms last)\n",
-      quantile(baseline, 0.5), quantile(baseline, 0.99), quantile(baseline, 0.0),
-      quantile(baseline, 1.0), triangles, compute_ms);
+      core::percentile(baseline, 0.5), core::percentile(baseline, 0.99),
+      core::percentile(baseline, 0.0), core::percentile(baseline, 1.0), triangles, compute_ms);
   std::fflush(stdout);
 
   const std::string log = (dir / "drive.log").string();
@@ -211,8 +207,8 @@ int bench_console(const ConsoleBenchOptions& o) {
         pp.value("to_ack", std::nan("")), pp.value("to_mesh", std::nan("")),
         pp.value("mesh_to_drawn", std::nan("")));
   }
-  std::printf("  ratio browser / baseline: p50 %.2f  p99 %.2f\n", p50 / quantile(baseline, 0.5),
-              p99 / quantile(baseline, 0.99));
+  std::printf("  ratio browser / baseline: p50 %.2f  p99 %.2f\n",
+              p50 / core::percentile(baseline, 0.5), p99 / core::percentile(baseline, 0.99));
   std::error_code ec;
   std::filesystem::remove_all(dir, ec);
   return 0;

@@ -15,6 +15,7 @@
 
 #include "commands.hpp"
 #include "lamina/core/child_process.hpp"
+#include "lamina/core/percentile.hpp"
 #include "lamina/core/errors.hpp"
 #include "lamina/core/host.hpp"
 #include "ndi_sim.hpp"
@@ -63,16 +64,8 @@ class ToolPoseProbe : public core::Component {
   Deliveries& d_;
 };
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t i =
-      std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5));
-  return v[i];
-}
-
 int run_bench_ndi(const BenchNdiOptions& o) {
-  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+  const std::string self = core::self_executable();
   const int domain = o.domain >= 0 ? o.domain : 100 + static_cast<int>(getpid() % 100);
   const std::string dir = "/tmp/lamina_bench_ndi_" + std::to_string(getpid());
   std::filesystem::create_directories(dir);
@@ -125,7 +118,7 @@ int run_bench_ndi(const BenchNdiOptions& o) {
   ho.heartbeats = false;
   core::Host host(ho);
   host.add(registry, core::ComponentSpec{"probe", "tool_pose_probe",
-                                         YAML::Load("{topic: " + prefix + "/tool_pose}")});
+                                         core::make_params({{"topic", prefix + "/tool_pose"}})});
   host.configure_all();
   host.start_all();
 
@@ -181,9 +174,9 @@ int run_bench_ndi(const BenchNdiOptions& o) {
             << "  mode " << o.mode << ", " << o.rate_hz << " Hz, 3 tools, " << o.duration_s
             << " s: " << latency_us.size() << " of " << frames_sent << " frames matched\n";
   std::printf("  latency us: p50 %.1f  p90 %.1f  p99 %.1f  max %.1f  min %.1f\n",
-              percentile(latency_us, 0.5), percentile(latency_us, 0.9),
-              percentile(latency_us, 0.99), percentile(latency_us, 1.0),
-              percentile(latency_us, 0.0));
+              core::percentile(latency_us, 0.5), core::percentile(latency_us, 0.9),
+              core::percentile(latency_us, 0.99), core::percentile(latency_us, 1.0),
+              core::percentile(latency_us, 0.0));
   std::filesystem::remove_all(dir);
   return 0;
 }

@@ -18,6 +18,7 @@
 
 #include "commands.hpp"
 #include "lamina/core/child_process.hpp"
+#include "lamina/core/percentile.hpp"
 #include "lamina/core/clock.hpp"
 #include "lamina/core/host.hpp"
 #include "lamina/recorder/decode.hpp"
@@ -92,13 +93,6 @@ double cpu_seconds(pid_t pid) {
   return (utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
 }
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1,
-                    static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5))];
-}
-
 bool wait_for_samples(const std::string& path, std::chrono::seconds timeout) {
   const auto until = std::chrono::steady_clock::now() + timeout;
   while (std::chrono::steady_clock::now() < until) {
@@ -119,7 +113,7 @@ bool wait_for_samples(const std::string& path, std::chrono::seconds timeout) {
 }
 
 int run_bench_recorder(const BenchRecorderOptions& o) {
-  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+  const std::string self = core::self_executable();
   const int domain = o.domain >= 0 ? o.domain : 100 + static_cast<int>(getpid() % 100);
   const std::string dir = "/tmp/lamina_bench_recorder_" + std::to_string(getpid());
   std::filesystem::create_directories(dir);
@@ -219,8 +213,9 @@ int run_bench_recorder(const BenchRecorderOptions& o) {
       "  kill -9 over %d trials: loss (kill - last recorded sample) p50 %.1f ms, p90 %.1f ms, max "
       "%.1f ms; RobotState samples "
       "lost p50 %.0f, max %.0f (500 Hz: 50 = 100 ms)\n",
-      o.trials, percentile(loss_ms, 0.5), percentile(loss_ms, 0.9), percentile(loss_ms, 1.0),
-      percentile(lost_states, 0.5), percentile(lost_states, 1.0));
+      o.trials, core::percentile(loss_ms, 0.5), core::percentile(loss_ms, 0.9),
+      core::percentile(loss_ms, 1.0), core::percentile(lost_states, 0.5),
+      core::percentile(lost_states, 1.0));
   std::filesystem::remove_all(dir);
   return 0;
 }

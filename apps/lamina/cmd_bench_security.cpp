@@ -33,6 +33,7 @@
 
 #include "commands.hpp"
 #include "lamina/core/clock.hpp"
+#include "lamina/core/percentile.hpp"
 #include "lamina/core/errors.hpp"
 #include "lamina/core/host.hpp"
 #include "robotPubSubTypes.h"
@@ -204,11 +205,8 @@ void measure(Endpoints& e, const SecurityBenchOptions& o, ModeResult& r) {
   }
 }
 
-double percentile_us(std::vector<int64_t> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1));
-  return static_cast<double>(v[i]) / 1e3;
+double percentile_us(const std::vector<int64_t>& latencies_ns, double q) {
+  return latencies_ns.empty() ? 0 : core::percentile(latencies_ns, q) / 1e3;
 }
 
 int bench_security(const SecurityBenchOptions& o) {

@@ -42,6 +42,7 @@
 
 #include "commands.hpp"
 #include "lamina/core/child_process.hpp"
+#include "lamina/core/percentile.hpp"
 #include "lamina/core/clock.hpp"
 #include "lamina/core/host.hpp"
 #include "lamina/core/logging.hpp"
@@ -316,26 +317,24 @@ Percentiles percentiles(std::vector<std::int64_t> v, std::size_t lost) {
   p.n = v.size();
   p.lost = lost;
   if (v.empty()) return p;
-  std::sort(v.begin(), v.end());
-  auto at = [&](double q) {  // nearest rank
-    const auto k = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
-    return static_cast<double>(v[std::min(v.size() - 1, k == 0 ? 0 : k - 1)]) * 1e-3;
-  };
-  p.p50_us = at(0.50);
-  p.p90_us = at(0.90);
-  p.p99_us = at(0.99);
-  p.max_us = static_cast<double>(v.back()) * 1e-3;
+  p.p50_us = core::percentile(v, 0.50) * 1e-3;
+  p.p90_us = core::percentile(v, 0.90) * 1e-3;
+  p.p99_us = core::percentile(v, 0.99) * 1e-3;
+  p.max_us = core::percentile(v, 1.0) * 1e-3;
   p.stalls_over_5ms = static_cast<std::size_t>(
       std::count_if(v.begin(), v.end(), [](std::int64_t x) { return x > 5000000; }));
   return p;
 }
 
-std::string monitor_yaml(const std::string& prefix) {
+YAML::Node monitor_params(const std::string& prefix) {
   // NaN trips R5 at once; the staleness checks are widened so that the VM's own 5-100 ms
   // stalls (baseline-dds.md) do not add stops of their own between trials; no stop repeats,
   // so every stopl the relay sees belongs to one trial.
-  return "{topic_prefix: " + prefix + ", state_topic: " + prefix +
-         "/bench/state, state_timeout_periods: 100, state_deadline_ms: 200, stop_repeat_count: 0}";
+  return core::make_params({{"topic_prefix", prefix},
+                            {"state_topic", prefix + "/bench/state"},
+                            {"state_timeout_periods", 100.0},
+                            {"state_deadline_ms", 200.0},
+                            {"stop_repeat_count", 0}});
 }
 
 int run_far(const StopBenchOptions& o) {
@@ -347,8 +346,7 @@ int run_far(const StopBenchOptions& o) {
   ho.participant_name = "bench_stop_far";
   ho.heartbeats = false;
   core::Host host(ho);
-  host.add(registry,
-           core::ComponentSpec{"monitor", "safety_monitor", YAML::Load(monitor_yaml(o.prefix))});
+  host.add(registry, core::ComponentSpec{"monitor", "safety_monitor", monitor_params(o.prefix)});
   host.configure_all();
   // Signals: the parent ends this process with SIGTERM; take it on a thread (sigwait) so that
   // the host shuts down in order.
@@ -385,7 +383,7 @@ int run_main(const StopBenchOptions& o) {
   simulator.start();
   ScriptRelay relay(simulator.secondary_port());
 
-  const std::string exe = std::filesystem::read_symlink("/proc/self/exe").string();
+  const std::string exe = core::self_executable();
   const std::string far_log = (std::filesystem::temp_directory_path() /
                                ("lamina_bench_stop_far_" + std::to_string(getpid()) + ".log"))
                                   .string();
@@ -401,15 +399,15 @@ int run_main(const StopBenchOptions& o) {
   ho.participant_name = "bench_stop_main";
   ho.heartbeats = false;
   core::Host host(ho);
-  host.add(registry,
-           core::ComponentSpec{"robot", "ur5_adapter",
-                               YAML::Load("{topic_prefix: " + prefix + ", rt_port: " +
-                                          std::to_string(simulator.rt_port()) + ", script_port: " +
-                                          std::to_string(relay.port()) + ", dashboard_port: " +
-                                          std::to_string(simulator.dashboard_port()) + "}")});
+  host.add(registry, core::ComponentSpec{
+                         "robot", "ur5_adapter",
+                         core::make_params({{"topic_prefix", prefix},
+                                            {"rt_port", simulator.rt_port()},
+                                            {"script_port", relay.port()},
+                                            {"dashboard_port", simulator.dashboard_port()}})});
   auto& world = dynamic_cast<World&>(host.add(
       registry,
-      core::ComponentSpec{"world", "world", YAML::Load("{topic_prefix: " + prefix + "}")}));
+      core::ComponentSpec{"world", "world", core::make_params({{"topic_prefix", prefix}})}));
   host.configure_all();
   auto ping_owner = std::make_unique<RawEndpoint>(host.participant(), prefix + "/bench/ping",
                                                   prefix + "/bench/pong", false);

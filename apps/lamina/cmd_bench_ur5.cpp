@@ -19,6 +19,7 @@
 
 #include "commands.hpp"
 #include "lamina/core/host.hpp"
+#include "lamina/core/percentile.hpp"
 #include "lamina/imaging/phantom.hpp"
 #include "lamina/ur5/comm/tcp.hpp"
 #include "lamina/urscript/urscript.hpp"
@@ -64,11 +65,8 @@ JitterStats jitter(const std::vector<std::int64_t>& periods_ns, double nominal_s
       dev_no_stall.push_back(d);
     }
   }
-  auto pct = [](std::vector<double> v, double q) {
-    if (v.empty()) return 0.0;
-    std::sort(v.begin(), v.end());
-    return v[std::min(v.size() - 1,
-                      static_cast<std::size_t>(q * static_cast<double>(v.size() - 1)))];
+  auto pct = [](const std::vector<double>& v, double q) {
+    return v.empty() ? 0.0 : core::percentile(v, q);
   };
   s.p50_us = pct(dev, 0.5);
   s.p99_us = pct(dev, 0.99);
@@ -160,15 +158,9 @@ struct Percentiles {
 Percentiles percentiles(std::vector<std::int64_t> ns) {
   Percentiles p;
   if (ns.empty()) return p;
-  std::sort(ns.begin(), ns.end());
-  auto at = [&](double q) {
-    return static_cast<double>(ns[std::min(
-               ns.size() - 1, static_cast<std::size_t>(q * static_cast<double>(ns.size() - 1)))]) *
-           1e-3;
-  };
-  p.p50_us = at(0.5);
-  p.p99_us = at(0.99);
-  p.max_us = at(1.0);
+  p.p50_us = core::percentile(ns, 0.5) * 1e-3;
+  p.p99_us = core::percentile(ns, 0.99) * 1e-3;
+  p.max_us = core::percentile(ns, 1.0) * 1e-3;
   return p;
 }
 
@@ -244,15 +236,15 @@ int run_bench(const BenchUr5Options& o) {
   {
     core::Host host(ho);
     host.add(registry,
-             core::ComponentSpec{
-                 "robot", "ur5_adapter",
-                 YAML::Load("{topic_prefix: " + prefix +
-                            ", rt_port: " + std::to_string(simulator.rt_port()) +
-                            ", dashboard_port: " + std::to_string(simulator.dashboard_port()) +
-                            ", version: '" + o.version + "', timing_out: " + timing + "}")});
-    auto& counter = dynamic_cast<StateCounter&>(
-        host.add(registry, core::ComponentSpec{"reader", "state_counter",
-                                               YAML::Load("{topic: " + prefix + "/robot/state}")}));
+             core::ComponentSpec{"robot", "ur5_adapter",
+                                 core::make_params({{"topic_prefix", prefix},
+                                                    {"rt_port", simulator.rt_port()},
+                                                    {"dashboard_port", simulator.dashboard_port()},
+                                                    {"version", o.version},
+                                                    {"timing_out", timing}})});
+    auto& counter = dynamic_cast<StateCounter&>(host.add(
+        registry, core::ComponentSpec{"reader", "state_counter",
+                                      core::make_params({{"topic", prefix + "/robot/state"}})}));
     host.configure_all();
     host.start_all();
     if (phantom) {

@@ -63,14 +63,14 @@ TEST(ConsoleBrowser, DragTheBoxSeeTheSurfacePressStop) {
   ho.heartbeats = false;
   core::Host host(ho);
   auto* boxes = dynamic_cast<Collector<lamina::BoundingBoxPubSubType>*>(&host.add(
-      registry,
-      {"boxes", "box_collector", YAML::Load("{topic: lamina/roi/box, profile: command}")}));
+      registry, {"boxes", "box_collector",
+                 core::make_params({{"topic", "lamina/roi/box"}, {"profile", "command"}})}));
   auto* meshes = dynamic_cast<Collector<lamina::SurfaceMeshPubSubType>*>(&host.add(
-      registry,
-      {"meshes", "mesh_collector", YAML::Load("{topic: lamina/roi/mesh, profile: latched}")}));
+      registry, {"meshes", "mesh_collector",
+                 core::make_params({{"topic", "lamina/roi/mesh"}, {"profile", "latched"}})}));
   auto* stops = dynamic_cast<Collector<lamina::StopCommandPubSubType>*>(&host.add(
-      registry,
-      {"stops", "stop_collector", YAML::Load("{topic: lamina/safety/stop, profile: safety}")}));
+      registry, {"stops", "stop_collector",
+                 core::make_params({{"topic", "lamina/safety/stop"}, {"profile", "safety"}})}));
   host.configure_all();
   host.start_all();
 

@@ -51,8 +51,9 @@ HostOptions options(int domain, const std::string& name) {
   return o;
 }
 
-ComponentSpec spec(const std::string& name, const std::string& type, const std::string& yaml) {
-  return ComponentSpec{name, type, YAML::Load(yaml)};
+ComponentSpec spec(const std::string& name, const std::string& type,
+                   std::initializer_list<std::pair<std::string, lamina::core::ParamValue>> params) {
+  return ComponentSpec{name, type, lamina::core::make_params(params)};
 }
 
 template <class C>
@@ -72,7 +73,7 @@ TEST(QosProfiles, LatchedSampleReachesAReaderThatJoinsLate) {
   Host writer_host(options(domain, "writer"));
   auto& source = add<Source<lamina::RegistrationPubSubType>>(
       writer_host, registry,
-      spec("src", "latched_source", "{topic: " + topic + ", profile: latched, count: 1}"));
+      spec("src", "latched_source", {{"topic", topic}, {"profile", "latched"}, {"count", 1}}));
   writer_host.configure_all();
   writer_host.start_all();
   const auto until = std::chrono::steady_clock::now() + 5s;
@@ -84,10 +85,10 @@ TEST(QosProfiles, LatchedSampleReachesAReaderThatJoinsLate) {
   Host reader_host(options(domain, "reader"));
   auto& late = add<Collector<lamina::RegistrationPubSubType>>(
       reader_host, registry,
-      spec("late", "registration_collector", "{topic: " + topic + ", profile: latched}"));
+      spec("late", "registration_collector", {{"topic", topic}, {"profile", "latched"}}));
   auto& volatile_reader = add<Collector<lamina::RegistrationPubSubType>>(
       reader_host, registry,
-      spec("volatile", "registration_collector", "{topic: " + topic + ", profile: command}"));
+      spec("volatile", "registration_collector", {{"topic", topic}, {"profile", "command"}}));
   reader_host.configure_all();
   reader_host.start_all();
 
@@ -113,7 +114,7 @@ TEST(QosProfiles, TelemetryReaderReportsAMissedDeadlineWhenTheStreamStops) {
   Host reader_host(options(domain, "reader"));
   auto& reader = add<Collector<lamina::RobotStatePubSubType>>(
       reader_host, registry,
-      spec("reader", "state_collector", "{topic: " + topic + ", profile: telemetry}"));
+      spec("reader", "state_collector", {{"topic", topic}, {"profile", "telemetry"}}));
   reader_host.configure_all();
   reader_host.start_all();
 
@@ -121,7 +122,7 @@ TEST(QosProfiles, TelemetryReaderReportsAMissedDeadlineWhenTheStreamStops) {
   auto& source = add<Source<lamina::RobotStatePubSubType>>(
       writer_host, registry,
       spec("src", "telemetry_source",
-           "{topic: " + topic + ", profile: telemetry, count: 100, rate_hz: 200}"));
+           {{"topic", topic}, {"profile", "telemetry"}, {"count", 100}, {"rate_hz", 200.0}}));
   writer_host.configure_all();
   writer_host.start_all();
 
@@ -164,7 +165,8 @@ int run_child(int argc, char** argv) {
     });
   });
   Host host(options(domain, "child"));
-  host.add(r, spec("child", "stop_source", "{topic: " + topic + ", profile: safety, count: 1}"));
+  host.add(r,
+           spec("child", "stop_source", {{"topic", topic}, {"profile", "safety"}, {"count", 1}}));
   host.configure_all();
   host.start_all();
   host.wait_for_shutdown(120s);
@@ -179,12 +181,13 @@ TEST(QosProfiles, SafetyWriterThatDiesIsSeenNotAliveWithinItsLease) {
   Host reader_host(options(domain, "reader"));
   auto& reader = add<Collector<lamina::StopCommandPubSubType>>(
       reader_host, registry,
-      spec("reader", "stop_collector", "{topic: " + topic + ", profile: safety}"));
+      spec("reader", "stop_collector", {{"topic", topic}, {"profile", "safety"}}));
   reader_host.configure_all();
   reader_host.start_all();
 
-  lamina::testing::ChildProcess child({"/proc/self/exe", "--child", std::to_string(domain), topic},
-                                      lamina::testing::temp_dir("safety") + "/child.log");
+  lamina::testing::ChildProcess child(
+      {lamina::core::self_executable(), "--child", std::to_string(domain), topic},
+      lamina::testing::temp_dir("safety") + "/child.log");
   ASSERT_TRUE(
       reader.wait_until([&] { return reader.alive_writers == 1 && !reader.samples.empty(); }, 15s))
       << "safety writer never seen alive: " << child.log();
@@ -253,16 +256,18 @@ TEST(QosProfiles, CommandBurstArrivesCompleteAndInOrder) {
   Host reader_host(options(domain, "reader"));
   auto& reader = add<Collector<lamina::RobotStatePubSubType>>(
       reader_host, registry,
-      spec("reader", "state_collector", "{topic: " + topic + ", profile: command}"));
+      spec("reader", "state_collector", {{"topic", topic}, {"profile", "command"}}));
   reader_host.configure_all();
   reader_host.start_all();
   Host writer_host(options(domain, "writer"));
   // 60 commands at 5 kHz, starting once the writer has matched the reader.
-  auto& source = add<Source<lamina::RobotStatePubSubType>>(
-      writer_host, registry,
-      spec("src", "command_burst",
-           "{topic: " + topic +
-               ", profile: command, count: 60, rate_hz: 5000, wait_for_readers: 1}"));
+  auto& source = add<Source<lamina::RobotStatePubSubType>>(writer_host, registry,
+                                                           spec("src", "command_burst",
+                                                                {{"topic", topic},
+                                                                 {"profile", "command"},
+                                                                 {"count", 60},
+                                                                 {"rate_hz", 5000.0},
+                                                                 {"wait_for_readers", 1}}));
   writer_host.configure_all();
   // Discovery is one-sided for a moment: the writer may know the reader before the reader knows
   // the writer, and a volatile reader drops what arrives in that gap. Start the burst only when
@@ -291,7 +296,7 @@ TEST(QosProfiles, BulkChunksAllReachAReaderThatJoinsLate) {
   auto& source = add<Source<lamina::VolumeChunkPubSubType>>(
       writer_host, registry,
       spec("src", "chunk_source",
-           "{topic: " + topic + ", profile: bulk, count: 16, rate_hz: 1000}"));
+           {{"topic", topic}, {"profile", "bulk"}, {"count", 16}, {"rate_hz", 1000.0}}));
   writer_host.configure_all();
   writer_host.start_all();
   const auto until = std::chrono::steady_clock::now() + 10s;
@@ -302,7 +307,7 @@ TEST(QosProfiles, BulkChunksAllReachAReaderThatJoinsLate) {
   Host reader_host(options(domain, "reader"));
   auto& reader = add<Collector<lamina::VolumeChunkPubSubType>>(
       reader_host, registry,
-      spec("late", "chunk_collector", "{topic: " + topic + ", profile: bulk}"));
+      spec("late", "chunk_collector", {{"topic", topic}, {"profile", "bulk"}}));
   reader_host.configure_all();
   reader_host.start_all();
   ASSERT_TRUE(reader.wait_until([&] { return reader.samples.size() >= 16; }, 20s))
@@ -326,7 +331,7 @@ TEST(QosProfiles, SafetyOwnershipHearsOnlyTheStrongestLiveWriter) {
   Host reader_host(options(domain, "reader"));
   auto& reader = add<Collector<lamina::StopCommandPubSubType>>(
       reader_host, registry,
-      spec("reader", "stop_collector", "{topic: " + topic + ", profile: safety}"));
+      spec("reader", "stop_collector", {{"topic", topic}, {"profile", "safety"}}));
   reader_host.configure_all();
   reader_host.start_all();
 
@@ -374,12 +379,12 @@ TEST(QosProfiles, SafetyOwnershipHearsOnlyTheStrongestLiveWriter) {
     return std::make_unique<Standby>(std::move(ctx));
   });
   auto primary_host = std::make_unique<Host>(options(domain, "primary"));
-  primary_host->add(strengths, spec("primary", "primary", "{topic: " + topic + "}"));
+  primary_host->add(strengths, spec("primary", "primary", {{"topic", topic}}));
   primary_host->configure_all();
   primary_host->start_all();
   ASSERT_TRUE(reader.wait_until([&] { return !reader.samples.empty(); }, 10s));
   Host standby_host(options(domain, "standby"));
-  standby_host.add(strengths, spec("standby", "standby", "{topic: " + topic + "}"));
+  standby_host.add(strengths, spec("standby", "standby", {{"topic", topic}}));
   standby_host.configure_all();
   standby_host.start_all();
   // Both write every 20 ms for a second: only the primary may be heard.
@@ -410,13 +415,13 @@ TEST(QosProfiles, SixParticipantsOnOneDomainAllDiscoverEachOther) {
     hosts.push_back(std::make_unique<Host>(options(domain, "reader" + std::to_string(i))));
     readers.push_back(&add<Collector<lamina::RegistrationPubSubType>>(
         *hosts.back(), registry,
-        spec("r", "registration_collector", "{topic: " + topic + ", profile: latched}")));
+        spec("r", "registration_collector", {{"topic", topic}, {"profile", "latched"}})));
     hosts.back()->configure_all();
     hosts.back()->start_all();
   }
   Host writer(options(domain, "writer"));
-  writer.add(registry,
-             spec("src", "latched_source", "{topic: " + topic + ", profile: latched, count: 1}"));
+  writer.add(registry, spec("src", "latched_source",
+                            {{"topic", topic}, {"profile", "latched"}, {"count", 1}}));
   writer.configure_all();
   writer.start_all();
   for (size_t i = 0; i < readers.size(); ++i) {
@@ -442,8 +447,8 @@ TEST(QosProfiles, LoopbackProfileBindsOnlyToLoopback) {
   const auto registry = make_registry();
   const int domain = lamina::testing::test_domain("lo-only");
   Host host(options(domain, "lo-only"));
-  host.add(registry,
-           spec("r", "registration_collector", "{topic: lamina/test/lo_only, profile: latched}"));
+  host.add(registry, spec("r", "registration_collector",
+                          {{"topic", "lamina/test/lo_only"}, {"profile", "latched"}}));
   host.configure_all();
   host.start_all();
   const auto inodes = own_socket_inodes();

@@ -208,24 +208,24 @@ struct Harness {
     ho.participant_name = "fault_harness";
     ho.heartbeats = false;
     host = std::make_unique<core::Host>(ho);
-    console = dynamic_cast<Console*>(
-        &host->add(registry, core::ComponentSpec{"console", "console", YAML::Load("{}")}));
+    console = dynamic_cast<Console*>(&host->add(
+        registry, core::ComponentSpec{"console", "console", YAML::Node(YAML::NodeType::Map)}));
     events = dynamic_cast<testing::Collector<lamina::SafetyEventPubSubType>*>(&host->add(
-        registry,
-        core::ComponentSpec{"events", "event_collector",
-                            YAML::Load("{topic: lamina/safety/event, profile: safety}")}));
+        registry, core::ComponentSpec{"events", "event_collector",
+                                      core::make_params({{"topic", "lamina/safety/event"},
+                                                         {"profile", "safety"}})}));
     paths = dynamic_cast<testing::Collector<lamina::GrindingPathPubSubType>*>(&host->add(
-        registry,
-        core::ComponentSpec{"paths", "path_collector",
-                            YAML::Load("{topic: lamina/planner/path, profile: latched}")}));
+        registry, core::ComponentSpec{"paths", "path_collector",
+                                      core::make_params({{"topic", "lamina/planner/path"},
+                                                         {"profile", "latched"}})}));
     programs = dynamic_cast<testing::Collector<lamina::MotionProgramPubSubType>*>(&host->add(
-        registry,
-        core::ComponentSpec{"programs", "program_collector",
-                            YAML::Load("{topic: lamina/robot/program, profile: command}")}));
+        registry, core::ComponentSpec{"programs", "program_collector",
+                                      core::make_params({{"topic", "lamina/robot/program"},
+                                                         {"profile", "command"}})}));
     statuses = dynamic_cast<testing::Collector<lamina::SafetyStatusPubSubType>*>(&host->add(
-        registry,
-        core::ComponentSpec{"statuses", "status_collector",
-                            YAML::Load("{topic: lamina/safety/status, profile: heartbeat}")}));
+        registry, core::ComponentSpec{"statuses", "status_collector",
+                                      core::make_params({{"topic", "lamina/safety/status"},
+                                                         {"profile", "heartbeat"}})}));
     host->configure_all();
     host->start_all();
   }

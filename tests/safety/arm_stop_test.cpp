@@ -58,7 +58,7 @@ void run_fault(Fault fault, const std::string& salt) {
   // 10 periods (20 ms): the fault must be what stops the arm, not a VM stall of a few ms.
   const std::string monitor_yaml =
       "{topic_prefix: " + prefix + ", state_timeout_periods: 10, state_deadline_ms: 20}";
-  const std::string exe = std::filesystem::read_symlink("/proc/self/exe").string();
+  const std::string exe = lamina::core::self_executable();
   const std::string log = lamina::testing::temp_dir("safety_arm_" + salt) + "/monitor.log";
   lamina::testing::ChildProcess monitor(
       {exe, "--safety-monitor-child", std::to_string(domain), prefix, monitor_yaml}, log);
@@ -73,20 +73,23 @@ void run_fault(Fault fault, const std::string& salt) {
   ho.participant_name = "arm_stop_test";
   ho.heartbeats = false;
   lamina::core::Host host(ho);
-  host.add(registry, ComponentSpec{"robot", "ur5_adapter",
-                                   YAML::Load("{topic_prefix: " + prefix + ", rt_port: " +
-                                              std::to_string(sim.rt_port()) + ", dashboard_port: " +
-                                              std::to_string(sim.dashboard_port()) + "}")});
+  host.add(registry,
+           ComponentSpec{"robot", "ur5_adapter",
+                         lamina::core::make_params({{"topic_prefix", prefix},
+                                                    {"rt_port", sim.rt_port()},
+                                                    {"dashboard_port", sim.dashboard_port()}})});
   auto* console = dynamic_cast<Console*>(&host.add(
-      registry, ComponentSpec{"console", "console", YAML::Load("{topic_prefix: " + prefix + "}")}));
-  auto* events = dynamic_cast<lamina::testing::Collector<lamina::SafetyEventPubSubType>*>(&host.add(
       registry,
-      ComponentSpec{"events", "event_collector",
-                    YAML::Load("{topic: " + prefix + "/safety/event, profile: safety}")}));
+      ComponentSpec{"console", "console", lamina::core::make_params({{"topic_prefix", prefix}})}));
+  auto* events = dynamic_cast<lamina::testing::Collector<lamina::SafetyEventPubSubType>*>(&host.add(
+      registry, ComponentSpec{"events", "event_collector",
+                              lamina::core::make_params(
+                                  {{"topic", prefix + "/safety/event"}, {"profile", "safety"}})}));
   auto* status = dynamic_cast<lamina::testing::Collector<lamina::MotionStatusPubSubType>*>(
-      &host.add(registry, ComponentSpec{"status", "status_collector",
-                                        YAML::Load("{topic: " + prefix +
-                                                   "/robot/motion_status, profile: latched}")}));
+      &host.add(registry,
+                ComponentSpec{"status", "status_collector",
+                              lamina::core::make_params({{"topic", prefix + "/robot/motion_status"},
+                                                         {"profile", "latched"}})}));
   host.configure_all();
   host.start_all();
 

@@ -55,10 +55,12 @@ class World : public lamina::core::Component {
   lamina::core::Output<lamina::OperatorCommand>* command = nullptr;
 };
 
-std::string monitor_params(const std::string& prefix, int strength) {
-  return "{topic_prefix: " + prefix + ", ownership_strength: " + std::to_string(strength) +
-         ", state_timeout_periods: 25, state_deadline_ms: 50}";  // 50 ms: VM stalls of 5-20 ms must
-                                                                 // not trip these tests
+YAML::Node monitor_params(const std::string& prefix, int strength) {
+  return lamina::core::make_params({{"topic_prefix", prefix},
+                                    {"ownership_strength", strength},
+                                    {"state_timeout_periods", 25.0},
+                                    // 50 ms: VM stalls of 5-20 ms must not trip these tests
+                                    {"state_deadline_ms", 50.0}});
 }
 
 lamina::core::HostOptions host_options(int domain, const std::string& name) {
@@ -95,23 +97,24 @@ struct Fixture {
     registry.add<Collector<lamina::SafetyStatusPubSubType>>("status_collector", "");
     host = std::make_unique<Host>(host_options(domain, "safety_test"));
     if (!monitor_name.empty()) {
-      host->add(registry, ComponentSpec{monitor_name, "safety_monitor",
-                                        YAML::Load(monitor_params(prefix, strength))});
+      host->add(registry,
+                ComponentSpec{monitor_name, "safety_monitor", monitor_params(prefix, strength)});
     }
     world = dynamic_cast<World*>(&host->add(
-        registry, ComponentSpec{"world", "world", YAML::Load("{topic_prefix: " + prefix + "}")}));
+        registry,
+        ComponentSpec{"world", "world", lamina::core::make_params({{"topic_prefix", prefix}})}));
     stops = dynamic_cast<Collector<lamina::StopCommandPubSubType>*>(&host->add(
-        registry,
-        ComponentSpec{"stops", "stop_collector",
-                      YAML::Load("{topic: " + prefix + "/safety/stop, profile: safety}")}));
+        registry, ComponentSpec{"stops", "stop_collector",
+                                lamina::core::make_params(
+                                    {{"topic", prefix + "/safety/stop"}, {"profile", "safety"}})}));
     events = dynamic_cast<Collector<lamina::SafetyEventPubSubType>*>(&host->add(
-        registry,
-        ComponentSpec{"events", "event_collector",
-                      YAML::Load("{topic: " + prefix + "/safety/event, profile: safety}")}));
+        registry, ComponentSpec{"events", "event_collector",
+                                lamina::core::make_params({{"topic", prefix + "/safety/event"},
+                                                           {"profile", "safety"}})}));
     statuses = dynamic_cast<Collector<lamina::SafetyStatusPubSubType>*>(&host->add(
-        registry,
-        ComponentSpec{"statuses", "status_collector",
-                      YAML::Load("{topic: " + prefix + "/safety/status, profile: heartbeat}")}));
+        registry, ComponentSpec{"statuses", "status_collector",
+                                lamina::core::make_params({{"topic", prefix + "/safety/status"},
+                                                           {"profile", "heartbeat"}})}));
     host->configure_all();
     host->start_all();
   }
@@ -344,7 +347,7 @@ TEST(SafetyMonitorDds, ForgedProgramHashIsStopped) {
 // The strong monitor (strength 100) runs in a child process; the weak one (50) here.
 TEST(SafetyMonitorDds, WeakMonitorsStopArrivesAfterTheStrongOneIsKilled) {
   Fixture f("failover", "weak", 50);
-  const std::string exe = std::filesystem::read_symlink("/proc/self/exe").string();
+  const std::string exe = lamina::core::self_executable();
   const std::string log = lamina::testing::temp_dir("safety_failover") + "/strong.log";
   lamina::testing::ChildProcess strong(
       {exe, "--safety-monitor-child", std::to_string(f.domain), f.prefix}, log);
@@ -414,8 +417,8 @@ int run_strong_monitor(int domain, const std::string& prefix, const std::string&
   lamina::safety_monitor::register_components(registry);
   Host host(host_options(domain, "safety_test_strong"));
   host.add(registry, ComponentSpec{"monitor", "safety_monitor",
-                                   YAML::Load(params_yaml.empty() ? monitor_params(prefix, 100)
-                                                                  : params_yaml)});
+                                   params_yaml.empty() ? monitor_params(prefix, 100)
+                                                       : YAML::Load(params_yaml)});
   host.configure_all();
   host.start_all();
   host.wait_for_shutdown(60s);

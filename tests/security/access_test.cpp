@@ -23,6 +23,7 @@ using lamina::core::ComponentRegistry;
 using lamina::core::ComponentSpec;
 using lamina::core::Host;
 using lamina::core::HostOptions;
+using lamina::core::make_params;
 using lamina::testing::Collector;
 using lamina::testing::Source;
 
@@ -65,8 +66,8 @@ std::unique_ptr<Host> make_host(int domain, const std::string& role,
   return std::make_unique<Host>(o);
 }
 
-ComponentSpec spec(const std::string& name, const std::string& type, const std::string& yaml) {
-  return ComponentSpec{name, type, YAML::Load(yaml)};
+ComponentSpec spec(const std::string& name, const std::string& type, const YAML::Node& params) {
+  return ComponentSpec{name, type, params};
 }
 
 template <class C>
@@ -82,7 +83,7 @@ std::string refusal(const std::string& role, const std::string& type, const std:
   const auto registry = make_registry();
   auto host = make_host(lamina::testing::test_domain("refusal-" + role + type + topic), role);
   try {
-    host->add(registry, spec("c", type, "{topic: " + topic + ", profile: " + profile + "}"));
+    host->add(registry, spec("c", type, make_params({{"topic", topic}, {"profile", profile}})));
   } catch (const lamina::core::DdsError& e) {
     return e.what();
   }
@@ -97,7 +98,7 @@ void expect_outsider_kept_out(const std::string& name,
                               const std::function<std::unique_ptr<Host>(int)>& make_outsider) {
   const auto registry = make_registry();
   const int domain = lamina::testing::test_domain(name);
-  const std::string reader = "{topic: " + std::string(kProgramTopic) + ", profile: command}";
+  const YAML::Node reader = make_params({{"topic", kProgramTopic}, {"profile", "command"}});
 
   auto outsider_host = make_outsider(domain);
   auto& outsider = add<ProgramCollector>(*outsider_host, registry,
@@ -106,11 +107,14 @@ void expect_outsider_kept_out(const std::string& name,
   outsider_host->start_all();
 
   auto planner_host = make_host(domain, "planner");
-  auto& source = add<Source<lamina::MotionProgramPubSubType>>(
-      *planner_host, registry,
-      spec("planner", "program_source",
-           "{topic: " + std::string(kProgramTopic) +
-               ", profile: command, count: 20, rate_hz: 50, wait_for_readers: 1}"));
+  auto& source =
+      add<Source<lamina::MotionProgramPubSubType>>(*planner_host, registry,
+                                                   spec("planner", "program_source",
+                                                        make_params({{"topic", kProgramTopic},
+                                                                     {"profile", "command"},
+                                                                     {"count", 20},
+                                                                     {"rate_hz", 50.0},
+                                                                     {"wait_for_readers", 1}})));
   planner_host->configure_all();
   planner_host->start_all();
   // Discovery on loopback takes well under a second; an outsider that could join would be in.

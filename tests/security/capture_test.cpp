@@ -75,14 +75,17 @@ Exchange run_exchange(const std::string& name, bool secure, const std::string& m
   }
   {
     Host reader_host(options("ur5_adapter"));
-    auto& reader = dynamic_cast<Collector<lamina::MotionProgramPubSubType>&>(
-        reader_host.add(registry, {"adapter", "program_collector",
-                                   YAML::Load("{topic: lamina/robot/program, profile: command}")}));
+    auto& reader = dynamic_cast<Collector<lamina::MotionProgramPubSubType>&>(reader_host.add(
+        registry,
+        {"adapter", "program_collector",
+         lamina::core::make_params({{"topic", "lamina/robot/program"}, {"profile", "command"}})}));
     Host writer_host(options("planner"));
-    writer_host.add(registry,
-                    {"planner", "program_source",
-                     YAML::Load("{topic: lamina/robot/program, profile: command, count: " +
-                                std::to_string(kSamples) + ", rate_hz: 20, wait_for_readers: 1}")});
+    writer_host.add(registry, {"planner", "program_source",
+                               lamina::core::make_params({{"topic", "lamina/robot/program"},
+                                                          {"profile", "command"},
+                                                          {"count", kSamples},
+                                                          {"rate_hz", 20.0},
+                                                          {"wait_for_readers", 1}})});
     reader_host.configure_all();
     writer_host.configure_all();
     reader_host.start_all();

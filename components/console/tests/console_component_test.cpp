@@ -147,17 +147,20 @@ class ConsoleComponentTest : public ::testing::Test {
     world_ = dynamic_cast<World*>(
         &host_->add(registry_, {"world", "world", YAML::Node(YAML::NodeType::Map)}));
     boxes_ = dynamic_cast<testing::Collector<lamina::BoundingBoxPubSubType>*>(&host_->add(
-        registry_,
-        {"boxes", "box_collector", YAML::Load("{topic: lamina/roi/box, profile: command}")}));
+        registry_, {"boxes", "box_collector",
+                    core::make_params({{"topic", "lamina/roi/box"}, {"profile", "command"}})}));
     stops_ = dynamic_cast<testing::Collector<lamina::StopCommandPubSubType>*>(&host_->add(
+        registry_, {"stops", "stop_collector",
+                    core::make_params({{"topic", "lamina/safety/stop"}, {"profile", "safety"}})}));
+    commands_ = dynamic_cast<testing::Collector<lamina::OperatorCommandPubSubType>*>(&host_->add(
         registry_,
-        {"stops", "stop_collector", YAML::Load("{topic: lamina/safety/stop, profile: safety}")}));
-    commands_ = dynamic_cast<testing::Collector<lamina::OperatorCommandPubSubType>*>(
-        &host_->add(registry_, {"commands", "command_collector",
-                                YAML::Load("{topic: lamina/operator/command, profile: command}")}));
+        {"commands", "command_collector",
+         core::make_params({{"topic", "lamina/operator/command"}, {"profile", "command"}})}));
     host_->add(registry_, {"console", "console",
-                           YAML::Load("{web_root: '" + dir_ + "/web', url_file: '" + dir_ +
-                                      "/url', slices: false, telemetry_hz: 50}")});
+                           core::make_params({{"web_root", dir_ + "/web"},
+                                              {"url_file", dir_ + "/url"},
+                                              {"slices", false},
+                                              {"telemetry_hz", 50.0}})});
     host_->configure_all();
     host_->start_all();
     std::ifstream(dir_ + "/url") >> url_;

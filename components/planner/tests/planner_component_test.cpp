@@ -137,15 +137,16 @@ struct Rig {
     ho.domain_id = domain;
     ho.heartbeats = false;
     host = std::make_unique<core::Host>(ho);
-    host->add(registry,
-              {"planner", "planner",
-               YAML::Load("{volume_prefix: " + prefix + "/volume, pairs_topic: " + prefix +
-                          "/pairs, registration_topic: " + prefix +
-                          "/registration, calibration_topic: " + prefix +
-                          "/calibration, path_topic: " + prefix +
-                          "/path, program_topic: " + prefix + "/program, tool_id: bit}")});
+    host->add(registry, {"planner", "planner",
+                         core::make_params({{"volume_prefix", prefix + "/volume"},
+                                            {"pairs_topic", prefix + "/pairs"},
+                                            {"registration_topic", prefix + "/registration"},
+                                            {"calibration_topic", prefix + "/calibration"},
+                                            {"path_topic", prefix + "/path"},
+                                            {"program_topic", prefix + "/program"},
+                                            {"tool_id", "bit"}})});
     bench = &dynamic_cast<Bench&>(
-        host->add(registry, {"bench", "bench", YAML::Load("{prefix: " + prefix + "}")}));
+        host->add(registry, {"bench", "bench", core::make_params({{"prefix", prefix}})}));
     host->configure_all();
     host->start_all();
   }
@@ -266,8 +267,8 @@ TEST(PlannerComponent, AnAdapterThatJoinsLateStillGetsTheProgram) {
   ho.domain_id = rig.domain;
   ho.heartbeats = false;
   core::Host late_host(ho);
-  auto& late = dynamic_cast<LateReader&>(
-      late_host.add(registry, {"late", "late", YAML::Load("{topic: " + rig.prefix + "/program}")}));
+  auto& late = dynamic_cast<LateReader&>(late_host.add(
+      registry, {"late", "late", core::make_params({{"topic", rig.prefix + "/program"}})}));
   late_host.configure_all();
   late_host.start_all();
   std::unique_lock<std::mutex> lock(late.m);

@@ -89,15 +89,18 @@ TEST(RegistrationComponent, RecoversTheImageToTrackerTransform) {
   ho.domain_id = domain;
   ho.heartbeats = false;
   core::Host host(ho);
-  host.add(
-      registry,
-      {"registration", "registration",
-       YAML::Load("{volume_prefix: " + prefix + "/volume, tool_pose_topic: " + prefix +
-                  "/tool_pose, fiducials_topic: " + prefix + "/fiducials, result_topic: " + prefix +
-                  "/result, average_frames: 5, T_robot_tracker: "
-                  "[[1,0,0,100],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}")});
+  host.add(registry,
+           {"registration", "registration",
+            core::make_params({{"volume_prefix", prefix + "/volume"},
+                               {"tool_pose_topic", prefix + "/tool_pose"},
+                               {"fiducials_topic", prefix + "/fiducials"},
+                               {"result_topic", prefix + "/result"},
+                               {"average_frames", 5},
+                               {"T_robot_tracker",
+                                std::vector<std::vector<double>>{
+                                    {1, 0, 0, 100}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}}}})});
   auto& bench = dynamic_cast<Bench&>(
-      host.add(registry, {"bench", "bench", YAML::Load("{prefix: " + prefix + "}")}));
+      host.add(registry, {"bench", "bench", core::make_params({{"prefix", prefix}})}));
   host.configure_all();
   host.start_all();
 

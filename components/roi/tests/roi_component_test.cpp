@@ -124,11 +124,12 @@ TEST(RoiComponent, BoxBeforeVolumeThenBadBoxThenNewRevision) {
 
   lamina::core::Host roi_host(host_options(domain, "roi"));
   roi_host.add(registry, {"roi", "roi",
-                          YAML::Load("{topic_prefix: " + prefix + "/roi, volume_topic_prefix: " +
-                                     prefix + "/volume, chunk_mib: 0.25}")});
+                          lamina::core::make_params({{"topic_prefix", prefix + "/roi"},
+                                                     {"volume_topic_prefix", prefix + "/volume"},
+                                                     {"chunk_mib", 0.25}})});
   lamina::core::Host op_host(host_options(domain, "operator"));
   auto& op = dynamic_cast<Operator&>(
-      op_host.add(registry, {"op", "operator", YAML::Load("{prefix: " + prefix + "}")}));
+      op_host.add(registry, {"op", "operator", lamina::core::make_params({{"prefix", prefix}})}));
   roi_host.configure_all();
   op_host.configure_all();
   roi_host.start_all();
@@ -218,11 +219,12 @@ TEST(RoiComponent, MeshOfAFortyMillimetreRoiArrivesWhole) {
   registry.add<Operator>("operator", "test side");
   lamina::core::Host roi_host(host_options(domain, "roi"));
   roi_host.add(registry, {"roi", "roi",
-                          YAML::Load("{topic_prefix: " + prefix + "/roi, volume_topic_prefix: " +
-                                     prefix + "/volume, fill: -1000}")});
+                          lamina::core::make_params({{"topic_prefix", prefix + "/roi"},
+                                                     {"volume_topic_prefix", prefix + "/volume"},
+                                                     {"fill", -1000}})});
   lamina::core::Host op_host(host_options(domain, "operator"));
   auto& op = dynamic_cast<Operator&>(
-      op_host.add(registry, {"op", "operator", YAML::Load("{prefix: " + prefix + "}")}));
+      op_host.add(registry, {"op", "operator", lamina::core::make_params({{"prefix", prefix}})}));
   roi_host.configure_all();
   op_host.configure_all();
   roi_host.start_all();

@@ -58,10 +58,11 @@ TEST(SamplerComponent, PublishesTheAlgorithmsResultForTheMatchingBoxRevision) {
   ho.heartbeats = false;
   core::Host host(ho);
   host.add(registry, {"sampler", "sampler",
-                      YAML::Load("{box_topic: " + prefix + "/box, volume_prefix: " + prefix +
-                                 "/filtered, pairs_topic: " + prefix + "/pairs}")});
+                      core::make_params({{"box_topic", prefix + "/box"},
+                                         {"volume_prefix", prefix + "/filtered"},
+                                         {"pairs_topic", prefix + "/pairs"}})});
   auto& bench = dynamic_cast<Bench&>(
-      host.add(registry, {"bench", "bench", YAML::Load("{prefix: " + prefix + "}")}));
+      host.add(registry, {"bench", "bench", core::make_params({{"prefix", prefix}})}));
   host.configure_all();
   host.start_all();
 
