@@ -4,8 +4,8 @@
 // engineer runs `lamina run apps/compositions/probe.yaml` on the new network before anything else.
 //
 // Ports (topic prefix is the `topic_prefix` parameter, default "lamina/probe"):
-//   <prefix>/samples    lamina::RobotState    latched profile, history = count   rate_hz (default
-//   200 Hz) <prefix>/latched    lamina::Registration  latched profile   once at start
+//   out <prefix>/samples  lamina::RobotState    latched, history = count  rate_hz (200 Hz)
+//   out <prefix>/latched  lamina::Registration  latched                   once at start
 #pragma once
 
 #include <cstdint>

@@ -72,9 +72,9 @@ nlohmann::json box_json(const imaging::BoundingBox& box, std::uint32_t revision,
 // Binary frames: little-endian
 //   bytes 0-3   "LMN1"
 //   bytes 4-7   uint32 header length H
-//   bytes 8..   H bytes of JSON header: {"kind": ..., ..., "arrays":
-//   [{"name","dtype","count","offset"}]} then each array, starting at its "offset" (from the frame
-//   start, a multiple of 8)
+//   bytes 8..   H bytes of JSON header:
+//               {"kind": ..., ..., "arrays": [{"name","dtype","count","offset"}]}
+//   then each array, starting at its "offset" (from the frame start, a multiple of 8)
 // so the browser wraps each array as a typed array over the frame's buffer without a copy.
 enum class DType { kFloat32, kUint32, kInt16, kUint8 };
 const char* dtype_name(DType t);

@@ -6,17 +6,19 @@
 //
 // Ports (v = `volume_topic_prefix`, default "lamina/volume"; p = `topic_prefix`, default
 // "lamina/roi"):
-//   in   v/info            lamina::VolumeInfo    latched  once per volume
-//   in   v/chunks          lamina::VolumeChunk   bulk     once per volume (assembled,
-//   checksum-verified) in   p/box             lamina::BoundingBox   command  per box edit out
-//   p/mesh            lamina::SurfaceMesh   latched  per box edit (frame I, LPS mm) out
-//   p/filtered/info   lamina::VolumeInfo    latched  per box edit (the median-filtered ROI) out
-//   p/filtered/chunks lamina::VolumeChunk   bulk     per box edit; writer history keeps the last
-//                                                         `filtered_history_chunks` chunks
+//   in   v/info             lamina::VolumeInfo    latched  once per volume
+//   in   v/chunks           lamina::VolumeChunk   bulk     once per volume (assembled,
+//                                                          checksum-verified)
+//   in   p/box              lamina::BoundingBox   command  per box edit
+//   out  p/mesh             lamina::SurfaceMesh   latched  per box edit (frame I, LPS mm)
+//   out  p/filtered/info    lamina::VolumeInfo    latched  per box edit (the median-filtered ROI)
+//   out  p/filtered/chunks  lamina::VolumeChunk   bulk     per box edit; writer history keeps
+//                                                          the last `filtered_history_chunks`
 // The filtered ROI's volume_id is "<box_id>@<revision>" (the box id cut to fit 64 characters;
 // the sampler matches it to the box edit), its source_uri the source volume's id, modality "roi".
+// Both filtered outputs are written only with publish_filtered (they are always declared).
 //
-// Parameters:
+// Parameters (table with ranges: README.md):
 //   topic_prefix, volume_topic_prefix   see above
 //   window_level, window_width          reconstruction window (default 690 / 900)
 //   isoline                             on the window's 0..255 gray scale (default 170)

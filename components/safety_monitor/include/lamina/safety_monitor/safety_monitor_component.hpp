@@ -10,23 +10,27 @@
 // stop_repeat_count * stop_repeat_ms so that one written just before the takeover still lands).
 //
 // Ports (prefix = `topic_prefix`, default "lamina"):
-//   in  <prefix>/robot/state          lamina::RobotState      telemetry, deadline state_deadline_ms
-//                                      (>= the writer's 3 periods)       125 / 500 Hz
-//   in  <prefix>/tracker/tool_pose    lamina::ToolPose        telemetry, deadline 150 ms  20-60 Hz
-//   per tool in  <prefix>/planner/path         lamina::GrindingPath    latched per plan in
-//   <prefix>/robot/program        lamina::MotionProgram   command                      per
-//   execution in  <prefix>/registration/result  lamina::Registration    latched on registration in
-//   <prefix>/operator/command     lamina::OperatorCommand command (OPERATOR_REARM)     on demand in
-//   `heartbeat_topic` (lamina/system/heartbeat) lamina::Heartbeat heartbeat            5 Hz per
-//   component out <prefix>/safety/stop          lamina::StopCommand     safety, ownership_strength
-//   on violation out <prefix>/safety/event         lamina::SafetyEvent     safety,
-//   ownership_strength   on violation, re-arm out <prefix>/safety/status lamina::SafetyStatus
-//   heartbeat (shared)           5 Hz and on change
+//   in  `state_topic` (<prefix>/robot/state)  lamina::RobotState  telemetry, deadline
+//       state_deadline_ms (>= the writer's 3 periods)  125 / 500 Hz
+//   in  <prefix>/tracker/tool_pose  lamina::ToolPose  telemetry, deadline tool_pose_deadline_ms
+//       (150 ms)  20-60 Hz per tool
+//   in  <prefix>/planner/path  lamina::GrindingPath  latched  per plan
+//   in  <prefix>/robot/program  lamina::MotionProgram  command  per execution
+//   in  <prefix>/registration/result  lamina::Registration  latched  on registration
+//   in  <prefix>/operator/command  lamina::OperatorCommand  command (OPERATOR_REARM)  on demand
+//   in  `heartbeat_topic` (lamina/system/heartbeat, not under the prefix)  lamina::Heartbeat
+//       heartbeat  5 Hz per component
+//   out <prefix>/safety/stop  lamina::StopCommand  safety, ownership_strength  on violation
+//   out <prefix>/safety/event  lamina::SafetyEvent  safety, ownership_strength  on violation,
+//       re-arm
+//   out <prefix>/safety/status  lamina::SafetyStatus  heartbeat (shared)  5 Hz and on change
 //
-// Parameters (thresholds are documented in rules.hpp and README.md): channel ("monitor"),
-// ownership_strength (100), realtime_priority (60; 0 = normal scheduling), check_period_ms (1),
-// state_deadline_ms (3 robot periods), stop_repeat_count (5), plus every Thresholds field by
-// its name (robot_period_ms, state_timeout_periods, watched_components, tracked_tools, ...).
+// Parameters: see README.md (one table, defaults and ranges). Besides the topics above:
+// channel ("monitor"), ownership_strength (100), realtime_priority (60; 0 = normal scheduling),
+// check_period_ms (1), robot_period_ms (2), state_deadline_ms (3 robot periods),
+// tool_pose_deadline_ms (150), stop_repeat_count (5), dashboard_host / dashboard_port /
+// dashboard_timeout_ms, plus the Thresholds fields (rules.hpp) by their names, all but
+// max_joint_abs_rad (fixed).
 #pragma once
 
 #include "lamina/core/registry.hpp"

@@ -7,21 +7,22 @@
 // again until a new operator EXECUTE (no silent resume).
 //
 // Ports (prefix = `topic_prefix`, default "lamina"):
-//   out <prefix>/robot/state          lamina::RobotState     telemetry (deadline 3 periods)
+//   out <prefix>/robot/state          lamina::RobotState       telemetry (deadline 3 periods)
 //                                      125 Hz CB3 / 500 Hz e-Series; 10 Hz connected=false while
 //                                      the stream is down
-//   out <prefix>/robot/motion_status  lamina::MotionStatus   latched, on change
-//   in  <prefix>/robot/program        lamina::MotionProgram  command
-//   in  <prefix>/operator/command     lamina::OperatorCommand command (EXECUTE, POWER_ON,
+//   out <prefix>/robot/motion_status  lamina::MotionStatus     latched, on change
+//   in  <prefix>/robot/program        lamina::MotionProgram    command
+//   in  <prefix>/operator/command     lamina::OperatorCommand  command (EXECUTE, POWER_ON,
 //                                      POWER_OFF, UNLOCK_PROTECTIVE_STOP)
-//   in  <prefix>/safety/stop          lamina::StopCommand    safety (keyed by channel)
+//   in  <prefix>/safety/stop          lamina::StopCommand      safety (keyed by channel)
 //
-// Parameters: host (IPv4, default 127.0.0.1), rt_port (30003), script_port (30003 or 30002),
-// dashboard_port (29999), version (series hint for the deadline, default 5.11),
-// stop_deceleration_m_s2 (3.0), stall_timeout_ms (200), backoff_initial_ms (50),
-// backoff_max_ms (2000), connect_timeout_ms (500), dashboard_timeout_ms (1000),
-// waypoint_tolerance_mm (0.2), program_start_timeout_ms (1500), timing_out (JSON with the
-// receive -> publish latency percentiles, written at stop).
+// Parameters: topic_prefix, version (series hint for the deadline, default 5.11), host (IPv4,
+// default 127.0.0.1), rt_port (30003), script_port (default = rt_port; 30002: own socket),
+// dashboard_port (29999), stall_timeout_ms (200), backoff_initial_ms (50), backoff_max_ms
+// (2000), connect_timeout_ms (500), dashboard_timeout_ms (1000), stop_deceleration_m_s2 (3.0),
+// realtime_priority (70, SCHED_FIFO; 0: normal scheduling), waypoint_tolerance_mm (0.2),
+// program_start_timeout_ms (1500), timing_out (JSON with the receive -> publish latency
+// percentiles, written at stop). Meanings and ranges: README.md.
 #pragma once
 
 #include <string>

@@ -4,16 +4,18 @@
 // without a shared file system.
 //
 // Ports (prefix = `topic_prefix`, default "lamina/volume"):
-//   <prefix>/info    lamina::VolumeInfo   latched  once per volume
-//   <prefix>/chunks  lamina::VolumeChunk  bulk     once per volume, `chunk_mib` MiB each
+//   out <prefix>/info    lamina::VolumeInfo   latched  once per volume
+//   out <prefix>/chunks  lamina::VolumeChunk  bulk     once per volume, `chunk_mib` MiB each
 //
-// Parameters:
+// Parameters (defaults, ranges: README.md):
+//   topic_prefix  topic prefix                          (default lamina/volume)
 //   source        phantom | file | synthetic            (default phantom)
-//   path          file or DICOM folder                  (source: file)
-//   series_uid    DICOM series to pick in a folder with several
+//   path          file or DICOM folder                  (required with source: file)
+//   series_uid    DICOM series to pick in a folder with several (source: file)
 //   phantom_spacing_mm, phantom_noise_hu, phantom_seed  (source: phantom)
 //   synthetic_dims [nx, ny, nz]                          (source: synthetic, for benchmarks)
-//   volume_id     default "<source>-<first 8 hex digits of the checksum>"
+//   volume_id     default "<modality>-<first 8 hex digits of the checksum>", modality phantom,
+//                 CT or synthetic
 //   chunk_mib     chunk size in MiB (default 2)
 //   wait_for_readers  publish only once this many chunk readers matched (default 0: at once;
 //                     the bulk profile is transient local, so late joiners are served anyway)
