@@ -9,6 +9,15 @@ find_package(ITK 5.2 REQUIRED COMPONENTS
 # zlib: checking .nii.gz files for truncation, which ITK's NIfTI reader does not notice.
 find_package(ZLIB REQUIRED)
 
+# lamina_volume_headers: the checks of volume headers before ITK reads them (no ITK; zlib),
+# so that fuzz harnesses and tests can link them alone.
+add_library(lamina_volume_headers STATIC src/header_checks.cpp)
+target_include_directories(lamina_volume_headers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(lamina_volume_headers PUBLIC lamina::imaging lamina::errors
+                      PRIVATE ZLIB::ZLIB lamina::warnings)
+set_target_properties(lamina_volume_headers PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 add_library(lamina_volume STATIC
   src/itk_io.cpp
   src/dicom_lengths.cpp
@@ -20,8 +29,8 @@ target_include_directories(lamina_volume PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
 # ITK stays private: no public header includes it, so dependants do not pay its compile time.
 target_include_directories(lamina_volume SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
 target_link_libraries(lamina_volume
-  PUBLIC lamina::imaging
-  PRIVATE ${ITK_LIBRARIES} ZLIB::ZLIB nlohmann_json::nlohmann_json Threads::Threads lamina::warnings)
+  PUBLIC lamina::imaging lamina::errors
+  PRIVATE lamina_volume_headers ${ITK_LIBRARIES} ZLIB::ZLIB nlohmann_json::nlohmann_json Threads::Threads lamina::warnings)
 target_compile_features(lamina_volume PUBLIC cxx_std_17)
 set_target_properties(lamina_volume PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
