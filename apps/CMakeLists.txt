@@ -1,5 +1,4 @@
 # Applications: the `lamina` executable (all compositions and tools) and its tool components.
-add_subdirectory(simulators/ur5)
 add_library(lamina_probe STATIC tools/probe/probe.cpp)
 add_library(lamina::probe ALIAS lamina_probe)
 target_include_directories(lamina_probe PUBLIC tools/probe)
@@ -25,16 +24,10 @@ target_include_directories(lamina_volume_sink PUBLIC tools/volume_sink)
 target_link_libraries(lamina_volume_sink PUBLIC lamina::core PRIVATE lamina::imaging_dds lamina::volume
                       nlohmann_json::nlohmann_json lamina::warnings)
 
-# The NDI tracker simulator (`lamina sim ndi`), also linked by the NDI integration tests.
-add_library(lamina_ndi_sim STATIC simulators/ndi/ndi_sim.cpp)
-add_library(lamina::ndi_sim ALIAS lamina_ndi_sim)
-target_include_directories(lamina_ndi_sim PUBLIC simulators/ndi)
-target_link_libraries(lamina_ndi_sim PUBLIC lamina::core Eigen3::Eigen Threads::Threads
-                      PRIVATE lamina::ndi_adapter nlohmann_json::nlohmann_json lamina::warnings)
-
 add_executable(lamina
   lamina/main.cpp
   lamina/cmd_run.cpp
+  lamina/cmd_components.cpp
   lamina/cmd_record.cpp
   lamina/cmd_bench_recorder.cpp
   lamina/cmd_discovery.cpp

@@ -1,8 +1,6 @@
 # Cross-component tests: real Fast DDS on loopback, real processes, each isolated by domain id
 # and topic names so that `ctest -j2` can run them side by side.
-add_library(lamina_test_support STATIC support/process.cpp)
-target_include_directories(lamina_test_support PUBLIC support)
-target_link_libraries(lamina_test_support PUBLIC lamina::core PRIVATE lamina::warnings)
+# Test support (process.hpp, test_components.hpp): components/core/testing.
 
 add_executable(lamina_dds_tests
   dds/qos_profiles_test.cpp
@@ -38,21 +36,7 @@ target_compile_definitions(lamina_multihost_tests PRIVATE
 add_dependencies(lamina_multihost_tests lamina)
 gtest_discover_tests(lamina_multihost_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 900 LABELS multihost RUN_SERIAL TRUE)
 
-# UR5 adapter against the UR5 simulator on ephemeral loopback ports (protocol layers, no DDS),
-# and the ur5_adapter component over DDS with the simulator.
-add_executable(lamina_ur5_sim_tests
-  ur5/sim_adapter_test.cpp
-  ur5/grinding_test.cpp
-  ur5/sim_force_timing_test.cpp)
-target_link_libraries(lamina_ur5_sim_tests PRIVATE lamina::ur5_adapter lamina::ur5_sim GTest::gtest_main
-                      lamina::warnings)
-gtest_discover_tests(lamina_ur5_sim_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS ur5)
-
-add_executable(lamina_ur5_dds_tests ur5/adapter_dds_test.cpp)
-target_include_directories(lamina_ur5_dds_tests PRIVATE dds)
-target_link_libraries(lamina_ur5_dds_tests PRIVATE lamina::core_dds lamina::ur5_adapter_component lamina::ur5_sim
-                      lamina_test_support GTest::gtest_main lamina::warnings)
-gtest_discover_tests(lamina_ur5_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS "dds;ur5")
+# The UR5 simulator's and the adapter's own tests (in process, over DDS): components/ur5_adapter.
 # The real `lamina sim ur5` binary as a child process (ephemeral ports, embedded phantom,
 # --save-volume): a grinding program over the real socket, then the saved volume and the
 # packets' force are checked; CLI fault knobs and bad command lines.
@@ -63,13 +47,11 @@ target_compile_definitions(lamina_ur5_process_tests PRIVATE LAMINA_EXE="$<TARGET
 add_dependencies(lamina_ur5_process_tests lamina)
 gtest_discover_tests(lamina_ur5_process_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 180 LABELS ur5)
 # NDI adapter against the NDI simulator (in process and as `lamina sim ndi` child processes),
-# and the ndi_adapter component over DDS.
-add_executable(lamina_ndi_integration_tests
-  ndi/ndi_tracking_test.cpp
-  ndi/ndi_component_test.cpp)
-target_link_libraries(lamina_ndi_integration_tests PRIVATE lamina::ndi_adapter lamina::ndi_adapter_component
-                      lamina::ndi_sim lamina::registration lamina::core_dds lamina_test_support
-                      GTest::gtest_main lamina::warnings)
+# with the registration's pivot calibration on the tracked poses. The ndi_adapter component over
+# DDS: components/ndi_adapter.
+add_executable(lamina_ndi_integration_tests ndi/ndi_tracking_test.cpp)
+target_link_libraries(lamina_ndi_integration_tests PRIVATE lamina::ndi_adapter lamina::ndi_sim
+                      lamina::registration lamina_test_support GTest::gtest_main lamina::warnings)
 target_compile_definitions(lamina_ndi_integration_tests PRIVATE LAMINA_EXE="$<TARGET_FILE:lamina>")
 add_dependencies(lamina_ndi_integration_tests lamina)
 gtest_discover_tests(lamina_ndi_integration_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS ndi)
@@ -78,7 +60,6 @@ gtest_discover_tests(lamina_ndi_integration_tests DISCOVERY_TIMEOUT 30 PROPERTIE
 # two processes (the test executable re-runs itself as the strong monitor).
 # arm_stop_test: the simulator + ur5_adapter here, the monitor in a child process, the arm moving.
 add_executable(lamina_safety_dds_tests safety/monitor_dds_test.cpp safety/arm_stop_test.cpp)
-target_include_directories(lamina_safety_dds_tests PRIVATE dds)
 target_link_libraries(lamina_safety_dds_tests PRIVATE lamina::core_dds lamina::safety_monitor_component
                       lamina::ur5_adapter_component lamina::ur5_sim lamina_test_support GTest::gtest lamina::warnings)
 gtest_discover_tests(lamina_safety_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS "dds;safety")
@@ -107,7 +88,7 @@ gtest_discover_tests(lamina_recorder_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEO
 # `lamina run --only` process, the UR5 and NDI simulators as processes; per fault the arm must
 # stand still, the time is printed (docs/BENCHMARKS.md). Each test owns its domain and folder.
 add_executable(lamina_fault_tests faults/bench_run.cpp faults/fault_injection_test.cpp)
-target_include_directories(lamina_fault_tests PRIVATE dds faults)
+target_include_directories(lamina_fault_tests PRIVATE faults)
 target_link_libraries(lamina_fault_tests PRIVATE lamina::core_dds lamina::ur5_adapter lamina::urscript nlohmann_json::nlohmann_json
                       lamina_test_support GTest::gtest lamina::warnings)
 target_compile_definitions(lamina_fault_tests PRIVATE
@@ -130,7 +111,7 @@ add_executable(lamina_security_tests
   security/cli_test.cpp
   security/secure_bench_test.cpp
   e2e/bench_deploy.cpp)
-target_include_directories(lamina_security_tests PRIVATE dds e2e security)
+target_include_directories(lamina_security_tests PRIVATE e2e security)
 target_link_libraries(lamina_security_tests PRIVATE lamina::core_dds Eigen3::Eigen nlohmann_json::nlohmann_json lamina_test_support
                       GTest::gtest lamina::warnings)
 target_compile_definitions(lamina_security_tests PRIVATE
@@ -155,7 +136,7 @@ gtest_discover_tests(lamina_malformed_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIME
 # sampler and console from bench.yaml on loopback DDS; the screenshot is kept under
 # ${CMAKE_BINARY_DIR}/test-artefacts/console/.
 add_executable(lamina_console_browser_tests console/console_browser_test.cpp e2e/bench_deploy.cpp)
-target_include_directories(lamina_console_browser_tests PRIVATE dds e2e)
+target_include_directories(lamina_console_browser_tests PRIVATE e2e)
 target_link_libraries(lamina_console_browser_tests PRIVATE lamina::core_dds lamina::imaging lamina::idl lamina_test_support
                       nlohmann_json::nlohmann_json GTest::gtest_main Eigen3::Eigen lamina::warnings)
 target_compile_definitions(lamina_console_browser_tests PRIVATE
@@ -164,3 +145,14 @@ target_compile_definitions(lamina_console_browser_tests PRIVATE
   LAMINA_ARTEFACT_DIR="${CMAKE_BINARY_DIR}/test-artefacts")
 add_dependencies(lamina_console_browser_tests lamina)
 gtest_discover_tests(lamina_console_browser_tests TEST_PREFIX console. DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 LABELS "console;browser" RUN_SERIAL TRUE)
+
+# The docs against the code: docs/TOPICS.md and every component README against
+# `lamina components --ports --json` (ports and parameters as the components declare them).
+add_executable(lamina_docs_tests docs/docs_match_code_test.cpp)
+target_link_libraries(lamina_docs_tests PRIVATE lamina_test_support nlohmann_json::nlohmann_json
+                      GTest::gtest_main lamina::warnings)
+target_compile_definitions(lamina_docs_tests PRIVATE
+  LAMINA_EXE="$<TARGET_FILE:lamina>"
+  LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
+add_dependencies(lamina_docs_tests lamina)
+gtest_discover_tests(lamina_docs_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS docs)

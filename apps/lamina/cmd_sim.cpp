@@ -1,6 +1,6 @@
-// `lamina sim ur5`: the UR5 controller simulator (apps/simulators/ur5) as a process, for the demo
-// and for tests that start real binaries. Prints one JSON line with the bound ports when ready,
-// and a JSON summary when it ends (SIGINT/SIGTERM or --duration-s). SIGUSR1 applies the
+// `lamina sim ur5`: the UR5 controller simulator (components/ur5_adapter/sim) as a process, for the
+// demo and for tests that start real binaries. Prints one JSON line with the bound ports when
+// ready, and a JSON summary when it ends (SIGINT/SIGTERM or --duration-s). SIGUSR1 applies the
 // --usr1-stall-ms / --usr1-corrupt faults at that moment (the fault-injection suite's trigger).
 #include <signal.h>
 #include <time.h>

@@ -39,7 +39,6 @@ endif()
 if(LAMINA_BUILD_TESTS)
   # The glue over real Fast DDS on loopback and a real WebSocket client on 127.0.0.1.
   add_executable(lamina_console_component_tests tests/console_component_test.cpp)
-  target_include_directories(lamina_console_component_tests PRIVATE ${LAMINA_SOURCE_DIR}/tests/dds)
   target_link_libraries(lamina_console_component_tests PRIVATE lamina::console_component lamina::console lamina::core_dds
                         lamina::idl lamina_test_support Boost::headers GTest::gtest_main nlohmann_json::nlohmann_json
                         lamina::warnings)

@@ -115,9 +115,10 @@ TEST_P(SimAdapter, DecodedFieldsEqualWhatTheSimulatorSent) {
   for (std::size_t i = 0; i < rec.states.size(); ++i) {
     const auto& got = rec.states[i];
     EXPECT_EQ(got.message_size, sim.packet_size());
-    if (i > 0)
+    if (i > 0) {
       EXPECT_NEAR(got.time_s - rec.states[i - 1].time_s, sim.period_s(), 1e-9)
           << "one packet per cycle, none lost";
+    }
     const auto sent = sim.sent_state(got.time_s);
     if (!sent) continue;  // older than the simulator's history
     ++compared;
@@ -132,7 +133,9 @@ TEST_P(SimAdapter, DecodedFieldsEqualWhatTheSimulatorSent) {
     EXPECT_EQ(got.program_state, sent->program_state);
     EXPECT_EQ(got.has_safety_status, sim.packet_size() >= 1116);
     EXPECT_EQ(got.has_payload, sim.packet_size() >= 1220);
-    if (got.has_payload) EXPECT_EQ(got.payload_mass_kg, sent->payload_mass_kg);
+    if (got.has_payload) {
+      EXPECT_EQ(got.payload_mass_kg, sent->payload_mass_kg);
+    }
   }
   EXPECT_GE(compared, 100u);
   EXPECT_EQ(driver->counters().bad_packets.load(), 0u);
@@ -173,9 +176,10 @@ TEST_P(SimAdapter, ProgramRunsToCompletionThroughBlends) {
       EXPECT_LE(speed, 0.010 + 1e-9) << "never faster than v";
       // a = 0.5 m/s^2 in the program: the velocity vector changes by at most a * period per
       // packet, through the blends' turns too.
-      if (have_prev)
+      if (have_prev) {
         EXPECT_LE((v - prev_v).norm(), 0.5 * sim.period_s() + 1e-9)
             << "acceleration limit at t=" << s.time_s;
+      }
       prev_v = v;
       have_prev = true;
       if (tracker.update(position(s), speed)) waypoints.push_back(tracker.current_waypoint());

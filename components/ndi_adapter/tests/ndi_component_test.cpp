@@ -86,20 +86,27 @@ TEST(NdiComponent, PublishesToolPosesWithFlagsAndPosesRelativeToTheBase) {
   ho.heartbeats = false;
   Host host(ho);
   auto& poses = dynamic_cast<PoseCollector&>(host.add(
-      registry,
-      ComponentSpec{"poses", "pose_collector", YAML::Load("{topic: " + prefix + "/tool_pose}")}));
-  auto& frames = dynamic_cast<FrameCollector&>(host.add(
-      registry,
-      ComponentSpec{"frames", "frame_collector", YAML::Load("{topic: " + prefix + "/frame}")}));
+      registry, ComponentSpec{"poses", "pose_collector",
+                              lamina::core::make_params({{"topic", prefix + "/tool_pose"}})}));
+  auto& frames = dynamic_cast<FrameCollector&>(
+      host.add(registry, ComponentSpec{"frames", "frame_collector",
+                                       lamina::core::make_params({{"topic", prefix + "/frame"}})}));
   host.add(
       registry,
       ComponentSpec{
           "tracker", "ndi_adapter",
-          YAML::Load(
-              "{transport: serial, device: " + server.pty_path() +
-              ", baud: 115200, mode: bx, rate_hz: 20, topic_prefix: " + prefix +
-              ", tools: [{tool_id: M_B, rom: 'builtin:M_B'}, {tool_id: M_R, rom: 'builtin:M_R'},"
-              " {tool_id: M_P, rom: 'builtin:M_P'}]}")});
+          lamina::core::make_params(
+              {{"transport", "serial"},
+               {"device", server.pty_path()},
+               {"baud", 115200},
+               {"mode", "bx"},
+               {"rate_hz", 20.0},
+               {"topic_prefix", prefix},
+               {"tools",
+                std::vector<YAML::Node>{
+                    lamina::core::make_params({{"tool_id", "M_B"}, {"rom", "builtin:M_B"}}),
+                    lamina::core::make_params({{"tool_id", "M_R"}, {"rom", "builtin:M_R"}}),
+                    lamina::core::make_params({{"tool_id", "M_P"}, {"rom", "builtin:M_P"}})}}})});
   host.configure_all();
   host.start_all();
 
@@ -183,14 +190,19 @@ TEST(NdiComponent, BadParametersAreClearErrors) {
   HostOptions ho;
   ho.domain_id = lamina::testing::test_domain("ndi_params");
   ho.heartbeats = false;
-  for (const char* yaml :
-       {"{transport: serial, tools: [{tool_id: M_B}]}",  // no device
-        "{transport: serial, device: /dev/null, baud: 12345, tools: [{tool_id: M_B}]}",
-        "{transport: tcp, tools: []}",
-        "{transport: tcp, tools: [{tool_id: M_B, rom: /nonexistent.rom}]}",
-        "{transport: tcp, mode: gx, tools: [{tool_id: M_B}]}"}) {
+  using lamina::core::make_params;
+  const std::vector<YAML::Node> m_b{make_params({{"tool_id", "M_B"}})};
+  for (const YAML::Node& params :
+       {make_params({{"transport", "serial"}, {"tools", m_b}}),  // no device
+        make_params(
+            {{"transport", "serial"}, {"device", "/dev/null"}, {"baud", 12345}, {"tools", m_b}}),
+        make_params({{"transport", "tcp"}, {"tools", std::vector<YAML::Node>{}}}),
+        make_params({{"transport", "tcp"},
+                     {"tools", std::vector<YAML::Node>{make_params(
+                                   {{"tool_id", "M_B"}, {"rom", "/nonexistent.rom"}})}}}),
+        make_params({{"transport", "tcp"}, {"mode", "gx"}, {"tools", m_b}})}) {
     Host host(ho);
-    host.add(registry, ComponentSpec{"tracker", "ndi_adapter", YAML::Load(yaml)});
-    EXPECT_THROW(host.configure_all(), lamina::core::ParameterError) << yaml;
+    host.add(registry, ComponentSpec{"tracker", "ndi_adapter", params});
+    EXPECT_THROW(host.configure_all(), lamina::core::ParameterError) << YAML::Dump(params);
   }
 }

@@ -338,204 +338,231 @@ void Device::apply_faults(Reply& r) {
   }
 }
 
-Reply Device::dispatch(const std::string& name, const std::string& p) {
+namespace {
+Reply text_reply(const std::string& text) {
   Reply r;
-  auto okay = [&] {
-    r.bytes = ascii("OKAY");
-    return r;
-  };
-  auto error = [&](int code) {
-    r.bytes = error_reply(code);
-    return r;
-  };
-  auto parse_handle = [&](const std::string& s, Handle** out) -> int {
-    if (s.size() < 2 || !std::isxdigit(static_cast<unsigned char>(s[0])) ||
-        !std::isxdigit(static_cast<unsigned char>(s[1])))
-      return 0x07;
-    const auto h = static_cast<uint8_t>(std::stoul(s.substr(0, 2), nullptr, 16));
-    const auto it = handles_.find(h);
-    if (it == handles_.end()) return 0x2B;
-    *out = &it->second;
-    return 0;
-  };
-  static const std::vector<std::string> setup_only = {"PHSR", "PHF",  "PHRQ", "PVWR", "PINIT",
-                                                      "PENA", "PDIS", "COMM", "IRATE"};
-  const bool known = name == "INIT" || name == "COMM" || name == "VER" || name == "APIREV" ||
-                     name == "BEEP" || name == "IRATE" || name == "PHSR" || name == "PHF" ||
-                     name == "PHRQ" || name == "PVWR" || name == "PINIT" || name == "PENA" ||
-                     name == "PDIS" || name == "PHINF" || name == "TSTART" || name == "TSTOP" ||
-                     name == "TX" || name == "BX";
-  if (!known) return error(0x01);
-  if (!initialized_ &&
-      !(name == "INIT" || name == "COMM" || name == "VER" || name == "APIREV" || name == "BEEP")) {
-    return error(0x10);
-  }
-  if (tracking_ && std::find(setup_only.begin(), setup_only.end(), name) != setup_only.end())
-    return error(0x0C);
+  r.bytes = ascii(text);
+  return r;
+}
+Reply okay() { return text_reply("OKAY"); }
+Reply error(int code) {
+  Reply r;
+  r.bytes = error_reply(code);
+  return r;
+}
+}  // namespace
 
-  if (name == "INIT") {
-    initialized_ = true;
-    tracking_ = false;
-    handles_.clear();
-    return okay();
+// Every command the simulator knows, with the state it needs (reference: ndi-protocol.md).
+const std::vector<Device::Command>& Device::commands() {
+  // name, allowed before INIT, refused while tracking (0x0C), takes a port handle, handler
+  static const std::vector<Command> table = {
+      {"INIT", true, false, false, &Device::command_init},
+      {"COMM", true, true, false, &Device::command_comm},
+      {"VER", true, false, false, &Device::command_ver},
+      {"APIREV", true, false, false, &Device::command_apirev},
+      {"BEEP", true, false, false, &Device::command_beep},
+      {"IRATE", false, true, false, &Device::command_irate},
+      {"PHSR", false, true, false, &Device::command_phsr},
+      {"PHRQ", false, true, false, &Device::command_phrq},
+      {"PHF", false, true, true, &Device::command_phf},
+      {"PVWR", false, true, true, &Device::command_pvwr},
+      {"PINIT", false, true, true, &Device::command_pinit},
+      {"PENA", false, true, true, &Device::command_pena},
+      {"PDIS", false, true, true, &Device::command_pdis},
+      {"PHINF", false, false, true, &Device::command_phinf},
+      {"TSTART", false, false, false, &Device::command_tstart},
+      {"TSTOP", false, false, false, &Device::command_tstop},
+      {"TX", false, false, false, &Device::command_tx},
+      {"BX", false, false, false, &Device::command_bx},
+  };
+  return table;
+}
+
+Reply Device::dispatch(const std::string& name, const std::string& p) {
+  const auto& table = commands();
+  const auto command =
+      std::find_if(table.begin(), table.end(), [&](const Command& c) { return name == c.name; });
+  if (command == table.end()) return error(0x01);
+  if (!initialized_ && !command->before_init) return error(0x10);
+  if (tracking_ && command->setup_only) return error(0x0C);
+  Handle* h = nullptr;
+  if (command->takes_handle) {
+    if (p.size() < 2 || !std::isxdigit(static_cast<unsigned char>(p[0])) ||
+        !std::isxdigit(static_cast<unsigned char>(p[1])))
+      return error(0x07);
+    const auto it = handles_.find(static_cast<uint8_t>(std::stoul(p.substr(0, 2), nullptr, 16)));
+    if (it == handles_.end()) return error(0x2B);
+    h = &it->second;
   }
-  if (name == "COMM") {
-    if (p.size() != 5) return error(0x07);
-    const int baud = proto::comm_baud_from_code(p[0]);
-    if (baud == 0 || p[1] != '0' || p[2] != '0' || p[3] != '0' || (p[4] != '0' && p[4] != '1'))
-      return error(0x06);
-    r.switch_baud_to = baud;  // OKAY goes out at the old rate
-    return okay();
-  }
-  if (name == "VER") {
-    r.bytes = ascii(std::string(scene_.model == "vicra"     ? "Polaris Vicra"
+  return (this->*(command->run))(p, h);
+}
+
+Reply Device::command_init(const std::string&, Handle*) {
+  initialized_ = true;
+  tracking_ = false;
+  handles_.clear();
+  return okay();
+}
+
+Reply Device::command_comm(const std::string& p, Handle*) {
+  if (p.size() != 5) return error(0x07);
+  const int baud = proto::comm_baud_from_code(p[0]);
+  if (baud == 0 || p[1] != '0' || p[2] != '0' || p[3] != '0' || (p[4] != '0' && p[4] != '1'))
+    return error(0x06);
+  Reply r = okay();
+  r.switch_baud_to = baud;  // OKAY goes out at the old rate
+  return r;
+}
+
+Reply Device::command_ver(const std::string&, Handle*) {
+  return text_reply(std::string(scene_.model == "vicra"     ? "Polaris Vicra"
                                 : scene_.model == "spectra" ? "Polaris Spectra"
                                                             : "Polaris Vega") +
                     " Control Firmware (Lamina simulator)\nNDI S/N: SIM-00001\nFreeze Tag: Lamina "
                     "NDI simulator Rev 001.000\n(C) Lamina\n");
-    return r;
+}
+
+Reply Device::command_apirev(const std::string&, Handle*) {
+  return text_reply(scene_.model == "vega" ? "G.003.004" : "G.001.005");
+}
+
+Reply Device::command_beep(const std::string&, Handle*) { return text_reply("1"); }
+
+Reply Device::command_irate(const std::string& p, Handle*) {
+  static const double rates[] = {20, 30, 60};
+  if (p.size() != 1 || p[0] < '0' || p[0] > '2') return error(0x23);
+  if (scene_.model == "vicra" && p[0] != '0') return error(0x23);
+  scene_.rate_hz = rates[p[0] - '0'];
+  scene_.frame_increment = static_cast<uint32_t>(60 / scene_.rate_hz);
+  return okay();
+}
+
+Reply Device::command_phsr(const std::string& p, Handle*) {
+  const std::string filter = p.empty() ? "00" : p;
+  if (filter.size() != 2 || filter < "00" || filter > "04") return error(0x23);
+  std::string out;
+  int n = 0;
+  for (const auto& [h, st] : handles_) {
+    const bool occupied = st.rom_loaded;
+    bool take = false;
+    if (filter == "00") take = true;
+    if (filter == "01") take = false;  // no wired tools to unplug in a passive set-up (inferred)
+    if (filter == "02") take = occupied && !st.initialized;
+    if (filter == "03") take = st.initialized && !st.enabled;
+    if (filter == "04") take = st.enabled;
+    if (!take) continue;
+    const unsigned status =
+        (occupied ? 0x01 : 0) | (st.initialized ? 0x10 : 0) | (st.enabled ? 0x20 : 0);
+    out += hex2(h) + hex2(status >> 8).substr(1) + hex2(status & 0xFF);
+    ++n;
   }
-  if (name == "APIREV") {
-    r.bytes = ascii(scene_.model == "vega" ? "G.003.004" : "G.001.005");
-    return r;
+  return text_reply(hex2(static_cast<unsigned>(n)) + out);
+}
+
+Reply Device::command_phrq(const std::string& p, Handle*) {
+  if (p.size() != 14) return error(0x07);
+  if (handles_.size() >= 9) return error(0x2D);
+  uint8_t h = first_handle;
+  while (handles_.count(h)) ++h;
+  handles_[h] = Handle{};
+  return text_reply(hex2(h));
+}
+
+Reply Device::command_phf(const std::string& p, Handle*) {
+  handles_.erase(static_cast<uint8_t>(std::stoul(p.substr(0, 2), nullptr, 16)));
+  return okay();
+}
+
+Reply Device::command_pvwr(const std::string& p, Handle* h) {
+  if (p.size() != 2 + 4 + 128) return error(p.size() < 134 ? 0x03 : 0x02);
+  const unsigned addr = static_cast<unsigned>(std::stoul(p.substr(2, 4), nullptr, 16));
+  if (addr % 64 != 0 || addr + 64 > 1024) return error(0x23);
+  for (std::size_t i = 0; i < 64; ++i) {
+    const std::string byte = p.substr(6 + 2 * i, 2);
+    if (!std::isxdigit(static_cast<unsigned char>(byte[0])) ||
+        !std::isxdigit(static_cast<unsigned char>(byte[1])))
+      return error(0x07);
+    h->rom[addr + i] = static_cast<uint8_t>(std::stoul(byte, nullptr, 16));
   }
-  if (name == "BEEP") {
-    r.bytes = ascii("1");
-    return r;
+  h->rom_loaded = true;
+  h->initialized = h->enabled = false;
+  return okay();
+}
+
+Reply Device::command_pinit(const std::string&, Handle* h) {
+  if (!h->rom_loaded) return error(0x0D);
+  proto::ToolDefinition def;
+  try {
+    def = proto::parse_rom_image(
+        std::vector<uint8_t>(h->rom.begin(), h->rom.begin() + proto::kRomSize));
+  } catch (const std::exception&) {
+    return error(0x41);
   }
-  if (name == "IRATE") {
-    static const double rates[] = {20, 30, 60};
-    if (p.size() != 1 || p[0] < '0' || p[0] > '2') return error(0x23);
-    if (scene_.model == "vicra" && p[0] != '0') return error(0x23);
-    scene_.rate_hz = rates[p[0] - '0'];
-    scene_.frame_increment = static_cast<uint32_t>(60 / scene_.rate_hz);
-    return okay();
+  h->part_number = def.part_number;
+  h->main_type = def.main_type;
+  h->scene_tool = -1;
+  for (std::size_t i = 0; i < scene_.tools.size(); ++i) {
+    if (scene_.tools[i].tool_id == def.part_number) h->scene_tool = static_cast<int>(i);
   }
-  if (name == "PHSR") {
-    const std::string filter = p.empty() ? "00" : p;
-    if (filter.size() != 2 || filter < "00" || filter > "04") return error(0x23);
-    std::string out;
-    int n = 0;
-    for (const auto& [h, st] : handles_) {
-      const bool occupied = st.rom_loaded;
-      bool take = false;
-      if (filter == "00") take = true;
-      if (filter == "01") take = false;  // no wired tools to unplug in a passive set-up (inferred)
-      if (filter == "02") take = occupied && !st.initialized;
-      if (filter == "03") take = st.initialized && !st.enabled;
-      if (filter == "04") take = st.enabled;
-      if (!take) continue;
-      const unsigned status =
-          (occupied ? 0x01 : 0) | (st.initialized ? 0x10 : 0) | (st.enabled ? 0x20 : 0);
-      out += hex2(h) + hex2(status >> 8).substr(1) + hex2(status & 0xFF);
-      ++n;
+  h->initialized = true;
+  // Two initialised tools with one geometry cannot be told apart (reference §9): WARNING02.
+  for (const auto& [other_h, other] : handles_) {
+    if (&other != h && other.initialized && other.rom_loaded &&
+        std::equal(other.rom.begin() + 72, other.rom.begin() + 312, h->rom.begin() + 72)) {
+      return text_reply("WARNING02");
     }
-    r.bytes = ascii(hex2(static_cast<unsigned>(n)) + out);
-    return r;
   }
-  if (name == "PHRQ") {
-    if (p.size() != 14) return error(0x07);
-    if (handles_.size() >= 9) return error(0x2D);
-    uint8_t h = first_handle;
-    while (handles_.count(h)) ++h;
-    handles_[h] = Handle{};
-    r.bytes = ascii(hex2(h));
-    return r;
-  }
-  Handle* h = nullptr;
-  if (name == "PHF" || name == "PVWR" || name == "PINIT" || name == "PENA" || name == "PDIS" ||
-      name == "PHINF") {
-    if (const int e = parse_handle(p, &h)) return error(e);
-  }
-  if (name == "PHF") {
-    handles_.erase(static_cast<uint8_t>(std::stoul(p.substr(0, 2), nullptr, 16)));
-    return okay();
-  }
-  if (name == "PVWR") {
-    if (p.size() != 2 + 4 + 128) return error(p.size() < 134 ? 0x03 : 0x02);
-    const unsigned addr = static_cast<unsigned>(std::stoul(p.substr(2, 4), nullptr, 16));
-    if (addr % 64 != 0 || addr + 64 > 1024) return error(0x23);
-    for (std::size_t i = 0; i < 64; ++i) {
-      const std::string byte = p.substr(6 + 2 * i, 2);
-      if (!std::isxdigit(static_cast<unsigned char>(byte[0])) ||
-          !std::isxdigit(static_cast<unsigned char>(byte[1])))
-        return error(0x07);
-      h->rom[addr + i] = static_cast<uint8_t>(std::stoul(byte, nullptr, 16));
-    }
-    h->rom_loaded = true;
-    h->initialized = h->enabled = false;
-    return okay();
-  }
-  if (name == "PINIT") {
-    if (!h->rom_loaded) return error(0x0D);
-    proto::ToolDefinition def;
-    try {
-      def = proto::parse_rom_image(
-          std::vector<uint8_t>(h->rom.begin(), h->rom.begin() + proto::kRomSize));
-    } catch (const std::exception&) {
-      return error(0x41);
-    }
-    h->part_number = def.part_number;
-    h->main_type = def.main_type;
-    h->scene_tool = -1;
-    for (std::size_t i = 0; i < scene_.tools.size(); ++i) {
-      if (scene_.tools[i].tool_id == def.part_number) h->scene_tool = static_cast<int>(i);
-    }
-    h->initialized = true;
-    // Two initialised tools with one geometry cannot be told apart (reference §9): WARNING02.
-    for (const auto& [other_h, other] : handles_) {
-      if (&other != h && other.initialized && other.rom_loaded &&
-          std::equal(other.rom.begin() + 72, other.rom.begin() + 312, h->rom.begin() + 72)) {
-        r.bytes = ascii("WARNING02");
-        return r;
-      }
-    }
-    return okay();
-  }
-  if (name == "PENA") {
-    if (p.size() != 3) return error(0x07);
-    if (p[2] != 'S' && p[2] != 'D' && p[2] != 'B') return error(0x09);
-    if (!h->initialized) return error(0x0E);
-    h->enabled = true;
-    h->disabled_after_enable = false;
-    return okay();
-  }
-  if (name == "PDIS") {
-    if (!h->enabled) return error(0x0F);
-    h->enabled = false;
-    h->disabled_after_enable = true;
-    return okay();
-  }
-  if (name == "PHINF") {
-    if (!h->rom_loaded) {
-      r.bytes = ascii("UNOCCUPIED");
-      return r;
-    }
-    char manufacturer[13];
-    std::snprintf(manufacturer, sizeof manufacturer, "%-12s", "NDI");
-    const unsigned status = 0x01 | (h->initialized ? 0x10 : 0) | (h->enabled ? 0x20 : 0);
-    r.bytes =
-        ascii(hex2(h->main_type) + "000000" + manufacturer + "000" + "00000000" + hex2(status));
-    return r;
-  }
-  if (name == "TSTART") {
-    if (!p.empty() && p != "80") return error(0x23);
-    if (p == "80") frame_origin_index_ = frame_index();
-    tracking_ = true;
-    return okay();
-  }
-  if (name == "TSTOP") {
-    if (!tracking_) return error(0x0C);
-    tracking_ = false;
-    return okay();
-  }
-  // TX / BX
+  return okay();
+}
+
+Reply Device::command_pena(const std::string& p, Handle* h) {
+  if (p.size() != 3) return error(0x07);
+  if (p[2] != 'S' && p[2] != 'D' && p[2] != 'B') return error(0x09);
+  if (!h->initialized) return error(0x0E);
+  h->enabled = true;
+  h->disabled_after_enable = false;
+  return okay();
+}
+
+Reply Device::command_pdis(const std::string&, Handle* h) {
+  if (!h->enabled) return error(0x0F);
+  h->enabled = false;
+  h->disabled_after_enable = true;
+  return okay();
+}
+
+Reply Device::command_phinf(const std::string&, Handle* h) {
+  if (!h->rom_loaded) return text_reply("UNOCCUPIED");
+  char manufacturer[13];
+  std::snprintf(manufacturer, sizeof manufacturer, "%-12s", "NDI");
+  const unsigned status = 0x01 | (h->initialized ? 0x10 : 0) | (h->enabled ? 0x20 : 0);
+  return text_reply(hex2(h->main_type) + "000000" + manufacturer + "000" + "00000000" +
+                    hex2(status));
+}
+
+Reply Device::command_tstart(const std::string& p, Handle*) {
+  if (!p.empty() && p != "80") return error(0x23);
+  if (p == "80") frame_origin_index_ = frame_index();
+  tracking_ = true;
+  return okay();
+}
+
+Reply Device::command_tstop(const std::string&, Handle*) {
+  if (!tracking_) return error(0x0C);
+  tracking_ = false;
+  return okay();
+}
+
+Reply Device::command_tx(const std::string& p, Handle*) { return tracking_command(false, p); }
+Reply Device::command_bx(const std::string& p, Handle*) { return tracking_command(true, p); }
+
+Reply Device::tracking_command(bool binary, const std::string& p) {
   if (!tracking_) return error(0x0C);
   const std::string option_text = p.empty() ? "0001" : p;
   unsigned option = 0;
   if (option_text.size() != 4 || std::sscanf(option_text.c_str(), "%4x", &option) != 1)
     return error(0x07);
-  return tracking_reply(name == "BX", static_cast<uint16_t>(option));
+  return tracking_reply(binary, static_cast<uint16_t>(option));
 }
 
 Device::ToolState Device::tool_state(const Handle& h, int64_t index, std::size_t handle_rank,

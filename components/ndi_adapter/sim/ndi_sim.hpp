@@ -130,7 +130,36 @@ class Device {
     uint32_t port_status = 0x31;
   };
 
+  // One row of the command table: what a command needs before its handler runs.
+  struct Command {
+    const char* name;
+    bool before_init;   // allowed before INIT (else ERROR10)
+    bool setup_only;    // refused while tracking (ERROR0C)
+    bool takes_handle;  // params start with a port handle that must exist (ERROR07 / ERROR2B)
+    Reply (Device::*run)(const std::string& params, Handle* handle);
+  };
+  static const std::vector<Command>& commands();
+
   Reply dispatch(const std::string& name, const std::string& params);
+  Reply command_init(const std::string& params, Handle* handle);
+  Reply command_comm(const std::string& params, Handle* handle);
+  Reply command_ver(const std::string& params, Handle* handle);
+  Reply command_apirev(const std::string& params, Handle* handle);
+  Reply command_beep(const std::string& params, Handle* handle);
+  Reply command_irate(const std::string& params, Handle* handle);
+  Reply command_phsr(const std::string& params, Handle* handle);
+  Reply command_phrq(const std::string& params, Handle* handle);
+  Reply command_phf(const std::string& params, Handle* handle);
+  Reply command_pvwr(const std::string& params, Handle* handle);
+  Reply command_pinit(const std::string& params, Handle* handle);
+  Reply command_pena(const std::string& params, Handle* handle);
+  Reply command_pdis(const std::string& params, Handle* handle);
+  Reply command_phinf(const std::string& params, Handle* handle);
+  Reply command_tstart(const std::string& params, Handle* handle);
+  Reply command_tstop(const std::string& params, Handle* handle);
+  Reply command_tx(const std::string& params, Handle* handle);
+  Reply command_bx(const std::string& params, Handle* handle);
+  Reply tracking_command(bool binary, const std::string& params);
   Reply tracking_reply(bool binary, uint16_t option);
   ToolState tool_state(const Handle& h, int64_t frame_index, std::size_t tool_index,
                        bool report_out_of_volume) const;

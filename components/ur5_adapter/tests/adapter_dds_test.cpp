@@ -88,25 +88,27 @@ struct Fixture {
     ho.participant_name = "ur5_test";
     ho.heartbeats = false;
     host = std::make_unique<Host>(ho);
-    host->add(
-        registry,
-        ComponentSpec{
-            "robot", "ur5_adapter",
-            YAML::Load("{topic_prefix: " + prefix + ", rt_port: " + std::to_string(sim.rt_port()) +
-                       ", dashboard_port: " + std::to_string(sim.dashboard_port()) +
-                       ", version: '" + version + "'" +
-                       ", stall_timeout_ms: 150, backoff_initial_ms: 20, backoff_max_ms: 200}")});
+    host->add(registry,
+              ComponentSpec{"robot", "ur5_adapter",
+                            lamina::core::make_params({{"topic_prefix", prefix},
+                                                       {"rt_port", sim.rt_port()},
+                                                       {"dashboard_port", sim.dashboard_port()},
+                                                       {"version", version},
+                                                       {"stall_timeout_ms", 150},
+                                                       {"backoff_initial_ms", 20},
+                                                       {"backoff_max_ms", 200}})});
     states = dynamic_cast<Collector<lamina::RobotStatePubSubType>*>(&host->add(
+        registry, ComponentSpec{"states", "state_collector",
+                                lamina::core::make_params({{"topic", prefix + "/robot/state"},
+                                                           {"profile", "telemetry"}})}));
+    status = dynamic_cast<Collector<lamina::MotionStatusPubSubType>*>(&host->add(
         registry,
-        ComponentSpec{"states", "state_collector",
-                      YAML::Load("{topic: " + prefix + "/robot/state, profile: telemetry}")}));
-    status = dynamic_cast<Collector<lamina::MotionStatusPubSubType>*>(
-        &host->add(registry, ComponentSpec{"status", "status_collector",
-                                           YAML::Load("{topic: " + prefix +
-                                                      "/robot/motion_status, profile: latched}")}));
-    console = dynamic_cast<Console*>(&host->add(
-        registry,
-        ComponentSpec{"console", "console", YAML::Load("{topic_prefix: " + prefix + "}")}));
+        ComponentSpec{"status", "status_collector",
+                      lamina::core::make_params(
+                          {{"topic", prefix + "/robot/motion_status"}, {"profile", "latched"}})}));
+    console = dynamic_cast<Console*>(
+        &host->add(registry, ComponentSpec{"console", "console",
+                                           lamina::core::make_params({{"topic_prefix", prefix}})}));
     host->configure_all();
     host->start_all();
   }
