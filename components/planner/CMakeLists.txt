@@ -11,12 +11,13 @@ add_library(lamina_planner STATIC
   src/velocity.cpp
   src/plan.cpp
   src/plan_files.cpp
+  src/plan_parameters.cpp
   src/picture.cpp)
 add_library(lamina::planner ALIAS lamina_planner)
 target_include_directories(lamina_planner PUBLIC include)
 target_include_directories(lamina_planner SYSTEM PRIVATE ${XXHASH_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
 # OpenCV is seen only by src/picture.cpp; xxHash only by src/plan.cpp.
-target_link_libraries(lamina_planner PUBLIC lamina::imaging Eigen3::Eigen
+target_link_libraries(lamina_planner PUBLIC lamina::imaging lamina::core Eigen3::Eigen
   PRIVATE lamina::urscript ${OpenCV_LIBS} ${XXHASH_LIBRARY} nlohmann_json::nlohmann_json Threads::Threads lamina::warnings)
 
 # Glue: the `planner` component (SurfacePairs + Registration + volume in, GrindingPath and

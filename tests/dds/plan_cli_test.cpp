@@ -134,3 +134,44 @@ TEST(PlanCli, BadInputExitsTwoNamingTheProblem) {
         << "expected '" << c.expect << "' in: " << p.log();
   }
 }
+
+// Every planner parameter is settable from `lamina plan` as the planner component takes it: a
+// flag and `--set planner.NAME=VALUE` give the same plan; an unknown name is an error.
+TEST(PlanCli, PlannerParametersAsTheComponentTakesThem) {
+  const auto dir = lamina::testing::temp_dir("plan-cli-set");
+  const auto ph = phantom(dir);
+  const auto reg = write_registration(dir);
+  auto plan_hash = [&](const std::vector<std::string>& extra, const std::string& tag) {
+    std::vector<std::string> args = {
+        LAMINA_EXE, "plan",  ph + "/phantom.nrrd", "--box",  ph + "/box.json", "--registration",
+        reg,        "--out", dir + "/" + tag,      "--quiet"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    ChildProcess p(args, dir + "/" + tag + ".log");
+    EXPECT_EQ(p.wait(120s), 0) << p.log();
+    return nlohmann::json::parse(p.log()).at("plan_hash").get<std::string>();
+  };
+  const auto by_default = plan_hash({}, "default");
+  const auto by_flag = plan_hash({"--layer", "0.4"}, "flag");
+  const auto by_set = plan_hash({"--set", "planner.layer_mm=0.4"}, "set");
+  EXPECT_NE(by_flag, by_default);
+  EXPECT_EQ(by_set, by_flag);
+  // A parameter without a flag (the blend bound) is reachable through --set too.
+  EXPECT_NE(plan_hash({"--set", "planner.blend_max_mm=0.2"}, "blend"), by_default);
+
+  const std::vector<std::pair<std::vector<std::string>, std::string>> bad = {
+      {{"--set", "planner.layer_nm=0.4"}, "unknown planner parameter 'layer_nm'"},
+      {{"--set", "planner.margin_mm=20"}, "'margin_mm' must be a finite number in [0, 10]"},
+      {{"--set", "planner.velocity=fast"}, "'velocity' must be one of {image, constant}"},
+      {{"--set", "layer_mm"}, "expected planner.NAME=VALUE"},
+  };
+  int n = 0;
+  for (const auto& [extra, expect] : bad) {
+    std::vector<std::string> args = {LAMINA_EXE,       "plan",  ph + "/phantom.nrrd", "--box",
+                                     ph + "/box.json", "--out", dir + "/bad",         "--quiet"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    ChildProcess p(args, dir + "/bad" + std::to_string(++n) + ".log");
+    EXPECT_EQ(p.wait(60s), 2) << p.log();
+    EXPECT_NE(p.log().find(expect), std::string::npos)
+        << "expected '" << expect << "' in: " << p.log();
+  }
+}

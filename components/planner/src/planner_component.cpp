@@ -15,6 +15,7 @@
 #include "lamina/imaging_dds/geometry.hpp"
 #include "lamina/imaging_dds/volume_transport.hpp"
 #include "lamina/planner/plan.hpp"
+#include "lamina/planner/plan_parameters.hpp"
 #include "planningPubSubTypes.h"
 #include "registrationPubSubTypes.h"
 #include "volumePubSubTypes.h"
@@ -42,17 +43,6 @@ SurfaceGrid grid_from_idl(const lamina::SurfacePairs& s) {
     g.cells.push_back(c);
   }
   return g;
-}
-
-Eigen::Vector3d parse_vector(const std::string& text) {
-  std::istringstream is(text);
-  Eigen::Vector3d v;
-  char comma1 = 0, comma2 = 0;
-  if (!(is >> v.x() >> comma1 >> v.y() >> comma2 >> v.z()) || comma1 != ',' || comma2 != ',' ||
-      !v.allFinite()) {
-    throw core::ParameterError("tcp_offset_mm: expected \"x,y,z\" in mm, got '" + text + "'");
-  }
-  return v;
 }
 
 class PlannerComponent : public core::Component {
@@ -119,39 +109,10 @@ class PlannerComponent : public core::Component {
 
  protected:
   void on_configure() override {
-    auto& o = options_;
-    o.layers.margin_mm = params().get_double("margin_mm", o.layers.margin_mm, 0, 10);
-    o.layers.layer_thickness_mm =
-        params().get_double("layer_mm", o.layers.layer_thickness_mm, 0.01, 10);
-    o.layers.burr_radius_mm =
-        params().get_double("burr_radius_mm", o.layers.burr_radius_mm, 0.1, 10);
-    o.layers.blend_max_mm = params().get_double("blend_max_mm", o.layers.blend_max_mm, 0, 10);
-    o.layers.retract_clearance_mm =
-        params().get_double("retract_mm", o.layers.retract_clearance_mm, 0, 50);
-    o.velocity.c_m = params().get_double("c_m", o.velocity.c_m, 1e-6, 100);
-    o.velocity.v_min_mm_s = params().get_double("v_min_mm_s", o.velocity.v_min_mm_s, 0.01, 500);
-    o.velocity.v_max_mm_s = params().get_double("v_max_mm_s", o.velocity.v_max_mm_s, 0.01, 500);
-    o.velocity.mode = params().get_choice("velocity", "image", {"image", "constant"}) == "constant"
-                          ? VelocityMode::Constant
-                          : VelocityMode::ImageDriven;
-    o.velocity.constant_speed_mm_s =
-        params().get_double("constant_speed_mm_s", o.velocity.constant_speed_mm_s, 0.01, 500);
-    o.force.radius_mm = params().get_double("force_radius_mm", o.force.radius_mm, 0.1, 20);
-    o.force.threshold = params().get_double("force_threshold", o.force.threshold, 0, 1);
-    o.force.profile = parse_weight_profile(
-        params().get_choice("force_profile", "linear", {"linear", "uniform", "gaussian"}));
-    o.scallop_tolerance_mm = params().get_double("scallop_mm", o.scallop_tolerance_mm, 0, 5);
-    o.max_registration_age_s =
-        params().get_double("max_registration_age_s", o.max_registration_age_s, 1, 1e7);
-    o.acceleration_m_s2 = params().get_double("acceleration_m_s2", o.acceleration_m_s2, 0.01, 10);
-    tool_id_ = params().get<std::string>("tool_id", "bit");
-    const auto tcp = params().get<std::string>("tcp_offset_mm", "");
-    if (!tcp.empty()) tcp_offset_mm_ = parse_vector(tcp);
-    try {
-      o.validate();
-    } catch (const std::invalid_argument& e) {
-      throw core::ParameterError(e.what());
-    }
+    const auto settings = read_planner_settings(params());
+    options_ = settings.plan;
+    tool_id_ = settings.tool_id;
+    if (settings.tcp_offset_mm) tcp_offset_mm_ = settings.tcp_offset_mm;
   }
 
  private:
@@ -274,20 +235,12 @@ class PlannerComponent : public core::Component {
 }  // namespace
 
 void register_components(core::ComponentRegistry& registry) {
+  std::vector<std::string> parameters = planner_setting_names();
+  parameters.insert(parameters.end(), {"calibration_topic", "pairs_topic", "path_topic",
+                                       "program_topic", "registration_topic", "volume_prefix"});
   registry.add<PlannerComponent>(
       "planner", "layered grinding path, virtual force, image-driven speed, verified URScript",
-      {"acceleration_m_s2", "blend_max_mm",
-       "burr_radius_mm",    "c_m",
-       "calibration_topic", "constant_speed_mm_s",
-       "force_profile",     "force_radius_mm",
-       "force_threshold",   "layer_mm",
-       "margin_mm",         "max_registration_age_s",
-       "pairs_topic",       "path_topic",
-       "program_topic",     "registration_topic",
-       "retract_mm",        "scallop_mm",
-       "tcp_offset_mm",     "tool_id",
-       "v_max_mm_s",        "v_min_mm_s",
-       "velocity",          "volume_prefix"});
+      std::move(parameters));
 }
 
 }  // namespace lamina::planner

@@ -6,6 +6,7 @@
 
 #include "lamina/imaging/phantom.hpp"
 #include "lamina/planner/plan.hpp"
+#include "lamina/planner/plan_parameters.hpp"
 #include "lamina/urscript/urscript.hpp"
 #include "test_grids.hpp"
 
@@ -192,4 +193,38 @@ TEST(Verify, BadOptionsAreRefusedBeforePlanning) {
   o = PlanOptions{};
   o.velocity.c_m = 0;
   EXPECT_THROW(plan_of(grid(), registration(), o), std::invalid_argument);
+}
+
+// The planner component and `lamina plan` read their settings through read_planner_settings:
+// its defaults are PlanOptions', it reads exactly the names it lists, and a bad value names
+// the parameter.
+TEST(PlannerSettings, DefaultsAreThePlanOptionsAndEveryListedNameIsRead) {
+  lamina::core::Parameters empty(YAML::Node(YAML::NodeType::Map), "test");
+  empty.declare(lamina::planner::planner_setting_names());
+  const auto s = lamina::planner::read_planner_settings(empty);
+  const lamina::planner::PlanOptions defaults;
+  EXPECT_EQ(s.plan.layers.margin_mm, defaults.layers.margin_mm);
+  EXPECT_EQ(s.plan.layers.layer_thickness_mm, defaults.layers.layer_thickness_mm);
+  EXPECT_EQ(s.plan.velocity.c_m, defaults.velocity.c_m);
+  EXPECT_EQ(s.plan.velocity.v_min_mm_s, defaults.velocity.v_min_mm_s);
+  EXPECT_EQ(s.plan.velocity.v_max_mm_s, defaults.velocity.v_max_mm_s);
+  EXPECT_EQ(s.plan.scallop_tolerance_mm, defaults.scallop_tolerance_mm);
+  EXPECT_EQ(s.plan.acceleration_m_s2, defaults.acceleration_m_s2);
+  EXPECT_FALSE(s.tcp_offset_mm.has_value());
+  EXPECT_EQ(empty.read_names(), lamina::planner::planner_setting_names());
+
+  lamina::core::Parameters set(
+      lamina::core::make_params({{"layer_mm", 0.4}, {"tcp_offset_mm", "0,0,180"}}), "test");
+  const auto t = lamina::planner::read_planner_settings(set);
+  EXPECT_EQ(t.plan.layers.layer_thickness_mm, 0.4);
+  ASSERT_TRUE(t.tcp_offset_mm.has_value());
+  EXPECT_EQ(t.plan.tcp_offset_mm, Eigen::Vector3d(0, 0, 180));
+
+  lamina::core::Parameters bad(lamina::core::make_params({{"tcp_offset_mm", "0,0"}}), "test");
+  try {
+    lamina::planner::read_planner_settings(bad);
+    FAIL() << "a two-component offset must be refused";
+  } catch (const lamina::core::ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("'tcp_offset_mm'"), std::string::npos) << e.what();
+  }
 }
