@@ -123,10 +123,15 @@ class ProbeSource : public core::Component {
  private:
   void tick() {
     if (count_ > 0 && sent_ >= count_) {
-      if (exit_when_done_ && !exit_requested_ &&
-          samples_->wait_for_acknowledgments(std::chrono::milliseconds(10))) {
+      // Leave only when every reader has both: the latched value goes to a reader that matched
+      // it (discovery matches each writer on its own) only once it has matched, and a source
+      // that left after the stream alone was seen to leave a sink without it (2 of ~40 split
+      // runs beside other tests).
+      if (exit_when_done_ && !exit_requested_ && latched_->matched_readers() >= min_readers_ &&
+          samples_->wait_for_acknowledgments(std::chrono::milliseconds(10)) &&
+          latched_->wait_for_acknowledgments(std::chrono::milliseconds(10))) {
         exit_requested_ = true;
-        log().info("sent {} samples, all acknowledged", sent_);
+        log().info("sent {} samples and the latched value, all acknowledged", sent_);
         request_shutdown(0);
       }
       return;
