@@ -24,31 +24,44 @@ target_include_directories(lamina_volume_sink PUBLIC tools/volume_sink)
 target_link_libraries(lamina_volume_sink PUBLIC lamina::core PRIVATE lamina::imaging_dds lamina::volume
                       nlohmann_json::nlohmann_json lamina::warnings)
 
+# The benchmarks' support (apps/bench/bench.hpp says what they share): the one raw Fast DDS
+# endpoint of their baselines.
+add_library(lamina_bench_support STATIC bench/raw_endpoint.cpp)
+target_include_directories(lamina_bench_support PUBLIC bench)
+target_link_libraries(lamina_bench_support PUBLIC lamina::core lamina::idl fastrtps fastcdr
+                      PRIVATE lamina::warnings)
+
+# `lamina`: one file per verb in lamina/ (its CLI binding), the benchmarks in bench/.
 add_executable(lamina
   lamina/main.cpp
-  lamina/cmd_run.cpp
-  lamina/cmd_components.cpp
-  lamina/cmd_record.cpp
-  lamina/cmd_bench_recorder.cpp
-  lamina/cmd_discovery.cpp
-  lamina/cmd_volume.cpp
-  lamina/cmd_roi.cpp
-  lamina/cmd_bench.cpp
-  lamina/cmd_sample.cpp
-  lamina/cmd_plan.cpp
-  lamina/cmd_operator.cpp
-  lamina/cmd_report.cpp
-  lamina/cmd_bench_sweep.cpp
+  lamina/run.cpp
+  lamina/components.cpp
+  lamina/discovery.cpp
+  lamina/topics.cpp
+  lamina/echo.cpp
+  lamina/record.cpp
+  lamina/replay.cpp
+  lamina/info.cpp
+  lamina/phantom.cpp
+  lamina/roi.cpp
+  lamina/sample.cpp
+  lamina/plan.cpp
   lamina/pipeline.cpp
-  lamina/cmd_register.cpp
-  lamina/cmd_sim.cpp
-  lamina/cmd_bench_ur5.cpp
-  lamina/cmd_sim_ndi.cpp
-  lamina/cmd_bench_ndi.cpp
-  lamina/cmd_bench_stop.cpp
-  lamina/cmd_bench_security.cpp
-  lamina/cmd_bench_console.cpp
-  lamina/register_all.cpp)
+  lamina/operator.cpp
+  lamina/report.cpp
+  lamina/register.cpp
+  lamina/sim_ur5.cpp
+  lamina/sim_ndi.cpp
+  lamina/bench.cpp
+  lamina/register_all.cpp
+  bench/volume_transfer.cpp
+  bench/ur5.cpp
+  bench/ndi.cpp
+  bench/stop_latency.cpp
+  bench/grinding_sweep.cpp
+  bench/recorder.cpp
+  bench/security.cpp
+  bench/console.cpp)
 target_link_libraries(lamina PRIVATE lamina::core_dds lamina::imaging_dds lamina::probe lamina_operator_tool lamina_report_tool lamina_volume_sink lamina::volume_component
                       lamina::volume lamina::sampler lamina::sampler_component lamina::registration lamina::registration_component
                       lamina::roi_component lamina::roi lamina::planner lamina::planner_component CLI11::CLI11 lamina::warnings)
@@ -57,5 +70,7 @@ target_link_libraries(lamina PRIVATE lamina::ur5_adapter_component lamina::ur5_s
 target_link_libraries(lamina PRIVATE lamina::ndi_adapter_component lamina::ndi_sim)
 target_link_libraries(lamina PRIVATE lamina::safety_monitor_component lamina::console_component)
 target_link_libraries(lamina PRIVATE lamina::recorder lamina_report_from_recording)
+target_link_libraries(lamina PRIVATE lamina_bench_support)
+target_include_directories(lamina PRIVATE lamina bench)
 target_compile_definitions(lamina PRIVATE LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 set_target_properties(lamina PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

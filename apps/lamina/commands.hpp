@@ -19,33 +19,20 @@ void add_run_command(CLI::App& app, Action& action, const core::ComponentRegistr
 void add_components_command(CLI::App& app, Action& action, const core::ComponentRegistry& registry);
 void add_topics_command(CLI::App& app, Action& action);
 void add_echo_command(CLI::App& app, Action& action);
-// `record` and `replay` (components/recorder).
-void add_record_commands(CLI::App& app, Action& action, const core::ComponentRegistry& registry);
-void add_volume_commands(CLI::App& app, Action& action);
+void add_record_command(CLI::App& app, Action& action);
+void add_replay_command(CLI::App& app, Action& action, const core::ComponentRegistry& registry);
+void add_info_command(CLI::App& app, Action& action);
+void add_phantom_command(CLI::App& app, Action& action);
 void add_roi_command(CLI::App& app, Action& action);
+// `bench` and every benchmark under it (apps/bench).
 void add_bench_command(CLI::App& app, Action& action);
 void add_sample_command(CLI::App& app, Action& action);
 void add_plan_command(CLI::App& app, Action& action);
 void add_operator_command(CLI::App& app, Action& action);
 void add_report_command(CLI::App& app, Action& action);
-// Adds `bench grinding-sweep` (call after add_bench_command).
-void add_bench_sweep_command(CLI::App& app, Action& action);
 void add_register_command(CLI::App& app, Action& action);
 void add_sim_command(CLI::App& app, Action& action);
-// Adds `bench ur5` to the `bench` subcommand made by add_bench_command.
-void add_bench_ur5_command(CLI::App& app, Action& action);
 void add_sim_ndi_command(CLI::App& app, Action& action);
-// Adds `ndi` under the existing `bench` subcommand (call after add_bench_command).
-void add_bench_ndi_command(CLI::App& app, Action& action);
-// Adds `console` under `bench`: box edit -> surface drawn in headless chromium, vs bare DDS.
-void add_bench_console_command(CLI::App& app, Action& action);
-// Adds `stop-latency` under `bench`: offending RobotState -> safety_monitor -> stopl at the UR5
-// simulator.
-void add_bench_stop_command(CLI::App& app, Action& action);
-// Adds `recorder` under `bench`: the flight recorder's CPU, bytes and loss after kill -9.
-void add_bench_recorder_command(CLI::App& app, Action& action);
-// Adds `security` under `bench`: RobotState latency and throughput, plain vs DDS Security.
-void add_bench_security_command(CLI::App& app, Action& action);
 
 // Every component type this executable can host.
 void register_all_components(core::ComponentRegistry& registry);

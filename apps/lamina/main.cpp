@@ -34,8 +34,10 @@ int main(int argc, char** argv) {
   lamina::app::add_components_command(app, action, registry);
   lamina::app::add_topics_command(app, action);
   lamina::app::add_echo_command(app, action);
-  lamina::app::add_record_commands(app, action, registry);
-  lamina::app::add_volume_commands(app, action);
+  lamina::app::add_record_command(app, action);
+  lamina::app::add_replay_command(app, action, registry);
+  lamina::app::add_info_command(app, action);
+  lamina::app::add_phantom_command(app, action);
   lamina::app::add_sample_command(app, action);
   lamina::app::add_plan_command(app, action);
   lamina::app::add_operator_command(app, action);
@@ -44,14 +46,7 @@ int main(int argc, char** argv) {
   lamina::app::add_bench_command(app, action);
   lamina::app::add_register_command(app, action);
   lamina::app::add_sim_command(app, action);
-  lamina::app::add_bench_ur5_command(app, action);
   lamina::app::add_sim_ndi_command(app, action);
-  lamina::app::add_bench_ndi_command(app, action);
-  lamina::app::add_bench_sweep_command(app, action);
-  lamina::app::add_bench_stop_command(app, action);
-  lamina::app::add_bench_recorder_command(app, action);
-  lamina::app::add_bench_security_command(app, action);
-  lamina::app::add_bench_console_command(app, action);
 
   try {
     app.parse(argc, argv);

@@ -11,7 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "commands.hpp"
+#include "bench.hpp"
 #include "lamina/core/clock.hpp"
 #include "lamina/planner/plan.hpp"
 #include "lamina/planner/plan_files.hpp"
@@ -157,9 +157,9 @@ int sweep(const SweepCli& o) {
 
 }  // namespace
 
-void add_bench_sweep_command(CLI::App& app, Action& action) {
+void add_grinding_sweep_bench(CLI::App& bench_command, Action& action) {
   auto o = std::make_shared<SweepCli>();
-  auto* bench = app.get_subcommand("bench");
+  CLI::App* bench = &bench_command;
   auto* cmd = bench->add_subcommand(
       "grinding-sweep",
       "Constant vs image-driven velocity at C_m 0.1..0.9 on the simulator (Tables 4, 5)");

@@ -1,4 +1,5 @@
-// `lamina info PATH` and `lamina phantom --out DIR`: the volume component's verbs.
+// `lamina phantom --out DIR`: the lumbar phantom with its ground truth and a default box (the
+// volume library's run_phantom_command).
 #include <iostream>
 
 #include "commands.hpp"
@@ -20,20 +21,7 @@ struct PhantomCli {
 };
 }  // namespace
 
-void add_volume_commands(CLI::App& app, Action& action) {
-  auto path = std::make_shared<std::string>();
-  auto series = std::make_shared<std::string>();
-  auto* info =
-      app.add_subcommand("info", "Geometry, intensity range and checksum of a volume, as JSON");
-  info->add_option("path", *path, "NIfTI, NRRD, MetaImage file or DICOM folder")->required();
-  info->add_option("--series", *series, "DICOM series UID, for a folder with several");
-  info->callback([&action, path, series] {
-    // Every failure of `info` is bad input: exit 2.
-    action = [path, series] {
-      return volume::run_info_command(*path, std::cout, std::cerr, *series) == 0 ? 0 : 2;
-    };
-  });
-
+void add_phantom_command(CLI::App& app, Action& action) {
   auto p = std::make_shared<PhantomCli>();
   auto* phantom =
       app.add_subcommand("phantom", "Write the lumbar phantom with ground truth and a default box");

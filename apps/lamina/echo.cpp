@@ -1,5 +1,5 @@
-// `lamina topics` and `lamina echo TOPIC`: look at a running system from outside, knowing
-// only what discovery announces (topic and type names) and the IDL type table.
+// `lamina echo TOPIC`: samples of any Lamina topic as JSON lines, knowing only what discovery
+// announces (topic and type names) and the IDL type table.
 #include <algorithm>
 #include <chrono>
 #include <condition_variable>
@@ -25,144 +25,13 @@
 #include "lamina/core/host.hpp"
 #include "lamina/types/type_table.hpp"
 
-namespace fdds = eprosima::fastdds::dds;
-namespace rtps = eprosima::fastrtps::rtps;
+#include "discovery.hpp"
+
 using eprosima::fastrtps::types::ReturnCode_t;
 
 namespace lamina::app {
 
 namespace {
-
-std::string guid_string(const rtps::GUID_t& g) {
-  std::ostringstream os;
-  os << g;
-  return os.str();
-}
-
-// Collects every remote endpoint announced on the domain.
-class DiscoveryListener : public fdds::DomainParticipantListener {
- public:
-  struct TopicInfo {
-    std::string type_name;
-    std::set<std::string> writers;
-    std::set<std::string> readers;
-    fdds::ReliabilityQosPolicyKind reliability = fdds::BEST_EFFORT_RELIABILITY_QOS;
-    fdds::DurabilityQosPolicyKind durability = fdds::VOLATILE_DURABILITY_QOS;
-    fdds::OwnershipQosPolicyKind ownership = fdds::SHARED_OWNERSHIP_QOS;
-  };
-
-  void on_publisher_discovery(fdds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) override {
-    std::lock_guard<std::mutex> lock(mutex_);
-    auto& t = topics_[info.info.topicName().to_string()];
-    t.type_name = info.info.typeName().to_string();
-    const auto id = guid_string(info.info.guid());
-    if (info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER) {
-      t.writers.erase(id);
-    } else {
-      t.writers.insert(id);
-      t.reliability = info.info.m_qos.m_reliability.kind;
-      t.durability = info.info.m_qos.m_durability.kind;
-      t.ownership = info.info.m_qos.m_ownership.kind;
-    }
-    changed_.notify_all();
-  }
-
-  void on_subscriber_discovery(fdds::DomainParticipant*,
-                               rtps::ReaderDiscoveryInfo&& info) override {
-    std::lock_guard<std::mutex> lock(mutex_);
-    auto& t = topics_[info.info.topicName().to_string()];
-    if (t.type_name.empty()) t.type_name = info.info.typeName().to_string();
-    const auto id = guid_string(info.info.guid());
-    if (info.status == rtps::ReaderDiscoveryInfo::REMOVED_READER) {
-      t.readers.erase(id);
-    } else {
-      t.readers.insert(id);
-    }
-    changed_.notify_all();
-  }
-
-  std::map<std::string, TopicInfo> snapshot() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return topics_;
-  }
-
-  // Waits until a writer on `topic` is known; returns its info.
-  std::optional<TopicInfo> wait_for_writer(const std::string& topic,
-                                           std::chrono::nanoseconds timeout) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    const bool found = changed_.wait_for(lock, timeout, [&] {
-      auto it = topics_.find(topic);
-      return it != topics_.end() && !it->second.writers.empty();
-    });
-    if (!found) return std::nullopt;
-    return topics_.at(topic);
-  }
-
- private:
-  std::mutex mutex_;
-  std::condition_variable changed_;
-  std::map<std::string, TopicInfo> topics_;
-};
-
-core::HostOptions tool_options(int domain, const std::string& profile,
-                               fdds::DomainParticipantListener* listener, const std::string& name) {
-  core::HostOptions o;
-  o.domain_id = resolve_domain(domain);
-  o.participant_profile = profile;
-  o.participant_listener = listener;
-  o.participant_name = name;
-  o.heartbeats = false;
-  o.security = core::security_from_environment("console");
-  return o;
-}
-
-const char* durability_name(fdds::DurabilityQosPolicyKind k) {
-  switch (k) {
-    case fdds::VOLATILE_DURABILITY_QOS:
-      return "volatile";
-    case fdds::TRANSIENT_LOCAL_DURABILITY_QOS:
-      return "transient_local";
-    default:
-      return "durable";
-  }
-}
-
-struct TopicsOptions {
-  int domain = -1;
-  double wait_s = 2.0;
-  bool json = false;
-  std::string profile = "loopback";
-};
-
-int topics(const TopicsOptions& o) {
-  DiscoveryListener listener;
-  core::Host host(tool_options(o.domain, o.profile, &listener, "lamina:topics"));
-  std::this_thread::sleep_for(
-      std::chrono::duration<double>(o.wait_s));  // discovery time is the point
-  const auto all = listener.snapshot();
-  if (o.json) {
-    nlohmann::json out = nlohmann::json::array();
-    for (const auto& [name, t] : all) {
-      out.push_back({{"topic", name},
-                     {"type", t.type_name},
-                     {"writers", t.writers.size()},
-                     {"readers", t.readers.size()},
-                     {"reliable", t.reliability == fdds::RELIABLE_RELIABILITY_QOS},
-                     {"durability", durability_name(t.durability)}});
-    }
-    std::cout << out.dump(2) << "\n";
-    return 0;
-  }
-  std::printf("%-40s %-28s %7s %7s\n", "TOPIC", "TYPE", "WRITERS", "READERS");
-  for (const auto& [name, t] : all) {
-    std::printf("%-40s %-28s %7zu %7zu\n", name.c_str(), t.type_name.c_str(), t.writers.size(),
-                t.readers.size());
-  }
-  if (all.empty())
-    std::cerr << "no topics seen on domain " << resolve_domain(o.domain) << " within " << o.wait_s
-              << " s\n";
-  return 0;
-}
 
 struct EchoOptions {
   std::string topic;
@@ -291,19 +160,6 @@ int echo(const EchoOptions& o) {
 }
 
 }  // namespace
-
-void add_topics_command(CLI::App& app, Action& action) {
-  auto o = std::make_shared<TopicsOptions>();
-  auto* cmd = app.add_subcommand(
-      "topics", "List the topics seen on the domain (name, type, writers, readers)");
-  cmd->add_option("--domain", o->domain, "DDS domain id (default $LAMINA_DOMAIN, else 0)")
-      ->check(CLI::Range(0, 232));
-  cmd->add_option("--wait", o->wait_s, "seconds to listen for discovery")
-      ->check(CLI::Range(0.1, 600.0));
-  cmd->add_flag("--json", o->json, "print JSON");
-  cmd->add_option("--profile", o->profile, "participant profile");
-  cmd->callback([&action, o] { action = [o] { return topics(*o); }; });
-}
 
 void add_echo_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<EchoOptions>();

@@ -16,7 +16,7 @@
 #include <sstream>
 #include <thread>
 
-#include "commands.hpp"
+#include "bench.hpp"
 #include "lamina/core/child_process.hpp"
 #include "lamina/core/percentile.hpp"
 #include "lamina/core/clock.hpp"
@@ -222,8 +222,8 @@ int run_bench_recorder(const BenchRecorderOptions& o) {
 
 }  // namespace
 
-void add_bench_recorder_command(CLI::App& app, Action& action) {
-  CLI::App* bench = app.get_subcommand("bench");
+void add_recorder_bench(CLI::App& bench_command, Action& action) {
+  CLI::App* bench = &bench_command;
   auto o = std::make_shared<BenchRecorderOptions>();
   auto* cmd = bench->add_subcommand(
       "recorder", "Flight recorder: CPU share, bytes per minute, loss after kill -9");

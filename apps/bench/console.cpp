@@ -21,7 +21,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "commands.hpp"
+#include "bench.hpp"
 #include "imagingPubSubTypes.h"
 #include "lamina/console/console_component.hpp"
 #include "lamina/core/child_process.hpp"
@@ -216,8 +216,8 @@ int bench_console(const ConsoleBenchOptions& o) {
 
 }  // namespace
 
-void add_bench_console_command(CLI::App& app, Action& action) {
-  auto* bench = app.get_subcommand("bench");
+void add_console_bench(CLI::App& bench_command, Action& action) {
+  CLI::App* bench = &bench_command;
   auto o = std::make_shared<ConsoleBenchOptions>();
   auto* cmd = bench->add_subcommand("console",
                                     "box edit -> new surface drawn in the browser (headless "

@@ -31,15 +31,15 @@
 #include <fastrtps/attributes/LibrarySettingsAttributes.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
-#include "commands.hpp"
+#include "bench.hpp"
 #include "lamina/core/clock.hpp"
 #include "lamina/core/percentile.hpp"
+#include "raw_endpoint.hpp"
 #include "lamina/core/errors.hpp"
 #include "lamina/core/host.hpp"
 #include "robotPubSubTypes.h"
 
 namespace fdds = eprosima::fastdds::dds;
-using eprosima::fastrtps::types::ReturnCode_t;
 
 namespace lamina::app {
 
@@ -55,11 +55,11 @@ struct SecurityBenchOptions {
   int rounds = 2;
 };
 
+using RawState = bench::RawEndpoint<lamina::RobotStatePubSubType>;
+
 struct Endpoints {
   std::unique_ptr<core::Host> writer_host, reader_host;
-  fdds::DataWriter* writer = nullptr;
-  fdds::DataReader* reader = nullptr;
-  fdds::TypeSupport type{new lamina::RobotStatePubSubType()};
+  std::unique_ptr<RawState> writer, reader;  // destroyed before their hosts (declared after)
 };
 
 // A participant (through the host, so the security properties are exactly those of `lamina
@@ -75,43 +75,29 @@ std::unique_ptr<core::Host> participant(int domain, const std::string& role,
   return std::make_unique<core::Host>(o);
 }
 
-fdds::Topic* topic_on(fdds::DomainParticipant* p, fdds::TypeSupport& type) {
-  type.register_type(p);
-  fdds::Topic* t = p->create_topic(kTopic, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  if (!t) throw core::DdsError(std::string("cannot create topic ") + kTopic);
-  return t;
-}
-
 Endpoints connect(int domain, const std::optional<std::string>& security_dir) {
   Endpoints e;
   e.writer_host = participant(domain, "ur5_adapter", security_dir);
   e.reader_host = participant(domain, "safety_monitor", security_dir);
-  auto* wp = e.writer_host->participant();
-  auto* rp = e.reader_host->participant();
-  fdds::Publisher* pub = wp->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-  fdds::Subscriber* sub = rp->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  fdds::DataWriterQos wq;
-  fdds::DataReaderQos rq;
-  pub->get_datawriter_qos_from_profile("telemetry_writer", wq);
-  sub->get_datareader_qos_from_profile("telemetry_reader", rq);
+  RawState::Options w, r;
+  w.write_topic = kTopic;
+  w.writer_profile = "telemetry_writer";
   // The deadline is the adapter's business, not this measurement's.
-  wq.deadline().period = eprosima::fastrtps::c_TimeInfinite;
-  rq.deadline().period = eprosima::fastrtps::c_TimeInfinite;
-  wq.data_sharing().off();
-  rq.data_sharing().off();
-  e.writer = pub->create_datawriter(topic_on(wp, e.type), wq);
-  e.reader = sub->create_datareader(topic_on(rp, e.type), rq);
-  if (!e.writer || !e.reader) throw core::DdsError("cannot create the telemetry writer/reader");
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  for (;;) {
-    fdds::PublicationMatchedStatus ws;
-    fdds::SubscriptionMatchedStatus rs;
-    e.writer->get_publication_matched_status(ws);
-    e.reader->get_subscription_matched_status(rs);
-    if (ws.current_count > 0 && rs.current_count > 0) break;
-    if (std::chrono::steady_clock::now() > until)
-      throw core::DdsError("writer and reader did not match within 20 s");
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  w.adjust_writer = [](fdds::DataWriterQos& q) {
+    q.deadline().period = eprosima::fastrtps::c_TimeInfinite;
+    q.data_sharing().off();
+  };
+  r.read_topic = kTopic;
+  r.reader_profile = "telemetry_reader";
+  r.adjust_reader = [](fdds::DataReaderQos& q) {
+    q.deadline().period = eprosima::fastrtps::c_TimeInfinite;
+    q.data_sharing().off();
+  };
+  e.writer = std::make_unique<RawState>(e.writer_host->participant(), std::move(w));
+  e.reader = std::make_unique<RawState>(e.reader_host->participant(), std::move(r));
+  if (!e.writer->wait_matched(std::chrono::seconds(20)) ||
+      !e.reader->wait_matched(std::chrono::seconds(20))) {
+    throw core::DdsError("writer and reader did not match within 20 s");
   }
   return e;
 }
@@ -124,13 +110,13 @@ struct Receiver {
   std::atomic<uint64_t> received{0};
   std::atomic<bool> stop{false};
   std::thread thread;
-  void start(fdds::DataReader* reader, bool record) {
-    thread = std::thread([this, reader, record] {
+  void start(RawState& reader, bool record) {
+    thread = std::thread([this, &reader, record] {
       lamina::RobotState s;
       fdds::SampleInfo info;
       while (!stop) {
-        if (!reader->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 50000000))) continue;
-        while (reader->take_next_sample(&s, &info) == ReturnCode_t::RETCODE_OK) {
+        if (!reader.wait_for_data(std::chrono::milliseconds(50))) continue;
+        while (reader.take(s, info)) {
           if (!info.valid_data) continue;
           const int64_t now = core::monotonic_ns();
           if (record && s.header().seq() > first_recorded_seq)
@@ -169,7 +155,7 @@ void measure(Endpoints& e, const SecurityBenchOptions& o, ModeResult& r) {
     const int warmup = 200;
     Receiver rx;
     rx.first_recorded_seq = warmup;
-    rx.start(e.reader, true);
+    rx.start(*e.reader, true);
     const auto period = std::chrono::nanoseconds(static_cast<int64_t>(1e9 / o.rate_hz));
     auto next = std::chrono::steady_clock::now();
     for (int i = 0; i < warmup + o.samples; ++i) {
@@ -178,7 +164,7 @@ void measure(Endpoints& e, const SecurityBenchOptions& o, ModeResult& r) {
       s.header().seq(static_cast<uint64_t>(i + 1));
       s.header().stamp_ns(
           core::monotonic_ns());  // one process, one clock: monotonic, not the header's realtime
-      e.writer->write(&s);
+      e.writer->write(s);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     rx.finish();
@@ -188,13 +174,13 @@ void measure(Endpoints& e, const SecurityBenchOptions& o, ModeResult& r) {
   }
   {  // throughput: back to back
     Receiver rx;
-    rx.start(e.reader, false);
+    rx.start(*e.reader, false);
     uint64_t sent = 0;
     const auto t0 = std::chrono::steady_clock::now();
     const auto t_end = t0 + std::chrono::duration<double>(o.throughput_s);
     while (std::chrono::steady_clock::now() < t_end) {
       s.header().stamp_ns(core::monotonic_ns());
-      if (e.writer->write(&s)) ++sent;
+      if (e.writer->write(s)) ++sent;
     }
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -287,8 +273,8 @@ int bench_security(const SecurityBenchOptions& o) {
 
 }  // namespace
 
-void add_bench_security_command(CLI::App& app, Action& action) {
-  auto* bench = app.get_subcommand("bench");
+void add_security_bench(CLI::App& bench_command, Action& action) {
+  CLI::App* bench = &bench_command;
   auto o = std::make_shared<SecurityBenchOptions>();
   auto* cmd = bench->add_subcommand(
       "security",

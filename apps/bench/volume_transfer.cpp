@@ -32,11 +32,12 @@
 #include <fastdds/rtps/flowcontrol/FlowControllerDescriptor.hpp>
 #include <nlohmann/json.hpp>
 
-#include "commands.hpp"
+#include "bench.hpp"
 #include "lamina/core/clock.hpp"
 #include "lamina/core/errors.hpp"
 #include "lamina/core/host.hpp"
 #include "lamina/core/child_process.hpp"
+#include "raw_endpoint.hpp"
 #include "volumePubSubTypes.h"
 
 namespace fdds = eprosima::fastdds::dds;
@@ -59,44 +60,29 @@ struct BenchOptions {
 };
 
 constexpr char kRawTopic[] = "lamina/bench/raw_chunks";
-constexpr char kBulkController[] = "lamina_bulk";
+constexpr char kBulkController[] = "lamina_bulk";  // the host's flow controller of the bulk profile
 
-// The raw side builds exactly what the host builds, without the host: same participant
-// profile, same bulk profile, same flow controller, same type.
-struct RawParticipant {
-  fdds::DomainParticipant* participant = nullptr;
-  fdds::Topic* topic = nullptr;
-  explicit RawParticipant(int domain) {
-    auto* factory = fdds::DomainParticipantFactory::get_instance();
-    if (factory->load_XML_profiles_file(core::default_qos_file()) != ReturnCode_t::RETCODE_OK) {
-      throw core::DdsError("cannot load " + core::default_qos_file());
-    }
-    fdds::DomainParticipantQos pqos;
-    factory->get_participant_qos_from_profile("loopback", pqos);
-    auto fc = std::make_shared<eprosima::fastdds::rtps::FlowControllerDescriptor>();
-    fc->name = kBulkController;
-    fc->max_bytes_per_period = 0;
-    fc->period_ms = 100;
-    pqos.flow_controllers().push_back(fc);
-    participant = factory->create_participant(static_cast<fdds::DomainId_t>(domain), pqos);
-    if (!participant) throw core::DdsError("cannot create participant");
-    fdds::TypeSupport type(new lamina::VolumeChunkPubSubType());
-    type.register_type(participant);
-    topic = participant->create_topic(kRawTopic, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  }
-  ~RawParticipant() {
-    participant->delete_contained_entities();
-    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant);
-  }
-};
+using RawChunks = bench::RawEndpoint<lamina::VolumeChunkPubSubType>;
+
+// The raw side's participant is the host's (same participant profile, same flow controller),
+// with no component on it: only the benchmarks' raw endpoint, with the bulk profile.
+std::unique_ptr<core::Host> raw_participant(int domain, const std::string& name) {
+  core::HostOptions ho;
+  ho.domain_id = domain;
+  ho.participant_name = name;
+  ho.heartbeats = false;
+  return std::make_unique<core::Host>(ho);
+}
 
 int raw_send(const BenchOptions& o) {
-  RawParticipant p(o.domain);
-  auto* pub = p.participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-  fdds::DataWriterQos qos;
-  pub->get_datawriter_qos_from_profile("bulk_writer", qos);
-  qos.publish_mode().flow_controller_name = kBulkController;
-  auto* writer = pub->create_datawriter(p.topic, qos);
+  auto host = raw_participant(o.domain, "bench_raw_send");
+  RawChunks::Options ro;
+  ro.write_topic = kRawTopic;
+  ro.writer_profile = "bulk_writer";
+  ro.adjust_writer = [](fdds::DataWriterQos& q) {
+    q.publish_mode().flow_controller_name = kBulkController;
+  };
+  RawChunks writer(host->participant(), std::move(ro));
   const uint64_t total = uint64_t{o.dims[0]} * o.dims[1] * o.dims[2] * 2;
   const uint32_t chunk_bytes = static_cast<uint32_t>(o.chunk_mib * (1 << 20)) & ~1u;
   const uint32_t count = static_cast<uint32_t>((total + chunk_bytes - 1) / chunk_bytes);
@@ -104,14 +90,7 @@ int raw_send(const BenchOptions& o) {
   for (size_t i = 0; i < total / 2; ++i)
     reinterpret_cast<int16_t*>(bytes.data())[i] =
         static_cast<int16_t>((i * 2654435761u >> 7) % 3000 - 1000);
-  fdds::PublicationMatchedStatus st;
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  do {
-    writer->get_publication_matched_status(st);
-    if (st.current_count > 0) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  } while (std::chrono::steady_clock::now() < until);
-  if (st.current_count == 0) return 1;
+  if (!writer.wait_matched(std::chrono::seconds(30))) return 1;
   lamina::VolumeChunk chunk;
   chunk.volume_id("raw");
   chunk.count(count);
@@ -123,68 +102,62 @@ int raw_send(const BenchOptions& o) {
     chunk.offset_bytes(off);
     chunk.data().assign(bytes.begin() + static_cast<std::ptrdiff_t>(off),
                         bytes.begin() + static_cast<std::ptrdiff_t>(off + n));
-    if (!writer->write(&chunk)) return 1;
+    if (!writer.write(chunk)) return 1;
   }
   const int64_t last = monotonic_ns();
   // Stop writing and wait for acknowledgements before anything goes away (Fast DDS 2.9 trap).
-  writer->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(60, 0));
+  writer.wait_for_acknowledgments(std::chrono::seconds(60));
   std::ofstream(o.out)
       << nlohmann::json{{"first_write_ns", first}, {"last_write_ns", last}, {"bytes", total}}.dump()
       << "\n";
   return 0;
 }
 
-class RawReceiver : public fdds::DataReaderListener {
- public:
-  void on_data_available(fdds::DataReader* reader) override {
-    fdds::SampleInfo info;
-    while (reader->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
-      std::lock_guard<std::mutex> lock(m_);
-      if (first_ns == 0) first_ns = monotonic_ns();
-      bytes += sample_.data().size();
-      ++chunks;
-      expected = sample_.count();
-      last_ns = monotonic_ns();
-      cv_.notify_all();
-    }
-  }
-  bool wait_all(std::chrono::seconds timeout) {
-    std::unique_lock<std::mutex> lock(m_);
-    return cv_.wait_for(lock, timeout, [&] { return expected > 0 && chunks >= expected; });
-  }
+// What the raw reader saw, filled on the DDS listener thread.
+struct RawReceived {
+  std::mutex m;
+  std::condition_variable cv;
   int64_t first_ns = 0, last_ns = 0;
   uint64_t bytes = 0;
   uint32_t chunks = 0, expected = 0;
-
- private:
-  lamina::VolumeChunk sample_;
-  std::mutex m_;
-  std::condition_variable cv_;
 };
 
 int raw_recv(const BenchOptions& o) {
-  RawParticipant p(o.domain);
-  auto* sub = p.participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  fdds::DataReaderQos qos;
-  sub->get_datareader_qos_from_profile("bulk_reader", qos);
-  RawReceiver listener;
-  auto* reader = sub->create_datareader(p.topic, qos, &listener);
-  const bool ok = listener.wait_all(std::chrono::seconds(120));
-  std::ofstream(o.out) << nlohmann::json{{"ok", ok},
-                                         {"first_chunk_ns", listener.first_ns},
-                                         {"last_chunk_ns", listener.last_ns},
-                                         {"bytes", listener.bytes}}
-                              .dump()
-                       << "\n";
+  auto host = raw_participant(o.domain, "bench_raw_recv");
+  RawReceived rx;
+  RawChunks::Options ro;
+  ro.read_topic = kRawTopic;
+  ro.reader_profile = "bulk_reader";
+  ro.on_sample = [&rx](const lamina::VolumeChunk& c, const fdds::SampleInfo&) {
+    std::lock_guard<std::mutex> lock(rx.m);
+    if (rx.first_ns == 0) rx.first_ns = monotonic_ns();
+    rx.bytes += c.data().size();
+    ++rx.chunks;
+    rx.expected = c.count();
+    rx.last_ns = monotonic_ns();
+    rx.cv.notify_all();
+  };
+  RawChunks reader(host->participant(), std::move(ro));
+  bool ok = false;
+  {
+    std::unique_lock<std::mutex> lock(rx.m);
+    ok = rx.cv.wait_for(lock, std::chrono::seconds(120),
+                        [&] { return rx.expected > 0 && rx.chunks >= rx.expected; });
+  }
+  {
+    std::lock_guard<std::mutex> lock(rx.m);
+    std::ofstream(o.out) << nlohmann::json{{"ok", ok},
+                                           {"first_chunk_ns", rx.first_ns},
+                                           {"last_chunk_ns", rx.last_ns},
+                                           {"bytes", rx.bytes}}
+                                .dump()
+                         << "\n";
+  }
   // The receiver leaves only after its writer is done (its acknowledgements are in).
-  fdds::SubscriptionMatchedStatus st;
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  do {
-    reader->get_subscription_matched_status(st);
-    if (st.current_count == 0) break;
+  while (reader.matched_writers() > 0 && std::chrono::steady_clock::now() < until) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  } while (std::chrono::steady_clock::now() < until);
+  }
   return ok ? 0 : 1;
 }
 
@@ -318,9 +291,8 @@ int orchestrate(const BenchOptions& o) {
 
 }  // namespace
 
-void add_bench_command(CLI::App& app, Action& action) {
-  auto* bench = app.add_subcommand("bench", "Benchmarks that print what they measured");
-  bench->require_subcommand(1);
+void add_volume_transfer_bench(CLI::App& bench_command, Action& action) {
+  CLI::App* bench = &bench_command;
   auto o = std::make_shared<BenchOptions>();
   auto* vt = bench->add_subcommand("volume-transfer",
                                    "volume between two processes: component vs raw Fast DDS");

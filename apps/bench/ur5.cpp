@@ -17,7 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "commands.hpp"
+#include "bench.hpp"
 #include "lamina/core/host.hpp"
 #include "lamina/core/percentile.hpp"
 #include "lamina/imaging/phantom.hpp"
@@ -315,8 +315,8 @@ int run_bench(const BenchUr5Options& o) {
 
 }  // namespace
 
-void add_bench_ur5_command(CLI::App& app, Action& action) {
-  auto* bench = app.get_subcommand("bench");
+void add_ur5_bench(CLI::App& bench_command, Action& action) {
+  CLI::App* bench = &bench_command;
   auto o = std::make_shared<BenchUr5Options>();
   auto* ur5 = bench->add_subcommand(
       "ur5", "UR5 simulator period jitter vs an idle loop; adapter decode+publish latency");

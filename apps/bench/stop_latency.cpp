@@ -40,9 +40,10 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
-#include "commands.hpp"
+#include "bench.hpp"
 #include "lamina/core/child_process.hpp"
 #include "lamina/core/percentile.hpp"
+#include "raw_endpoint.hpp"
 #include "lamina/core/clock.hpp"
 #include "lamina/core/host.hpp"
 #include "lamina/core/logging.hpp"
@@ -71,57 +72,31 @@ struct StopBenchOptions {
 };
 
 // ------------------------------------------------------------------ the bare DDS round trip
-// Raw entities on the host's participant, callbacks on the DDS listener thread (no executor).
-class RawEndpoint : public fdds::DataReaderListener {
+// The benchmarks' raw endpoint on the host's participant, callbacks on the DDS listener thread
+// (no executor), with the telemetry profile's intent: best effort, keep last 1. The far side
+// echoes every sample; the near side pings and waits for its echo.
+class PingPong {
  public:
-  RawEndpoint(fdds::DomainParticipant* p, const std::string& out_topic, const std::string& in_topic,
-              bool echo)
-      : participant_(p), echo_(echo) {
-    fdds::TypeSupport type(new lamina::RobotStatePubSubType());
-    type.register_type(participant_);
-    pub_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-    sub_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-    out_ = participant_->create_topic(out_topic, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    in_ = participant_->create_topic(in_topic, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-    if (!pub_ || !sub_ || !out_ || !in_)
-      throw std::runtime_error("raw DDS entities could not be created");
-    // The telemetry profile's intent: best effort, keep last 1.
-    fdds::DataWriterQos wq = pub_->get_default_datawriter_qos();
-    wq.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
-    wq.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-    wq.history().depth = 1;
-    writer_ = pub_->create_datawriter(out_, wq);
-    fdds::DataReaderQos rq = sub_->get_default_datareader_qos();
-    rq.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
-    rq.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-    rq.history().depth = 1;
-    reader_ = sub_->create_datareader(in_, rq, this);
-    if (!writer_ || !reader_)
-      throw std::runtime_error("raw DDS writer/reader could not be created");
-  }
-  ~RawEndpoint() override {
-    sub_->delete_datareader(reader_);
-    pub_->delete_datawriter(writer_);
-    participant_->delete_subscriber(sub_);
-    participant_->delete_publisher(pub_);
-    participant_->delete_topic(out_);
-    participant_->delete_topic(in_);
-  }
-
-  void on_data_available(fdds::DataReader* r) override {
-    lamina::RobotState s;
-    fdds::SampleInfo info;
-    while (r->take_next_sample(&s, &info) == ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
-      if (echo_) {
-        writer_->write(&s);
-      } else {
-        std::lock_guard<std::mutex> lock(m_);
-        last_seq_ = s.header().seq();
-        last_rx_ns_ = monotonic_ns();
-        cv_.notify_all();
-      }
-    }
+  PingPong(fdds::DomainParticipant* p, const std::string& out_topic, const std::string& in_topic,
+           bool echo)
+      : echo_(echo) {
+    using Endpoint = bench::RawEndpoint<lamina::RobotStatePubSubType>;
+    Endpoint::Options o;
+    o.write_topic = out_topic;
+    o.read_topic = in_topic;
+    o.adjust_writer = [](fdds::DataWriterQos& q) {
+      q.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
+      q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+      q.history().depth = 1;
+    };
+    o.adjust_reader = [](fdds::DataReaderQos& q) {
+      q.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
+      q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+      q.history().depth = 1;
+    };
+    o.on_sample = [this](const lamina::RobotState& s, const fdds::SampleInfo&) { on_sample(s); };
+    endpoint_ = std::make_unique<Endpoint>(p, std::move(o));
+    ready_ = true;  // a sample that arrives while the endpoint is being made is dropped
   }
 
   // Ping: returns the round trip in ns, or -1 on a 1 s timeout.
@@ -130,32 +105,35 @@ class RawEndpoint : public fdds::DataReaderListener {
     s.header().seq(seq);
     s.connected(true);
     const std::int64_t t0 = monotonic_ns();
-    writer_->write(&s);
+    endpoint_->write(s);
     std::unique_lock<std::mutex> lock(m_);
     if (!cv_.wait_for(lock, std::chrono::seconds(1), [&] { return last_seq_ == seq; })) return -1;
     return last_rx_ns_ - t0;
   }
-  bool matched() {
-    fdds::PublicationMatchedStatus ps;
-    fdds::SubscriptionMatchedStatus ss;
-    writer_->get_publication_matched_status(ps);
-    reader_->get_subscription_matched_status(ss);
-    return ps.current_count > 0 && ss.current_count > 0;
-  }
+  bool matched() { return endpoint_->matched_readers() > 0 && endpoint_->matched_writers() > 0; }
 
  private:
-  fdds::DomainParticipant* participant_;
+  void on_sample(const lamina::RobotState& s) {
+    if (!ready_) return;
+    if (echo_) {
+      lamina::RobotState copy = s;
+      endpoint_->write(copy);
+      return;
+    }
+    std::lock_guard<std::mutex> lock(m_);
+    last_seq_ = s.header().seq();
+    last_rx_ns_ = monotonic_ns();
+    cv_.notify_all();
+  }
+
   bool echo_;
-  fdds::Publisher* pub_ = nullptr;
-  fdds::Subscriber* sub_ = nullptr;
-  fdds::Topic* out_ = nullptr;
-  fdds::Topic* in_ = nullptr;
-  fdds::DataWriter* writer_ = nullptr;
-  fdds::DataReader* reader_ = nullptr;
+  std::atomic<bool> ready_{false};
   std::mutex m_;
   std::condition_variable cv_;
   std::uint64_t last_seq_ = 0;
   std::int64_t last_rx_ns_ = 0;
+  // Last: its listener thread calls on_sample until it is gone.
+  std::unique_ptr<bench::RawEndpoint<lamina::RobotStatePubSubType>> endpoint_;
 };
 
 // ------------------------------------------------------------------ the script relay
@@ -355,8 +333,8 @@ int run_far(const StopBenchOptions& o) {
     int sig = 0;
     if (sigwait(&signals, &sig) == 0) host.request_shutdown(0);
   }).detach();
-  auto pong = std::make_unique<RawEndpoint>(host.participant(), o.prefix + "/bench/pong",
-                                            o.prefix + "/bench/ping", true);
+  auto pong = std::make_unique<PingPong>(host.participant(), o.prefix + "/bench/pong",
+                                         o.prefix + "/bench/ping", true);
   host.start_all();
   host.wait_for_shutdown(std::chrono::minutes(30));
   pong.reset();  // its entities go before the host deletes the participant
@@ -409,9 +387,9 @@ int run_main(const StopBenchOptions& o) {
       registry,
       core::ComponentSpec{"world", "world", core::make_params({{"topic_prefix", prefix}})}));
   host.configure_all();
-  auto ping_owner = std::make_unique<RawEndpoint>(host.participant(), prefix + "/bench/ping",
-                                                  prefix + "/bench/pong", false);
-  RawEndpoint& ping = *ping_owner;
+  auto ping_owner = std::make_unique<PingPong>(host.participant(), prefix + "/bench/ping",
+                                               prefix + "/bench/pong", false);
+  PingPong& ping = *ping_owner;
   host.start_all();
 
   std::printf("lamina bench stop-latency: %d trials, RobotState at %.0f Hz, %u CPUs, domain %d\n",
@@ -557,8 +535,8 @@ int run_main(const StopBenchOptions& o) {
 
 }  // namespace
 
-void add_bench_stop_command(CLI::App& app, Action& action) {
-  auto* bench = app.get_subcommand("bench");
+void add_stop_latency_bench(CLI::App& bench_command, Action& action) {
+  CLI::App* bench = &bench_command;
   auto o = std::make_shared<StopBenchOptions>();
   auto* cmd = bench->add_subcommand("stop-latency",
                                     "offending RobotState -> safety_monitor -> ur5_adapter -> "

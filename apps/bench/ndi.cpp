@@ -13,7 +13,7 @@
 #include <mutex>
 #include <thread>
 
-#include "commands.hpp"
+#include "bench.hpp"
 #include "lamina/core/child_process.hpp"
 #include "lamina/core/percentile.hpp"
 #include "lamina/core/errors.hpp"
@@ -183,8 +183,8 @@ int run_bench_ndi(const BenchNdiOptions& o) {
 
 }  // namespace
 
-void add_bench_ndi_command(CLI::App& app, Action& action) {
-  CLI::App* bench = app.get_subcommand("bench");
+void add_ndi_bench(CLI::App& bench_command, Action& action) {
+  CLI::App* bench = &bench_command;
   auto o = std::make_shared<BenchNdiOptions>();
   auto* cmd = bench->add_subcommand(
       "ndi", "NDI: BX reply last byte -> ToolPose at a subscriber in another process");
