@@ -125,8 +125,8 @@ class ProbeSource : public core::Component {
     if (count_ > 0 && sent_ >= count_) {
       // Leave only when every reader has both: the latched value goes to a reader that matched
       // it (discovery matches each writer on its own) only once it has matched, and a source
-      // that left after the stream alone was seen to leave a sink without it (2 of ~40 split
-      // runs beside other tests).
+      // that left after the stream alone was seen to leave a split sink without it (in ctest
+      // beside other tests).
       if (exit_when_done_ && !exit_requested_ && latched_->matched_readers() >= min_readers_ &&
           samples_->wait_for_acknowledgments(std::chrono::milliseconds(10)) &&
           latched_->wait_for_acknowledgments(std::chrono::milliseconds(10))) {
