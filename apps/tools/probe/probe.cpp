@@ -122,14 +122,16 @@ class ProbeSource : public core::Component {
 
  private:
   void tick() {
+    // The latched value reaches a reader only once that reader has matched its writer
+    // (discovery matches each writer on its own): remember when every reader has it, so that
+    // the source does not leave a split sink without it (seen in ctest beside other tests).
+    if (!latched_delivered_ && latched_->matched_readers() >= min_readers_ &&
+        latched_->wait_for_acknowledgments(std::chrono::milliseconds(0))) {
+      latched_delivered_ = true;
+    }
     if (count_ > 0 && sent_ >= count_) {
-      // Leave only when every reader has both: the latched value goes to a reader that matched
-      // it (discovery matches each writer on its own) only once it has matched, and a source
-      // that left after the stream alone was seen to leave a split sink without it (in ctest
-      // beside other tests).
-      if (exit_when_done_ && !exit_requested_ && latched_->matched_readers() >= min_readers_ &&
-          samples_->wait_for_acknowledgments(std::chrono::milliseconds(10)) &&
-          latched_->wait_for_acknowledgments(std::chrono::milliseconds(10))) {
+      if (exit_when_done_ && !exit_requested_ && latched_delivered_ &&
+          samples_->wait_for_acknowledgments(std::chrono::milliseconds(10))) {
         exit_requested_ = true;
         log().info("sent {} samples and the latched value, all acknowledged", sent_);
         request_shutdown(0);
@@ -148,6 +150,7 @@ class ProbeSource : public core::Component {
   int32_t min_readers_ = 1;
   bool exit_when_done_ = false;
   bool exit_requested_ = false;
+  bool latched_delivered_ = false;
   core::Output<lamina::RobotState>* samples_ = nullptr;
   core::Output<lamina::Registration>* latched_ = nullptr;
 };
