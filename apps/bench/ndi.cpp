@@ -89,22 +89,26 @@ int run_bench_ndi(const BenchNdiOptions& o) {
   };
   server.start();
 
+  // The adapter runs in its own `lamina run` process, from a composition file written here.
   const std::string comp = dir + "/adapter.yaml";
   {
-    std::ofstream f(comp);
-    f << "domain: " << domain
-      << "\ncomponents:\n  - name: tracker\n    type: ndi_adapter\n    params:\n";
-    if (o.tcp) {
-      f << "      transport: tcp\n      host: 127.0.0.1\n      port: " << server.port() << "\n";
-    } else {
-      f << "      transport: serial\n      device: " << server.pty_path()
-        << "\n      baud: 921600\n";
+    YAML::Node params =
+        o.tcp ? core::make_params(
+                    {{"transport", "tcp"}, {"host", "127.0.0.1"}, {"port", server.port()}})
+              : core::make_params(
+                    {{"transport", "serial"}, {"device", server.pty_path()}, {"baud", 921600}});
+    params["mode"] = o.mode;
+    params["rate_hz"] = o.rate_hz;
+    params["topic_prefix"] = prefix;
+    for (const char* tool : {"M_B", "M_R", "M_P"}) {
+      params["tools"].push_back(
+          core::make_params({{"tool_id", tool}, {"rom", std::string("builtin:") + tool}}));
     }
-    f << "      mode: " << o.mode << "\n      rate_hz: " << o.rate_hz
-      << "\n      topic_prefix: " << prefix
-      << "\n      tools:\n        - {tool_id: M_B, rom: 'builtin:M_B'}\n        - {tool_id: M_R, "
-         "rom: 'builtin:M_R'}\n"
-      << "        - {tool_id: M_P, rom: 'builtin:M_P'}\n";
+    YAML::Node tracker = core::make_params({{"name", "tracker"}, {"type", "ndi_adapter"}});
+    tracker["params"] = params;
+    YAML::Node composition = core::make_params({{"domain", domain}});
+    composition["components"].push_back(tracker);
+    std::ofstream(comp) << YAML::Dump(composition) << "\n";
   }
 
   Deliveries deliveries;

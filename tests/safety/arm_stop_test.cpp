@@ -56,8 +56,9 @@ void run_fault(Fault fault, const std::string& salt) {
   const int domain = lamina::testing::test_domain(salt);
   const std::string prefix = "lamina/test/arm_" + salt + "_" + std::to_string(domain);
   // 10 periods (20 ms): the fault must be what stops the arm, not a VM stall of a few ms.
-  const std::string monitor_yaml =
-      "{topic_prefix: " + prefix + ", state_timeout_periods: 10, state_deadline_ms: 20}";
+  // The monitor's parameters go to the child process on its command line, as YAML text.
+  const std::string monitor_yaml = YAML::Dump(lamina::core::make_params(
+      {{"topic_prefix", prefix}, {"state_timeout_periods", 10}, {"state_deadline_ms", 20}}));
   const std::string exe = lamina::core::self_executable();
   const std::string log = lamina::testing::temp_dir("safety_arm_" + salt) + "/monitor.log";
   lamina::testing::ChildProcess monitor(
