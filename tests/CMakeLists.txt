@@ -4,6 +4,7 @@
 
 add_executable(lamina_dds_tests
   dds/qos_profiles_test.cpp
+  dds/heartbeat_repair_test.cpp
   dds/deployment_test.cpp
   dds/tools_test.cpp
   dds/volume_transfer_test.cpp
