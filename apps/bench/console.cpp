@@ -21,6 +21,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "lamina/core/errors.hpp"
+#include "lamina/bench/console.hpp"
 #include "bench.hpp"
 #include "imagingPubSubTypes.h"
 #include "lamina/console/console_component.hpp"
@@ -33,19 +35,10 @@
 #include "lamina/roi/roi_component.hpp"
 #include "lamina/volume/volume_component.hpp"
 
-namespace lamina::app {
+namespace lamina::bench {
 namespace {
 
 using namespace std::chrono_literals;
-
-struct ConsoleBenchOptions {
-  int edits = 30;
-  int domain = -1;
-  std::string node = "/usr/bin/node";
-  std::string chromium = "/usr/bin/chromium";
-  double phantom_spacing_mm = 0.3;
-  bool no_antialias = false;
-};
 
 // Publishes boxes and waits for the mesh of each revision.
 class BaselineProbe : public core::Component {
@@ -70,17 +63,15 @@ class BaselineProbe : public core::Component {
   double last_compute_ms = 0;
 };
 
-int bench_console(const ConsoleBenchOptions& o) {
+int bench_console(const ConsoleBenchOptions& o, std::ostream& out, std::ostream& err) {
   const std::string script =
       std::string(LAMINA_SOURCE_DIR) + "/components/console/web/tests/drive_console.mjs";
   for (const auto& [what, path] : {std::pair<std::string, std::string>{"node", o.node},
                                    {"chromium", o.chromium},
                                    {"driver", script}}) {
-    if (!std::filesystem::exists(path)) {
-      std::cerr << "error: " << what << " not found at " << path
-                << " (scripts/setup installs it)\n";
-      return 2;
-    }
+    if (!std::filesystem::exists(path))
+      throw core::Error(std::string(what) + " not found at " + path +
+                        " (scripts/setup installs it)");
   }
   const int domain = o.domain >= 0 ? o.domain : 100 + static_cast<int>(getpid() % 100);
   const auto dir =
@@ -121,19 +112,20 @@ int bench_console(const ConsoleBenchOptions& o) {
   std::string url;
   std::ifstream(url_file) >> url;  // written before start_all() returns
   if (url.empty()) {
-    std::cerr << "error: the console did not write its URL to " << url_file << "\n";
+    err << "error: the console did not write its URL to " << url_file << "\n";
     return 1;
   }
 
-  std::printf(
+  print(
+      out,
       "lamina bench console: %d edits each way, phantom %.2f mm voxels, box '%s', %u CPUs, domain "
       "%d\n",
       o.edits, o.phantom_spacing_mm, box.box_id.c_str(), std::thread::hardware_concurrency(),
       domain);
-  std::printf("  baseline: BoundingBox -DDS-> roi (Algorithm 1) -DDS-> SurfaceMesh, no browser\n");
-  std::printf(
-      "  browser:  mouse drag in chromium -> WebSocket -> console -DDS-> roi -DDS-> console -> "
-      "WebSocket -> drawn\n");
+  print(out, "  baseline: BoundingBox -DDS-> roi (Algorithm 1) -DDS-> SurfaceMesh, no browser\n");
+  print(out,
+        "  browser:  mouse drag in chromium -> WebSocket -> console -DDS-> roi -DDS-> console -> "
+        "WebSocket -> drawn\n");
   std::fflush(stdout);
 
   // Baseline: wait for the roi to be matched and the volume to be there (the first mesh).
@@ -153,7 +145,7 @@ int bench_console(const ConsoleBenchOptions& o) {
     if (!probe.cv.wait_until(lock, i == 0 ? deadline : std::chrono::steady_clock::now() + 30s, [&] {
           return probe.last_revision == static_cast<std::uint32_t>(i + 1);
         })) {
-      std::cerr << "error: no surface for baseline revision " << i + 1 << "\n";
+      err << "error: no surface for baseline revision " << i + 1 << "\n";
       return 1;
     }
     if (i > 0)
@@ -162,7 +154,8 @@ int bench_console(const ConsoleBenchOptions& o) {
     triangles = probe.last_triangles;
     compute_ms = probe.last_compute_ms;
   }
-  std::printf(
+  print(
+      out,
       "  baseline: p50 %.1f ms  p99 %.1f ms  (min %.1f, max %.1f; %zu triangles, roi compute %.1f "
       "ms last)\n",
       core::percentile(baseline, 0.5), core::percentile(baseline, 0.99),
@@ -187,28 +180,28 @@ int bench_console(const ConsoleBenchOptions& o) {
     }
   }
   if (!rc || *rc != 0 || !r.value("ok", false)) {
-    std::cerr << "error: the browser run failed: " << r.value("error", std::string("see ") + log)
-              << "\n"
-              << driver.log() << "\n";
+    err << "error: the browser run failed: " << r.value("error", std::string("see ") + log) << "\n"
+        << driver.log() << "\n";
     return 1;
   }
   const double p50 = r["latency_ms"]["p50"].get<double>(),
                p99 = r["latency_ms"]["p99"].get<double>();
-  std::printf(
+  print(
+      out,
       "  browser:  p50 %.1f ms  p99 %.1f ms  (min %.1f, max %.1f; antialias %s, renderer.render() "
       "p50 %.1f ms)\n",
       p50, p99, r["latency_ms"]["min"].get<double>(), r["latency_ms"]["max"].get<double>(),
       o.no_antialias ? "off" : "on", r.value("render_call_p50_ms", std::nan("")));
   if (r.contains("parts_p50_ms")) {
     const auto& pp = r["parts_p50_ms"];
-    std::printf(
-        "            p50 parts: edit -> console ack %.1f ms, edit -> mesh in the page %.1f ms, "
-        "mesh -> drawn %.1f ms\n",
-        pp.value("to_ack", std::nan("")), pp.value("to_mesh", std::nan("")),
-        pp.value("mesh_to_drawn", std::nan("")));
+    print(out,
+          "            p50 parts: edit -> console ack %.1f ms, edit -> mesh in the page %.1f ms, "
+          "mesh -> drawn %.1f ms\n",
+          pp.value("to_ack", std::nan("")), pp.value("to_mesh", std::nan("")),
+          pp.value("mesh_to_drawn", std::nan("")));
   }
-  std::printf("  ratio browser / baseline: p50 %.2f  p99 %.2f\n",
-              p50 / core::percentile(baseline, 0.5), p99 / core::percentile(baseline, 0.99));
+  print(out, "  ratio browser / baseline: p50 %.2f  p99 %.2f\n",
+        p50 / core::percentile(baseline, 0.5), p99 / core::percentile(baseline, 0.99));
   std::error_code ec;
   std::filesystem::remove_all(dir, ec);
   return 0;
@@ -216,23 +209,8 @@ int bench_console(const ConsoleBenchOptions& o) {
 
 }  // namespace
 
-void add_console_bench(CLI::App& bench_command, Action& action) {
-  CLI::App* bench = &bench_command;
-  auto o = std::make_shared<ConsoleBenchOptions>();
-  auto* cmd = bench->add_subcommand("console",
-                                    "box edit -> new surface drawn in the browser (headless "
-                                    "chromium), vs the bare DDS round trip");
-  cmd->add_option("--edits", o->edits, "box edits each way (default 30)")
-      ->check(CLI::Range(1, 1000));
-  cmd->add_option("--domain", o->domain, "DDS domain (default: derived from the pid)");
-  cmd->add_option("--node", o->node, "node executable");
-  cmd->add_option("--chromium", o->chromium, "chromium executable");
-  cmd->add_option("--phantom-spacing", o->phantom_spacing_mm,
-                  "phantom voxel size in mm (default 0.3)")
-      ->check(CLI::Range(0.1, 2.0));
-  cmd->add_flag("--no-antialias", o->no_antialias,
-                "the page without MSAA (?antialias=0), for a software GPU");
-  cmd->callback([&action, o] { action = [o] { return bench_console(*o); }; });
+int run_bench_console(const ConsoleBenchOptions& o, std::ostream& out, std::ostream& err) {
+  return bench_console(o, out, err);
 }
 
-}  // namespace lamina::app
+}  // namespace lamina::bench

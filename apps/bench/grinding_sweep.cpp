@@ -11,32 +11,26 @@
 
 #include <nlohmann/json.hpp>
 
+#include "lamina/core/bad_input.hpp"
+#include "lamina/core/errors.hpp"
+#include "lamina/bench/grinding_sweep.hpp"
 #include "bench.hpp"
 #include "lamina/core/clock.hpp"
 #include "lamina/planner/plan.hpp"
 #include "lamina/planner/plan_files.hpp"
 #include "lamina/volume/volume_io.hpp"
 #include "margin.hpp"
-#include "pipeline.hpp"
+#include "lamina/verbs/sampled_box.hpp"
 #include "ur5_simulator.hpp"
 
-namespace lamina::app {
+namespace lamina::bench {
 
 namespace {
 
-struct SweepCli {
-  std::string volume, box, registration, out;
-  std::vector<double> T_robot_image;
-  std::vector<double> c_m = {0.1, 0.3, 0.5, 0.7, 0.9};
-  double margin = 1, layer = 0.5, burr_radius = 1.5, scallop = 0.1, constant_speed = 17.5;
-  std::uint32_t max_points = 48;
-};
-
-int sweep(const SweepCli& o) {
+int sweep(const GrindingSweepBenchOptions& o, std::ostream& out, std::ostream& err) {
   if (o.T_robot_image.size() != 16) {
-    std::cerr << "error: --T-robot-image needs 16 numbers (row-major, mm), got "
-              << o.T_robot_image.size() << "\n";
-    return 2;
+    throw core::Error("--T-robot-image needs 16 numbers (row-major, mm), got " +
+                      std::to_string(o.T_robot_image.size()));
   }
   Eigen::Matrix4d T_RI;
   for (int r = 0; r < 4; ++r)
@@ -44,16 +38,13 @@ int sweep(const SweepCli& o) {
   planner::RegistrationInput reg;
   imaging::BoundingBox box;
   std::optional<imaging::Volume> volume;
-  SampledBox sampled;
-  try {
+  verbs::SampledBox sampled;
+  core::as_bad_input("", [&] {
     reg = planner::load_registration_json(o.registration);
     box = imaging::load_box_json(o.box);
     volume.emplace(volume::load_volume(o.volume));
-    sampled = sample_box(*volume, box, o.max_points, 1);
-  } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 2;
-  }
+    sampled = verbs::sample_box(*volume, box, o.max_points, 1);
+  });
   struct Mode {
     std::string name;
     double c_m;
@@ -72,17 +63,12 @@ int sweep(const SweepCli& o) {
     po.velocity.c_m = m.c_m;
     po.velocity.constant_speed_mm_s = o.constant_speed;
     po.tcp_offset_mm = Eigen::Vector3d(0, 0, 180);
-    planner::Plan plan;
-    try {
-      po.validate();
-      plan = planner::make_plan(sampled.grid, *volume, reg, po, core::realtime_ns());
-    } catch (const std::invalid_argument& e) {
-      std::cerr << "error: " << e.what() << "\n";
-      return 2;
-    }
+    po.validate();  // std::invalid_argument (exit 2): options a plan cannot have
+    const planner::Plan plan =
+        planner::make_plan(sampled.grid, *volume, reg, po, core::realtime_ns());
     if (!plan.verified()) {
-      std::cerr << "error: the " << m.name
-                << " plan was refused: " << plan.violations.front().message << "\n";
+      err << "error: the " << m.name << " plan was refused: " << plan.violations.front().message
+          << "\n";
       return 1;
     }
     sim::ur5::SimOptions so;
@@ -119,11 +105,11 @@ int sweep(const SweepCli& o) {
     const auto margin = tools::measure_margin(*volume, *after, box, mo, nullptr);
     const double wall_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::cerr << "sweep: " << m.name
-              << (m.name == "constant" ? "" : " C_m " + std::to_string(m.c_m).substr(0, 3)) << ": "
-              << run.end << ", " << run.duration_s << " s of motion in " << wall_s
-              << " s; force mean " << mean << " N, sd " << sd << " N; margin " << margin.mean
-              << " +/- " << margin.stddev << " mm" << std::endl;
+    err << "sweep: " << m.name
+        << (m.name == "constant" ? "" : " C_m " + std::to_string(m.c_m).substr(0, 3)) << ": "
+        << run.end << ", " << run.duration_s << " s of motion in " << wall_s << " s; force mean "
+        << mean << " N, sd " << sd << " N; margin " << margin.mean << " +/- " << margin.stddev
+        << " mm" << std::endl;
     runs.push_back({{"mode", m.name},
                     {"c_m", m.c_m},
                     {"plan_hash", plan.plan_hash},
@@ -139,47 +125,25 @@ int sweep(const SweepCli& o) {
                     {"removed_voxels", run.removed_voxels},
                     {"wall_s", wall_s}});
   }
-  nlohmann::json out = {{"note",
-                         "Each plan (the same box, registration and options; only the velocity law "
-                         "differs) ran on the UR5 simulator's motion and "
-                         "grinding model offline (no sockets, each 2 ms period ground before the "
-                         "next, as fast as the CPU allows); the demo's main run "
-                         "executes the C_m 0.5 plan over the real protocols in real time."},
-                        {"runs", runs}};
-  std::ofstream(o.out) << out.dump(1) << "\n";
-  if (!std::ofstream(o.out, std::ios::app)) {
-    std::cerr << "error: cannot write '" << o.out << "'\n";
-    return 2;
-  }
-  std::cout << out.dump() << "\n";
+  nlohmann::json sweep_json = {
+      {"note",
+       "Each plan (the same box, registration and options; only the velocity law "
+       "differs) ran on the UR5 simulator's motion and "
+       "grinding model offline (no sockets, each 2 ms period ground before the "
+       "next, as fast as the CPU allows); the demo's main run "
+       "executes the C_m 0.5 plan over the real protocols in real time."},
+      {"runs", runs}};
+  std::ofstream(o.out) << sweep_json.dump(1) << "\n";
+  if (!std::ofstream(o.out, std::ios::app)) throw core::Error("cannot write '" + o.out + "'");
+  out << sweep_json.dump() << "\n";
   return 0;
 }
 
 }  // namespace
 
-void add_grinding_sweep_bench(CLI::App& bench_command, Action& action) {
-  auto o = std::make_shared<SweepCli>();
-  CLI::App* bench = &bench_command;
-  auto* cmd = bench->add_subcommand(
-      "grinding-sweep",
-      "Constant vs image-driven velocity at C_m 0.1..0.9 on the simulator (Tables 4, 5)");
-  cmd->add_option("volume", o->volume, "volume file or DICOM folder")->required();
-  cmd->add_option("--box", o->box, "bounding box")->required();
-  cmd->add_option("--registration", o->registration,
-                  "registration JSON (T_robot_image used by the plans)")
-      ->required();
-  cmd->add_option("--T-robot-image", o->T_robot_image,
-                  "the true T_robot_image the simulator grinds with (16 numbers, row-major, mm)")
-      ->required()
-      ->expected(16);
-  cmd->add_option("--cm", o->c_m, "C_m values")->delimiter(',');
-  cmd->add_option("--margin", o->margin, "margin M, mm");
-  cmd->add_option("--layer", o->layer, "layer thickness d, mm");
-  cmd->add_option("--burr-radius", o->burr_radius, "burr radius r_b, mm");
-  cmd->add_option("--scallop", o->scallop, "scallop tolerance, mm");
-  cmd->add_option("--constant-speed", o->constant_speed, "speed of the constant baseline, mm/s");
-  cmd->add_option("--out", o->out, "sweep.json to write")->required();
-  cmd->callback([&action, o] { action = [o] { return sweep(*o); }; });
+int run_bench_grinding_sweep(const GrindingSweepBenchOptions& o, std::ostream& out,
+                             std::ostream& err) {
+  return sweep(o, out, err);
 }
 
-}  // namespace lamina::app
+}  // namespace lamina::bench

@@ -13,6 +13,7 @@
 #include <mutex>
 #include <thread>
 
+#include "lamina/bench/ndi.hpp"
 #include "bench.hpp"
 #include "lamina/core/child_process.hpp"
 #include "lamina/core/percentile.hpp"
@@ -21,7 +22,7 @@
 #include "ndi_sim.hpp"
 #include "trackerPubSubTypes.h"
 
-namespace lamina::app {
+namespace lamina::bench {
 
 namespace {
 
@@ -30,14 +31,6 @@ int64_t mono_ns() {
   clock_gettime(CLOCK_MONOTONIC, &ts);
   return static_cast<int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
 }
-
-struct BenchNdiOptions {
-  double duration_s = 20;
-  double rate_hz = 60;
-  bool tcp = false;
-  std::string mode = "bx";
-  int domain = -1;
-};
 
 struct Deliveries {
   std::mutex m;
@@ -64,7 +57,9 @@ class ToolPoseProbe : public core::Component {
   Deliveries& d_;
 };
 
-int run_bench_ndi(const BenchNdiOptions& o) {
+}  // namespace
+
+int run_bench_ndi(const NdiBenchOptions& o, std::ostream& out, std::ostream& err) {
   const std::string self = core::self_executable();
   const int domain = o.domain >= 0 ? o.domain : 100 + static_cast<int>(getpid() % 100);
   const std::string dir = "/tmp/lamina_bench_ndi_" + std::to_string(getpid());
@@ -137,7 +132,7 @@ int run_bench_ndi(const BenchNdiOptions& o) {
       if (deliveries.first_delivery_ns.size() > 10) break;
     }
     if (std::chrono::steady_clock::now() > until) {
-      std::cerr << "bench ndi: no ToolPose arrived within 20 s; adapter log:\n" << adapter.log();
+      err << "bench ndi: no ToolPose arrived within 20 s; adapter log:\n" << adapter.log();
       host.stop_all();
       server.stop();
       return 1;
@@ -168,37 +163,21 @@ int run_bench_ndi(const BenchNdiOptions& o) {
     }
   }
   if (latency_us.size() < 10) {
-    std::cerr << "bench ndi: only " << latency_us.size() << " frames measured; adapter log:\n"
-              << adapter.log();
+    err << "bench ndi: only " << latency_us.size() << " frames measured; adapter log:\n"
+        << adapter.log();
     return 1;
   }
-  std::cout << "bench ndi: BX reply last byte (simulator, "
-            << (o.tcp ? "TCP" : "pty at 921600 baud") << ") -> ToolPose delivered"
-            << " to a subscriber in another process than the adapter\n"
-            << "  mode " << o.mode << ", " << o.rate_hz << " Hz, 3 tools, " << o.duration_s
-            << " s: " << latency_us.size() << " of " << frames_sent << " frames matched\n";
-  std::printf("  latency us: p50 %.1f  p90 %.1f  p99 %.1f  max %.1f  min %.1f\n",
-              core::percentile(latency_us, 0.5), core::percentile(latency_us, 0.9),
-              core::percentile(latency_us, 0.99), core::percentile(latency_us, 1.0),
-              core::percentile(latency_us, 0.0));
+  out << "bench ndi: BX reply last byte (simulator, " << (o.tcp ? "TCP" : "pty at 921600 baud")
+      << ") -> ToolPose delivered"
+      << " to a subscriber in another process than the adapter\n"
+      << "  mode " << o.mode << ", " << o.rate_hz << " Hz, 3 tools, " << o.duration_s
+      << " s: " << latency_us.size() << " of " << frames_sent << " frames matched\n";
+  print(out, "  latency us: p50 %.1f  p90 %.1f  p99 %.1f  max %.1f  min %.1f\n",
+        core::percentile(latency_us, 0.5), core::percentile(latency_us, 0.9),
+        core::percentile(latency_us, 0.99), core::percentile(latency_us, 1.0),
+        core::percentile(latency_us, 0.0));
   std::filesystem::remove_all(dir);
   return 0;
 }
 
-}  // namespace
-
-void add_ndi_bench(CLI::App& bench_command, Action& action) {
-  CLI::App* bench = &bench_command;
-  auto o = std::make_shared<BenchNdiOptions>();
-  auto* cmd = bench->add_subcommand(
-      "ndi", "NDI: BX reply last byte -> ToolPose at a subscriber in another process");
-  cmd->add_option("--duration", o->duration_s, "measured seconds")->check(CLI::Range(1.0, 600.0));
-  cmd->add_option("--rate", o->rate_hz, "tracker rate in Hz (default 60, Spectra)")
-      ->check(CLI::Range(1.0, 400.0));
-  cmd->add_flag("--tcp", o->tcp, "TCP (Vega) instead of a pseudo-terminal");
-  cmd->add_option("--mode", o->mode, "bx | tx")->check(CLI::IsMember({"bx", "tx"}));
-  cmd->add_option("--domain", o->domain, "DDS domain id")->check(CLI::Range(0, 232));
-  cmd->callback([&action, o] { action = [o] { return run_bench_ndi(*o); }; });
-}
-
-}  // namespace lamina::app
+}  // namespace lamina::bench

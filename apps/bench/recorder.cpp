@@ -16,6 +16,7 @@
 #include <sstream>
 #include <thread>
 
+#include "lamina/bench/recorder.hpp"
 #include "bench.hpp"
 #include "lamina/core/child_process.hpp"
 #include "lamina/core/percentile.hpp"
@@ -26,15 +27,9 @@
 #include "robotPubSubTypes.h"
 #include "trackerPubSubTypes.h"
 
-namespace lamina::app {
+namespace lamina::bench {
 
 namespace {
-
-struct BenchRecorderOptions {
-  double duration_s = 20;
-  int trials = 20;
-  int domain = -1;
-};
 
 // The load: what the bench's adapters publish.
 class TelemetryLoad : public core::Component {
@@ -112,7 +107,9 @@ bool wait_for_samples(const std::string& path, std::chrono::seconds timeout) {
   return false;
 }
 
-int run_bench_recorder(const BenchRecorderOptions& o) {
+}  // namespace
+
+int run_bench_recorder(const RecorderBenchOptions& o, std::ostream& out, std::ostream& err) {
   const std::string self = core::self_executable();
   const int domain = o.domain >= 0 ? o.domain : 100 + static_cast<int>(getpid() % 100);
   const std::string dir = "/tmp/lamina_bench_recorder_" + std::to_string(getpid());
@@ -133,13 +130,13 @@ int run_bench_recorder(const BenchRecorderOptions& o) {
   const std::string cpu_db = dir + "/cpu.db";
   core::ChildProcess rec({self, "record", cpu_db, "--domain", dom}, dir + "/record.log");
   if (!wait_for_samples(cpu_db, std::chrono::seconds(20))) {
-    std::cerr << "bench recorder: nothing recorded within 20 s:\n" << rec.log();
+    err << "bench recorder: nothing recorded within 20 s:\n" << rec.log();
     return 1;
   }
   std::this_thread::sleep_for(std::chrono::seconds(1));
   const double rec_cpu0 = cpu_seconds(rec.pid()), pub_cpu0 = cpu_seconds(getpid());
   const auto t0 = std::chrono::steady_clock::now();
-  std::cerr << "bench recorder: measuring " << o.duration_s << " s under load\n";
+  err << "bench recorder: measuring " << o.duration_s << " s under load\n";
   std::this_thread::sleep_for(std::chrono::duration<double>(o.duration_s));
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double rec_cpu = (cpu_seconds(rec.pid()) - rec_cpu0) / wall,
@@ -168,7 +165,7 @@ int run_bench_recorder(const BenchRecorderOptions& o) {
     core::ChildProcess k({self, "record", db, "--domain", dom},
                          dir + "/kill" + std::to_string(t) + ".log");
     if (!wait_for_samples(db, std::chrono::seconds(20))) {
-      std::cerr << "bench recorder: trial " << t << " recorded nothing:\n" << k.log();
+      err << "bench recorder: trial " << t << " recorded nothing:\n" << k.log();
       return 1;
     }
     // A random point in the commit cycle: 0.5 s plus a varying offset.
@@ -190,26 +187,29 @@ int run_bench_recorder(const BenchRecorderOptions& o) {
     });
     loss_ms.push_back(static_cast<double>(kill_ns - last_rx) * 1e-6);
     lost_states.push_back(static_cast<double>(seq_at_kill > last_seq ? seq_at_kill - last_seq : 0));
-    std::cerr << "bench recorder: trial " << t + 1 << "/" << o.trials << ": " << loss_ms.back()
-              << " ms lost\n";
+    err << "bench recorder: trial " << t + 1 << "/" << o.trials << ": " << loss_ms.back()
+        << " ms lost\n";
   }
   host.stop_all();
 
-  std::printf(
+  print(
+      out,
       "bench recorder: lamina record (own process) under 500 Hz RobotState + 2 x 60 Hz ToolPose + "
       "heartbeats, %.0f s window\n",
       wall);
-  std::printf(
+  print(
+      out,
       "  CPU share: recorder %.1f %% of one core; publisher (this process, the baseline) %.1f %%; "
       "ratio %.2f\n",
       rec_cpu * 100, pub_cpu * 100, pub_cpu > 0 ? rec_cpu / pub_cpu : 0.0);
-  std::printf(
-      "  recorded %llu samples in %.1f s (%.0f /s), payload %.2f MiB/min, file %.2f MiB/min\n",
-      static_cast<unsigned long long>(samples), recorded_s,
-      static_cast<double>(samples) / std::max(1e-9, recorded_s),
-      static_cast<double>(payload) / std::max(1e-9, recorded_s) * 60 / 1048576.0,
-      file_bytes / std::max(1e-9, recorded_s) * 60 / 1048576.0);
-  std::printf(
+  print(out,
+        "  recorded %llu samples in %.1f s (%.0f /s), payload %.2f MiB/min, file %.2f MiB/min\n",
+        static_cast<unsigned long long>(samples), recorded_s,
+        static_cast<double>(samples) / std::max(1e-9, recorded_s),
+        static_cast<double>(payload) / std::max(1e-9, recorded_s) * 60 / 1048576.0,
+        file_bytes / std::max(1e-9, recorded_s) * 60 / 1048576.0);
+  print(
+      out,
       "  kill -9 over %d trials: loss (kill - last recorded sample) p50 %.1f ms, p90 %.1f ms, max "
       "%.1f ms; RobotState samples "
       "lost p50 %.0f, max %.0f (500 Hz: 50 = 100 ms)\n",
@@ -220,18 +220,4 @@ int run_bench_recorder(const BenchRecorderOptions& o) {
   return 0;
 }
 
-}  // namespace
-
-void add_recorder_bench(CLI::App& bench_command, Action& action) {
-  CLI::App* bench = &bench_command;
-  auto o = std::make_shared<BenchRecorderOptions>();
-  auto* cmd = bench->add_subcommand(
-      "recorder", "Flight recorder: CPU share, bytes per minute, loss after kill -9");
-  cmd->add_option("--duration", o->duration_s, "measured seconds for CPU and bytes")
-      ->check(CLI::Range(1.0, 600.0));
-  cmd->add_option("--trials", o->trials, "kill -9 trials")->check(CLI::Range(1, 1000));
-  cmd->add_option("--domain", o->domain, "DDS domain id")->check(CLI::Range(0, 232));
-  cmd->callback([&action, o] { action = [o] { return run_bench_recorder(*o); }; });
-}
-
-}  // namespace lamina::app
+}  // namespace lamina::bench

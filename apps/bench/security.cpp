@@ -31,7 +31,9 @@
 #include <fastrtps/attributes/LibrarySettingsAttributes.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
+#include "lamina/bench/security.hpp"
 #include "bench.hpp"
+#include "lamina/verbs/common.hpp"
 #include "lamina/core/clock.hpp"
 #include "lamina/core/percentile.hpp"
 #include "raw_endpoint.hpp"
@@ -41,19 +43,11 @@
 
 namespace fdds = eprosima::fastdds::dds;
 
-namespace lamina::app {
+namespace lamina::bench {
 
 namespace {
 
 constexpr char kTopic[] = "lamina/robot/state";
-
-struct SecurityBenchOptions {
-  int domain = -1;
-  int samples = 5000;
-  double rate_hz = 500;
-  double throughput_s = 3;
-  int rounds = 2;
-};
 
 using RawState = bench::RawEndpoint<lamina::RobotStatePubSubType>;
 
@@ -195,7 +189,7 @@ double percentile_us(const std::vector<int64_t>& latencies_ns, double q) {
   return latencies_ns.empty() ? 0 : core::percentile(latencies_ns, q) / 1e3;
 }
 
-int bench_security(const SecurityBenchOptions& o) {
+int bench_security(const SecurityBenchOptions& o, std::ostream& out, std::ostream& err) {
   const auto env = core::security_from_environment("");
   std::string dir = env ? env->dir : "out/security";
   dir = std::filesystem::absolute(dir).lexically_normal().string();
@@ -208,23 +202,24 @@ int bench_security(const SecurityBenchOptions& o) {
   eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);
   // Its own domain unless told: a benchmark must not hear a running bench.
   const int domain = o.domain >= 0                  ? o.domain
-                     : std::getenv("LAMINA_DOMAIN") ? resolve_domain(-1)
+                     : std::getenv("LAMINA_DOMAIN") ? verbs::resolve_domain(-1)
                                                     : 1 + ::getpid() % 200;
 
   lamina::RobotStatePubSubType support;
   lamina::RobotState typical = typical_state();
   const uint32_t bytes = support.getSerializedSizeProvider(&typical)();
-  std::printf(
+  print(
+      out,
       "bench security: lamina::RobotState (%u bytes serialized) on %s, telemetry profile, loopback "
       "(SHM + UDP), "
       "intra-process and data-sharing off, domain %d\n",
       bytes, kTopic, domain);
-  std::printf(
-      "latency: %d samples at %.0f Hz per round; throughput: %.1f s back to back per round; %d "
-      "rounds, plain and "
-      "secure alternating; security: %s (ur5_adapter -> safety_monitor; telemetry is signed, not "
-      "encrypted)\n",
-      o.samples, o.rate_hz, o.throughput_s, o.rounds, dir.c_str());
+  print(out,
+        "latency: %d samples at %.0f Hz per round; throughput: %.1f s back to back per round; %d "
+        "rounds, plain and "
+        "secure alternating; security: %s (ur5_adapter -> safety_monitor; telemetry is signed, not "
+        "encrypted)\n",
+        o.samples, o.rate_hz, o.throughput_s, o.rounds, dir.c_str());
 
   ModeResult plain, secure;
   for (int round = 0; round < o.rounds; ++round) {
@@ -240,32 +235,31 @@ int bench_security(const SecurityBenchOptions& o) {
       const double match_ms =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       measure(e, o, is_secure ? secure : plain);
-      std::printf("  round %d %-6s: matched in %.0f ms\n", round + 1,
-                  is_secure ? "secure" : "plain", match_ms);
+      print(out, "  round %d %-6s: matched in %.0f ms\n", round + 1, is_secure ? "secure" : "plain",
+            match_ms);
     }
   }
 
   const auto row = [&](const char* mode, const ModeResult& r) {
-    std::printf(
-        "%-6s  p50 %7.1f us  p90 %7.1f us  p99 %7.1f us  max %8.1f us  received %llu/%llu  "
-        "throughput %9.0f samples/s "
-        "(%.1f MB/s) of %9.0f written/s\n",
-        mode, percentile_us(r.latencies_ns, 0.50), percentile_us(r.latencies_ns, 0.90),
-        percentile_us(r.latencies_ns, 0.99), percentile_us(r.latencies_ns, 1.0),
-        static_cast<unsigned long long>(r.latency_received),
-        static_cast<unsigned long long>(r.latency_sent), r.received_per_s,
-        r.received_per_s * bytes / 1e6, r.sent_per_s);
+    print(out,
+          "%-6s  p50 %7.1f us  p90 %7.1f us  p99 %7.1f us  max %8.1f us  received %llu/%llu  "
+          "throughput %9.0f samples/s "
+          "(%.1f MB/s) of %9.0f written/s\n",
+          mode, percentile_us(r.latencies_ns, 0.50), percentile_us(r.latencies_ns, 0.90),
+          percentile_us(r.latencies_ns, 0.99), percentile_us(r.latencies_ns, 1.0),
+          static_cast<unsigned long long>(r.latency_received),
+          static_cast<unsigned long long>(r.latency_sent), r.received_per_s,
+          r.received_per_s * bytes / 1e6, r.sent_per_s);
   };
   row("plain", plain);
   row("secure", secure);
   const auto ratio = [](double a, double b) { return b > 0 ? a / b : 0.0; };
-  std::printf(
-      "secure/plain: latency p50 x%.2f, p99 x%.2f; throughput x%.2f\n",
-      ratio(percentile_us(secure.latencies_ns, 0.5), percentile_us(plain.latencies_ns, 0.5)),
-      ratio(percentile_us(secure.latencies_ns, 0.99), percentile_us(plain.latencies_ns, 0.99)),
-      ratio(secure.received_per_s, plain.received_per_s));
+  print(out, "secure/plain: latency p50 x%.2f, p99 x%.2f; throughput x%.2f\n",
+        ratio(percentile_us(secure.latencies_ns, 0.5), percentile_us(plain.latencies_ns, 0.5)),
+        ratio(percentile_us(secure.latencies_ns, 0.99), percentile_us(plain.latencies_ns, 0.99)),
+        ratio(secure.received_per_s, plain.received_per_s));
   if (plain.latency_received == 0 || secure.latency_received == 0) {
-    std::fprintf(stderr, "error: a mode received no sample\n");
+    print(err, "error: a mode received no sample\n");
     return 1;
   }
   return 0;
@@ -273,24 +267,8 @@ int bench_security(const SecurityBenchOptions& o) {
 
 }  // namespace
 
-void add_security_bench(CLI::App& bench_command, Action& action) {
-  CLI::App* bench = &bench_command;
-  auto o = std::make_shared<SecurityBenchOptions>();
-  auto* cmd = bench->add_subcommand(
-      "security",
-      "RobotState latency and throughput, plain vs DDS Security, in one run (uses --security DIR, "
-      "default out/security)");
-  cmd->add_option("--samples", o->samples, "latency samples per round and mode")
-      ->check(CLI::Range(100, 1000000));
-  cmd->add_option("--rate-hz", o->rate_hz, "publication rate of the latency part")
-      ->check(CLI::Range(1.0, 10000.0));
-  cmd->add_option("--throughput-s", o->throughput_s,
-                  "seconds of back-to-back writes per round and mode")
-      ->check(CLI::Range(0.2, 60.0));
-  cmd->add_option("--rounds", o->rounds, "rounds, plain and secure alternating")
-      ->check(CLI::Range(1, 20));
-  cmd->add_option("--domain", o->domain, "DDS domain id")->check(CLI::Range(0, 232));
-  cmd->callback([&action, o] { action = [o] { return bench_security(*o); }; });
+int run_bench_security(const SecurityBenchOptions& o, std::ostream& out, std::ostream& err) {
+  return bench_security(o, out, err);
 }
 
-}  // namespace lamina::app
+}  // namespace lamina::bench

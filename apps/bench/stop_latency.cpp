@@ -40,7 +40,9 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "lamina/bench/stop_latency.hpp"
 #include "bench.hpp"
+#include "lamina/verbs/common.hpp"
 #include "lamina/core/child_process.hpp"
 #include "lamina/core/percentile.hpp"
 #include "raw_endpoint.hpp"
@@ -55,21 +57,12 @@
 #include "safetyPubSubTypes.h"
 #include "ur5_simulator.hpp"
 
-namespace lamina::app {
+namespace lamina::bench {
 
 namespace {
 
 namespace fdds = eprosima::fastdds::dds;
 using core::monotonic_ns;
-
-struct StopBenchOptions {
-  int trials = 200;
-  double rate_hz = 500.0;
-  int pings_per_trial = 5;
-  int domain = -1;
-  std::string role = "main";
-  std::string prefix;
-};
 
 // ------------------------------------------------------------------ the bare DDS round trip
 // The benchmarks' raw endpoint on the host's participant, callbacks on the DDS listener thread
@@ -315,7 +308,7 @@ YAML::Node monitor_params(const std::string& prefix) {
                             {"stop_repeat_count", 0}});
 }
 
-int run_far(const StopBenchOptions& o) {
+int run_far(const StopLatencyBenchOptions& o, std::ostream& /*out*/, std::ostream& /*err*/) {
   core::set_log_level("warn");
   core::ComponentRegistry registry;
   safety_monitor::register_components(registry);
@@ -328,7 +321,7 @@ int run_far(const StopBenchOptions& o) {
   host.configure_all();
   // Signals: the parent ends this process with SIGTERM; take it on a thread (sigwait) so that
   // the host shuts down in order.
-  const sigset_t signals = block_stop_signals();
+  const sigset_t signals = verbs::block_stop_signals();
   std::thread([&host, signals] {
     int sig = 0;
     if (sigwait(&signals, &sig) == 0) host.request_shutdown(0);
@@ -342,16 +335,16 @@ int run_far(const StopBenchOptions& o) {
   return 0;
 }
 
-void print_row(const char* name, const Percentiles& p) {
-  std::printf(
-      "  %-44s n=%5zu lost=%3zu  p50 %8.1f  p90 %8.1f  p99 %8.1f  max %9.1f us  >5 ms: %zu\n", name,
-      p.n, p.lost, p.p50_us, p.p90_us, p.p99_us, p.max_us, p.stalls_over_5ms);
+void print_row(std::ostream& out, const char* name, const Percentiles& p) {
+  print(out,
+        "  %-44s n=%5zu lost=%3zu  p50 %8.1f  p90 %8.1f  p99 %8.1f  max %9.1f us  >5 ms: %zu\n",
+        name, p.n, p.lost, p.p50_us, p.p90_us, p.p99_us, p.max_us, p.stalls_over_5ms);
 }
 
-int run_main(const StopBenchOptions& o) {
+int run_main(const StopLatencyBenchOptions& o, std::ostream& out, std::ostream& err) {
   core::set_log_level("warn");
-  const int domain = resolve_domain(o.domain) > 0 ? resolve_domain(o.domain)
-                                                  : 1 + static_cast<int>(getpid() % 200);
+  const int domain = verbs::resolve_domain(o.domain) > 0 ? verbs::resolve_domain(o.domain)
+                                                         : 1 + static_cast<int>(getpid() % 200);
   const std::string prefix = "lamina/bench/stop_" + std::to_string(getpid());
   sim::ur5::SimOptions so;
   so.version = "5.11";
@@ -392,14 +385,14 @@ int run_main(const StopBenchOptions& o) {
   PingPong& ping = *ping_owner;
   host.start_all();
 
-  std::printf("lamina bench stop-latency: %d trials, RobotState at %.0f Hz, %u CPUs, domain %d\n",
-              o.trials, o.rate_hz, std::thread::hardware_concurrency(), domain);
-  std::printf(
-      "  stop chain: publisher -DDS-> safety_monitor (child process) -DDS-> ur5_adapter -TCP-> "
-      "relay -> simulator 30002\n");
-  std::printf(
-      "  bare:       raw DataWriter -DDS-> raw echo (child process, listener thread) -DDS-> raw "
-      "DataReader\n");
+  print(out, "lamina bench stop-latency: %d trials, RobotState at %.0f Hz, %u CPUs, domain %d\n",
+        o.trials, o.rate_hz, std::thread::hardware_concurrency(), domain);
+  print(out,
+        "  stop chain: publisher -DDS-> safety_monitor (child process) -DDS-> ur5_adapter -TCP-> "
+        "relay -> simulator 30002\n");
+  print(out,
+        "  bare:       raw DataWriter -DDS-> raw echo (child process, listener thread) -DDS-> raw "
+        "DataReader\n");
 
   // The 500 Hz telemetry, all the time; `poison` makes the next sample the offending one.
   std::atomic<bool> pumping{true};
@@ -445,9 +438,8 @@ int run_main(const StopBenchOptions& o) {
                    world.state->matched_readers() > 0 && simulator.snapshot().rt_clients > 0;
           },
           std::chrono::seconds(20))) {
-    std::fprintf(stderr,
-                 "bench stop-latency: discovery or controller connection timed out; far log: %s\n",
-                 far_log.c_str());
+    print(err, "bench stop-latency: discovery or controller connection timed out; far log: %s\n",
+          far_log.c_str());
     rc = 1;
   }
   lamina::Registration reg;
@@ -479,9 +471,8 @@ int run_main(const StopBenchOptions& o) {
   std::uint64_t ping_seq = 0;
   for (int trial = 0; trial < o.trials && rc == 0; ++trial) {
     if (!rearm()) {
-      std::fprintf(stderr,
-                   "bench stop-latency: the monitor refused to re-arm (trial %d); far log: %s\n",
-                   trial, far_log.c_str());
+      print(err, "bench stop-latency: the monitor refused to re-arm (trial %d); far log: %s\n",
+            trial, far_log.c_str());
       rc = 1;
       break;
     }
@@ -519,38 +510,24 @@ int run_main(const StopBenchOptions& o) {
 
   const auto stop_p = percentiles(stop_ns, stop_lost);
   const auto rtt_p = percentiles(rtt_ns, rtt_lost);
-  std::printf("results (latency in us; nearest-rank percentiles):\n");
-  print_row("NaN RobotState written -> stopl at simulator", stop_p);
-  print_row("bare Fast DDS round trip (RobotState)", rtt_p);
-  std::printf("  ratio stop/bare: p50 %.2f, p90 %.2f, p99 %.2f; simulator counted %llu stopl\n",
-              rtt_p.p50_us > 0 ? stop_p.p50_us / rtt_p.p50_us : 0.0,
-              rtt_p.p90_us > 0 ? stop_p.p90_us / rtt_p.p90_us : 0.0,
-              rtt_p.p99_us > 0 ? stop_p.p99_us / rtt_p.p99_us : 0.0,
-              static_cast<unsigned long long>(snap.stopl_received));
-  std::printf("target: stop p99 < 2000 us: %s\n",
-              stop_p.n > 0 && stop_p.p99_us < 2000.0 ? "met" : "MISSED");
+  print(out, "results (latency in us; nearest-rank percentiles):\n");
+  print_row(out, "NaN RobotState written -> stopl at simulator", stop_p);
+  print_row(out, "bare Fast DDS round trip (RobotState)", rtt_p);
+  print(out, "  ratio stop/bare: p50 %.2f, p90 %.2f, p99 %.2f; simulator counted %llu stopl\n",
+        rtt_p.p50_us > 0 ? stop_p.p50_us / rtt_p.p50_us : 0.0,
+        rtt_p.p90_us > 0 ? stop_p.p90_us / rtt_p.p90_us : 0.0,
+        rtt_p.p99_us > 0 ? stop_p.p99_us / rtt_p.p99_us : 0.0,
+        static_cast<unsigned long long>(snap.stopl_received));
+  print(out, "target: stop p99 < 2000 us: %s\n",
+        stop_p.n > 0 && stop_p.p99_us < 2000.0 ? "met" : "MISSED");
   if (rc == 0 && stop_p.n == 0) rc = 1;
   return rc;
 }
 
 }  // namespace
 
-void add_stop_latency_bench(CLI::App& bench_command, Action& action) {
-  CLI::App* bench = &bench_command;
-  auto o = std::make_shared<StopBenchOptions>();
-  auto* cmd = bench->add_subcommand("stop-latency",
-                                    "offending RobotState -> safety_monitor -> ur5_adapter -> "
-                                    "stopl at the simulator, vs a bare DDS round trip");
-  cmd->add_option("--trials", o->trials, "stop trials")->check(CLI::Range(1, 100000));
-  cmd->add_option("--rate-hz", o->rate_hz, "RobotState rate")->check(CLI::Range(10.0, 2000.0));
-  cmd->add_option("--pings-per-trial", o->pings_per_trial,
-                  "bare round trips between two stop trials")
-      ->check(CLI::Range(1, 100));
-  cmd->add_option("--domain", o->domain, "DDS domain id")->check(CLI::Range(0, 232));
-  cmd->add_option("--role", o->role, "main (default) or far (the child process: monitor + echo)");
-  cmd->add_option("--prefix", o->prefix, "topic prefix (far role)");
-  cmd->callback(
-      [&action, o] { action = [o] { return o->role == "far" ? run_far(*o) : run_main(*o); }; });
+int run_bench_stop_latency(const StopLatencyBenchOptions& o, std::ostream& out, std::ostream& err) {
+  return o.role == "far" ? run_far(o, out, err) : run_main(o, out, err);
 }
 
-}  // namespace lamina::app
+}  // namespace lamina::bench

@@ -17,7 +17,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "lamina/bench/ur5.hpp"
 #include "bench.hpp"
+#include "lamina/verbs/common.hpp"
 #include "lamina/core/host.hpp"
 #include "lamina/core/percentile.hpp"
 #include "lamina/imaging/phantom.hpp"
@@ -27,19 +29,9 @@
 #include "robotPubSubTypes.h"
 #include "ur5_simulator.hpp"
 
-namespace lamina::app {
+namespace lamina::bench {
 
 namespace {
-
-struct BenchUr5Options {
-  double duration_s = 10.0;
-  std::string version = "5.11";
-  int domain = -1;
-  int realtime_priority = 0;
-  int spin_us = 0;
-  bool grind =
-      false;  // the simulator grinds the phantom during phase 2 (grinding model in the loop)
-};
 
 struct JitterStats {
   std::size_t count = 0;
@@ -164,16 +156,16 @@ Percentiles percentiles(std::vector<std::int64_t> ns) {
   return p;
 }
 
-void print_stats(const char* name, const JitterStats& s) {
-  std::printf(
-      "  %-22s n=%zu mean period %.1f us | |period-nominal| p50 %.1f us, p99 %.1f us, p99.9 %.1f "
-      "us, max %.1f us"
-      " | stalls >5 ms: %zu | p99 without stalls %.1f us\n",
-      name, s.count, s.mean_period_us, s.p50_us, s.p99_us, s.p999_us, s.max_us, s.stalls_over_5ms,
-      s.p99_us_without_stalls);
+void print_stats(std::ostream& out, const char* name, const JitterStats& s) {
+  print(out,
+        "  %-22s n=%zu mean period %.1f us | |period-nominal| p50 %.1f us, p99 %.1f us, p99.9 %.1f "
+        "us, max %.1f us"
+        " | stalls >5 ms: %zu | p99 without stalls %.1f us\n",
+        name, s.count, s.mean_period_us, s.p50_us, s.p99_us, s.p999_us, s.max_us, s.stalls_over_5ms,
+        s.p99_us_without_stalls);
 }
 
-int run_bench(const BenchUr5Options& o) {
+int run_bench(const Ur5BenchOptions& o, std::ostream& out, std::ostream& err) {
   sim::ur5::SimOptions so;
   so.version = o.version;
   so.rt_port = so.secondary_port = so.dashboard_port = 0;
@@ -191,16 +183,16 @@ int run_bench(const BenchUr5Options& o) {
   }
   const double period = ur5::rt::parse_version(o.version).period_s();
 
-  std::printf("lamina bench ur5: %.1f s per phase, controller %s (%.0f Hz), %u CPUs\n",
-              o.duration_s, o.version.c_str(), 1.0 / period, std::thread::hardware_concurrency());
+  print(out, "lamina bench ur5: %.1f s per phase, controller %s (%.0f Hz), %u CPUs\n", o.duration_s,
+        o.version.c_str(), 1.0 / period, std::thread::hardware_concurrency());
   bool memory_locked = false;
   std::string mlock_why = "not requested";
   if (o.realtime_priority > 0) memory_locked = sim::ur5::lock_process_memory(&mlock_why);
-  std::printf("scheduling: %s; mlockall: %s; simulator spin before deadline: %d us\n",
-              o.realtime_priority > 0 ? "SCHED_FIFO requested (idle loop and simulator tick thread)"
-                                      : "SCHED_OTHER",
-              memory_locked ? "yes" : mlock_why.c_str(), o.spin_us);
-  std::printf("phase 1: idle clock_nanosleep loop at %.1f ms (baseline)\n", period * 1e3);
+  print(out, "scheduling: %s; mlockall: %s; simulator spin before deadline: %d us\n",
+        o.realtime_priority > 0 ? "SCHED_FIFO requested (idle loop and simulator tick thread)"
+                                : "SCHED_OTHER",
+        memory_locked ? "yes" : mlock_why.c_str(), o.spin_us);
+  print(out, "phase 1: idle clock_nanosleep loop at %.1f ms (baseline)\n", period * 1e3);
   std::vector<std::int64_t> idle_periods;
   bool idle_fifo = false;
   std::thread idle_thread([&] {
@@ -210,17 +202,17 @@ int run_bench(const BenchUr5Options& o) {
   idle_thread.join();
   const auto idle = jitter(idle_periods, period);
   if (o.realtime_priority > 0 && !idle_fifo)
-    std::printf("  SCHED_FIFO not permitted for the idle loop: normal scheduling\n");
+    print(out, "  SCHED_FIFO not permitted for the idle loop: normal scheduling\n");
 
-  std::printf("phase 2: simulator -> ur5_adapter -> DDS RobotState reader%s\n",
-              o.grind ? ", the simulator grinding the phantom (program on 30002)" : "");
+  print(out, "phase 2: simulator -> ur5_adapter -> DDS RobotState reader%s\n",
+        o.grind ? ", the simulator grinding the phantom (program on 30002)" : "");
   sim::ur5::Ur5Simulator simulator(so);
   simulator.start();
   if (o.realtime_priority > 0 && !simulator.realtime().fifo) {
-    std::printf("  SCHED_FIFO not permitted for the simulator's tick thread: normal scheduling\n");
+    print(out, "  SCHED_FIFO not permitted for the simulator's tick thread: normal scheduling\n");
   }
-  const int domain = resolve_domain(o.domain) > 0 ? resolve_domain(o.domain)
-                                                  : 1 + static_cast<int>(getpid() % 200);
+  const int domain = verbs::resolve_domain(o.domain) > 0 ? verbs::resolve_domain(o.domain)
+                                                         : 1 + static_cast<int>(getpid() % 200);
   const std::string timing = (std::filesystem::temp_directory_path() /
                               ("lamina_bench_ur5_" + std::to_string(getpid()) + ".json"))
                                  .string();
@@ -252,7 +244,7 @@ int run_bench(const BenchUr5Options& o) {
                                                       std::chrono::milliseconds(1000));
       if (!script.send_all(grinding_program(*phantom, o.duration_s) + "\n",
                            std::chrono::milliseconds(1000))) {
-        std::fprintf(stderr, "error: could not send the grinding program\n");
+        print(err, "error: could not send the grinding program\n");
         return 1;
       }
     }
@@ -268,72 +260,54 @@ int run_bench(const BenchUr5Options& o) {
   std::ifstream(timing) >> lat;
   std::filesystem::remove(timing);
 
-  std::printf("results:\n");
-  print_stats("idle sleep loop", idle);
-  print_stats("simulator ticks", sim_stats);
+  print(out, "results:\n");
+  print_stats(out, "idle sleep loop", idle);
+  print_stats(out, "simulator ticks", sim_stats);
   const auto late = percentiles(ticks.late_ns), work = percentiles(ticks.work_ns);
-  std::printf(
-      "  simulator tick: wake-up after deadline p50 %.1f us, p99 %.1f us, max %.1f us | work per "
-      "tick"
-      " (lock, step, encode, send) p50 %.1f us, p99 %.1f us, max %.1f us\n",
-      late.p50_us, late.p99_us, late.max_us, work.p50_us, work.p99_us, work.max_us);
-  std::printf("  ratios sim/idle: p99 %.2f, p99 without stalls %.2f, stalls %zu vs %zu\n",
-              idle.p99_us > 0 ? sim_stats.p99_us / idle.p99_us : 0.0,
-              idle.p99_us_without_stalls > 0
-                  ? sim_stats.p99_us_without_stalls / idle.p99_us_without_stalls
-                  : 0.0,
-              sim_stats.stalls_over_5ms, idle.stalls_over_5ms);
-  auto print_lat = [](const char* name, const nlohmann::json& j) {
-    std::printf("  adapter %-30s n=%llu p50 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us\n",
-                name, static_cast<unsigned long long>(j.value("count", 0)),
-                j.value("p50_ns", 0) / 1e3, j.value("p99_ns", 0) / 1e3, j.value("p999_ns", 0) / 1e3,
-                j.value("max_ns", 0) / 1e3);
+  print(out,
+        "  simulator tick: wake-up after deadline p50 %.1f us, p99 %.1f us, max %.1f us | work per "
+        "tick"
+        " (lock, step, encode, send) p50 %.1f us, p99 %.1f us, max %.1f us\n",
+        late.p50_us, late.p99_us, late.max_us, work.p50_us, work.p99_us, work.max_us);
+  print(out, "  ratios sim/idle: p99 %.2f, p99 without stalls %.2f, stalls %zu vs %zu\n",
+        idle.p99_us > 0 ? sim_stats.p99_us / idle.p99_us : 0.0,
+        idle.p99_us_without_stalls > 0
+            ? sim_stats.p99_us_without_stalls / idle.p99_us_without_stalls
+            : 0.0,
+        sim_stats.stalls_over_5ms, idle.stalls_over_5ms);
+  auto print_lat = [&out](const char* name, const nlohmann::json& j) {
+    print(out, "  adapter %-30s n=%llu p50 %.1f us, p99 %.1f us, p99.9 %.1f us, max %.1f us\n",
+          name, static_cast<unsigned long long>(j.value("count", 0)), j.value("p50_ns", 0) / 1e3,
+          j.value("p99_ns", 0) / 1e3, j.value("p999_ns", 0) / 1e3, j.value("max_ns", 0) / 1e3);
   };
   print_lat("decode + convert + publish:", lat["decode_publish"]);
   print_lat("receive -> published (+hand-off):", lat["receive_to_published"]);
   if (o.grind) {
-    std::printf(
-        "  grinding: %llu voxels removed, %.1f mg, program %s at the end, %llu cycles merged "
-        "(queue full)\n",
-        static_cast<unsigned long long>(snap.removed_voxels), snap.removed_mass_mg,
-        snap.program_running ? "still running" : "ended",
-        static_cast<unsigned long long>(snap.grinding_overruns));
+    print(out,
+          "  grinding: %llu voxels removed, %.1f mg, program %s at the end, %llu cycles merged "
+          "(queue full)\n",
+          static_cast<unsigned long long>(snap.removed_voxels), snap.removed_mass_mg,
+          snap.program_running ? "still running" : "ended",
+          static_cast<unsigned long long>(snap.grinding_overruns));
   }
-  std::printf("  packets sent %llu, states read by the DDS reader %llu, bad packets %llu\n",
-              static_cast<unsigned long long>(snap.packets_sent),
-              static_cast<unsigned long long>(received),
-              static_cast<unsigned long long>(lat.value("bad_packets", 0)));
+  print(out, "  packets sent %llu, states read by the DDS reader %llu, bad packets %llu\n",
+        static_cast<unsigned long long>(snap.packets_sent),
+        static_cast<unsigned long long>(received),
+        static_cast<unsigned long long>(lat.value("bad_packets", 0)));
   const double lat_p99 = lat["decode_publish"].value("p99_ns", 0) / 1e3;
   const bool jitter_ok = sim_stats.p99_us_without_stalls < 500.0;
   const bool latency_ok = lat_p99 < 100.0;
-  std::printf(
-      "targets: simulator p99 jitter (stalls counted separately) < 500 us: %s; adapter p99 < 100 "
-      "us: %s\n",
-      jitter_ok ? "met" : "MISSED", latency_ok ? "met" : "MISSED");
+  print(out,
+        "targets: simulator p99 jitter (stalls counted separately) < 500 us: %s; adapter p99 < 100 "
+        "us: %s\n",
+        jitter_ok ? "met" : "MISSED", latency_ok ? "met" : "MISSED");
   return 0;
 }
 
 }  // namespace
 
-void add_ur5_bench(CLI::App& bench_command, Action& action) {
-  CLI::App* bench = &bench_command;
-  auto o = std::make_shared<BenchUr5Options>();
-  auto* ur5 = bench->add_subcommand(
-      "ur5", "UR5 simulator period jitter vs an idle loop; adapter decode+publish latency");
-  ur5->add_option("--duration-s", o->duration_s, "seconds per phase")
-      ->check(CLI::Range(1.0, 600.0));
-  ur5->add_option("--version", o->version, "controller version (5.x: 500 Hz, 3.x: 125 Hz)");
-  ur5->add_option("--domain", o->domain, "DDS domain id")->check(CLI::Range(0, 232));
-  ur5->add_option("--rt-priority", o->realtime_priority,
-                  "SCHED_FIFO priority for the idle loop and the simulator tick thread (0: normal "
-                  "scheduling)")
-      ->check(CLI::Range(0, 99));
-  ur5->add_option("--spin-us", o->spin_us,
-                  "simulator: wake this long before each deadline and spin (0: sleep only)")
-      ->check(CLI::Range(0, 900));
-  ur5->add_flag("--grind", o->grind,
-                "the simulator grinds the phantom during phase 2 (grinding model in the loop)");
-  ur5->callback([&action, o] { action = [o] { return run_bench(*o); }; });
+int run_bench_ur5(const Ur5BenchOptions& o, std::ostream& out, std::ostream& err) {
+  return run_bench(o, out, err);
 }
 
-}  // namespace lamina::app
+}  // namespace lamina::bench

@@ -32,7 +32,9 @@
 #include <fastdds/rtps/flowcontrol/FlowControllerDescriptor.hpp>
 #include <nlohmann/json.hpp>
 
+#include "lamina/bench/volume_transfer.hpp"
 #include "bench.hpp"
+#include "lamina/verbs/common.hpp"
 #include "lamina/core/clock.hpp"
 #include "lamina/core/errors.hpp"
 #include "lamina/core/host.hpp"
@@ -43,21 +45,11 @@
 namespace fdds = eprosima::fastdds::dds;
 using eprosima::fastrtps::types::ReturnCode_t;
 
-namespace lamina::app {
+namespace lamina::bench {
 
 namespace {
 
 using core::monotonic_ns;
-
-struct BenchOptions {
-  std::string role = "orchestrate";
-  int domain = -1;
-  int runs = 3;
-  std::array<uint32_t, 3> dims = {512, 512, 256};
-  double chunk_mib = 2.0;
-  std::string out;
-  std::string self;
-};
 
 constexpr char kRawTopic[] = "lamina/bench/raw_chunks";
 constexpr char kBulkController[] = "lamina_bulk";  // the host's flow controller of the bulk profile
@@ -74,7 +66,7 @@ std::unique_ptr<core::Host> raw_participant(int domain, const std::string& name)
   return std::make_unique<core::Host>(ho);
 }
 
-int raw_send(const BenchOptions& o) {
+int raw_send(const VolumeTransferBenchOptions& o) {
   auto host = raw_participant(o.domain, "bench_raw_send");
   RawChunks::Options ro;
   ro.write_topic = kRawTopic;
@@ -122,7 +114,7 @@ struct RawReceived {
   uint32_t chunks = 0, expected = 0;
 };
 
-int raw_recv(const BenchOptions& o) {
+int raw_recv(const VolumeTransferBenchOptions& o) {
   auto host = raw_participant(o.domain, "bench_raw_recv");
   RawReceived rx;
   RawChunks::Options ro;
@@ -189,27 +181,28 @@ double median(std::vector<double> v) {
              : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
 }
 
-int orchestrate(const BenchOptions& o) {
+int orchestrate(const VolumeTransferBenchOptions& o, std::ostream& out, std::ostream& err) {
   namespace fs = std::filesystem;
   const auto dir = fs::temp_directory_path() / ("lamina-bench-" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  const int domain = resolve_domain(o.domain) ? resolve_domain(o.domain) : 1 + ::getpid() % 200;
+  const int domain =
+      verbs::resolve_domain(o.domain) ? verbs::resolve_domain(o.domain) : 1 + ::getpid() % 200;
   const std::string dims = "[" + std::to_string(o.dims[0]) + "," + std::to_string(o.dims[1]) + "," +
                            std::to_string(o.dims[2]) + "]";
   const double mb = double(o.dims[0]) * o.dims[1] * o.dims[2] * 2 / 1e6;
   const std::string composition = std::string(LAMINA_SOURCE_DIR) + "/apps/compositions/volume.yaml";
   const double chunk_mb = o.chunk_mib * 1048576.0 / 1e6;
   std::vector<double> raw_mbs, comp_mbs, raw_e2e, comp_e2e, verify;
-  std::printf(
-      "volume transfer, %u x %u x %u int16 (%.1f MB) in %.2f MiB chunks, two processes, loopback "
-      "profile\n",
-      o.dims[0], o.dims[1], o.dims[2], mb, o.chunk_mib);
-  std::printf(
-      "stream MB/s: receiver, first to last chunk (the transfer itself); end-to-end MB/s: from "
-      "the\n"
-      "first write to the last chunk, including the discovery handshake (first chunk after ... "
-      "ms)\n");
-  std::printf("%-4s %-10s %12s %12s %12s\n", "run", "path", "stream MB/s", "e2e MB/s", "first ms");
+  print(out,
+        "volume transfer, %u x %u x %u int16 (%.1f MB) in %.2f MiB chunks, two processes, loopback "
+        "profile\n",
+        o.dims[0], o.dims[1], o.dims[2], mb, o.chunk_mib);
+  print(out,
+        "stream MB/s: receiver, first to last chunk (the transfer itself); end-to-end MB/s: from "
+        "the\n"
+        "first write to the last chunk, including the discovery handshake (first chunk after ... "
+        "ms)\n");
+  print(out, "%-4s %-10s %12s %12s %12s\n", "run", "path", "stream MB/s", "e2e MB/s", "first ms");
   for (int run = 1; run <= o.runs; ++run) {
     // Raw Fast DDS pair.
     {
@@ -234,15 +227,15 @@ int orchestrate(const BenchOptions& o) {
       const auto rs = send.wait(std::chrono::seconds(180));
       const auto rr = recv.wait(std::chrono::seconds(60));
       if (rs.value_or(-1) != 0 || rr.value_or(-1) != 0) {
-        std::cerr << "error: raw pair failed:\n" << send.log() << recv.log();
+        err << "error: raw pair failed:\n" << send.log() << recv.log();
         return 1;
       }
       const auto r = read_json(rf), s = read_json(sf);
       const auto m = measure(r, s, mb, chunk_mb);
       raw_mbs.push_back(m.stream_mbs);
       raw_e2e.push_back(m.e2e_mbs);
-      std::printf("%-4d %-10s %12.1f %12.1f %12.0f\n", run, "raw DDS", m.stream_mbs, m.e2e_mbs,
-                  m.first_ms);
+      print(out, "%-4d %-10s %12.1f %12.1f %12.0f\n", run, "raw DDS", m.stream_mbs, m.e2e_mbs,
+            m.first_ms);
     }
     // Component pair: volume -> volume_sink, each in its own process.
     {
@@ -263,7 +256,7 @@ int orchestrate(const BenchOptions& o) {
       vol.terminate();
       vol.wait(std::chrono::seconds(30));
       if (rs.value_or(-1) != 0) {
-        std::cerr << "error: component pair failed:\n" << sink.log() << vol.log();
+        err << "error: component pair failed:\n" << sink.log() << vol.log();
         return 1;
       }
       const auto r = read_json(sf), t = read_json(tf);
@@ -273,14 +266,15 @@ int orchestrate(const BenchOptions& o) {
       comp_mbs.push_back(m.stream_mbs);
       comp_e2e.push_back(m.e2e_mbs);
       verify.push_back(verify_ms);
-      std::printf("%-4d %-10s %12.1f %12.1f %12.0f\n", run, "component", m.stream_mbs, m.e2e_mbs,
-                  m.first_ms);
+      print(out, "%-4d %-10s %12.1f %12.1f %12.0f\n", run, "component", m.stream_mbs, m.e2e_mbs,
+            m.first_ms);
     }
   }
   const double raw = median(raw_mbs), comp = median(comp_mbs);
-  std::printf("median stream: raw DDS %.1f MB/s, component %.1f MB/s, component/raw = %.0f %%\n",
-              raw, comp, 100.0 * comp / raw);
-  std::printf(
+  print(out, "median stream: raw DDS %.1f MB/s, component %.1f MB/s, component/raw = %.0f %%\n",
+        raw, comp, 100.0 * comp / raw);
+  print(
+      out,
       "median end-to-end: raw DDS %.1f MB/s, component %.1f MB/s; component assembles and verifies "
       "the "
       "checksum in %.0f ms after the last chunk\n",
@@ -291,25 +285,13 @@ int orchestrate(const BenchOptions& o) {
 
 }  // namespace
 
-void add_volume_transfer_bench(CLI::App& bench_command, Action& action) {
-  CLI::App* bench = &bench_command;
-  auto o = std::make_shared<BenchOptions>();
-  auto* vt = bench->add_subcommand("volume-transfer",
-                                   "volume between two processes: component vs raw Fast DDS");
-  vt->add_option("--runs", o->runs, "runs of each path")->check(CLI::Range(1, 50));
-  vt->add_option("--dims", o->dims, "volume size in voxels (int16)");
-  vt->add_option("--chunk-mib", o->chunk_mib, "chunk size in MiB");
-  vt->add_option("--domain", o->domain, "DDS domain id")->check(CLI::Range(0, 232));
-  vt->add_option("--role", o->role, "internal: orchestrate | raw-send | raw-recv");
-  vt->add_option("--out", o->out, "internal: result file of a child role");
-  vt->callback([&action, o] {
-    action = [o] {
-      o->self = core::self_executable();
-      if (o->role == "raw-send") return raw_send(*o);
-      if (o->role == "raw-recv") return raw_recv(*o);
-      return orchestrate(*o);
-    };
-  });
+int run_bench_volume_transfer(const VolumeTransferBenchOptions& o, std::ostream& out,
+                              std::ostream& err) {
+  VolumeTransferBenchOptions with_self = o;
+  with_self.self = core::self_executable();
+  if (o.role == "raw-send") return raw_send(with_self);
+  if (o.role == "raw-recv") return raw_recv(with_self);
+  return orchestrate(with_self, out, err);
 }
 
-}  // namespace lamina::app
+}  // namespace lamina::bench

@@ -1,168 +1,14 @@
-// `lamina echo TOPIC`: samples of any Lamina topic as JSON lines, knowing only what discovery
-// announces (topic and type names) and the IDL type table.
-#include <algorithm>
-#include <chrono>
-#include <condition_variable>
+// `lamina echo`: the CLI binding of verbs::run_echo.
 #include <iostream>
-#include <map>
-#include <mutex>
-#include <set>
-#include <sstream>
-
-#include <fastdds/dds/domain/DomainParticipant.hpp>
-#include <fastdds/dds/domain/DomainParticipantListener.hpp>
-#include <fastdds/dds/subscriber/DataReader.hpp>
-#include <fastdds/dds/subscriber/SampleInfo.hpp>
-#include <fastdds/dds/subscriber/Subscriber.hpp>
-#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
-#include <fastdds/dds/topic/Topic.hpp>
-#include <fastdds/dds/topic/TypeSupport.hpp>
-#include <fastdds/rtps/builtin/data/ReaderProxyData.h>
-#include <fastdds/rtps/builtin/data/WriterProxyData.h>
+#include <memory>
 
 #include "commands.hpp"
-#include "lamina/core/errors.hpp"
-#include "lamina/core/host.hpp"
-#include "lamina/types/type_table.hpp"
-
-#include "discovery.hpp"
-
-using eprosima::fastrtps::types::ReturnCode_t;
+#include "lamina/verbs/echo.hpp"
 
 namespace lamina::app {
 
-namespace {
-
-struct EchoOptions {
-  std::string topic;
-  int domain = -1;
-  long count = 0;
-  double timeout_s = 10.0;
-  bool meta = false;
-  std::string profile = "loopback";
-  std::string type;               // known type: no discovery of the writer first
-  std::string qos = "telemetry";  // with `type`: the reader's QoS intent (qos/lamina.xml)
-};
-
-// Prints samples from `reader` as JSON lines until `count` or the deadline.
-int print_samples(const EchoOptions& o, fdds::DataReader* reader, const types::TypeEntry& entry,
-                  const std::string& type_name, std::chrono::steady_clock::time_point deadline) {
-  void* sample = entry.new_sample();
-  long printed = 0;
-  while ((o.count == 0 || printed < o.count) && std::chrono::steady_clock::now() < deadline) {
-    if (!reader->wait_for_unread_message(eprosima::fastrtps::Duration_t(0, 100000000))) continue;
-    fdds::SampleInfo si;
-    while ((o.count == 0 || printed < o.count) &&
-           reader->take_next_sample(sample, &si) == ReturnCode_t::RETCODE_OK) {
-      if (!si.valid_data) continue;
-      nlohmann::json data = entry.to_json(sample);
-      if (o.meta) {
-        const int64_t stamp = static_cast<int64_t>(si.source_timestamp.seconds()) * 1000000000 +
-                              si.source_timestamp.nanosec();
-        data = {{"topic", o.topic},
-                {"type", type_name},
-                {"source_timestamp_ns", stamp},
-                {"data", data}};
-      }
-      std::cout << data.dump() << "\n" << std::flush;
-      ++printed;
-    }
-  }
-  entry.delete_sample(sample);
-  if (o.count > 0 && printed < o.count) {
-    std::cerr << "error: " << printed << " of " << o.count << " samples within " << o.timeout_s
-              << " s\n";
-    return 1;
-  }
-  return 0;
-}
-
-// Creates the topic and a subscriber for `type_name` on the host's participant.
-std::pair<fdds::Topic*, fdds::Subscriber*> topic_and_subscriber(core::Host& host,
-                                                                const std::string& topic_name,
-                                                                const types::TypeEntry& entry,
-                                                                const std::string& type_name) {
-  fdds::DomainParticipant* participant = host.participant();
-  fdds::TypeSupport type(entry.make_type_support());
-  type.register_type(participant);
-  fdds::Topic* topic = participant->create_topic(topic_name, type_name, fdds::TOPIC_QOS_DEFAULT);
-  fdds::Subscriber* subscriber = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  if (!topic || !subscriber)
-    throw core::DdsError("cannot create topic/subscriber for '" + topic_name + "'");
-  return {topic, subscriber};
-}
-
-// With the type given, the reader is made at once with the project's reader profile for the
-// intent: a discovery-server client only hears of writers on topics it has endpoints on, so it
-// cannot find the type from the writer first.
-int echo_known_type(const EchoOptions& o, core::Host& host,
-                    std::chrono::steady_clock::time_point deadline) {
-  const auto* entry = types::find_type(o.type);
-  if (!entry) {
-    std::cerr << "error: --type '" << o.type
-              << "' is not a Lamina type (e.g. lamina::RobotState)\n";
-    return 2;
-  }
-  auto [topic, subscriber] = topic_and_subscriber(host, o.topic, *entry, o.type);
-  fdds::DataReaderQos qos;
-  if (subscriber->get_datareader_qos_from_profile(o.qos + "_reader", qos) !=
-      ReturnCode_t::RETCODE_OK) {
-    std::cerr << "error: --qos '" << o.qos
-              << "' is not a reader profile of the QoS file (telemetry, latched, command, safety, "
-                 "bulk, heartbeat)\n";
-    return 2;
-  }
-  // The profile's matching rules, but a deeper history: a printer must not drop a burst.
-  if (qos.history().kind == fdds::KEEP_LAST_HISTORY_QOS)
-    qos.history().depth = std::max(qos.history().depth, 1000);
-  fdds::DataReader* reader = subscriber->create_datareader(topic, qos);
-  if (!reader) throw core::DdsError("cannot create a reader on '" + o.topic + "'");
-  const int rc = print_samples(o, reader, *entry, o.type, deadline);
-  host.participant()->delete_contained_entities();
-  return rc;
-}
-
-int echo(const EchoOptions& o) {
-  DiscoveryListener listener;
-  core::Host host(tool_options(o.domain, o.profile, &listener, "lamina:echo"));
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                            std::chrono::duration<double>(o.timeout_s));
-  if (!o.type.empty()) return echo_known_type(o, host, deadline);
-  auto info =
-      listener.wait_for_writer(o.topic, std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                            std::chrono::duration<double>(o.timeout_s)));
-  if (!info) {
-    std::cerr << "error: no writer on topic '" << o.topic << "' seen on domain "
-              << resolve_domain(o.domain) << " within " << o.timeout_s
-              << " s (with a discovery server, give --type)\n";
-    return 1;
-  }
-  const auto* entry = types::find_type(info->type_name);
-  if (!entry) {
-    std::cerr << "error: topic '" << o.topic << "' has type '" << info->type_name
-              << "', which is not a Lamina type\n";
-    return 2;
-  }
-  auto [topic, subscriber] = topic_and_subscriber(host, o.topic, *entry, info->type_name);
-  // Match whatever the writer offers, so latched data arrives and exclusive owners are heard.
-  fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
-  qos.reliability().kind = info->reliability;
-  qos.durability().kind = info->durability;
-  qos.ownership().kind = info->ownership;
-  qos.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-  qos.history().depth = 100;
-  fdds::DataReader* reader = subscriber->create_datareader(topic, qos);
-  if (!reader) throw core::DdsError("cannot create a reader on '" + o.topic + "'");
-  const int rc = print_samples(o, reader, *entry, info->type_name, deadline);
-  host.participant()->delete_contained_entities();
-  return rc;
-}
-
-}  // namespace
-
 void add_echo_command(CLI::App& app, Action& action) {
-  auto o = std::make_shared<EchoOptions>();
+  auto o = std::make_shared<verbs::EchoOptions>();
   auto* cmd = app.add_subcommand("echo", "Print samples of a Lamina topic as JSON lines");
   cmd->add_option("topic", o->topic, "topic name, e.g. lamina/robot/state")->required();
   cmd->add_option("--domain", o->domain, "DDS domain id (default $LAMINA_DOMAIN, else 0)")
@@ -180,7 +26,8 @@ void add_echo_command(CLI::App& app, Action& action) {
                   "with --type: the reader's QoS intent (telemetry, latched, command, safety, "
                   "bulk, heartbeat)");
   cmd->add_option("--profile", o->profile, "participant profile");
-  cmd->callback([&action, o] { action = [o] { return echo(*o); }; });
+  cmd->callback(
+      [&action, o] { action = [o] { return verbs::run_echo(*o, std::cout, std::cerr); }; });
 }
 
 }  // namespace lamina::app

@@ -1,4 +1,5 @@
-// `lamina`: one executable for hosting components (`run`) and for the tools around them.
+// `lamina`: one executable for hosting components (`run`) and for the tools around them. Each
+// verb is a function of apps/verbs (lamina::verbs::run_<verb>); this folder binds them to CLI11.
 #include <stdlib.h>
 
 #include <filesystem>
@@ -9,9 +10,6 @@
 #include "lamina/core/errors.hpp"
 
 int main(int argc, char** argv) {
-  lamina::core::ComponentRegistry registry;
-  lamina::app::register_all_components(registry);
-
   CLI::App app{"Lamina: robotics middleware for robot-assisted decompressive laminectomy"};
   app.require_subcommand(1);
   // DDS Security for every participant the command makes (docs: security/README.md). Set on
@@ -30,12 +28,12 @@ int main(int argc, char** argv) {
                  "comma-separated (same as $LAMINA_PEERS)");
   app.fallthrough();
   lamina::app::Action action;
-  lamina::app::add_run_command(app, action, registry);
-  lamina::app::add_components_command(app, action, registry);
+  lamina::app::add_run_command(app, action);
+  lamina::app::add_components_command(app, action);
   lamina::app::add_topics_command(app, action);
   lamina::app::add_echo_command(app, action);
   lamina::app::add_record_command(app, action);
-  lamina::app::add_replay_command(app, action, registry);
+  lamina::app::add_replay_command(app, action);
   lamina::app::add_info_command(app, action);
   lamina::app::add_phantom_command(app, action);
   lamina::app::add_sample_command(app, action);
@@ -46,7 +44,6 @@ int main(int argc, char** argv) {
   lamina::app::add_bench_command(app, action);
   lamina::app::add_register_command(app, action);
   lamina::app::add_sim_command(app, action);
-  lamina::app::add_sim_ndi_command(app, action);
 
   try {
     app.parse(argc, argv);

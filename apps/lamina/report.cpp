@@ -1,21 +1,19 @@
-// `lamina report`: the run's report (Markdown + PNG) from its artefacts (apps/tools/report), or
-// from a flight recording alone (`lamina report RECORDING --out DIR`).
+// `lamina report`: the CLI binding of verbs::run_report.
 #include <iostream>
+#include <memory>
 
 #include "commands.hpp"
-#include "from_recording.hpp"
-#include "report.hpp"
+#include "lamina/verbs/report.hpp"
 
 namespace lamina::app {
 
 void add_report_command(CLI::App& app, Action& action) {
-  auto o = std::make_shared<tools::ReportInputs>();
-  auto recording = std::make_shared<std::string>();
+  auto o = std::make_shared<verbs::ReportOptions>();
   auto* cmd = app.add_subcommand("report",
                                  "Write the run report: timings, registration, achieved margin, "
                                  "force, safety events (Markdown + PNG)");
   cmd->add_option(
-      "recording", *recording,
+      "recording", o->recording,
       "a flight recording (lamina record / lamina run --record): everything else comes from it");
   cmd->add_option("--original", o->original, "the volume before grinding");
   cmd->add_option("--ground", o->ground,
@@ -35,30 +33,8 @@ void add_report_command(CLI::App& app, Action& action) {
   cmd->add_flag("--phantom", o->phantom_truth,
                 "the volume is the embedded phantom: also compare with its analytic surfaces");
   cmd->add_option("--out", o->out, "output folder")->required();
-  cmd->callback([&action, o, recording] {
-    action = [o, recording] {
-      if (!recording->empty()) {
-        tools::RecordingReportOptions ro;
-        ro.recording = *recording;
-        ro.out = o->out;
-        ro.ground = o->ground;
-        ro.phantom_truth = o->phantom_truth;
-        ro.margin_step_mm = o->margin_step_mm;
-        return tools::write_report_from_recording(ro);
-      }
-      for (const auto& [name, value] :
-           {std::pair<const char*, const std::string*>{"--original", &o->original},
-            {"--ground", &o->ground},
-            {"--box", &o->box},
-            {"--plan", &o->plan_json}}) {
-        if (value->empty()) {
-          std::cerr << "error: " << name << " is required (or give a recording)\n";
-          return 2;
-        }
-      }
-      return tools::write_report(*o);
-    };
-  });
+  cmd->callback(
+      [&action, o] { action = [o] { return verbs::run_report(*o, std::cout, std::cerr); }; });
 }
 
 }  // namespace lamina::app

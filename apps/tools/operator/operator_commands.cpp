@@ -3,7 +3,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <fstream>
-#include <iostream>
+#include <ostream>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -13,6 +13,8 @@
 
 #include "imagingPubSubTypes.h"
 #include "lamina/core/clock.hpp"
+#include "lamina/core/bad_input.hpp"
+#include "lamina/core/errors.hpp"
 #include "lamina/core/host.hpp"
 #include "lamina/imaging/bounding_box.hpp"
 #include "lamina/imaging_dds/box_transport.hpp"
@@ -150,29 +152,24 @@ const char* state_name(lamina::MotionState s) {
 
 }  // namespace
 
-int operator_send_box(const OperatorOptions& o, const std::string& path, unsigned revision) {
-  imaging::BoundingBox box;
-  try {
-    box = imaging::load_box_json(path);
-  } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 2;
-  }
+int operator_send_box(const OperatorOptions& o, const std::string& path, unsigned revision,
+                      std::ostream& err) {
+  const imaging::BoundingBox box =
+      core::as_bad_input("", [&] { return imaging::load_box_json(path); });
   Session s(o);
   // roi and sampler both read the box.
   if (!wait_matched(*s.console->box_out, 2, o.timeout_s)) {
-    std::cerr << "error: no roi and sampler on domain " << o.domain << " within " << o.timeout_s
-              << " s (" << s.console->box_out->matched_readers() << " box readers)\n";
+    err << "error: no roi and sampler on domain " << o.domain << " within " << o.timeout_s << " s ("
+        << s.console->box_out->matched_readers() << " box readers)\n";
     return 1;
   }
   auto sample = imaging::box_to_idl(box, revision);
   s.console->box_out->publish(sample);
-  if (!o.quiet)
-    std::cerr << "operator: box '" << box.box_id << "' revision " << revision << " sent\n";
+  if (!o.quiet) err << "operator: box '" << box.box_id << "' revision " << revision << " sent\n";
   return 0;
 }
 
-int operator_execute(const OperatorOptions& o, const std::string& plan_hash,
+int operator_execute(const OperatorOptions& o, const std::string& plan_hash, std::ostream& err,
                      const std::string& status_out, bool follow) {
   Session s(o);
   auto& c = *s.console;
@@ -183,19 +180,19 @@ int operator_execute(const OperatorOptions& o, const std::string& plan_hash,
            (plan_hash.empty() || c.path->plan_hash().to_string() == plan_hash);
   });
   if (!got) {
-    std::cerr << "error: no verified plan" << (plan_hash.empty() ? "" : " " + plan_hash)
-              << " within " << o.timeout_s << " s"
-              << (c.path ? " (the latest plan is " +
-                               std::string(c.path->verified() ? "verified" : "refused") + ")"
-                         : "")
-              << "\n";
+    err << "error: no verified plan" << (plan_hash.empty() ? "" : " " + plan_hash) << " within "
+        << o.timeout_s << " s"
+        << (c.path ? " (the latest plan is " +
+                         std::string(c.path->verified() ? "verified" : "refused") + ")"
+                   : "")
+        << "\n";
     return 1;
   }
   const std::string hash = c.path->plan_hash().to_string();
   const std::size_t waypoints = c.path->waypoints().size();
   lock.unlock();
   if (!wait_matched(*c.command_out, 1, o.timeout_s)) {
-    std::cerr << "error: no ur5_adapter reads lamina/operator/command\n";
+    err << "error: no ur5_adapter reads lamina/operator/command\n";
     return 1;
   }
   lamina::OperatorCommand cmd;
@@ -205,7 +202,7 @@ int operator_execute(const OperatorOptions& o, const std::string& plan_hash,
   cmd.plan_hash(hash);
   cmd.operator_id(o.operator_id);
   c.command_out->publish(cmd);
-  if (!o.quiet) std::cerr << "operator: EXECUTE " << hash << " (" << waypoints << " waypoints)\n";
+  if (!o.quiet) err << "operator: EXECUTE " << hash << " (" << waypoints << " waypoints)\n";
   if (!follow) return 0;
   lock.lock();
   std::string last_line;
@@ -226,12 +223,12 @@ int operator_execute(const OperatorOptions& o, const std::string& plan_hash,
     if (c.status && c.status->plan_hash().to_string() == hash) {
       const auto st = c.status->state();
       if (!o.quiet && (Clock::now() - last_print > 1s || st != lamina::MOTION_RUNNING)) {
-        std::cerr << "operator: " << state_name(st) << " waypoint " << c.status->current_waypoint()
-                  << "/" << c.status->waypoint_count()
-                  << (c.status->message().to_string().empty()
-                          ? ""
-                          : " (" + c.status->message().to_string() + ")")
-                  << "\n";
+        err << "operator: " << state_name(st) << " waypoint " << c.status->current_waypoint() << "/"
+            << c.status->waypoint_count()
+            << (c.status->message().to_string().empty()
+                    ? ""
+                    : " (" + c.status->message().to_string() + ")")
+            << "\n";
         last_print = Clock::now();
       }
       if (st == lamina::MOTION_COMPLETED) rc = 0;
@@ -241,7 +238,7 @@ int operator_execute(const OperatorOptions& o, const std::string& plan_hash,
     }
     for (const auto& e : c.events) {
       if (e.severity() == lamina::SAFETY_STOP && !o.quiet)
-        std::cerr << "operator: safety stop [" << e.rule() << "] " << e.message() << "\n";
+        err << "operator: safety stop [" << e.rule() << "] " << e.message() << "\n";
     }
     c.events.clear();
   }
@@ -256,12 +253,12 @@ int operator_execute(const OperatorOptions& o, const std::string& plan_hash,
   return rc;
 }
 
-int operator_simple(const OperatorOptions& o, const std::string& action) {
+int operator_simple(const OperatorOptions& o, const std::string& action, std::ostream& err) {
   Session s(o);
   auto& c = *s.console;
   if (action == "stop") {
     if (!wait_matched(*c.stop_out, 1, o.timeout_s)) {
-      std::cerr << "error: nobody reads lamina/safety/stop\n";
+      err << "error: nobody reads lamina/safety/stop\n";
       return 1;
     }
     lamina::StopCommand stop;
@@ -281,12 +278,10 @@ int operator_simple(const OperatorOptions& o, const std::string& action) {
     cmd.action(lamina::OPERATOR_POWER_OFF);
   else if (action == "unlock")
     cmd.action(lamina::OPERATOR_UNLOCK_PROTECTIVE_STOP);
-  else {
-    std::cerr << "error: unknown operator action '" << action << "'\n";
-    return 2;
-  }
+  else
+    throw core::Error("unknown operator action '" + action + "'");
   if (!wait_matched(*c.command_out, 1, o.timeout_s)) {
-    std::cerr << "error: nobody reads lamina/operator/command\n";
+    err << "error: nobody reads lamina/operator/command\n";
     return 1;
   }
   cmd.header().stamp_ns(core::realtime_ns());
@@ -296,13 +291,13 @@ int operator_simple(const OperatorOptions& o, const std::string& action) {
   return 0;
 }
 
-int operator_rearm(const OperatorOptions& o) {
+int operator_rearm(const OperatorOptions& o, std::ostream& out, std::ostream& err) {
   Session s(o);
   auto& c = *s.console;
   if (!wait_matched(*c.command_out, o.monitors, o.timeout_s)) {
-    std::cerr << "error: " << c.command_out->matched_readers()
-              << " reader(s) of lamina/operator/command within " << o.timeout_s << " s, "
-              << o.monitors << " safety monitor(s) expected\n";
+    err << "error: " << c.command_out->matched_readers()
+        << " reader(s) of lamina/operator/command within " << o.timeout_s << " s, " << o.monitors
+        << " safety monitor(s) expected\n";
     return 1;
   }
   const auto deadline = Clock::now() + std::chrono::duration<double>(o.timeout_s);
@@ -335,32 +330,30 @@ int operator_rearm(const OperatorOptions& o) {
     for (const auto& [name, st] : seen) armed += armed_after_send(st) ? 1 : 0;
     if (armed >= o.monitors && armed == static_cast<int>(seen.size())) break;
     if (Clock::now() > deadline) {
-      std::cerr << "error: " << armed << " of "
-                << std::max<int>(o.monitors, static_cast<int>(seen.size()))
-                << " safety monitor(s) armed after " << sends << " re-arm(s) in " << o.timeout_s
-                << " s\n";
+      err << "error: " << armed << " of "
+          << std::max<int>(o.monitors, static_cast<int>(seen.size()))
+          << " safety monitor(s) armed after " << sends << " re-arm(s) in " << o.timeout_s
+          << " s\n";
       for (const auto& [name, m] : seen) {
         if (!armed_after_send(m))
-          std::cerr << "  " << name << ": NOT ARMED"
-                    << (m.status.reason().to_string().empty()
-                            ? ""
-                            : ": " + m.status.reason().to_string())
-                    << "\n";
+          err << "  " << name << ": NOT ARMED"
+              << (m.status.reason().to_string().empty() ? "" : ": " + m.status.reason().to_string())
+              << "\n";
       }
       if (static_cast<int>(seen.size()) < o.monitors)
-        std::cerr << "  " << o.monitors - static_cast<int>(seen.size())
-                  << " monitor(s) never reported on lamina/safety/status\n";
+        err << "  " << o.monitors - static_cast<int>(seen.size())
+            << " monitor(s) never reported on lamina/safety/status\n";
       return 1;
     }
   }
   if (!o.quiet) {
     for (const auto& [name, m] : seen)
-      std::cout << name << ": ARMED (channel " << m.status.channel().to_string() << ", strength "
-                << m.status.ownership_strength()
-                << (m.status.active_plan_hash().to_string().empty()
-                        ? std::string(", no plan")
-                        : ", plan " + m.status.active_plan_hash().to_string())
-                << ")\n";
+      out << name << ": ARMED (channel " << m.status.channel().to_string() << ", strength "
+          << m.status.ownership_strength()
+          << (m.status.active_plan_hash().to_string().empty()
+                  ? std::string(", no plan")
+                  : ", plan " + m.status.active_plan_hash().to_string())
+          << ")\n";
   }
   return 0;
 }

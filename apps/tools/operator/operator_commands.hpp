@@ -5,6 +5,7 @@
 // follows the result (MotionStatus, SafetyEvent) with progress on the terminal.
 #pragma once
 
+#include <ostream>
 #include <string>
 
 namespace lamina::tools {
@@ -18,21 +19,22 @@ struct OperatorOptions {
   int monitors = 1;  // rearm: safety monitors that must report armed
 };
 
-// Exit codes: 0 done (EXECUTE: the motion completed), 1 the system answered "no" (refused,
-// stopped, fault, timeout waiting for it), 2 bad input.
-int operator_send_box(const OperatorOptions& o, const std::string& box_json_path,
-                      unsigned revision);
+// Progress and refusals go to `err`, results to `out`. Exit codes: 0 done (EXECUTE: the motion
+// completed), 1 the system answered "no" (refused, stopped, fault, timeout waiting for it); bad
+// input throws core::Error (exit 2).
+int operator_send_box(const OperatorOptions& o, const std::string& box_json_path, unsigned revision,
+                      std::ostream& err);
 // Waits for a verified GrindingPath (or the one with `plan_hash`), sends EXECUTE with its hash
 // and follows MotionStatus until COMPLETED (0), STOPPED or FAULT (1). `status_out`: the final
 // MotionStatus and the plan hash as JSON.
-int operator_execute(const OperatorOptions& o, const std::string& plan_hash,
+int operator_execute(const OperatorOptions& o, const std::string& plan_hash, std::ostream& err,
                      const std::string& status_out, bool follow);
 // Sends OPERATOR_REARM until `o.monitors` safety monitors report armed on lamina/safety/status
 // (re-sent every 0.5 s: a monitor whose discovery of this console is still one-sided misses a
 // command), prints each monitor's state; 1 with the reasons of those still not armed at the
 // timeout.
-int operator_rearm(const OperatorOptions& o);
-int operator_simple(const OperatorOptions& o,
-                    const std::string& action);  // power-on | power-off | unlock | stop
+int operator_rearm(const OperatorOptions& o, std::ostream& out, std::ostream& err);
+// `action`: power-on | power-off | unlock | stop.
+int operator_simple(const OperatorOptions& o, const std::string& action, std::ostream& err);
 
 }  // namespace lamina::tools

@@ -171,19 +171,15 @@ imaging::Volume grind_along(const imaging::Volume& before, const std::vector<jso
 
 }  // namespace
 
-int write_report_from_recording(const RecordingReportOptions& o) {
-  std::unique_ptr<recorder::RecordingReader> reader;
-  try {
-    reader = std::make_unique<recorder::RecordingReader>(o.recording);
-  } catch (const recorder::RecordingError& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 2;
-  }
-  std::cerr << "report: reading the recording " << o.recording << std::endl;
+int write_report_from_recording(const RecordingReportOptions& o, std::ostream& out,
+                                std::ostream& err) {
+  // RecordingError (exit 2): not a recording.
+  auto reader = std::make_unique<recorder::RecordingReader>(o.recording);
+  err << "report: reading the recording " << o.recording << std::endl;
   Extracted x = extract(*reader);
-  if (!reader->warning().empty()) std::cerr << "warning: " << reader->warning() << "\n";
+  if (!reader->warning().empty()) err << "warning: " << reader->warning() << "\n";
   auto missing = [&](const std::string& what) {
-    std::cerr << "error: " << o.recording << " has no " << what << ": a report needs it\n";
+    err << "error: " << o.recording << " has no " << what << ": a report needs it\n";
     return 1;
   };
   if (!x.volume)
@@ -192,8 +188,8 @@ int write_report_from_recording(const RecordingReportOptions& o) {
   if (!x.box) return missing("bounding box (lamina/roi/box)");
   if (!x.path) return missing("verified plan (lamina/planner/path)");
   std::filesystem::create_directories(o.out);
-  const std::filesystem::path out(o.out);
-  const std::filesystem::path inputs = out / "from_recording";
+  const std::filesystem::path out_dir(o.out);
+  const std::filesystem::path inputs = out_dir / "from_recording";
   std::filesystem::create_directories(inputs);
 
   ReportInputs in;
@@ -247,8 +243,8 @@ int write_report_from_recording(const RecordingReportOptions& o) {
     if (!x.registration || x.states.empty())
       return missing(
           "Registration and RobotState (needed to rebuild the ground bone without --ground)");
-    std::cerr << "report: sweeping the burr along " << x.states.size() << " recorded TCP samples"
-              << std::endl;
+    err << "report: sweeping the burr along " << x.states.size() << " recorded TCP samples"
+        << std::endl;
     const auto after =
         grind_along(*x.volume, x.states, matrix_of(x.registration->at("T_robot_image")),
                     x.path->at("burr_radius_mm").get<double>());
@@ -261,7 +257,7 @@ int write_report_from_recording(const RecordingReportOptions& o) {
               "margin (a scan after grinding, given"
               " as --ground, would have it).";
   }
-  return write_report(in);
+  return write_report(in, out, err);
 }
 
 }  // namespace lamina::tools

@@ -7,6 +7,7 @@
 // registration's own error is not in that margin; a post-grinding scan given as --ground is).
 #pragma once
 
+#include <ostream>
 #include <string>
 
 namespace lamina::tools {
@@ -20,7 +21,9 @@ struct RecordingReportOptions {
   double margin_step_mm = 0.25;
 };
 
-// 0 written; 2 bad input (named on stderr); 1 the recording lacks what a report needs.
-int write_report_from_recording(const RecordingReportOptions& options);
+// 0 written; 1 the recording lacks what a report needs (named on `err`); a file that is not a
+// recording throws RecordingError (exit 2).
+int write_report_from_recording(const RecordingReportOptions& options, std::ostream& out,
+                                std::ostream& err);
 
 }  // namespace lamina::tools

@@ -149,13 +149,13 @@ void save_sweep_picture(const json& sweep, const std::string& path) {
 
 }  // namespace
 
-int write_report(const ReportInputs& in) {
-  try {
+int write_report(const ReportInputs& in, std::ostream& out_stream, std::ostream& err) {
+  {
     std::filesystem::create_directories(in.out);
     const std::filesystem::path out(in.out);
     const planner::PlanSummary plan = planner::load_plan_summary(in.plan_json);
     const auto box = imaging::load_box_json(in.box);
-    std::cerr << "report: loading the volumes before and after grinding" << std::endl;
+    err << "report: loading the volumes before and after grinding" << std::endl;
     const auto before = volume::load_volume(in.original);
     const auto after = volume::load_volume(in.ground);
     // Measure under the cut waypoints only (their extent in box coordinates).
@@ -166,7 +166,7 @@ int write_report(const ReportInputs& in) {
     limit_to_points(mo, box, cut);
     std::optional<imaging::PhantomModel> truth;
     if (in.phantom_truth) truth.emplace(imaging::PhantomOptions{});
-    std::cerr << "report: measuring the bone left above the lower surface" << std::endl;
+    err << "report: measuring the bone left above the lower surface" << std::endl;
     const auto margin = measure_margin(before, after, box, mo, truth ? &*truth : nullptr);
     const double target = plan.margin_mm;
     save_margin_picture(margin, target, (out / "margin_map.png").string());
@@ -304,14 +304,8 @@ int write_report(const ReportInputs& in) {
     }
     std::ofstream(out / "report.md") << md.str();
     std::ofstream(out / "report.json") << summary.dump(1) << "\n";
-    std::cout << summary.dump() << "\n";
+    out_stream << summary.dump() << "\n";
     return 0;
-  } catch (const std::invalid_argument& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 2;
-  } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 1;
   }
 }
 

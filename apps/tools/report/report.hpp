@@ -3,6 +3,7 @@
 // RobotState stream, the Registration, the stage timings and (optionally) the C_m sweep.
 #pragma once
 
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -22,7 +23,8 @@ struct ReportInputs {
   bool plan_pictures = true;  // speed_force.png and layers.png (from `lamina plan`) are beside it
 };
 
-// 0 written; 2 bad input (named on stderr).
-int write_report(const ReportInputs& in);
+// 0 written, a JSON summary on `out`, progress on `err`; bad input throws (core::Error,
+// std::invalid_argument), any other failure too.
+int write_report(const ReportInputs& in, std::ostream& out, std::ostream& err);
 
 }  // namespace lamina::tools

@@ -1,22 +1,22 @@
-#include "commands.hpp"
+#include "lamina/verbs/common.hpp"
 
 #include <pthread.h>
 
 #include <cstdlib>
 
 #include "lamina/console/console_component.hpp"
+#include "lamina/ndi_adapter/ndi_component.hpp"
 #include "lamina/planner/planner_component.hpp"
 #include "lamina/registration/registration_component.hpp"
-#include "lamina/sampler/sampler_component.hpp"
 #include "lamina/roi/roi_component.hpp"
 #include "lamina/safety_monitor/safety_monitor_component.hpp"
+#include "lamina/sampler/sampler_component.hpp"
 #include "lamina/ur5/ur5_adapter_component.hpp"
-#include "lamina/ndi_adapter/ndi_component.hpp"
 #include "lamina/volume/volume_component.hpp"
 #include "probe.hpp"
 #include "volume_sink.hpp"
 
-namespace lamina::app {
+namespace lamina::verbs {
 
 void register_all_components(core::ComponentRegistry& registry) {
   probe::register_components(registry);
@@ -30,6 +30,15 @@ void register_all_components(core::ComponentRegistry& registry) {
   ndi::register_components(registry);
   safety_monitor::register_components(registry);
   console::register_components(registry);
+}
+
+const core::ComponentRegistry& all_components() {
+  static const core::ComponentRegistry registry = [] {
+    core::ComponentRegistry r;
+    register_all_components(r);
+    return r;
+  }();
+  return registry;
 }
 
 sigset_t block_stop_signals() {
@@ -47,4 +56,4 @@ int resolve_domain(int cli_value) {
   return 0;
 }
 
-}  // namespace lamina::app
+}  // namespace lamina::verbs

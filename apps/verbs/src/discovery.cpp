@@ -5,9 +5,9 @@
 #include <fastdds/rtps/builtin/data/ReaderProxyData.h>
 #include <fastdds/rtps/builtin/data/WriterProxyData.h>
 
-#include "commands.hpp"
+#include "lamina/verbs/common.hpp"
 
-namespace lamina::app {
+namespace lamina::verbs {
 
 std::string guid_string(const rtps::GUID_t& g) {
   std::ostringstream os;
@@ -38,4 +38,4 @@ const char* durability_name(fdds::DurabilityQosPolicyKind k) {
   }
 }
 
-}  // namespace lamina::app
+}  // namespace lamina::verbs

@@ -1,11 +1,11 @@
-#include "pipeline.hpp"
+#include "lamina/verbs/sampled_box.hpp"
 
 #include <chrono>
 
 #include "lamina/imaging_dds/box_transport.hpp"
 #include "lamina/roi/roi.hpp"
 
-namespace lamina::app {
+namespace lamina::verbs {
 
 namespace {
 double ms_since(std::chrono::steady_clock::time_point t0) {
@@ -48,4 +48,4 @@ SampledBox sample_box(const imaging::Volume& volume, const imaging::BoundingBox&
   return out;
 }
 
-}  // namespace lamina::app
+}  // namespace lamina::verbs

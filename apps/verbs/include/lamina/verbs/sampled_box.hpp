@@ -1,4 +1,4 @@
-// The imaging chain as the composed system runs it, for the commands that work from files
+// The imaging chain as the composed system runs it, for the verbs that work from files
 // (`lamina plan`, `lamina bench grinding-sweep`): roi (crop, fill, median) then the sampler,
 // giving the planner's surface grid with the same ids the components give it.
 #pragma once
@@ -10,7 +10,7 @@
 #include "lamina/planner/surface_grid.hpp"
 #include "lamina/sampler/sampler.hpp"
 
-namespace lamina::app {
+namespace lamina::verbs {
 
 struct SampledBox {
   sampler::SurfaceSamples samples;
@@ -22,4 +22,4 @@ struct SampledBox {
 SampledBox sample_box(const imaging::Volume& volume, const imaging::BoundingBox& box,
                       std::uint32_t max_points, std::uint32_t box_revision);
 
-}  // namespace lamina::app
+}  // namespace lamina::verbs

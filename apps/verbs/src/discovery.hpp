@@ -15,7 +15,7 @@
 
 #include "lamina/core/host.hpp"
 
-namespace lamina::app {
+namespace lamina::verbs {
 
 namespace fdds = eprosima::fastdds::dds;
 namespace rtps = eprosima::fastrtps::rtps;
@@ -92,4 +92,4 @@ core::HostOptions tool_options(int domain, const std::string& profile,
 
 const char* durability_name(fdds::DurabilityQosPolicyKind k);
 
-}  // namespace lamina::app
+}  // namespace lamina::verbs

@@ -1,0 +1,32 @@
+// `lamina operator box|execute|rearm|power-on|power-off|unlock|stop`: what the surgeon's console
+// sends, from a terminal (apps/tools/operator).
+#pragma once
+
+#include <ostream>
+#include <string>
+
+namespace lamina::verbs {
+
+struct OperatorOptions {
+  std::string command;  // box | execute | rearm | power-on | power-off | unlock | stop
+  int domain = -1;      // -1: $LAMINA_DOMAIN, else 0
+  std::string profile = "loopback";
+  double timeout_s = 30;  // to wait for the system
+  std::string operator_id = "console";
+  bool quiet = false;
+  // box
+  std::string box;  // box JSON (docs/BOX_FORMAT.md)
+  unsigned revision = 1;
+  // execute
+  std::string plan_hash;   // empty: the latest verified plan
+  std::string status_out;  // the final MotionStatus as JSON
+  bool follow = true;      // follow the motion to its end
+  // rearm
+  int monitors = 1;  // safety monitors that must answer armed
+};
+
+// 0 done (execute: the motion completed); 1 the system answered "no" (refused, stopped, fault,
+// timeout); 2 bad input.
+int run_operator(const OperatorOptions& options, std::ostream& out, std::ostream& err);
+
+}  // namespace lamina::verbs

@@ -1,0 +1,92 @@
+#include "lamina/verbs/sim_ndi.hpp"
+
+#include <pthread.h>
+#include <signal.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "lamina/core/errors.hpp"
+#include "lamina/verbs/common.hpp"
+#include "ndi_sim.hpp"
+
+namespace lamina::verbs {
+
+int run_sim_ndi(const SimNdiOptions& o, std::ostream& out, std::ostream& /*err*/) {
+  sigset_t signals = block_stop_signals();
+  sigaddset(&signals, SIGUSR1);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  if (!o.usr1_shift.empty() && o.usr1_shift.size() != 4)
+    throw core::Error("--usr1-shift-mm takes TOOL DX DY DZ");
+
+  sim::ndi::Scene scene;
+  try {
+    scene = o.scene.empty() ? sim::ndi::default_scene() : sim::ndi::load_scene(o.scene);
+  } catch (const std::exception& e) {
+    throw core::Error(e.what());
+  }
+  if (!o.model.empty()) {
+    if (o.model != "vicra" && o.model != "spectra" && o.model != "vega")
+      throw core::Error("--model must be vicra, spectra or vega");
+    scene.model = o.model;
+    scene.rate_hz = o.model == "vicra" ? 20 : 60;
+  }
+  if (o.rate_hz > 0) scene.rate_hz = o.rate_hz;
+  scene.frame_increment = static_cast<uint32_t>(std::max(1.0, std::round(60.0 / scene.rate_hz)));
+  if (o.noise_mm >= 0) scene.noise_mm_rms = o.noise_mm;
+  if (o.seed) scene.seed = o.seed;
+  sim::ndi::Faults faults;
+  faults.crc_error = o.crc_error;
+  faults.truncate = o.truncate;
+  faults.silence = o.silence;
+  faults.garbage = o.garbage;
+  sim::ndi::Device device(scene, faults);
+  sim::ndi::ServerOptions so;
+  so.tcp = o.tcp;
+  so.port = o.port;
+  so.link_path = o.link;
+  so.detect_break = !o.no_break;
+  so.model_wire_time = !o.no_wire_time;
+  sim::ndi::Server server(device, so);
+  try {
+    server.start();
+  } catch (const core::Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw core::RuntimeFailure(e.what());
+  }
+  if (o.tcp) {
+    out << "ndi sim: tcp " << server.endpoint() << std::endl;
+  } else {
+    out << "ndi sim: serial " << server.pty_path()
+        << (o.link.empty() ? "" : " (link " + o.link + ")") << std::endl;
+  }
+  out << "ndi sim: model " << scene.model << ", " << scene.rate_hz << " Hz, noise "
+      << scene.noise_mm_rms << " mm RMS, " << scene.tools.size() << " scene tool(s)" << std::endl;
+
+  std::thread waiter([signals, &device, &o, &out] {
+    int sig = 0;
+    while (sigwait(&signals, &sig) == 0 && sig == SIGUSR1) {
+      if (!o.usr1_hide.empty()) device.hide_tool(o.usr1_hide, true);
+      if (o.usr1_shift.size() == 4) {
+        device.shift_tool(o.usr1_shift[0],
+                          Eigen::Vector3d(std::stod(o.usr1_shift[1]), std::stod(o.usr1_shift[2]),
+                                          std::stod(o.usr1_shift[3])));
+      }
+      out << "ndi sim: SIGUSR1 fault applied" << std::endl;
+    }
+  });
+  if (o.duration_s > 0) {
+    waiter.detach();
+    std::this_thread::sleep_for(std::chrono::duration<double>(o.duration_s));
+  } else {
+    waiter.join();
+  }
+  server.stop();
+  out << "ndi sim: " << server.commands() << " command(s) served" << std::endl;
+  return 0;
+}
+
+}  // namespace lamina::verbs
