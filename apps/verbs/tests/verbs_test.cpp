@@ -95,8 +95,7 @@ TEST(Verbs, PhantomThenInfoDescribeTheSameVolume) {
   verbs::PhantomOptions bad;
   bad.out = lamina::testing::temp_dir("verbs-bad-phantom");
   bad.spacing = "0.3,abc";
-  EXPECT_EQ(error_of([&] { verbs::run_phantom(bad, out, err); }).exit_code(),
-            ExitCode::kBadInput);
+  EXPECT_EQ(error_of([&] { verbs::run_phantom(bad, out, err); }).exit_code(), ExitCode::kBadInput);
 }
 
 TEST(Verbs, PlanFromSettingsAsThePlannerComponentReadsThem) {

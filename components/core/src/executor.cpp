@@ -105,25 +105,27 @@ void Executor::run_guarded(const Task& task) {
   }
 }
 
-// One posted task, else the earliest timer due by `now`; false when there was neither. Called
-// and returns with `lock` held; the work itself runs unlocked.
-bool Executor::run_next(std::unique_lock<std::mutex>& lock, Clock::time_point now,
-                        bool restart_late_grid) {
+// One posted task or the earliest timer due by `now` (live: whichever did not run last time,
+// when both wait); false when there was neither. Called and returns with `lock` held; the work
+// itself runs unlocked.
+bool Executor::run_next(std::unique_lock<std::mutex>& lock, Clock::time_point now, bool live) {
+  Timer* due = nullptr;
+  for (auto& t : timers_) {
+    if (t.next <= now && (!due || t.next < due->next)) due = &t;
+  }
+  const bool run_task = !tasks_.empty() && (!due || !live || !last_ran_task_);
   Task task;
-  if (!tasks_.empty()) {
+  if (run_task) {
     task = std::move(tasks_.front());
     tasks_.pop_front();
   } else {
-    Timer* due = nullptr;
-    for (auto& t : timers_) {
-      if (t.next <= now && (!due || t.next < due->next)) due = &t;
-    }
     if (!due) return false;
     task = due->task;  // copy: the timer list may grow while the task runs
     due->next += due->period;
-    if (restart_late_grid && due->next <= now)
+    if (live && due->next <= now)
       due->next = now + due->period;  // late by a whole period: restart the grid
   }
+  last_ran_task_ = run_task;
   lock.unlock();
   run_guarded(task);
   lock.lock();

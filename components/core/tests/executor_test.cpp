@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <future>
 #include <thread>
 
@@ -43,6 +44,45 @@ TEST(Executor, TimerTicksRepeatedly) {
   const int after_stop = ticks.load();
   std::this_thread::sleep_for(20ms);  // proving absence: nothing may tick after stop
   EXPECT_EQ(ticks.load(), after_stop);
+}
+
+// A component receiving a volume runs one posted task per chunk, back to back; its heartbeat
+// timer must still beat (before, posted tasks always went first and a composed bench run's
+// monitors saw roi and volume "silent for 3001 ms" while both were busy). And the other way: a
+// timer that is always late (its work longer than its period) must not starve posted work.
+TEST(Executor, PostedWorkAndADueTimerTakeTurns) {
+  Executor ex("t");
+  std::atomic<bool> streaming{true};
+  std::atomic<int> tasks{0}, ticks{0};
+  std::function<void()> chunk = [&] {
+    ++tasks;
+    std::this_thread::sleep_for(1ms);
+    if (streaming) ex.post(chunk);  // the next chunk is already waiting
+  };
+  ex.post(chunk);
+  ex.add_timer(20ms, [&] { ++ticks; });
+  ex.start();
+  std::this_thread::sleep_for(400ms);
+  const int ticks_while_streaming = ticks.load();
+  streaming = false;
+  ex.stop();
+  // 400 ms at a 20 ms period: 20 ticks on an idle thread; this VM stalls up to ~130 ms.
+  EXPECT_GE(ticks_while_streaming, 10);
+  EXPECT_GT(tasks.load(), 100);
+
+  Executor slow("slow");
+  std::atomic<int> slow_ticks{0};
+  std::promise<void> posted_ran;
+  slow.add_timer(1ms, [&] {
+    ++slow_ticks;
+    std::this_thread::sleep_for(3ms);  // always late: due again when it returns
+  });
+  slow.start();
+  std::this_thread::sleep_for(20ms);
+  slow.post([&] { posted_ran.set_value(); });
+  EXPECT_EQ(posted_ran.get_future().wait_for(2s), std::future_status::ready);
+  slow.stop();
+  EXPECT_GT(slow_ticks.load(), 3);
 }
 
 TEST(Executor, ThrowingTaskIsReportedAndLoopContinues) {

@@ -97,18 +97,27 @@ class VolumeComponent : public core::Component {
   }
 
  private:
+  // One chunk per task, each posting the next: the executor's timers (the heartbeat) run
+  // between chunks, so a monitor never sees this component silent while a large volume, held
+  // back by the bulk profile's flow controller, is on its way.
   void publish() {
     info_out_->publish(info_);
-    lamina::VolumeChunk chunk;
-    const int64_t first = monotonic_ns();
-    for (std::uint32_t i = 0; i < info_.chunk_count(); ++i) {
-      imaging::fill_volume_chunk(*volume_, info_, i, chunk);
-      if (!chunk_out_->publish(chunk)) {
+    first_write_ns_ = monotonic_ns();
+    post([this] { publish_chunk(0); });
+  }
+
+  void publish_chunk(std::uint32_t i) {
+    if (i < info_.chunk_count()) {
+      imaging::fill_volume_chunk(*volume_, info_, i, chunk_);
+      if (!chunk_out_->publish(chunk_)) {
         fault("chunk " + std::to_string(i) + " of volume '" + info_.volume_id().to_string() +
               "' could not be written");
         return;
       }
+      post([this, i] { publish_chunk(i + 1); });
+      return;
     }
+    const int64_t first = first_write_ns_;
     const int64_t last = monotonic_ns();
     log().info("published volume '{}' ({} chunks) in {:.1f} ms", info_.volume_id().to_string(),
                info_.chunk_count(), (last - first) / 1e6);
@@ -128,6 +137,8 @@ class VolumeComponent : public core::Component {
   int32_t wait_for_readers_ = 0;
   std::string timing_out_;
   bool published_ = false;
+  lamina::VolumeChunk chunk_;  // reused: a chunk is megabytes
+  int64_t first_write_ns_ = 0;
 };
 
 }  // namespace

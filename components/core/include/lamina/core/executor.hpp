@@ -30,7 +30,9 @@ class Executor {
   void post(Task task);
   // Runs `task` every `period` on a fixed grid, first at start() + period. Missed ticks are
   // not caught up: a tick late by a whole period runs once and the grid restarts from then,
-  // as a control loop expects.
+  // as a control loop expects. On the thread a due timer and posted tasks take turns, so a
+  // stream of posted work (a volume arriving chunk by chunk) cannot starve the timers (the
+  // heartbeat among them), nor a late timer the posted work.
   void add_timer(std::chrono::nanoseconds period, Task task);
   void start();
   // Manual mode, for a deterministic replay: start() runs no thread; the replay calls
@@ -55,7 +57,10 @@ class Executor {
     Task task;
   };
   void loop();
-  bool run_next(std::unique_lock<std::mutex>& lock, Clock::time_point now, bool restart_late_grid);
+  // `live`: the thread's loop (timers and tasks take turns, a late grid restarts); otherwise
+  // manual mode (posted tasks first, the grid as it is: a replay's order must not depend on
+  // how fast it runs).
+  bool run_next(std::unique_lock<std::mutex>& lock, Clock::time_point now, bool live);
   void run_guarded(const Task& task);
 
   std::string name_;
@@ -66,7 +71,8 @@ class Executor {
   ErrorHandler on_error_;
   bool started_ = false;
   bool manual_ = false;
-  bool grid_started_ = false;  // manual mode: timers placed on the virtual grid
+  bool grid_started_ = false;   // manual mode: timers placed on the virtual grid
+  bool last_ran_task_ = false;  // live: what ran last, so that a due timer and tasks take turns
   Clock::time_point last_manual_now_{};
   bool stopping_ = false;
   std::thread thread_;
