@@ -38,6 +38,15 @@
 namespace lamina::console {
 namespace {
 
+// Where the registration predicted its TRE: the `target=` entry of its inputs (the surgeon's
+// box, the volume's centre, a parameter), "unknown" without one.
+std::string tre_target(const std::string& inputs) {
+  const auto at = inputs.find("target=");
+  if (at == std::string::npos) return "unknown";
+  const auto end = inputs.find(';', at);
+  return inputs.substr(at + 7, end == std::string::npos ? std::string::npos : end - at - 7);
+}
+
 using nlohmann::json;
 namespace fs = std::filesystem;
 
@@ -487,7 +496,8 @@ class ConsoleComponent : public core::Component {
                               {"fre_tracker_robot_mm", r.fre_tracker_robot_mm()},
                               {"predicted_tre_mm", r.predicted_tre_mm()},
                               {"fle_mm", r.fle_mm()},
-                              {"target_image_mm", vec(r.target_image_mm())}};
+                              {"target_image_mm", vec(r.target_image_mm())},
+                              {"tre_target", tre_target(r.inputs().to_string())}};
     server_->broadcast_text(registration_json_->dump());
   }
 

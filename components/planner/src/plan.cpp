@@ -56,6 +56,8 @@ void PlanOptions::validate() const {
   }
   if (!(max_registration_age_s > 0))
     throw std::invalid_argument("max_registration_age_s must be > 0");
+  if (!(max_tre_fraction_of_margin > 0))
+    throw std::invalid_argument("max_tre_fraction_of_margin must be > 0");
   if (!tcp_offset_mm.allFinite()) throw std::invalid_argument("tcp_offset_mm must be finite");
   if (!(acceleration_m_s2 > 0) || !std::isfinite(acceleration_m_s2))
     throw std::invalid_argument("acceleration_m_s2 must be > 0");
@@ -222,6 +224,17 @@ std::vector<Violation> verify_plan(const Plan& plan, std::int64_t now_ns) {
             "registration '" + reg.registration_id + "' is stamped " + fixed(-age_s, 1) +
                 " s in the future");
       }
+    }
+    // The registration's own error must fit in the margin: a TRE as large as M puts the bit on
+    // the lower surface as often as not.
+    const double tre_allowance_mm = o.max_tre_fraction_of_margin * o.layers.margin_mm;
+    if (!std::isfinite(reg.predicted_tre_mm) || reg.predicted_tre_mm > tre_allowance_mm) {
+      add("registration", -1,
+          "registration '" + reg.registration_id + "' predicts a TRE of " +
+              fixed(reg.predicted_tre_mm, 3) + " mm at the target, more than the margin's " +
+              "allowance of " + fixed(tre_allowance_mm, 3) + " mm (" +
+              fixed(o.max_tre_fraction_of_margin, 2) + " x margin " + fixed(o.layers.margin_mm, 3) +
+              " mm)");
     }
     if (T.allFinite()) {
       const Eigen::Vector3d up_robot = (R * plan.up_image).normalized();

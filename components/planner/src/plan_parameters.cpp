@@ -34,6 +34,7 @@ const std::vector<std::string>& planner_setting_names() {
                                                  "layer_mm",
                                                  "margin_mm",
                                                  "max_registration_age_s",
+                                                 "max_tre_fraction_of_margin",
                                                  "retract_mm",
                                                  "scallop_mm",
                                                  "tcp_offset_mm",
@@ -68,6 +69,8 @@ PlannerSettings read_planner_settings(const core::Parameters& p) {
   o.scallop_tolerance_mm = p.get_double("scallop_mm", o.scallop_tolerance_mm, 0, 5);
   o.max_registration_age_s =
       p.get_double("max_registration_age_s", o.max_registration_age_s, 1, 1e7);
+  o.max_tre_fraction_of_margin =
+      p.get_double("max_tre_fraction_of_margin", o.max_tre_fraction_of_margin, 0.01, 10);
   o.acceleration_m_s2 = p.get_double("acceleration_m_s2", o.acceleration_m_s2, 0.01, 10);
   s.tool_id = p.get<std::string>("tool_id", s.tool_id);
   const auto tcp = p.get<std::string>("tcp_offset_mm", "");

@@ -111,6 +111,31 @@ TEST(Verify, StaleInvalidOrNonRigidRegistrationsAreRefused) {
   EXPECT_NE(p.violations.front().message.find("rigid"), std::string::npos);
 }
 
+// The registration's predicted error at the target must fit in the margin (issue 22, step 5):
+// the limit is a fraction of M, refused with both numbers named; unknown TRE is not checked.
+TEST(Verify, ARegistrationWhoseTreExceedsTheMarginsAllowanceIsRefused) {
+  PlanOptions o;
+  o.layers.margin_mm = 1.0;
+  auto reg = registration();
+  reg.predicted_tre_mm = 0.4;
+  EXPECT_TRUE(plan_of(grid(), reg, o).verified());
+  reg.predicted_tre_mm = 1.2;
+  Plan p = plan_of(grid(), reg, o);
+  ASSERT_FALSE(p.verified());
+  EXPECT_EQ(p.violations.front().check, "registration");
+  EXPECT_NE(p.violations.front().message.find("TRE of 1.200 mm"), std::string::npos)
+      << p.violations.front().message;
+  EXPECT_NE(p.violations.front().message.find("allowance of 1.000 mm"), std::string::npos)
+      << p.violations.front().message;
+  o.max_tre_fraction_of_margin = 1.5;
+  EXPECT_TRUE(plan_of(grid(), reg, o).verified());
+  o.max_tre_fraction_of_margin = 0.3;
+  reg.predicted_tre_mm = 0.4;
+  EXPECT_FALSE(plan_of(grid(), reg, o).verified());
+  reg.predicted_tre_mm = -1;  // not stated
+  EXPECT_TRUE(plan_of(grid(), reg, o).verified());
+}
+
 TEST(Verify, AWaypointPushedBelowTheFloorIsNamed) {
   Plan p = plan_of(grid(), registration());
   ASSERT_TRUE(p.verified());

@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include "lamina/imaging/phantom.hpp"
+#include "lamina/imaging_dds/box_transport.hpp"
 #include "lamina/imaging_dds/geometry.hpp"
 #include "lamina/imaging_dds/volume_transport.hpp"
 #include "lamina/registration/chain.hpp"
@@ -14,6 +15,7 @@
 #include "lamina/registration/fiducials.hpp"
 #include "lamina/registration/quality.hpp"
 #include "lamina/registration/rigid.hpp"
+#include "imagingPubSubTypes.h"
 #include "registrationPubSubTypes.h"
 #include "trackerPubSubTypes.h"
 #include "volumePubSubTypes.h"
@@ -55,6 +57,10 @@ class RegistrationComponent : public core::Component {
         params().get<std::string>("tool_pose_topic", "lamina/tracker/tool_pose"), "telemetry",
         [this](const lamina::ToolPose& p, const core::SampleMeta&) { on_tool_pose(p); },
         tracker_rate);
+    // The surgeon's box is the planned target: the TRE is predicted at its centre.
+    declare_input<lamina::BoundingBoxPubSubType>(
+        params().get<std::string>("box_topic", "lamina/roi/box"), "command",
+        [this](const lamina::BoundingBox& b, const core::SampleMeta&) { on_box(b); });
   }
 
  protected:
@@ -123,6 +129,41 @@ class RegistrationComponent : public core::Component {
     }
   }
 
+  void on_box(const lamina::BoundingBox& sample) {
+    try {
+      const imaging::BoundingBox box = imaging::box_from_idl(sample);
+      const auto& b = box.bounds_mm;
+      const Eigen::Vector4d centre_box(0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3]),
+                                       0.5 * (b[4] + b[5]), 1.0);
+      box_centre_image_mm_ = (box.T_image_box * centre_box).head<3>();
+      box_name_ = box.box_id + "@" + std::to_string(sample.revision());
+    } catch (const std::exception& e) {
+      log().warn("box '{}' r{}: not a target for the TRE ({})", sample.box_id().to_string(),
+                 sample.revision(), e.what());
+      return;
+    }
+    // The transform is the same measurement: same id and stamp (its age), a new target.
+    if (registered_ && !target_image_mm_) publish_registration();
+  }
+
+  // Where the TRE is predicted: the parameter, else the surgeon's box, else the volume's centre.
+  std::pair<Eigen::Vector3d, std::string> target() const {
+    if (target_image_mm_) return {*target_image_mm_, "parameter"};
+    if (box_centre_image_mm_) return {*box_centre_image_mm_, "box:" + box_name_};
+    return {volume_centre_, "volume_centre"};
+  }
+
+  void publish_registration() {
+    const auto [where, what] = target();
+    const auto tre = predict_tre(image_fiducials_, where, fle_mm_);
+    last_.predicted_tre_mm(tre.tre_rms_mm);
+    last_.target_image_mm(imaging::vector_to_idl(where));
+    last_.inputs(inputs_ + ";target=" + what);
+    result_out_->publish(last_);
+    log().info("registration '{}': predicted TRE {:.3f} mm at the {} (FLE {:.2f} mm)",
+               last_.registration_id().to_string(), tre.tre_rms_mm, what, fle_mm_);
+  }
+
   void on_tool_pose(const lamina::ToolPose& p) {
     const std::string id = p.tool_id().to_string();
     if (id != base_tool_ && id != block_tool_) return;
@@ -157,15 +198,10 @@ class RegistrationComponent : public core::Component {
     try {
       const auto fit = register_paired_points(image_fiducials_, balls_N, {}, "image fiducials",
                                               "tracker fiducials");
-      const Eigen::Vector3d target = target_image_mm_ ? *target_image_mm_ : volume_centre_;
-      const auto tre = predict_tre(image_fiducials_, target, fle_mm_);
       imaging::transform_to_idl(fit.T_target_source.matrix(), out.T_tracker_image());
       out.fre_image_tracker_mm(fit.fre_mm);
-      out.predicted_tre_mm(tre.tre_rms_mm);
       out.fle_mm(fle_mm_);
-      out.target_image_mm(imaging::vector_to_idl(target));
-      std::string inputs =
-          "volume=" + volume_id_ + ";tracker_frames=" + std::to_string(frames_used_);
+      inputs_ = "volume=" + volume_id_ + ";tracker_frames=" + std::to_string(frames_used_);
       if (T_robot_tracker_) {
         imaging::transform_to_idl(T_robot_tracker_->matrix(), out.T_robot_tracker());
         imaging::transform_to_idl(
@@ -173,18 +209,28 @@ class RegistrationComponent : public core::Component {
             out.T_robot_image());
         out.fre_tracker_robot_mm(fre_tracker_robot_mm_);
         out.valid(true);
-        inputs += ";T_robot_tracker=parameter";
+        inputs_ += ";T_robot_tracker=parameter";
       } else {
         out.valid(false);  // T_RN unknown: the chain to the robot is not closed
       }
-      out.inputs(inputs);
-      result_out_->publish(out);
+      // Each ball's residual after the image-to-tracker fit (its share of the FRE), in frame I.
+      lamina::FiducialSet set;
+      set.header().frame_id("I");
+      set.set_id(out.registration_id().to_string() + "/fiducials");
+      for (std::size_t k = 0; k < image_fiducials_.size(); ++k) {
+        lamina::Fiducial f;
+        f.id(static_cast<std::uint32_t>(k));
+        f.position_mm(imaging::vector_to_idl(image_fiducials_[k]));
+        f.residual_mm(fit.residuals_mm[k]);
+        set.fiducials().push_back(f);
+      }
+      fiducials_out_->publish(set);
+      last_ = out;
       registered_ = true;
-      log().info(
-          "registration '{}': FRE {:.3f} mm, predicted TRE {:.3f} mm at the target (FLE {:.2f} "
-          "mm){}",
-          out.registration_id().to_string(), fit.fre_mm, tre.tre_rms_mm, fle_mm_,
-          T_robot_tracker_ ? "" : "; no T_robot_tracker, not valid for the robot");
+      log().info("registration '{}': FRE {:.3f} mm{}", out.registration_id().to_string(),
+                 fit.fre_mm,
+                 T_robot_tracker_ ? "" : "; no T_robot_tracker, not valid for the robot");
+      publish_registration();
     } catch (const std::exception& e) {
       log().error("registration refused: {}", e.what());
       frames_used_ = 0;
@@ -201,6 +247,10 @@ class RegistrationComponent : public core::Component {
   double fle_mm_ = 0.25, max_marker_rms_mm_ = 0.5, fre_tracker_robot_mm_ = 0.0;
   std::optional<Eigen::Vector3d> target_image_mm_;
   Eigen::Vector3d volume_centre_ = Eigen::Vector3d::Zero();
+  std::optional<Eigen::Vector3d> box_centre_image_mm_;  // the surgeon's latest box, frame I
+  std::string box_name_;                                // "<box id>@<revision>"
+  lamina::Registration last_;  // the latest estimate, republished when the target moves
+  std::string inputs_;
   std::optional<Eigen::Isometry3d> T_robot_tracker_;
   Points block_model_mm_, image_fiducials_, ball_sums_;
   std::optional<std::pair<std::uint32_t, Eigen::Isometry3d>> base_, block_;
@@ -215,9 +265,9 @@ class RegistrationComponent : public core::Component {
 void register_components(core::ComponentRegistry& registry) {
   registry.add<RegistrationComponent>(
       "registration", "finds the block's balls and registers image, tracker and robot",
-      {"T_robot_tracker", "average_frames", "base_tool", "block_tool", "fiducials_topic", "fle_mm",
-       "fre_tracker_robot_mm", "max_marker_rms_mm", "result_topic", "target_image_mm",
-       "tool_pose_topic", "volume_prefix"});
+      {"T_robot_tracker", "average_frames", "base_tool", "block_tool", "box_topic",
+       "fiducials_topic", "fle_mm", "fre_tracker_robot_mm", "max_marker_rms_mm", "result_topic",
+       "target_image_mm", "tool_pose_topic", "volume_prefix"});
 }
 
 }  // namespace lamina::registration

@@ -441,7 +441,7 @@ function onRegistration(m) {
   $('registration').className = '';
   $('registration').innerHTML = `${m.valid ? '<span class="armed">valid</span>' : '<span class="notarmed">not valid</span>'}<br>` +
     `FRE image-tracker ${m.fre_image_tracker_mm.toFixed(3)} mm<br>FRE tracker-robot ${m.fre_tracker_robot_mm.toFixed(3)} mm<br>` +
-    `predicted TRE ${m.predicted_tre_mm.toFixed(3)} mm (FLE ${m.fle_mm.toFixed(2)} mm)`;
+    `predicted TRE ${m.predicted_tre_mm.toFixed(3)} mm at ${m.tre_target ?? 'unknown'} (FLE ${m.fle_mm.toFixed(2)} mm)`;
 }
 
 function onRobot(m) {

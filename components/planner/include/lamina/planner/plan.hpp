@@ -39,6 +39,10 @@ struct PlanOptions {
   // Verification: a registration older than this is refused (s); the monitor watches the
   // markers for motion after that (safety rule 4).
   double max_registration_age_s = 1800;
+  // Verification: the registration's predicted TRE at the target may use at most this fraction
+  // of the margin M (1: a TRE as large as the margin is the most accepted). A registration that
+  // states no TRE (negative: unknown, as from a JSON file without one) is not checked here.
+  double max_tre_fraction_of_margin = 1.0;
   // The bit's ball centre in the flange frame E (the tool calibration: pivoting the ball in a
   // divot keeps its centre fixed). The program's TCP is the ball's tip, r_b further along the
   // bit axis (flange +z), because waypoints are tip positions G: set_tcp(centre + r_b z_E).
