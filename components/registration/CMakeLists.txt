@@ -13,6 +13,7 @@ add_library(lamina_registration STATIC
   src/rigid.cpp
   src/quality.cpp
   src/pivot.cpp
+  src/live_pivot.cpp
   src/fiducials.cpp
   src/chain.cpp
   src/icp_pcl.cpp
@@ -44,6 +45,7 @@ if(LAMINA_BUILD_TESTS)
   add_executable(lamina_registration_tests
     tests/rigid_test.cpp
     tests/pivot_test.cpp
+    tests/live_pivot_test.cpp
     tests/fiducials_test.cpp
     tests/monte_carlo_test.cpp
     tests/command_test.cpp
