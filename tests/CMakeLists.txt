@@ -2,6 +2,24 @@
 # and topic names so that `ctest -j2` can run them side by side.
 # Test support (process.hpp, test_components.hpp): components/core/testing.
 
+# The whole-bench runner (support/bench): bench.yaml against the UR5 and NDI simulators as
+# processes, composed, one process per component or over network-namespace PCs; BenchRun step
+# by step (the fault suite) and run_bench() in one call (end to end, multi-host, security,
+# recorder, console). One library for every test executable that runs the whole bench.
+add_library(lamina_bench_runner STATIC
+  support/bench/bench_scene.cpp
+  support/bench/arm_watcher.cpp
+  support/bench/bench_bus.cpp
+  support/bench/bench_run.cpp)
+target_include_directories(lamina_bench_runner PUBLIC support/bench)
+target_link_libraries(lamina_bench_runner
+  PUBLIC lamina_test_support lamina::core_dds Eigen3::Eigen GTest::gtest
+  PRIVATE lamina::ur5_adapter lamina::urscript nlohmann_json::nlohmann_json lamina::warnings)
+target_compile_definitions(lamina_bench_runner PRIVATE
+  LAMINA_EXE="$<TARGET_FILE:lamina>"
+  LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
+add_dependencies(lamina_bench_runner lamina)
+
 add_executable(lamina_dds_tests
   dds/qos_profiles_test.cpp
   dds/heartbeat_repair_test.cpp
