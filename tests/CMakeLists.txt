@@ -44,10 +44,9 @@ add_executable(lamina_multihost_tests
   multihost/volume_across_hosts_test.cpp
   multihost/bench_across_hosts_test.cpp
   multihost/secure_across_hosts_test.cpp
-  e2e/bench_deploy.cpp
   security/pki.cpp)
-target_include_directories(lamina_multihost_tests PRIVATE multihost e2e security)
-target_link_libraries(lamina_multihost_tests PRIVATE lamina::imaging lamina_test_support GTest::gtest_main Eigen3::Eigen
+target_include_directories(lamina_multihost_tests PRIVATE multihost security)
+target_link_libraries(lamina_multihost_tests PRIVATE lamina::imaging lamina_bench_runner GTest::gtest_main Eigen3::Eigen
                       nlohmann_json::nlohmann_json lamina::warnings)
 target_compile_definitions(lamina_multihost_tests PRIVATE
   LAMINA_EXE="$<TARGET_FILE:lamina>"
@@ -85,8 +84,8 @@ gtest_discover_tests(lamina_safety_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIM
 
 # The lab bench end to end: the whole composition against both simulators, composed and one
 # process per component (real processes, loopback DDS).
-add_executable(lamina_e2e_tests e2e/bench_deploy.cpp e2e/bench_e2e_test.cpp e2e/demo_report_test.cpp)
-target_link_libraries(lamina_e2e_tests PRIVATE lamina_test_support Eigen3::Eigen nlohmann_json::nlohmann_json GTest::gtest_main lamina::warnings)
+add_executable(lamina_e2e_tests e2e/bench_e2e_test.cpp e2e/demo_report_test.cpp)
+target_link_libraries(lamina_e2e_tests PRIVATE lamina_bench_runner Eigen3::Eigen nlohmann_json::nlohmann_json GTest::gtest_main lamina::warnings)
 target_compile_definitions(lamina_e2e_tests PRIVATE
   LAMINA_EXE="$<TARGET_FILE:lamina>"
   LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
@@ -94,9 +93,8 @@ add_dependencies(lamina_e2e_tests lamina)
 gtest_discover_tests(lamina_e2e_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 LABELS e2e RUN_SERIAL TRUE)
 
 # The flight recorder over a whole bench run: record, re-run planner and monitors offline twice.
-add_executable(lamina_recorder_tests e2e/bench_deploy.cpp recorder/replay_determinism_test.cpp recorder/record_replay_cli_test.cpp)
-target_include_directories(lamina_recorder_tests PRIVATE e2e)
-target_link_libraries(lamina_recorder_tests PRIVATE lamina::recorder lamina_test_support Eigen3::Eigen nlohmann_json::nlohmann_json GTest::gtest_main lamina::warnings)
+add_executable(lamina_recorder_tests recorder/replay_determinism_test.cpp recorder/record_replay_cli_test.cpp)
+target_link_libraries(lamina_recorder_tests PRIVATE lamina::recorder lamina_bench_runner Eigen3::Eigen nlohmann_json::nlohmann_json GTest::gtest_main lamina::warnings)
 target_compile_definitions(lamina_recorder_tests PRIVATE
   LAMINA_EXE="$<TARGET_FILE:lamina>"
   LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
@@ -119,8 +117,7 @@ gtest_discover_tests(lamina_fault_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 
 
 # DDS Security (issue 12): who may join and which role may write or read what, a capture of lo
 # that must not show a secure sample's bytes (raw socket: root, as in CI), the `--security`
-# switch and its errors, and the bench composed and split with security on (the e2e bench
-# runner). Each test process makes its own PKI with scripts/security.
+# switch and its errors, and the bench composed and split with security on (run_bench). Each test process makes its own PKI with scripts/security.
 add_executable(lamina_security_tests
   security/main.cpp
   security/pki.cpp
@@ -128,10 +125,9 @@ add_executable(lamina_security_tests
   security/access_test.cpp
   security/capture_test.cpp
   security/cli_test.cpp
-  security/secure_bench_test.cpp
-  e2e/bench_deploy.cpp)
-target_include_directories(lamina_security_tests PRIVATE e2e security)
-target_link_libraries(lamina_security_tests PRIVATE lamina::core_dds Eigen3::Eigen nlohmann_json::nlohmann_json lamina_test_support
+  security/secure_bench_test.cpp)
+target_include_directories(lamina_security_tests PRIVATE security)
+target_link_libraries(lamina_security_tests PRIVATE lamina::core_dds Eigen3::Eigen nlohmann_json::nlohmann_json lamina_bench_runner
                       GTest::gtest lamina::warnings)
 target_compile_definitions(lamina_security_tests PRIVATE
   LAMINA_EXE="$<TARGET_FILE:lamina>"
@@ -154,9 +150,8 @@ gtest_discover_tests(lamina_malformed_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIME
 # playwright-core (components/console/web, `npm ci` by scripts/setup) against volume, roi,
 # sampler and console from bench.yaml on loopback DDS; the screenshot is kept under
 # ${CMAKE_BINARY_DIR}/test-artefacts/console/.
-add_executable(lamina_console_browser_tests console/console_browser_test.cpp e2e/bench_deploy.cpp)
-target_include_directories(lamina_console_browser_tests PRIVATE e2e)
-target_link_libraries(lamina_console_browser_tests PRIVATE lamina::core_dds lamina::imaging lamina::idl lamina_test_support
+add_executable(lamina_console_browser_tests console/console_browser_test.cpp)
+target_link_libraries(lamina_console_browser_tests PRIVATE lamina::core_dds lamina::imaging lamina::idl lamina_bench_runner
                       nlohmann_json::nlohmann_json GTest::gtest_main Eigen3::Eigen lamina::warnings)
 target_compile_definitions(lamina_console_browser_tests PRIVATE
   LAMINA_EXE="$<TARGET_FILE:lamina>"

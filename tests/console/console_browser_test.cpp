@@ -16,7 +16,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "bench_deploy.hpp"
+#include "bench_run.hpp"
 #include "imagingPubSubTypes.h"
 #include "lamina/core/host.hpp"
 #include "lamina/imaging/bounding_box.hpp"
@@ -219,8 +219,8 @@ TEST(ConsoleBrowser, DragTheBoxSeeTheSurfacePressStop) {
   host.stop_all();
 }
 
-// The whole bench grinding on the simulators (tests/e2e/bench_deploy, composed): while the arm
-// runs, the page shows the verified plan, the registration, the live tool, the armed monitors,
+// The whole bench grinding on the simulators (run_bench, tests/support/bench; composed): while the
+// arm runs, the page shows the verified plan, the registration, the live tool, the armed monitors,
 // the surface and the points; its STOP button then stops the arm (the run ends "stopped").
 TEST(ConsoleBrowser, DuringARunShowsPlanRobotAndMonitorsAndStopStopsTheArm) {
   const std::string dir = std::string(LAMINA_ARTEFACT_DIR) + "/console_live";
@@ -239,10 +239,10 @@ TEST(ConsoleBrowser, DuringARunShowsPlanRobotAndMonitorsAndStopStopsTheArm) {
               "planner.layer_mm=0.5"};
   std::optional<int> driver_rc;
   std::string driver_log;
-  dep.during_motion = [&] {
+  const BenchOutcome out = run_bench(scene, dep, [&](BenchRun& run) {
     std::string url;
     for (int i = 0; i < 100 && url.empty(); ++i) {
-      const std::string log = read_file(dir + "/live/bench.log");
+      const std::string log = read_file(run.dir() + "/bench.log");
       const auto at = log.find("console: http://");
       if (at != std::string::npos) url = log.substr(at + 9, log.find('\n', at) - at - 9);
       if (url.empty()) std::this_thread::sleep_for(50ms);
@@ -255,8 +255,7 @@ TEST(ConsoleBrowser, DuringARunShowsPlanRobotAndMonitorsAndStopStopsTheArm) {
         dir + "/driver.log");
     driver_rc = driver.wait(120s);
     driver_log = driver.log();
-  };
-  const BenchOutcome out = run_bench(scene, dep);
+  });
   std::cout << "page side: " << driver_log << "\n";
   ASSERT_EQ(driver_rc, 0) << driver_log;
   EXPECT_EQ(out.state, "stopped") << "the console's STOP did not stop the run";

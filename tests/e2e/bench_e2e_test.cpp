@@ -7,7 +7,7 @@
 // tests/multihost.
 #include <gtest/gtest.h>
 
-#include "bench_deploy.hpp"
+#include "bench_run.hpp"
 #include "process.hpp"
 
 using namespace lamina::testing;

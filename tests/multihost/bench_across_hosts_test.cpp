@@ -50,15 +50,14 @@ TEST(AcrossHosts,
   // While the clients run, a plain multicast participant on the planning PC must see none of
   // their topics: discovery really goes through the server.
   std::string simple_view;
-  ds_dep.during_motion = [&] {
+  const BenchOutcome via_server = run_bench(sc, ds_dep, [&](BenchRun& run) {
     std::vector<std::string> topics = lab.exec_in(0);
     topics.insert(topics.end(), {LAMINA_EXE, "topics", "--profile", "lan", "--wait", "3", "--json",
-                                 "--domain", std::to_string(test_domain("e2e-discovery_server"))});
+                                 "--domain", std::to_string(run.domain())});
     ChildProcess probe(topics, dir + "/simple_view.json");
     probe.wait(30s);
     simple_view = probe.log();
-  };
-  const BenchOutcome via_server = run_bench(sc, ds_dep);
+  });
   EXPECT_EQ(via_server.execute_rc, 0)
       << "discovery-server run: " << via_server.state << "\n"
       << read_file(via_server.dir + "/execute.log") << discovery_server.log();
@@ -91,8 +90,7 @@ TEST(AcrossHosts, PullingTheTrackerPcsCableMidRunStopsTheArm) {
   const auto dir = temp_dir("netns-cut");
   const BenchScene sc = make_bench_scene(dir);
   BenchDeployment dep = bench_across_pcs(lab, "cable_pulled");
-  dep.during_motion = [&] { lab.set_link(1, false); };
-  const BenchOutcome o = run_bench(sc, dep);
+  const BenchOutcome o = run_bench(sc, dep, [&](BenchRun&) { lab.set_link(1, false); });
   EXPECT_NE(o.execute_rc, 0) << "the plan completed without the tracker";
   EXPECT_EQ(o.state, "stopped") << read_file(o.dir + "/execute.log");
   EXPECT_LT(o.final_tcp_speed_m_s, 1e-4) << "the arm still moves after the stop";

@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "bench_deploy.hpp"
+#include "bench_run.hpp"
 #include "netns.hpp"
 
 namespace lamina::testing {

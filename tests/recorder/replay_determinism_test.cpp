@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "bench_deploy.hpp"
+#include "bench_run.hpp"
 #include "lamina/recorder/decode.hpp"
 #include "lamina/recorder/recording.hpp"
 #include "process.hpp"

@@ -1,12 +1,12 @@
-// The lab bench still works with DDS Security on (tests/e2e/bench_deploy: bench.yaml against
-// the UR5 and NDI simulators, their own processes; loopback DDS): every DDS process, the
+// The lab bench still works with DDS Security on (run_bench, tests/support/bench: bench.yaml
+// against the UR5 and NDI simulators, their own processes; loopback DDS): every DDS process, the
 // console's tools included, gets LAMINA_SECURITY_DIR. Composed, the one process is the "bench"
 // identity; split, each process is its component's role with only that role's rights, so a
 // grant that misses a topic the pipeline needs fails here. Both must produce a verified plan,
 // execute it to completion on the simulated arm and agree on the plan hash and final pose.
 #include <gtest/gtest.h>
 
-#include "bench_deploy.hpp"
+#include "bench_run.hpp"
 #include "pki.hpp"
 #include "process.hpp"
 
