@@ -104,13 +104,9 @@ gtest_discover_tests(lamina_recorder_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEO
 # The fault-injection suite (issue 10): whole simulated grinding runs, one component per
 # `lamina run --only` process, the UR5 and NDI simulators as processes; per fault the arm must
 # stand still, the time is printed (docs/BENCHMARKS.md). Each test owns its domain and folder.
-add_executable(lamina_fault_tests faults/bench_run.cpp faults/fault_injection_test.cpp)
-target_include_directories(lamina_fault_tests PRIVATE faults)
-target_link_libraries(lamina_fault_tests PRIVATE lamina::core_dds lamina::ur5_adapter lamina::urscript nlohmann_json::nlohmann_json
-                      lamina_test_support GTest::gtest lamina::warnings)
-target_compile_definitions(lamina_fault_tests PRIVATE
-  LAMINA_EXE="$<TARGET_FILE:lamina>"
-  LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
+add_executable(lamina_fault_tests faults/fault_injection_test.cpp)
+target_link_libraries(lamina_fault_tests PRIVATE lamina_bench_runner nlohmann_json::nlohmann_json
+                      GTest::gtest lamina::warnings)
 add_dependencies(lamina_fault_tests lamina)
 # Serial: each test is a whole system on two cores, and parallel tests starve its monitors.
 gtest_discover_tests(lamina_fault_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS faults RUN_SERIAL TRUE)

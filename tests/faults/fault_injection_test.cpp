@@ -1,7 +1,7 @@
 // The fault-injection suite (issue 10): for each fault, during a simulated grinding run with
-// every component in its own process (bench_run.hpp), the arm must stop; the time from the
-// fault (when this harness injects it) to the simulator's arm standing still is printed as a
-// table row (and the whole table at the end when the executable runs all of them).
+// every component in its own process (tests/support/bench: BenchRun), the arm must stop; the
+// time from the fault (when this harness injects it) to the simulator's arm standing still is
+// printed as a table row (and the whole table at the end when the executable runs all of them).
 //
 // Faults are injected with the real means: kill -9 of a process; SIGUSR1 to a simulator that
 // was started with a fault to apply on it (stream stall, corrupt packets, a marker occluded or
@@ -9,19 +9,26 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "bench_run.hpp"
 #include "lamina/core/clock.hpp"
 #include "planningPubSubTypes.h"
 
 using namespace std::chrono_literals;
-using lamina::faults::BenchConfig;
-using lamina::faults::BenchRun;
-using lamina::faults::FaultRow;
+using lamina::testing::ArmSample;
+using lamina::testing::BenchDeployment;
+using lamina::testing::BenchRun;
+using lamina::testing::BenchSceneOptions;
 
 namespace {
 
@@ -30,6 +37,149 @@ constexpr double kStopDecelerationM_s2 = 3.0;
 // Faults strike once the simulator runs this waypoint (0 is the approach from the safe height).
 constexpr int kFaultAtWaypoint = 4;
 
+// ------------------------------------------------------------------------------------ table
+// One row of the suite's table; printed by the test and collected for the summary.
+struct FaultRow {
+  std::string fault;
+  std::string rule;
+  double standstill_ms = -1;  // < 0: never within the test's wait
+  bool pass = false;
+  std::string note;
+};
+
+std::mutex table_m;
+std::vector<FaultRow> table;
+
+std::string table_line(const FaultRow& row) {
+  char ms[32];
+  if (row.standstill_ms >= 0) {
+    std::snprintf(ms, sizeof ms, "%.1f", row.standstill_ms);
+  } else {
+    std::snprintf(ms, sizeof ms, "never");
+  }
+  return "| " + row.fault + " | " + row.rule + " | " + ms + " | " + (row.pass ? "pass" : "FAIL") +
+         " | " + row.note + " |\n";
+}
+
+void record_row(const FaultRow& row) {
+  std::printf("%s", table_line(row).c_str());
+  std::fflush(stdout);
+  std::lock_guard<std::mutex> lock(table_m);
+  table.push_back(row);
+  if (const char* path = std::getenv("LAMINA_FAULTS_TABLE"))
+    std::ofstream(path, std::ios::app) << table_line(row);
+}
+
+void print_table() {
+  std::lock_guard<std::mutex> lock(table_m);
+  if (table.empty()) return;
+  std::printf(
+      "\n| fault | detected by rule | fault -> arm standing still (ms) | result | note "
+      "|\n|---|---|---|---|---|\n");
+  for (const auto& r : table) std::printf("%s", table_line(r).c_str());
+}
+
+// ------------------------------------------------------------------------------------ bench
+// The simulators' fault knobs a test starts them with (applied on SIGUSR1).
+struct SimKnobs {
+  std::vector<std::string> ur5_sim_args;
+  std::vector<std::string> ndi_sim_args;
+};
+
+// The suite's bench, on a domain and in a folder of the test's own: one process per component
+// (the two safety monitors too), the monitors' limits tight enough that each fault stops the arm.
+BenchRun fault_bench(const std::string& name, const SimKnobs& knobs = {}) {
+  BenchSceneOptions scene;
+  // A 6 x 6 mm box (x/y in the box frame) around the original's centre: a run of ~10-20 s.
+  scene.box_half_x_mm = 3;
+  scene.box_half_y_mm = 3;
+  scene.tracker_noise_mm.reset();  // bench_scene.py's; the simulator's own is set below
+  BenchDeployment d;
+  d.tag = name;
+  d.split = true;
+  // The monitor, not the controller's own force protection, must stop the arm here.
+  d.ur5_sim_args = {"--pstop-force-n", "0"};
+  d.ur5_sim_args.insert(d.ur5_sim_args.end(), knobs.ur5_sim_args.begin(), knobs.ur5_sim_args.end());
+  // Less tracker noise than the bench's 0.25 mm: with 0.25 mm per marker the 1 mm marker-shift
+  // rule fires on noise alone within seconds (a finding, see docs/BENCHMARKS.md).
+  d.ndi_sim_args = {"--noise-mm", "0.05"};
+  d.ndi_sim_args.insert(d.ndi_sim_args.end(), knobs.ndi_sim_args.begin(), knobs.ndi_sim_args.end());
+  for (const std::string m : {"monitor", "monitor_backup"}) {
+    // Not the faults under test here: the grinding force (the simulator's model is being
+    // changed) and VM stalls of up to ~130 ms (docs/reference/baseline-dds.md) must not be
+    // what stops the arm. 100 ms without a RobotState is still a stall fault.
+    // The tracker adapter starves past 150 ms under ctest -j2 (~25 processes on 2 cores) and
+    // R4_marker_missing then stops the arm a few hundred ms into other faults: 300 ms here.
+    for (const char* p :
+         {"force_limit_n=500", "force_rate_limit_n_s=1000000", "state_timeout_periods=50",
+          "state_deadline_ms=110", "marker_timeout_ms=300", "tool_pose_deadline_ms=300"})
+      d.sets.push_back(m + "." + p);
+  }
+  return BenchRun(
+      lamina::testing::make_bench_scene(lamina::testing::temp_dir("faults_" + name), scene), d);
+}
+
+// Simulators, the arm watched and jogged above the box, the harness on the bus, the components;
+// the box from `lamina operator box`; then a verified plan and the planner's program.
+void start(BenchRun& run) {
+  ASSERT_TRUE(run.start_simulators());
+  run.watch_arm();
+  ASSERT_TRUE(run.jog_tool_above_box(40));
+  run.join_bus();
+  run.start_components();
+  // The box; again with a new revision when no verified plan follows (the ROI -> sampler hand-
+  // over is occasionally lost at start-up on this VM: seen by hand too, not this suite's fault).
+  bool planned = false;
+  for (unsigned revision = 1; revision <= 3 && !planned; ++revision) {
+    ASSERT_EQ(run.send_box(revision, 60), 0)
+        << lamina::testing::read_file(run.dir() + "/operator_box.log") << run.logs_tail();
+    planned = run.bus().wait_verified_plan(20s);
+  }
+  ASSERT_TRUE(planned) << "no verified plan" << run.logs_tail();
+  ASSERT_TRUE(run.bus().wait_program(10s))
+      << "the planner's MotionProgram never arrived" << run.logs_tail();
+}
+
+// Re-arms both monitors, sends EXECUTE for the verified plan and waits until the arm moves.
+void arm_and_execute(BenchRun& run) {
+  auto& bus = run.bus();
+  const auto plan_hash = bus.plan()->plan_hash().to_string();
+  ASSERT_TRUE(bus.rearm_until_primary_armed(30s)) << "the monitor never armed:\n"
+                                                  << bus.events_text() << run.logs_tail();
+  // Discovery can be one-sided for a second on this VM, so the backup may not have heard the
+  // first re-arms.
+  ASSERT_TRUE(bus.rearm_until_status_armed("monitor_backup", 30s))
+      << "the backup monitor never armed" << run.logs_tail();
+  std::this_thread::sleep_for(600ms);  // past the startup stops' repeats (5 x 100 ms)
+  bus.stamp_events();                  // the start-up stops are not the faults' stops
+  run.mark_sim_log();
+  bus.send_execute(plan_hash);
+  ASSERT_TRUE(run.arm().wait_moving(0.002, 10s)) << "the arm never moved" << run.logs_tail();
+}
+
+// The UR5 simulator's JSON summary (stops it: SIGTERM).
+std::string stop_ur5_sim_and_summary(BenchRun& run) {
+  run.stop_ur5_sim(5s);
+  return run.ur5_sim_summary();
+}
+
+// The floor height under a tip position (mm, R): the nearest waypoint's floor point
+// (tip - clearance * up; up = +z_R on this bench), and its lateral distance.
+std::pair<double, double> floor_z_mm(const lamina::GrindingPath& plan,
+                                     const Eigen::Vector3d& tip_mm) {
+  double best_d = 1e18, z = 0;
+  for (const auto& w : plan.waypoints()) {
+    const double dx = w.tip_robot_mm().x() - tip_mm.x(), dy = w.tip_robot_mm().y() - tip_mm.y();
+    const double d = std::hypot(dx, dy);
+    if (d < best_d) {
+      best_d = d;
+      z = w.tip_robot_mm().z() - w.floor_clearance_mm();
+    }
+  }
+  return {z, best_d};
+}
+
+// ------------------------------------------------------------------------------------ faults
 double ms_since(std::int64_t t_ns, std::int64_t since_ns) {
   return static_cast<double>(t_ns - since_ns) * 1e-6;
 }
@@ -64,15 +214,15 @@ std::uint64_t stopl_count(const std::string& summary_json) {
 }
 
 struct Fault {
-  Fault(std::string l, BenchConfig c, std::function<void(BenchRun&)> i, std::set<std::string> r,
+  Fault(std::string l, SimKnobs k, std::function<void(BenchRun&)> i, std::set<std::string> r,
         std::string s = "monitor")
       : label(std::move(l)),
-        config(std::move(c)),
+        knobs(std::move(k)),
         inject(std::move(i)),
         rules(std::move(r)),
         source(std::move(s)) {}
   std::string label;
-  BenchConfig config;
+  SimKnobs knobs;
   std::function<void(BenchRun&)> inject;
   std::set<std::string> rules;                  // the stop must name one of these
   std::string source = "monitor";               // the monitor expected to speak
@@ -83,22 +233,22 @@ struct Fault {
 // Start, arm, execute, let it grind a little, inject, wait for standstill, check the rule and
 // that the controller was stopped (stopl), not that the program ran out.
 void run_fault(const std::string& name, const Fault& f) {
-  BenchRun run(name, f.config);
-  run.start();
+  BenchRun run = fault_bench(name, f.knobs);
+  start(run);
   if (::testing::Test::HasFatalFailure()) return;
   // Under load (ctest -j2 runs two benches: ~25 processes on 2 cores) the monitors sometimes
   // stop the arm before the fault: a heartbeat or the state stream starved past its limit
   // (the safe side). Then re-arm and execute again, and say so in the row.
   std::string retries;
   for (int attempt = 0;; ++attempt) {
-    run.stamp_events();
+    run.bus().stamp_events();
     const auto t_exec = lamina::core::monotonic_ns();
-    run.arm_and_execute();
+    arm_and_execute(run);
     if (::testing::Test::HasFatalFailure()) return;
     if (run.wait_waypoint(kFaultAtWaypoint, 20s)) {
       if (const auto s = run.arm().latest(); s && s->playing) break;
     }
-    const auto spurious = run.first_stop_event_after(t_exec, 100ms);
+    const auto spurious = run.bus().first_stop_event_after(t_exec, 100ms);
     retries += (retries.empty() ? "" : ", ") + (spurious ? spurious->first : std::string("?"));
     ASSERT_LT(attempt, 2) << "the run never reached waypoint " << kFaultAtWaypoint
                           << " (stops: " << retries << ")" << run.logs_tail();
@@ -107,19 +257,14 @@ void run_fault(const std::string& name, const Fault& f) {
   if (::testing::Test::HasFatalFailure()) return;
   const auto pre = run.arm().latest();
   ASSERT_TRUE(pre && pre->playing) << "the program was no longer running before the fault:\n"
-                                   <<
-      [&] {
-        std::string s;
-        for (const auto& l : run.event_lines()) s += l + "\n";
-        return s;
-      }() << run.logs_tail();
+                                   << run.bus().events_text() << run.logs_tail();
 
-  run.stamp_events();
+  run.bus().stamp_events();
   const std::int64_t fault_ns = lamina::core::monotonic_ns();
   f.inject(run);
   const auto still = run.arm().wait_standstill(fault_ns, f.budget);
-  const auto event = run.first_stop_event_after(fault_ns, 2s);
-  const auto summary = run.stop_ur5_sim_and_summary();
+  const auto event = run.bus().first_stop_event_after(fault_ns, 2s);
+  const auto summary = stop_ur5_sim_and_summary(run);
   FaultRow row;
   row.fault = f.label;
   row.rule = event ? event->first + " (" + event->second + ")" : "none";
@@ -145,7 +290,7 @@ void run_fault(const std::string& name, const Fault& f) {
                 std::string("re-run after a stop before the fault: ") + retries;
   row.pass = still && event && f.rules.count(event->first) && event->second == f.source &&
              stopl_count(summary) > 0;
-  lamina::faults::record_row(row);
+  record_row(row);
   ASSERT_TRUE(still) << "the arm did not stand still within " << f.budget.count() << " ms"
                      << run.logs_tail();
   ASSERT_TRUE(event) << "no stop event after the fault";
@@ -183,7 +328,7 @@ TEST(FaultInjection, KillTrackerAdapter) {
 }
 
 TEST(FaultInjection, StateStreamStalled) {
-  BenchConfig c;
+  SimKnobs c;
   c.ur5_sim_args = {"--usr1-stall-ms", "1500"};
   run_fault(
       "stall",
@@ -194,7 +339,7 @@ TEST(FaultInjection, NaNInRobotState) {
   // The simulator's corrupt knob puts NaN in every double of 500 packets (1 s); the adapter's
   // decoder rejects them, so the monitor sees the state go missing (R5 would catch a NaN that
   // got through; tests/safety/monitor_dds_test.cpp covers that on the bus).
-  BenchConfig c;
+  SimKnobs c;
   c.ur5_sim_args = {"--usr1-corrupt", "500"};
   run_fault("nan", {"NaN in RobotState (sim corrupt, 1 s)",
                     c,
@@ -208,13 +353,13 @@ TEST(FaultInjection, TrackerLinkCut) {
 }
 
 TEST(FaultInjection, RegistrationMarkerOccluded) {
-  BenchConfig c;
+  SimKnobs c;
   c.ndi_sim_args = {"--usr1-hide", "M_R"};
   run_fault("occluded", {"marker M_R occluded", c, usr1("sim_ndi"), {"R4_marker_missing"}});
 }
 
 TEST(FaultInjection, BaseMarkerMoved2mm) {
-  BenchConfig c;
+  SimKnobs c;
   c.ndi_sim_args = {"--usr1-shift-mm", "M_B", "2", "0", "0"};
   run_fault("base_moved", {"base marker M_B moved 2 mm", c, usr1("sim_ndi"), {"R4_marker_shift"}});
 }
@@ -224,11 +369,11 @@ TEST(FaultInjection, ForgedProgramWithWrongHash) {
   run_fault("forged_hash", {"forged MotionProgram, wrong hash (targets 3 mm below)",
                             {},
                             [](BenchRun& r) {
-                              lamina::MotionProgram p = *r.program();
+                              lamina::MotionProgram p = *r.bus().program();
                               p.program_id("forged-1");
                               p.plan_hash("xxh3_128:00000000000000000000000000000000");
                               p.script(lower_targets(p.script(), 3.0));
-                              r.publish_program(p);
+                              r.bus().publish_program(p);
                             },
                             {"R6_program_not_verified_plan"}});
 }
@@ -236,7 +381,7 @@ TEST(FaultInjection, ForgedProgramWithWrongHash) {
 TEST(FaultInjection, KillPrimaryMonitorThenStall) {
   // The primary dies (nothing stops: the backup watches the same things and all is well),
   // then the stream stalls: the backup must stop the arm.
-  BenchConfig c;
+  SimKnobs c;
   c.ur5_sim_args = {"--usr1-stall-ms", "1500"};
   Fault f{"kill -9 monitor, then stream stalled",
           c,
@@ -259,26 +404,26 @@ TEST(FaultInjection, KillPrimaryMonitorThenStall) {
 // and stop the arm over their own dashboard connection (`stop` on 29999, which accepts several
 // clients).
 TEST(FaultInjection, KillUr5AdapterTheMonitorsStopTheArmOverTheDashboard) {
-  BenchRun run("kill_ur5", {});
-  run.start();
+  BenchRun run = fault_bench("kill_ur5");
+  start(run);
   if (HasFatalFailure()) return;
-  run.arm_and_execute();
+  arm_and_execute(run);
   if (HasFatalFailure()) return;
   ASSERT_TRUE(run.wait_waypoint(kFaultAtWaypoint, 20s))
       << "the run never reached the grinding" << run.logs_tail();
-  run.stamp_events();
+  run.bus().stamp_events();
   const std::int64_t fault_ns = lamina::core::monotonic_ns();
   run.kill_hard("ur5");
-  const auto event = run.first_stop_event_after(fault_ns, 3s);
+  const auto event = run.bus().first_stop_event_after(fault_ns, 3s);
   const auto still = run.arm().wait_standstill(fault_ns, 5s);
-  const auto summary = run.stop_ur5_sim_and_summary();
+  const auto summary = stop_ur5_sim_and_summary(run);
   FaultRow row;
   row.fault = "kill -9 ur5 (adapter)";
   row.rule = event ? event->first + " (" + event->second + ")" : "none";
   row.standstill_ms = still ? ms_since(still->received_ns, fault_ns) : -1;
   row.pass = event.has_value() && still.has_value();
   row.note = "stopped by the monitors' dashboard stop (no adapter left to send stopl)";
-  lamina::faults::record_row(row);
+  record_row(row);
   ASSERT_TRUE(event) << "the monitor did not notice the adapter's death" << run.logs_tail();
   ASSERT_TRUE(still) << "the arm was not stopped without its adapter" << run.logs_tail();
   (void)summary;  // its stopl count includes the adapter's stopls for the monitors' startup stops
@@ -289,23 +434,24 @@ TEST(FaultInjection, KillUr5AdapterTheMonitorsStopTheArmOverTheDashboard) {
 // really goes below the floor; R2 must stop it (power off). Fault time: the first state in
 // which the simulator's tip is below the floor.
 TEST(FaultInjection, WaypointBelowFloorUnderTheVerifiedHash) {
-  BenchRun run("below_floor", {});
-  run.start();
+  BenchRun run = fault_bench("below_floor");
+  start(run);
   if (HasFatalFailure()) return;
-  lamina::MotionProgram p = *run.program();
+  lamina::MotionProgram p = *run.bus().program();
   p.program_id("forged-floor");
   p.script(lower_targets(p.script(), 3.0));
-  run.publish_program(p);
+  run.bus().publish_program(p);
   std::this_thread::sleep_for(300ms);
   const std::int64_t start_ns = lamina::core::monotonic_ns();
-  run.arm_and_execute();
+  arm_and_execute(run);
   if (HasFatalFailure()) return;
+  const lamina::GrindingPath plan = *run.bus().plan();
   // The first state below the floor (within the corridor laterally).
-  std::optional<lamina::faults::ArmSample> below;
+  std::optional<ArmSample> below;
   const auto until = std::chrono::steady_clock::now() + 15s;
   while (!below && std::chrono::steady_clock::now() < until) {
     for (const auto& s : run.arm().samples_since(start_ns)) {
-      const auto [floor_mm, lateral_mm] = run.floor_z_mm(s.tcp_m * 1000);
+      const auto [floor_mm, lateral_mm] = floor_z_mm(plan, s.tcp_m * 1000);
       if (lateral_mm < 2.0 && s.tcp_m.z() * 1000 < floor_mm) {
         below = s;
         break;
@@ -319,7 +465,7 @@ TEST(FaultInjection, WaypointBelowFloorUnderTheVerifiedHash) {
         std::string e;
         double best = 1e9, best_lat = 0, z0 = 0, z1 = 0;
         for (const auto& s : run.arm().samples_since(start_ns)) {
-          const auto [floor_mm, lateral_mm] = run.floor_z_mm(s.tcp_m * 1000);
+          const auto [floor_mm, lateral_mm] = floor_z_mm(plan, s.tcp_m * 1000);
           if (s.tcp_m.z() * 1000 - floor_mm < best) {
             best = s.tcp_m.z() * 1000 - floor_mm;
             best_lat = lateral_mm;
@@ -330,12 +476,11 @@ TEST(FaultInjection, WaypointBelowFloorUnderTheVerifiedHash) {
         e += "closest to the floor: " + std::to_string(best) + " mm above, lateral " +
              std::to_string(best_lat) + " z " + std::to_string(z0) + " floor " +
              std::to_string(z1) + "\n";
-        for (const auto& l : run.event_lines()) e += l + "\n";
-        return e;
+        return e + run.bus().events_text();
       }() << run.logs_tail();
   const auto still = run.arm().wait_standstill(below->received_ns, 3s);
-  const auto event = run.first_stop_event_after(below->received_ns - 50'000'000, 2s);
-  const auto summary = run.stop_ur5_sim_and_summary();
+  const auto event = run.bus().first_stop_event_after(below->received_ns - 50'000'000, 2s);
+  const auto summary = stop_ur5_sim_and_summary(run);
   FaultRow row;
   row.fault = "waypoint 3 mm below the floor, verified hash";
   row.rule = event ? event->first + " (" + event->second + ")" : "none";
@@ -344,7 +489,7 @@ TEST(FaultInjection, WaypointBelowFloorUnderTheVerifiedHash) {
       event && (event->first == "R2_below_floor" || event->first == "R2_outside_corridor");
   row.pass = still && r2;
   row.note = "fault time: first state below the floor";
-  lamina::faults::record_row(row);
+  record_row(row);
   ASSERT_TRUE(still) << run.logs_tail();
   EXPECT_TRUE(r2) << (event ? event->first : "no event");
   (void)summary;
@@ -353,6 +498,6 @@ TEST(FaultInjection, WaypointBelowFloorUnderTheVerifiedHash) {
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
   const int rc = RUN_ALL_TESTS();
-  lamina::faults::print_table();
+  print_table();
   return rc;
 }
