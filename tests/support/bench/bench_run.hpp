@@ -103,8 +103,8 @@ class BenchRun {
   // The simulator's last JSON line: its summary once stop_ur5_sim() returned.
   std::string ur5_sim_summary() const;
 
-  ArmWatcher& arm() { return arm_; }
-  BenchBus& bus() { return *bus_; }
+  ArmWatcher& arm() { return arm_; }  // no samples before watch_arm()
+  BenchBus& bus() { return *bus_; }   // after join_bus()
   const BenchScene& scene() const { return scene_; }
   const std::string& dir() const { return dir_; }
   int domain() const { return domain_; }
