@@ -63,7 +63,7 @@ int sweep(const GrindingSweepBenchOptions& o, std::ostream& out, std::ostream& e
     po.velocity.c_m = m.c_m;
     po.velocity.constant_speed_mm_s = o.constant_speed;
     po.tcp_offset_mm = Eigen::Vector3d(0, 0, 180);
-    po.validate();  // std::invalid_argument (exit 2): options a plan cannot have
+    po.validate();  // core::InvalidArgument (exit 2): options a plan cannot have
     const planner::Plan plan =
         planner::make_plan(sampled.grid, *volume, reg, po, core::realtime_ns());
     if (!plan.verified()) {

@@ -66,8 +66,9 @@ int main(int argc, char** argv) {
     ::setenv("LAMINA_PEERS", peers.c_str(), 1);
   }
   // The one place where errors become exit codes: every Lamina error says which it is (a
-  // caller's mistake 2, a run-time failure 1); std::invalid_argument is a caller's mistake
-  // too; anything else is a failure.
+  // caller's mistake 2, a run-time failure 1); std::invalid_argument (from the standard
+  // library's own parsers, std::stod and the like) is a caller's mistake too; anything else is
+  // a failure.
   try {
     return action ? action() : 2;
   } catch (const lamina::core::Error& e) {

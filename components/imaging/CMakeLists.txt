@@ -12,7 +12,7 @@ find_path(XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
 find_library(XXHASH_LIBRARY xxhash REQUIRED)
 target_include_directories(lamina_imaging SYSTEM PRIVATE ${XXHASH_INCLUDE_DIR})
 target_link_libraries(lamina_imaging
-  PUBLIC Eigen3::Eigen
+  PUBLIC Eigen3::Eigen lamina::errors
   PRIVATE nlohmann_json::nlohmann_json ${XXHASH_LIBRARY} Threads::Threads lamina::warnings)
 target_compile_features(lamina_imaging PUBLIC cxx_std_17)
 set_target_properties(lamina_imaging PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -2,7 +2,7 @@
 add_library(lamina_safety_monitor STATIC src/rules.cpp)
 add_library(lamina::safety_monitor ALIAS lamina_safety_monitor)
 target_include_directories(lamina_safety_monitor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(lamina_safety_monitor PUBLIC Eigen3::Eigen PRIVATE lamina::warnings)
+target_link_libraries(lamina_safety_monitor PUBLIC Eigen3::Eigen lamina::errors PRIVATE lamina::warnings)
 target_compile_features(lamina_safety_monitor PUBLIC cxx_std_17)
 
 # Glue: the `safety_monitor` component (DDS samples -> rules -> StopCommand / SafetyEvent).

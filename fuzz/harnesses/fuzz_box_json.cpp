@@ -1,5 +1,6 @@
 // Bounding-box JSON (`--box BOX.json`, the console's box) through box_from_json. Documented
-// outcome: std::invalid_argument naming the field; an accepted box is valid.
+// outcome: lamina::core::InvalidArgument naming the field; an accepted box is valid.
+#include "lamina/core/errors.hpp"
 #include "lamina/imaging/bounding_box.hpp"
 
 #include <cstdlib>
@@ -15,6 +16,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const auto again =
         lamina::imaging::box_from_json(lamina::imaging::box_to_json(box), "again.json");
     if (again.box_id != box.box_id) std::abort();
-  } catch (const std::invalid_argument&) {}
+  } catch (const lamina::core::InvalidArgument&) {}
   return 0;
 }

@@ -1,6 +1,8 @@
 // The console's WebSocket messages from the browser (outside bytes: any page on the surgeon's
 // machine could send them): parse_client_message, which never throws; an accepted box edit is a
-// valid box. Also decode_frame on the same bytes (its documented error: std::invalid_argument).
+// valid box. Also decode_frame on the same bytes (its documented error:
+// lamina::core::InvalidArgument).
+#include "lamina/core/errors.hpp"
 #include "lamina/console/messages.hpp"
 
 #include <cstdlib>
@@ -21,6 +23,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   try {
     (void)decode_frame(text);
-  } catch (const std::invalid_argument&) {}
+  } catch (const lamina::core::InvalidArgument&) {}
   return 0;
 }

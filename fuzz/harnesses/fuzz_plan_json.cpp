@@ -1,6 +1,7 @@
 // The planner's JSON inputs: plan.json as `lamina report` reads it (first byte even) and the
 // registration JSON of `lamina plan --registration` (odd). Documented outcome:
-// std::invalid_argument "<source>: <field>: <why>".
+// lamina::core::InvalidArgument "<source>: <field>: <why>".
+#include "lamina/core/errors.hpp"
 #include "lamina/planner/plan_files.hpp"
 
 #include <cmath>
@@ -24,6 +25,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       const RegistrationInput r = registration_from_json(text, "registration.json", 0, "r");
       if (!r.T_robot_image.allFinite()) std::abort();
     }
-  } catch (const std::invalid_argument&) {}
+  } catch (const lamina::core::InvalidArgument&) {}
   return 0;
 }

@@ -8,6 +8,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::tools {
 
 namespace {
@@ -53,7 +55,7 @@ void stats(const std::vector<double>& v, double& mean, double& sd) {
 
 void limit_to_points(MarginOptions& o, const imaging::BoundingBox& box,
                      const std::vector<Eigen::Vector3d>& points) {
-  if (points.empty()) throw std::invalid_argument("margin: no cut waypoints to measure under");
+  if (points.empty()) throw core::InvalidArgument("margin: no cut waypoints to measure under");
   const Eigen::Matrix4d T_box_image = box.T_box_image();
   o.x0 = o.y0 = 1e9;
   o.x1 = o.y1 = -1e9;
@@ -78,7 +80,7 @@ MarginResult measure_margin(const imaging::Volume& before, const imaging::Volume
   const double xa = std::max(b[0], o.x0), xb = std::min(b[1], o.x1), ya = std::max(b[2], o.y0),
                yb = std::min(b[3], o.y1);
   if (!(xb > xa) || !(yb > ya))
-    throw std::invalid_argument("margin: the measurement rectangle is empty");
+    throw core::InvalidArgument("margin: the measurement rectangle is empty");
   r.nx = static_cast<int>(std::floor((xb - xa) / o.step_mm)) + 1;
   r.ny = static_cast<int>(std::floor((yb - ya) / o.step_mm)) + 1;
   std::vector<double> values, truth_values;

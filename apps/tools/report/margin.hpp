@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/imaging/bounding_box.hpp"
 #include "lamina/imaging/phantom.hpp"
 #include "lamina/imaging/volume.hpp"
@@ -37,7 +38,7 @@ struct MarginResult {
 };
 
 // Limits the measurement to the extent, in box coordinates, of these points (the plan's cut
-// waypoints, frame I). Throws std::invalid_argument when there are none.
+// waypoints, frame I). Throws core::InvalidArgument when there are none.
 void limit_to_points(MarginOptions& options, const imaging::BoundingBox& box,
                      const std::vector<Eigen::Vector3d>& points_image_mm);
 

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/planner/plan_files.hpp"
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -25,11 +26,11 @@ using json = nlohmann::json;
 
 json read_json(const std::string& path) {
   std::ifstream f(path);
-  if (!f) throw std::invalid_argument(path + ": cannot open");
+  if (!f) throw core::InvalidArgument(path + ": cannot open");
   try {
     return json::parse(f);
   } catch (const json::exception& e) {  // parse_error, and out_of_range for a number beyond double
-    throw std::invalid_argument(path + ": not valid JSON: " + e.what());
+    throw core::InvalidArgument(path + ": not valid JSON: " + e.what());
   }
 }
 
@@ -49,7 +50,7 @@ struct ForceStats {
 ForceStats force_stats(const std::string& path) {
   ForceStats s;
   std::ifstream in(path);
-  if (!in) throw std::invalid_argument(path + ": cannot open");
+  if (!in) throw core::InvalidArgument(path + ": cannot open");
   std::string line;
   std::size_t line_no = 0;
   double t0 = -1;
@@ -61,7 +62,7 @@ ForceStats force_stats(const std::string& path) {
       j = json::parse(line);
     } catch (
         const json::exception& e) {  // parse_error, and out_of_range for a number beyond double
-      throw std::invalid_argument(path + ":" + std::to_string(line_no) +
+      throw core::InvalidArgument(path + ":" + std::to_string(line_no) +
                                   ": not a JSON RobotState: " + e.what());
     }
     if (!j.value("program_running", false)) continue;
@@ -162,7 +163,7 @@ int write_report(const ReportInputs& in, std::ostream& out_stream, std::ostream&
     MarginOptions mo;
     mo.step_mm = in.margin_step_mm;
     const std::vector<Eigen::Vector3d>& cut = plan.cut_tips_image_mm;
-    if (cut.empty()) throw std::invalid_argument(in.plan_json + ": no cut waypoints");
+    if (cut.empty()) throw core::InvalidArgument(in.plan_json + ": no cut waypoints");
     limit_to_points(mo, box, cut);
     std::optional<imaging::PhantomModel> truth;
     if (in.phantom_truth) truth.emplace(imaging::PhantomOptions{});
@@ -197,12 +198,12 @@ int write_report(const ReportInputs& in, std::ostream& out_stream, std::ostream&
     if (!in.timings_json.empty()) {
       // In the order the run wrote them (json sorts keys; ordered_json keeps them).
       std::ifstream tf(in.timings_json);
-      if (!tf) throw std::invalid_argument(in.timings_json + ": cannot open");
+      if (!tf) throw core::InvalidArgument(in.timings_json + ": cannot open");
       nlohmann::ordered_json t;
       try {
         t = nlohmann::ordered_json::parse(tf);
       } catch (const nlohmann::ordered_json::exception& e) {
-        throw std::invalid_argument(in.timings_json + ": not valid JSON: " + e.what());
+        throw core::InvalidArgument(in.timings_json + ": not valid JSON: " + e.what());
       }
       md << "## Stage timings\n\n| stage | ms |\n|---|---:|\n";
       for (auto it = t.begin(); it != t.end(); ++it)

@@ -9,6 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::tools {
 
 struct ReportInputs {
@@ -24,7 +26,7 @@ struct ReportInputs {
 };
 
 // 0 written, a JSON summary on `out`, progress on `err`; bad input throws (core::Error,
-// std::invalid_argument), any other failure too.
+// core::InvalidArgument), any other failure too.
 int write_report(const ReportInputs& in, std::ostream& out, std::ostream& err);
 
 }  // namespace lamina::tools

@@ -82,7 +82,7 @@ int run_plan(const PlanOptions& o, std::ostream& out, std::ostream& err) {
     progress(std::to_string(sampled.samples.hits_upper()) + " upper and " +
              std::to_string(sampled.samples.hits_lower()) + " lower hits; planning");
     plan.emplace(planner::make_plan(sampled.grid, volume, registration, po, core::realtime_ns()));
-  } catch (const std::invalid_argument& e) {
+  } catch (const core::InvalidArgument& e) {
     throw core::Error(o.box + ": " + e.what());
   }
   core::as_bad_input("", [&] {

@@ -33,7 +33,7 @@ int run_sample(const SampleOptions& o, std::ostream& out, std::ostream& /*err*/)
       volume = roi::extract_roi(volume, box, ro).filtered;
     }
     samples = sampler::sample_surfaces(volume, box, options);
-  } catch (const std::invalid_argument& e) {
+  } catch (const core::InvalidArgument& e) {
     throw core::Error(o.box + ": " + e.what());
   }
   std::ofstream(o.out) << sampler::samples_to_json(samples);

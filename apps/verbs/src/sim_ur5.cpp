@@ -73,7 +73,7 @@ int run_sim_ur5(const SimUr5Options& c, std::ostream& out, std::ostream& err) {
     po.spacing_mm = Eigen::Vector3d::Constant(c.phantom_spacing_mm);
     o.volume = std::make_shared<imaging::Volume>(imaging::generate_phantom(po));
   }
-  // std::invalid_argument (exit 2): options the simulator cannot have.
+  // core::InvalidArgument (exit 2): options the simulator cannot have.
   auto simulator = std::make_unique<sim::ur5::Ur5Simulator>(o);
   // Locked memory and SCHED_FIFO are what a controller loop wants; without the privileges the
   // simulator still runs, and says so here rather than failing or staying silent.

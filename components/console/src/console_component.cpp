@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
+#include "lamina/core/errors.hpp"
 #include "commonPubSubTypes.h"
 #include "imagingPubSubTypes.h"
 #include "lamina/console/messages.hpp"
@@ -307,7 +308,7 @@ class ConsoleComponent : public core::Component {
     try {
       server_->send_binary(id, std::make_shared<const std::string>(encode_slice(
                                    extract_slice(*volume_, r.axis, r.index), volume_id_)));
-    } catch (const std::invalid_argument& e) {
+    } catch (const core::InvalidArgument& e) {
       server_->send_text(id, error_message(e.what(), "slice"));
     }
   }
@@ -397,7 +398,7 @@ class ConsoleComponent : public core::Component {
     imaging::BoundingBox b = imaging::box_from_idl(sample);
     try {
       b.validate();
-    } catch (const std::invalid_argument& e) {
+    } catch (const core::InvalidArgument& e) {
       log().warn("box revision {} from '{}' not shown: {}", sample.revision(), source, e.what());
       return;
     }

@@ -6,6 +6,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::console {
 
 namespace {
@@ -18,14 +20,14 @@ constexpr std::size_t kBoxIdMax = 63;  // string<64> in the IDL
 // Field accessors that say which field was wrong.
 const json& field(const json& j, const char* name) {
   const auto it = j.find(name);
-  if (it == j.end()) throw std::invalid_argument(std::string("missing field '") + name + "'");
+  if (it == j.end()) throw core::InvalidArgument(std::string("missing field '") + name + "'");
   return *it;
 }
 
 double number(const json& j, const std::string& what) {
-  if (!j.is_number()) throw std::invalid_argument(what + " must be a number, got " + j.dump());
+  if (!j.is_number()) throw core::InvalidArgument(what + " must be a number, got " + j.dump());
   const double v = j.get<double>();
-  if (!std::isfinite(v)) throw std::invalid_argument(what + " must be finite");
+  if (!std::isfinite(v)) throw core::InvalidArgument(what + " must be finite");
   return v;
 }
 
@@ -33,7 +35,7 @@ template <std::size_t N>
 std::array<double, N> numbers(const json& j, const char* name) {
   const json& a = field(j, name);
   if (!a.is_array() || a.size() != N) {
-    throw std::invalid_argument(std::string("'") + name + "' must be an array of " +
+    throw core::InvalidArgument(std::string("'") + name + "' must be an array of " +
                                 std::to_string(N) + " numbers");
   }
   std::array<double, N> out{};
@@ -44,10 +46,10 @@ std::array<double, N> numbers(const json& j, const char* name) {
 
 std::string text_field(const json& j, const char* name, std::size_t max_chars) {
   const json& v = field(j, name);
-  if (!v.is_string()) throw std::invalid_argument(std::string("'") + name + "' must be a string");
+  if (!v.is_string()) throw core::InvalidArgument(std::string("'") + name + "' must be a string");
   auto s = v.get<std::string>();
   if (s.size() > max_chars) {
-    throw std::invalid_argument(std::string("'") + name + "' is longer than " +
+    throw core::InvalidArgument(std::string("'") + name + "' is longer than " +
                                 std::to_string(max_chars) + " characters");
   }
   return s;
@@ -57,7 +59,7 @@ BoxEdit parse_box(const json& j) {
   BoxEdit e;
   const json& id = field(j, "edit_id");
   if (!id.is_number_unsigned() && !(id.is_number_integer() && id.get<long long>() >= 0)) {
-    throw std::invalid_argument("'edit_id' must be a non-negative integer");
+    throw core::InvalidArgument("'edit_id' must be a non-negative integer");
   }
   e.edit_id = id.get<std::uint64_t>();
   e.box.box_id = text_field(j, "box_id", kBoxIdMax);
@@ -71,7 +73,7 @@ BoxEdit parse_box(const json& j) {
     const double side = (e.box.bounds_mm[2 * axis + 1] - e.box.bounds_mm[2 * axis]) *
                         e.box.T_image_box.block<3, 1>(0, axis).norm();
     if (side > kMaxBoxSideMm) {
-      throw std::invalid_argument("box side " + std::string(1, "xyz"[axis]) + " is " +
+      throw core::InvalidArgument("box side " + std::string(1, "xyz"[axis]) + " is " +
                                   std::to_string(side) + " mm, more than " +
                                   std::to_string(kMaxBoxSideMm) + " mm");
     }
@@ -90,11 +92,11 @@ SliceRequest parse_slice(const json& j) {
   else if (axis == "sagittal")
     r.axis = SliceAxis::kSagittal;
   else
-    throw std::invalid_argument("'axis' must be \"axial\", \"coronal\" or \"sagittal\", got " +
+    throw core::InvalidArgument("'axis' must be \"axial\", \"coronal\" or \"sagittal\", got " +
                                 a.dump());
   const json& i = field(j, "index");
   if (!i.is_number_integer())
-    throw std::invalid_argument("'index' must be an integer, got " + i.dump());
+    throw core::InvalidArgument("'index' must be an integer, got " + i.dump());
   r.index = i.get<long long>();
   return r;
 }
@@ -230,22 +232,22 @@ std::string encode_frame(json header, const std::vector<ArrayView>& arrays) {
 
 DecodedFrame decode_frame(const std::string& frame) {
   if (frame.size() < 8 || std::memcmp(frame.data(), kMagic, 4) != 0)
-    throw std::invalid_argument("frame: bad magic or too short");
+    throw core::InvalidArgument("frame: bad magic or too short");
   std::uint32_t h = 0;
   for (int b = 0; b < 4; ++b)
     h |= static_cast<std::uint32_t>(
              static_cast<unsigned char>(frame[4 + static_cast<std::size_t>(b)]))
          << (8 * b);
   if (8 + static_cast<std::size_t>(h) > frame.size())
-    throw std::invalid_argument("frame: header longer than the frame");
+    throw core::InvalidArgument("frame: header longer than the frame");
   DecodedFrame out;
   try {
     out.header = json::parse(frame.substr(8, h));
   } catch (const json::parse_error& e) {
-    throw std::invalid_argument(std::string("frame: bad header: ") + e.what());
+    throw core::InvalidArgument(std::string("frame: bad header: ") + e.what());
   }
   if (!out.header.contains("arrays") || !out.header["arrays"].is_array())
-    throw std::invalid_argument("frame: no arrays in header");
+    throw core::InvalidArgument("frame: no arrays in header");
   for (const auto& d : out.header["arrays"]) {
     DecodedArray a;
     a.name = d.at("name").get<std::string>();
@@ -259,12 +261,12 @@ DecodedFrame decode_frame(const std::string& frame) {
     else if (t == "uint8")
       a.dtype = DType::kUint8;
     else
-      throw std::invalid_argument("frame: unknown dtype " + t);
+      throw core::InvalidArgument("frame: unknown dtype " + t);
     a.count = d.at("count").get<std::size_t>();
     const auto offset = d.at("offset").get<std::size_t>();
     const std::size_t bytes = a.count * dtype_size(a.dtype);
     if (offset % 8 != 0 || offset < 8 + h || offset + bytes > frame.size()) {
-      throw std::invalid_argument("frame: array '" + a.name + "' outside the frame or misaligned");
+      throw core::InvalidArgument("frame: array '" + a.name + "' outside the frame or misaligned");
     }
     a.bytes = frame.substr(offset, bytes);
     out.arrays.push_back(std::move(a));

@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::console {
 
 namespace {
@@ -19,7 +21,7 @@ std::uint32_t slice_count(const imaging::Volume& volume, SliceAxis axis) {
 Slice extract_slice(const imaging::Volume& volume, SliceAxis axis, long long index) {
   const auto n = slice_count(volume, axis);
   if (index < 0 || index >= static_cast<long long>(n)) {
-    throw std::invalid_argument(std::string(slice_axis_name(axis)) + " slice " +
+    throw core::InvalidArgument(std::string(slice_axis_name(axis)) + " slice " +
                                 std::to_string(index) + " outside 0.." +
                                 std::to_string(static_cast<long long>(n) - 1));
   }

@@ -20,6 +20,8 @@
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::console {
 
 namespace asio = boost::asio;
@@ -382,7 +384,7 @@ WebServer::WebServer(WebServerOptions options, Handlers handlers)
     : impl_(std::make_shared<Impl>()) {
   for (const auto& m : options.mounts) {
     if (m.url_prefix.empty() || m.url_prefix.front() != '/' || m.url_prefix.back() != '/') {
-      throw std::invalid_argument("web server: mount prefix '" + m.url_prefix +
+      throw core::InvalidArgument("web server: mount prefix '" + m.url_prefix +
                                   "' must start and end with '/'");
     }
     if (!fs::is_directory(m.directory)) {

@@ -4,6 +4,7 @@
 
 #include <cstring>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/console/messages.hpp"
 
 namespace lamina::console {
@@ -129,12 +130,13 @@ TEST(Messages, DamagedFramesAreErrors) {
   const std::vector<float> v = {1, 2, 3};
   const std::string f =
       encode_frame({{"kind", "points"}}, {{"p", DType::kFloat32, v.data(), v.size()}});
-  EXPECT_THROW(decode_frame("LMN"), std::invalid_argument);
-  EXPECT_THROW(decode_frame("XXXX" + f.substr(4)), std::invalid_argument);
-  EXPECT_THROW(decode_frame(f.substr(0, f.size() - 8)), std::invalid_argument);  // array cut
+  EXPECT_THROW(decode_frame("LMN"), lamina::core::InvalidArgument);
+  EXPECT_THROW(decode_frame("XXXX" + f.substr(4)), lamina::core::InvalidArgument);
+  EXPECT_THROW(decode_frame(f.substr(0, f.size() - 8)),
+               lamina::core::InvalidArgument);  // array cut
   std::string bad_header = f;
   bad_header[8] = '#';
-  EXPECT_THROW(decode_frame(bad_header), std::invalid_argument);
+  EXPECT_THROW(decode_frame(bad_header), lamina::core::InvalidArgument);
 }
 
 }  // namespace

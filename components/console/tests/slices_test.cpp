@@ -1,6 +1,7 @@
 // Slices against voxels set to their own coordinates, so every value says where it came from.
 #include <gtest/gtest.h>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/console/slices.hpp"
 
 namespace lamina::console {
@@ -37,11 +38,11 @@ TEST(Slices, EachAxisTakesTheRightPlane) {
 
 TEST(Slices, OutOfRangeIndexIsAnError) {
   const auto v = coded_volume();
-  EXPECT_THROW(extract_slice(v, SliceAxis::kAxial, 3), std::invalid_argument);
-  EXPECT_THROW(extract_slice(v, SliceAxis::kSagittal, -1), std::invalid_argument);
+  EXPECT_THROW(extract_slice(v, SliceAxis::kAxial, 3), lamina::core::InvalidArgument);
+  EXPECT_THROW(extract_slice(v, SliceAxis::kSagittal, -1), lamina::core::InvalidArgument);
   try {
     extract_slice(v, SliceAxis::kCoronal, 9);
-  } catch (const std::invalid_argument& e) {
+  } catch (const lamina::core::InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("0..3"), std::string::npos) << e.what();
   }
 }

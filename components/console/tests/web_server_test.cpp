@@ -20,6 +20,7 @@
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/console/web_server.hpp"
 
 namespace asio = boost::asio;
@@ -267,7 +268,7 @@ TEST_F(WebServerTest, BadOptionsAreClearErrors) {
   o.mounts = {{"/", (root_ / "nope").string()}};
   EXPECT_THROW(WebServer(o, {}), std::runtime_error);
   o.mounts = {{"vendor", (root_ / "app").string()}};
-  EXPECT_THROW(WebServer(o, {}), std::invalid_argument);
+  EXPECT_THROW(WebServer(o, {}), lamina::core::InvalidArgument);
   o.mounts.clear();
   o.bind = "not-an-address";
   EXPECT_THROW(WebServer(o, {}), std::runtime_error);

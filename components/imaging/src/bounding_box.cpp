@@ -8,6 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::imaging {
 namespace {
 
@@ -29,11 +31,11 @@ bool within(const std::array<double, 6>& b, const Eigen::Vector3d& q) {
 
 void BoundingBox::validate() const {
   if (box_id.empty()) {
-    throw std::invalid_argument("BoundingBox: box_id is empty");
+    throw core::InvalidArgument("BoundingBox: box_id is empty");
   }
   for (int i = 0; i < 6; ++i) {
     if (!std::isfinite(bounds_mm[i])) {
-      throw std::invalid_argument("BoundingBox '" + box_id + "': bounds_mm[" + std::to_string(i) +
+      throw core::InvalidArgument("BoundingBox '" + box_id + "': bounds_mm[" + std::to_string(i) +
                                   "] is not finite");
     }
   }
@@ -43,18 +45,18 @@ void BoundingBox::validate() const {
       s << "BoundingBox '" << box_id << "': bounds_mm " << kAxisNames[a] << "e ("
         << bounds_mm[2 * a + 1] << ") must be greater than " << kAxisNames[a] << "s ("
         << bounds_mm[2 * a] << ")";
-      throw std::invalid_argument(s.str());
+      throw core::InvalidArgument(s.str());
     }
   }
   if (!T_image_box.allFinite()) {
-    throw std::invalid_argument("BoundingBox '" + box_id + "': T_image_box is not finite");
+    throw core::InvalidArgument("BoundingBox '" + box_id + "': T_image_box is not finite");
   }
   const Eigen::RowVector4d last_row = T_image_box.row(3);
   if (!(last_row - Eigen::RowVector4d(0, 0, 0, 1)).isZero(1e-12)) {
     std::ostringstream s;
     s << "BoundingBox '" << box_id << "': T_image_box last row must be [0, 0, 0, 1], got ["
       << last_row(0) << ", " << last_row(1) << ", " << last_row(2) << ", " << last_row(3) << "]";
-    throw std::invalid_argument(s.str());
+    throw core::InvalidArgument(s.str());
   }
   const Eigen::Matrix3d A = T_image_box.block<3, 3>(0, 0);
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(A);
@@ -63,7 +65,7 @@ void BoundingBox::validate() const {
     std::ostringstream s;
     s << "BoundingBox '" << box_id << "': T_image_box is singular (singular values " << sv(0)
       << ", " << sv(1) << ", " << sv(2) << ")";
-    throw std::invalid_argument(s.str());
+    throw core::InvalidArgument(s.str());
   }
 }
 
@@ -130,40 +132,40 @@ BoundingBox box_from_json(const std::string& json_text, const std::string& sourc
     j = nlohmann::json::parse(json_text);
   } catch (const nlohmann::json::exception&
                e) {  // parse_error, and out_of_range for a number beyond double
-    throw std::invalid_argument(where + "not valid JSON (" + e.what() + ")");
+    throw core::InvalidArgument(where + "not valid JSON (" + e.what() + ")");
   }
   if (!j.is_object()) {
-    throw std::invalid_argument(where + "top level must be an object");
+    throw core::InvalidArgument(where + "top level must be an object");
   }
   BoundingBox box;
   if (!j.contains("box_id") || !j["box_id"].is_string()) {
-    throw std::invalid_argument(where + "field 'box_id' missing or not a string");
+    throw core::InvalidArgument(where + "field 'box_id' missing or not a string");
   }
   box.box_id = j["box_id"].get<std::string>();
   if (!j.contains("bounds_mm") || !j["bounds_mm"].is_array() || j["bounds_mm"].size() != 6) {
-    throw std::invalid_argument(where +
+    throw core::InvalidArgument(where +
                                 "field 'bounds_mm' must be an array of 6 numbers "
                                 "[xs, xe, ys, ye, zs, ze]");
   }
   for (std::size_t i = 0; i < 6; ++i) {
     if (!j["bounds_mm"][i].is_number()) {
-      throw std::invalid_argument(where + "field 'bounds_mm'[" + std::to_string(i) +
+      throw core::InvalidArgument(where + "field 'bounds_mm'[" + std::to_string(i) +
                                   "] is not a number");
     }
     box.bounds_mm[i] = j["bounds_mm"][i].get<double>();
   }
   const auto& t = j.contains("T_image_box") ? j["T_image_box"] : nlohmann::json();
   if (!t.is_array() || t.size() != 4) {
-    throw std::invalid_argument(where + "field 'T_image_box' must be a 4x4 array of rows");
+    throw core::InvalidArgument(where + "field 'T_image_box' must be a 4x4 array of rows");
   }
   for (std::size_t r = 0; r < 4; ++r) {
     if (!t[r].is_array() || t[r].size() != 4) {
-      throw std::invalid_argument(where + "field 'T_image_box' row " + std::to_string(r) +
+      throw core::InvalidArgument(where + "field 'T_image_box' row " + std::to_string(r) +
                                   " must be an array of 4 numbers");
     }
     for (std::size_t c = 0; c < 4; ++c) {
       if (!t[r][c].is_number()) {
-        throw std::invalid_argument(where + "field 'T_image_box'[" + std::to_string(r) + "][" +
+        throw core::InvalidArgument(where + "field 'T_image_box'[" + std::to_string(r) + "][" +
                                     std::to_string(c) + "] is not a number");
       }
       box.T_image_box(static_cast<int>(r), static_cast<int>(c)) = t[r][c].get<double>();
@@ -171,8 +173,8 @@ BoundingBox box_from_json(const std::string& json_text, const std::string& sourc
   }
   try {
     box.validate();
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(where + e.what());
+  } catch (const core::InvalidArgument& e) {
+    throw core::InvalidArgument(where + e.what());
   }
   return box;
 }

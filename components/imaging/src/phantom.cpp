@@ -15,6 +15,8 @@
 #include <thread>
 #include <vector>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::imaging {
 namespace {
 
@@ -117,29 +119,29 @@ nlohmann::json vec_json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}
 void PhantomOptions::validate() const {
   for (int a = 0; a < 3; ++a) {
     if (!(spacing_mm[a] > 0.0) || !std::isfinite(spacing_mm[a]) || spacing_mm[a] > 10.0) {
-      throw std::invalid_argument("phantom: spacing_mm must be in (0, 10] on every axis");
+      throw core::InvalidArgument("phantom: spacing_mm must be in (0, 10] on every axis");
     }
     if (!(fov_mm[a] >= 2.0 * spacing_mm[a]) || !(fov_mm[a] <= 500.0)) {
-      throw std::invalid_argument("phantom: fov_mm must be >= 2 voxels and <= 500 mm per axis");
+      throw core::InvalidArgument("phantom: fov_mm must be >= 2 voxels and <= 500 mm per axis");
     }
   }
   if (!direction.allFinite() ||
       (direction.transpose() * direction - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() >
           1e-9) {
-    throw std::invalid_argument("phantom: direction must be orthonormal");
+    throw core::InvalidArgument("phantom: direction must be orthonormal");
   }
   if (!(noise_sigma_hu >= 0.0) || !std::isfinite(noise_sigma_hu)) {
-    throw std::invalid_argument("phantom: noise_sigma_hu must be >= 0");
+    throw core::InvalidArgument("phantom: noise_sigma_hu must be >= 0");
   }
   if (!(blur_sigma_mm >= 0.0) || !(blur_sigma_mm <= 5.0)) {
-    throw std::invalid_argument("phantom: blur_sigma_mm must be in [0, 5]");
+    throw core::InvalidArgument("phantom: blur_sigma_mm must be in [0, 5]");
   }
   if (supersampling < 1 || supersampling > 8) {
-    throw std::invalid_argument("phantom: supersampling must be in 1..8");
+    throw core::InvalidArgument("phantom: supersampling must be in 1..8");
   }
   const double voxels = (fov_mm.array() / spacing_mm.array()).prod();
   if (voxels > 4.0e8) {
-    throw std::invalid_argument("phantom: more than 4e8 voxels; increase spacing or reduce fov");
+    throw core::InvalidArgument("phantom: more than 4e8 voxels; increase spacing or reduce fov");
   }
 }
 
@@ -151,22 +153,22 @@ Eigen::Vector3d parse_spacing_mm(const std::string& text) {
     try {
       std::size_t used = 0;
       v.push_back(std::stod(item, &used));
-      if (item.find_first_not_of(" \t", used) != std::string::npos) throw std::invalid_argument("");
+      if (item.find_first_not_of(" \t", used) != std::string::npos) throw core::InvalidArgument("");
     } catch (const std::exception&) {
-      throw std::invalid_argument("spacing '" + text + "': '" + item + "' is not a number");
+      throw core::InvalidArgument("spacing '" + text + "': '" + item + "' is not a number");
     }
   }
   if (v.size() == 1) v = {v[0], v[0], v[0]};
   if (v.size() != 3) {
-    throw std::invalid_argument("spacing '" + text + "': give one value or three (sx,sy,sz)");
+    throw core::InvalidArgument("spacing '" + text + "': give one value or three (sx,sy,sz)");
   }
   const Eigen::Vector3d out(v[0], v[1], v[2]);
-  if (!(out.minCoeff() > 0.0)) throw std::invalid_argument("spacing '" + text + "' must be > 0");
+  if (!(out.minCoeff() > 0.0)) throw core::InvalidArgument("spacing '" + text + "' must be > 0");
   return out;
 }
 
 Eigen::Matrix3d rotation_about_axis(const Eigen::Vector3d& axis, double angle_deg) {
-  if (!(axis.norm() > 0.0)) throw std::invalid_argument("rotation axis must be non-zero");
+  if (!(axis.norm() > 0.0)) throw core::InvalidArgument("rotation axis must be non-zero");
   return Eigen::AngleAxisd(angle_deg * kPi / 180.0, axis.normalized()).toRotationMatrix();
 }
 

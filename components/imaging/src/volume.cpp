@@ -13,6 +13,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::imaging {
 namespace {
 
@@ -26,25 +28,25 @@ std::string vec_str(const Eigen::Vector3d& v) {
 void validate_geometry(const Dims& dims, const Eigen::Vector3d& spacing_mm,
                        const Eigen::Vector3d& origin_mm, const Eigen::Matrix3d& direction) {
   if (dims[0] == 0 || dims[1] == 0 || dims[2] == 0) {
-    throw std::invalid_argument("Volume: dims must all be > 0, got " + std::to_string(dims[0]) +
+    throw core::InvalidArgument("Volume: dims must all be > 0, got " + std::to_string(dims[0]) +
                                 " x " + std::to_string(dims[1]) + " x " + std::to_string(dims[2]));
   }
   const double count = static_cast<double>(dims[0]) * dims[1] * dims[2];
   if (count > static_cast<double>(std::numeric_limits<std::ptrdiff_t>::max() / 2)) {
-    throw std::invalid_argument("Volume: dims too large");
+    throw core::InvalidArgument("Volume: dims too large");
   }
   for (int a = 0; a < 3; ++a) {
     // The negated comparison also rejects NaN.
     if (!(spacing_mm[a] > 0.0) || !std::isfinite(spacing_mm[a])) {
-      throw std::invalid_argument("Volume: spacing_mm must be finite and > 0 on every axis, got " +
+      throw core::InvalidArgument("Volume: spacing_mm must be finite and > 0 on every axis, got " +
                                   vec_str(spacing_mm));
     }
   }
   if (!origin_mm.allFinite()) {
-    throw std::invalid_argument("Volume: origin_mm must be finite, got " + vec_str(origin_mm));
+    throw core::InvalidArgument("Volume: origin_mm must be finite, got " + vec_str(origin_mm));
   }
   if (!direction.allFinite()) {
-    throw std::invalid_argument("Volume: direction contains NaN or infinity");
+    throw core::InvalidArgument("Volume: direction contains NaN or infinity");
   }
   const double err =
       (direction.transpose() * direction - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
@@ -52,7 +54,7 @@ void validate_geometry(const Dims& dims, const Eigen::Vector3d& spacing_mm,
     std::ostringstream s;
     s << "Volume: direction columns must be orthonormal (max |D^T D - I| = " << err
       << ", tolerance " << Volume::kDirectionTolerance << ")";
-    throw std::invalid_argument(s.str());
+    throw core::InvalidArgument(s.str());
   }
 }
 
@@ -65,7 +67,7 @@ Volume::Volume(const Dims& dims, const Eigen::Vector3d& spacing_mm,
   validate_geometry(dims, spacing_mm, origin_mm, direction);
   const std::size_t expected = static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
   if (voxels.size() != expected) {
-    throw std::invalid_argument("Volume: voxel count " + std::to_string(voxels.size()) +
+    throw core::InvalidArgument("Volume: voxel count " + std::to_string(voxels.size()) +
                                 " does not match dims product " + std::to_string(expected));
   }
   voxels_ = std::move(voxels);

@@ -1,3 +1,4 @@
+#include "lamina/core/errors.hpp"
 #include "lamina/imaging/bounding_box.hpp"
 
 #include <Eigen/Geometry>
@@ -65,7 +66,7 @@ TEST(BoundingBox, RejectsBadBoxes) {
     try {
       b.validate();
       ADD_FAILURE() << "accepted a bad box (" << needle << ")";
-    } catch (const std::invalid_argument& e) {
+    } catch (const lamina::core::InvalidArgument& e) {
       EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
     }
   };
@@ -105,7 +106,7 @@ TEST(BoundingBox, JsonErrorsNameTheField) {
     try {
       box_from_json(text, "'test.json'");
       ADD_FAILURE() << "accepted " << text;
-    } catch (const std::invalid_argument& e) {
+    } catch (const lamina::core::InvalidArgument& e) {
       EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
       EXPECT_NE(std::string(e.what()).find("test.json"), std::string::npos) << e.what();
     }
@@ -130,7 +131,7 @@ TEST(BoundingBox, FileRoundTripAndMissingFile) {
   try {
     load_box_json(path);
     ADD_FAILURE();
-  } catch (const std::invalid_argument& e) {
+  } catch (const lamina::core::InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
   }
   std::remove(path.c_str());

@@ -1,3 +1,4 @@
+#include "lamina/core/errors.hpp"
 #include "lamina/imaging/volume.hpp"
 
 #include <Eigen/Geometry>
@@ -80,19 +81,22 @@ TEST(Volume, SingleSliceAxisSamplesOnItsPlane) {
 
 TEST(Volume, RejectsBadGeometry) {
   const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
-  EXPECT_THROW(Volume({0, 2, 2}, {1, 1, 1}, {0, 0, 0}, I), std::invalid_argument);
-  EXPECT_THROW(Volume({2, 2, 2}, {1, 0, 1}, {0, 0, 0}, I), std::invalid_argument);
-  EXPECT_THROW(Volume({2, 2, 2}, {1, -1, 1}, {0, 0, 0}, I), std::invalid_argument);
-  EXPECT_THROW(Volume({2, 2, 2}, {1, std::nan(""), 1}, {0, 0, 0}, I), std::invalid_argument);
-  EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, std::nan(""), 0}, I), std::invalid_argument);
+  EXPECT_THROW(Volume({0, 2, 2}, {1, 1, 1}, {0, 0, 0}, I), lamina::core::InvalidArgument);
+  EXPECT_THROW(Volume({2, 2, 2}, {1, 0, 1}, {0, 0, 0}, I), lamina::core::InvalidArgument);
+  EXPECT_THROW(Volume({2, 2, 2}, {1, -1, 1}, {0, 0, 0}, I), lamina::core::InvalidArgument);
+  EXPECT_THROW(Volume({2, 2, 2}, {1, std::nan(""), 1}, {0, 0, 0}, I),
+               lamina::core::InvalidArgument);
+  EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, std::nan(""), 0}, I),
+               lamina::core::InvalidArgument);
   Eigen::Matrix3d sheared = I;
   sheared(0, 1) = 0.1;
-  EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, sheared), std::invalid_argument);
-  EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, 2.0 * I), std::invalid_argument);
-  EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, I, VoxelBuffer(7)), std::invalid_argument);
+  EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, sheared), lamina::core::InvalidArgument);
+  EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, 2.0 * I), lamina::core::InvalidArgument);
+  EXPECT_THROW(Volume({2, 2, 2}, {1, 1, 1}, {0, 0, 0}, I, VoxelBuffer(7)),
+               lamina::core::InvalidArgument);
   try {
     Volume({2, 2, 2}, {1, 0, 1}, {0, 0, 0}, I);
-  } catch (const std::invalid_argument& e) {
+  } catch (const lamina::core::InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("spacing"), std::string::npos) << e.what();
   }
   // A left-handed (reflected) but orthonormal direction is legal, as in ITK.

@@ -1,3 +1,4 @@
+#include "lamina/core/errors.hpp"
 #include "lamina/imaging/window.hpp"
 
 #include <gtest/gtest.h>
@@ -31,10 +32,10 @@ TEST(Window, VelocityPresetValues) {
 }
 
 TEST(Window, RejectsNonPositiveWidth) {
-  EXPECT_THROW((Window{100.0, 0.0}).gray(5.0), std::invalid_argument);
-  EXPECT_THROW((Window{100.0, -10.0}).gray(5.0), std::invalid_argument);
-  EXPECT_THROW((Window{std::nan(""), 10.0}).validate(), std::invalid_argument);
-  EXPECT_THROW((Window{0.0, 10.0}).intensity_at_gray(1.5), std::invalid_argument);
+  EXPECT_THROW((Window{100.0, 0.0}).gray(5.0), lamina::core::InvalidArgument);
+  EXPECT_THROW((Window{100.0, -10.0}).gray(5.0), lamina::core::InvalidArgument);
+  EXPECT_THROW((Window{std::nan(""), 10.0}).validate(), lamina::core::InvalidArgument);
+  EXPECT_THROW((Window{0.0, 10.0}).intensity_at_gray(1.5), lamina::core::InvalidArgument);
 }
 
 }  // namespace

@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::planner {
 
 const char* to_string(WaypointKind kind) {
@@ -21,7 +23,7 @@ const char* to_string(WaypointKind kind) {
 
 void LayerOptions::validate() const {
   auto finite = [](double v, const char* name) {
-    if (!std::isfinite(v)) throw std::invalid_argument(std::string(name) + " must be finite");
+    if (!std::isfinite(v)) throw core::InvalidArgument(std::string(name) + " must be finite");
   };
   finite(margin_mm, "margin_mm");
   finite(layer_thickness_mm, "layer_thickness_mm");
@@ -29,24 +31,24 @@ void LayerOptions::validate() const {
   finite(blend_max_mm, "blend_max_mm");
   finite(retract_clearance_mm, "retract_clearance_mm");
   if (margin_mm < 0)
-    throw std::invalid_argument("margin_mm must be >= 0, got " + std::to_string(margin_mm));
+    throw core::InvalidArgument("margin_mm must be >= 0, got " + std::to_string(margin_mm));
   if (burr_radius_mm <= 0)
-    throw std::invalid_argument("burr_radius_mm must be > 0, got " +
+    throw core::InvalidArgument("burr_radius_mm must be > 0, got " +
                                 std::to_string(burr_radius_mm));
   if (layer_thickness_mm <= 0)
-    throw std::invalid_argument("layer_thickness_mm must be > 0, got " +
+    throw core::InvalidArgument("layer_thickness_mm must be > 0, got " +
                                 std::to_string(layer_thickness_mm));
   if (layer_thickness_mm > burr_radius_mm) {
-    throw std::invalid_argument("layer_thickness_mm " + std::to_string(layer_thickness_mm) +
+    throw core::InvalidArgument("layer_thickness_mm " + std::to_string(layer_thickness_mm) +
                                 " is larger than the burr radius " +
                                 std::to_string(burr_radius_mm) + " (METHOD §5: d <= r_b)");
   }
-  if (blend_max_mm < 0) throw std::invalid_argument("blend_max_mm must be >= 0");
+  if (blend_max_mm < 0) throw core::InvalidArgument("blend_max_mm must be >= 0");
   if (!(blend_fraction > 0 && blend_fraction < 0.5))
-    throw std::invalid_argument("blend_fraction must be in (0, 0.5)");
-  if (retract_clearance_mm < 0) throw std::invalid_argument("retract_clearance_mm must be >= 0");
+    throw core::InvalidArgument("blend_fraction must be in (0, 0.5)");
+  if (retract_clearance_mm < 0) throw core::InvalidArgument("retract_clearance_mm must be >= 0");
   if (!(floor_allowance_mm >= 0) || floor_allowance_mm > layer_thickness_mm) {
-    throw std::invalid_argument("floor_allowance_mm must be in [0, layer_thickness_mm]");
+    throw core::InvalidArgument("floor_allowance_mm must be in [0, layer_thickness_mm]");
   }
 }
 
@@ -61,9 +63,9 @@ double max_pair_distance_mm(const SurfaceGrid& grid) {
 }
 
 std::uint32_t layer_count(double D, double M, double d) {
-  if (!(d > 0)) throw std::invalid_argument("layer thickness must be > 0");
+  if (!(d > 0)) throw core::InvalidArgument("layer thickness must be > 0");
   if (!(D > M))
-    throw std::invalid_argument("nothing to cut: the thickest pair (" + std::to_string(D) +
+    throw core::InvalidArgument("nothing to cut: the thickest pair (" + std::to_string(D) +
                                 " mm) is not thicker than the margin (" + std::to_string(M) +
                                 " mm)");
   // A hair of tolerance so that (D - M) / d landing on an integer by arithmetic does not add a
@@ -82,7 +84,7 @@ LayeredPath interpolate_layers(const SurfaceGrid& grid, const FloorModel& floor,
   const double D = max_pair_distance_mm(grid);
   out.max_pair_distance_mm = D;
   if (grid.usable_count() == 0)
-    throw std::invalid_argument("nothing to cut: no light found both lamina surfaces");
+    throw core::InvalidArgument("nothing to cut: no light found both lamina surfaces");
   const std::uint32_t nc = layer_count(D, o.margin_mm, o.layer_thickness_mm);
   out.layer_count = nc;
 
@@ -113,7 +115,7 @@ LayeredPath interpolate_layers(const SurfaceGrid& grid, const FloorModel& floor,
     out.layer_step_mm[i] = h / static_cast<double>(nc - 1);
   }
   if (out.cut_pairs == 0)
-    throw std::invalid_argument("nothing to cut: every pair is at most the margin thick");
+    throw core::InvalidArgument("nothing to cut: every pair is at most the margin thick");
   safe_height += o.retract_clearance_mm;
 
   // Serpentine cell order of an even layer: rows in order, even rows over increasing columns,

@@ -11,6 +11,7 @@
 #include <Eigen/Dense>
 #include <xxhash.h>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/urscript/urscript.hpp"
 
 namespace lamina::planner {
@@ -49,18 +50,18 @@ void PlanOptions::validate() const {
   velocity.validate();
   force.validate();
   if (!std::isfinite(scallop_tolerance_mm) || scallop_tolerance_mm < 0)
-    throw std::invalid_argument("scallop_tolerance_mm must be >= 0");
+    throw core::InvalidArgument("scallop_tolerance_mm must be >= 0");
   if (scallop_tolerance_mm >= layers.burr_radius_mm) {
-    throw std::invalid_argument("scallop_tolerance_mm " + std::to_string(scallop_tolerance_mm) +
+    throw core::InvalidArgument("scallop_tolerance_mm " + std::to_string(scallop_tolerance_mm) +
                                 " must be below the burr radius");
   }
   if (!(max_registration_age_s > 0))
-    throw std::invalid_argument("max_registration_age_s must be > 0");
+    throw core::InvalidArgument("max_registration_age_s must be > 0");
   if (!(max_tre_fraction_of_margin > 0))
-    throw std::invalid_argument("max_tre_fraction_of_margin must be > 0");
-  if (!tcp_offset_mm.allFinite()) throw std::invalid_argument("tcp_offset_mm must be finite");
+    throw core::InvalidArgument("max_tre_fraction_of_margin must be > 0");
+  if (!tcp_offset_mm.allFinite()) throw core::InvalidArgument("tcp_offset_mm must be finite");
   if (!(acceleration_m_s2 > 0) || !std::isfinite(acceleration_m_s2))
-    throw std::invalid_argument("acceleration_m_s2 must be > 0");
+    throw core::InvalidArgument("acceleration_m_s2 must be > 0");
 }
 
 Plan make_plan(const SurfaceGrid& grid, const imaging::Volume& volume,
@@ -97,7 +98,7 @@ Plan make_plan(const SurfaceGrid& grid, const imaging::Volume& volume,
     factor = static_cast<std::uint32_t>(
         std::max(1.0, std::ceil(plan.grid_stepover_mm / allowed - 1e-9)));
     if (factor > 64) {
-      throw std::invalid_argument("scallop tolerance " +
+      throw core::InvalidArgument("scallop tolerance " +
                                   std::to_string(options.scallop_tolerance_mm) + " mm needs " +
                                   std::to_string(factor) +
                                   " passes per grid row (at most 64): sample with more points or "
@@ -281,7 +282,7 @@ std::vector<Violation> verify_plan(const Plan& plan, std::int64_t now_ns) {
     for (const auto& p : w) seen.insert(p.layer);
     if (seen.size() != nc || *seen.rbegin() != nc - 1)
       add("layers", -1, "the path does not visit every layer 0.." + std::to_string(nc - 1));
-  } catch (const std::invalid_argument& e) {
+  } catch (const core::InvalidArgument& e) {
     add("layers", -1, e.what());
     return v;
   }

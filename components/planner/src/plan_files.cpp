@@ -9,6 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::planner {
 
 namespace {
@@ -23,16 +25,16 @@ void write_file(const std::filesystem::path& p, const std::string& text) {
 }
 
 [[noreturn]] void bad(const std::string& path, const std::string& field, const std::string& why) {
-  throw std::invalid_argument(path + ": " + field + ": " + why);
+  throw core::InvalidArgument(path + ": " + field + ": " + why);
 }
 
 json read_json(const std::string& path) {
   std::ifstream f(path);
-  if (!f) throw std::invalid_argument(path + ": cannot open");
+  if (!f) throw core::InvalidArgument(path + ": cannot open");
   try {
     return json::parse(f);
   } catch (const json::exception& e) {  // parse_error, and out_of_range for a number beyond double
-    throw std::invalid_argument(path + ": not valid JSON: " + e.what());
+    throw core::InvalidArgument(path + ": not valid JSON: " + e.what());
   }
 }
 
@@ -176,13 +178,13 @@ json parse_text(const std::string& text, const std::string& source) {
   try {
     return json::parse(text);
   } catch (const json::exception& e) {  // parse_error, and out_of_range for a number beyond double
-    throw std::invalid_argument(source + ": not valid JSON: " + e.what());
+    throw core::InvalidArgument(source + ": not valid JSON: " + e.what());
   }
 }
 
 std::string read_text(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
-  if (!f) throw std::invalid_argument(path + ": cannot open");
+  if (!f) throw core::InvalidArgument(path + ": cannot open");
   std::ostringstream s;
   s << f.rdbuf();
   return s.str();

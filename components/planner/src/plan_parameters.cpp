@@ -80,7 +80,7 @@ PlannerSettings read_planner_settings(const core::Parameters& p) {
   }
   try {
     o.validate();
-  } catch (const std::invalid_argument& e) {
+  } catch (const core::InvalidArgument& e) {
     throw core::ParameterError(p.owner() + ": " + e.what());
   }
   return s;

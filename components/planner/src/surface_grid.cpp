@@ -6,6 +6,8 @@
 
 #include <Eigen/Dense>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::planner {
 
 namespace {
@@ -21,43 +23,43 @@ std::size_t SurfaceGrid::usable_count() const {
 
 void SurfaceGrid::validate() const {
   if (rows == 0 || cols == 0)
-    throw std::invalid_argument("surface grid: rows and cols must be > 0");
+    throw core::InvalidArgument("surface grid: rows and cols must be > 0");
   if (cells.size() != static_cast<std::size_t>(rows) * cols) {
-    throw std::invalid_argument("surface grid: " + std::to_string(cells.size()) + " pairs for a " +
+    throw core::InvalidArgument("surface grid: " + std::to_string(cells.size()) + " pairs for a " +
                                 std::to_string(rows) + " x " + std::to_string(cols) + " grid");
   }
   if (!up_image.allFinite() || up_image.norm() < 1e-9)
-    throw std::invalid_argument("surface grid: up_direction is not a finite non-zero vector");
+    throw core::InvalidArgument("surface grid: up_direction is not a finite non-zero vector");
   const Eigen::Vector3d up = up_image.normalized();
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const auto& c = cells[i];
     if (c.row * cols + c.col != i || c.row >= rows || c.col >= cols) {
-      throw std::invalid_argument("surface grid: pair " + std::to_string(i) + " says row " +
+      throw core::InvalidArgument("surface grid: pair " + std::to_string(i) + " says row " +
                                   std::to_string(c.row) + ", col " + std::to_string(c.col) +
                                   " (pairs must be row-major)");
     }
     if (c.upper_hit && !c.upper_image_mm.allFinite())
-      throw std::invalid_argument("surface grid: " + cell_name(c) + ": non-finite upper point");
+      throw core::InvalidArgument("surface grid: " + cell_name(c) + ": non-finite upper point");
     if (c.lower_hit && !c.lower_image_mm.allFinite())
-      throw std::invalid_argument("surface grid: " + cell_name(c) + ": non-finite lower point");
+      throw core::InvalidArgument("surface grid: " + cell_name(c) + ": non-finite lower point");
     if (c.usable() && (c.upper_image_mm - c.lower_image_mm).dot(up) < -1e-6) {
-      throw std::invalid_argument("surface grid: " + cell_name(c) +
+      throw core::InvalidArgument("surface grid: " + cell_name(c) +
                                   ": lower surface point lies above the upper one along N_d");
     }
   }
 }
 
 double scallop_height_mm(double r_b, double w) {
-  if (!(r_b > 0)) throw std::invalid_argument("burr radius must be > 0");
+  if (!(r_b > 0)) throw core::InvalidArgument("burr radius must be > 0");
   if (w <= 0) return 0.0;
   if (w >= 2 * r_b) return r_b;
   return r_b - std::sqrt(r_b * r_b - 0.25 * w * w);
 }
 
 double stepover_for_scallop_mm(double r_b, double tol) {
-  if (!(r_b > 0)) throw std::invalid_argument("burr radius must be > 0");
+  if (!(r_b > 0)) throw core::InvalidArgument("burr radius must be > 0");
   if (!(tol > 0) || tol >= r_b)
-    throw std::invalid_argument("scallop tolerance must be in (0, r_b)");
+    throw core::InvalidArgument("scallop tolerance must be in (0, r_b)");
   return 2.0 * std::sqrt(r_b * r_b - (r_b - tol) * (r_b - tol));
 }
 
@@ -78,7 +80,7 @@ SurfaceGrid transposed(const SurfaceGrid& g) {
 
 SurfaceGrid densify_rows(const SurfaceGrid& g, std::uint32_t factor) {
   if (factor == 0 || factor > 64)
-    throw std::invalid_argument("densification factor must be in 1..64, got " +
+    throw core::InvalidArgument("densification factor must be in 1..64, got " +
                                 std::to_string(factor));
   if (factor == 1 || g.rows < 2) return g;
   SurfaceGrid out = g;
@@ -137,7 +139,7 @@ FloorModel::FloorModel(const SurfaceGrid& grid, double margin_mm)
   }
   Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(design);
   if (n < 3 || qr.rank() < 3) {
-    throw std::invalid_argument(
+    throw core::InvalidArgument(
         "surface grid: fewer than three usable pairs spanning both grid directions (" +
         std::to_string(n) + " usable of " + std::to_string(grid.cells.size()) +
         "); no floor can be modelled");
@@ -150,7 +152,7 @@ FloorModel::FloorModel(const SurfaceGrid& grid, double margin_mm)
   row_step_mm_ = A.col(0).norm();
   col_step_mm_ = A.col(1).norm();
   if (std::abs(A.determinant()) < 1e-9)
-    throw std::invalid_argument("surface grid: the pairs' lateral positions are degenerate");
+    throw core::InvalidArgument("surface grid: the pairs' lateral positions are degenerate");
   lateral_to_grid_ = A.inverse();
 }
 

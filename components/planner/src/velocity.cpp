@@ -5,32 +5,34 @@
 #include <stdexcept>
 #include <string>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::planner {
 
 void VelocityOptions::validate() const {
   for (double v : {v_min_mm_s, v_max_mm_s, c_m, constant_speed_mm_s}) {
-    if (!std::isfinite(v)) throw std::invalid_argument("velocity options must be finite");
+    if (!std::isfinite(v)) throw core::InvalidArgument("velocity options must be finite");
   }
   if (c_m <= 0)
-    throw std::invalid_argument("C_m must be > 0, got " + std::to_string(c_m) +
+    throw core::InvalidArgument("C_m must be > 0, got " + std::to_string(c_m) +
                                 " (Eq. 20 divides by C_m + ...)");
   if (v_min_mm_s <= 0)
-    throw std::invalid_argument("v_min must be > 0 mm/s, got " + std::to_string(v_min_mm_s));
+    throw core::InvalidArgument("v_min must be > 0 mm/s, got " + std::to_string(v_min_mm_s));
   if (v_min_mm_s > v_max_mm_s) {
-    throw std::invalid_argument("v_min " + std::to_string(v_min_mm_s) + " mm/s is above v_max " +
+    throw core::InvalidArgument("v_min " + std::to_string(v_min_mm_s) + " mm/s is above v_max " +
                                 std::to_string(v_max_mm_s) + " mm/s");
   }
   if (mode == VelocityMode::Constant &&
       (constant_speed_mm_s < v_min_mm_s || constant_speed_mm_s > v_max_mm_s)) {
-    throw std::invalid_argument("constant speed " + std::to_string(constant_speed_mm_s) +
+    throw core::InvalidArgument("constant speed " + std::to_string(constant_speed_mm_s) +
                                 " mm/s is outside [v_min, v_max]");
   }
 }
 
 double phi_of_depth(double depth, double r_b) {
-  if (!(r_b > 0)) throw std::invalid_argument("burr radius must be > 0");
+  if (!(r_b > 0)) throw core::InvalidArgument("burr radius must be > 0");
   if (!(depth >= 0) || depth > r_b * (1 + 1e-12)) {
-    throw std::invalid_argument("cut depth " + std::to_string(depth) +
+    throw core::InvalidArgument("cut depth " + std::to_string(depth) +
                                 " mm is outside [0, r_b = " + std::to_string(r_b) + " mm]");
   }
   return std::clamp(1.0 - depth / r_b, 0.0, 1.0);

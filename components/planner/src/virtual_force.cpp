@@ -8,13 +8,15 @@
 
 #include <Eigen/Dense>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::planner {
 
 WeightProfile parse_weight_profile(const std::string& name) {
   if (name == "linear") return WeightProfile::Linear;
   if (name == "uniform") return WeightProfile::Uniform;
   if (name == "gaussian") return WeightProfile::Gaussian;
-  throw std::invalid_argument("weight profile '" + name +
+  throw core::InvalidArgument("weight profile '" + name +
                               "' is not one of linear, uniform, gaussian");
 }
 
@@ -32,11 +34,11 @@ const char* to_string(WeightProfile p) {
 
 void VirtualForceOptions::validate() const {
   if (!(radius_mm > 0) || !std::isfinite(radius_mm))
-    throw std::invalid_argument("virtual force radius_mm must be > 0");
+    throw core::InvalidArgument("virtual force radius_mm must be > 0");
   if (!(threshold >= 0 && threshold <= 1))
-    throw std::invalid_argument("virtual force threshold must be in [0, 1]");
+    throw core::InvalidArgument("virtual force threshold must be in [0, 1]");
   if (!std::isfinite(sample_step_mm))
-    throw std::invalid_argument("virtual force sample_step_mm must be finite");
+    throw core::InvalidArgument("virtual force sample_step_mm must be finite");
   window.validate();
 }
 
@@ -215,7 +217,7 @@ std::vector<double> VirtualForce::at(const std::vector<Eigen::Vector3d>& points,
   std::vector<char> inside(points.size(), 0);
   for (std::size_t i = 0; i < points.size(); ++i) {
     if (!points[i].allFinite())
-      throw std::invalid_argument("virtual force at a non-finite point (index " +
+      throw core::InvalidArgument("virtual force at a non-finite point (index " +
                                   std::to_string(i) + ")");
     idx[i] = volume_.physical_to_index(points[i]);
     const Eigen::Vector3d margin = reach_.cast<double>().array() + 2.0;

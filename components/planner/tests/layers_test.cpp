@@ -1,6 +1,7 @@
 // Eq. 10 and Algorithm 2 on hand-computed cases.
 #include <gtest/gtest.h>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/planner/layers.hpp"
 #include "test_grids.hpp"
 
@@ -9,12 +10,13 @@ using lamina::planner::test::flat_grid;
 using lamina::planner::test::make_grid;
 
 TEST(LayerCount, Eq10ByHand) {
-  EXPECT_EQ(layer_count(4.0, 1.0, 0.5), 7u);                        // ceil(3 / 0.5) + 1
-  EXPECT_EQ(layer_count(4.2, 1.0, 0.5), 8u);                        // ceil(6.4) + 1
-  EXPECT_EQ(layer_count(1.3, 1.0, 0.5), 2u);                        // ceil(0.6) + 1
-  EXPECT_EQ(layer_count(6.0, 1.0, 1.0), 6u);                        // exactly 5 steps
-  EXPECT_THROW(layer_count(1.0, 1.0, 0.5), std::invalid_argument);  // nothing above the margin
-  EXPECT_THROW(layer_count(3.0, 1.0, 0.0), std::invalid_argument);
+  EXPECT_EQ(layer_count(4.0, 1.0, 0.5), 7u);  // ceil(3 / 0.5) + 1
+  EXPECT_EQ(layer_count(4.2, 1.0, 0.5), 8u);  // ceil(6.4) + 1
+  EXPECT_EQ(layer_count(1.3, 1.0, 0.5), 2u);  // ceil(0.6) + 1
+  EXPECT_EQ(layer_count(6.0, 1.0, 1.0), 6u);  // exactly 5 steps
+  EXPECT_THROW(layer_count(1.0, 1.0, 0.5),
+               lamina::core::InvalidArgument);  // nothing above the margin
+  EXPECT_THROW(layer_count(3.0, 1.0, 0.0), lamina::core::InvalidArgument);
 }
 
 TEST(Layers, FlatGridByHand) {
@@ -118,14 +120,14 @@ TEST(Layers, NothingToCutIsRefused) {
   const auto g = flat_grid(2, 2, 2.0, 1.5, 1.0);
   LayerOptions o;
   const FloorModel floor(g, o.margin_mm);
-  EXPECT_THROW(interpolate_layers(g, floor, o), std::invalid_argument);
+  EXPECT_THROW(interpolate_layers(g, floor, o), lamina::core::InvalidArgument);
 }
 
 TEST(Layers, LayerThickerThanTheBurrIsRefused) {
   LayerOptions o;
   o.burr_radius_mm = 1.0;
   o.layer_thickness_mm = 1.2;
-  EXPECT_THROW(o.validate(), std::invalid_argument);
+  EXPECT_THROW(o.validate(), lamina::core::InvalidArgument);
   o.layer_thickness_mm = 1.0;
   EXPECT_NO_THROW(o.validate());
 }
@@ -229,5 +231,5 @@ TEST(Layers, TheLastLayerKeepsTheTrackingAllowanceAboveTheFloor) {
     EXPECT_GE(w.floor_clearance_mm, 0.05 - 1e-9);
   }
   o.floor_allowance_mm = 1.5;  // more than a layer
-  EXPECT_THROW(o.validate(), std::invalid_argument);
+  EXPECT_THROW(o.validate(), lamina::core::InvalidArgument);
 }

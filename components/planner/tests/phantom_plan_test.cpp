@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/imaging/phantom.hpp"
 #include "lamina/planner/plan.hpp"
 #include "lamina/planner/plan_files.hpp"
@@ -180,7 +181,7 @@ TEST(PlanFiles, SummaryRefusesMalformedPlansNamingTheField) {
   const auto message = [](const std::string& text) {
     try {
       plan_summary_from_json(text, "p.json");
-    } catch (const std::invalid_argument& e) {
+    } catch (const lamina::core::InvalidArgument& e) {
       return std::string(e.what());
     }
     return std::string("accepted");
@@ -211,9 +212,9 @@ TEST(PlanFiles, RegistrationFromTextChecksTypes) {
   EXPECT_EQ(r.registration_id, "r");
   EXPECT_TRUE(r.valid);
   EXPECT_THROW(registration_from_json("{" + T + R"(,"registration_id":7})", "r.json", 0, "r"),
-               std::invalid_argument);
+               lamina::core::InvalidArgument);
   EXPECT_THROW(registration_from_json("{" + T + R"(,"stamp_unix_s":1e300})", "r.json", 0, "r"),
-               std::invalid_argument);
+               lamina::core::InvalidArgument);
   EXPECT_THROW(registration_from_json(R"({"T_robot_image":[[1,0,0,0]]})", "r.json", 0, "r"),
-               std::invalid_argument);
+               lamina::core::InvalidArgument);
 }

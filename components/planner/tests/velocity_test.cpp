@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/planner/velocity.hpp"
 
 using namespace lamina::planner;
@@ -46,18 +47,19 @@ TEST(Velocity, SmallerCmSlowsDeepCutsMore) {
 TEST(Velocity, Refusals) {
   VelocityOptions o;
   o.c_m = 0;
-  EXPECT_THROW(o.validate(), std::invalid_argument);
+  EXPECT_THROW(o.validate(), lamina::core::InvalidArgument);
   o.c_m = -0.5;
-  EXPECT_THROW(o.validate(), std::invalid_argument);
+  EXPECT_THROW(o.validate(), lamina::core::InvalidArgument);
   o = VelocityOptions{};
   o.v_min_mm_s = 30;
-  EXPECT_THROW(o.validate(), std::invalid_argument);
+  EXPECT_THROW(o.validate(), lamina::core::InvalidArgument);
   o = VelocityOptions{};
   o.mode = VelocityMode::Constant;
   o.constant_speed_mm_s = 40;
-  EXPECT_THROW(o.validate(), std::invalid_argument);
-  EXPECT_THROW(phi_of_depth(2.0, 1.5), std::invalid_argument);  // deeper than the burr radius
-  EXPECT_THROW(phi_of_depth(-0.1, 1.5), std::invalid_argument);
+  EXPECT_THROW(o.validate(), lamina::core::InvalidArgument);
+  EXPECT_THROW(phi_of_depth(2.0, 1.5),
+               lamina::core::InvalidArgument);  // deeper than the burr radius
+  EXPECT_THROW(phi_of_depth(-0.1, 1.5), lamina::core::InvalidArgument);
   EXPECT_DOUBLE_EQ(phi_of_depth(0.75, 1.5), 0.5);
 }
 

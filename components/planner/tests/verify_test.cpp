@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/imaging/phantom.hpp"
 #include "lamina/planner/plan.hpp"
 #include "lamina/planner/plan_parameters.hpp"
@@ -214,10 +215,10 @@ TEST(Verify, DensificationKeepsTheScallopUnderTheTolerance) {
 TEST(Verify, BadOptionsAreRefusedBeforePlanning) {
   PlanOptions o;
   o.layers.layer_thickness_mm = 2.0;  // > r_b 1.5
-  EXPECT_THROW(plan_of(grid(), registration(), o), std::invalid_argument);
+  EXPECT_THROW(plan_of(grid(), registration(), o), lamina::core::InvalidArgument);
   o = PlanOptions{};
   o.velocity.c_m = 0;
-  EXPECT_THROW(plan_of(grid(), registration(), o), std::invalid_argument);
+  EXPECT_THROW(plan_of(grid(), registration(), o), lamina::core::InvalidArgument);
 }
 
 // The planner component and `lamina plan` read their settings through read_planner_settings:

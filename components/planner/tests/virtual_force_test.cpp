@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/imaging/phantom.hpp"
 #include "lamina/planner/virtual_force.hpp"
 
@@ -52,7 +53,7 @@ TEST(VirtualForce, OutsideTheVolumeIsAir) {
 
 TEST(VirtualForce, WeightProfilesAndThreshold) {
   EXPECT_EQ(parse_weight_profile("gaussian"), WeightProfile::Gaussian);
-  EXPECT_THROW(parse_weight_profile("cubic"), std::invalid_argument);
+  EXPECT_THROW(parse_weight_profile("cubic"), lamina::core::InvalidArgument);
   // 1150 HU is gray 0.5 in the velocity window (1150 / 190): above t = 0.4 it counts as 1.
   VirtualForceOptions o;
   o.threshold = 0.4;
@@ -60,7 +61,7 @@ TEST(VirtualForce, WeightProfilesAndThreshold) {
   o.threshold = 0.6;
   EXPECT_NEAR(VirtualForce(uniform(1150), o).at({6, 6, 6}), 0.5, 1e-9);
   o.radius_mm = 0;
-  EXPECT_THROW(o.validate(), std::invalid_argument);
+  EXPECT_THROW(o.validate(), lamina::core::InvalidArgument);
 }
 
 TEST(VirtualForce, InvariantToTheVolumesOrientation) {

@@ -9,6 +9,8 @@
 #include <optional>
 #include <stdexcept>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::roi {
 namespace {
 
@@ -38,7 +40,7 @@ int run_roi_command(const std::string& volume_path, const std::string& box_path,
   try {
     // Cheap checks first: a typo in --out must not cost a volume load.
     if (!known_mesh_extension(out_path)) {
-      throw std::invalid_argument("--out '" + out_path +
+      throw core::InvalidArgument("--out '" + out_path +
                                   "': unknown mesh extension (use .stl, .ply or .vtp)");
     }
     options.validate();
@@ -46,7 +48,7 @@ int run_roi_command(const std::string& volume_path, const std::string& box_path,
     const imaging::Volume volume = load_volume(volume_path);
     computed.emplace(extract_roi(volume, box, options));
     if (computed->mesh.empty()) {
-      throw std::invalid_argument("no surface at isovalue " + std::to_string(computed->isovalue) +
+      throw core::InvalidArgument("no surface at isovalue " + std::to_string(computed->isovalue) +
                                   " inside box '" + box.box_id +
                                   "' (window or isoline outside the bone's range?)");
     }

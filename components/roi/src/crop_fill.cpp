@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/roi/roi.hpp"
 
 namespace lamina::roi {
@@ -55,14 +56,14 @@ CroppedRoi crop_and_fill(const imaging::Volume& volume, const imaging::BoundingB
       s << "box '" << box.box_id << "' lies entirely outside the volume: its voxel-index hull is ["
         << lo_c.x() << ", " << hi_c.x() << "] x [" << lo_c.y() << ", " << hi_c.y() << "] x ["
         << lo_c.z() << ", " << hi_c.z() << "], the volume has " << dims_text(dims) << " voxels";
-      throw std::invalid_argument(s.str());
+      throw core::InvalidArgument(s.str());
     }
     lo[a] = std::max<std::int64_t>(0, static_cast<std::int64_t>(std::ceil(lo_c[a] - kSlackVoxels)));
     hi[a] = std::min<std::int64_t>(dims[a] - 1,
                                    static_cast<std::int64_t>(std::floor(hi_c[a] + kSlackVoxels)));
   }
   const auto no_voxel = [&box] {
-    return std::invalid_argument(
+    return core::InvalidArgument(
         "box '" + box.box_id +
         "' contains no voxel centre of the volume (it lies outside the volume's voxel "
         "centres or between them)");

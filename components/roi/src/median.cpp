@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "lamina/core/errors.hpp"
 #include "median_network.inc"
 
 namespace lamina::roi {
@@ -133,7 +134,7 @@ MedianIsa best_median_isa() { return supported_median_isas().front(); }
 
 MedianIsa median_isa_for(const imaging::Dims& dims, const MedianOptions& options) {
   if (!options.auto_isa && !cpu_has(options.isa)) {
-    throw std::invalid_argument(std::string("median3x3x3: this CPU does not support ") +
+    throw core::InvalidArgument(std::string("median3x3x3: this CPU does not support ") +
                                 to_string(options.isa));
   }
   return narrow_to_fit(options.auto_isa ? best_median_isa() : options.isa, dims[0]);
@@ -143,14 +144,14 @@ void median3x3x3(const std::int16_t* in, const imaging::Dims& dims, std::int16_t
                  const MedianOptions& options) {
   const std::uint32_t nx = dims[0], ny = dims[1], nz = dims[2];
   if (nx == 0 || ny == 0 || nz == 0) {
-    throw std::invalid_argument("median3x3x3: dims must be positive, got " + std::to_string(nx) +
+    throw core::InvalidArgument("median3x3x3: dims must be positive, got " + std::to_string(nx) +
                                 " x " + std::to_string(ny) + " x " + std::to_string(nz));
   }
   const std::size_t bytes = std::size_t{nx} * ny * nz * sizeof(std::int16_t);
   const auto* in_bytes = reinterpret_cast<const char*>(in);
   const auto* out_bytes = reinterpret_cast<const char*>(out);
   if (in_bytes < out_bytes + bytes && out_bytes < in_bytes + bytes) {
-    throw std::invalid_argument("median3x3x3: input and output buffers overlap");
+    throw core::InvalidArgument("median3x3x3: input and output buffers overlap");
   }
   const KernelChoice choice = kernel_for(median_isa_for(dims, options));
 

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/roi/isosurface.hpp"
 
 namespace lamina::roi {
@@ -26,7 +27,7 @@ void RoiOptions::validate() const {
     std::ostringstream s;
     s << "roi: isoline must lie strictly inside the window's gray range (0, 1), got "
       << isoline_gray;
-    throw std::invalid_argument(s.str());
+    throw core::InvalidArgument(s.str());
   }
 }
 

@@ -9,6 +9,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "lamina/core/errors.hpp"
 #include "imagingPubSubTypes.h"
 #include "lamina/core/component.hpp"
 #include "lamina/imaging_dds/volume_transport.hpp"
@@ -84,7 +85,7 @@ class RoiComponent : public core::Component {
                    ~1u;
     try {
       options_.validate();
-    } catch (const std::invalid_argument& e) {
+    } catch (const core::InvalidArgument& e) {
       params().fail("isoline", e.what());
     }
   }
@@ -108,7 +109,7 @@ class RoiComponent : public core::Component {
                        sample.volume_id().to_string()};
     try {
       pending.box.validate();
-    } catch (const std::invalid_argument& e) {
+    } catch (const core::InvalidArgument& e) {
       log().error("box revision {} rejected: {}", pending.revision, e.what());
       return;
     }

@@ -31,6 +31,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/roi/isosurface.hpp"
 #include "lamina/roi/mesh.hpp"
 
@@ -76,7 +77,7 @@ std::string extension_of(const std::string& path) {
 }
 
 [[noreturn]] void unknown_extension(const std::string& path) {
-  throw std::invalid_argument("mesh file '" + path + "': unknown extension '" + extension_of(path) +
+  throw core::InvalidArgument("mesh file '" + path + "': unknown extension '" + extension_of(path) +
                               "' (use .stl, .ply or .vtp)");
 }
 
@@ -122,7 +123,7 @@ vtkSmartPointer<vtkPolyData> to_polydata(const Mesh& mesh) {
 }  // namespace
 
 Mesh isosurface(const imaging::Volume& volume, double isovalue) {
-  if (!std::isfinite(isovalue)) throw std::invalid_argument("isosurface: isovalue is not finite");
+  if (!std::isfinite(isovalue)) throw core::InvalidArgument("isosurface: isovalue is not finite");
   const auto& d = volume.dims();
   // Borrow the voxels (save = 1: VTK never frees them); the filter only reads its input.
   vtkNew<vtkShortArray> scalars;
@@ -181,7 +182,7 @@ void save_mesh(const Mesh& mesh, const std::string& path) {
   const std::string ext = extension_of(path);
   if (ext != ".stl" && ext != ".ply" && ext != ".vtp") unknown_extension(path);
   if (mesh.empty())
-    throw std::invalid_argument("mesh file '" + path + "': the mesh has no triangles");
+    throw core::InvalidArgument("mesh file '" + path + "': the mesh has no triangles");
   const auto poly = to_polydata(mesh);
   const auto write = [&](auto& writer) {
     VtkErrors errors(writer);

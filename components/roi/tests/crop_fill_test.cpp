@@ -8,6 +8,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "lamina/core/errors.hpp"
 #include "itk_median.hpp"
 #include "lamina/imaging/phantom.hpp"
 #include "lamina/roi/roi.hpp"
@@ -209,7 +210,7 @@ TEST(CropFill, BoxOutsideTheVolumeIsAnError) {
   try {
     (void)lamina::roi::extract_roi(v, b);
     FAIL() << "a box outside the volume must not succeed";
-  } catch (const std::invalid_argument& e) {
+  } catch (const lamina::core::InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("outside the volume"), std::string::npos) << e.what();
   }
   // Overlapping the hull but between voxel centres: no voxel is inside.
@@ -218,13 +219,13 @@ TEST(CropFill, BoxOutsideTheVolumeIsAnError) {
   try {
     (void)lamina::roi::extract_roi(v, b);
     FAIL() << "a box containing no voxel centre must not succeed";
-  } catch (const std::invalid_argument& e) {
+  } catch (const lamina::core::InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("no voxel centre"), std::string::npos) << e.what();
   }
   // A rotated box whose hull touches the volume but whose body does not.
   BoundingBox r = rotated_box();
   r.T_image_box.block<3, 1>(0, 3) = Eigen::Vector3d(-9.5, -9.5, 8);
-  EXPECT_THROW((void)lamina::roi::extract_roi(v, r), std::invalid_argument);
+  EXPECT_THROW((void)lamina::roi::extract_roi(v, r), lamina::core::InvalidArgument);
 }
 
 TEST(CropFill, BadBoxesAndOptionsAreClearErrors) {
@@ -243,12 +244,12 @@ TEST(CropFill, BadBoxesAndOptionsAreClearErrors) {
   BoundingBox nan_t = good;
   nan_t.T_image_box(0, 3) = std::nan("");
   for (const auto* b : {&nan, &flat, &negative, &singular, &nan_t}) {
-    EXPECT_THROW((void)lamina::roi::extract_roi(v, *b), std::invalid_argument);
+    EXPECT_THROW((void)lamina::roi::extract_roi(v, *b), lamina::core::InvalidArgument);
   }
   RoiOptions o;
   o.isoline_gray = 1.0;
-  EXPECT_THROW((void)lamina::roi::extract_roi(v, good, o), std::invalid_argument);
+  EXPECT_THROW((void)lamina::roi::extract_roi(v, good, o), lamina::core::InvalidArgument);
   o.isoline_gray = 0.5;
   o.window.width = 0;
-  EXPECT_THROW((void)lamina::roi::extract_roi(v, good, o), std::invalid_argument);
+  EXPECT_THROW((void)lamina::roi::extract_roi(v, good, o), lamina::core::InvalidArgument);
 }

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "lamina/core/errors.hpp"
 #include "itk_median.hpp"
 #include "lamina/imaging/phantom.hpp"
 #include "lamina/roi/median.hpp"
@@ -139,8 +140,10 @@ TEST(Median, ConstantAndNarrowVolumesStayExact) {
 
 TEST(Median, RejectsBadArguments) {
   std::vector<std::int16_t> a(8), b(8);
-  EXPECT_THROW(lamina::roi::median3x3x3(a.data(), Dims{0, 2, 2}, b.data()), std::invalid_argument);
-  EXPECT_THROW(lamina::roi::median3x3x3(a.data(), Dims{2, 2, 2}, a.data()), std::invalid_argument);
+  EXPECT_THROW(lamina::roi::median3x3x3(a.data(), Dims{0, 2, 2}, b.data()),
+               lamina::core::InvalidArgument);
+  EXPECT_THROW(lamina::roi::median3x3x3(a.data(), Dims{2, 2, 2}, a.data()),
+               lamina::core::InvalidArgument);
   const auto isas = lamina::roi::supported_median_isas();
   EXPECT_EQ(isas.back(), MedianIsa::kScalar);
   if (std::find(isas.begin(), isas.end(), MedianIsa::kAvx512) == isas.end()) {
@@ -148,6 +151,6 @@ TEST(Median, RejectsBadArguments) {
     o.auto_isa = false;
     o.isa = MedianIsa::kAvx512;
     EXPECT_THROW(lamina::roi::median3x3x3(a.data(), Dims{2, 2, 2}, b.data(), o),
-                 std::invalid_argument);
+                 lamina::core::InvalidArgument);
   }
 }

@@ -9,6 +9,7 @@
 
 #include <Eigen/Geometry>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/roi/isosurface.hpp"
 #include "lamina/roi/mesh.hpp"
 
@@ -55,7 +56,7 @@ TEST(Isosurface, VerticesAreInPhysicalCoordinates) {
     ASSERT_LT(r, 6.1) << "vertex " << p;
   }
   EXPECT_TRUE(lamina::roi::isosurface(v, 5000.0).empty());
-  EXPECT_THROW(lamina::roi::isosurface(v, std::nan("")), std::invalid_argument);
+  EXPECT_THROW(lamina::roi::isosurface(v, std::nan("")), lamina::core::InvalidArgument);
 }
 
 TEST(MeshIo, EveryFormatRoundTrips) {
@@ -83,12 +84,12 @@ TEST(MeshIo, BadRequestsAreClearErrors) {
   try {
     lamina::roi::save_mesh(mesh, dir + "/mesh.obj");
     FAIL();
-  } catch (const std::invalid_argument& e) {
+  } catch (const lamina::core::InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("unknown extension '.obj'"), std::string::npos)
         << e.what();
   }
   EXPECT_THROW(lamina::roi::save_mesh(lamina::roi::Mesh{}, dir + "/empty.stl"),
-               std::invalid_argument);
+               lamina::core::InvalidArgument);
   EXPECT_THROW(lamina::roi::save_mesh(mesh, dir + "/no/such/dir/mesh.ply"), std::runtime_error);
   EXPECT_THROW(lamina::roi::load_mesh(dir + "/missing.vtp"), std::runtime_error);
 }

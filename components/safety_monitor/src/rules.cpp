@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::safety_monitor {
 
 namespace {
@@ -121,7 +123,7 @@ double PlanGeometry::corridor_distance_mm(const Eigen::Vector3d& tip) const {
 SafetyRules::SafetyRules(Thresholds thresholds) : t_(std::move(thresholds)) {
   auto positive = [](double v, const char* name) {
     if (!(std::isfinite(v) && v > 0))
-      throw std::invalid_argument(std::string(name) + " must be > 0, got " + fmt(v));
+      throw core::InvalidArgument(std::string(name) + " must be > 0, got " + fmt(v));
   };
   positive(t_.robot_period_ms, "robot_period_ms");
   positive(t_.state_timeout_periods, "state_timeout_periods");
@@ -137,9 +139,9 @@ SafetyRules::SafetyRules(Thresholds thresholds) : t_(std::move(thresholds)) {
   positive(t_.workspace_radius_m, "workspace_radius_m");
   positive(t_.stop_repeat_ms, "stop_repeat_ms");
   if (!(std::isfinite(t_.floor_tolerance_mm) && t_.floor_tolerance_mm >= 0))
-    throw std::invalid_argument("floor_tolerance_mm must be >= 0");
+    throw core::InvalidArgument("floor_tolerance_mm must be >= 0");
   if (!(std::isfinite(t_.speed_tolerance_ratio) && t_.speed_tolerance_ratio >= 0))
-    throw std::invalid_argument("speed_tolerance_ratio must be >= 0");
+    throw core::InvalidArgument("speed_tolerance_ratio must be >= 0");
 }
 
 std::int64_t SafetyRules::state_timeout_ns() const {

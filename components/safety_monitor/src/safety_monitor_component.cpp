@@ -3,6 +3,7 @@
 // there), so the rule engine needs no lock and the checks run on one, prioritised, thread.
 #include "lamina/safety_monitor/safety_monitor_component.hpp"
 
+#include "lamina/core/errors.hpp"
 #include "dashboard_stop.hpp"
 
 #include <pthread.h>
@@ -146,7 +147,7 @@ class SafetyMonitorComponent : public core::Component {
     dashboard_timeout_ms_ = static_cast<int>(p.get_int("dashboard_timeout_ms", 500, 10, 10000));
     try {
       rules_ = std::make_unique<SafetyRules>(t);
-    } catch (const std::invalid_argument& e) {
+    } catch (const core::InvalidArgument& e) {
       p.fail("thresholds", e.what());
     }
   }

@@ -7,6 +7,7 @@
 #include <limits>
 #include <random>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/safety_monitor/rules.hpp"
 
 namespace sm = lamina::safety_monitor;
@@ -536,8 +537,8 @@ TEST(SafetyRules, RandomGarbageNeverCrashesAndAlwaysEndsNotArmed) {
 TEST(SafetyRules, NonsenseThresholdsAreRefused) {
   sm::Thresholds t;
   t.robot_period_ms = 0;
-  EXPECT_THROW(sm::SafetyRules{t}, std::invalid_argument);
+  EXPECT_THROW(sm::SafetyRules{t}, lamina::core::InvalidArgument);
   sm::Thresholds u;
   u.corridor_mm = kNaN;
-  EXPECT_THROW(sm::SafetyRules{u}, std::invalid_argument);
+  EXPECT_THROW(sm::SafetyRules{u}, lamina::core::InvalidArgument);
 }

@@ -5,11 +5,13 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::sampler {
 
 GridSize grid_size(double face_length_mm, double face_width_mm, std::uint32_t max_points) {
   if (max_points < 4) {
-    throw std::invalid_argument(
+    throw core::InvalidArgument(
         "maximum point count N must be at least 4 (two lights per side), got " +
         std::to_string(max_points));
   }
@@ -17,7 +19,7 @@ GridSize grid_size(double face_length_mm, double face_width_mm, std::uint32_t ma
       !std::isfinite(face_width_mm)) {
     std::ostringstream os;
     os << "degenerate box face: edges " << face_length_mm << " x " << face_width_mm << " mm";
-    throw std::invalid_argument(os.str());
+    throw core::InvalidArgument(os.str());
   }
   const double b_l = std::max(face_length_mm, face_width_mm);
   const double b_w = std::min(face_length_mm, face_width_mm);
@@ -38,7 +40,7 @@ GridSize grid_size(double face_length_mm, double face_width_mm, std::uint32_t ma
     std::ostringstream os;
     os << "N = " << max_points << " is too small for a face of aspect " << s
        << " (needs at least 2 x 2 lights)";
-    throw std::invalid_argument(os.str());
+    throw core::InvalidArgument(os.str());
   }
   return g;
 }

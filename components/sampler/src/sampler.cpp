@@ -7,6 +7,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::sampler {
 
 std::size_t SurfaceSamples::hits_upper() const {
@@ -40,10 +42,10 @@ SurfaceSamples sample_surfaces(const imaging::Volume& volume, const imaging::Bou
   box.validate();
   options.window.validate();
   if (!(options.isoline_gray > 0.0 && options.isoline_gray < 1.0)) {
-    throw std::invalid_argument("isoline must be a gray level strictly between 0 and 1");
+    throw core::InvalidArgument("isoline must be a gray level strictly between 0 and 1");
   }
   if (!overlaps(volume, box))
-    throw std::invalid_argument("box '" + box.box_id + "' lies outside the volume");
+    throw core::InvalidArgument("box '" + box.box_id + "' lies outside the volume");
   const double inset_mm =
       options.edge_inset_mm >= 0.0 ? options.edge_inset_mm : 2.0 * volume.spacing_mm().maxCoeff();
   const LightGrid grid = make_light_grid(box, options.max_points, inset_mm);

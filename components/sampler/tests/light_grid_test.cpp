@@ -1,3 +1,4 @@
+#include "lamina/core/errors.hpp"
 #include "lamina/sampler/light_grid.hpp"
 
 #include <Eigen/Geometry>
@@ -28,12 +29,13 @@ TEST(LightGrid, Eq2WorkedValues) {
 }
 
 TEST(LightGrid, TooFewPointsOrDegenerateFaceAreErrors) {
-  EXPECT_THROW(grid_size(10, 10, 3), std::invalid_argument);
+  EXPECT_THROW(grid_size(10, 10, 3), lamina::core::InvalidArgument);
   EXPECT_NO_THROW(grid_size(10, 10, 4));
-  EXPECT_THROW(grid_size(0.0, 10, 48), std::invalid_argument);
-  EXPECT_THROW(grid_size(10, -1.0, 48), std::invalid_argument);
-  EXPECT_THROW(grid_size(std::nan(""), 10, 48), std::invalid_argument);
-  EXPECT_THROW(grid_size(100, 1, 4), std::invalid_argument);  // s = 100 leaves one light across
+  EXPECT_THROW(grid_size(0.0, 10, 48), lamina::core::InvalidArgument);
+  EXPECT_THROW(grid_size(10, -1.0, 48), lamina::core::InvalidArgument);
+  EXPECT_THROW(grid_size(std::nan(""), 10, 48), lamina::core::InvalidArgument);
+  EXPECT_THROW(grid_size(100, 1, 4),
+               lamina::core::InvalidArgument);  // s = 100 leaves one light across
 }
 
 TEST(LightGrid, CornersIncludedAndLengthFollowsPhysicalMillimetres) {

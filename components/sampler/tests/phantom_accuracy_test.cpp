@@ -9,6 +9,7 @@
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/imaging/phantom.hpp"
 #include "lamina/sampler/sampler.hpp"
 
@@ -274,14 +275,14 @@ TEST(Sampler, BadInputsAreErrors) {
   auto box = m.default_box();
   sampler::SamplerOptions o;
   o.max_points = 3;
-  EXPECT_THROW(sampler::sample_surfaces(volume, box, o), std::invalid_argument);
+  EXPECT_THROW(sampler::sample_surfaces(volume, box, o), lamina::core::InvalidArgument);
   auto far = box;
   far.T_image_box(0, 3) += 500.0;
-  EXPECT_THROW(sampler::sample_surfaces(volume, far, {}), std::invalid_argument);
+  EXPECT_THROW(sampler::sample_surfaces(volume, far, {}), lamina::core::InvalidArgument);
   auto flat = box;
   flat.bounds_mm[1] = flat.bounds_mm[0];
-  EXPECT_THROW(sampler::sample_surfaces(volume, flat, {}), std::invalid_argument);
+  EXPECT_THROW(sampler::sample_surfaces(volume, flat, {}), lamina::core::InvalidArgument);
   auto nan = box;
   nan.bounds_mm[4] = NAN;
-  EXPECT_THROW(sampler::sample_surfaces(volume, nan, {}), std::invalid_argument);
+  EXPECT_THROW(sampler::sample_surfaces(volume, nan, {}), lamina::core::InvalidArgument);
 }

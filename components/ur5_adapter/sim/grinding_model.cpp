@@ -6,15 +6,17 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::sim::ur5 {
 
 GrindingModel::GrindingModel(std::shared_ptr<imaging::Volume> volume, const Eigen::Matrix4d& T,
                              GrindingParams params)
     : volume_(std::move(volume)), params_(params) {
-  if (!volume_) throw std::invalid_argument("grinding model needs a volume");
+  if (!volume_) throw core::InvalidArgument("grinding model needs a volume");
   if (!(params_.burr_radius_mm > 0) || !(params_.force_time_constant_s > 0) ||
       params_.force_gain_n_per_mg_s < 0) {
-    throw std::invalid_argument(
+    throw core::InvalidArgument(
         "grinding model: burr radius and time constant must be > 0, gain >= 0");
   }
   R_robot_image_ = T.topLeftCorner<3, 3>();
@@ -22,7 +24,7 @@ GrindingModel::GrindingModel(std::shared_ptr<imaging::Volume> volume, const Eige
   if ((R_robot_image_.transpose() * R_robot_image_ - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
       std::abs(T(3, 0)) + std::abs(T(3, 1)) + std::abs(T(3, 2)) > 1e-12 ||
       std::abs(T(3, 3) - 1.0) > 1e-12) {
-    throw std::invalid_argument("T_robot_image must be a rigid transform");
+    throw core::InvalidArgument("T_robot_image must be a rigid transform");
   }
   const auto& s = volume_->spacing_mm();
   voxel_volume_mm3_ = s.x() * s.y() * s.z();

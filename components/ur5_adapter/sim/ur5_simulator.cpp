@@ -17,6 +17,7 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/ur5/comm/tcp.hpp"
 #include "lamina/ur5/dashboard/dashboard_client.hpp"
 #include "lamina/urscript/script_stream.hpp"
@@ -258,7 +259,7 @@ Ur5Simulator::Ur5Simulator(SimOptions options) : options_(std::move(options)) {
   version_ = rt::parse_version(options_.version);
   packet_size_ = rt::packet_size_for(version_);
   if (options_.spin_us < 0 || options_.spin_us * 1e-6 >= 0.5 * version_.period_s()) {
-    throw std::invalid_argument("spin_us must be in [0, half the period), got " +
+    throw core::InvalidArgument("spin_us must be in [0, half the period), got " +
                                 std::to_string(options_.spin_us));
   }
   if (options_.volume) {

@@ -124,7 +124,7 @@ class Ur5Simulator {
  public:
   static constexpr std::size_t kMaxTextmsgs = 1000;
 
-  // Throws std::invalid_argument for bad options, comm::TcpError when a port cannot be bound.
+  // Throws core::InvalidArgument for bad options, comm::TcpError when a port cannot be bound.
   explicit Ur5Simulator(SimOptions options);
   ~Ur5Simulator();
   Ur5Simulator(const Ur5Simulator&) = delete;

@@ -3,6 +3,7 @@
 // threads only post into it.
 #include "lamina/ur5/ur5_adapter_component.hpp"
 #include "lamina/core/clock.hpp"
+#include "lamina/core/errors.hpp"
 #include "lamina/core/percentile.hpp"
 
 #include <arpa/inet.h>
@@ -59,7 +60,7 @@ class Ur5AdapterComponent : public core::Component {
     const auto version_text = params().get<std::string>("version", "5.11");
     try {
       version_ = rt::parse_version(version_text);
-    } catch (const std::invalid_argument& e) {
+    } catch (const core::InvalidArgument& e) {
       params().fail("version", e.what());
     }
     core::QosOverrides telemetry;

@@ -7,6 +7,7 @@
 #include <limits>
 #include <vector>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/ur5/rt/rt_packet.hpp"
 
 namespace rt = lamina::ur5::rt;
@@ -124,9 +125,9 @@ TEST(RtVersions, SizeFollowsTheSoftwareVersion) {
     EXPECT_EQ(rt::packet_size_for(rt::parse_version(text)), size) << text;
   EXPECT_DOUBLE_EQ(rt::parse_version("3.15").period_s(), 0.008);
   EXPECT_DOUBLE_EQ(rt::parse_version("5.11").period_s(), 0.002);
-  EXPECT_THROW(rt::parse_version("1.8"), std::invalid_argument);
-  EXPECT_THROW(rt::parse_version("five"), std::invalid_argument);
-  EXPECT_THROW(rt::parse_version("5."), std::invalid_argument);
+  EXPECT_THROW(rt::parse_version("1.8"), lamina::core::InvalidArgument);
+  EXPECT_THROW(rt::parse_version("five"), lamina::core::InvalidArgument);
+  EXPECT_THROW(rt::parse_version("5."), lamina::core::InvalidArgument);
 }
 
 TEST(RtDecode, ANewerLongerLayoutDecodesItsKnownPrefix) {

@@ -2,6 +2,7 @@
 // imaging::Volume and the plain arrays that cross into the ITK translation unit.
 #include "lamina/volume/volume_io.hpp"
 
+#include "lamina/core/errors.hpp"
 #include "itk_bridge.hpp"
 
 #include <algorithm>
@@ -106,7 +107,7 @@ Volume load_volume(const std::string& path, const LoadOptions& options, LoadRepo
              std::move(raw.voxels));
     if (options.progress) options.progress(1.0, "done");
     return v;
-  } catch (const std::invalid_argument& e) {
+  } catch (const core::InvalidArgument& e) {
     fail(path, std::string("invalid geometry: ") + e.what());
   }
 }

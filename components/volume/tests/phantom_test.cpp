@@ -1,3 +1,4 @@
+#include "lamina/core/errors.hpp"
 #include "lamina/volume/phantom_files.hpp"
 #include "lamina/volume/volume_io.hpp"
 
@@ -221,18 +222,18 @@ TEST(Phantom, WritePhantomRoundTrips) {
 TEST(Phantom, RejectsBadOptions) {
   PhantomOptions o;
   o.spacing_mm.y() = 0.0;
-  EXPECT_THROW(PhantomModel{o}, std::invalid_argument);
+  EXPECT_THROW(PhantomModel{o}, lamina::core::InvalidArgument);
   o = PhantomOptions{};
   o.direction(0, 1) = 0.2;
-  EXPECT_THROW(PhantomModel{o}, std::invalid_argument);
+  EXPECT_THROW(PhantomModel{o}, lamina::core::InvalidArgument);
   o = PhantomOptions{};
   o.supersampling = 0;
-  EXPECT_THROW(PhantomModel{o}, std::invalid_argument);
+  EXPECT_THROW(PhantomModel{o}, lamina::core::InvalidArgument);
   EXPECT_TRUE(parse_spacing_mm("0.3").isApprox(Eigen::Vector3d::Constant(0.3)));
   EXPECT_TRUE(parse_spacing_mm("0.3,0.4,1").isApprox(Eigen::Vector3d(0.3, 0.4, 1.0)));
-  EXPECT_THROW(parse_spacing_mm("0.3,x,1"), std::invalid_argument);
-  EXPECT_THROW(parse_spacing_mm("0.3,0.4"), std::invalid_argument);
-  EXPECT_THROW(parse_spacing_mm("-1"), std::invalid_argument);
+  EXPECT_THROW(parse_spacing_mm("0.3,x,1"), lamina::core::InvalidArgument);
+  EXPECT_THROW(parse_spacing_mm("0.3,0.4"), lamina::core::InvalidArgument);
+  EXPECT_THROW(parse_spacing_mm("-1"), lamina::core::InvalidArgument);
 }
 
 TEST(Phantom, MetalStreaksChangeOnlyTheNeighbourhoodOfBalls) {

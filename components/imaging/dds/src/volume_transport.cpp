@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::imaging {
 
 namespace {
@@ -14,7 +16,7 @@ constexpr std::size_t kMaxEarlyChunks = 4096;  // bounded memory for chunks with
 
 lamina::VolumeInfo make_volume_info(const Volume& volume, const VolumeDescription& d) {
   if (d.chunk_bytes == 0 || d.chunk_bytes % sizeof(std::int16_t) != 0) {
-    throw std::invalid_argument("chunk size must be a positive even number of bytes, got " +
+    throw core::InvalidArgument("chunk size must be a positive even number of bytes, got " +
                                 std::to_string(d.chunk_bytes));
   }
   lamina::VolumeInfo info;

@@ -3,12 +3,14 @@
 #include <stdexcept>
 #include <string>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::ur5::comm {
 
 StreamFramer::StreamFramer(std::size_t min_size, std::size_t max_size)
     : min_size_(min_size), max_size_(max_size) {
   if (min_size < 4 || max_size < min_size) {
-    throw std::invalid_argument("StreamFramer: bad size range [" + std::to_string(min_size) + ", " +
+    throw core::InvalidArgument("StreamFramer: bad size range [" + std::to_string(min_size) + ", " +
                                 std::to_string(max_size) + "]");
   }
   buffer_.reserve(4 * max_size);

@@ -4,6 +4,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::ur5::rt {
 
 std::uint32_t read_be_u32(const std::uint8_t* p) {
@@ -104,24 +106,24 @@ ControllerVersion parse_version(const std::string& text) {
   std::size_t dot = text.find('.');
   try {
     if (dot == std::string::npos || dot == 0 || dot + 1 >= text.size())
-      throw std::invalid_argument("");
+      throw core::InvalidArgument("");
     std::size_t used = 0;
     v.major = std::stoi(text.substr(0, dot), &used);
-    if (used != dot) throw std::invalid_argument("");
+    if (used != dot) throw core::InvalidArgument("");
     // "3.15.7" is fine: only major.minor select the layout.
     const std::string rest = text.substr(dot + 1);
     v.minor = std::stoi(rest, &used);
-    if (used != rest.size() && rest[used] != '.') throw std::invalid_argument("");
+    if (used != rest.size() && rest[used] != '.') throw core::InvalidArgument("");
   } catch (const std::exception&) {
-    throw std::invalid_argument("controller version '" + text +
+    throw core::InvalidArgument("controller version '" + text +
                                 "' is not <major>.<minor> (e.g. 3.15 or 5.11)");
   }
   if (v.major != 3 && v.major != 5) {
-    throw std::invalid_argument("controller version '" + text +
+    throw core::InvalidArgument("controller version '" + text +
                                 "': only CB3 (3.x) and e-Series (5.x) are supported");
   }
   if (v.minor < 0)
-    throw std::invalid_argument("controller version '" + text + "': negative minor version");
+    throw core::InvalidArgument("controller version '" + text + "': negative minor version");
   return v;
 }
 
@@ -257,7 +259,7 @@ void encode(const RtState& s, std::size_t size, std::vector<std::uint8_t>& out) 
   bool known = false;
   for (std::size_t k : kKnownSizes) known = known || k == size;
   if (!known)
-    throw std::invalid_argument("rt::encode: " + std::to_string(size) +
+    throw core::InvalidArgument("rt::encode: " + std::to_string(size) +
                                 " is not a known packet size");
   out.assign(size, 0);
   std::uint8_t* d = out.data();

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/imaging/bounding_box.hpp"
 #include "lamina/imaging/volume.hpp"
 #include "lamina/planner/surface_grid.hpp"
@@ -18,7 +19,7 @@ struct SampledBox {
   double roi_ms = 0, sample_ms = 0;
 };
 
-// Throws std::invalid_argument for a bad box (see roi::extract_roi, sampler::sample_surfaces).
+// Throws core::InvalidArgument for a bad box (see roi::extract_roi, sampler::sample_surfaces).
 SampledBox sample_box(const imaging::Volume& volume, const imaging::BoundingBox& box,
                       std::uint32_t max_points, std::uint32_t box_revision);
 

@@ -27,6 +27,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/imaging/bounding_box.hpp"
 
 namespace lamina::console {
@@ -89,7 +90,7 @@ struct ArrayView {
 
 std::string encode_frame(nlohmann::json header, const std::vector<ArrayView>& arrays);
 
-// The inverse, for tests and tools: std::invalid_argument for a frame that is cut, has a bad
+// The inverse, for tests and tools: core::InvalidArgument for a frame that is cut, has a bad
 // magic, a bad header or an array outside the frame.
 struct DecodedArray {
   std::string name;

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/console/messages.hpp"
 #include "lamina/imaging/volume.hpp"
 
@@ -27,7 +28,7 @@ struct Slice {
 
 // Number of slices along an axis.
 std::uint32_t slice_count(const imaging::Volume& volume, SliceAxis axis);
-// std::invalid_argument naming the index and the range when index is outside the volume.
+// core::InvalidArgument naming the index and the range when index is outside the volume.
 Slice extract_slice(const imaging::Volume& volume, SliceAxis axis, long long index);
 // The binary frame of a slice (kind "slice", array "voxels" int16).
 std::string encode_slice(const Slice& slice, const std::string& volume_id);

@@ -23,6 +23,14 @@ class Error : public std::runtime_error {
   virtual ExitCode exit_code() const noexcept { return ExitCode::kBadInput; }
 };
 
+// A caller's broken precondition: an argument out of range, a malformed value, a box outside
+// the volume (exit 2). The DDS-free algorithm libraries throw it where the standard library
+// would throw std::invalid_argument, so main needs no second mapping for them.
+class InvalidArgument : public Error {
+ public:
+  using Error::Error;
+};
+
 // Something failed while running although the input was fine: a device, a link, a process
 // (exit 1).
 class RuntimeFailure : public Error {

@@ -11,6 +11,8 @@
 #include <array>
 #include <string>
 
+#include "lamina/core/errors.hpp"
+
 namespace lamina::imaging {
 
 struct BoundingBox {
@@ -18,7 +20,7 @@ struct BoundingBox {
   std::array<double, 6> bounds_mm{};  // xs xe ys ye zs ze, box coordinates
   Eigen::Matrix4d T_image_box = Eigen::Matrix4d::Identity();
 
-  // Throws std::invalid_argument naming the reason: empty box_id, NaN/inf bounds, xe <= xs
+  // Throws core::InvalidArgument naming the reason: empty box_id, NaN/inf bounds, xe <= xs
   // (likewise y, z), non-finite or singular T_image_box, last row not (0 0 0 1).
   void validate() const;
 
@@ -49,11 +51,11 @@ class BoxMembership {
 };
 
 // JSON in the box.json format of docs/BOX_FORMAT.md. Parsing validates the box; errors are
-// std::invalid_argument naming `source` (a file name or "<string>") and the field.
+// core::InvalidArgument naming `source` (a file name or "<string>") and the field.
 std::string box_to_json(const BoundingBox& box);
 BoundingBox box_from_json(const std::string& json_text, const std::string& source = "<string>");
 void save_box_json(const BoundingBox& box, const std::string& path);
-// Throws std::runtime_error if the file cannot be read, std::invalid_argument if it is not a
+// Throws std::runtime_error if the file cannot be read, core::InvalidArgument if it is not a
 // valid box (message names the file and the field).
 BoundingBox load_box_json(const std::string& path);
 

@@ -16,6 +16,7 @@
 // it to files (ITK) is the volume component's job (lamina/volume/phantom_files.hpp).
 #pragma once
 
+#include "lamina/core/errors.hpp"
 #include "lamina/imaging/bounding_box.hpp"
 #include "lamina/imaging/volume.hpp"
 
@@ -39,7 +40,7 @@ struct PhantomOptions {
   bool metal_streaks = false;  // radial streak artefacts around the steel balls
   int supersampling = 2;       // subsamples per axis at tissue boundaries (1 = none)
 
-  // Throws std::invalid_argument naming the bad field.
+  // Throws core::InvalidArgument naming the bad field.
   void validate() const;
 };
 

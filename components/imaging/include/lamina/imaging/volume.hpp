@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "lamina/core/errors.hpp"
 #include "lamina/imaging/voxel_buffer.hpp"
 
 namespace lamina::imaging {
@@ -35,7 +36,7 @@ class Volume {
  public:
   using Dims = lamina::imaging::Dims;
 
-  // Throws std::invalid_argument (with the offending values) for zero dims, non-finite or
+  // Throws core::InvalidArgument (with the offending values) for zero dims, non-finite or
   // non-positive spacing, non-finite origin, a direction whose columns are not orthonormal
   // (tolerance kDirectionTolerance, loose enough for NIfTI's float32 matrices), or a voxel
   // vector whose size does not match dims.

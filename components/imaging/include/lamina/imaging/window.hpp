@@ -9,7 +9,7 @@ struct Window {
   double level = 0.0;
   double width = 1.0;
 
-  // Throws std::invalid_argument unless width > 0 and both numbers are finite.
+  // Throws core::InvalidArgument unless width > 0 and both numbers are finite.
   void validate() const;
   // Gray value in [0, 1]. Validates first: a zero or negative width has no meaning and would
   // silently turn every voxel black or white.

@@ -50,7 +50,7 @@ struct LayerOptions {
   // segment, not bilinear), which differ from the plan by a few hundredths of a millimetre
   // around blended corners on a curved floor. Verification still checks against NLS itself.
   double floor_allowance_mm = 0.05;
-  // Throws std::invalid_argument naming the field: M < 0, d <= 0, r_b <= 0, d > r_b (the
+  // Throws core::InvalidArgument naming the field: M < 0, d <= 0, r_b <= 0, d > r_b (the
   // velocity law's phi = 1 - d / r_b would leave [0, 1]), a blend fraction outside (0, 0.5).
   void validate() const;
 };
@@ -74,7 +74,7 @@ std::uint32_t layer_count(double max_pair_distance_mm, double margin_mm, double 
 // Algorithm 2 on the grid: layers, serpentine order (rows boustrophedon, every odd layer the
 // reverse of the even one, so that layer k ends where layer k + 1 starts), transit points over
 // thin pairs, retracts around misses. Floor clearances are filled in from the floor model.
-// Throws std::invalid_argument when no pair can be cut (the lamina is at most M thick
+// Throws core::InvalidArgument when no pair can be cut (the lamina is at most M thick
 // everywhere, or every ray missed).
 LayeredPath interpolate_layers(const SurfaceGrid& grid, const FloorModel& floor,
                                const LayerOptions& options);

@@ -49,7 +49,7 @@ struct PlanOptions {
   Eigen::Vector3d tcp_offset_mm = Eigen::Vector3d::Zero();
   double acceleration_m_s2 = 0.5;
   unsigned threads = 0;
-  // Throws std::invalid_argument naming the field.
+  // Throws core::InvalidArgument naming the field.
   void validate() const;
 };
 
@@ -89,7 +89,7 @@ struct Plan {
   const std::vector<PlannedWaypoint>& waypoints() const { return path.waypoints; }
 };
 
-// Plans and verifies. Throws std::invalid_argument for input that cannot give a plan at all
+// Plans and verifies. Throws core::InvalidArgument for input that cannot give a plan at all
 // (bad options, bad grid, nothing to cut); a plan that is made but fails verification is
 // returned with its violations, no hash and no program. now_ns: CLOCK_REALTIME for the
 // registration's age.

@@ -23,7 +23,7 @@ void write_plan_files(const Plan& plan, const std::string& dir);
 // "valid": true, "stamp_unix_s": 1.7e9, "fre_image_tracker_mm", "fre_tracker_robot_mm",
 // "predicted_tre_mm"}; only T_robot_image is required (the output of `lamina register chain`
 // has it). Without stamp_unix_s the file's modification time is the registration's time;
-// without "valid" it counts as valid. Throws std::invalid_argument "<path>: <field>: <why>".
+// without "valid" it counts as valid. Throws core::InvalidArgument "<path>: <field>: <why>".
 RegistrationInput load_registration_json(const std::string& path);
 // The same from text; `source` names it in errors, default_stamp_ns / default_id stand in for a
 // missing stamp_unix_s / registration_id.
@@ -33,7 +33,7 @@ RegistrationInput registration_from_json(const std::string& text, const std::str
 
 // What a reader of plan.json (plan_to_json) needs, read back with every field checked: the
 // report measures the margin under the cut waypoints and quotes the options. Throws
-// std::invalid_argument "<source>: <field>: <why>" for anything missing, mistyped or inconsistent.
+// core::InvalidArgument "<source>: <field>: <why>" for anything missing, mistyped or inconsistent.
 struct PlanSummary {
   std::string plan_hash;
   std::size_t waypoint_count = 0;

@@ -36,7 +36,7 @@ struct SurfaceGrid {
     return cells[row * cols + col];
   }
   std::size_t usable_count() const;
-  // Throws std::invalid_argument naming the first problem: a size that does not match rows x
+  // Throws core::InvalidArgument naming the first problem: a size that does not match rows x
   // cols, a cell whose row/col disagree with its place, a non-finite or zero N_d, a hit with a
   // non-finite point, a lower point above its upper point along N_d.
   void validate() const;
@@ -56,7 +56,7 @@ SurfaceGrid transposed(const SurfaceGrid& grid);
 // The surfaces between grid rows, interpolated bilinearly (METHOD §5, "beyond the paper"):
 // factor - 1 new rows between every two rows, so the stepover becomes 1/factor of the grid's.
 // A new cell is usable only when every original cell it is interpolated from is. factor 1 gives
-// the grid unchanged. Throws std::invalid_argument for factor 0 or above 64.
+// the grid unchanged. Throws core::InvalidArgument for factor 0 or above 64.
 SurfaceGrid densify_rows(const SurfaceGrid& grid, std::uint32_t factor);
 
 // The margin-lifted floor NLS = LS + M N_d (METHOD §5) as a height field over the grid: a point's
@@ -67,7 +67,7 @@ SurfaceGrid densify_rows(const SurfaceGrid& grid, std::uint32_t factor);
 // used. Heights are along N_d in frame I.
 class FloorModel {
  public:
-  // Throws std::invalid_argument when fewer than three usable cells span the grid (no lateral
+  // Throws core::InvalidArgument when fewer than three usable cells span the grid (no lateral
   // frame can be fitted).
   FloorModel(const SurfaceGrid& grid, double margin_mm);
 

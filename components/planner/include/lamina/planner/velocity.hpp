@@ -13,12 +13,12 @@ struct VelocityOptions {
   double v_max_mm_s = 25.0;
   double c_m = 0.5;                   // C_m (paper's best margin at 0.5, Table 5)
   double constant_speed_mm_s = 17.5;  // the baseline's speed (midway in the paper's 10-25 mm/s)
-  // Throws std::invalid_argument naming the field: C_m <= 0, v_min <= 0, v_min > v_max,
+  // Throws core::InvalidArgument naming the field: C_m <= 0, v_min <= 0, v_min > v_max,
   // a constant speed outside [v_min, v_max], anything non-finite.
   void validate() const;
 };
 
-// Eq. 16: phi = 1 - delta_y / r_b. Throws std::invalid_argument when delta_y is outside
+// Eq. 16: phi = 1 - delta_y / r_b. Throws core::InvalidArgument when delta_y is outside
 // [0, r_b] or r_b <= 0.
 double phi_of_depth(double cut_depth_mm, double burr_radius_mm);
 

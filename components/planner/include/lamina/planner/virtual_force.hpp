@@ -32,7 +32,7 @@ struct VirtualForceOptions {
   WeightProfile profile = WeightProfile::Linear;
   imaging::Window window = imaging::window_presets::kVelocity;  // Fig. 9
   double sample_step_mm = 0;  // disc sampling step; <= 0: the volume's smallest spacing
-  // Throws std::invalid_argument naming the field.
+  // Throws core::InvalidArgument naming the field.
   void validate() const;
 };
 

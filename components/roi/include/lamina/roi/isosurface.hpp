@@ -12,7 +12,7 @@ namespace lamina::roi {
 
 // Triangles where the trilinear field crosses `isovalue` (intensity units of the volume).
 // A field that never crosses gives an empty mesh, not an error: the caller decides.
-// Throws std::invalid_argument for a non-finite isovalue.
+// Throws core::InvalidArgument for a non-finite isovalue.
 Mesh isosurface(const imaging::Volume& volume, double isovalue);
 
 }  // namespace lamina::roi

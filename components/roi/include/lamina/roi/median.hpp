@@ -31,7 +31,7 @@ struct MedianOptions {
   // Worker threads (the calling thread is one of them); 0 = std::thread::hardware_concurrency().
   unsigned threads = 0;
   // Instruction set: best_median_isa() when auto_isa, else `isa` (one the CPU lacks is an
-  // std::invalid_argument; tests force each path to compare it with ITK).
+  // core::InvalidArgument; tests force each path to compare it with ITK).
   bool auto_isa = true;
   MedianIsa isa = MedianIsa::kScalar;
 };

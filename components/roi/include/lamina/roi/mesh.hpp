@@ -29,12 +29,12 @@ struct Mesh {
 // Writes the mesh by extension: .stl (binary), .ply (binary), .vtp (VTK XML, binary appended).
 // Coordinates are written as they are, LPS mm; the STL header and the PLY comments say
 // "SPACE=LPS", which is how 3D Slicer (>= 4.11) tags and reads model coordinates.
-// Throws std::invalid_argument for any other extension (naming it) or an empty mesh, and
+// Throws core::InvalidArgument for any other extension (naming it) or an empty mesh, and
 // std::runtime_error when the file cannot be written.
 void save_mesh(const Mesh& mesh, const std::string& path);
 
 // Reads back what save_mesh wrote (the same three formats), for tests and tools. Throws
-// std::invalid_argument for an unknown extension, std::runtime_error for an unreadable file.
+// core::InvalidArgument for an unknown extension, std::runtime_error for an unreadable file.
 Mesh load_mesh(const std::string& path);
 
 }  // namespace lamina::roi

@@ -11,7 +11,7 @@
 // Because of the margin, the filtered ROI equals what filling and filtering the WHOLE volume
 // would give on those voxels (the volume's own border is ITK's replicate-edge condition).
 //
-// Errors (std::invalid_argument, one line naming the values): a box that fails
+// Errors (core::InvalidArgument, one line naming the values): a box that fails
 // BoundingBox::validate (NaN, zero or negative size, singular T_image_box), a box entirely
 // outside the volume, a box that contains no voxel centre, bad options.
 #pragma once
@@ -40,7 +40,7 @@ struct RoiOptions {
   std::int16_t fill_value = -1000;  // used when fill_mode == kValue
   MedianOptions median;
 
-  // Throws std::invalid_argument: invalid window, isoline_gray not strictly inside (0, 1) (its
+  // Throws core::InvalidArgument: invalid window, isoline_gray not strictly inside (0, 1) (its
   // ends map to the whole clamped range, not to one intensity).
   void validate() const;
   // The isovalue in intensity units: window.intensity_at_gray(isoline_gray) (840 HU by default).

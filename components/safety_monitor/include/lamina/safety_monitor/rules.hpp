@@ -203,7 +203,7 @@ class PlanGeometry {
 
 class SafetyRules {
  public:
-  // Throws std::invalid_argument for thresholds that make no sense (non-positive periods...).
+  // Throws core::InvalidArgument for thresholds that make no sense (non-positive periods...).
   explicit SafetyRules(Thresholds thresholds);
 
   std::vector<Violation> on_robot_state(const RobotSample& s);

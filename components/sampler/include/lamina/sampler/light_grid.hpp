@@ -21,7 +21,7 @@ struct GridSize {
   std::uint32_t count() const { return across_width * along_length; }
 };
 
-// Throws std::invalid_argument for N < 4, or a face length or width that is not positive and
+// Throws core::InvalidArgument for N < 4, or a face length or width that is not positive and
 // finite (a degenerate face).
 GridSize grid_size(double face_length_mm, double face_width_mm, std::uint32_t max_points);
 

@@ -58,7 +58,7 @@ struct SurfaceSamples {
   std::size_t hits_lower() const;
 };
 
-// Throws std::invalid_argument for a bad box (BoundingBox::validate), N < 4, a degenerate
+// Throws core::InvalidArgument for a bad box (BoundingBox::validate), N < 4, a degenerate
 // face, a bad window, or a box that does not overlap the volume at all.
 SurfaceSamples sample_surfaces(const imaging::Volume& filtered, const imaging::BoundingBox& box,
                                const SamplerOptions& options = {});

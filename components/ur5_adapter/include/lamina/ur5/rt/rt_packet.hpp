@@ -91,7 +91,7 @@ struct ControllerVersion {
   double period_s() const { return e_series() ? 0.002 : 0.008; }
   std::string to_string() const;
 };
-// Throws std::invalid_argument for text that is not "<major>.<minor>" with major 3 or 5.
+// Throws core::InvalidArgument for text that is not "<major>.<minor>" with major 3 or 5.
 ControllerVersion parse_version(const std::string& text);
 // Packet size this version sends (table §2.2).
 std::size_t packet_size_for(const ControllerVersion& version);
