@@ -38,7 +38,8 @@ target_link_libraries(lamina_registration_component PUBLIC lamina::core
                       PRIVATE lamina::registration lamina::imaging_dds lamina::warnings)
 
 if(LAMINA_BUILD_TESTS)
-  add_executable(lamina_registration_component_tests tests/registration_component_test.cpp)
+  add_executable(lamina_registration_component_tests tests/registration_component_test.cpp
+    tests/tool_calibration_component_test.cpp)
   target_link_libraries(lamina_registration_component_tests PRIVATE lamina::registration_component
                         lamina::registration lamina::imaging_dds lamina::core_dds GTest::gtest_main lamina::warnings)
   gtest_discover_tests(lamina_registration_component_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS dds)

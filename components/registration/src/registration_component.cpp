@@ -2,10 +2,13 @@
 // locate_block_fiducials(), register_paired_points(), predict_tre() and chain_robot_image().
 #include "lamina/registration/registration_component.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <optional>
 
 #include <spdlog/spdlog.h>
 
+#include "lamina/core/clock.hpp"
 #include "lamina/imaging/phantom.hpp"
 #include "lamina/imaging_dds/box_transport.hpp"
 #include "lamina/imaging_dds/geometry.hpp"
@@ -13,9 +16,11 @@
 #include "lamina/registration/chain.hpp"
 #include "lamina/registration/errors.hpp"
 #include "lamina/registration/fiducials.hpp"
+#include "lamina/registration/live_pivot.hpp"
 #include "lamina/registration/quality.hpp"
 #include "lamina/registration/rigid.hpp"
 #include "imagingPubSubTypes.h"
+#include "planningPubSubTypes.h"
 #include "registrationPubSubTypes.h"
 #include "trackerPubSubTypes.h"
 #include "volumePubSubTypes.h"
@@ -39,6 +44,13 @@ class RegistrationComponent : public core::Component {
         params().get<std::string>("fiducials_topic", "lamina/registration/fiducials"), "latched");
     result_out_ = &declare_output<lamina::RegistrationPubSubType>(
         params().get<std::string>("result_topic", "lamina/registration/result"), "latched");
+    calibration_out_ = &declare_output<lamina::ToolCalibrationPubSubType>(
+        params().get<std::string>("calibration_topic", "lamina/registration/tool_calibration"),
+        "latched");
+    // The surgeon starts a tool's pivot calibration from the console or `lamina operator`.
+    declare_input<lamina::OperatorCommandPubSubType>(
+        params().get<std::string>("command_topic", "lamina/operator/command"), "command",
+        [this](const lamina::OperatorCommand& c, const core::SampleMeta&) { on_command(c); });
     declare_input<lamina::VolumeInfoPubSubType>(
         volume_prefix + "/info", "latched",
         [this](const lamina::VolumeInfo& i, const core::SampleMeta&) {
@@ -91,6 +103,12 @@ class RegistrationComponent : public core::Component {
       }
     }
     fre_tracker_robot_mm_ = params().get_double("fre_tracker_robot_mm", 0.0, 0.0, 100.0);
+    probe_tools_ = params().get<std::vector<std::string>>("probe_tools", {"M_P"});
+    pivot_duration_s_ = params().get_double("pivot_duration_s", 15.0, 1.0, 600.0);
+    pivot_options_.min_poses =
+        static_cast<std::size_t>(params().get_int("pivot_min_poses", 6, 4, 1000));
+    pivot_options_.max_residual_rms_mm =
+        params().get_double("pivot_max_residual_mm", 0.5, 0.01, 10.0);
     const auto balls = imaging::PhantomModel().ball_centres_marker_mm();
     block_model_mm_.assign(balls.begin(), balls.end());
   }
@@ -164,8 +182,105 @@ class RegistrationComponent : public core::Component {
                last_.registration_id().to_string(), tre.tre_rms_mm, what, fle_mm_);
   }
 
+  void on_start() override {
+    add_timer(std::chrono::milliseconds(100), [this] {
+      if (pivot_ && core::monotonic_ns() >= pivot_->deadline_ns) finish_pivot();
+    });
+  }
+
+  void on_command(const lamina::OperatorCommand& c) {
+    if (c.action() != lamina::OPERATOR_CALIBRATE_TOOL) return;
+    // The console re-sends a command until it sees the answer (a command sent while discovery
+    // is one-sided is lost): a command id already started is not started again.
+    const std::string command_id = c.command_id().to_string();
+    if (std::find(started_commands_.begin(), started_commands_.end(), command_id) !=
+        started_commands_.end())
+      return;
+    started_commands_.push_back(command_id);
+    if (started_commands_.size() > 64) started_commands_.erase(started_commands_.begin());
+    const std::string tool = c.tool_id().to_string();
+    if (std::find(probe_tools_.begin(), probe_tools_.end(), tool) == probe_tools_.end()) {
+      std::string known;
+      for (const auto& t : probe_tools_) known += (known.empty() ? "" : ", ") + t;
+      publish_refusal(
+          tool, command_id,
+          "not a tool this component calibrates from the tracker (probe_tools: " + known + ")");
+      return;
+    }
+    if (pivot_) {
+      publish_refusal(tool, command_id,
+                      "the pivot calibration of '" + pivot_->tool +
+                          "' is still collecting poses; start again when it has finished");
+      return;
+    }
+    const double duration_s = c.duration_s() > 0 ? c.duration_s() : pivot_duration_s_;
+    if (!(duration_s <= 600.0)) {
+      publish_refusal(tool, command_id, "duration_s must be at most 600 s");
+      return;
+    }
+    pivot_.emplace(tool, command_id, LivePivot(pivot_options_),
+                   core::monotonic_ns() + static_cast<std::int64_t>(duration_s * 1e9));
+    log().info("pivot calibration of '{}': collecting its poses relative to {} for {:.0f} s", tool,
+               base_tool_, duration_s);
+  }
+
+  void finish_pivot() {
+    const auto r = pivot_->live.finish();
+    lamina::ToolCalibration out;
+    out.header().stamp_ns(core::realtime_ns());
+    out.tool_id(pivot_->tool);
+    out.command_id(pivot_->command_id);
+    out.reference_frame("N");
+    // A probe pivoted in a divot keeps its tip fixed: the tip is what was calibrated.
+    out.point("probe_tip");
+    out.method(to_string(PivotMethod::kLeastSquares));
+    out.poses_seen(static_cast<std::uint32_t>(r.poses_seen));
+    out.accepted(r.accepted);
+    const double nan = std::nan("");
+    out.t_tool_tip_mm(imaging::vector_to_idl(Eigen::Vector3d::Constant(nan)));
+    out.pivot_point_mm(imaging::vector_to_idl(Eigen::Vector3d::Constant(nan)));
+    if (r.accepted) {
+      const auto& c = r.calibration;
+      out.t_tool_tip_mm(imaging::vector_to_idl(c.t_tool_tip_mm));
+      out.pivot_point_mm(imaging::vector_to_idl(c.pivot_in_ref_mm));
+      out.residual_rms_mm(c.residual_rms_mm);
+      out.condition_number(c.diversity.condition_number);
+      out.pose_count(static_cast<std::uint32_t>(r.poses_used));
+      out.converged(c.converged);
+      out.max_jaccard(c.diversity.max_jaccard);
+      out.min_pair_angle_deg(c.diversity.min_pair_angle_deg);
+      log().info(
+          "pivot calibration of '{}': tip ({:.2f}, {:.2f}, {:.2f}) mm, residual {:.3f} mm "
+          "RMS, {} of {} poses",
+          pivot_->tool, c.t_tool_tip_mm.x(), c.t_tool_tip_mm.y(), c.t_tool_tip_mm.z(),
+          c.residual_rms_mm, r.poses_used, r.poses_seen);
+    } else {
+      out.refusal(r.refusal.substr(0, 255));
+      out.pose_count(static_cast<std::uint32_t>(r.poses_used));
+      log().warn("pivot calibration of '{}' refused: {}", pivot_->tool, r.refusal);
+    }
+    calibration_out_->publish(out);
+    pivot_.reset();
+  }
+
+  void publish_refusal(const std::string& tool, const std::string& command_id,
+                       const std::string& why) {
+    lamina::ToolCalibration out;
+    out.header().stamp_ns(core::realtime_ns());
+    out.tool_id(tool.substr(0, 63));
+    out.command_id(command_id.substr(0, 79));
+    out.accepted(false);
+    out.refusal(why.substr(0, 255));
+    const double nan = std::nan("");
+    out.t_tool_tip_mm(imaging::vector_to_idl(Eigen::Vector3d::Constant(nan)));
+    out.pivot_point_mm(imaging::vector_to_idl(Eigen::Vector3d::Constant(nan)));
+    calibration_out_->publish(out);
+    log().warn("pivot calibration of '{}' refused: {}", tool, why);
+  }
+
   void on_tool_pose(const lamina::ToolPose& p) {
     const std::string id = p.tool_id().to_string();
+    if (pivot_ && (id == pivot_->tool || id == base_tool_)) on_pivot_pose(p);
     if (id != base_tool_ && id != block_tool_) return;
     if (p.status() != lamina::TOOL_VALID || p.rms_error_mm() > max_marker_rms_mm_) {
       (id == base_tool_ ? base_ : block_).reset();  // a missing marker is missing, never stale
@@ -187,6 +302,28 @@ class RegistrationComponent : public core::Component {
     for (std::size_t k = 0; k < block_model_mm_.size(); ++k)
       ball_sums_[k] += T_N_MR * block_model_mm_[k];
     if (++frames_used_ >= average_frames_) register_now();
+  }
+
+  // The pivoting tool relative to the base marker, from frames where both are valid.
+  void on_pivot_pose(const lamina::ToolPose& p) {
+    const bool usable = p.status() == lamina::TOOL_VALID && p.rms_error_mm() <= max_marker_rms_mm_;
+    auto& slot = p.tool_id().to_string() == base_tool_ ? pivot_->base : pivot_->tool_pose;
+    slot.reset();
+    if (!usable) return;
+    try {
+      slot = std::make_pair(p.frame_number(), pose_of(p.pose_camera()));
+    } catch (const std::exception&) {
+      return;
+    }
+    auto& b = pivot_->base;
+    auto& t = pivot_->tool_pose;
+    if (!b || !t || b->first != t->first || b->first == pivot_->last_frame) return;
+    pivot_->last_frame = b->first;
+    const Eigen::Isometry3d T_N_tool = pose_relative_to_base(b->second, t->second);
+    ToolPoseSample sample;
+    sample.R_ref_tool = T_N_tool.linear();
+    sample.p_tool_in_ref_mm = T_N_tool.translation();
+    pivot_->live.add(sample);
   }
 
   void register_now() {
@@ -240,6 +377,26 @@ class RegistrationComponent : public core::Component {
 
   core::Output<lamina::FiducialSet>* fiducials_out_ = nullptr;
   core::Output<lamina::Registration>* result_out_ = nullptr;
+  core::Output<lamina::ToolCalibration>* calibration_out_ = nullptr;
+  // A pivot calibration in progress: the tool, its poses so far, when to solve.
+  struct Pivoting {
+    Pivoting(std::string tool_id, std::string command, LivePivot pivot, std::int64_t deadline)
+        : tool(std::move(tool_id)),
+          command_id(std::move(command)),
+          live(std::move(pivot)),
+          deadline_ns(deadline) {}
+    std::string tool;
+    std::string command_id;
+    LivePivot live;
+    std::int64_t deadline_ns = 0;  // core::monotonic_ns()
+    std::optional<std::pair<std::uint32_t, Eigen::Isometry3d>> base, tool_pose;
+    std::uint32_t last_frame = 0xffffffffu;
+  };
+  std::optional<Pivoting> pivot_;
+  std::vector<std::string> started_commands_;  // the latest 64 calibration command ids
+  std::vector<std::string> probe_tools_;
+  double pivot_duration_s_ = 15.0;
+  LivePivotOptions pivot_options_;
   imaging::VolumeAssembler assembler_;
   std::string volume_id_;
   std::string base_tool_, block_tool_;
@@ -266,8 +423,9 @@ void register_components(core::ComponentRegistry& registry) {
   registry.add<RegistrationComponent>(
       "registration", "finds the block's balls and registers image, tracker and robot",
       {"T_robot_tracker", "average_frames", "base_tool", "block_tool", "box_topic",
-       "fiducials_topic", "fle_mm", "fre_tracker_robot_mm", "max_marker_rms_mm", "result_topic",
-       "target_image_mm", "tool_pose_topic", "volume_prefix"});
+       "calibration_topic", "command_topic", "fiducials_topic", "fle_mm", "fre_tracker_robot_mm",
+       "max_marker_rms_mm", "pivot_duration_s", "pivot_max_residual_mm", "pivot_min_poses",
+       "probe_tools", "result_topic", "target_image_mm", "tool_pose_topic", "volume_prefix"});
 }
 
 }  // namespace lamina::registration

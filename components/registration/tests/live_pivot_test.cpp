@@ -16,11 +16,11 @@ const Eigen::Vector3d kTipInProbe(0.0, 0.0, -160.0);  // the probe tip, 160 mm f
 const Eigen::Vector3d kDivotInN(20.0, 10.0, -60.0);   // the divot, relative to the base marker
 
 struct Sweep {
-  double cone_deg = 25;      // how far the probe leans from the divot's axis
-  double seconds = 15;       // at 20 Hz
-  double noise_mm = 0.25;    // 3-D RMS of the marker position (Polaris Vicra)
-  double slide_mm = 0;       // the tip's drift over the whole sweep
-  bool spin_only = false;    // rotating about the probe's own axis, no lean
+  double cone_deg = 25;    // how far the probe leans from the divot's axis
+  double seconds = 15;     // at 20 Hz
+  double noise_mm = 0.25;  // 3-D RMS of the marker position (Polaris Vicra)
+  double slide_mm = 0;     // the tip's drift over the whole sweep
+  bool spin_only = false;  // rotating about the probe's own axis, no lean
 };
 
 LivePivot stream(const Sweep& s, LivePivotOptions options = {}) {
@@ -44,7 +44,8 @@ LivePivot stream(const Sweep& s, LivePivotOptions options = {}) {
     const Eigen::Vector3d divot = kDivotInN + Eigen::Vector3d(s.slide_mm * i / n, 0, 0);
     ToolPoseSample p;
     p.R_ref_tool = R;
-    p.p_tool_in_ref_mm = divot - R * kTipInProbe + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    p.p_tool_in_ref_mm =
+        divot - R * kTipInProbe + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
     live.add(p);
   }
   return live;

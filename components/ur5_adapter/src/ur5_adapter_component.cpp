@@ -324,6 +324,8 @@ class Ur5AdapterComponent : public core::Component {
         break;
       case lamina::OPERATOR_REARM:
         break;  // the safety monitor's command
+      case lamina::OPERATOR_CALIBRATE_TOOL:
+        break;  // the registration component's command
     }
   }
 
