@@ -1,4 +1,4 @@
-// `lamina operator box|execute|rearm|power-on|power-off|unlock|stop`: the CLI binding of
+// `lamina operator box|execute|rearm|calibrate|power-on|power-off|unlock|stop`: the CLI binding of
 // verbs::run_operator.
 #include <iostream>
 #include <memory>
@@ -11,7 +11,8 @@ namespace lamina::app {
 void add_operator_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<verbs::OperatorOptions>();
   auto* cmd = app.add_subcommand(
-      "operator", "Send what the surgeon's console sends: box, execute, rearm, power, stop");
+      "operator",
+      "Send what the surgeon's console sends: box, execute, rearm, calibrate, power, stop");
   cmd->require_subcommand(1);
   // Every subcommand's options, and the action that runs it as the verb's `command`.
   auto add = [&action, o, cmd](const std::string& name, const std::string& help) {
@@ -41,6 +42,10 @@ void add_operator_command(CLI::App& app, Action& action) {
       ->add_option("--monitors", o->monitors,
                    "how many safety monitors must answer armed (the bench runs 2)")
       ->check(CLI::Range(1, 16));
+  auto* calibrate = add("calibrate", "pivot-calibrate a tracked tool live and print the result");
+  calibrate->add_option("tool", o->tool_id, "the tool pivoted (e.g. M_P)")->required();
+  calibrate->add_option("--duration", o->duration_s, "seconds of pivoting (default 15)")
+      ->check(CLI::Range(1.0, 600.0));
   for (const char* name : {"power-on", "power-off", "unlock", "stop"})
     add(name, std::string("send ") + name);
 }

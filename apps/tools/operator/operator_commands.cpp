@@ -18,7 +18,9 @@
 #include "lamina/core/host.hpp"
 #include "lamina/imaging/bounding_box.hpp"
 #include "lamina/imaging_dds/box_transport.hpp"
+#include "lamina/imaging_dds/geometry.hpp"
 #include "planningPubSubTypes.h"
+#include "registrationPubSubTypes.h"
 #include "safetyPubSubTypes.h"
 
 using namespace std::chrono_literals;
@@ -62,6 +64,13 @@ class Console : public core::Component {
           entry.received_ns = core::monotonic_ns();
           cv.notify_all();
         });
+    declare_input<lamina::ToolCalibrationPubSubType>(
+        "lamina/registration/tool_calibration", "latched",
+        [this](const lamina::ToolCalibration& t, const core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(m);
+          calibrations.push_back(t);
+          cv.notify_all();
+        });
     declare_input<lamina::SafetyEventPubSubType>(
         "lamina/safety/event", "safety",
         [this](const lamina::SafetyEvent& e, const core::SampleMeta&) {
@@ -79,6 +88,7 @@ class Console : public core::Component {
   std::optional<lamina::MotionStatus> status;
   std::uint64_t status_count = 0;
   std::vector<lamina::SafetyEvent> events;
+  std::vector<lamina::ToolCalibration> calibrations;
   struct MonitorSeen {
     lamina::SafetyStatus status;
     std::int64_t received_ns = 0;  // core::monotonic_ns()
@@ -150,7 +160,98 @@ const char* state_name(lamina::MotionState s) {
   return "?";
 }
 
+nlohmann::json vector_json(const lamina::Vector3& v) {
+  const Eigen::Vector3d e = imaging::vector_from_idl(v);
+  if (!e.allFinite()) return nullptr;
+  return {e.x(), e.y(), e.z()};
+}
+
+nlohmann::json calibration_json(const lamina::ToolCalibration& c) {
+  nlohmann::json j = {{"tool_id", c.tool_id().to_string()},
+                      {"command_id", c.command_id().to_string()},
+                      {"accepted", c.accepted()},
+                      {"reference_frame", c.reference_frame().to_string()},
+                      {"method", c.method().to_string()},
+                      {"t_tool_tip_mm", vector_json(c.t_tool_tip_mm())},
+                      {"pivot_point_mm", vector_json(c.pivot_point_mm())},
+                      {"residual_rms_mm", c.residual_rms_mm()},
+                      {"condition_number", c.condition_number()},
+                      {"pose_count", c.pose_count()},
+                      {"poses_seen", c.poses_seen()},
+                      {"max_jaccard", c.max_jaccard()},
+                      {"min_pair_angle_deg", c.min_pair_angle_deg()},
+                      {"converged", c.converged()}};
+  if (!c.accepted()) j["refusal"] = c.refusal().to_string();
+  return j;
+}
+
 }  // namespace
+
+int operator_calibrate(const OperatorOptions& o, const std::string& tool_id, double duration_s,
+                       std::ostream& out, std::ostream& err) {
+  if (tool_id.empty() || tool_id.size() > 63)
+    throw core::Error("operator calibrate: the tool id must be 1 to 63 characters");
+  if (!(duration_s >= 1.0 && duration_s <= 600.0))
+    throw core::Error("operator calibrate: --duration must be in [1, 600] s (got " +
+                      std::to_string(duration_s) + ")");
+  Session s(o);
+  auto& c = *s.console;
+  if (!wait_matched(*c.command_out, 1, o.timeout_s)) {
+    err << "error: nobody reads lamina/operator/command within " << o.timeout_s << " s\n";
+    return 1;
+  }
+  lamina::OperatorCommand cmd;
+  cmd.header().stamp_ns(core::realtime_ns());
+  cmd.command_id(command_id("calibrate-" + tool_id));
+  cmd.action(lamina::OPERATOR_CALIBRATE_TOOL);
+  cmd.tool_id(tool_id);
+  cmd.duration_s(duration_s);
+  cmd.operator_id(o.operator_id);
+  const std::string id = cmd.command_id().to_string();
+  c.command_out->publish(cmd);
+  if (!o.quiet)
+    err << "operator: pivot " << tool_id << " in its divot for " << duration_s
+        << " s (lean it 20-30 degrees and turn it round)\n";
+  // The registration component answers once per command id; until it has, the same command
+  // again (it starts a command id once): the writer may have matched another reader first.
+  const auto start = Clock::now();
+  const auto deadline = start + std::chrono::duration<double>(duration_s + o.timeout_s);
+  auto last_sent = start;
+  auto last_print = start;
+  std::unique_lock<std::mutex> lock(c.m);
+  std::optional<lamina::ToolCalibration> answer;
+  while (!answer) {
+    c.cv.wait_for(lock, 200ms);
+    for (const auto& cal : c.calibrations)
+      if (cal.command_id().to_string() == id) answer = cal;
+    if (answer) break;
+    const auto now = Clock::now();
+    if (now > deadline) {
+      err << "error: no calibration of " << tool_id << " within " << duration_s + o.timeout_s
+          << " s (is the registration component running?)\n";
+      return 1;
+    }
+    if (now - start < 2s && now - last_sent > 500ms) {
+      c.command_out->publish(cmd);
+      last_sent = now;
+    }
+    if (!o.quiet && now - last_print > 2s) {
+      const double elapsed = std::chrono::duration<double>(now - start).count();
+      err << "operator: collecting " << tool_id << " poses, " << std::min(elapsed, duration_s)
+          << " of " << duration_s << " s\n";
+      last_print = now;
+    }
+  }
+  out << calibration_json(*answer).dump(1) << "\n";
+  if (!answer->accepted()) {
+    err << "operator: calibration of " << tool_id << " refused: " << answer->refusal() << "\n";
+    return 1;
+  }
+  if (!o.quiet)
+    err << "operator: " << tool_id << " calibrated, residual " << answer->residual_rms_mm()
+        << " mm RMS over " << answer->pose_count() << " of " << answer->poses_seen() << " poses\n";
+  return 0;
+}
 
 int operator_send_box(const OperatorOptions& o, const std::string& path, unsigned revision,
                       std::ostream& err) {

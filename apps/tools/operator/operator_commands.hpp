@@ -1,8 +1,8 @@
 // `lamina operator ...`: what the surgeon's console sends, from a terminal: the bounding box,
-// EXECUTE of the verified plan, re-arm, power, stop. Each command joins the domain, waits until
-// the readers it addresses have matched (a command sent before that is lost: the command
-// profile is volatile by design), sends, waits for the acknowledgement and, where asked,
-// follows the result (MotionStatus, SafetyEvent) with progress on the terminal.
+// EXECUTE of the verified plan, re-arm, power, stop, a tool's pivot calibration. Each command joins
+// the domain, waits until the readers it addresses have matched (a command sent before that is
+// lost: the command profile is volatile by design), sends, waits for the acknowledgement and, where
+// asked, follows the result (MotionStatus, SafetyEvent) with progress on the terminal.
 #pragma once
 
 #include <ostream>
@@ -34,6 +34,11 @@ int operator_execute(const OperatorOptions& o, const std::string& plan_hash, std
 // command), prints each monitor's state; 1 with the reasons of those still not armed at the
 // timeout.
 int operator_rearm(const OperatorOptions& o, std::ostream& out, std::ostream& err);
+// Sends OPERATOR_CALIBRATE_TOOL for `tool_id` and waits for the registration component's
+// ToolCalibration answering it (`duration_s` of pivoting, then the solve); prints it as JSON on
+// `out`; 0 accepted, 1 refused (the reason on `err`) or no answer.
+int operator_calibrate(const OperatorOptions& o, const std::string& tool_id, double duration_s,
+                       std::ostream& out, std::ostream& err);
 // `action`: power-on | power-off | unlock | stop.
 int operator_simple(const OperatorOptions& o, const std::string& action, std::ostream& err);
 

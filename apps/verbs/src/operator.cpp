@@ -19,10 +19,12 @@ int run_operator(const OperatorOptions& options, std::ostream& out, std::ostream
   if (c == "execute")
     return tools::operator_execute(o, options.plan_hash, err, options.status_out, options.follow);
   if (c == "rearm") return tools::operator_rearm(o, out, err);
+  if (c == "calibrate")
+    return tools::operator_calibrate(o, options.tool_id, options.duration_s, out, err);
   if (c == "power-on" || c == "power-off" || c == "unlock" || c == "stop")
     return tools::operator_simple(o, c, err);
   throw core::Error("operator: unknown command '" + c +
-                    "' (box, execute, rearm, power-on, power-off, unlock, stop)");
+                    "' (box, execute, rearm, calibrate, power-on, power-off, unlock, stop)");
 }
 
 }  // namespace lamina::verbs

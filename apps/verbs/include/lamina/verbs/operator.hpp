@@ -1,5 +1,5 @@
-// `lamina operator box|execute|rearm|power-on|power-off|unlock|stop`: what the surgeon's console
-// sends, from a terminal (apps/tools/operator).
+// `lamina operator box|execute|rearm|calibrate|power-on|power-off|unlock|stop`: what the surgeon's
+// console sends, from a terminal (apps/tools/operator).
 #pragma once
 
 #include <ostream>
@@ -8,7 +8,7 @@
 namespace lamina::verbs {
 
 struct OperatorOptions {
-  std::string command;  // box | execute | rearm | power-on | power-off | unlock | stop
+  std::string command;  // box | execute | rearm | calibrate | power-on | power-off | unlock | stop
   int domain = -1;      // -1: $LAMINA_DOMAIN, else 0
   std::string profile = "loopback";
   double timeout_s = 30;  // to wait for the system
@@ -23,10 +23,13 @@ struct OperatorOptions {
   bool follow = true;      // follow the motion to its end
   // rearm
   int monitors = 1;  // safety monitors that must answer armed
+  // calibrate
+  std::string tool_id;     // the tool pivoted (the registration component's probe_tools)
+  double duration_s = 15;  // how long it is pivoted
 };
 
-// 0 done (execute: the motion completed); 1 the system answered "no" (refused, stopped, fault,
-// timeout); 2 bad input.
+// 0 done (execute: the motion completed; calibrate: accepted); 1 the system answered "no" (refused,
+// stopped, fault, timeout); 2 bad input.
 int run_operator(const OperatorOptions& options, std::ostream& out, std::ostream& err);
 
 }  // namespace lamina::verbs
