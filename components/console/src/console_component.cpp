@@ -7,6 +7,7 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -134,6 +135,9 @@ class ConsoleComponent : public core::Component {
     declare_input<lamina::RegistrationPubSubType>(
         "lamina/registration/result", "latched",
         [this](const lamina::Registration& r, const core::SampleMeta&) { on_registration(r); });
+    declare_input<lamina::ToolCalibrationPubSubType>(
+        "lamina/registration/tool_calibration", "latched",
+        [this](const lamina::ToolCalibration& c, const core::SampleMeta&) { on_calibration(c); });
     if (slices_) {
       declare_input<lamina::VolumeInfoPubSubType>(
           "lamina/volume/info", "latched",
@@ -261,6 +265,7 @@ class ConsoleComponent : public core::Component {
     for (const auto* j : {&registration_json_, &motion_json_, &robot_json_}) {
       if (*j) server_->send_text(id, (*j)->dump());
     }
+    for (const auto& [tool, c] : calibrations_) server_->send_text(id, c.dump());
     for (const auto& [n, s] : safety_status_) server_->send_text(id, s.dump());
     for (const auto& [n, h] : heartbeats_) server_->send_text(id, h.dump());
     for (const auto& e : events_) server_->send_text(id, e.dump());
@@ -347,14 +352,26 @@ class ConsoleComponent : public core::Component {
     send_command(id, lamina::OPERATOR_EXECUTE, r.plan_hash, "execute");
   }
 
+  // The registration component collects the tool's poses for duration_s and answers on
+  // lamina/registration/tool_calibration (shown by on_calibration).
+  void handle(WebServer::ClientId id, const CalibrateRequest& r) {
+    send_command(id, lamina::OPERATOR_CALIBRATE_TOOL, "", "calibrate",
+                 [&](lamina::OperatorCommand& cmd) {
+                   cmd.tool_id(r.tool_id);
+                   cmd.duration_s(r.duration_s);
+                 });
+  }
+
   void send_command(WebServer::ClientId id, lamina::OperatorAction action,
-                    const std::string& plan_hash, const std::string& what) {
+                    const std::string& plan_hash, const std::string& what,
+                    const std::function<void(lamina::OperatorCommand&)>& fill = {}) {
     lamina::OperatorCommand cmd;
     cmd.header().stamp_ns(core::realtime_ns());
     const std::string cid = "console-" + what + "-" + std::to_string(core::realtime_ns());
     cmd.command_id(cid);
     cmd.action(action);
     cmd.plan_hash(plan_hash);
+    if (fill) fill(cmd);
     cmd.operator_id(operator_id_);
     const bool ok = command_out_->publish(cmd);
     log().info("{} from browser {}: {}", what, id, ok ? "sent" : "NOT SENT");
@@ -502,6 +519,27 @@ class ConsoleComponent : public core::Component {
     server_->broadcast_text(registration_json_->dump());
   }
 
+  // One per tool, the latest attempt: accepted with its tip and residual, or refused and why.
+  void on_calibration(const lamina::ToolCalibration& c) {
+    const std::string tool = c.tool_id().to_string();
+    json j = {{"type", "tool_calibration"},
+              {"tool_id", tool},
+              {"command_id", c.command_id().to_string()},
+              {"accepted", c.accepted()},
+              {"refusal", c.refusal().to_string()},
+              {"reference_frame", c.reference_frame().to_string()},
+              {"point", c.point().to_string()},
+              {"residual_rms_mm", c.residual_rms_mm()},
+              {"pose_count", c.pose_count()},
+              {"poses_seen", c.poses_seen()},
+              {"max_jaccard", c.max_jaccard()},
+              {"min_pair_angle_deg", c.min_pair_angle_deg()}};
+    const Eigen::Vector3d tip = imaging::vector_from_idl(c.t_tool_tip_mm());
+    if (c.accepted() && tip.allFinite()) j["t_tool_tip_mm"] = {tip.x(), tip.y(), tip.z()};
+    calibrations_[tool] = j;
+    server_->broadcast_text(j.dump());
+  }
+
   void on_robot(const lamina::RobotState& s) {
     const Eigen::Vector3d tcp_mm(1000.0 * s.tcp_position_m()[0], 1000.0 * s.tcp_position_m()[1],
                                  1000.0 * s.tcp_position_m()[2]);
@@ -645,6 +683,7 @@ class ConsoleComponent : public core::Component {
   std::map<std::string, json> tools_;
   bool tools_dirty_ = false;
   std::map<std::string, json> safety_status_, heartbeats_;
+  std::map<std::string, json> calibrations_;  // by tool id, the latest
   std::deque<json> events_;
 };
 

@@ -101,6 +101,16 @@ SliceRequest parse_slice(const json& j) {
   return r;
 }
 
+CalibrateRequest parse_calibrate(const json& j) {
+  CalibrateRequest r;
+  r.tool_id = text_field(j, "tool_id", 63);
+  if (r.tool_id.empty()) throw core::InvalidArgument("'tool_id' must not be empty");
+  if (j.contains("duration_s")) r.duration_s = number(j["duration_s"], "'duration_s'");
+  if (r.duration_s < 1.0 || r.duration_s > 600.0)
+    throw core::InvalidArgument("'duration_s' must be in [1, 600] s");
+  return r;
+}
+
 }  // namespace
 
 const char* slice_axis_name(SliceAxis axis) {
@@ -136,6 +146,7 @@ std::variant<ClientMessage, ParseError> parse_client_message(const std::string& 
     if (type == "stop") return ClientMessage{StopRequest{}};
     if (type == "rearm") return ClientMessage{RearmRequest{}};
     if (type == "execute") return ClientMessage{ExecuteRequest{text_field(j, "plan_hash", 79)}};
+    if (type == "calibrate") return ClientMessage{parse_calibrate(j)};
   } catch (const std::exception& e) {
     return ParseError{type + ": " + e.what()};
   }

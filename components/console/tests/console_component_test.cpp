@@ -10,6 +10,7 @@
 #include <cstring>
 #include <deque>
 #include <functional>
+#include <cmath>
 #include <mutex>
 #include <filesystem>
 #include <fstream>
@@ -53,11 +54,14 @@ class World : public core::Component {
     robot =
         &declare_output<lamina::RobotStatePubSubType>("lamina/robot/state", "telemetry", telemetry);
     path = &declare_output<lamina::GrindingPathPubSubType>("lamina/planner/path", "latched");
+    calibration = &declare_output<lamina::ToolCalibrationPubSubType>(
+        "lamina/registration/tool_calibration", "latched");
   }
   core::Output<lamina::SurfaceMesh>* mesh = nullptr;
   core::Output<lamina::Registration>* registration = nullptr;
   core::Output<lamina::RobotState>* robot = nullptr;
   core::Output<lamina::GrindingPath>* path = nullptr;
+  core::Output<lamina::ToolCalibration>* calibration = nullptr;
 };
 
 // A WebSocket client whose own thread reads every message into a queue.
@@ -215,6 +219,61 @@ TEST_F(ConsoleComponentTest, StopBecomesAStopCommandOnTheOperatorChannel) {
   std::lock_guard<std::mutex> lock(stops_->mutex());
   EXPECT_EQ(stops_->samples[0].channel().to_string(), "operator");
   EXPECT_EQ(stops_->samples[0].kind(), lamina::STOP_MOTION);
+}
+
+// The calibrate button starts the registration component's live pivot of the probe; its answer
+// (one per tool, the latest) is shown with the tip and residual, a refusal with its reason.
+TEST_F(ConsoleComponentTest, CalibrateBecomesACommandAndEachToolsResultIsShown) {
+  Browser b(url_);
+  b.send(R"({"type":"calibrate","tool_id":"M_P","duration_s":8})");
+  ASSERT_TRUE(commands_->wait_until([&] { return !commands_->samples.empty(); }, 10s));
+  {
+    std::lock_guard<std::mutex> lock(commands_->mutex());
+    EXPECT_EQ(commands_->samples[0].action(), lamina::OPERATOR_CALIBRATE_TOOL);
+    EXPECT_EQ(commands_->samples[0].tool_id().to_string(), "M_P");
+    EXPECT_EQ(commands_->samples[0].duration_s(), 8.0);
+  }
+  lamina::ToolCalibration refused;
+  refused.tool_id("M_P");
+  refused.accepted(false);
+  refused.refusal("only 3 diverse poses");
+  refused.t_tool_tip_mm().x(std::nan(""));
+  ASSERT_TRUE(world_->calibration->publish(refused));
+  json shown;
+  ASSERT_TRUE(b.read_until(
+      [&](bool binary, const std::string& d) {
+        if (binary) return false;
+        const auto j = json::parse(d);
+        if (j["type"] == "tool_calibration") shown = j;
+        return !shown.is_null();
+      },
+      10s));
+  EXPECT_FALSE(shown["accepted"].get<bool>());
+  EXPECT_EQ(shown["refusal"], "only 3 diverse poses");
+  EXPECT_FALSE(shown.contains("t_tool_tip_mm"));  // a refused offset is never shown as a tip
+
+  lamina::ToolCalibration accepted;
+  accepted.tool_id("M_P");
+  accepted.accepted(true);
+  accepted.t_tool_tip_mm().z(-160.1);
+  accepted.residual_rms_mm(0.21);
+  accepted.pose_count(12);
+  accepted.poses_seen(300);
+  ASSERT_TRUE(world_->calibration->publish(accepted));
+  // A browser that connects later is given each tool's latest result.
+  Browser late(url_);
+  shown = json();
+  ASSERT_TRUE(late.read_until(
+      [&](bool binary, const std::string& d) {
+        if (binary) return false;
+        const auto j = json::parse(d);
+        if (j["type"] == "tool_calibration" && j["accepted"].get<bool>()) shown = j;
+        return !shown.is_null();
+      },
+      10s));
+  EXPECT_DOUBLE_EQ(shown["t_tool_tip_mm"][2].get<double>(), -160.1);
+  EXPECT_EQ(shown["pose_count"], 12);
+  EXPECT_EQ(shown["poses_seen"], 300);
 }
 
 // The execute button's message carries the plan hash the page shows; the console sends an

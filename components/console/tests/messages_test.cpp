@@ -43,6 +43,9 @@ TEST(Messages, ParsesTheOtherRequests) {
       std::get<ClientMessage>(parse_client_message(R"({"type":"rearm"})"))));
   auto exec = parse_client_message(R"({"type":"execute","plan_hash":"abc"})");
   EXPECT_EQ(std::get<ExecuteRequest>(std::get<ClientMessage>(exec)).plan_hash, "abc");
+  auto cal = parse_client_message(R"({"type":"calibrate","tool_id":"M_P","duration_s":8})");
+  EXPECT_EQ(std::get<CalibrateRequest>(std::get<ClientMessage>(cal)).tool_id, "M_P");
+  EXPECT_EQ(std::get<CalibrateRequest>(std::get<ClientMessage>(cal)).duration_s, 8.0);
 }
 
 TEST(Messages, MalformedMessagesAreErrorsWithAReason) {
@@ -57,6 +60,10 @@ TEST(Messages, MalformedMessagesAreErrorsWithAReason) {
   EXPECT_NE(error_of(R"({"type":"slice","axis":"axial","index":1.5})").find("'index'"),
             std::string::npos);
   EXPECT_NE(error_of(R"({"type":"execute"})").find("missing field 'plan_hash'"), std::string::npos);
+  EXPECT_NE(error_of(R"({"type":"calibrate","tool_id":""})").find("'tool_id'"), std::string::npos);
+  EXPECT_NE(error_of(R"({"type":"calibrate","tool_id":"M_P","duration_s":0.2})")
+                .find("'duration_s' must be in [1, 600] s"),
+            std::string::npos);
   std::string deep(100000, '[');
   EXPECT_FALSE(error_of(deep).empty());
 }

@@ -176,6 +176,7 @@ function onText(m) {
     case 'box_ack': onBoxAck(m); break;
     case 'volume': onVolume(m); break;
     case 'registration': onRegistration(m); break;
+    case 'tool_calibration': onCalibration(m); break;
     case 'robot': onRobot(m); break;
     case 'motion': onMotion(m); break;
     case 'tools': onTools(m); break;
@@ -444,6 +445,17 @@ function onRegistration(m) {
     `predicted TRE ${m.predicted_tre_mm.toFixed(3)} mm at ${m.tre_target ?? 'unknown'} (FLE ${m.fle_mm.toFixed(2)} mm)`;
 }
 
+// The latest pivot calibration of each tool: its tip and residual, or why it was refused.
+const calibrations = new Map();
+function onCalibration(m) {
+  calibrations.set(m.tool_id, m);
+  $('calibration').className = '';
+  $('calibration').innerHTML = [...calibrations.values()].map((c) => c.accepted
+    ? `${c.tool_id} <span class="armed">calibrated</span>: ${(c.point || 'tip').replace('_', ' ')} (${c.t_tool_tip_mm.map((v) => v.toFixed(2)).join(', ')}) mm, ` +
+      `residual ${c.residual_rms_mm.toFixed(3)} mm RMS, ${c.pose_count} of ${c.poses_seen} poses`
+    : `${c.tool_id} <span class="notarmed">refused</span>: ${c.refusal}`).join('<br>');
+}
+
 function onRobot(m) {
   state.robot = m;
   $('robot').className = '';
@@ -531,6 +543,11 @@ function twoStep(button, label, action) {
   };
 }
 twoStep($('rearm'), 're-arm monitors', () => send({ type: 'rearm' }));
+$('calibrate-probe').onclick = () => {
+  send({ type: 'calibrate', tool_id: 'M_P', duration_s: 15 });
+  $('calibration').className = '';
+  $('calibration').textContent = 'M_P: pivot the probe in its divot for 15 s (lean it 20-30 degrees and turn it round)';
+};
 twoStep($('execute'), 'execute plan', () => state.plan && send({ type: 'execute', plan_hash: state.plan.plan_hash }));
 function updateExecute() {
   const armed = monitors.size > 0 && [...monitors.values()].every((m) => m.armed);

@@ -51,9 +51,14 @@ struct RearmRequest {};
 struct ExecuteRequest {
   std::string plan_hash;
 };
+// A tool's live pivot calibration (the registration component collects its poses).
+struct CalibrateRequest {
+  std::string tool_id;     // 1-63 characters
+  double duration_s = 15;  // [1, 600]
+};
 
-using ClientMessage =
-    std::variant<BoxEdit, SliceRequest, StopRequest, RearmRequest, ExecuteRequest>;
+using ClientMessage = std::variant<BoxEdit, SliceRequest, StopRequest, RearmRequest, ExecuteRequest,
+                                   CalibrateRequest>;
 
 struct ParseError {
   std::string message;
