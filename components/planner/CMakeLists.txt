@@ -12,6 +12,7 @@ add_library(lamina_planner STATIC
   src/plan.cpp
   src/plan_files.cpp
   src/plan_parameters.cpp
+  src/burr.cpp
   src/picture.cpp)
 add_library(lamina::planner ALIAS lamina_planner)
 target_include_directories(lamina_planner PUBLIC include)
@@ -32,7 +33,8 @@ if(LAMINA_BUILD_TESTS)
     tests/velocity_test.cpp
     tests/virtual_force_test.cpp
     tests/verify_test.cpp
-    tests/phantom_plan_test.cpp)
+    tests/phantom_plan_test.cpp
+    tests/burr_test.cpp)
   target_link_libraries(lamina_planner_tests PRIVATE lamina::planner lamina::urscript GTest::gtest_main lamina::warnings)
   gtest_discover_tests(lamina_planner_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit TIMEOUT 120)
   add_executable(lamina_planner_component_tests tests/planner_component_test.cpp)

@@ -42,8 +42,11 @@ planner::PlanOptions planner_options(const PlanOptions& o) {
     throw core::Error("lamina plan: unknown planner parameter '" + unknown.front() +
                       "' (known: " + known + ")");
   }
-  if (!o.tool_calibration.empty())
-    po.tcp_offset_mm = planner::load_tcp_offset_json(o.tool_calibration);
+  if (!o.tool_calibration.empty()) {
+    const auto calibrated = planner::load_tcp_offset_json(o.tool_calibration);
+    po.tcp_offset_mm = planner::ball_centre_in_flange_mm(
+        calibrated.point_flange_mm, calibrated.point, po.layers.burr_radius_mm);
+  }
   return po;
 }
 

@@ -325,14 +325,25 @@ PlanSummary load_plan_summary(const std::string& path) {
   return plan_summary_from_json(read_text(path), path);
 }
 
-Eigen::Vector3d load_tcp_offset_json(const std::string& path) {
+CalibratedTcp load_tcp_offset_json(const std::string& path) {
   const json j = read_json(path);
   if (!j.is_object() || !j.contains("t_tool_tip_mm"))
     bad(path, "t_tool_tip_mm", "missing ([x, y, z] in the flange frame)");
   const auto& t = j.at("t_tool_tip_mm");
   if (!t.is_array() || t.size() != 3) bad(path, "t_tool_tip_mm", "must be [x, y, z]");
-  return {number(t[0], path, "t_tool_tip_mm[0]"), number(t[1], path, "t_tool_tip_mm[1]"),
-          number(t[2], path, "t_tool_tip_mm[2]")};
+  CalibratedTcp out;
+  out.point_flange_mm = {number(t[0], path, "t_tool_tip_mm[0]"),
+                         number(t[1], path, "t_tool_tip_mm[1]"),
+                         number(t[2], path, "t_tool_tip_mm[2]")};
+  if (j.contains("point")) {
+    if (!j.at("point").is_string()) bad(path, "point", "must be \"ball_centre\" or \"ball_edge\"");
+    try {
+      out.point = parse_calibrated_point(j.at("point").get<std::string>());
+    } catch (const core::InvalidArgument& e) {
+      bad(path, "point", e.what());
+    }
+  }
+  return out;
 }
 
 }  // namespace lamina::planner

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "lamina/core/errors.hpp"
+#include "lamina/planner/burr.hpp"
 #include "lamina/planner/virtual_force.hpp"
 
 namespace lamina::planner {
@@ -38,6 +39,7 @@ const std::vector<std::string>& planner_setting_names() {
                                                  "retract_mm",
                                                  "scallop_mm",
                                                  "tcp_offset_mm",
+                                                 "tcp_offset_point",
                                                  "tool_id",
                                                  "v_max_mm_s",
                                                  "v_min_mm_s",
@@ -74,8 +76,11 @@ PlannerSettings read_planner_settings(const core::Parameters& p) {
   o.acceleration_m_s2 = p.get_double("acceleration_m_s2", o.acceleration_m_s2, 0.01, 10);
   s.tool_id = p.get<std::string>("tool_id", s.tool_id);
   const auto tcp = p.get<std::string>("tcp_offset_mm", "");
+  const auto point = parse_calibrated_point(
+      p.get_choice("tcp_offset_point", "ball_centre", {"ball_centre", "ball_edge"}));
   if (!tcp.empty()) {
-    s.tcp_offset_mm = parse_vector(p, "tcp_offset_mm", tcp);
+    s.tcp_offset_mm = ball_centre_in_flange_mm(parse_vector(p, "tcp_offset_mm", tcp), point,
+                                               o.layers.burr_radius_mm);
     o.tcp_offset_mm = *s.tcp_offset_mm;
   }
   try {

@@ -14,6 +14,7 @@
 #include "lamina/imaging_dds/box_transport.hpp"
 #include "lamina/imaging_dds/geometry.hpp"
 #include "lamina/imaging_dds/volume_transport.hpp"
+#include "lamina/planner/burr.hpp"
 #include "lamina/planner/plan.hpp"
 #include "lamina/planner/plan_parameters.hpp"
 #include "planningPubSubTypes.h"
@@ -85,12 +86,21 @@ class PlannerComponent : public core::Component {
         "latched", [this](const lamina::ToolCalibration& c, const core::SampleMeta&) {
           if (c.tool_id().to_string() != tool_id_) return;
           const Eigen::Vector3d t = imaging::vector_from_idl(c.t_tool_tip_mm());
-          if (!t.allFinite() || !c.converged()) {
-            log().error("tool calibration of '{}' is not usable (converged {}, finite {})",
-                        tool_id_, c.converged(), t.allFinite());
+          if (!c.accepted() || !t.allFinite() || !c.converged()) {
+            log().error(
+                "tool calibration of '{}' is not usable (accepted {}{}, converged {}, "
+                "finite {})",
+                tool_id_, c.accepted(), c.accepted() ? "" : ": " + c.refusal().to_string(),
+                c.converged(), t.allFinite());
             return;
           }
-          tcp_offset_mm_ = t;
+          try {
+            calibrated_point_ = parse_calibrated_point(c.point().to_string());
+          } catch (const std::exception& e) {
+            log().error("tool calibration of '{}': {}", tool_id_, e.what());
+            return;
+          }
+          calibrated_tcp_mm_ = t;
           try_plan();
         });
     declare_input<lamina::VolumeInfoPubSubType>(
@@ -112,7 +122,8 @@ class PlannerComponent : public core::Component {
     const auto settings = read_planner_settings(params());
     options_ = settings.plan;
     tool_id_ = settings.tool_id;
-    if (settings.tcp_offset_mm) tcp_offset_mm_ = settings.tcp_offset_mm;
+    // A fixed offset is already the ball's centre (read_planner_settings converted it).
+    if (settings.tcp_offset_mm) calibrated_tcp_mm_ = settings.tcp_offset_mm;
   }
 
  private:
@@ -124,7 +135,7 @@ class PlannerComponent : public core::Component {
   }
 
   void try_plan() {
-    if (!pairs_ || !volume_ || !registration_ || !tcp_offset_mm_) return;
+    if (!pairs_ || !volume_ || !registration_ || !calibrated_tcp_mm_) return;
     // Pairs sampled on the filtered ROI name "<box>@<rev>"; any other id must be this volume's.
     const std::string pairs_volume = pairs_->volume_id().to_string();
     if (imaging::revision_of_derived_volume(pairs_volume) < 0 && pairs_volume != volume_id_) {
@@ -141,9 +152,11 @@ class PlannerComponent : public core::Component {
     reg.fre_tracker_robot_mm = registration_->fre_tracker_robot_mm();
     reg.predicted_tre_mm = registration_->predicted_tre_mm();
     PlanOptions o = options_;
-    o.tcp_offset_mm = *tcp_offset_mm_;
     Plan plan;
     try {
+      // The planner's one quantity: the ball's centre in E, whatever point was calibrated.
+      o.tcp_offset_mm =
+          ball_centre_in_flange_mm(*calibrated_tcp_mm_, calibrated_point_, o.layers.burr_radius_mm);
       plan = make_plan(grid_from_idl(*pairs_), *volume_, reg, o, core::realtime_ns());
     } catch (const std::exception& e) {
       log().error("box '{}' r{}: no plan: {}", pairs_->box_id().to_string(), pairs_->box_revision(),
@@ -219,7 +232,9 @@ class PlannerComponent : public core::Component {
 
   PlanOptions options_;
   std::string tool_id_;
-  std::optional<Eigen::Vector3d> tcp_offset_mm_;
+  // The calibrated point of the bit in the flange frame E and which point it is.
+  std::optional<Eigen::Vector3d> calibrated_tcp_mm_;
+  CalibratedPoint calibrated_point_ = CalibratedPoint::kBallCentre;
   core::Output<lamina::GrindingPath>* path_out_ = nullptr;
   core::Output<lamina::MotionProgram>* program_out_ = nullptr;
   imaging::VolumeAssembler assembler_;

@@ -150,7 +150,10 @@ struct Rig {
     host->configure_all();
     host->start_all();
   }
-  void send_all(const Scene& s, bool registration_valid) {
+  // The bit calibrated at the ball's centre (0, 0, 182.5) unless told otherwise.
+  void send_all(const Scene& s, bool registration_valid,
+                const Eigen::Vector3d& calibrated_mm = Eigen::Vector3d(0, 0, 182.5),
+                const std::string& point = "ball_centre") {
     imaging::VolumeDescription d;
     d.volume_id = s.grid.volume_id;
     auto info = imaging::make_volume_info(s.volume, d);
@@ -162,8 +165,10 @@ struct Rig {
     }
     lamina::ToolCalibration cal;
     cal.tool_id("bit");
-    cal.t_tool_tip_mm(imaging::vector_to_idl(Eigen::Vector3d(0, 0, 182.5)));
+    cal.t_tool_tip_mm(imaging::vector_to_idl(calibrated_mm));
+    cal.point(point);
     cal.converged(true);
+    cal.accepted(true);
     bench->calibration->publish(cal);
     lamina::Registration reg;
     reg.header().stamp_ns(core::realtime_ns());
@@ -220,6 +225,47 @@ TEST(PlannerComponent, PublishesAVerifiedPathAndItsProgram) {
       T_robot_image().topLeftCorner<3, 3>() * scene().model.up_direction_image();
   EXPECT_NEAR(path.up_direction_robot().x(), up.x(), 1e-9);
   EXPECT_NEAR(path.up_direction_robot().z(), up.z(), 1e-9);
+}
+
+// The one quantity: a calibration at the bit's edge (r_b = 1.5 mm beyond the centre along
+// flange +z) plans the same path as one at the ball's centre.
+TEST(PlannerComponent, ACalibrationAtTheBallsEdgeGivesTheSamePathAsOneAtItsCentre) {
+  planner::RegistrationInput reg;
+  reg.registration_id = "reg-test";
+  reg.T_robot_image = T_robot_image();
+  reg.valid = true;
+  reg.stamp_ns = core::realtime_ns();
+  planner::PlanOptions o;
+  o.tcp_offset_mm = Eigen::Vector3d(0, 0, 182.5);
+  const auto centre = planner::make_plan(scene().grid, scene().volume, reg, o, core::realtime_ns());
+  ASSERT_TRUE(centre.verified());
+  Rig rig;
+  rig.send_all(scene(), true, Eigen::Vector3d(0, 0, 184.0), "ball_edge");
+  std::unique_lock<std::mutex> lock(rig.bench->m);
+  ASSERT_TRUE(rig.bench->cv.wait_for(lock, 30s, [&] { return !rig.bench->paths.empty(); }));
+  EXPECT_EQ(rig.bench->paths.back().plan_hash().to_string(), centre.plan_hash);
+}
+
+// A probe's tip is not a point of the burr: the planner does not plan with it.
+TEST(PlannerComponent, AProbeTipCalibrationIsNotTakenForTheBit) {
+  Rig rig;
+  rig.send_all(scene(), true, Eigen::Vector3d(0, 0, 182.5), "probe_tip");
+  std::unique_lock<std::mutex> lock(rig.bench->m);
+  rig.bench->cv.wait_for(lock, 3s, [&] { return !rig.bench->paths.empty(); });
+  EXPECT_TRUE(rig.bench->paths.empty()) << "planned with a probe tip as the bit's offset";
+  // The same rig plans once the bit's own calibration arrives: one path, from that one.
+  lock.unlock();
+  lamina::ToolCalibration cal;
+  cal.tool_id("bit");
+  cal.t_tool_tip_mm(imaging::vector_to_idl(Eigen::Vector3d(0, 0, 182.5)));
+  cal.point("ball_centre");
+  cal.converged(true);
+  cal.accepted(true);
+  rig.bench->calibration->publish(cal);
+  lock.lock();
+  ASSERT_TRUE(rig.bench->cv.wait_for(lock, 30s, [&] { return !rig.bench->paths.empty(); }));
+  EXPECT_EQ(rig.bench->paths.size(), 1u);
+  EXPECT_TRUE(rig.bench->paths.back().verified());
 }
 
 TEST(PlannerComponent, AnInvalidRegistrationGivesARefusedPathAndNoProgram) {

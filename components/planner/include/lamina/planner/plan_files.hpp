@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "lamina/planner/burr.hpp"
 #include "lamina/planner/plan.hpp"
 
 namespace lamina::planner {
@@ -46,7 +47,13 @@ struct PlanSummary {
 PlanSummary plan_summary_from_json(const std::string& json_text, const std::string& source);
 PlanSummary load_plan_summary(const std::string& path);
 // Tool calibration JSON with "t_tool_tip_mm": [x, y, z] (the output of `lamina register pivot`
-// has it under "least_squares" too); returns the TCP offset in the flange frame.
-Eigen::Vector3d load_tcp_offset_json(const std::string& path);
+// has it under "least_squares" too) in the flange frame, and optionally "point": "ball_centre"
+// (the default: the ball pivoted in a divot) or "ball_edge". ball_centre_in_flange_mm (burr.hpp)
+// turns it into the planner's tcp_offset_mm.
+struct CalibratedTcp {
+  Eigen::Vector3d point_flange_mm = Eigen::Vector3d::Zero();
+  CalibratedPoint point = CalibratedPoint::kBallCentre;
+};
+CalibratedTcp load_tcp_offset_json(const std::string& path);
 
 }  // namespace lamina::planner

@@ -18,8 +18,9 @@ namespace lamina::planner {
 struct PlannerSettings {
   PlanOptions plan;
   std::string tool_id = "bit";  // the ToolCalibration the planner takes
-  // The bit's ball centre in the flange frame E, mm, from `tcp_offset_mm: "x,y,z"`; empty: wait
-  // for (or read) a tool calibration.
+  // The bit's ball centre in the flange frame E, mm, from `tcp_offset_mm: "x,y,z"` (the point
+  // `tcp_offset_point` names: ball_centre, or ball_edge r_b beyond it on flange +z); empty:
+  // wait for (or read) a tool calibration.
   std::optional<Eigen::Vector3d> tcp_offset_mm;
 };
 
