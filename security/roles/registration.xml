@@ -1,4 +1,4 @@
-<!-- Role 'registration': the registration component: fiducials and the image-to-tracker registration (components/registration). Wrapped into a signed grant by scripts/security. -->
+<!-- Role 'registration': the registration component: fiducials, the image-to-tracker registration (its TRE at the surgeon's box) and live tool calibration on an operator's command (components/registration). Wrapped into a signed grant by scripts/security. -->
 <allow_rule>
       <domains><id_range><min>0</min><max>232</max></id_range></domains>
       <publish><topics>
@@ -11,5 +11,7 @@
           <topic>lamina/volume/info</topic>
           <topic>lamina/volume/chunks</topic>
           <topic>lamina/tracker/tool_pose</topic>
+          <topic>lamina/roi/box</topic>
+          <topic>lamina/operator/command</topic>
       </topics></subscribe>
 </allow_rule>

@@ -4,6 +4,8 @@
 // not have, a port the docs miss, or a parameter list that drifted fails with the difference.
 #include <gtest/gtest.h>
 
+#include <fnmatch.h>
+
 #include <cctype>
 #include <chrono>
 #include <fstream>
@@ -314,3 +316,60 @@ TEST(DocsMatchCode, EveryComponentReadmeListsItsPortsAndParametersAsTheCodeDecla
 }
 
 }  // namespace
+
+namespace {
+
+// The topic expressions of one kind of rule (allow_rule / deny_rule) and one direction
+// (publish / subscribe) of a role's permissions template.
+std::vector<std::string> role_topics(const std::string& xml, const std::string& rule,
+                                     const std::string& direction) {
+  std::vector<std::string> out;
+  for (std::size_t r = xml.find("<" + rule + ">"); r != std::string::npos;
+       r = xml.find("<" + rule + ">", r + 1)) {
+    const auto rule_end = xml.find("</" + rule + ">", r);
+    const auto d = xml.find("<" + direction + ">", r);
+    if (d == std::string::npos || d > rule_end) continue;
+    const auto d_end = xml.find("</" + direction + ">", d);
+    const std::regex topic("<topic>([^<]+)</topic>");
+    const std::string part = xml.substr(d, d_end - d);
+    for (auto it = std::sregex_iterator(part.begin(), part.end(), topic);
+         it != std::sregex_iterator(); ++it)
+      out.push_back((*it)[1].str());
+  }
+  return out;
+}
+
+bool matches_any(const std::vector<std::string>& patterns, const std::string& topic) {
+  for (const auto& p : patterns)
+    if (::fnmatch(p.c_str(), topic.c_str(), 0) == 0) return true;
+  return false;
+}
+
+}  // namespace
+
+// Under DDS Security a component runs as the role of its type (security/roles/<type>.xml): every
+// topic it writes or reads must be granted there, or the secure deployment fails to create that
+// endpoint (a reader added to the code and not to its role once broke the secure runs).
+TEST(DocsMatchCode, EverySecurityRoleGrantsThePortsItsComponentDeclares) {
+  int roles = 0;
+  for (const auto& type : component_types()) {
+    const std::string path = std::string(LAMINA_SOURCE_DIR) + "/security/roles/" + type + ".xml";
+    std::ifstream f(path);
+    if (!f) continue;
+    ++roles;
+    std::stringstream buffer;
+    buffer << f.rdbuf();
+    const std::string xml = buffer.str();
+    for (const auto& port : code_ports(type)) {
+      // The one port a role withholds on purpose: the console draws slices from the raw volume,
+      // and a secure console runs with console.slices=false (its README), as its role denies it.
+      if (type == "console" && port.topic == "lamina/volume/chunks") continue;
+      const std::string direction = port.direction == "out" ? "publish" : "subscribe";
+      EXPECT_TRUE(matches_any(role_topics(xml, "allow_rule", direction), port.topic) &&
+                  !matches_any(role_topics(xml, "deny_rule", direction), port.topic))
+          << "security/roles/" << type << ".xml does not let " << type << " " << direction << " '"
+          << port.topic << "' (its port: " << port.direction << " " << port.type << ")";
+    }
+  }
+  EXPECT_GE(roles, 9) << "fewer roles than component types with one";
+}

@@ -1,7 +1,11 @@
 #include "lamina/registration/live_pivot.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 
 #include "lamina/registration/errors.hpp"
 
@@ -20,6 +24,27 @@ std::string fixed(double v, int digits) {
 }
 
 }  // namespace
+
+double predicted_tip_sd_mm(const std::vector<ToolPoseSample>& poses, double residual_rms_mm) {
+  // The least-squares pivot solves A [t; c] = -p with A's rows [R_i, -I]; with independent
+  // per-coordinate noise sigma the solution's covariance is sigma^2 (A^T A)^-1. sigma comes
+  // from the fit's own 3-D residual RMS, per coordinate and corrected for the 6 unknowns.
+  const auto n = static_cast<double>(poses.size());
+  if (poses.size() < 3) return std::numeric_limits<double>::infinity();
+  Eigen::Matrix<double, 6, 6> AtA = Eigen::Matrix<double, 6, 6>::Zero();
+  for (const auto& s : poses) {
+    Eigen::Matrix<double, 3, 6> a;
+    a << s.R_ref_tool, -Eigen::Matrix3d::Identity();
+    AtA += a.transpose() * a;
+  }
+  const Eigen::FullPivLU<Eigen::Matrix<double, 6, 6>> lu(AtA);
+  if (!lu.isInvertible()) return std::numeric_limits<double>::infinity();
+  const Eigen::Matrix3d cov_t = lu.inverse().topLeftCorner<3, 3>();
+  const double sigma = residual_rms_mm / std::sqrt(3.0) * std::sqrt(3.0 * n / (3.0 * n - 6.0));
+  const double largest =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov_t).eigenvalues().maxCoeff();
+  return sigma * std::sqrt(std::max(0.0, largest));
+}
 
 LivePivot::LivePivot(LivePivotOptions options) : options_(options) {}
 
@@ -47,6 +72,22 @@ std::vector<std::size_t> LivePivot::diverse_subset() const {
     }
     if (best == poses_.size() || best_distance < options_.pivot.min_pair_angle_deg) break;
     chosen.push_back(best);
+  }
+  // Spaced by angle alone, two poses tilted the same way by 20 and 25 degrees are 5 degrees
+  // apart yet alike by Eq. 3 (J ~ 0.95): drop the later-chosen pose of the most alike pair
+  // until the subset passes the check it will be held to, or is down to min_poses (then the
+  // calibration refuses with the pair named).
+  while (chosen.size() > options_.min_poses) {
+    std::vector<ToolPoseSample> candidate;
+    for (std::size_t i : chosen) candidate.push_back(poses_[i]);
+    PoseDiversity d;
+    try {
+      d = assess_pose_diversity(candidate, options_.pivot);
+    } catch (const RegistrationError&) {
+      break;  // calibrate_pivot in finish() says what is wrong with these poses
+    }
+    if (!(d.max_jaccard > options_.pivot.max_jaccard)) break;
+    chosen.erase(chosen.begin() + static_cast<std::ptrdiff_t>(d.jaccard_pair[1]));
   }
   return chosen;
 }
@@ -78,6 +119,14 @@ LivePivotResult LivePivot::finish() const {
     r.refusal = "residual " + fixed(r.calibration.residual_rms_mm, 3) + " mm RMS above " +
                 fixed(options_.max_residual_rms_mm, 3) +
                 " mm: the tip did not stay on one point (slid in the divot, or not pivoting)";
+    return r;
+  }
+  r.tip_sd_mm = predicted_tip_sd_mm(chosen, r.calibration.residual_rms_mm);
+  if (!(r.tip_sd_mm <= options_.max_tip_sd_mm)) {
+    r.refusal = "the tip is known only to " + fixed(r.tip_sd_mm, 2) + " mm (1 sd, limit " +
+                fixed(options_.max_tip_sd_mm, 2) +
+                " mm): the tool leaned too little; pivot the tool further, in more than one "
+                "direction";
     return r;
   }
   r.accepted = true;

@@ -3,6 +3,7 @@
 // sweep is too small, when the tip slides, or when the tool only spins about its own axis.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cmath>
 #include <random>
 
@@ -64,12 +65,43 @@ TEST(LivePivot, A15SecondSweepIsCalibratedFromItsMostDiversePoses) {
   EXPECT_LT(r.calibration.residual_rms_mm, 0.5);
   // The chosen poses are at least the set's minimum angle apart.
   EXPECT_GE(r.calibration.diversity.min_pair_angle_deg, 5.0);
+  // Its predicted precision is what the error shows: a tenth of a millimetre or so.
+  EXPECT_GT(r.tip_sd_mm, 0.02);
+  EXPECT_LT(r.tip_sd_mm, 0.25);
+  std::printf("live pivot: %zu of %zu poses, tip error %.3f mm, predicted sd %.3f mm\n",
+              r.poses_used, r.poses_seen, (r.calibration.t_tool_tip_mm - kTipInProbe).norm(),
+              r.tip_sd_mm);
+}
+
+// Tilts of 5, 10, ... 25 degrees in each of four directions about the divot: spaced by angle
+// alone, the subset would hold 20 and 25 degrees the same way (J ~ 0.95 by Eq. 3, above 0.9);
+// the subset chosen passes the check calibrate_pivot holds it to, so the sweep is accepted.
+TEST(LivePivot, TheSubsetPassesTheJaccardCheckAngleSpacingAloneWouldFail) {
+  LivePivot live;
+  const std::vector<Eigen::Vector3d> axes{Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(0, 1, 0),
+                                          Eigen::Vector3d(-1, 0, 0), Eigen::Vector3d(0, -1, 0)};
+  for (const auto& axis : axes) {
+    for (int k = 1; k <= 5; ++k) {
+      ToolPoseSample p;
+      p.R_ref_tool = Eigen::AngleAxisd(5.0 * k * kPi / 180.0, axis).toRotationMatrix();
+      p.p_tool_in_ref_mm = kDivotInN - p.R_ref_tool * kTipInProbe;
+      live.add(p);
+    }
+  }
+  std::vector<ToolPoseSample> subset;
+  for (std::size_t i : live.diverse_subset()) subset.push_back(live.poses()[i]);
+  ASSERT_GE(subset.size(), 6u);
+  EXPECT_LE(assess_pose_diversity(subset, {}).max_jaccard, 0.9);
+  const auto r = live.finish();
+  ASSERT_TRUE(r.accepted) << r.refusal;
+  EXPECT_LT((r.calibration.t_tool_tip_mm - kTipInProbe).norm(), 1e-6);
 }
 
 // A diversity refusal tells the surgeon to move the tool more or differently.
 bool says_move_differently(const std::string& refusal) {
   return refusal.find("pivot the tool further") != std::string::npos ||
-         refusal.find("tilt the tool differently") != std::string::npos;
+         refusal.find("tilt the tool differently") != std::string::npos ||
+         refusal.find("rotate about more than one axis") != std::string::npos;
 }
 
 TEST(LivePivot, TooSmallASweepIsRefusedSayingWhatToDo) {
