@@ -53,6 +53,8 @@ components:
       tools:
         - {tool_id: M_B, rom: "builtin:M_B"}
         - {tool_id: M_R, rom: "builtin:M_R"}
+        # The probe, pivot-calibrated live (`lamina operator calibrate M_P`, or the console).
+        - {tool_id: M_P, rom: "builtin:M_P"}
   - name: monitor
     type: safety_monitor
     params:

@@ -102,6 +102,10 @@ def main():
         "tools": [
             {"tool_id": "M_B", "position_mm": cam_MB[0], "quaternion": cam_MB[1]},
             {"tool_id": "M_R", "position_mm": cam_MR[0], "quaternion": cam_MR[1]},
+            # The probe, pivoted by the surgeon in a divot beside the base marker (its tip is
+            # what `lamina operator calibrate M_P` must find; nothing else in a run reads it).
+            {"tool_id": "M_P", "motion": "pivot", "pivot_mm": [-40.0, 60.0, -1420.0],
+             "tip_in_tool_mm": [0.0, 0.0, -160.0], "cone_deg": 25, "twist_deg": 20, "period_s": 6},
         ],
     }
     json.dump(scene, open(f"{a.out_dir}/ndi_scene.json", "w"), indent=1)
