@@ -79,7 +79,7 @@ gtest_discover_tests(lamina_ndi_integration_tests DISCOVERY_TIMEOUT 30 PROPERTIE
 # arm_stop_test: the simulator + ur5_adapter here, the monitor in a child process, the arm moving.
 add_executable(lamina_safety_dds_tests safety/monitor_dds_test.cpp safety/arm_stop_test.cpp)
 target_link_libraries(lamina_safety_dds_tests PRIVATE lamina::core_dds lamina::safety_monitor_component
-                      lamina::ur5_adapter_component lamina::ur5_sim lamina_test_support GTest::gtest lamina::warnings)
+                      lamina::ur5_adapter_component lamina::ur5_sim lamina::urscript lamina_test_support GTest::gtest lamina::warnings)
 gtest_discover_tests(lamina_safety_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS "dds;safety")
 
 # The lab bench end to end: the whole composition against both simulators, composed and one

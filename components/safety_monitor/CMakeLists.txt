@@ -1,8 +1,8 @@
 # lamina_safety_monitor: the rule engine (plain C++/Eigen, no DDS), unit-tested alone.
-add_library(lamina_safety_monitor STATIC src/rules.cpp)
+add_library(lamina_safety_monitor STATIC src/rules.cpp src/program_check.cpp)
 add_library(lamina::safety_monitor ALIAS lamina_safety_monitor)
 target_include_directories(lamina_safety_monitor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(lamina_safety_monitor PUBLIC Eigen3::Eigen lamina::errors PRIVATE lamina::warnings)
+target_link_libraries(lamina_safety_monitor PUBLIC Eigen3::Eigen lamina::errors PRIVATE lamina::urscript lamina::warnings)
 target_compile_features(lamina_safety_monitor PUBLIC cxx_std_17)
 
 # Glue: the `safety_monitor` component (DDS samples -> rules -> StopCommand / SafetyEvent).
@@ -15,6 +15,6 @@ target_link_libraries(lamina_safety_monitor_component
 
 if(LAMINA_BUILD_TESTS)
   add_executable(lamina_safety_monitor_tests tests/rules_test.cpp)
-  target_link_libraries(lamina_safety_monitor_tests PRIVATE lamina::safety_monitor GTest::gtest_main lamina::warnings)
+  target_link_libraries(lamina_safety_monitor_tests PRIVATE lamina::safety_monitor lamina::urscript GTest::gtest_main lamina::warnings)
   gtest_discover_tests(lamina_safety_monitor_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit TIMEOUT 60)
 endif()

@@ -17,6 +17,7 @@
 #include "lamina/core/host.hpp"
 #include "lamina/core/logging.hpp"
 #include "lamina/safety_monitor/safety_monitor_component.hpp"
+#include "lamina/urscript/urscript.hpp"
 #include "planningPubSubTypes.h"
 #include "process.hpp"
 #include "registrationPubSubTypes.h"
@@ -170,10 +171,13 @@ struct Fixture {
       w.tip_robot_mm().x(400.0 + 2.0 * i);
       w.tip_robot_mm().z(300.0);
       w.floor_clearance_mm(1.0);
+      w.speed_mm_s(5.0);
       p.waypoints().push_back(w);
     }
     world->path->publish(p);
+    path = p;
   }
+  lamina::GrindingPath path;  // the plan published by publish_plan_and_registration
 
   // The latest SafetyStatus of `monitor` received after sample index `from`, if any.
   std::optional<lamina::SafetyStatus> status_of(const std::string& monitor, std::size_t from = 0) {
@@ -342,6 +346,52 @@ TEST(SafetyMonitorDds, ForgedProgramHashIsStopped) {
                f.stops->samples.back().rule().to_string() == "R6_program_not_verified_plan";
       },
       3s));
+}
+
+// The plan's own hash on a script that goes half a millimetre deeper at one waypoint: the
+// monitor decodes the script, finds the move that is not the plan's and stops, naming it, as
+// soon as the program arrives (before any EXECUTE). The genuine script passes the same check.
+TEST(SafetyMonitorDds, AScriptAlteredUnderThePlansHashIsStoppedOnArrival) {
+  Fixture f("tampered", "monitor", 100);
+  ASSERT_TRUE(f.wait_matched(1));
+  f.publish_plan_and_registration();
+  f.start_pump();
+  ASSERT_TRUE(f.arm(10s));
+  const auto script = [&](double dz_at_3_mm) {
+    std::vector<lamina::urscript::ScriptWaypoint> w;
+    for (const auto& p : f.path.waypoints()) {
+      w.push_back(
+          {Eigen::Vector3d(p.tip_robot_mm().x(), p.tip_robot_mm().y(), p.tip_robot_mm().z()),
+           p.speed_mm_s(), 0.0});
+    }
+    w[3].tip_robot_mm.z() += dz_at_3_mm;
+    lamina::urscript::ProgramOptions o;
+    o.tool_rotvec_rad = lamina::urscript::tool_rotvec_pointing_down(Eigen::Vector3d::UnitZ());
+    return lamina::urscript::generate_program(w, o);
+  };
+  lamina::MotionProgram genuine;
+  genuine.program_id("prog-genuine");
+  genuine.plan_hash("plan-1");
+  genuine.script(script(0.0));
+  f.world->program->publish(genuine);
+  std::this_thread::sleep_for(500ms);
+  {
+    std::lock_guard<std::mutex> lock(f.stops->mutex());
+    for (const auto& s : f.stops->samples)
+      EXPECT_NE(s.rule().to_string().rfind("R6_", 0), 0u) << "the genuine program was stopped";
+  }
+  lamina::MotionProgram tampered = genuine;
+  tampered.program_id("prog-tampered");
+  tampered.script(script(-0.5));
+  f.world->program->publish(tampered);
+  ASSERT_TRUE(f.stops->wait_until(
+      [&] {
+        return !f.stops->samples.empty() &&
+               f.stops->samples.back().rule().to_string() == "R6_program_differs_from_plan";
+      },
+      3s));
+  EXPECT_NE(f.stops->samples.back().reason().to_string().find("move 3 goes to"), std::string::npos)
+      << f.stops->samples.back().reason().to_string();
 }
 
 // The strong monitor (strength 100) runs in a child process; the weak one (50) here.

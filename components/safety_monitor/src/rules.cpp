@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "lamina/core/errors.hpp"
+#include "lamina/safety_monitor/program_check.hpp"
 
 namespace lamina::safety_monitor {
 
@@ -504,6 +505,14 @@ std::vector<Violation> SafetyRules::on_program(const Program& p, std::int64_t no
                  "MotionProgram " + p.program_id + " for plan '" + p.plan_hash +
                      "' is not the active verified plan '" +
                      (plan_active_ ? plan_.plan_hash : std::string("(none)")) + "'",
+                 {},
+                 now});
+  } else if (const auto differs = program_mismatch(plan_, p.script); !differs.empty()) {
+    // The right hash on a script that does not run that plan: refused before it can move.
+    report(out, {rule::kProgramDiffersFromPlan,
+                 StopAction::StopMotion,
+                 "MotionProgram " + p.program_id + " does not run plan '" + p.plan_hash +
+                     "': " + differs,
                  {},
                  now});
   }

@@ -82,8 +82,8 @@ class SafetyMonitorComponent : public core::Component {
         prefix + "/robot/program", "command",
         [this](const lamina::MotionProgram& p, const core::SampleMeta&) {
           if (!rules_) return;
-          handle(rules_->on_program({p.program_id().to_string(), p.plan_hash().to_string()},
-                                    monotonic_ns()));
+          handle(rules_->on_program(
+              {p.program_id().to_string(), p.plan_hash().to_string(), p.script()}, monotonic_ns()));
         });
     declare_input<lamina::RegistrationPubSubType>(
         prefix + "/registration/result", "latched",
@@ -249,6 +249,7 @@ class SafetyMonitorComponent : public core::Component {
       pt.tip_robot_mm =
           Eigen::Vector3d(w.tip_robot_mm().x(), w.tip_robot_mm().y(), w.tip_robot_mm().z());
       pt.floor_clearance_mm = w.floor_clearance_mm();
+      pt.speed_mm_s = w.speed_mm_s();
       p.points.push_back(pt);
     }
     handle(rules_->on_plan(p, monotonic_ns()));

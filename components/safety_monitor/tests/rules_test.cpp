@@ -8,7 +8,9 @@
 #include <random>
 
 #include "lamina/core/errors.hpp"
+#include "lamina/safety_monitor/program_check.hpp"
 #include "lamina/safety_monitor/rules.hpp"
+#include "lamina/urscript/urscript.hpp"
 
 namespace sm = lamina::safety_monitor;
 
@@ -36,9 +38,25 @@ sm::Plan straight_plan(const std::string& hash = "plan-1") {
     sm::PlanPoint w;
     w.tip_robot_mm = Eigen::Vector3d(400.0 + 2.0 * i, 0.0, 300.0);
     w.floor_clearance_mm = 1.0;
+    w.speed_mm_s = 5.0;
     p.points.push_back(w);
   }
   return p;
+}
+
+// The program a planner would send for plan p (the same generator, the tool pointing down).
+std::string script_of(const sm::Plan& p) {
+  std::vector<lamina::urscript::ScriptWaypoint> w;
+  for (const auto& pt : p.points) w.push_back({pt.tip_robot_mm, pt.speed_mm_s, 0.0});
+  lamina::urscript::ProgramOptions o;
+  o.tcp_offset_mm = Eigen::Vector3d(0, 0, 181.5);
+  o.tool_rotvec_rad = lamina::urscript::tool_rotvec_pointing_down(p.up_direction_robot);
+  return lamina::urscript::generate_program(w, o);
+}
+
+sm::Program program_of(const std::string& id, const std::string& hash,
+                       const sm::Plan& runs = straight_plan()) {
+  return {id, hash, script_of(runs)};
 }
 
 struct Rig {
@@ -449,8 +467,8 @@ TEST(SafetyRules, R5_BadPlanToolPoseOrRegistration) {
 TEST(SafetyRules, R6_ProgramWhoseHashIsNotTheActiveVerifiedPlan) {
   Rig r;
   r.armed_with_plan();
-  EXPECT_TRUE(r.rules->on_program({"prog-1", "plan-1"}, r.now).empty());
-  auto v = r.rules->on_program({"prog-2", "forged"}, r.now);
+  EXPECT_TRUE(r.rules->on_program(program_of("prog-1", "plan-1"), r.now).empty());
+  auto v = r.rules->on_program(program_of("prog-2", "forged"), r.now);
   ASSERT_TRUE(has_rule(v, sm::rule::kProgramNotVerifiedPlan));
 
   Rig u;  // an unverified plan is never active
@@ -458,16 +476,48 @@ TEST(SafetyRules, R6_ProgramWhoseHashIsNotTheActiveVerifiedPlan) {
   p.verified = false;
   u.rules->on_plan(p, u.now);
   u.registration();
-  EXPECT_TRUE(has_rule(u.rules->on_program({"prog-1", "plan-1"}, u.now),
+  EXPECT_TRUE(has_rule(u.rules->on_program(program_of("prog-1", "plan-1"), u.now),
                        sm::rule::kProgramNotVerifiedPlan));
+}
+
+// The right hash on a script that does not run the plan: the monitor decodes the script
+// itself and refuses it, naming the move, before anything moves.
+TEST(SafetyRules, R6_AScriptAlteredUnderTheRightHashIsRefused) {
+  const auto refused = [](const sm::Program& prog, const std::string& says) {
+    Rig r;
+    r.armed_with_plan();
+    const auto v = r.rules->on_program(prog, r.now);
+    ASSERT_TRUE(has_rule(v, sm::rule::kProgramDiffersFromPlan)) << "accepted: " << says;
+    EXPECT_NE(v.front().message.find(says), std::string::npos) << v.front().message;
+    EXPECT_FALSE(r.rules->armed());
+  };
+  auto moved = straight_plan();
+  moved.points[3].tip_robot_mm.z() -= 0.5;  // half a millimetre deeper at one waypoint
+  refused(program_of("p", "plan-1", moved), "move 3 goes to");
+  auto faster = straight_plan();
+  faster.points[7].speed_mm_s = 9.0;  // under v_max, over its waypoint's speed
+  refused(program_of("p", "plan-1", faster), "move 7 at 9.0000 mm/s");
+  auto longer = straight_plan();
+  longer.points.push_back(longer.points.back());
+  longer.points.back().tip_robot_mm.z() -= 5;
+  refused(program_of("p", "plan-1", longer), "more moves than the plan's 11");
+  auto shorter = straight_plan();
+  shorter.points.pop_back();
+  refused(program_of("p", "plan-1", shorter), "10 moves, the plan 11");
+  auto tilted = straight_plan();
+  tilted.up_direction_robot = Eigen::Vector3d(0.1, 0, 1).normalized();  // about 5.7 degrees
+  refused(program_of("p", "plan-1", tilted), "tilts the tool");
+  refused({"p", "plan-1", "def x():\n  movej([0,0,0,0,0,0])\nend\n"}, "does not parse");
+  // Untouched, the same check passes: the refusals above are the edits, not the check.
+  EXPECT_EQ(sm::program_mismatch(straight_plan(), script_of(straight_plan())), "");
 }
 
 TEST(SafetyRules, R6_ProgramOrMotionWithoutAValidRegistration) {
   Rig r;
   r.armed_with_plan();
   r.registration("reg-1", false);  // registration withdrawn
-  EXPECT_TRUE(
-      has_rule(r.rules->on_program({"prog-1", "plan-1"}, r.now), sm::rule::kNoRegistration));
+  EXPECT_TRUE(has_rule(r.rules->on_program(program_of("prog-1", "plan-1"), r.now),
+                       sm::rule::kNoRegistration));
 
   Rig m;
   m.armed_with_plan();

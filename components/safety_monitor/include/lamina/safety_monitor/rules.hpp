@@ -65,6 +65,7 @@ inline constexpr const char* kMarkerShift = "R4_marker_shift";
 inline constexpr const char* kBadInput = "R5_bad_input";
 inline constexpr const char* kProgramNotVerifiedPlan = "R6_program_not_verified_plan";
 inline constexpr const char* kNoRegistration = "R6_no_registration";
+inline constexpr const char* kProgramDiffersFromPlan = "R6_program_differs_from_plan";
 inline constexpr const char* kMotionNotArmed = "motion_while_not_armed";
 }  // namespace rule
 
@@ -150,6 +151,7 @@ struct ToolSample {
 struct PlanPoint {
   Eigen::Vector3d tip_robot_mm = Eigen::Vector3d::Zero();
   double floor_clearance_mm = 0;
+  double speed_mm_s = 0;  // the waypoint's planned speed (its program's movel may not exceed it)
 };
 
 struct Plan {
@@ -164,6 +166,7 @@ struct Plan {
 struct Program {
   std::string program_id;
   std::string plan_hash;
+  std::string script;  // the URScript text: decoded and matched against the plan (program_check)
 };
 
 struct RegistrationSample {
