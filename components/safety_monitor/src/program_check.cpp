@@ -40,7 +40,8 @@ std::string program_mismatch(const Plan& plan, const std::string& script,
   std::size_t tcp_count = 0;
   for (const auto& statement : program.statements) {
     if (std::holds_alternative<urscript::SetTcp>(statement)) {
-      if (move > 0) return "set_tcp after move " + std::to_string(move - 1) + ": the TCP changes mid-path";
+      if (move > 0)
+        return "set_tcp after move " + std::to_string(move - 1) + ": the TCP changes mid-path";
       ++tcp_count;
       continue;
     }
@@ -52,8 +53,8 @@ std::string program_mismatch(const Plan& plan, const std::string& script,
     const auto& want = plan.points[move];
     const Eigen::Vector3d at_mm = m->target.position_m * 1000.0;
     if (!at_mm.allFinite() || (at_mm - want.tip_robot_mm).norm() > tol.position_mm)
-      return "move " + std::to_string(move) + " goes to " + mm(at_mm) + ", the plan's waypoint is at " +
-             mm(want.tip_robot_mm);
+      return "move " + std::to_string(move) + " goes to " + mm(at_mm) +
+             ", the plan's waypoint is at " + mm(want.tip_robot_mm);
     const double v_mm_s = m->v_m_s * 1000.0;
     const double limit = std::min(want.speed_mm_s, plan.v_max_mm_s);
     if (!std::isfinite(v_mm_s) || v_mm_s > limit + tol.speed_mm_s)
@@ -71,7 +72,8 @@ std::string program_mismatch(const Plan& plan, const std::string& script,
     ++move;
   }
   if (tcp_count != 1)
-    return "the script sets the TCP " + std::to_string(tcp_count) + " times before moving (want once)";
+    return "the script sets the TCP " + std::to_string(tcp_count) +
+           " times before moving (want once)";
   if (move != plan.points.size())
     return "the script has " + std::to_string(move) + " moves, the plan " +
            std::to_string(plan.points.size()) + " waypoints";
