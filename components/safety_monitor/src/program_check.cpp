@@ -28,7 +28,8 @@ std::string num(double v) {
 }  // namespace
 
 std::string program_mismatch(const Plan& plan, const std::string& script,
-                             const ProgramMatchTolerances& tol) {
+                             const ProgramMatchTolerances& tol,
+                             const std::optional<Eigen::Vector3d>& expected_tcp_flange_mm) {
   urscript::Program program;
   try {
     program = urscript::parse_program(script);
@@ -42,6 +43,11 @@ std::string program_mismatch(const Plan& plan, const std::string& script,
     if (std::holds_alternative<urscript::SetTcp>(statement)) {
       if (move > 0)
         return "set_tcp after move " + std::to_string(move - 1) + ": the TCP changes mid-path";
+      const Eigen::Vector3d tcp_mm = std::get<urscript::SetTcp>(statement).tcp.position_m * 1000.0;
+      if (expected_tcp_flange_mm &&
+          (!tcp_mm.allFinite() || (tcp_mm - *expected_tcp_flange_mm).norm() > tol.tcp_mm))
+        return "set_tcp at " + mm(tcp_mm) + " in the flange frame, the bit's calibration gives " +
+               mm(*expected_tcp_flange_mm);
       ++tcp_count;
       continue;
     }

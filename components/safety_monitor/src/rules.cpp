@@ -507,7 +507,8 @@ std::vector<Violation> SafetyRules::on_program(const Program& p, std::int64_t no
                      (plan_active_ ? plan_.plan_hash : std::string("(none)")) + "'",
                  {},
                  now});
-  } else if (const auto differs = program_mismatch(plan_, p.script); !differs.empty()) {
+  } else if (const auto differs = program_mismatch(plan_, p.script, {}, expected_tcp_mm());
+             !differs.empty()) {
     // The right hash on a script that does not run that plan: refused before it can move.
     report(out, {rule::kProgramDiffersFromPlan,
                  StopAction::StopMotion,
@@ -524,6 +525,32 @@ std::vector<Violation> SafetyRules::on_program(const Program& p, std::int64_t no
                  {},
                  now});
   return out;
+}
+
+std::vector<Violation> SafetyRules::on_calibration(const CalibrationSample& c, std::int64_t now) {
+  std::vector<Violation> out;
+  if (!c.accepted || (c.point != "ball_centre" && c.point != "ball_edge")) {
+    calibration_.reset();
+    return out;
+  }
+  if (!c.point_flange_mm.allFinite()) {
+    calibration_.reset();
+    report(out, {rule::kBadInput,
+                 StopAction::StopMotion,
+                 "ToolCalibration of " + c.tool_id + " has non-finite values",
+                 {},
+                 now});
+    return out;
+  }
+  calibration_ = c;
+  return out;
+}
+
+std::optional<Eigen::Vector3d> SafetyRules::expected_tcp_mm() const {
+  if (!calibration_) return std::nullopt;
+  // The ball's edge is the tip the program's TCP names; its centre is r_b short of it.
+  if (calibration_->point == "ball_edge") return calibration_->point_flange_mm;
+  return calibration_->point_flange_mm + plan_.burr_radius_mm * Eigen::Vector3d::UnitZ();
 }
 
 std::vector<Violation> SafetyRules::on_registration(const RegistrationSample& r, std::int64_t now) {

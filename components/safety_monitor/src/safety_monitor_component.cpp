@@ -88,6 +88,23 @@ class SafetyMonitorComponent : public core::Component {
     declare_input<lamina::RegistrationPubSubType>(
         prefix + "/registration/result", "latched",
         [this](const lamina::Registration& r, const core::SampleMeta&) { on_registration(r); });
+    // The bit's calibration: the TCP a program must set (checked on the program's arrival).
+    calibration_tool_ = params().get<std::string>("calibration_tool", "bit");
+    declare_input<lamina::ToolCalibrationPubSubType>(
+        prefix + "/registration/tool_calibration", "latched",
+        [this](const lamina::ToolCalibration& c, const core::SampleMeta&) {
+          if (!rules_ || c.tool_id().to_string() != calibration_tool_) return;
+          CalibrationSample cs;
+          cs.tool_id = calibration_tool_;
+          cs.accepted = c.accepted() && c.converged();
+          cs.point = c.point().to_string();
+          cs.point_flange_mm =
+              Eigen::Vector3d(c.t_tool_tip_mm().x(), c.t_tool_tip_mm().y(), c.t_tool_tip_mm().z());
+          handle(rules_->on_calibration(cs, monotonic_ns()));
+          log().info("tool calibration of '{}': {} ({})", calibration_tool_,
+                     cs.accepted ? "programs' set_tcp checked against it" : "not used",
+                     cs.point.empty() ? "no point named" : cs.point);
+        });
     declare_input<lamina::OperatorCommandPubSubType>(
         prefix + "/operator/command", "command",
         [this](const lamina::OperatorCommand& c, const core::SampleMeta&) { on_operator(c); });
@@ -243,6 +260,7 @@ class SafetyMonitorComponent : public core::Component {
     p.up_direction_robot = Eigen::Vector3d(g.up_direction_robot().x(), g.up_direction_robot().y(),
                                            g.up_direction_robot().z());
     p.v_max_mm_s = g.v_max_mm_s();
+    p.burr_radius_mm = g.burr_radius_mm();
     p.points.reserve(g.waypoints().size());
     for (const auto& w : g.waypoints()) {
       PlanPoint pt;
@@ -362,6 +380,7 @@ class SafetyMonitorComponent : public core::Component {
   std::string last_rule_, not_armed_reason_, active_plan_hash_;
   std::unique_ptr<SafetyRules> rules_;
   std::string channel_ = "monitor";
+  std::string calibration_tool_ = "bit";  // whose ToolCalibration gives the expected TCP
   int realtime_priority_ = 60;
   std::int64_t check_period_ns_ = 1000000;
   int repeat_count_ = 5;
@@ -378,6 +397,7 @@ void register_components(core::ComponentRegistry& registry) {
                                        "independent safety monitor: rules on robot, tool, plan, "
                                        "tracker and registration -> StopCommand",
                                        {"base_tool",
+                                        "calibration_tool",
                                         "channel",
                                         "check_period_ms",
                                         "corridor_mm",

@@ -34,6 +34,7 @@ sm::Plan straight_plan(const std::string& hash = "plan-1") {
   p.verified = true;
   p.up_direction_robot = Eigen::Vector3d::UnitZ();
   p.v_max_mm_s = 10.0;
+  p.burr_radius_mm = 1.5;
   for (int i = 0; i <= 10; ++i) {
     sm::PlanPoint w;
     w.tip_robot_mm = Eigen::Vector3d(400.0 + 2.0 * i, 0.0, 300.0);
@@ -45,11 +46,12 @@ sm::Plan straight_plan(const std::string& hash = "plan-1") {
 }
 
 // The program a planner would send for plan p (the same generator, the tool pointing down).
-std::string script_of(const sm::Plan& p) {
+std::string script_of(const sm::Plan& p,
+                      const Eigen::Vector3d& tcp_flange_mm = Eigen::Vector3d(0, 0, 181.5)) {
   std::vector<lamina::urscript::ScriptWaypoint> w;
   for (const auto& pt : p.points) w.push_back({pt.tip_robot_mm, pt.speed_mm_s, 0.0});
   lamina::urscript::ProgramOptions o;
-  o.tcp_offset_mm = Eigen::Vector3d(0, 0, 181.5);
+  o.tcp_offset_mm = tcp_flange_mm;
   o.tool_rotvec_rad = lamina::urscript::tool_rotvec_pointing_down(p.up_direction_robot);
   return lamina::urscript::generate_program(w, o);
 }
@@ -510,6 +512,44 @@ TEST(SafetyRules, R6_AScriptAlteredUnderTheRightHashIsRefused) {
   refused({"p", "plan-1", "def x():\n  movej([0,0,0,0,0,0])\nend\n"}, "does not parse");
   // Untouched, the same check passes: the refusals above are the edits, not the check.
   EXPECT_EQ(sm::program_mismatch(straight_plan(), script_of(straight_plan())), "");
+}
+
+// With the bit's calibration received, the program's set_tcp must be the TCP it implies: the
+// ball's centre + r_b along +z_E, or the calibrated edge itself.
+TEST(SafetyRules, R6_AProgramWhoseTcpIsNotTheCalibratedOneIsRefused) {
+  const auto calibrated = [](const std::string& point, const Eigen::Vector3d& at) {
+    sm::CalibrationSample c;
+    c.tool_id = "bit";
+    c.accepted = true;
+    c.point = point;
+    c.point_flange_mm = at;
+    return c;
+  };
+  Rig r;
+  r.armed_with_plan();
+  EXPECT_TRUE(r.rules->on_calibration(calibrated("ball_centre", {0, 0, 180}), r.now).empty());
+  EXPECT_TRUE(r.rules->on_program(program_of("p", "plan-1"), r.now).empty());  // 180 + 1.5
+  sm::Program off{"p2", "plan-1", script_of(straight_plan(), Eigen::Vector3d(0, 0, 183.0))};
+  const auto v = r.rules->on_program(off, r.now);
+  ASSERT_TRUE(has_rule(v, sm::rule::kProgramDiffersFromPlan));
+  EXPECT_NE(v.front().message.find("the bit's calibration gives"), std::string::npos)
+      << v.front().message;
+
+  Rig e;  // calibrated at the bit's edge: the TCP is that point
+  e.armed_with_plan();
+  e.rules->on_calibration(calibrated("ball_edge", {0, 0, 181.5}), e.now);
+  EXPECT_TRUE(e.rules->on_program(program_of("p", "plan-1"), e.now).empty());
+
+  Rig n;  // no calibration (a fixed planner.tcp_offset_mm): the TCP is not checked
+  n.armed_with_plan();
+  EXPECT_TRUE(n.rules->on_program(off, n.now).empty());
+  // A probe's tip is not the bit's calibration, and a refused one withdraws it.
+  n.rules->on_calibration(calibrated("probe_tip", {0, 0, 160}), n.now);
+  EXPECT_TRUE(n.rules->on_program(off, n.now).empty());
+  auto refused = calibrated("ball_centre", {0, 0, 180});
+  refused.accepted = false;
+  e.rules->on_calibration(refused, e.now);
+  EXPECT_TRUE(e.rules->on_program(off, e.now).empty());
 }
 
 TEST(SafetyRules, R6_ProgramOrMotionWithoutAValidRegistration) {

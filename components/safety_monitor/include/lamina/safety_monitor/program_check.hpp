@@ -4,7 +4,10 @@
 // active plan's waypoints. No DDS.
 #pragma once
 
+#include <optional>
 #include <string>
+
+#include <Eigen/Core>
 
 #include "lamina/safety_monitor/rules.hpp"
 
@@ -16,13 +19,16 @@ struct ProgramMatchTolerances {
   double position_mm = 0.01;
   double speed_mm_s = 0.01;
   double tool_axis_deg = 1.0;  // the tool's +z against -up, at every move
+  double tcp_mm = 0.01;        // set_tcp against the TCP the received calibration gives
 };
 
 // Empty when the script is the plan: it parses; one set_tcp before the first move; exactly one
 // movel per waypoint, in order, each at its waypoint's tip and no faster than its waypoint's
-// speed or the plan's v_max; the tool's +z along -up at every move. Otherwise the first
-// difference, naming the move and both values.
+// speed or the plan's v_max; the tool's +z along -up at every move; and, given the TCP that
+// the bit's calibration implies (expected_tcp_flange_mm, flange frame E), set_tcp at it.
+// Otherwise the first difference, naming the move and both values.
 std::string program_mismatch(const Plan& plan, const std::string& script,
-                             const ProgramMatchTolerances& tolerances = {});
+                             const ProgramMatchTolerances& tolerances = {},
+                             const std::optional<Eigen::Vector3d>& expected_tcp_flange_mm = {});
 
 }  // namespace lamina::safety_monitor

@@ -160,6 +160,7 @@ struct Plan {
   bool verified = false;
   Eigen::Vector3d up_direction_robot = Eigen::Vector3d::UnitZ();
   double v_max_mm_s = 0;
+  double burr_radius_mm = 0;  // r_b: the program's TCP is the ball's centre + r_b along +z_E
   std::vector<PlanPoint> points;
 };
 
@@ -167,6 +168,15 @@ struct Program {
   std::string program_id;
   std::string plan_hash;
   std::string script;  // the URScript text: decoded and matched against the plan (program_check)
+};
+
+// The bit's latest ToolCalibration: the point it calibrated in the flange frame E and which
+// point that is ("ball_centre", or "ball_edge" r_b beyond it along flange +z).
+struct CalibrationSample {
+  std::string tool_id;
+  bool accepted = false;
+  std::string point;
+  Eigen::Vector3d point_flange_mm = Eigen::Vector3d::Zero();
 };
 
 struct RegistrationSample {
@@ -214,6 +224,10 @@ class SafetyRules {
   std::vector<Violation> on_plan(const Plan& p, std::int64_t now_ns);
   std::vector<Violation> on_program(const Program& p, std::int64_t now_ns);
   std::vector<Violation> on_registration(const RegistrationSample& r, std::int64_t now_ns);
+  // The bit's calibration: from then on a program's set_tcp must be the TCP it implies (without
+  // one, as with a fixed planner.tcp_offset_mm, the TCP is not checked). A refused calibration
+  // or another point than the burr's withdraws it.
+  std::vector<Violation> on_calibration(const CalibrationSample& c, std::int64_t now_ns);
   std::vector<Violation> on_heartbeat(const HeartbeatSample& h);
   // The state reader's DDS deadline was missed.
   std::vector<Violation> on_state_deadline_missed(std::int64_t now_ns);
@@ -239,6 +253,7 @@ class SafetyRules {
  private:
   void report(std::vector<Violation>& out, Violation v);
   bool registration_ok(std::string* why) const;
+  std::optional<Eigen::Vector3d> expected_tcp_mm() const;
   void check_markers_in_motion(std::vector<Violation>& out, std::int64_t now_ns);
   std::int64_t state_timeout_ns() const;
 
@@ -261,6 +276,7 @@ class SafetyRules {
   std::map<std::string, std::pair<std::int64_t, bool>> heartbeats_;  // name -> (time, faulted)
 
   Plan plan_;
+  std::optional<CalibrationSample> calibration_;
   PlanGeometry geometry_;
   bool plan_active_ = false;
 
