@@ -75,6 +75,9 @@ components:
       # The last layer lies on the floor itself; the arm tracks it to within its repeatability
       # (UR e-Series: +-0.03 mm), so a tip 5 um under it is tracking, not a fault.
       floor_tolerance_mm: 0.03
+      # No plan is active before the monitor has checked it against the floor it derives from
+      # the sampler's pairs itself (R6_path_below_derived_floor).
+      require_derived_floor: true
   - name: monitor_backup
     type: safety_monitor
     params:
@@ -88,6 +91,7 @@ components:
       marker_timeout_ms: 400
       force_limit_n: 100
       floor_tolerance_mm: 0.03
+      require_derived_floor: true
   - name: console
     type: console
     params:

@@ -1,5 +1,5 @@
 # lamina_safety_monitor: the rule engine (plain C++/Eigen, no DDS), unit-tested alone.
-add_library(lamina_safety_monitor STATIC src/rules.cpp src/program_check.cpp)
+add_library(lamina_safety_monitor STATIC src/rules.cpp src/program_check.cpp src/derived_floor.cpp)
 add_library(lamina::safety_monitor ALIAS lamina_safety_monitor)
 target_include_directories(lamina_safety_monitor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(lamina_safety_monitor PUBLIC Eigen3::Eigen lamina::errors PRIVATE lamina::urscript lamina::warnings)

@@ -14,6 +14,7 @@
           <topic>lamina/tracker/tool_pose</topic>
           <topic>lamina/tracker/frame</topic>
           <topic>lamina/planner/path</topic>
+          <topic>lamina/sampler/pairs</topic>
           <topic>lamina/registration/result</topic>
           <topic>lamina/registration/tool_calibration</topic>
           <topic>lamina/operator/command</topic>

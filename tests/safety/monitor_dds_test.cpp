@@ -18,6 +18,7 @@
 #include "lamina/core/logging.hpp"
 #include "lamina/safety_monitor/safety_monitor_component.hpp"
 #include "lamina/urscript/urscript.hpp"
+#include "imagingPubSubTypes.h"
 #include "planningPubSubTypes.h"
 #include "process.hpp"
 #include "registrationPubSubTypes.h"
@@ -42,6 +43,7 @@ class World : public lamina::core::Component {
     state = &declare_output<lamina::RobotStatePubSubType>(prefix + "/robot/state", "telemetry",
                                                           state_qos);
     path = &declare_output<lamina::GrindingPathPubSubType>(prefix + "/planner/path", "latched");
+    pairs = &declare_output<lamina::SurfacePairsPubSubType>(prefix + "/sampler/pairs", "latched");
     registration =
         &declare_output<lamina::RegistrationPubSubType>(prefix + "/registration/result", "latched");
     program =
@@ -51,6 +53,7 @@ class World : public lamina::core::Component {
   }
   lamina::core::Output<lamina::RobotState>* state = nullptr;
   lamina::core::Output<lamina::GrindingPath>* path = nullptr;
+  lamina::core::Output<lamina::SurfacePairs>* pairs = nullptr;
   lamina::core::Output<lamina::Registration>* registration = nullptr;
   lamina::core::Output<lamina::MotionProgram>* program = nullptr;
   lamina::core::Output<lamina::OperatorCommand>* command = nullptr;
@@ -61,7 +64,9 @@ YAML::Node monitor_params(const std::string& prefix, int strength) {
                                     {"ownership_strength", strength},
                                     {"state_timeout_periods", 25.0},
                                     // 50 ms: VM stalls of 5-20 ms must not trip these tests
-                                    {"state_deadline_ms", 50.0}});
+                                    {"state_deadline_ms", 50.0},
+                                    // as bench.yaml ships it: no plan active unchecked
+                                    {"require_derived_floor", true}});
 }
 
 lamina::core::HostOptions host_options(int domain, const std::string& name) {
@@ -160,7 +165,27 @@ struct Fixture {
       r.T_tracker_image().m()[i] = 1.0;
     }
     world->registration->publish(r);
+    // The box as sampled: lights 2 mm apart under the path, the lower surface 1 mm below it.
+    lamina::SurfacePairs pairs;
+    pairs.box_id("box-1");
+    pairs.rows(3);
+    pairs.cols(11);
+    for (std::uint32_t row = 0; row < 3; ++row) {
+      for (std::uint32_t col = 0; col < 11; ++col) {
+        lamina::SurfacePair pair;
+        pair.row(row);
+        pair.col(col);
+        pair.upper_hit(true);
+        pair.lower_hit(true);
+        pair.lower_mm().x(400.0 + 2.0 * col);
+        pair.lower_mm().y(-2.0 + 2.0 * row);
+        pair.lower_mm().z(299.0);
+        pairs.pairs().push_back(pair);
+      }
+    }
+    world->pairs->publish(pairs);
     lamina::GrindingPath p;
+    p.box_id("box-1");
     p.plan_hash("plan-1");
     p.registration_id("reg-1");
     p.verified(true);
@@ -392,6 +417,34 @@ TEST(SafetyMonitorDds, AScriptAlteredUnderThePlansHashIsStoppedOnArrival) {
       3s));
   EXPECT_NE(f.stops->samples.back().reason().to_string().find("move 3 goes to"), std::string::npos)
       << f.stops->samples.back().reason().to_string();
+}
+
+// A path whose verified flag lies (a waypoint 1 mm under the floor the monitor derives from the
+// sampled pairs, its own floor clearance claiming 1 mm): stopped on arrival, never active, so
+// its program is refused too.
+TEST(SafetyMonitorDds, APathWhoseVerifiedFlagLiesIsStoppedAndNeverActive) {
+  Fixture f("lying", "monitor", 100);
+  ASSERT_TRUE(f.wait_matched(1));
+  f.publish_plan_and_registration();
+  f.start_pump();
+  ASSERT_TRUE(f.arm(10s)) << "the genuine plan, checked against its pairs, is armed";
+  auto lying = f.path;
+  lying.plan_hash("plan-lying");
+  lying.waypoints()[5].tip_robot_mm().z(298.0);
+  f.world->path->publish(lying);
+  ASSERT_TRUE(f.stops->wait_until(
+      [&] {
+        return !f.stops->samples.empty() &&
+               f.stops->samples.back().rule().to_string() == "R6_path_below_derived_floor";
+      },
+      3s));
+  EXPECT_NE(f.stops->samples.back().reason().to_string().find("waypoint 5"), std::string::npos)
+      << f.stops->samples.back().reason().to_string();
+  const std::size_t mark = f.status_count();
+  ASSERT_TRUE(f.statuses->wait_until([&] { return f.statuses->samples.size() > mark; }, 2s));
+  const auto st = f.status_of("monitor", mark);
+  ASSERT_TRUE(st.has_value());
+  EXPECT_TRUE(st->active_plan_hash().to_string().empty()) << "the lying path became active";
 }
 
 // The strong monitor (strength 100) runs in a child process; the weak one (50) here.

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "lamina/core/errors.hpp"
+#include "lamina/safety_monitor/derived_floor.hpp"
 #include "lamina/safety_monitor/program_check.hpp"
 
 namespace lamina::safety_monitor {
@@ -489,6 +490,21 @@ std::vector<Violation> SafetyRules::on_plan(const Plan& p, std::int64_t now) {
                  {},
                  now});
     return out;
+  }
+  if (p.verified && p.sampled) {
+    // The planner's `verified` is its own verdict; the monitor checks the path against the
+    // floor it derives from the sampled pairs itself, and a path below it is never active.
+    if (const auto below = path_below_derived_floor(p, *p.sampled); !below.empty()) {
+      plan_active_ = false;
+      plan_ = Plan{};
+      geometry_ = PlanGeometry{};
+      report(out, {rule::kPathBelowDerivedFloor,
+                   StopAction::StopMotion,
+                   "GrindingPath " + p.plan_hash + " says verified, but " + below,
+                   {},
+                   now});
+      return out;
+    }
   }
   plan_ = p;
   plan_active_ = p.verified;

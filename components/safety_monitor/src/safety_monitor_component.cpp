@@ -11,11 +11,14 @@
 
 #include <cerrno>
 #include <cstring>
+#include <map>
 #include <memory>
+#include <optional>
 
 #include <spdlog/spdlog.h>
 
 #include "commonPubSubTypes.h"
+#include "imagingPubSubTypes.h"
 #include "lamina/core/clock.hpp"
 #include "lamina/safety_monitor/rules.hpp"
 #include "planningPubSubTypes.h"
@@ -80,14 +83,17 @@ class SafetyMonitorComponent : public core::Component {
         [this](const lamina::GrindingPath& p, const core::SampleMeta&) { on_path(p); });
     declare_input<lamina::MotionProgramPubSubType>(
         prefix + "/robot/program", "command",
-        [this](const lamina::MotionProgram& p, const core::SampleMeta&) {
-          if (!rules_) return;
-          handle(rules_->on_program(
-              {p.program_id().to_string(), p.plan_hash().to_string(), p.script()}, monotonic_ns()));
-        });
+        [this](const lamina::MotionProgram& p, const core::SampleMeta&) { on_program(p); });
     declare_input<lamina::RegistrationPubSubType>(
         prefix + "/registration/result", "latched",
         [this](const lamina::Registration& r, const core::SampleMeta&) { on_registration(r); });
+    // The sampler's pairs: the floor the monitor derives itself (a path is checked against it).
+    declare_input<lamina::SurfacePairsPubSubType>(
+        params().get<std::string>("pairs_topic", prefix + "/sampler/pairs"), "latched",
+        [this](const lamina::SurfacePairs& s, const core::SampleMeta&) {
+          pairs_[s.box_id().to_string()] = s;
+          try_pending_path();
+        });
     // The bit's calibration: the TCP a program must set (checked on the program's arrival).
     calibration_tool_ = params().get<std::string>("calibration_tool", "bit");
     declare_input<lamina::ToolCalibrationPubSubType>(
@@ -151,6 +157,7 @@ class SafetyMonitorComponent : public core::Component {
     t.max_tcp_speed_m_s = p.get_double("max_tcp_speed_m_s", t.max_tcp_speed_m_s, 0.01, 100.0);
     t.max_force_n = p.get_double("max_force_n", t.max_force_n, 1.0, 1e5);
     t.require_registration = p.get<bool>("require_registration", t.require_registration);
+    require_derived_floor_ = p.get<bool>("require_derived_floor", false);
     t.motion_speed_mm_s = p.get_double("motion_speed_mm_s", t.motion_speed_mm_s, 0.0, 100.0);
     t.stop_repeat_ms = p.get_double("stop_repeat_ms", t.stop_repeat_ms, 1.0, 10000.0);
     t.stop_grace_ms = p.get_double("stop_grace_ms", t.stop_grace_ms, 0.0, 10000.0);
@@ -253,7 +260,19 @@ class SafetyMonitorComponent : public core::Component {
 
   void on_path(const lamina::GrindingPath& g) {
     if (!rules_) return;
+    auto sampled = g.verified() ? sampled_for(g) : std::nullopt;
+    if (g.verified() && !sampled && require_derived_floor_) {
+      // Not active until the monitor can check it: the pairs or the registration may arrive
+      // after the path (other topics, other writers).
+      pending_path_ = g;
+      log().info("plan {}: waiting for box '{}''s pairs and registration '{}' to check it",
+                 g.plan_hash().to_string(), g.box_id().to_string(),
+                 g.registration_id().to_string());
+      return;
+    }
     Plan p;
+    p.sampled = std::move(sampled);
+    p.margin_mm = g.margin_mm();
     p.plan_hash = g.plan_hash().to_string();
     p.registration_id = g.registration_id().to_string();
     p.verified = g.verified();
@@ -268,16 +287,20 @@ class SafetyMonitorComponent : public core::Component {
           Eigen::Vector3d(w.tip_robot_mm().x(), w.tip_robot_mm().y(), w.tip_robot_mm().z());
       pt.floor_clearance_mm = w.floor_clearance_mm();
       pt.speed_mm_s = w.speed_mm_s();
+      pt.on_bone = w.kind() != lamina::WAYPOINT_RETRACT;
       p.points.push_back(pt);
     }
     handle(rules_->on_plan(p, monotonic_ns()));
     active_plan_hash_ = rules_->plan_active() ? p.plan_hash : std::string();
-    log().info("plan {} ({} waypoints, v_max {} mm/s) {}", p.plan_hash, p.points.size(),
-               p.v_max_mm_s, rules_->plan_active() ? "active" : "NOT active");
+    log().info("plan {} ({} waypoints, v_max {} mm/s) {}{}", p.plan_hash, p.points.size(),
+               p.v_max_mm_s, rules_->plan_active() ? "active" : "NOT active",
+               p.sampled ? ", checked against the floor derived from its pairs"
+                         : ", not checked against a derived floor (no pairs)");
   }
 
   void on_registration(const lamina::Registration& g) {
     if (!rules_) return;
+    registration_ = g;
     RegistrationSample r;
     r.registration_id = g.registration_id().to_string();
     r.valid = g.valid();
@@ -285,6 +308,52 @@ class SafetyMonitorComponent : public core::Component {
     for (double v : g.T_robot_tracker().m()) r.numbers.push_back(v);
     for (double v : g.T_tracker_image().m()) r.numbers.push_back(v);
     handle(rules_->on_registration(r, monotonic_ns()));
+    try_pending_path();
+  }
+
+  // The path's box as sampled, its lower points in frame R through the path's registration;
+  // none when the pairs or that registration have not arrived.
+  std::optional<SampledSurface> sampled_for(const lamina::GrindingPath& g) const {
+    const auto it = pairs_.find(g.box_id().to_string());
+    if (it == pairs_.end() || !registration_ ||
+        registration_->registration_id() != g.registration_id())
+      return std::nullopt;
+    Eigen::Matrix4d T = Eigen::Matrix4d::Zero();
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c)
+        T(r, c) = registration_->T_robot_image().m()[static_cast<std::size_t>(4 * r + c)];
+    SampledSurface out;
+    out.box_id = it->second.box_id().to_string();
+    out.rows = it->second.rows();
+    out.cols = it->second.cols();
+    for (const auto& p : it->second.pairs()) {
+      const Eigen::Vector4d lower_image(p.lower_mm().x(), p.lower_mm().y(), p.lower_mm().z(), 1.0);
+      out.pairs.push_back({p.row(), p.col(), p.lower_hit(), (T * lower_image).head<3>()});
+    }
+    return out;
+  }
+
+  void try_pending_path() {
+    if (!pending_path_ || !sampled_for(*pending_path_)) return;
+    const auto g = std::move(*pending_path_);
+    pending_path_.reset();
+    on_path(g);
+    if (pending_program_) {
+      const auto program = std::move(*pending_program_);
+      pending_program_.reset();
+      on_program(program);
+    }
+  }
+
+  void on_program(const lamina::MotionProgram& p) {
+    if (!rules_) return;
+    // The program of a path still waiting for its pairs is judged with that path, not before.
+    if (pending_path_ && pending_path_->plan_hash() == p.plan_hash()) {
+      pending_program_ = p;
+      return;
+    }
+    handle(rules_->on_program({p.program_id().to_string(), p.plan_hash().to_string(), p.script()},
+                              monotonic_ns()));
   }
 
   void on_operator(const lamina::OperatorCommand& c) {
@@ -381,6 +450,11 @@ class SafetyMonitorComponent : public core::Component {
   std::unique_ptr<SafetyRules> rules_;
   std::string channel_ = "monitor";
   std::string calibration_tool_ = "bit";  // whose ToolCalibration gives the expected TCP
+  std::map<std::string, lamina::SurfacePairs> pairs_;  // the latest of each box
+  std::optional<lamina::Registration> registration_;
+  std::optional<lamina::GrindingPath> pending_path_;      // verified, waiting for its pairs
+  std::optional<lamina::MotionProgram> pending_program_;  // the pending path's program
+  bool require_derived_floor_ = false;
   int realtime_priority_ = 60;
   std::int64_t check_period_ns_ = 1000000;
   int repeat_count_ = 5;
@@ -418,8 +492,10 @@ void register_components(core::ComponentRegistry& registry) {
                                         "max_tcp_speed_m_s",
                                         "motion_speed_mm_s",
                                         "ownership_strength",
+                                        "pairs_topic",
                                         "realtime_priority",
                                         "registration_tool",
+                                        "require_derived_floor",
                                         "require_registration",
                                         "robot_period_ms",
                                         "speed_tolerance_mm_s",

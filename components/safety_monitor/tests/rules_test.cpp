@@ -8,6 +8,7 @@
 #include <random>
 
 #include "lamina/core/errors.hpp"
+#include "lamina/safety_monitor/derived_floor.hpp"
 #include "lamina/safety_monitor/program_check.hpp"
 #include "lamina/safety_monitor/rules.hpp"
 #include "lamina/urscript/urscript.hpp"
@@ -550,6 +551,92 @@ TEST(SafetyRules, R6_AProgramWhoseTcpIsNotTheCalibratedOneIsRefused) {
   refused.accepted = false;
   e.rules->on_calibration(refused, e.now);
   EXPECT_TRUE(e.rules->on_program(off, e.now).empty());
+}
+
+// The straight plan's box as the sampler found it: a 3 x 11 grid of lights 2 mm apart under
+// the path (y = -2, 0, 2 mm), the lower surface at lower_z(x); margin 0.5 mm.
+sm::SampledSurface sampled_under_straight_plan(double (*lower_z)(double)) {
+  sm::SampledSurface s;
+  s.box_id = "box-1";
+  s.rows = 3;
+  s.cols = 11;
+  for (std::uint32_t r = 0; r < s.rows; ++r) {
+    for (std::uint32_t c = 0; c < s.cols; ++c) {
+      const double x = 400.0 + 2.0 * c;
+      s.pairs.push_back({r, c, true, Eigen::Vector3d(x, -2.0 + 2.0 * r, lower_z(x))});
+    }
+  }
+  return s;
+}
+double flat_lower(double) { return 298.5; }  // floor 299 = 1 mm under the tips
+double sloped_lower(double x) { return 298.5 + 0.1 * (x - 400.0); }
+
+sm::Plan sampled_plan(double (*lower_z)(double) = flat_lower) {
+  auto p = straight_plan();
+  p.margin_mm = 0.5;
+  for (auto& w : p.points) w.on_bone = true;
+  p.sampled = sampled_under_straight_plan(lower_z);
+  return p;
+}
+
+TEST(DerivedFloor, LinearOnTheGridsTrianglesAndNoneOutsideIt) {
+  const auto s = sampled_under_straight_plan(sloped_lower);
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+  // Between two lights (x = 401, y = 1): the floor is 299.1 there.
+  const auto at = [&](const Eigen::Vector3d& tip) {
+    const auto h = sm::height_above_derived_floor(s, up, 0.5, tip);
+    EXPECT_TRUE(h.has_value()) << tip.transpose();
+    return h.value_or(std::nan(""));
+  };
+  EXPECT_NEAR(at({401, 1, 300.0}), 0.9, 1e-9);
+  EXPECT_NEAR(at({401, 1, 299.05}), -0.05, 1e-9);
+  EXPECT_NEAR(at({420, 2, 301.0}), 0.0, 1e-9);  // the grid's corner
+  EXPECT_FALSE(sm::height_above_derived_floor(s, up, 0.5, {430, 0, 300}).has_value());
+  // A miss leaves its triangles out; next to it the nearest hit within half the spacing counts.
+  auto holed = s;
+  for (auto& p : holed.pairs)
+    if (p.row == 1 && p.col == 5) p.lower_hit = false;
+  EXPECT_FALSE(sm::height_above_derived_floor(holed, up, 0.5, {410, 0, 300}).has_value());
+  const auto beside = sm::height_above_derived_floor(holed, up, 0.5, {408.6, 0.3, 300.0});
+  ASSERT_TRUE(beside.has_value());
+  EXPECT_NEAR(*beside, 300.0 - (298.5 + 0.8 + 0.5), 1e-9);  // the hit at (408, 0)
+}
+
+// A path whose verified flag lies: the planner's own floor clearance says 1 mm, the floor the
+// monitor derives from the sampled pairs says otherwise; the path is refused, never active.
+TEST(SafetyRules, R6_APathBelowTheFloorTheMonitorDerivesIsRefusedWhateverItsFlagSays) {
+  Rig ok;
+  EXPECT_TRUE(ok.rules->on_plan(sampled_plan(), ok.now).empty());
+  EXPECT_TRUE(ok.rules->plan_active());
+
+  Rig r;
+  auto lying = sampled_plan();
+  lying.points[5].tip_robot_mm.z() = 298.0;  // 1 mm under the derived floor
+  lying.points[5].floor_clearance_mm = 1.0;  // what a faulty verifier claims
+  const auto v = r.rules->on_plan(lying, r.now);
+  ASSERT_TRUE(has_rule(v, sm::rule::kPathBelowDerivedFloor));
+  EXPECT_NE(v.front().message.find("waypoint 5"), std::string::npos) << v.front().message;
+  EXPECT_NE(v.front().message.find("1.000 mm below"), std::string::npos) << v.front().message;
+  EXPECT_FALSE(r.rules->plan_active());
+  r.registration();
+  EXPECT_TRUE(has_rule(r.rules->on_program(program_of("p", "plan-1", lying), r.now),
+                       sm::rule::kProgramNotVerifiedPlan))
+      << "a refused path has no program";
+
+  Rig o;  // a waypoint beyond the sampled box
+  auto outside = sampled_plan();
+  outside.points.back().tip_robot_mm.x() = 440.0;
+  EXPECT_TRUE(has_rule(o.rules->on_plan(outside, o.now), sm::rule::kPathBelowDerivedFloor));
+
+  Rig t;  // within the tolerance (0.02 mm) on a sloped floor: accepted; retracts are not held
+  auto sloped = sampled_plan(sloped_lower);
+  for (auto& w : sloped.points)
+    w.tip_robot_mm.z() = 299.0 + 0.1 * (w.tip_robot_mm.x() - 400.0) - 0.01;
+  sloped.points.push_back(sloped.points.back());
+  sloped.points.back().tip_robot_mm.x() = 460.0;  // a retract far outside the box
+  sloped.points.back().on_bone = false;
+  EXPECT_TRUE(t.rules->on_plan(sloped, t.now).empty());
+  EXPECT_TRUE(t.rules->plan_active());
 }
 
 TEST(SafetyRules, R6_ProgramOrMotionWithoutAValidRegistration) {

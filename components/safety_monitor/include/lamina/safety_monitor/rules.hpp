@@ -66,6 +66,7 @@ inline constexpr const char* kBadInput = "R5_bad_input";
 inline constexpr const char* kProgramNotVerifiedPlan = "R6_program_not_verified_plan";
 inline constexpr const char* kNoRegistration = "R6_no_registration";
 inline constexpr const char* kProgramDiffersFromPlan = "R6_program_differs_from_plan";
+inline constexpr const char* kPathBelowDerivedFloor = "R6_path_below_derived_floor";
 inline constexpr const char* kMotionNotArmed = "motion_while_not_armed";
 }  // namespace rule
 
@@ -152,6 +153,20 @@ struct PlanPoint {
   Eigen::Vector3d tip_robot_mm = Eigen::Vector3d::Zero();
   double floor_clearance_mm = 0;
   double speed_mm_s = 0;  // the waypoint's planned speed (its program's movel may not exceed it)
+  bool on_bone = false;   // a cut or transit waypoint (not a retract at the safe height)
+};
+
+// The sampler's pairs of one box, their lower points in the robot frame: what the monitor
+// derives its own floor from (derived_floor.hpp).
+struct SampledPair {
+  std::uint32_t row = 0, col = 0;
+  bool lower_hit = false;
+  Eigen::Vector3d lower_robot_mm = Eigen::Vector3d::Zero();
+};
+struct SampledSurface {
+  std::string box_id;
+  std::uint32_t rows = 0, cols = 0;
+  std::vector<SampledPair> pairs;
 };
 
 struct Plan {
@@ -161,7 +176,11 @@ struct Plan {
   Eigen::Vector3d up_direction_robot = Eigen::Vector3d::UnitZ();
   double v_max_mm_s = 0;
   double burr_radius_mm = 0;  // r_b: the program's TCP is the ball's centre + r_b along +z_E
+  double margin_mm = 0;       // M: the bone left above the lower surface
   std::vector<PlanPoint> points;
+  // The pairs the path was planned on, when the monitor has them: a verified path is then also
+  // checked against the floor the monitor derives from them (R6_path_below_derived_floor).
+  std::optional<SampledSurface> sampled;
 };
 
 struct Program {
