@@ -68,9 +68,9 @@ std::optional<double> height_above_derived_floor(const SampledSurface& surface,
       for (const auto& tri : {std::array<const SampledPair*, 3>{A, B, D},
                               std::array<const SampledPair*, 3>{A, D, C}}) {
         if (!tri[0] || !tri[1] || !tri[2]) continue;
-        const auto w = barycentric(q, f.lateral(tri[0]->lower_robot_mm),
-                                   f.lateral(tri[1]->lower_robot_mm),
-                                   f.lateral(tri[2]->lower_robot_mm));
+        const auto w =
+            barycentric(q, f.lateral(tri[0]->lower_robot_mm), f.lateral(tri[1]->lower_robot_mm),
+                        f.lateral(tri[2]->lower_robot_mm));
         if (!w) continue;
         const double lower = w->x() * tri[0]->lower_robot_mm.dot(f.up) +
                              w->y() * tri[1]->lower_robot_mm.dot(f.up) +
@@ -83,13 +83,12 @@ std::optional<double> height_above_derived_floor(const SampledSurface& surface,
   // tip is within half the spacing of the grid from it.
   double spacing = std::numeric_limits<double>::infinity();
   for (const auto& [key, p] : at) {
-    for (const auto& next : {std::make_pair(key.first, key.second + 1),
-                             std::make_pair(key.first + 1, key.second)}) {
+    for (const auto& next :
+         {std::make_pair(key.first, key.second + 1), std::make_pair(key.first + 1, key.second)}) {
       const auto it = at.find(next);
       if (it != at.end())
-        spacing = std::min(spacing, (f.lateral(it->second->lower_robot_mm) -
-                                     f.lateral(p->lower_robot_mm))
-                                        .norm());
+        spacing = std::min(
+            spacing, (f.lateral(it->second->lower_robot_mm) - f.lateral(p->lower_robot_mm)).norm());
     }
   }
   const SampledPair* nearest = nullptr;
@@ -107,8 +106,8 @@ std::string path_below_derived_floor(const Plan& plan, const SampledSurface& sur
   for (std::size_t i = 0; i < plan.points.size(); ++i) {
     const auto& w = plan.points[i];
     if (!w.on_bone) continue;
-    const auto h =
-        height_above_derived_floor(surface, plan.up_direction_robot, plan.margin_mm, w.tip_robot_mm);
+    const auto h = height_above_derived_floor(surface, plan.up_direction_robot, plan.margin_mm,
+                                              w.tip_robot_mm);
     if (!h)
       return "waypoint " + std::to_string(i) + " at " + mm(w.tip_robot_mm) +
              " lies over no lower surface the sampler found in box '" + surface.box_id + "'";
