@@ -429,22 +429,36 @@ TEST(FaultInjection, KillUr5AdapterTheMonitorsStopTheArmOverTheDashboard) {
   (void)summary;  // its stopl count includes the adapter's stopls for the monitors' startup stops
 }
 
-// A waypoint below the floor that R6 cannot see: the program carries the verified plan's hash
-// (a tampered script under the right label replaces the planner's in the adapter). The arm
-// really goes below the floor; R2 must stop it (power off). Fault time: the first state in
-// which the simulator's tip is below the floor.
-TEST(FaultInjection, WaypointBelowFloorUnderTheVerifiedHash) {
+TEST(FaultInjection, ScriptAlteredUnderTheVerifiedHash) {
+  // The verified plan's own hash on a script whose targets go 3 mm below: the monitor decodes
+  // the script on arrival, finds it is not the plan and stops the running arm.
+  run_fault("altered_script", {"MotionProgram altered under the verified hash (targets 3 mm below)",
+                               {},
+                               [](BenchRun& r) {
+                                 lamina::MotionProgram p = *r.bus().program();
+                                 p.program_id("altered-1");
+                                 p.script(lower_targets(p.script(), 3.0));
+                                 r.bus().publish_program(p);
+                               },
+                               {"R6_program_differs_from_plan"}});
+}
+
+constexpr int kRobotModePowerOff = 3;  // UR robot mode POWER_OFF in the real-time stream
+
+// A program below the floor that no reader of the bus sees: another client of the controller
+// sends the plan's script 3 mm lower straight to its secondary port while the verified program
+// runs, and the controller runs that one instead. The arm really goes below the floor; R2 must
+// stop it with a power-off, which the controller's own stream then reports. Fault time: the
+// first state in which the simulator's tip is below the floor.
+TEST(FaultInjection, AStrayProgramOnTheControllerGoesBelowTheFloor) {
   BenchRun run = fault_bench("below_floor");
   start(run);
   if (HasFatalFailure()) return;
-  lamina::MotionProgram p = *run.bus().program();
-  p.program_id("forged-floor");
-  p.script(lower_targets(p.script(), 3.0));
-  run.bus().publish_program(p);
-  std::this_thread::sleep_for(300ms);
+  const std::string lowered = lower_targets(run.bus().program()->script(), 3.0);
   const std::int64_t start_ns = lamina::core::monotonic_ns();
   arm_and_execute(run);
   if (HasFatalFailure()) return;
+  ASSERT_TRUE(run.send_script_to_controller(lowered));
   const lamina::GrindingPath plan = *run.bus().plan();
   // The first state below the floor (within the corridor laterally).
   std::optional<ArmSample> below;
@@ -480,18 +494,29 @@ TEST(FaultInjection, WaypointBelowFloorUnderTheVerifiedHash) {
       }() << run.logs_tail();
   const auto still = run.arm().wait_standstill(below->received_ns, 3s);
   const auto event = run.bus().first_stop_event_after(below->received_ns - 50'000'000, 2s);
+  // The power-off the rule asks for, as the controller itself reports it (robot mode POWER_OFF
+  // in its real-time stream), not only a stop.
+  bool powered_off = false;
+  const auto off_until = std::chrono::steady_clock::now() + 3s;
+  while (!powered_off && std::chrono::steady_clock::now() < off_until) {
+    for (const auto& s : run.arm().samples_since(below->received_ns))
+      powered_off = powered_off || s.robot_mode == kRobotModePowerOff;
+    std::this_thread::sleep_for(20ms);
+  }
   const auto summary = stop_ur5_sim_and_summary(run);
   FaultRow row;
-  row.fault = "waypoint 3 mm below the floor, verified hash";
+  row.fault = "stray program on the controller, 3 mm below the floor";
   row.rule = event ? event->first + " (" + event->second + ")" : "none";
   row.standstill_ms = still ? ms_since(still->received_ns, below->received_ns) : -1;
-  const bool r2 =
-      event && (event->first == "R2_below_floor" || event->first == "R2_outside_corridor");
-  row.pass = still && r2;
-  row.note = "fault time: first state below the floor";
+  const bool r2 = event && event->first == "R2_below_floor";
+  row.pass = still && r2 && powered_off;
+  row.note = std::string("fault time: first state below the floor; ") +
+             (powered_off ? "controller reported POWER_OFF" : "no POWER_OFF in the stream");
   record_row(row);
   ASSERT_TRUE(still) << run.logs_tail();
-  EXPECT_TRUE(r2) << (event ? event->first : "no event");
+  EXPECT_TRUE(r2) << (event ? event->first : "no event") << "\n" << run.bus().events_text();
+  EXPECT_TRUE(powered_off) << "R2_below_floor asks for a power-off; the controller never reported "
+                              "POWER_OFF";
   (void)summary;
 }
 

@@ -509,6 +509,7 @@ std::vector<Violation> SafetyRules::on_plan(const Plan& p, std::int64_t now) {
   plan_ = p;
   plan_active_ = p.verified;
   geometry_ = PlanGeometry(p);
+  bad_program_.clear();
   corridor_entered_ = false;
   return out;
 }
@@ -525,6 +526,7 @@ std::vector<Violation> SafetyRules::on_program(const Program& p, std::int64_t no
                  now});
   } else if (const auto differs = program_mismatch(plan_, p.script, {}, expected_tcp_mm());
              !differs.empty()) {
+    bad_program_ = p.program_id;
     // The right hash on a script that does not run that plan: refused before it can move.
     report(out, {rule::kProgramDiffersFromPlan,
                  StopAction::StopMotion,
@@ -532,6 +534,8 @@ std::vector<Violation> SafetyRules::on_program(const Program& p, std::int64_t no
                      "': " + differs,
                  {},
                  now});
+  } else {
+    bad_program_.clear();  // the plan's own program replaces the refused one in the adapter
   }
   std::string why;
   if (!registration_ok(&why))
@@ -703,6 +707,11 @@ std::vector<std::string> SafetyRules::active_conditions(std::int64_t now) const 
   }
   std::string why;
   if (!registration_ok(&why)) c.push_back(why);
+  // The adapter keeps the last program it got for a plan and runs that one on EXECUTE: while
+  // it is one the monitor refused, re-arming would let it run.
+  if (plan_active_ && !bad_program_.empty())
+    c.push_back("the program held for plan '" + plan_.plan_hash + "' does not run it (" +
+                bad_program_ + "); send the plan's own program");
   return c;
 }
 

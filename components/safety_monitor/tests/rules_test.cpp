@@ -511,6 +511,16 @@ TEST(SafetyRules, R6_AScriptAlteredUnderTheRightHashIsRefused) {
   tilted.up_direction_robot = Eigen::Vector3d(0.1, 0, 1).normalized();  // about 5.7 degrees
   refused(program_of("p", "plan-1", tilted), "tilts the tool");
   refused({"p", "plan-1", "def x():\n  movej([0,0,0,0,0,0])\nend\n"}, "does not parse");
+  // The adapter now holds the refused program for the plan: no re-arm until the plan's own
+  // program replaces it.
+  Rig h;
+  h.armed_with_plan();
+  h.rules->on_program(program_of("tampered", "plan-1", moved), h.now);
+  const auto held = h.rules->rearm(h.now);
+  EXPECT_FALSE(held.armed);
+  EXPECT_NE(held.reason.find("does not run it (tampered)"), std::string::npos) << held.reason;
+  EXPECT_TRUE(h.rules->on_program(program_of("genuine", "plan-1"), h.now).empty());
+  EXPECT_TRUE(h.rules->rearm(h.now).armed);
   // Untouched, the same check passes: the refusals above are the edits, not the check.
   EXPECT_EQ(sm::program_mismatch(straight_plan(), script_of(straight_plan())), "");
 }

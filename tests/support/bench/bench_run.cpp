@@ -113,6 +113,18 @@ void BenchRun::start(const std::string& name, std::vector<std::string> argv) {
 
 void BenchRun::watch_arm() { arm_.start(rt_port_); }
 
+::testing::AssertionResult BenchRun::send_script_to_controller(const std::string& script) const {
+  try {
+    auto conn = ur5::comm::TcpConnection::connect("127.0.0.1", secondary_port_, 2s);
+    if (!conn.send_all(script, 2s))
+      return ::testing::AssertionFailure() << "the script could not be sent to the controller";
+  } catch (const std::exception& e) {
+    return ::testing::AssertionFailure()
+           << "controller port " << secondary_port_ << ": " << e.what();
+  }
+  return ::testing::AssertionSuccess();
+}
+
 ::testing::AssertionResult BenchRun::jog_tool_above_box(double height_mm) {
   const Eigen::Vector3d& c = scene_.box_centre_robot_mm;
   const Eigen::Vector3d rv = urscript::tool_rotvec_pointing_down(Eigen::Vector3d::UnitZ());

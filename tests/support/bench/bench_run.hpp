@@ -88,6 +88,10 @@ class BenchRun {
   // its timeout). Log: operator_box.log.
   int send_box(unsigned revision, int timeout_s) const;
 
+  // A program sent straight to the UR5 simulator's secondary port, as another client of the
+  // controller could: it replaces the running program, and no DDS reader (no monitor) sees it.
+  ::testing::AssertionResult send_script_to_controller(const std::string& script) const;
+
   // ---- process control, by name: a component of bench.yaml, "bench", "sim_ur5", "sim_ndi"
   void kill_hard(const std::string& name);
   void signal(const std::string& name, int sig);

@@ -296,6 +296,7 @@ class SafetyRules {
 
   Plan plan_;
   std::optional<CalibrationSample> calibration_;
+  std::string bad_program_;  // id of the refused program the adapter now holds for the plan
   PlanGeometry geometry_;
   bool plan_active_ = false;
 
