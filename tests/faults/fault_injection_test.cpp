@@ -207,6 +207,37 @@ std::string lower_targets(const std::string& script, double dz_mm) {
   return out;
 }
 
+// Every movel of a program moved by shift_mm (frame R) and run speed_factor times faster.
+std::string edit_moves(const std::string& script, const Eigen::Vector3d& shift_mm,
+                       double speed_factor) {
+  std::istringstream in(script);
+  std::string line, out;
+  const std::regex movel(
+      R"(^(\s*movel\(p\[)([^,]+),\s*([^,]+),\s*([^,]+)(,[^\]]*\], a=[^,]+, v=)([^,]+)(,.*)$)");
+  while (std::getline(in, line)) {
+    std::smatch m;
+    if (std::regex_match(line, m, movel)) {
+      char xyz[128], v[32];
+      std::snprintf(xyz, sizeof xyz, "%.6f, %.6f, %.6f",
+                    std::stod(m[2].str()) + shift_mm.x() / 1000.0,
+                    std::stod(m[3].str()) + shift_mm.y() / 1000.0,
+                    std::stod(m[4].str()) + shift_mm.z() / 1000.0);
+      std::snprintf(v, sizeof v, "%.6f", std::stod(m[6].str()) * speed_factor);
+      line = m[1].str() + xyz + m[5].str() + v + m[7].str();
+    }
+    out += line + "\n";
+  }
+  return out;
+}
+
+// A program sent straight to the controller (no bus reader sees it) in place of the running one.
+std::function<void(BenchRun&)> stray_program(const Eigen::Vector3d& shift_mm, double speed_factor) {
+  return [shift_mm, speed_factor](BenchRun& r) {
+    ASSERT_TRUE(r.send_script_to_controller(
+        edit_moves(r.bus().program()->script(), shift_mm, speed_factor)));
+  };
+}
+
 std::uint64_t stopl_count(const std::string& summary_json) {
   const auto j = nlohmann::json::parse(summary_json, nullptr, false);
   return j.is_object() && j.contains("stopl_received") ? j["stopl_received"].get<std::uint64_t>()
@@ -427,6 +458,24 @@ TEST(FaultInjection, KillUr5AdapterTheMonitorsStopTheArmOverTheDashboard) {
   ASSERT_TRUE(event) << "the monitor did not notice the adapter's death" << run.logs_tail();
   ASSERT_TRUE(still) << "the arm was not stopped without its adapter" << run.logs_tail();
   (void)summary;  // its stopl count includes the adapter's stopls for the monitors' startup stops
+}
+
+// The rules on the arm's own motion, end to end: another client of the controller replaces
+// the verified program with one that runs three times as fast (R3: over the plan's v_max), or
+// one 5 mm to the side of the plan (R2: out of the 2 mm corridor). The monitors see only what
+// the controller reports.
+TEST(FaultInjection, AStrayProgramThreeTimesFasterThanThePlan) {
+  run_fault("overspeed", {"stray program on the controller, 3x the plan's speeds",
+                          {},
+                          stray_program(Eigen::Vector3d::Zero(), 3.0),
+                          {"R3_tcp_speed"}});
+}
+
+TEST(FaultInjection, AStrayProgramBesideThePlansCorridor) {
+  run_fault("corridor", {"stray program on the controller, 5 mm beside the plan",
+                         {},
+                         stray_program(Eigen::Vector3d(0, 5, 0), 1.0),
+                         {"R2_outside_corridor"}});
 }
 
 TEST(FaultInjection, ScriptAlteredUnderTheVerifiedHash) {
