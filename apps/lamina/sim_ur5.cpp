@@ -62,6 +62,11 @@ void add_sim_ur5_command(CLI::App& simc, Action& action) {
                   "fault: on SIGUSR1 send no real-time packet for this long");
   ur5->add_option("--usr1-corrupt", c->usr1_corrupt,
                   "fault: on SIGUSR1 corrupt this many real-time packets (NaN doubles)");
+  ur5->add_option("--usr1-push-n", c->usr1_push_n,
+                  "fault: on SIGUSR1 push the tool with this force (N, a hard inclusion)")
+      ->check(CLI::Range(0.0, 2000.0));
+  ur5->add_option("--usr1-push-ms", c->usr1_push_ms, "how long the push lasts (ms)")
+      ->check(CLI::Range(1, 60000));
   ur5->add_flag("--verbose", c->verbose, "log textmsg and events to stderr");
   ur5->callback(
       [&action, c] { action = [c] { return verbs::run_sim_ur5(*c, std::cout, std::cerr); }; });

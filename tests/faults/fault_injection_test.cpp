@@ -84,6 +84,7 @@ void print_table() {
 struct SimKnobs {
   std::vector<std::string> ur5_sim_args;
   std::vector<std::string> ndi_sim_args;
+  bool shipped_force_limit = false;  // keep bench.yaml's force_limit_n (the force rule's test)
 };
 
 // The suite's bench, on a domain and in a folder of the test's own: one process per component
@@ -112,8 +113,10 @@ BenchRun fault_bench(const std::string& name, const SimKnobs& knobs = {}) {
     // R4_marker_missing then stops the arm a few hundred ms into other faults: 300 ms here.
     for (const char* p :
          {"force_limit_n=500", "force_rate_limit_n_s=1000000", "state_timeout_periods=50",
-          "state_deadline_ms=110", "marker_timeout_ms=300", "tool_pose_deadline_ms=300"})
+          "state_deadline_ms=110", "marker_timeout_ms=300", "tool_pose_deadline_ms=300"}) {
+      if (knobs.shipped_force_limit && std::string(p).rfind("force_limit_n=", 0) == 0) continue;
       d.sets.push_back(m + "." + p);
+    }
   }
   return BenchRun(
       lamina::testing::make_bench_scene(lamina::testing::temp_dir("faults_" + name), scene), d);
@@ -259,7 +262,21 @@ struct Fault {
   std::string source = "monitor";               // the monitor expected to speak
   std::chrono::milliseconds budget = 3s;        // fault -> standstill
   std::function<void(BenchRun&)> before_fault;  // after the arm moves, before the fault
+  bool power_off = false;  // a power-off rule: the controller must report POWER_OFF after it
 };
+
+constexpr int kRobotModePowerOff = 3;  // UR robot mode POWER_OFF in the real-time stream
+
+// Whether the controller's own stream reports POWER_OFF after since_ns (waits up to 3 s).
+bool controller_powered_off(BenchRun& run, std::int64_t since_ns) {
+  const auto until = std::chrono::steady_clock::now() + 3s;
+  while (std::chrono::steady_clock::now() < until) {
+    for (const auto& s : run.arm().samples_since(since_ns))
+      if (s.robot_mode == kRobotModePowerOff) return true;
+    std::this_thread::sleep_for(20ms);
+  }
+  return false;
+}
 
 // Start, arm, execute, let it grind a little, inject, wait for standstill, check the rule and
 // that the controller was stopped (stopl), not that the program ran out.
@@ -295,9 +312,12 @@ void run_fault(const std::string& name, const Fault& f) {
   f.inject(run);
   const auto still = run.arm().wait_standstill(fault_ns, f.budget);
   const auto event = run.bus().first_stop_event_after(fault_ns, 2s);
+  const bool powered_off = f.power_off && controller_powered_off(run, fault_ns);
   const auto summary = stop_ur5_sim_and_summary(run);
   FaultRow row;
   row.fault = f.label;
+  if (f.power_off)
+    row.note = powered_off ? "controller reported POWER_OFF" : "no POWER_OFF in the stream";
   row.rule = event ? event->first + " (" + event->second + ")" : "none";
   row.standstill_ms = still ? ms_since(still->received_ns, fault_ns) : -1;
   // A stalled or corrupted stream blinds this watcher as much as the adapter: the first good
@@ -312,7 +332,8 @@ void run_fault(const std::string& name, const Fault& f) {
       if (!offset || t < fault_ctrl_s) continue;
       const double decel_s = pre->speed_m_s / kStopDecelerationM_s2;
       row.standstill_ms = (t + decel_s - fault_ctrl_s) * 1e3;
-      row.note = "stream blind: sim's log (first stopl / dashboard stop) + v/a";
+      row.note += (row.note.empty() ? "" : "; ") +
+                  std::string("stream blind: sim's log (first stopl / dashboard stop) + v/a");
       break;
     }
   }
@@ -320,7 +341,7 @@ void run_fault(const std::string& name, const Fault& f) {
     row.note += (row.note.empty() ? "" : "; ") +
                 std::string("re-run after a stop before the fault: ") + retries;
   row.pass = still && event && f.rules.count(event->first) && event->second == f.source &&
-             stopl_count(summary) > 0;
+             stopl_count(summary) > 0 && (!f.power_off || powered_off);
   record_row(row);
   ASSERT_TRUE(still) << "the arm did not stand still within " << f.budget.count() << " ms"
                      << run.logs_tail();
@@ -329,6 +350,7 @@ void run_fault(const std::string& name, const Fault& f) {
       << "stopped by " << event->first << ", expected " << join(f.rules);
   EXPECT_EQ(event->second, f.source);
   EXPECT_GT(stopl_count(summary), 0u) << "the controller got no stopl: " << summary;
+  if (f.power_off) EXPECT_TRUE(powered_off) << "a power-off rule, and no POWER_OFF reported";
 }
 
 // A simulator fault applied on SIGUSR1.
@@ -478,6 +500,19 @@ TEST(FaultInjection, AStrayProgramBesideThePlansCorridor) {
                          {"R2_outside_corridor"}});
 }
 
+// A hard inclusion: the bone pushes 150 N back up the bit for half a second (the simulator's
+// force on the tool), with bench.yaml's own 100 N limit. R3_force stops the arm and powers it
+// off.
+TEST(FaultInjection, AHardInclusionPushesTheToolPastTheForceLimit) {
+  SimKnobs c;
+  c.ur5_sim_args = {"--usr1-push-n", "150", "--usr1-push-ms", "500"};
+  c.shipped_force_limit = true;
+  Fault f("hard inclusion: 150 N on the tool for 0.5 s (limit 100 N, bench.yaml)", c,
+          usr1("sim_ur5"), {"R3_force"});
+  f.power_off = true;
+  run_fault("force", f);
+}
+
 TEST(FaultInjection, ScriptAlteredUnderTheVerifiedHash) {
   // The verified plan's own hash on a script whose targets go 3 mm below: the monitor decodes
   // the script on arrival, finds it is not the plan and stops the running arm.
@@ -491,8 +526,6 @@ TEST(FaultInjection, ScriptAlteredUnderTheVerifiedHash) {
                                },
                                {"R6_program_differs_from_plan"}});
 }
-
-constexpr int kRobotModePowerOff = 3;  // UR robot mode POWER_OFF in the real-time stream
 
 // A program below the floor that no reader of the bus sees: another client of the controller
 // sends the plan's script 3 mm lower straight to its secondary port while the verified program

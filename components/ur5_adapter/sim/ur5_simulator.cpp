@@ -576,7 +576,7 @@ void Ur5Simulator::fill_state_locked(rt::RtState& s) const {
         s.tcp_speed_target[static_cast<std::size_t>(k)] = v_m_s_[k];
     s.tcp_speed_actual[static_cast<std::size_t>(k + 3)] =
         s.tcp_speed_target[static_cast<std::size_t>(k + 3)] = 0.0;
-    s.tcp_force[static_cast<std::size_t>(k)] = force_n_[k];
+    s.tcp_force[static_cast<std::size_t>(k)] = measured_force_locked()[k];
     s.tcp_force[static_cast<std::size_t>(k + 3)] = 0.0;
   }
   s.robot_mode = robot_mode_;
@@ -917,7 +917,7 @@ SimSnapshot Ur5Simulator::snapshot() const {
   s.tcp_position_m = p_m_;
   s.tcp_rotvec_rad = rotation_to_rotvec(R_);
   s.tcp_velocity_m_s = v_m_s_;
-  s.tcp_force_n = force_n_;
+  s.tcp_force_n = measured_force_locked();
   s.robot_mode = robot_mode_;
   s.safety_mode = safety_mode_;
   s.program_running = program_ != nullptr;
@@ -962,6 +962,17 @@ void Ur5Simulator::drop_connections(std::chrono::milliseconds refuse_for) {
 void Ur5Simulator::stall_stream(std::chrono::milliseconds duration) {
   std::lock_guard<PiMutex> lock(m_);
   stall_until_ = std::chrono::steady_clock::now() + duration;
+}
+
+void Ur5Simulator::push_tool(const Eigen::Vector3d& force_robot_n,
+                             std::chrono::milliseconds duration) {
+  std::lock_guard<PiMutex> lock(m_);
+  external_force_n_ = force_robot_n;
+  external_until_s_ = time_s_ + static_cast<double>(duration.count()) * 1e-3;
+}
+
+Eigen::Vector3d Ur5Simulator::measured_force_locked() const {
+  return time_s_ < external_until_s_ ? Eigen::Vector3d(force_n_ + external_force_n_) : force_n_;
 }
 
 void Ur5Simulator::corrupt_next_packets(int count) {

@@ -179,6 +179,10 @@ class Ur5Simulator {
   // The next `count` packets keep their size field but carry garbage (NaN modes) instead of
   // their doubles.
   void corrupt_next_packets(int count);
+  // A force on the tool from outside the grinding model (a hard inclusion in the bone, a hand
+  // on the arm): added to the reported TCP force for `duration` of controller time, as the
+  // force sensor would feel it. It does not move the arm.
+  void push_tool(const Eigen::Vector3d& force_robot_n, std::chrono::milliseconds duration);
   // Raw bytes written on every real-time connection between two packets.
   void inject_stream_bytes(const std::vector<std::uint8_t>& bytes);
   void set_dashboard_reply_delay(std::chrono::milliseconds delay);
@@ -244,8 +248,11 @@ class Ur5Simulator {
   std::unique_ptr<GrindingWorker> grinding_;
   Eigen::Vector3d grind_from_m_ =
       Eigen::Vector3d::Zero();                         // burr centre at the start of this cycle
-  Eigen::Vector3d force_n_ = Eigen::Vector3d::Zero();  // the force the packets report
-  bool grind_pending_ = false;                         // a cycle that found the grinding queue full
+  Eigen::Vector3d force_n_ = Eigen::Vector3d::Zero();  // the grinding model's force
+  Eigen::Vector3d external_force_n_ = Eigen::Vector3d::Zero();  // push_tool's, until then
+  double external_until_s_ = -1;
+  Eigen::Vector3d measured_force_locked() const;  // what the packets report: both
+  bool grind_pending_ = false;                    // a cycle that found the grinding queue full
   bool grinding_behind_ = false;  // the last cycle's force was older than wanted (no waiting)
   Eigen::Vector3d grind_pending_from_m_ = Eigen::Vector3d::Zero();
   double grind_dt_pending_ = 0;

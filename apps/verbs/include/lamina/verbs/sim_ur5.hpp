@@ -35,6 +35,8 @@ struct SimUr5Options {
   int reply_delay_ms = 0;
   int usr1_stall_ms = 0;
   int usr1_corrupt = 0;
+  double usr1_push_n = 0;  // SIGUSR1: this force on the tool along -z_R (a hard inclusion)
+  int usr1_push_ms = 500;
   // Real-time behaviour
   int rt_priority = 80;  // the tick thread's SCHED_FIFO priority (0: normal scheduling)
   int spin_us = 200;     // measured: removes most of this VM's wake-up latency (docs/BENCHMARKS.md)
