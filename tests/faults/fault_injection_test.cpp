@@ -284,22 +284,23 @@ void run_fault(const std::string& name, const Fault& f) {
   BenchRun run = fault_bench(name, f.knobs);
   start(run);
   if (::testing::Test::HasFatalFailure()) return;
-  // Under load (ctest -j2 runs two benches: ~25 processes on 2 cores) the monitors sometimes
-  // stop the arm before the fault: a heartbeat or the state stream starved past its limit
-  // (the safe side). Then re-arm and execute again, and say so in the row.
-  std::string retries;
-  for (int attempt = 0;; ++attempt) {
-    run.bus().stamp_events();
-    const auto t_exec = lamina::core::monotonic_ns();
-    arm_and_execute(run);
-    if (::testing::Test::HasFatalFailure()) return;
-    if (run.wait_waypoint(kFaultAtWaypoint, 20s)) {
-      if (const auto s = run.arm().latest(); s && s->playing) break;
-    }
+  // No second try: a stop before the fault is a false stop, and a failed run (its row says so).
+  run.bus().stamp_events();
+  const auto t_exec = lamina::core::monotonic_ns();
+  arm_and_execute(run);
+  if (::testing::Test::HasFatalFailure()) return;
+  const bool reached = run.wait_waypoint(kFaultAtWaypoint, 20s);
+  if (const auto s = run.arm().latest(); !reached || !s || !s->playing) {
     const auto spurious = run.bus().first_stop_event_after(t_exec, 100ms);
-    retries += (retries.empty() ? "" : ", ") + (spurious ? spurious->first : std::string("?"));
-    ASSERT_LT(attempt, 2) << "the run never reached waypoint " << kFaultAtWaypoint
-                          << " (stops: " << retries << ")" << run.logs_tail();
+    FaultRow row;
+    row.fault = f.label;
+    row.rule = "false stop before the fault: " +
+               (spurious ? spurious->first + " (" + spurious->second + ")" : std::string("none"));
+    row.standstill_ms = -1;
+    row.pass = false;
+    record_row(row);
+    FAIL() << "the run never reached waypoint " << kFaultAtWaypoint << " (" << row.rule << ")\n"
+           << run.bus().events_text() << run.logs_tail();
   }
   if (f.before_fault) f.before_fault(run);
   if (::testing::Test::HasFatalFailure()) return;
@@ -337,9 +338,6 @@ void run_fault(const std::string& name, const Fault& f) {
       break;
     }
   }
-  if (!retries.empty())
-    row.note += (row.note.empty() ? "" : "; ") +
-                std::string("re-run after a stop before the fault: ") + retries;
   row.pass = still && event && f.rules.count(event->first) && event->second == f.source &&
              stopl_count(summary) > 0 && (!f.power_off || powered_off);
   record_row(row);
