@@ -43,6 +43,8 @@ struct FaultRow {
   std::string fault;
   std::string rule;
   double standstill_ms = -1;  // < 0: never within the test's wait
+  double travel_mm = -1;      // the tip's path from the fault to standstill; < 0: not seen
+  double past_floor_mm = -1;  // deepest point under the margin-lifted floor (0: never under)
   bool pass = false;
   std::string note;
 };
@@ -57,8 +59,11 @@ std::string table_line(const FaultRow& row) {
   } else {
     std::snprintf(ms, sizeof ms, "never");
   }
-  return "| " + row.fault + " | " + row.rule + " | " + ms + " | " + (row.pass ? "pass" : "FAIL") +
-         " | " + row.note + " |\n";
+  char travel[32] = "n/a", depth[32] = "n/a";
+  if (row.travel_mm >= 0) std::snprintf(travel, sizeof travel, "%.2f", row.travel_mm);
+  if (row.past_floor_mm >= 0) std::snprintf(depth, sizeof depth, "%.3f", row.past_floor_mm);
+  return "| " + row.fault + " | " + row.rule + " | " + ms + " | " + travel + " | " + depth + " | " +
+         (row.pass ? "pass" : "FAIL") + " | " + row.note + " |\n";
 }
 
 void record_row(const FaultRow& row) {
@@ -74,8 +79,8 @@ void print_table() {
   std::lock_guard<std::mutex> lock(table_m);
   if (table.empty()) return;
   std::printf(
-      "\n| fault | detected by rule | fault -> arm standing still (ms) | result | note "
-      "|\n|---|---|---|---|---|\n");
+      "\n| fault | detected by rule | fault -> arm standing still (ms) | travel after the fault "
+      "(mm) | deepest under the floor (mm) | result | note |\n|---|---|---|---|---|---|---|\n");
   for (const auto& r : table) std::printf("%s", table_line(r).c_str());
 }
 
@@ -241,6 +246,31 @@ std::function<void(BenchRun&)> stray_program(const Eigen::Vector3d& shift_mm, do
   };
 }
 
+// What the tip did between the fault and standstill, from the controller's stream: the length
+// of its path, and how far it went under the plan's margin-lifted floor (within 2 mm of the
+// path laterally). Not known when the stream was blind over that time (no samples).
+void measure_after_fault(BenchRun& run, std::int64_t fault_ns, std::int64_t still_ns,
+                         FaultRow& row) {
+  const auto plan = run.bus().plan();
+  std::optional<Eigen::Vector3d> last;
+  double travel = 0, past = 0;
+  std::size_t n = 0;
+  for (const auto& s : run.arm().samples_since(fault_ns)) {
+    if (s.received_ns > still_ns) break;
+    const Eigen::Vector3d p_mm = s.tcp_m * 1000.0;
+    if (last) travel += (p_mm - *last).norm();
+    last = p_mm;
+    ++n;
+    if (plan) {
+      const auto [floor_mm, lateral_mm] = floor_z_mm(*plan, p_mm);
+      if (lateral_mm < 2.0) past = std::max(past, floor_mm - p_mm.z());
+    }
+  }
+  if (n < 2) return;
+  row.travel_mm = travel;
+  row.past_floor_mm = past;
+}
+
 std::uint64_t stopl_count(const std::string& summary_json) {
   const auto j = nlohmann::json::parse(summary_json, nullptr, false);
   return j.is_object() && j.contains("stopl_received") ? j["stopl_received"].get<std::uint64_t>()
@@ -321,6 +351,7 @@ void run_fault(const std::string& name, const Fault& f) {
     row.note = powered_off ? "controller reported POWER_OFF" : "no POWER_OFF in the stream";
   row.rule = event ? event->first + " (" + event->second + ")" : "none";
   row.standstill_ms = still ? ms_since(still->received_ns, fault_ns) : -1;
+  if (still) measure_after_fault(run, fault_ns, still->received_ns, row);
   // A stalled or corrupted stream blinds this watcher as much as the adapter: the first good
   // packet after the fault already shows the arm still. Then the standstill is the first stopl
   // or dashboard stop the simulator logged (its clock mapped onto ours through the least
@@ -335,6 +366,7 @@ void run_fault(const std::string& name, const Fault& f) {
       row.standstill_ms = (t + decel_s - fault_ctrl_s) * 1e3;
       row.note += (row.note.empty() ? "" : "; ") +
                   std::string("stream blind: sim's log (first stopl / dashboard stop) + v/a");
+      row.travel_mm = row.past_floor_mm = -1;  // the blind stretch is not in the samples
       break;
     }
   }
@@ -472,6 +504,7 @@ TEST(FaultInjection, KillUr5AdapterTheMonitorsStopTheArmOverTheDashboard) {
   row.fault = "kill -9 ur5 (adapter)";
   row.rule = event ? event->first + " (" + event->second + ")" : "none";
   row.standstill_ms = still ? ms_since(still->received_ns, fault_ns) : -1;
+  if (still) measure_after_fault(run, fault_ns, still->received_ns, row);
   row.pass = event.has_value() && still.has_value();
   row.note = "stopped by the monitors' dashboard stop (no adapter left to send stopl)";
   record_row(row);
@@ -588,6 +621,7 @@ TEST(FaultInjection, AStrayProgramOnTheControllerGoesBelowTheFloor) {
   row.fault = "stray program on the controller, 3 mm below the floor";
   row.rule = event ? event->first + " (" + event->second + ")" : "none";
   row.standstill_ms = still ? ms_since(still->received_ns, below->received_ns) : -1;
+  if (still) measure_after_fault(run, below->received_ns, still->received_ns, row);
   const bool r2 = event && event->first == "R2_below_floor";
   row.pass = still && r2 && powered_off;
   row.note = std::string("fault time: first state below the floor; ") +
