@@ -505,9 +505,26 @@ TEST(FaultInjection, KillUr5AdapterTheMonitorsStopTheArmOverTheDashboard) {
   row.rule = event ? event->first + " (" + event->second + ")" : "none";
   row.standstill_ms = still ? ms_since(still->received_ns, fault_ns) : -1;
   if (still) measure_after_fault(run, fault_ns, still->received_ns, row);
-  row.pass = event.has_value() && still.has_value();
-  row.note = "stopped by the monitors' dashboard stop (no adapter left to send stopl)";
+  // What stopped it, as the controller saw it: a dashboard `stop` that aborted the running
+  // program (the adapter, the only other client, is dead; nothing else here speaks dashboard),
+  // and no stopl after the fault (no adapter left to send one).
+  const auto summary_json = nlohmann::json::parse(summary, nullptr, false);
+  const bool dashboard_stop = [&] {
+    std::ifstream log(run.dir() + "/sim_ur5.log");
+    for (std::string line; std::getline(log, line);)
+      if (line.find("aborted: dashboard stop") != std::string::npos) return true;
+    return false;
+  }();
+  const auto dashboard_stops = summary_json.is_object() && summary_json.contains("dashboard_stops")
+                                   ? summary_json["dashboard_stops"].get<std::uint64_t>()
+                                   : 0u;
+  row.pass = event.has_value() && still.has_value() && dashboard_stop;
+  row.note = dashboard_stop ? "the controller logged the program aborted by a dashboard stop (" +
+                                  std::to_string(dashboard_stops) + " dashboard stops counted)"
+                            : "no dashboard stop reached the controller";
   record_row(row);
+  EXPECT_TRUE(dashboard_stop) << "the arm stopped, but not by the monitors' dashboard stop: "
+                              << summary;
   ASSERT_TRUE(event) << "the monitor did not notice the adapter's death" << run.logs_tail();
   ASSERT_TRUE(still) << "the arm was not stopped without its adapter" << run.logs_tail();
   (void)summary;  // its stopl count includes the adapter's stopls for the monitors' startup stops

@@ -158,6 +158,8 @@ int run_sim_ur5(const SimUr5Options& c, std::ostream& out, std::ostream& err) {
                         {"programs_received", snap.programs_received},
                         {"programs_rejected", snap.programs_rejected},
                         {"stopl_received", snap.stopl_received},
+                        {"dashboard_stops", snap.dashboard_stops},
+                        {"dashboard_power_offs", snap.dashboard_power_offs},
                         {"removed_voxels", snap.removed_voxels},
                         {"removed_mass_mg", snap.removed_mass_mg},
                         {"grinding_overruns", snap.grinding_overruns},

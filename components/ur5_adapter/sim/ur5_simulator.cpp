@@ -731,6 +731,7 @@ std::string Ur5Simulator::dashboard_reply_locked(const std::string& raw, bool& c
     return reply::kPoweringOn;
   }
   if (cmd == "power off" || cmd == "shutdown") {
+    if (cmd == "power off") ++counters_.dashboard_power_offs;
     abort_program_locked("power off");
     stopping_ = false;
     v_m_s_.setZero();
@@ -747,6 +748,7 @@ std::string Ur5Simulator::dashboard_reply_locked(const std::string& raw, bool& c
     return reply::kBrakeReleasing;
   }
   if (cmd == "stop") {
+    ++counters_.dashboard_stops;
     if (program_) {
       abort_program_locked("dashboard stop");
       stopping_ = true;

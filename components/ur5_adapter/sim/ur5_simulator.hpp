@@ -92,6 +92,8 @@ struct SimSnapshot {
   std::uint64_t rt_clients = 0;
   std::uint64_t rt_connections_accepted = 0;
   std::uint64_t dashboard_commands = 0;
+  std::uint64_t dashboard_stops = 0;       // "stop" over the dashboard (any client)
+  std::uint64_t dashboard_power_offs = 0;  // "power off" over the dashboard
   std::uint64_t removed_voxels = 0;
   double removed_mass_mg = 0;
   // Cycles whose swept segment found the grinding queue full and was merged into the next one.
