@@ -1,11 +1,12 @@
 # lamina_ur5_adapter: the UR protocol layers without DDS (comm/ sockets and framing, rt/ the
-# 30003 packet, dashboard/, control/ the
+# 30003 packet, rtde/ RTDE packages and recipes (30004), dashboard/, control/ the
 # connection driver and progress tracking). The simulator (sim/, `lamina sim ur5`) reuses them.
 add_library(lamina_ur5_adapter STATIC
   src/comm/tcp.cpp
   src/comm/stream_framer.cpp
   src/comm/line_framer.cpp
   src/rt/rt_packet.cpp
+  src/rtde/rtde.cpp
   src/dashboard/dashboard_client.cpp
   src/control/ur_driver.cpp
   src/control/progress_tracker.cpp)
@@ -29,7 +30,8 @@ if(LAMINA_BUILD_TESTS)
     tests/rt_layout_test.cpp
     tests/stream_framer_test.cpp
     tests/dashboard_reply_test.cpp
-    tests/progress_tracker_test.cpp)
+    tests/progress_tracker_test.cpp
+    tests/rtde_test.cpp)
   target_link_libraries(lamina_ur5_adapter_tests PRIVATE lamina::ur5_adapter GTest::gtest_main lamina::warnings)
   gtest_discover_tests(lamina_ur5_adapter_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit TIMEOUT 60)
 
