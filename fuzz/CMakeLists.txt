@@ -22,6 +22,7 @@ function(lamina_fuzzer_from name source)
 endfunction()
 
 lamina_fuzzer(fuzz_ur_rt_packet lamina::ur5_adapter)
+lamina_fuzzer(fuzz_rtde lamina::ur5_adapter)
 lamina_fuzzer(fuzz_ur_dashboard_reply lamina::ur5_adapter)
 lamina_fuzzer(fuzz_urscript lamina::urscript)
 lamina_fuzzer(fuzz_ndi_reply lamina::ndi_adapter)

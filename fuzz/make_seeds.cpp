@@ -8,6 +8,7 @@
 #include "lamina/ndi_adapter/rom.hpp"
 #include "lamina/planner/plan_files.hpp"
 #include "lamina/ur5/rt/rt_packet.hpp"
+#include "lamina/ur5/rtde/rtde.hpp"
 #include "lamina/urscript/urscript.hpp"
 #include "lamina/volume/volume_io.hpp"
 #include "ndi_sim.hpp"
@@ -77,6 +78,32 @@ void seed_ur_rt() {
     if (size == 1220) stream = packet + packet.substr(0, 100) + packet + packet;
   }
   seed("fuzz_ur_rt_packet", "stream_5_11_with_a_torn_packet", stream);
+}
+
+// An RTDE session as a client and a controller exchange it (protocol 2), and a data package.
+void seed_rtde() {
+  namespace rtde = ur5::rtde;
+  const std::vector<std::string> outputs = {"timestamp", "actual_TCP_pose", "robot_mode"};
+  std::vector<std::uint8_t> session;
+  const auto add = [&session](const std::vector<std::uint8_t>& b) {
+    session.insert(session.end(), b.begin(), b.end());
+  };
+  add(rtde::request_protocol_version(2));
+  add(rtde::reply_accepted(rtde::PackageType::kRequestProtocolVersion, true));
+  add(rtde::get_urcontrol_version());
+  add(rtde::reply_urcontrol_version({5, 11, 0, 0}));
+  add(rtde::setup_outputs(2, 500, outputs));
+  add(rtde::reply_setup(rtde::PackageType::kSetupOutputs, 2, 1, outputs, true));
+  add(rtde::setup_inputs({"speed_slider_mask", "speed_slider_fraction"}));
+  add(rtde::start());
+  add(rtde::text_message({"speed 40 %", "lamina", 3}));
+  seed("fuzz_rtde", "session_v2", std::string(session.begin(), session.end()));
+  const rtde::Recipe recipe{
+      1, outputs, {rtde::FieldType::kDouble, rtde::FieldType::kVector6d, rtde::FieldType::kInt32}};
+  const auto data = rtde::data_package(
+      2, recipe,
+      {16412.206, std::array<double, 6>{0.45, -0.1, 0.12, 0, 3.14159, 0}, std::int32_t{7}});
+  seed("fuzz_rtde", "data_package", std::string(data.begin(), data.end()));
 }
 
 void seed_ur_dashboard() {
@@ -244,6 +271,7 @@ int main(int argc, char** argv) {
   const fs::path repo = argv[2];
   try {
     seed_ur_rt();
+    seed_rtde();
     seed_ur_dashboard();
     seed_urscript();
     seed_ndi();
