@@ -17,6 +17,10 @@
 //   in  <prefix>/planner/path  lamina::GrindingPath  latched  per plan
 //   in  <prefix>/robot/program  lamina::MotionProgram  command  per execution
 //   in  <prefix>/registration/result  lamina::Registration  latched  on registration
+//   in  `pairs_topic` (<prefix>/sampler/pairs)  lamina::SurfacePairs  latched  per box revision
+//       (the floor the monitor derives itself)
+//   in  <prefix>/registration/tool_calibration  lamina::ToolCalibration  latched  (the bit's:
+//       the TCP a program must set)
 //   in  <prefix>/operator/command  lamina::OperatorCommand  command (OPERATOR_REARM)  on demand
 //   in  `heartbeat_topic` (lamina/system/heartbeat, not under the prefix)  lamina::Heartbeat
 //       heartbeat  5 Hz per component
@@ -29,8 +33,9 @@
 // channel ("monitor"), ownership_strength (100), realtime_priority (60; 0 = normal scheduling),
 // check_period_ms (1), robot_period_ms (2), state_deadline_ms (3 robot periods),
 // tool_pose_deadline_ms (150), stop_repeat_count (5), dashboard_host / dashboard_port /
-// dashboard_timeout_ms, plus the Thresholds fields (rules.hpp) by their names, all but
-// max_joint_abs_rad (fixed).
+// dashboard_timeout_ms, calibration_tool ("bit"), require_derived_floor (false; bench.yaml
+// true), plus the Thresholds fields (rules.hpp) by their names, all but max_joint_abs_rad
+// (fixed).
 #pragma once
 
 #include "lamina/core/registry.hpp"
