@@ -26,6 +26,12 @@
 //   R5_bad_input             a non-finite or out-of-range value in any input       STOP_MOTION
 //   R6_program_not_verified_plan  a MotionProgram whose plan_hash is not the active verified
 //                            plan's                                                 STOP_MOTION
+//   R6_program_differs_from_plan  a MotionProgram under the active plan's hash whose script,
+//                            decoded here, does not run that plan move by move, or sets another
+//                            TCP than the bit's calibration implies (program_check.hpp)  STOP_MOTION
+//   R6_path_below_derived_floor  a GrindingPath that says verified while a waypoint lies under
+//                            the floor derived from the sampled pairs (derived_floor.hpp)
+//                                                                                   STOP_MOTION
 //   R6_no_registration       a MotionProgram, or motion, without a valid registration (or one
 //                            invalidated by a marker shift, or a plan made for another one)
 //                                                                                   STOP_MOTION
