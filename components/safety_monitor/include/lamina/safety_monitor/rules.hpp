@@ -28,7 +28,8 @@
 //                            plan's                                                 STOP_MOTION
 //   R6_program_differs_from_plan  a MotionProgram under the active plan's hash whose script,
 //                            decoded here, does not run that plan move by move, or sets another
-//                            TCP than the bit's calibration implies (program_check.hpp)  STOP_MOTION
+//                            TCP than the bit's calibration implies (program_check.hpp)
+//                                                                                   STOP_MOTION
 //   R6_path_below_derived_floor  a GrindingPath that says verified while a waypoint lies under
 //                            the floor derived from the sampled pairs (derived_floor.hpp)
 //                                                                                   STOP_MOTION
