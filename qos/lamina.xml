@@ -219,7 +219,11 @@
     </data_reader>
 
     <!-- heartbeat: one instance per component (keyed by name), 5 Hz from the component's own
-         thread; a 1 s lease marks a dead or hung component. -->
+         thread; a 1 s lease marks a dead or hung component. The reader keeps up to 256
+         instances: Fast DDS's default of 10 is the bench's ten components alone, so every
+         `lamina` tool on the domain (each beats too) took a slot, and a component whose lease
+         lapsed once (the planner assembling the volume) found none free when it came back:
+         "component planner silent" for good, in about half of the secure CI runs. -->
     <data_writer profile_name="heartbeat_writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
@@ -233,7 +237,15 @@
       </qos>
     </data_writer>
     <data_reader profile_name="heartbeat_reader">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>256</max_samples>
+          <max_instances>256</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
