@@ -22,6 +22,8 @@
 #include <algorithm>
 #include <chrono>
 #include <memory>
+#include <set>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -136,3 +138,76 @@ TEST(HeartbeatProfile, ALostSampleCostsOnePeriodNotTheRtpsHeartbeatPeriod) {
 }
 
 }  // namespace
+
+namespace {
+// The heartbeat reader of the profile, on one participant, and one writer on another, on a
+// topic of the test's own; both matched.
+struct HeartbeatPair {
+  fdds::DomainParticipant* writer_side = nullptr;
+  fdds::DomainParticipant* reader_side = nullptr;
+  fdds::DataWriter* writer = nullptr;
+  fdds::DataReader* reader = nullptr;
+};
+}  // namespace
+
+// One reader hears every component's and every tool's heartbeat: a bench of ten components
+// with a few `lamina` tools beside it is more than Fast DDS's default of 10 instances per
+// reader, and a monitor whose reader had no slot left saw a component that came back after a
+// lapse as silent for good (R1_component_lost, re-arm refused).
+TEST(HeartbeatProfile, OneReaderHearsFortyComponentsEachUnderItsOwnName) {
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  ASSERT_EQ(factory->load_XML_profiles_file(lamina::core::default_qos_file()),
+            ReturnCode_t::RETCODE_OK);
+  const int domain = lamina::testing::test_domain("heartbeat-instances");
+  HeartbeatPair p;
+  p.writer_side = participant(domain, {});
+  p.reader_side = participant(domain, {});
+  ASSERT_NE(p.writer_side, nullptr);
+  ASSERT_NE(p.reader_side, nullptr);
+  fdds::TypeSupport wtype(new lamina::HeartbeatPubSubType());
+  fdds::TypeSupport rtype(new lamina::HeartbeatPubSubType());
+  wtype.register_type(p.writer_side);
+  rtype.register_type(p.reader_side);
+  const std::string topic = "lamina/test/heartbeat_instances_" + std::to_string(domain);
+  auto* wt = p.writer_side->create_topic(topic, wtype.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  auto* rt = p.reader_side->create_topic(topic, rtype.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  fdds::DataWriterQos wq;
+  fdds::DataReaderQos rq;
+  auto* pub = p.writer_side->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  auto* sub = p.reader_side->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  ASSERT_EQ(pub->get_datawriter_qos_from_profile("heartbeat_writer", wq), ReturnCode_t::RETCODE_OK);
+  ASSERT_EQ(sub->get_datareader_qos_from_profile("heartbeat_reader", rq), ReturnCode_t::RETCODE_OK);
+  // One writer stands for all the components here, so it must hold their instances too.
+  wq.resource_limits().max_instances = 64;
+  wq.resource_limits().max_samples = 64;
+  wq.resource_limits().max_samples_per_instance = 1;
+  p.writer = pub->create_datawriter(wt, wq);
+  p.reader = sub->create_datareader(rt, rq);
+  ASSERT_NE(p.writer, nullptr);
+  ASSERT_NE(p.reader, nullptr);
+  for (int i = 0; i < 500; ++i) {
+    fdds::PublicationMatchedStatus ws;
+    p.writer->get_publication_matched_status(ws);
+    if (ws.current_count > 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::set<std::string> heard;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  lamina::Heartbeat h;
+  fdds::SampleInfo info;
+  for (int round = 0; heard.size() < 40 && std::chrono::steady_clock::now() < until; ++round) {
+    for (int c = 0; c < 40; ++c) {
+      h.component_name("component_" + std::to_string(c));
+      h.count(static_cast<std::uint64_t>(round + 1));
+      p.writer->write(&h);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    while (p.reader->take_next_sample(&h, &info) == ReturnCode_t::RETCODE_OK)
+      if (info.valid_data) heard.insert(h.component_name().to_string());
+  }
+  EXPECT_EQ(heard.size(), 40u) << "the reader kept " << heard.size() << " of 40 instances";
+  p.writer_side->delete_contained_entities();
+  p.reader_side->delete_contained_entities();
+  factory->delete_participant(p.writer_side);
+  factory->delete_participant(p.reader_side);
+}
