@@ -198,23 +198,6 @@ std::string join(const std::set<std::string>& s) {
   return out;
 }
 
-// Every movel target of a program `dz_mm` lower (the tool axis is -z_R on this bench).
-std::string lower_targets(const std::string& script, double dz_mm) {
-  std::istringstream in(script);
-  std::string line, out;
-  const std::regex movel(R"(^(\s*movel\(p\[)([^,]+),\s*([^,]+),\s*([^,]+)(,.*)$)");
-  while (std::getline(in, line)) {
-    std::smatch m;
-    if (std::regex_match(line, m, movel)) {
-      char z[64];
-      std::snprintf(z, sizeof z, "%.6f", std::stod(m[4].str()) - dz_mm / 1000.0);
-      line = m[1].str() + m[2].str() + ", " + m[3].str() + ", " + z + m[5].str();
-    }
-    out += line + "\n";
-  }
-  return out;
-}
-
 // Every movel of a program moved by shift_mm (frame R) and run speed_factor times faster.
 std::string edit_moves(const std::string& script, const Eigen::Vector3d& shift_mm,
                        double speed_factor) {
@@ -236,6 +219,11 @@ std::string edit_moves(const std::string& script, const Eigen::Vector3d& shift_m
     out += line + "\n";
   }
   return out;
+}
+
+// Every movel target of a program `dz_mm` lower (the tool axis is -z_R on this bench).
+std::string lower_targets(const std::string& script, double dz_mm) {
+  return edit_moves(script, Eigen::Vector3d(0, 0, -dz_mm), 1.0);
 }
 
 // A program sent straight to the controller (no bus reader sees it) in place of the running one.

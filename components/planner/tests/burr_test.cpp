@@ -1,12 +1,12 @@
 // The planner's one quantity from a tool calibration is the burr ball's centre in the flange
 // frame: a calibration at the bit's edge and one at the ball's centre give the same path, from
 // the library, from the component's parameters and from a calibration file.
-#include <chrono>
 #include <filesystem>
 #include <fstream>
 
 #include <gtest/gtest.h>
 
+#include "lamina/core/clock.hpp"
 #include "lamina/core/errors.hpp"
 #include "lamina/core/parameters.hpp"
 #include "lamina/imaging/volume.hpp"
@@ -21,12 +21,6 @@ using namespace lamina::planner;
 
 namespace {
 
-std::int64_t now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
 PlannerSettings settings_of(std::initializer_list<std::pair<std::string, core::ParamValue>> p) {
   return read_planner_settings(core::Parameters(core::make_params(p), "test"));
 }
@@ -40,9 +34,9 @@ Plan plan_with(const PlanOptions& o) {
   RegistrationInput r;
   r.registration_id = "reg-burr";
   r.valid = true;
-  r.stamp_ns = now_ns();
+  r.stamp_ns = core::realtime_ns();
   r.T_robot_image.topRightCorner<3, 1>() = Eigen::Vector3d(400, -100, 50);
-  return make_plan(grid, volume, r, o, now_ns());
+  return make_plan(grid, volume, r, o, core::realtime_ns());
 }
 
 }  // namespace

@@ -186,6 +186,19 @@ const Scene& scene() {
   return s;
 }
 
+// What make_plan gives for the scene with the rig's registration and the bit's ball centre at
+// (0, 0, 182.5) mm in the flange frame.
+planner::Plan direct_plan() {
+  planner::RegistrationInput reg;
+  reg.registration_id = "reg-test";
+  reg.T_robot_image = T_robot_image();
+  reg.valid = true;
+  reg.stamp_ns = core::realtime_ns();
+  planner::PlanOptions o;
+  o.tcp_offset_mm = Eigen::Vector3d(0, 0, 182.5);
+  return planner::make_plan(scene().grid, scene().volume, reg, o, core::realtime_ns());
+}
+
 }  // namespace
 
 TEST(PlannerComponent, PublishesAVerifiedPathAndItsProgram) {
@@ -204,14 +217,7 @@ TEST(PlannerComponent, PublishesAVerifiedPathAndItsProgram) {
   EXPECT_EQ(program.waypoint_count(), path.waypoints().size());
   // The same plan as the algorithm gives directly (apart from the registration's time stamp,
   // which the hash does not cover).
-  planner::RegistrationInput reg;
-  reg.registration_id = "reg-test";
-  reg.T_robot_image = T_robot_image();
-  reg.valid = true;
-  reg.stamp_ns = core::realtime_ns();
-  planner::PlanOptions o;
-  o.tcp_offset_mm = Eigen::Vector3d(0, 0, 182.5);
-  const auto want = planner::make_plan(scene().grid, scene().volume, reg, o, core::realtime_ns());
+  const auto want = direct_plan();
   ASSERT_TRUE(want.verified());
   EXPECT_EQ(path.plan_hash().to_string(), want.plan_hash);
   EXPECT_EQ(program.script(), want.urscript);
@@ -230,14 +236,7 @@ TEST(PlannerComponent, PublishesAVerifiedPathAndItsProgram) {
 // The one quantity: a calibration at the bit's edge (r_b = 1.5 mm beyond the centre along
 // flange +z) plans the same path as one at the ball's centre.
 TEST(PlannerComponent, ACalibrationAtTheBallsEdgeGivesTheSamePathAsOneAtItsCentre) {
-  planner::RegistrationInput reg;
-  reg.registration_id = "reg-test";
-  reg.T_robot_image = T_robot_image();
-  reg.valid = true;
-  reg.stamp_ns = core::realtime_ns();
-  planner::PlanOptions o;
-  o.tcp_offset_mm = Eigen::Vector3d(0, 0, 182.5);
-  const auto centre = planner::make_plan(scene().grid, scene().volume, reg, o, core::realtime_ns());
+  const auto centre = direct_plan();
   ASSERT_TRUE(centre.verified());
   Rig rig;
   rig.send_all(scene(), true, Eigen::Vector3d(0, 0, 184.0), "ball_edge");

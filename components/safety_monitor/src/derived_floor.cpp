@@ -43,71 +43,91 @@ std::string mm(const Eigen::Vector3d& v) {
   return buf;
 }
 
+// The pairs' lower hits by grid position and the grid's spacing, in the plane across up: built
+// once per path, then asked once per waypoint.
+class FloorIndex {
+ public:
+  FloorIndex(const SampledSurface& surface, const Eigen::Vector3d& up_robot, double margin_mm)
+      : surface_(surface), f_(up_robot), margin_mm_(margin_mm) {
+    for (const auto& p : surface.pairs)
+      if (p.lower_hit && p.lower_robot_mm.allFinite()) at_[{p.row, p.col}] = &p;
+    for (const auto& [key, p] : at_) {
+      for (const auto& next :
+           {std::make_pair(key.first, key.second + 1), std::make_pair(key.first + 1, key.second)}) {
+        const auto it = at_.find(next);
+        if (it != at_.end())
+          spacing_ = std::min(
+              spacing_,
+              (f_.lateral(it->second->lower_robot_mm) - f_.lateral(p->lower_robot_mm)).norm());
+      }
+    }
+  }
+
+  std::optional<double> height_above(const Eigen::Vector3d& tip_robot_mm) const {
+    if (!tip_robot_mm.allFinite()) return std::nullopt;
+    const Eigen::Vector2d q = f_.lateral(tip_robot_mm);
+    const double tip_height = tip_robot_mm.dot(f_.up);
+    for (std::uint32_t r = 0; r + 1 < surface_.rows; ++r) {
+      for (std::uint32_t c = 0; c + 1 < surface_.cols; ++c) {
+        const SampledPair* A = corner(r, c);
+        const SampledPair* B = corner(r, c + 1);
+        const SampledPair* C = corner(r + 1, c);
+        const SampledPair* D = corner(r + 1, c + 1);
+        for (const auto& tri : {std::array<const SampledPair*, 3>{A, B, D},
+                                std::array<const SampledPair*, 3>{A, D, C}}) {
+          if (!tri[0] || !tri[1] || !tri[2]) continue;
+          const auto w =
+              barycentric(q, f_.lateral(tri[0]->lower_robot_mm), f_.lateral(tri[1]->lower_robot_mm),
+                          f_.lateral(tri[2]->lower_robot_mm));
+          if (!w) continue;
+          const double lower = w->x() * tri[0]->lower_robot_mm.dot(f_.up) +
+                               w->y() * tri[1]->lower_robot_mm.dot(f_.up) +
+                               w->z() * tri[2]->lower_robot_mm.dot(f_.up);
+          return tip_height - (lower + margin_mm_);
+        }
+      }
+    }
+    // Over no complete triangle (the grid's rim beside a miss): the nearest lower hit, if the
+    // tip is within half the spacing of the grid from it.
+    const SampledPair* nearest = nullptr;
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& [key, p] : at_) {
+      const double d = (f_.lateral(p->lower_robot_mm) - q).norm();
+      if (d < best) best = d, nearest = p;
+    }
+    if (!nearest || !(best <= 0.5 * spacing_)) return std::nullopt;
+    return tip_height - (nearest->lower_robot_mm.dot(f_.up) + margin_mm_);
+  }
+
+ private:
+  const SampledPair* corner(std::uint32_t r, std::uint32_t c) const {
+    const auto it = at_.find({r, c});
+    return it == at_.end() ? nullptr : it->second;
+  }
+  const SampledSurface& surface_;
+  Frame f_;
+  double margin_mm_;
+  std::map<std::pair<std::uint32_t, std::uint32_t>, const SampledPair*> at_;
+  double spacing_ = std::numeric_limits<double>::infinity();
+};
+
 }  // namespace
 
 std::optional<double> height_above_derived_floor(const SampledSurface& surface,
                                                  const Eigen::Vector3d& up_robot, double margin_mm,
                                                  const Eigen::Vector3d& tip_robot_mm) {
-  if (!(up_robot.norm() > 0) || !tip_robot_mm.allFinite()) return std::nullopt;
-  const Frame f(up_robot);
-  std::map<std::pair<std::uint32_t, std::uint32_t>, const SampledPair*> at;
-  for (const auto& p : surface.pairs)
-    if (p.lower_hit && p.lower_robot_mm.allFinite()) at[{p.row, p.col}] = &p;
-  const Eigen::Vector2d q = f.lateral(tip_robot_mm);
-  const double tip_height = tip_robot_mm.dot(f.up);
-  const auto corner = [&](std::uint32_t r, std::uint32_t c) -> const SampledPair* {
-    const auto it = at.find({r, c});
-    return it == at.end() ? nullptr : it->second;
-  };
-  for (std::uint32_t r = 0; r + 1 < surface.rows; ++r) {
-    for (std::uint32_t c = 0; c + 1 < surface.cols; ++c) {
-      const SampledPair* A = corner(r, c);
-      const SampledPair* B = corner(r, c + 1);
-      const SampledPair* C = corner(r + 1, c);
-      const SampledPair* D = corner(r + 1, c + 1);
-      for (const auto& tri : {std::array<const SampledPair*, 3>{A, B, D},
-                              std::array<const SampledPair*, 3>{A, D, C}}) {
-        if (!tri[0] || !tri[1] || !tri[2]) continue;
-        const auto w =
-            barycentric(q, f.lateral(tri[0]->lower_robot_mm), f.lateral(tri[1]->lower_robot_mm),
-                        f.lateral(tri[2]->lower_robot_mm));
-        if (!w) continue;
-        const double lower = w->x() * tri[0]->lower_robot_mm.dot(f.up) +
-                             w->y() * tri[1]->lower_robot_mm.dot(f.up) +
-                             w->z() * tri[2]->lower_robot_mm.dot(f.up);
-        return tip_height - (lower + margin_mm);
-      }
-    }
-  }
-  // Over no complete triangle (the grid's rim beside a miss): the nearest lower hit, if the
-  // tip is within half the spacing of the grid from it.
-  double spacing = std::numeric_limits<double>::infinity();
-  for (const auto& [key, p] : at) {
-    for (const auto& next :
-         {std::make_pair(key.first, key.second + 1), std::make_pair(key.first + 1, key.second)}) {
-      const auto it = at.find(next);
-      if (it != at.end())
-        spacing = std::min(
-            spacing, (f.lateral(it->second->lower_robot_mm) - f.lateral(p->lower_robot_mm)).norm());
-    }
-  }
-  const SampledPair* nearest = nullptr;
-  double best = std::numeric_limits<double>::infinity();
-  for (const auto& [key, p] : at) {
-    const double d = (f.lateral(p->lower_robot_mm) - q).norm();
-    if (d < best) best = d, nearest = p;
-  }
-  if (!nearest || !(best <= 0.5 * spacing)) return std::nullopt;
-  return tip_height - (nearest->lower_robot_mm.dot(f.up) + margin_mm);
+  if (!(up_robot.norm() > 0)) return std::nullopt;
+  return FloorIndex(surface, up_robot, margin_mm).height_above(tip_robot_mm);
 }
 
 std::string path_below_derived_floor(const Plan& plan, const SampledSurface& surface,
                                      double tolerance_mm) {
+  if (!(plan.up_direction_robot.norm() > 0)) return "the plan's up direction is zero";
+  const FloorIndex floor(surface, plan.up_direction_robot, plan.margin_mm);
   for (std::size_t i = 0; i < plan.points.size(); ++i) {
     const auto& w = plan.points[i];
     if (!w.on_bone) continue;
-    const auto h = height_above_derived_floor(surface, plan.up_direction_robot, plan.margin_mm,
-                                              w.tip_robot_mm);
+    const auto h = floor.height_above(w.tip_robot_mm);
     if (!h)
       return "waypoint " + std::to_string(i) + " at " + mm(w.tip_robot_mm) +
              " lies over no lower surface the sampler found in box '" + surface.box_id + "'";
