@@ -291,7 +291,6 @@ class SafetyMonitorComponent : public core::Component {
       p.points.push_back(pt);
     }
     handle(rules_->on_plan(p, monotonic_ns()));
-    active_plan_hash_ = rules_->plan_active() ? p.plan_hash : std::string();
     log().info("plan {} ({} waypoints, v_max {} mm/s) {}{}", p.plan_hash, p.points.size(),
                p.v_max_mm_s, rules_->plan_active() ? "active" : "NOT active",
                p.sampled ? ", checked against the floor derived from its pairs"
@@ -423,7 +422,9 @@ class SafetyMonitorComponent : public core::Component {
     st.armed(rules_->armed());
     st.last_rule(last_rule_.substr(0, 64));
     st.reason(rules_->armed() ? std::string() : not_armed_reason_.substr(0, 255));
-    st.active_plan_hash(active_plan_hash_.substr(0, 64));
+    // From the rules themselves: a status sent with a violation already shows its outcome.
+    st.active_plan_hash(
+        (rules_->plan_active() ? rules_->active_plan_hash() : std::string()).substr(0, 64));
     st.stops(stops_);
     status_out_->publish(st);
   }
@@ -446,7 +447,7 @@ class SafetyMonitorComponent : public core::Component {
   core::Output<lamina::SafetyEvent>* event_out_ = nullptr;
   core::Output<lamina::SafetyStatus>* status_out_ = nullptr;
   std::int32_t ownership_strength_ = 100;
-  std::string last_rule_, not_armed_reason_, active_plan_hash_;
+  std::string last_rule_, not_armed_reason_;
   std::unique_ptr<SafetyRules> rules_;
   std::string channel_ = "monitor";
   std::string calibration_tool_ = "bit";  // whose ToolCalibration gives the expected TCP
