@@ -110,6 +110,11 @@ target_link_libraries(lamina_fault_tests PRIVATE lamina_bench_runner nlohmann_js
 add_dependencies(lamina_fault_tests lamina)
 # Serial: each test is a whole system on two cores, and parallel tests starve its monitors.
 gtest_discover_tests(lamina_fault_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS faults RUN_SERIAL TRUE)
+# The same suite once more with the adapter on the legacy real-time port (30003) instead of
+# RTDE (30004, bench.yaml's default): both state paths stop the arm on every fault.
+gtest_discover_tests(lamina_fault_tests DISCOVERY_TIMEOUT 30 TEST_PREFIX "realtime30003."
+                     PROPERTIES TIMEOUT 120 LABELS "faults;realtime30003" RUN_SERIAL TRUE
+                     ENVIRONMENT "LAMINA_UR_INTERFACE=realtime")
 
 # DDS Security (issue 12): who may join and which role may write or read what, a capture of lo
 # that must not show a secure sample's bytes (raw socket: root, as in CI), the `--security`

@@ -72,7 +72,7 @@ int sweep(const GrindingSweepBenchOptions& o, std::ostream& out, std::ostream& e
       return 1;
     }
     sim::ur5::SimOptions so;
-    so.rt_port = so.secondary_port = so.dashboard_port = 0;
+    so.rt_port = so.secondary_port = so.dashboard_port = so.rtde_port = 0;
     so.start_running = true;
     so.volume = std::make_shared<imaging::Volume>(*volume);  // each run grinds its own copy
     so.T_robot_image_mm = T_RI;

@@ -348,7 +348,7 @@ int run_main(const StopLatencyBenchOptions& o, std::ostream& out, std::ostream& 
   const std::string prefix = "lamina/bench/stop_" + std::to_string(getpid());
   sim::ur5::SimOptions so;
   so.version = "5.11";
-  so.rt_port = so.secondary_port = so.dashboard_port = 0;
+  so.rt_port = so.secondary_port = so.dashboard_port = so.rtde_port = 0;
   so.start_running = true;
   sim::ur5::Ur5Simulator simulator(so);
   simulator.start();
@@ -374,6 +374,7 @@ int run_main(const StopLatencyBenchOptions& o, std::ostream& out, std::ostream& 
                          "robot", "ur5_adapter",
                          core::make_params({{"topic_prefix", prefix},
                                             {"rt_port", simulator.rt_port()},
+                                            {"rtde_port", simulator.rtde_port()},
                                             {"script_port", relay.port()},
                                             {"dashboard_port", simulator.dashboard_port()}})});
   auto& world = dynamic_cast<World&>(host.add(
@@ -435,7 +436,7 @@ int run_main(const StopLatencyBenchOptions& o, std::ostream& out, std::ostream& 
   if (!wait_for(
           [&] {
             return ping.matched() && world.command->matched_readers() > 0 &&
-                   world.state->matched_readers() > 0 && simulator.snapshot().rt_clients > 0;
+                   world.state->matched_readers() > 0 && simulator.snapshot().rtde_clients > 0;
           },
           std::chrono::seconds(20))) {
     print(err, "bench stop-latency: discovery or controller connection timed out; far log: %s\n",

@@ -168,7 +168,7 @@ void print_stats(std::ostream& out, const char* name, const JitterStats& s) {
 int run_bench(const Ur5BenchOptions& o, std::ostream& out, std::ostream& err) {
   sim::ur5::SimOptions so;
   so.version = o.version;
-  so.rt_port = so.secondary_port = so.dashboard_port = 0;
+  so.rt_port = so.secondary_port = so.dashboard_port = so.rtde_port = 0;
   so.start_running = true;
   so.record_periods = true;
   so.realtime_priority = o.realtime_priority;
@@ -230,6 +230,7 @@ int run_bench(const Ur5BenchOptions& o, std::ostream& out, std::ostream& err) {
     host.add(registry,
              core::ComponentSpec{"robot", "ur5_adapter",
                                  core::make_params({{"topic_prefix", prefix},
+                                                    {"interface", "realtime"},
                                                     {"rt_port", simulator.rt_port()},
                                                     {"dashboard_port", simulator.dashboard_port()},
                                                     {"version", o.version},

@@ -39,6 +39,11 @@ components:
     type: ur5_adapter
     params:
       host: 127.0.0.1
+      # State over RTDE (UR's recommended interface since 3.5), programs to the secondary port;
+      # `interface: realtime` reads the legacy 30003 stream (scripts then go on that socket).
+      interface: rtde
+      rtde_port: 30004
+      script_port: 30002
       rt_port: 30003
       dashboard_port: 29999
       version: "5.11"

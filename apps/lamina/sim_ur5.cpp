@@ -11,15 +11,22 @@ namespace lamina::app {
 void add_sim_ur5_command(CLI::App& simc, Action& action) {
   auto c = std::make_shared<verbs::SimUr5Options>();
   auto* ur5 = simc.add_subcommand(
-      "ur5", "UR5 controller: real-time 30003, script 30002/30003, dashboard 29999");
+      "ur5", "UR5 controller: RTDE 30004, real-time 30003, script 30002/30003, dashboard 29999");
   ur5->add_option("--version", c->version,
                   "controller software version: 3.x (CB3, 125 Hz) or 5.x (e-Series, 500 Hz)");
   ur5->add_option("--host", c->host, "loopback address to bind");
   ur5->add_option("--port-base", c->port_base,
-                  "dashboard = B, secondary = B+3, real-time = B+4 (0: all ephemeral)")
-      ->check(CLI::Range(0, 65531));
+                  "dashboard = B, secondary = B+3, real-time = B+4, RTDE = B+5 (0: all ephemeral)")
+      ->check(CLI::Range(0, 65530));
   ur5->add_option("--rt-port", c->rt_port, "real-time port (0: ephemeral)")
       ->check(CLI::Range(0, 65535));
+  ur5->add_option("--rtde-port", c->rtde_port, "RTDE port (0: ephemeral)")
+      ->check(CLI::Range(0, 65535));
+  ur5->add_option("--rtde-max-protocol", c->rtde_max_protocol,
+                  "highest RTDE protocol served (1: an older controller that refuses 2)")
+      ->check(CLI::Range(1, 2));
+  ur5->add_option("--rtde-unavailable", c->rtde_unavailable,
+                  "fault: answer NOT_FOUND for this RTDE output field (repeatable)");
   ur5->add_option("--secondary-port", c->secondary_port, "secondary (script) port")
       ->check(CLI::Range(0, 65535));
   ur5->add_option("--dashboard-port", c->dashboard_port, "dashboard port")
@@ -43,7 +50,7 @@ void add_sim_ur5_command(CLI::App& simc, Action& action) {
                   "protective stop above this force (0: never)");
   ur5->add_option("--duration-s", c->duration_s, "stop after this long (0: until SIGINT/SIGTERM)");
   ur5->add_option("--drop-every-s", c->drop_every_s,
-                  "fault: drop the real-time/script connections periodically");
+                  "fault: drop the RTDE, real-time and script connections periodically");
   ur5->add_option("--drop-refuse-ms", c->drop_refuse_ms,
                   "fault: refuse reconnects this long after a drop");
   ur5->add_option("--stall-at-s", c->stall_at_s, "fault: stop streaming at this time ...");
@@ -59,9 +66,10 @@ void add_sim_ur5_command(CLI::App& simc, Action& action) {
       ->check(CLI::Range(0, 1000));
   ur5->add_flag("--no-mlock", c->no_mlock, "do not lock the process memory (mlockall)");
   ur5->add_option("--usr1-stall-ms", c->usr1_stall_ms,
-                  "fault: on SIGUSR1 send no real-time packet for this long");
-  ur5->add_option("--usr1-corrupt", c->usr1_corrupt,
-                  "fault: on SIGUSR1 corrupt this many real-time packets (NaN doubles)");
+                  "fault: on SIGUSR1 send no real-time packet or RTDE package for this long");
+  ur5->add_option(
+      "--usr1-corrupt", c->usr1_corrupt,
+      "fault: on SIGUSR1 corrupt this many cycles' packets, 30003 and RTDE (NaN doubles)");
   ur5->add_option("--usr1-push-n", c->usr1_push_n,
                   "fault: on SIGUSR1 push the tool with this force (N, a hard inclusion)")
       ->check(CLI::Range(0.0, 2000.0));

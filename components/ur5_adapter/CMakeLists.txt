@@ -9,6 +9,7 @@ add_library(lamina_ur5_adapter STATIC
   src/rtde/rtde.cpp
   src/dashboard/dashboard_client.cpp
   src/control/ur_driver.cpp
+  src/control/rtde_session.cpp
   src/control/progress_tracker.cpp)
 add_library(lamina::ur5_adapter ALIAS lamina_ur5_adapter)
 target_include_directories(lamina_ur5_adapter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -40,7 +41,8 @@ if(LAMINA_BUILD_TESTS)
   add_executable(lamina_ur5_sim_tests
     tests/sim_adapter_test.cpp
     tests/grinding_test.cpp
-    tests/sim_force_timing_test.cpp)
+    tests/sim_force_timing_test.cpp
+    tests/rtde_loopback_test.cpp)
   target_link_libraries(lamina_ur5_sim_tests PRIVATE lamina::ur5_adapter lamina::ur5_sim
                         GTest::gtest_main lamina::warnings)
   gtest_discover_tests(lamina_ur5_sim_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS ur5)

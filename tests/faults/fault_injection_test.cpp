@@ -66,7 +66,9 @@ std::string table_line(const FaultRow& row) {
          (row.pass ? "pass" : "FAIL") + " | " + row.note + " |\n";
 }
 
-void record_row(const FaultRow& row) {
+void record_row(FaultRow row) {
+  // The suite runs over RTDE and, in CI, once more over 30003: the rows say which.
+  if (BenchDeployment::default_ur_interface() == "realtime") row.fault += " [30003]";
   std::printf("%s", table_line(row).c_str());
   std::fflush(stdout);
   std::lock_guard<std::mutex> lock(table_m);

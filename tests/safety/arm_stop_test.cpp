@@ -4,6 +4,7 @@
 // executed, armed program the robot state stream is stalled, or its packets are corrupted
 // (NaN doubles, which the adapter drops, so the monitor sees the state go missing); the test
 // asserts the simulated arm stands still and prints the time from the fault to standstill.
+// Both state interfaces: RTDE (30004, the default) and the real-time port (30003).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -45,10 +46,10 @@ class Console : public lamina::core::Component {
 
 enum class Fault { Stall, Corrupt };
 
-void run_fault(Fault fault, const std::string& salt) {
+void run_fault(Fault fault, const std::string& interface, const std::string& salt) {
   lamina::sim::ur5::SimOptions so;
   so.version = "5.11";
-  so.rt_port = so.secondary_port = so.dashboard_port = 0;
+  so.rt_port = so.secondary_port = so.dashboard_port = so.rtde_port = 0;
   so.start_running = true;
   lamina::sim::ur5::Ur5Simulator sim(so);
   sim.start();
@@ -77,7 +78,10 @@ void run_fault(Fault fault, const std::string& salt) {
   host.add(registry,
            ComponentSpec{"robot", "ur5_adapter",
                          lamina::core::make_params({{"topic_prefix", prefix},
+                                                    {"interface", interface},
                                                     {"rt_port", sim.rt_port()},
+                                                    {"rtde_port", sim.rtde_port()},
+                                                    {"script_port", sim.secondary_port()},
                                                     {"dashboard_port", sim.dashboard_port()}})});
   auto* console = dynamic_cast<Console*>(&host.add(
       registry,
@@ -105,7 +109,7 @@ void run_fault(Fault fault, const std::string& salt) {
   ASSERT_TRUE(wait_for(
       [&] {
         return console->command->matched_readers() >= 2 && console->path->matched_readers() >= 1 &&
-               sim.snapshot().rt_clients > 0;
+               (interface == "rtde" ? sim.snapshot().rtde_clients : sim.snapshot().rt_clients) > 0;
       },
       15s))
       << lamina::testing::read_file(log);
@@ -181,7 +185,8 @@ void run_fault(Fault fault, const std::string& salt) {
       << lamina::testing::read_file(log);
   const double ms = static_cast<double>(lamina::core::monotonic_ns() - fault_ns) * 1e-6;
   const Eigen::Vector3d travelled = sim.snapshot().tcp_position_m - start_m;
-  std::printf("%s: fault -> arm standing still %.1f ms (travelled %.2f mm of 20)\n",
+  std::printf("%s, %s: fault -> arm standing still %.1f ms (travelled %.2f mm of 20)\n",
+              interface.c_str(),
               fault == Fault::Stall ? "stream stalled" : "packets corrupted (NaN)", ms,
               travelled.norm() * 1000);
   EXPECT_LT(travelled.x(), 0.0195) << "the arm ran to the end: it was not stopped";
@@ -200,5 +205,15 @@ void run_fault(Fault fault, const std::string& salt) {
 
 }  // namespace
 
-TEST(SafetyArmStop, StalledStateStreamStopsTheMovingArm) { run_fault(Fault::Stall, "stall"); }
-TEST(SafetyArmStop, CorruptStatePacketsStopTheMovingArm) { run_fault(Fault::Corrupt, "corrupt"); }
+TEST(SafetyArmStop, StalledStateStreamStopsTheMovingArm) {
+  run_fault(Fault::Stall, "rtde", "stall");
+}
+TEST(SafetyArmStop, CorruptStatePacketsStopTheMovingArm) {
+  run_fault(Fault::Corrupt, "rtde", "corrupt");
+}
+TEST(SafetyArmStop, StalledRealtimeStreamStopsTheMovingArm) {
+  run_fault(Fault::Stall, "realtime", "stall30003");
+}
+TEST(SafetyArmStop, CorruptRealtimePacketsStopTheMovingArm) {
+  run_fault(Fault::Corrupt, "realtime", "corrupt30003");
+}

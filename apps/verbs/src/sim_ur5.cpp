@@ -12,6 +12,7 @@
 #include "lamina/core/bad_input.hpp"
 #include "lamina/core/errors.hpp"
 #include "lamina/imaging/phantom.hpp"
+#include "lamina/ur5/rtde/rtde.hpp"
 #include "lamina/volume/volume_io.hpp"
 #include "ur5_simulator.hpp"
 
@@ -37,11 +38,14 @@ int run_sim_ur5(const SimUr5Options& c, std::ostream& out, std::ostream& err) {
     o.dashboard_port = static_cast<std::uint16_t>(c.port_base);
     o.secondary_port = static_cast<std::uint16_t>(c.port_base == 0 ? 0 : c.port_base + 3);
     o.rt_port = static_cast<std::uint16_t>(c.port_base == 0 ? 0 : c.port_base + 4);
+    o.rtde_port = static_cast<std::uint16_t>(c.port_base == 0 ? 0 : c.port_base + 5);
   } else {
+    o.rtde_port = static_cast<std::uint16_t>(c.rtde_port);
     o.rt_port = static_cast<std::uint16_t>(c.rt_port);
     o.secondary_port = static_cast<std::uint16_t>(c.secondary_port);
     o.dashboard_port = static_cast<std::uint16_t>(c.dashboard_port);
   }
+  o.rtde_max_protocol = static_cast<std::uint16_t>(c.rtde_max_protocol);
   o.start_running = c.start_running;
   o.verbose = c.verbose;
   o.protective_stop_force_n = c.pstop_force_n;
@@ -75,6 +79,11 @@ int run_sim_ur5(const SimUr5Options& c, std::ostream& out, std::ostream& err) {
   }
   // core::InvalidArgument (exit 2): options the simulator cannot have.
   auto simulator = std::make_unique<sim::ur5::Ur5Simulator>(o);
+  for (const auto& field : c.rtde_unavailable) {
+    if (!lamina::ur5::rtde::output_field_type(field))
+      throw core::Error("--rtde-unavailable: '" + field + "' is not an RTDE output field");
+    simulator->make_rtde_output_unavailable(field);
+  }
   // Locked memory and SCHED_FIFO are what a controller loop wants; without the privileges the
   // simulator still runs, and says so here rather than failing or staying silent.
   bool memory_locked = false;
@@ -97,6 +106,7 @@ int run_sim_ur5(const SimUr5Options& c, std::ostream& out, std::ostream& err) {
         << " not permitted; the tick thread runs with normal scheduling\n";
   }
   out << nlohmann::json{{"rt_port", simulator->rt_port()},
+                        {"rtde_port", simulator->rtde_port()},
                         {"sched_fifo", rt_status.fifo},
                         {"grinding_sched_fifo", rt_status.grinding_fifo},
                         {"mlockall", memory_locked},
@@ -158,6 +168,12 @@ int run_sim_ur5(const SimUr5Options& c, std::ostream& out, std::ostream& err) {
                         {"programs_received", snap.programs_received},
                         {"programs_rejected", snap.programs_rejected},
                         {"stopl_received", snap.stopl_received},
+                        {"rtde_connections", snap.rtde_connections_accepted},
+                        {"rtde_output_recipes", snap.rtde_output_recipes},
+                        {"rtde_starts", snap.rtde_starts},
+                        {"rtde_packages_sent", snap.rtde_packages_sent},
+                        {"speed_slider_fraction", snap.speed_slider_fraction},
+                        {"speed_slider_updates", snap.speed_slider_updates},
                         {"dashboard_stops", snap.dashboard_stops},
                         {"dashboard_power_offs", snap.dashboard_power_offs},
                         {"removed_voxels", snap.removed_voxels},

@@ -228,7 +228,7 @@ class Ur5Simulator::GrindingWorker {
   std::thread thread_;
 };
 
-enum class ClientKind { kRealtime, kSecondary, kDashboard };
+enum class ClientKind { kRealtime, kSecondary, kDashboard, kRtde };
 
 struct Ur5Simulator::Client {
   ClientKind kind;
@@ -242,6 +242,8 @@ struct Ur5Simulator::Client {
     bool close_after;
   };
   std::deque<Pending> replies;
+  std::unique_ptr<RtdeSession> rtde;  // RTDE clients
+  lamina::ur5::rtde::PackageReader rtde_reader;
   bool close_me = false;
 };
 
@@ -252,7 +254,7 @@ struct Ur5Simulator::RunningProgram {
 };
 
 struct Ur5Simulator::Listeners {
-  std::unique_ptr<comm::TcpListener> rt, secondary, dashboard;
+  std::unique_ptr<comm::TcpListener> rt, secondary, dashboard, rtde;
 };
 
 Ur5Simulator::Ur5Simulator(SimOptions options) : options_(std::move(options)) {
@@ -272,6 +274,15 @@ Ur5Simulator::Ur5Simulator(SimOptions options) : options_(std::move(options)) {
       std::make_unique<comm::TcpListener>(options_.host, options_.secondary_port);
   listeners_->dashboard =
       std::make_unique<comm::TcpListener>(options_.host, options_.dashboard_port);
+  listeners_->rtde = std::make_unique<comm::TcpListener>(options_.host, options_.rtde_port);
+  rtde_port_ = listeners_->rtde->port();
+  if (options_.rtde_max_protocol < 1 || options_.rtde_max_protocol > 2)
+    throw core::InvalidArgument("rtde_max_protocol must be 1 or 2, got " +
+                                std::to_string(options_.rtde_max_protocol));
+  rtde_config_.version.major = static_cast<std::uint32_t>(version_.major);
+  rtde_config_.version.minor = static_cast<std::uint32_t>(version_.minor);
+  rtde_config_.max_protocol = options_.rtde_max_protocol;
+  rtde_config_.max_frequency_hz = 1.0 / version_.period_s();
   rt_port_ = listeners_->rt->port();
   secondary_port_ = listeners_->secondary->port();
   dashboard_port_ = listeners_->dashboard->port();
@@ -444,7 +455,10 @@ void Ur5Simulator::step_program_locked(double dt) {
     target_p_m_ = m.target.position_m;
     const Eigen::Vector3d to_target = m.target.position_m - p_m_;
     const double d = to_target.norm();
-    const double v_cap = std::min(m.v_m_s, braking_speed(m.a_m_s2, dt, d + chain_m));
+    // The speed slider scales the programmed speed (UR's speed scaling); the arm reaches the
+    // new speed at the move's acceleration, and a slider at 0 holds it where it is.
+    const double v_cap = std::min(m.v_m_s * rtde_inputs_.speed_slider_fraction,
+                                  braking_speed(m.a_m_s2, dt, d + chain_m));
     const Eigen::Matrix3d R_target = rotvec_to_rotation(m.target.rotvec_rad);
     const Eigen::Vector3d rot_err = rotation_to_rotvec(R_target * R_.transpose());
     const double max_rot = kMaxAngularSpeed * dt;
@@ -582,7 +596,9 @@ void Ur5Simulator::fill_state_locked(rt::RtState& s) const {
   s.robot_mode = robot_mode_;
   s.safety_mode = safety_mode_;
   s.safety_status = safety_mode_;
-  s.speed_scaling = 1.0;
+  s.speed_scaling = rtde_inputs_.speed_slider_fraction;
+  s.has_target_speed_fraction = true;
+  s.target_speed_fraction = rtde_inputs_.speed_slider_fraction;
   s.program_state = program_ ? rt::program_state::kPlaying : rt::program_state::kStopped;
   s.controller_timer_s = 0.0003;
   s.v_main = 48.0;
@@ -609,6 +625,13 @@ void Ur5Simulator::send_rt_locked() {
   }
   ++counters_.packets_sent;
   for (auto& c : clients_) {
+    if (c->kind == ClientKind::kRtde && !c->close_me && c->rtde->started()) {
+      const std::size_t before = c->out.size();
+      c->rtde->append_outputs(ticks_, state_, rtde_inputs_, corrupt, c->out);
+      if (c->out.size() > before) ++counters_.rtde_packages_sent;
+      flush_client_locked(*c);
+      continue;
+    }
     if (c->kind != ClientKind::kRealtime || c->close_me) continue;
     if (!inject_.empty()) c->out.insert(c->out.end(), inject_.begin(), inject_.end());
     const std::uint8_t* data = packet_.data();
@@ -639,6 +662,49 @@ void Ur5Simulator::send_rt_locked() {
     if (c->out.size() > kMaxClientBacklog) c->close_me = true;
   }
   inject_.clear();
+}
+
+// Sends what `c.out` holds without blocking; the rest waits for the next call. A reader that
+// falls too far behind is dropped (as the controller shuts down an RTDE client that does not read).
+void Ur5Simulator::flush_client_locked(Client& c) {
+  std::size_t sent = 0;
+  while (sent < c.out.size()) {
+    const ssize_t n =
+        ::send(c.conn.fd(), c.out.data() + sent, c.out.size() - sent, MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (n > 0) {
+      sent += static_cast<std::size_t>(n);
+      continue;
+    }
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) break;
+    c.close_me = true;
+    break;
+  }
+  c.out.erase(c.out.begin(), c.out.begin() + static_cast<std::ptrdiff_t>(sent));
+  if (c.out.size() > kMaxClientBacklog) c.close_me = true;
+}
+
+// The I/O thread: requests of one RTDE client, answered in order. Bytes that are not RTDE close
+// the connection (the stream cannot be re-synchronised).
+void Ur5Simulator::rtde_receive_locked(Client& c, const std::uint8_t* data, std::size_t size) {
+  namespace rtde = lamina::ur5::rtde;
+  c.rtde_reader.feed(data, size);
+  try {
+    while (auto p = c.rtde_reader.next()) {
+      const std::size_t recipes = c.rtde->output_recipes();
+      const bool was_started = c.rtde->started();
+      c.rtde->handle(*p, rtde_config_, rtde_inputs_, c.out);
+      counters_.rtde_output_recipes += c.rtde->output_recipes() - recipes;
+      if (c.rtde->started() && !was_started) ++counters_.rtde_starts;
+    }
+  } catch (const rtde::RtdeError& e) {
+    if (options_.verbose) log(std::string("RTDE client closed: ") + e.what());
+    c.close_me = true;
+    return;
+  }
+  counters_.speed_slider_fraction = rtde_inputs_.speed_slider_fraction;
+  counters_.speed_slider_updates = rtde_inputs_.slider_updates;
+  flush_client_locked(c);
 }
 
 void Ur5Simulator::tick_loop(std::promise<bool>* fifo_result) {
@@ -792,7 +858,7 @@ void Ur5Simulator::io_loop() {
   std::vector<Client*> order;
   std::vector<std::string> scripts;
   char buf[8192];
-  constexpr int kFixed = 4;  // wake eventfd + three listeners
+  constexpr int kFixed = 5;  // wake eventfd + four listeners
   while (running_.load()) {
     fds.clear();
     order.clear();
@@ -800,6 +866,7 @@ void Ur5Simulator::io_loop() {
     fds.push_back({listeners_->rt->fd(), POLLIN, 0});
     fds.push_back({listeners_->secondary->fd(), POLLIN, 0});
     fds.push_back({listeners_->dashboard->fd(), POLLIN, 0});
+    fds.push_back({listeners_->rtde->fd(), POLLIN, 0});
     // Block until something happens; wake for the earliest delayed dashboard reply, and at
     // least every 50 ms as a backstop (no periodic wake-ups next to the tick thread).
     int timeout_ms = 50;
@@ -827,11 +894,11 @@ void Ur5Simulator::io_loop() {
     {
       std::lock_guard<PiMutex> lock(m_);
       const auto now = std::chrono::steady_clock::now();
-      const ClientKind kinds[3] = {ClientKind::kRealtime, ClientKind::kSecondary,
-                                   ClientKind::kDashboard};
-      comm::TcpListener* listeners[3] = {listeners_->rt.get(), listeners_->secondary.get(),
-                                         listeners_->dashboard.get()};
-      for (int l = 0; l < 3; ++l) {
+      const ClientKind kinds[4] = {ClientKind::kRealtime, ClientKind::kSecondary,
+                                   ClientKind::kDashboard, ClientKind::kRtde};
+      comm::TcpListener* listeners[4] = {listeners_->rt.get(), listeners_->secondary.get(),
+                                         listeners_->dashboard.get(), listeners_->rtde.get()};
+      for (int l = 0; l < 4; ++l) {
         if (!(fds[static_cast<std::size_t>(l + 1)].revents & POLLIN)) continue;
         for (;;) {
           comm::TcpConnection conn = listeners[l]->accept_pending();
@@ -842,6 +909,10 @@ void Ur5Simulator::io_loop() {
           c->kind = kinds[l];
           c->conn = std::move(conn);
           if (c->kind == ClientKind::kRealtime) ++counters_.rt_connections_accepted;
+          if (c->kind == ClientKind::kRtde) {
+            ++counters_.rtde_connections_accepted;
+            c->rtde = std::make_unique<RtdeSession>(++rtde_sessions_);
+          }
           if (c->kind == ClientKind::kDashboard) {
             const std::string welcome = std::string(lamina::ur5::dashboard::kWelcome) + "\n";
             ::send(c->conn.fd(), welcome.data(), welcome.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
@@ -858,7 +929,10 @@ void Ur5Simulator::io_loop() {
           continue;
         }
         if (n < 0) continue;
-        if (c.kind == ClientKind::kDashboard) {
+        if (c.kind == ClientKind::kRtde) {
+          rtde_receive_locked(c, reinterpret_cast<const std::uint8_t*>(buf),
+                              static_cast<std::size_t>(n));
+        } else if (c.kind == ClientKind::kDashboard) {
           if (!c.lines.append(std::string_view(buf, static_cast<std::size_t>(n))))
             c.close_me = true;  // garbage
           while (auto line = c.lines.next()) {
@@ -896,12 +970,17 @@ void Ur5Simulator::io_loop() {
         }
       }
       for (auto& c : clients_) {
-        if (c->close_me) closed.push_back(std::move(c));
+        if (!c->close_me) continue;
+        if (c->rtde) c->rtde->release(rtde_inputs_);
+        closed.push_back(std::move(c));
       }
       clients_.erase(std::remove(clients_.begin(), clients_.end(), nullptr), clients_.end());
       counters_.rt_clients = static_cast<std::uint64_t>(
           std::count_if(clients_.begin(), clients_.end(),
                         [](const auto& c) { return c->kind == ClientKind::kRealtime; }));
+      counters_.rtde_clients = static_cast<std::uint64_t>(
+          std::count_if(clients_.begin(), clients_.end(),
+                        [](const auto& c) { return c->kind == ClientKind::kRtde; }));
     }
   }
 }
@@ -991,6 +1070,11 @@ void Ur5Simulator::set_dashboard_reply_delay(std::chrono::milliseconds delay) {
   std::lock_guard<PiMutex> lock(m_);
   reply_delay_ = delay;
   wake_io();
+}
+
+void Ur5Simulator::make_rtde_output_unavailable(const std::string& field) {
+  std::lock_guard<PiMutex> lock(m_);
+  rtde_config_.unavailable_outputs.insert(field);
 }
 
 void Ur5Simulator::stall_grinding(std::chrono::milliseconds duration) {

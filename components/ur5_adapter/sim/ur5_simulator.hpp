@@ -2,13 +2,18 @@
 //   real-time interface  (30003): length-prefixed big-endian packets every 8 ms (CB3) or 2 ms
 //                                 (e-Series), size and layout chosen by the controller version,
 //                                 and URScript received on the same socket;
+//   RTDE                 (30004): protocol 2 (or 1) negotiation, output recipes at up to the
+//                                 controller's rate from the same state, input recipes (speed
+//                                 slider, input registers), start / pause (rtde_server.hpp);
 //   secondary interface  (30002): URScript in (its 10 Hz state messages are not modelled);
 //   dashboard server     (29999): the real welcome line and reply strings.
 // It runs the TCP along the received program (movel with a/v/r blends, stopl, set_tcp, textmsg,
 // sleep) with acceleration limits; a new program replaces the running one; stopl decelerates;
 // power off and protective stops are modelled. Given a volume it grinds it (grinding_model.hpp)
-// and reports the grinding force in the TCP force field. Fault knobs drop, stall or corrupt the
-// stream and delay dashboard replies. Binds 127.0.0.1 only by default; ports 0 are ephemeral.
+// and reports the grinding force in the TCP force field. The speed slider (RTDE input) scales
+// the speed of every move it plays. Fault knobs drop, stall or corrupt the streams (30003 and
+// RTDE alike), make RTDE refuse an output field, and delay dashboard replies. Binds 127.0.0.1 only
+// by default; ports 0 are ephemeral.
 //
 // Threads: the tick thread runs the controller cycle on absolute CLOCK_MONOTONIC deadlines
 // (optionally SCHED_FIFO, with a final spin), doing only bounded, allocation-free work: motion,
@@ -36,6 +41,7 @@
 
 #include "grinding_model.hpp"
 #include "realtime.hpp"
+#include "rtde_server.hpp"
 #include "lamina/ur5/rt/rt_packet.hpp"
 #include "lamina/urscript/urscript.hpp"
 #include "ur5_kinematics.hpp"
@@ -53,7 +59,9 @@ struct SimOptions {
   std::uint16_t rt_port = 30003;
   std::uint16_t secondary_port = 30002;
   std::uint16_t dashboard_port = 29999;
-  bool start_running = false;  // powered, brakes released (else POWER_OFF, as after boot)
+  std::uint16_t rtde_port = 30004;
+  std::uint16_t rtde_max_protocol = 2;  // 1: a controller that knows only RTDE protocol 1
+  bool start_running = false;           // powered, brakes released (else POWER_OFF, as after boot)
   Joints home_q_rad = {0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0};
   // Grinding (optional): the volume, T_robot_image (mm) and the model parameters.
   std::shared_ptr<imaging::Volume> volume;
@@ -91,6 +99,13 @@ struct SimSnapshot {
   std::uint64_t packets_sent = 0;
   std::uint64_t rt_clients = 0;
   std::uint64_t rt_connections_accepted = 0;
+  std::uint64_t rtde_clients = 0;  // connected now
+  std::uint64_t rtde_connections_accepted = 0;
+  std::uint64_t rtde_output_recipes = 0;  // accepted since start, every connection
+  std::uint64_t rtde_starts = 0;          // accepted START requests
+  std::uint64_t rtde_packages_sent = 0;   // output data packages, every connection
+  double speed_slider_fraction = 1.0;     // the RTDE speed slider, [0, 1]
+  std::uint64_t speed_slider_updates = 0;
   std::uint64_t dashboard_commands = 0;
   std::uint64_t dashboard_stops = 0;       // "stop" over the dashboard (any client)
   std::uint64_t dashboard_power_offs = 0;  // "power off" over the dashboard
@@ -140,6 +155,7 @@ class Ur5Simulator {
   std::uint16_t rt_port() const { return rt_port_; }
   std::uint16_t secondary_port() const { return secondary_port_; }
   std::uint16_t dashboard_port() const { return dashboard_port_; }
+  std::uint16_t rtde_port() const { return rtde_port_; }
   const lamina::ur5::rt::ControllerVersion& version() const { return version_; }
   std::size_t packet_size() const { return packet_size_; }
   double period_s() const { return version_.period_s(); }
@@ -188,6 +204,9 @@ class Ur5Simulator {
   // Raw bytes written on every real-time connection between two packets.
   void inject_stream_bytes(const std::vector<std::uint8_t>& bytes);
   void set_dashboard_reply_delay(std::chrono::milliseconds delay);
+  // RTDE answers NOT_FOUND for this output field from now on (a controller without it); the
+  // adapter's recipe is refused on its next connection.
+  void make_rtde_output_unavailable(const std::string& field);
   void trigger_protective_stop(const std::string& why);
   // The grinding thread grinds nothing for `duration` (as when the VM stalls its CPU); the
   // packets' force must not show it. No effect without a volume.
@@ -214,17 +233,22 @@ class Ur5Simulator {
   std::string dashboard_reply_locked(const std::string& command, bool& close_after);
   void fill_state_locked(lamina::ur5::rt::RtState& s) const;
   void send_rt_locked();
+  void flush_client_locked(Client& c);
+  void rtde_receive_locked(Client& c, const std::uint8_t* data, std::size_t size);
   void log(const std::string& line) const;
 
   SimOptions options_;
   lamina::ur5::rt::ControllerVersion version_;
   std::size_t packet_size_ = 0;
-  std::uint16_t rt_port_ = 0, secondary_port_ = 0, dashboard_port_ = 0;
+  std::uint16_t rt_port_ = 0, secondary_port_ = 0, dashboard_port_ = 0, rtde_port_ = 0;
   struct Listeners;
   std::unique_ptr<Listeners> listeners_;
 
   mutable PiMutex m_;
   std::vector<std::unique_ptr<Client>> clients_;
+  RtdeServerConfig rtde_config_;  // under m_
+  RtdeInputs rtde_inputs_;        // under m_; the speed slider is read by every tick
+  std::uint64_t rtde_sessions_ = 0;
   std::atomic<bool> running_{false};
   std::thread tick_thread_, io_thread_;
   int wake_fd_ = -1;  // eventfd: stop() and knobs wake the I/O thread's poll

@@ -63,9 +63,29 @@ class Ur5AdapterComponent : public core::Component {
     } catch (const core::InvalidArgument& e) {
       params().fail("version", e.what());
     }
+    // RTDE for 3.5 and later (UR deprecated 30003 then), the real-time port before.
+    const bool rtde_supported = version_.major >= 5 || version_.minor >= 5;
+    const auto interface_name =
+        params().get<std::string>("interface", rtde_supported ? "rtde" : "realtime");
+    if (interface_name == "rtde") {
+      if (!rtde_supported)
+        params().fail("interface",
+                      "RTDE needs controller software 3.5 or later, version is " + version_text);
+      driver_options_.state_interface = control::StateInterface::kRtde;
+    } else if (interface_name == "realtime") {
+      driver_options_.state_interface = control::StateInterface::kRealtime;
+    } else {
+      params().fail("interface", "must be rtde or realtime, got '" + interface_name + "'");
+    }
+    // The state's period: the controller's, or RTDE's requested output rate.
+    const double max_hz = 1.0 / version_.period_s();
+    driver_options_.rtde_frequency_hz = params().get_double("rtde_frequency_hz", 0.0, 0.0, max_hz);
+    const double state_hz = driver_options_.state_interface == control::StateInterface::kRtde &&
+                                    driver_options_.rtde_frequency_hz > 0
+                                ? driver_options_.rtde_frequency_hz
+                                : max_hz;
     core::QosOverrides telemetry;
-    telemetry.deadline =
-        std::chrono::nanoseconds(static_cast<std::int64_t>(3 * version_.period_s() * 1e9));
+    telemetry.deadline = std::chrono::nanoseconds(static_cast<std::int64_t>(3e9 / state_hz));
     state_out_ = &declare_output<lamina::RobotStatePubSubType>(prefix + "/robot/state", "telemetry",
                                                                telemetry);
     status_out_ =
@@ -83,14 +103,19 @@ class Ur5AdapterComponent : public core::Component {
 
  protected:
   void on_configure() override {
-    control::DriverOptions o;
+    control::DriverOptions o = driver_options_;  // interface and rate: read with the ports
     o.host = params().get<std::string>("host", "127.0.0.1");
     in_addr probe{};
     if (inet_pton(AF_INET, o.host.c_str(), &probe) != 1)
       params().fail("host", "must be an IPv4 address, got '" + o.host + "'");
     o.rt_port = static_cast<std::uint16_t>(params().get_int("rt_port", 30003, 1, 65535));
-    o.script_port =
-        static_cast<std::uint16_t>(params().get_int("script_port", o.rt_port, 1, 65535));
+    o.rtde_port = static_cast<std::uint16_t>(params().get_int("rtde_port", 30004, 1, 65535));
+    // RTDE takes no script: programs go to the secondary interface; on 30003 the same socket.
+    const bool rtde = o.state_interface == control::StateInterface::kRtde;
+    o.script_port = static_cast<std::uint16_t>(
+        params().get_int("script_port", rtde ? 30002 : o.rt_port, 1, 65535));
+    if (rtde && o.script_port == o.rtde_port)
+      params().fail("script_port", "RTDE takes no URScript: use the secondary port (30002)");
     o.dashboard_port =
         static_cast<std::uint16_t>(params().get_int("dashboard_port", 29999, 1, 65535));
     o.stall_timeout =
@@ -124,6 +149,14 @@ class Ur5AdapterComponent : public core::Component {
         },
         [this](bool connected, const std::string& why) {
           post([this, connected, why] { on_connection(connected, why); });
+        },
+        [this](const rtde::TextMessage& m) {
+          // Warnings and errors from the controller's RTDE server, e.g. why a recipe failed.
+          if (m.level <= 1) {
+            log().error("controller RTDE {}: {}", m.source, m.message);
+          } else {
+            log().info("controller RTDE {}: {}", m.source, m.message);
+          }
         });
     driver_->start();
     // The component thread publishes every RobotState and sends stopl: it gets SCHED_FIFO too.
@@ -185,6 +218,8 @@ class Ur5AdapterComponent : public core::Component {
                                             : state_ == lamina::MOTION_RUNNING);
     out.current_waypoint(static_cast<std::uint32_t>(tracker_.current_waypoint()));
     out.connected(connected);
+    out.speed_scaling(s.speed_scaling);
+    out.target_speed_fraction(s.has_target_speed_fraction ? s.target_speed_fraction : 1.0);
   }
 
   void follow_motion(const rt::RtState& s) {
@@ -326,7 +361,33 @@ class Ur5AdapterComponent : public core::Component {
         break;  // the safety monitor's command
       case lamina::OPERATOR_CALIBRATE_TOOL:
         break;  // the registration component's command
+      case lamina::OPERATOR_SET_SPEED_SLIDER:
+        set_speed_slider(c);
+        break;
     }
+  }
+
+  // The surgeon's speed override. It only ever slows the plan (at most 100 %), so it needs no
+  // new verification; the monitors keep checking the speeds the arm reports.
+  void set_speed_slider(const lamina::OperatorCommand& c) {
+    const double f = c.speed_fraction();
+    const std::string who = c.operator_id().to_string();
+    if (!(f >= 0.0 && f <= 1.0)) {
+      log().warn("speed override {} by '{}' refused: outside [0, 1]", f, who);
+      publish_status(state_, "speed override refused: " + std::to_string(f) + " outside [0, 1]");
+      return;
+    }
+    if (!driver_->set_speed_slider(f)) {
+      log().warn("speed override by '{}' refused: the real-time interface has no speed slider",
+                 who);
+      publish_status(state_, "speed override refused: needs interface rtde");
+      return;
+    }
+    char text[96];
+    std::snprintf(text, sizeof text, "speed override %.0f %% (operator %s)", 100.0 * f,
+                  who.c_str());
+    log().info("{}", text);
+    publish_status(state_, text);
   }
 
   void execute(const lamina::OperatorCommand& c) {
@@ -499,11 +560,12 @@ lamina::MotionProgram make_motion_program(const lamina::GrindingPath& path,
 
 void register_components(core::ComponentRegistry& registry) {
   registry.add<Ur5AdapterComponent>(
-      "ur5_adapter", "UR5 controller (real-time 30003, script, dashboard 29999) on DDS",
+      "ur5_adapter",
+      "UR5 controller (RTDE 30004 or real-time 30003, script, dashboard 29999) on DDS",
       {"backoff_initial_ms", "backoff_max_ms", "connect_timeout_ms", "dashboard_port",
-       "dashboard_timeout_ms", "host", "program_start_timeout_ms", "realtime_priority", "rt_port",
-       "script_port", "stall_timeout_ms", "stop_deceleration_m_s2", "timing_out", "topic_prefix",
-       "version", "waypoint_tolerance_mm"});
+       "dashboard_timeout_ms", "host", "interface", "program_start_timeout_ms", "realtime_priority",
+       "rt_port", "rtde_frequency_hz", "rtde_port", "script_port", "stall_timeout_ms",
+       "stop_deceleration_m_s2", "timing_out", "topic_prefix", "version", "waypoint_tolerance_mm"});
 }
 
 }  // namespace lamina::ur5

@@ -69,7 +69,7 @@ struct Fixture {
   static lamina::sim::ur5::SimOptions sim_options(const std::string& version) {
     lamina::sim::ur5::SimOptions o;
     o.version = version;
-    o.rt_port = o.secondary_port = o.dashboard_port = 0;
+    o.rt_port = o.secondary_port = o.dashboard_port = o.rtde_port = 0;
     o.start_running = true;
     return o;
   }
@@ -92,6 +92,8 @@ struct Fixture {
               ComponentSpec{"robot", "ur5_adapter",
                             lamina::core::make_params({{"topic_prefix", prefix},
                                                        {"rt_port", sim.rt_port()},
+                                                       {"rtde_port", sim.rtde_port()},
+                                                       {"script_port", sim.secondary_port()},
                                                        {"dashboard_port", sim.dashboard_port()},
                                                        {"version", version},
                                                        {"stall_timeout_ms", 150},

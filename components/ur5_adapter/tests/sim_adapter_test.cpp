@@ -28,7 +28,7 @@ namespace {
 SimOptions sim_options(const std::string& version, bool running = true) {
   SimOptions o;
   o.version = version;
-  o.rt_port = o.secondary_port = o.dashboard_port = 0;
+  o.rt_port = o.secondary_port = o.dashboard_port = o.rtde_port = 0;
   o.start_running = running;
   return o;
 }

@@ -47,7 +47,7 @@ TEST(SimForceTiming, EveryPacketCarriesThePreviousCyclesForceWhileTheGrindingThr
   // image (3, 10, 12) mm, so that the program is short.
   SimOptions o;
   o.version = "5.11";
-  o.rt_port = o.secondary_port = o.dashboard_port = 0;
+  o.rt_port = o.secondary_port = o.dashboard_port = o.rtde_port = 0;
   o.start_running = true;
   o.grinding.burr_radius_mm = kBurrRadiusMm;
   o.protective_stop_force_n = 0;

@@ -3,9 +3,11 @@
 #include <signal.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -47,6 +49,14 @@ const std::vector<std::string>& bench_components() {
                                                  "registration", "planner", "ur5",
                                                  "tracker",      "monitor", "monitor_backup"};
   return names;
+}
+
+std::string BenchDeployment::default_ur_interface() {
+  const char* env = std::getenv("LAMINA_UR_INTERFACE");
+  const std::string v = env && *env ? env : "rtde";
+  if (v != "rtde" && v != "realtime")
+    throw std::invalid_argument("LAMINA_UR_INTERFACE must be rtde or realtime, got '" + v + "'");
+  return v;
 }
 
 BenchRun::BenchRun(BenchScene scene, BenchDeployment deployment)
@@ -105,6 +115,7 @@ void BenchRun::start(const std::string& name, std::vector<std::string> argv) {
   rt_port_ = (*ports)["rt_port"].get<std::uint16_t>();
   dashboard_port_ = (*ports)["dashboard_port"].get<std::uint16_t>();
   secondary_port_ = (*ports)["secondary_port"].get<std::uint16_t>();
+  rtde_port_ = (*ports)["rtde_port"].get<std::uint16_t>();
   if (!poll_until([&] { return std::filesystem::exists(dir_ + "/ndi0"); }, 10s))
     return ::testing::AssertionFailure() << "no link from the NDI simulator:\n"
                                          << read_file(dir_ + "/sim_ndi.log");
@@ -147,7 +158,12 @@ void BenchRun::join_bus() { bus_ = std::make_unique<BenchBus>(domain_, dep_.prof
 
 void BenchRun::start_components() {
   const std::string dashboard = std::to_string(dashboard_port_);
+  // The simulator serves both state interfaces; the deployment picks one. On RTDE the scripts go
+  // to the secondary port, on 30003 on the stream's socket (a Deployment's sets may override).
+  const bool rtde = dep_.ur_interface == "rtde";
   overrides_ = {"volume.path=" + scene_.volume, "ur5.rt_port=" + std::to_string(rt_port_),
+                "ur5.interface=" + dep_.ur_interface, "ur5.rtde_port=" + std::to_string(rtde_port_),
+                "ur5.script_port=" + std::to_string(rtde ? secondary_port_ : rt_port_),
                 "ur5.dashboard_port=" + dashboard,
                 // the monitors' own path to the arm (the dashboard accepts several clients)
                 "monitor.dashboard_port=" + dashboard, "monitor_backup.dashboard_port=" + dashboard,

@@ -53,6 +53,10 @@ struct BenchDeployment {
   // Extra arguments for `lamina sim ur5` / `lamina sim ndi` (fault knobs, noise).
   std::vector<std::string> ur5_sim_args;
   std::vector<std::string> ndi_sim_args;
+  // How the ur5_adapter reads the arm: "rtde" (30004, scripts to the secondary port) or
+  // "realtime" (30003, scripts on the same socket). Default: LAMINA_UR_INTERFACE, else rtde.
+  std::string ur_interface = default_ur_interface();
+  static std::string default_ur_interface();
 };
 
 class BenchRun {
@@ -126,7 +130,7 @@ class BenchRun {
   BenchDeployment dep_;
   std::string dir_;
   int domain_ = 0;
-  std::uint16_t rt_port_ = 0, dashboard_port_ = 0, secondary_port_ = 0;
+  std::uint16_t rt_port_ = 0, dashboard_port_ = 0, secondary_port_ = 0, rtde_port_ = 0;
   std::size_t sim_log_mark_ = 0;
   std::vector<std::string> overrides_;
   std::vector<std::string> components_;  // the processes start_components() started

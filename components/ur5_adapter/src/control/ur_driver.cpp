@@ -16,10 +16,12 @@ namespace lamina::ur5::control {
 
 using core::monotonic_ns;
 
-UrDriver::UrDriver(DriverOptions options, StateFn on_state, ConnectionFn on_connection)
+UrDriver::UrDriver(DriverOptions options, StateFn on_state, ConnectionFn on_connection,
+                   TextFn on_text)
     : options_(std::move(options)),
       on_state_(std::move(on_state)),
-      on_connection_(std::move(on_connection)) {}
+      on_connection_(std::move(on_connection)),
+      on_text_(std::move(on_text)) {}
 
 UrDriver::~UrDriver() { stop(); }
 
@@ -60,12 +62,179 @@ std::string UrDriver::realtime_status() const {
   return realtime_status_;
 }
 
+bool UrDriver::set_speed_slider(double fraction) {
+  if (options_.state_interface != StateInterface::kRtde) return false;
+  slider_fraction_.store(fraction);
+  ++slider_generation_;
+  return true;
+}
+
+RtdeSessionInfo UrDriver::rtde_session() const {
+  std::lock_guard<std::mutex> lock(session_mutex_);
+  return session_;
+}
+
+// The separate script socket (30001/30002) streams state too; an unread socket fills up.
+void UrDriver::drain_script_socket() {
+  std::lock_guard<std::mutex> lock(conn_mutex_);
+  if (!script_.is_open()) return;
+  char sink[4096];
+  const ssize_t n = ::recv(script_.fd(), sink, sizeof sink, MSG_DONTWAIT);
+  if (n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR))
+    script_.close();
+}
+
+void UrDriver::wait_backoff(comm::Backoff& backoff) {
+  std::unique_lock<std::mutex> lock(wake_mutex_);
+  wake_cv_.wait_for(lock, backoff.next(), [this] { return !running_.load(); });
+}
+
 void UrDriver::stream_loop() {
   {
     const std::string why = core::try_realtime_priority(options_.realtime_priority);
     std::lock_guard<std::mutex> lock(realtime_mutex_);
     realtime_status_ = why;
   }
+  if (options_.state_interface == StateInterface::kRtde) {
+    rtde_loop();
+  } else {
+    realtime_loop();
+  }
+}
+
+// RTDE: every connect runs the whole handshake, so a reconnected session has its recipes again
+// (URCL once reconnected without re-sending them and then received nothing); the speed slider
+// is re-sent too. A refusal (a field the controller does not have, another client holding the
+// slider) is reported with the controller's words and retried with backoff.
+void UrDriver::rtde_loop() {
+  comm::Backoff backoff(options_.backoff_initial, options_.backoff_max);
+  std::vector<std::uint8_t> buf(16384);
+  rt::RtState state;
+  std::string last_failure;
+  std::vector<rtde::TextMessage> texts;
+  rtde::PackageReader reader;
+  RtdeSessionInfo session;
+  auto report_failure = [&](const std::string& why) {
+    if (last_failure != why && on_connection_) on_connection_(false, why);
+    last_failure = why;
+  };
+  while (running_) {
+    if (!stream_connected_) {
+      reader = rtde::PackageReader();
+      texts.clear();
+      try {
+        comm::TcpConnection c = comm::TcpConnection::connect(options_.host, options_.rtde_port,
+                                                             options_.connect_timeout);
+        session =
+            negotiate_rtde(c, reader, options_.rtde_frequency_hz, options_.connect_timeout, texts);
+        std::lock_guard<std::mutex> lock(conn_mutex_);
+        stream_ = std::move(c);
+      } catch (const rtde::RtdeError& e) {
+        ++counters_.rtde_refusals;
+        for (const auto& t : texts)
+          if (on_text_) on_text_(t);
+        report_failure(std::string("RTDE refused by the controller: ") + e.what());
+        wait_backoff(backoff);
+        continue;
+      } catch (const comm::TcpError& e) {
+        report_failure(e.what());
+        wait_backoff(backoff);
+        continue;
+      }
+      for (const auto& t : texts)
+        if (on_text_) on_text_(t);
+      ++counters_.rtde_sessions;
+      {
+        std::lock_guard<std::mutex> lock(session_mutex_);
+        session_ = session;
+      }
+      last_failure.clear();
+      stream_connected_ = true;
+    }
+    bool announced = false;
+    std::uint64_t slider_sent = 0;  // generation 0 = never set: the controller's own slider
+    auto last_package = std::chrono::steady_clock::now();
+    int consecutive_bad = 0;
+    while (running_ && stream_connected_) {
+      drain_script_socket();
+      const std::uint64_t generation = slider_generation_.load();
+      if (generation != slider_sent) {
+        const auto bytes = speed_slider_package(session, slider_fraction_.load());
+        bool sent = false;
+        {
+          std::lock_guard<std::mutex> lock(conn_mutex_);
+          sent = stream_.send_all(bytes.data(), bytes.size(), options_.script_send_timeout);
+        }
+        if (!sent) {
+          drop_stream("RTDE: the speed slider could not be sent");
+          break;
+        }
+        ++counters_.speed_slider_sends;
+        slider_sent = generation;
+      }
+      const long n = stream_.receive_some(buf.data(), buf.size(), std::chrono::milliseconds(20));
+      const auto now = std::chrono::steady_clock::now();
+      if (n < 0) {
+        drop_stream("RTDE stream closed by the controller");
+        break;
+      }
+      if (n > 0) {
+        const std::int64_t receive_ns = monotonic_ns();
+        reader.feed(buf.data(), static_cast<std::size_t>(n));
+        try {
+          while (auto p = reader.next()) {
+            if (p->type == rtde::PackageType::kTextMessage) {
+              if (on_text_) on_text_(rtde::parse_text_message(*p));
+              continue;
+            }
+            if (p->type != rtde::PackageType::kDataPackage) continue;  // late replies
+            std::string why;
+            const auto values = rtde::parse_data_package(*p, session.protocol, session.outputs);
+            if (!rtde_to_state(session.outputs, values, state, why)) {
+              ++counters_.bad_packets;
+              ++consecutive_bad;
+              continue;
+            }
+            consecutive_bad = 0;
+            ++counters_.packets;
+            last_package = now;
+            backoff.reset();
+            if (!announced) {
+              announced = true;
+              ++counters_.connects;
+              if (on_connection_)
+                on_connection_(true, "RTDE protocol " + std::to_string(session.protocol) + " at " +
+                                         std::to_string(session.frequency_hz) + " Hz from " +
+                                         options_.host + ":" + std::to_string(options_.rtde_port));
+            }
+            if (on_state_) on_state_(state, receive_ns);
+          }
+        } catch (const rtde::RtdeError& e) {
+          ++counters_.bad_packets;
+          drop_stream(std::string("RTDE stream is garbage: ") + e.what());
+          break;
+        }
+        if (consecutive_bad > options_.max_consecutive_bad_packets) {
+          drop_stream("RTDE stream is garbage: " + std::to_string(consecutive_bad) +
+                      " packages with impossible values");
+          break;
+        }
+      }
+      if (now - last_package > options_.stall_timeout) {
+        ++counters_.stalls;
+        drop_stream(
+            "RTDE stream stalled: no valid package for " +
+            std::to_string(
+                std::chrono::duration_cast<std::chrono::milliseconds>(now - last_package).count()) +
+            " ms");
+        break;
+      }
+    }
+    if (running_ && !stream_connected_) wait_backoff(backoff);
+  }
+}
+
+void UrDriver::realtime_loop() {
   comm::StreamFramer framer(rt::kMinCb3Size, rt::kMaxPlausibleSize);
   comm::Backoff backoff(options_.backoff_initial, options_.backoff_max);
   std::vector<std::uint8_t> buf(16384);
@@ -96,16 +265,7 @@ void UrDriver::stream_loop() {
     auto last_packet = std::chrono::steady_clock::now();
     int consecutive_bad = 0;
     while (running_ && stream_connected_) {
-      // Drain the separate script socket (30002 streams state too; an unread socket fills up).
-      if (options_.script_port != options_.rt_port) {
-        std::lock_guard<std::mutex> lock(conn_mutex_);
-        if (script_.is_open()) {
-          char sink[4096];
-          const ssize_t n = ::recv(script_.fd(), sink, sizeof sink, MSG_DONTWAIT);
-          if (n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR))
-            script_.close();
-        }
-      }
+      if (options_.script_port != options_.rt_port) drain_script_socket();
       const long n = stream_.receive_some(buf.data(), buf.size(), std::chrono::milliseconds(20));
       const auto now = std::chrono::steady_clock::now();
       if (n < 0) {
@@ -198,7 +358,8 @@ bool UrDriver::send_script(const std::string& text) {
   std::string line = text;
   if (line.empty() || line.back() != '\n') line += '\n';
   std::lock_guard<std::mutex> lock(conn_mutex_);
-  if (options_.script_port == options_.rt_port) {
+  if (options_.state_interface == StateInterface::kRealtime &&
+      options_.script_port == options_.rt_port) {
     if (!stream_.is_open() || !stream_connected_) return false;
     return send_locked(stream_.fd(), line);
   }

@@ -398,19 +398,37 @@ std::vector<std::uint8_t> pause() { return encode(PackageType::kPause, {}); }
 
 std::vector<std::uint8_t> data_package(std::uint16_t protocol, const Recipe& recipe,
                                        const std::vector<Value>& values) {
+  std::vector<std::uint8_t> out;
+  data_package_into(protocol, recipe, values, out);
+  return out;
+}
+
+void data_package_into(std::uint16_t protocol, const Recipe& recipe,
+                       const std::vector<Value>& values, std::vector<std::uint8_t>& out) {
   if (values.size() != recipe.types.size())
     throw RtdeError("RTDE: " + std::to_string(values.size()) + " values for a recipe of " +
                     std::to_string(recipe.types.size()) + " fields");
-  std::vector<std::uint8_t> p;
-  if (protocol >= 2) put_u8(p, recipe.id);
+  out.clear();
+  put_u16(out, 0);  // the size, written once the payload is known
+  put_u8(out, static_cast<std::uint8_t>(PackageType::kDataPackage));
+  if (protocol >= 2) put_u8(out, recipe.id);
   for (std::size_t i = 0; i < values.size(); ++i) {
     if (!value_has_type(values[i], recipe.types[i]))
       throw RtdeError("RTDE: the value for '" +
                       (i < recipe.names.size() ? recipe.names[i] : std::to_string(i)) +
                       "' is not a " + type_name(recipe.types[i]));
-    put_value(p, values[i]);
+    put_value(out, values[i]);
   }
-  return encode(PackageType::kDataPackage, p);
+  if (out.size() > 0xffff)
+    throw RtdeError("RTDE: a package of " + std::to_string(out.size()) + " bytes (limit 65535)");
+  out[0] = static_cast<std::uint8_t>(out.size() >> 8);
+  out[1] = static_cast<std::uint8_t>(out.size());
+}
+
+std::uint8_t data_package_recipe_id(const Package& p) {
+  expect_type(p, PackageType::kDataPackage, "data");
+  if (p.payload.empty()) throw RtdeError("RTDE data package: no recipe id (empty payload)");
+  return p.payload[0];
 }
 
 bool parse_accepted(const Package& p, PackageType expected) {
@@ -544,12 +562,23 @@ std::vector<std::uint8_t> reply_urcontrol_version(const UrcontrolVersion& v) {
 std::vector<std::uint8_t> reply_setup(PackageType type, std::uint16_t protocol,
                                       std::uint8_t recipe_id, const std::vector<std::string>& names,
                                       bool outputs) {
-  std::string types;
-  bool all_found = true;
+  std::vector<std::string> answers;
+  answers.reserve(names.size());
   for (const auto& n : names) {
     const auto t = outputs ? output_field_type(n) : input_field_type(n);
-    all_found = all_found && t.has_value();
-    types += (types.empty() ? "" : ",") + std::string(t ? type_name(*t) : "NOT_FOUND");
+    answers.emplace_back(t ? type_name(*t) : "NOT_FOUND");
+  }
+  return reply_setup_answers(type, protocol, recipe_id, answers);
+}
+
+std::vector<std::uint8_t> reply_setup_answers(PackageType type, std::uint16_t protocol,
+                                              std::uint8_t recipe_id,
+                                              const std::vector<std::string>& answers) {
+  std::string types;
+  bool all_found = true;
+  for (const auto& a : answers) {
+    all_found = all_found && parse_type_name(a).has_value();
+    types += (types.empty() ? "" : ",") + a;
   }
   std::vector<std::uint8_t> p;
   if (protocol >= 2) put_u8(p, all_found ? recipe_id : 0);

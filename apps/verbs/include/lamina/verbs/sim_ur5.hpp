@@ -13,10 +13,13 @@ namespace lamina::verbs {
 struct SimUr5Options {
   std::string version = "5.11";    // 3.x (CB3, 125 Hz) or 5.x (e-Series, 500 Hz)
   std::string host = "127.0.0.1";  // a loopback address
-  int port_base = -1;  // >= 0: dashboard = B, secondary = B+3, real-time = B+4 (0: ephemeral)
-  int rt_port = 30003, secondary_port = 30002, dashboard_port = 29999;
-  bool start_running = false;  // powered with brakes released (default: POWER_OFF)
-  bool phantom = false;        // grind the analytic lumbar phantom
+  // >= 0: dashboard = B, secondary = B+3, real-time = B+4, RTDE = B+5 (0: ephemeral)
+  int port_base = -1;
+  int rt_port = 30003, secondary_port = 30002, dashboard_port = 29999, rtde_port = 30004;
+  int rtde_max_protocol = 2;
+  std::vector<std::string> rtde_unavailable;  // output fields answered NOT_FOUND
+  bool start_running = false;                 // powered with brakes released (default: POWER_OFF)
+  bool phantom = false;                       // grind the analytic lumbar phantom
   double phantom_spacing_mm = 0.5;
   std::string volume_path;               // grind this volume instead
   std::string save_volume;               // the remaining bone, written at exit

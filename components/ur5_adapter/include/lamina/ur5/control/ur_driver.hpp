@@ -1,9 +1,13 @@
-// The controller connection of the adapter, without DDS: a thread that keeps the real-time
-// stream (30003) connected (non-blocking reconnect with exponential backoff), frames and
-// decodes every packet and hands it to a callback; script sending on the script port (30003,
-// the same socket, or 30002); and a dashboard worker thread so that slow dashboard replies never
-// delay the stream or a stop. A stream that stays silent for `stall_timeout` is treated as
-// dropped. Garbage is counted and resynchronised; persistent garbage forces a reconnect.
+// The controller connection of the adapter, without DDS: a thread that keeps the state stream
+// connected (non-blocking reconnect with exponential backoff), decodes every packet and hands
+// it to a callback; script sending on the script port; and a dashboard worker thread so that
+// slow dashboard replies never delay the stream or a stop. The stream is one of
+//   RTDE (30004, interface kRtde): negotiated on every connect (protocol, version, recipes,
+//     START), so that a reconnected session streams again; scripts go to the secondary port;
+//     the speed slider is an RTDE input;
+//   real-time (30003, kRealtime): fixed packets; scripts on the same socket or on 30002.
+// A stream that stays silent for `stall_timeout` is treated as dropped. Garbage is counted
+// (and resynchronised on 30003); persistent garbage forces a reconnect.
 #pragma once
 
 #include <atomic>
@@ -18,12 +22,18 @@
 
 #include "lamina/ur5/comm/tcp.hpp"
 #include "lamina/ur5/dashboard/dashboard_client.hpp"
+#include "lamina/ur5/control/rtde_session.hpp"
 #include "lamina/ur5/rt/rt_packet.hpp"
 
 namespace lamina::ur5::control {
 
+enum class StateInterface { kRtde, kRealtime };
+
 struct DriverOptions {
+  StateInterface state_interface = StateInterface::kRealtime;
   std::string host = "127.0.0.1";
+  std::uint16_t rtde_port = 30004;
+  double rtde_frequency_hz = 0;  // 0: the controller's maximum (125 Hz CB3, 500 Hz e-Series)
   std::uint16_t rt_port = 30003;
   std::uint16_t script_port = 30003;  // 30003: scripts share the stream socket; 30002: own socket
   std::uint16_t dashboard_port = 29999;
@@ -46,6 +56,9 @@ struct DriverCounters {
   std::atomic<std::uint64_t> connects{0};
   std::atomic<std::uint64_t> disconnects{0};
   std::atomic<std::uint64_t> stalls{0};
+  std::atomic<std::uint64_t> rtde_sessions{0};       // handshakes completed
+  std::atomic<std::uint64_t> rtde_refusals{0};       // handshakes the controller refused
+  std::atomic<std::uint64_t> speed_slider_sends{0};  // input packages sent
 };
 
 class UrDriver {
@@ -59,8 +72,11 @@ class UrDriver {
   // Runs on the stream thread when the stream connects (true) or is lost (false, with why).
   using ConnectionFn = std::function<void(bool connected, const std::string& why)>;
   using DashboardTask = std::function<void(dashboard::DashboardClient&)>;
+  // Runs on the stream thread for every RTDE text message from the controller.
+  using TextFn = std::function<void(const rtde::TextMessage& message)>;
 
-  UrDriver(DriverOptions options, StateFn on_state, ConnectionFn on_connection);
+  UrDriver(DriverOptions options, StateFn on_state, ConnectionFn on_connection,
+           TextFn on_text = nullptr);
   ~UrDriver();
   UrDriver(const UrDriver&) = delete;
   UrDriver& operator=(const UrDriver&) = delete;
@@ -72,6 +88,11 @@ class UrDriver {
   // Sends URScript text (a newline is appended if missing). False when the script socket is
   // not connected and cannot be connected within connect_timeout, or the send fails.
   bool send_script(const std::string& text);
+  // RTDE: the speed slider to set now and after every reconnect ([0, 1]; the stream thread
+  // sends it within one package period). False on the real-time interface, which has no input.
+  bool set_speed_slider(double fraction);
+  // The negotiated RTDE session (protocol 0 while none).
+  RtdeSessionInfo rtde_session() const;
   // Queues a dashboard call on the dashboard thread (in order).
   void post_dashboard(DashboardTask task);
   // Blocks until the dashboard queue is empty (tests, shutdown).
@@ -82,6 +103,10 @@ class UrDriver {
 
  private:
   void stream_loop();
+  void realtime_loop();
+  void rtde_loop();
+  void wait_backoff(comm::Backoff& backoff);
+  void drain_script_socket();
   void dashboard_loop();
   void drop_stream(const std::string& why);
   bool send_locked(int fd, const std::string& text);
@@ -89,7 +114,12 @@ class UrDriver {
   DriverOptions options_;
   StateFn on_state_;
   ConnectionFn on_connection_;
+  TextFn on_text_;
   DriverCounters counters_;
+  std::atomic<std::uint64_t> slider_generation_{0};  // bumped by set_speed_slider
+  std::atomic<double> slider_fraction_{1.0};
+  mutable std::mutex session_mutex_;
+  RtdeSessionInfo session_;
   std::atomic<bool> running_{false};
   std::atomic<bool> stream_connected_{false};
   std::thread stream_thread_;

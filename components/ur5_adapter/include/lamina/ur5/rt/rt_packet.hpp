@@ -134,6 +134,9 @@ struct RtState {
   double payload_mass_kg = 0;
   std::array<double, 3> payload_cog_m{};
   std::array<double, 6> payload_inertia{};
+  // RTDE only (the real-time packet has no such field): the speed slider, [0, 1].
+  bool has_target_speed_fraction = false;
+  double target_speed_fraction = 1.0;
 };
 
 enum class DecodeError {

@@ -101,6 +101,10 @@ std::vector<std::uint8_t> pause();
 // not its field's.
 std::vector<std::uint8_t> data_package(std::uint16_t protocol, const Recipe& recipe,
                                        const std::vector<Value>& values);
+// The same into `out` (cleared first; its capacity is kept, so a caller that reuses `out` for a
+// recipe allocates nothing after the first package: the simulator's tick).
+void data_package_into(std::uint16_t protocol, const Recipe& recipe,
+                       const std::vector<Value>& values, std::vector<std::uint8_t>& out);
 
 // ---- controller replies, as the client reads them (each throws RtdeError for a package of
 // another type or a payload of the wrong size)
@@ -137,5 +141,14 @@ std::vector<std::uint8_t> reply_urcontrol_version(const UrcontrolVersion& v);
 std::vector<std::uint8_t> reply_setup(PackageType type, std::uint16_t protocol,
                                       std::uint8_t recipe_id, const std::vector<std::string>& names,
                                       bool outputs);
+// A setup reply with the controller's answer per field as given: a type name, "NOT_FOUND" or
+// "IN_USE" (an input another client holds). Any answer that is not a type refuses the recipe
+// (id 0 in protocol 2).
+std::vector<std::uint8_t> reply_setup_answers(PackageType type, std::uint16_t protocol,
+                                              std::uint8_t recipe_id,
+                                              const std::vector<std::string>& answers);
+// The recipe id of a protocol-2 data package (its first payload byte). Throws RtdeError for an
+// empty payload.
+std::uint8_t data_package_recipe_id(const Package& p);
 
 }  // namespace lamina::ur5::rtde
