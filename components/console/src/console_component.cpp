@@ -362,6 +362,13 @@ class ConsoleComponent : public core::Component {
                  });
   }
 
+  // The adapter sets the controller's speed slider and answers on motion_status; the robot
+  // state shows the fraction the controller applies (target_speed_fraction).
+  void handle(WebServer::ClientId id, const SpeedOverrideRequest& r) {
+    send_command(id, lamina::OPERATOR_SET_SPEED_SLIDER, "", "speed_override",
+                 [&](lamina::OperatorCommand& cmd) { cmd.speed_fraction(r.fraction); });
+  }
+
   void send_command(WebServer::ClientId id, lamina::OperatorAction action,
                     const std::string& plan_hash, const std::string& what,
                     const std::function<void(lamina::OperatorCommand&)>& fill = {}) {
@@ -555,6 +562,8 @@ class ConsoleComponent : public core::Component {
               {"robot_mode", s.robot_mode()},
               {"safety_mode", s.safety_mode()},
               {"connected", s.connected()},
+              {"speed_override", s.target_speed_fraction()},
+              {"speed_scaling", s.speed_scaling()},
               {"stamp_ns", s.header().stamp_ns()}};
     if (T_image_robot_) {
       const Eigen::Vector3d tip = (*T_image_robot_ * tcp_mm.homogeneous()).head<3>();

@@ -111,6 +111,14 @@ CalibrateRequest parse_calibrate(const json& j) {
   return r;
 }
 
+SpeedOverrideRequest parse_speed_override(const json& j) {
+  SpeedOverrideRequest r;
+  r.fraction = number(field(j, "fraction"), "'fraction'");
+  if (!(r.fraction >= 0.0 && r.fraction <= 1.0))
+    throw core::InvalidArgument("'fraction' must be in [0, 1] (0-100 % of the planned speeds)");
+  return r;
+}
+
 }  // namespace
 
 const char* slice_axis_name(SliceAxis axis) {
@@ -147,6 +155,7 @@ std::variant<ClientMessage, ParseError> parse_client_message(const std::string& 
     if (type == "rearm") return ClientMessage{RearmRequest{}};
     if (type == "execute") return ClientMessage{ExecuteRequest{text_field(j, "plan_hash", 79)}};
     if (type == "calibrate") return ClientMessage{parse_calibrate(j)};
+    if (type == "speed_override") return ClientMessage{parse_speed_override(j)};
   } catch (const std::exception& e) {
     return ParseError{type + ": " + e.what()};
   }

@@ -221,6 +221,16 @@ TEST_F(ConsoleComponentTest, StopBecomesAStopCommandOnTheOperatorChannel) {
   EXPECT_EQ(stops_->samples[0].kind(), lamina::STOP_MOTION);
 }
 
+// The speed override slider becomes the adapter's command with the fraction the surgeon set.
+TEST_F(ConsoleComponentTest, SpeedOverrideBecomesASpeedSliderCommand) {
+  Browser b(url_);
+  b.send(R"({"type":"speed_override","fraction":0.4})");
+  ASSERT_TRUE(commands_->wait_until([&] { return !commands_->samples.empty(); }, 10s));
+  std::lock_guard<std::mutex> lock(commands_->mutex());
+  EXPECT_EQ(commands_->samples[0].action(), lamina::OPERATOR_SET_SPEED_SLIDER);
+  EXPECT_EQ(commands_->samples[0].speed_fraction(), 0.4);
+}
+
 // The calibrate button starts the registration component's live pivot of the probe; its answer
 // (one per tool, the latest) is shown with the tip and residual, a refusal with its reason.
 TEST_F(ConsoleComponentTest, CalibrateBecomesACommandAndEachToolsResultIsShown) {

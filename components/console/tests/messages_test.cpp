@@ -46,6 +46,8 @@ TEST(Messages, ParsesTheOtherRequests) {
   auto cal = parse_client_message(R"({"type":"calibrate","tool_id":"M_P","duration_s":8})");
   EXPECT_EQ(std::get<CalibrateRequest>(std::get<ClientMessage>(cal)).tool_id, "M_P");
   EXPECT_EQ(std::get<CalibrateRequest>(std::get<ClientMessage>(cal)).duration_s, 8.0);
+  auto speed = parse_client_message(R"({"type":"speed_override","fraction":0.35})");
+  EXPECT_EQ(std::get<SpeedOverrideRequest>(std::get<ClientMessage>(speed)).fraction, 0.35);
 }
 
 TEST(Messages, MalformedMessagesAreErrorsWithAReason) {
@@ -63,6 +65,11 @@ TEST(Messages, MalformedMessagesAreErrorsWithAReason) {
   EXPECT_NE(error_of(R"({"type":"calibrate","tool_id":""})").find("'tool_id'"), std::string::npos);
   EXPECT_NE(error_of(R"({"type":"calibrate","tool_id":"M_P","duration_s":0.2})")
                 .find("'duration_s' must be in [1, 600] s"),
+            std::string::npos);
+  EXPECT_NE(
+      error_of(R"({"type":"speed_override","fraction":1.2})").find("'fraction' must be in [0, 1]"),
+      std::string::npos);
+  EXPECT_NE(error_of(R"({"type":"speed_override"})").find("missing field 'fraction'"),
             std::string::npos);
   std::string deep(100000, '[');
   EXPECT_FALSE(error_of(deep).empty());

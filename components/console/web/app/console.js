@@ -462,7 +462,13 @@ function onRobot(m) {
   $('robot').innerHTML = `${m.connected ? 'connected' : '<span class="notarmed">not connected</span>'}, ` +
     `${m.program_running ? 'program running' : 'idle'}<br>waypoint ${m.current_waypoint}` +
     `${state.motion ? ' / ' + state.motion.waypoint_count + ' (' + state.motion.state + ')' : ''}<br>` +
-    `force ${m.force_n.toFixed(1)} N, speed ${m.speed_mm_s.toFixed(1)} mm/s, safety mode ${m.safety_mode}`;
+    `force ${m.force_n.toFixed(1)} N, speed ${m.speed_mm_s.toFixed(1)} mm/s, safety mode ${m.safety_mode}<br>` +
+    `speed override ${(100 * m.speed_override).toFixed(0)} % (controller scaling ${(100 * m.speed_scaling).toFixed(0)} %)`;
+  // The slider follows what the controller applies, unless the surgeon is moving it.
+  if (document.activeElement !== $('speed-override')) {
+    $('speed-override').value = Math.round(100 * m.speed_override);
+    $('speed-override-value').textContent = `${Math.round(100 * m.speed_override)} %`;
+  }
   $('force-bar').style.width = `${Math.min(100, m.force_n)}%`;
   if (m.tip_image_mm) {
     toolMarker.position.fromArray(m.tip_image_mm);
@@ -543,6 +549,12 @@ function twoStep(button, label, action) {
   };
 }
 twoStep($('rearm'), 're-arm monitors', () => send({ type: 'rearm' }));
+$('speed-override').oninput = () => {
+  $('speed-override-value').textContent = `${$('speed-override').value} %`;
+};
+$('speed-override').onchange = () => {
+  send({ type: 'speed_override', fraction: Number($('speed-override').value) / 100 });
+};
 $('calibrate-probe').onclick = () => {
   send({ type: 'calibrate', tool_id: 'M_P', duration_s: 15 });
   $('calibration').className = '';

@@ -57,8 +57,14 @@ struct CalibrateRequest {
   double duration_s = 15;  // [1, 600]
 };
 
+// The surgeon's speed override: a fraction of the planned speeds (the ur5_adapter sets the
+// controller's speed slider over RTDE).
+struct SpeedOverrideRequest {
+  double fraction = 1.0;  // [0, 1]
+};
+
 using ClientMessage = std::variant<BoxEdit, SliceRequest, StopRequest, RearmRequest, ExecuteRequest,
-                                   CalibrateRequest>;
+                                   CalibrateRequest, SpeedOverrideRequest>;
 
 struct ParseError {
   std::string message;
