@@ -113,7 +113,7 @@ gtest_discover_tests(lamina_fault_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 
 # The same suite once more with the adapter on the legacy real-time port (30003) instead of
 # RTDE (30004, bench.yaml's default): both state paths stop the arm on every fault.
 gtest_discover_tests(lamina_fault_tests DISCOVERY_TIMEOUT 30 TEST_PREFIX "realtime30003."
-                     PROPERTIES TIMEOUT 120 LABELS "faults;realtime30003" RUN_SERIAL TRUE
+                     PROPERTIES TIMEOUT 120 LABELS faults RUN_SERIAL TRUE
                      ENVIRONMENT "LAMINA_UR_INTERFACE=realtime")
 
 # DDS Security (issue 12): who may join and which role may write or read what, a capture of lo

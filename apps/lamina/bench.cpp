@@ -10,6 +10,7 @@
 #include "lamina/bench/recorder.hpp"
 #include "lamina/bench/security.hpp"
 #include "lamina/bench/stop_latency.hpp"
+#include "lamina/bench/ur5_interfaces.hpp"
 #include "lamina/bench/ur5.hpp"
 #include "lamina/bench/volume_transfer.hpp"
 
@@ -129,6 +130,31 @@ void add_stop_latency_bench(CLI::App* bench, Action& action) {
   });
 }
 
+void add_ur5_interfaces_bench(CLI::App* bench, Action& action) {
+  auto o = std::make_shared<bench::Ur5InterfacesBenchOptions>();
+  auto* cmd = bench->add_subcommand(
+      "ur5-interfaces",
+      "RTDE (30004) beside 30003: controller -> RobotState in another process, and the stop "
+      "chain from an implausible controller state to stopl");
+  cmd->add_option("--duration-s", o->duration_s, "seconds of state per interface and round")
+      ->check(CLI::Range(1.0, 600.0));
+  cmd->add_option("--trials", o->trials, "stop trials per interface and round")
+      ->check(CLI::Range(1, 10000));
+  cmd->add_option("--rounds", o->rounds, "rounds of rtde then realtime")->check(CLI::Range(1, 20));
+  cmd->add_option("--version", o->version, "controller version (5.x: 500 Hz, 3.x: 125 Hz)");
+  cmd->add_option("--domain", o->domain, "DDS domain id")->check(CLI::Range(0, 232));
+  cmd->add_option("--role", o->role, "main (default) or far (internal: adapter + monitor)");
+  cmd->add_option("--prefix", o->prefix, "internal (far): topic prefix");
+  cmd->add_option("--interface", o->interface, "internal (far): rtde or realtime");
+  cmd->add_option("--rtde-port", o->rtde_port, "internal (far)");
+  cmd->add_option("--rt-port", o->rt_port, "internal (far)");
+  cmd->add_option("--script-port", o->script_port, "internal (far)");
+  cmd->add_option("--dashboard-port", o->dashboard_port, "internal (far)");
+  cmd->callback([&action, o] {
+    action = [o] { return bench::run_bench_ur5_interfaces(*o, std::cout, std::cerr); };
+  });
+}
+
 void add_ur5_bench(CLI::App* bench, Action& action) {
   auto o = std::make_shared<bench::Ur5BenchOptions>();
   auto* ur5 = bench->add_subcommand(
@@ -174,6 +200,7 @@ void add_bench_command(CLI::App& app, Action& action) {
   add_ur5_bench(bench, action);
   add_ndi_bench(bench, action);
   add_stop_latency_bench(bench, action);
+  add_ur5_interfaces_bench(bench, action);
   add_grinding_sweep_bench(bench, action);
   add_recorder_bench(bench, action);
   add_security_bench(bench, action);

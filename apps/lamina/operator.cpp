@@ -1,5 +1,5 @@
-// `lamina operator box|execute|rearm|calibrate|power-on|power-off|unlock|stop`: the CLI binding of
-// verbs::run_operator.
+// `lamina operator box|execute|rearm|calibrate|speed|power-on|power-off|unlock|stop`: the CLI
+// binding of verbs::run_operator.
 #include <iostream>
 #include <memory>
 
@@ -46,6 +46,10 @@ void add_operator_command(CLI::App& app, Action& action) {
   calibrate->add_option("tool", o->tool_id, "the tool pivoted (e.g. M_P)")->required();
   calibrate->add_option("--duration", o->duration_s, "seconds of pivoting (default 15)")
       ->check(CLI::Range(1.0, 600.0));
+  auto* speed = add("speed", "set the speed override (the controller's speed slider, RTDE)");
+  speed->add_option("percent", o->speed_percent, "0-100 % of the planned speeds")
+      ->required()
+      ->check(CLI::Range(0.0, 100.0));
   for (const char* name : {"power-on", "power-off", "unlock", "stop"})
     add(name, std::string("send ") + name);
 }

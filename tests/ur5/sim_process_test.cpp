@@ -204,13 +204,16 @@ TEST_P(SimProcess, GrindingProgramRemovesBoneAlongThePathAndReportsTheForce) {
   const auto rt_port = (*ready)["rt_port"].get<std::uint16_t>();
   ASSERT_NE(rt_port, 0);
   ASSERT_NE(rt_port, 30003) << "--port-base 0 must give ephemeral ports";
+  const auto rtde_port = (*ready)["rtde_port"].get<std::uint16_t>();
+  ASSERT_NE(rtde_port, 0);
+  ASSERT_NE(rtde_port, 30004) << "--port-base 0 must give an ephemeral RTDE port too";
   const double period_s = (*ready)["period_s"].get<double>();
   EXPECT_DOUBLE_EQ(period_s, version == "3.15" ? 0.008 : 0.002);
 
   Stream stream;
   lamina::ur5::control::DriverOptions o;
   o.rt_port = rt_port;
-  o.script_port = rt_port;  // scripts on the stream socket, as the adapter sends them by default
+  o.script_port = rt_port;  // scripts on the stream socket, as the adapter does on 30003
   o.dashboard_port = (*ready)["dashboard_port"].get<std::uint16_t>();
   lamina::ur5::control::UrDriver driver(
       o,

@@ -354,6 +354,48 @@ int operator_execute(const OperatorOptions& o, const std::string& plan_hash, std
   return rc;
 }
 
+int operator_speed(const OperatorOptions& o, double fraction, std::ostream& err) {
+  if (!(fraction >= 0.0 && fraction <= 1.0))
+    throw core::InvalidArgument("speed override must be 0-100 %, got " +
+                                std::to_string(100.0 * fraction) + " %");
+  Session s(o);
+  auto& c = *s.console;
+  if (!wait_matched(*c.command_out, 1, o.timeout_s)) {
+    err << "error: nobody reads lamina/operator/command\n";
+    return 1;
+  }
+  std::uint64_t seen = 0;
+  {
+    std::lock_guard<std::mutex> lock(c.m);
+    seen = c.status_count;
+  }
+  lamina::OperatorCommand cmd;
+  cmd.action(lamina::OPERATOR_SET_SPEED_SLIDER);
+  cmd.speed_fraction(fraction);
+  cmd.header().stamp_ns(core::realtime_ns());
+  cmd.command_id(command_id("speed"));
+  cmd.operator_id(o.operator_id);
+  c.command_out->publish(cmd);
+  std::unique_lock<std::mutex> lock(c.m);
+  std::string answer;
+  const bool answered = c.cv.wait_for(lock, std::chrono::duration<double>(o.timeout_s), [&] {
+    if (c.status_count == seen || !c.status) return false;
+    answer = c.status->message().to_string();
+    return answer.rfind("speed override", 0) == 0;
+  });
+  if (!answered) {
+    err << "error: the ur5_adapter did not answer the speed override within " << o.timeout_s
+        << " s\n";
+    return 1;
+  }
+  if (answer.find("refused") != std::string::npos) {
+    err << "refused: " << answer << "\n";
+    return 1;
+  }
+  if (!o.quiet) err << answer << "\n";
+  return 0;
+}
+
 int operator_simple(const OperatorOptions& o, const std::string& action, std::ostream& err) {
   Session s(o);
   auto& c = *s.console;

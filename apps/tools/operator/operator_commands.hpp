@@ -39,6 +39,11 @@ int operator_rearm(const OperatorOptions& o, std::ostream& out, std::ostream& er
 // `out`; 0 accepted, 1 refused (the reason on `err`) or no answer.
 int operator_calibrate(const OperatorOptions& o, const std::string& tool_id, double duration_s,
                        std::ostream& out, std::ostream& err);
+// Sends OPERATOR_SET_SPEED_SLIDER (the surgeon's speed override, `fraction` of the planned
+// speeds) and waits for the ur5_adapter's MotionStatus answering it: 0 set ("speed override N %"),
+// 1 refused (the reason on `err`: outside [0, 1], or the adapter reads 30003, which has no
+// slider) or no answer.
+int operator_speed(const OperatorOptions& o, double fraction, std::ostream& err);
 // `action`: power-on | power-off | unlock | stop.
 int operator_simple(const OperatorOptions& o, const std::string& action, std::ostream& err);
 

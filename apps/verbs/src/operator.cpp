@@ -21,10 +21,11 @@ int run_operator(const OperatorOptions& options, std::ostream& out, std::ostream
   if (c == "rearm") return tools::operator_rearm(o, out, err);
   if (c == "calibrate")
     return tools::operator_calibrate(o, options.tool_id, options.duration_s, out, err);
+  if (c == "speed") return tools::operator_speed(o, options.speed_percent / 100.0, err);
   if (c == "power-on" || c == "power-off" || c == "unlock" || c == "stop")
     return tools::operator_simple(o, c, err);
   throw core::Error("operator: unknown command '" + c +
-                    "' (box, execute, rearm, calibrate, power-on, power-off, unlock, stop)");
+                    "' (box, execute, rearm, calibrate, speed, power-on, power-off, unlock, stop)");
 }
 
 }  // namespace lamina::verbs

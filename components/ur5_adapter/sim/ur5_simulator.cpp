@@ -296,6 +296,7 @@ Ur5Simulator::Ur5Simulator(SimOptions options) : options_(std::move(options)) {
   for (auto& t : textmsgs_) t.reserve(64);
   packet_.reserve(packet_size_);
   sent_.resize(kMaxSentHistory);
+  sent_ns_.assign(kMaxSentHistory, {0, 0});
   if (options_.record_periods) {
     timing_.periods_ns.reserve(options_.record_capacity);
     timing_.late_ns.reserve(options_.record_capacity);
@@ -613,6 +614,10 @@ void Ur5Simulator::fill_state_locked(rt::RtState& s) const {
 void Ur5Simulator::send_rt_locked() {
   if (std::chrono::steady_clock::now() < stall_until_) return;
   fill_state_locked(state_);
+  if (implausible_next_) {
+    implausible_next_ = false;
+    state_.tcp_speed_actual[0] = 50.0;
+  }
   rt::encode(state_, packet_size_, packet_);  // same size every cycle: reuses packet_'s capacity
   const bool corrupt = corrupt_count_ > 0;
   if (corrupt) {
@@ -662,6 +667,7 @@ void Ur5Simulator::send_rt_locked() {
     if (c->out.size() > kMaxClientBacklog) c->close_me = true;
   }
   inject_.clear();
+  sent_ns_[ticks_ % kMaxSentHistory] = {ticks_, monotonic_ns()};
 }
 
 // Sends what `c.out` holds without blocking; the rest waits for the next call. A reader that
@@ -755,6 +761,7 @@ void Ur5Simulator::apply_script_locked(scr::Program* parsed, const std::string& 
   if (!prog.is_def && prog.statements.size() == 1 &&
       std::holds_alternative<scr::StopL>(prog.statements[0])) {
     ++counters_.stopl_received;
+    last_stopl_ns_ = monotonic_ns();
     abort_program_locked("stopl");
     stopping_ = true;
     stop_decel_m_s2_ = std::get<scr::StopL>(prog.statements[0]).a_m_s2;
@@ -1017,6 +1024,24 @@ std::optional<rt::RtState> Ur5Simulator::sent_state(double time_s) const {
     if (s.time_s == time_s) return s;
   }
   return std::nullopt;
+}
+
+std::optional<std::int64_t> Ur5Simulator::sent_at_ns(double time_s) const {
+  const auto tick = static_cast<std::uint64_t>(std::llround(time_s / version_.period_s()));
+  std::lock_guard<PiMutex> lock(m_);
+  const auto& e = sent_ns_[tick % kMaxSentHistory];
+  if (e.first != tick) return std::nullopt;
+  return e.second;
+}
+
+void Ur5Simulator::report_implausible_speed_once() {
+  std::lock_guard<PiMutex> lock(m_);
+  implausible_next_ = true;
+}
+
+std::int64_t Ur5Simulator::last_stopl_ns() const {
+  std::lock_guard<PiMutex> lock(m_);
+  return last_stopl_ns_;
 }
 
 std::vector<std::int64_t> Ur5Simulator::periods_ns() const {

@@ -184,6 +184,9 @@ class Ur5Simulator {
   OfflineRun run_offline(const std::string& program_text, double max_time_s);
   // The state sent in the packet whose Time field is time_s (the last few seconds are kept).
   std::optional<lamina::ur5::rt::RtState> sent_state(double time_s) const;
+  // CLOCK_MONOTONIC when the cycle whose Time is time_s had sent its packets (30003 and RTDE)
+  // to every client; nullopt when older than the last few seconds or never sent (a stall).
+  std::optional<std::int64_t> sent_at_ns(double time_s) const;
   // Tick-to-tick periods (ns) since start, when record_periods is set.
   std::vector<std::int64_t> periods_ns() const;
   TickTiming tick_timing() const;
@@ -208,6 +211,12 @@ class Ur5Simulator {
   // adapter's recipe is refused on its next connection.
   void make_rtde_output_unavailable(const std::string& field);
   void trigger_protective_stop(const std::string& why);
+  // The next cycle reports a TCP speed of 50 m/s (no arm moves so: an implausible state, which
+  // a monitor stops on at once), on 30003 and RTDE alike; returns at once. Benchmarks time the
+  // stop chain from that cycle's sent_at_ns to the stopl that comes back (last_stopl_ns()).
+  void report_implausible_speed_once();
+  // CLOCK_MONOTONIC when the latest stopl was read from a script socket (0: none yet).
+  std::int64_t last_stopl_ns() const;
   // The grinding thread grinds nothing for `duration` (as when the VM stalls its CPU); the
   // packets' force must not show it. No effect without a volume.
   void stall_grinding(std::chrono::milliseconds duration);
@@ -290,6 +299,10 @@ class Ur5Simulator {
   std::vector<std::uint8_t> packet_;
   std::vector<lamina::ur5::rt::RtState> sent_;  // ring of kMaxSentHistory states
   std::size_t sent_next_ = 0, sent_count_ = 0;
+  // Per cycle (index tick % kMaxSentHistory): the tick and when its packets were sent.
+  std::vector<std::pair<std::uint64_t, std::int64_t>> sent_ns_;
+  bool implausible_next_ = false;
+  std::int64_t last_stopl_ns_ = 0;
   TickTiming timing_;
   // Fault state.
   std::chrono::steady_clock::time_point refuse_until_{};

@@ -74,7 +74,8 @@ struct Fixture {
     return o;
   }
 
-  explicit Fixture(const std::string& salt, const std::string& version = "5.11")
+  explicit Fixture(const std::string& salt, const std::string& version = "5.11",
+                   const std::string& interface = "rtde")
       : sim(sim_options(version)) {
     sim.start();
     lamina::ur5::register_components(registry);
@@ -89,16 +90,19 @@ struct Fixture {
     ho.heartbeats = false;
     host = std::make_unique<Host>(ho);
     host->add(registry,
-              ComponentSpec{"robot", "ur5_adapter",
-                            lamina::core::make_params({{"topic_prefix", prefix},
-                                                       {"rt_port", sim.rt_port()},
-                                                       {"rtde_port", sim.rtde_port()},
-                                                       {"script_port", sim.secondary_port()},
-                                                       {"dashboard_port", sim.dashboard_port()},
-                                                       {"version", version},
-                                                       {"stall_timeout_ms", 150},
-                                                       {"backoff_initial_ms", 20},
-                                                       {"backoff_max_ms", 200}})});
+              ComponentSpec{
+                  "robot", "ur5_adapter",
+                  lamina::core::make_params(
+                      {{"topic_prefix", prefix},
+                       {"interface", interface},
+                       {"rt_port", sim.rt_port()},
+                       {"rtde_port", sim.rtde_port()},
+                       {"script_port", interface == "rtde" ? sim.secondary_port() : sim.rt_port()},
+                       {"dashboard_port", sim.dashboard_port()},
+                       {"version", version},
+                       {"stall_timeout_ms", 150},
+                       {"backoff_initial_ms", 20},
+                       {"backoff_max_ms", 200}})});
     states = dynamic_cast<Collector<lamina::RobotStatePubSubType>*>(&host->add(
         registry, ComponentSpec{"states", "state_collector",
                                 lamina::core::make_params({{"topic", prefix + "/robot/state"},
@@ -134,6 +138,14 @@ struct Fixture {
     c.command_id("cmd-" + std::to_string(++seq));
     c.action(action);
     c.plan_hash(plan);
+    c.operator_id("surgeon");
+    console->command->publish(c);
+  }
+  void speed_slider(double fraction) {
+    lamina::OperatorCommand c;
+    c.command_id("cmd-" + std::to_string(++seq));
+    c.action(lamina::OPERATOR_SET_SPEED_SLIDER);
+    c.speed_fraction(fraction);
     c.operator_id("surgeon");
     console->command->publish(c);
   }
@@ -311,4 +323,34 @@ TEST(Ur5AdapterDds, ProtectiveStopDuringMotionIsReportedAndNeedsANewExecute) {
       f.wait_status(lamina::MOTION_STOPPED, 5s, "EXECUTE refused: safety mode PROTECTIVE_STOP"))
       << f.last_status();
   EXPECT_EQ(f.sim.snapshot().programs_received, 1u);
+}
+
+// The surgeon's speed override goes to the controller's speed slider over RTDE and comes back
+// in RobotState as the fraction the controller applies; outside [0, 1] it is refused.
+TEST(Ur5AdapterDds, SpeedOverrideSetsTheControllersSliderAndComesBackInRobotState) {
+  Fixture f("slider");
+  ASSERT_TRUE(f.wait_matched());
+  ASSERT_TRUE(f.states->wait_until([&] { return f.states->samples.size() >= 10; }, 10s));
+  f.speed_slider(0.5);
+  ASSERT_TRUE(f.wait_sim([](const auto& s) { return s.speed_slider_fraction == 0.5; }, 5s));
+  ASSERT_TRUE(f.states->wait_until(
+      [&] { return f.states->samples.back().target_speed_fraction() == 0.5; }, 5s));
+  EXPECT_EQ(f.states->samples.back().speed_scaling(), 0.5);
+  ASSERT_TRUE(f.wait_status(lamina::MOTION_IDLE, 5s, "speed override 50 %"));
+  f.speed_slider(1.5);
+  ASSERT_TRUE(f.wait_status(lamina::MOTION_IDLE, 5s, "speed override refused")) << f.last_status();
+  EXPECT_EQ(f.sim.snapshot().speed_slider_fraction, 0.5) << "the refused value never went out";
+}
+
+// The legacy path: the state over 30003 (no RTDE connection at all), and no speed slider there.
+TEST(Ur5AdapterDds, OnTheRealtimeInterfaceStateFlowsAndTheSliderIsRefused) {
+  Fixture f("realtime", "5.11", "realtime");
+  ASSERT_TRUE(f.wait_matched());
+  ASSERT_TRUE(f.states->wait_until([&] { return f.states->samples.size() >= 100; }, 10s));
+  const auto snap = f.sim.snapshot();
+  EXPECT_GE(snap.rt_clients, 1u);
+  EXPECT_EQ(snap.rtde_connections_accepted, 0u);
+  f.speed_slider(0.5);
+  ASSERT_TRUE(f.wait_status(lamina::MOTION_IDLE, 5s, "needs interface rtde")) << f.last_status();
+  EXPECT_EQ(f.sim.snapshot().speed_slider_fraction, 1.0);
 }

@@ -304,6 +304,12 @@ BenchOutcome run_bench(const BenchScene& scene, const BenchDeployment& deploymen
   auto rearm =
       run.start_tool({"operator", "rearm", "--monitors", "2", "--timeout", "30"}, "rearm.log");
   EXPECT_EQ(rearm.wait(60s), 0) << rearm.log();
+  if (deployment.ur_interface == "rtde") {
+    // The surgeon's speed override through the whole chain (operator tool -> ur5_adapter ->
+    // RTDE input -> controller), at 100 %: the run's speeds stay the plan's.
+    auto speed = run.start_tool({"operator", "speed", "100", "--timeout", "30"}, "speed.log");
+    EXPECT_EQ(speed.wait(60s), 0) << speed.log();
+  }
   std::this_thread::sleep_for(500ms);
   run.mark_sim_log();
   auto exec = run.start_tool({"operator", "execute", "--plan-hash", out.plan_hash, "--timeout",

@@ -8,8 +8,9 @@
 namespace lamina::verbs {
 
 struct OperatorOptions {
-  std::string command;  // box | execute | rearm | calibrate | power-on | power-off | unlock | stop
-  int domain = -1;      // -1: $LAMINA_DOMAIN, else 0
+  // box | execute | rearm | calibrate | speed | power-on | power-off | unlock | stop
+  std::string command;
+  int domain = -1;  // -1: $LAMINA_DOMAIN, else 0
   std::string profile = "loopback";
   double timeout_s = 30;  // to wait for the system
   std::string operator_id = "console";
@@ -26,6 +27,8 @@ struct OperatorOptions {
   // calibrate
   std::string tool_id;     // the tool pivoted (the registration component's probe_tools)
   double duration_s = 15;  // how long it is pivoted
+  // speed
+  double speed_percent = 100;  // the surgeon's speed override, 0-100 % of the planned speeds
 };
 
 // 0 done (execute: the motion completed; calibrate: accepted); 1 the system answered "no" (refused,
