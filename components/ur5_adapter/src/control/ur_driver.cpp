@@ -9,6 +9,7 @@
 #include <time.h>
 
 #include <cerrno>
+#include <cstdio>
 
 #include "lamina/ur5/comm/stream_framer.hpp"
 
@@ -202,10 +203,13 @@ void UrDriver::rtde_loop() {
             if (!announced) {
               announced = true;
               ++counters_.connects;
-              if (on_connection_)
-                on_connection_(true, "RTDE protocol " + std::to_string(session.protocol) + " at " +
-                                         std::to_string(session.frequency_hz) + " Hz from " +
-                                         options_.host + ":" + std::to_string(options_.rtde_port));
+              if (on_connection_) {
+                char text[128];
+                std::snprintf(text, sizeof text, "RTDE protocol %u at %.0f Hz from %s:%u",
+                              static_cast<unsigned>(session.protocol), session.frequency_hz,
+                              options_.host.c_str(), static_cast<unsigned>(options_.rtde_port));
+                on_connection_(true, text);
+              }
             }
             if (on_state_) on_state_(state, receive_ns);
           }
