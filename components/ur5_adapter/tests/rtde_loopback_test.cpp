@@ -342,3 +342,51 @@ TEST(RtdeServerLayout, AnOutputPackageHasUrsLayout) {
                                               0x00, 0x07, 0x00, 0x00, 0x00, 0x02};
   EXPECT_EQ(out, expected);
 }
+
+// PAUSE stops a session's outputs and START resumes them; a setup while started is refused
+// (recipe id 0) with the reason as a text message; a protocol request above what the
+// controller serves is refused and the session stays at protocol 1.
+TEST(RtdeServerLayout, PauseStopsTheOutputsAndSetupWhileStartedIsRefused) {
+  lamina::sim::ur5::RtdeSession session(1);
+  lamina::sim::ur5::RtdeServerConfig config;
+  config.version = {5, 11, 0, 0};
+  lamina::sim::ur5::RtdeInputs inputs;
+  std::vector<std::uint8_t> replies;
+  rtde::PackageReader reader;
+  auto feed = [&](const std::vector<std::uint8_t>& bytes) {
+    replies.clear();
+    reader.feed(bytes.data(), bytes.size());
+    session.handle(*reader.next(), config, inputs, replies);
+    rtde::PackageReader r;
+    r.feed(replies.data(), replies.size());
+    std::vector<rtde::Package> out;
+    while (auto p = r.next()) out.push_back(*p);
+    return out;
+  };
+  config.max_protocol = 1;
+  auto v = feed(rtde::request_protocol_version(2));
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_FALSE(rtde::parse_accepted(v[0], rtde::PackageType::kRequestProtocolVersion));
+  EXPECT_EQ(session.protocol(), 1);
+  config.max_protocol = 2;
+  ASSERT_TRUE(rtde::parse_accepted(feed(rtde::request_protocol_version(2))[0],
+                                   rtde::PackageType::kRequestProtocolVersion));
+  feed(rtde::setup_outputs(2, 0, {"timestamp"}));
+  ASSERT_TRUE(rtde::parse_accepted(feed(rtde::start())[0], rtde::PackageType::kStart));
+  rt::RtState s;
+  std::vector<std::uint8_t> out;
+  session.append_outputs(1, s, inputs, false, out);
+  EXPECT_FALSE(out.empty());
+  const auto refused = feed(rtde::setup_outputs(2, 0, {"actual_q"}));
+  ASSERT_EQ(refused.size(), 2u);  // the warning, then the refusal
+  EXPECT_NE(rtde::parse_text_message(refused[0]).message.find("setup while started"),
+            std::string::npos);
+  EXPECT_THROW(rtde::parse_setup_reply(refused[1], 2, {"actual_q"}), rtde::RtdeError);
+  ASSERT_TRUE(rtde::parse_accepted(feed(rtde::pause())[0], rtde::PackageType::kPause));
+  out.clear();
+  session.append_outputs(2, s, inputs, false, out);
+  EXPECT_TRUE(out.empty()) << "no package while paused";
+  feed(rtde::start());
+  session.append_outputs(3, s, inputs, false, out);
+  EXPECT_FALSE(out.empty());
+}
