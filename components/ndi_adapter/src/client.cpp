@@ -5,6 +5,7 @@
 #include <thread>
 #include <sstream>
 
+#include "lamina/core/realtime.hpp"
 #include "lamina/ndi_adapter/rom.hpp"
 
 namespace lamina::ndi {
@@ -207,7 +208,17 @@ void TrackerSession::sleep_for(std::chrono::nanoseconds d) {
   wake_.wait_for(lock, d, [this] { return stop_.load(); });
 }
 
+std::string TrackerSession::realtime_status() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return realtime_status_;
+}
+
 void TrackerSession::run() {
+  {
+    const std::string why = core::try_realtime_priority(options_.realtime_priority);
+    std::lock_guard<std::mutex> lock(mutex_);
+    realtime_status_ = why;
+  }
   auto guarded = [this](auto&& fn) {
     try {
       fn();

@@ -9,6 +9,7 @@
 #include <optional>
 #include <memory>
 
+#include "lamina/core/realtime.hpp"
 #include "lamina/ndi_adapter/client.hpp"
 #include "lamina/ndi_adapter/rom.hpp"
 #include "trackerPubSubTypes.h"
@@ -78,6 +79,8 @@ class NdiAdapterComponent : public core::Component {
   void on_configure() override {
     SessionOptions o;
     o.rate_hz = rate_hz_;
+    realtime_priority_ = static_cast<int>(params().get_int("realtime_priority", 65, 0, 99));
+    o.realtime_priority = realtime_priority_;
     auto& c = o.client;
     c.transport = params().get_choice("transport", "serial", {"serial", "tcp"});
     if (c.transport == "serial") {
@@ -138,6 +141,17 @@ class NdiAdapterComponent : public core::Component {
         [this](const LinkEvent& e) { post([this, e] { on_link(e); }); },
         [this](const std::string& line) { log().info("{}", line); });
     session_->start();
+    // The component thread converts and publishes every frame: SCHED_FIFO too, so that the
+    // poses keep flowing when normal processes fill both CPUs.
+    post([this] {
+      const std::string why = core::try_realtime_priority(realtime_priority_);
+      if (why.empty()) {
+        log().info("polling and component threads at SCHED_FIFO {}", realtime_priority_);
+      } else {
+        log().warn("SCHED_FIFO {} for the component thread: {} (normal priority)",
+                   realtime_priority_, why);
+      }
+    });
   }
 
   void on_stop() noexcept override {
@@ -211,6 +225,7 @@ class NdiAdapterComponent : public core::Component {
   }
 
   double rate_hz_ = 20;
+  int realtime_priority_ = 65;
   std::string base_tool_id_;
   SessionOptions options_;
   std::unique_ptr<TrackerSession> session_;
@@ -226,8 +241,8 @@ class NdiAdapterComponent : public core::Component {
 void register_components(core::ComponentRegistry& registry) {
   registry.add<NdiAdapterComponent>(
       "ndi_adapter", "NDI optical tracker (Polaris serial / Vega TCP) -> ToolPose",
-      {"base_tool_id", "baud", "device", "host", "mode", "port", "rate_hz", "reply_option", "tools",
-       "topic_prefix", "transport"});
+      {"base_tool_id", "baud", "device", "host", "mode", "port", "rate_hz", "realtime_priority",
+       "reply_option", "tools", "topic_prefix", "transport"});
 }
 
 }  // namespace lamina::ndi

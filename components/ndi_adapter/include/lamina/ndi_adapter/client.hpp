@@ -115,6 +115,10 @@ struct SessionOptions {
   double polls_per_frame = 2;    // poll faster than the rate, report new frames only
   int failures_before_lost = 3;  // consecutive failed polls -> link lost, reconnect
   std::chrono::milliseconds reconnect_delay{500};
+  // SCHED_FIFO priority of the polling thread (0: normal scheduling). Under load a normal
+  // thread waits behind every busy process for its turn, and the monitors, which run at
+  // SCHED_FIFO, then see the markers go stale.
+  int realtime_priority = 0;
 };
 
 // Polls on its own thread; callbacks run on that thread and must not throw (they are guarded).
@@ -133,6 +137,9 @@ class TrackerSession {
   uint64_t reconnects() const { return reconnects_.load(); }
   uint64_t failed_polls() const { return failed_polls_.load(); }
   uint64_t crc_errors() const { return crc_errors_.load(); }
+  // Empty when the polling thread got the SCHED_FIFO priority asked for (or none was asked);
+  // otherwise why not. Set once the thread has started.
+  std::string realtime_status() const;
 
  private:
   void run();
@@ -143,7 +150,8 @@ class TrackerSession {
   LinkCallback on_link_;
   Logger log_;
   std::thread thread_;
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
+  std::string realtime_status_ = "polling thread not started";
   std::condition_variable_any wake_;
   std::atomic<bool> stop_{false};
   std::atomic<uint64_t> frames_{0}, reconnects_{0}, failed_polls_{0}, crc_errors_{0};
