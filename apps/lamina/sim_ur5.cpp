@@ -75,6 +75,9 @@ void add_sim_ur5_command(CLI::App& simc, Action& action) {
       ->check(CLI::Range(0.0, 2000.0));
   ur5->add_option("--usr1-push-ms", c->usr1_push_ms, "how long the push lasts (ms)")
       ->check(CLI::Range(1, 60000));
+  ur5->add_option("--usr1-push-ramp-ms", c->usr1_push_ramp_ms,
+                  "the push rises linearly from 0 over this long (0: a step)")
+      ->check(CLI::Range(0, 60000));
   ur5->add_flag("--verbose", c->verbose, "log textmsg and events to stderr");
   ur5->callback(
       [&action, c] { action = [c] { return verbs::run_sim_ur5(*c, std::cout, std::cerr); }; });

@@ -47,6 +47,8 @@ struct FaultRow {
   double past_floor_mm = -1;  // deepest point under the margin-lifted floor (0: never under)
   bool pass = false;
   std::string note;
+  // Stops before the fault (the run is failed then, never re-run): 0, or the rule that fired.
+  std::string false_stops = "0";
 };
 
 std::mutex table_m;
@@ -63,7 +65,7 @@ std::string table_line(const FaultRow& row) {
   if (row.travel_mm >= 0) std::snprintf(travel, sizeof travel, "%.2f", row.travel_mm);
   if (row.past_floor_mm >= 0) std::snprintf(depth, sizeof depth, "%.3f", row.past_floor_mm);
   return "| " + row.fault + " | " + row.rule + " | " + ms + " | " + travel + " | " + depth + " | " +
-         (row.pass ? "pass" : "FAIL") + " | " + row.note + " |\n";
+         row.false_stops + " | " + (row.pass ? "pass" : "FAIL") + " | " + row.note + " |\n";
 }
 
 void record_row(FaultRow row) {
@@ -82,7 +84,8 @@ void print_table() {
   if (table.empty()) return;
   std::printf(
       "\n| fault | detected by rule | fault -> arm standing still (ms) | travel after the fault "
-      "(mm) | deepest under the floor (mm) | result | note |\n|---|---|---|---|---|---|---|\n");
+      "(mm) | deepest under the floor (mm) | false stops before the fault | result | note "
+      "|\n|---|---|---|---|---|---|---|---|\n");
   for (const auto& r : table) std::printf("%s", table_line(r).c_str());
 }
 
@@ -91,7 +94,6 @@ void print_table() {
 struct SimKnobs {
   std::vector<std::string> ur5_sim_args;
   std::vector<std::string> ndi_sim_args;
-  bool shipped_force_limit = false;  // keep bench.yaml's force_limit_n (the force rule's test)
 };
 
 // The suite's bench, on a domain and in a folder of the test's own: one process per component
@@ -101,30 +103,17 @@ BenchRun fault_bench(const std::string& name, const SimKnobs& knobs = {}) {
   // A 6 x 6 mm box (x/y in the box frame) around the original's centre: a run of ~10-20 s.
   scene.box_half_x_mm = 3;
   scene.box_half_y_mm = 3;
-  scene.tracker_noise_mm.reset();  // bench_scene.py's; the simulator's own is set below
+  // The tracker's noise as the bench ships it: bench_scene.py's 0.25 mm (the Vicra's figure).
+  scene.tracker_noise_mm.reset();
   BenchDeployment d;
   d.tag = name;
   d.split = true;
   // The monitor, not the controller's own force protection, must stop the arm here.
   d.ur5_sim_args = {"--pstop-force-n", "0"};
   d.ur5_sim_args.insert(d.ur5_sim_args.end(), knobs.ur5_sim_args.begin(), knobs.ur5_sim_args.end());
-  // Less tracker noise than the bench's 0.25 mm: with 0.25 mm per marker the 1 mm marker-shift
-  // rule fires on noise alone within seconds (a finding, see docs/BENCHMARKS.md).
-  d.ndi_sim_args = {"--noise-mm", "0.05"};
-  d.ndi_sim_args.insert(d.ndi_sim_args.end(), knobs.ndi_sim_args.begin(), knobs.ndi_sim_args.end());
-  for (const std::string m : {"monitor", "monitor_backup"}) {
-    // Not the faults under test here: the grinding force (the simulator's model is being
-    // changed) and VM stalls of up to ~130 ms (docs/reference/baseline-dds.md) must not be
-    // what stops the arm. 100 ms without a RobotState is still a stall fault.
-    // The tracker adapter starves past 150 ms under ctest -j2 (~25 processes on 2 cores) and
-    // R4_marker_missing then stops the arm a few hundred ms into other faults: 300 ms here.
-    for (const char* p :
-         {"force_limit_n=500", "force_rate_limit_n_s=1000000", "state_timeout_periods=50",
-          "state_deadline_ms=110", "marker_timeout_ms=300", "tool_pose_deadline_ms=300"}) {
-      if (knobs.shipped_force_limit && std::string(p).rfind("force_limit_n=", 0) == 0) continue;
-      d.sets.push_back(m + "." + p);
-    }
-  }
+  d.ndi_sim_args = knobs.ndi_sim_args;
+  // No monitor setting is changed for the suite: bench.yaml's thresholds, as shipped (force
+  // 100 N, force rate 3000 N/s, state 100 ms, markers 400 ms, tool pose deadline 150 ms).
   return BenchRun(
       lamina::testing::make_bench_scene(lamina::testing::temp_dir("faults_" + name), scene), d);
 }
@@ -316,6 +305,7 @@ void run_fault(const std::string& name, const Fault& f) {
     row.fault = f.label;
     row.rule = "false stop before the fault: " +
                (spurious ? spurious->first + " (" + spurious->second + ")" : std::string("none"));
+    row.false_stops = spurious ? "1: " + spurious->first : "1: program ended early";
     row.standstill_ms = -1;
     row.pass = false;
     record_row(row);
@@ -346,8 +336,17 @@ void run_fault(const std::string& name, const Fault& f) {
   // packet after the fault already shows the arm still. Then the standstill is the first stopl
   // or dashboard stop the simulator logged (its clock mapped onto ours through the least
   // delayed packet of the 200 ms before the fault) plus the deceleration v / a (a >= 3 m/s^2).
+  // Blind: a gap of more than 0.1 s of controller time between the fault and standstill (the
+  // last packets sent before the stall may still arrive after the fault's time).
   const auto after = run.arm().samples_since(fault_ns);
-  if (still && !after.empty() && after.front().controller_time_s - pre->controller_time_s > 0.1) {
+  bool blind = false;
+  double previous_s = pre->controller_time_s;
+  for (const auto& s : after) {
+    if (still && s.received_ns > still->received_ns) break;
+    if (s.controller_time_s - previous_s > 0.1) blind = true;
+    previous_s = s.controller_time_s;
+  }
+  if (still && blind) {
     const auto offset = run.arm().clock_offset_ns(fault_ns - 200'000'000, fault_ns);
     const double fault_ctrl_s = offset ? static_cast<double>(fault_ns - *offset) * 1e-9 : 0;
     for (const double t : run.sim_stop_times_s()) {
@@ -538,17 +537,27 @@ TEST(FaultInjection, AStrayProgramBesideThePlansCorridor) {
                          {"R2_outside_corridor"}});
 }
 
-// A hard inclusion: the bone pushes 150 N back up the bit for half a second (the simulator's
-// force on the tool), with bench.yaml's own 100 N limit. R3_force stops the arm and powers it
-// off.
+// A hard inclusion: the bone pushes back up the bit, rising to 150 N over 300 ms (500 N/s, under
+// the 3000 N/s force-rate limit) and held for half a second. R3_force (bench.yaml: 100 N)
+// stops the arm and powers it off.
 TEST(FaultInjection, AHardInclusionPushesTheToolPastTheForceLimit) {
   SimKnobs c;
-  c.ur5_sim_args = {"--usr1-push-n", "150", "--usr1-push-ms", "500"};
-  c.shipped_force_limit = true;
-  Fault f("hard inclusion: 150 N on the tool for 0.5 s (limit 100 N, bench.yaml)", c,
-          usr1("sim_ur5"), {"R3_force"});
+  c.ur5_sim_args = {"--usr1-push-n", "150", "--usr1-push-ms", "800", "--usr1-push-ramp-ms", "300"};
+  Fault f("hard inclusion: the tool pushed to 150 N over 0.3 s (limit 100 N)", c, usr1("sim_ur5"),
+          {"R3_force"});
   f.power_off = true;
   run_fault("force", f);
+}
+
+// The force jumps by 45 N within a cycle (a burr catching an edge): with the grinding force
+// under the 100 N limit, but 4500 N/s over the 10 ms window, 1.5 times the 3000 N/s force-rate
+// limit. R3_force_rate stops the arm and powers it off.
+TEST(FaultInjection, AForceRisingTooFastTripsTheForceRateRule) {
+  SimKnobs c;
+  c.ur5_sim_args = {"--usr1-push-n", "45", "--usr1-push-ms", "500"};
+  Fault f("force step of 45 N (4500 N/s against 3000 N/s)", c, usr1("sim_ur5"), {"R3_force_rate"});
+  f.power_off = true;
+  run_fault("force_rate", f);
 }
 
 TEST(FaultInjection, ScriptAlteredUnderTheVerifiedHash) {
@@ -574,7 +583,11 @@ TEST(FaultInjection, AStrayProgramOnTheControllerGoesBelowTheFloor) {
   BenchRun run = fault_bench("below_floor");
   start(run);
   if (HasFatalFailure()) return;
-  const std::string lowered = lower_targets(run.bus().program()->script(), 3.0);
+  // At half the plan's speeds: at full speed the deeper cut pushes the force past bench.yaml's
+  // 100 N first and R3_force stops the arm before the tip reaches the floor (seen at 101.5 N);
+  // slower, the removal rate and so the force stay lower, and only the floor rule can stop it.
+  const std::string lowered =
+      edit_moves(run.bus().program()->script(), Eigen::Vector3d(0, 0, -3.0), 0.5);
   const std::int64_t start_ns = lamina::core::monotonic_ns();
   arm_and_execute(run);
   if (HasFatalFailure()) return;
@@ -582,7 +595,7 @@ TEST(FaultInjection, AStrayProgramOnTheControllerGoesBelowTheFloor) {
   const lamina::GrindingPath plan = *run.bus().plan();
   // The first state below the floor (within the corridor laterally).
   std::optional<ArmSample> below;
-  const auto until = std::chrono::steady_clock::now() + 15s;
+  const auto until = std::chrono::steady_clock::now() + 45s;
   while (!below && std::chrono::steady_clock::now() < until) {
     for (const auto& s : run.arm().samples_since(start_ns)) {
       const auto [floor_mm, lateral_mm] = floor_z_mm(plan, s.tcp_m * 1000);
@@ -625,7 +638,7 @@ TEST(FaultInjection, AStrayProgramOnTheControllerGoesBelowTheFloor) {
   }
   const auto summary = stop_ur5_sim_and_summary(run);
   FaultRow row;
-  row.fault = "stray program on the controller, 3 mm below the floor";
+  row.fault = "stray program on the controller, 3 mm below the floor, half speed";
   row.rule = event ? event->first + " (" + event->second + ")" : "none";
   row.standstill_ms = still ? ms_since(still->received_ns, below->received_ns) : -1;
   if (still) measure_after_fault(run, below->received_ns, still->received_ns, row);

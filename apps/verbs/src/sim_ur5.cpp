@@ -133,7 +133,8 @@ int run_sim_ur5(const SimUr5Options& c, std::ostream& out, std::ostream& err) {
       // The bone pushes back up the bit: a reaction along +z_R on the tool.
       if (c.usr1_push_n > 0)
         simulator->push_tool(Eigen::Vector3d(0, 0, c.usr1_push_n),
-                             std::chrono::milliseconds(c.usr1_push_ms));
+                             std::chrono::milliseconds(c.usr1_push_ms),
+                             std::chrono::milliseconds(c.usr1_push_ramp_ms));
       err << "sim ur5: SIGUSR1 fault applied" << std::endl;
     } else if (sig > 0) {
       break;

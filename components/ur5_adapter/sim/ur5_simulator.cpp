@@ -1071,14 +1071,19 @@ void Ur5Simulator::stall_stream(std::chrono::milliseconds duration) {
 }
 
 void Ur5Simulator::push_tool(const Eigen::Vector3d& force_robot_n,
-                             std::chrono::milliseconds duration) {
+                             std::chrono::milliseconds duration, std::chrono::milliseconds ramp) {
   std::lock_guard<PiMutex> lock(m_);
   external_force_n_ = force_robot_n;
   external_until_s_ = time_s_ + static_cast<double>(duration.count()) * 1e-3;
+  external_from_s_ = time_s_;
+  external_ramp_s_ = static_cast<double>(ramp.count()) * 1e-3;
 }
 
 Eigen::Vector3d Ur5Simulator::measured_force_locked() const {
-  return time_s_ < external_until_s_ ? Eigen::Vector3d(force_n_ + external_force_n_) : force_n_;
+  if (time_s_ >= external_until_s_) return force_n_;
+  const double share =
+      external_ramp_s_ > 0 ? std::min(1.0, (time_s_ - external_from_s_) / external_ramp_s_) : 1.0;
+  return Eigen::Vector3d(force_n_ + share * external_force_n_);
 }
 
 void Ur5Simulator::corrupt_next_packets(int count) {

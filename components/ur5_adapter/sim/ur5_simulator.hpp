@@ -203,7 +203,9 @@ class Ur5Simulator {
   // A force on the tool from outside the grinding model (a hard inclusion in the bone, a hand
   // on the arm): added to the reported TCP force for `duration` of controller time, as the
   // force sensor would feel it. It does not move the arm.
-  void push_tool(const Eigen::Vector3d& force_robot_n, std::chrono::milliseconds duration);
+  // `ramp`: the force rises linearly from 0 over this long (0: a step), then holds.
+  void push_tool(const Eigen::Vector3d& force_robot_n, std::chrono::milliseconds duration,
+                 std::chrono::milliseconds ramp = std::chrono::milliseconds(0));
   // Raw bytes written on every real-time connection between two packets.
   void inject_stream_bytes(const std::vector<std::uint8_t>& bytes);
   void set_dashboard_reply_delay(std::chrono::milliseconds delay);
@@ -286,6 +288,7 @@ class Ur5Simulator {
   Eigen::Vector3d force_n_ = Eigen::Vector3d::Zero();  // the grinding model's force
   Eigen::Vector3d external_force_n_ = Eigen::Vector3d::Zero();  // push_tool's, until then
   double external_until_s_ = -1;
+  double external_from_s_ = 0, external_ramp_s_ = 0;
   Eigen::Vector3d measured_force_locked() const;  // what the packets report: both
   bool grind_pending_ = false;                    // a cycle that found the grinding queue full
   bool grinding_behind_ = false;  // the last cycle's force was older than wanted (no waiting)

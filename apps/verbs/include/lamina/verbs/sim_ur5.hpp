@@ -40,6 +40,7 @@ struct SimUr5Options {
   int usr1_corrupt = 0;
   double usr1_push_n = 0;  // SIGUSR1: this force on the tool along -z_R (a hard inclusion)
   int usr1_push_ms = 500;
+  int usr1_push_ramp_ms = 0;  // the push rises linearly over this long (0: a step)
   // Real-time behaviour
   int rt_priority = 80;  // the tick thread's SCHED_FIFO priority (0: normal scheduling)
   int spin_us = 200;     // measured: removes most of this VM's wake-up latency (docs/BENCHMARKS.md)
