@@ -74,6 +74,7 @@ add_library(lamina_benchmarks STATIC
   bench/recorder.cpp
   bench/security.cpp
   bench/stop_latency.cpp
+  bench/false_stops.cpp
   bench/ur5_interfaces.cpp
   bench/ur5.cpp
   bench/volume_transfer.cpp)

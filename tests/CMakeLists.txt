@@ -80,7 +80,7 @@ gtest_discover_tests(lamina_ndi_integration_tests DISCOVERY_TIMEOUT 30 PROPERTIE
 add_executable(lamina_safety_dds_tests safety/monitor_dds_test.cpp safety/arm_stop_test.cpp)
 target_link_libraries(lamina_safety_dds_tests PRIVATE lamina::core_dds lamina::safety_monitor_component
                       lamina::ur5_adapter_component lamina::ur5_sim lamina::urscript lamina_test_support GTest::gtest lamina::warnings)
-gtest_discover_tests(lamina_safety_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS "dds;safety")
+gtest_discover_tests(lamina_safety_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS safety)
 
 # The lab bench end to end: the whole composition against both simulators, composed and one
 # process per component (real processes, loopback DDS).
@@ -159,7 +159,7 @@ target_compile_definitions(lamina_console_browser_tests PRIVATE
   LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}"
   LAMINA_ARTEFACT_DIR="${CMAKE_BINARY_DIR}/test-artefacts")
 add_dependencies(lamina_console_browser_tests lamina)
-gtest_discover_tests(lamina_console_browser_tests TEST_PREFIX console. DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 LABELS "console;browser" RUN_SERIAL TRUE)
+gtest_discover_tests(lamina_console_browser_tests TEST_PREFIX console. DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 LABELS console RUN_SERIAL TRUE)
 
 # The docs against the code: docs/TOPICS.md and every component README against
 # `lamina components --ports --json` (ports and parameters as the components declare them).

@@ -9,6 +9,7 @@
 #include "lamina/bench/ndi.hpp"
 #include "lamina/bench/recorder.hpp"
 #include "lamina/bench/security.hpp"
+#include "lamina/bench/false_stops.hpp"
 #include "lamina/bench/stop_latency.hpp"
 #include "lamina/bench/ur5_interfaces.hpp"
 #include "lamina/bench/ur5.hpp"
@@ -130,6 +131,25 @@ void add_stop_latency_bench(CLI::App* bench, Action& action) {
   });
 }
 
+void add_false_stops_bench(CLI::App* bench, Action& action) {
+  auto o = std::make_shared<bench::FalseStopsBenchOptions>();
+  auto* cmd = bench->add_subcommand(
+      "false-stops",
+      "whole grinding runs with nothing wrong, at bench.yaml's thresholds and the tracker's "
+      "0.25 mm noise, beside busy loops: how many a monitor stops anyway, and on which rule");
+  cmd->add_option("--runs", o->runs, "whole runs")->check(CLI::Range(1, 1000));
+  cmd->add_option("--busy-loops", o->busy_loops, "threads spinning beside the runs (load)")
+      ->check(CLI::Range(0, 16));
+  cmd->add_option("--box-half-mm", o->box_half_mm, "half the box's size across (mm)")
+      ->check(CLI::Range(1.0, 20.0));
+  cmd->add_flag("--split", o->split, "one process per component (default: composed)");
+  cmd->add_option("--ur-interface", o->ur_interface, "rtde (default) or realtime");
+  cmd->add_option("--out", o->out, "folder for the runs' logs (default: a temporary folder)");
+  cmd->callback([&action, o] {
+    action = [o] { return bench::run_bench_false_stops(*o, std::cout, std::cerr); };
+  });
+}
+
 void add_ur5_interfaces_bench(CLI::App* bench, Action& action) {
   auto o = std::make_shared<bench::Ur5InterfacesBenchOptions>();
   auto* cmd = bench->add_subcommand(
@@ -201,6 +221,7 @@ void add_bench_command(CLI::App& app, Action& action) {
   add_ndi_bench(bench, action);
   add_stop_latency_bench(bench, action);
   add_ur5_interfaces_bench(bench, action);
+  add_false_stops_bench(bench, action);
   add_grinding_sweep_bench(bench, action);
   add_recorder_bench(bench, action);
   add_security_bench(bench, action);

@@ -51,5 +51,5 @@ if(LAMINA_BUILD_TESTS)
   target_link_libraries(lamina_ur5_dds_tests PRIVATE lamina::core_dds lamina::ur5_adapter_component
                         lamina::ur5_sim lamina_test_support GTest::gtest_main lamina::warnings)
   gtest_discover_tests(lamina_ur5_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120
-                       LABELS "dds;ur5")
+                       LABELS dds)
 endif()

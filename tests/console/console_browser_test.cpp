@@ -229,14 +229,10 @@ TEST(ConsoleBrowser, DuringARunShowsPlanRobotAndMonitorsAndStopStopsTheArm) {
   const BenchScene scene = make_bench_scene(dir);
   BenchDeployment dep;
   dep.tag = "live";
-  // This test is about the console; the monitors' rules have their own tests (tests/safety,
-  // tests/faults). With chromium rendering in software on the same two cores, the simulator's
-  // force steps come coarser and the force-rate rule (R3) stopped one run before the page had
-  // loaded; its limit is raised here so that the stop under test is the console's.
-  dep.sets = {"monitor.force_rate_limit_n_s=100000", "monitor_backup.force_rate_limit_n_s=100000",
-              // 0.5 mm layers (bench.yaml's own) instead of the e2e runs' 1 mm: a run long enough
-              // for chromium to start and load the page on a loaded machine before the plan ends.
-              "planner.layer_mm=0.5"};
+  // 0.5 mm layers (bench.yaml's own) instead of the e2e runs' 1 mm: a run long enough for
+  // chromium to start and load the page on a loaded machine before the plan ends. The monitors
+  // keep bench.yaml's thresholds.
+  dep.sets = {"planner.layer_mm=0.5"};
   std::optional<int> driver_rc;
   std::string driver_log;
   const BenchOutcome out = run_bench(scene, dep, [&](BenchRun& run) {

@@ -100,9 +100,10 @@ TEST(AcrossHosts, PullingTheTrackerPcsCableMidRunStopsTheArm) {
       monitor_log.find("STOP [R1_component_lost] no heartbeat") != std::string::npos;
   EXPECT_TRUE(marker_rule || lost_rule) << "the monitor did not stop on the lost tracker:\n"
                                         << monitor_log;
-  // With this test's loose marker timeout (2 s, for a loaded VM) the stop follows within it.
-  EXPECT_LT(o.during_motion_to_end_s, 5.0);
+  // bench.yaml's 400 ms marker timeout, then the stop and the end of the execute's follow.
+  EXPECT_LT(o.during_motion_to_end_s, 2.0);
   std::printf(
-      "tracker PC cable pulled -> motion ended (stopped) after %.2f s (marker timeout 2 s)\n",
+      "tracker PC cable pulled -> motion ended (stopped) after %.2f s (marker timeout 400 ms, "
+      "bench.yaml)\n",
       o.during_motion_to_end_s);
 }

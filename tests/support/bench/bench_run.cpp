@@ -270,16 +270,10 @@ std::string BenchRun::logs_tail() const {
 
 BenchOutcome run_bench(const BenchScene& scene, const BenchDeployment& deployment,
                        const std::function<void(BenchRun&)>& during_motion) {
-  BenchDeployment dep = deployment;
-  // Loose stream timeouts keep a loaded CI VM's stalls (seen up to 235 ms) from stopping the
-  // run; the deployment's own sets come after them and may change them.
-  std::vector<std::string> loose;
-  for (const char* m : {"monitor", "monitor_backup"}) {
-    for (const char* p : {"state_timeout_periods=500", "state_deadline_ms=1100",
-                          "marker_timeout_ms=2000", "heartbeat_timeout_ms=3000"})
-      loose.push_back(std::string(m) + "." + p);
-  }
-  dep.sets.insert(dep.sets.begin(), loose.begin(), loose.end());
+  // The monitors run with bench.yaml's own thresholds (state 100 ms, markers 400 ms,
+  // heartbeats, force and force rate as shipped): these whole runs are RUN_SERIAL, so each has
+  // the machine to itself as the fault suite does. A deployment's sets may still change them.
+  const BenchDeployment& dep = deployment;
   BenchRun run(scene, dep);
   BenchOutcome out;
   out.dir = run.dir();

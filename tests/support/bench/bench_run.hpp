@@ -154,9 +154,8 @@ struct BenchOutcome {
 // echo`), both monitors re-armed, EXECUTE followed to its end (`lamina operator execute`), then
 // the arm's final state; every step with the console's tools on the console's PC, so any
 // deployment. `during_motion` runs while the arm grinds (from the program's waypoint 10 on),
-// e.g. to pull a cable. The monitors' stream timeouts are loose here (before the deployment's
-// own sets, which may change them): these runs are about deployments giving the same plan and
-// motion; the monitors' timing has its own tests (tests/safety, tests/faults).
+// e.g. to pull a cable. The monitors keep bench.yaml's thresholds (a deployment's sets may
+// change them; none of the whole-run tests does).
 BenchOutcome run_bench(const BenchScene& scene, const BenchDeployment& deployment,
                        const std::function<void(BenchRun&)>& during_motion = {});
 
