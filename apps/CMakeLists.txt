@@ -75,6 +75,8 @@ add_library(lamina_benchmarks STATIC
   bench/security.cpp
   bench/stop_latency.cpp
   bench/false_stops.cpp
+  bench/whole_run.cpp
+  bench/soak.cpp
   bench/ur5_interfaces.cpp
   bench/ur5.cpp
   bench/volume_transfer.cpp)

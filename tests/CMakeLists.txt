@@ -171,3 +171,12 @@ target_compile_definitions(lamina_docs_tests PRIVATE
   LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 add_dependencies(lamina_docs_tests lamina)
 gtest_discover_tests(lamina_docs_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS docs)
+
+# The soak, short (issue 25): the bench kept up with the recorder for 1.5 minutes, the same plan
+# ground again and again with the bone restored, at bench.yaml's thresholds. Fails on a false
+# stop, on resident memory growing past the limit, or on a sample the recorder could not store.
+# The 30-minute soak is `lamina bench soak --minutes 30` (docs/BENCHMARKS.md).
+add_test(NAME Soak.ShortSoakHasNoFalseStopNoGrowthNoDroppedSample
+         COMMAND lamina bench soak --minutes 1.5 --out ${CMAKE_BINARY_DIR}/test-artefacts/soak)
+set_tests_properties(Soak.ShortSoakHasNoFalseStopNoGrowthNoDroppedSample PROPERTIES
+                     TIMEOUT 400 LABELS soak RUN_SERIAL TRUE)

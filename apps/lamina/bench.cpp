@@ -10,6 +10,7 @@
 #include "lamina/bench/recorder.hpp"
 #include "lamina/bench/security.hpp"
 #include "lamina/bench/false_stops.hpp"
+#include "lamina/bench/soak.hpp"
 #include "lamina/bench/stop_latency.hpp"
 #include "lamina/bench/ur5_interfaces.hpp"
 #include "lamina/bench/ur5.hpp"
@@ -150,6 +151,26 @@ void add_false_stops_bench(CLI::App* bench, Action& action) {
   });
 }
 
+void add_soak_bench(CLI::App* bench, Action& action) {
+  auto o = std::make_shared<bench::SoakBenchOptions>();
+  auto* cmd = bench->add_subcommand(
+      "soak",
+      "the bench kept up with the recorder, the same plan ground again and again (bone restored): "
+      "false stops, resident memory and CPU per process, samples the recorder could not store");
+  cmd->add_option("--minutes", o->minutes, "how long")->check(CLI::Range(0.5, 600.0));
+  cmd->add_option("--busy-loops", o->busy_loops, "threads spinning beside it (load)")
+      ->check(CLI::Range(0, 16));
+  cmd->add_option("--box-half-mm", o->box_half_mm, "half the box's size across (mm)")
+      ->check(CLI::Range(1.0, 20.0));
+  cmd->add_option("--ur-interface", o->ur_interface, "rtde (default) or realtime");
+  cmd->add_option("--rss-growth-limit-mib", o->rss_growth_limit_mib,
+                  "resident memory growth per process allowed from the first run to the end")
+      ->check(CLI::Range(0.0, 10000.0));
+  cmd->add_option("--out", o->out, "folder for the logs and the recording");
+  cmd->callback(
+      [&action, o] { action = [o] { return bench::run_bench_soak(*o, std::cout, std::cerr); }; });
+}
+
 void add_ur5_interfaces_bench(CLI::App* bench, Action& action) {
   auto o = std::make_shared<bench::Ur5InterfacesBenchOptions>();
   auto* cmd = bench->add_subcommand(
@@ -222,6 +243,7 @@ void add_bench_command(CLI::App& app, Action& action) {
   add_stop_latency_bench(bench, action);
   add_ur5_interfaces_bench(bench, action);
   add_false_stops_bench(bench, action);
+  add_soak_bench(bench, action);
   add_grinding_sweep_bench(bench, action);
   add_recorder_bench(bench, action);
   add_security_bench(bench, action);

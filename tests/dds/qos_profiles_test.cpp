@@ -8,6 +8,8 @@
 #include <sstream>
 #include <thread>
 
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+
 #include "lamina/core/host.hpp"
 #include "process.hpp"
 #include "probe.hpp"
@@ -467,4 +469,18 @@ TEST(QosProfiles, LoopbackProfileBindsOnlyToLoopback) {
     EXPECT_EQ(local.substr(0, 8), "0100007F") << "UDP socket bound to " << local;
   }
   EXPECT_GT(checked, 0) << "no UDP socket found: the loopback profile lost its UDP transport";
+}
+
+// Every participant grows its send buffers on demand (Host sets it whatever the profile): with
+// Fast DDS's fixed pool the composed bench deadlocked once every component's thread was
+// writing (components/core/src/host.cpp, docs/BENCHMARKS.md "Soak").
+TEST(QosProfiles, EveryParticipantGrowsItsSendBuffersOnDemand) {
+  for (const std::string profile : {"loopback", "loopback_udp"}) {
+    const int domain = lamina::testing::test_domain("send-buffers-" + profile);
+    auto o = options(domain, "send-buffers");
+    o.participant_profile = profile;
+    Host host(o);
+    ASSERT_NE(host.participant(), nullptr);
+    EXPECT_TRUE(host.participant()->get_qos().allocation().send_buffers.dynamic) << profile;
+  }
 }

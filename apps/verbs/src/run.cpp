@@ -104,7 +104,7 @@ int run_run(const RunOptions& o, std::ostream& /*out*/, std::ostream& err) {
     flight_recorder->stop();
     const auto st = flight_recorder->stats();
     err << "lamina run: recorded " << st.samples << " samples on " << st.topics << " topic(s) to "
-        << o.record << "\n";
+        << o.record << " (" << st.dropped << " dropped)\n";
   }
   int faulted = 0;
   for (const auto& c : host.components()) {

@@ -98,6 +98,7 @@ int run_sim_ur5(const SimUr5Options& c, std::ostream& out, std::ostream& err) {
   sigaddset(&set, SIGINT);
   sigaddset(&set, SIGTERM);
   sigaddset(&set, SIGUSR1);
+  sigaddset(&set, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &set, nullptr);  // before the simulator's threads exist
   simulator->start();
   const auto rt_status = simulator->realtime();
@@ -136,6 +137,9 @@ int run_sim_ur5(const SimUr5Options& c, std::ostream& out, std::ostream& err) {
                              std::chrono::milliseconds(c.usr1_push_ms),
                              std::chrono::milliseconds(c.usr1_push_ramp_ms));
       err << "sim ur5: SIGUSR1 fault applied" << std::endl;
+    } else if (sig == SIGHUP) {
+      simulator->restore_bone();
+      err << "sim ur5: SIGHUP: the bone restored" << std::endl;
     } else if (sig > 0) {
       break;
     }

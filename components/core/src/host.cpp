@@ -295,6 +295,13 @@ Host::Dds::Dds(const HostOptions& opts) : options(opts) {
                    qos_file);
   }
   pqos.name(opts.participant_name);
+  // Send buffers that grow on demand. With Fast DDS's default (a fixed pool sized from its own
+  // threads) the composed bench deadlocked in a soak run: every component's executor thread was
+  // writing, holding a pool buffer while it waited for an intraprocess reader's mutex, and the
+  // event thread held that mutex while it waited for a buffer for its ACKNACK; the whole
+  // process, both safety monitors with it, stood still (gdb, 2026-12-24, docs/BENCHMARKS.md).
+  // A writer that finds the pool empty now allocates a buffer instead of waiting.
+  pqos.allocation().send_buffers.dynamic = true;
   // Flow controllers cannot be declared in XML in Fast DDS 2.9; the bulk profile's writers
   // use this one. Unlimited rate on one machine; a LAN deployment can cap it.
   auto bulk = std::make_shared<eprosima::fastdds::rtps::FlowControllerDescriptor>();

@@ -10,6 +10,14 @@
 
 namespace lamina::sim::ur5 {
 
+void GrindingModel::restore(const imaging::Volume& original) {
+  *volume_ = original;
+  history_next_ = history_count_ = 0;
+  force_robot_n_.setZero();
+  force_magnitude_n_ = 0;
+  last_rate_mg_s_ = 0;
+}
+
 GrindingModel::GrindingModel(std::shared_ptr<imaging::Volume> volume, const Eigen::Matrix4d& T,
                              GrindingParams params)
     : volume_(std::move(volume)), params_(params) {

@@ -46,6 +46,9 @@ class GrindingModel {
   std::uint64_t removed_voxels() const { return removed_voxels_; }
   double removed_mass_mg() const { return removed_mass_mg_; }
   const imaging::Volume& volume() const { return *volume_; }
+  // The bone back as `original` (the same geometry; a soak grinds the same plan again): the
+  // voxels, the force and its history; the removed counters keep counting.
+  void restore(const imaging::Volume& original);
   const GrindingParams& params() const { return params_; }
 
  private:

@@ -164,6 +164,10 @@ class Ur5Simulator::GrindingWorker {
     }
     return true;
   }
+  void restore(const imaging::Volume& original) {
+    std::lock_guard<std::mutex> lock(model_m_);
+    model_->restore(original);
+  }
   imaging::Volume copy_volume() const {
     std::lock_guard<std::mutex> lock(model_m_);
     return model_->volume();
@@ -265,6 +269,7 @@ Ur5Simulator::Ur5Simulator(SimOptions options) : options_(std::move(options)) {
                                 std::to_string(options_.spin_us));
   }
   if (options_.volume) {
+    original_volume_ = std::make_unique<imaging::Volume>(*options_.volume);
     grinding_ = std::make_unique<GrindingWorker>(std::make_unique<GrindingModel>(
         options_.volume, options_.T_robot_image_mm, options_.grinding));
   }
@@ -1119,6 +1124,13 @@ void Ur5Simulator::trigger_protective_stop(const std::string& why) {
   abort_program_locked("protective stop: " + why);
   stopping_ = true;
   stop_decel_m_s2_ = options_.protective_stop_decel_m_s2;
+}
+
+void Ur5Simulator::restore_bone() {
+  if (!grinding_) return;
+  // After every segment already queued, so that none of them grinds the restored bone.
+  grinding_->wait_idle(std::chrono::seconds(10));
+  grinding_->restore(*original_volume_);
 }
 
 std::optional<imaging::Volume> Ur5Simulator::remaining_volume() const {

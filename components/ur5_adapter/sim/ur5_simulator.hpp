@@ -226,6 +226,9 @@ class Ur5Simulator {
   // The volume as ground by every cycle run so far (waits for the grinding thread to catch up,
   // then copies); nullopt without a volume.
   std::optional<imaging::Volume> remaining_volume() const;
+  // The bone as it was at start (a soak grinds the same plan again); no effect without a volume.
+  // Meant for an arm at rest: a segment ground meanwhile may cut into either bone.
+  void restore_bone();
 
  private:
   struct Client;
@@ -283,6 +286,7 @@ class Ur5Simulator {
   bool stopping_ = false;
   double stop_decel_m_s2_ = 0;
   std::unique_ptr<GrindingWorker> grinding_;
+  std::unique_ptr<imaging::Volume> original_volume_;  // for restore_bone
   Eigen::Vector3d grind_from_m_ =
       Eigen::Vector3d::Zero();                         // burr centre at the start of this cycle
   Eigen::Vector3d force_n_ = Eigen::Vector3d::Zero();  // the grinding model's force

@@ -1,7 +1,8 @@
 // `lamina sim ur5`: the UR5 controller simulator (components/ur5_adapter/sim) as a process, for
 // the demo and for tests that start real binaries. Prints one JSON line with the bound ports
 // when ready, and a JSON summary when it ends (SIGINT/SIGTERM or the duration). SIGUSR1 applies
-// the usr1_stall_ms / usr1_corrupt faults at that moment (the fault-injection suite's trigger).
+// the usr1_stall_ms / usr1_corrupt faults at that moment (the fault-injection suite's trigger);
+// SIGHUP restores the bone to the volume at start (the soak grinds the same plan again).
 #pragma once
 
 #include <ostream>

@@ -1,0 +1,70 @@
+// One whole bench run as the benchmarks start it: the UR5 and NDI simulators as processes, the
+// components of apps/compositions/bench.yaml (composed, or one process per component) with
+// nothing changed but the simulators' addresses, and the console's tools (`lamina operator
+// ...`, `lamina echo`) as child processes of this executable. The scene (phantom, true
+// transforms, a box) is made once by make_scene and shared by the runs.
+#pragma once
+
+#include <chrono>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "lamina/core/child_process.hpp"
+
+namespace lamina::bench {
+
+struct WholeRunScene {
+  std::string dir;
+  std::string volume, ndi_scene, box;
+  std::vector<double> T_robot_image;  // row-major, mm
+  std::string T_robot_tracker;        // JSON rows
+};
+
+// `lamina phantom`, scripts/lib/bench_scene.py (the tracker's 0.25 mm noise) and a box of
+// 2 * box_half_mm across around the phantom's; throws core::RuntimeFailure naming the log.
+WholeRunScene make_scene(const std::string& dir, double box_half_mm);
+
+struct WholeRunOptions {
+  bool split = false;
+  std::string ur_interface = "rtde";
+  std::string record;  // composed only: `lamina run --record FILE`
+};
+
+class WholeRun {
+ public:
+  // Starts the simulators and the components in `dir`; ok() says whether they came up.
+  WholeRun(const WholeRunScene& scene, const std::string& dir, int domain,
+           const WholeRunOptions& options);
+  ~WholeRun();
+  bool ok() const { return error_.empty(); }
+  const std::string& error() const { return error_; }
+
+  // The console's tools; each returns its exit code (-1: timed out).
+  int send_box();
+  std::string wait_plan_hash();  // the verified plan's hash, empty when none within 90 s
+  int rearm();
+  int execute(const std::string& plan_hash);  // 0: completed
+  // The first STOP a monitor logged after it was last armed (empty: none).
+  std::string first_stop_after_armed() const;
+  // SIGHUP to the UR5 simulator: the bone as it was before any grinding.
+  void restore_bone();
+  // Process id and name of every process of the run (simulators and components).
+  std::vector<std::pair<std::string, pid_t>> processes() const;
+  // Stops the components (SIGTERM, in order), then the simulators.
+  void stop();
+  const std::string& dir() const { return dir_; }
+
+ private:
+  int tool(std::vector<std::string> args, const std::string& log,
+           std::chrono::milliseconds timeout);
+  std::string exe_, dir_, domain_, box_;
+  std::optional<core::ChildProcess> ur5_, ndi_;
+  std::vector<std::pair<std::string, core::ChildProcess>> components_;
+  std::string error_;
+  bool stopped_ = false;
+};
+
+std::string read_text(const std::string& path);
+
+}  // namespace lamina::bench
