@@ -136,8 +136,12 @@ class Ur5AdapterComponent : public core::Component {
     tolerance_m_ = params().get_double("waypoint_tolerance_mm", 0.2, 0.001, 10.0) / 1000.0;
     start_timeout_ns_ = params().get_int("program_start_timeout_ms", 1500, 10, 60000) * 1000000;
     timing_out_ = params().get<std::string>("timing_out", "");
-    latencies_ns_.reserve(1 << 16);
-    end_to_end_ns_.reserve(1 << 16);
+    // Only a run that writes them keeps the latencies: 16 bytes per state, 29 MB an hour at
+    // 500 Hz, which a soak showed as resident memory growing by 0.5 MiB a minute.
+    if (!timing_out_.empty()) {
+      latencies_ns_.reserve(1 << 16);
+      end_to_end_ns_.reserve(1 << 16);
+    }
   }
 
   void on_start() override {
@@ -191,7 +195,7 @@ class Ur5AdapterComponent : public core::Component {
     fill_state(s, true, out);
     state_out_->publish(out);
     const std::int64_t end_ns = monotonic_ns();
-    if (latencies_ns_.size() < (1u << 22)) {
+    if (!timing_out_.empty() && latencies_ns_.size() < (1u << 22)) {
       latencies_ns_.push_back((decoded_ns - receive_ns) + (end_ns - begin_ns));
       end_to_end_ns_.push_back(end_ns - receive_ns);
     }
