@@ -110,9 +110,13 @@ target_link_libraries(lamina_fault_tests PRIVATE lamina_bench_runner nlohmann_js
 add_dependencies(lamina_fault_tests lamina)
 # Serial: each test is a whole system on two cores, and parallel tests starve its monitors.
 gtest_discover_tests(lamina_fault_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS faults RUN_SERIAL TRUE)
-# The same suite once more with the adapter on the legacy real-time port (30003) instead of
-# RTDE (30004, bench.yaml's default): both state paths stop the arm on every fault.
+# The faults that go through the state interface once more with the adapter on the legacy
+# real-time port (30003) instead of RTDE (30004, bench.yaml's default): the stream stalled or
+# corrupted, the adapter killed, and the rules read from the controller's state (force, force
+# rate, speed, floor). The others do not touch the interface (all 17 passed over 30003 too,
+# docs/BENCHMARKS.md); leaving them out keeps CI shorter.
 gtest_discover_tests(lamina_fault_tests DISCOVERY_TIMEOUT 30 TEST_PREFIX "realtime30003."
+                     TEST_FILTER "*StateStream*:*NaN*:*KillUr5*:*KillPrimaryMonitor*:*HardInclusion*:*ForceRising*:*ThreeTimesFaster*:*BelowTheFloor*"
                      PROPERTIES TIMEOUT 120 LABELS faults RUN_SERIAL TRUE
                      ENVIRONMENT "LAMINA_UR_INTERFACE=realtime")
 
