@@ -9,11 +9,9 @@
 //   beside:  `busy_loops` threads spinning at normal priority for the whole bench (load).
 #include <unistd.h>
 
-#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <map>
-#include <thread>
 
 #include "bench.hpp"
 #include "lamina/bench/false_stops.hpp"
@@ -71,9 +69,7 @@ RunResult one_run(const FalseStopsBenchOptions& o, const WholeRunScene& scene,
 }  // namespace
 
 int run_bench_false_stops(const FalseStopsBenchOptions& o, std::ostream& out, std::ostream& err) {
-  if (o.ur_interface != "rtde" && o.ur_interface != "realtime")
-    throw core::InvalidArgument("--ur-interface must be rtde or realtime, got '" + o.ur_interface +
-                                "'");
+  check_ur_interface(o.ur_interface);
   const std::string dir = o.out.empty() ? (std::filesystem::temp_directory_path() /
                                            ("lamina_bench_false_stops_" + std::to_string(getpid())))
                                               .string()
@@ -85,14 +81,7 @@ int run_bench_false_stops(const FalseStopsBenchOptions& o, std::ostream& out, st
     err << "bench false-stops: " << e.what() << "\n";
     return 1;
   }
-  std::atomic<bool> spinning{true};
-  std::vector<std::thread> busy;
-  for (int i = 0; i < o.busy_loops; ++i) {
-    busy.emplace_back([&spinning] {
-      volatile std::uint64_t n = 0;
-      while (spinning.load(std::memory_order_relaxed)) n = n + 1;
-    });
-  }
+  BusyLoops busy(o.busy_loops);
   print(out,
         "lamina bench false-stops: %d run(s), %s, adapter on %s, box %.0f x %.0f mm, %d busy "
         "loop(s) beside, bench.yaml's thresholds, tracker noise 0.25 mm; logs in %s\n",
@@ -108,10 +97,7 @@ int run_bench_false_stops(const FalseStopsBenchOptions& o, std::ostream& out, st
       print(out, "  run %2d: completed in %.1f s\n", k + 1, r.seconds);
     } else if (r.why.rfind("STOP", 0) == 0) {
       ++false_stops;
-      const auto open = r.why.find('['), close = r.why.find(']');
-      by_rule[open != std::string::npos && close != std::string::npos
-                  ? r.why.substr(open + 1, close - open - 1)
-                  : r.why]++;
+      by_rule[stop_rule(r.why)]++;
       print(out, "  run %2d: FALSE STOP after %.1f s: %s\n", k + 1, r.seconds, r.why.c_str());
     } else {
       ++other;
@@ -119,8 +105,7 @@ int run_bench_false_stops(const FalseStopsBenchOptions& o, std::ostream& out, st
     }
     out.flush();
   }
-  spinning = false;
-  for (auto& t : busy) t.join();
+  busy.stop();
   print(out, "results: %d of %d runs completed, %d false stop(s) (%.0f %%), %d other failure(s)\n",
         completed, o.runs, false_stops, o.runs > 0 ? 100.0 * false_stops / o.runs : 0.0, other);
   for (const auto& [rule, n] : by_rule) print(out, "  %s: %d\n", rule.c_str(), n);

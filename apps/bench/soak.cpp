@@ -7,7 +7,6 @@
 //   at the end: the recorder's samples and the ones it could not store (`lamina run`'s line).
 #include <unistd.h>
 
-#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -57,9 +56,7 @@ ProcSample sample(pid_t pid) {
 }  // namespace
 
 int run_bench_soak(const SoakBenchOptions& o, std::ostream& out, std::ostream& err) {
-  if (o.ur_interface != "rtde" && o.ur_interface != "realtime")
-    throw core::InvalidArgument("--ur-interface must be rtde or realtime, got '" + o.ur_interface +
-                                "'");
+  check_ur_interface(o.ur_interface);
   const std::string dir = o.out.empty() ? (std::filesystem::temp_directory_path() /
                                            ("lamina_bench_soak_" + std::to_string(getpid())))
                                               .string()
@@ -71,19 +68,7 @@ int run_bench_soak(const SoakBenchOptions& o, std::ostream& out, std::ostream& e
     err << "bench soak: " << e.what() << "\n";
     return 1;
   }
-  std::atomic<bool> spinning{true};
-  std::vector<std::thread> busy;
-  for (int i = 0; i < o.busy_loops; ++i) {
-    busy.emplace_back([&spinning] {
-      volatile std::uint64_t n = 0;
-      while (spinning.load(std::memory_order_relaxed)) n = n + 1;
-    });
-  }
-  auto stop_busy = [&] {
-    spinning = false;
-    for (auto& t : busy) t.join();
-    busy.clear();
-  };
+  BusyLoops busy(o.busy_loops);
   WholeRunOptions wo;
   wo.ur_interface = o.ur_interface;
   wo.record = dir + "/soak.db";
@@ -93,7 +78,7 @@ int run_bench_soak(const SoakBenchOptions& o, std::ostream& out, std::ostream& e
   if (!run.ok() || run.send_box() != 0 || (plan = run.wait_plan_hash()).empty()) {
     err << "bench soak: the bench did not come up to a verified plan: "
         << (run.ok() ? "see " + dir + "/run" : run.error()) << "\n";
-    stop_busy();
+    busy.stop();
     return 1;
   }
   print(out,
@@ -136,10 +121,7 @@ int run_bench_soak(const SoakBenchOptions& o, std::ostream& out, std::ostream& e
             std::chrono::duration<double>(start - t0).count() / 60.0, seconds, mem.c_str());
     } else {
       ++false_stops;
-      const auto open = why.find('['), close = why.find(']');
-      by_rule[open != std::string::npos && close != std::string::npos
-                  ? why.substr(open + 1, close - open - 1)
-                  : why]++;
+      by_rule[stop_rule(why)]++;
       print(out, "  run %3d at %5.1f min: FALSE STOP after %.1f s: %s\n", runs,
             std::chrono::duration<double>(start - t0).count() / 60.0, seconds, why.c_str());
       // A power-off rule leaves the arm unpowered: power on again, as the surgeon would.
@@ -153,7 +135,7 @@ int run_bench_soak(const SoakBenchOptions& o, std::ostream& out, std::ostream& e
   }
   const double elapsed_s = std::chrono::duration<double>(Clock::now() - t0).count();
   run.stop();
-  stop_busy();
+  busy.stop();
   // `lamina run --record` reports what it stored, and what it could not, when it ends.
   std::string recorded = "no recorder summary in " + dir + "/run/bench.log";
   {

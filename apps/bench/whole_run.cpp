@@ -59,6 +59,33 @@ std::string read_text(const std::string& path) {
   return ss.str();
 }
 
+void check_ur_interface(const std::string& name) {
+  if (name != "rtde" && name != "realtime")
+    throw core::InvalidArgument("--ur-interface must be rtde or realtime, got '" + name + "'");
+}
+
+std::string stop_rule(const std::string& stop_line) {
+  const auto open = stop_line.find('['), close = stop_line.find(']');
+  return open != std::string::npos && close != std::string::npos && close > open
+             ? stop_line.substr(open + 1, close - open - 1)
+             : stop_line;
+}
+
+BusyLoops::BusyLoops(int count) {
+  for (int i = 0; i < count; ++i) {
+    threads_.emplace_back([this] {
+      volatile std::uint64_t n = 0;
+      while (spinning_.load(std::memory_order_relaxed)) n = n + 1;
+    });
+  }
+}
+
+void BusyLoops::stop() {
+  spinning_ = false;
+  for (auto& t : threads_) t.join();
+  threads_.clear();
+}
+
 WholeRunScene make_scene(const std::string& dir, double box_half_mm) {
   const std::string exe = core::self_executable();
   const std::string root = LAMINA_SOURCE_DIR;

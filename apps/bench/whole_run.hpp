@@ -5,9 +5,11 @@
 // transforms, a box) is made once by make_scene and shared by the runs.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "lamina/core/child_process.hpp"
@@ -66,5 +68,26 @@ class WholeRun {
 };
 
 std::string read_text(const std::string& path);
+
+// Throws core::InvalidArgument unless `name` is rtde or realtime (the adapter's interfaces).
+void check_ur_interface(const std::string& name);
+
+// The rule of a monitor's STOP line ("STOP [R4_marker_missing] ..." -> "R4_marker_missing"),
+// or the whole line when it names none.
+std::string stop_rule(const std::string& stop_line);
+
+// `count` threads spinning at normal priority (load beside a run) until stop() or destruction.
+class BusyLoops {
+ public:
+  explicit BusyLoops(int count);
+  ~BusyLoops() { stop(); }
+  BusyLoops(const BusyLoops&) = delete;
+  BusyLoops& operator=(const BusyLoops&) = delete;
+  void stop();
+
+ private:
+  std::atomic<bool> spinning_{true};
+  std::vector<std::thread> threads_;
+};
 
 }  // namespace lamina::bench
