@@ -13,11 +13,12 @@ add_library(lamina_planner STATIC
   src/plan_files.cpp
   src/plan_parameters.cpp
   src/burr.cpp
+  src/robot_tour.cpp
   src/picture.cpp)
 add_library(lamina::planner ALIAS lamina_planner)
 target_include_directories(lamina_planner PUBLIC include)
 target_include_directories(lamina_planner SYSTEM PRIVATE ${XXHASH_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
-# OpenCV is seen only by src/picture.cpp; xxHash only by src/plan.cpp.
+# OpenCV is seen only by src/picture.cpp; xxHash only by src/plan.cpp and src/robot_tour.cpp.
 target_link_libraries(lamina_planner PUBLIC lamina::imaging lamina::core Eigen3::Eigen
   PRIVATE lamina::urscript ${OpenCV_LIBS} ${XXHASH_LIBRARY} nlohmann_json::nlohmann_json Threads::Threads lamina::warnings)
 
@@ -34,7 +35,8 @@ if(LAMINA_BUILD_TESTS)
     tests/virtual_force_test.cpp
     tests/verify_test.cpp
     tests/phantom_plan_test.cpp
-    tests/burr_test.cpp)
+    tests/burr_test.cpp
+    tests/robot_tour_test.cpp)
   target_link_libraries(lamina_planner_tests PRIVATE lamina::planner lamina::urscript GTest::gtest_main lamina::warnings)
   gtest_discover_tests(lamina_planner_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit TIMEOUT 120)
   add_executable(lamina_planner_component_tests tests/planner_component_test.cpp)

@@ -81,7 +81,7 @@ std::string generate_program(const std::vector<ScriptWaypoint>& waypoints,
   for (std::size_t i = 0; i < waypoints.size(); ++i) {
     const auto& w = waypoints[i];
     if (!w.tip_robot_mm.allFinite() || !std::isfinite(w.speed_mm_s) ||
-        !std::isfinite(w.blend_radius_mm)) {
+        !std::isfinite(w.blend_radius_mm) || !std::isfinite(w.dwell_s)) {
       throw ScriptError("waypoint " + std::to_string(i) + " has a non-finite value");
     }
     if (w.speed_mm_s <= 0)
@@ -89,6 +89,8 @@ std::string generate_program(const std::vector<ScriptWaypoint>& waypoints,
                         std::to_string(w.speed_mm_s));
     if (w.blend_radius_mm < 0)
       throw ScriptError("waypoint " + std::to_string(i) + ": negative blend radius");
+    if (w.dwell_s < 0 || w.dwell_s > 600)
+      throw ScriptError("waypoint " + std::to_string(i) + ": dwell_s must be in [0, 600] s");
   }
   std::string os;
   os.reserve(64 + waypoints.size() * (o.progress_markers ? 120 : 90));
@@ -100,7 +102,7 @@ std::string generate_program(const std::vector<ScriptWaypoint>& waypoints,
   for (std::size_t i = 0; i < waypoints.size(); ++i) {
     const auto& w = waypoints[i];
     double r_mm = w.blend_radius_mm;
-    if (i + 1 == waypoints.size()) {
+    if (i + 1 == waypoints.size() || w.dwell_s > 0) {
       r_mm = 0;
     } else {
       const double next_len = (waypoints[i + 1].tip_robot_mm - w.tip_robot_mm).norm();
@@ -122,6 +124,12 @@ std::string generate_program(const std::vector<ScriptWaypoint>& waypoints,
     os += ", r=";
     append_fixed(os, r_mm / 1000.0, 6);
     os += ")\n";
+    if (w.dwell_s > 0) {
+      // A blend into a dwell is meaningless: the arm must stand still at the station.
+      os += "  sleep(";
+      append_fixed(os, w.dwell_s, 3);
+      os += ")\n";
+    }
   }
   if (o.progress_markers) os += "  textmsg(\"lamina:done\")\n";
   os += "end\n";

@@ -26,6 +26,7 @@ struct ScriptWaypoint {
   Eigen::Vector3d tip_robot_mm = Eigen::Vector3d::Zero();  // bit tip G in frame R
   double speed_mm_s = 0;
   double blend_radius_mm = 0;
+  double dwell_s = 0;  // sleep(dwell_s) after the move (a robot registration's stations)
 };
 
 struct ProgramOptions {
