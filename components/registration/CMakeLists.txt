@@ -14,6 +14,7 @@ add_library(lamina_registration STATIC
   src/quality.cpp
   src/pivot.cpp
   src/live_pivot.cpp
+  src/touch_registration.cpp
   src/fiducials.cpp
   src/chain.cpp
   src/icp_pcl.cpp
@@ -47,6 +48,7 @@ if(LAMINA_BUILD_TESTS)
     tests/rigid_test.cpp
     tests/pivot_test.cpp
     tests/live_pivot_test.cpp
+    tests/touch_registration_test.cpp
     tests/fiducials_test.cpp
     tests/monte_carlo_test.cpp
     tests/command_test.cpp
