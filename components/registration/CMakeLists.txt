@@ -17,6 +17,7 @@ add_library(lamina_registration STATIC
   src/touch_registration.cpp
   src/fiducials.cpp
   src/chain.cpp
+  src/error_budget.cpp
   src/icp_pcl.cpp
   src/command.cpp)
 add_library(lamina::registration ALIAS lamina_registration)
@@ -48,6 +49,7 @@ if(LAMINA_BUILD_TESTS)
     tests/rigid_test.cpp
     tests/pivot_test.cpp
     tests/live_pivot_test.cpp
+    tests/error_budget_test.cpp
     tests/touch_registration_test.cpp
     tests/fiducials_test.cpp
     tests/monte_carlo_test.cpp

@@ -13,5 +13,7 @@
           <topic>lamina/tracker/tool_pose</topic>
           <topic>lamina/roi/box</topic>
           <topic>lamina/operator/command</topic>
+          <topic>lamina/robot/state</topic>
+          <topic>lamina/planner/path</topic>
       </topics></subscribe>
 </allow_rule>

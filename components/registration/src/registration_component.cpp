@@ -1,9 +1,11 @@
-// Glue: volume and tracker samples in, FiducialSet and Registration out. The work is
-// locate_block_fiducials(), register_paired_points(), predict_tre() and chain_robot_image().
+// Glue: volume, tracker and robot samples in, FiducialSet, ToolCalibration and Registration out.
+// The work is locate_block_fiducials(), register_paired_points(), LivePivot, TouchRegistration,
+// predict_tre() and chain_robot_image().
 #include "lamina/registration/registration_component.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <optional>
 
 #include <spdlog/spdlog.h>
@@ -14,14 +16,17 @@
 #include "lamina/imaging_dds/geometry.hpp"
 #include "lamina/imaging_dds/volume_transport.hpp"
 #include "lamina/registration/chain.hpp"
+#include "lamina/registration/error_budget.hpp"
 #include "lamina/registration/errors.hpp"
 #include "lamina/registration/fiducials.hpp"
 #include "lamina/registration/live_pivot.hpp"
 #include "lamina/registration/quality.hpp"
 #include "lamina/registration/rigid.hpp"
+#include "lamina/registration/touch_registration.hpp"
 #include "imagingPubSubTypes.h"
 #include "planningPubSubTypes.h"
 #include "registrationPubSubTypes.h"
+#include "robotPubSubTypes.h"
 #include "trackerPubSubTypes.h"
 #include "volumePubSubTypes.h"
 
@@ -69,6 +74,19 @@ class RegistrationComponent : public core::Component {
         params().get<std::string>("tool_pose_topic", "lamina/tracker/tool_pose"), "telemetry",
         [this](const lamina::ToolPose& p, const core::SampleMeta&) { on_tool_pose(p); },
         tracker_rate);
+    // The robot registration: the burr's position while the tour runs, and the tour itself
+    // (the planner's PATH_ROBOT_REGISTRATION path: its burr radius and station count).
+    core::QosOverrides robot_rate;
+    robot_rate.deadline = std::chrono::milliseconds(100);  // >= the writer's 3 periods (24 ms CB3)
+    declare_input<lamina::RobotStatePubSubType>(
+        params().get<std::string>("robot_state_topic", "lamina/robot/state"), "telemetry",
+        [this](const lamina::RobotState& r, const core::SampleMeta&) { on_robot_state(r); },
+        robot_rate);
+    declare_input<lamina::GrindingPathPubSubType>(
+        params().get<std::string>("path_topic", "lamina/planner/path"), "latched",
+        [this](const lamina::GrindingPath& g, const core::SampleMeta&) {
+          if (g.purpose() == lamina::PATH_ROBOT_REGISTRATION) tour_ = g;
+        });
     // The surgeon's box is the planned target: the TRE is predicted at its centre.
     declare_input<lamina::BoundingBoxPubSubType>(
         params().get<std::string>("box_topic", "lamina/roi/box"), "command",
@@ -80,7 +98,7 @@ class RegistrationComponent : public core::Component {
     base_tool_ = params().get<std::string>("base_tool", "M_B");
     block_tool_ = params().get<std::string>("block_tool", "M_R");
     average_frames_ = static_cast<std::size_t>(params().get_int("average_frames", 20, 1, 10000));
-    fle_mm_ = params().get_double("fle_mm", 0.25, 0.0, 10.0);
+    tracker_noise_mm_ = params().get_double("tracker_noise_mm", 0.25, 0.0, 10.0);
     max_marker_rms_mm_ = params().get_double("max_marker_rms_mm", 0.5, 0.0, 100.0);
     if (params().has("target_image_mm")) {
       const auto t = params().get<std::vector<double>>("target_image_mm", {});
@@ -96,14 +114,31 @@ class RegistrationComponent : public core::Component {
           params().fail("T_robot_tracker", "must be 4 rows of 4 numbers");
         for (int c = 0; c < 4; ++c) M(r, c) = rows[static_cast<size_t>(r)][static_cast<size_t>(c)];
       }
+      TrackerRobot given;
       try {
-        T_robot_tracker_ = checked_rigid(M, "T_robot_tracker");
+        given.T = checked_rigid(M, "T_robot_tracker");
       } catch (const std::exception& e) {
         params().fail("T_robot_tracker", e.what());
       }
+      given.method = "parameter";
+      given.fre_mm = params().get_double("fre_tracker_robot_mm", 0.0, 0.0, 100.0);
+      robot_reg_ = given;
+    } else if (params().has("fre_tracker_robot_mm")) {
+      params().fail("fre_tracker_robot_mm",
+                    "applies only to a T_robot_tracker given as a parameter");
     }
-    fre_tracker_robot_mm_ = params().get_double("fre_tracker_robot_mm", 0.0, 0.0, 100.0);
+    touch_fle_mm_ = params().get_double("touch_fle_mm", 0.15, 0.0, 10.0);
+    robot_repeatability_mm_ = params().get_double("robot_repeatability_mm", 0.03, 0.0, 10.0);
+    robot_registration_duration_s_ =
+        params().get_double("robot_registration_duration_s", 120.0, 5.0, 600.0);
+    touch_options_.min_stations =
+        static_cast<std::size_t>(params().get_int("robot_min_stations", 6, 3, 32));
+    touch_options_.max_station_residual_mm =
+        params().get_double("robot_max_station_residual_mm", 1.5, 0.1, 20.0);
+    touch_options_.max_fre_mm = params().get_double("robot_max_fre_mm", 1.0, 0.05, 20.0);
     probe_tools_ = params().get<std::vector<std::string>>("probe_tools", {"M_P"});
+    if (probe_tools_.empty())
+      params().fail("probe_tools", "must name at least one probe (the first touches the burr)");
     pivot_duration_s_ = params().get_double("pivot_duration_s", 15.0, 1.0, 600.0);
     pivot_options_.min_poses =
         static_cast<std::size_t>(params().get_int("pivot_min_poses", 6, 4, 1000));
@@ -171,25 +206,101 @@ class RegistrationComponent : public core::Component {
     return {volume_centre_, "volume_centre"};
   }
 
+  // The whole chain at the current target (METHOD §4, Eq. 9): T_NI from the block, T_RN from
+  // the touches (or the parameter), each stage's TRE there and the chain's. Same id and stamp
+  // when only the target moved (publish_registration), a new one when a stage changed.
   void publish_registration() {
     const auto [where, what] = target();
-    const auto tre = predict_tre(image_fiducials_, where, fle_mm_);
-    last_.predicted_tre_mm(tre.tre_rms_mm);
-    last_.target_image_mm(imaging::vector_to_idl(where));
-    last_.inputs(inputs_ + ";target=" + what);
-    result_out_->publish(last_);
-    log().info("registration '{}': predicted TRE {:.3f} mm at the {} (FLE {:.2f} mm)",
-               last_.registration_id().to_string(), tre.tre_rms_mm, what, fle_mm_);
+    lamina::Registration out = last_;
+    out.target_image_mm(imaging::vector_to_idl(where));
+    const auto in = image_tracker_budget(image_fiducials_, where, image_fit_.fre_mm,
+                                         tracker_noise_mm_, frames_used_);
+    const double tre_in = in.tre_mm;
+    out.tre_image_tracker_mm(tre_in);
+    double tre_nr = -1;
+    if (robot_reg_ && robot_reg_->stations_tracker_mm.size() >= 3) {
+      try {
+        const Eigen::Vector3d target_N = image_fit_.T_target_source * where;
+        tre_nr = touch_budget(robot_reg_->stations_tracker_mm, target_N, tracker_noise_mm_,
+                              robot_reg_->mean_frames, touch_fle_mm_, robot_repeatability_mm_,
+                              robot_reg_->probe_tip_sd_mm)
+                     .tre_mm;
+      } catch (const std::exception& e) {
+        log().warn("no TRE for the touched stations: {}", e.what());
+      }
+    }
+    out.tre_tracker_robot_mm(tre_nr);
+    // A stage given as a parameter states no error: it adds 0, and the inputs say so.
+    out.predicted_tre_mm(chain_tre_mm(tre_in, tre_nr > 0 ? tre_nr : 0.0));
+    out.inputs((inputs_ + ";target=" + what).substr(0, 255));
+    result_out_->publish(out);
+    log().info(
+        "registration '{}': predicted TRE {:.3f} mm at the {} (image-tracker {:.3f} mm, "
+        "tracker-robot {}){}",
+        out.registration_id().to_string(), out.predicted_tre_mm(), what, tre_in,
+        tre_nr > 0 ? fmt::format("{:.3f} mm", tre_nr)
+                   : std::string(robot_reg_ ? "given, no error stated" : "none"),
+        out.valid() ? "" : "; NOT valid for the robot: " + out.refusal().to_string());
+  }
+
+  // A stage changed: a new registration id, stamped now.
+  void publish_new_registration() {
+    lamina::Registration out;
+    out.header().frame_id("R");
+    out.header().stamp_ns(core::realtime_ns());
+    out.registration_id(volume_id_ + "/r" + std::to_string(++count_));
+    imaging::transform_to_idl(image_fit_.T_target_source.matrix(), out.T_tracker_image());
+    out.fre_image_tracker_mm(image_fit_.fre_mm);
+    out.fle_mm(tracker_noise_mm_);
+    out.command_id(robot_command_id_.substr(0, 79));
+    inputs_ = "volume=" + volume_id_ + ";tracker_frames=" + std::to_string(frames_used_);
+    // Unknown transforms are zero matrices, never NaN (a monitor refuses non-finite input).
+    if (robot_reg_) {
+      imaging::transform_to_idl(robot_reg_->T.matrix(), out.T_robot_tracker());
+      imaging::transform_to_idl(
+          chain_robot_image(robot_reg_->T, image_fit_.T_target_source).matrix(),
+          out.T_robot_image());
+      out.fre_tracker_robot_mm(robot_reg_->fre_mm);
+      out.tracker_robot_method(robot_reg_->method);
+      for (double r : robot_reg_->residuals_mm)
+        if (out.tracker_robot_residuals_mm().size() < 32)
+          out.tracker_robot_residuals_mm().push_back(r);
+      out.tracker_robot_stamp_ns(static_cast<std::uint64_t>(robot_reg_->stamp_ns));
+      out.probe_calibration_residual_mm(robot_reg_->probe_residual_mm);
+      out.valid(true);
+      inputs_ += ";" + (robot_reg_->method == "parameter" ? std::string("T_robot_tracker=parameter")
+                                                          : robot_reg_->inputs);
+    } else {
+      out.valid(false);  // T_RN unknown: the chain to the robot is not closed
+      out.tracker_robot_method("none");
+      out.fre_tracker_robot_mm(-1);
+      out.probe_calibration_residual_mm(-1);
+      out.refusal(
+          (robot_refusal_.empty()
+               ? std::string("no tracker-to-robot registration yet (operator register-robot)")
+               : "robot registration refused: " + robot_refusal_)
+              .substr(0, 255));
+    }
+    last_ = out;
+    publish_registration();
   }
 
   void on_start() override {
     add_timer(std::chrono::milliseconds(100), [this] {
-      if (pivot_ && core::monotonic_ns() >= pivot_->deadline_ns) finish_pivot();
+      const auto now = core::monotonic_ns();
+      if (pivot_ && now >= pivot_->deadline_ns) finish_pivot();
+      // The tour ran and ended (its program stopped running a moment ago), or time is up.
+      if (touch_ &&
+          (now >= touch_->deadline_ns || (touch_->program_seen && touch_->program_ended_ns > 0 &&
+                                          now - touch_->program_ended_ns > 500000000)))
+        finish_touch();
     });
   }
 
   void on_command(const lamina::OperatorCommand& c) {
-    if (c.action() != lamina::OPERATOR_CALIBRATE_TOOL) return;
+    if (c.action() != lamina::OPERATOR_CALIBRATE_TOOL &&
+        c.action() != lamina::OPERATOR_REGISTER_ROBOT)
+      return;
     // The console re-sends a command until it sees the answer (a command sent while discovery
     // is one-sided is lost): a command id already started is not started again.
     const std::string command_id = c.command_id().to_string();
@@ -198,6 +309,10 @@ class RegistrationComponent : public core::Component {
       return;
     started_commands_.push_back(command_id);
     if (started_commands_.size() > 64) started_commands_.erase(started_commands_.begin());
+    if (c.action() == lamina::OPERATOR_REGISTER_ROBOT) {
+      start_touch(command_id, c.duration_s());
+      return;
+    }
     const std::string tool = c.tool_id().to_string();
     if (std::find(probe_tools_.begin(), probe_tools_.end(), tool) == probe_tools_.end()) {
       std::string known;
@@ -260,7 +375,122 @@ class RegistrationComponent : public core::Component {
       log().warn("pivot calibration of '{}' refused: {}", pivot_->tool, r.refusal);
     }
     calibration_out_->publish(out);
+    if (r.accepted)
+      probe_tips_[pivot_->tool] = {r.calibration.t_tool_tip_mm, r.calibration.residual_rms_mm,
+                                   r.tip_sd_mm};
+    else
+      probe_tips_.erase(pivot_->tool);  // a refused calibration withdraws the previous one
     pivot_.reset();
+  }
+
+  // --- Tracker to robot by probe touches (touch_registration.hpp) ---------------------------
+  void start_touch(const std::string& command_id, double duration_s) {
+    auto refuse = [&](const std::string& why) {
+      robot_reg_.reset();
+      robot_refusal_ = why;
+      robot_command_id_ = command_id;
+      log().warn("robot registration '{}' refused: {}", command_id, why);
+      if (registered_) publish_new_registration();
+    };
+    if (touch_) return refuse("a robot registration is still collecting; wait for its result");
+    const auto tip = probe_tips_.find(probe_tools_.front());
+    if (tip == probe_tips_.end())
+      return refuse("the probe " + probe_tools_.front() +
+                    " has no accepted calibration: calibrate it first (operator calibrate " +
+                    probe_tools_.front() + ")");
+    const double d = duration_s > 0 ? duration_s : robot_registration_duration_s_;
+    if (!(d <= 600.0)) return refuse("duration_s must be at most 600 s");
+    touch_.emplace(command_id, TouchRegistration(touch_options_),
+                   core::monotonic_ns() + static_cast<std::int64_t>(d * 1e9), tip->second);
+    log().info(
+        "robot registration '{}': touch the burr with {} at each station of the tour "
+        "(collecting for up to {:.0f} s)",
+        command_id, probe_tools_.front(), d);
+  }
+
+  void on_robot_state(const lamina::RobotState& r) {
+    if (!touch_ || !tour_) return;
+    const Eigen::Vector3d tcp_mm(r.tcp_position_m()[0] * 1e3, r.tcp_position_m()[1] * 1e3,
+                                 r.tcp_position_m()[2] * 1e3);
+    const Eigen::Vector3d rotvec(r.tcp_rotvec_rad()[0], r.tcp_rotvec_rad()[1],
+                                 r.tcp_rotvec_rad()[2]);
+    const Eigen::Vector3d v(r.tcp_speed_m_s()[0], r.tcp_speed_m_s()[1], r.tcp_speed_m_s()[2]);
+    if (!tcp_mm.allFinite() || !rotvec.allFinite() || !v.allFinite() || !r.connected()) return;
+    const bool running = r.program_running();
+    if (running) {
+      touch_->program_seen = true;
+      touch_->program_ended_ns = 0;
+    } else if (touch_->program_seen && touch_->program_ended_ns == 0) {
+      touch_->program_ended_ns = core::monotonic_ns();
+    }
+    touch_->live.add_robot({static_cast<std::int64_t>(r.header().stamp_ns()),
+                            ball_centre_from_tcp_mm(tcp_mm, rotvec, tour_->burr_radius_mm()),
+                            v.norm() * 1e3, running});
+  }
+
+  void on_touch_pose(const lamina::ToolPose& p) {
+    const bool usable = p.status() == lamina::TOOL_VALID && p.rms_error_mm() <= max_marker_rms_mm_;
+    auto& slot = p.tool_id().to_string() == base_tool_ ? touch_->base : touch_->probe;
+    slot.reset();
+    if (!usable || !tour_) return;
+    try {
+      slot = std::make_pair(p.frame_number(), pose_of(p.pose_camera()));
+    } catch (const std::exception&) {
+      return;
+    }
+    auto& b = touch_->base;
+    auto& t = touch_->probe;
+    if (!b || !t || b->first != t->first || b->first == touch_->last_frame) return;
+    touch_->last_frame = b->first;
+    const Eigen::Isometry3d T_N_P = pose_relative_to_base(b->second, t->second);
+    touch_->live.add_probe(
+        {static_cast<std::int64_t>(p.header().stamp_ns()),
+         ball_centre_from_probe_mm(T_N_P, touch_->probe_tip.t_tip_mm, tour_->burr_radius_mm())});
+  }
+
+  void finish_touch() {
+    const auto r = touch_->live.finish();
+    robot_command_id_ = touch_->command_id;
+    if (!tour_) {
+      robot_reg_.reset();
+      robot_refusal_ =
+          "no robot registration tour was planned (the planner answers "
+          "OPERATOR_REGISTER_ROBOT with one once the bit is calibrated)";
+    } else if (!r.accepted) {
+      robot_reg_.reset();
+      robot_refusal_ = r.refusal;
+    } else {
+      TrackerRobot m;
+      m.T = r.T_robot_tracker;
+      m.method = "probe_touch";
+      m.fre_mm = r.fre_mm;
+      m.residuals_mm = r.residuals_mm;
+      for (const auto& st : r.stations) m.stations_tracker_mm.push_back(st.tracker_mm);
+      m.stamp_ns = core::realtime_ns();
+      m.probe_residual_mm = touch_->probe_tip.residual_mm;
+      m.probe_tip_sd_mm = touch_->probe_tip.tip_sd_mm;
+      double frames = 0;
+      for (const auto& st : r.stations) frames += static_cast<double>(st.probe_frames);
+      m.mean_frames = frames / static_cast<double>(r.stations.size());
+      m.inputs = "T_robot_tracker=probe_touch:" + std::to_string(r.stations.size()) +
+                 " stations,tour=" + tour_->plan_hash().to_string().substr(0, 24);
+      robot_reg_ = m;
+      robot_refusal_.clear();
+    }
+    if (robot_reg_)
+      log().info("robot registration '{}': {} stations, FRE {:.3f} mm ({} stops without a touch)",
+                 robot_command_id_, r.stations.size(), r.fre_mm, r.stops_without_touch);
+    else
+      log().warn("robot registration '{}' refused: {}", robot_command_id_, robot_refusal_);
+    touch_.reset();
+    if (registered_) {
+      publish_new_registration();
+    } else {
+      log().warn(
+          "robot registration '{}': waiting for the image-to-tracker registration to "
+          "close the chain",
+          robot_command_id_);
+    }
   }
 
   void publish_refusal(const std::string& tool, const std::string& command_id,
@@ -281,6 +511,7 @@ class RegistrationComponent : public core::Component {
   void on_tool_pose(const lamina::ToolPose& p) {
     const std::string id = p.tool_id().to_string();
     if (pivot_ && (id == pivot_->tool || id == base_tool_)) on_pivot_pose(p);
+    if (touch_ && (id == probe_tools_.front() || id == base_tool_)) on_touch_pose(p);
     if (id != base_tool_ && id != block_tool_) return;
     if (p.status() != lamina::TOOL_VALID || p.rms_error_mm() > max_marker_rms_mm_) {
       (id == base_tool_ ? base_ : block_).reset();  // a missing marker is missing, never stale
@@ -328,51 +559,33 @@ class RegistrationComponent : public core::Component {
 
   void register_now() {
     Points balls_N;
-    for (const auto& s : ball_sums_) balls_N.push_back(s / static_cast<double>(frames_used_));
-    lamina::Registration out;
-    out.header().frame_id("R");
-    out.registration_id(volume_id_ + "/r" + std::to_string(++count_));
+    for (const auto& b : ball_sums_) balls_N.push_back(b / static_cast<double>(frames_used_));
     try {
-      const auto fit = register_paired_points(image_fiducials_, balls_N, {}, "image fiducials",
-                                              "tracker fiducials");
-      imaging::transform_to_idl(fit.T_target_source.matrix(), out.T_tracker_image());
-      out.fre_image_tracker_mm(fit.fre_mm);
-      out.fle_mm(fle_mm_);
-      inputs_ = "volume=" + volume_id_ + ";tracker_frames=" + std::to_string(frames_used_);
-      if (T_robot_tracker_) {
-        imaging::transform_to_idl(T_robot_tracker_->matrix(), out.T_robot_tracker());
-        imaging::transform_to_idl(
-            chain_robot_image(*T_robot_tracker_, fit.T_target_source).matrix(),
-            out.T_robot_image());
-        out.fre_tracker_robot_mm(fre_tracker_robot_mm_);
-        out.valid(true);
-        inputs_ += ";T_robot_tracker=parameter";
-      } else {
-        out.valid(false);  // T_RN unknown: the chain to the robot is not closed
-      }
-      // Each ball's residual after the image-to-tracker fit (its share of the FRE), in frame I.
-      lamina::FiducialSet set;
-      set.header().frame_id("I");
-      set.set_id(out.registration_id().to_string() + "/fiducials");
-      for (std::size_t k = 0; k < image_fiducials_.size(); ++k) {
-        lamina::Fiducial f;
-        f.id(static_cast<std::uint32_t>(k));
-        f.position_mm(imaging::vector_to_idl(image_fiducials_[k]));
-        f.residual_mm(fit.residuals_mm[k]);
-        set.fiducials().push_back(f);
-      }
-      fiducials_out_->publish(set);
-      last_ = out;
-      registered_ = true;
-      log().info("registration '{}': FRE {:.3f} mm{}", out.registration_id().to_string(),
-                 fit.fre_mm,
-                 T_robot_tracker_ ? "" : "; no T_robot_tracker, not valid for the robot");
-      publish_registration();
+      image_fit_ = register_paired_points(image_fiducials_, balls_N, {}, "image fiducials",
+                                          "tracker fiducials");
     } catch (const std::exception& e) {
       log().error("registration refused: {}", e.what());
       frames_used_ = 0;
       ball_sums_.assign(block_model_mm_.size(), Eigen::Vector3d::Zero());
+      return;
     }
+    // Each ball's residual after the image-to-tracker fit (its share of the FRE), in frame I.
+    lamina::FiducialSet set;
+    set.header().frame_id("I");
+    set.set_id(volume_id_ + "/r" + std::to_string(count_ + 1) + "/fiducials");
+    for (std::size_t k = 0; k < image_fiducials_.size(); ++k) {
+      lamina::Fiducial f;
+      f.id(static_cast<std::uint32_t>(k));
+      f.position_mm(imaging::vector_to_idl(image_fiducials_[k]));
+      f.residual_mm(image_fit_.residuals_mm[k]);
+      set.fiducials().push_back(f);
+    }
+    fiducials_out_->publish(set);
+    registered_ = true;
+    log().info("image-to-tracker registration of '{}': FRE {:.3f} mm{}", volume_id_,
+               image_fit_.fre_mm,
+               robot_reg_ ? "" : "; no T_robot_tracker yet, not valid for the robot");
+    publish_new_registration();
   }
 
   core::Output<lamina::FiducialSet>* fiducials_out_ = nullptr;
@@ -401,14 +614,56 @@ class RegistrationComponent : public core::Component {
   std::string volume_id_;
   std::string base_tool_, block_tool_;
   std::size_t average_frames_ = 20;
-  double fle_mm_ = 0.25, max_marker_rms_mm_ = 0.5, fre_tracker_robot_mm_ = 0.0;
+  double tracker_noise_mm_ = 0.25, max_marker_rms_mm_ = 0.5;
   std::optional<Eigen::Vector3d> target_image_mm_;
   Eigen::Vector3d volume_centre_ = Eigen::Vector3d::Zero();
   std::optional<Eigen::Vector3d> box_centre_image_mm_;  // the surgeon's latest box, frame I
   std::string box_name_;                                // "<box id>@<revision>"
   lamina::Registration last_;  // the latest estimate, republished when the target moves
   std::string inputs_;
-  std::optional<Eigen::Isometry3d> T_robot_tracker_;
+  PairedRegistration image_fit_;  // T_NI (T_target_source) from the block, valid once registered_
+  // T_RN: given as a parameter, or measured by probe touches (then with its stations in N).
+  struct TrackerRobot {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    std::string method;  // "parameter" | "probe_touch"
+    double fre_mm = 0;
+    std::vector<double> residuals_mm;
+    Points stations_tracker_mm;
+    std::int64_t stamp_ns = 0;
+    double probe_residual_mm = -1;
+    double probe_tip_sd_mm = 0;
+    double mean_frames = 1;
+    std::string inputs;
+  };
+  std::optional<TrackerRobot> robot_reg_;
+  std::string robot_refusal_, robot_command_id_;
+  struct ProbeTip {
+    Eigen::Vector3d t_tip_mm = Eigen::Vector3d::Zero();
+    double residual_mm = 0;
+    double tip_sd_mm = 0;  // predicted 1 sd along the worst direction (live_pivot.hpp)
+  };
+  std::map<std::string, ProbeTip> probe_tips_;  // accepted live calibrations, by tool
+  // A robot registration collecting: the touches so far, its probe's tip, when to solve.
+  struct Touching {
+    Touching(std::string command, TouchRegistration touch, std::int64_t deadline, ProbeTip tip)
+        : command_id(std::move(command)),
+          live(std::move(touch)),
+          deadline_ns(deadline),
+          probe_tip(tip) {}
+    std::string command_id;
+    TouchRegistration live;
+    std::int64_t deadline_ns = 0;
+    ProbeTip probe_tip;
+    bool program_seen = false;          // the tour's program ran while collecting
+    std::int64_t program_ended_ns = 0;  // ... and stopped running then (monotonic)
+    std::optional<std::pair<std::uint32_t, Eigen::Isometry3d>> base, probe;
+    std::uint32_t last_frame = 0xffffffffu;
+  };
+  std::optional<Touching> touch_;
+  std::optional<lamina::GrindingPath> tour_;
+  TouchOptions touch_options_;
+  double touch_fle_mm_ = 0.15, robot_repeatability_mm_ = 0.03;
+  double robot_registration_duration_s_ = 120.0;
   Points block_model_mm_, image_fiducials_, ball_sums_;
   std::optional<std::pair<std::uint32_t, Eigen::Isometry3d>> base_, block_;
   std::uint32_t last_frame_ = 0xffffffffu;
@@ -422,10 +677,33 @@ class RegistrationComponent : public core::Component {
 void register_components(core::ComponentRegistry& registry) {
   registry.add<RegistrationComponent>(
       "registration", "finds the block's balls and registers image, tracker and robot",
-      {"T_robot_tracker", "average_frames", "base_tool", "block_tool", "box_topic",
-       "calibration_topic", "command_topic", "fiducials_topic", "fle_mm", "fre_tracker_robot_mm",
-       "max_marker_rms_mm", "pivot_duration_s", "pivot_max_residual_mm", "pivot_min_poses",
-       "probe_tools", "result_topic", "target_image_mm", "tool_pose_topic", "volume_prefix"});
+      {"T_robot_tracker",
+       "average_frames",
+       "base_tool",
+       "block_tool",
+       "box_topic",
+       "calibration_topic",
+       "command_topic",
+       "fiducials_topic",
+       "fre_tracker_robot_mm",
+       "max_marker_rms_mm",
+       "path_topic",
+       "pivot_duration_s",
+       "pivot_max_residual_mm",
+       "pivot_min_poses",
+       "probe_tools",
+       "result_topic",
+       "robot_max_fre_mm",
+       "robot_max_station_residual_mm",
+       "robot_min_stations",
+       "robot_registration_duration_s",
+       "robot_repeatability_mm",
+       "robot_state_topic",
+       "target_image_mm",
+       "tool_pose_topic",
+       "touch_fle_mm",
+       "tracker_noise_mm",
+       "volume_prefix"});
 }
 
 }  // namespace lamina::registration

@@ -10,6 +10,7 @@
 
 #include "lamina/core/host.hpp"
 #include "lamina/imaging/phantom.hpp"
+#include "lamina/registration/error_budget.hpp"
 #include "lamina/imaging_dds/box_transport.hpp"
 #include "lamina/imaging_dds/geometry.hpp"
 #include "lamina/imaging_dds/volume_transport.hpp"
@@ -254,8 +255,11 @@ TEST(RegistrationComponent, PublishesEachBallsResidualAndTheTreAtTheSurgeonsBox)
   EXPECT_EQ(at_box.header().stamp_ns(), at_volume_centre.header().stamp_ns());
   const Eigen::Vector3d target = imaging::vector_from_idl(at_box.target_image_mm());
   EXPECT_LT((target - (centre + Eigen::Vector3d(30, 0, 0))).norm(), 1e-9);
-  EXPECT_NEAR(at_box.predicted_tre_mm(),
-              registration::predict_tre(balls_I, target, 0.25).tre_rms_mm, 1e-12);
+  EXPECT_NEAR(
+      at_box.predicted_tre_mm(),
+      registration::image_tracker_budget(balls_I, target, at_box.fre_image_tracker_mm(), 0.25, 5)
+          .tre_mm,
+      1e-12);
   EXPECT_NE(at_box.predicted_tre_mm(), at_volume_centre.predicted_tre_mm());
   EXPECT_NE(at_box.inputs().to_string().find("target=box:lamina_l4@2"), std::string::npos)
       << at_box.inputs().to_string();
