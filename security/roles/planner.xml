@@ -12,5 +12,6 @@
           <topic>lamina/registration/tool_calibration</topic>
           <topic>lamina/volume/info</topic>
           <topic>lamina/volume/chunks</topic>
+          <topic>lamina/operator/command</topic>
       </topics></subscribe>
 </allow_rule>

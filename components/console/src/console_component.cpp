@@ -474,6 +474,21 @@ class ConsoleComponent : public core::Component {
 
   void on_path(const lamina::GrindingPath& p) {
     const auto& w = p.waypoints();
+    if (p.purpose() == lamina::PATH_ROBOT_REGISTRATION) {
+      // The robot registration's tour lives in frame R alone (no image position yet): shown in
+      // the registration panel, never in place of the plan.
+      json stations = json::array();
+      for (const auto& wp : w)
+        stations.push_back({wp.tip_robot_mm().x(), wp.tip_robot_mm().y(), wp.tip_robot_mm().z()});
+      server_->broadcast_text(json{
+          {"type", "tour"},
+          {"plan_hash", p.plan_hash().to_string()},
+          {"stations_robot_mm", stations},
+          {"speed_mm_s", p.v_max_mm_s()},
+          {"dwell_s",
+           p.dwell_s()}}.dump());
+      return;
+    }
     std::vector<float> positions, speed;
     std::vector<std::uint32_t> layer;
     std::vector<std::uint8_t> kind;

@@ -3,6 +3,7 @@
 #include "lamina/planner/planner_component.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <optional>
 #include <thread>
 #include <sstream>
@@ -17,6 +18,7 @@
 #include "lamina/planner/burr.hpp"
 #include "lamina/planner/plan.hpp"
 #include "lamina/planner/plan_parameters.hpp"
+#include "lamina/planner/robot_tour.hpp"
 #include "planningPubSubTypes.h"
 #include "registrationPubSubTypes.h"
 #include "volumePubSubTypes.h"
@@ -103,6 +105,12 @@ class PlannerComponent : public core::Component {
           calibrated_tcp_mm_ = t;
           try_plan();
         });
+    // OPERATOR_REGISTER_ROBOT: the robot registration's tour, a program like a plan.
+    declare_input<lamina::OperatorCommandPubSubType>(
+        params().get<std::string>("command_topic", "lamina/operator/command"), "command",
+        [this](const lamina::OperatorCommand& c, const core::SampleMeta&) {
+          if (c.action() == lamina::OPERATOR_REGISTER_ROBOT) plan_tour(c.command_id().to_string());
+        });
     declare_input<lamina::VolumeInfoPubSubType>(
         volume_prefix + "/info", "latched",
         [this](const lamina::VolumeInfo& info, const core::SampleMeta&) {
@@ -124,6 +132,22 @@ class PlannerComponent : public core::Component {
     tool_id_ = settings.tool_id;
     // A fixed offset is already the ball's centre (read_planner_settings converted it).
     if (settings.tcp_offset_mm) calibrated_tcp_mm_ = settings.tcp_offset_mm;
+    auto vec3 = [this](const char* name, const Eigen::Vector3d& fallback) -> Eigen::Vector3d {
+      if (!params().has(name)) return fallback;
+      const auto v = params().get<std::vector<double>>(name, {});
+      if (v.size() != 3) params().fail(name, "must be three numbers [x, y, z] in mm (frame R)");
+      return {v[0], v[1], v[2]};
+    };
+    tour_.centre_robot_mm = vec3("tour_centre_robot_mm", tour_.centre_robot_mm);
+    tour_.half_extent_mm = vec3("tour_half_extent_mm", tour_.half_extent_mm);
+    tour_.stations = static_cast<unsigned>(params().get_int("tour_stations", 8, 6, 12));
+    tour_.speed_mm_s = params().get_double("tour_speed_mm_s", 50.0, 1.0, 100.0);
+    tour_.dwell_s = params().get_double("tour_dwell_s", 2.5, 0.5, 60.0);
+    try {
+      tour_.validate();
+    } catch (const std::exception& e) {
+      params().fail("tour_half_extent_mm", e.what());
+    }
   }
 
  private:
@@ -132,6 +156,62 @@ class PlannerComponent : public core::Component {
     volume_id_ = assembler_.info()->volume_id().to_string();
     volume_ = assembler_.take_volume();
     try_plan();
+  }
+
+  // The tour in frame R alone: it needs the bit's calibration, not a registration.
+  void plan_tour(const std::string& command_id) {
+    if (command_id == last_tour_command_) return;  // the console re-sends until answered
+    last_tour_command_ = command_id;
+    if (!calibrated_tcp_mm_) {
+      log().error("robot registration '{}': no tour without the bit's calibration ({})", command_id,
+                  tool_id_);
+      return;
+    }
+    RobotTour tour;
+    const double r_b = options_.layers.burr_radius_mm;
+    try {
+      tour = make_robot_tour(
+          tour_, ball_centre_in_flange_mm(*calibrated_tcp_mm_, calibrated_point_, r_b), r_b);
+    } catch (const std::exception& e) {
+      log().error("robot registration '{}': no tour: {}", command_id, e.what());
+      return;
+    }
+    const auto clearances = tour_floor_clearances_mm(tour, tour_);
+    lamina::GrindingPath path;
+    path.header().frame_id("R");
+    path.header().stamp_ns(core::realtime_ns());
+    path.plan_hash(tour.tour_hash);
+    path.purpose(lamina::PATH_ROBOT_REGISTRATION);
+    path.up_direction_robot(imaging::vector_to_idl(tour.up_robot));
+    path.burr_radius_mm(r_b);
+    path.v_min_mm_s(tour.speed_mm_s);
+    path.v_max_mm_s(tour.speed_mm_s);
+    path.dwell_s(tour.dwell_s);
+    path.verified(true);  // by construction: validate() bounds the region, speed and dwell
+    for (std::size_t i = 0; i < tour.stations_robot_mm.size(); ++i) {
+      lamina::Waypoint w;
+      w.tip_robot_mm(imaging::vector_to_idl(tour.stations_robot_mm[i]));
+      w.tip_image_mm(imaging::vector_to_idl(Eigen::Vector3d::Constant(std::nan(""))));
+      w.speed_mm_s(tour.speed_mm_s);
+      w.cell(static_cast<std::uint32_t>(i));
+      w.floor_clearance_mm(clearances[i]);
+      w.kind(lamina::WAYPOINT_RETRACT);
+      path.waypoints().push_back(w);
+    }
+    path_out_->publish(path);
+    lamina::MotionProgram program;
+    program.header().frame_id("R");
+    program.program_id("tour-" + std::to_string(++programs_));
+    program.plan_hash(tour.tour_hash);
+    program.waypoint_count(static_cast<std::uint32_t>(tour.stations_robot_mm.size()));
+    program.script(tour.urscript);
+    program_out_->publish(program);
+    last_program_ = program;
+    log().info(
+        "robot registration '{}': tour {} of {} stations around ({:.0f}, {:.0f}, {:.0f}) mm "
+        "in R, {:.0f} mm/s, {:.1f} s at each",
+        command_id, tour.tour_hash, tour.stations_robot_mm.size(), tour_.centre_robot_mm.x(),
+        tour_.centre_robot_mm.y(), tour_.centre_robot_mm.z(), tour.speed_mm_s, tour.dwell_s);
   }
 
   void try_plan() {
@@ -231,6 +311,8 @@ class PlannerComponent : public core::Component {
   }
 
   PlanOptions options_;
+  RobotTourOptions tour_;
+  std::string last_tour_command_;
   std::string tool_id_;
   // The calibrated point of the bit in the flange frame E and which point it is.
   std::optional<Eigen::Vector3d> calibrated_tcp_mm_;
@@ -251,8 +333,10 @@ class PlannerComponent : public core::Component {
 
 void register_components(core::ComponentRegistry& registry) {
   std::vector<std::string> parameters = planner_setting_names();
-  parameters.insert(parameters.end(), {"calibration_topic", "pairs_topic", "path_topic",
-                                       "program_topic", "registration_topic", "volume_prefix"});
+  parameters.insert(parameters.end(),
+                    {"calibration_topic", "command_topic", "pairs_topic", "path_topic",
+                     "program_topic", "registration_topic", "tour_centre_robot_mm", "tour_dwell_s",
+                     "tour_half_extent_mm", "tour_speed_mm_s", "tour_stations", "volume_prefix"});
   registry.add<PlannerComponent>(
       "planner", "layered grinding path, virtual force, image-driven speed, verified URScript",
       std::move(parameters));

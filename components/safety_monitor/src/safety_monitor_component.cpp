@@ -260,8 +260,9 @@ class SafetyMonitorComponent : public core::Component {
 
   void on_path(const lamina::GrindingPath& g) {
     if (!rules_) return;
-    auto sampled = g.verified() ? sampled_for(g) : std::nullopt;
-    if (g.verified() && !sampled && require_derived_floor_) {
+    const bool tour = g.purpose() == lamina::PATH_ROBOT_REGISTRATION;
+    auto sampled = g.verified() && !tour ? sampled_for(g) : std::nullopt;
+    if (g.verified() && !tour && !sampled && require_derived_floor_) {
       // Not active until the monitor can check it: the pairs or the registration may arrive
       // after the path (other topics, other writers).
       pending_path_ = g;
@@ -272,6 +273,7 @@ class SafetyMonitorComponent : public core::Component {
     }
     Plan p;
     p.sampled = std::move(sampled);
+    p.robot_registration_tour = tour;
     p.margin_mm = g.margin_mm();
     p.plan_hash = g.plan_hash().to_string();
     p.registration_id = g.registration_id().to_string();
@@ -291,10 +293,12 @@ class SafetyMonitorComponent : public core::Component {
       p.points.push_back(pt);
     }
     handle(rules_->on_plan(p, monotonic_ns()));
-    log().info("plan {} ({} waypoints, v_max {} mm/s) {}{}", p.plan_hash, p.points.size(),
+    log().info("{} {} ({} waypoints, v_max {} mm/s) {}{}",
+               tour ? "robot registration tour" : "plan", p.plan_hash, p.points.size(),
                p.v_max_mm_s, rules_->plan_active() ? "active" : "NOT active",
-               p.sampled ? ", checked against the floor derived from its pairs"
-                         : ", not checked against a derived floor (no pairs)");
+               tour        ? ", in frame R: no registration needed, its floor under its region"
+               : p.sampled ? ", checked against the floor derived from its pairs"
+                           : ", not checked against a derived floor (no pairs)");
   }
 
   void on_registration(const lamina::Registration& g) {

@@ -662,6 +662,38 @@ TEST(SafetyRules, R6_ProgramOrMotionWithoutAValidRegistration) {
   EXPECT_TRUE(has_rule(m.step(kOnPath, kFeed, 0, true), sm::rule::kNoRegistration));
 }
 
+TEST(SafetyRules, R6_TheRobotRegistrationTourRunsWithoutARegistrationAndAGrindingPlanDoesNot) {
+  // The tour: frame R alone, no registration yet (it makes one).
+  sm::Plan tour = straight_plan("tour-1");
+  tour.registration_id.clear();
+  tour.robot_registration_tour = true;
+  Rig r;
+  r.rules->on_plan(tour, r.now);
+  r.step({400, 0, 300});
+  const auto armed = r.rules->rearm(r.now);
+  ASSERT_TRUE(armed.armed) << armed.reason;
+  EXPECT_TRUE(r.rules->on_program(program_of("tour-prog", "tour-1", tour), r.now).empty());
+  EXPECT_FALSE(has_rule(r.step(kOnPath, kFeed, 0, true), sm::rule::kNoRegistration));
+  // The registration it makes may arrive (invalid, or not yet) while it moves: no stop.
+  sm::RegistrationSample reg;
+  reg.registration_id = "reg-0";
+  reg.valid = false;
+  reg.numbers = {1, 0, 0, 0};
+  EXPECT_FALSE(has_rule(r.rules->on_registration(reg, r.now), sm::rule::kNoRegistration));
+  // Its other rules hold as for any plan: 5 mm beside its line is outside the corridor.
+  EXPECT_TRUE(has_rule(r.step(kOnPath + Eigen::Vector3d(0, 5, 0), kFeed, 0, true),
+                       sm::rule::kOutsideCorridor));
+
+  // The same path as a grinding plan without a registration: refused.
+  Rig g;
+  sm::Plan plan = straight_plan("plan-9");
+  g.rules->on_plan(plan, g.now);
+  g.step({400, 0, 300});
+  EXPECT_FALSE(g.rules->rearm(g.now).armed);
+  EXPECT_TRUE(has_rule(g.rules->on_program(program_of("p", "plan-9", plan), g.now),
+                       sm::rule::kNoRegistration));
+}
+
 // ------------------------------------------------------------------------------ robustness
 TEST(SafetyRules, RandomGarbageNeverCrashesAndAlwaysEndsNotArmed) {
   std::mt19937_64 rng(12345);

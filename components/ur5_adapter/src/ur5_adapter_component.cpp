@@ -364,7 +364,8 @@ class Ur5AdapterComponent : public core::Component {
       case lamina::OPERATOR_REARM:
         break;  // the safety monitor's command
       case lamina::OPERATOR_CALIBRATE_TOOL:
-        break;  // the registration component's command
+      case lamina::OPERATOR_REGISTER_ROBOT:
+        break;  // the registration component's and the planner's (its tour runs on EXECUTE)
       case lamina::OPERATOR_SET_SPEED_SLIDER:
         set_speed_slider(c);
         break;

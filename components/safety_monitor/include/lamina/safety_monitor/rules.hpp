@@ -34,7 +34,8 @@
 //                            the floor derived from the sampled pairs (derived_floor.hpp)
 //                                                                                   STOP_MOTION
 //   R6_no_registration       a MotionProgram, or motion, without a valid registration (or one
-//                            invalidated by a marker shift, or a plan made for another one)
+//                            invalidated by a marker shift, or a plan made for another one);
+//                            not while the active plan is the robot registration's tour
 //                                                                                   STOP_MOTION
 //   motion_while_not_armed   the arm moves while the monitor is not armed (repeated at most
 //                            every stop_repeat_ms, not before stop_grace_ms after a latch)
@@ -185,6 +186,9 @@ struct Plan {
   double burr_radius_mm = 0;  // r_b: the program's TCP is the ball's centre + r_b along +z_E
   double margin_mm = 0;       // M: the bone left above the lower surface
   std::vector<PlanPoint> points;
+  // The robot registration's tour (PATH_ROBOT_REGISTRATION): frame R alone, so no registration
+  // is required while it is the active plan (R6_no_registration), and no derived floor.
+  bool robot_registration_tour = false;
   // The pairs the path was planned on, when the monitor has them: a verified path is then also
   // checked against the floor the monitor derives from them (R6_path_below_derived_floor).
   std::optional<SampledSurface> sampled;
