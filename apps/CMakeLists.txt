@@ -51,6 +51,7 @@ add_library(lamina_verbs STATIC
   verbs/src/sample.cpp
   verbs/src/sampled_box.cpp
   verbs/src/sim_ndi.cpp
+  verbs/src/sim_world.cpp
   verbs/src/sim_ur5.cpp
   verbs/src/topics.cpp)
 add_library(lamina::verbs ALIAS lamina_verbs)

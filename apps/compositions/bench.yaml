@@ -22,8 +22,10 @@ components:
   - name: registration
     type: registration
     params:
-      # T_RN from the hand-eye calibration (set per bench); without it the registration is
-      # published with valid = false and the planner refuses every plan.
+      # T_RN is measured live (`lamina operator register-robot`: the planner's tour, the probe
+      # touching the burr at each station); until then the registration is published with
+      # valid = false and the planner refuses every plan. A bench may instead set
+      # T_robot_tracker (4 rows of 4, mm) from an earlier registration.
       average_frames: 20
   - name: planner
     type: planner
@@ -31,6 +33,13 @@ components:
       # The bit's ball centre in the flange frame (the pivot calibration); the program's TCP is
       # the ball's tip, r_b further along the bit.
       tcp_offset_mm: "0,0,180"
+      # The robot registration's tour: the region of R above the patient where the arm may carry
+      # the burr to its stations (the lab's setting; here ~40-100 mm above the lamina).
+      tour_centre_robot_mm: [-487.0, -109.0, 260.0]
+      tour_half_extent_mm: [60.0, 50.0, 30.0]
+      tour_stations: 8
+      tour_speed_mm_s: 50.0
+      tour_dwell_s: 2.5
       margin_mm: 1.0
       layer_mm: 0.5
       burr_radius_mm: 1.5

@@ -1,5 +1,6 @@
-// `lamina operator box|execute|rearm|calibrate|speed|power-on|power-off|unlock|stop`: the CLI
-// binding of verbs::run_operator.
+// `lamina operator
+// box|execute|rearm|calibrate|register-robot|speed|power-on|power-off|unlock|stop`: the CLI binding
+// of verbs::run_operator.
 #include <iostream>
 #include <memory>
 
@@ -12,7 +13,8 @@ void add_operator_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<verbs::OperatorOptions>();
   auto* cmd = app.add_subcommand(
       "operator",
-      "Send what the surgeon's console sends: box, execute, rearm, calibrate, power, stop");
+      "Send what the surgeon's console sends: box, execute, rearm, calibrate, register-robot, "
+      "speed, power, stop");
   cmd->require_subcommand(1);
   // Every subcommand's options, and the action that runs it as the verb's `command`.
   auto add = [&action, o, cmd](const std::string& name, const std::string& help) {
@@ -46,6 +48,16 @@ void add_operator_command(CLI::App& app, Action& action) {
   calibrate->add_option("tool", o->tool_id, "the tool pivoted (e.g. M_P)")->required();
   calibrate->add_option("--duration", o->duration_s, "seconds of pivoting (default 15)")
       ->check(CLI::Range(1.0, 600.0));
+  auto* reg = add("register-robot",
+                  "register the tracker to the robot live: the planner's tour runs, the probe "
+                  "touches the burr at each stop; print the Registration");
+  reg->add_option("--duration", o->registration_duration_s,
+                  "most seconds to collect touches (default 120; it solves when the tour ends)")
+      ->check(CLI::Range(5.0, 600.0));
+  reg->add_option("--rearm", o->rearm_before_tour,
+                  "re-arm this many safety monitors once the tour is planned (the surgeon's "
+                  "re-arm before running it)")
+      ->check(CLI::Range(0, 16));
   auto* speed = add("speed", "set the speed override (the controller's speed slider, RTDE)");
   speed->add_option("percent", o->speed_percent, "0-100 % of the planned speeds")
       ->required()

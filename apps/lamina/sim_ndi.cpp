@@ -46,6 +46,11 @@ void add_sim_ndi_command(CLI::App& sim, Action& action) {
   cmd->add_option("--usr1-shift-mm", o->usr1_shift,
                   "fault: on SIGUSR1 this tool moves: TOOL DX DY DZ (mm, camera frame)")
       ->expected(4);
+  cmd->add_option("--world", o->world,
+                  "the shared world JSON (robot base in the camera frame, the true bit): the "
+                  "camera sees the arm, and touch_burr probes touch its burr");
+  cmd->add_option("--robot-rt-port", o->robot_rt_port,
+                  "the UR5 simulator's real-time port (30003) to watch the arm on (with --world)");
   cmd->callback(
       [&action, o] { action = [o] { return verbs::run_sim_ndi(*o, std::cout, std::cerr); }; });
 }

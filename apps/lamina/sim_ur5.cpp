@@ -41,6 +41,9 @@ void add_sim_ur5_command(CLI::App& simc, Action& action) {
   ur5->add_option("--save-volume", c->save_volume, "write the remaining bone here at exit");
   ur5->add_option("--T-robot-image", c->T_robot_image_mm,
                   "16 numbers, row-major T_robot_image in mm (default in README)");
+  ur5->add_option("--world", c->world,
+                  "the shared world JSON: the true bit on the flange (the cut follows it, "
+                  "whatever TCP a program sets) and T_robot_image");
   ur5->add_option("--burr-radius-mm", c->burr_radius_mm, "burr ball radius r_b")
       ->check(CLI::Range(0.1, 10.0));
   ur5->add_option("--bone-threshold-hu", c->bone_threshold_hu, "voxels above this are bone");

@@ -9,8 +9,13 @@ T_RN (robot base in navigation) is what a hand-eye calibration gives; the regist
 gets it as a parameter and estimates T_NI itself from the tracked block, so the plan carries the
 registration's error and the simulator grinds with the true T_RI.
 
-Writes: ndi_scene.json (for `lamina sim ndi --scene`) and bench.json with T_robot_tracker (4x4),
-T_robot_image_true (4x4) and its 16 numbers row-major (for `lamina sim ur5 --T-robot-image`).
+Writes: world.json, the world both simulators share (`lamina sim ur5 --world`, `lamina sim ndi
+--world`): the robot's base and the image in the camera frame and the true bit on the flange;
+ndi_scene.json (for `lamina sim ndi --scene`: the markers, and the probe that pivots in its divot
+and touches the burr when the arm stands still); and bench.json, the truth the report compares the
+system's estimates with afterwards (T_robot_tracker, T_robot_image_true and its 16 numbers
+row-major, T_tracker_image_true). Nothing in a run reads bench.json or world.json but the
+simulators.
 """
 import argparse
 import json
@@ -73,6 +78,9 @@ def main():
     ap.add_argument("--box-centre-robot-mm", type=float, nargs=3, default=[-487.0, -109.0, 190.0])
     ap.add_argument("--noise-mm", type=float, default=0.25, help="tracker 3-D RMS position noise")
     ap.add_argument("--seed", type=int, default=7)
+    # The bit as it is on the flange: a little off its drawing's (0, 0, 180) mm, as a real one is.
+    ap.add_argument("--bit-ball-centre-mm", type=float, nargs=3, default=[0.2, -0.15, 180.4])
+    ap.add_argument("--burr-radius-mm", type=float, default=1.5)
     a = ap.parse_args()
     gt = json.load(open(a.ground_truth))
     box = json.load(open(a.box))
@@ -104,11 +112,20 @@ def main():
             {"tool_id": "M_R", "position_mm": cam_MR[0], "quaternion": cam_MR[1]},
             # The probe, pivoted by the surgeon in a divot beside the base marker (its tip is
             # what `lamina operator calibrate M_P` must find; nothing else in a run reads it).
-            {"tool_id": "M_P", "motion": "pivot", "pivot_mm": [-40.0, 60.0, -1420.0],
-             "tip_in_tool_mm": [0.0, 0.0, -160.0], "cone_deg": 25, "twist_deg": 20, "period_s": 6},
+            # It touches the burr's edge whenever the arm has stood still for settle_s away from
+            # where it first stood (the robot registration's stations; `lamina sim ndi --world`).
+            {"tool_id": "M_P", "motion": "touch_burr", "pivot_mm": [-40.0, 60.0, -1420.0],
+             "tip_in_tool_mm": [0.0, 0.0, -160.0], "cone_deg": 25, "twist_deg": 20, "period_s": 6,
+             "settle_s": 0.8, "touch_noise_mm": 0.1},
         ],
     }
     json.dump(scene, open(f"{a.out_dir}/ndi_scene.json", "w"), indent=1)
+    world = {
+        "T_camera_robot": matmul(T_C_MB, rigid_inverse(T_RN)),
+        "T_camera_image": matmul(T_C_MB, T_NI),
+        "bit": {"ball_centre_flange_mm": a.bit_ball_centre_mm, "radius_mm": a.burr_radius_mm},
+    }
+    json.dump(world, open(f"{a.out_dir}/world.json", "w"), indent=1)
     bench = {
         "T_robot_tracker": T_RN,
         "T_robot_image_true": T_RI,
@@ -116,6 +133,7 @@ def main():
         "T_robot_image_true_row_major": [float(v) for row in T_RI for v in row],
         "box_centre_image_mm": centre_image,
         "box_centre_robot_mm": a.box_centre_robot_mm,
+        "bit_ball_centre_flange_mm": a.bit_ball_centre_mm,
     }
     json.dump(bench, open(f"{a.out_dir}/bench.json", "w"), indent=1)
 

@@ -1,12 +1,16 @@
-// The main job as a user runs it: `scripts/demo` on the embedded phantom must execute the plan
-// on the simulated arm and write a report whose figures are within the bounds a surgeon would
-// accept for M = 1 mm. The tracker is noisy (0.25 mm per marker), so each run registers a little
-// differently and the whole margin map shifts by a few hundredths (seen: mean 1.048 and 1.116
-// mm); the bounds are those of the registration's accuracy (predicted TRE ~0.5 mm): the mean
-// within [M - 0.1, M + 0.3], 95 % of positions above M - 0.2, none below M - 0.35; the FRE
-// under 0.1 mm; every velocity law of the sweep completed.
+// The main job as a user runs it: `scripts/demo` on the embedded phantom runs the whole
+// procedure live (the probe calibrated, the image registered to the tracker by the block, the
+// tracker to the robot by probe touches on the burr, plan, execute; nothing reads the world's
+// truth) and writes a report. The bounds come from the registration's own prediction: the whole
+// margin map moves with the chain's error along N_d, whose sd is the chain's predicted TRE
+// (3-D RMS) over sqrt(3); with a perfect registration the grinding model leaves the mean
+// 0.05-0.12 mm above M (seen 1.048 and 1.117 mm with the true transforms handed in). So the
+// mean within M + 0.08 +/- (0.1 + 3 sd), 95 % of positions and the least within 0.3 and 0.5 mm
+// of the mean (the map's own spread), the chain's TRE within the planner's allowance (M), the
+// block's FRE under 0.1 mm, every velocity law of the sweep completed.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 
@@ -31,16 +35,30 @@ TEST(Demo, ExecutesThePlanAndTheReportIsWithinBounds) {
   const auto& m = r.at("margin_mm");
   const double target = m.at("target").get<double>();
   EXPECT_GT(m.at("positions").get<int>(), 500);
-  EXPECT_GE(m.at("mean").get<double>(), target - 0.1);
-  EXPECT_LE(m.at("mean").get<double>(), target + 0.3);
-  EXPECT_GE(m.at("p05").get<double>(), target - 0.2);
-  EXPECT_GE(m.at("min").get<double>(), target - 0.35)
-      << "bone much thinner than the margin somewhere";
+  const double tre = r.at("registration").at("predicted_tre_mm").get<double>();
+  EXPECT_GT(tre, 0.0);
+  EXPECT_LE(tre, target) << "the chain's TRE is beyond the planner's allowance";
+  const double mean = m.at("mean").get<double>();
+  EXPECT_NEAR(mean, target + 0.08, 0.1 + 3.0 * tre / std::sqrt(3.0)) << "predicted TRE " << tre;
+  EXPECT_GE(m.at("p05").get<double>(), mean - 0.3);
+  EXPECT_GE(m.at("min").get<double>(), mean - 0.5) << "bone much thinner than the rest somewhere";
   EXPECT_LT(m.at("sd").get<double>(), 0.2);
   EXPECT_LT(r.at("registration").at("fre_image_tracker_mm").get<double>(), 0.1);
   EXPECT_GT(r.at("force_n").at("samples").get<int>(), 1000);
   for (const auto& run : r.at("sweep").at("runs"))
     EXPECT_TRUE(run.at("completed").get<bool>()) << run.dump();
+  // The tracker-to-robot transform was measured in the run, not handed in.
+  const auto robot =
+      nlohmann::json::parse(lamina::testing::read_file(dir + "/demo/robot_registration.json"));
+  EXPECT_EQ(robot.at("tracker_robot_method").get<std::string>(), "probe_touch");
+  EXPECT_GE(robot.at("tracker_robot_residuals_mm").size(), 6u);
+  EXPECT_TRUE(robot.at("valid").get<bool>());
+  // Compared with the truth only afterwards: where the true burr went at the target, within
+  // three times the predicted chain TRE.
+  const auto truth =
+      nlohmann::json::parse(lamina::testing::read_file(dir + "/demo/truth_table.json"));
+  const auto& last = truth.at("stages").back();
+  EXPECT_LT(last.at("error_mm").get<double>(), 3.0 * tre) << last.dump();
   for (const char* png :
        {"margin_map.png", "force.png", "force_sweep.png", "speed_force.png", "layers.png"}) {
     EXPECT_GT(std::filesystem::file_size(dir + "/demo/report/" + png), 5000u) << png;

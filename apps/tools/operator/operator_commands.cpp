@@ -71,6 +71,14 @@ class Console : public core::Component {
           calibrations.push_back(t);
           cv.notify_all();
         });
+    declare_input<lamina::RegistrationPubSubType>(
+        "lamina/registration/result", "latched",
+        [this](const lamina::Registration& r, const core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(m);
+          registrations.push_back(r);
+          if (registrations.size() > 64) registrations.erase(registrations.begin());
+          cv.notify_all();
+        });
     declare_input<lamina::SafetyEventPubSubType>(
         "lamina/safety/event", "safety",
         [this](const lamina::SafetyEvent& e, const core::SampleMeta&) {
@@ -89,6 +97,7 @@ class Console : public core::Component {
   std::uint64_t status_count = 0;
   std::vector<lamina::SafetyEvent> events;
   std::vector<lamina::ToolCalibration> calibrations;
+  std::vector<lamina::Registration> registrations;
   struct MonitorSeen {
     lamina::SafetyStatus status;
     std::int64_t received_ns = 0;  // core::monotonic_ns()
@@ -270,28 +279,13 @@ int operator_send_box(const OperatorOptions& o, const std::string& path, unsigne
   return 0;
 }
 
-int operator_execute(const OperatorOptions& o, const std::string& plan_hash, std::ostream& err,
-                     const std::string& status_out, bool follow) {
-  Session s(o);
+namespace {
+
+int execute_in_session(Session& s, const OperatorOptions& o, const std::string& hash,
+                       std::size_t waypoints, std::ostream& err, const std::string& status_out,
+                       bool follow) {
   auto& c = *s.console;
-  std::unique_lock<std::mutex> lock(c.m);
-  const auto deadline = Clock::now() + std::chrono::duration<double>(o.timeout_s);
-  const bool got = c.cv.wait_until(lock, deadline, [&] {
-    return c.path && c.path->verified() &&
-           (plan_hash.empty() || c.path->plan_hash().to_string() == plan_hash);
-  });
-  if (!got) {
-    err << "error: no verified plan" << (plan_hash.empty() ? "" : " " + plan_hash) << " within "
-        << o.timeout_s << " s"
-        << (c.path ? " (the latest plan is " +
-                         std::string(c.path->verified() ? "verified" : "refused") + ")"
-                   : "")
-        << "\n";
-    return 1;
-  }
-  const std::string hash = c.path->plan_hash().to_string();
-  const std::size_t waypoints = c.path->waypoints().size();
-  lock.unlock();
+  std::unique_lock<std::mutex> lock(c.m, std::defer_lock);
   if (!wait_matched(*c.command_out, 1, o.timeout_s)) {
     err << "error: no ur5_adapter reads lamina/operator/command\n";
     return 1;
@@ -310,6 +304,7 @@ int operator_execute(const OperatorOptions& o, const std::string& plan_hash, std
   int rc = 1;
   auto last_print = Clock::now() - 10s;
   auto last_sent = Clock::now();
+  const auto answer_deadline = Clock::now() + std::chrono::duration<double>(o.timeout_s);
   for (;;) {
     c.cv.wait_for(lock, 200ms);
     // The command writer matched one reader, not necessarily the adapter's (the monitors read
@@ -317,6 +312,11 @@ int operator_execute(const OperatorOptions& o, const std::string& plan_hash, std
     // adapter answers, the same command again. It runs a command id once, so this is safe.
     const bool answered = c.status && c.status->plan_hash().to_string() == hash &&
                           c.status->state() != lamina::MOTION_IDLE;
+    if (!answered && Clock::now() > answer_deadline) {
+      err << "error: the ur5_adapter did not answer EXECUTE " << hash << " within " << o.timeout_s
+          << " s\n";
+      return 1;
+    }
     if (!answered && Clock::now() - last_sent > 500ms) {
       c.command_out->publish(cmd);
       last_sent = Clock::now();
@@ -352,6 +352,157 @@ int operator_execute(const OperatorOptions& o, const std::string& plan_hash, std
     std::ofstream(status_out) << j.dump(1) << "\n";
   }
   return rc;
+}
+
+}  // namespace
+
+int operator_execute(const OperatorOptions& o, const std::string& plan_hash, std::ostream& err,
+                     const std::string& status_out, bool follow) {
+  Session s(o);
+  auto& c = *s.console;
+  std::unique_lock<std::mutex> lock(c.m);
+  const auto deadline = Clock::now() + std::chrono::duration<double>(o.timeout_s);
+  const bool got = c.cv.wait_until(lock, deadline, [&] {
+    return c.path && c.path->verified() &&
+           (plan_hash.empty() || c.path->plan_hash().to_string() == plan_hash);
+  });
+  if (!got) {
+    err << "error: no verified plan" << (plan_hash.empty() ? "" : " " + plan_hash) << " within "
+        << o.timeout_s << " s"
+        << (c.path ? " (the latest plan is " +
+                         std::string(c.path->verified() ? "verified" : "refused") + ")"
+                   : "")
+        << "\n";
+    return 1;
+  }
+  const std::string hash = c.path->plan_hash().to_string();
+  const std::size_t waypoints = c.path->waypoints().size();
+  lock.unlock();
+  return execute_in_session(s, o, hash, waypoints, err, status_out, follow);
+}
+
+nlohmann::json registration_json(const lamina::Registration& r) {
+  auto matrix = [](const lamina::Transform4& t) {
+    nlohmann::json rows = nlohmann::json::array();
+    for (int i = 0; i < 4; ++i)
+      rows.push_back({t.m()[4 * i], t.m()[4 * i + 1], t.m()[4 * i + 2], t.m()[4 * i + 3]});
+    return rows;
+  };
+  nlohmann::json residuals = nlohmann::json::array();
+  for (double v : r.tracker_robot_residuals_mm()) residuals.push_back(v);
+  nlohmann::json j = {{"registration_id", r.registration_id().to_string()},
+                      {"command_id", r.command_id().to_string()},
+                      {"valid", r.valid()},
+                      {"tracker_robot_method", r.tracker_robot_method().to_string()},
+                      {"T_robot_tracker", matrix(r.T_robot_tracker())},
+                      {"T_tracker_image", matrix(r.T_tracker_image())},
+                      {"T_robot_image", matrix(r.T_robot_image())},
+                      {"fre_image_tracker_mm", r.fre_image_tracker_mm()},
+                      {"fre_tracker_robot_mm", r.fre_tracker_robot_mm()},
+                      {"tracker_robot_residuals_mm", residuals},
+                      {"tre_image_tracker_mm", r.tre_image_tracker_mm()},
+                      {"tre_tracker_robot_mm", r.tre_tracker_robot_mm()},
+                      {"predicted_tre_mm", r.predicted_tre_mm()},
+                      {"probe_calibration_residual_mm", r.probe_calibration_residual_mm()},
+                      {"target_image_mm", vector_json(r.target_image_mm())},
+                      {"inputs", r.inputs().to_string()}};
+  if (!r.valid()) j["refusal"] = r.refusal().to_string();
+  return j;
+}
+
+int operator_register_robot(const OperatorOptions& o, double duration_s, std::ostream& out,
+                            std::ostream& err) {
+  if (!(duration_s >= 5.0 && duration_s <= 600.0))
+    throw core::Error("operator register-robot: --duration must be in [5, 600] s (got " +
+                      std::to_string(duration_s) + ")");
+  Session s(o);
+  auto& c = *s.console;
+  if (!wait_matched(*c.command_out, 1, o.timeout_s)) {
+    err << "error: nobody reads lamina/operator/command within " << o.timeout_s << " s\n";
+    return 1;
+  }
+  lamina::OperatorCommand cmd;
+  cmd.header().stamp_ns(core::realtime_ns());
+  cmd.command_id(command_id("register-robot"));
+  cmd.action(lamina::OPERATOR_REGISTER_ROBOT);
+  cmd.duration_s(duration_s);
+  cmd.operator_id(o.operator_id);
+  const std::string id = cmd.command_id().to_string();
+  const std::int64_t sent_ns = cmd.header().stamp_ns();
+  c.command_out->publish(cmd);
+  // 1. The planner answers with the tour (a path of purpose PATH_ROBOT_REGISTRATION, newer than
+  // the command); the same command again until it does (each component starts an id once).
+  std::string hash;
+  std::size_t stations = 0;
+  {
+    std::unique_lock<std::mutex> lock(c.m);
+    const auto deadline = Clock::now() + std::chrono::duration<double>(o.timeout_s);
+    auto last_sent = Clock::now();
+    while (!(c.path && c.path->purpose() == lamina::PATH_ROBOT_REGISTRATION &&
+             c.path->header().stamp_ns() >= sent_ns)) {
+      // A refusal before any tour (no probe calibration): the registration says so at once.
+      for (const auto& r : c.registrations)
+        if (r.command_id().to_string() == id && !r.valid()) {
+          out << registration_json(r).dump(1) << "\n";
+          err << "operator: robot registration refused: " << r.refusal() << "\n";
+          return 1;
+        }
+      if (Clock::now() > deadline) {
+        err << "error: no robot registration tour from the planner within " << o.timeout_s
+            << " s (is the bit calibrated? the planner's log says why)\n";
+        return 1;
+      }
+      if (Clock::now() - last_sent > 500ms) {
+        c.command_out->publish(cmd);
+        last_sent = Clock::now();
+      }
+      c.cv.wait_for(lock, 200ms);
+    }
+    hash = c.path->plan_hash().to_string();
+    stations = c.path->waypoints().size();
+  }
+  if (!o.quiet)
+    err << "operator: tour " << hash << ": " << stations
+        << " stations; touch the burr with the probe at each stop\n";
+  // The surgeon re-arms the monitors for the tour (they accept it without a registration: it is
+  // checked in frame R alone), when asked to.
+  if (o.rearm_before_tour > 0) {
+    OperatorOptions r = o;
+    r.monitors = o.rearm_before_tour;
+    r.quiet = true;
+    if (operator_rearm(r, err, err) != 0) {
+      err << "operator: the safety monitors did not arm for the tour\n";
+      return 1;
+    }
+  }
+  // 2. Run it like any program: EXECUTE, followed to its end.
+  if (execute_in_session(s, o, hash, stations, err, "", true) != 0) {
+    err << "operator: the tour did not complete; no robot registration\n";
+    return 1;
+  }
+  // 3. The registration component solves when the tour's program has ended.
+  std::unique_lock<std::mutex> lock(c.m);
+  const auto deadline = Clock::now() + std::chrono::duration<double>(o.timeout_s);
+  for (;;) {
+    for (const auto& r : c.registrations)
+      if (r.command_id().to_string() == id) {
+        out << registration_json(r).dump(1) << "\n";
+        if (!r.valid()) {
+          err << "operator: robot registration refused: " << r.refusal() << "\n";
+          return 1;
+        }
+        if (!o.quiet)
+          err << "operator: tracker -> robot registered, FRE " << r.fre_tracker_robot_mm()
+              << " mm over " << r.tracker_robot_residuals_mm().size() << " stations; chain TRE "
+              << r.predicted_tre_mm() << " mm at the target\n";
+        return 0;
+      }
+    if (Clock::now() > deadline) {
+      err << "error: no Registration answering " << id << " within " << o.timeout_s << " s\n";
+      return 1;
+    }
+    c.cv.wait_for(lock, 200ms);
+  }
 }
 
 int operator_speed(const OperatorOptions& o, double fraction, std::ostream& err) {

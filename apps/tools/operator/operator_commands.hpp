@@ -16,7 +16,8 @@ struct OperatorOptions {
   double timeout_s = 30;
   std::string operator_id = "console";
   bool quiet = false;
-  int monitors = 1;  // rearm: safety monitors that must report armed
+  int monitors = 1;           // rearm: safety monitors that must report armed
+  int rearm_before_tour = 0;  // register-robot: re-arm this many monitors once the tour is planned
 };
 
 // Progress and refusals go to `err`, results to `out`. Exit codes: 0 done (EXECUTE: the motion
@@ -39,6 +40,13 @@ int operator_rearm(const OperatorOptions& o, std::ostream& out, std::ostream& er
 // `out`; 0 accepted, 1 refused (the reason on `err`) or no answer.
 int operator_calibrate(const OperatorOptions& o, const std::string& tool_id, double duration_s,
                        std::ostream& out, std::ostream& err);
+// The robot registration (tracker to robot by probe touches): sends OPERATOR_REGISTER_ROBOT
+// (the registration component collects for up to `duration_s`), waits for the planner's tour,
+// EXECUTEs it and follows it to its end, then waits for the Registration answering the command
+// and prints it as JSON on `out`; 0 valid, 1 refused (the reason on `err`), the tour stopped, or
+// no answer.
+int operator_register_robot(const OperatorOptions& o, double duration_s, std::ostream& out,
+                            std::ostream& err);
 // Sends OPERATOR_SET_SPEED_SLIDER (the surgeon's speed override, `fraction` of the planned
 // speeds) and waits for the ur5_adapter's MotionStatus answering it: 0 set ("speed override N %"),
 // 1 refused (the reason on `err`: outside [0, 1], or the adapter reads 30003, which has no

@@ -14,6 +14,7 @@ int run_operator(const OperatorOptions& options, std::ostream& out, std::ostream
   o.operator_id = options.operator_id;
   o.quiet = options.quiet;
   o.monitors = options.monitors;
+  o.rearm_before_tour = options.rearm_before_tour;
   const std::string& c = options.command;
   if (c == "box") return tools::operator_send_box(o, options.box, options.revision, err);
   if (c == "execute")
@@ -21,11 +22,14 @@ int run_operator(const OperatorOptions& options, std::ostream& out, std::ostream
   if (c == "rearm") return tools::operator_rearm(o, out, err);
   if (c == "calibrate")
     return tools::operator_calibrate(o, options.tool_id, options.duration_s, out, err);
+  if (c == "register-robot")
+    return tools::operator_register_robot(o, options.registration_duration_s, out, err);
   if (c == "speed") return tools::operator_speed(o, options.speed_percent / 100.0, err);
   if (c == "power-on" || c == "power-off" || c == "unlock" || c == "stop")
     return tools::operator_simple(o, c, err);
   throw core::Error("operator: unknown command '" + c +
-                    "' (box, execute, rearm, calibrate, speed, power-on, power-off, unlock, stop)");
+                    "' (box, execute, rearm, calibrate, register-robot, speed, power-on, "
+                    "power-off, unlock, stop)");
 }
 
 }  // namespace lamina::verbs

@@ -6,11 +6,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <thread>
 
 #include "lamina/core/errors.hpp"
 #include "lamina/verbs/common.hpp"
 #include "ndi_sim.hpp"
+#include "sim_world.hpp"
 
 namespace lamina::verbs {
 
@@ -42,7 +44,17 @@ int run_sim_ndi(const SimNdiOptions& o, std::ostream& out, std::ostream& /*err*/
   faults.truncate = o.truncate;
   faults.silence = o.silence;
   faults.garbage = o.garbage;
+  if (o.world.empty() != (o.robot_rt_port <= 0))
+    throw core::Error(
+        "--world and --robot-rt-port go together (the world says where the arm "
+        "stands, the port is where its controller streams)");
+  if (o.robot_rt_port > 65535) throw core::Error("--robot-rt-port must be 1-65535");
+  std::unique_ptr<RobotInView> robot;
+  if (!o.world.empty())
+    robot = std::make_unique<RobotInView>(load_sim_world(o.world), o.robot_host,
+                                          static_cast<std::uint16_t>(o.robot_rt_port));
   sim::ndi::Device device(scene, faults);
+  if (robot) device.burr_view = [&robot] { return robot->view(); };
   sim::ndi::ServerOptions so;
   so.tcp = o.tcp;
   so.port = o.port;
@@ -85,7 +97,11 @@ int run_sim_ndi(const SimNdiOptions& o, std::ostream& out, std::ostream& /*err*/
     waiter.join();
   }
   server.stop();
-  out << "ndi sim: " << server.commands() << " command(s) served" << std::endl;
+  out << "ndi sim: " << server.commands() << " command(s) served";
+  if (robot)
+    out << "; saw " << robot->packets() << " robot packet(s), " << device.touches()
+        << " touch(es) on the burr";
+  out << std::endl;
   return 0;
 }
 

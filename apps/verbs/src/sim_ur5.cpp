@@ -11,6 +11,7 @@
 
 #include "lamina/core/bad_input.hpp"
 #include "lamina/core/errors.hpp"
+#include "sim_world.hpp"
 #include "lamina/imaging/phantom.hpp"
 #include "lamina/ur5/rtde/rtde.hpp"
 #include "lamina/volume/volume_io.hpp"
@@ -58,6 +59,14 @@ int run_sim_ur5(const SimUr5Options& c, std::ostream& out, std::ostream& err) {
       throw core::Error("--T-robot-image needs 16 numbers (row-major 4x4, mm)");
     for (int i = 0; i < 16; ++i)
       o.T_robot_image_mm(i / 4, i % 4) = c.T_robot_image_mm[static_cast<std::size_t>(i)];
+  }
+  if (!c.world.empty()) {
+    if (!c.T_robot_image_mm.empty())
+      throw core::Error("--world gives T_robot_image; do not pass --T-robot-image with it");
+    const SimWorld w = load_sim_world(c.world);
+    o.T_robot_image_mm = (w.T_camera_robot.inverse() * w.T_camera_image).matrix();
+    o.bit_ball_centre_flange_mm = w.ball_centre_flange_mm;
+    o.grinding.burr_radius_mm = w.burr_radius_mm;
   }
   // Checked before anything starts: a wrong path found at exit would lose the whole run.
   if (!c.save_volume.empty()) {

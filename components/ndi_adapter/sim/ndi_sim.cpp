@@ -150,9 +150,11 @@ Scene parse_scene(const std::string& text) {
         t.motion = SceneTool::Motion::Pivot;
       } else if (motion == "circle") {
         t.motion = SceneTool::Motion::Circle;
+      } else if (motion == "touch_burr") {
+        t.motion = SceneTool::Motion::TouchBurr;
       } else {
         throw std::runtime_error("scene: tool '" + t.tool_id +
-                                 "': motion must be static, pivot or circle");
+                                 "': motion must be static, pivot, circle or touch_burr");
       }
       if (jt.contains("position_mm")) t.position_mm = vec3(jt["position_mm"], "position_mm");
       if (jt.contains("quaternion")) {
@@ -170,6 +172,12 @@ Scene parse_scene(const std::string& text) {
       t.twist_deg = jt.value("twist_deg", t.twist_deg);
       t.period_s = jt.value("period_s", t.period_s);
       t.radius_mm = jt.value("radius_mm", t.radius_mm);
+      t.settle_s = jt.value("settle_s", t.settle_s);
+      t.touch_noise_mm = jt.value("touch_noise_mm", t.touch_noise_mm);
+      if (!(t.settle_s >= 0 && t.settle_s <= 60) ||
+          !(t.touch_noise_mm >= 0 && t.touch_noise_mm <= 10))
+        throw std::runtime_error("scene: tool '" + t.tool_id +
+                                 "': settle_s must be 0-60 s and touch_noise_mm 0-10 mm");
       t.rms_error_mm = jt.value("rms_error_mm", t.rms_error_mm);
       t.hidden = windows(jt.value("hidden", json()), "hidden");
       t.dropout_probability = jt.value("dropout_probability", 0.0);
@@ -218,7 +226,8 @@ Eigen::Isometry3d true_pose(const SceneTool& tool, double t) {
       T.translation() =
           tool.position_mm + tool.radius_mm * Eigen::Vector3d(std::cos(phase), std::sin(phase), 0);
       break;
-    case SceneTool::Motion::Pivot: {
+    case SceneTool::Motion::Pivot:
+    case SceneTool::Motion::TouchBurr: {
       const double cone = tool.cone_deg * M_PI / 180;
       const double twist = tool.twist_deg * M_PI / 180 * std::sin(2.3 * phase);
       const Eigen::Matrix3d R =
@@ -231,6 +240,24 @@ Eigen::Isometry3d true_pose(const SceneTool& tool, double t) {
       break;
     }
   }
+  return T;
+}
+
+Eigen::Isometry3d touch_pose(const SceneTool& probe, const BurrView& burr,
+                             const Eigen::Vector2d& touch_error_mm) {
+  const Eigen::Vector3d a = burr.axis_camera.normalized();
+  // Across the bit's axis, towards the camera (at the origin of its own frame).
+  Eigen::Vector3d d = -burr.centre_camera_mm;
+  d -= d.dot(a) * a;
+  if (d.norm() < 1e-9) d = a.unitOrthogonal();
+  d.normalize();
+  const Eigen::Vector3d across = d.cross(a);
+  const Eigen::Vector3d tip = burr.centre_camera_mm + burr.radius_mm * d + touch_error_mm.x() * a +
+                              touch_error_mm.y() * across;
+  const Eigen::Vector3d u = probe.tip_in_tool_mm.normalized();
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond::FromTwoVectors(u, -d).toRotationMatrix();
+  T.translation() = tip - T.linear() * probe.tip_in_tool_mm;
   return T;
 }
 
@@ -253,6 +280,11 @@ void Device::hide_tool(const std::string& tool_id, bool hidden) {
 void Device::shift_tool(const std::string& tool_id, const Eigen::Vector3d& offset_mm) {
   std::lock_guard<std::mutex> lock(overrides_m_);
   overrides_[tool_id].offset_mm += offset_mm;
+}
+
+std::uint64_t Device::touches() const {
+  std::lock_guard<std::mutex> lock(overrides_m_);
+  return touches_;
 }
 
 int64_t Device::frame_index() const {
@@ -585,6 +617,23 @@ Device::ToolState Device::tool_state(const Handle& h, int64_t index, std::size_t
   }
   if (in_any(tool.hidden, t) || dropped || over.hidden) return s;
   Eigen::Isometry3d T = true_pose(tool, t);
+  if (tool.motion == SceneTool::Motion::TouchBurr && burr_view) {
+    const auto burr = burr_view();
+    const bool touching = burr && burr->away_from_home && burr->still_s >= tool.settle_s;
+    std::lock_guard<std::mutex> lock(overrides_m_);
+    auto& touch = touch_[tool.tool_id];
+    if (touching && !touch.touching) {
+      // A new touch: its own error, the same for every frame of it.
+      ++touch.episode;
+      ++touches_;
+      std::mt19937_64 trng(scene_.seed * 0x9E3779B97F4A7C15ull + touch.episode * 7919 +
+                           static_cast<uint64_t>(h.scene_tool));
+      std::normal_distribution<double> tn(0, tool.touch_noise_mm);
+      touch.error_mm = Eigen::Vector2d(tn(trng), tn(trng));
+    }
+    touch.touching = touching;
+    if (touching) T = touch_pose(tool, *burr, touch.error_mm);
+  }
   T.translation() += over.offset_mm;
   bool out = in_any(tool.out_of_volume, t);
   bool partial = in_any(tool.partially_out_of_volume, t);

@@ -15,6 +15,7 @@
 #include <functional>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <string>
 #include <thread>
@@ -29,7 +30,10 @@ struct TimeWindow {
 };
 
 struct SceneTool {
-  enum class Motion { Static, Pivot, Circle };
+  // touch_burr: a probe that rests pivoting in its divot (as `pivot`) and, whenever the robot's
+  // burr has stood still for settle_s away from where the arm first stood (Device::burr_view),
+  // touches the burr's ball square on from the camera's side, with its own per-touch error.
+  enum class Motion { Static, Pivot, Circle, TouchBurr };
   std::string tool_id;
   Motion motion = Motion::Static;
   Eigen::Vector3d position_mm = Eigen::Vector3d(0, 0, -1500);       // static pose / circle centre
@@ -43,6 +47,8 @@ struct SceneTool {
   double twist_deg = 20;
   double period_s = 6;
   double radius_mm = 30;                  // circle
+  double settle_s = 0.8;                  // touch_burr: the burr still this long, then a touch
+  double touch_noise_mm = 0.1;            // touch_burr: 1 sd per tangent axis, fixed per touch
   double rms_error_mm = 0.12;             // the fit error the device reports for this tool
   std::vector<TimeWindow> hidden;         // occluded (MISSING)
   double dropout_probability = 0;         // per frame, random occlusion
@@ -70,8 +76,24 @@ Scene load_scene(const std::string& path);
 // M_B static, M_R static, M_P pivoting: the laminectomy set-up of METHOD §4.
 Scene default_scene();
 
-// Noise-free pose of a tool at time t.
+// Noise-free pose of a tool at time t (touch_burr: its pose in the divot).
 Eigen::Isometry3d true_pose(const SceneTool& tool, double t_s);
+
+// What the camera sees of the robot's burr now: the world coupling of `lamina sim ndi --world`
+// (the verb reads the UR5 simulator's real-time stream; the device only gets this view).
+struct BurrView {
+  Eigen::Vector3d centre_camera_mm = Eigen::Vector3d::Zero();  // the ball's centre
+  Eigen::Vector3d axis_camera = Eigen::Vector3d::UnitZ();      // the bit's axis, unit
+  double radius_mm = 1.5;
+  double still_s = 0;           // how long the burr has stood still
+  bool away_from_home = false;  // more than 20 mm from where the arm stood at first
+};
+
+// A probe touching the ball square on, from the side facing the camera (perpendicular to the
+// bit's axis), its tip displaced by `touch_error_mm` = (along the axis, across it): the probe's
+// tip direction (tip_in_tool_mm) points at the ball's centre.
+Eigen::Isometry3d touch_pose(const SceneTool& probe, const BurrView& burr,
+                             const Eigen::Vector2d& touch_error_mm);
 
 struct Faults {
   // Probabilities per tracking (TX/BX) reply; setup replies are left intact unless
@@ -110,6 +132,10 @@ class Device {
   void hide_tool(const std::string& tool_id, bool hidden);
   // or its true position moves by `offset_mm` (camera frame) from now on (the marker bumped).
   void shift_tool(const std::string& tool_id, const Eigen::Vector3d& offset_mm);
+  // The robot's burr as the camera sees it (touch_burr tools); none: no robot in view.
+  std::function<std::optional<BurrView>()> burr_view;
+  // Touches so far (touch_burr tools), for the simulator's log.
+  std::uint64_t touches() const;
 
  private:
   struct Handle {
@@ -174,6 +200,14 @@ class Device {
   };
   mutable std::mutex overrides_m_;
   std::map<std::string, Override> overrides_;  // by tool id
+  // touch_burr: whether each tool touches now, and the touch count (its error's seed).
+  struct Touch {
+    bool touching = false;
+    std::uint64_t episode = 0;
+    Eigen::Vector2d error_mm = Eigen::Vector2d::Zero();
+  };
+  mutable std::map<std::string, Touch> touch_;  // under overrides_m_
+  mutable std::uint64_t touches_ = 0;
   Faults faults_;
   std::mt19937_64 fault_rng_;
   int baud_ = 9600;

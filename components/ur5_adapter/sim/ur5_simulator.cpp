@@ -501,10 +501,17 @@ void Ur5Simulator::step_program_locked(double dt) {
   program_.reset();
 }
 
-// The TCP is the tip of the ball-end bit (the planner's set_tcp: the calibrated ball centre plus
-// r_b along the bit), and the bit points along the TCP's +z, so the ball's centre is r_b behind
-// the TCP along that axis.
+// With a true bit (bit_ball_centre_flange_mm, the shared world's) the ball sits where it is on the
+// flange, whatever TCP the program set: a calibration error moves the cut. Without one, the TCP is
+// taken as the tip of the ball-end bit (the planner's set_tcp: the calibrated ball centre plus
+// r_b along the bit), so the ball's centre is r_b behind the TCP along its +z.
 Eigen::Vector3d Ur5Simulator::burr_centre_locked() const {
+  if (options_.bit_ball_centre_flange_mm) {
+    Eigen::Isometry3d T_tcp = Eigen::Isometry3d::Identity();
+    T_tcp.linear() = R_;
+    T_tcp.translation() = p_m_;
+    return (T_tcp * T_flange_tcp_.inverse()) * (*options_.bit_ball_centre_flange_mm / 1000.0);
+  }
   return p_m_ - (options_.grinding.burr_radius_mm / 1000.0) * R_.col(2);
 }
 

@@ -67,6 +67,9 @@ struct SimOptions {
   std::shared_ptr<imaging::Volume> volume;
   Eigen::Matrix4d T_robot_image_mm = default_T_robot_image_mm();
   GrindingParams grinding;
+  // The true bit: its ball's centre in the flange frame E (mm). Set, the simulator grinds with it
+  // whatever TCP a program sets (as a real arm does); unset, the program's TCP minus r_b.
+  std::optional<Eigen::Vector3d> bit_ball_centre_flange_mm;
   // Force magnitude above which the controller raises a protective stop (0: never).
   double protective_stop_force_n = 150.0;
   double protective_stop_decel_m_s2 = 5.0;

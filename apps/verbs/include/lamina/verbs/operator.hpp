@@ -29,6 +29,10 @@ struct OperatorOptions {
   double duration_s = 15;  // how long it is pivoted
   // speed
   double speed_percent = 100;  // the surgeon's speed override, 0-100 % of the planned speeds
+  // register-robot: how long the registration component collects touches at most (the tour
+  // usually ends sooner; it solves then)
+  double registration_duration_s = 120;
+  int rearm_before_tour = 0;  // re-arm this many safety monitors once the tour is planned
 };
 
 // 0 done (execute: the motion completed; calibrate: accepted); 1 the system answered "no" (refused,

@@ -26,6 +26,11 @@ struct SimNdiOptions {
   bool no_wire_time = false;            // pty: no serial wire time on replies
   std::string usr1_hide;                // tool id that goes MISSING on SIGUSR1
   std::vector<std::string> usr1_shift;  // TOOL DX DY DZ (mm, camera frame) applied on SIGUSR1
+  // The shared world (sim_world.hpp) and the UR5 simulator's real-time port: the camera sees the
+  // arm, and touch_burr tools touch its burr. Both or neither.
+  std::string world;
+  int robot_rt_port = 0;
+  std::string robot_host = "127.0.0.1";
 };
 
 // 0 served and stopped; 1 the server could not start; bad options throw core::Error.

@@ -25,6 +25,9 @@ struct SimUr5Options {
   std::string volume_path;               // grind this volume instead
   std::string save_volume;               // the remaining bone, written at exit
   std::vector<double> T_robot_image_mm;  // 16 numbers, row-major; empty: the simulator's default
+  // The shared world (apps/verbs/src/sim_world.hpp): the true bit on the flange and the image's
+  // place (T_robot_image from it); excludes T_robot_image_mm and burr_radius_mm.
+  std::string world;
   double burr_radius_mm = 1.5;
   double bone_threshold_hu = 150.0;
   double force_gain_n_per_mg_s = 1.0;
