@@ -73,6 +73,7 @@ add_library(lamina_benchmarks STATIC
   bench/grinding_sweep.cpp
   bench/ndi.cpp
   bench/recorder.cpp
+  bench/registration_chain.cpp
   bench/security.cpp
   bench/stop_latency.cpp
   bench/false_stops.cpp

@@ -176,11 +176,20 @@ target_compile_definitions(lamina_docs_tests PRIVATE
 add_dependencies(lamina_docs_tests lamina)
 gtest_discover_tests(lamina_docs_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS docs)
 
+# The registration chain's error budget against Monte Carlo (issue 22): 1000 simulated lab
+# registrations (seeded: the same figures every run), the chain's predicted TRE at the target
+# within 10 % of the observed.
+add_test(NAME RegistrationChain.PredictedChainTreWithinTenPercentOfTheObserved
+         COMMAND lamina bench registration-chain --runs 1000 --require-within 0.1)
+set_tests_properties(RegistrationChain.PredictedChainTreWithinTenPercentOfTheObserved PROPERTIES
+                     TIMEOUT 120 LABELS unit)
+
 # The soak, short (issue 25): the bench kept up with the recorder for 1.5 minutes, the same plan
 # ground again and again with the bone restored, at bench.yaml's thresholds. Fails on a false
 # stop, on resident memory growing past the limit, or on a sample the recorder could not store.
 # The 30-minute soak is `lamina bench soak --minutes 30` (docs/BENCHMARKS.md).
+# A fresh folder each time: the recorder never overwrites the last run's soak.db.
 add_test(NAME Soak.ShortSoakHasNoFalseStopNoGrowthNoDroppedSample
-         COMMAND lamina bench soak --minutes 1.5 --out ${CMAKE_BINARY_DIR}/test-artefacts/soak)
+         COMMAND /bin/sh -c "rm -rf '${CMAKE_BINARY_DIR}/test-artefacts/soak' && exec '$<TARGET_FILE:lamina>' bench soak --minutes 1.5 --out '${CMAKE_BINARY_DIR}/test-artefacts/soak'")
 set_tests_properties(Soak.ShortSoakHasNoFalseStopNoGrowthNoDroppedSample PROPERTIES
                      TIMEOUT 400 LABELS soak RUN_SERIAL TRUE)

@@ -10,6 +10,7 @@
 #include "lamina/bench/recorder.hpp"
 #include "lamina/bench/security.hpp"
 #include "lamina/bench/false_stops.hpp"
+#include "lamina/bench/registration_chain.hpp"
 #include "lamina/bench/soak.hpp"
 #include "lamina/bench/stop_latency.hpp"
 #include "lamina/bench/ur5_interfaces.hpp"
@@ -151,6 +152,28 @@ void add_false_stops_bench(CLI::App* bench, Action& action) {
   });
 }
 
+void add_registration_chain_bench(CLI::App* bench, Action& action) {
+  auto o = std::make_shared<bench::RegistrationChainBenchOptions>();
+  auto* cmd = bench->add_subcommand(
+      "registration-chain",
+      "the registration procedure over many seeds (block, probe pivot, probe touches on the "
+      "tour): each stage's TRE at the target predicted by the error budget against the truth");
+  cmd->add_option("--runs", o->runs, "simulated registrations")->check(CLI::Range(10, 100000));
+  cmd->add_option("--seed", o->seed, "first seed");
+  cmd->add_option("--tracker-noise-mm", o->tracker_noise_mm,
+                  "position noise per marker and frame, 3-D RMS (Vicra 0.25)");
+  cmd->add_option("--rotation-noise-deg", o->rotation_noise_deg,
+                  "rotation noise per marker and frame, 3-D RMS");
+  cmd->add_option("--touch-noise-mm", o->touch_noise_mm, "a touch's error per tangent axis");
+  cmd->add_option("--json", o->json_out, "write the figures here");
+  cmd->add_option("--require-within", o->require_within,
+                  "exit 1 unless the chain's predicted / observed TRE is within 1 +/- this")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->callback([&action, o] {
+    action = [o] { return bench::run_bench_registration_chain(*o, std::cout, std::cerr); };
+  });
+}
+
 void add_soak_bench(CLI::App* bench, Action& action) {
   auto o = std::make_shared<bench::SoakBenchOptions>();
   auto* cmd = bench->add_subcommand(
@@ -244,6 +267,7 @@ void add_bench_command(CLI::App& app, Action& action) {
   add_ur5_interfaces_bench(bench, action);
   add_false_stops_bench(bench, action);
   add_soak_bench(bench, action);
+  add_registration_chain_bench(bench, action);
   add_grinding_sweep_bench(bench, action);
   add_recorder_bench(bench, action);
   add_security_bench(bench, action);

@@ -18,6 +18,7 @@ add_library(lamina_registration STATIC
   src/fiducials.cpp
   src/chain.cpp
   src/error_budget.cpp
+  src/base_marker.cpp
   src/icp_pcl.cpp
   src/command.cpp)
 add_library(lamina::registration ALIAS lamina_registration)
@@ -41,7 +42,8 @@ target_link_libraries(lamina_registration_component PUBLIC lamina::core
 
 if(LAMINA_BUILD_TESTS)
   add_executable(lamina_registration_component_tests tests/registration_component_test.cpp
-    tests/tool_calibration_component_test.cpp)
+    tests/tool_calibration_component_test.cpp
+    tests/robot_registration_component_test.cpp)
   target_link_libraries(lamina_registration_component_tests PRIVATE lamina::registration_component
                         lamina::registration lamina::imaging_dds lamina::core_dds GTest::gtest_main lamina::warnings)
   gtest_discover_tests(lamina_registration_component_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS dds)
@@ -50,6 +52,7 @@ if(LAMINA_BUILD_TESTS)
     tests/pivot_test.cpp
     tests/live_pivot_test.cpp
     tests/error_budget_test.cpp
+    tests/base_marker_test.cpp
     tests/touch_registration_test.cpp
     tests/fiducials_test.cpp
     tests/monte_carlo_test.cpp

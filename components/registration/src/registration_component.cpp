@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <map>
 #include <optional>
 
@@ -15,6 +17,7 @@
 #include "lamina/imaging_dds/box_transport.hpp"
 #include "lamina/imaging_dds/geometry.hpp"
 #include "lamina/imaging_dds/volume_transport.hpp"
+#include "lamina/registration/base_marker.hpp"
 #include "lamina/registration/chain.hpp"
 #include "lamina/registration/error_budget.hpp"
 #include "lamina/registration/errors.hpp"
@@ -136,6 +139,21 @@ class RegistrationComponent : public core::Component {
     touch_options_.max_station_residual_mm =
         params().get_double("robot_max_station_residual_mm", 1.5, 0.1, 20.0);
     touch_options_.max_fre_mm = params().get_double("robot_max_fre_mm", 1.0, 0.05, 20.0);
+    robot_base_tool_ = params().get<std::string>("robot_base_tool", "");
+    robot_base_file_ = params().get<std::string>("robot_base_file", "");
+    max_base_marker_shift_mm_ = params().get_double("max_base_marker_shift_mm", 1.0, 0.1, 20.0);
+    if (!robot_base_file_.empty() && robot_base_tool_.empty())
+      params().fail("robot_base_file", "needs robot_base_tool (the marker on the robot's base)");
+    if (!robot_base_file_.empty() && std::filesystem::exists(robot_base_file_)) {
+      try {
+        base_record_ = load_base_marker(robot_base_file_);
+      } catch (const std::exception& e) {
+        params().fail("robot_base_file", e.what());
+      }
+      if (base_record_->tool_id != robot_base_tool_)
+        params().fail("robot_base_file", "records the marker '" + base_record_->tool_id +
+                                             "', robot_base_tool is '" + robot_base_tool_ + "'");
+    }
     probe_tools_ = params().get<std::vector<std::string>>("probe_tools", {"M_P"});
     if (probe_tools_.empty())
       params().fail("probe_tools", "must name at least one probe (the first touches the burr)");
@@ -213,12 +231,14 @@ class RegistrationComponent : public core::Component {
     const auto [where, what] = target();
     lamina::Registration out = last_;
     out.target_image_mm(imaging::vector_to_idl(where));
-    const auto in = image_tracker_budget(image_fiducials_, where, image_fit_.fre_mm,
-                                         tracker_noise_mm_, frames_used_);
-    const double tre_in = in.tre_mm;
+    const double tre_in = registered_
+                              ? image_tracker_budget(image_fiducials_, where, image_fit_.fre_mm,
+                                                     tracker_noise_mm_, frames_used_)
+                                    .tre_mm
+                              : -1.0;
     out.tre_image_tracker_mm(tre_in);
     double tre_nr = -1;
-    if (robot_reg_ && robot_reg_->stations_tracker_mm.size() >= 3) {
+    if (registered_ && robot_reg_ && robot_reg_->stations_tracker_mm.size() >= 3) {
       try {
         const Eigen::Vector3d target_N = image_fit_.T_target_source * where;
         tre_nr = touch_budget(robot_reg_->stations_tracker_mm, target_N, tracker_noise_mm_,
@@ -229,9 +249,11 @@ class RegistrationComponent : public core::Component {
         log().warn("no TRE for the touched stations: {}", e.what());
       }
     }
+    if (registered_ && robot_reg_ && robot_reg_->fixed_tre_mm > 0)
+      tre_nr = robot_reg_->fixed_tre_mm;
     out.tre_tracker_robot_mm(tre_nr);
     // A stage given as a parameter states no error: it adds 0, and the inputs say so.
-    out.predicted_tre_mm(chain_tre_mm(tre_in, tre_nr > 0 ? tre_nr : 0.0));
+    out.predicted_tre_mm(registered_ ? chain_tre_mm(tre_in, tre_nr > 0 ? tre_nr : 0.0) : -1.0);
     out.inputs((inputs_ + ";target=" + what).substr(0, 255));
     result_out_->publish(out);
     log().info(
@@ -249,17 +271,22 @@ class RegistrationComponent : public core::Component {
     out.header().frame_id("R");
     out.header().stamp_ns(core::realtime_ns());
     out.registration_id(volume_id_ + "/r" + std::to_string(++count_));
-    imaging::transform_to_idl(image_fit_.T_target_source.matrix(), out.T_tracker_image());
-    out.fre_image_tracker_mm(image_fit_.fre_mm);
+    if (registered_) {
+      imaging::transform_to_idl(image_fit_.T_target_source.matrix(), out.T_tracker_image());
+      out.fre_image_tracker_mm(image_fit_.fre_mm);
+    } else {
+      out.fre_image_tracker_mm(-1);  // T_NI zero: the block not registered yet
+    }
     out.fle_mm(tracker_noise_mm_);
     out.command_id(robot_command_id_.substr(0, 79));
     inputs_ = "volume=" + volume_id_ + ";tracker_frames=" + std::to_string(frames_used_);
     // Unknown transforms are zero matrices, never NaN (a monitor refuses non-finite input).
     if (robot_reg_) {
       imaging::transform_to_idl(robot_reg_->T.matrix(), out.T_robot_tracker());
-      imaging::transform_to_idl(
-          chain_robot_image(robot_reg_->T, image_fit_.T_target_source).matrix(),
-          out.T_robot_image());
+      if (registered_)
+        imaging::transform_to_idl(
+            chain_robot_image(robot_reg_->T, image_fit_.T_target_source).matrix(),
+            out.T_robot_image());
       out.fre_tracker_robot_mm(robot_reg_->fre_mm);
       out.tracker_robot_method(robot_reg_->method);
       for (double r : robot_reg_->residuals_mm)
@@ -267,7 +294,11 @@ class RegistrationComponent : public core::Component {
           out.tracker_robot_residuals_mm().push_back(r);
       out.tracker_robot_stamp_ns(static_cast<std::uint64_t>(robot_reg_->stamp_ns));
       out.probe_calibration_residual_mm(robot_reg_->probe_residual_mm);
-      out.valid(true);
+      out.valid(registered_);
+      if (!registered_)
+        out.refusal(
+            "no image-to-tracker registration yet (the block's balls in the volume, M_B "
+            "and M_R in view)");
       inputs_ += ";" + (robot_reg_->method == "parameter" ? std::string("T_robot_tracker=parameter")
                                                           : robot_reg_->inputs);
     } else {
@@ -390,7 +421,7 @@ class RegistrationComponent : public core::Component {
       robot_refusal_ = why;
       robot_command_id_ = command_id;
       log().warn("robot registration '{}' refused: {}", command_id, why);
-      if (registered_) publish_new_registration();
+      publish_new_registration();
     };
     if (touch_) return refuse("a robot registration is still collecting; wait for its result");
     const auto tip = probe_tips_.find(probe_tools_.front());
@@ -448,6 +479,102 @@ class RegistrationComponent : public core::Component {
          ball_centre_from_probe_mm(T_N_P, touch_->probe_tip.t_tip_mm, tour_->burr_radius_mm())});
   }
 
+  // --- The marker on the robot's base (base_marker.hpp) -------------------------------------
+  // Its pose relative to M_B, from frames where both are valid; the latest base_frames_ kept.
+  void on_base_marker_pose(const lamina::ToolPose& p) {
+    const bool usable = p.status() == lamina::TOOL_VALID && p.rms_error_mm() <= max_marker_rms_mm_;
+    auto& slot = p.tool_id().to_string() == base_tool_ ? rb_base_ : rb_marker_;
+    slot.reset();
+    if (!usable) return;
+    try {
+      slot = std::make_pair(p.frame_number(), pose_of(p.pose_camera()));
+    } catch (const std::exception&) {
+      return;
+    }
+    if (!rb_base_ || !rb_marker_ || rb_base_->first != rb_marker_->first ||
+        rb_base_->first == rb_last_frame_)
+      return;
+    rb_last_frame_ = rb_base_->first;
+    rb_recent_.push_back(pose_relative_to_base(rb_base_->second, rb_marker_->second));
+    if (rb_recent_.size() > kBaseFrames) rb_recent_.erase(rb_recent_.begin());
+    if (rb_recent_.size() < kBaseFrames || !base_record_) return;
+    if (++rb_frames_since_check_ < kBaseFrames) return;
+    rb_frames_since_check_ = 0;
+    const Eigen::Isometry3d T_RN_marker =
+        tracker_robot_from_base_marker(*base_record_, mean_pose(rb_recent_));
+    if (!robot_reg_ && robot_refusal_.empty()) {
+      // A later day: T_RN from the marker alone, as old as the touch registration it came from.
+      TrackerRobot m;
+      m.T = T_RN_marker;
+      m.method = "base_marker";
+      m.fre_mm = -1;
+      m.stamp_ns = base_record_->registered_unix_ns;
+      m.fixed_tre_mm =
+          std::hypot(base_record_->tre_tracker_robot_mm,
+                     std::sqrt(2.0) * tracker_noise_mm_ / std::sqrt(double(kBaseFrames)));
+      m.inputs = "T_robot_tracker=base_marker:" + base_record_->tool_id + " of " +
+                 base_record_->source.substr(0, 60);
+      robot_reg_ = m;
+      log().info("tracker to robot from the base marker {} (registered {:.1f} h ago)",
+                 base_record_->tool_id,
+                 1e-9 *
+                     static_cast<double>(core::realtime_ns() - base_record_->registered_unix_ns) /
+                     3600.0);
+      if (registered_) publish_new_registration();
+      return;
+    }
+    if (!robot_reg_) return;
+    // M_B against the robot: the registration's T_RN and the marker's must agree at the target.
+    const Eigen::Vector3d target_N = image_fit_.T_target_source * target().first;
+    const double moved = disagreement_at_mm(robot_reg_->T, T_RN_marker,
+                                            registered_ ? target_N : Eigen::Vector3d::Zero());
+    if (moved > max_base_marker_shift_mm_) {
+      char why[200];
+      std::snprintf(why, sizeof why,
+                    "the base marker %s moved %.2f mm relative to the robot's base marker %s "
+                    "since the registration (limit %.2f mm): register the robot again",
+                    base_tool_.c_str(), moved, robot_base_tool_.c_str(), max_base_marker_shift_mm_);
+      robot_reg_.reset();
+      robot_refusal_ = why;
+      log().error("{}", why);
+      if (registered_) publish_new_registration();
+    }
+  }
+
+  // Right after a touch registration: the robot's base marker in R, stored with its date.
+  void record_base_marker() {
+    if (robot_base_tool_.empty()) return;
+    if (rb_recent_.size() < kBaseFrames) {
+      log().warn("base marker {} not seen in the last {} frames: not recorded", robot_base_tool_,
+                 kBaseFrames);
+      return;
+    }
+    BaseMarkerRecord r;
+    r.tool_id = robot_base_tool_;
+    r.T_robot_marker = robot_reg_->T * mean_pose(rb_recent_);
+    r.registered_unix_ns = robot_reg_->stamp_ns;
+    const Eigen::Vector3d target_N = image_fit_.T_target_source * target().first;
+    try {
+      r.tre_tracker_robot_mm =
+          touch_budget(robot_reg_->stations_tracker_mm, target_N, tracker_noise_mm_,
+                       robot_reg_->mean_frames, touch_fle_mm_, robot_repeatability_mm_,
+                       robot_reg_->probe_tip_sd_mm)
+              .tre_mm;
+    } catch (const std::exception&) {
+      r.tre_tracker_robot_mm = 0;
+    }
+    r.source = robot_reg_->inputs;
+    base_record_ = r;
+    rb_frames_since_check_ = 0;
+    if (robot_base_file_.empty()) return;
+    try {
+      save_base_marker(robot_base_file_, r);
+      log().info("base marker {} recorded in R ({})", robot_base_tool_, robot_base_file_);
+    } catch (const std::exception& e) {
+      log().error("base marker {}: {}", robot_base_tool_, e.what());
+    }
+  }
+
   void finish_touch() {
     const auto r = touch_->live.finish();
     robot_command_id_ = touch_->command_id;
@@ -476,6 +603,7 @@ class RegistrationComponent : public core::Component {
                  " stations,tour=" + tour_->plan_hash().to_string().substr(0, 24);
       robot_reg_ = m;
       robot_refusal_.clear();
+      record_base_marker();
     }
     if (robot_reg_)
       log().info("robot registration '{}': {} stations, FRE {:.3f} mm ({} stops without a touch)",
@@ -483,14 +611,9 @@ class RegistrationComponent : public core::Component {
     else
       log().warn("robot registration '{}' refused: {}", robot_command_id_, robot_refusal_);
     touch_.reset();
-    if (registered_) {
-      publish_new_registration();
-    } else {
-      log().warn(
-          "robot registration '{}': waiting for the image-to-tracker registration to "
-          "close the chain",
-          robot_command_id_);
-    }
+    // Published either way: the console and `lamina operator register-robot` wait for the answer;
+    // without the block's registration it is not valid yet, and register_now() closes the chain.
+    publish_new_registration();
   }
 
   void publish_refusal(const std::string& tool, const std::string& command_id,
@@ -512,6 +635,8 @@ class RegistrationComponent : public core::Component {
     const std::string id = p.tool_id().to_string();
     if (pivot_ && (id == pivot_->tool || id == base_tool_)) on_pivot_pose(p);
     if (touch_ && (id == probe_tools_.front() || id == base_tool_)) on_touch_pose(p);
+    if (!robot_base_tool_.empty() && (id == robot_base_tool_ || id == base_tool_))
+      on_base_marker_pose(p);
     if (id != base_tool_ && id != block_tool_) return;
     if (p.status() != lamina::TOOL_VALID || p.rms_error_mm() > max_marker_rms_mm_) {
       (id == base_tool_ ? base_ : block_).reset();  // a missing marker is missing, never stale
@@ -633,6 +758,7 @@ class RegistrationComponent : public core::Component {
     double probe_residual_mm = -1;
     double probe_tip_sd_mm = 0;
     double mean_frames = 1;
+    double fixed_tre_mm = -1;  // base_marker: the stored registration's TRE and the marker's
     std::string inputs;
   };
   std::optional<TrackerRobot> robot_reg_;
@@ -660,6 +786,14 @@ class RegistrationComponent : public core::Component {
     std::uint32_t last_frame = 0xffffffffu;
   };
   std::optional<Touching> touch_;
+  static constexpr std::size_t kBaseFrames = 20;  // M_RB poses averaged (1 s at 20 Hz)
+  std::string robot_base_tool_, robot_base_file_;
+  double max_base_marker_shift_mm_ = 1.0;
+  std::optional<BaseMarkerRecord> base_record_;
+  std::optional<std::pair<std::uint32_t, Eigen::Isometry3d>> rb_base_, rb_marker_;
+  std::uint32_t rb_last_frame_ = 0xffffffffu;
+  std::vector<Eigen::Isometry3d> rb_recent_;
+  std::size_t rb_frames_since_check_ = 0;
   std::optional<lamina::GrindingPath> tour_;
   TouchOptions touch_options_;
   double touch_fle_mm_ = 0.15, robot_repeatability_mm_ = 0.03;
@@ -686,6 +820,7 @@ void register_components(core::ComponentRegistry& registry) {
        "command_topic",
        "fiducials_topic",
        "fre_tracker_robot_mm",
+       "max_base_marker_shift_mm",
        "max_marker_rms_mm",
        "path_topic",
        "pivot_duration_s",
@@ -695,6 +830,8 @@ void register_components(core::ComponentRegistry& registry) {
        "result_topic",
        "robot_max_fre_mm",
        "robot_max_station_residual_mm",
+       "robot_base_file",
+       "robot_base_tool",
        "robot_min_stations",
        "robot_registration_duration_s",
        "robot_repeatability_mm",

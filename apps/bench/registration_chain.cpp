@@ -1,0 +1,261 @@
+// `lamina bench registration-chain`: the lab's registration procedure simulated run after run
+// with fresh tracker noise, through the algorithms the registration component runs (the
+// block's fiducials found in the phantom volume, the averaged M_R pose, LivePivot on a probe
+// pivoting in its divot, TouchRegistration on the planner's tour with the probe touching the
+// burr), each run's chain compared with the truth at the lamina's target and with the TRE the
+// component would predict. The tracker model is the NDI simulator's (position noise N(0,
+// noise/sqrt 3) per axis and a small rotation N(0, rot/sqrt 3) per axis, per marker and frame,
+// 20 Hz; sim::ndi::true_pose and touch_pose for the probe), the arm exact (the simulator's).
+// The bit is taken as calibrated exactly: the budget leaves its error out (a tour and a cut in
+// one orientation absorb it; error_budget.hpp).
+#include "lamina/bench/registration_chain.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "bench.hpp"
+#include "lamina/core/errors.hpp"
+#include "lamina/imaging/phantom.hpp"
+#include "lamina/planner/robot_tour.hpp"
+#include "lamina/registration/chain.hpp"
+#include "lamina/registration/error_budget.hpp"
+#include "lamina/registration/fiducials.hpp"
+#include "lamina/registration/live_pivot.hpp"
+#include "lamina/registration/rigid.hpp"
+#include "lamina/registration/touch_registration.hpp"
+#include "ndi_sim.hpp"
+
+namespace lamina::bench {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kBurrRadiusMm = 1.5;
+constexpr double kRateHz = 20.0;
+constexpr std::int64_t kFrameNs = 50000000;
+
+Eigen::Isometry3d pose(const Eigen::Vector3d& t, const Eigen::Quaterniond& q) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = q.normalized().toRotationMatrix();
+  T.translation() = t;
+  return T;
+}
+
+// One marker as the tracker reports it in one frame (the NDI simulator's noise model).
+struct Noise {
+  std::mt19937_64 rng;
+  double sigma_mm, rot_sigma_rad;
+  Noise(std::uint64_t seed, double noise_mm, double rot_deg)
+      : rng(seed),
+        sigma_mm(noise_mm / std::sqrt(3.0)),
+        rot_sigma_rad(rot_deg * kPi / 180 / std::sqrt(3.0)) {}
+  Eigen::Isometry3d operator()(const Eigen::Isometry3d& truth) {
+    std::normal_distribution<double> n(0, 1);
+    const Eigen::Vector3d dp(sigma_mm * n(rng), sigma_mm * n(rng), sigma_mm * n(rng));
+    const Eigen::Vector3d dr(rot_sigma_rad * n(rng), rot_sigma_rad * n(rng),
+                             rot_sigma_rad * n(rng));
+    Eigen::Isometry3d T = truth;
+    if (dr.norm() > 0) T.linear() = Eigen::AngleAxisd(dr.norm(), dr.normalized()) * truth.linear();
+    T.translation() += dp;
+    return T;
+  }
+};
+
+struct Stage {
+  double sum_sq_observed = 0, sum_predicted = 0, sum_sq_up = 0;
+  void add(double observed, double predicted, double along_up) {
+    sum_sq_observed += observed * observed;
+    sum_predicted += predicted;
+    sum_sq_up += along_up * along_up;
+  }
+};
+
+}  // namespace
+
+int run_bench_registration_chain(const RegistrationChainBenchOptions& o, std::ostream& out,
+                                 std::ostream& err) {
+  if (o.runs < 10 || o.runs > 100000) throw core::Error("--runs must be 10-100000");
+  for (double v : {o.tracker_noise_mm, o.rotation_noise_deg, o.touch_noise_mm})
+    if (!(v >= 0 && v < 10)) throw core::Error("noise figures must be in [0, 10)");
+  // The bench's world: the scripts/lib/bench_scene.py geometry (camera poses of M_B and M_R,
+  // the probe's divot, the robot under the camera, the lamina 240 mm below the flange's home).
+  const imaging::PhantomModel model{imaging::PhantomOptions{}};
+  err << "registration-chain: the phantom and its block's fiducials...\n";
+  const auto volume = imaging::generate_phantom(model);
+  const auto balls = model.ball_centres_marker_mm();
+  const registration::Points block(balls.begin(), balls.end());
+  const auto located = registration::locate_block_fiducials(volume, block);
+  const registration::Points image_fiducials = located.match.image_mm;
+  const Eigen::Isometry3d T_image_MR(model.T_image_markerR());
+  const Eigen::Isometry3d T_camera_MB =
+      pose({-80.0, 40.0, -1450.0}, Eigen::Quaterniond(0.9659258, 0.0, 0.2588190, 0.0));
+  const Eigen::Isometry3d T_camera_MR =
+      pose({60.0, -30.0, -1380.0}, Eigen::Quaterniond(0.9238795, 0.3826834, 0.0, 0.0));
+  const Eigen::Isometry3d T_N_I = T_camera_MB.inverse() * T_camera_MR * T_image_MR.inverse();
+  // The robot as scripts/lib/bench_scene.py stands it: its +z (the lamina's N_d) at 45 degrees
+  // to the camera's line of sight, (0, -0.707, 0.707) in the camera frame, the target under it.
+  const Eigen::Vector3d target_image =
+      0.5 * (volume.physical_bounds().min_mm + volume.physical_bounds().max_mm);
+  Eigen::Matrix3d R_camera_robot;
+  R_camera_robot.col(0) = Eigen::Vector3d(1, 0, 0);
+  R_camera_robot.col(2) = Eigen::Vector3d(0, -1, 1).normalized();
+  R_camera_robot.col(1) = R_camera_robot.col(2).cross(R_camera_robot.col(0));
+  Eigen::Isometry3d T_R_N = Eigen::Isometry3d::Identity();
+  T_R_N.linear() = R_camera_robot.transpose() * T_camera_MB.linear();
+  const Eigen::Vector3d target_robot(-487.0, -109.0, 190.0);
+  T_R_N.translation() = target_robot - T_R_N.linear() * (T_N_I * target_image);
+  const Eigen::Isometry3d T_camera_R = T_camera_MB * T_R_N.inverse();
+  planner::RobotTourOptions tour_options;
+  tour_options.centre_robot_mm = Eigen::Vector3d(-487.0, -109.0, 260.0);
+  const auto tour =
+      planner::make_robot_tour(tour_options, Eigen::Vector3d(0, 0, 180), kBurrRadiusMm);
+  sim::ndi::SceneTool probe;
+  probe.motion = sim::ndi::SceneTool::Motion::Pivot;
+  probe.pivot_mm = Eigen::Vector3d(-40.0, 60.0, -1420.0);
+  probe.tip_in_tool_mm = Eigen::Vector3d(0.0, 0.0, -160.0);
+  probe.cone_deg = 25;
+  probe.twist_deg = 20;
+  probe.period_s = 6;
+
+  Stage image_tracker, tracker_robot, chain, touches_only, tip_part;
+  double sum_probe_tip_sq = 0;
+  for (int run = 0; run < o.runs; ++run) {
+    Noise noisy(o.seed * 1000003 + static_cast<std::uint64_t>(run), o.tracker_noise_mm,
+                o.rotation_noise_deg);
+    std::normal_distribution<double> touch_n(0, o.touch_noise_mm);
+    // 1. Image to tracker: 20 frames of M_B and M_R, the block's balls in N averaged.
+    registration::Points sums(block.size(), Eigen::Vector3d::Zero());
+    const std::size_t frames = 20;
+    for (std::size_t f = 0; f < frames; ++f) {
+      const auto T_N_MR =
+          registration::pose_relative_to_base(noisy(T_camera_MB), noisy(T_camera_MR));
+      for (std::size_t k = 0; k < block.size(); ++k) sums[k] += T_N_MR * block[k];
+    }
+    for (auto& s : sums) s /= static_cast<double>(frames);
+    const auto fit = registration::register_paired_points(image_fiducials, sums);
+    // 2. The probe pivoted for 6 s (the demo's).
+    registration::LivePivot pivot;
+    for (int f = 0; f < 120; ++f) {
+      const auto T_N_P = registration::pose_relative_to_base(
+          noisy(T_camera_MB), noisy(sim::ndi::true_pose(probe, f / kRateHz)));
+      pivot.add({T_N_P.linear(), T_N_P.translation()});
+    }
+    const auto cal = pivot.finish();
+    if (!cal.accepted) {
+      err << "run " << run << ": the probe's calibration was refused: " << cal.refusal << "\n";
+      return 1;
+    }
+    sum_probe_tip_sq += (cal.calibration.t_tool_tip_mm - probe.tip_in_tool_mm).squaredNorm();
+    // 3. The tour: 2 s between stations, 2.5 s at each; the probe lifted, then touching after
+    // 0.8 s (the NDI simulator's settle_s), square on from the camera's side.
+    registration::TouchRegistration touch, touch_true_tip;  // the latter: the probe's true tip
+    std::int64_t t = 0;
+    for (const auto& tip : tour.stations_robot_mm) {
+      const Eigen::Vector3d ball_R = tip + kBurrRadiusMm * Eigen::Vector3d::UnitZ();
+      for (int k = 0; k < 40; ++k, t += kFrameNs / 10) {
+        touch.add_robot({t, ball_R + Eigen::Vector3d(5, 0, 0) * (40 - k), 50.0, true});
+        touch_true_tip.add_robot({t, ball_R + Eigen::Vector3d(5, 0, 0) * (40 - k), 50.0, true});
+      }
+      sim::ndi::BurrView view;
+      view.centre_camera_mm = T_camera_R * ball_R;
+      view.axis_camera = T_camera_R.linear() * -Eigen::Vector3d::UnitZ();
+      view.radius_mm = kBurrRadiusMm;
+      const Eigen::Vector2d touch_error(touch_n(noisy.rng), touch_n(noisy.rng));
+      const Eigen::Isometry3d T_camera_P = sim::ndi::touch_pose(probe, view, touch_error);
+      for (int f = 0; f < 50; ++f) {  // 2.5 s at 20 Hz
+        for (int k = 0; k < 10; ++k) {
+          touch.add_robot({t + k * kFrameNs / 10, ball_R, 0.0, true});
+          touch_true_tip.add_robot({t + k * kFrameNs / 10, ball_R, 0.0, true});
+        }
+        if (f >= 16) {
+          const auto T_N_P =
+              registration::pose_relative_to_base(noisy(T_camera_MB), noisy(T_camera_P));
+          touch.add_probe({t, registration::ball_centre_from_probe_mm(
+                                  T_N_P, cal.calibration.t_tool_tip_mm, kBurrRadiusMm)});
+          touch_true_tip.add_probe({t, registration::ball_centre_from_probe_mm(
+                                           T_N_P, probe.tip_in_tool_mm, kBurrRadiusMm)});
+        }
+        t += kFrameNs;
+      }
+    }
+    const auto robot = touch.finish();
+    const auto robot_true_tip = touch_true_tip.finish();
+    if (!robot.accepted) {
+      err << "run " << run << ": the robot registration was refused: " << robot.refusal << "\n";
+      return 1;
+    }
+    // The errors at the target, against the truth; the predictions as the component makes them.
+    const Eigen::Vector3d target_N = fit.T_target_source * target_image;
+    const auto in = registration::image_tracker_budget(image_fiducials, target_image, fit.fre_mm,
+                                                       o.tracker_noise_mm, frames);
+    double mean_frames = 0;
+    registration::Points stations_N;
+    for (const auto& s : robot.stations) {
+      mean_frames += static_cast<double>(s.probe_frames) / robot.stations.size();
+      stations_N.push_back(s.tracker_mm);
+    }
+    const auto nr =
+        registration::touch_budget(stations_N, target_N, o.tracker_noise_mm, mean_frames,
+                                   std::sqrt(2.0) * o.touch_noise_mm, 0.0, cal.tip_sd_mm);
+    const Eigen::Vector3d up_R = Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d e_in = target_N - T_N_I * target_image;
+    const Eigen::Vector3d e_nr =
+        robot.T_robot_tracker * (T_N_I * target_image) - T_R_N * (T_N_I * target_image);
+    const Eigen::Vector3d e_chain =
+        robot.T_robot_tracker * target_N - T_R_N * (T_N_I * target_image);
+    image_tracker.add(e_in.norm(), in.tre_mm, (T_R_N.linear() * e_in).dot(up_R));
+    tracker_robot.add(e_nr.norm(), nr.tre_mm, e_nr.dot(up_R));
+    if (robot_true_tip.accepted) {
+      const Eigen::Vector3d e =
+          robot_true_tip.T_robot_tracker * (T_N_I * target_image) - T_R_N * (T_N_I * target_image);
+      touches_only.add(e.norm(), nr.stations_part_mm, e.dot(up_R));
+    }
+    tip_part.add(0, nr.probe_tip_part_mm, 0);
+    chain.add(e_chain.norm(), registration::chain_tre_mm(in.tre_mm, nr.tre_mm), e_chain.dot(up_R));
+    if ((run + 1) % 50 == 0)
+      err << "registration-chain: " << run + 1 << " of " << o.runs << " runs\n";
+  }
+  const double n = o.runs;
+  auto row = [&](const char* name, const Stage& s) {
+    const double observed = std::sqrt(s.sum_sq_observed / n), predicted = s.sum_predicted / n;
+    print(out,
+          "  %-22s observed %.3f mm RMS, predicted %.3f mm (ratio %.2f); along N_d %.3f mm RMS\n",
+          name, observed, predicted, predicted / observed, std::sqrt(s.sum_sq_up / n));
+    return nlohmann::json{{"observed_rms_mm", observed},
+                          {"predicted_mean_mm", predicted},
+                          {"predicted_over_observed", predicted / observed},
+                          {"along_up_rms_mm", std::sqrt(s.sum_sq_up / n)}};
+  };
+  print(out,
+        "registration-chain: %d runs (seed %llu), tracker %.2f mm / %.3f deg per marker, touch "
+        "%.2f mm per axis\n",
+        o.runs, static_cast<unsigned long long>(o.seed), o.tracker_noise_mm, o.rotation_noise_deg,
+        o.touch_noise_mm);
+  nlohmann::json j = {{"runs", o.runs}, {"seed", o.seed}};
+  j["image_tracker"] = row("image -> tracker", image_tracker);
+  j["tracker_robot"] = row("tracker -> robot", tracker_robot);
+  j["touches_with_the_true_tip"] = row("  touches, true tip", touches_only);
+  j["chain"] = row("chain at the target", chain);
+  j["probe_tip_rms_mm"] = std::sqrt(sum_probe_tip_sq / n);
+  print(out,
+        "  probe tip calibration  %.3f mm RMS error, predicted %.3f mm (sqrt 3 x its "
+        "worst-direction sd)\n",
+        std::sqrt(sum_probe_tip_sq / n), tip_part.sum_predicted / n);
+  j["probe_tip_predicted_mm"] = tip_part.sum_predicted / n;
+  if (!o.json_out.empty()) std::ofstream(o.json_out) << j.dump(1) << "\n";
+  const double ratio = j["chain"]["predicted_over_observed"].get<double>();
+  if (o.require_within > 0 && std::abs(ratio - 1.0) > o.require_within) {
+    print(out,
+          "registration-chain: the chain's predicted TRE is %.2f x the observed, outside 1 +/- "
+          "%.2f\n",
+          ratio, o.require_within);
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace lamina::bench
