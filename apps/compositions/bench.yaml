@@ -27,6 +27,9 @@ components:
       # valid = false and the planner refuses every plan. A bench may instead set
       # T_robot_tracker (4 rows of 4, mm) from an earlier registration.
       average_frames: 20
+      # The marker on the robot's base: recorded in R after each touch registration, then
+      # watched for M_B moving against the robot (and usable on a later day, robot_base_file).
+      robot_base_tool: M_RB
   - name: planner
     type: planner
     params:
@@ -69,6 +72,8 @@ components:
         - {tool_id: M_R, rom: "builtin:M_R"}
         # The probe, pivot-calibrated live (`lamina operator calibrate M_P`, or the console).
         - {tool_id: M_P, rom: "builtin:M_P"}
+        # On the robot's base (the robot registration's second way).
+        - {tool_id: M_RB, rom: "builtin:M_RB"}
   - name: monitor
     type: safety_monitor
     params:

@@ -117,6 +117,9 @@ def main():
             {"tool_id": "M_P", "motion": "touch_burr", "pivot_mm": [-40.0, 60.0, -1420.0],
              "tip_in_tool_mm": [0.0, 0.0, -160.0], "cone_deg": 25, "twist_deg": 20, "period_s": 6,
              "settle_s": 0.8, "touch_noise_mm": 0.1},
+            # A marker on the robot's base (its pose in R; seen only with `--world`).
+            {"tool_id": "M_RB", "motion": "robot_mounted", "position_mm": [150.0, -200.0, 60.0],
+             "quaternion": [1.0, 0.0, 0.0, 0.0]},
         ],
     }
     json.dump(scene, open(f"{a.out_dir}/ndi_scene.json", "w"), indent=1)

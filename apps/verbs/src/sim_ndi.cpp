@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include "lamina/core/errors.hpp"
@@ -50,10 +51,14 @@ int run_sim_ndi(const SimNdiOptions& o, std::ostream& out, std::ostream& /*err*/
         "stands, the port is where its controller streams)");
   if (o.robot_rt_port > 65535) throw core::Error("--robot-rt-port must be 1-65535");
   std::unique_ptr<RobotInView> robot;
-  if (!o.world.empty())
-    robot = std::make_unique<RobotInView>(load_sim_world(o.world), o.robot_host,
+  std::optional<SimWorld> world;
+  if (!o.world.empty()) {
+    world = load_sim_world(o.world);
+    robot = std::make_unique<RobotInView>(*world, o.robot_host,
                                           static_cast<std::uint16_t>(o.robot_rt_port));
+  }
   sim::ndi::Device device(scene, faults);
+  if (world) device.robot_base_camera = world->T_camera_robot;
   if (robot) device.burr_view = [&robot] { return robot->view(); };
   sim::ndi::ServerOptions so;
   so.tcp = o.tcp;

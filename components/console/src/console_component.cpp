@@ -262,7 +262,7 @@ class ConsoleComponent : public core::Component {
     for (const auto* f : {&mesh_frame_, &pairs_frame_, &path_frame_}) {
       if (*f) server_->send_binary(id, *f);
     }
-    for (const auto* j : {&registration_json_, &motion_json_, &robot_json_}) {
+    for (const auto* j : {&tour_json_, &registration_json_, &motion_json_, &robot_json_}) {
       if (*j) server_->send_text(id, (*j)->dump());
     }
     for (const auto& [tool, c] : calibrations_) server_->send_text(id, c.dump());
@@ -342,8 +342,10 @@ class ConsoleComponent : public core::Component {
   }
 
   void handle(WebServer::ClientId id, const ExecuteRequest& r) {
-    if (!path_summary_ || !(*path_summary_)["verified"].get<bool>() ||
-        (*path_summary_)["plan_hash"] != r.plan_hash) {
+    // The robot registration's latest tour runs like a plan (the monitors check it).
+    const bool tour = tour_json_ && (*tour_json_)["plan_hash"] == r.plan_hash;
+    if (!tour && (!path_summary_ || !(*path_summary_)["verified"].get<bool>() ||
+                  (*path_summary_)["plan_hash"] != r.plan_hash)) {
       server_->send_text(
           id,
           error_message("plan '" + r.plan_hash + "' is not the latest verified plan", "execute"));
@@ -360,6 +362,13 @@ class ConsoleComponent : public core::Component {
                    cmd.tool_id(r.tool_id);
                    cmd.duration_s(r.duration_s);
                  });
+  }
+
+  // The planner answers with the tour (shown by on_path), the registration component with the
+  // Registration (shown by on_registration) once the surgeon has run the tour.
+  void handle(WebServer::ClientId id, const RegisterRobotRequest& r) {
+    send_command(id, lamina::OPERATOR_REGISTER_ROBOT, "", "register_robot",
+                 [&](lamina::OperatorCommand& cmd) { cmd.duration_s(r.duration_s); });
   }
 
   // The adapter sets the controller's speed slider and answers on motion_status; the robot
@@ -529,11 +538,19 @@ class ConsoleComponent : public core::Component {
     } else {
       T_image_robot_.reset();
     }
+    json residuals = json::array();
+    for (double v : r.tracker_robot_residuals_mm()) residuals.push_back(v);
     registration_json_ = json{{"type", "registration"},
                               {"registration_id", r.registration_id().to_string()},
                               {"valid", r.valid()},
+                              {"refusal", r.refusal().to_string()},
                               {"fre_image_tracker_mm", r.fre_image_tracker_mm()},
                               {"fre_tracker_robot_mm", r.fre_tracker_robot_mm()},
+                              {"tracker_robot_method", r.tracker_robot_method().to_string()},
+                              {"tracker_robot_residuals_mm", residuals},
+                              {"tracker_robot_stamp_ns", r.tracker_robot_stamp_ns()},
+                              {"tre_image_tracker_mm", r.tre_image_tracker_mm()},
+                              {"tre_tracker_robot_mm", r.tre_tracker_robot_mm()},
                               {"predicted_tre_mm", r.predicted_tre_mm()},
                               {"fle_mm", r.fle_mm()},
                               {"target_image_mm", vec(r.target_image_mm())},
@@ -702,6 +719,7 @@ class ConsoleComponent : public core::Component {
 
   WebServer::Payload mesh_frame_, pairs_frame_, path_frame_;
   std::optional<json> path_summary_, registration_json_, motion_json_, robot_json_;
+  std::optional<json> tour_json_;  // the robot registration's latest tour
   std::optional<Eigen::Matrix4d> T_image_robot_;
   bool robot_dirty_ = false;
   std::map<std::string, json> tools_;

@@ -111,6 +111,14 @@ CalibrateRequest parse_calibrate(const json& j) {
   return r;
 }
 
+RegisterRobotRequest parse_register_robot(const json& j) {
+  RegisterRobotRequest r;
+  if (j.contains("duration_s")) r.duration_s = number(j["duration_s"], "'duration_s'");
+  if (r.duration_s < 5.0 || r.duration_s > 600.0)
+    throw core::InvalidArgument("'duration_s' must be in [5, 600] s");
+  return r;
+}
+
 SpeedOverrideRequest parse_speed_override(const json& j) {
   SpeedOverrideRequest r;
   r.fraction = number(field(j, "fraction"), "'fraction'");
@@ -155,6 +163,7 @@ std::variant<ClientMessage, ParseError> parse_client_message(const std::string& 
     if (type == "rearm") return ClientMessage{RearmRequest{}};
     if (type == "execute") return ClientMessage{ExecuteRequest{text_field(j, "plan_hash", 79)}};
     if (type == "calibrate") return ClientMessage{parse_calibrate(j)};
+    if (type == "register_robot") return ClientMessage{parse_register_robot(j)};
     if (type == "speed_override") return ClientMessage{parse_speed_override(j)};
   } catch (const std::exception& e) {
     return ParseError{type + ": " + e.what()};

@@ -152,9 +152,12 @@ Scene parse_scene(const std::string& text) {
         t.motion = SceneTool::Motion::Circle;
       } else if (motion == "touch_burr") {
         t.motion = SceneTool::Motion::TouchBurr;
+      } else if (motion == "robot_mounted") {
+        t.motion = SceneTool::Motion::RobotMounted;
       } else {
-        throw std::runtime_error("scene: tool '" + t.tool_id +
-                                 "': motion must be static, pivot, circle or touch_burr");
+        throw std::runtime_error(
+            "scene: tool '" + t.tool_id +
+            "': motion must be static, pivot, circle, touch_burr or robot_mounted");
       }
       if (jt.contains("position_mm")) t.position_mm = vec3(jt["position_mm"], "position_mm");
       if (jt.contains("quaternion")) {
@@ -218,6 +221,7 @@ Eigen::Isometry3d true_pose(const SceneTool& tool, double t) {
   const double phase = 2 * M_PI * t / tool.period_s;
   switch (tool.motion) {
     case SceneTool::Motion::Static:
+    case SceneTool::Motion::RobotMounted:  // in R; tool_state puts it in the camera frame
       T.linear() = tool.orientation.toRotationMatrix();
       T.translation() = tool.position_mm;
       break;
@@ -617,6 +621,10 @@ Device::ToolState Device::tool_state(const Handle& h, int64_t index, std::size_t
   }
   if (in_any(tool.hidden, t) || dropped || over.hidden) return s;
   Eigen::Isometry3d T = true_pose(tool, t);
+  if (tool.motion == SceneTool::Motion::RobotMounted) {
+    if (!robot_base_camera) return s;  // no robot in the world: never seen
+    T = *robot_base_camera * T;
+  }
   if (tool.motion == SceneTool::Motion::TouchBurr && burr_view) {
     const auto burr = burr_view();
     const bool touching = burr && burr->away_from_home && burr->still_s >= tool.settle_s;

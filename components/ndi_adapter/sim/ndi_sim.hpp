@@ -33,7 +33,9 @@ struct SceneTool {
   // touch_burr: a probe that rests pivoting in its divot (as `pivot`) and, whenever the robot's
   // burr has stood still for settle_s away from where the arm first stood (Device::burr_view),
   // touches the burr's ball square on from the camera's side, with its own per-touch error.
-  enum class Motion { Static, Pivot, Circle, TouchBurr };
+  // robot_mounted: fixed on the robot's base; position_mm / quaternion are its pose in the robot
+  // frame R, the camera sees it through Device::robot_base_camera (MISSING without it).
+  enum class Motion { Static, Pivot, Circle, TouchBurr, RobotMounted };
   std::string tool_id;
   Motion motion = Motion::Static;
   Eigen::Vector3d position_mm = Eigen::Vector3d(0, 0, -1500);       // static pose / circle centre
@@ -134,6 +136,8 @@ class Device {
   void shift_tool(const std::string& tool_id, const Eigen::Vector3d& offset_mm);
   // The robot's burr as the camera sees it (touch_burr tools); none: no robot in view.
   std::function<std::optional<BurrView>()> burr_view;
+  // The robot's base in the camera frame (robot_mounted tools); set before serving.
+  std::optional<Eigen::Isometry3d> robot_base_camera;
   // Touches so far (touch_burr tools), for the simulator's log.
   std::uint64_t touches() const;
 

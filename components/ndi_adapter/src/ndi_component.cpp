@@ -108,8 +108,9 @@ class NdiAdapterComponent : public core::Component {
     base_tool_id_ = params().get<std::string>("base_tool_id", "M_B");
     const YAML::Node tools = params().get<YAML::Node>("tools", YAML::Node());
     if (!tools || !tools.IsSequence() || tools.size() == 0) {
-      params().fail("tools",
-                    "must be a list of {tool_id, rom} (rom: a .rom path or builtin:M_B|M_R|M_P)");
+      params().fail(
+          "tools",
+          "must be a list of {tool_id, rom} (rom: a .rom path or builtin:M_B|M_R|M_P|M_RB)");
     }
     for (const auto& t : tools) {
       ToolConfig tc;

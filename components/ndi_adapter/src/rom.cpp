@@ -108,7 +108,7 @@ std::vector<uint8_t> read_rom_file(const std::string& path) {
 }
 
 bool has_builtin_tool(const std::string& name) {
-  return name == "M_B" || name == "M_R" || name == "M_P";
+  return name == "M_B" || name == "M_R" || name == "M_P" || name == "M_RB";
 }
 
 ToolDefinition builtin_tool(const std::string& name) {
@@ -125,8 +125,11 @@ ToolDefinition builtin_tool(const std::string& name) {
   } else if (name == "M_P") {
     d.main_type = 2;
     d.markers_mm = {{{0, 0, 0}}, {{0, 0, 50.0f}}, {{0, 25.0f, 100.0f}}, {{0, -25.0f, 135.0f}}};
+  } else if (name == "M_RB") {  // on the robot's base (the robot registration's second way)
+    d.main_type = 1;
+    d.markers_mm = {{{0, 0, 0}}, {{0, 35.0f, 20.0f}}, {{0, -15.0f, 95.0f}}, {{0, 40.0f, 125.0f}}};
   } else {
-    throw NdiError("no built-in tool definition '" + name + "' (known: M_B, M_R, M_P)");
+    throw NdiError("no built-in tool definition '" + name + "' (known: M_B, M_R, M_P, M_RB)");
   }
   return d;
 }

@@ -176,6 +176,7 @@ function onText(m) {
     case 'box_ack': onBoxAck(m); break;
     case 'volume': onVolume(m); break;
     case 'registration': onRegistration(m); break;
+    case 'tour': onTour(m); break;
     case 'tool_calibration': onCalibration(m); break;
     case 'robot': onRobot(m); break;
     case 'motion': onMotion(m); break;
@@ -437,12 +438,30 @@ function onPath(h, a) {
 }
 
 // ---- registration, robot, safety ----------------------------------------------------------------
+// Every stage of the chain at the target: image -> tracker (the block), tracker -> robot (probe
+// touches, or given), the chain's TRE; the touch registration's age; or why it is not valid.
 function onRegistration(m) {
   state.registration = m;
+  const mm = (v) => (v >= 0 ? `${v.toFixed(3)} mm` : 'n/a');
+  const method = m.tracker_robot_method || 'none';
+  let robot = `tracker-robot: ${method}`;
+  if (method === 'probe_touch') {
+    const ageMin = (Date.now() * 1e6 - m.tracker_robot_stamp_ns) / 6e10;
+    robot += `, ${m.tracker_robot_residuals_mm.length} stations, FRE ${mm(m.fre_tracker_robot_mm)}, TRE ${mm(m.tre_tracker_robot_mm)}, ${ageMin.toFixed(0)} min old`;
+  }
   $('registration').className = '';
-  $('registration').innerHTML = `${m.valid ? '<span class="armed">valid</span>' : '<span class="notarmed">not valid</span>'}<br>` +
-    `FRE image-tracker ${m.fre_image_tracker_mm.toFixed(3)} mm<br>FRE tracker-robot ${m.fre_tracker_robot_mm.toFixed(3)} mm<br>` +
-    `predicted TRE ${m.predicted_tre_mm.toFixed(3)} mm at ${m.tre_target ?? 'unknown'} (FLE ${m.fle_mm.toFixed(2)} mm)`;
+  $('registration').innerHTML = `${m.valid ? '<span class="armed">valid</span>' : '<span class="notarmed">not valid</span>'}` +
+    `${m.valid ? '' : ': ' + (m.refusal || '')}<br>` +
+    `image-tracker: FRE ${mm(m.fre_image_tracker_mm)}, TRE ${mm(m.tre_image_tracker_mm)}<br>${robot}<br>` +
+    `chain TRE ${mm(m.predicted_tre_mm)} at ${m.tre_target ?? 'unknown'}`;
+}
+
+// The robot registration's tour: run it, then touch the burr at each stop.
+function onTour(m) {
+  state.tour = m;
+  $('run-tour').disabled = false;
+  $('tour').className = '';
+  $('tour').textContent = `tour: ${m.stations_robot_mm.length} stations, ${m.speed_mm_s} mm/s, ${m.dwell_s} s at each; touch the burr with the probe at every stop`;
 }
 
 // The latest pivot calibration of each tool: its tip and residual, or why it was refused.
@@ -554,6 +573,14 @@ $('speed-override').oninput = () => {
 };
 $('speed-override').onchange = () => {
   send({ type: 'speed_override', fraction: Number($('speed-override').value) / 100 });
+};
+$('register-robot').onclick = () => {
+  send({ type: 'register_robot', duration_s: 120 });
+  $('tour').className = '';
+  $('tour').textContent = 'planning the tour...';
+};
+$('run-tour').onclick = () => {
+  if (state.tour) send({ type: 'execute', plan_hash: state.tour.plan_hash });
 };
 $('calibrate-probe').onclick = () => {
   send({ type: 'calibrate', tool_id: 'M_P', duration_s: 15 });

@@ -57,6 +57,12 @@ struct CalibrateRequest {
   double duration_s = 15;  // [1, 600]
 };
 
+// The tracker-to-robot registration by probe touches: the planner plans the tour, the
+// registration component collects for up to duration_s (the surgeon runs the tour with execute).
+struct RegisterRobotRequest {
+  double duration_s = 120;  // [5, 600]
+};
+
 // The surgeon's speed override: a fraction of the planned speeds (the ur5_adapter sets the
 // controller's speed slider over RTDE).
 struct SpeedOverrideRequest {
@@ -64,7 +70,7 @@ struct SpeedOverrideRequest {
 };
 
 using ClientMessage = std::variant<BoxEdit, SliceRequest, StopRequest, RearmRequest, ExecuteRequest,
-                                   CalibrateRequest, SpeedOverrideRequest>;
+                                   CalibrateRequest, SpeedOverrideRequest, RegisterRobotRequest>;
 
 struct ParseError {
   std::string message;
