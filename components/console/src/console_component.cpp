@@ -489,13 +489,12 @@ class ConsoleComponent : public core::Component {
       json stations = json::array();
       for (const auto& wp : w)
         stations.push_back({wp.tip_robot_mm().x(), wp.tip_robot_mm().y(), wp.tip_robot_mm().z()});
-      server_->broadcast_text(json{
-          {"type", "tour"},
-          {"plan_hash", p.plan_hash().to_string()},
-          {"stations_robot_mm", stations},
-          {"speed_mm_s", p.v_max_mm_s()},
-          {"dwell_s",
-           p.dwell_s()}}.dump());
+      tour_json_ = json{{"type", "tour"},
+                        {"plan_hash", p.plan_hash().to_string()},
+                        {"stations_robot_mm", stations},
+                        {"speed_mm_s", p.v_max_mm_s()},
+                        {"dwell_s", p.dwell_s()}};
+      server_->broadcast_text(tour_json_->dump());
       return;
     }
     std::vector<float> positions, speed;

@@ -286,6 +286,81 @@ TEST_F(ConsoleComponentTest, CalibrateBecomesACommandAndEachToolsResultIsShown) 
   EXPECT_EQ(shown["poses_seen"], 300);
 }
 
+// The register-robot button asks the planner for the tour and the registration component to
+// collect; the tour is shown (not drawn as the plan) and "run tour" executes it; the answer shows
+// every stage of the chain, or the refusal.
+TEST_F(ConsoleComponentTest, RegisterRobotAsksForTheTourWhichRunsLikeAPlanAndTheChainIsShown) {
+  Browser b(url_);
+  b.send(R"({"type":"register_robot","duration_s":90})");
+  ASSERT_TRUE(commands_->wait_until([&] { return !commands_->samples.empty(); }, 10s));
+  {
+    std::lock_guard<std::mutex> lock(commands_->mutex());
+    EXPECT_EQ(commands_->samples[0].action(), lamina::OPERATOR_REGISTER_ROBOT);
+    EXPECT_EQ(commands_->samples[0].duration_s(), 90.0);
+  }
+  lamina::GrindingPath tour;
+  tour.plan_hash("tour-1");
+  tour.purpose(lamina::PATH_ROBOT_REGISTRATION);
+  tour.verified(true);
+  tour.v_max_mm_s(50);
+  tour.dwell_s(2.5);
+  for (int i = 0; i < 8; ++i) {
+    lamina::Waypoint w;
+    w.tip_robot_mm().x(-480.0 + i);
+    tour.waypoints().push_back(w);
+  }
+  ASSERT_TRUE(world_->path->publish(tour));
+  json shown;
+  bool drawn_as_plan = false;
+  ASSERT_TRUE(b.read_until(
+      [&](bool binary, const std::string& d) {
+        if (binary) {
+          drawn_as_plan = drawn_as_plan || decode_frame(d).header["kind"] == "path";
+          return false;
+        }
+        const auto j = json::parse(d);
+        if (j["type"] == "tour") shown = j;
+        return !shown.is_null();
+      },
+      10s));
+  EXPECT_EQ(shown["plan_hash"], "tour-1");
+  EXPECT_EQ(shown["stations_robot_mm"].size(), 8u);
+  EXPECT_FALSE(drawn_as_plan) << "the tour replaced the plan in the 3-D view";
+  b.send(R"({"type":"execute","plan_hash":"tour-1"})");
+  std::string answer;
+  b.read_until(
+      [&](bool binary, const std::string& d) {
+        if (!binary && (d.find("command_ack") != std::string::npos || d.find("error") != std::string::npos))
+          answer = d;
+        return !answer.empty();
+      },
+      5s);
+  ASSERT_TRUE(commands_->wait_until([&] { return commands_->samples.size() >= 2; }, 10s)) << answer;
+  {
+    std::lock_guard<std::mutex> lock(commands_->mutex());
+    EXPECT_EQ(commands_->samples[1].action(), lamina::OPERATOR_EXECUTE);
+    EXPECT_EQ(commands_->samples[1].plan_hash().to_string(), "tour-1");
+  }
+  lamina::Registration r;
+  r.registration_id("CT/r2");
+  r.valid(false);
+  r.refusal("robot registration refused: station 4 lies 4.98 mm from where the others put it");
+  r.tracker_robot_method("none");
+  ASSERT_TRUE(world_->registration->publish(r));
+  shown = json();
+  ASSERT_TRUE(b.read_until(
+      [&](bool binary, const std::string& d) {
+        if (binary) return false;
+        const auto j = json::parse(d);
+        if (j["type"] == "registration" && j["registration_id"] == "CT/r2") shown = j;
+        return !shown.is_null();
+      },
+      10s));
+  EXPECT_FALSE(shown["valid"].get<bool>());
+  EXPECT_NE(shown["refusal"].get<std::string>().find("station 4"), std::string::npos);
+  EXPECT_EQ(shown["tracker_robot_method"], "none");
+}
+
 // The execute button's message carries the plan hash the page shows; the console sends an
 // OPERATOR_EXECUTE only when that is the latest plan it received and that plan is verified.
 TEST_F(ConsoleComponentTest, ExecuteGoesOutOnlyForTheLatestVerifiedPlan) {
