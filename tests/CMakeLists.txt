@@ -84,7 +84,8 @@ gtest_discover_tests(lamina_safety_dds_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIM
 
 # The lab bench end to end: the whole composition against both simulators, composed and one
 # process per component (real processes, loopback DDS).
-add_executable(lamina_e2e_tests e2e/bench_e2e_test.cpp e2e/demo_report_test.cpp)
+add_executable(lamina_e2e_tests e2e/bench_e2e_test.cpp e2e/demo_report_test.cpp
+  e2e/live_registration_test.cpp)
 target_link_libraries(lamina_e2e_tests PRIVATE lamina_bench_runner Eigen3::Eigen nlohmann_json::nlohmann_json GTest::gtest_main lamina::warnings)
 target_compile_definitions(lamina_e2e_tests PRIVATE
   LAMINA_EXE="$<TARGET_FILE:lamina>"

@@ -49,6 +49,9 @@ void add_sim_ndi_command(CLI::App& sim, Action& action) {
   cmd->add_option("--world", o->world,
                   "the shared world JSON (robot base in the camera frame, the true bit): the "
                   "camera sees the arm, and touch_burr probes touch its burr");
+  cmd->add_option("--touch-off", o->touch_off,
+                  "fault: touch number K of a touch_burr probe lands D mm beside the burr (K D)")
+      ->expected(2);
   cmd->add_option("--robot-rt-port", o->robot_rt_port,
                   "the UR5 simulator's real-time port (30003) to watch the arm on (with --world)");
   cmd->callback(

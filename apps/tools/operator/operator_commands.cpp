@@ -443,7 +443,7 @@ int operator_register_robot(const OperatorOptions& o, double duration_s, std::os
       // A refusal before any tour (no probe calibration): the registration says so at once.
       for (const auto& r : c.registrations)
         if (r.command_id().to_string() == id && !r.valid()) {
-          out << registration_json(r).dump(1) << "\n";
+          out << registration_json(r).dump() << "\n";  // one line: JSON lines, as echo
           err << "operator: robot registration refused: " << r.refusal() << "\n";
           return 1;
         }
@@ -486,7 +486,7 @@ int operator_register_robot(const OperatorOptions& o, double duration_s, std::os
   for (;;) {
     for (const auto& r : c.registrations)
       if (r.command_id().to_string() == id) {
-        out << registration_json(r).dump(1) << "\n";
+        out << registration_json(r).dump() << "\n";  // one line: JSON lines, as echo
         if (!r.valid()) {
           err << "operator: robot registration refused: " << r.refusal() << "\n";
           return 1;

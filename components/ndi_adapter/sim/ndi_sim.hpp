@@ -51,6 +51,10 @@ struct SceneTool {
   double radius_mm = 30;                  // circle
   double settle_s = 0.8;                  // touch_burr: the burr still this long, then a touch
   double touch_noise_mm = 0.1;            // touch_burr: 1 sd per tangent axis, fixed per touch
+  // touch_burr fault: touch number `off_touch` (1 = the first) lands `off_touch_mm` beside the
+  // burr (across its axis): the probe resting on the shank or the drape instead (0: none).
+  std::uint64_t off_touch = 0;
+  double off_touch_mm = 0;
   double rms_error_mm = 0.12;             // the fit error the device reports for this tool
   std::vector<TimeWindow> hidden;         // occluded (MISSING)
   double dropout_probability = 0;         // per frame, random occlusion

@@ -89,10 +89,15 @@ void BenchRun::start(const std::string& name, std::vector<std::string> argv) {
 }
 
 ::testing::AssertionResult BenchRun::start_simulators() {
-  std::vector<std::string> ur5 = {
-      LAMINA_EXE,        "sim",         "ur5", "--volume",  scene_.volume,
-      "--start-running", "--port-base", "0",   "--verbose", "--T-robot-image"};
-  for (double v : scene_.T_robot_image_row_major) ur5.push_back(std::to_string(v));
+  std::vector<std::string> ur5 = {LAMINA_EXE,        "sim",         "ur5", "--volume",
+                                  scene_.volume,     "--start-running", "--port-base", "0",
+                                  "--verbose"};
+  if (dep_.live_registration) {
+    ur5.insert(ur5.end(), {"--world", scene_.world});
+  } else {
+    ur5.push_back("--T-robot-image");
+    for (double v : scene_.T_robot_image_row_major) ur5.push_back(std::to_string(v));
+  }
   if (!dep_.save_volume_path.empty())
     ur5.insert(ur5.end(), {"--save-volume", dep_.save_volume_path});
   ur5.insert(ur5.end(), dep_.ur5_sim_args.begin(), dep_.ur5_sim_args.end());
@@ -100,7 +105,9 @@ void BenchRun::start(const std::string& name, std::vector<std::string> argv) {
   std::vector<std::string> ndi = {LAMINA_EXE,       "sim",    "ndi",         "--scene",
                                   scene_.ndi_scene, "--link", dir_ + "/ndi0"};
   ndi.insert(ndi.end(), dep_.ndi_sim_args.begin(), dep_.ndi_sim_args.end());
-  start("sim_ndi", on("sim_ndi", ndi, false));
+  // With the world the NDI simulator watches the arm on its real-time port: it starts once the
+  // UR5 simulator has said where that is.
+  if (!dep_.live_registration) start("sim_ndi", on("sim_ndi", ndi, false));
 
   // The UR5 simulator's first line: its ports (ephemeral, --port-base 0).
   const std::string ur5_log = dir_ + "/sim_ur5.log";
@@ -116,6 +123,10 @@ void BenchRun::start(const std::string& name, std::vector<std::string> argv) {
   dashboard_port_ = (*ports)["dashboard_port"].get<std::uint16_t>();
   secondary_port_ = (*ports)["secondary_port"].get<std::uint16_t>();
   rtde_port_ = (*ports)["rtde_port"].get<std::uint16_t>();
+  if (dep_.live_registration) {
+    ndi.insert(ndi.end(), {"--world", scene_.world, "--robot-rt-port", std::to_string(rt_port_)});
+    start("sim_ndi", on("sim_ndi", ndi, false));
+  }
   if (!poll_until([&] { return std::filesystem::exists(dir_ + "/ndi0"); }, 10s))
     return ::testing::AssertionFailure() << "no link from the NDI simulator:\n"
                                          << read_file(dir_ + "/sim_ndi.log");
@@ -167,9 +178,10 @@ void BenchRun::start_components() {
                 "ur5.dashboard_port=" + dashboard,
                 // the monitors' own path to the arm (the dashboard accepts several clients)
                 "monitor.dashboard_port=" + dashboard, "monitor_backup.dashboard_port=" + dashboard,
-                "tracker.device=" + dir_ + "/ndi0",
-                "registration.T_robot_tracker=" + scene_.T_robot_tracker, "planner.layer_mm=1.0",
+                "tracker.device=" + dir_ + "/ndi0", "planner.layer_mm=1.0",
                 "planner.scallop_mm=0"};
+  if (!dep_.live_registration)
+    overrides_.push_back("registration.T_robot_tracker=" + scene_.T_robot_tracker);
   overrides_.insert(overrides_.end(), dep_.sets.begin(), dep_.sets.end());
   std::vector<std::string> common = {"--domain", std::to_string(domain_), "--profile",
                                      dep_.profile};
@@ -207,6 +219,18 @@ core::ChildProcess BenchRun::start_tool(std::vector<std::string> args,
   args.insert(args.begin(), LAMINA_EXE);
   args.insert(args.end(), {"--domain", std::to_string(domain_), "--profile", dep_.profile});
   return core::ChildProcess(on("console", args, true), dir_ + "/" + log_name);
+}
+
+int BenchRun::register_robot_live() const {
+  auto calibrate = start_tool({"operator", "calibrate", "M_P", "--duration", "6", "--quiet"},
+                              "probe_calibration.log");
+  if (calibrate.wait(60s).value_or(-1) != 0) return -1;
+  auto reg = start_tool({"operator", "register-robot", "--rearm", "2", "--timeout", "60"},
+                        "robot_registration.log");
+  const int rc = reg.wait(240s).value_or(-1);
+  if (auto j = first_json_with(reg.log(), "registration_id"))
+    std::ofstream(dir_ + "/robot_registration.json") << j->dump(1) << "\n";
+  return rc;
 }
 
 int BenchRun::send_box(unsigned revision, int timeout_s) const {

@@ -57,6 +57,10 @@ struct BenchDeployment {
   // "realtime" (30003, scripts on the same socket). Default: LAMINA_UR_INTERFACE, else rtde.
   std::string ur_interface = default_ur_interface();
   static std::string default_ur_interface();
+  // The tracker-to-robot registration measured live (register_robot_live()): the simulators
+  // share the scene's world (the NDI simulator watches the arm, its probe touches the burr) and
+  // the registration component gets no T_robot_tracker.
+  bool live_registration = false;
 };
 
 class BenchRun {
@@ -91,6 +95,10 @@ class BenchRun {
   // `lamina operator box` with the scene's box; its exit code (-1: still running 30 s past
   // its timeout). Log: operator_box.log.
   int send_box(unsigned revision, int timeout_s) const;
+  // live_registration: `lamina operator calibrate M_P` (6 s), then `lamina operator
+  // register-robot --rearm 2`; the latter's exit code, its Registration JSON in
+  // dir()/robot_registration.json (logs: probe_calibration.log, robot_registration.log).
+  int register_robot_live() const;
 
   // A program sent straight to the UR5 simulator's secondary port, as another client of the
   // controller could: it replaces the running program, and no DDS reader (no monitor) sees it.

@@ -59,6 +59,8 @@ BenchScene make_bench_scene(const std::string& dir, const BenchSceneOptions& opt
   const auto bench = nlohmann::json::parse(read_file(dir + "/bench.json"));
   s.T_robot_image_row_major = bench.at("T_robot_image_true_row_major").get<std::vector<double>>();
   s.T_robot_tracker = bench.at("T_robot_tracker").dump();
+  s.world = dir + "/world.json";
+  s.truth = dir + "/bench.json";
   const auto& c = bench.at("box_centre_robot_mm");
   s.box_centre_robot_mm =
       Eigen::Vector3d(c[0].get<double>(), c[1].get<double>(), c[2].get<double>());

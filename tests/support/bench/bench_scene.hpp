@@ -29,6 +29,8 @@ struct BenchScene {
   std::string volume;     // the phantom (NRRD)
   std::string box;        // the box sent by the operator (docs/BOX_FORMAT.md)
   std::string ndi_scene;  // for `lamina sim ndi --scene`
+  std::string world;      // world.json, the simulators' shared world (`--world`)
+  std::string truth;      // bench.json: the truth, for a test to compare with afterwards
   // The true image pose in the robot base, row-major 4x4: the UR5 simulator grinds with it.
   std::vector<double> T_robot_image_row_major;
   // The hand-eye calibration (JSON 4x4), the registration's parameter.

@@ -30,6 +30,8 @@ struct SimNdiOptions {
   // arm, and touch_burr tools touch its burr. Both or neither.
   std::string world;
   int robot_rt_port = 0;
+  // fault: touch number K of every touch_burr probe lands D mm beside the burr ("K D")
+  std::vector<double> touch_off;
   std::string robot_host = "127.0.0.1";
 };
 

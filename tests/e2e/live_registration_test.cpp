@@ -1,0 +1,67 @@
+// The tracker-to-robot registration live over the whole bench (issue 22): the simulators share
+// one world (the NDI simulator watches the UR5 simulator's arm on its real-time port, its probe
+// touches the burr at each stop of the tour), bench.yaml runs with no T_robot_tracker, and the
+// operator's tools do what a lab does: calibrate the probe, register the robot (the planner's
+// tour, run with the monitors armed). A second bench whose simulated surgeon rests the probe
+// 4 mm beside the burr at the third touch must be refused, naming that station.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "bench_run.hpp"
+#include "process.hpp"
+
+using namespace std::chrono_literals;
+using namespace lamina::testing;
+
+namespace {
+
+BenchScene noisy_scene() {
+  BenchSceneOptions o;
+  o.tracker_noise_mm = 0.25;  // the Vicra's, as shipped
+  return make_bench_scene(temp_dir("live-registration"), o);
+}
+
+nlohmann::json registration_of(const BenchRun& run) {
+  return nlohmann::json::parse(read_file(run.dir() + "/robot_registration.json"));
+}
+
+}  // namespace
+
+TEST(LiveRegistration, TheWholeBenchRegistersTheTrackerToTheRobotAndRefusesATouchOffTheBurr) {
+  const BenchScene scene = noisy_scene();
+  {
+    BenchDeployment dep;
+    dep.tag = "touches";
+    dep.live_registration = true;
+    BenchRun run(scene, dep);
+    ASSERT_TRUE(run.start_simulators());
+    run.start_components();
+    for (const auto& s : run.overrides())
+      EXPECT_EQ(s.find("registration.T_robot_tracker"), std::string::npos) << "truth handed in";
+    ASSERT_EQ(run.register_robot_live(), 0)
+        << read_file(run.dir() + "/robot_registration.log") << run.logs_tail();
+    const auto r = registration_of(run);
+    EXPECT_TRUE(r.at("valid").get<bool>());
+    EXPECT_EQ(r.at("tracker_robot_method").get<std::string>(), "probe_touch");
+    EXPECT_EQ(r.at("tracker_robot_residuals_mm").size(), 8u);
+    EXPECT_LT(r.at("fre_tracker_robot_mm").get<double>(), 0.5);
+    EXPECT_GT(r.at("tre_tracker_robot_mm").get<double>(), 0.0);
+    EXPECT_LT(r.at("predicted_tre_mm").get<double>(), 1.0) << "beyond the planner's allowance";
+  }
+  {
+    BenchDeployment dep;
+    dep.tag = "off_burr";
+    dep.live_registration = true;
+    dep.ndi_sim_args = {"--touch-off", "3", "4"};
+    BenchRun run(scene, dep);
+    ASSERT_TRUE(run.start_simulators());
+    run.start_components();
+    EXPECT_EQ(run.register_robot_live(), 1) << read_file(run.dir() + "/robot_registration.log");
+    const auto r = registration_of(run);
+    EXPECT_FALSE(r.at("valid").get<bool>());
+    const std::string why = r.at("refusal").get<std::string>();
+    EXPECT_NE(why.find("station 3"), std::string::npos) << why;
+    EXPECT_NE(why.find("not on the burr"), std::string::npos) << why;
+  }
+}
