@@ -330,7 +330,8 @@ TEST_F(ConsoleComponentTest, RegisterRobotAsksForTheTourWhichRunsLikeAPlanAndThe
   std::string answer;
   b.read_until(
       [&](bool binary, const std::string& d) {
-        if (!binary && (d.find("command_ack") != std::string::npos || d.find("error") != std::string::npos))
+        if (!binary &&
+            (d.find("command_ack") != std::string::npos || d.find("error") != std::string::npos))
           answer = d;
         return !answer.empty();
       },

@@ -638,7 +638,8 @@ Device::ToolState Device::tool_state(const Handle& h, int64_t index, std::size_t
                            static_cast<uint64_t>(h.scene_tool));
       std::normal_distribution<double> tn(0, tool.touch_noise_mm);
       touch.error_mm = Eigen::Vector2d(tn(trng), tn(trng));
-      if (tool.off_touch != 0 && touch.episode == tool.off_touch) touch.error_mm.y() += tool.off_touch_mm;
+      if (tool.off_touch != 0 && touch.episode == tool.off_touch)
+        touch.error_mm.y() += tool.off_touch_mm;
     }
     touch.touching = touching;
     if (touching) T = touch_pose(tool, *burr, touch.error_mm);

@@ -48,9 +48,9 @@ struct SceneTool {
   double cone_deg = 25;
   double twist_deg = 20;
   double period_s = 6;
-  double radius_mm = 30;                  // circle
-  double settle_s = 0.8;                  // touch_burr: the burr still this long, then a touch
-  double touch_noise_mm = 0.1;            // touch_burr: 1 sd per tangent axis, fixed per touch
+  double radius_mm = 30;        // circle
+  double settle_s = 0.8;        // touch_burr: the burr still this long, then a touch
+  double touch_noise_mm = 0.1;  // touch_burr: 1 sd per tangent axis, fixed per touch
   // touch_burr fault: touch number `off_touch` (1 = the first) lands `off_touch_mm` beside the
   // burr (across its axis): the probe resting on the shank or the drape instead (0: none).
   std::uint64_t off_touch = 0;

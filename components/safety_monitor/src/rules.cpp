@@ -471,6 +471,9 @@ std::vector<Violation> SafetyRules::on_plan(const Plan& p, std::int64_t now) {
     bad = "v_max_mm_s " + fmt(p.v_max_mm_s) + " not in (0, 1000]";
   } else if (p.points.empty()) {
     bad = "no waypoints";
+  } else if (p.robot_registration_tour && p.v_max_mm_s > t_.max_tour_speed_mm_s) {
+    bad = "a robot registration tour at " + fmt(p.v_max_mm_s) + " mm/s, above the monitor's " +
+          fmt(t_.max_tour_speed_mm_s) + " mm/s for tours";
   } else {
     for (std::size_t i = 0; i < p.points.size(); ++i) {
       const auto& w = p.points[i];
@@ -478,6 +481,10 @@ std::vector<Violation> SafetyRules::on_plan(const Plan& p, std::int64_t now) {
           !(std::isfinite(w.floor_clearance_mm) && w.floor_clearance_mm >= 0)) {
         bad = "waypoint " + std::to_string(i) +
               " non-finite, out of the workspace or with a negative floor clearance";
+        break;
+      }
+      if (p.robot_registration_tour && w.on_bone) {
+        bad = "waypoint " + std::to_string(i) + " of a robot registration tour is on bone";
         break;
       }
     }

@@ -141,6 +141,7 @@ class SafetyMonitorComponent : public core::Component {
         p.get_double("speed_tolerance_mm_s", t.speed_tolerance_mm_s, 0.0, 100.0);
     t.v_max_without_plan_mm_s =
         p.get_double("v_max_without_plan_mm_s", t.v_max_without_plan_mm_s, 0.1, 1000.0);
+    t.max_tour_speed_mm_s = p.get_double("max_tour_speed_mm_s", t.max_tour_speed_mm_s, 1.0, 200.0);
     t.force_limit_n = p.get_double("force_limit_n", t.force_limit_n, 0.1, 1000.0);
     t.force_rate_limit_n_s = p.get_double("force_rate_limit_n_s", t.force_rate_limit_n_s, 1.0, 1e6);
     t.force_rate_window_ms =
@@ -515,6 +516,7 @@ void register_components(core::ComponentRegistry& registry) {
                                         "topic_prefix",
                                         "tracked_tools",
                                         "v_max_without_plan_mm_s",
+                                        "max_tour_speed_mm_s",
                                         "watched_components",
                                         "workspace_radius_m"});
 }

@@ -684,6 +684,13 @@ TEST(SafetyRules, R6_TheRobotRegistrationTourRunsWithoutARegistrationAndAGrindin
   EXPECT_TRUE(has_rule(r.step(kOnPath + Eigen::Vector3d(0, 5, 0), kFeed, 0, true),
                        sm::rule::kOutsideCorridor));
 
+  // The monitor's own ceiling: a tour faster than max_tour_speed_mm_s is refused as bad input.
+  Rig fast;
+  sm::Plan quick = tour;
+  quick.v_max_mm_s = 80.0;
+  EXPECT_TRUE(has_rule(fast.rules->on_plan(quick, fast.now), sm::rule::kBadInput));
+  EXPECT_FALSE(fast.rules->plan_active());
+
   // The same path as a grinding plan without a registration: refused.
   Rig g;
   sm::Plan plan = straight_plan("plan-9");

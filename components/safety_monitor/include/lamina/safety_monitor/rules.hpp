@@ -101,6 +101,9 @@ struct Thresholds {
   double speed_tolerance_ratio = 0.10;
   double speed_tolerance_mm_s = 0.5;
   double v_max_without_plan_mm_s = 20.0;
+  // The robot registration's tour: the monitor's own ceiling on its speed (a tour faster than
+  // this, or one with a waypoint on bone, is refused as bad input whatever the planner says).
+  double max_tour_speed_mm_s = 60.0;
   double force_limit_n = 60.0;
   double force_rate_limit_n_s = 3000.0;
   double force_rate_window_ms = 10.0;
