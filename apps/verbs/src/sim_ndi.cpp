@@ -47,8 +47,9 @@ int run_sim_ndi(const SimNdiOptions& o, std::ostream& out, std::ostream& /*err*/
   faults.garbage = o.garbage;
   if (!o.touch_off.empty()) {
     if (o.touch_off.size() != 2 || !(o.touch_off[0] >= 1) || !(std::abs(o.touch_off[1]) <= 50))
-      throw core::Error("--touch-off takes K D: touch number K (from 1) lands D mm (|D| <= 50) "
-                        "beside the burr");
+      throw core::Error(
+          "--touch-off takes K D: touch number K (from 1) lands D mm (|D| <= 50) "
+          "beside the burr");
     for (auto& t : scene.tools)
       if (t.motion == sim::ndi::SceneTool::Motion::TouchBurr) {
         t.off_touch = static_cast<std::uint64_t>(o.touch_off[0]);

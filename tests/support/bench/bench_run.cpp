@@ -89,9 +89,9 @@ void BenchRun::start(const std::string& name, std::vector<std::string> argv) {
 }
 
 ::testing::AssertionResult BenchRun::start_simulators() {
-  std::vector<std::string> ur5 = {LAMINA_EXE,        "sim",         "ur5", "--volume",
-                                  scene_.volume,     "--start-running", "--port-base", "0",
-                                  "--verbose"};
+  std::vector<std::string> ur5 = {LAMINA_EXE,    "sim",         "ur5",
+                                  "--volume",    scene_.volume, "--start-running",
+                                  "--port-base", "0",           "--verbose"};
   if (dep_.live_registration) {
     ur5.insert(ur5.end(), {"--world", scene_.world});
   } else {
@@ -178,8 +178,7 @@ void BenchRun::start_components() {
                 "ur5.dashboard_port=" + dashboard,
                 // the monitors' own path to the arm (the dashboard accepts several clients)
                 "monitor.dashboard_port=" + dashboard, "monitor_backup.dashboard_port=" + dashboard,
-                "tracker.device=" + dir_ + "/ndi0", "planner.layer_mm=1.0",
-                "planner.scallop_mm=0"};
+                "tracker.device=" + dir_ + "/ndi0", "planner.layer_mm=1.0", "planner.scallop_mm=0"};
   if (!dep_.live_registration)
     overrides_.push_back("registration.T_robot_tracker=" + scene_.T_robot_tracker);
   overrides_.insert(overrides_.end(), dep_.sets.begin(), dep_.sets.end());
