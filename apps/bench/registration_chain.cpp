@@ -11,13 +11,17 @@
 #include "lamina/bench/registration_chain.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <random>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "bench.hpp"
+#include "lamina/bench/grinding_sweep.hpp"
+#include "lamina/core/clock.hpp"
 #include "lamina/core/errors.hpp"
 #include "lamina/imaging/phantom.hpp"
 #include "lamina/planner/robot_tour.hpp"
@@ -97,17 +101,44 @@ int run_bench_registration_chain(const RegistrationChainBenchOptions& o, std::os
       pose({60.0, -30.0, -1380.0}, Eigen::Quaterniond(0.9238795, 0.3826834, 0.0, 0.0));
   const Eigen::Isometry3d T_N_I = T_camera_MB.inverse() * T_camera_MR * T_image_MR.inverse();
   // The robot as scripts/lib/bench_scene.py stands it: its +z (the lamina's N_d) at 45 degrees
-  // to the camera's line of sight, (0, -0.707, 0.707) in the camera frame, the target under it.
-  const Eigen::Vector3d target_image =
+  // to the camera's line of sight, (0, -0.707, 0.707) in the camera frame, the target under it;
+  // or exactly as a bench scene's bench.json says.
+  Eigen::Vector3d target_image =
       0.5 * (volume.physical_bounds().min_mm + volume.physical_bounds().max_mm);
-  Eigen::Matrix3d R_camera_robot;
-  R_camera_robot.col(0) = Eigen::Vector3d(1, 0, 0);
-  R_camera_robot.col(2) = Eigen::Vector3d(0, -1, 1).normalized();
-  R_camera_robot.col(1) = R_camera_robot.col(2).cross(R_camera_robot.col(0));
   Eigen::Isometry3d T_R_N = Eigen::Isometry3d::Identity();
-  T_R_N.linear() = R_camera_robot.transpose() * T_camera_MB.linear();
-  const Eigen::Vector3d target_robot(-487.0, -109.0, 190.0);
-  T_R_N.translation() = target_robot - T_R_N.linear() * (T_N_I * target_image);
+  std::vector<double> T_robot_image_true_row_major;
+  if (o.scene_dir.empty()) {
+    Eigen::Matrix3d R_camera_robot;
+    R_camera_robot.col(0) = Eigen::Vector3d(1, 0, 0);
+    R_camera_robot.col(2) = Eigen::Vector3d(0, -1, 1).normalized();
+    R_camera_robot.col(1) = R_camera_robot.col(2).cross(R_camera_robot.col(0));
+    T_R_N.linear() = R_camera_robot.transpose() * T_camera_MB.linear();
+    const Eigen::Vector3d target_robot(-487.0, -109.0, 190.0);
+    T_R_N.translation() = target_robot - T_R_N.linear() * (T_N_I * target_image);
+  } else {
+    nlohmann::json bench;
+    try {
+      std::ifstream in(o.scene_dir + "/bench.json");
+      bench = nlohmann::json::parse(in);
+      const auto& m = bench.at("T_robot_tracker");
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) T_R_N.matrix()(r, c) = m.at(r).at(c).get<double>();
+      const auto& t = bench.at("box_centre_image_mm");
+      target_image = Eigen::Vector3d(t.at(0).get<double>(), t.at(1).get<double>(), t.at(2).get<double>());
+      T_robot_image_true_row_major = bench.at("T_robot_image_true_row_major").get<std::vector<double>>();
+      // The scene's image placement must be this bench's (same markers, same phantom block).
+      Eigen::Matrix4d T_NI_scene;
+      const auto& n = bench.at("T_tracker_image_true");
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) T_NI_scene(r, c) = n.at(r).at(c).get<double>();
+      if ((T_NI_scene - T_N_I.matrix()).cwiseAbs().maxCoeff() > 1e-3)
+        throw core::Error("--scene " + o.scene_dir +
+                          ": its T_tracker_image_true is not this bench's (other marker poses or "
+                          "another phantom); the margins would carry that difference");
+    } catch (const std::exception& e) {
+      throw core::Error("--scene " + o.scene_dir + ": bench.json unusable (" + e.what() + ")");
+    }
+  }
   const Eigen::Isometry3d T_camera_R = T_camera_MB * T_R_N.inverse();
   planner::RobotTourOptions tour_options;
   tour_options.centre_robot_mm = Eigen::Vector3d(-487.0, -109.0, 260.0);
@@ -122,6 +153,14 @@ int run_bench_registration_chain(const RegistrationChainBenchOptions& o, std::os
   probe.period_s = 6;
 
   Stage image_tracker, tracker_robot, chain, touches_only, tip_part;
+  std::vector<double> margins, margin_sds, up_errors;
+  std::string margin_dir;
+  if (o.margin_runs > 0) {
+    if (o.scene_dir.empty()) throw core::Error("--margin-runs needs --scene (a bench scene folder)");
+    if (o.margin_runs > o.runs) throw core::Error("--margin-runs must be at most --runs");
+    margin_dir = o.scene_dir + "/registration_chain";
+    std::filesystem::create_directories(margin_dir);
+  }
   double sum_probe_tip_sq = 0;
   for (int run = 0; run < o.runs; ++run) {
     Noise noisy(o.seed * 1000003 + static_cast<std::uint64_t>(run), o.tracker_noise_mm,
@@ -216,6 +255,40 @@ int run_bench_registration_chain(const RegistrationChainBenchOptions& o, std::os
     }
     tip_part.add(0, nr.probe_tip_part_mm, 0);
     chain.add(e_chain.norm(), registration::chain_tre_mm(in.tre_mm, nr.tre_mm), e_chain.dot(up_R));
+    if (run < o.margin_runs) {
+      // This registration's plan, ground on the simulator's model with the true placement.
+      const Eigen::Matrix4d T_RI = (robot.T_robot_tracker * fit.T_target_source).matrix();
+      nlohmann::json reg = {{"registration_id", "chain-" + std::to_string(run)},
+                            {"valid", true},
+                            {"stamp_unix_s", 1e-9 * static_cast<double>(core::realtime_ns())},
+                            {"fre_image_tracker_mm", fit.fre_mm},
+                            {"predicted_tre_mm", registration::chain_tre_mm(in.tre_mm, nr.tre_mm)}};
+      for (int r = 0; r < 4; ++r) reg["T_robot_image"].push_back({T_RI(r, 0), T_RI(r, 1), T_RI(r, 2), T_RI(r, 3)});
+      const std::string reg_path = margin_dir + "/registration_" + std::to_string(run) + ".json";
+      std::ofstream(reg_path) << reg.dump() << "\n";
+      GrindingSweepBenchOptions sweep;
+      sweep.volume = o.scene_dir + "/phantom/phantom.nrrd";
+      sweep.box = o.scene_dir + "/phantom/box.json";
+      sweep.registration = reg_path;
+      sweep.out = margin_dir + "/sweep_" + std::to_string(run) + ".json";
+      sweep.T_robot_image = T_robot_image_true_row_major;
+      sweep.c_m = {0.5};
+      std::ostringstream quiet;
+      if (run_bench_grinding_sweep(sweep, quiet, quiet) != 0) {
+        err << "run " << run << ": the grinding sweep failed: " << quiet.str() << "\n";
+        return 1;
+      }
+      std::ifstream in(sweep.out);
+      const auto runs = nlohmann::json::parse(in).at("runs");
+      for (const auto& x : runs)
+        if (x.at("mode") == "image") {
+          margins.push_back(x.at("margin_mean_mm").get<double>());
+          margin_sds.push_back(x.at("margin_sd_mm").get<double>());
+          up_errors.push_back(e_chain.dot(up_R));
+        }
+      err << "registration-chain: margin run " << run + 1 << " of " << o.margin_runs << ": "
+          << margins.back() << " mm\n";
+    }
     if ((run + 1) % 50 == 0)
       err << "registration-chain: " << run + 1 << " of " << o.runs << " runs\n";
   }
@@ -246,6 +319,17 @@ int run_bench_registration_chain(const RegistrationChainBenchOptions& o, std::os
         "worst-direction sd)\n",
         std::sqrt(sum_probe_tip_sq / n), tip_part.sum_predicted / n);
   j["probe_tip_predicted_mm"] = tip_part.sum_predicted / n;
+  if (!margins.empty()) {
+    double mean = 0, sd = 0, within = 0;
+    for (double m : margins) mean += m / margins.size();
+    for (double m : margins) sd += (m - mean) * (m - mean) / std::max<std::size_t>(1, margins.size() - 1);
+    for (double v : margin_sds) within += v / margin_sds.size();
+    sd = std::sqrt(sd);
+    print(out, "  achieved margin over %zu registrations (C_m 0.5, M = 1 mm): mean %.3f mm, sd %.3f mm across registrations, %.3f mm within a run (paper 1.108 +/- 0.136)\n",
+          margins.size(), mean, sd, within);
+    j["margin"] = {{"runs", margins.size()}, {"mean_mm", mean}, {"sd_across_mm", sd}, {"sd_within_mm", within},
+                   {"per_run_mm", margins}, {"chain_error_along_up_mm", up_errors}};
+  }
   if (!o.json_out.empty()) std::ofstream(o.json_out) << j.dump(1) << "\n";
   const double ratio = j["chain"]["predicted_over_observed"].get<double>();
   if (o.require_within > 0 && std::abs(ratio - 1.0) > o.require_within) {

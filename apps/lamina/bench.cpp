@@ -166,6 +166,11 @@ void add_registration_chain_bench(CLI::App* bench, Action& action) {
                   "rotation noise per marker and frame, 3-D RMS");
   cmd->add_option("--touch-noise-mm", o->touch_noise_mm, "a touch's error per tangent axis");
   cmd->add_option("--json", o->json_out, "write the figures here");
+  cmd->add_option("--scene", o->scene_dir,
+                  "a bench scene folder (bench_scene.py's bench.json, phantom/): its world");
+  cmd->add_option("--margin-runs", o->margin_runs,
+                  "plan and grind the box with the first N registrations (needs --scene)")
+      ->check(CLI::Range(0, 1000));
   cmd->add_option("--require-within", o->require_within,
                   "exit 1 unless the chain's predicted / observed TRE is within 1 +/- this")
       ->check(CLI::Range(0.0, 1.0));

@@ -18,6 +18,12 @@ struct RegistrationChainBenchOptions {
   std::string json_out;              // the figures as JSON
   // > 0: fail (exit 1) unless the chain's predicted / observed TRE is within 1 +/- this.
   double require_within = 0;
+  // A bench scene (scripts/lib/bench_scene.py's folder: bench.json, phantom/phantom.nrrd,
+  // phantom/box.json): the world is taken from it, and the first `margin_runs` registrations
+  // each plan the box at C_m 0.5 and grind it on the simulator's model (grinding-sweep, the true
+  // T_robot_image): the achieved margin's mean and spread over registrations.
+  std::string scene_dir;
+  int margin_runs = 0;
 };
 
 // 0 measured (every run's registrations accepted); 1 a run's registration refused, or the
