@@ -124,8 +124,10 @@ int run_bench_registration_chain(const RegistrationChainBenchOptions& o, std::os
       for (int r = 0; r < 4; ++r)
         for (int c = 0; c < 4; ++c) T_R_N.matrix()(r, c) = m.at(r).at(c).get<double>();
       const auto& t = bench.at("box_centre_image_mm");
-      target_image = Eigen::Vector3d(t.at(0).get<double>(), t.at(1).get<double>(), t.at(2).get<double>());
-      T_robot_image_true_row_major = bench.at("T_robot_image_true_row_major").get<std::vector<double>>();
+      target_image =
+          Eigen::Vector3d(t.at(0).get<double>(), t.at(1).get<double>(), t.at(2).get<double>());
+      T_robot_image_true_row_major =
+          bench.at("T_robot_image_true_row_major").get<std::vector<double>>();
       // The scene's image placement must be this bench's (same markers, same phantom block).
       Eigen::Matrix4d T_NI_scene;
       const auto& n = bench.at("T_tracker_image_true");
@@ -156,7 +158,8 @@ int run_bench_registration_chain(const RegistrationChainBenchOptions& o, std::os
   std::vector<double> margins, margin_sds, up_errors;
   std::string margin_dir;
   if (o.margin_runs > 0) {
-    if (o.scene_dir.empty()) throw core::Error("--margin-runs needs --scene (a bench scene folder)");
+    if (o.scene_dir.empty())
+      throw core::Error("--margin-runs needs --scene (a bench scene folder)");
     if (o.margin_runs > o.runs) throw core::Error("--margin-runs must be at most --runs");
     margin_dir = o.scene_dir + "/registration_chain";
     std::filesystem::create_directories(margin_dir);
@@ -263,7 +266,8 @@ int run_bench_registration_chain(const RegistrationChainBenchOptions& o, std::os
                             {"stamp_unix_s", 1e-9 * static_cast<double>(core::realtime_ns())},
                             {"fre_image_tracker_mm", fit.fre_mm},
                             {"predicted_tre_mm", registration::chain_tre_mm(in.tre_mm, nr.tre_mm)}};
-      for (int r = 0; r < 4; ++r) reg["T_robot_image"].push_back({T_RI(r, 0), T_RI(r, 1), T_RI(r, 2), T_RI(r, 3)});
+      for (int r = 0; r < 4; ++r)
+        reg["T_robot_image"].push_back({T_RI(r, 0), T_RI(r, 1), T_RI(r, 2), T_RI(r, 3)});
       const std::string reg_path = margin_dir + "/registration_" + std::to_string(run) + ".json";
       std::ofstream(reg_path) << reg.dump() << "\n";
       GrindingSweepBenchOptions sweep;
@@ -322,13 +326,17 @@ int run_bench_registration_chain(const RegistrationChainBenchOptions& o, std::os
   if (!margins.empty()) {
     double mean = 0, sd = 0, within = 0;
     for (double m : margins) mean += m / margins.size();
-    for (double m : margins) sd += (m - mean) * (m - mean) / std::max<std::size_t>(1, margins.size() - 1);
+    for (double m : margins)
+      sd += (m - mean) * (m - mean) / std::max<std::size_t>(1, margins.size() - 1);
     for (double v : margin_sds) within += v / margin_sds.size();
     sd = std::sqrt(sd);
-    print(out, "  achieved margin over %zu registrations (C_m 0.5, M = 1 mm): mean %.3f mm, sd %.3f mm across registrations, %.3f mm within a run (paper 1.108 +/- 0.136)\n",
+    print(out,
+          "  achieved margin over %zu registrations (C_m 0.5, M = 1 mm): mean %.3f mm, sd %.3f mm "
+          "across registrations, %.3f mm within a run (paper 1.108 +/- 0.136)\n",
           margins.size(), mean, sd, within);
-    j["margin"] = {{"runs", margins.size()}, {"mean_mm", mean}, {"sd_across_mm", sd}, {"sd_within_mm", within},
-                   {"per_run_mm", margins}, {"chain_error_along_up_mm", up_errors}};
+    j["margin"] = {{"runs", margins.size()}, {"mean_mm", mean},
+                   {"sd_across_mm", sd},     {"sd_within_mm", within},
+                   {"per_run_mm", margins},  {"chain_error_along_up_mm", up_errors}};
   }
   if (!o.json_out.empty()) std::ofstream(o.json_out) << j.dump(1) << "\n";
   const double ratio = j["chain"]["predicted_over_observed"].get<double>();
