@@ -182,8 +182,9 @@ gtest_discover_tests(lamina_docs_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 1
 # within 10 % of the observed.
 add_test(NAME RegistrationChain.PredictedChainTreWithinTenPercentOfTheObserved
          COMMAND lamina bench registration-chain --runs 1000 --require-within 0.1)
+# Not label `unit`: it runs the lamina executable, which the sanitizer build does not make.
 set_tests_properties(RegistrationChain.PredictedChainTreWithinTenPercentOfTheObserved PROPERTIES
-                     TIMEOUT 120 LABELS unit)
+                     TIMEOUT 120 LABELS registration)
 
 # The soak, short (issue 25): the bench kept up with the recorder for 1.5 minutes, the same plan
 # ground again and again with the bone restored, at bench.yaml's thresholds. Fails on a false
