@@ -49,23 +49,14 @@ Eigen::Isometry3d pose(const Eigen::Vector3d& t, const Eigen::Quaterniond& q) {
   return T;
 }
 
-// One marker as the tracker reports it in one frame (the NDI simulator's noise model).
+// One marker as the tracker reports it in one frame: the NDI simulator's noise model itself.
 struct Noise {
   std::mt19937_64 rng;
-  double sigma_mm, rot_sigma_rad;
-  Noise(std::uint64_t seed, double noise_mm, double rot_deg)
-      : rng(seed),
-        sigma_mm(noise_mm / std::sqrt(3.0)),
-        rot_sigma_rad(rot_deg * kPi / 180 / std::sqrt(3.0)) {}
+  double noise_mm, rot_deg;
+  Noise(std::uint64_t seed, double noise, double rot) : rng(seed), noise_mm(noise), rot_deg(rot) {}
   Eigen::Isometry3d operator()(const Eigen::Isometry3d& truth) {
     std::normal_distribution<double> n(0, 1);
-    const Eigen::Vector3d dp(sigma_mm * n(rng), sigma_mm * n(rng), sigma_mm * n(rng));
-    const Eigen::Vector3d dr(rot_sigma_rad * n(rng), rot_sigma_rad * n(rng),
-                             rot_sigma_rad * n(rng));
-    Eigen::Isometry3d T = truth;
-    if (dr.norm() > 0) T.linear() = Eigen::AngleAxisd(dr.norm(), dr.normalized()) * truth.linear();
-    T.translation() += dp;
-    return T;
+    return sim::ndi::noisy_pose(truth, noise_mm, rot_deg, rng, n);
   }
 };
 

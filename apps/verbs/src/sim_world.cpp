@@ -8,6 +8,7 @@
 
 #include "lamina/core/clock.hpp"
 #include "lamina/core/errors.hpp"
+#include "lamina/registration/chain.hpp"
 #include "lamina/ur5/comm/stream_framer.hpp"
 #include "lamina/ur5/comm/tcp.hpp"
 #include "lamina/ur5/rt/rt_packet.hpp"
@@ -50,13 +51,11 @@ SimWorld load_sim_world(const std::string& path) {
         M(r, c) = row[static_cast<std::size_t>(c)].get<double>();
       }
     }
-    const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
-    if (!M.allFinite() || (R * R.transpose() - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
-        R.determinant() < 0 || M.row(3) != Eigen::RowVector4d(0, 0, 0, 1))
-      throw bad(field, "is not a rigid transform");
-    Eigen::Isometry3d T;
-    T.matrix() = M;
-    return T;
+    try {
+      return registration::checked_rigid(M, field);
+    } catch (const std::exception& e) {
+      throw bad(field, std::string("is not a rigid transform: ") + e.what());
+    }
   };
   w.T_camera_robot = rigid("T_camera_robot");
   w.T_camera_image = rigid("T_camera_image");

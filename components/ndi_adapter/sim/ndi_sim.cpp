@@ -247,6 +247,19 @@ Eigen::Isometry3d true_pose(const SceneTool& tool, double t) {
   return T;
 }
 
+Eigen::Isometry3d noisy_pose(const Eigen::Isometry3d& truth, double noise_mm_rms,
+                             double rotation_noise_deg, std::mt19937_64& rng,
+                             std::normal_distribution<double>& n) {
+  const double sigma = noise_mm_rms / std::sqrt(3.0);
+  const double rot_sigma = rotation_noise_deg * M_PI / 180 / std::sqrt(3.0);
+  const Eigen::Vector3d dp(sigma * n(rng), sigma * n(rng), sigma * n(rng));
+  const Eigen::Vector3d dr(rot_sigma * n(rng), rot_sigma * n(rng), rot_sigma * n(rng));
+  Eigen::Isometry3d seen = truth;
+  if (dr.norm() > 0) seen.linear() = Eigen::AngleAxisd(dr.norm(), dr.normalized()) * truth.linear();
+  seen.translation() += dp;
+  return seen;
+}
+
 Eigen::Isometry3d touch_pose(const SceneTool& probe, const BurrView& burr,
                              const Eigen::Vector2d& touch_error_mm) {
   const Eigen::Vector3d a = burr.axis_camera.normalized();
@@ -661,17 +674,14 @@ Device::ToolState Device::tool_state(const Handle& h, int64_t index, std::size_t
   // Without reply option 0800 a tool outside the volume is MISSING (flags still set).
   if (out && !report_oov) return s;
   std::normal_distribution<double> n(0, 1);
-  const double sigma = scene_.noise_mm_rms / std::sqrt(3.0);
-  const double rot_sigma = scene_.rotation_noise_deg * M_PI / 180 / std::sqrt(3.0);
-  const Eigen::Vector3d dp(sigma * n(rng), sigma * n(rng), sigma * n(rng));
-  const Eigen::Vector3d dr(rot_sigma * n(rng), rot_sigma * n(rng), rot_sigma * n(rng));
-  Eigen::Quaterniond q(T.rotation());
-  if (dr.norm() > 0) q = Eigen::Quaterniond(Eigen::AngleAxisd(dr.norm(), dr.normalized())) * q;
+  const Eigen::Isometry3d seen =
+      noisy_pose(T, scene_.noise_mm_rms, scene_.rotation_noise_deg, rng, n);
+  Eigen::Quaterniond q(seen.rotation());
   q.normalize();
   if (q.w() < 0) q.coeffs() *= -1;
   s.valid = true;
   s.q = q;
-  s.p_mm = T.translation() + dp;
+  s.p_mm = seen.translation();
   s.rms_error_mm = std::max(0.0, tool.rms_error_mm * (1 + 0.1 * n(rng)));
   return s;
 }

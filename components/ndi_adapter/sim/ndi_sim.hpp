@@ -82,6 +82,13 @@ Scene load_scene(const std::string& path);
 // M_B static, M_R static, M_P pivoting: the laminectomy set-up of METHOD §4.
 Scene default_scene();
 
+// The tracker's noise on one marker in one frame: a position error N(0, noise/sqrt 3) per axis,
+// then a small rotation N(0, rot/sqrt 3) per axis (radians) applied in the camera frame. Draws
+// six normals from `n` with `rng`, position first (the device's per-frame sequence).
+Eigen::Isometry3d noisy_pose(const Eigen::Isometry3d& truth, double noise_mm_rms,
+                             double rotation_noise_deg, std::mt19937_64& rng,
+                             std::normal_distribution<double>& n);
+
 // Noise-free pose of a tool at time t (touch_burr: its pose in the divot).
 Eigen::Isometry3d true_pose(const SceneTool& tool, double t_s);
 

@@ -199,14 +199,7 @@ class PlannerComponent : public core::Component {
       path.waypoints().push_back(w);
     }
     path_out_->publish(path);
-    lamina::MotionProgram program;
-    program.header().frame_id("R");
-    program.program_id("tour-" + std::to_string(++programs_));
-    program.plan_hash(tour.tour_hash);
-    program.waypoint_count(static_cast<std::uint32_t>(tour.stations_robot_mm.size()));
-    program.script(tour.urscript);
-    program_out_->publish(program);
-    last_program_ = program;
+    publish_program("tour-", tour.tour_hash, tour.stations_robot_mm.size(), tour.urscript);
     log().info(
         "robot registration '{}': tour {} of {} stations around ({:.0f}, {:.0f}, {:.0f}) mm "
         "in R, {:.0f} mm/s, {:.1f} s at each",
@@ -294,20 +287,26 @@ class PlannerComponent : public core::Component {
                   plan.box_revision, plan.violations.size(), v.check, v.message);
       return;
     }
-    lamina::MotionProgram program;
-    program.header().frame_id("R");
-    program.program_id("plan-" + std::to_string(++programs_));
-    program.plan_hash(plan.plan_hash);
-    program.waypoint_count(static_cast<std::uint32_t>(plan.waypoints().size()));
-    program.script(plan.urscript);
-    program_out_->publish(program);
-    last_program_ = program;
+    publish_program("plan-", plan.plan_hash, plan.waypoints().size(), plan.urscript);
     log().info(
         "plan {}: box '{}' r{}, {} waypoints in {} layers, {:.1f} ms (virtual force {:.1f} ms), "
         "registration '{}'",
         plan.plan_hash, plan.box_id, plan.box_revision, plan.waypoints().size(),
         plan.path.layer_count, plan.timings.total_ms, plan.timings.virtual_force_ms,
         plan.registration_id);
+  }
+
+  // The program of a verified plan or tour; the one sent again to a reader that matches late.
+  void publish_program(const char* id_prefix, const std::string& hash, std::size_t moves,
+                       const std::string& script) {
+    lamina::MotionProgram program;
+    program.header().frame_id("R");
+    program.program_id(id_prefix + std::to_string(++programs_));
+    program.plan_hash(hash);
+    program.waypoint_count(static_cast<std::uint32_t>(moves));
+    program.script(script);
+    program_out_->publish(program);
+    last_program_ = program;
   }
 
   PlanOptions options_;

@@ -44,6 +44,35 @@ Eigen::Isometry3d pose_of(const lamina::Pose& p) {
       {q.w(), q.x(), q.y(), q.z()}, "pose");
 }
 
+// A tool's pose relative to the base marker M_B (frame N), from tracker frames in which both
+// are valid (same frame number, marker RMS at most the limit), each frame once. A missing or
+// unusable pose is dropped, never reused.
+class RelativeToBase {
+ public:
+  explicit RelativeToBase(std::string base_tool = "M_B") : base_tool_(std::move(base_tool)) {}
+  // T_N_tool when `p` (of the base or of the tool) completes a frame not returned before.
+  std::optional<Eigen::Isometry3d> add(const lamina::ToolPose& p, double max_marker_rms_mm) {
+    auto& slot = p.tool_id().to_string() == base_tool_ ? base_ : tool_;
+    slot.reset();
+    if (p.status() != lamina::TOOL_VALID || p.rms_error_mm() > max_marker_rms_mm)
+      return std::nullopt;
+    try {
+      slot = std::make_pair(p.frame_number(), pose_of(p.pose_camera()));
+    } catch (const std::exception&) {
+      return std::nullopt;
+    }
+    if (!base_ || !tool_ || base_->first != tool_->first || base_->first == last_frame_)
+      return std::nullopt;
+    last_frame_ = base_->first;
+    return pose_relative_to_base(base_->second, tool_->second);
+  }
+
+ private:
+  std::string base_tool_;
+  std::optional<std::pair<std::uint32_t, Eigen::Isometry3d>> base_, tool_;
+  std::uint32_t last_frame_ = 0xffffffffu;
+};
+
 class RegistrationComponent : public core::Component {
  public:
   explicit RegistrationComponent(core::ComponentContext ctx) : Component(std::move(ctx)) {
@@ -140,6 +169,7 @@ class RegistrationComponent : public core::Component {
         params().get_double("robot_max_station_residual_mm", 1.5, 0.1, 20.0);
     touch_options_.max_fre_mm = params().get_double("robot_max_fre_mm", 1.0, 0.05, 20.0);
     robot_base_tool_ = params().get<std::string>("robot_base_tool", "");
+    robot_base_in_N_ = RelativeToBase(base_tool_);
     robot_base_file_ = params().get<std::string>("robot_base_file", "");
     max_base_marker_shift_mm_ = params().get_double("max_base_marker_shift_mm", 1.0, 0.1, 20.0);
     if (!robot_base_file_.empty() && robot_base_tool_.empty())
@@ -365,7 +395,7 @@ class RegistrationComponent : public core::Component {
       return;
     }
     pivot_.emplace(tool, command_id, LivePivot(pivot_options_),
-                   core::monotonic_ns() + static_cast<std::int64_t>(duration_s * 1e9));
+                   core::monotonic_ns() + static_cast<std::int64_t>(duration_s * 1e9), base_tool_);
     log().info("pivot calibration of '{}': collecting its poses relative to {} for {:.0f} s", tool,
                base_tool_, duration_s);
   }
@@ -432,7 +462,8 @@ class RegistrationComponent : public core::Component {
     const double d = duration_s > 0 ? duration_s : robot_registration_duration_s_;
     if (!(d <= 600.0)) return refuse("duration_s must be at most 600 s");
     touch_.emplace(command_id, TouchRegistration(touch_options_),
-                   core::monotonic_ns() + static_cast<std::int64_t>(d * 1e9), tip->second);
+                   core::monotonic_ns() + static_cast<std::int64_t>(d * 1e9), tip->second,
+                   base_tool_);
     log().info(
         "robot registration '{}': touch the burr with {} at each station of the tour "
         "(collecting for up to {:.0f} s)",
@@ -460,42 +491,19 @@ class RegistrationComponent : public core::Component {
   }
 
   void on_touch_pose(const lamina::ToolPose& p) {
-    const bool usable = p.status() == lamina::TOOL_VALID && p.rms_error_mm() <= max_marker_rms_mm_;
-    auto& slot = p.tool_id().to_string() == base_tool_ ? touch_->base : touch_->probe;
-    slot.reset();
-    if (!usable || !tour_) return;
-    try {
-      slot = std::make_pair(p.frame_number(), pose_of(p.pose_camera()));
-    } catch (const std::exception&) {
-      return;
-    }
-    auto& b = touch_->base;
-    auto& t = touch_->probe;
-    if (!b || !t || b->first != t->first || b->first == touch_->last_frame) return;
-    touch_->last_frame = b->first;
-    const Eigen::Isometry3d T_N_P = pose_relative_to_base(b->second, t->second);
+    const auto T_N_P = touch_->probe_in_N.add(p, max_marker_rms_mm_);
+    if (!T_N_P || !tour_) return;
     touch_->live.add_probe(
         {static_cast<std::int64_t>(p.header().stamp_ns()),
-         ball_centre_from_probe_mm(T_N_P, touch_->probe_tip.t_tip_mm, tour_->burr_radius_mm())});
+         ball_centre_from_probe_mm(*T_N_P, touch_->probe_tip.t_tip_mm, tour_->burr_radius_mm())});
   }
 
   // --- The marker on the robot's base (base_marker.hpp) -------------------------------------
   // Its pose relative to M_B, from frames where both are valid; the latest base_frames_ kept.
   void on_base_marker_pose(const lamina::ToolPose& p) {
-    const bool usable = p.status() == lamina::TOOL_VALID && p.rms_error_mm() <= max_marker_rms_mm_;
-    auto& slot = p.tool_id().to_string() == base_tool_ ? rb_base_ : rb_marker_;
-    slot.reset();
-    if (!usable) return;
-    try {
-      slot = std::make_pair(p.frame_number(), pose_of(p.pose_camera()));
-    } catch (const std::exception&) {
-      return;
-    }
-    if (!rb_base_ || !rb_marker_ || rb_base_->first != rb_marker_->first ||
-        rb_base_->first == rb_last_frame_)
-      return;
-    rb_last_frame_ = rb_base_->first;
-    rb_recent_.push_back(pose_relative_to_base(rb_base_->second, rb_marker_->second));
+    const auto T_N_marker = robot_base_in_N_.add(p, max_marker_rms_mm_);
+    if (!T_N_marker) return;
+    rb_recent_.push_back(*T_N_marker);
     if (rb_recent_.size() > kBaseFrames) rb_recent_.erase(rb_recent_.begin());
     if (rb_recent_.size() < kBaseFrames || !base_record_) return;
     if (++rb_frames_since_check_ < kBaseFrames) return;
@@ -662,23 +670,11 @@ class RegistrationComponent : public core::Component {
 
   // The pivoting tool relative to the base marker, from frames where both are valid.
   void on_pivot_pose(const lamina::ToolPose& p) {
-    const bool usable = p.status() == lamina::TOOL_VALID && p.rms_error_mm() <= max_marker_rms_mm_;
-    auto& slot = p.tool_id().to_string() == base_tool_ ? pivot_->base : pivot_->tool_pose;
-    slot.reset();
-    if (!usable) return;
-    try {
-      slot = std::make_pair(p.frame_number(), pose_of(p.pose_camera()));
-    } catch (const std::exception&) {
-      return;
-    }
-    auto& b = pivot_->base;
-    auto& t = pivot_->tool_pose;
-    if (!b || !t || b->first != t->first || b->first == pivot_->last_frame) return;
-    pivot_->last_frame = b->first;
-    const Eigen::Isometry3d T_N_tool = pose_relative_to_base(b->second, t->second);
+    const auto T_N_tool = pivot_->tool_in_N.add(p, max_marker_rms_mm_);
+    if (!T_N_tool) return;
     ToolPoseSample sample;
-    sample.R_ref_tool = T_N_tool.linear();
-    sample.p_tool_in_ref_mm = T_N_tool.translation();
+    sample.R_ref_tool = T_N_tool->linear();
+    sample.p_tool_in_ref_mm = T_N_tool->translation();
     pivot_->live.add(sample);
   }
 
@@ -718,17 +714,18 @@ class RegistrationComponent : public core::Component {
   core::Output<lamina::ToolCalibration>* calibration_out_ = nullptr;
   // A pivot calibration in progress: the tool, its poses so far, when to solve.
   struct Pivoting {
-    Pivoting(std::string tool_id, std::string command, LivePivot pivot, std::int64_t deadline)
+    Pivoting(std::string tool_id, std::string command, LivePivot pivot, std::int64_t deadline,
+             const std::string& base_tool)
         : tool(std::move(tool_id)),
           command_id(std::move(command)),
           live(std::move(pivot)),
-          deadline_ns(deadline) {}
+          deadline_ns(deadline),
+          tool_in_N(base_tool) {}
     std::string tool;
     std::string command_id;
     LivePivot live;
     std::int64_t deadline_ns = 0;  // core::monotonic_ns()
-    std::optional<std::pair<std::uint32_t, Eigen::Isometry3d>> base, tool_pose;
-    std::uint32_t last_frame = 0xffffffffu;
+    RelativeToBase tool_in_N;
   };
   std::optional<Pivoting> pivot_;
   std::vector<std::string> started_commands_;  // the latest 64 calibration command ids
@@ -771,27 +768,27 @@ class RegistrationComponent : public core::Component {
   std::map<std::string, ProbeTip> probe_tips_;  // accepted live calibrations, by tool
   // A robot registration collecting: the touches so far, its probe's tip, when to solve.
   struct Touching {
-    Touching(std::string command, TouchRegistration touch, std::int64_t deadline, ProbeTip tip)
+    Touching(std::string command, TouchRegistration touch, std::int64_t deadline, ProbeTip tip,
+             const std::string& base_tool)
         : command_id(std::move(command)),
           live(std::move(touch)),
           deadline_ns(deadline),
-          probe_tip(tip) {}
+          probe_tip(tip),
+          probe_in_N(base_tool) {}
     std::string command_id;
     TouchRegistration live;
     std::int64_t deadline_ns = 0;
     ProbeTip probe_tip;
     bool program_seen = false;          // the tour's program ran while collecting
     std::int64_t program_ended_ns = 0;  // ... and stopped running then (monotonic)
-    std::optional<std::pair<std::uint32_t, Eigen::Isometry3d>> base, probe;
-    std::uint32_t last_frame = 0xffffffffu;
+    RelativeToBase probe_in_N;
   };
   std::optional<Touching> touch_;
   static constexpr std::size_t kBaseFrames = 20;  // M_RB poses averaged (1 s at 20 Hz)
   std::string robot_base_tool_, robot_base_file_;
   double max_base_marker_shift_mm_ = 1.0;
   std::optional<BaseMarkerRecord> base_record_;
-  std::optional<std::pair<std::uint32_t, Eigen::Isometry3d>> rb_base_, rb_marker_;
-  std::uint32_t rb_last_frame_ = 0xffffffffu;
+  RelativeToBase robot_base_in_N_;  // the robot's base marker relative to M_B
   std::vector<Eigen::Isometry3d> rb_recent_;
   std::size_t rb_frames_since_check_ = 0;
   std::optional<lamina::GrindingPath> tour_;

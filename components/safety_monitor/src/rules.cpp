@@ -186,7 +186,7 @@ bool SafetyRules::registration_ok(std::string* why) const {
   if (!t_.require_registration) return true;
   // The robot registration's tour makes the registration: it is planned and checked in frame R
   // alone (corridor, speed, force, its own floor under its region), so it needs none.
-  if (plan_active_ && plan_.robot_registration_tour) return true;
+  if (tour_active()) return true;
   if (!registration_valid_) {
     *why = "no valid Registration";
     return false;
@@ -609,8 +609,7 @@ std::vector<Violation> SafetyRules::on_registration(const RegistrationSample& r,
       on_tool_pose(it->second);
     }
   }
-  if (!r.valid && moving() && t_.require_registration &&
-      !(plan_active_ && plan_.robot_registration_tour)) {
+  if (!r.valid && moving() && t_.require_registration && !tour_active()) {
     report(out, {rule::kNoRegistration,
                  StopAction::StopMotion,
                  "Registration " + r.registration_id + " not valid during motion",

@@ -286,6 +286,8 @@ class SafetyRules {
  private:
   void report(std::vector<Violation>& out, Violation v);
   bool registration_ok(std::string* why) const;
+  // The active plan is the robot registration's tour (no registration needed for it).
+  bool tour_active() const { return plan_active_ && plan_.robot_registration_tour; }
   std::optional<Eigen::Vector3d> expected_tcp_mm() const;
   void check_markers_in_motion(std::vector<Violation>& out, std::int64_t now_ns);
   std::int64_t state_timeout_ns() const;
