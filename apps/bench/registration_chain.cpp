@@ -6,8 +6,10 @@
 // component would predict. The tracker model is the NDI simulator's (position noise N(0,
 // noise/sqrt 3) per axis and a small rotation N(0, rot/sqrt 3) per axis, per marker and frame,
 // 20 Hz; sim::ndi::true_pose and touch_pose for the probe), the arm exact (the simulator's).
-// The bit is taken as calibrated exactly: the budget leaves its error out (a tour and a cut in
-// one orientation absorb it; error_budget.hpp).
+// The bit on the flange is the bench scene's (0.47 mm off its drawing); the tour runs with the
+// drawing's TCP and tilts the bit at each station, and the touches calibrate it together with
+// T_robot_tracker: the error at the target is the ball's, for a cut in the tour's base
+// orientation with the calibrated bit.
 #include "lamina/bench/registration_chain.hpp"
 
 #include <cmath>
@@ -41,6 +43,9 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kBurrRadiusMm = 1.5;
 constexpr double kRateHz = 20.0;
 constexpr std::int64_t kFrameNs = 50000000;
+// scripts/lib/bench_scene.py: the bit as it is on the flange, and as its drawing gives it.
+const Eigen::Vector3d kTrueBallCentreFlangeMm(0.2, -0.15, 180.4);
+const Eigen::Vector3d kDrawingBallCentreFlangeMm(0.0, 0.0, 180.0);
 
 Eigen::Isometry3d pose(const Eigen::Vector3d& t, const Eigen::Quaterniond& q) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -136,7 +141,12 @@ int run_bench_registration_chain(const RegistrationChainBenchOptions& o, std::os
   planner::RobotTourOptions tour_options;
   tour_options.centre_robot_mm = Eigen::Vector3d(-487.0, -109.0, 260.0);
   const auto tour =
-      planner::make_robot_tour(tour_options, Eigen::Vector3d(0, 0, 180), kBurrRadiusMm);
+      planner::make_robot_tour(tour_options, kDrawingBallCentreFlangeMm, kBurrRadiusMm);
+  std::vector<Eigen::Matrix3d> tour_rotations;
+  for (const auto& rv : tour.tool_rotvecs_rad)
+    tour_rotations.push_back(registration::rotation_from_rotvec(rv));
+  // The cut: the tool pointing down -up, the tour's base orientation (the mean of its tilts).
+  const Eigen::Matrix3d R_cut = registration::mean_rotation(tour_rotations);
   sim::ndi::SceneTool probe;
   probe.motion = sim::ndi::SceneTool::Motion::Pivot;
   probe.pivot_mm = Eigen::Vector3d(-40.0, 60.0, -1420.0);
@@ -155,7 +165,7 @@ int run_bench_registration_chain(const RegistrationChainBenchOptions& o, std::os
     margin_dir = o.scene_dir + "/registration_chain";
     std::filesystem::create_directories(margin_dir);
   }
-  double sum_probe_tip_sq = 0;
+  double sum_probe_tip_sq = 0, sum_bit_sq = 0, sum_bit_sd = 0;
   for (int run = 0; run < o.runs; ++run) {
     Noise noisy(o.seed * 1000003 + static_cast<std::uint64_t>(run), o.tracker_noise_mm,
                 o.rotation_noise_deg);
@@ -187,22 +197,28 @@ int run_bench_registration_chain(const RegistrationChainBenchOptions& o, std::os
     // 0.8 s (the NDI simulator's settle_s), square on from the camera's side.
     registration::TouchRegistration touch, touch_true_tip;  // the latter: the probe's true tip
     std::int64_t t = 0;
-    for (const auto& tip : tour.stations_robot_mm) {
-      const Eigen::Vector3d ball_R = tip + kBurrRadiusMm * Eigen::Vector3d::UnitZ();
+    for (std::size_t i = 0; i < tour.stations_robot_mm.size(); ++i) {
+      const Eigen::Vector3d& tip = tour.stations_robot_mm[i];
+      const Eigen::Matrix3d& R_i = tour_rotations[i];
+      // What RobotState says (the ball where the drawing's TCP puts it), and where it is.
+      const Eigen::Vector3d ball_R = tip - kBurrRadiusMm * R_i.col(2);
+      const Eigen::Vector3d flange_R = tip - R_i * tour.tcp_offset_mm;
+      const Eigen::Vector3d true_ball_R = flange_R + R_i * kTrueBallCentreFlangeMm;
       for (int k = 0; k < 40; ++k, t += kFrameNs / 10) {
-        touch.add_robot({t, ball_R + Eigen::Vector3d(5, 0, 0) * (40 - k), 50.0, true});
-        touch_true_tip.add_robot({t, ball_R + Eigen::Vector3d(5, 0, 0) * (40 - k), 50.0, true});
+        touch.add_robot({t, ball_R + Eigen::Vector3d(5, 0, 0) * (40 - k), R_i, 50.0, true});
+        touch_true_tip.add_robot(
+            {t, ball_R + Eigen::Vector3d(5, 0, 0) * (40 - k), R_i, 50.0, true});
       }
       sim::ndi::BurrView view;
-      view.centre_camera_mm = T_camera_R * ball_R;
-      view.axis_camera = T_camera_R.linear() * -Eigen::Vector3d::UnitZ();
+      view.centre_camera_mm = T_camera_R * true_ball_R;
+      view.axis_camera = T_camera_R.linear() * R_i.col(2);
       view.radius_mm = kBurrRadiusMm;
       const Eigen::Vector2d touch_error(touch_n(noisy.rng), touch_n(noisy.rng));
       const Eigen::Isometry3d T_camera_P = sim::ndi::touch_pose(probe, view, touch_error);
       for (int f = 0; f < 50; ++f) {  // 2.5 s at 20 Hz
         for (int k = 0; k < 10; ++k) {
-          touch.add_robot({t + k * kFrameNs / 10, ball_R, 0.0, true});
-          touch_true_tip.add_robot({t + k * kFrameNs / 10, ball_R, 0.0, true});
+          touch.add_robot({t + k * kFrameNs / 10, ball_R, R_i, 0.0, true});
+          touch_true_tip.add_robot({t + k * kFrameNs / 10, ball_R, R_i, 0.0, true});
         }
         if (f >= 16) {
           const auto T_N_P =
@@ -217,10 +233,19 @@ int run_bench_registration_chain(const RegistrationChainBenchOptions& o, std::os
     }
     const auto robot = touch.finish();
     const auto robot_true_tip = touch_true_tip.finish();
-    if (!robot.accepted) {
-      err << "run " << run << ": the robot registration was refused: " << robot.refusal << "\n";
+    if (!robot.accepted || !robot.bit_calibrated) {
+      err << "run " << run << ": the robot registration was refused: " << robot.refusal
+          << robot.bit_refusal << "\n";
       return 1;
     }
+    // The bit as calibrated, and the cut's error from it: the ball lands R_cut (t - t^) away
+    // from where the system puts it.
+    const Eigen::Vector3d bit_estimate = tour.tcp_offset_mm -
+                                         kBurrRadiusMm * Eigen::Vector3d::UnitZ() +
+                                         robot.bit_correction_flange_mm;
+    const Eigen::Vector3d cut_shift_R = R_cut * (kTrueBallCentreFlangeMm - bit_estimate);
+    sum_bit_sq += (bit_estimate - kTrueBallCentreFlangeMm).squaredNorm();
+    sum_bit_sd += robot.bit_sd_mm;
     // The errors at the target, against the truth; the predictions as the component makes them.
     const Eigen::Vector3d target_N = fit.T_target_source * target_image;
     const auto in = registration::image_tracker_budget(image_fiducials, target_image, fit.fre_mm,
@@ -231,27 +256,34 @@ int run_bench_registration_chain(const RegistrationChainBenchOptions& o, std::os
       mean_frames += static_cast<double>(s.probe_frames) / robot.stations.size();
       stations_N.push_back(s.tracker_mm);
     }
-    const auto nr =
-        registration::touch_budget(stations_N, target_N, o.tracker_noise_mm, mean_frames,
-                                   std::sqrt(2.0) * o.touch_noise_mm, 0.0, cal.tip_sd_mm);
+    const auto nr = registration::touch_budget_with_bit(
+        stations_N, tour_rotations, robot.T_robot_tracker, R_cut, target_N, o.tracker_noise_mm,
+        mean_frames, std::sqrt(2.0) * o.touch_noise_mm, 0.0, cal.tip_sd_mm);
     const Eigen::Vector3d up_R = Eigen::Vector3d::UnitZ();
     const Eigen::Vector3d e_in = target_N - T_N_I * target_image;
-    const Eigen::Vector3d e_nr =
-        robot.T_robot_tracker * (T_N_I * target_image) - T_R_N * (T_N_I * target_image);
+    const Eigen::Vector3d e_nr = robot.T_robot_tracker * (T_N_I * target_image) + cut_shift_R -
+                                 T_R_N * (T_N_I * target_image);
     const Eigen::Vector3d e_chain =
-        robot.T_robot_tracker * target_N - T_R_N * (T_N_I * target_image);
+        robot.T_robot_tracker * target_N + cut_shift_R - T_R_N * (T_N_I * target_image);
     image_tracker.add(e_in.norm(), in.tre_mm, (T_R_N.linear() * e_in).dot(up_R));
     tracker_robot.add(e_nr.norm(), nr.tre_mm, e_nr.dot(up_R));
     if (robot_true_tip.accepted) {
-      const Eigen::Vector3d e =
-          robot_true_tip.T_robot_tracker * (T_N_I * target_image) - T_R_N * (T_N_I * target_image);
+      const Eigen::Vector3d bit_true_tip = tour.tcp_offset_mm -
+                                           kBurrRadiusMm * Eigen::Vector3d::UnitZ() +
+                                           robot_true_tip.bit_correction_flange_mm;
+      const Eigen::Vector3d e = robot_true_tip.T_robot_tracker * (T_N_I * target_image) +
+                                R_cut * (kTrueBallCentreFlangeMm - bit_true_tip) -
+                                T_R_N * (T_N_I * target_image);
       touches_only.add(e.norm(), nr.stations_part_mm, e.dot(up_R));
     }
     tip_part.add(0, nr.probe_tip_part_mm, 0);
     chain.add(e_chain.norm(), registration::chain_tre_mm(in.tre_mm, nr.tre_mm), e_chain.dot(up_R));
     if (run < o.margin_runs) {
-      // This registration's plan, ground on the simulator's model with the true placement.
-      const Eigen::Matrix4d T_RI = (robot.T_robot_tracker * fit.T_target_source).matrix();
+      // This registration's plan, ground on the simulator's model with the true placement; the
+      // bit's calibration error moves the cut as a registration shifted by it would.
+      const Eigen::Matrix4d T_RI =
+          (Eigen::Translation3d(cut_shift_R) * robot.T_robot_tracker * fit.T_target_source)
+              .matrix();
       nlohmann::json reg = {{"registration_id", "chain-" + std::to_string(run)},
                             {"valid", true},
                             {"stamp_unix_s", 1e-9 * static_cast<double>(core::realtime_ns())},
@@ -314,6 +346,13 @@ int run_bench_registration_chain(const RegistrationChainBenchOptions& o, std::os
         "worst-direction sd)\n",
         std::sqrt(sum_probe_tip_sq / n), tip_part.sum_predicted / n);
   j["probe_tip_predicted_mm"] = tip_part.sum_predicted / n;
+  print(out,
+        "  bit ball centre        %.3f mm RMS error, predicted 1-sd %.3f mm (worst direction; "
+        "the drawing is %.3f mm off)\n",
+        std::sqrt(sum_bit_sq / n), sum_bit_sd / n,
+        (kTrueBallCentreFlangeMm - kDrawingBallCentreFlangeMm).norm());
+  j["bit_rms_mm"] = std::sqrt(sum_bit_sq / n);
+  j["bit_predicted_sd_mm"] = sum_bit_sd / n;
   if (!margins.empty()) {
     double mean = 0, sd = 0, within = 0;
     for (double m : margins) mean += m / margins.size();

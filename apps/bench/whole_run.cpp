@@ -138,16 +138,15 @@ WholeRun::WholeRun(const WholeRunScene& scene, const std::string& dir, int domai
   const bool rtde = o.ur_interface == "rtde";
   const std::string dash = std::to_string((*ports)["dashboard_port"].get<int>());
   const std::vector<std::string> sets = {
-      "volume.path=" + scene.volume,
-      "ur5.interface=" + o.ur_interface,
+      "volume.path=" + scene.volume, "ur5.interface=" + o.ur_interface,
       "ur5.rtde_port=" + std::to_string((*ports)["rtde_port"].get<int>()),
       "ur5.rt_port=" + std::to_string((*ports)["rt_port"].get<int>()),
       "ur5.script_port=" + std::to_string((*ports)[rtde ? "secondary_port" : "rt_port"].get<int>()),
-      "ur5.dashboard_port=" + dash,
-      "monitor.dashboard_port=" + dash,
-      "monitor_backup.dashboard_port=" + dash,
-      "tracker.device=" + dir + "/ndi0",
-      "registration.T_robot_tracker=" + scene.T_robot_tracker};
+      "ur5.dashboard_port=" + dash, "monitor.dashboard_port=" + dash,
+      "monitor_backup.dashboard_port=" + dash, "tracker.device=" + dir + "/ndi0",
+      // Handed what a live registration would measure: T_RN, and the bit (the simulator
+      // without --world grinds with the TCP the program sets, so the drawing's value is exact).
+      "registration.T_robot_tracker=" + scene.T_robot_tracker, "planner.tcp_offset_mm=0,0,180"};
   const std::vector<std::string> names =
       o.split ? std::vector<std::string>{"volume", "roi",     "sampler", "registration",  "planner",
                                          "ur5",    "tracker", "monitor", "monitor_backup"}

@@ -33,9 +33,12 @@ components:
   - name: planner
     type: planner
     params:
-      # The bit's ball centre in the flange frame (the pivot calibration); the program's TCP is
-      # the ball's tip, r_b further along the bit.
-      tcp_offset_mm: "0,0,180"
+      # No fixed TCP: every cut uses the bit's ToolCalibration, which the robot registration's
+      # touches publish (the tour tilts the bit 20 degrees at its stations, so the fit finds
+      # the bit's ball centre in the flange frame with T_robot_tracker). The bit's drawing
+      # places the tour's stations before that; no cut uses it. (A bench without the probe may
+      # set tcp_offset_mm: "x,y,z", the ball centre from an earlier calibration.)
+      bit_drawing_ball_centre_mm: [0.0, 0.0, 180.0]
       # The robot registration's tour: the region of R above the patient where the arm may carry
       # the burr to its stations (the lab's setting; here ~40-100 mm above the lamina).
       tour_centre_robot_mm: [-487.0, -109.0, 260.0]
@@ -43,6 +46,7 @@ components:
       tour_stations: 8
       tour_speed_mm_s: 50.0
       tour_dwell_s: 2.5
+      tour_tilt_deg: 20.0
       margin_mm: 1.0
       layer_mm: 0.5
       burr_radius_mm: 1.5

@@ -6,6 +6,8 @@
 // 4 mm beside the burr at the third touch must be refused, naming that station.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <nlohmann/json.hpp>
 
 #include "bench_run.hpp"
@@ -37,8 +39,10 @@ TEST(LiveRegistration, TheWholeBenchRegistersTheTrackerToTheRobotAndRefusesATouc
     BenchRun run(scene, dep);
     ASSERT_TRUE(run.start_simulators());
     run.start_components();
-    for (const auto& s : run.overrides())
+    for (const auto& s : run.overrides()) {
       EXPECT_EQ(s.find("registration.T_robot_tracker"), std::string::npos) << "truth handed in";
+      EXPECT_EQ(s.find("planner.tcp_offset_mm"), std::string::npos) << "bit handed in";
+    }
     ASSERT_EQ(run.register_robot_live(), 0)
         << read_file(run.dir() + "/robot_registration.log") << run.logs_tail();
     const auto r = registration_of(run);
@@ -48,6 +52,20 @@ TEST(LiveRegistration, TheWholeBenchRegistersTheTrackerToTheRobotAndRefusesATouc
     EXPECT_LT(r.at("fre_tracker_robot_mm").get<double>(), 0.5);
     EXPECT_GT(r.at("tre_tracker_robot_mm").get<double>(), 0.0);
     EXPECT_LT(r.at("predicted_tre_mm").get<double>(), 1.0) << "beyond the planner's allowance";
+    // The bit, calibrated by the same touches on the tilted tour, against the world's bit
+    // (0.47 mm off its drawing): within three of its predicted sd along each of three axes.
+    ASSERT_TRUE(r.contains("bit_calibration")) << r.dump(1);
+    const auto& bit = r.at("bit_calibration");
+    EXPECT_TRUE(bit.at("accepted").get<bool>()) << bit.dump(1);
+    EXPECT_EQ(bit.at("method").get<std::string>(), "probe_touch_joint");
+    EXPECT_EQ(bit.at("point").get<std::string>(), "ball_centre");
+    const auto truth = nlohmann::json::parse(read_file(scene.truth));
+    const auto t = bit.at("t_tool_tip_mm").get<std::vector<double>>();
+    const auto b = truth.at("bit_ball_centre_flange_mm").get<std::vector<double>>();
+    const double error = std::hypot(t[0] - b[0], t[1] - b[1], t[2] - b[2]);
+    const double sd = bit.at("predicted_sd_mm").get<double>();
+    EXPECT_GT(sd, 0.0);
+    EXPECT_LT(error, 3.0 * std::sqrt(3.0) * sd) << "bit error " << error << " mm, sd " << sd;
   }
   {
     BenchDeployment dep;

@@ -181,7 +181,9 @@ nlohmann::json calibration_json(const lamina::ToolCalibration& c) {
                       {"accepted", c.accepted()},
                       {"reference_frame", c.reference_frame().to_string()},
                       {"method", c.method().to_string()},
+                      {"point", c.point().to_string()},
                       {"t_tool_tip_mm", vector_json(c.t_tool_tip_mm())},
+                      {"predicted_sd_mm", c.predicted_sd_mm()},
                       {"pivot_point_mm", vector_json(c.pivot_point_mm())},
                       {"residual_rms_mm", c.residual_rms_mm()},
                       {"condition_number", c.condition_number()},
@@ -484,9 +486,20 @@ int operator_register_robot(const OperatorOptions& o, double duration_s, std::os
   std::unique_lock<std::mutex> lock(c.m);
   const auto deadline = Clock::now() + std::chrono::duration<double>(o.timeout_s);
   for (;;) {
-    for (const auto& r : c.registrations)
-      if (r.command_id().to_string() == id) {
-        out << registration_json(r).dump() << "\n";  // one line: JSON lines, as echo
+    for (const auto& answer : c.registrations)
+      if (answer.command_id().to_string() == id) {
+        const lamina::Registration r = answer;  // a copy: the wait below lets the list grow
+        // The bit's calibration from the same touches (tilted stations) is published just
+        // before the Registration answering the command; it rides along in the one line.
+        auto j = registration_json(r);
+        c.cv.wait_for(lock, 1s, [&] {
+          for (const auto& cal : c.calibrations)
+            if (cal.command_id().to_string() == id) return true;
+          return false;
+        });
+        for (const auto& cal : c.calibrations)
+          if (cal.command_id().to_string() == id) j["bit_calibration"] = calibration_json(cal);
+        out << j.dump() << "\n";  // one line: JSON lines, as echo
         if (!r.valid()) {
           err << "operator: robot registration refused: " << r.refusal() << "\n";
           return 1;

@@ -567,6 +567,8 @@ class ConsoleComponent : public core::Component {
               {"refusal", c.refusal().to_string()},
               {"reference_frame", c.reference_frame().to_string()},
               {"point", c.point().to_string()},
+              {"method", c.method().to_string()},
+              {"predicted_sd_mm", c.predicted_sd_mm()},
               {"residual_rms_mm", c.residual_rms_mm()},
               {"pose_count", c.pose_count()},
               {"poses_seen", c.poses_seen()},

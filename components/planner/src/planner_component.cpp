@@ -143,6 +143,11 @@ class PlannerComponent : public core::Component {
     tour_.stations = static_cast<unsigned>(params().get_int("tour_stations", 8, 6, 12));
     tour_.speed_mm_s = params().get_double("tour_speed_mm_s", 50.0, 1.0, 100.0);
     tour_.dwell_s = params().get_double("tour_dwell_s", 2.5, 0.5, 60.0);
+    tour_.tilt_deg = params().get_double("tour_tilt_deg", tour_.tilt_deg, 0.0, 30.0);
+    // The bit's drawing places the tour's stations before the bit is calibrated (the touches
+    // calibrate it); no cut ever uses it.
+    if (params().has("bit_drawing_ball_centre_mm"))
+      bit_drawing_mm_ = vec3("bit_drawing_ball_centre_mm", Eigen::Vector3d::Zero());
     try {
       tour_.validate();
     } catch (const std::exception& e) {
@@ -158,20 +163,26 @@ class PlannerComponent : public core::Component {
     try_plan();
   }
 
-  // The tour in frame R alone: it needs the bit's calibration, not a registration.
+  // The tour in frame R alone: no registration, and the bit's calibration if there is one
+  // (else its drawing: the touches on the tilted stations calibrate it).
   void plan_tour(const std::string& command_id) {
     if (command_id == last_tour_command_) return;  // the console re-sends until answered
     last_tour_command_ = command_id;
-    if (!calibrated_tcp_mm_) {
-      log().error("robot registration '{}': no tour without the bit's calibration ({})", command_id,
-                  tool_id_);
+    if (!calibrated_tcp_mm_ && !bit_drawing_mm_) {
+      log().error(
+          "robot registration '{}': no tour: neither a calibration of '{}' nor the bit's drawing "
+          "(bit_drawing_ball_centre_mm)",
+          command_id, tool_id_);
       return;
     }
     RobotTour tour;
     const double r_b = options_.layers.burr_radius_mm;
     try {
       tour = make_robot_tour(
-          tour_, ball_centre_in_flange_mm(*calibrated_tcp_mm_, calibrated_point_, r_b), r_b);
+          tour_,
+          calibrated_tcp_mm_ ? ball_centre_in_flange_mm(*calibrated_tcp_mm_, calibrated_point_, r_b)
+                             : *bit_drawing_mm_,
+          r_b);
     } catch (const std::exception& e) {
       log().error("robot registration '{}': no tour: {}", command_id, e.what());
       return;
@@ -187,6 +198,8 @@ class PlannerComponent : public core::Component {
     path.v_min_mm_s(tour.speed_mm_s);
     path.v_max_mm_s(tour.speed_mm_s);
     path.dwell_s(tour.dwell_s);
+    path.tcp_flange_mm(imaging::vector_to_idl(tour.tcp_offset_mm));
+    path.max_tool_tilt_deg(tour.tilt_deg);
     path.verified(true);  // by construction: validate() bounds the region, speed and dwell
     for (std::size_t i = 0; i < tour.stations_robot_mm.size(); ++i) {
       lamina::Waypoint w;
@@ -202,9 +215,10 @@ class PlannerComponent : public core::Component {
     publish_program("tour-", tour.tour_hash, tour.stations_robot_mm.size(), tour.urscript);
     log().info(
         "robot registration '{}': tour {} of {} stations around ({:.0f}, {:.0f}, {:.0f}) mm "
-        "in R, {:.0f} mm/s, {:.1f} s at each",
+        "in R, {:.0f} mm/s, {:.1f} s at each, the bit tilted {:.0f} deg ({})",
         command_id, tour.tour_hash, tour.stations_robot_mm.size(), tour_.centre_robot_mm.x(),
-        tour_.centre_robot_mm.y(), tour_.centre_robot_mm.z(), tour.speed_mm_s, tour.dwell_s);
+        tour_.centre_robot_mm.y(), tour_.centre_robot_mm.z(), tour.speed_mm_s, tour.dwell_s,
+        tour.tilt_deg, calibrated_tcp_mm_ ? "its calibration" : "its drawing, not calibrated yet");
   }
 
   void try_plan() {
@@ -254,6 +268,8 @@ class PlannerComponent : public core::Component {
     path.v_max_mm_s(o.velocity.v_max_mm_s);
     path.c_m(o.velocity.c_m);
     path.layer_count(plan.path.layer_count);
+    path.tcp_flange_mm(imaging::vector_to_idl(o.tcp_offset_mm +
+                                              o.layers.burr_radius_mm * Eigen::Vector3d::UnitZ()));
     path.verified(plan.verified());
     path.waypoints().reserve(plan.waypoints().size());
     for (const auto& w : plan.waypoints()) {
@@ -311,6 +327,8 @@ class PlannerComponent : public core::Component {
 
   PlanOptions options_;
   RobotTourOptions tour_;
+  std::optional<Eigen::Vector3d>
+      bit_drawing_mm_;  // ball centre in E, the tour's before a calibration
   std::string last_tour_command_;
   std::string tool_id_;
   // The calibrated point of the bit in the flange frame E and which point it is.
@@ -333,9 +351,10 @@ class PlannerComponent : public core::Component {
 void register_components(core::ComponentRegistry& registry) {
   std::vector<std::string> parameters = planner_setting_names();
   parameters.insert(parameters.end(),
-                    {"calibration_topic", "command_topic", "pairs_topic", "path_topic",
-                     "program_topic", "registration_topic", "tour_centre_robot_mm", "tour_dwell_s",
-                     "tour_half_extent_mm", "tour_speed_mm_s", "tour_stations", "volume_prefix"});
+                    {"bit_drawing_ball_centre_mm", "calibration_topic", "command_topic",
+                     "pairs_topic", "path_topic", "program_topic", "registration_topic",
+                     "tour_centre_robot_mm", "tour_dwell_s", "tour_half_extent_mm",
+                     "tour_speed_mm_s", "tour_stations", "tour_tilt_deg", "volume_prefix"});
   registry.add<PlannerComponent>(
       "planner", "layered grinding path, virtual force, image-driven speed, verified URScript",
       std::move(parameters));

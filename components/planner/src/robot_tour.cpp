@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include <Eigen/Geometry>
 #include <xxhash.h>
 
 #include "lamina/core/errors.hpp"
@@ -55,6 +56,8 @@ void RobotTourOptions::validate() const {
     throw core::InvalidArgument("tour dwell must be 0.5-60 s (the probe needs time to touch)");
   if (!up_robot.allFinite() || std::abs(up_robot.norm() - 1.0) > 1e-6)
     throw core::InvalidArgument("tour up direction must be a unit vector");
+  if (!(tilt_deg >= 0.0 && tilt_deg <= 30.0))
+    throw core::InvalidArgument("tour tilt must be 0-30 degrees, got " + std::to_string(tilt_deg));
   if (!(acceleration_m_s2 > 0 && acceleration_m_s2 <= 2.0))
     throw core::InvalidArgument("tour acceleration must be in (0, 2] m/s^2");
 }
@@ -69,16 +72,34 @@ RobotTour make_robot_tour(const RobotTourOptions& o, const Eigen::Vector3d& ball
   tour.speed_mm_s = o.speed_mm_s;
   tour.dwell_s = o.dwell_s;
   tour.up_robot = o.up_robot;
+  tour.tilt_deg = o.tilt_deg;
   tour.tcp_offset_mm = ball_centre_flange_mm + burr_radius_mm * Eigen::Vector3d::UnitZ();
   std::vector<urscript::ScriptWaypoint> moves;
   std::string text = "robot_tour\n";
+  const Eigen::Vector3d base_rotvec = urscript::tool_rotvec_pointing_down(o.up_robot);
+  const double base_angle = base_rotvec.norm();
+  const Eigen::Matrix3d R_base =
+      base_angle > 0 ? Eigen::AngleAxisd(base_angle, base_rotvec / base_angle).toRotationMatrix()
+                     : Eigen::Matrix3d::Identity();
+  // Two horizontal directions (perpendicular to up) to turn the tilt's axis in.
+  const Eigen::Vector3d h1 = R_base.col(0), h2 = R_base.col(1);
+  constexpr double kPi = 3.14159265358979323846;
   for (unsigned i = 0; i < o.stations; ++i) {
     const auto& u = kPattern[i];
     const Eigen::Vector3d p =
         o.centre_robot_mm + Eigen::Vector3d(u[0], u[1], u[2]).cwiseProduct(o.half_extent_mm);
+    const double phi = (135.0 * i) * kPi / 180.0;
+    const Eigen::Vector3d tilt_axis = std::cos(phi) * h1 + std::sin(phi) * h2;
+    const Eigen::AngleAxisd rotation(
+        Eigen::AngleAxisd(o.tilt_deg * kPi / 180.0, tilt_axis).toRotationMatrix() * R_base);
+    const Eigen::Vector3d rv = rotation.axis() * rotation.angle();
     tour.stations_robot_mm.push_back(p);
-    moves.push_back({p, o.speed_mm_s, 0.0, o.dwell_s});
-    text += fixed(p.x()) + " " + fixed(p.y()) + " " + fixed(p.z()) + "\n";
+    tour.tool_rotvecs_rad.push_back(rv);
+    urscript::ScriptWaypoint w{p, o.speed_mm_s, 0.0, o.dwell_s};
+    if (o.tilt_deg > 0) w.tool_rotvec_rad = rv;
+    moves.push_back(w);
+    text += fixed(p.x()) + " " + fixed(p.y()) + " " + fixed(p.z()) + " " + fixed(rv.x()) + " " +
+            fixed(rv.y()) + " " + fixed(rv.z()) + "\n";
   }
   text += "v " + fixed(o.speed_mm_s) + " dwell " + fixed(o.dwell_s) + " a " +
           fixed(o.acceleration_m_s2) + "\n";
@@ -94,7 +115,7 @@ RobotTour make_robot_tour(const RobotTourOptions& o, const Eigen::Vector3d& ball
   urscript::ProgramOptions po;
   po.name = "lamina_tour_" + std::string(buf).substr(0, 16);
   po.tcp_offset_mm = tour.tcp_offset_mm;
-  po.tool_rotvec_rad = urscript::tool_rotvec_pointing_down(o.up_robot);
+  po.tool_rotvec_rad = base_rotvec;
   po.acceleration_m_s2 = o.acceleration_m_s2;
   tour.urscript = urscript::generate_program(moves, po);
   return tour;

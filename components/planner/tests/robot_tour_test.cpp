@@ -6,6 +6,7 @@
 #include <vector>
 
 #include <Eigen/Dense>
+#include <Eigen/Geometry>
 
 #include "lamina/core/errors.hpp"
 #include "lamina/urscript/urscript.hpp"
@@ -67,6 +68,38 @@ TEST(RobotTour, ProgramVisitsEveryStationAndStandsStillThere) {
   const auto clearances = tour_floor_clearances_mm(tour, o);
   EXPECT_NEAR(*std::min_element(clearances.begin(), clearances.end()), kTourFloorBelowRegionMm,
               1e-9);
+}
+
+TEST(RobotTour, EachStationTiltsTheBitByTheTiltInAnotherDirection) {
+  RobotTourOptions o;  // 8 stations, 20 degrees
+  const auto tour = make_robot_tour(o, Eigen::Vector3d(0, 0, 180), 1.5);
+  const auto moves = urscript::movel_targets(urscript::parse_program(tour.urscript));
+  ASSERT_EQ(moves.size(), 8u);
+  ASSERT_EQ(tour.tool_rotvecs_rad.size(), 8u);
+  std::vector<Eigen::Vector3d> leans;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < moves.size(); ++i) {
+    const Eigen::Vector3d rv = moves[i].target.rotvec_rad;
+    EXPECT_LT((rv - tour.tool_rotvecs_rad[i]).norm(), 1e-3) << i;
+    const Eigen::Vector3d axis = Eigen::AngleAxisd(rv.norm(), rv.normalized()).matrix().col(2);
+    // The tool's +z is 20 degrees from -up...
+    EXPECT_NEAR(std::acos(-axis.z()) * 180.0 / 3.14159265358979, 20.0, 0.01) << i;
+    leans.push_back(Eigen::Vector3d(axis.x(), axis.y(), 0).normalized());
+    sum += axis;
+  }
+  // ... leaning each way once (eight directions 45 degrees apart), so that the mean is -up.
+  for (std::size_t i = 0; i < leans.size(); ++i)
+    for (std::size_t j = i + 1; j < leans.size(); ++j)
+      EXPECT_LT(leans[i].dot(leans[j]), std::cos(44.0 * 3.14159265358979 / 180.0)) << i << " " << j;
+  EXPECT_LT((sum.normalized() + Eigen::Vector3d::UnitZ()).norm(), 1e-5);  // the script's digits
+  // No tilt: one orientation, the program's own.
+  o.tilt_deg = 0;
+  const auto flat = make_robot_tour(o, Eigen::Vector3d(0, 0, 180), 1.5);
+  for (const auto& m : urscript::movel_targets(urscript::parse_program(flat.urscript)))
+    EXPECT_LT((m.target.rotvec_rad - urscript::tool_rotvec_pointing_down(o.up_robot)).norm(), 1e-6);
+  EXPECT_NE(flat.tour_hash, tour.tour_hash);
+  o.tilt_deg = 31;
+  EXPECT_THROW(make_robot_tour(o, Eigen::Vector3d(0, 0, 180), 1.5), core::InvalidArgument);
 }
 
 TEST(RobotTour, HashChangesWithTheTourAndNotOtherwise) {

@@ -5,6 +5,7 @@
 
 #include "lamina/core/errors.hpp"
 #include "lamina/registration/quality.hpp"
+#include "lamina/registration/touch_registration.hpp"
 
 namespace lamina::registration {
 
@@ -49,6 +50,30 @@ TouchBudget touch_budget(const Points& stations_tracker_mm,
   b.stations_part_mm =
       predict_tre(stations_tracker_mm, target_tracker_mm, b.station_fle_mm).tre_rms_mm;
   b.probe_tip_part_mm = std::sqrt(3.0) * probe_tip_sd_mm;
+  b.tre_mm = std::hypot(b.stations_part_mm, b.probe_tip_part_mm);
+  return b;
+}
+
+TouchBudget touch_budget_with_bit(const Points& stations_tracker_mm,
+                                  const std::vector<Eigen::Matrix3d>& tool_rotations,
+                                  const Eigen::Isometry3d& T_robot_tracker,
+                                  const Eigen::Matrix3d& tool_rotation_at_cut,
+                                  const Eigen::Vector3d& target_tracker_mm, double tracker_noise_mm,
+                                  double mean_frames_per_station, double touch_fle_mm,
+                                  double robot_repeatability_mm, double probe_tip_sd_mm) {
+  // The station FLE and the probe tip's part as without the bit.
+  TouchBudget b =
+      touch_budget(stations_tracker_mm, target_tracker_mm, tracker_noise_mm,
+                   mean_frames_per_station, touch_fle_mm, robot_repeatability_mm, probe_tip_sd_mm);
+  const Eigen::Matrix<double, 9, 9> covariance =
+      joint_touch_unit_covariance(stations_tracker_mm, tool_rotations, T_robot_tracker) *
+      (b.station_fle_mm * b.station_fle_mm / 3.0);
+  const Eigen::Vector3d x = T_robot_tracker.linear() * target_tracker_mm;
+  Eigen::Matrix<double, 3, 9> A;
+  A.block<3, 3>(0, 0) << 0, x.z(), -x.y(), -x.z(), 0, x.x(), x.y(), -x.x(), 0;  // -[R x]x
+  A.block<3, 3>(0, 3).setIdentity();
+  A.block<3, 3>(0, 6) = -tool_rotation_at_cut;
+  b.stations_part_mm = std::sqrt(std::max(0.0, (A * covariance * A.transpose()).trace()));
   b.tre_mm = std::hypot(b.stations_part_mm, b.probe_tip_part_mm);
   return b;
 }

@@ -74,6 +74,7 @@ class RelativeToBase {
 };
 
 class RegistrationComponent : public core::Component {
+  struct TrackerRobot;  // the tracker-to-robot stage, defined with the other state below
  public:
   explicit RegistrationComponent(core::ComponentContext ctx) : Component(std::move(ctx)) {
     const auto volume_prefix = params().get<std::string>("volume_prefix", "lamina/volume");
@@ -168,6 +169,10 @@ class RegistrationComponent : public core::Component {
     touch_options_.max_station_residual_mm =
         params().get_double("robot_max_station_residual_mm", 1.5, 0.1, 20.0);
     touch_options_.max_fre_mm = params().get_double("robot_max_fre_mm", 1.0, 0.05, 20.0);
+    touch_options_.max_bit_sd_mm = params().get_double("bit_max_sd_mm", 0.3, 0.01, 5.0);
+    touch_options_.max_bit_correction_mm =
+        params().get_double("bit_max_correction_mm", 3.0, 0.1, 20.0);
+    bit_tool_ = params().get<std::string>("bit_tool", "bit");
     robot_base_tool_ = params().get<std::string>("robot_base_tool", "");
     robot_base_in_N_ = RelativeToBase(base_tool_);
     robot_base_file_ = params().get<std::string>("robot_base_file", "");
@@ -270,11 +275,7 @@ class RegistrationComponent : public core::Component {
     double tre_nr = -1;
     if (registered_ && robot_reg_ && robot_reg_->stations_tracker_mm.size() >= 3) {
       try {
-        const Eigen::Vector3d target_N = image_fit_.T_target_source * where;
-        tre_nr = touch_budget(robot_reg_->stations_tracker_mm, target_N, tracker_noise_mm_,
-                              robot_reg_->mean_frames, touch_fle_mm_, robot_repeatability_mm_,
-                              robot_reg_->probe_tip_sd_mm)
-                     .tre_mm;
+        tre_nr = touched_tre_mm(*robot_reg_, image_fit_.T_target_source * where);
       } catch (const std::exception& e) {
         log().warn("no TRE for the touched stations: {}", e.what());
       }
@@ -425,6 +426,7 @@ class RegistrationComponent : public core::Component {
       out.converged(c.converged);
       out.max_jaccard(c.diversity.max_jaccard);
       out.min_pair_angle_deg(c.diversity.min_pair_angle_deg);
+      out.predicted_sd_mm(r.tip_sd_mm);
       log().info(
           "pivot calibration of '{}': tip ({:.2f}, {:.2f}, {:.2f}) mm, residual {:.3f} mm "
           "RMS, {} of {} poses",
@@ -487,7 +489,7 @@ class RegistrationComponent : public core::Component {
     }
     touch_->live.add_robot({static_cast<std::int64_t>(r.header().stamp_ns()),
                             ball_centre_from_tcp_mm(tcp_mm, rotvec, tour_->burr_radius_mm()),
-                            v.norm() * 1e3, running});
+                            rotation_from_rotvec(rotvec), v.norm() * 1e3, running});
   }
 
   void on_touch_pose(const lamina::ToolPose& p) {
@@ -549,6 +551,50 @@ class RegistrationComponent : public core::Component {
     }
   }
 
+  // The touches' predicted TRE at a target in N: with the bit calibrated by them, the joint
+  // fit's, for a cut in the tour's mean orientation (error_budget.hpp).
+  double touched_tre_mm(const TrackerRobot& m, const Eigen::Vector3d& target_N) const {
+    if (m.tool_rotations.size() == m.stations_tracker_mm.size() && !m.tool_rotations.empty())
+      return touch_budget_with_bit(m.stations_tracker_mm, m.tool_rotations, m.T,
+                                   mean_rotation(m.tool_rotations), target_N, tracker_noise_mm_,
+                                   m.mean_frames, touch_fle_mm_, robot_repeatability_mm_,
+                                   m.probe_tip_sd_mm)
+          .tre_mm;
+    return touch_budget(m.stations_tracker_mm, target_N, tracker_noise_mm_, m.mean_frames,
+                        touch_fle_mm_, robot_repeatability_mm_, m.probe_tip_sd_mm)
+        .tre_mm;
+  }
+
+  // The bit's ball centre in E from the touches (the tour's TCP less r_b, corrected by the fit).
+  void publish_bit_calibration(const TouchResult& r) {
+    lamina::ToolCalibration out;
+    out.header().stamp_ns(core::realtime_ns());
+    out.tool_id(bit_tool_.substr(0, 63));
+    out.command_id(touch_->command_id.substr(0, 79));
+    out.reference_frame("R");
+    out.point("ball_centre");
+    out.method("probe_touch_joint");
+    out.poses_seen(static_cast<std::uint32_t>(r.stations.size()));
+    out.pose_count(static_cast<std::uint32_t>(r.stations.size()));
+    const double nan = std::nan("");
+    out.pivot_point_mm(imaging::vector_to_idl(Eigen::Vector3d::Constant(nan)));
+    const Eigen::Vector3d tcp(tour_->tcp_flange_mm().x(), tour_->tcp_flange_mm().y(),
+                              tour_->tcp_flange_mm().z());
+    const Eigen::Vector3d centre =
+        tcp - tour_->burr_radius_mm() * Eigen::Vector3d::UnitZ() + r.bit_correction_flange_mm;
+    out.t_tool_tip_mm(imaging::vector_to_idl(centre));
+    out.residual_rms_mm(r.fre_mm);
+    out.predicted_sd_mm(r.bit_sd_mm);
+    out.converged(true);
+    out.accepted(true);
+    calibration_out_->publish(out);
+    log().info(
+        "bit '{}' calibrated by the touches: ball centre ({:.3f}, {:.3f}, {:.3f}) mm in the "
+        "flange frame, {:.3f} mm from the tour's, 1 sd {:.3f} mm (tilts spread {:.0f} deg)",
+        bit_tool_, centre.x(), centre.y(), centre.z(), r.bit_correction_flange_mm.norm(),
+        r.bit_sd_mm, r.tilt_spread_deg);
+  }
+
   // Right after a touch registration: the robot's base marker in R, stored with its date.
   void record_base_marker() {
     if (robot_base_tool_.empty()) return;
@@ -563,11 +609,7 @@ class RegistrationComponent : public core::Component {
     r.registered_unix_ns = robot_reg_->stamp_ns;
     const Eigen::Vector3d target_N = image_fit_.T_target_source * target().first;
     try {
-      r.tre_tracker_robot_mm =
-          touch_budget(robot_reg_->stations_tracker_mm, target_N, tracker_noise_mm_,
-                       robot_reg_->mean_frames, touch_fle_mm_, robot_repeatability_mm_,
-                       robot_reg_->probe_tip_sd_mm)
-              .tre_mm;
+      r.tre_tracker_robot_mm = touched_tre_mm(*robot_reg_, target_N);
     } catch (const std::exception&) {
       r.tre_tracker_robot_mm = 0;
     }
@@ -600,7 +642,10 @@ class RegistrationComponent : public core::Component {
       m.method = "probe_touch";
       m.fre_mm = r.fre_mm;
       m.residuals_mm = r.residuals_mm;
-      for (const auto& st : r.stations) m.stations_tracker_mm.push_back(st.tracker_mm);
+      for (const auto& st : r.stations) {
+        m.stations_tracker_mm.push_back(st.tracker_mm);
+        if (r.bit_calibrated) m.tool_rotations.push_back(st.tool_rotation);
+      }
       m.stamp_ns = core::realtime_ns();
       m.probe_residual_mm = touch_->probe_tip.residual_mm;
       m.probe_tip_sd_mm = touch_->probe_tip.tip_sd_mm;
@@ -612,6 +657,11 @@ class RegistrationComponent : public core::Component {
       robot_reg_ = m;
       robot_refusal_.clear();
       record_base_marker();
+      if (r.bit_calibrated)
+        publish_bit_calibration(r);
+      else
+        log().warn("robot registration '{}': the bit is not calibrated: {}", touch_->command_id,
+                   r.bit_refusal);
     }
     if (robot_reg_)
       log().info("robot registration '{}': {} stations, FRE {:.3f} mm ({} stops without a touch)",
@@ -712,6 +762,7 @@ class RegistrationComponent : public core::Component {
   core::Output<lamina::FiducialSet>* fiducials_out_ = nullptr;
   core::Output<lamina::Registration>* result_out_ = nullptr;
   core::Output<lamina::ToolCalibration>* calibration_out_ = nullptr;
+  std::string bit_tool_ = "bit";  // the robot's tool the touches calibrate
   // A pivot calibration in progress: the tool, its poses so far, when to solve.
   struct Pivoting {
     Pivoting(std::string tool_id, std::string command, LivePivot pivot, std::int64_t deadline,
@@ -751,6 +802,7 @@ class RegistrationComponent : public core::Component {
     double fre_mm = 0;
     std::vector<double> residuals_mm;
     Points stations_tracker_mm;
+    std::vector<Eigen::Matrix3d> tool_rotations;  // per station, when the touches fit the bit
     std::int64_t stamp_ns = 0;
     double probe_residual_mm = -1;
     double probe_tip_sd_mm = 0;
@@ -811,6 +863,9 @@ void register_components(core::ComponentRegistry& registry) {
       {"T_robot_tracker",
        "average_frames",
        "base_tool",
+       "bit_max_correction_mm",
+       "bit_max_sd_mm",
+       "bit_tool",
        "block_tool",
        "box_topic",
        "calibration_topic",

@@ -209,11 +209,22 @@ class Tracker {
   std::thread thread_;
 };
 
-lamina::RobotState robot_state(const Eigen::Vector3d& tip_mm, double speed_mm_s, bool running) {
+// The tool pointing down, tilted `tilt_deg` about a horizontal axis turned 135 degrees per station.
+Eigen::Matrix3d tool_rotation(double tilt_deg, std::size_t station) {
+  const double phi = 135.0 * static_cast<double>(station) * kPi / 180.0;
+  return Eigen::AngleAxisd(tilt_deg * kPi / 180.0, Eigen::Vector3d(std::cos(phi), std::sin(phi), 0))
+             .toRotationMatrix() *
+         Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitY()).toRotationMatrix();
+}
+
+lamina::RobotState robot_state(const Eigen::Vector3d& tip_mm, double speed_mm_s, bool running,
+                               const Eigen::Matrix3d& R = tool_rotation(0, 0)) {
   lamina::RobotState s;
   s.header().stamp_ns(core::realtime_ns());
   s.tcp_position_m({tip_mm.x() / 1e3, tip_mm.y() / 1e3, tip_mm.z() / 1e3});
-  s.tcp_rotvec_rad({0.0, kPi, 0.0});  // pointing down: the ball's centre r_b above the tip
+  const Eigen::AngleAxisd aa(R);
+  const Eigen::Vector3d rv = aa.axis() * aa.angle();
+  s.tcp_rotvec_rad({rv.x(), rv.y(), rv.z()});  // the ball's centre r_b behind the tip
   s.tcp_speed_m_s({speed_mm_s / 1e3, 0, 0, 0, 0, 0});
   s.program_running(running);
   s.connected(true);
@@ -229,6 +240,11 @@ struct Rig {
   imaging::PhantomModel model{imaging::PhantomOptions{}};
   World world;
   std::unique_ptr<Tracker> tracker;
+  // The tour's tilt, and the true bit's ball centre against the one its program assumes
+  // (flange frame): the touches on a tilted tour must find it.
+  double tilt_deg = 0;
+  Eigen::Vector3d bit_error_flange_mm = Eigen::Vector3d::Zero();
+  const Eigen::Vector3d tour_tcp_flange_mm{0.0, 0.0, 181.5};
 
   explicit Rig(int salt, const std::string& base_marker_file = "") {
     const int domain = 1 + static_cast<int>((::getpid() * 23 + salt) % 200);
@@ -300,26 +316,30 @@ struct Rig {
     tour.plan_hash("xxh3_128:tour");
     tour.purpose(lamina::PATH_ROBOT_REGISTRATION);
     tour.burr_radius_mm(kBurrRadiusMm);
+    tour.tcp_flange_mm(imaging::vector_to_idl(tour_tcp_flange_mm));
+    tour.max_tool_tilt_deg(tilt_deg);
     tour.verified(true);
     lab->paths->publish(tour);
     std::this_thread::sleep_for(200ms);
     Eigen::Vector3d at = tips_robot_mm.front() + Eigen::Vector3d(0, 0, 50);
     for (std::size_t s = 0; s < tips_robot_mm.size(); ++s) {
       const Eigen::Vector3d from = at, to = tips_robot_mm[s];
+      const Eigen::Matrix3d R = tool_rotation(tilt_deg, s);
       tracker->lift();
       for (int k = 1; k <= 50; ++k) {  // 125 Hz
-        auto st = robot_state(from + (to - from) * (k / 50.0), (to - from).norm() / 0.4, true);
+        auto st = robot_state(from + (to - from) * (k / 50.0), (to - from).norm() / 0.4, true, R);
         lab->states->publish(st);
         std::this_thread::sleep_for(8ms);
       }
       at = to;
       for (int k = 0; k < 200; ++k) {
         if (k == 50) {
-          const Eigen::Vector3d ball = to + Eigen::Vector3d(0, 0, kBurrRadiusMm);
+          const Eigen::Vector3d ball =
+              to - kBurrRadiusMm * R.col(2) + R * bit_error_flange_mm;  // where it truly is
           tracker->touch(ball, static_cast<int>(s) == off_burr_station ? Eigen::Vector3d(5, 0, 0)
                                                                        : Eigen::Vector3d::Zero());
         }
-        auto st = robot_state(to, 0.0, true);
+        auto st = robot_state(to, 0.0, true, R);
         lab->states->publish(st);
         std::this_thread::sleep_for(8ms);
       }
@@ -341,6 +361,10 @@ const std::vector<Eigen::Vector3d> kStations = {{-445, -140, 228}, {-531, -127, 
 
 TEST(RobotRegistrationComponent, TouchesOnTheBurrGiveTrackerToRobotAndCloseTheChain) {
   Rig rig(1);
+  // A tilted tour with a bit 1.27 mm off the TCP its program assumes: a fit that left the bit
+  // out would put T_RN that far off at the stations.
+  rig.tilt_deg = 20;
+  rig.bit_error_flange_mm = Eigen::Vector3d(0.6, -0.5, 1.0);
   ASSERT_TRUE(rig.calibrate_probe()) << "the probe's pivot calibration was not accepted";
   rig.command(lamina::OPERATOR_REGISTER_ROBOT, "reg-robot-1", 60.0);
   rig.run_tour(kStations);
@@ -364,6 +388,26 @@ TEST(RobotRegistrationComponent, TouchesOnTheBurrGiveTrackerToRobotAndCloseTheCh
   EXPECT_NEAR(r->predicted_tre_mm(),
               std::hypot(r->tre_image_tracker_mm(), r->tre_tracker_robot_mm()), 1e-9);
   EXPECT_GT(r->probe_calibration_residual_mm(), 0.0);
+  // The bit, calibrated by the same touches: its ball centre in the flange frame, published.
+  std::optional<lamina::ToolCalibration> bit;
+  {
+    std::lock_guard<std::mutex> lock(rig.lab->m);
+    for (const auto& c : rig.lab->calibrations)
+      if (c.tool_id().to_string() == "bit") bit = c;
+  }
+  ASSERT_TRUE(bit.has_value()) << "no ToolCalibration of the bit";
+  EXPECT_TRUE(bit->accepted()) << bit->refusal();
+  EXPECT_EQ(bit->point().to_string(), "ball_centre");
+  EXPECT_EQ(bit->method().to_string(), "probe_touch_joint");
+  EXPECT_EQ(bit->command_id().to_string(), "reg-robot-1");
+  const Eigen::Vector3d truth =
+      rig.tour_tcp_flange_mm - kBurrRadiusMm * Eigen::Vector3d::UnitZ() + rig.bit_error_flange_mm;
+  const Eigen::Vector3d found(bit->t_tool_tip_mm().x(), bit->t_tool_tip_mm().y(),
+                              bit->t_tool_tip_mm().z());
+  EXPECT_LT((found - truth).norm(), std::max(0.5, 3 * bit->predicted_sd_mm()))
+      << found.transpose() << " against " << truth.transpose();
+  EXPECT_GT(bit->predicted_sd_mm(), 0.0);
+  EXPECT_LT(bit->predicted_sd_mm(), 0.3);
 }
 
 TEST(RobotRegistrationComponent, RefusesWithoutACalibratedProbeAndATouchOffTheBurr) {

@@ -26,6 +26,21 @@ struct Tour {
   double off_mm = 4.0;
   int untouched_station = -1;  // the probe never settles there
   unsigned seed = 1;
+  // The tool tilted this far at the stations (about an axis turned 135 degrees from one to the
+  // next, as the planner's tour does), and the bit's true ball centre this far (flange frame)
+  // from where the program's TCP puts it.
+  double tilt_deg = 0;
+  Eigen::Vector3d bit_error_flange_mm = Eigen::Vector3d::Zero();
+
+  Eigen::Matrix3d rotation(std::size_t s) const {
+    const Eigen::Matrix3d down =
+        Eigen::AngleAxisd(3.14159265358979, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    const double phi = 135.0 * static_cast<double>(s) * 3.14159265358979 / 180.0;
+    return Eigen::AngleAxisd(tilt_deg * 3.14159265358979 / 180.0,
+                             Eigen::Vector3d(std::cos(phi), std::sin(phi), 0))
+               .toRotationMatrix() *
+           down;
+  }
 
   Tour() {
     T_robot_tracker.linear() =
@@ -40,23 +55,25 @@ struct Tour {
     std::int64_t t = 0;
     Eigen::Vector3d at = stations_robot_mm.front() + Eigen::Vector3d(0, 0, 40);
     // The arm stands at home first, not in a program: no station whatever the probe does.
-    for (int k = 0; k < 2000; ++k, t += 2 * kMs) reg.add_robot({t, at, 0.0, false});
+    Eigen::Matrix3d R = rotation(0);
+    for (int k = 0; k < 2000; ++k, t += 2 * kMs) reg.add_robot({t, at, R, 0.0, false});
     for (std::size_t s = 0; s < stations_robot_mm.size(); ++s) {
       const Eigen::Vector3d from = at, to = stations_robot_mm[s];
+      R = rotation(s);
       const auto move_ticks = static_cast<int>(move_s * 500);
       for (int k = 0; k < move_ticks; ++k, t += 2 * kMs) {
         const double u = (k + 1.0) / move_ticks;
-        reg.add_robot({t, from + u * (to - from), (to - from).norm() / move_s, true});
+        reg.add_robot({t, from + u * (to - from), R, (to - from).norm() / move_s, true});
         if (k % 25 == 0)  // the probe held away, moving with the surgeon's hand
           reg.add_probe({t, T_tracker_robot * (to + Eigen::Vector3d(60 - 30 * u, 20, 10))});
       }
       at = to;
       const auto dwell_ticks = static_cast<int>(dwell_s * 500);
       for (int k = 0; k < dwell_ticks; ++k, t += 2 * kMs) {
-        reg.add_robot({t, to, 0.0, true});
+        reg.add_robot({t, to, R, 0.0, true});
         if (k % 25 != 0) continue;  // 20 Hz
         const double since = k / 500.0;
-        Eigen::Vector3d truth = T_tracker_robot * to;
+        Eigen::Vector3d truth = T_tracker_robot * (to + R * bit_error_flange_mm);
         if (static_cast<int>(s) == off_burr_station) truth += Eigen::Vector3d(off_mm, 0, 0);
         Eigen::Vector3d p;
         if (since < 1.0 || static_cast<int>(s) == untouched_station)  // approaching
@@ -66,7 +83,7 @@ struct Tour {
         reg.add_probe({t, p});
       }
     }
-    for (int k = 0; k < 1000; ++k, t += 2 * kMs) reg.add_robot({t, at, 0.0, false});
+    for (int k = 0; k < 1000; ++k, t += 2 * kMs) reg.add_robot({t, at, R, 0.0, false});
   }
 };
 
@@ -90,6 +107,81 @@ TEST(TouchRegistration, RecoversTheTransformFromEightTouchedStations) {
     EXPECT_GE(s.probe_frames, 5u);
     EXPECT_GE(s.robot_still_s, 2.9);
   }
+}
+
+TEST(TouchRegistration, OneOrientationRegistersButLeavesTheBitUncalibratedSayingWhy) {
+  Tour tour;
+  TouchRegistration reg;
+  tour.feed(reg);
+  const auto r = reg.finish();
+  ASSERT_TRUE(r.accepted) << r.refusal;
+  EXPECT_FALSE(r.bit_calibrated);
+  EXPECT_NE(r.bit_refusal.find("tour_tilt_deg"), std::string::npos) << r.bit_refusal;
+}
+
+TEST(TouchRegistration, TiltedStationsFindTheBitsOffsetWithTheTransform) {
+  Tour tour;
+  tour.tilt_deg = 20;
+  tour.bit_error_flange_mm =
+      Eigen::Vector3d(0.2, -0.15, 0.4);  // the bench's bit against its drawing
+  Eigen::Vector3d sum_error = Eigen::Vector3d::Zero();
+  double sum_sq = 0, sum_sd = 0;
+  const int trials = 40;
+  for (int k = 0; k < trials; ++k) {
+    tour.seed = 100 + k;
+    TouchRegistration reg;
+    tour.feed(reg);
+    const auto r = reg.finish();
+    ASSERT_TRUE(r.accepted) << r.refusal;
+    ASSERT_TRUE(r.bit_calibrated) << r.bit_refusal;
+    EXPECT_NEAR(r.tilt_spread_deg, 40.0, 1.0);
+    const Eigen::Vector3d e = r.bit_correction_flange_mm - tour.bit_error_flange_mm;
+    sum_error += e / trials;
+    sum_sq += e.squaredNorm() / trials;
+    sum_sd += r.bit_sd_mm / trials;
+    // The transform is the true one: the bit's offset did not leak into it.
+    const Eigen::Vector3d c(-490, -100, 250);
+    EXPECT_LT((r.T_robot_tracker * (tour.T_robot_tracker.inverse() * c) - c).norm(), 0.5);
+  }
+  // Unbiased, and as uncertain as the fit predicts: the RMS error over the trials against the
+  // predicted worst-direction sd (the RMS over three directions lies below sqrt(3) x it).
+  EXPECT_LT(sum_error.norm(), 0.1) << sum_error.transpose();
+  EXPECT_LT(std::sqrt(sum_sq), std::sqrt(3.0) * sum_sd);
+  EXPECT_GT(std::sqrt(sum_sq), 0.3 * sum_sd);
+  // Without the joint fit the same touches would leave 0.49 mm of the bit in the cut.
+}
+
+TEST(TouchRegistration, RefusesABitFarFromTheProgramsTcp) {
+  Tour tour;
+  tour.tilt_deg = 20;
+  tour.bit_error_flange_mm = Eigen::Vector3d(0, 0, 4.0);  // a bit 4 mm longer than the drawing's
+  TouchRegistration reg;
+  tour.feed(reg);
+  const auto r = reg.finish();
+  ASSERT_FALSE(r.accepted);
+  EXPECT_NE(r.refusal.find("check the bit"), std::string::npos) << r.refusal;
+}
+
+TEST(TouchRegistration, JointFitIsExactOnNoiseFreeStations) {
+  std::vector<Eigen::Vector3d> tracker, robot;
+  std::vector<Eigen::Matrix3d> rotations;
+  Tour tour;
+  tour.tilt_deg = 15;
+  const Eigen::Vector3d delta(0.3, -0.2, 0.5);
+  for (std::size_t s = 0; s < tour.stations_robot_mm.size(); ++s) {
+    rotations.push_back(tour.rotation(s));
+    robot.push_back(tour.stations_robot_mm[s]);
+    tracker.push_back(tour.T_robot_tracker.inverse() * (robot.back() + rotations.back() * delta));
+  }
+  const auto f = fit_touches_with_bit(tracker, robot, rotations);
+  EXPECT_TRUE(f.converged);
+  EXPECT_LT((f.bit_correction_flange_mm - delta).norm(), 1e-6);
+  EXPECT_LT((f.T_robot_tracker.matrix() - tour.T_robot_tracker.matrix()).cwiseAbs().maxCoeff(),
+            1e-6);
+  EXPECT_LT(f.fre_mm, 1e-6);
+  // One orientation: the offset cannot be told from the translation.
+  for (auto& R : rotations) R = tour.rotation(0);
+  EXPECT_THROW(fit_touches_with_bit(tracker, robot, rotations), core::InvalidArgument);
 }
 
 TEST(TouchRegistration, RefusesATouchOffTheBurrNamingTheStation) {

@@ -72,9 +72,10 @@ std::string program_mismatch(const Plan& plan, const std::string& script,
                   : Eigen::Matrix3d::Identity();
     const double off_deg =
         std::acos(std::clamp(R.col(2).dot(down), -1.0, 1.0)) * 180.0 / 3.14159265358979323846;
-    if (!(off_deg <= tol.tool_axis_deg))
+    if (!(off_deg <= tol.tool_axis_deg + plan.max_tool_tilt_deg))
       return "move " + std::to_string(move) + " tilts the tool " + num(off_deg) +
-             " degrees away from the plan's -up";
+             " degrees away from the plan's -up (the plan allows " +
+             num(tol.tool_axis_deg + plan.max_tool_tilt_deg) + ")";
     ++move;
   }
   if (tcp_count != 1)

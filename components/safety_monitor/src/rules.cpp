@@ -474,6 +474,13 @@ std::vector<Violation> SafetyRules::on_plan(const Plan& p, std::int64_t now) {
   } else if (p.robot_registration_tour && p.v_max_mm_s > t_.max_tour_speed_mm_s) {
     bad = "a robot registration tour at " + fmt(p.v_max_mm_s) + " mm/s, above the monitor's " +
           fmt(t_.max_tour_speed_mm_s) + " mm/s for tours";
+  } else if (!(std::isfinite(p.max_tool_tilt_deg) && p.max_tool_tilt_deg >= 0 &&
+               p.max_tool_tilt_deg <= (p.robot_registration_tour ? t_.max_tour_tilt_deg : 0.0))) {
+    bad = p.robot_registration_tour
+              ? "a robot registration tour tilting the tool " + fmt(p.max_tool_tilt_deg) +
+                    " degrees, above the monitor's " + fmt(t_.max_tour_tilt_deg) + " for tours"
+              : "a grinding plan tilting the tool " + fmt(p.max_tool_tilt_deg) +
+                    " degrees (a plan holds one orientation)";
   } else {
     for (std::size_t i = 0; i < p.points.size(); ++i) {
       const auto& w = p.points[i];

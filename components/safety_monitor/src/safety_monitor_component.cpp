@@ -142,6 +142,7 @@ class SafetyMonitorComponent : public core::Component {
     t.v_max_without_plan_mm_s =
         p.get_double("v_max_without_plan_mm_s", t.v_max_without_plan_mm_s, 0.1, 1000.0);
     t.max_tour_speed_mm_s = p.get_double("max_tour_speed_mm_s", t.max_tour_speed_mm_s, 1.0, 200.0);
+    t.max_tour_tilt_deg = p.get_double("max_tour_tilt_deg", t.max_tour_tilt_deg, 0.0, 45.0);
     t.force_limit_n = p.get_double("force_limit_n", t.force_limit_n, 0.1, 1000.0);
     t.force_rate_limit_n_s = p.get_double("force_rate_limit_n_s", t.force_rate_limit_n_s, 1.0, 1e6);
     t.force_rate_window_ms =
@@ -275,6 +276,7 @@ class SafetyMonitorComponent : public core::Component {
     Plan p;
     p.sampled = std::move(sampled);
     p.robot_registration_tour = tour;
+    p.max_tool_tilt_deg = g.max_tool_tilt_deg();
     p.margin_mm = g.margin_mm();
     p.plan_hash = g.plan_hash().to_string();
     p.registration_id = g.registration_id().to_string();
@@ -517,6 +519,7 @@ void register_components(core::ComponentRegistry& registry) {
                                         "tracked_tools",
                                         "v_max_without_plan_mm_s",
                                         "max_tour_speed_mm_s",
+                                        "max_tour_tilt_deg",
                                         "watched_components",
                                         "workspace_radius_m"});
 }

@@ -7,6 +7,8 @@
 #include <limits>
 #include <random>
 
+#include <Eigen/Geometry>
+
 #include "lamina/core/errors.hpp"
 #include "lamina/safety_monitor/derived_floor.hpp"
 #include "lamina/safety_monitor/program_check.hpp"
@@ -699,6 +701,54 @@ TEST(SafetyRules, R6_TheRobotRegistrationTourRunsWithoutARegistrationAndAGrindin
   EXPECT_FALSE(g.rules->rearm(g.now).armed);
   EXPECT_TRUE(has_rule(g.rules->on_program(program_of("p", "plan-9", plan), g.now),
                        sm::rule::kNoRegistration));
+}
+
+TEST(SafetyRules, R6_ATourMayTiltTheToolAsFarAsItSaysAndNoFurtherAGrindingPlanNotAtAll) {
+  // A tour whose stations tilt the bit 20 degrees (the touches then calibrate the bit too).
+  sm::Plan tour = straight_plan("tour-2");
+  tour.registration_id.clear();
+  tour.robot_registration_tour = true;
+  tour.max_tool_tilt_deg = 20.0;
+  auto tilted_script = [&](double tilt_deg) {
+    std::vector<lamina::urscript::ScriptWaypoint> w;
+    const Eigen::Vector3d down =
+        lamina::urscript::tool_rotvec_pointing_down(tour.up_direction_robot);
+    const Eigen::Matrix3d R_down = Eigen::AngleAxisd(down.norm(), down.normalized()).matrix();
+    for (std::size_t i = 0; i < tour.points.size(); ++i) {
+      lamina::urscript::ScriptWaypoint s{tour.points[i].tip_robot_mm, tour.points[i].speed_mm_s,
+                                         0.0};
+      const double phi = 2.356 * static_cast<double>(i);
+      const Eigen::AngleAxisd a(Eigen::AngleAxisd(tilt_deg * M_PI / 180.0,
+                                                  Eigen::Vector3d(std::cos(phi), std::sin(phi), 0))
+                                    .toRotationMatrix() *
+                                R_down);
+      s.tool_rotvec_rad = a.axis() * a.angle();
+      w.push_back(s);
+    }
+    lamina::urscript::ProgramOptions o;
+    o.tcp_offset_mm = Eigen::Vector3d(0, 0, 181.5);
+    o.tool_rotvec_rad = down;
+    return lamina::urscript::generate_program(w, o);
+  };
+  EXPECT_EQ(sm::program_mismatch(tour, tilted_script(20.0)), "");
+  const auto too_far = sm::program_mismatch(tour, tilted_script(22.0));
+  EXPECT_NE(too_far.find("tilts the tool 22"), std::string::npos) << too_far;
+  // The same tilts under a plan that holds one orientation: refused at the first move.
+  sm::Plan flat = tour;
+  flat.max_tool_tilt_deg = 0;
+  EXPECT_NE(sm::program_mismatch(flat, tilted_script(20.0)).find("move 0 tilts"),
+            std::string::npos);
+  // The monitor's own ceilings on the path itself.
+  Rig a;
+  EXPECT_FALSE(has_rule(a.rules->on_plan(tour, a.now), sm::rule::kBadInput));
+  Rig b;
+  sm::Plan steep = tour;
+  steep.max_tool_tilt_deg = 35.0;  // above max_tour_tilt_deg (30)
+  EXPECT_TRUE(has_rule(b.rules->on_plan(steep, b.now), sm::rule::kBadInput));
+  Rig c;
+  sm::Plan grinding = straight_plan("plan-tilted");
+  grinding.max_tool_tilt_deg = 5.0;  // a grinding plan holds one orientation
+  EXPECT_TRUE(has_rule(c.rules->on_plan(grinding, c.now), sm::rule::kBadInput));
 }
 
 // ------------------------------------------------------------------------------ robustness

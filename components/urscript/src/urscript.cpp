@@ -81,7 +81,8 @@ std::string generate_program(const std::vector<ScriptWaypoint>& waypoints,
   for (std::size_t i = 0; i < waypoints.size(); ++i) {
     const auto& w = waypoints[i];
     if (!w.tip_robot_mm.allFinite() || !std::isfinite(w.speed_mm_s) ||
-        !std::isfinite(w.blend_radius_mm) || !std::isfinite(w.dwell_s)) {
+        !std::isfinite(w.blend_radius_mm) || !std::isfinite(w.dwell_s) ||
+        (w.tool_rotvec_rad && !w.tool_rotvec_rad->allFinite())) {
       throw ScriptError("waypoint " + std::to_string(i) + " has a non-finite value");
     }
     if (w.speed_mm_s <= 0)
@@ -116,7 +117,7 @@ std::string generate_program(const std::vector<ScriptWaypoint>& waypoints,
       os += "\")\n";
     }
     os += "  movel(";
-    append_pose(os, w.tip_robot_mm / 1000.0, o.tool_rotvec_rad);
+    append_pose(os, w.tip_robot_mm / 1000.0, w.tool_rotvec_rad.value_or(o.tool_rotvec_rad));
     os += ", a=";
     os += a;
     os += ", v=";

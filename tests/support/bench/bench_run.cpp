@@ -179,8 +179,12 @@ void BenchRun::start_components() {
                 // the monitors' own path to the arm (the dashboard accepts several clients)
                 "monitor.dashboard_port=" + dashboard, "monitor_backup.dashboard_port=" + dashboard,
                 "tracker.device=" + dir_ + "/ndi0", "planner.layer_mm=1.0", "planner.scallop_mm=0"};
+  // Without the live registration the run is handed what it would have measured: T_RN, and the
+  // bit's ball centre (the simulator without --world grinds with the TCP the program sets, so
+  // the drawing's value is exact there).
   if (!dep_.live_registration)
-    overrides_.push_back("registration.T_robot_tracker=" + scene_.T_robot_tracker);
+    overrides_.insert(overrides_.end(), {"registration.T_robot_tracker=" + scene_.T_robot_tracker,
+                                         "planner.tcp_offset_mm=0,0,180"});
   overrides_.insert(overrides_.end(), dep_.sets.begin(), dep_.sets.end());
   std::vector<std::string> common = {"--domain", std::to_string(domain_), "--profile",
                                      dep_.profile};

@@ -471,7 +471,10 @@ function onCalibration(m) {
   $('calibration').className = '';
   $('calibration').innerHTML = [...calibrations.values()].map((c) => c.accepted
     ? `${c.tool_id} <span class="armed">calibrated</span>: ${(c.point || 'tip').replace('_', ' ')} (${c.t_tool_tip_mm.map((v) => v.toFixed(2)).join(', ')}) mm, ` +
-      `residual ${c.residual_rms_mm.toFixed(3)} mm RMS, ${c.pose_count} of ${c.poses_seen} poses`
+      (c.method === 'probe_touch_joint'
+        ? `from the robot registration's ${c.pose_count} tilted touches, FRE ${c.residual_rms_mm.toFixed(3)} mm`
+        : `pivot residual ${c.residual_rms_mm.toFixed(3)} mm RMS, ${c.pose_count} of ${c.poses_seen} poses`) +
+      (c.predicted_sd_mm > 0 ? `, 1 sd ${c.predicted_sd_mm.toFixed(3)} mm` : '')
     : `${c.tool_id} <span class="notarmed">refused</span>: ${c.refusal}`).join('<br>');
 }
 

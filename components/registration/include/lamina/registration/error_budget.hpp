@@ -14,14 +14,19 @@
 // probe tip's calibration error (sqrt(3) x its predicted 1-sd along the worst direction, an
 // upper bound) moves every touch alike (the probe meets the burr from much the same side).
 //
-// Not in it: the bit's own calibration error. A tour and a cut in one tool orientation absorb
-// it into T_robot_tracker (it is a constant offset in R then); in another orientation it is not.
+// With the bit calibrated by the same touches (tilted stations, touch_registration.hpp) the
+// stations' part is the joint fit's first-order covariance carried to the target: T's error
+// at the target plus the bit's error turned into R by the cut's tool orientation
+// (touch_budget_with_bit); the probe tip's part is unchanged (a common shift of every touch
+// is taken up by T's translation alone).
 #pragma once
 
 #include <cmath>
 #include <cstddef>
+#include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "lamina/registration/rigid.hpp"
 
@@ -47,6 +52,14 @@ TouchBudget touch_budget(const Points& stations_tracker_mm,
                          const Eigen::Vector3d& target_tracker_mm, double tracker_noise_mm,
                          double mean_frames_per_station, double touch_fle_mm,
                          double robot_repeatability_mm, double probe_tip_sd_mm);
+
+TouchBudget touch_budget_with_bit(const Points& stations_tracker_mm,
+                                  const std::vector<Eigen::Matrix3d>& tool_rotations,
+                                  const Eigen::Isometry3d& T_robot_tracker,
+                                  const Eigen::Matrix3d& tool_rotation_at_cut,
+                                  const Eigen::Vector3d& target_tracker_mm, double tracker_noise_mm,
+                                  double mean_frames_per_station, double touch_fle_mm,
+                                  double robot_repeatability_mm, double probe_tip_sd_mm);
 
 inline double chain_tre_mm(double image_tracker_mm, double tracker_robot_mm) {
   return std::sqrt(image_tracker_mm * image_tracker_mm + tracker_robot_mm * tracker_robot_mm);

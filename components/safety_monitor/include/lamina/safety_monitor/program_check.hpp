@@ -18,7 +18,7 @@ namespace lamina::safety_monitor {
 struct ProgramMatchTolerances {
   double position_mm = 0.01;
   double speed_mm_s = 0.01;
-  double tool_axis_deg = 1.0;  // the tool's +z against -up, at every move
+  double tool_axis_deg = 1.0;  // the tool's +z against -up beyond the plan's max_tool_tilt_deg
   double tcp_mm = 0.01;        // set_tcp against the TCP the received calibration gives
 };
 

@@ -104,6 +104,8 @@ struct Thresholds {
   // The robot registration's tour: the monitor's own ceiling on its speed (a tour faster than
   // this, or one with a waypoint on bone, is refused as bad input whatever the planner says).
   double max_tour_speed_mm_s = 60.0;
+  // ... and on its tilt (a plan that tilts the tool and is not a tour is refused too).
+  double max_tour_tilt_deg = 30.0;
   double force_limit_n = 60.0;
   double force_rate_limit_n_s = 3000.0;
   double force_rate_window_ms = 10.0;
@@ -192,6 +194,9 @@ struct Plan {
   // The robot registration's tour (PATH_ROBOT_REGISTRATION): frame R alone, so no registration
   // is required while it is the active plan (R6_no_registration), and no derived floor.
   bool robot_registration_tour = false;
+  // How far its program may tilt the tool from -up at a move (a tour's stations tilt the bit
+  // so that the touches find its offset; a grinding plan holds one orientation: 0).
+  double max_tool_tilt_deg = 0;
   // The pairs the path was planned on, when the monitor has them: a verified path is then also
   // checked against the floor the monitor derives from them (R6_path_below_derived_floor).
   std::optional<SampledSurface> sampled;

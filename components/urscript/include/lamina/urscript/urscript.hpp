@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <variant>
@@ -27,6 +28,10 @@ struct ScriptWaypoint {
   double speed_mm_s = 0;
   double blend_radius_mm = 0;
   double dwell_s = 0;  // sleep(dwell_s) after the move (a robot registration's stations)
+  // This move's tool orientation in R (rotation vector, rad); empty: the program's
+  // tool_rotvec_rad (a grinding plan holds one orientation; the robot registration's tour
+  // tilts the bit at each station so that the touches also find the bit's offset).
+  std::optional<Eigen::Vector3d> tool_rotvec_rad;
 };
 
 struct ProgramOptions {
