@@ -59,6 +59,20 @@ BaseMarkerRecord load_base_marker(const std::string& path) {
       throw bad("tre_tracker_robot_mm", "must be a number in [0, 100) mm");
     r.tre_tracker_robot_mm = j["tre_tracker_robot_mm"].get<double>();
     r.source = j.value("source", "");
+    if (j.contains("bit_ball_centre_flange_mm")) {
+      const auto& b = j["bit_ball_centre_flange_mm"];
+      if (!b.is_array() || b.size() != 3 || !b[0].is_number() || !b[1].is_number() ||
+          !b[2].is_number())
+        throw bad("bit_ball_centre_flange_mm", "must be [x, y, z] in mm");
+      r.bit_ball_centre_flange_mm =
+          Eigen::Vector3d(b[0].get<double>(), b[1].get<double>(), b[2].get<double>());
+      if (!r.bit_ball_centre_flange_mm->allFinite() || r.bit_ball_centre_flange_mm->norm() > 1000)
+        throw bad("bit_ball_centre_flange_mm", "must be finite and within 1 m of the flange");
+      if (!j.contains("bit_sd_mm") || !j["bit_sd_mm"].is_number() ||
+          !(j["bit_sd_mm"].get<double>() >= 0 && j["bit_sd_mm"].get<double>() < 100))
+        throw bad("bit_sd_mm", "must be a number in [0, 100) mm with bit_ball_centre_flange_mm");
+      r.bit_sd_mm = j["bit_sd_mm"].get<double>();
+    }
   } catch (const nlohmann::json::exception& e) {
     throw bad("", e.what());
   }
@@ -70,11 +84,16 @@ void save_base_marker(const std::string& path, const BaseMarkerRecord& r) {
   for (int a = 0; a < 4; ++a)
     rows.push_back({r.T_robot_marker(a, 0), r.T_robot_marker(a, 1), r.T_robot_marker(a, 2),
                     r.T_robot_marker(a, 3)});
-  const nlohmann::json j = {{"tool_id", r.tool_id},
-                            {"T_robot_marker", rows},
-                            {"registered_unix_ns", r.registered_unix_ns},
-                            {"tre_tracker_robot_mm", r.tre_tracker_robot_mm},
-                            {"source", r.source}};
+  nlohmann::json j = {{"tool_id", r.tool_id},
+                      {"T_robot_marker", rows},
+                      {"registered_unix_ns", r.registered_unix_ns},
+                      {"tre_tracker_robot_mm", r.tre_tracker_robot_mm},
+                      {"source", r.source}};
+  if (r.bit_ball_centre_flange_mm) {
+    const auto& b = *r.bit_ball_centre_flange_mm;
+    j["bit_ball_centre_flange_mm"] = {b.x(), b.y(), b.z()};
+    j["bit_sd_mm"] = r.bit_sd_mm;
+  }
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp);

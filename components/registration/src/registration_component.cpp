@@ -525,6 +525,16 @@ class RegistrationComponent : public core::Component {
       m.inputs = "T_robot_tracker=base_marker:" + base_record_->tool_id + " of " +
                  base_record_->source.substr(0, 60);
       robot_reg_ = m;
+      // The bit as that day's touches calibrated it: the same bit, mounted the same way (a new
+      // bit needs a new tour: OPERATOR_REGISTER_ROBOT).
+      if (base_record_->bit_ball_centre_flange_mm) {
+        publish_bit_calibration(*base_record_->bit_ball_centre_flange_mm, base_record_->bit_sd_mm,
+                                0.0, 0, "", "base_marker_record");
+        log().info("bit '{}' from the base marker record: ball centre ({:.3f}, {:.3f}, {:.3f}) mm",
+                   bit_tool_, base_record_->bit_ball_centre_flange_mm->x(),
+                   base_record_->bit_ball_centre_flange_mm->y(),
+                   base_record_->bit_ball_centre_flange_mm->z());
+      }
       log().info("tracker to robot from the base marker {} (registered {:.1f} h ago)",
                  base_record_->tool_id,
                  1e-9 *
@@ -565,38 +575,32 @@ class RegistrationComponent : public core::Component {
         .tre_mm;
   }
 
-  // The bit's ball centre in E from the touches (the tour's TCP less r_b, corrected by the fit).
-  void publish_bit_calibration(const TouchResult& r) {
+  // The bit's ball centre in E (from a tilted tour's touches, or a base marker record's copy).
+  void publish_bit_calibration(const Eigen::Vector3d& centre, double sd_mm, double fre_mm,
+                               std::size_t stations, const std::string& command_id,
+                               const std::string& method) {
     lamina::ToolCalibration out;
     out.header().stamp_ns(core::realtime_ns());
     out.tool_id(bit_tool_.substr(0, 63));
-    out.command_id(touch_->command_id.substr(0, 79));
+    out.command_id(command_id.substr(0, 79));
     out.reference_frame("R");
     out.point("ball_centre");
-    out.method("probe_touch_joint");
-    out.poses_seen(static_cast<std::uint32_t>(r.stations.size()));
-    out.pose_count(static_cast<std::uint32_t>(r.stations.size()));
+    out.method(method.substr(0, 31));
+    out.poses_seen(static_cast<std::uint32_t>(stations));
+    out.pose_count(static_cast<std::uint32_t>(stations));
     const double nan = std::nan("");
     out.pivot_point_mm(imaging::vector_to_idl(Eigen::Vector3d::Constant(nan)));
-    const Eigen::Vector3d tcp(tour_->tcp_flange_mm().x(), tour_->tcp_flange_mm().y(),
-                              tour_->tcp_flange_mm().z());
-    const Eigen::Vector3d centre =
-        tcp - tour_->burr_radius_mm() * Eigen::Vector3d::UnitZ() + r.bit_correction_flange_mm;
     out.t_tool_tip_mm(imaging::vector_to_idl(centre));
-    out.residual_rms_mm(r.fre_mm);
-    out.predicted_sd_mm(r.bit_sd_mm);
+    out.residual_rms_mm(fre_mm);
+    out.predicted_sd_mm(sd_mm);
     out.converged(true);
     out.accepted(true);
     calibration_out_->publish(out);
-    log().info(
-        "bit '{}' calibrated by the touches: ball centre ({:.3f}, {:.3f}, {:.3f}) mm in the "
-        "flange frame, {:.3f} mm from the tour's, 1 sd {:.3f} mm (tilts spread {:.0f} deg)",
-        bit_tool_, centre.x(), centre.y(), centre.z(), r.bit_correction_flange_mm.norm(),
-        r.bit_sd_mm, r.tilt_spread_deg);
   }
 
   // Right after a touch registration: the robot's base marker in R, stored with its date.
-  void record_base_marker() {
+  void record_base_marker(const std::optional<Eigen::Vector3d>& bit_ball_centre_mm,
+                          double bit_sd_mm) {
     if (robot_base_tool_.empty()) return;
     if (rb_recent_.size() < kBaseFrames) {
       log().warn("base marker {} not seen in the last {} frames: not recorded", robot_base_tool_,
@@ -614,6 +618,8 @@ class RegistrationComponent : public core::Component {
       r.tre_tracker_robot_mm = 0;
     }
     r.source = robot_reg_->inputs;
+    r.bit_ball_centre_flange_mm = bit_ball_centre_mm;
+    r.bit_sd_mm = bit_sd_mm;
     base_record_ = r;
     rb_frames_since_check_ = 0;
     if (robot_base_file_.empty()) return;
@@ -656,10 +662,21 @@ class RegistrationComponent : public core::Component {
                  " stations,tour=" + tour_->plan_hash().to_string().substr(0, 24);
       robot_reg_ = m;
       robot_refusal_.clear();
-      record_base_marker();
-      if (r.bit_calibrated)
-        publish_bit_calibration(r);
-      else
+      std::optional<Eigen::Vector3d> bit;
+      if (r.bit_calibrated)  // the tour's TCP less r_b, corrected by the fit
+        bit = Eigen::Vector3d(tour_->tcp_flange_mm().x(), tour_->tcp_flange_mm().y(),
+                              tour_->tcp_flange_mm().z()) -
+              tour_->burr_radius_mm() * Eigen::Vector3d::UnitZ() + r.bit_correction_flange_mm;
+      record_base_marker(bit, r.bit_sd_mm);
+      if (bit) {
+        publish_bit_calibration(*bit, r.bit_sd_mm, r.fre_mm, r.stations.size(), touch_->command_id,
+                                "probe_touch_joint");
+        log().info(
+            "bit '{}' calibrated by the touches: ball centre ({:.3f}, {:.3f}, {:.3f}) mm in the "
+            "flange frame, {:.3f} mm from the tour's, 1 sd {:.3f} mm (tilts spread {:.0f} deg)",
+            bit_tool_, bit->x(), bit->y(), bit->z(), r.bit_correction_flange_mm.norm(), r.bit_sd_mm,
+            r.tilt_spread_deg);
+      } else
         log().warn("robot registration '{}': the bit is not calibrated: {}", touch_->command_id,
                    r.bit_refusal);
     }

@@ -33,10 +33,15 @@ TEST(BaseMarker, AStoredRecordGivesBackTrackerToRobotFromTheMarkerAlone) {
   r.registered_unix_ns = 1766500000000000000;
   r.tre_tracker_robot_mm = 0.21;
   r.source = "CT-1/r2";
+  r.bit_ball_centre_flange_mm = Eigen::Vector3d(0.13, 0.0, 180.41);
+  r.bit_sd_mm = 0.15;
   const std::string path = temp_path("ok.json");
   save_base_marker(path, r);
   const auto back = load_base_marker(path);
   EXPECT_EQ(back.tool_id, "M_RB");
+  ASSERT_TRUE(back.bit_ball_centre_flange_mm.has_value());
+  EXPECT_TRUE(back.bit_ball_centre_flange_mm->isApprox(*r.bit_ball_centre_flange_mm, 1e-12));
+  EXPECT_DOUBLE_EQ(back.bit_sd_mm, 0.15);
   EXPECT_EQ(back.registered_unix_ns, r.registered_unix_ns);
   EXPECT_TRUE(back.T_robot_marker.isApprox(T_R_marker, 1e-12));
   // A later day: the tracker sees the marker relative to M_B; T_RN follows.
@@ -64,6 +69,17 @@ TEST(BaseMarker, ABadRecordIsAnErrorNamingTheField) {
   }
   std::ofstream(path) << R"({"tool_id": "M_RB"})";
   EXPECT_THROW(load_base_marker(path), core::Error);
+  std::ofstream(path)
+      << R"({"tool_id": "M_RB", "T_robot_marker": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]],
+             "registered_unix_ns": 5, "tre_tracker_robot_mm": 0.2,
+             "bit_ball_centre_flange_mm": [0, 0]})";
+  try {
+    load_base_marker(path);
+    FAIL() << "a bit of two numbers was accepted";
+  } catch (const core::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bit_ball_centre_flange_mm"), std::string::npos)
+        << e.what();
+  }
   EXPECT_THROW(load_base_marker(temp_path("missing.json")), core::Error);
   std::filesystem::remove(path);
 }

@@ -437,6 +437,7 @@ TEST(RobotRegistrationComponent, TheBaseMarkerIsRecordedReusedLaterAndCatchesAMo
   std::int64_t registered_ns = 0;
   {
     Rig rig(3, file);
+    rig.tilt_deg = 20;  // the touches calibrate the bit too: the record keeps it
     ASSERT_TRUE(rig.calibrate_probe());
     rig.command(lamina::OPERATOR_REGISTER_ROBOT, "reg-robot-day1", 60.0);
     rig.run_tour(kStations);
@@ -460,9 +461,19 @@ TEST(RobotRegistrationComponent, TheBaseMarkerIsRecordedReusedLaterAndCatchesAMo
   ASSERT_TRUE(later.lab->cv.wait_for(lock, 20s, [&] {
     return !later.lab->results.empty() && later.lab->results.back().valid();
   })) << "no registration from the base marker";
-  const auto& r = later.lab->results.back();
+  const lamina::Registration r = later.lab->results.back();  // a copy: the list grows
   EXPECT_EQ(r.tracker_robot_method().to_string(), "base_marker");
   EXPECT_EQ(static_cast<std::int64_t>(r.tracker_robot_stamp_ns()), registered_ns);
+  // ... and the bit as day 1's touches calibrated it (the same bit, mounted the same way).
+  // (Another topic: it may arrive after the Registration.)
+  const bool bit_from_record = later.lab->cv.wait_for(lock, 10s, [&] {
+    for (const auto& c : later.lab->calibrations)
+      if (c.tool_id().to_string() == "bit" && c.accepted() &&
+          c.method().to_string() == "base_marker_record")
+        return std::abs(c.t_tool_tip_mm().z() - 180.0) < 0.5;
+    return false;
+  });
+  EXPECT_TRUE(bit_from_record) << "no bit calibration from the base marker record";
   EXPECT_GT(r.tre_tracker_robot_mm(), 0.0);
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   for (const auto& s : kStations) centre += s / static_cast<double>(kStations.size());

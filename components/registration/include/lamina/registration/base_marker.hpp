@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,11 @@ struct BaseMarkerRecord {
   std::int64_t registered_unix_ns = 0;  // the touch registration it came from (its age)
   double tre_tracker_robot_mm = 0;      // that registration's predicted TRE at its target
   std::string source;                   // that registration's id and stations
+  // The bit as that registration's tilted touches calibrated it (ball centre in the flange
+  // frame, mm, and its predicted 1-sd): a later day without a tour plans with it, as long as the
+  // same bit is mounted the same way; absent when the touches did not calibrate the bit.
+  std::optional<Eigen::Vector3d> bit_ball_centre_flange_mm;
+  double bit_sd_mm = 0;
 };
 
 // Throws core::Error naming the file and the field (missing, not rigid, not a number...).
