@@ -77,6 +77,16 @@
           <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
           <data_protection_kind>ENCRYPT</data_protection_kind>
         </topic_rule>
+        <!-- ContactMeasurement: where the guarded move met the bone (it corrects the chain) -->
+        <topic_rule>
+          <topic_expression>lamina/robot/contact</topic_expression>
+          <enable_discovery_protection>true</enable_discovery_protection>
+          <enable_liveliness_protection>true</enable_liveliness_protection>
+          <enable_read_access_control>true</enable_read_access_control>
+          <enable_write_access_control>true</enable_write_access_control>
+          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
+          <data_protection_kind>ENCRYPT</data_protection_kind>
+        </topic_rule>
         <!-- StopCommand, SafetyEvent, SafetyStatus -->
         <topic_rule>
           <topic_expression>lamina/safety/*</topic_expression>

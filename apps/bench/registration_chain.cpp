@@ -165,7 +165,7 @@ int run_bench_registration_chain(const RegistrationChainBenchOptions& o, std::os
     margin_dir = o.scene_dir + "/registration_chain";
     std::filesystem::create_directories(margin_dir);
   }
-  double sum_probe_tip_sq = 0, sum_bit_sq = 0, sum_bit_sd = 0;
+  double sum_probe_tip_sq = 0, sum_bit_sq = 0, sum_bit_sd = 0, sum_bit_true_tip_sq = 0;
   for (int run = 0; run < o.runs; ++run) {
     Noise noisy(o.seed * 1000003 + static_cast<std::uint64_t>(run), o.tracker_noise_mm,
                 o.rotation_noise_deg);
@@ -271,6 +271,7 @@ int run_bench_registration_chain(const RegistrationChainBenchOptions& o, std::os
       const Eigen::Vector3d bit_true_tip = tour.tcp_offset_mm -
                                            kBurrRadiusMm * Eigen::Vector3d::UnitZ() +
                                            robot_true_tip.bit_correction_flange_mm;
+      sum_bit_true_tip_sq += (bit_true_tip - kTrueBallCentreFlangeMm).squaredNorm();
       const Eigen::Vector3d e = robot_true_tip.T_robot_tracker * (T_N_I * target_image) +
                                 R_cut * (kTrueBallCentreFlangeMm - bit_true_tip) -
                                 T_R_N * (T_N_I * target_image);
@@ -347,10 +348,11 @@ int run_bench_registration_chain(const RegistrationChainBenchOptions& o, std::os
         std::sqrt(sum_probe_tip_sq / n), tip_part.sum_predicted / n);
   j["probe_tip_predicted_mm"] = tip_part.sum_predicted / n;
   print(out,
-        "  bit ball centre        %.3f mm RMS error, predicted 1-sd %.3f mm (worst direction; "
-        "the drawing is %.3f mm off)\n",
-        std::sqrt(sum_bit_sq / n), sum_bit_sd / n,
+        "  bit ball centre        %.3f mm RMS error (%.3f with the probe's true tip), predicted "
+        "1-sd %.3f mm (worst direction, from the touches' scatter; the drawing is %.3f mm off)\n",
+        std::sqrt(sum_bit_sq / n), std::sqrt(sum_bit_true_tip_sq / n), sum_bit_sd / n,
         (kTrueBallCentreFlangeMm - kDrawingBallCentreFlangeMm).norm());
+  j["bit_true_tip_rms_mm"] = std::sqrt(sum_bit_true_tip_sq / n);
   j["bit_rms_mm"] = std::sqrt(sum_bit_sq / n);
   j["bit_predicted_sd_mm"] = sum_bit_sd / n;
   if (!margins.empty()) {

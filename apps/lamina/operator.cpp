@@ -1,6 +1,6 @@
 // `lamina operator
-// box|execute|rearm|calibrate|register-robot|speed|power-on|power-off|unlock|stop`: the CLI binding
-// of verbs::run_operator.
+// box|execute|rearm|calibrate|register-robot|correct-offset|speed|power-on|power-off|unlock|stop`:
+// the CLI binding of verbs::run_operator.
 #include <iostream>
 #include <memory>
 
@@ -14,7 +14,7 @@ void add_operator_command(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand(
       "operator",
       "Send what the surgeon's console sends: box, execute, rearm, calibrate, register-robot, "
-      "speed, power, stop");
+      "correct-offset, speed, power, stop");
   cmd->require_subcommand(1);
   // Every subcommand's options, and the action that runs it as the verb's `command`.
   auto add = [&action, o, cmd](const std::string& name, const std::string& help) {
@@ -57,6 +57,14 @@ void add_operator_command(CLI::App& app, Action& action) {
   reg->add_option("--rearm", o->rearm_before_tour,
                   "re-arm this many safety monitors once the tour is planned (the surgeon's "
                   "re-arm before running it)")
+      ->check(CLI::Range(0, 16));
+  auto* offset = add("correct-offset",
+                     "offset correction by contact: the planner's approach runs down the plan's "
+                     "start until the force shows contact; print the corrected Registration and "
+                     "the new plan");
+  offset
+      ->add_option("--rearm", o->rearm_before_tour,
+                   "re-arm this many safety monitors once the approach is planned")
       ->check(CLI::Range(0, 16));
   auto* speed = add("speed", "set the speed override (the controller's speed slider, RTDE)");
   speed->add_option("percent", o->speed_percent, "0-100 % of the planned speeds")

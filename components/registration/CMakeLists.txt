@@ -15,6 +15,7 @@ add_library(lamina_registration STATIC
   src/pivot.cpp
   src/live_pivot.cpp
   src/touch_registration.cpp
+  src/offset_correction.cpp
   src/fiducials.cpp
   src/chain.cpp
   src/error_budget.cpp
@@ -54,6 +55,7 @@ if(LAMINA_BUILD_TESTS)
     tests/error_budget_test.cpp
     tests/base_marker_test.cpp
     tests/touch_registration_test.cpp
+    tests/offset_correction_test.cpp
     tests/fiducials_test.cpp
     tests/monte_carlo_test.cpp
     tests/command_test.cpp

@@ -15,5 +15,6 @@
           <topic>lamina/operator/command</topic>
           <topic>lamina/robot/state</topic>
           <topic>lamina/planner/path</topic>
+          <topic>lamina/robot/contact</topic>
       </topics></subscribe>
 </allow_rule>

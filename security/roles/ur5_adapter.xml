@@ -4,6 +4,7 @@
       <publish><topics>
           <topic>lamina/robot/state</topic>
           <topic>lamina/robot/motion_status</topic>
+          <topic>lamina/robot/contact</topic>
           <topic>lamina/system/heartbeat</topic>
       </topics></publish>
       <subscribe><topics>

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 
 #include <nlohmann/json.hpp>
 
@@ -29,6 +30,43 @@ nlohmann::json registration_of(const BenchRun& run) {
 }
 
 }  // namespace
+
+// Offset correction by contact, refused (issue 22, step 4): the block's marker M_R sits 3 mm off
+// where the volume has it (knocked on the patient after the scan), along the robot's +z, so the
+// chain puts the bone 3 mm above where it is. The approach then meets nothing down to 1 mm below
+// the expected contact: the registration is withdrawn as not trusted, and nothing is ground.
+TEST(LiveRegistration, AnOffsetCorrectionBeyondItsLimitWithdrawsTheRegistration) {
+  const BenchScene scene = noisy_scene();
+  {
+    const auto world = nlohmann::json::parse(read_file(scene.world));
+    auto ndi = nlohmann::json::parse(read_file(scene.ndi_scene));
+    const auto& T = world.at("T_camera_robot");
+    for (auto& tool : ndi.at("tools"))
+      if (tool.at("tool_id") == "M_R")
+        for (int k = 0; k < 3; ++k)
+          tool["position_mm"][k] = tool["position_mm"][k].get<double>() +
+                                   3.0 * T.at(k).at(2).get<double>();  // +z_R in the camera
+    std::ofstream(scene.ndi_scene) << ndi.dump(1);
+  }
+  BenchDeployment dep;
+  dep.tag = "offset_far";
+  dep.live_registration = true;
+  BenchRun run(scene, dep);
+  ASSERT_TRUE(run.start_simulators());
+  run.start_components();
+  ASSERT_EQ(run.register_robot_live(), 0)
+      << read_file(run.dir() + "/robot_registration.log") << run.logs_tail();
+  ASSERT_EQ(run.send_box(1, 60), 0) << read_file(run.dir() + "/operator_box.log");
+  auto offset = run.start_tool({"operator", "correct-offset", "--rearm", "2", "--timeout", "60"},
+                               "offset_correction.log");
+  EXPECT_EQ(offset.wait(240s).value_or(-1), 1) << offset.log() << run.logs_tail();
+  const auto answer = first_json_with(offset.log(), "registration_id");
+  ASSERT_TRUE(answer.has_value()) << offset.log();
+  EXPECT_FALSE(answer->at("valid").get<bool>());
+  const std::string why = answer->at("refusal").get<std::string>();
+  EXPECT_NE(why.find("no contact down to 1.00 mm"), std::string::npos) << why;
+  EXPECT_NE(why.find("not trusted"), std::string::npos) << why;
+}
 
 TEST(LiveRegistration, TheWholeBenchRegistersTheTrackerToTheRobotAndRefusesATouchOffTheBurr) {
   const BenchScene scene = noisy_scene();

@@ -407,9 +407,105 @@ nlohmann::json registration_json(const lamina::Registration& r) {
                       {"predicted_tre_mm", r.predicted_tre_mm()},
                       {"probe_calibration_residual_mm", r.probe_calibration_residual_mm()},
                       {"target_image_mm", vector_json(r.target_image_mm())},
+                      {"offset_correction_mm", r.offset_correction_mm()},
+                      {"offset_direction_robot", vector_json(r.offset_direction_robot())},
                       {"inputs", r.inputs().to_string()}};
   if (!r.valid()) j["refusal"] = r.refusal().to_string();
   return j;
+}
+
+int operator_correct_offset(const OperatorOptions& o, std::ostream& out, std::ostream& err) {
+  Session s(o);
+  auto& c = *s.console;
+  if (!wait_matched(*c.command_out, 1, o.timeout_s)) {
+    err << "error: nobody reads lamina/operator/command within " << o.timeout_s << " s\n";
+    return 1;
+  }
+  lamina::OperatorCommand cmd;
+  cmd.header().stamp_ns(core::realtime_ns());
+  cmd.command_id(command_id("correct-offset"));
+  cmd.action(lamina::OPERATOR_CORRECT_OFFSET);
+  cmd.operator_id(o.operator_id);
+  const std::string id = cmd.command_id().to_string();
+  const std::int64_t sent_ns = cmd.header().stamp_ns();
+  c.command_out->publish(cmd);
+  // 1. The planner's approach (newer than the command); the command again until it comes.
+  std::string hash;
+  {
+    std::unique_lock<std::mutex> lock(c.m);
+    const auto deadline = Clock::now() + std::chrono::duration<double>(o.timeout_s);
+    auto last_sent = Clock::now();
+    while (!(c.path && c.path->purpose() == lamina::PATH_CONTACT_APPROACH &&
+             c.path->header().stamp_ns() >= sent_ns)) {
+      if (Clock::now() > deadline) {
+        err << "error: no approach from the planner within " << o.timeout_s
+            << " s (is there a verified plan? the planner's log says why)\n";
+        return 1;
+      }
+      if (Clock::now() - last_sent > 500ms) {
+        c.command_out->publish(cmd);
+        last_sent = Clock::now();
+      }
+      c.cv.wait_for(lock, 200ms);
+    }
+    hash = c.path->plan_hash().to_string();
+  }
+  if (!o.quiet)
+    err << "operator: approach " << hash << ": down the plan's start until the force shows "
+        << "contact\n";
+  if (o.rearm_before_tour > 0) {
+    OperatorOptions r = o;
+    r.monitors = o.rearm_before_tour;
+    r.quiet = true;
+    if (operator_rearm(r, err, err) != 0) {
+      err << "operator: the safety monitors did not arm for the approach\n";
+      return 1;
+    }
+  }
+  // 2. The guarded move: the adapter reports it completed at the contact (or at its end).
+  if (execute_in_session(s, o, hash, 3, err, "", true) != 0) {
+    err << "operator: the approach did not complete; no offset correction\n";
+    return 1;
+  }
+  // 3. The registration answers with the corrected chain, or withdraws it; then the planner
+  // plans again under it (a new hash).
+  std::unique_lock<std::mutex> lock(c.m);
+  const auto deadline = Clock::now() + std::chrono::duration<double>(o.timeout_s);
+  std::optional<lamina::Registration> answer;
+  for (;;) {
+    for (const auto& r : c.registrations)
+      if (r.command_id().to_string() == id && r.header().stamp_ns() >= sent_ns) answer = r;
+    if (answer && !answer->valid()) {
+      out << registration_json(*answer).dump() << "\n";
+      err << "operator: offset correction refused: " << answer->refusal() << "\n";
+      return 1;
+    }
+    if (answer && c.path && c.path->purpose() == lamina::PATH_GRINDING &&
+        c.path->registration_id().to_string() == answer->registration_id().to_string())
+      break;
+    if (Clock::now() > deadline) {
+      err << "error: "
+          << (answer ? "no plan under the corrected registration"
+                     : "no Registration answering " + id)
+          << " within " << o.timeout_s << " s\n";
+      return 1;
+    }
+    c.cv.wait_for(lock, 200ms);
+  }
+  auto j = registration_json(*answer);
+  j["approach_hash"] = hash;
+  j["plan_hash"] = c.path->plan_hash().to_string();
+  j["plan_verified"] = c.path->verified();
+  out << j.dump() << "\n";  // one line: JSON lines, as echo
+  if (!c.path->verified()) {
+    err << "operator: the plan under the corrected registration was refused (the planner's log "
+           "says why)\n";
+    return 1;
+  }
+  if (!o.quiet)
+    err << "operator: offset corrected by " << answer->offset_correction_mm()
+        << " mm along N_d; plan " << c.path->plan_hash().to_string() << "\n";
+  return 0;
 }
 
 int operator_register_robot(const OperatorOptions& o, double duration_s, std::ostream& out,

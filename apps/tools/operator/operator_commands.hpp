@@ -17,7 +17,8 @@ struct OperatorOptions {
   std::string operator_id = "console";
   bool quiet = false;
   int monitors = 1;           // rearm: safety monitors that must report armed
-  int rearm_before_tour = 0;  // register-robot: re-arm this many monitors once the tour is planned
+  int rearm_before_tour = 0;  // register-robot, correct-offset: re-arm this many monitors once
+                              // the tour (the approach) is planned
 };
 
 // Progress and refusals go to `err`, results to `out`. Exit codes: 0 done (EXECUTE: the motion
@@ -47,6 +48,12 @@ int operator_calibrate(const OperatorOptions& o, const std::string& tool_id, dou
 // no answer.
 int operator_register_robot(const OperatorOptions& o, double duration_s, std::ostream& out,
                             std::ostream& err);
+// Offset correction by contact: sends OPERATOR_CORRECT_OFFSET, waits for the planner's approach
+// (a guarded move down the current plan's start pair), EXECUTEs it and follows it until the
+// ur5_adapter stops it at contact, then waits for the Registration answering the command (the
+// correction applied, or the registration withdrawn as not trusted) and the verified plan under
+// it; prints both as one JSON line on `out`; 0 corrected and re-planned, 1 refused or no answer.
+int operator_correct_offset(const OperatorOptions& o, std::ostream& out, std::ostream& err);
 // Sends OPERATOR_SET_SPEED_SLIDER (the surgeon's speed override, `fraction` of the planned
 // speeds) and waits for the ur5_adapter's MotionStatus answering it: 0 set ("speed override N %"),
 // 1 refused (the reason on `err`: outside [0, 1], or the adapter reads 30003, which has no

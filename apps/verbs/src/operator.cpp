@@ -24,11 +24,13 @@ int run_operator(const OperatorOptions& options, std::ostream& out, std::ostream
     return tools::operator_calibrate(o, options.tool_id, options.duration_s, out, err);
   if (c == "register-robot")
     return tools::operator_register_robot(o, options.registration_duration_s, out, err);
+  if (c == "correct-offset") return tools::operator_correct_offset(o, out, err);
   if (c == "speed") return tools::operator_speed(o, options.speed_percent / 100.0, err);
   if (c == "power-on" || c == "power-off" || c == "unlock" || c == "stop")
     return tools::operator_simple(o, c, err);
   throw core::Error("operator: unknown command '" + c +
-                    "' (box, execute, rearm, calibrate, register-robot, speed, power-on, "
+                    "' (box, execute, rearm, calibrate, register-robot, correct-offset, speed, "
+                    "power-on, "
                     "power-off, unlock, stop)");
 }
 

@@ -262,7 +262,8 @@ class ConsoleComponent : public core::Component {
     for (const auto* f : {&mesh_frame_, &pairs_frame_, &path_frame_}) {
       if (*f) server_->send_binary(id, *f);
     }
-    for (const auto* j : {&tour_json_, &registration_json_, &motion_json_, &robot_json_}) {
+    for (const auto* j :
+         {&tour_json_, &approach_json_, &registration_json_, &motion_json_, &robot_json_}) {
       if (*j) server_->send_text(id, (*j)->dump());
     }
     for (const auto& [tool, c] : calibrations_) server_->send_text(id, c.dump());
@@ -342,8 +343,10 @@ class ConsoleComponent : public core::Component {
   }
 
   void handle(WebServer::ClientId id, const ExecuteRequest& r) {
-    // The robot registration's latest tour runs like a plan (the monitors check it).
-    const bool tour = tour_json_ && (*tour_json_)["plan_hash"] == r.plan_hash;
+    // The robot registration's latest tour and the offset correction's latest approach run like
+    // a plan (the monitors check them).
+    const bool tour = (tour_json_ && (*tour_json_)["plan_hash"] == r.plan_hash) ||
+                      (approach_json_ && (*approach_json_)["plan_hash"] == r.plan_hash);
     if (!tour && (!path_summary_ || !(*path_summary_)["verified"].get<bool>() ||
                   (*path_summary_)["plan_hash"] != r.plan_hash)) {
       server_->send_text(
@@ -369,6 +372,12 @@ class ConsoleComponent : public core::Component {
   void handle(WebServer::ClientId id, const RegisterRobotRequest& r) {
     send_command(id, lamina::OPERATOR_REGISTER_ROBOT, "", "register_robot",
                  [&](lamina::OperatorCommand& cmd) { cmd.duration_s(r.duration_s); });
+  }
+
+  // The planner answers with the approach (shown by on_path), the registration component with
+  // the corrected Registration (or its withdrawal) once the surgeon has run it.
+  void handle(WebServer::ClientId id, const CorrectOffsetRequest&) {
+    send_command(id, lamina::OPERATOR_CORRECT_OFFSET, "", "correct_offset");
   }
 
   // The adapter sets the controller's speed slider and answers on motion_status; the robot
@@ -497,6 +506,18 @@ class ConsoleComponent : public core::Component {
       server_->broadcast_text(tour_json_->dump());
       return;
     }
+    if (p.purpose() == lamina::PATH_CONTACT_APPROACH) {
+      // The offset correction's approach: a guarded move down the plan's start, shown in the
+      // plan panel (its three points are not the plan).
+      const auto e = p.contact_expected_robot_mm();
+      approach_json_ = json{{"type", "approach"},
+                            {"plan_hash", p.plan_hash().to_string()},
+                            {"contact_expected_robot_mm", {e.x(), e.y(), e.z()}},
+                            {"contact_force_n", p.contact_force_n()},
+                            {"speed_mm_s", p.v_min_mm_s()}};
+      server_->broadcast_text(approach_json_->dump());
+      return;
+    }
     std::vector<float> positions, speed;
     std::vector<std::uint32_t> layer;
     std::vector<std::uint8_t> kind;
@@ -552,6 +573,7 @@ class ConsoleComponent : public core::Component {
                               {"tre_tracker_robot_mm", r.tre_tracker_robot_mm()},
                               {"predicted_tre_mm", r.predicted_tre_mm()},
                               {"fle_mm", r.fle_mm()},
+                              {"offset_correction_mm", r.offset_correction_mm()},
                               {"target_image_mm", vec(r.target_image_mm())},
                               {"tre_target", tre_target(r.inputs().to_string())}};
     server_->broadcast_text(registration_json_->dump());
@@ -720,7 +742,8 @@ class ConsoleComponent : public core::Component {
 
   WebServer::Payload mesh_frame_, pairs_frame_, path_frame_;
   std::optional<json> path_summary_, registration_json_, motion_json_, robot_json_;
-  std::optional<json> tour_json_;  // the robot registration's latest tour
+  std::optional<json> tour_json_;      // the robot registration's latest tour
+  std::optional<json> approach_json_;  // the offset correction's latest approach
   std::optional<Eigen::Matrix4d> T_image_robot_;
   bool robot_dirty_ = false;
   std::map<std::string, json> tools_;

@@ -164,6 +164,7 @@ std::variant<ClientMessage, ParseError> parse_client_message(const std::string& 
     if (type == "execute") return ClientMessage{ExecuteRequest{text_field(j, "plan_hash", 79)}};
     if (type == "calibrate") return ClientMessage{parse_calibrate(j)};
     if (type == "register_robot") return ClientMessage{parse_register_robot(j)};
+    if (type == "correct_offset") return ClientMessage{CorrectOffsetRequest{}};
     if (type == "speed_override") return ClientMessage{parse_speed_override(j)};
   } catch (const std::exception& e) {
     return ParseError{type + ": " + e.what()};

@@ -286,6 +286,66 @@ TEST_F(ConsoleComponentTest, CalibrateBecomesACommandAndEachToolsResultIsShown) 
   EXPECT_EQ(shown["poses_seen"], 300);
 }
 
+// The correct-offset button asks the planner for the approach; the approach is shown (not drawn
+// as the plan) and "run approach" executes it; the registration shows the correction.
+TEST_F(ConsoleComponentTest, CorrectOffsetAsksForTheApproachWhichRunsLikeAPlanAndTheShiftIsShown) {
+  Browser b(url_);
+  b.send(R"({"type":"correct_offset"})");
+  ASSERT_TRUE(commands_->wait_until([&] { return !commands_->samples.empty(); }, 10s));
+  {
+    std::lock_guard<std::mutex> lock(commands_->mutex());
+    EXPECT_EQ(commands_->samples[0].action(), lamina::OPERATOR_CORRECT_OFFSET);
+  }
+  lamina::GrindingPath approach;
+  approach.plan_hash("approach-1");
+  approach.purpose(lamina::PATH_CONTACT_APPROACH);
+  approach.verified(true);
+  approach.v_min_mm_s(2.0);
+  approach.contact_force_n(1.0);
+  approach.contact_expected_robot_mm().z(192.4);
+  for (int i = 0; i < 3; ++i) approach.waypoints().push_back(lamina::Waypoint());
+  ASSERT_TRUE(world_->path->publish(approach));
+  json shown;
+  bool drawn_as_plan = false;
+  ASSERT_TRUE(b.read_until(
+      [&](bool binary, const std::string& d) {
+        if (binary) {
+          drawn_as_plan = drawn_as_plan || decode_frame(d).header["kind"] == "path";
+          return false;
+        }
+        const auto j = json::parse(d);
+        if (j["type"] == "approach") shown = j;
+        return !shown.is_null();
+      },
+      10s));
+  EXPECT_EQ(shown["plan_hash"], "approach-1");
+  EXPECT_DOUBLE_EQ(shown["contact_expected_robot_mm"][2].get<double>(), 192.4);
+  EXPECT_FALSE(drawn_as_plan) << "the approach replaced the plan in the 3-D view";
+  b.send(R"({"type":"execute","plan_hash":"approach-1"})");
+  ASSERT_TRUE(commands_->wait_until([&] { return commands_->samples.size() >= 2; }, 10s));
+  {
+    std::lock_guard<std::mutex> lock(commands_->mutex());
+    EXPECT_EQ(commands_->samples[1].action(), lamina::OPERATOR_EXECUTE);
+    EXPECT_EQ(commands_->samples[1].plan_hash().to_string(), "approach-1");
+  }
+  lamina::Registration r;
+  r.registration_id("CT/r3");
+  r.valid(true);
+  r.offset_correction_mm(0.31);
+  r.tracker_robot_method("probe_touch");
+  ASSERT_TRUE(world_->registration->publish(r));
+  shown = json();
+  ASSERT_TRUE(b.read_until(
+      [&](bool binary, const std::string& d) {
+        if (binary) return false;
+        const auto j = json::parse(d);
+        if (j["type"] == "registration" && j["registration_id"] == "CT/r3") shown = j;
+        return !shown.is_null();
+      },
+      10s));
+  EXPECT_DOUBLE_EQ(shown["offset_correction_mm"].get<double>(), 0.31);
+}
+
 // The register-robot button asks the planner for the tour and the registration component to
 // collect; the tour is shown (not drawn as the plan) and "run tour" executes it; the answer shows
 // every stage of the chain, or the refusal.

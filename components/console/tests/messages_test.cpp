@@ -48,6 +48,8 @@ TEST(Messages, ParsesTheOtherRequests) {
   EXPECT_EQ(std::get<CalibrateRequest>(std::get<ClientMessage>(cal)).duration_s, 8.0);
   auto speed = parse_client_message(R"({"type":"speed_override","fraction":0.35})");
   EXPECT_EQ(std::get<SpeedOverrideRequest>(std::get<ClientMessage>(speed)).fraction, 0.35);
+  EXPECT_TRUE(std::holds_alternative<CorrectOffsetRequest>(
+      std::get<ClientMessage>(parse_client_message(R"({"type":"correct_offset"})"))));
   auto reg = parse_client_message(R"({"type":"register_robot","duration_s":90})");
   EXPECT_EQ(std::get<RegisterRobotRequest>(std::get<ClientMessage>(reg)).duration_s, 90.0);
   EXPECT_NE(error_of(R"({"type":"register_robot","duration_s":2})").find("[5, 600]"),

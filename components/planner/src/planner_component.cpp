@@ -18,6 +18,7 @@
 #include "lamina/planner/burr.hpp"
 #include "lamina/planner/plan.hpp"
 #include "lamina/planner/plan_parameters.hpp"
+#include "lamina/planner/contact_approach.hpp"
 #include "lamina/planner/robot_tour.hpp"
 #include "planningPubSubTypes.h"
 #include "registrationPubSubTypes.h"
@@ -110,6 +111,8 @@ class PlannerComponent : public core::Component {
         params().get<std::string>("command_topic", "lamina/operator/command"), "command",
         [this](const lamina::OperatorCommand& c, const core::SampleMeta&) {
           if (c.action() == lamina::OPERATOR_REGISTER_ROBOT) plan_tour(c.command_id().to_string());
+          if (c.action() == lamina::OPERATOR_CORRECT_OFFSET)
+            plan_contact_approach(c.command_id().to_string());
         });
     declare_input<lamina::VolumeInfoPubSubType>(
         volume_prefix + "/info", "latched",
@@ -144,6 +147,13 @@ class PlannerComponent : public core::Component {
     tour_.speed_mm_s = params().get_double("tour_speed_mm_s", 50.0, 1.0, 100.0);
     tour_.dwell_s = params().get_double("tour_dwell_s", 2.5, 0.5, 60.0);
     tour_.tilt_deg = params().get_double("tour_tilt_deg", tour_.tilt_deg, 0.0, 30.0);
+    contact_.clearance_mm =
+        params().get_double("contact_clearance_mm", contact_.clearance_mm, 0.5, 20.0);
+    contact_.depth_mm = params().get_double("contact_depth_mm", contact_.depth_mm, 0.1, 5.0);
+    contact_.speed_mm_s = params().get_double("contact_speed_mm_s", contact_.speed_mm_s, 0.05, 5.0);
+    contact_.contact_force_n =
+        params().get_double("contact_force_n", contact_.contact_force_n, 0.1, 20.0);
+    contact_.acceleration_m_s2 = options_.acceleration_m_s2;
     // The bit's drawing places the tour's stations before the bit is calibrated (the touches
     // calibrate it); no cut ever uses it.
     if (params().has("bit_drawing_ball_centre_mm"))
@@ -219,6 +229,73 @@ class PlannerComponent : public core::Component {
         command_id, tour.tour_hash, tour.stations_robot_mm.size(), tour_.centre_robot_mm.x(),
         tour_.centre_robot_mm.y(), tour_.centre_robot_mm.z(), tour.speed_mm_s, tour.dwell_s,
         tour.tilt_deg, calibrated_tcp_mm_ ? "its calibration" : "its drawing, not calibrated yet");
+  }
+
+  // The offset correction's approach for the current plan (contact_approach.hpp).
+  void plan_contact_approach(const std::string& command_id) {
+    if (command_id == last_contact_command_) return;  // the console re-sends until answered
+    if (!last_plan_ || !last_plan_->registration) {
+      // Not answered: the same command, re-sent once the plan is there, is planned then.
+      if (command_id != last_contact_waiting_)
+        log().warn("offset correction '{}': no verified plan yet to approach the start of",
+                   command_id);
+      last_contact_waiting_ = command_id;
+      return;
+    }
+    last_contact_command_ = command_id;
+    ContactApproach a;
+    try {
+      a = make_contact_approach(*last_plan_, contact_);
+    } catch (const std::exception& e) {
+      log().error("offset correction '{}': no approach: {}", command_id, e.what());
+      return;
+    }
+    const Eigen::Isometry3d T_image_robot(last_plan_->registration->T_robot_image.inverse());
+    lamina::GrindingPath path;
+    path.header().frame_id("R");
+    path.header().stamp_ns(core::realtime_ns());
+    path.plan_hash(a.approach_hash);
+    path.registration_id(last_plan_->registration_id.substr(0, 64));
+    path.box_id(last_plan_->box_id.substr(0, 64));
+    path.purpose(lamina::PATH_CONTACT_APPROACH);
+    path.up_direction_robot(imaging::vector_to_idl(a.up_robot));
+    const auto& lo = last_plan_->options.layers;
+    path.margin_mm(lo.margin_mm);
+    path.layer_thickness_mm(lo.layer_thickness_mm);
+    path.burr_radius_mm(lo.burr_radius_mm);
+    path.v_min_mm_s(a.speed_mm_s);
+    path.v_max_mm_s(a.travel_speed_mm_s);
+    path.tcp_flange_mm(imaging::vector_to_idl(a.tcp_offset_mm));
+    path.contact_expected_robot_mm(imaging::vector_to_idl(a.expected_contact_robot_mm));
+    path.contact_force_n(a.contact_force_n);
+    path.verified(true);  // by construction: above the floor, the plan's TCP and orientation
+    const struct {
+      Eigen::Vector3d tip;
+      double speed, clearance;
+      lamina::WaypointKind kind;
+    } points[] = {{a.entry_robot_mm, a.travel_speed_mm_s, a.entry_floor_clearance_mm,
+                   lamina::WAYPOINT_RETRACT},
+                  {a.start_robot_mm, a.travel_speed_mm_s, a.start_floor_clearance_mm,
+                   lamina::WAYPOINT_RETRACT},
+                  {a.end_robot_mm, a.speed_mm_s, a.end_floor_clearance_mm, lamina::WAYPOINT_CUT}};
+    for (const auto& p : points) {
+      lamina::Waypoint w;
+      w.tip_robot_mm(imaging::vector_to_idl(p.tip));
+      w.tip_image_mm(imaging::vector_to_idl(T_image_robot * p.tip));
+      w.speed_mm_s(p.speed);
+      w.floor_clearance_mm(p.clearance);
+      w.cell(kNoCell);
+      w.kind(p.kind);
+      path.waypoints().push_back(w);
+    }
+    path_out_->publish(path);
+    publish_program("contact-", a.approach_hash, 3, a.urscript, a.contact_force_n);
+    log().info(
+        "offset correction '{}': approach {} down the start of plan {} (waypoint {}) from "
+        "{:.1f} mm above the expected contact to {:.1f} mm below it at {:.1f} mm/s, stopping at "
+        "{:.1f} N",
+        command_id, a.approach_hash, a.plan_hash, a.start_waypoint, contact_.clearance_mm,
+        contact_.depth_mm, a.speed_mm_s, a.contact_force_n);
   }
 
   void try_plan() {
@@ -298,12 +375,14 @@ class PlannerComponent : public core::Component {
     path_out_->publish(path);
     if (!plan.verified()) {
       last_program_.reset();  // a refused plan replaces the last one: nothing may be re-sent
+      last_plan_.reset();
       const auto& v = plan.violations.front();
       log().error("box '{}' r{}: plan refused ({} violations), first: [{}] {}", plan.box_id,
                   plan.box_revision, plan.violations.size(), v.check, v.message);
       return;
     }
     publish_program("plan-", plan.plan_hash, plan.waypoints().size(), plan.urscript);
+    last_plan_ = plan;
     log().info(
         "plan {}: box '{}' r{}, {} waypoints in {} layers, {:.1f} ms (virtual force {:.1f} ms), "
         "registration '{}'",
@@ -314,19 +393,24 @@ class PlannerComponent : public core::Component {
 
   // The program of a verified plan or tour; the one sent again to a reader that matches late.
   void publish_program(const char* id_prefix, const std::string& hash, std::size_t moves,
-                       const std::string& script) {
+                       const std::string& script, double stop_on_force_n = 0) {
     lamina::MotionProgram program;
     program.header().frame_id("R");
     program.program_id(id_prefix + std::to_string(++programs_));
     program.plan_hash(hash);
     program.waypoint_count(static_cast<std::uint32_t>(moves));
     program.script(script);
+    program.stop_on_force_n(stop_on_force_n);
     program_out_->publish(program);
     last_program_ = program;
   }
 
   PlanOptions options_;
   RobotTourOptions tour_;
+  ContactApproachOptions contact_;
+  std::string last_contact_command_, last_contact_waiting_;
+  std::optional<Plan>
+      last_plan_;  // the latest verified plan: the one an offset correction approaches
   std::optional<Eigen::Vector3d>
       bit_drawing_mm_;  // ball centre in E, the tour's before a calibration
   std::string last_tour_command_;
@@ -350,11 +434,13 @@ class PlannerComponent : public core::Component {
 
 void register_components(core::ComponentRegistry& registry) {
   std::vector<std::string> parameters = planner_setting_names();
-  parameters.insert(parameters.end(),
-                    {"bit_drawing_ball_centre_mm", "calibration_topic", "command_topic",
-                     "pairs_topic", "path_topic", "program_topic", "registration_topic",
-                     "tour_centre_robot_mm", "tour_dwell_s", "tour_half_extent_mm",
-                     "tour_speed_mm_s", "tour_stations", "tour_tilt_deg", "volume_prefix"});
+  parameters.insert(
+      parameters.end(),
+      {"bit_drawing_ball_centre_mm", "calibration_topic", "command_topic", "contact_clearance_mm",
+       "contact_depth_mm", "contact_force_n", "contact_speed_mm_s", "pairs_topic", "path_topic",
+       "program_topic", "registration_topic", "tour_centre_robot_mm", "tour_dwell_s",
+       "tour_half_extent_mm", "tour_speed_mm_s", "tour_stations", "tour_tilt_deg",
+       "volume_prefix"});
   registry.add<PlannerComponent>(
       "planner", "layered grinding path, virtual force, image-driven speed, verified URScript",
       std::move(parameters));

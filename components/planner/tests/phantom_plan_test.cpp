@@ -4,12 +4,15 @@
 #include <chrono>
 #include <cmath>
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include "lamina/core/errors.hpp"
 #include "lamina/imaging/phantom.hpp"
+#include "lamina/planner/contact_approach.hpp"
 #include "lamina/planner/plan.hpp"
 #include "lamina/planner/plan_files.hpp"
+#include "lamina/urscript/urscript.hpp"
 
 using namespace lamina;
 using namespace lamina::planner;
@@ -163,6 +166,81 @@ TEST(PhantomPlan, LayerSwitchesArePlungesAtVmin) {
 
 // plan.json read back (the report's reader; fuzzed in fuzz/): what plan_to_json wrote, and a
 // clear error naming the field for anything else.
+// The offset correction's approach (contact_approach.hpp): down the start pair's line.
+TEST(ContactApproach, GoesDownThePlansStartPairFromAboveTheBoneToTheDeepestAcceptedContact) {
+  const auto& s = scene();
+  PlanOptions o;
+  o.tcp_offset_mm = Eigen::Vector3d(0, 0, 180);
+  const Plan p = make_plan(s.grid, s.volume, registration(), o, now_ns());
+  ASSERT_TRUE(p.verified());
+  ContactApproachOptions co;
+  const auto a = make_contact_approach(p, co);
+  const auto& w = p.waypoints()[a.start_waypoint];
+  EXPECT_EQ(w.layer, 0u);
+  EXPECT_EQ(w.kind, WaypointKind::Cut);
+  // Its pair inside the grid's edge, and the expected contact straight above its upper point
+  // by the surface's rise under the ball (0 on a flat top, never below it).
+  const auto& cell = p.planning_grid.cells[w.cell];
+  EXPECT_GT(cell.row, 0u);
+  EXPECT_GT(cell.col, 0u);
+  EXPECT_LT(cell.row + 1, p.planning_grid.rows);
+  EXPECT_LT(cell.col + 1, p.planning_grid.cols);
+  const Eigen::Vector3d us =
+      (p.registration->T_robot_image * cell.upper_image_mm.homogeneous()).head<3>();
+  EXPECT_GE(a.local_rise_mm, 0.0);
+  EXPECT_LT(a.local_rise_mm, 0.2) << "the flattest place of the phantom's lamina";
+  EXPECT_LT((a.expected_contact_robot_mm - (us + a.local_rise_mm * p.up_robot)).norm(), 1e-9);
+  // Along -N_d: from 3 mm above the expected contact to 1 mm below it, entering 20 mm above.
+  const Eigen::Vector3d& e = a.expected_contact_robot_mm;
+  EXPECT_LT((a.start_robot_mm - (e + 3.0 * p.up_robot)).norm(), 1e-9);
+  EXPECT_LT((a.end_robot_mm - (e - 1.0 * p.up_robot)).norm(), 1e-9);
+  EXPECT_GE((a.entry_robot_mm - a.start_robot_mm).dot(p.up_robot), 20.0 - 1e-9);
+  EXPECT_NEAR(a.end_floor_clearance_mm,
+              w.floor_clearance_mm + (a.end_robot_mm - w.tip_robot_mm).dot(p.up_robot), 1e-9);
+  EXPECT_GE(a.end_floor_clearance_mm, 0.0);
+  // The entry straight above the start at the plan's highest waypoint: no waypoint above it.
+  EXPECT_LT((a.entry_robot_mm - a.start_robot_mm).cross(p.up_robot).norm(), 1e-9);
+  for (const auto& q : p.waypoints())
+    EXPECT_LE(q.tip_robot_mm.dot(p.up_robot), a.entry_robot_mm.dot(p.up_robot) + 1e-9);
+  // Three moves: to the entry and down to the start at the travel speed, then down at the
+  // approach speed; the plan's TCP.
+  const auto moves = urscript::movel_targets(urscript::parse_program(a.urscript));
+  ASSERT_EQ(moves.size(), 3u);
+  EXPECT_NEAR(moves[0].v_m_s * 1000.0, co.travel_speed_mm_s, 1e-9);
+  EXPECT_NEAR(moves[1].v_m_s * 1000.0, co.travel_speed_mm_s, 1e-9);
+  EXPECT_NEAR(moves[2].v_m_s * 1000.0, co.speed_mm_s, 1e-9);
+  EXPECT_LT((moves[2].target.position_m * 1000.0 - a.end_robot_mm).norm(), 1e-3);
+  EXPECT_LT((a.tcp_offset_mm - Eigen::Vector3d(0, 0, 181.5)).norm(), 1e-12);
+  // Its own hash, which changes with what it does.
+  EXPECT_NE(a.approach_hash, p.plan_hash);
+  ContactApproachOptions deeper = co;
+  deeper.depth_mm = 0.8;
+  EXPECT_NE(make_contact_approach(p, deeper).approach_hash, a.approach_hash);
+  EXPECT_EQ(make_contact_approach(p, co).approach_hash, a.approach_hash);
+}
+
+TEST(ContactApproach, RefusesAnApproachThatWouldPassTheFloorAndAPlanNotVerified) {
+  const auto& s = scene();
+  PlanOptions o;
+  o.tcp_offset_mm = Eigen::Vector3d(0, 0, 180);
+  const Plan p = make_plan(s.grid, s.volume, registration(), o, now_ns());
+  ASSERT_TRUE(p.verified());
+  ContactApproachOptions co;
+  co.depth_mm = 5.0;  // deeper than the bone above the floor where it comes down
+  try {
+    make_contact_approach(p, co);
+    FAIL() << "an approach past the floor was planned";
+  } catch (const core::InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("would pass the floor"), std::string::npos) << e.what();
+  }
+  Plan refused = p;
+  refused.violations.push_back({"floor", 0, "test"});
+  EXPECT_THROW(make_contact_approach(refused, ContactApproachOptions{}), core::InvalidArgument);
+  co.depth_mm = 1.0;
+  co.contact_force_n = 0;
+  EXPECT_THROW(make_contact_approach(p, co), core::InvalidArgument);
+}
+
 TEST(PlanFiles, SummaryReadsBackWhatPlanToJsonWrote) {
   const auto& s = scene();
   const Plan p = make_plan(s.grid, s.volume, registration(), PlanOptions{}, now_ns());

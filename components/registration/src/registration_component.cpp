@@ -25,6 +25,7 @@
 #include "lamina/registration/live_pivot.hpp"
 #include "lamina/registration/quality.hpp"
 #include "lamina/registration/rigid.hpp"
+#include "lamina/registration/offset_correction.hpp"
 #include "lamina/registration/touch_registration.hpp"
 #include "imagingPubSubTypes.h"
 #include "planningPubSubTypes.h"
@@ -119,7 +120,12 @@ class RegistrationComponent : public core::Component {
         params().get<std::string>("path_topic", "lamina/planner/path"), "latched",
         [this](const lamina::GrindingPath& g, const core::SampleMeta&) {
           if (g.purpose() == lamina::PATH_ROBOT_REGISTRATION) tour_ = g;
+          if (g.purpose() == lamina::PATH_CONTACT_APPROACH) approach_ = g;
         });
+    // Offset correction by contact: where the ur5_adapter's guarded move met the bone.
+    declare_input<lamina::ContactMeasurementPubSubType>(
+        params().get<std::string>("contact_topic", "lamina/robot/contact"), "latched",
+        [this](const lamina::ContactMeasurement& m, const core::SampleMeta&) { on_contact(m); });
     // The surgeon's box is the planned target: the TRE is predicted at its centre.
     declare_input<lamina::BoundingBoxPubSubType>(
         params().get<std::string>("box_topic", "lamina/roi/box"), "command",
@@ -173,6 +179,10 @@ class RegistrationComponent : public core::Component {
     touch_options_.max_bit_correction_mm =
         params().get_double("bit_max_correction_mm", 3.0, 0.1, 20.0);
     bit_tool_ = params().get<std::string>("bit_tool", "bit");
+    offset_options_.max_correction_mm =
+        params().get_double("max_offset_correction_mm", 1.0, 0.05, 5.0);
+    offset_options_.detection_depth_mm =
+        params().get_double("contact_detection_depth_mm", 0.0, 0.0, 1.0);
     robot_base_tool_ = params().get<std::string>("robot_base_tool", "");
     robot_base_in_N_ = RelativeToBase(base_tool_);
     robot_base_file_ = params().get<std::string>("robot_base_file", "");
@@ -315,9 +325,14 @@ class RegistrationComponent : public core::Component {
     if (robot_reg_) {
       imaging::transform_to_idl(robot_reg_->T.matrix(), out.T_robot_tracker());
       if (registered_)
-        imaging::transform_to_idl(
-            chain_robot_image(robot_reg_->T, image_fit_.T_target_source).matrix(),
-            out.T_robot_image());
+        imaging::transform_to_idl((Eigen::Translation3d(offset_robot_mm_) *
+                                   chain_robot_image(robot_reg_->T, image_fit_.T_target_source))
+                                      .matrix(),
+                                  out.T_robot_image());
+      out.offset_correction_mm(offset_robot_mm_.dot(offset_up_robot_));
+      out.offset_direction_robot(imaging::vector_to_idl(offset_up_robot_));
+      if (offset_robot_mm_.norm() > 0)
+        inputs_ += ";offset_correction=" + std::to_string(offset_robot_mm_.dot(offset_up_robot_));
       out.fre_tracker_robot_mm(robot_reg_->fre_mm);
       out.tracker_robot_method(robot_reg_->method);
       for (double r : robot_reg_->residuals_mm)
@@ -361,7 +376,8 @@ class RegistrationComponent : public core::Component {
 
   void on_command(const lamina::OperatorCommand& c) {
     if (c.action() != lamina::OPERATOR_CALIBRATE_TOOL &&
-        c.action() != lamina::OPERATOR_REGISTER_ROBOT)
+        c.action() != lamina::OPERATOR_REGISTER_ROBOT &&
+        c.action() != lamina::OPERATOR_CORRECT_OFFSET)
       return;
     // The console re-sends a command until it sees the answer (a command sent while discovery
     // is one-sided is lost): a command id already started is not started again.
@@ -373,6 +389,10 @@ class RegistrationComponent : public core::Component {
     if (started_commands_.size() > 64) started_commands_.erase(started_commands_.begin());
     if (c.action() == lamina::OPERATOR_REGISTER_ROBOT) {
       start_touch(command_id, c.duration_s());
+      return;
+    }
+    if (c.action() == lamina::OPERATOR_CORRECT_OFFSET) {
+      offset_command_id_ = command_id;  // the planner plans the approach; on_contact answers
       return;
     }
     const std::string tool = c.tool_id().to_string();
@@ -444,6 +464,45 @@ class RegistrationComponent : public core::Component {
     else
       probe_tips_.erase(pivot_->tool);  // a refused calibration withdraws the previous one
     pivot_.reset();
+  }
+
+  // --- Offset correction by contact (paper Sec. III.C, Fig. 8) -------------------------------
+  // The guarded move of the planner's approach met the bone at the TCP; the plan expected the
+  // tip there at contact_expected_robot_mm. The difference along N_d shifts T_robot_image (the
+  // bone is that much higher or lower in R than the chain put it); more than the limit, or no
+  // contact at all within the approach, and the registration is not trusted.
+  void on_contact(const lamina::ContactMeasurement& m) {
+    const std::string hash = m.plan_hash().to_string();
+    if (!approach_ || approach_->plan_hash().to_string() != hash) return;  // not an approach
+    if (hash == last_contact_hash_) return;  // the latched sample again
+    last_contact_hash_ = hash;
+    robot_command_id_ = offset_command_id_;
+    if (!robot_reg_ || !registered_) {
+      log().warn("offset correction for {}: no registration to correct", hash);
+      return;
+    }
+    const Eigen::Vector3d up = imaging::vector_from_idl(approach_->up_direction_robot());
+    const Eigen::Vector3d at(m.contact_tcp_robot_mm()[0], m.contact_tcp_robot_mm()[1],
+                             m.contact_tcp_robot_mm()[2]);
+    const auto c = correct_offset(imaging::vector_from_idl(approach_->contact_expected_robot_mm()),
+                                  up, m.found(), at, offset_options_);
+    if (!c.accepted) return distrust(c.refusal);
+    offset_robot_mm_ += c.shift_robot_mm;
+    offset_up_robot_ = up.normalized();
+    log().info(
+        "offset correction: contact {:.3f} mm {} the expected (force {:.2f} N): T_robot_image "
+        "shifted {:.3f} mm along N_d in all",
+        std::abs(c.delta_mm), c.delta_mm > 0 ? "above" : "below", m.force_n(),
+        offset_robot_mm_.dot(offset_up_robot_));
+    publish_new_registration();
+  }
+
+  void distrust(const std::string& why) {
+    robot_reg_.reset();
+    robot_refusal_ = why;
+    offset_robot_mm_.setZero();
+    log().error("{}", why);
+    publish_new_registration();
   }
 
   // --- Tracker to robot by probe touches (touch_registration.hpp) ---------------------------
@@ -522,6 +581,7 @@ class RegistrationComponent : public core::Component {
       m.fixed_tre_mm =
           std::hypot(base_record_->tre_tracker_robot_mm,
                      std::sqrt(2.0) * tracker_noise_mm_ / std::sqrt(double(kBaseFrames)));
+      offset_robot_mm_.setZero();
       m.inputs = "T_robot_tracker=base_marker:" + base_record_->tool_id + " of " +
                  base_record_->source.substr(0, 60);
       robot_reg_ = m;
@@ -633,6 +693,7 @@ class RegistrationComponent : public core::Component {
 
   void finish_touch() {
     const auto r = touch_->live.finish();
+    offset_robot_mm_.setZero();  // a correction belongs to the registration it corrected
     robot_command_id_ = touch_->command_id;
     if (!tour_) {
       robot_reg_.reset();
@@ -746,6 +807,7 @@ class RegistrationComponent : public core::Component {
   }
 
   void register_now() {
+    offset_robot_mm_.setZero();  // a new image registration: its own correction, if any
     Points balls_N;
     for (const auto& b : ball_sums_) balls_N.push_back(b / static_cast<double>(frames_used_));
     try {
@@ -780,6 +842,12 @@ class RegistrationComponent : public core::Component {
   core::Output<lamina::Registration>* result_out_ = nullptr;
   core::Output<lamina::ToolCalibration>* calibration_out_ = nullptr;
   std::string bit_tool_ = "bit";  // the robot's tool the touches calibrate
+  // Offset correction by contact: the approach path, the command, the shift so far (R, mm).
+  std::optional<lamina::GrindingPath> approach_;
+  std::string offset_command_id_, last_contact_hash_;
+  Eigen::Vector3d offset_robot_mm_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d offset_up_robot_ = Eigen::Vector3d::UnitZ();
+  OffsetCorrectionOptions offset_options_;
   // A pivot calibration in progress: the tool, its poses so far, when to solve.
   struct Pivoting {
     Pivoting(std::string tool_id, std::string command, LivePivot pivot, std::int64_t deadline,
@@ -887,10 +955,13 @@ void register_components(core::ComponentRegistry& registry) {
        "box_topic",
        "calibration_topic",
        "command_topic",
+       "contact_detection_depth_mm",
+       "contact_topic",
        "fiducials_topic",
        "fre_tracker_robot_mm",
        "max_base_marker_shift_mm",
        "max_marker_rms_mm",
+       "max_offset_correction_mm",
        "path_topic",
        "pivot_duration_s",
        "pivot_max_residual_mm",

@@ -10,10 +10,13 @@
 #include <time.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <memory>
 #include <optional>
 #include <set>
+#include <variant>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -51,6 +54,7 @@ const char* state_name(lamina::MotionState s) {
 struct StoredProgram {
   lamina::MotionProgram sample;
   std::vector<urscript::MoveL> targets;
+  Eigen::Vector3d tcp_flange_m = Eigen::Vector3d::Zero();  // its set_tcp
 };
 
 class Ur5AdapterComponent : public core::Component {
@@ -90,6 +94,8 @@ class Ur5AdapterComponent : public core::Component {
                                                                telemetry);
     status_out_ =
         &declare_output<lamina::MotionStatusPubSubType>(prefix + "/robot/motion_status", "latched");
+    contact_out_ =
+        &declare_output<lamina::ContactMeasurementPubSubType>(prefix + "/robot/contact", "latched");
     declare_input<lamina::MotionProgramPubSubType>(
         prefix + "/robot/program", "command",
         [this](const lamina::MotionProgram& p, const core::SampleMeta&) { on_program(p); });
@@ -247,9 +253,49 @@ class Ur5AdapterComponent : public core::Component {
         Eigen::Vector3d(s.tcp_speed_actual[0], s.tcp_speed_actual[1], s.tcp_speed_actual[2]).norm();
     const bool playing = s.has_program_state && s.program_state == rt::program_state::kPlaying;
     if (playing) seen_playing_ = true;
+    // A guarded move (the offset correction's approach): at the contact force its program is
+    // replaced by one that goes back up its own line to its first waypoint (the entry above the
+    // start), so that the arm leaves the bone at once and stands clear of the next plan.
+    if (guard_force_n_ > 0) {
+      const double force = Eigen::Vector3d(s.tcp_force[0], s.tcp_force[1], s.tcp_force[2]).norm();
+      if (force >= guard_force_n_) {
+        guard_force_n_ = 0;
+        // Reported once the arm is back at the entry and stands still: the registration
+        // corrects the chain then, not under a moving arm (the monitors would rightly stop it).
+        pending_contact_ = PendingContact{true, p * 1000.0, force};
+        char text[200];
+        std::snprintf(text, sizeof text,
+                      "contact at (%.3f, %.3f, %.3f) mm, %.2f N: back up to the approach's entry",
+                      1000 * p.x(), 1000 * p.y(), 1000 * p.z(), force);
+        contact_message_ = text;
+        if (!retract_after_contact()) {
+          send_stop("guarded move: contact (the retract could not be sent)", false);
+          publish_status(lamina::MOTION_COMPLETED, contact_message_ + " (not sent: stopped)");
+          publish_pending_contact();
+          return;
+        }
+        publish_status(lamina::MOTION_RUNNING, contact_message_);
+        return;
+      }
+    }
     const bool moved = tracker_.update(p, speed);
     if (tracker_.completed() && (!s.has_program_state || !playing)) {
-      publish_status(lamina::MOTION_COMPLETED, "program completed");
+      if (guard_force_n_ > 0) {
+        pending_contact_ = PendingContact{false, p * 1000.0, 0.0};
+        guard_force_n_ = 0;
+        contact_message_ = "the guarded move ended without contact: back up to its entry";
+        if (retract_after_contact()) {
+          publish_status(lamina::MOTION_RUNNING, contact_message_);
+        } else {
+          publish_status(lamina::MOTION_COMPLETED, "the guarded move ended without contact");
+          publish_pending_contact();
+        }
+        return;
+      }
+      publish_status(lamina::MOTION_COMPLETED, contact_message_.empty()
+                                                   ? std::string("program completed")
+                                                   : contact_message_ + ": done");
+      publish_pending_contact();
       return;
     }
     if (s.has_program_state && seen_playing_ && !playing && !tracker_.completed()) {
@@ -259,6 +305,54 @@ class Ur5AdapterComponent : public core::Component {
       return;
     }
     if (moved) publish_status(lamina::MOTION_RUNNING, "running");
+  }
+
+  // The guarded move's way back: its entry (first movel), with its TCP, at its travel speed.
+  bool retract_after_contact() {
+    const auto it = programs_.find(status_plan_hash_);
+    if (it == programs_.end() || it->second.targets.empty()) return false;
+    const urscript::MoveL entry = it->second.targets.front();
+    urscript::ProgramOptions po;
+    po.name = "lamina_contact_retract";
+    po.tcp_offset_mm = it->second.tcp_flange_m * 1000.0;
+    po.tool_rotvec_rad = entry.target.rotvec_rad;
+    po.acceleration_m_s2 = entry.a_m_s2;
+    po.progress_markers = false;
+    std::string script;
+    try {
+      script = urscript::generate_program(
+          {{entry.target.position_m * 1000.0, entry.v_m_s * 1000.0, 0.0}}, po);
+    } catch (const urscript::ScriptError& e) {
+      log().error("guarded move: no retract ({})", e.what());
+      return false;
+    }
+    if (!driver_->send_script(script)) return false;
+    tracker_ = control::ProgressTracker({entry}, tolerance_m_, 1e-3);
+    seen_playing_ = false;
+    started_ns_ = monotonic_ns();
+    return true;
+  }
+
+  void publish_pending_contact() {
+    if (!pending_contact_) return;
+    const auto c = *pending_contact_;
+    pending_contact_.reset();
+    publish_contact(c.found, c.tcp_mm, c.force_n);
+  }
+
+  void publish_contact(bool found, const Eigen::Vector3d& tcp_mm, double force_n) {
+    lamina::ContactMeasurement m;
+    m.header().frame_id("R");
+    m.header().stamp_ns(core::realtime_ns());
+    m.plan_hash(status_plan_hash_.substr(0, 80));
+    m.found(found);
+    m.contact_tcp_robot_mm({tcp_mm.x(), tcp_mm.y(), tcp_mm.z()});
+    m.force_n(force_n);
+    m.message(found ? "contact" : "no contact before the program's end");
+    contact_out_->publish(m);
+    log().info("guarded move of plan {}: {} at ({:.3f}, {:.3f}, {:.3f}) mm, {:.2f} N",
+               status_plan_hash_, found ? "contact" : "no contact", tcp_mm.x(), tcp_mm.y(),
+               tcp_mm.z(), force_n);
   }
 
   void on_connection(bool connected, const std::string& why) {
@@ -317,6 +411,8 @@ class Ur5AdapterComponent : public core::Component {
       if (!prog.is_def)
         throw urscript::ScriptError("a motion program must be a def ... end program");
       sp.targets = urscript::movel_targets(prog);
+      for (const auto& st : prog.statements)
+        if (const auto* t = std::get_if<urscript::SetTcp>(&st)) sp.tcp_flange_m = t->tcp.position_m;
       if (sp.targets.empty()) throw urscript::ScriptError("no movel in the program");
       if (p.waypoint_count() != 0 && p.waypoint_count() != sp.targets.size()) {
         throw urscript::ScriptError("waypoint_count " + std::to_string(p.waypoint_count()) +
@@ -365,7 +461,8 @@ class Ur5AdapterComponent : public core::Component {
         break;  // the safety monitor's command
       case lamina::OPERATOR_CALIBRATE_TOOL:
       case lamina::OPERATOR_REGISTER_ROBOT:
-        break;  // the registration component's and the planner's (its tour runs on EXECUTE)
+      case lamina::OPERATOR_CORRECT_OFFSET:
+        break;  // the registration component's and the planner's (their programs run on EXECUTE)
       case lamina::OPERATOR_SET_SPEED_SLIDER:
         set_speed_slider(c);
         break;
@@ -415,6 +512,10 @@ class Ur5AdapterComponent : public core::Component {
     status_plan_hash_ = hash;
     status_count_ = static_cast<std::uint32_t>(it->second.targets.size());
     tracker_ = control::ProgressTracker(it->second.targets, tolerance_m_, 1e-3);
+    const double guard = it->second.sample.stop_on_force_n();
+    guard_force_n_ = std::isfinite(guard) && guard > 0 ? guard : 0.0;
+    contact_message_.clear();
+    pending_contact_.reset();
     seen_playing_ = false;
     needs_operator_ = false;
     started_ns_ = monotonic_ns();
@@ -507,6 +608,15 @@ class Ur5AdapterComponent : public core::Component {
   std::unique_ptr<control::UrDriver> driver_;
   core::Output<lamina::RobotState>* state_out_ = nullptr;
   core::Output<lamina::MotionStatus>* status_out_ = nullptr;
+  core::Output<lamina::ContactMeasurement>* contact_out_ = nullptr;
+  double guard_force_n_ = 0;     // the running program's stop_on_force_n (0: not a guarded move)
+  std::string contact_message_;  // a guarded move that met its force: where, for the status
+  struct PendingContact {
+    bool found = false;
+    Eigen::Vector3d tcp_mm = Eigen::Vector3d::Zero();
+    double force_n = 0;
+  };
+  std::optional<PendingContact> pending_contact_;  // reported when the arm is back and still
   double stop_decel_m_s2_ = 3.0;
   int realtime_priority_ = 70;
   double tolerance_m_ = 2e-4;

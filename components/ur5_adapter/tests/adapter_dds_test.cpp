@@ -63,6 +63,7 @@ struct Fixture {
   std::unique_ptr<Host> host;
   Collector<lamina::RobotStatePubSubType>* states = nullptr;
   Collector<lamina::MotionStatusPubSubType>* status = nullptr;
+  Collector<lamina::ContactMeasurementPubSubType>* contacts = nullptr;
   Console* console = nullptr;
   int seq = 0;
 
@@ -81,6 +82,7 @@ struct Fixture {
     lamina::ur5::register_components(registry);
     registry.add<Collector<lamina::RobotStatePubSubType>>("state_collector", "");
     registry.add<Collector<lamina::MotionStatusPubSubType>>("status_collector", "");
+    registry.add<Collector<lamina::ContactMeasurementPubSubType>>("contact_collector", "");
     registry.add<Console>("console", "");
     const int domain = lamina::testing::test_domain(salt);
     const std::string prefix = "lamina/test/ur5_" + salt + "_" + std::to_string(domain);
@@ -112,6 +114,10 @@ struct Fixture {
         ComponentSpec{"status", "status_collector",
                       lamina::core::make_params(
                           {{"topic", prefix + "/robot/motion_status"}, {"profile", "latched"}})}));
+    contacts = dynamic_cast<Collector<lamina::ContactMeasurementPubSubType>*>(&host->add(
+        registry, ComponentSpec{"contacts", "contact_collector",
+                                lamina::core::make_params({{"topic", prefix + "/robot/contact"},
+                                                           {"profile", "latched"}})}));
     console = dynamic_cast<Console*>(
         &host->add(registry, ComponentSpec{"console", "console",
                                            lamina::core::make_params({{"topic_prefix", prefix}})}));
@@ -289,6 +295,68 @@ TEST(Ur5AdapterDds, ExecutesOnlyOnOperatorCommandStopsOnStopAndNeverResumesSilen
   EXPECT_EQ(f.status->samples.back().plan_hash().to_string(), "plan-abc123");
   EXPECT_LT((f.sim.snapshot().tcp_position_m - (start + Eigen::Vector3d(0.020, 0, 0))).norm(),
             1e-6);
+}
+
+// The offset correction's guarded move (MotionProgram.stop_on_force_n): down from an entry at
+// 5 mm/s; a force pushed on the tool (the simulator's force knob, as bone meeting the burr) stops
+// it where it was, the arm goes back up to the entry, and the contact is reported there.
+TEST(Ur5AdapterDds, AGuardedMoveStopsAtItsForceGoesBackToItsEntryAndReportsWhere) {
+  Fixture f("guarded");
+  ASSERT_TRUE(f.wait_matched());
+  ASSERT_TRUE(f.states->wait_until([&] { return !f.states->samples.empty(); }, 10s));
+  const Eigen::Vector3d home = f.sim.snapshot().tcp_position_m;
+  auto guarded = [&](const std::string& hash) {
+    lamina::GrindingPath path;
+    path.plan_hash(hash);
+    path.verified(true);
+    path.up_direction_robot().z(1.0);
+    for (const auto& [dz_mm, v] : {std::pair{0.0, 20.0}, {-5.0, 20.0}, {-15.0, 5.0}}) {
+      lamina::Waypoint w;
+      w.tip_robot_mm().x(home.x() * 1000);
+      w.tip_robot_mm().y(home.y() * 1000);
+      w.tip_robot_mm().z(home.z() * 1000 + dz_mm);
+      w.speed_mm_s(v);
+      path.waypoints().push_back(w);
+    }
+    auto program = lamina::ur5::make_motion_program(path, "guarded-" + hash, 0, 0, 0);
+    program.stop_on_force_n(2.0);
+    f.console->program->publish(program);
+  };
+  guarded("approach-1");
+  ASSERT_TRUE(f.wait_status(lamina::MOTION_IDLE, 5s, "waiting for an operator EXECUTE"));
+  f.command(lamina::OPERATOR_EXECUTE, "approach-1");
+  // 8 mm down (3 into the slow part) the tool meets 5 N.
+  ASSERT_TRUE(
+      f.wait_sim([&](const auto& s) { return s.tcp_position_m.z() < home.z() - 0.008; }, 10s));
+  const double pushed_z = f.sim.snapshot().tcp_position_m.z();
+  f.sim.push_tool({0, 0, 5.0}, 100ms);
+  ASSERT_TRUE(f.wait_status(lamina::MOTION_COMPLETED, 10s, "done")) << f.last_status();
+  EXPECT_NE(f.last_status().find("contact at"), std::string::npos) << f.last_status();
+  ASSERT_TRUE(f.contacts->wait_until([&] { return !f.contacts->samples.empty(); }, 5s));
+  {
+    std::lock_guard<std::mutex> lock(f.contacts->mutex());
+    const auto& c = f.contacts->samples.back();
+    EXPECT_TRUE(c.found());
+    EXPECT_EQ(c.plan_hash().to_string(), "approach-1");
+    EXPECT_GE(c.force_n(), 2.0);
+    // Where the force came: within a few 500 Hz states at 5 mm/s of where it was pushed.
+    EXPECT_NEAR(c.contact_tcp_robot_mm()[2], 1000 * pushed_z, 0.1);
+  }
+  // Back at the entry, standing.
+  EXPECT_LT((f.sim.snapshot().tcp_position_m - home).norm(), 1e-4);
+  EXPECT_FALSE(f.sim.snapshot().program_running);
+
+  // No force all the way down: reported as no contact, and back up too.
+  guarded("approach-2");
+  ASSERT_TRUE(f.wait_status(lamina::MOTION_IDLE, 5s, "waiting for an operator EXECUTE"));
+  f.command(lamina::OPERATOR_EXECUTE, "approach-2");
+  ASSERT_TRUE(f.wait_status(lamina::MOTION_COMPLETED, 15s, "done")) << f.last_status();
+  ASSERT_TRUE(f.contacts->wait_until(
+      [&] { return f.contacts->samples.back().plan_hash().to_string() == "approach-2"; }, 5s));
+  std::lock_guard<std::mutex> lock(f.contacts->mutex());
+  EXPECT_FALSE(f.contacts->samples.back().found());
+  EXPECT_NEAR(f.contacts->samples.back().contact_tcp_robot_mm()[2], 1000 * home.z() - 15.0, 0.05);
+  EXPECT_LT((f.sim.snapshot().tcp_position_m - home).norm(), 1e-4);
 }
 
 TEST(Ur5AdapterDds, StopAndPowerOffCutsArmPower) {

@@ -21,9 +21,6 @@ using namespace std::chrono_literals;
 
 namespace lamina::testing {
 
-namespace {
-
-// The first line of `text` that is a JSON object with `key`.
 std::optional<nlohmann::json> first_json_with(const std::string& text, const std::string& key) {
   std::istringstream is(text);
   for (std::string line; std::getline(is, line);) {
@@ -33,6 +30,8 @@ std::optional<nlohmann::json> first_json_with(const std::string& text, const std
   }
   return std::nullopt;
 }
+
+namespace {
 
 std::string read_from(const std::string& path, std::size_t offset) {
   std::ifstream in(path);

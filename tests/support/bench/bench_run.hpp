@@ -21,6 +21,7 @@
 
 #include <Eigen/Core>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "arm_watcher.hpp"
 #include "bench_bus.hpp"
@@ -62,6 +63,9 @@ struct BenchDeployment {
   // the registration component gets no T_robot_tracker.
   bool live_registration = false;
 };
+
+// The first line of `text` that is a JSON object with `key` (a tool's JSON-lines answer).
+std::optional<nlohmann::json> first_json_with(const std::string& text, const std::string& key);
 
 class BenchRun {
  public:

@@ -177,6 +177,7 @@ function onText(m) {
     case 'volume': onVolume(m); break;
     case 'registration': onRegistration(m); break;
     case 'tour': onTour(m); break;
+    case 'approach': onApproach(m); break;
     case 'tool_calibration': onCalibration(m); break;
     case 'robot': onRobot(m); break;
     case 'motion': onMotion(m); break;
@@ -453,7 +454,16 @@ function onRegistration(m) {
   $('registration').innerHTML = `${m.valid ? '<span class="armed">valid</span>' : '<span class="notarmed">not valid</span>'}` +
     `${m.valid ? '' : ': ' + (m.refusal || '')}<br>` +
     `image-tracker: FRE ${mm(m.fre_image_tracker_mm)}, TRE ${mm(m.tre_image_tracker_mm)}<br>${robot}<br>` +
-    `chain TRE ${mm(m.predicted_tre_mm)} at ${m.tre_target ?? 'unknown'}`;
+    `chain TRE ${mm(m.predicted_tre_mm)} at ${m.tre_target ?? 'unknown'}` +
+    (m.offset_correction_mm ? `<br>offset correction ${m.offset_correction_mm >= 0 ? '+' : ''}${m.offset_correction_mm.toFixed(3)} mm along N_d (by contact)` : '');
+}
+
+// The offset correction's approach: run it; the guarded move stops at contact and comes back.
+function onApproach(m) {
+  state.approach = m;
+  $('run-approach').disabled = false;
+  $('approach').className = '';
+  $('approach').textContent = `approach: down the plan's start at ${m.speed_mm_s} mm/s until ${m.contact_force_n} N; run it, then the plan is made again under the correction`;
 }
 
 // The robot registration's tour: run it, then touch the burr at each stop.
@@ -584,6 +594,14 @@ $('register-robot').onclick = () => {
 };
 $('run-tour').onclick = () => {
   if (state.tour) send({ type: 'execute', plan_hash: state.tour.plan_hash });
+};
+$('correct-offset').onclick = () => {
+  send({ type: 'correct_offset' });
+  $('approach').className = '';
+  $('approach').textContent = 'planning the approach...';
+};
+$('run-approach').onclick = () => {
+  if (state.approach) send({ type: 'execute', plan_hash: state.approach.plan_hash });
 };
 $('calibrate-probe').onclick = () => {
   send({ type: 'calibrate', tool_id: 'M_P', duration_s: 15 });

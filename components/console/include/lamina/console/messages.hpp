@@ -63,14 +63,19 @@ struct RegisterRobotRequest {
   double duration_s = 120;  // [5, 600]
 };
 
+// Offset correction by contact: the planner plans the approach down the current plan's start
+// (the surgeon runs it with execute); the registration component answers with the correction.
+struct CorrectOffsetRequest {};
+
 // The surgeon's speed override: a fraction of the planned speeds (the ur5_adapter sets the
 // controller's speed slider over RTDE).
 struct SpeedOverrideRequest {
   double fraction = 1.0;  // [0, 1]
 };
 
-using ClientMessage = std::variant<BoxEdit, SliceRequest, StopRequest, RearmRequest, ExecuteRequest,
-                                   CalibrateRequest, SpeedOverrideRequest, RegisterRobotRequest>;
+using ClientMessage =
+    std::variant<BoxEdit, SliceRequest, StopRequest, RearmRequest, ExecuteRequest, CalibrateRequest,
+                 SpeedOverrideRequest, RegisterRobotRequest, CorrectOffsetRequest>;
 
 struct ParseError {
   std::string message;

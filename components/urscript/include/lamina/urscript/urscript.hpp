@@ -31,7 +31,7 @@ struct ScriptWaypoint {
   // This move's tool orientation in R (rotation vector, rad); empty: the program's
   // tool_rotvec_rad (a grinding plan holds one orientation; the robot registration's tour
   // tilts the bit at each station so that the touches also find the bit's offset).
-  std::optional<Eigen::Vector3d> tool_rotvec_rad;
+  std::optional<Eigen::Vector3d> tool_rotvec_rad = std::nullopt;
 };
 
 struct ProgramOptions {
