@@ -4,6 +4,7 @@
 #include <condition_variable>
 #include <fstream>
 #include <ostream>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -356,6 +357,56 @@ int execute_in_session(Session& s, const OperatorOptions& o, const std::string& 
   return rc;
 }
 
+// The planner's answer to `cmd` (already published once): its path of `purpose` newer than the
+// command. The command goes again every 0.5 s until then (each component starts a command id
+// once; one sent while discovery is still one-sided is lost). `answered_otherwise`, checked under
+// the lock at every wake-up, ends the wait early when true (it has printed why). Empty then, or
+// after the timeout (said on `err`, with `hint`).
+std::optional<lamina::GrindingPath> wait_for_path(Session& s, const OperatorOptions& o,
+                                                  lamina::OperatorCommand& cmd,
+                                                  lamina::PathPurpose purpose,
+                                                  const std::string& what, const std::string& hint,
+                                                  std::ostream& err,
+                                                  const std::function<bool()>& answered_otherwise) {
+  auto& c = *s.console;
+  std::unique_lock<std::mutex> lock(c.m);
+  const auto deadline = Clock::now() + std::chrono::duration<double>(o.timeout_s);
+  auto last_sent = Clock::now();
+  const auto sent_ns = static_cast<std::int64_t>(cmd.header().stamp_ns());
+  while (!(c.path && c.path->purpose() == purpose &&
+           static_cast<std::int64_t>(c.path->header().stamp_ns()) >= sent_ns)) {
+    if (answered_otherwise && answered_otherwise()) return std::nullopt;
+    if (Clock::now() > deadline) {
+      err << "error: no " << what << " from the planner within " << o.timeout_s << " s (" << hint
+          << ")\n";
+      return std::nullopt;
+    }
+    if (Clock::now() - last_sent > 500ms) {
+      c.command_out->publish(cmd);
+      last_sent = Clock::now();
+    }
+    c.cv.wait_for(lock, 200ms);
+  }
+  return *c.path;
+}
+
+// The surgeon's re-arm before a program of the planner's (`o.rearm_before_tour` monitors; none
+// when 0), then EXECUTE followed to its end. 0 when it completed.
+int rearm_and_run(Session& s, const OperatorOptions& o, const lamina::GrindingPath& path,
+                  const std::string& what, std::ostream& err) {
+  if (o.rearm_before_tour > 0) {
+    OperatorOptions r = o;
+    r.monitors = o.rearm_before_tour;
+    r.quiet = true;
+    if (operator_rearm(r, err, err) != 0) {
+      err << "operator: the safety monitors did not arm for the " << what << "\n";
+      return 1;
+    }
+  }
+  return execute_in_session(s, o, path.plan_hash().to_string(), path.waypoints().size(), err, "",
+                            true);
+}
+
 }  // namespace
 
 int operator_execute(const OperatorOptions& o, const std::string& plan_hash, std::ostream& err,
@@ -429,41 +480,17 @@ int operator_correct_offset(const OperatorOptions& o, std::ostream& out, std::os
   const std::string id = cmd.command_id().to_string();
   const std::int64_t sent_ns = cmd.header().stamp_ns();
   c.command_out->publish(cmd);
-  // 1. The planner's approach (newer than the command); the command again until it comes.
-  std::string hash;
-  {
-    std::unique_lock<std::mutex> lock(c.m);
-    const auto deadline = Clock::now() + std::chrono::duration<double>(o.timeout_s);
-    auto last_sent = Clock::now();
-    while (!(c.path && c.path->purpose() == lamina::PATH_CONTACT_APPROACH &&
-             c.path->header().stamp_ns() >= sent_ns)) {
-      if (Clock::now() > deadline) {
-        err << "error: no approach from the planner within " << o.timeout_s
-            << " s (is there a verified plan? the planner's log says why)\n";
-        return 1;
-      }
-      if (Clock::now() - last_sent > 500ms) {
-        c.command_out->publish(cmd);
-        last_sent = Clock::now();
-      }
-      c.cv.wait_for(lock, 200ms);
-    }
-    hash = c.path->plan_hash().to_string();
-  }
+  // 1. The planner's approach.
+  const auto approach =
+      wait_for_path(s, o, cmd, lamina::PATH_CONTACT_APPROACH, "approach",
+                    "is there a verified plan? the planner's log says why", err, {});
+  if (!approach) return 1;
+  const std::string hash = approach->plan_hash().to_string();
   if (!o.quiet)
     err << "operator: approach " << hash << ": down the plan's start until the force shows "
         << "contact\n";
-  if (o.rearm_before_tour > 0) {
-    OperatorOptions r = o;
-    r.monitors = o.rearm_before_tour;
-    r.quiet = true;
-    if (operator_rearm(r, err, err) != 0) {
-      err << "operator: the safety monitors did not arm for the approach\n";
-      return 1;
-    }
-  }
-  // 2. The guarded move: the adapter reports it completed at the contact (or at its end).
-  if (execute_in_session(s, o, hash, 3, err, "", true) != 0) {
+  // 2. The guarded move: the adapter reports it completed once the arm is back at its entry.
+  if (rearm_and_run(s, o, *approach, "approach", err) != 0) {
     err << "operator: the approach did not complete; no offset correction\n";
     return 1;
   }
@@ -526,55 +553,30 @@ int operator_register_robot(const OperatorOptions& o, double duration_s, std::os
   cmd.duration_s(duration_s);
   cmd.operator_id(o.operator_id);
   const std::string id = cmd.command_id().to_string();
-  const std::int64_t sent_ns = cmd.header().stamp_ns();
   c.command_out->publish(cmd);
-  // 1. The planner answers with the tour (a path of purpose PATH_ROBOT_REGISTRATION, newer than
-  // the command); the same command again until it does (each component starts an id once).
-  std::string hash;
-  std::size_t stations = 0;
-  {
-    std::unique_lock<std::mutex> lock(c.m);
-    const auto deadline = Clock::now() + std::chrono::duration<double>(o.timeout_s);
-    auto last_sent = Clock::now();
-    while (!(c.path && c.path->purpose() == lamina::PATH_ROBOT_REGISTRATION &&
-             c.path->header().stamp_ns() >= sent_ns)) {
-      // A refusal before any tour (no probe calibration): the registration says so at once.
-      for (const auto& r : c.registrations)
-        if (r.command_id().to_string() == id && !r.valid()) {
-          out << registration_json(r).dump() << "\n";  // one line: JSON lines, as echo
-          err << "operator: robot registration refused: " << r.refusal() << "\n";
-          return 1;
-        }
-      if (Clock::now() > deadline) {
-        err << "error: no robot registration tour from the planner within " << o.timeout_s
-            << " s (is the bit calibrated? the planner's log says why)\n";
-        return 1;
-      }
-      if (Clock::now() - last_sent > 500ms) {
-        c.command_out->publish(cmd);
-        last_sent = Clock::now();
-      }
-      c.cv.wait_for(lock, 200ms);
-    }
-    hash = c.path->plan_hash().to_string();
-    stations = c.path->waypoints().size();
-  }
+  // 1. The planner answers with the tour; a refusal before any tour (no probe calibration): the
+  // registration says so at once.
+  const auto tour = wait_for_path(
+      s, o, cmd, lamina::PATH_ROBOT_REGISTRATION, "robot registration tour",
+      "does the planner know the bit (its calibration or bit_drawing_ball_centre_mm)? its log "
+      "says why",
+      err, [&] {
+        for (const auto& r : c.registrations)
+          if (r.command_id().to_string() == id && !r.valid()) {
+            out << registration_json(r).dump() << "\n";  // one line: JSON lines, as echo
+            err << "operator: robot registration refused: " << r.refusal() << "\n";
+            return true;
+          }
+        return false;
+      });
+  if (!tour) return 1;
+  const std::string hash = tour->plan_hash().to_string();
   if (!o.quiet)
-    err << "operator: tour " << hash << ": " << stations
+    err << "operator: tour " << hash << ": " << tour->waypoints().size()
         << " stations; touch the burr with the probe at each stop\n";
-  // The surgeon re-arms the monitors for the tour (they accept it without a registration: it is
-  // checked in frame R alone), when asked to.
-  if (o.rearm_before_tour > 0) {
-    OperatorOptions r = o;
-    r.monitors = o.rearm_before_tour;
-    r.quiet = true;
-    if (operator_rearm(r, err, err) != 0) {
-      err << "operator: the safety monitors did not arm for the tour\n";
-      return 1;
-    }
-  }
-  // 2. Run it like any program: EXECUTE, followed to its end.
-  if (execute_in_session(s, o, hash, stations, err, "", true) != 0) {
+  // 2. The surgeon re-arms the monitors for the tour when asked to (they accept it without a
+  // registration: it is checked in frame R alone); it runs like any program.
+  if (rearm_and_run(s, o, *tour, "tour", err) != 0) {
     err << "operator: the tour did not complete; no robot registration\n";
     return 1;
   }

@@ -531,6 +531,8 @@ class Ur5AdapterComponent : public core::Component {
         s.channel().to_string() + " (" + s.rule().to_string() + "): " + s.reason().to_string();
     send_stop(who, power_off);
     needs_operator_ = true;
+    guard_force_n_ = 0;
+    publish_pending_contact();  // a guarded move stopped on its way back: its contact stands
     publish_status(state_ == lamina::MOTION_RUNNING || state_ == lamina::MOTION_STOPPED
                        ? lamina::MOTION_STOPPED
                        : state_,
