@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <csignal>
 #include <fstream>
 
 #include <nlohmann/json.hpp>
@@ -30,6 +31,38 @@ nlohmann::json registration_of(const BenchRun& run) {
 }
 
 }  // namespace
+
+// The base marker M_B knocked 2 mm on its clamp after the robot registration (the NDI
+// simulator moves it on SIGUSR1): the robot's base marker M_RB, recorded in R right after the
+// touches, now disagrees with T_RN, and the registration is withdrawn over the whole bench.
+TEST(LiveRegistration, AMovedBaseMarkerWithdrawsTheRegistration) {
+  const BenchScene scene = noisy_scene();
+  BenchDeployment dep;
+  dep.tag = "moved_base";
+  dep.live_registration = true;
+  dep.ndi_sim_args = {"--usr1-shift-mm", "M_B", "2", "0", "0"};
+  BenchRun run(scene, dep);
+  ASSERT_TRUE(run.start_simulators());
+  run.start_components();
+  ASSERT_EQ(run.register_robot_live(), 0)
+      << read_file(run.dir() + "/robot_registration.log") << run.logs_tail();
+  ASSERT_TRUE(registration_of(run).at("valid").get<bool>());
+  run.signal("sim_ndi", SIGUSR1);
+  // The registration component's check every 20 frames (1 s at 20 Hz) sees it; latched.
+  std::string why;
+  const auto until = std::chrono::steady_clock::now() + 30s;
+  while (why.empty() && std::chrono::steady_clock::now() < until) {
+    auto echo = run.start_tool(
+        {"echo", "lamina/registration/result", "--count", "1", "--timeout", "5"}, "echo.log");
+    echo.wait(30s);
+    if (const auto r = first_json_with(echo.log(), "registration_id"))
+      if (!r->at("valid").get<bool>()) why = r->at("refusal").get<std::string>();
+  }
+  ASSERT_FALSE(why.empty()) << "the registration still stands after M_B moved 2 mm"
+                            << run.logs_tail();
+  EXPECT_NE(why.find("moved"), std::string::npos) << why;
+  EXPECT_NE(why.find("M_RB"), std::string::npos) << why;
+}
 
 // Offset correction by contact, refused (issue 22, step 4): the block's marker M_R sits 3 mm off
 // where the volume has it (knocked on the patient after the scan), along the robot's +z, so the
