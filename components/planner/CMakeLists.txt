@@ -15,12 +15,12 @@ add_library(lamina_planner STATIC
   src/burr.cpp
   src/robot_tour.cpp
   src/contact_approach.cpp
+  src/content_hash.cpp
   src/picture.cpp)
 add_library(lamina::planner ALIAS lamina_planner)
 target_include_directories(lamina_planner PUBLIC include)
 target_include_directories(lamina_planner SYSTEM PRIVATE ${XXHASH_INCLUDE_DIR} ${OpenCV_INCLUDE_DIRS})
-# OpenCV is seen only by src/picture.cpp; xxHash only by src/plan.cpp, src/robot_tour.cpp and
-# src/contact_approach.cpp.
+# OpenCV is seen only by src/picture.cpp; xxHash only by src/content_hash.cpp.
 target_link_libraries(lamina_planner PUBLIC lamina::imaging lamina::core Eigen3::Eigen
   PRIVATE lamina::urscript ${OpenCV_LIBS} ${XXHASH_LIBRARY} nlohmann_json::nlohmann_json Threads::Threads lamina::warnings)
 

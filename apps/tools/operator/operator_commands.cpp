@@ -154,6 +154,24 @@ std::string command_id(const std::string& what) {
   return what + "-" + std::to_string(core::realtime_ns());
 }
 
+// A new command of this console's, once somebody reads lamina/operator/command: stamped now,
+// named `what`-<stamp>, this operator's. Empty, said on `err`, when nobody reads it in time.
+std::optional<lamina::OperatorCommand> new_command(Console& c, const OperatorOptions& o,
+                                                   const std::string& what,
+                                                   lamina::OperatorAction action,
+                                                   std::ostream& err) {
+  if (!wait_matched(*c.command_out, 1, o.timeout_s)) {
+    err << "error: nobody reads lamina/operator/command within " << o.timeout_s << " s\n";
+    return std::nullopt;
+  }
+  lamina::OperatorCommand cmd;
+  cmd.header().stamp_ns(core::realtime_ns());
+  cmd.command_id(command_id(what));
+  cmd.action(action);
+  cmd.operator_id(o.operator_id);
+  return cmd;
+}
+
 const char* state_name(lamina::MotionState s) {
   switch (s) {
     case lamina::MOTION_IDLE:
@@ -208,17 +226,11 @@ int operator_calibrate(const OperatorOptions& o, const std::string& tool_id, dou
                       std::to_string(duration_s) + ")");
   Session s(o);
   auto& c = *s.console;
-  if (!wait_matched(*c.command_out, 1, o.timeout_s)) {
-    err << "error: nobody reads lamina/operator/command within " << o.timeout_s << " s\n";
-    return 1;
-  }
-  lamina::OperatorCommand cmd;
-  cmd.header().stamp_ns(core::realtime_ns());
-  cmd.command_id(command_id("calibrate-" + tool_id));
-  cmd.action(lamina::OPERATOR_CALIBRATE_TOOL);
+  auto made = new_command(c, o, "calibrate-" + tool_id, lamina::OPERATOR_CALIBRATE_TOOL, err);
+  if (!made) return 1;
+  lamina::OperatorCommand& cmd = *made;
   cmd.tool_id(tool_id);
   cmd.duration_s(duration_s);
-  cmd.operator_id(o.operator_id);
   const std::string id = cmd.command_id().to_string();
   c.command_out->publish(cmd);
   if (!o.quiet)
@@ -468,15 +480,9 @@ nlohmann::json registration_json(const lamina::Registration& r) {
 int operator_correct_offset(const OperatorOptions& o, std::ostream& out, std::ostream& err) {
   Session s(o);
   auto& c = *s.console;
-  if (!wait_matched(*c.command_out, 1, o.timeout_s)) {
-    err << "error: nobody reads lamina/operator/command within " << o.timeout_s << " s\n";
-    return 1;
-  }
-  lamina::OperatorCommand cmd;
-  cmd.header().stamp_ns(core::realtime_ns());
-  cmd.command_id(command_id("correct-offset"));
-  cmd.action(lamina::OPERATOR_CORRECT_OFFSET);
-  cmd.operator_id(o.operator_id);
+  auto made = new_command(c, o, "correct-offset", lamina::OPERATOR_CORRECT_OFFSET, err);
+  if (!made) return 1;
+  lamina::OperatorCommand& cmd = *made;
   const std::string id = cmd.command_id().to_string();
   const std::int64_t sent_ns = cmd.header().stamp_ns();
   c.command_out->publish(cmd);
@@ -542,16 +548,10 @@ int operator_register_robot(const OperatorOptions& o, double duration_s, std::os
                       std::to_string(duration_s) + ")");
   Session s(o);
   auto& c = *s.console;
-  if (!wait_matched(*c.command_out, 1, o.timeout_s)) {
-    err << "error: nobody reads lamina/operator/command within " << o.timeout_s << " s\n";
-    return 1;
-  }
-  lamina::OperatorCommand cmd;
-  cmd.header().stamp_ns(core::realtime_ns());
-  cmd.command_id(command_id("register-robot"));
-  cmd.action(lamina::OPERATOR_REGISTER_ROBOT);
+  auto made = new_command(c, o, "register-robot", lamina::OPERATOR_REGISTER_ROBOT, err);
+  if (!made) return 1;
+  lamina::OperatorCommand& cmd = *made;
   cmd.duration_s(duration_s);
-  cmd.operator_id(o.operator_id);
   const std::string id = cmd.command_id().to_string();
   c.command_out->publish(cmd);
   // 1. The planner answers with the tour; a refusal before any tour (no probe calibration): the

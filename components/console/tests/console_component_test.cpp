@@ -121,6 +121,26 @@ class Browser {
     }
     return false;
   }
+  // The first text message of `type` (and, when `key` is given, whose `key` is `value`); null
+  // after the timeout. `path_drawn`, when given, is set if a path frame (the 3-D view's plan)
+  // came on the way.
+  json read_message(const std::string& type, std::chrono::seconds timeout,
+                    const std::string& key = "", const std::string& value = "",
+                    bool* path_drawn = nullptr) {
+    json shown;
+    read_until(
+        [&](bool binary, const std::string& d) {
+          if (binary) {
+            if (path_drawn && decode_frame(d).header["kind"] == "path") *path_drawn = true;
+            return false;
+          }
+          const auto j = json::parse(d);
+          if (j["type"] == type && (key.empty() || j[key] == value)) shown = j;
+          return !shown.is_null();
+        },
+        timeout);
+    return shown;
+  }
 
  private:
   asio::io_context ioc_;
@@ -305,19 +325,9 @@ TEST_F(ConsoleComponentTest, CorrectOffsetAsksForTheApproachWhichRunsLikeAPlanAn
   approach.contact_expected_robot_mm().z(192.4);
   for (int i = 0; i < 3; ++i) approach.waypoints().push_back(lamina::Waypoint());
   ASSERT_TRUE(world_->path->publish(approach));
-  json shown;
   bool drawn_as_plan = false;
-  ASSERT_TRUE(b.read_until(
-      [&](bool binary, const std::string& d) {
-        if (binary) {
-          drawn_as_plan = drawn_as_plan || decode_frame(d).header["kind"] == "path";
-          return false;
-        }
-        const auto j = json::parse(d);
-        if (j["type"] == "approach") shown = j;
-        return !shown.is_null();
-      },
-      10s));
+  json shown = b.read_message("approach", 10s, "", "", &drawn_as_plan);
+  ASSERT_FALSE(shown.is_null());
   EXPECT_EQ(shown["plan_hash"], "approach-1");
   EXPECT_DOUBLE_EQ(shown["contact_expected_robot_mm"][2].get<double>(), 192.4);
   EXPECT_FALSE(drawn_as_plan) << "the approach replaced the plan in the 3-D view";
@@ -334,15 +344,8 @@ TEST_F(ConsoleComponentTest, CorrectOffsetAsksForTheApproachWhichRunsLikeAPlanAn
   r.offset_correction_mm(0.31);
   r.tracker_robot_method("probe_touch");
   ASSERT_TRUE(world_->registration->publish(r));
-  shown = json();
-  ASSERT_TRUE(b.read_until(
-      [&](bool binary, const std::string& d) {
-        if (binary) return false;
-        const auto j = json::parse(d);
-        if (j["type"] == "registration" && j["registration_id"] == "CT/r3") shown = j;
-        return !shown.is_null();
-      },
-      10s));
+  shown = b.read_message("registration", 10s, "registration_id", "CT/r3");
+  ASSERT_FALSE(shown.is_null());
   EXPECT_DOUBLE_EQ(shown["offset_correction_mm"].get<double>(), 0.31);
 }
 
@@ -370,19 +373,9 @@ TEST_F(ConsoleComponentTest, RegisterRobotAsksForTheTourWhichRunsLikeAPlanAndThe
     tour.waypoints().push_back(w);
   }
   ASSERT_TRUE(world_->path->publish(tour));
-  json shown;
   bool drawn_as_plan = false;
-  ASSERT_TRUE(b.read_until(
-      [&](bool binary, const std::string& d) {
-        if (binary) {
-          drawn_as_plan = drawn_as_plan || decode_frame(d).header["kind"] == "path";
-          return false;
-        }
-        const auto j = json::parse(d);
-        if (j["type"] == "tour") shown = j;
-        return !shown.is_null();
-      },
-      10s));
+  json shown = b.read_message("tour", 10s, "", "", &drawn_as_plan);
+  ASSERT_FALSE(shown.is_null());
   EXPECT_EQ(shown["plan_hash"], "tour-1");
   EXPECT_EQ(shown["stations_robot_mm"].size(), 8u);
   EXPECT_FALSE(drawn_as_plan) << "the tour replaced the plan in the 3-D view";
@@ -408,15 +401,8 @@ TEST_F(ConsoleComponentTest, RegisterRobotAsksForTheTourWhichRunsLikeAPlanAndThe
   r.refusal("robot registration refused: station 4 lies 4.98 mm from where the others put it");
   r.tracker_robot_method("none");
   ASSERT_TRUE(world_->registration->publish(r));
-  shown = json();
-  ASSERT_TRUE(b.read_until(
-      [&](bool binary, const std::string& d) {
-        if (binary) return false;
-        const auto j = json::parse(d);
-        if (j["type"] == "registration" && j["registration_id"] == "CT/r2") shown = j;
-        return !shown.is_null();
-      },
-      10s));
+  shown = b.read_message("registration", 10s, "registration_id", "CT/r2");
+  ASSERT_FALSE(shown.is_null());
   EXPECT_FALSE(shown["valid"].get<bool>());
   EXPECT_NE(shown["refusal"].get<std::string>().find("station 4"), std::string::npos);
   EXPECT_EQ(shown["tracker_robot_method"], "none");

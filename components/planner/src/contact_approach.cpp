@@ -6,8 +6,8 @@
 #include <vector>
 
 #include <Eigen/Geometry>
-#include <xxhash.h>
 
+#include "content_hash.hpp"
 #include "lamina/core/errors.hpp"
 #include "lamina/urscript/urscript.hpp"
 
@@ -15,14 +15,8 @@ namespace lamina::planner {
 
 namespace {
 
-std::string fixed(double v) {
-  std::string s;
-  urscript::append_fixed(s, v, 4);
-  return s;
-}
-
 std::string text3(const Eigen::Vector3d& v) {
-  return fixed(v.x()) + " " + fixed(v.y()) + " " + fixed(v.z());
+  return fixed4(v.x()) + " " + fixed4(v.y()) + " " + fixed4(v.z());
 }
 
 }  // namespace
@@ -30,8 +24,8 @@ std::string text3(const Eigen::Vector3d& v) {
 void ContactApproachOptions::validate() const {
   auto within = [](double v, double lo, double hi, const char* name) {
     if (!(std::isfinite(v) && v >= lo && v <= hi))
-      throw core::InvalidArgument(std::string(name) + " must be in [" + fixed(lo) + ", " +
-                                  fixed(hi) + "], got " + std::to_string(v));
+      throw core::InvalidArgument(std::string(name) + " must be in [" + fixed4(lo) + ", " +
+                                  fixed4(hi) + "], got " + std::to_string(v));
   };
   within(clearance_mm, 0.5, 20.0, "contact clearance_mm");
   within(depth_mm, 0.1, 5.0, "contact depth_mm");
@@ -125,20 +119,17 @@ ContactApproach make_contact_approach(const Plan& plan, const ContactApproachOpt
   std::string text = "contact_approach\n" + plan.plan_hash + "\n" + text3(a.entry_robot_mm) + "\n" +
                      text3(a.start_robot_mm) + "\n" + text3(a.end_robot_mm) + "\n" +
                      text3(a.tcp_offset_mm) + "\n" + text3(rotvec) + "\nv " +
-                     fixed(o.travel_speed_mm_s) + " " + fixed(o.speed_mm_s) + " f " +
-                     fixed(o.contact_force_n) + " a " + fixed(o.acceleration_m_s2) + "\n";
-  const XXH128_hash_t h = XXH3_128bits(text.data(), text.size());
-  char buf[48];
-  std::snprintf(buf, sizeof buf, "%016llx%016llx", static_cast<unsigned long long>(h.high64),
-                static_cast<unsigned long long>(h.low64));
-  a.approach_hash = std::string("xxh3_128:") + buf;
+                     fixed4(o.travel_speed_mm_s) + " " + fixed4(o.speed_mm_s) + " f " +
+                     fixed4(o.contact_force_n) + " a " + fixed4(o.acceleration_m_s2) + "\n";
+  const std::string hex = content_hash_hex(text);
+  a.approach_hash = "xxh3_128:" + hex;
   const std::vector<urscript::ScriptWaypoint> moves = {
       {a.entry_robot_mm, o.travel_speed_mm_s, 0.0},
       {a.start_robot_mm, o.travel_speed_mm_s, 0.0},
       {a.end_robot_mm, o.speed_mm_s, 0.0},
   };
   urscript::ProgramOptions po;
-  po.name = "lamina_contact_" + std::string(buf).substr(0, 16);
+  po.name = "lamina_contact_" + hex.substr(0, 16);
   po.tcp_offset_mm = a.tcp_offset_mm;
   po.tool_rotvec_rad = rotvec;
   po.acceleration_m_s2 = o.acceleration_m_s2;

@@ -9,8 +9,8 @@
 #include <stdexcept>
 
 #include <Eigen/Dense>
-#include <xxhash.h>
 
+#include "content_hash.hpp"
 #include "lamina/core/errors.hpp"
 #include "lamina/urscript/urscript.hpp"
 
@@ -420,12 +420,7 @@ std::string canonical_text(const Plan& plan) {
 }
 
 std::string plan_hash(const Plan& plan) {
-  const std::string text = canonical_text(plan);
-  const XXH128_hash_t h = XXH3_128bits(text.data(), text.size());
-  char buf[48];
-  std::snprintf(buf, sizeof buf, "%016llx%016llx", static_cast<unsigned long long>(h.high64),
-                static_cast<unsigned long long>(h.low64));
-  return std::string("xxh3_128:") + buf;
+  return "xxh3_128:" + content_hash_hex(canonical_text(plan));
 }
 
 }  // namespace lamina::planner

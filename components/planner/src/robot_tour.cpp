@@ -6,8 +6,8 @@
 #include <cstdio>
 
 #include <Eigen/Geometry>
-#include <xxhash.h>
 
+#include "content_hash.hpp"
 #include "lamina/core/errors.hpp"
 #include "lamina/urscript/urscript.hpp"
 
@@ -30,12 +30,6 @@ constexpr std::array<std::array<double, 3>, 12> kPattern = {{{0.69, -0.63, -0.75
                                                              {-0.25, 0.30, 0.06},
                                                              {-0.50, 0.78, 0.73},
                                                              {-0.12, -0.53, 0.32}}};
-
-std::string fixed(double v) {
-  std::string s;
-  urscript::append_fixed(s, v, 4);
-  return s;
-}
 
 }  // namespace
 
@@ -98,22 +92,19 @@ RobotTour make_robot_tour(const RobotTourOptions& o, const Eigen::Vector3d& ball
     urscript::ScriptWaypoint w{p, o.speed_mm_s, 0.0, o.dwell_s};
     if (o.tilt_deg > 0) w.tool_rotvec_rad = rv;
     moves.push_back(w);
-    text += fixed(p.x()) + " " + fixed(p.y()) + " " + fixed(p.z()) + " " + fixed(rv.x()) + " " +
-            fixed(rv.y()) + " " + fixed(rv.z()) + "\n";
+    text += fixed4(p.x()) + " " + fixed4(p.y()) + " " + fixed4(p.z()) + " " + fixed4(rv.x()) + " " +
+            fixed4(rv.y()) + " " + fixed4(rv.z()) + "\n";
   }
-  text += "v " + fixed(o.speed_mm_s) + " dwell " + fixed(o.dwell_s) + " a " +
-          fixed(o.acceleration_m_s2) + "\n";
-  text += "tcp " + fixed(tour.tcp_offset_mm.x()) + " " + fixed(tour.tcp_offset_mm.y()) + " " +
-          fixed(tour.tcp_offset_mm.z()) + "\n";
-  text += "up " + fixed(o.up_robot.x()) + " " + fixed(o.up_robot.y()) + " " +
-          fixed(o.up_robot.z()) + "\n";
-  const XXH128_hash_t h = XXH3_128bits(text.data(), text.size());
-  char buf[48];
-  std::snprintf(buf, sizeof buf, "%016llx%016llx", static_cast<unsigned long long>(h.high64),
-                static_cast<unsigned long long>(h.low64));
-  tour.tour_hash = std::string("xxh3_128:") + buf;
+  text += "v " + fixed4(o.speed_mm_s) + " dwell " + fixed4(o.dwell_s) + " a " +
+          fixed4(o.acceleration_m_s2) + "\n";
+  text += "tcp " + fixed4(tour.tcp_offset_mm.x()) + " " + fixed4(tour.tcp_offset_mm.y()) + " " +
+          fixed4(tour.tcp_offset_mm.z()) + "\n";
+  text += "up " + fixed4(o.up_robot.x()) + " " + fixed4(o.up_robot.y()) + " " +
+          fixed4(o.up_robot.z()) + "\n";
+  const std::string hex = content_hash_hex(text);
+  tour.tour_hash = "xxh3_128:" + hex;
   urscript::ProgramOptions po;
-  po.name = "lamina_tour_" + std::string(buf).substr(0, 16);
+  po.name = "lamina_tour_" + hex.substr(0, 16);
   po.tcp_offset_mm = tour.tcp_offset_mm;
   po.tool_rotvec_rad = base_rotvec;
   po.acceleration_m_s2 = o.acceleration_m_s2;

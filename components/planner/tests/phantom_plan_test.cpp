@@ -167,11 +167,17 @@ TEST(PhantomPlan, LayerSwitchesArePlungesAtVmin) {
 // plan.json read back (the report's reader; fuzzed in fuzz/): what plan_to_json wrote, and a
 // clear error naming the field for anything else.
 // The offset correction's approach (contact_approach.hpp): down the start pair's line.
+const Plan& calibrated_plan() {
+  static const Plan p = [] {
+    PlanOptions o;
+    o.tcp_offset_mm = Eigen::Vector3d(0, 0, 180);
+    return make_plan(scene().grid, scene().volume, registration(), o, now_ns());
+  }();
+  return p;
+}
+
 TEST(ContactApproach, GoesDownThePlansStartPairFromAboveTheBoneToTheDeepestAcceptedContact) {
-  const auto& s = scene();
-  PlanOptions o;
-  o.tcp_offset_mm = Eigen::Vector3d(0, 0, 180);
-  const Plan p = make_plan(s.grid, s.volume, registration(), o, now_ns());
+  const Plan& p = calibrated_plan();
   ASSERT_TRUE(p.verified());
   ContactApproachOptions co;
   const auto a = make_contact_approach(p, co);
@@ -220,10 +226,7 @@ TEST(ContactApproach, GoesDownThePlansStartPairFromAboveTheBoneToTheDeepestAccep
 }
 
 TEST(ContactApproach, RefusesAnApproachThatWouldPassTheFloorAndAPlanNotVerified) {
-  const auto& s = scene();
-  PlanOptions o;
-  o.tcp_offset_mm = Eigen::Vector3d(0, 0, 180);
-  const Plan p = make_plan(s.grid, s.volume, registration(), o, now_ns());
+  const Plan& p = calibrated_plan();
   ASSERT_TRUE(p.verified());
   ContactApproachOptions co;
   co.depth_mm = 5.0;  // deeper than the bone above the floor where it comes down
