@@ -122,8 +122,10 @@ target_include_directories(lamina PRIVATE lamina)
 set_target_properties(lamina PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 if(LAMINA_BUILD_TESTS)
-  add_executable(lamina_verbs_tests verbs/tests/verbs_test.cpp)
-  target_link_libraries(lamina_verbs_tests PRIVATE lamina::verbs lamina_test_support
+  add_executable(lamina_verbs_tests verbs/tests/verbs_test.cpp verbs/tests/sim_world_test.cpp)
+  # sim_world_test reaches the verbs' own sim_world.hpp (the simulators' shared world).
+  target_include_directories(lamina_verbs_tests PRIVATE verbs/src)
+  target_link_libraries(lamina_verbs_tests PRIVATE lamina::verbs lamina::ndi_sim lamina_test_support
                         nlohmann_json::nlohmann_json GTest::gtest_main lamina::warnings)
   gtest_discover_tests(lamina_verbs_tests PROPERTIES LABELS unit TIMEOUT 300 DISCOVERY_TIMEOUT 60)
 endif()

@@ -10,12 +10,13 @@ gets it as a parameter and estimates T_NI itself from the tracked block, so the 
 registration's error and the simulator grinds with the true T_RI.
 
 Writes: world.json, the world both simulators share (`lamina sim ur5 --world`, `lamina sim ndi
---world`): the robot's base and the image in the camera frame and the true bit on the flange;
-ndi_scene.json (for `lamina sim ndi --scene`: the markers, and the probe that pivots in its divot
-and touches the burr when the arm stands still); and bench.json, the truth the report compares the
-system's estimates with afterwards (T_robot_tracker, T_robot_image_true and its 16 numbers
-row-major, T_tracker_image_true). Nothing in a run reads bench.json or world.json but the
-simulators.
+--world`): the robot's base and the image in the camera frame, the markers on the patient (M_B,
+the block's M_R) and on the robot's base (M_RB), the probe's divot and the true bit on the flange;
+ndi_scene.json (for `lamina sim ndi --scene`: the tracker's model and noise, the tools it tracks
+and how they move: the probe pivots in its divot and touches the burr when the arm stands still);
+and bench.json, the truth the report compares the system's estimates with afterwards
+(T_robot_tracker, T_robot_image_true and its 16 numbers row-major, T_tracker_image_true). Nothing
+in a run reads bench.json or world.json but the simulators.
 """
 import argparse
 import json
@@ -102,31 +103,41 @@ def main():
     T_RI = [R[0] + [t[0]], R[1] + [t[1]], R[2] + [t[2]], [0.0, 0.0, 0.0, 1.0]]
     T_RN = matmul(T_RI, rigid_inverse(T_NI))
 
+    # The tracker: its model, noise and the tools it tracks with their behaviour. Where each
+    # marker and the probe's divot are is the world's (world.json), not the tracker's.
     scene = {
         "model": "vicra",
         "noise_mm_rms": a.noise_mm,
         "rotation_noise_deg": 0.03 if a.noise_mm > 0 else 0.0,  # --noise-mm 0: an exact tracker (tests)
         "seed": a.seed,
         "tools": [
-            {"tool_id": "M_B", "position_mm": cam_MB[0], "quaternion": cam_MB[1]},
-            {"tool_id": "M_R", "position_mm": cam_MR[0], "quaternion": cam_MR[1]},
-            # The probe, pivoted by the surgeon in a divot beside the base marker (its tip is
-            # what `lamina operator calibrate M_P` must find; nothing else in a run reads it).
-            # It touches the burr's edge whenever the arm has stood still for settle_s away from
-            # where it first stood (the robot registration's stations; `lamina sim ndi --world`).
-            {"tool_id": "M_P", "motion": "touch_burr", "pivot_mm": [-40.0, 60.0, -1420.0],
-             "tip_in_tool_mm": [0.0, 0.0, -160.0], "cone_deg": 25, "twist_deg": 20, "period_s": 6,
-             "settle_s": 0.8, "touch_noise_mm": 0.1},
-            # A marker on the robot's base (its pose in R; seen only with `--world`).
-            {"tool_id": "M_RB", "motion": "robot_mounted", "position_mm": [150.0, -200.0, 60.0],
-             "quaternion": [1.0, 0.0, 0.0, 0.0]},
+            {"tool_id": "M_B"},
+            {"tool_id": "M_R"},
+            # The probe, pivoted by the surgeon in the world's divot (its tip is what `lamina
+            # operator calibrate M_P` must find; nothing else in a run reads it). It touches the
+            # burr's edge whenever the arm has stood still for settle_s away from where it first
+            # stood (the robot registration's stations).
+            {"tool_id": "M_P", "motion": "touch_burr", "tip_in_tool_mm": [0.0, 0.0, -160.0],
+             "cone_deg": 25, "twist_deg": 20, "period_s": 6, "settle_s": 0.8, "touch_noise_mm": 0.1},
+            {"tool_id": "M_RB", "motion": "robot_mounted"},
         ],
     }
     json.dump(scene, open(f"{a.out_dir}/ndi_scene.json", "w"), indent=1)
+    # The world both simulators share: the patient (its image, the base marker M_B clamped to a
+    # spinous process, the registration block's marker M_R), the robot (its base, the marker M_RB
+    # on it, the bit as it is on the flange) and the probe's divot, all placed in the camera's
+    # frame C through the patient's and the robot's poses.
+    T_image_MB = rigid_inverse(T_NI)  # T_I_N: M_B is the navigation frame N
     world = {
         "T_camera_robot": matmul(T_C_MB, rigid_inverse(T_RN)),
         "T_camera_image": matmul(T_C_MB, T_NI),
         "bit": {"ball_centre_flange_mm": a.bit_ball_centre_mm, "radius_mm": a.burr_radius_mm},
+        "markers": [
+            {"tool_id": "M_B", "T_image_marker": T_image_MB},
+            {"tool_id": "M_R", "T_image_marker": T_image_markerR},
+            {"tool_id": "M_RB", "T_robot_marker": pose([150.0, -200.0, 60.0], [1.0, 0.0, 0.0, 0.0])},
+        ],
+        "probe_divot_camera_mm": [-40.0, 60.0, -1420.0],
     }
     json.dump(world, open(f"{a.out_dir}/world.json", "w"), indent=1)
     bench = {

@@ -10,6 +10,7 @@
 #include <csignal>
 #include <fstream>
 
+#include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
 #include "bench_run.hpp"
@@ -39,7 +40,7 @@ TEST(LiveRegistration, AMovedBaseMarkerWithdrawsTheRegistration) {
   const BenchScene scene = noisy_scene();
   BenchDeployment dep;
   dep.tag = "moved_base";
-  dep.live_registration = true;
+  dep.robot_registration = BenchDeployment::RobotRegistration::Touches;
   dep.ndi_sim_args = {"--usr1-shift-mm", "M_B", "2", "0", "0"};
   BenchRun run(scene, dep);
   ASSERT_TRUE(run.start_simulators());
@@ -71,19 +72,30 @@ TEST(LiveRegistration, AMovedBaseMarkerWithdrawsTheRegistration) {
 TEST(LiveRegistration, AnOffsetCorrectionBeyondItsLimitWithdrawsTheRegistration) {
   const BenchScene scene = noisy_scene();
   {
-    const auto world = nlohmann::json::parse(read_file(scene.world));
-    auto ndi = nlohmann::json::parse(read_file(scene.ndi_scene));
-    const auto& T = world.at("T_camera_robot");
-    for (auto& tool : ndi.at("tools"))
-      if (tool.at("tool_id") == "M_R")
+    // The world's M_R is on the patient (its pose in the image frame): +z_R seen from there.
+    auto world = nlohmann::json::parse(read_file(scene.world));
+    const auto rotation = [&](const char* field) {
+      Eigen::Matrix3d R;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) R(r, c) = world.at(field).at(r).at(c).get<double>();
+      return R;
+    };
+    const Eigen::Vector3d up_image =
+        rotation("T_camera_image").transpose() * rotation("T_camera_robot").col(2);
+    bool moved = false;
+    for (auto& marker : world.at("markers"))
+      if (marker.at("tool_id") == "M_R") {
         for (int k = 0; k < 3; ++k)
-          tool["position_mm"][k] = tool["position_mm"][k].get<double>() +
-                                   3.0 * T.at(k).at(2).get<double>();  // +z_R in the camera
-    std::ofstream(scene.ndi_scene) << ndi.dump(1);
+          marker["T_image_marker"][k][3] =
+              marker["T_image_marker"][k][3].get<double>() + 3.0 * up_image[k];
+        moved = true;
+      }
+    ASSERT_TRUE(moved) << "no M_R in " << scene.world;
+    std::ofstream(scene.world) << world.dump(1);
   }
   BenchDeployment dep;
   dep.tag = "offset_far";
-  dep.live_registration = true;
+  dep.robot_registration = BenchDeployment::RobotRegistration::Touches;
   BenchRun run(scene, dep);
   ASSERT_TRUE(run.start_simulators());
   run.start_components();
@@ -106,7 +118,7 @@ TEST(LiveRegistration, TheWholeBenchRegistersTheTrackerToTheRobotAndRefusesATouc
   {
     BenchDeployment dep;
     dep.tag = "touches";
-    dep.live_registration = true;
+    dep.robot_registration = BenchDeployment::RobotRegistration::Touches;
     BenchRun run(scene, dep);
     ASSERT_TRUE(run.start_simulators());
     run.start_components();
@@ -141,7 +153,7 @@ TEST(LiveRegistration, TheWholeBenchRegistersTheTrackerToTheRobotAndRefusesATouc
   {
     BenchDeployment dep;
     dep.tag = "off_burr";
-    dep.live_registration = true;
+    dep.robot_registration = BenchDeployment::RobotRegistration::Touches;
     dep.ndi_sim_args = {"--touch-off", "3", "4"};
     BenchRun run(scene, dep);
     ASSERT_TRUE(run.start_simulators());

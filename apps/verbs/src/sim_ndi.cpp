@@ -65,9 +65,12 @@ int run_sim_ndi(const SimNdiOptions& o, std::ostream& out, std::ostream& /*err*/
   std::optional<SimWorld> world;
   if (!o.world.empty()) {
     world = load_sim_world(o.world);
+    place_in_world(*world, scene);
+  }
+  require_placed(scene);
+  if (world)
     robot = std::make_unique<RobotInView>(*world, o.robot_host,
                                           static_cast<std::uint16_t>(o.robot_rt_port));
-  }
   sim::ndi::Device device(scene, faults);
   if (world) device.robot_base_camera = world->T_camera_robot;
   if (robot) device.burr_view = [&robot] { return robot->view(); };

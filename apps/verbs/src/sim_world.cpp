@@ -1,5 +1,6 @@
 #include "sim_world.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <vector>
@@ -38,27 +39,30 @@ SimWorld load_sim_world(const std::string& path) {
     return core::Error("world '" + path + "': " + field + " " + why);
   };
   SimWorld w;
-  auto rigid = [&](const char* field) {
-    if (!j.contains(field) || !j[field].is_array() || j[field].size() != 4)
-      throw bad(field, "must be 4 rows of 4 numbers (mm)");
+  // `object[field]` as a rigid transform; `where` names the object in errors ("" at the top).
+  auto rigid = [&](const nlohmann::json& object, const std::string& field,
+                   const std::string& where) {
+    const std::string name = where.empty() ? field : where + "." + field;
+    if (!object.contains(field) || !object[field].is_array() || object[field].size() != 4)
+      throw bad(name, "must be 4 rows of 4 numbers (mm)");
     Eigen::Matrix4d M;
     for (int r = 0; r < 4; ++r) {
-      const auto& row = j[field][static_cast<std::size_t>(r)];
-      if (!row.is_array() || row.size() != 4) throw bad(field, "must be 4 rows of 4 numbers");
+      const auto& row = object[field][static_cast<std::size_t>(r)];
+      if (!row.is_array() || row.size() != 4) throw bad(name, "must be 4 rows of 4 numbers");
       for (int c = 0; c < 4; ++c) {
         if (!row[static_cast<std::size_t>(c)].is_number())
-          throw bad(field, "must hold numbers only");
+          throw bad(name, "must hold numbers only");
         M(r, c) = row[static_cast<std::size_t>(c)].get<double>();
       }
     }
     try {
-      return registration::checked_rigid(M, field);
+      return registration::checked_rigid(M, name);
     } catch (const std::exception& e) {
-      throw bad(field, std::string("is not a rigid transform: ") + e.what());
+      throw bad(name, std::string("is not a rigid transform: ") + e.what());
     }
   };
-  w.T_camera_robot = rigid("T_camera_robot");
-  w.T_camera_image = rigid("T_camera_image");
+  w.T_camera_robot = rigid(j, "T_camera_robot", "");
+  w.T_camera_image = rigid(j, "T_camera_image", "");
   if (!j.contains("bit") || !j["bit"].is_object()) throw bad("bit", "must be an object");
   const auto& bit = j["bit"];
   if (!bit.contains("ball_centre_flange_mm") || !bit["ball_centre_flange_mm"].is_array() ||
@@ -73,7 +77,75 @@ SimWorld load_sim_world(const std::string& path) {
       !(bit["radius_mm"].get<double>() > 0 && bit["radius_mm"].get<double>() < 20))
     throw bad("bit.radius_mm", "must be a number in (0, 20) mm");
   w.burr_radius_mm = bit["radius_mm"].get<double>();
+  if (j.contains("markers")) {
+    if (!j["markers"].is_array()) throw bad("markers", "must be a list");
+    for (std::size_t k = 0; k < j["markers"].size(); ++k) {
+      const auto& jm = j["markers"][k];
+      const std::string where = "markers[" + std::to_string(k) + "]";
+      if (!jm.is_object() || !jm.contains("tool_id") || !jm["tool_id"].is_string())
+        throw bad(where, "must be an object with a tool_id");
+      WorldMarker m;
+      m.tool_id = jm["tool_id"].get<std::string>();
+      const bool on_patient = jm.contains("T_image_marker");
+      const bool on_robot = jm.contains("T_robot_marker");
+      if (on_patient == on_robot)
+        throw bad(where, "(" + m.tool_id +
+                             ") must have one of T_image_marker (on the patient) or "
+                             "T_robot_marker (on the robot's base)");
+      m.body = on_patient ? WorldMarker::Body::Patient : WorldMarker::Body::Robot;
+      m.T_body_marker = rigid(jm, on_patient ? "T_image_marker" : "T_robot_marker", where);
+      for (const auto& other : w.markers)
+        if (other.tool_id == m.tool_id) throw bad(where, "places " + m.tool_id + " twice");
+      w.markers.push_back(m);
+    }
+  }
+  if (j.contains("probe_divot_camera_mm")) {
+    const auto& d = j["probe_divot_camera_mm"];
+    if (!d.is_array() || d.size() != 3 || !d[0].is_number() || !d[1].is_number() ||
+        !d[2].is_number())
+      throw bad("probe_divot_camera_mm", "must be [x, y, z] in mm");
+    w.probe_divot_camera_mm =
+        Eigen::Vector3d(d[0].get<double>(), d[1].get<double>(), d[2].get<double>());
+  }
   return w;
+}
+
+void place_in_world(const SimWorld& world, sim::ndi::Scene& scene) {
+  using Motion = sim::ndi::SceneTool::Motion;
+  for (const auto& m : world.markers) {
+    auto it = std::find_if(scene.tools.begin(), scene.tools.end(),
+                           [&](const auto& t) { return t.tool_id == m.tool_id; });
+    if (it == scene.tools.end())
+      throw core::Error("world marker " + m.tool_id + ": the NDI scene tracks no tool " +
+                        m.tool_id + " (add {\"tool_id\": \"" + m.tool_id + "\"} to its tools)");
+    if (it->placed)
+      throw core::Error("tool " + m.tool_id +
+                        ": placed by both the NDI scene and the world (keep one)");
+    const bool robot = m.body == WorldMarker::Body::Robot;
+    if (it->motion != (robot ? Motion::RobotMounted : Motion::Static))
+      throw core::Error("tool " + m.tool_id + ": the world fixes it on the " +
+                        (robot ? "robot's base: its scene motion must be robot_mounted"
+                               : "patient: its scene motion must be static"));
+    // robot_mounted tools keep their pose in R (the device puts them in the camera frame).
+    const Eigen::Isometry3d T = robot ? m.T_body_marker : world.T_camera_image * m.T_body_marker;
+    it->position_mm = T.translation();
+    it->orientation = Eigen::Quaterniond(T.linear()).normalized();
+    it->placed = true;
+  }
+  if (!world.probe_divot_camera_mm) return;
+  for (auto& t : scene.tools)
+    if (!t.placed && (t.motion == Motion::Pivot || t.motion == Motion::TouchBurr)) {
+      t.pivot_mm = *world.probe_divot_camera_mm;
+      t.placed = true;
+    }
+}
+
+void require_placed(const sim::ndi::Scene& scene) {
+  for (const auto& t : scene.tools)
+    if (!t.placed)
+      throw core::Error("tool " + t.tool_id +
+                        " has no pose: give it position_mm (or pivot_mm) in the NDI scene, or "
+                        "place it in the world file (--world: markers, probe_divot_camera_mm)");
 }
 
 RobotInView::RobotInView(SimWorld world, std::string host, std::uint16_t port)

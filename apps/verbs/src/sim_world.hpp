@@ -12,6 +12,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <Eigen/Geometry>
 
@@ -19,16 +20,38 @@
 
 namespace lamina::verbs {
 
+// A tracked marker fixed to a body of the world: on the patient (the base marker M_B clamped to
+// a spinous process, the block's M_R; pose in the image frame, so it moves with the patient) or
+// on the robot's base (M_RB; pose in R).
+struct WorldMarker {
+  enum class Body { Patient, Robot };
+  std::string tool_id;
+  Body body = Body::Patient;
+  Eigen::Isometry3d T_body_marker = Eigen::Isometry3d::Identity();  // mm
+};
+
 struct SimWorld {
   Eigen::Isometry3d T_camera_robot = Eigen::Isometry3d::Identity();  // mm
   // The patient's image in the camera frame (mm): the UR5 simulator grinds the volume there.
   Eigen::Isometry3d T_camera_image = Eigen::Isometry3d::Identity();
   Eigen::Vector3d ball_centre_flange_mm = Eigen::Vector3d(0, 0, 180);  // the true bit
   double burr_radius_mm = 1.5;
+  std::vector<WorldMarker> markers;  // may be empty: the NDI scene then places every tool
+  // The divot the probe is pivoted in (camera frame, mm); unset: the scene's pivot_mm.
+  std::optional<Eigen::Vector3d> probe_divot_camera_mm;
 };
 
 // Throws core::Error naming the file and the field.
 SimWorld load_sim_world(const std::string& path);
+
+// Puts the world's markers and divot into the NDI simulator's scene: each world marker must be a
+// tool of the scene (its behaviour: static on the patient, robot_mounted on the robot) that the
+// scene does not place itself; a pivoting or touching probe without its own pivot_mm pivots in
+// the world's divot. Throws core::Error naming the tool.
+void place_in_world(const SimWorld& world, sim::ndi::Scene& scene);
+// Every tool of the scene has a pose (from the scene or the world); throws core::Error naming
+// the first that has none.
+void require_placed(const sim::ndi::Scene& scene);
 
 class RobotInView {
  public:

@@ -169,6 +169,7 @@ Scene parse_scene(const std::string& text) {
                             .normalized();
       }
       if (jt.contains("pivot_mm")) t.pivot_mm = vec3(jt["pivot_mm"], "pivot_mm");
+      t.placed = jt.contains("position_mm") || jt.contains("quaternion") || jt.contains("pivot_mm");
       if (jt.contains("tip_in_tool_mm"))
         t.tip_in_tool_mm = vec3(jt["tip_in_tool_mm"], "tip_in_tool_mm");
       t.cone_deg = jt.value("cone_deg", t.cone_deg);

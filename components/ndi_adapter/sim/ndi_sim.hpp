@@ -60,6 +60,9 @@ struct SceneTool {
   double dropout_probability = 0;         // per frame, random occlusion
   std::vector<TimeWindow> out_of_volume;  // whole tool outside the characterised volume
   std::vector<TimeWindow> partially_out_of_volume;
+  // The scene gave this tool's pose (position_mm, quaternion or pivot_mm). A bench's scene may
+  // leave it to the shared world file instead (`lamina sim ndi --world`: markers, divot).
+  bool placed = false;
 };
 
 struct Scene {
