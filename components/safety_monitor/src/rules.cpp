@@ -463,6 +463,24 @@ std::vector<Violation> SafetyRules::on_tool_pose(const ToolSample& s) {
 
 std::vector<Violation> SafetyRules::on_plan(const Plan& p, std::int64_t now) {
   std::vector<Violation> out;
+  if (!p.verified && p.plan_hash.empty()) {
+    // The planner's refusal (no hash, its geometry not computed: e.g. the registration not yet
+    // valid): there is no plan, so nothing may run. Not bad input, and with the arm at rest
+    // nothing to stop; while the arm moves, what it runs is no longer the plan.
+    const bool was_active = plan_active_;
+    plan_active_ = false;
+    plan_ = Plan{};
+    geometry_ = PlanGeometry{};
+    bad_program_.clear();
+    if (was_active && moving())
+      report(out, {rule::kProgramNotVerifiedPlan,
+                   StopAction::StopMotion,
+                   "the planner refused a plan (registration '" + p.registration_id +
+                       "') while the arm runs the one it replaced: no plan stands",
+                   {},
+                   now});
+    return out;
+  }
   std::string bad;
   const double up_norm = p.up_direction_robot.norm();
   if (!p.up_direction_robot.allFinite() || std::abs(up_norm - 1.0) > 1e-3) {

@@ -485,6 +485,31 @@ TEST(SafetyRules, R6_ProgramWhoseHashIsNotTheActiveVerifiedPlan) {
                        sm::rule::kProgramNotVerifiedPlan));
 }
 
+// The planner's refusal (no hash, no geometry) is no plan: nothing may run after it, but at rest
+// there is nothing to stop (no false stop on the console); while the arm runs the plan it
+// replaced, the arm is stopped.
+TEST(SafetyRules, R6_APlannersRefusalLeavesNoPlanAndStopsOnlyAMovingArm) {
+  auto refusal = straight_plan();
+  refusal.verified = false;
+  refusal.plan_hash.clear();
+  refusal.up_direction_robot = Eigen::Vector3d::Zero();  // the planner never got that far
+
+  Rig idle;
+  idle.armed_with_plan();
+  EXPECT_TRUE(idle.rules->on_plan(refusal, idle.now).empty());
+  EXPECT_TRUE(idle.rules->armed());
+  EXPECT_TRUE(has_rule(idle.rules->on_program(program_of("prog-1", "plan-1"), idle.now),
+                       sm::rule::kProgramNotVerifiedPlan));
+
+  Rig moving;
+  moving.armed_with_plan();
+  ASSERT_TRUE(moving.rules->on_program(program_of("prog-1", "plan-1"), moving.now).empty());
+  moving.step(kOnPath, kFeed, 0.0, /*running=*/true);
+  const auto v = moving.rules->on_plan(refusal, moving.now);
+  ASSERT_TRUE(has_rule(v, sm::rule::kProgramNotVerifiedPlan));
+  EXPECT_NE(v.front().message.find("refused"), std::string::npos) << v.front().message;
+}
+
 // The right hash on a script that does not run the plan: the monitor decodes the script
 // itself and refuses it, naming the move, before anything moves.
 TEST(SafetyRules, R6_AScriptAlteredUnderTheRightHashIsRefused) {
