@@ -80,6 +80,13 @@ class Console : public core::Component {
           if (registrations.size() > 64) registrations.erase(registrations.begin());
           cv.notify_all();
         });
+    declare_input<lamina::SurfacePairsPubSubType>(
+        "lamina/sampler/pairs", "latched",
+        [this](const lamina::SurfacePairs& p, const core::SampleMeta&) {
+          std::lock_guard<std::mutex> lock(m);
+          sampled.emplace(p.box_id().to_string(), p.box_revision());
+          cv.notify_all();
+        });
     declare_input<lamina::SafetyEventPubSubType>(
         "lamina/safety/event", "safety",
         [this](const lamina::SafetyEvent& e, const core::SampleMeta&) {
@@ -99,6 +106,8 @@ class Console : public core::Component {
   std::vector<lamina::SafetyEvent> events;
   std::vector<lamina::ToolCalibration> calibrations;
   std::vector<lamina::Registration> registrations;
+  // The box edits the sampler has answered (box id, revision): roi and sampler both had them.
+  std::optional<std::pair<std::string, std::uint32_t>> sampled;
   struct MonitorSeen {
     lamina::SafetyStatus status;
     std::int64_t received_ns = 0;  // core::monotonic_ns()
@@ -289,8 +298,34 @@ int operator_send_box(const OperatorOptions& o, const std::string& path, unsigne
     return 1;
   }
   auto sample = imaging::box_to_idl(box, revision);
-  s.console->box_out->publish(sample);
-  if (!o.quiet) err << "operator: box '" << box.box_id << "' revision " << revision << " sent\n";
+  // Answered when the sampler's surface for this edit arrives (it needs the roi's filtered
+  // volume of the same edit, so both had the box). The box is a command on a volatile topic: a
+  // reader that matched after the write never gets it (with roi, sampler and registration
+  // reading, two matched readers need not include the roi), so until the answer, the same edit
+  // again each second; roi and sampler run an edit once (same box id and revision).
+  const std::pair<std::string, std::uint32_t> edit{box.box_id, revision};
+  auto& c = *s.console;
+  std::unique_lock<std::mutex> lock(c.m);
+  const auto deadline = Clock::now() + std::chrono::duration<double>(o.timeout_s);
+  int sent = 0;
+  while (c.sampled != edit) {
+    if (Clock::now() > deadline) {
+      err << "error: box '" << box.box_id << "' revision " << revision
+          << ": no sampled surface from roi and sampler within " << o.timeout_s << " s (sent "
+          << sent << " time(s); is the volume loaded, is the box over bone? see their logs)\n";
+      return 1;
+    }
+    lock.unlock();
+    c.box_out->publish(sample);
+    ++sent;
+    if (!o.quiet && sent == 1)
+      err << "operator: box '" << box.box_id << "' revision " << revision << " sent\n";
+    lock.lock();
+    c.cv.wait_for(lock, 1s, [&] { return c.sampled == edit; });
+  }
+  if (!o.quiet)
+    err << "operator: box '" << box.box_id << "' revision " << revision << " sampled (sent " << sent
+        << " time(s))\n";
   return 0;
 }
 

@@ -105,6 +105,11 @@ class RoiComponent : public core::Component {
   }
 
   void on_box(const lamina::BoundingBox& sample) {
+    // An edit runs once: the same box id and revision again is a sender re-sending until it
+    // is answered (`lamina operator box`), not a new edit.
+    if (latest_ && latest_->box.box_id == sample.box_id().to_string() &&
+        latest_->revision == sample.revision())
+      return;
     PendingBox pending{imaging::box_from_idl(sample), sample.revision(),
                        sample.volume_id().to_string()};
     try {

@@ -25,6 +25,8 @@ class SamplerComponent : public core::Component {
     pairs_out_ = &declare_output<lamina::SurfacePairsPubSubType>(pairs_topic, "latched");
     declare_input<lamina::BoundingBoxPubSubType>(
         box_topic, "command", [this](const lamina::BoundingBox& b, const core::SampleMeta&) {
+          // An edit runs once (a sender re-sends it until the pairs answer).
+          if (box_ && box_->box_id() == b.box_id() && box_->revision() == b.revision()) return;
           box_ = b;
           try_sample();
         });
