@@ -10,15 +10,26 @@ add_library(lamina_bench_runner STATIC
   support/bench/bench_scene.cpp
   support/bench/arm_watcher.cpp
   support/bench/bench_bus.cpp
-  support/bench/bench_run.cpp)
+  support/bench/bench_run.cpp
+  support/bench/bench_record.cpp)
 target_include_directories(lamina_bench_runner PUBLIC support/bench)
 target_link_libraries(lamina_bench_runner
   PUBLIC lamina_test_support lamina::core_dds Eigen3::Eigen GTest::gtest
   PRIVATE lamina::ur5_adapter lamina::urscript nlohmann_json::nlohmann_json lamina::warnings)
 target_compile_definitions(lamina_bench_runner PRIVATE
   LAMINA_EXE="$<TARGET_FILE:lamina>"
-  LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
+  LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}"
+  LAMINA_BENCH_RECORD_DIR="${CMAKE_BINARY_DIR}/test-artefacts/bench-record")
 add_dependencies(lamina_bench_runner lamina)
+
+# The lab's robot registration, by touch, once per ctest run: every whole run after it registers
+# from the robot's base marker it recorded (bench_run.hpp: bench_robot_record), as a lab does on
+# a later day, instead of being handed the world's true T_robot_tracker (fixture bench_record).
+add_executable(lamina_bench_record_test e2e/bench_record_test.cpp)
+target_link_libraries(lamina_bench_record_test PRIVATE lamina_bench_runner nlohmann_json::nlohmann_json
+                      GTest::gtest_main lamina::warnings)
+gtest_discover_tests(lamina_bench_record_test DISCOVERY_TIMEOUT 30
+                     PROPERTIES TIMEOUT 400 LABELS e2e RUN_SERIAL TRUE FIXTURES_SETUP bench_record)
 
 add_executable(lamina_dds_tests
   dds/qos_profiles_test.cpp
@@ -52,7 +63,7 @@ target_compile_definitions(lamina_multihost_tests PRIVATE
   LAMINA_EXE="$<TARGET_FILE:lamina>"
   LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 add_dependencies(lamina_multihost_tests lamina)
-gtest_discover_tests(lamina_multihost_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 900 LABELS multihost RUN_SERIAL TRUE)
+gtest_discover_tests(lamina_multihost_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 900 LABELS multihost RUN_SERIAL TRUE FIXTURES_REQUIRED bench_record)
 
 # The UR5 simulator's and the adapter's own tests (in process, over DDS): components/ur5_adapter.
 # The real `lamina sim ur5` binary as a child process (ephemeral ports, embedded phantom,
@@ -91,7 +102,7 @@ target_compile_definitions(lamina_e2e_tests PRIVATE
   LAMINA_EXE="$<TARGET_FILE:lamina>"
   LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 add_dependencies(lamina_e2e_tests lamina)
-gtest_discover_tests(lamina_e2e_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 LABELS e2e RUN_SERIAL TRUE)
+gtest_discover_tests(lamina_e2e_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 LABELS e2e RUN_SERIAL TRUE FIXTURES_REQUIRED bench_record)
 
 # The flight recorder over a whole bench run: record, re-run planner and monitors offline twice.
 add_executable(lamina_recorder_tests recorder/replay_determinism_test.cpp recorder/record_replay_cli_test.cpp)
@@ -100,7 +111,7 @@ target_compile_definitions(lamina_recorder_tests PRIVATE
   LAMINA_EXE="$<TARGET_FILE:lamina>"
   LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 add_dependencies(lamina_recorder_tests lamina)
-gtest_discover_tests(lamina_recorder_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 900 LABELS recorder RUN_SERIAL TRUE)
+gtest_discover_tests(lamina_recorder_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 900 LABELS recorder RUN_SERIAL TRUE FIXTURES_REQUIRED bench_record)
 
 # The fault-injection suite (issue 10): whole simulated grinding runs, one component per
 # `lamina run --only` process, the UR5 and NDI simulators as processes; per fault the arm must
@@ -110,7 +121,8 @@ target_link_libraries(lamina_fault_tests PRIVATE lamina_bench_runner nlohmann_js
                       GTest::gtest lamina::warnings)
 add_dependencies(lamina_fault_tests lamina)
 # Serial: each test is a whole system on two cores, and parallel tests starve its monitors.
-gtest_discover_tests(lamina_fault_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS faults RUN_SERIAL TRUE)
+gtest_discover_tests(lamina_fault_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS faults RUN_SERIAL TRUE
+                     FIXTURES_REQUIRED bench_record)
 # The faults that go through the state interface once more with the adapter on the legacy
 # real-time port (30003) instead of RTDE (30004, bench.yaml's default): the stream stalled or
 # corrupted, the adapter killed, and the rules read from the controller's state (force, force
@@ -118,7 +130,7 @@ gtest_discover_tests(lamina_fault_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 
 # docs/BENCHMARKS.md); leaving them out keeps CI shorter.
 gtest_discover_tests(lamina_fault_tests DISCOVERY_TIMEOUT 30 TEST_PREFIX "realtime30003."
                      TEST_FILTER "*StateStream*:*NaN*:*KillUr5*:*KillPrimaryMonitor*:*HardInclusion*:*ForceRising*:*ThreeTimesFaster*:*BelowTheFloor*"
-                     PROPERTIES TIMEOUT 120 LABELS faults RUN_SERIAL TRUE
+                     PROPERTIES TIMEOUT 120 LABELS faults RUN_SERIAL TRUE FIXTURES_REQUIRED bench_record
                      ENVIRONMENT "LAMINA_UR_INTERFACE=realtime")
 
 # DDS Security (issue 12): who may join and which role may write or read what, a capture of lo
@@ -139,7 +151,7 @@ target_compile_definitions(lamina_security_tests PRIVATE
   LAMINA_EXE="$<TARGET_FILE:lamina>"
   LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}")
 add_dependencies(lamina_security_tests lamina)
-gtest_discover_tests(lamina_security_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 LABELS security RUN_SERIAL TRUE)
+gtest_discover_tests(lamina_security_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 600 LABELS security RUN_SERIAL TRUE FIXTURES_REQUIRED bench_record)
 
 # The malformed-volume corpus through `lamina info` (issue: robustness).
 add_executable(lamina_malformed_tests malformed/malformed_volumes_test.cpp)
@@ -164,7 +176,7 @@ target_compile_definitions(lamina_console_browser_tests PRIVATE
   LAMINA_SOURCE_DIR="${LAMINA_SOURCE_DIR}"
   LAMINA_ARTEFACT_DIR="${CMAKE_BINARY_DIR}/test-artefacts")
 add_dependencies(lamina_console_browser_tests lamina)
-gtest_discover_tests(lamina_console_browser_tests TEST_PREFIX console. DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 LABELS console RUN_SERIAL TRUE)
+gtest_discover_tests(lamina_console_browser_tests TEST_PREFIX console. DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 400 LABELS console RUN_SERIAL TRUE FIXTURES_REQUIRED bench_record)
 
 # The docs against the code: docs/TOPICS.md and every component README against
 # `lamina components --ports --json` (ports and parameters as the components declare them).

@@ -42,6 +42,11 @@ RunResult one_run(const FalseStopsBenchOptions& o, const WholeRunScene& scene,
     r.why = run.error();
     return r;
   }
+  if (run.wait_registered() != 0) {
+    r.why =
+        "no valid registration from the base marker record (" + dir + "/registration_echo.jsonl)";
+    return r;
+  }
   if (run.send_box() != 0) {
     r.why = "the box was not taken (" + dir + "/operator_box.log)";
     return r;
@@ -77,6 +82,9 @@ int run_bench_false_stops(const FalseStopsBenchOptions& o, std::ostream& out, st
   WholeRunScene scene;
   try {
     scene = make_scene(dir, o.box_half_mm);
+    print(out, "lamina bench false-stops: the lab's robot registration by touch first (%s)\n",
+          (dir + "/lab_registration").c_str());
+    register_robot_by_touch(scene, 1 + static_cast<int>((getpid() + 100) % 200), o.ur_interface);
   } catch (const core::Error& e) {
     err << "bench false-stops: " << e.what() << "\n";
     return 1;

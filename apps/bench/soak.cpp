@@ -64,6 +64,9 @@ int run_bench_soak(const SoakBenchOptions& o, std::ostream& out, std::ostream& e
   WholeRunScene scene;
   try {
     scene = make_scene(dir, o.box_half_mm);
+    print(out, "lamina bench soak: the lab's robot registration by touch first (%s)\n",
+          (dir + "/lab_registration").c_str());
+    register_robot_by_touch(scene, 1 + static_cast<int>((getpid() + 100) % 200), o.ur_interface);
   } catch (const core::Error& e) {
     err << "bench soak: " << e.what() << "\n";
     return 1;
@@ -75,7 +78,8 @@ int run_bench_soak(const SoakBenchOptions& o, std::ostream& out, std::ostream& e
   const int domain = 1 + static_cast<int>(getpid() % 200);
   WholeRun run(scene, dir + "/run", domain, wo);
   std::string plan;
-  if (!run.ok() || run.send_box() != 0 || (plan = run.wait_plan_hash()).empty()) {
+  if (!run.ok() || run.wait_registered() != 0 || run.send_box() != 0 ||
+      (plan = run.wait_plan_hash()).empty()) {
     err << "bench soak: the bench did not come up to a verified plan: "
         << (run.ok() ? "see " + dir + "/run" : run.error()) << "\n";
     busy.stop();

@@ -43,13 +43,6 @@ int run_to_end(const std::vector<std::string>& argv, const std::string& log,
   return p.wait(timeout).value_or(-1);
 }
 
-std::string number(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
-}
-
 }  // namespace
 
 std::string read_text(const std::string& path) {
@@ -109,10 +102,31 @@ WholeRunScene make_scene(const std::string& dir, double box_half_mm) {
   }
   s.box = dir + "/box_small.json";
   std::ofstream(s.box) << box.dump(1);
-  const auto bench = nlohmann::json::parse(read_text(dir + "/bench.json"));
-  s.T_robot_image = bench.at("T_robot_image_true_row_major").get<std::vector<double>>();
-  s.T_robot_tracker = bench.at("T_robot_tracker").dump();
+  s.world = dir + "/world.json";
   return s;
+}
+
+void register_robot_by_touch(WholeRunScene& scene, int domain, const std::string& ur_interface) {
+  const std::string dir = scene.dir + "/lab_registration";
+  scene.robot_record.clear();
+  WholeRunOptions o;
+  o.ur_interface = ur_interface;
+  WholeRun run(scene, dir, domain, o);
+  if (!run.ok()) throw core::RuntimeFailure("the lab's robot registration: " + run.error());
+  if (run.calibrate_probe() != 0)
+    throw core::RuntimeFailure("the probe's calibration failed: " + dir + "/probe_calibration.log");
+  if (run.register_robot() != 0)
+    throw core::RuntimeFailure("the robot's touch registration failed: " + dir +
+                               "/robot_registration.log");
+  const std::string record = dir + "/robot_base_marker.json";
+  for (int i = 0; i < 200 && !std::filesystem::exists(record); ++i)
+    std::this_thread::sleep_for(50ms);
+  if (!std::filesystem::exists(record))
+    throw core::RuntimeFailure("the touch registration recorded no base marker: " + dir);
+  run.stop();
+  scene.robot_record = scene.dir + "/robot_base_marker.json";
+  std::filesystem::copy_file(record, scene.robot_record,
+                             std::filesystem::copy_options::overwrite_existing);
 }
 
 WholeRun::WholeRun(const WholeRunScene& scene, const std::string& dir, int domain,
@@ -120,33 +134,44 @@ WholeRun::WholeRun(const WholeRunScene& scene, const std::string& dir, int domai
     : exe_(core::self_executable()), dir_(dir), domain_(std::to_string(domain)), box_(scene.box) {
   std::filesystem::create_directories(dir);
   std::filesystem::remove(dir + "/ndi0");  // a link left by an earlier run in this folder
-  std::vector<std::string> sim = {exe_,          "sim",        "ur5",
-                                  "--volume",    scene.volume, "--start-running",
-                                  "--port-base", "0",          "--T-robot-image"};
-  for (double v : scene.T_robot_image) sim.push_back(number(v));
-  ur5_.emplace(sim, dir + "/sim_ur5.log");
-  ndi_.emplace(std::vector<std::string>{exe_, "sim", "ndi", "--scene", scene.ndi_scene, "--link",
-                                        dir + "/ndi0"},
-               dir + "/sim_ndi.log");
+  ur5_.emplace(std::vector<std::string>{exe_, "sim", "ur5", "--volume", scene.volume, "--world",
+                                        scene.world, "--start-running", "--port-base", "0"},
+               dir + "/sim_ur5.log");
   const auto ports = wait_json(dir + "/sim_ur5.log", "rtde_port", 30s);
-  for (int i = 0; i < 100 && !std::filesystem::exists(dir + "/ndi0"); ++i)
-    std::this_thread::sleep_for(50ms);
-  if (!ports || !std::filesystem::exists(dir + "/ndi0")) {
-    error_ = "the simulators did not start (" + dir + ")";
+  if (!ports) {
+    error_ = "the UR5 simulator did not start (" + dir + "/sim_ur5.log)";
     return;
   }
+  // The NDI simulator's camera sees the arm: it reads the UR5 simulator's real-time stream.
+  ndi_.emplace(std::vector<std::string>{exe_, "sim", "ndi", "--scene", scene.ndi_scene, "--link",
+                                        dir + "/ndi0", "--world", scene.world, "--robot-rt-port",
+                                        std::to_string((*ports)["rt_port"].get<int>())},
+               dir + "/sim_ndi.log");
+  for (int i = 0; i < 100 && !std::filesystem::exists(dir + "/ndi0"); ++i)
+    std::this_thread::sleep_for(50ms);
+  if (!std::filesystem::exists(dir + "/ndi0")) {
+    error_ = "the NDI simulator did not start (" + dir + "/sim_ndi.log)";
+    return;
+  }
+  // The robot's registration: from the lab's record (a copy: the component may rewrite it), or,
+  // without one, this run's touches (register_robot()) write it here.
+  const std::string record = dir + "/robot_base_marker.json";
+  if (!scene.robot_record.empty())
+    std::filesystem::copy_file(scene.robot_record, record,
+                               std::filesystem::copy_options::overwrite_existing);
   const bool rtde = o.ur_interface == "rtde";
   const std::string dash = std::to_string((*ports)["dashboard_port"].get<int>());
   const std::vector<std::string> sets = {
-      "volume.path=" + scene.volume, "ur5.interface=" + o.ur_interface,
+      "volume.path=" + scene.volume,
+      "ur5.interface=" + o.ur_interface,
       "ur5.rtde_port=" + std::to_string((*ports)["rtde_port"].get<int>()),
       "ur5.rt_port=" + std::to_string((*ports)["rt_port"].get<int>()),
       "ur5.script_port=" + std::to_string((*ports)[rtde ? "secondary_port" : "rt_port"].get<int>()),
-      "ur5.dashboard_port=" + dash, "monitor.dashboard_port=" + dash,
-      "monitor_backup.dashboard_port=" + dash, "tracker.device=" + dir + "/ndi0",
-      // Handed what a live registration would measure: T_RN, and the bit (the simulator
-      // without --world grinds with the TCP the program sets, so the drawing's value is exact).
-      "registration.T_robot_tracker=" + scene.T_robot_tracker, "planner.tcp_offset_mm=0,0,180"};
+      "ur5.dashboard_port=" + dash,
+      "monitor.dashboard_port=" + dash,
+      "monitor_backup.dashboard_port=" + dash,
+      "tracker.device=" + dir + "/ndi0",
+      "registration.robot_base_file=" + record};
   const std::vector<std::string> names =
       o.split ? std::vector<std::string>{"volume", "roi",     "sampler", "registration",  "planner",
                                          "ur5",    "tracker", "monitor", "monitor_backup"}
@@ -170,6 +195,29 @@ int WholeRun::tool(std::vector<std::string> args, const std::string& log,
   args.insert(args.begin(), exe_);
   args.insert(args.end(), {"--domain", domain_});
   return run_to_end(args, dir_ + "/" + log, timeout);
+}
+
+int WholeRun::calibrate_probe() {
+  return tool({"operator", "calibrate", "M_P", "--duration", "6", "--quiet"},
+              "probe_calibration.log", 90s);
+}
+
+int WholeRun::register_robot() {
+  return tool({"operator", "register-robot", "--rearm", "2", "--timeout", "60"},
+              "robot_registration.log", 240s);
+}
+
+int WholeRun::wait_registered() {
+  const auto until = Clock::now() + 60s;
+  while (Clock::now() < until) {
+    tool({"echo", "lamina/registration/result", "--type", "lamina::Registration", "--qos",
+          "latched", "--count", "1", "--timeout", "5"},
+         "registration_echo.jsonl", 30s);
+    const auto r = wait_json(dir_ + "/registration_echo.jsonl", "registration_id", 100ms);
+    if (r && r->value("valid", false)) return 0;
+    std::this_thread::sleep_for(200ms);
+  }
+  return 1;
 }
 
 int WholeRun::send_box() {

@@ -1,8 +1,11 @@
 // One whole bench run as the benchmarks start it: the UR5 and NDI simulators as processes, the
 // components of apps/compositions/bench.yaml (composed, or one process per component) with
 // nothing changed but the simulators' addresses, and the console's tools (`lamina operator
-// ...`, `lamina echo`) as child processes of this executable. The scene (phantom, true
-// transforms, a box) is made once by make_scene and shared by the runs.
+// ...`, `lamina echo`) as child processes of this executable. The scene (phantom, the
+// simulators' shared world, a box) is made once by make_scene and shared by the runs, and so is
+// the robot's registration: one touch registration at the start, as a lab registers in the
+// morning, recorded as the robot's base marker; every run registers from that record. Nothing
+// in a run is handed the world's truth.
 #pragma once
 
 #include <atomic>
@@ -18,9 +21,10 @@ namespace lamina::bench {
 
 struct WholeRunScene {
   std::string dir;
-  std::string volume, ndi_scene, box;
-  std::vector<double> T_robot_image;  // row-major, mm
-  std::string T_robot_tracker;        // JSON rows
+  std::string volume, ndi_scene, world, box;
+  // The base marker record of the lab's touch registration (register_robot_by_touch); empty
+  // until then.
+  std::string robot_record;
 };
 
 // `lamina phantom`, scripts/lib/bench_scene.py (the tracker's 0.25 mm noise) and a box of
@@ -33,6 +37,11 @@ struct WholeRunOptions {
   std::string record;  // composed only: `lamina run --record FILE`
 };
 
+// The lab's touch registration on `scene` (a composed run in scene.dir/lab_registration: the
+// probe calibrated, the planner's tour, the probe touching the burr); sets scene.robot_record.
+// Throws core::RuntimeFailure naming the log when it is refused or fails.
+void register_robot_by_touch(WholeRunScene& scene, int domain, const std::string& ur_interface);
+
 class WholeRun {
  public:
   // Starts the simulators and the components in `dir`; ok() says whether they came up.
@@ -43,6 +52,12 @@ class WholeRun {
   const std::string& error() const { return error_; }
 
   // The console's tools; each returns its exit code (-1: timed out).
+  int calibrate_probe();  // `lamina operator calibrate M_P` (6 s)
+  int register_robot();   // `lamina operator register-robot --rearm 2`
+  // Until the registration component publishes a Registration valid for the robot (from the
+  // base marker record, ~1 s of frames after start), as the surgeon waits for the console's
+  // registration row before placing the box; 0 when it did within 60 s.
+  int wait_registered();
   int send_box();
   std::string wait_plan_hash();  // the verified plan's hash, empty when none within 90 s
   int rearm();

@@ -1,9 +1,11 @@
 # The lab bench: every component in one process, against the UR5 and NDI simulators (or the
 # real devices: change the addresses, ports and the tracker's device only).
-#   lamina sim ur5 --volume phantom.nrrd --T-robot-image ... --start-running   (prints its ports)
-#   lamina sim ndi --scene ndi_scene.json --link /tmp/lamina_ndi0
-#   lamina run apps/compositions/bench.yaml --set ur5.rt_port=... --set ur5.dashboard_port=... \
-#       --set registration.T_robot_tracker=[[...]]
+#   lamina sim ur5 --volume phantom.nrrd --world world.json --start-running   (prints its ports)
+#   lamina sim ndi --scene ndi_scene.json --link /tmp/lamina_ndi0 --world world.json \
+#       --robot-rt-port PORT   (the camera sees the arm)
+#   lamina run apps/compositions/bench.yaml --set ur5.rtde_port=... --set ur5.dashboard_port=... \
+#       --set registration.robot_base_file=robot_base_marker.json
+#   lamina operator calibrate M_P ; lamina operator register-robot   (once: writes the record)
 #   lamina operator box box.json ; lamina operator rearm ; lamina operator execute
 #   (or the same in the browser: the console prints "console: http://127.0.0.1:PORT/")
 # The same file split one component per process: `lamina run bench.yaml --only planner`, etc.

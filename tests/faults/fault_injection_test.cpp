@@ -126,15 +126,11 @@ void start(BenchRun& run) {
   ASSERT_TRUE(run.jog_tool_above_box(40));
   run.join_bus();
   run.start_components();
-  // The box; again with a new revision when no verified plan follows (the ROI -> sampler hand-
-  // over is occasionally lost at start-up on this VM: seen by hand too, not this suite's fault).
-  bool planned = false;
-  for (unsigned revision = 1; revision <= 3 && !planned; ++revision) {
-    ASSERT_EQ(run.send_box(revision, 60), 0)
-        << lamina::testing::read_file(run.dir() + "/operator_box.log") << run.logs_tail();
-    planned = run.bus().wait_verified_plan(20s);
-  }
-  ASSERT_TRUE(planned) << "no verified plan" << run.logs_tail();
+  ASSERT_TRUE(run.wait_robot_registered(60s));
+  // The box, once: `lamina operator box` returns when the sampler answered this edit.
+  ASSERT_EQ(run.send_box(1, 60), 0)
+      << lamina::testing::read_file(run.dir() + "/operator_box.log") << run.logs_tail();
+  ASSERT_TRUE(run.bus().wait_verified_plan(20s)) << "no verified plan" << run.logs_tail();
   ASSERT_TRUE(run.bus().wait_program(10s))
       << "the planner's MotionProgram never arrived" << run.logs_tail();
 }

@@ -91,12 +91,7 @@ void BenchRun::start(const std::string& name, std::vector<std::string> argv) {
   std::vector<std::string> ur5 = {LAMINA_EXE,    "sim",         "ur5",
                                   "--volume",    scene_.volume, "--start-running",
                                   "--port-base", "0",           "--verbose"};
-  if (dep_.live_registration) {
-    ur5.insert(ur5.end(), {"--world", scene_.world});
-  } else {
-    ur5.push_back("--T-robot-image");
-    for (double v : scene_.T_robot_image_row_major) ur5.push_back(std::to_string(v));
-  }
+  ur5.insert(ur5.end(), {"--world", scene_.world});
   if (!dep_.save_volume_path.empty())
     ur5.insert(ur5.end(), {"--save-volume", dep_.save_volume_path});
   ur5.insert(ur5.end(), dep_.ur5_sim_args.begin(), dep_.ur5_sim_args.end());
@@ -104,9 +99,8 @@ void BenchRun::start(const std::string& name, std::vector<std::string> argv) {
   std::vector<std::string> ndi = {LAMINA_EXE,       "sim",    "ndi",         "--scene",
                                   scene_.ndi_scene, "--link", dir_ + "/ndi0"};
   ndi.insert(ndi.end(), dep_.ndi_sim_args.begin(), dep_.ndi_sim_args.end());
-  // With the world the NDI simulator watches the arm on its real-time port: it starts once the
-  // UR5 simulator has said where that is.
-  if (!dep_.live_registration) start("sim_ndi", on("sim_ndi", ndi, false));
+  // The NDI simulator watches the arm on its real-time port (the world's camera sees the arm):
+  // it starts once the UR5 simulator has said where that is.
 
   // The UR5 simulator's first line: its ports (ephemeral, --port-base 0).
   const std::string ur5_log = dir_ + "/sim_ur5.log";
@@ -122,10 +116,8 @@ void BenchRun::start(const std::string& name, std::vector<std::string> argv) {
   dashboard_port_ = (*ports)["dashboard_port"].get<std::uint16_t>();
   secondary_port_ = (*ports)["secondary_port"].get<std::uint16_t>();
   rtde_port_ = (*ports)["rtde_port"].get<std::uint16_t>();
-  if (dep_.live_registration) {
-    ndi.insert(ndi.end(), {"--world", scene_.world, "--robot-rt-port", std::to_string(rt_port_)});
-    start("sim_ndi", on("sim_ndi", ndi, false));
-  }
+  ndi.insert(ndi.end(), {"--world", scene_.world, "--robot-rt-port", std::to_string(rt_port_)});
+  start("sim_ndi", on("sim_ndi", ndi, false));
   if (!poll_until([&] { return std::filesystem::exists(dir_ + "/ndi0"); }, 10s))
     return ::testing::AssertionFailure() << "no link from the NDI simulator:\n"
                                          << read_file(dir_ + "/sim_ndi.log");
@@ -178,12 +170,22 @@ void BenchRun::start_components() {
                 // the monitors' own path to the arm (the dashboard accepts several clients)
                 "monitor.dashboard_port=" + dashboard, "monitor_backup.dashboard_port=" + dashboard,
                 "tracker.device=" + dir_ + "/ndi0", "planner.layer_mm=1.0", "planner.scallop_mm=0"};
-  // Without the live registration the run is handed what it would have measured: T_RN, and the
-  // bit's ball centre (the simulator without --world grinds with the TCP the program sets, so
-  // the drawing's value is exact there).
-  if (!dep_.live_registration)
-    overrides_.insert(overrides_.end(), {"registration.T_robot_tracker=" + scene_.T_robot_tracker,
-                                         "planner.tcp_offset_mm=0,0,180"});
+  // The robot's registration: from the lab's record (a copy: the component may rewrite its
+  // file), or measured by this run's touches and recorded here.
+  const std::string record = dir_ + "/robot_base_marker.json";
+  if (dep_.robot_registration == BenchDeployment::RobotRegistration::BaseMarkerRecord) {
+    std::filesystem::copy_file(bench_robot_record(scene_), record,
+                               std::filesystem::copy_options::overwrite_existing);
+  } else {
+    std::filesystem::remove(record);
+  }
+  overrides_.push_back("registration.robot_base_file=" + record);
+  // The runner never hands a run the world's truth (the lab measures it).
+  for (const auto& set : dep_.sets)
+    for (const char* truth : {"registration.T_robot_tracker=", "planner.tcp_offset_mm="})
+      if (set.rfind(truth, 0) == 0)
+        throw std::invalid_argument("BenchDeployment.sets: " + set +
+                                    " hands the run a measurement it must make itself");
   overrides_.insert(overrides_.end(), dep_.sets.begin(), dep_.sets.end());
   std::vector<std::string> common = {"--domain", std::to_string(domain_), "--profile",
                                      dep_.profile};
@@ -233,6 +235,24 @@ int BenchRun::register_robot_live() const {
   if (auto j = first_json_with(reg.log(), "registration_id"))
     std::ofstream(dir_ + "/robot_registration.json") << j->dump(1) << "\n";
   return rc;
+}
+
+::testing::AssertionResult BenchRun::wait_robot_registered(std::chrono::seconds timeout) const {
+  std::string last = "no Registration heard";
+  const auto until = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < until) {
+    auto echo = start_tool({"echo", "lamina/registration/result", "--type", "lamina::Registration",
+                            "--qos", "latched", "--count", "1", "--timeout", "5"},
+                           "registration_echo.log");
+    echo.wait(30s);
+    if (const auto r = first_json_with(echo.log(), "registration_id")) {
+      if (r->value("valid", false)) return ::testing::AssertionSuccess();
+      last = r->at("registration_id").get<std::string>() + ": " + r->value("refusal", "");
+    }
+    std::this_thread::sleep_for(200ms);
+  }
+  return ::testing::AssertionFailure() << "no valid registration within " << timeout.count()
+                                       << " s; last: " << last << logs_tail();
 }
 
 int BenchRun::send_box(unsigned revision, int timeout_s) const {
@@ -314,7 +334,11 @@ BenchOutcome run_bench(const BenchScene& scene, const BenchDeployment& deploymen
   auto path_echo = run.start_tool({"echo", "lamina/planner/path", "--type", "lamina::GrindingPath",
                                    "--qos", "latched", "--count", "1", "--timeout", "120"},
                                   "path.jsonl");
-  // The registration needs the volume and 20 tracker frames; the box goes to roi and sampler.
+  // The registration needs the volume and 20 tracker frames of M_B, M_R and the robot's base
+  // marker; then the box goes to roi and sampler.
+  const auto registered = run.wait_robot_registered(90s);
+  EXPECT_TRUE(registered);
+  if (!registered) return out;
   EXPECT_EQ(run.send_box(1, 90), 0) << read_file(d + "/operator_box.log");
   EXPECT_EQ(path_echo.wait(120s), 0) << path_echo.log();
   if (auto p = first_json_with(path_echo.log(), "plan_hash")) {

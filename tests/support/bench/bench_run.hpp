@@ -58,11 +58,28 @@ struct BenchDeployment {
   // "realtime" (30003, scripts on the same socket). Default: LAMINA_UR_INTERFACE, else rtde.
   std::string ur_interface = default_ur_interface();
   static std::string default_ur_interface();
-  // The tracker-to-robot registration measured live (register_robot_live()): the simulators
-  // share the scene's world (the NDI simulator watches the arm, its probe touches the burr) and
-  // the registration component gets no T_robot_tracker.
-  bool live_registration = false;
+  // Where the run's T_robot_tracker and bit come from; nothing in a run is handed the truth
+  // (the simulators always share the scene's world: the NDI simulator watches the arm).
+  //   BaseMarkerRecord: the lab's earlier touch registration of this world, kept as its base
+  //     marker record (bench_robot_record()): the registration component reads it at configure
+  //     and registers from the marker M_RB on the robot's base, as on a later day (no probe, no
+  //     tour); the bit is the record's.
+  //   Touches: measured in this run (register_robot_live(): calibrate the probe, the planner's
+  //     tour, the probe touching the burr), and recorded in dir()/robot_base_marker.json.
+  enum class RobotRegistration { BaseMarkerRecord, Touches };
+  RobotRegistration robot_registration = RobotRegistration::BaseMarkerRecord;
 };
+
+// The lab's touch registration of `scene`'s world, measured once and kept: the path of its base
+// marker record (M_RB in R, the bit's ball centre, the date, the TRE). Kept under
+// LAMINA_BENCH_RECORD_DIR by the world file's content; the first caller measures it (a whole run
+// with the touches, the tracker at the Vicra's 0.25 mm), later callers, in this process or
+// another, reuse it (a file lock keeps two from measuring at once). ctest measures it in the
+// fixture test BenchRecord.TheLabRegistersTheRobotOnceByTouch (measure_again: a fresh
+// measurement every ctest run, never one left from an earlier build). Throws std::runtime_error
+// with the run's logs when the touch registration fails. The Registration it answered with sits
+// beside the record (robot_registration.json).
+std::string bench_robot_record(const BenchScene& scene, bool measure_again = false);
 
 // The first line of `text` that is a JSON object with `key` (a tool's JSON-lines answer).
 std::optional<nlohmann::json> first_json_with(const std::string& text, const std::string& key);
@@ -96,10 +113,15 @@ class BenchRun {
   // ---- the console: a `lamina` tool (operator, echo, ...) on the console's PC, on the run's
   // domain and profile, with the deployment's environment; its output in dir()/log_name.
   core::ChildProcess start_tool(std::vector<std::string> args, const std::string& log_name) const;
+  // Waits until the registration component publishes a Registration valid for the robot (as
+  // the surgeon waits for the console's registration row before placing the box): from the base
+  // marker record that is ~1 s of M_RB frames after start. Polls `lamina echo`; the failure
+  // names the last refusal seen.
+  ::testing::AssertionResult wait_robot_registered(std::chrono::seconds timeout) const;
   // `lamina operator box` with the scene's box; its exit code (-1: still running 30 s past
   // its timeout). Log: operator_box.log.
   int send_box(unsigned revision, int timeout_s) const;
-  // live_registration: `lamina operator calibrate M_P` (6 s), then `lamina operator
+  // RobotRegistration::Touches: `lamina operator calibrate M_P` (6 s), then `lamina operator
   // register-robot --rearm 2`; the latter's exit code, its Registration JSON in
   // dir()/robot_registration.json (logs: probe_calibration.log, robot_registration.log).
   int register_robot_live() const;

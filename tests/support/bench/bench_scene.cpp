@@ -57,8 +57,6 @@ BenchScene make_bench_scene(const std::string& dir, const BenchSceneOptions& opt
   s.box = dir + "/box_ground.json";
   std::ofstream(s.box) << box.dump(1);
   const auto bench = nlohmann::json::parse(read_file(dir + "/bench.json"));
-  s.T_robot_image_row_major = bench.at("T_robot_image_true_row_major").get<std::vector<double>>();
-  s.T_robot_tracker = bench.at("T_robot_tracker").dump();
   s.world = dir + "/world.json";
   s.truth = dir + "/bench.json";
   const auto& c = bench.at("box_centre_robot_mm");

@@ -31,10 +31,8 @@ struct BenchScene {
   std::string ndi_scene;  // for `lamina sim ndi --scene`
   std::string world;      // world.json, the simulators' shared world (`--world`)
   std::string truth;      // bench.json: the truth, for a test to compare with afterwards
-  // The true image pose in the robot base, row-major 4x4: the UR5 simulator grinds with it.
-  std::vector<double> T_robot_image_row_major;
-  // The hand-eye calibration (JSON 4x4), the registration's parameter.
-  std::string T_robot_tracker;
+  // Where the lab placed the robot under the box (bench_scene.py's setting, not a measurement):
+  // the pendant jog before a run (BenchRun::jog_tool_above_box) goes there.
   Eigen::Vector3d box_centre_robot_mm = Eigen::Vector3d::Zero();
 };
 
