@@ -111,6 +111,9 @@ int run_bench_false_stops(const FalseStopsBenchOptions& o, std::ostream& out, st
       ++other;
       print(out, "  run %2d: did not run to the end: %s\n", k + 1, r.why.c_str());
     }
+    // Each monitor's check loop over the run (its own scheduling under the load beside it).
+    for (const auto& line : monitor_lateness(dir + "/run" + std::to_string(k + 1)))
+      print(out, "          %s\n", line.c_str());
     out.flush();
   }
   busy.stop();

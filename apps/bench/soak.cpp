@@ -163,6 +163,8 @@ int run_bench_soak(const SoakBenchOptions& o, std::ostream& out, std::ostream& e
   print(out, "  resident memory growth limit %.0f MiB per process: %s\n", o.rss_growth_limit_mib,
         grew ? "EXCEEDED" : "held");
   print(out, "  %s\n", recorded.c_str());
+  // Each monitor's check loop over the whole soak (its own scheduling).
+  for (const auto& line : monitor_lateness(dir + "/run")) print(out, "  %s\n", line.c_str());
   const bool dropped = recorded.find("(0 dropped)") == std::string::npos;
   return false_stops == 0 && !grew && !dropped && completed > 0 ? 0 : 1;
 }

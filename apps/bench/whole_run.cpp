@@ -2,6 +2,7 @@
 
 #include <signal.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -50,6 +51,24 @@ std::string read_text(const std::string& path) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+std::vector<std::string> monitor_lateness(const std::string& run_dir) {
+  std::vector<std::string> found;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(run_dir, ec)) {
+    if (entry.path().extension() != ".log") continue;
+    std::istringstream in(read_text(entry.path().string()));
+    for (std::string line; std::getline(in, line);) {
+      const auto at = line.find("check loop lateness at stop: ");
+      const auto who = line.find("[monitor");
+      if (at == std::string::npos || who == std::string::npos) continue;
+      const auto who_end = line.find(']', who);
+      found.push_back(line.substr(who, who_end - who + 1) + " " + line.substr(at + 29));
+    }
+  }
+  std::sort(found.begin(), found.end());
+  return found;
 }
 
 void check_ur_interface(const std::string& name) {

@@ -84,6 +84,10 @@ class WholeRun {
 
 std::string read_text(const std::string& path);
 
+// The safety monitors' "check loop lateness at stop" lines in the logs of a run's folder (each
+// monitor logs its check loop's scheduling histogram when it stops), "[monitor] ..." each.
+std::vector<std::string> monitor_lateness(const std::string& run_dir);
+
 // Throws core::InvalidArgument unless `name` is rtde or realtime (the adapter's interfaces).
 void check_ur_interface(const std::string& name);
 

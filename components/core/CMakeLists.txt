@@ -16,7 +16,8 @@ add_library(lamina_core STATIC
   src/logging.cpp
   src/parameters.cpp
   src/registry.cpp
-  src/security.cpp)
+  src/security.cpp
+  src/tick_lateness.cpp)
 add_library(lamina::core ALIAS lamina_core)
 target_include_directories(lamina_core PUBLIC include)
 target_link_libraries(lamina_core PUBLIC yaml-cpp spdlog::spdlog Threads::Threads PRIVATE lamina::warnings)
@@ -41,7 +42,8 @@ if(LAMINA_BUILD_TESTS)
     tests/registry_test.cpp
     tests/composition_test.cpp
     tests/security_test.cpp
-    tests/discovery_peers_test.cpp)
+    tests/discovery_peers_test.cpp
+    tests/tick_lateness_test.cpp)
   target_link_libraries(lamina_core_tests PRIVATE lamina::core GTest::gtest_main lamina::warnings)
   gtest_discover_tests(lamina_core_tests DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)
 endif()

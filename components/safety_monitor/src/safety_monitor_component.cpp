@@ -3,6 +3,7 @@
 // there), so the rule engine needs no lock and the checks run on one, prioritised, thread.
 #include "lamina/safety_monitor/safety_monitor_component.hpp"
 
+#include "lamina/core/tick_lateness.hpp"
 #include "lamina/core/errors.hpp"
 #include "dashboard_stop.hpp"
 
@@ -206,11 +207,16 @@ class SafetyMonitorComponent : public core::Component {
                    realtime_priority_, std::strerror(rc));
       }
     });
+    lateness_.emplace(check_period_ns_);
     add_timer(std::chrono::nanoseconds(check_period_ns_), [this] {
       const std::int64_t now = monotonic_ns();
+      lateness_->tick(now);
       handle(rules_->tick(now));
       repeat_stop(now);
     });
+    // The check loop's own scheduling, in the log: its timeouts are only as good as it is.
+    add_timer(std::chrono::seconds(60),
+              [this] { log().info("check loop lateness so far: {}", lateness_->summary()); });
     add_timer(std::chrono::milliseconds(200), [this] { publish_status(); });
     // A monitor starts not armed and says so with a stop. This also makes it a writer of the
     // "monitor" instance at once: exclusive ownership picks among writers the readers have
@@ -226,6 +232,10 @@ class SafetyMonitorComponent : public core::Component {
   }
 
  private:
+  void on_stop() noexcept override {
+    if (lateness_) log().info("check loop lateness at stop: {}", lateness_->summary());
+  }
+
   void on_state(const lamina::RobotState& s) {
     if (!rules_) return;
     RobotSample r;
@@ -465,6 +475,7 @@ class SafetyMonitorComponent : public core::Component {
   bool require_derived_floor_ = false;
   int realtime_priority_ = 60;
   std::int64_t check_period_ns_ = 1000000;
+  std::optional<core::TickLateness> lateness_;  // the check loop's, from on_start
   int repeat_count_ = 5;
   int repeats_left_ = 0;
   std::int64_t next_repeat_ns_ = 0;
