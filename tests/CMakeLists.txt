@@ -125,11 +125,11 @@ gtest_discover_tests(lamina_fault_tests DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 
                      FIXTURES_REQUIRED bench_record)
 # The faults that go through the state interface once more with the adapter on the legacy
 # real-time port (30003) instead of RTDE (30004, bench.yaml's default): the stream stalled or
-# corrupted, the adapter killed, and the rules read from the controller's state (force, force
-# rate, speed, floor). The others do not touch the interface (all 17 passed over 30003 too,
+# corrupted, an implausible state, the adapter killed, and the rules read from the controller's
+# state (force, force rate, speed, floor). The others do not touch the interface (all 17 passed over 30003 too,
 # docs/BENCHMARKS.md); leaving them out keeps CI shorter.
 gtest_discover_tests(lamina_fault_tests DISCOVERY_TIMEOUT 30 TEST_PREFIX "realtime30003."
-                     TEST_FILTER "*StateStream*:*NaN*:*KillUr5*:*KillPrimaryMonitor*:*HardInclusion*:*ForceRising*:*ThreeTimesFaster*:*BelowTheFloor*"
+                     TEST_FILTER "*StateStream*:*NaN*:*Implausible*:*KillUr5*:*KillPrimaryMonitor*:*HardInclusion*:*ForceRising*:*ThreeTimesFaster*:*BelowTheFloor*"
                      PROPERTIES TIMEOUT 120 LABELS faults RUN_SERIAL TRUE FIXTURES_REQUIRED bench_record
                      ENVIRONMENT "LAMINA_UR_INTERFACE=realtime")
 

@@ -73,6 +73,8 @@ void add_sim_ur5_command(CLI::App& simc, Action& action) {
   ur5->add_option(
       "--usr1-corrupt", c->usr1_corrupt,
       "fault: on SIGUSR1 corrupt this many cycles' packets, 30003 and RTDE (NaN doubles)");
+  ur5->add_flag("--usr1-implausible-speed", c->usr1_implausible_speed,
+                "fault: on SIGUSR1 the next cycle reports a TCP speed of 50 m/s (30003 and RTDE)");
   ur5->add_option("--usr1-push-n", c->usr1_push_n,
                   "fault: on SIGUSR1 push the tool with this force (N, a hard inclusion)")
       ->check(CLI::Range(0.0, 2000.0));

@@ -519,6 +519,17 @@ TEST(FaultInjection, KillUr5AdapterTheMonitorsStopTheArmOverTheDashboard) {
 // the verified program with one that runs three times as fast (R3: over the plan's v_max), or
 // one 5 mm to the side of the plan (R2: out of the 2 mm corridor). The monitors see only what
 // the controller reports.
+// One cycle of the controller's state with a TCP speed of 50 m/s (no UR5 moves so; the
+// monitor's plausibility limit is 3 m/s): bad input, the arm stopped (R5), not read as a fast
+// arm (R3) or dropped as a broken packet (R1).
+TEST(FaultInjection, AnImplausibleRobotStateIsBadInput) {
+  SimKnobs c;
+  c.ur5_sim_args = {"--usr1-implausible-speed"};
+  run_fault(
+      "implausible",
+      {"RobotState with a TCP speed of 50 m/s (one cycle)", c, usr1("sim_ur5"), {"R5_bad_input"}});
+}
+
 TEST(FaultInjection, AStrayProgramThreeTimesFasterThanThePlan) {
   run_fault("overspeed", {"stray program on the controller, 3x the plan's speeds",
                           {},

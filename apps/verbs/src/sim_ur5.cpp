@@ -140,6 +140,7 @@ int run_sim_ur5(const SimUr5Options& c, std::ostream& out, std::ostream& err) {
     if (sig == SIGUSR1) {
       if (c.usr1_stall_ms > 0) simulator->stall_stream(std::chrono::milliseconds(c.usr1_stall_ms));
       if (c.usr1_corrupt > 0) simulator->corrupt_next_packets(c.usr1_corrupt);
+      if (c.usr1_implausible_speed) simulator->report_implausible_speed_once();
       // The bone pushes back up the bit: a reaction along +z_R on the tool.
       if (c.usr1_push_n > 0)
         simulator->push_tool(Eigen::Vector3d(0, 0, c.usr1_push_n),

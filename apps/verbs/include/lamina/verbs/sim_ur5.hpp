@@ -42,6 +42,8 @@ struct SimUr5Options {
   int reply_delay_ms = 0;
   int usr1_stall_ms = 0;
   int usr1_corrupt = 0;
+  // SIGUSR1: the next cycle reports a TCP speed of 50 m/s (no arm moves so: bad input, R5).
+  bool usr1_implausible_speed = false;
   double usr1_push_n = 0;  // SIGUSR1: this force on the tool along -z_R (a hard inclusion)
   int usr1_push_ms = 500;
   int usr1_push_ramp_ms = 0;  // the push rises linearly over this long (0: a step)
